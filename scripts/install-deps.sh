@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages partsim needs, and only those that are missing.
+# Idempotent; run as root (or with sudo available). Usage: scripts/install-deps.sh
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config git
+  libeigen3-dev          # sim/ and solvers/: vectors, sparse-free CG
+  libosmesa6-dev         # render/: offscreen OpenGL (llvmpipe)
+  libglm-dev             # render/: camera matrices
+  libstb-dev             # io/: stb_image_write (PNG), stb_image (PNG read for diff/tests)
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # io/: H.264 MP4 in-process
+  libx264-dev            # pulls the x264 encoder that libavcodec uses
+  libtomlplusplus-dev    # scene/: TOML with line:column source regions
+  libcli11-dev           # app/: command line
+  zlib1g-dev             # io/: fast deflate for PNG
+  libgtest-dev           # tests
+  clang-format           # formatting check
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then SUDO="sudo"; else
+    echo "install-deps: need root (or sudo) to install: ${missing[*]}" >&2; exit 1
+  fi
+fi
+
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

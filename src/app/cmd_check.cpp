@@ -1,0 +1,37 @@
+// cmd_check.cpp — `partsim check SCENE`: validate, then print what would be simulated.
+#include <cmath>
+#include <cstdio>
+
+#include "app/commands.h"
+#include "scene/world_builder.h"
+
+namespace partsim {
+
+int cmdCheck(const std::string& scenePath, const Overrides& o) {
+  const SceneSpec s = loadScene(scenePath, o);
+  const double frameStep = 1.0 / s.fps;
+  const double steps = std::ceil(frameStep / s.dt - 1e-9);
+  std::printf("%s: valid scene \"%s\"\n", scenePath.c_str(), s.name.c_str());
+  std::printf("  time       %g s at %d fps = %d frames\n", s.duration, s.fps, s.frameCount());
+  std::printf("  solver     %s, dt %g s (%g steps of %.6g s per frame)\n", s.integrator.c_str(),
+              s.dt, steps, frameStep / steps);
+  std::printf("  particles  %zu explicit", s.particles.size());
+  long long blocks = 0;
+  for (const auto& b : s.blocks) blocks += b.count;
+  if (!s.blocks.empty()) std::printf(", %lld in %zu [[particles]] blocks", blocks, s.blocks.size());
+  if (!s.emitters.empty()) std::printf(", %zu emitters", s.emitters.size());
+  std::printf(" (at most ~%lld at once)\n", s.maxParticleEstimate());
+  std::printf("  forces    ");
+  for (const auto& f : s.forces) std::printf(" %s", f.type.c_str());
+  if (!s.springs.empty()) std::printf(" springs x%zu", s.springs.size());
+  if (s.forces.empty() && s.springs.empty()) std::printf(" none");
+  std::printf("\n  colliders ");
+  for (const auto& c : s.colliders) std::printf(" %s", c.type.c_str());
+  if (s.colliders.empty()) std::printf(" none");
+  std::printf("\n  render     %dx%d, %dx MSAA, ground %s; video H.264 %s CRF %d\n", s.render.width,
+              s.render.height, s.render.msaa, s.render.ground ? "on" : "off",
+              s.video.preset.c_str(), s.video.crf);
+  return 0;
+}
+
+}  // namespace partsim

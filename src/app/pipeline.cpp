@@ -1,0 +1,184 @@
+#include "app/pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include "app/interrupt.h"
+#include "app/progress.h"
+#include "core/error.h"
+#include "core/stopwatch.h"
+#include "io/png_sink.h"
+#include "io/staging_dir.h"
+#include "io/trace.h"
+#include "io/video_sink.h"
+#include "render/renderer.h"
+#include "scene/world_builder.h"
+
+namespace partsim {
+
+SceneSpec loadScene(const std::string& path, const Overrides& o) {
+  SceneSpec s = parseScene(path);
+  if (o.width) s.render.width = *o.width;
+  if (o.height) s.render.height = *o.height;
+  if (o.fps) s.fps = *o.fps;
+  if (o.duration) s.duration = *o.duration;
+  if (o.dt) s.dt = *o.dt;
+  if (o.integrator) s.integrator = *o.integrator;
+  if (o.seed) s.seed = *o.seed;
+  validateOverrides(s);
+  return s;
+}
+
+namespace {
+
+struct StageTimes {
+  double build = 0, simulate = 0, render = 0, readback = 0, sinkWait = 0, trace = 0;
+};
+
+void printSummary(const SceneSpec& spec, const RunOptions& opt, const World& world, int frames,
+                  double wall, const StageTimes& st, double pngSeconds, double encodeSeconds,
+                  double stepUsed, std::size_t peakParticles, double e0, double e1,
+                  const std::string& renderer, const std::string& wrote) {
+  std::printf("partsim %s: %s, %d frames", opt.command.c_str(), spec.name.c_str(), frames);
+  if (opt.render) std::printf(" at %dx%d", spec.render.width, spec.render.height);
+  std::printf(" in %.2f s (%.1f frames/s)\n", wall, wall > 0 ? frames / wall : 0.0);
+  std::printf("  %-10s %8.3f s\n", "build", st.build);
+  std::printf("  %-10s %8.3f s   %lld steps of %.4g s, %s, up to %zu particles\n", "simulate",
+              st.simulate, world.steps(), stepUsed, spec.integrator.c_str(), peakParticles);
+  if (opt.render) {
+    std::printf("  %-10s %8.3f s   %s\n", "render", st.render, renderer.c_str());
+    std::printf("  %-10s %8.3f s\n", "read-back", st.readback);
+    if (opt.png)
+      std::printf("  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png", pngSeconds);
+    if (opt.video)
+      std::printf("  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n", "encode",
+                  encodeSeconds, spec.video.preset.c_str(), spec.video.crf);
+    std::printf("  %-10s %8.3f s   main thread blocked on full PNG/video queues\n", "wait",
+                st.sinkWait);
+  }
+  if (!opt.tracePath.empty()) std::printf("  %-10s %8.3f s\n", "trace", st.trace);
+  std::printf("  effects (time, count):");
+  for (const auto& e : world.effectTimings()) {
+    const char* unit = e.kind == "collider" ? "contacts"
+                       : e.kind == "emitter" ? "emitted"
+                       : e.kind == "integrator" ? "derivEvals"
+                                                : "calls";
+    std::printf("\n    %-10s %-14s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(), e.seconds,
+                e.count, unit);
+  }
+  std::printf("\n  energy     %.6g J -> %.6g J", e0, e1);
+  if (world.emitters.empty() && std::abs(e0) > 0)
+    std::printf(" (drift %+.3g %%)", 100.0 * (e1 - e0) / std::abs(e0));
+  else if (!world.emitters.empty())
+    std::printf(" (emitters add and remove particles: drift not meaningful)");
+  std::printf("\n");
+  if (!wrote.empty()) std::printf("  wrote      %s\n", wrote.c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
+  Stopwatch wall;
+  StageTimes st;
+  installInterruptHandlers();
+
+  // Outputs first: an unwritable folder fails before any work is done.
+  std::unique_ptr<StagingDir> staging;
+  std::string outDir;
+  if (opt.render && (opt.png || opt.video)) {
+    outDir = opt.outDir.empty() ? (std::filesystem::path("output") / spec.name).string() : opt.outDir;
+    staging = std::make_unique<StagingDir>(outDir);
+  }
+  std::unique_ptr<TraceWriter> trace;
+  if (!opt.tracePath.empty()) trace = std::make_unique<TraceWriter>(opt.tracePath);
+
+  Stopwatch sw;
+  std::unique_ptr<World> world = buildWorld(spec);
+  std::unique_ptr<Renderer> renderer;
+  std::unique_ptr<PngSink> png;
+  std::unique_ptr<VideoSink> video;
+  if (opt.render) {
+    renderer = std::make_unique<Renderer>(spec.render, spec.camera);
+    if (staging && opt.png) {
+      const int workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      png = std::make_unique<PngSink>(staging->path(), workers, 2 * workers);
+    }
+    if (staging && opt.video)
+      video = std::make_unique<VideoSink>(staging->path() + "/" + spec.name + ".mp4",
+                                          spec.render.width, spec.render.height, spec.fps,
+                                          VideoOptions{spec.video.crf, spec.video.preset});
+  }
+  st.build = sw.seconds();
+
+  const int frames = spec.frameCount();
+  Progress progress(frames, opt.quiet);
+  Frame frame;
+  Image image;
+  double stepUsed = 0.0;
+  std::size_t peak = world->particles.count();
+  const double e0 = world->energy();
+
+  for (int k = 0; k < frames; ++k) {
+    if (interrupted()) {
+      progress.finish();
+      std::fprintf(stderr, "partsim: interrupted at frame %d/%d; partial output removed\n", k,
+                   frames);
+      return 128 + interruptSignal();
+    }
+    sw.restart();
+    if (k > 0) stepUsed = world->advanceTo(static_cast<double>(k) / spec.fps);
+    world->checkStable();
+    peak = std::max(peak, world->particles.count());
+    st.simulate += sw.seconds();
+
+    if (trace) {
+      const ParticleSystem& ps = world->particles;
+      trace->write(ps.t, ps.count(), ps.id.data(), ps.x.data(), ps.v.data());
+    }
+    if (renderer) {
+      sw.restart();
+      world->fillFrame(frame);
+      frame.index = k;
+      renderer->render(frame);
+      st.render += sw.seconds();
+      sw.restart();
+      renderer->readback(image);
+      st.readback += sw.seconds();
+      sw.restart();
+      if (video) video->push(image);
+      if (png) png->push(k, std::move(image));
+      st.sinkWait += sw.seconds();
+    }
+    progress.update(k + 1);
+  }
+  if (stepUsed == 0.0) stepUsed = (1.0 / spec.fps) / std::ceil((1.0 / spec.fps) / spec.dt - 1e-9);
+
+  sw.restart();
+  if (png) png->finish();
+  if (video) video->finish();
+  if (trace) {
+    st.trace = trace->seconds();
+    trace->finish();
+  }
+  st.sinkWait += sw.seconds();
+  std::string wrote;
+  if (staging) {
+    staging->publish();
+    wrote = outDir + "/";
+    if (png) wrote += " (" + std::to_string(frames) + " PNG frames)";
+    if (video) wrote += " " + spec.name + ".mp4";
+  }
+  if (!opt.tracePath.empty()) wrote += (wrote.empty() ? "" : ", ") + opt.tracePath;
+  progress.finish();
+  printSummary(spec, opt, *world, frames, wall.seconds(), st, png ? png->encodeSeconds() : 0.0,
+               video ? video->encodeSeconds() : 0.0, stepUsed, peak, e0, world->energy(),
+               renderer ? renderer->description() : std::string(), wrote);
+  return kExitOk;
+}
+
+}  // namespace partsim

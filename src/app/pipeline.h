@@ -1,0 +1,35 @@
+// pipeline.h — the one-way pipeline of a run: scene -> World -> (Frame -> Renderer ->
+// Image -> PNG/MP4 sinks) and/or trace, with progress and the closing summary.
+// `partsim render` and `partsim simulate` are both this loop; simulate has no renderer
+// (no GL context is created).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "scene/scene_spec.h"
+
+namespace partsim {
+
+struct Overrides {  // command-line values, which win over the scene's
+  std::optional<int> width, height, fps;
+  std::optional<double> duration, dt;
+  std::optional<std::string> integrator;
+  std::optional<unsigned long long> seed;
+};
+
+// Parses the scene, applies and validates the overrides.
+SceneSpec loadScene(const std::string& path, const Overrides& o);
+
+struct RunOptions {
+  bool render = false;     // create a renderer and draw frames
+  std::string outDir;      // render: where frames and the video go ("" = output/<name>)
+  bool png = true, video = true;
+  std::string tracePath;   // "" = no trace
+  bool quiet = false;
+  std::string command = "render";  // for the summary
+};
+
+int runPipeline(const SceneSpec& spec, const RunOptions& opt);
+
+}  // namespace partsim

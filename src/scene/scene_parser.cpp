@@ -1,0 +1,564 @@
+// scene_parser.cpp — TOML (toml++) -> SceneSpec, validating every value as it is read.
+// A Reader wraps one table: each get*() records the key as known, checks type and range,
+// and reports "file:line:column: [table] key: expected ..., got ...". After a table is
+// read, any key left unread is an error with the nearest known name suggested.
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "core/error.h"
+#include "scene/scene_spec.h"
+#include "solvers/integrator.h"
+
+namespace partsim {
+namespace {
+
+std::size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string nearest(const std::string& key, const std::vector<std::string>& known) {
+  std::string best;
+  std::size_t bestD = std::numeric_limits<std::size_t>::max();
+  for (const auto& k : known) {
+    const std::size_t d = editDistance(key, k);
+    if (d < bestD) bestD = d, best = k;
+  }
+  // Suggest only plausible typos: at most a third of the word (and at least 2 edits) away.
+  return bestD <= std::max<std::size_t>(2, key.size() / 3) ? best : std::string();
+}
+
+std::string describe(const toml::node& n) {
+  std::ostringstream s;
+  switch (n.type()) {
+    case toml::node_type::string: s << "the string \"" << n.as_string()->get() << "\""; break;
+    case toml::node_type::integer: s << "the integer " << n.as_integer()->get(); break;
+    case toml::node_type::floating_point: s << "the number " << n.as_floating_point()->get(); break;
+    case toml::node_type::boolean: s << (n.as_boolean()->get() ? "true" : "false"); break;
+    case toml::node_type::array: s << "an array of " << n.as_array()->size(); break;
+    case toml::node_type::table: s << "a table"; break;
+    default: s << "a date/time"; break;
+  }
+  return s.str();
+}
+
+class Reader {
+ public:
+  Reader(const toml::table& t, std::string file, std::string where)
+      : t_(t), file_(std::move(file)), where_(std::move(where)) {}
+
+  [[noreturn]] void fail(const toml::source_region& at, const std::string& key,
+                         const std::string& msg) const {
+    std::ostringstream s;
+    s << file_ << ":" << at.begin.line << ":" << at.begin.column << ": " << where_ << " " << key
+      << ": " << msg;
+    throw InputError(s.str());
+  }
+  [[noreturn]] void failTable(const std::string& msg) const {
+    std::ostringstream s;
+    s << file_ << ":" << t_.source().begin.line << ":" << t_.source().begin.column << ": "
+      << where_ << ": " << msg;
+    throw InputError(s.str());
+  }
+
+  const toml::node* node(const std::string& key) {
+    known_.push_back(key);
+    return t_.get(key);
+  }
+  bool has(const std::string& key) const { return t_.contains(key); }
+
+  double number(const toml::node& n, const std::string& key, const char* expected) const {
+    std::optional<double> v;
+    if (n.is_floating_point()) v = n.as_floating_point()->get();
+    if (n.is_integer()) v = static_cast<double>(n.as_integer()->get());
+    if (!v) fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n));
+    if (!std::isfinite(*v))
+      fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n) +
+                                " (NaN and infinity are not allowed)");
+    return *v;
+  }
+
+  // A number in [lo, hi] (open ends when loOpen/hiOpen).
+  double real(const std::string& key, double def, double lo, double hi, const char* expected,
+              bool loOpen = false) {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    const double v = number(*n, key, expected);
+    if (v < lo || v > hi || (loOpen && v == lo)) {
+      std::ostringstream s;
+      s << "expected " << expected << ", got " << v;
+      fail(n->source(), key, s.str());
+    }
+    return v;
+  }
+
+  long long integer(const std::string& key, long long def, long long lo, long long hi,
+                    const char* expected) {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    if (!n->is_integer())
+      fail(n->source(), key, std::string("expected ") + expected + ", got " + describe(*n));
+    const long long v = n->as_integer()->get();
+    if (v < lo || v > hi) {
+      std::ostringstream s;
+      s << "expected " << expected << ", got " << v;
+      fail(n->source(), key, s.str());
+    }
+    return v;
+  }
+
+  bool boolean(const std::string& key, bool def) {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    if (!n->is_boolean()) fail(n->source(), key, "expected true or false, got " + describe(*n));
+    return n->as_boolean()->get();
+  }
+
+  std::string string(const std::string& key, const std::string& def,
+                     const std::vector<std::string>& choices = {}) {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    if (!n->is_string()) fail(n->source(), key, "expected a string, got " + describe(*n));
+    std::string v = n->as_string()->get();
+    if (!choices.empty() && std::find(choices.begin(), choices.end(), v) == choices.end()) {
+      std::string list;
+      for (const auto& c : choices) list += (list.empty() ? "" : " | ") + c;
+      const std::string near = nearest(v, choices);
+      fail(n->source(), key,
+           "expected one of " + list + ", got \"" + v + "\"" +
+               (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
+    }
+    return v;
+  }
+
+  std::array<double, 3> vec3(const toml::node& n, const std::string& key, const char* expected) {
+    const toml::array* a = n.as_array();
+    if (!a || a->size() != 3)
+      fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n));
+    std::array<double, 3> v{};
+    for (std::size_t i = 0; i < 3; ++i) v[i] = number(*a->get(i), key, expected);
+    return v;
+  }
+  std::array<double, 3> vec3(const std::string& key, std::array<double, 3> def,
+                             const char* expected = "an array of 3 numbers") {
+    const toml::node* n = node(key);
+    return n ? vec3(*n, key, expected) : def;
+  }
+  // A non-zero vector, returned normalised.
+  std::array<double, 3> direction(const std::string& key, std::array<double, 3> def) {
+    const toml::node* n = node(key);
+    if (!n) return def;
+    auto v = vec3(*n, key, "a non-zero direction [x, y, z]");
+    const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (len < 1e-12) fail(n->source(), key, "expected a non-zero direction, got a zero-length vector");
+    for (auto& c : v) c /= len;
+    return v;
+  }
+  std::array<float, 3> color(const toml::node& n, const std::string& key) {
+    const auto v = vec3(n, key, "a colour [r, g, b] with components in [0, 1]");
+    for (double c : v)
+      if (c < 0.0 || c > 1.0)
+        fail(n.source(), key, "expected colour components in [0, 1], got " + std::to_string(c));
+    return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
+  }
+  std::array<float, 3> color(const std::string& key, std::array<float, 3> def) {
+    const toml::node* n = node(key);
+    return n ? color(*n, key) : def;
+  }
+  std::vector<std::array<float, 3>> colorList(const std::string& key) {
+    const toml::node* n = node(key);
+    if (!n) return {};
+    const toml::array* a = n->as_array();
+    if (!a || a->empty())
+      fail(n->source(), key, "expected a non-empty array of colours [[r, g, b], ...], got " + describe(*n));
+    std::vector<std::array<float, 3>> out;
+    for (const auto& e : *a) out.push_back(color(e, key));
+    return out;
+  }
+
+  // Unknown keys: an error naming the nearest known one.
+  void finish() const {
+    for (const auto& [k, v] : t_) {
+      const std::string key(k.str());
+      if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
+      const std::string near = nearest(key, known_);
+      fail(k.source(), key,
+           "unknown key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
+    }
+  }
+
+  const toml::table& table() const { return t_; }
+  const std::string& file() const { return file_; }
+
+ private:
+  const toml::table& t_;
+  std::string file_, where_;
+  std::vector<std::string> known_;
+};
+
+const std::vector<std::string> kTopLevel = {"scene",    "solver", "camera",   "render",
+                                            "video",    "particle", "particles", "spring",
+                                            "force",    "collider", "emitter"};
+
+// The table (or array of tables) named `key`, with its kind checked.
+const toml::table* subTable(Reader& top, const std::string& key) {
+  const toml::node* n = top.node(key);
+  if (!n) return nullptr;
+  if (!n->is_table())
+    top.fail(n->source(), key, "expected a table [" + key + "], got " + describe(*n));
+  return n->as_table();
+}
+std::vector<const toml::table*> tableArray(Reader& top, const std::string& key) {
+  std::vector<const toml::table*> out;
+  const toml::node* n = top.node(key);
+  if (!n) return out;
+  const toml::array* a = n->as_array();
+  if (!a || !a->is_array_of_tables())
+    top.fail(n->source(), key, "expected an array of tables [[" + key + "]], got " + describe(*n));
+  for (const auto& e : *a) out.push_back(e.as_table());
+  return out;
+}
+
+void readScene(Reader& r, SceneSpec& s) {
+  const toml::node* nameNode = r.node("name");
+  if (!nameNode) r.failTable("missing required key 'name'");
+  if (!nameNode->is_string()) r.fail(nameNode->source(), "name", "expected a string, got " + describe(*nameNode));
+  s.name = nameNode->as_string()->get();
+  const bool ok = !s.name.empty() && s.name != "." && s.name != ".." && s.name.size() <= 100 &&
+                  std::all_of(s.name.begin(), s.name.end(), [](char c) {
+                    return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ||
+                           c == '.';
+                  });
+  if (!ok)
+    r.fail(nameNode->source(), "name",
+           "expected a plain name of letters, digits, '-', '_' or '.' (it names the output "
+           "folder and must not leave it), got \"" + s.name + "\"");
+  s.duration = r.real("duration", s.duration, 0.0, 1e6, "a duration in seconds, > 0", true);
+  s.fps = static_cast<int>(r.integer("fps", s.fps, 1, 1000, "frames per second, 1 to 1000"));
+  s.seed = static_cast<std::uint64_t>(
+      r.integer("seed", 1, 0, std::numeric_limits<long long>::max(), "a non-negative integer"));
+  if (s.duration * s.fps > static_cast<double>(SceneLimits::kMaxFrames))
+    r.failTable("duration × fps gives more than " + std::to_string(SceneLimits::kMaxFrames) +
+                " frames");
+}
+
+std::vector<std::string> contractIntegrators() {
+  return {"euler", "midpoint", "rk4", "symplectic-euler", "verlet", "implicit-euler", "dopri5"};
+}
+
+void readSolver(Reader& r, SceneSpec& s) {
+  s.integrator = r.string("integrator", s.integrator, contractIntegrators());
+  if (!makeIntegrator(s.integrator))
+    r.fail(r.table().get("integrator")->source(), "integrator",
+           "\"" + s.integrator + "\" is not available in this build yet (available: euler, "
+           "midpoint, rk4, symplectic-euler, verlet)");
+  s.dt = r.real("dt", s.dt, 0.0, 10.0, "a time step in seconds, > 0 and <= 10", true);
+  s.tolerance = r.real("tolerance", s.tolerance, 0.0, 1.0, "a tolerance in (0, 1]", true);
+  s.maxSpeed = r.real("max_speed", s.maxSpeed, 0.0, 1e12, "a speed in m/s, > 0", true);
+  s.restSpeed = r.real("rest_speed", s.restSpeed, 0.0, 1e6, "a speed in m/s, > 0", true);
+}
+
+void readCamera(Reader& r, SceneSpec& s) {
+  auto f3 = [](std::array<double, 3> d) {
+    return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
+  };
+  auto d3 = [](Vec3f f) { return std::array<double, 3>{f[0], f[1], f[2]}; };
+  const auto eye = r.vec3("eye", d3(s.camera.eye));
+  const auto target = r.vec3("target", d3(s.camera.target));
+  const auto up = r.direction("up", d3(s.camera.up));
+  s.camera.fovDeg = static_cast<float>(
+      r.real("fov", s.camera.fovDeg, 1.0, 179.0, "a vertical field of view in degrees, 1 to 179"));
+  const double view[3] = {target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
+  const double vlen = std::sqrt(view[0] * view[0] + view[1] * view[1] + view[2] * view[2]);
+  if (vlen < 1e-9) r.failTable("degenerate camera: eye and target are the same point");
+  const double cross[3] = {view[1] * up[2] - view[2] * up[1], view[2] * up[0] - view[0] * up[2],
+                           view[0] * up[1] - view[1] * up[0]};
+  if (std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]) < 1e-6 * vlen)
+    r.failTable("degenerate camera: 'up' is parallel to the view direction (eye -> target)");
+  s.camera.eye = f3(eye);
+  s.camera.target = f3(target);
+  s.camera.up = f3(up);
+}
+
+void readRender(Reader& r, SceneSpec& s) {
+  RenderSpec& rs = s.render;
+  const char* side = "a size in pixels, 2 to 8192";
+  rs.width = static_cast<int>(r.integer("width", rs.width, 2, SceneLimits::kMaxImageSide, side));
+  rs.height = static_cast<int>(r.integer("height", rs.height, 2, SceneLimits::kMaxImageSide, side));
+  rs.background = r.color("background", rs.background);
+  rs.msaa = static_cast<int>(r.integer("msaa", rs.msaa, 1, 4, "samples per pixel, 1 to 4"));
+  rs.ground = r.boolean("ground", rs.ground);
+  rs.groundHeight =
+      static_cast<float>(r.real("ground_height", rs.groundHeight, -1e6, 1e6, "a height in metres"));
+  rs.groundExtent = static_cast<float>(
+      r.real("ground_size", rs.groundExtent, 0.0, 1e5, "a half-size in metres, > 0", true));
+  rs.groundTile = static_cast<float>(
+      r.real("ground_tile", rs.groundTile, 0.0, 1e5, "a tile size in metres, > 0", true));
+  const auto gc = r.colorList("ground_colors");
+  if (!gc.empty()) {
+    if (gc.size() != 2) r.failTable("ground_colors: expected two colours [[r,g,b], [r,g,b]]");
+    rs.groundColorA = gc[0];
+    rs.groundColorB = gc[1];
+  }
+  const auto l = r.direction("light_dir", {rs.lightDir[0], rs.lightDir[1], rs.lightDir[2]});
+  rs.lightDir = {static_cast<float>(l[0]), static_cast<float>(l[1]), static_cast<float>(l[2])};
+}
+
+void readVideo(Reader& r, SceneSpec& s) {
+  s.video.crf = static_cast<int>(r.integer("crf", s.video.crf, 0, 51, "an x264 CRF, 0 to 51"));
+  s.video.preset = r.string("preset", s.video.preset,
+                            {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium",
+                             "slow", "slower", "veryslow"});
+}
+
+constexpr double kMaxMass = 1e12;
+
+void readParticle(Reader& r, SceneSpec& s) {
+  ParticleInit p;
+  const auto x = r.vec3("position", {0, 0, 0});
+  const auto v = r.vec3("velocity", {0, 0, 0});
+  std::copy(x.begin(), x.end(), p.x);
+  std::copy(v.begin(), v.end(), p.v);
+  p.mass = r.real("mass", 1.0, 0.0, kMaxMass, "a mass in kg, > 0", true);
+  p.radius = static_cast<float>(r.real("radius", 0.02, 0.0, 1e4, "a radius in metres, > 0", true));
+  const auto c = r.color("color", {1.0f, 0.6f, 0.2f});
+  std::copy(c.begin(), c.end(), p.color);
+  p.pinned = r.boolean("pinned", false);
+  s.particles.push_back(p);
+}
+
+void readBlock(Reader& r, SceneSpec& s) {
+  BlockSpec b;
+  b.count = r.integer("count", -1, 0, SceneLimits::kMaxParticles,
+                      "a particle count, 0 to 20000000");
+  if (b.count < 0) r.failTable("missing required key 'count'");
+  b.min = r.vec3("min", b.min);
+  b.max = r.vec3("max", b.max);
+  for (int k = 0; k < 3; ++k)
+    if (b.min[k] > b.max[k]) r.failTable("'min' must not exceed 'max' in any coordinate");
+  b.velocity = r.vec3("velocity", b.velocity);
+  b.velocityJitter = r.real("velocity_jitter", 0.0, 0.0, 1e6, "a speed in m/s, >= 0");
+  b.mass = r.real("mass", b.mass, 0.0, kMaxMass, "a mass in kg, > 0", true);
+  b.radius = static_cast<float>(r.real("radius", b.radius, 0.0, 1e4, "a radius in metres, > 0", true));
+  b.color = r.color("color", b.color);
+  s.blocks.push_back(b);
+}
+
+void readSpring(Reader& r, SceneSpec& s, std::size_t particleCount) {
+  SpringSpec sp;
+  const std::string range = "an index of a [[particle]], 0 to " + std::to_string(particleCount) + " - 1";
+  for (const char* key : {"a", "b"}) {
+    const toml::node* n = r.node(key);
+    if (!n) r.failTable(std::string("missing required key '") + key + "'");
+    if (!n->is_integer() || n->as_integer()->get() < 0 ||
+        static_cast<std::size_t>(n->as_integer()->get()) >= particleCount)
+      r.fail(n->source(), key, "expected " + range + ", got " + describe(*n));
+    (key[0] == 'a' ? sp.a : sp.b) = static_cast<std::size_t>(n->as_integer()->get());
+  }
+  if (sp.a == sp.b) r.failTable("a spring needs two different particles ('a' equals 'b')");
+  sp.ks = r.real("ks", sp.ks, 0.0, 1e12, "a stiffness in N/m, >= 0");
+  sp.kd = r.real("kd", sp.kd, 0.0, 1e12, "a damping in N·s/m, >= 0");
+  sp.rest = r.real("rest", -1.0, 0.0, 1e6, "a rest length in metres, >= 0");
+  s.springs.push_back(sp);
+}
+
+void readForce(Reader& r, SceneSpec& s) {
+  ForceSpec f;
+  if (!r.has("type")) r.failTable("missing required key 'type' (gravity | drag | attraction)");
+  f.type = r.string("type", "", {"gravity", "drag", "attraction"});
+  if (f.type == "gravity") {
+    f.g = r.vec3("g", f.g);
+  } else if (f.type == "drag") {
+    f.k = r.real("k", 0.1, 0.0, 1e9, "a drag coefficient in N·s/m, >= 0");
+  } else {
+    f.k = r.real("k", 1.0, 0.0, 1e30, "a strength, >= 0");
+    f.softening = r.real("softening", 0.0, 0.0, 1e6, "a length in metres, >= 0");
+  }
+  s.forces.push_back(f);
+}
+
+ContactParams readContact(Reader& r, ContactParams c) {
+  c.restitution = r.real("restitution", c.restitution, 0.0, 1.0, "a restitution in [0, 1]");
+  c.friction = r.real("friction", c.friction, 0.0, 1.0, "a friction in [0, 1]");
+  return c;
+}
+
+void readCollider(Reader& r, SceneSpec& s) {
+  ColliderSpec c;
+  if (!r.has("type")) r.failTable("missing required key 'type' (plane | sphere)");
+  c.type = r.string("type", "", {"plane", "sphere"});
+  if (c.type == "plane") {
+    c.point = r.vec3("point", c.point);
+    c.normal = r.direction("normal", c.normal);
+  } else {
+    c.center = r.vec3("center", c.center);
+    c.radius = r.real("radius", 1.0, 0.0, 1e6, "a radius in metres, > 0", true);
+  }
+  c.contact = readContact(r, c.contact);
+  s.colliders.push_back(c);
+}
+
+void readEmitter(Reader& r, SceneSpec& s) {
+  EmitterSpec e;
+  EmitterParams& p = e.params;
+  const std::string shape = r.string("shape", "point", {"point", "disc", "box"});
+  p.shape = shape == "point" ? EmitterShape::Point
+            : shape == "disc" ? EmitterShape::Disc
+                              : EmitterShape::Box;
+  p.position = r.vec3("position", p.position);
+  p.discRadius = r.real("disc_radius", p.discRadius, 0.0, 1e6, "a radius in metres, > 0", true);
+  const auto box = r.vec3("box_size", {0.2, 0.2, 0.2}, "box edge lengths [x, y, z] in metres");
+  for (int k = 0; k < 3; ++k) p.boxHalf[k] = 0.5 * std::abs(box[k]);
+  p.rate = r.real("rate", p.rate, 0.0, 1e8, "particles per second, >= 0");
+  p.direction = r.direction("direction", p.direction);
+  p.spreadDeg = r.real("spread", p.spreadDeg, 0.0, 180.0, "a cone half-angle in degrees, 0 to 180");
+  p.speed = r.real("speed", p.speed, 0.0, 1e6, "a speed in m/s, >= 0");
+  p.speedJitter = r.real("speed_jitter", 0.0, 0.0, 1e6, "a speed in m/s, >= 0");
+  p.lifetime = r.real("lifetime", p.lifetime, 0.0, 1e6, "a lifetime in seconds, > 0", true);
+  p.lifetimeJitter = r.real("lifetime_jitter", 0.0, 0.0, 1e6, "seconds, >= 0");
+  p.mass = r.real("mass", p.mass, 0.0, kMaxMass, "a mass in kg, > 0", true);
+  p.size = static_cast<float>(r.real("radius", p.size, 0.0, 1e4, "a radius in metres, > 0", true));
+  p.sizeJitter = static_cast<float>(r.real("radius_jitter", 0.0, 0.0, 1e4, "metres, >= 0"));
+  p.color = r.color("color", p.color);
+  p.start = r.real("start", 0.0, 0.0, 1e6, "a time in seconds, >= 0");
+  p.stop = r.real("stop", 1e6, 0.0, 1e6, "a time in seconds, >= 0");
+  if (p.stop < p.start) r.failTable("'stop' is before 'start'");
+  e.colorBy = r.string("color_by", "none", {"none", "age", "speed"});
+  e.colors = r.colorList("colors");
+  if (const toml::node* n = r.node("speed_range")) {
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 2)
+      r.fail(n->source(), "speed_range", "expected [min, max] in m/s, got " + describe(*n));
+    e.speedLo = r.number(*a->get(0), "speed_range", "[min, max] in m/s");
+    e.speedHi = r.number(*a->get(1), "speed_range", "[min, max] in m/s");
+    if (!(e.speedHi > e.speedLo)) r.fail(n->source(), "speed_range", "expected max > min");
+  }
+  if (e.colorBy != "none" && e.colors.empty())
+    e.colors = {{0.2f, 0.5f, 1.0f}, {0.6f, 0.9f, 1.0f}, {1.0f, 1.0f, 1.0f}};
+  s.emitters.push_back(e);
+}
+
+}  // namespace
+
+int SceneSpec::frameCount() const {
+  return static_cast<int>(std::llround(duration * fps)) + 1;
+}
+
+long long SceneSpec::maxParticleEstimate() const {
+  double n = static_cast<double>(particles.size());
+  for (const auto& b : blocks) n += static_cast<double>(b.count);
+  for (const auto& e : emitters) {
+    const double window = std::min(e.params.stop, duration) - e.params.start;
+    const double life = e.params.lifetime + e.params.lifetimeJitter;
+    n += e.params.rate * std::max(0.0, std::min(window, life)) + 1.0;
+  }
+  return static_cast<long long>(std::min(n, 1e18));
+}
+
+SceneSpec parseSceneText(const std::string& text, const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << path << ":" << e.source().begin.line << ":" << e.source().begin.column
+      << ": TOML syntax error: " << e.description();
+    throw InputError(s.str());
+  }
+  SceneSpec s;
+  s.path = path;
+  Reader top(root, path, "scene file:");
+  const toml::table* scene = subTable(top, "scene");
+  if (!scene) throw InputError(path + ":1:1: missing the required table [scene] (with name = \"...\")");
+  {
+    Reader r(*scene, path, "[scene]");
+    readScene(r, s);
+    r.finish();
+  }
+  auto each = [&](const toml::table* t, const char* where, auto&& fn) {
+    if (!t) return;
+    Reader r(*t, path, where);
+    fn(r);
+    r.finish();
+  };
+  each(subTable(top, "solver"), "[solver]", [&](Reader& r) { readSolver(r, s); });
+  each(subTable(top, "camera"), "[camera]", [&](Reader& r) { readCamera(r, s); });
+  each(subTable(top, "render"), "[render]", [&](Reader& r) { readRender(r, s); });
+  each(subTable(top, "video"), "[video]", [&](Reader& r) { readVideo(r, s); });
+  for (const auto* t : tableArray(top, "particle"))
+    each(t, "[[particle]]", [&](Reader& r) { readParticle(r, s); });
+  for (const auto* t : tableArray(top, "particles"))
+    each(t, "[[particles]]", [&](Reader& r) { readBlock(r, s); });
+  for (const auto* t : tableArray(top, "spring"))
+    each(t, "[[spring]]", [&](Reader& r) { readSpring(r, s, s.particles.size()); });
+  for (const auto* t : tableArray(top, "force"))
+    each(t, "[[force]]", [&](Reader& r) { readForce(r, s); });
+  for (const auto* t : tableArray(top, "collider"))
+    each(t, "[[collider]]", [&](Reader& r) { readCollider(r, s); });
+  for (const auto* t : tableArray(top, "emitter"))
+    each(t, "[[emitter]]", [&](Reader& r) { readEmitter(r, s); });
+  // Unknown top-level tables, with a suggestion.
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    if (std::find(kTopLevel.begin(), kTopLevel.end(), key) != kTopLevel.end()) continue;
+    const std::string near = nearest(key, kTopLevel);
+    top.fail(k.source(), key,
+             "unknown table or key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
+  }
+  if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
+    throw InputError(path + ":1:1: the scene would hold up to " +
+                     std::to_string(s.maxParticleEstimate()) + " particles at once, more than the "
+                     "limit of " + std::to_string(SceneLimits::kMaxParticles) +
+                     " (check [[particles]] count and [[emitter]] rate × lifetime)");
+  return s;
+}
+
+SceneSpec parseScene(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open the scene file (" + std::strerror(errno) + ")");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(path + ": cannot read the scene file");
+  return parseSceneText(ss.str(), path);
+}
+
+void validateOverrides(const SceneSpec& s) {
+  auto bad = [](const std::string& m) { throw InputError(m); };
+  if (!(s.dt > 0.0 && s.dt <= 10.0 && std::isfinite(s.dt)))
+    bad("--dt: expected a time step in seconds, > 0 and <= 10");
+  if (!(s.duration > 0.0 && s.duration <= 1e6 && std::isfinite(s.duration)))
+    bad("--duration: expected a duration in seconds, > 0");
+  if (s.fps < 1 || s.fps > 1000) bad("--fps: expected frames per second, 1 to 1000");
+  if (s.duration * s.fps > static_cast<double>(SceneLimits::kMaxFrames))
+    bad("--duration/--fps: more than " + std::to_string(SceneLimits::kMaxFrames) + " frames");
+  if (s.render.width < 2 || s.render.height < 2 || s.render.width > SceneLimits::kMaxImageSide ||
+      s.render.height > SceneLimits::kMaxImageSide)
+    bad("--size: expected WxH with each side 2 to 8192");
+  const auto names = contractIntegrators();
+  if (std::find(names.begin(), names.end(), s.integrator) == names.end())
+    bad("--integrator: unknown integrator \"" + s.integrator +
+        "\" (euler | midpoint | rk4 | symplectic-euler | verlet | implicit-euler | dopri5)");
+  if (!makeIntegrator(s.integrator))
+    bad("--integrator: \"" + s.integrator + "\" is not available in this build yet");
+  if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
+    bad("the scene would hold more than " + std::to_string(SceneLimits::kMaxParticles) +
+        " particles at once");
+}
+
+}  // namespace partsim

@@ -1,0 +1,107 @@
+// scene_spec.h — a scene as validated, typed data (what the TOML file says, nothing
+// built yet). parseScene() makes one from a file, buildWorld() turns one into a World.
+// Every value has passed validation; the keys and units are documented in docs/scene-format.md.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/view.h"
+#include "sim/collider.h"
+#include "sim/emitter.h"
+#include "sim/particle_system.h"
+
+namespace partsim {
+
+using Vec3d = std::array<double, 3>;
+
+struct BlockSpec {  // [[particles]]
+  long long count = 0;
+  Vec3d min{-1, 0, -1}, max{1, 2, 1};
+  Vec3d velocity{0, 0, 0};
+  double velocityJitter = 0.0;
+  double mass = 0.01;
+  float radius = 0.01f;
+  std::array<float, 3> color{0.3f, 0.6f, 1.0f};
+};
+
+struct SpringSpec {  // [[spring]]
+  std::size_t a = 0, b = 0;
+  double ks = 100.0, kd = 0.5;
+  double rest = -1.0;  // < 0: the initial distance
+};
+
+struct ForceSpec {  // [[force]]
+  std::string type;  // gravity | drag | attraction
+  Vec3d g{0, -9.81, 0};
+  double k = 0.0;
+  double softening = 0.0;
+};
+
+struct ColliderSpec {  // [[collider]]
+  std::string type;  // plane | sphere
+  Vec3d point{0, 0, 0}, normal{0, 1, 0};
+  Vec3d center{0, 0, 0};
+  double radius = 1.0;
+  ContactParams contact;
+};
+
+struct EmitterSpec {  // [[emitter]]
+  EmitterParams params;
+  std::string colorBy = "none";  // none | age | speed
+  std::vector<std::array<float, 3>> colors;  // the ramp, young/slow -> old/fast
+  double speedLo = 0.0, speedHi = 10.0;
+};
+
+struct VideoSpec {  // [video]
+  int crf = 20;
+  std::string preset = "veryfast";
+};
+
+struct SceneSpec {
+  std::string path;  // the file it came from
+  // [scene]
+  std::string name;
+  double duration = 10.0;
+  int fps = 30;
+  std::uint64_t seed = 1;
+  // [solver]
+  std::string integrator = "symplectic-euler";
+  double dt = 1e-3;
+  double tolerance = 1e-6;
+  double maxSpeed = 1e4;
+  double restSpeed = -1.0;  // < 0: derived from gravity and the step
+  // [camera], [render], [video]
+  CameraSpec camera;
+  RenderSpec render;
+  VideoSpec video;
+  // effects
+  std::vector<ParticleInit> particles;
+  std::vector<BlockSpec> blocks;
+  std::vector<SpringSpec> springs;
+  std::vector<ForceSpec> forces;
+  std::vector<ColliderSpec> colliders;
+  std::vector<EmitterSpec> emitters;
+
+  int frameCount() const;              // round(duration * fps) + 1
+  long long maxParticleEstimate() const;  // explicit + blocks + emitters' rate × lifetime
+};
+
+// Limits that protect the machine from a typo (a 10⁹-particle block, a 10⁶-pixel frame).
+struct SceneLimits {
+  static constexpr long long kMaxParticles = 20'000'000;
+  static constexpr int kMaxImageSide = 8192;
+  static constexpr long long kMaxFrames = 1'000'000;
+};
+
+// Reads and validates a scene file. Throws InputError "file:line:column: key: message".
+SceneSpec parseScene(const std::string& path);
+// Same, from text (the path is used in messages only).
+SceneSpec parseSceneText(const std::string& text, const std::string& path);
+
+// Re-checks what command-line overrides can change; throws InputError naming `origin`.
+void validateOverrides(const SceneSpec& spec);
+
+}  // namespace partsim

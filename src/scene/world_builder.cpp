@@ -1,0 +1,113 @@
+#include "scene/world_builder.h"
+
+#include <cmath>
+
+#include "sim/forces/attraction.h"
+#include "sim/forces/spring.h"
+#include "sim/forces/unary.h"
+#include "sim/random.h"
+
+namespace partsim {
+namespace {
+
+// PCG32 streams, one per randomised thing, so adding an emitter never changes a block.
+constexpr std::uint64_t kBlockStream = 1000;
+constexpr std::uint64_t kEmitterStream = 2000;
+
+void placeBlock(ParticleSystem& ps, const BlockSpec& b, std::uint64_t seed, std::uint64_t stream) {
+  Pcg32 rng(seed, stream);
+  ParticleInit p;
+  p.mass = b.mass;
+  p.radius = b.radius;
+  std::copy(b.color.begin(), b.color.end(), p.color);
+  for (long long i = 0; i < b.count; ++i) {
+    for (int k = 0; k < 3; ++k) p.x[k] = rng.uniform(b.min[k], b.max[k]);
+    double j[3] = {0, 0, 0};
+    if (b.velocityJitter > 0.0) {
+      // Uniform in the ball of radius velocity_jitter (rejection sampling).
+      double r2;
+      do {
+        for (double& c : j) c = rng.symmetric();
+        r2 = j[0] * j[0] + j[1] * j[1] + j[2] * j[2];
+      } while (r2 > 1.0);
+    }
+    for (int k = 0; k < 3; ++k) p.v[k] = b.velocity[k] + b.velocityJitter * j[k];
+    ps.add(p);
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
+  auto world = std::make_unique<World>();
+  ParticleSystem& ps = world->particles;
+
+  long long fixed = static_cast<long long>(spec.particles.size());
+  for (const auto& b : spec.blocks) fixed += b.count;
+  ps.reserve(static_cast<std::size_t>(fixed));
+  for (const auto& p : spec.particles) ps.add(p);
+  for (std::size_t i = 0; i < spec.blocks.size(); ++i)
+    placeBlock(ps, spec.blocks[i], spec.seed, kBlockStream + i);
+
+  double gmax = 0.0;
+  for (const auto& f : spec.forces) {
+    if (f.type == "gravity") {
+      ps.addForce(std::make_unique<Gravity>(f.g));
+      gmax = std::max(gmax, std::sqrt(f.g[0] * f.g[0] + f.g[1] * f.g[1] + f.g[2] * f.g[2]));
+    } else if (f.type == "drag") {
+      ps.addForce(std::make_unique<ViscousDrag>(f.k));
+    } else if (f.type == "attraction") {
+      ps.addForce(std::make_unique<Attraction>(f.k, f.softening));
+    }
+  }
+  if (!spec.springs.empty()) {
+    std::vector<SpringDef> defs;
+    for (const auto& s : spec.springs) {
+      SpringDef d{s.a, s.b, s.ks, s.kd, s.rest};
+      if (s.rest < 0.0) {
+        double l2 = 0.0;
+        for (int k = 0; k < 3; ++k) {
+          const double dx = ps.x[3 * s.a + k] - ps.x[3 * s.b + k];
+          l2 += dx * dx;
+        }
+        d.rest = std::sqrt(l2);
+      }
+      defs.push_back(d);
+    }
+    ps.addForce(std::make_unique<DampedSprings>(std::move(defs)));
+  }
+
+  for (const auto& c : spec.colliders) {
+    if (c.type == "plane")
+      world->colliders.push_back(std::make_unique<PlaneCollider>(c.point, c.normal, c.contact));
+    else
+      world->colliders.push_back(std::make_unique<SphereCollider>(c.center, c.radius, c.contact));
+  }
+
+  for (std::size_t i = 0; i < spec.emitters.size(); ++i) {
+    const EmitterSpec& e = spec.emitters[i];
+    EmitterParams p = e.params;
+    if (e.colorBy != "none") {
+      ColorMap m;
+      m.by = e.colorBy == "age" ? ColorMap::By::Age : ColorMap::By::Speed;
+      m.lo = e.speedLo;
+      m.hi = e.speedHi;
+      m.stops = e.colors;
+      p.colorMap = static_cast<int>(world->colorMaps.size());
+      world->colorMaps.push_back(m);
+    }
+    world->emitters.push_back(std::make_unique<Emitter>(p, spec.seed, kEmitterStream + i));
+  }
+
+  world->integrator = makeIntegrator(spec.integrator);
+  world->dt = spec.dt;
+  world->maxSpeed = spec.maxSpeed;
+  // A contact whose outgoing normal speed is below what gravity adds in a couple of steps
+  // comes to rest: otherwise a particle on the ground would hop by g·h every step.
+  const double frameStep = 1.0 / spec.fps;
+  const double h = frameStep / std::ceil(frameStep / spec.dt - 1e-9);
+  world->restSpeed = spec.restSpeed > 0.0 ? spec.restSpeed : std::max(1e-3, 2.0 * gmax * h);
+  return world;
+}
+
+}  // namespace partsim

@@ -1,0 +1,34 @@
+// unary.h — unary forces, acting on every particle independently:
+// gravity f += m g, viscous drag f -= k v.
+#pragma once
+
+#include <array>
+
+#include "sim/force.h"
+
+namespace partsim {
+
+class Gravity final : public Force {
+ public:
+  explicit Gravity(std::array<double, 3> g) : g_(g) {}
+  std::string name() const override { return "gravity"; }
+  void apply(ParticleSystem& ps) override;
+  bool hasPotential() const override { return true; }
+  double potentialEnergy(const ParticleSystem& ps) const override;  // -sum m g·x
+
+ private:
+  std::array<double, 3> g_;
+};
+
+class ViscousDrag final : public Force {
+ public:
+  explicit ViscousDrag(double k) : k_(k) {}
+  std::string name() const override { return "drag"; }
+  void apply(ParticleSystem& ps) override;
+  double k() const { return k_; }
+
+ private:
+  double k_;
+};
+
+}  // namespace partsim

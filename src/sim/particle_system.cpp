@@ -1,0 +1,141 @@
+#include "sim/particle_system.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "core/stopwatch.h"
+
+namespace partsim {
+
+void ParticleSystem::reserve(std::size_t n) {
+  x.reserve(3 * n);
+  v.reserve(3 * n);
+  f.reserve(3 * n);
+  mass.reserve(n);
+  invMass.reserve(n);
+  radius.reserve(n);
+  color.reserve(3 * n);
+  id.reserve(n);
+  age.reserve(n);
+  lifetime.reserve(n);
+  colorMap.reserve(n);
+  resting.reserve(n);
+  restingNormal.reserve(3 * n);
+}
+
+std::size_t ParticleSystem::add(const ParticleInit& p) {
+  const std::size_t i = count();
+  x.insert(x.end(), p.x, p.x + 3);
+  v.insert(v.end(), p.v, p.v + 3);
+  f.insert(f.end(), 3, 0.0);
+  mass.push_back(p.mass);
+  invMass.push_back(p.pinned ? 0.0 : 1.0 / p.mass);
+  radius.push_back(p.radius);
+  color.insert(color.end(), p.color, p.color + 3);
+  id.push_back(nextId_++);
+  age.push_back(0.0);
+  lifetime.push_back(p.lifetime);
+  colorMap.push_back(p.colorMap);
+  resting.push_back(0);
+  restingNormal.insert(restingNormal.end(), 3, 0.0f);
+  return i;
+}
+
+namespace {
+// Keeps the elements whose particle is alive; `width` values per particle.
+template <typename T>
+void compact(std::vector<T>& a, const std::vector<std::uint8_t>& dead, std::size_t width) {
+  std::size_t out = 0;
+  const std::size_t n = dead.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (dead[i]) continue;
+    if (out != i) std::copy_n(a.begin() + i * width, width, a.begin() + out * width);
+    ++out;
+  }
+  a.resize(out * width);
+}
+}  // namespace
+
+void ParticleSystem::removeIf(const std::vector<std::uint8_t>& dead) {
+  compact(x, dead, 3);
+  compact(v, dead, 3);
+  compact(f, dead, 3);
+  compact(mass, dead, 1);
+  compact(invMass, dead, 1);
+  compact(radius, dead, 1);
+  compact(color, dead, 3);
+  compact(id, dead, 1);
+  compact(age, dead, 1);
+  compact(lifetime, dead, 1);
+  compact(colorMap, dead, 1);
+  compact(resting, dead, 1);
+  compact(restingNormal, dead, 3);
+}
+
+void ParticleSystem::getState(double* out) const {
+  const std::size_t n3 = x.size();
+  std::memcpy(out, x.data(), n3 * sizeof(double));
+  std::memcpy(out + n3, v.data(), n3 * sizeof(double));
+}
+
+void ParticleSystem::setState(const double* in, double time) {
+  const std::size_t n3 = x.size();
+  std::memcpy(x.data(), in, n3 * sizeof(double));
+  std::memcpy(v.data(), in + n3, n3 * sizeof(double));
+  t = time;
+}
+
+void ParticleSystem::computeForces() {
+  std::fill(f.begin(), f.end(), 0.0);  // 1. clear force accumulators
+  for (auto& force : forces_) {        // 2. apply every force object
+    Stopwatch sw;
+    force->apply(*this);
+    force->seconds += sw.seconds();
+    ++force->calls;
+  }
+  // Resting contact: a particle lying on a collider feels no inward normal force
+  // (the contact force cancels it), so it neither sinks nor jitters.
+  const std::size_t n = count();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!resting[i]) continue;
+    const float* nrm = &restingNormal[3 * i];
+    double* fi = &f[3 * i];
+    const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
+    if (fn < 0.0)
+      for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];
+  }
+}
+
+void ParticleSystem::derivEval(double* out) {
+  computeForces();
+  // 3. gather [v, f/m]
+  const std::size_t n = count(), n3 = 3 * n;
+  std::memcpy(out, v.data(), n3 * sizeof(double));
+  double* a = out + n3;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = invMass[i];
+    a[3 * i + 0] = f[3 * i + 0] * w;
+    a[3 * i + 1] = f[3 * i + 1] * w;
+    a[3 * i + 2] = f[3 * i + 2] * w;
+  }
+}
+
+double ParticleSystem::kineticEnergy() const {
+  double e = 0.0;
+  const std::size_t n = count();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (invMass[i] == 0.0) continue;  // pinned particles do not move
+    const double* vi = &v[3 * i];
+    e += 0.5 * mass[i] * (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
+  }
+  return e;
+}
+
+double ParticleSystem::potentialEnergy() const {
+  double e = 0.0;
+  for (const auto& force : forces_)
+    if (force->hasPotential()) e += force->potentialEnergy(*this);
+  return e;
+}
+
+}  // namespace partsim

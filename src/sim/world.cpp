@@ -1,0 +1,140 @@
+#include "sim/world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/stopwatch.h"
+
+namespace partsim {
+
+double World::advanceTo(double target) {
+  const double interval = target - particles.t;
+  if (interval <= 0.0) return 0.0;
+  const auto n = std::max<long long>(1, static_cast<long long>(std::ceil(interval / dt - 1e-9)));
+  const double h = interval / static_cast<double>(n);
+  for (long long i = 0; i < n; ++i) step(h);
+  particles.t = target;  // exact frame time, free of the rounding of n additions of h
+  return h;
+}
+
+void World::step(double h) {
+  const double t0 = particles.t;
+  integrate(h);
+  collide();
+  ageAndRemove(h);
+  emit(t0, h);
+  ++steps_;
+}
+
+void World::integrate(double h) {
+  if (particles.count() == 0) {
+    particles.t += h;
+    return;
+  }
+  const bool keepPrev = std::any_of(colliders.begin(), colliders.end(),
+                                    [](const auto& c) { return c->needsPrevious(); });
+  if (keepPrev) xPrev_ = particles.x;
+  Stopwatch sw;
+  integrator->step(particles, h);
+  integrateSeconds_ += sw.seconds();
+}
+
+void World::collide() {
+  if (colliders.empty()) return;
+  std::fill(particles.resting.begin(), particles.resting.end(), std::uint8_t{0});
+  const double* prev = xPrev_.size() == particles.x.size() ? xPrev_.data() : nullptr;
+  for (auto& c : colliders) {
+    Stopwatch sw;
+    c->collide(particles, prev, restSpeed);
+    c->seconds += sw.seconds();
+  }
+}
+
+void World::ageAndRemove(double h) {
+  if (emitters.empty()) return;  // only emitted particles have lifetimes
+  const std::size_t n = particles.count();
+  dead_.assign(n, 0);
+  bool any = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    particles.age[i] += h;
+    const double life = particles.lifetime[i];
+    if (life > 0.0 && particles.age[i] >= life) dead_[i] = 1, any = true;
+  }
+  if (any) particles.removeIf(dead_);
+}
+
+void World::emit(double t0, double h) {
+  for (auto& e : emitters) e->emit(particles, t0, h);
+}
+
+void World::checkStable() const {
+  const ParticleSystem& ps = particles;
+  const std::size_t n = ps.count();
+  const double max2 = maxSpeed * maxSpeed;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* x = &ps.x[3 * i];
+    const double* v = &ps.v[3 * i];
+    const double s2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    const bool finite = std::isfinite(x[0] + x[1] + x[2]) && std::isfinite(s2);
+    if (finite && s2 <= max2) continue;
+
+    std::ostringstream msg;
+    msg.precision(6);
+    msg << "simulation became unstable by step " << steps_ << " (t = " << ps.t << " s): particle "
+        << ps.id[i] << " has position (" << x[0] << ", " << x[1] << ", " << x[2]
+        << ") and velocity (" << v[0] << ", " << v[1] << ", " << v[2] << ")";
+    if (!finite)
+      msg << " (not finite)";
+    else
+      msg << ", speed " << std::sqrt(s2) << " m/s > max_speed " << maxSpeed << " m/s";
+    msg << ". Effects acting on it: ";
+    for (std::size_t k = 0; k < ps.forces().size(); ++k)
+      msg << (k ? ", " : "") << ps.forces()[k]->name();
+    if (ps.forces().empty()) msg << "none";
+    msg << "; integrator " << integrator->name() << " with dt = " << dt
+        << " s. Hint: use a smaller dt, or integrator = \"implicit-euler\" for stiff springs.";
+    throw UnstableError(msg.str());
+  }
+}
+
+void World::fillFrame(Frame& frame) const {
+  const ParticleSystem& ps = particles;
+  const std::size_t n = ps.count();
+  frame.time = ps.t;
+  frame.positions.resize(3 * n);
+  frame.colors.resize(3 * n);
+  frame.radii.assign(ps.radius.begin(), ps.radius.end());
+  for (std::size_t i = 0; i < 3 * n; ++i) frame.positions[i] = static_cast<float>(ps.x[i]);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int m = ps.colorMap[i];
+    if (m < 0) {
+      std::copy_n(&ps.color[3 * i], 3, &frame.colors[3 * i]);
+      continue;
+    }
+    const ColorMap& map = colorMaps[static_cast<std::size_t>(m)];
+    double s;
+    if (map.by == ColorMap::By::Age) {
+      s = ps.lifetime[i] > 0.0 ? ps.age[i] / ps.lifetime[i] : 0.0;
+    } else {
+      const double* v = &ps.v[3 * i];
+      s = (std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) - map.lo) / (map.hi - map.lo);
+    }
+    const auto c = map.at(s);
+    std::copy_n(c.data(), 3, &frame.colors[3 * i]);
+  }
+}
+
+std::vector<EffectTiming> World::effectTimings() const {
+  std::vector<EffectTiming> out;
+  out.push_back({"integrator", std::string(integrator->name()), integrateSeconds_,
+                 integrator->derivEvals()});
+  for (const auto& f : particles.forces()) out.push_back({"force", f->name(), f->seconds, f->calls});
+  for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
+  for (const auto& e : emitters) out.push_back({"emitter", "emitter", e->seconds, e->emitted});
+  return out;
+}
+
+}  // namespace partsim

@@ -1,0 +1,22 @@
+// ode_system.h — the solver interface of Witkin & Baraff's particle-system notes:
+// the only thing an integrator sees. dim(), getState(), setState(), derivEval().
+// A particle system's state is [x_0 .. x_{n-1}, v_0 .. v_{n-1}] (3 doubles each): the first
+// half positions, the second half velocities, and derivEval() returns [v, f/m].
+// Methods that need the x/v split (symplectic-euler, verlet) rely on that layout only.
+#pragma once
+
+#include <cstddef>
+
+namespace partsim {
+
+class OdeSystem {
+ public:
+  virtual ~OdeSystem() = default;
+  virtual std::size_t dim() const = 0;                   // length of the state vector
+  virtual void getState(double* out) const = 0;          // copy the state into out[dim()]
+  virtual void setState(const double* in, double t) = 0;  // set state and time
+  virtual void derivEval(double* out) = 0;               // d(state)/dt at the current state
+  virtual double time() const = 0;
+};
+
+}  // namespace partsim

@@ -1,0 +1,16 @@
+// registry.h — the factory of each integrator file (internal to solvers/).
+#pragma once
+
+#include <memory>
+
+#include "solvers/integrator.h"
+
+namespace partsim {
+
+std::unique_ptr<Integrator> makeEuler();
+std::unique_ptr<Integrator> makeMidpoint();
+std::unique_ptr<Integrator> makeRungeKutta4();
+std::unique_ptr<Integrator> makeSymplecticEuler();
+std::unique_ptr<Integrator> makeVelocityVerlet();
+
+}  // namespace partsim

@@ -1,0 +1,52 @@
+// rk4.cpp — the classical fourth-order Runge-Kutta method:
+// x(t+h) = x + h/6 (k1 + 2 k2 + 2 k3 + k4).
+#include "solvers/integrator.h"
+#include "solvers/registry.h"
+
+namespace partsim {
+namespace {
+
+class RungeKutta4 final : public Integrator {
+ public:
+  std::string_view name() const override { return "rk4"; }
+  void step(OdeSystem& sys, double h) override {
+    const std::size_t n = sys.dim();
+    const double t0 = sys.time();
+    x0_.resize(n);
+    k_.resize(n);
+    acc_.resize(n);
+    tmp_.resize(n);
+    sys.getState(x0_.data());
+
+    eval(sys, k_.data());  // k1
+    for (std::size_t i = 0; i < n; ++i) {
+      acc_[i] = k_[i];
+      tmp_[i] = x0_[i] + 0.5 * h * k_[i];
+    }
+    sys.setState(tmp_.data(), t0 + 0.5 * h);
+    eval(sys, k_.data());  // k2
+    for (std::size_t i = 0; i < n; ++i) {
+      acc_[i] += 2.0 * k_[i];
+      tmp_[i] = x0_[i] + 0.5 * h * k_[i];
+    }
+    sys.setState(tmp_.data(), t0 + 0.5 * h);
+    eval(sys, k_.data());  // k3
+    for (std::size_t i = 0; i < n; ++i) {
+      acc_[i] += 2.0 * k_[i];
+      tmp_[i] = x0_[i] + h * k_[i];
+    }
+    sys.setState(tmp_.data(), t0 + h);
+    eval(sys, k_.data());  // k4
+    for (std::size_t i = 0; i < n; ++i) tmp_[i] = x0_[i] + (h / 6.0) * (acc_[i] + k_[i]);
+    sys.setState(tmp_.data(), t0 + h);
+  }
+
+ private:
+  std::vector<double> x0_, k_, acc_, tmp_;
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> makeRungeKutta4() { return std::make_unique<RungeKutta4>(); }
+
+}  // namespace partsim

@@ -1,0 +1,45 @@
+// verlet.cpp — velocity Verlet: x' = x + h v + h²/2 a(x, v); v' = v + h/2 (a + a').
+// With velocity-dependent forces a' = a(x', v') is implicit in v'; we evaluate it at the
+// predictor v* = v + h a, which keeps the method second order (the predictor's O(h²)
+// error enters v' multiplied by h/2). Two derivative evaluations per step.
+#include "solvers/integrator.h"
+#include "solvers/registry.h"
+
+namespace partsim {
+namespace {
+
+class VelocityVerlet final : public Integrator {
+ public:
+  std::string_view name() const override { return "verlet"; }
+  void step(OdeSystem& sys, double h) override {
+    const std::size_t n = sys.dim(), half = n / 2;
+    const double t0 = sys.time();
+    s0_.resize(n);
+    d0_.resize(n);
+    s1_.resize(n);
+    d1_.resize(n);
+    sys.getState(s0_.data());
+    eval(sys, d0_.data());
+    const double* x0 = s0_.data();
+    const double* v0 = s0_.data() + half;
+    const double* a0 = d0_.data() + half;
+    for (std::size_t i = 0; i < half; ++i) {
+      s1_[i] = x0[i] + h * v0[i] + 0.5 * h * h * a0[i];  // x'
+      s1_[half + i] = v0[i] + h * a0[i];                 // predictor v*
+    }
+    sys.setState(s1_.data(), t0 + h);
+    eval(sys, d1_.data());
+    const double* a1 = d1_.data() + half;
+    for (std::size_t i = 0; i < half; ++i) s1_[half + i] = v0[i] + 0.5 * h * (a0[i] + a1[i]);
+    sys.setState(s1_.data(), t0 + h);
+  }
+
+ private:
+  std::vector<double> s0_, d0_, s1_, d1_;
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> makeVelocityVerlet() { return std::make_unique<VelocityVerlet>(); }
+
+}  // namespace partsim

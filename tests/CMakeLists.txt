@@ -1,0 +1,17 @@
+# Unit tests (GoogleTest), discovered by CTest: one executable per tests/test_*.cpp,
+# each testing one concept. Tests that drive the command-line tool get its path as
+# PARTSIM_EXE; files they write go under PARTSIM_TEST_TMP (inside the build folder).
+include(GoogleTest)
+file(GLOB PARTSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+foreach(src IN LISTS PARTSIM_TEST_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE partsim_lib GTest::gtest_main PkgConfig::LIBAV PkgConfig::STB)
+  target_compile_definitions(${name} PRIVATE
+    PARTSIM_EXE="$<TARGET_FILE:partsim>"
+    PARTSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    PARTSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  add_dependencies(${name} partsim)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endforeach()

@@ -1,0 +1,239 @@
+// test_sim.cpp — the particle system against closed-form solutions and invariants:
+// free fall, projectile with linear drag, the solver interface, pinned particles,
+// ground collisions (no wrong side, restitution, resting contact), emitters.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/error.h"
+#include "scene/world_builder.h"
+#include "sim/forces/unary.h"
+#include "sim/world.h"
+
+using namespace partsim;
+
+namespace {
+
+std::unique_ptr<World> oneParticleWorld(const std::string& integrator, double x0[3],
+                                        double v0[3], double m, double dragK) {
+  auto w = std::make_unique<World>();
+  ParticleInit p;
+  std::copy(x0, x0 + 3, p.x);
+  std::copy(v0, v0 + 3, p.v);
+  p.mass = m;
+  w->particles.add(p);
+  w->particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -9.81, 0}));
+  if (dragK > 0) w->particles.addForce(std::make_unique<ViscousDrag>(dragK));
+  w->integrator = makeIntegrator(integrator);
+  return w;
+}
+
+}  // namespace
+
+TEST(SolverInterface, StateIsPositionsThenVelocitiesAndDerivIsVelocityThenAcceleration) {
+  ParticleSystem ps;
+  ParticleInit a;
+  a.x[0] = 1, a.x[1] = 2, a.x[2] = 3;
+  a.v[0] = 4, a.v[1] = 5, a.v[2] = 6;
+  a.mass = 2.0;
+  ps.add(a);
+  ps.add(ParticleInit{});
+  ps.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -10, 0}));
+  ASSERT_EQ(ps.dim(), 12u);
+  std::vector<double> s(12), d(12);
+  ps.getState(s.data());
+  EXPECT_EQ(s[0], 1);
+  EXPECT_EQ(s[2], 3);
+  EXPECT_EQ(s[6], 4);
+  EXPECT_EQ(s[8], 6);
+  ps.derivEval(d.data());
+  EXPECT_EQ(d[0], 4);   // dx/dt = v
+  EXPECT_EQ(d[7], -10);  // dv/dt = f/m = g for any mass
+  EXPECT_EQ(d[10], -10);
+  s[1] = 42;
+  ps.setState(s.data(), 0.5);
+  EXPECT_EQ(ps.x[1], 42);
+  EXPECT_EQ(ps.t, 0.5);
+}
+
+TEST(FreeFall, EveryIntegratorMatchesTheParabola) {
+  // x(t) = x0 + v0 t + g t²/2. Second-order methods are exact on constant acceleration;
+  // first-order ones are off by O(h).
+  for (const std::string name : {"euler", "midpoint", "rk4", "symplectic-euler", "verlet"}) {
+    double x0[3] = {0, 10, 0}, v0[3] = {1, 5, 0};
+    auto w = oneParticleWorld(name, x0, v0, 1.0, 0.0);
+    w->dt = 1e-3;
+    w->advanceTo(1.0);
+    const double y = 10 + 5 * 1.0 - 0.5 * 9.81;
+    const bool exact = name == "midpoint" || name == "rk4" || name == "verlet";
+    EXPECT_NEAR(w->particles.x[0], 1.0, 1e-12) << name;
+    EXPECT_NEAR(w->particles.x[1], y, exact ? 1e-10 : 6e-3) << name;
+    EXPECT_NEAR(w->particles.v[1], 5 - 9.81, 1e-10) << name;
+  }
+}
+
+TEST(Drag, ProjectileWithLinearDragMatchesClosedForm) {
+  // m v' = m g - k v:  v(t) = v_inf + (v0 - v_inf) e^{-t k/m},  v_inf = m g / k.
+  const double m = 0.5, k = 0.8, T = 2.0;
+  double x0[3] = {0, 0, 0}, v0[3] = {3, 12, -1};
+  auto w = oneParticleWorld("rk4", x0, v0, m, k);
+  w->dt = 1e-3;
+  w->advanceTo(T);
+  const double tau = m / k;
+  const double g[3] = {0, -9.81, 0};
+  for (int c = 0; c < 3; ++c) {
+    const double vinf = g[c] * tau;
+    const double v = vinf + (v0[c] - vinf) * std::exp(-T / tau);
+    const double x = vinf * T + (v0[c] - vinf) * tau * (1 - std::exp(-T / tau));
+    EXPECT_NEAR(w->particles.v[c], v, 1e-9) << c;
+    EXPECT_NEAR(w->particles.x[c], x, 1e-9) << c;
+  }
+}
+
+TEST(Pinned, APinnedParticleNeverMovesUnderAnyIntegrator) {
+  for (const std::string name : {"euler", "midpoint", "rk4", "symplectic-euler", "verlet"}) {
+    World w;
+    ParticleInit p;
+    p.x[1] = 3.0;
+    p.pinned = true;
+    w.particles.add(p);
+    w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -9.81, 0}));
+    w.integrator = makeIntegrator(name);
+    w.dt = 0.01;
+    w.advanceTo(1.0);
+    EXPECT_EQ(w.particles.x[1], 3.0) << name;
+    EXPECT_EQ(w.particles.v[1], 0.0) << name;
+  }
+}
+
+namespace {
+std::unique_ptr<World> groundWorld(double restitution, double friction, double y0, double vy0) {
+  double x0[3] = {0, y0, 0}, v0[3] = {0, vy0, 0};
+  auto w = oneParticleWorld("symplectic-euler", x0, v0, 1.0, 0.0);
+  w->colliders.push_back(std::make_unique<PlaneCollider>(
+      std::array<double, 3>{0, 0, 0}, std::array<double, 3>{0, 1, 0},
+      ContactParams{restitution, friction}));
+  w->dt = 1e-4;
+  w->restSpeed = 2 * 9.81 * w->dt;
+  return w;
+}
+}  // namespace
+
+TEST(Collision, BounceApexFollowsRestitution) {
+  // Dropped from h0, the n-th apex is k_r^{2n} h0.
+  const double kr = 0.7, h0 = 2.0;
+  auto w = groundWorld(kr, 0.0, h0, 0.0);
+  std::vector<double> apex;
+  double prevVy = 0.0;
+  while (w->particles.t < 4.0 && apex.size() < 3) {
+    w->step(w->dt);
+    const double vy = w->particles.v[1];
+    if (prevVy > 0 && vy <= 0) apex.push_back(w->particles.x[1]);
+    prevVy = vy;
+  }
+  ASSERT_EQ(apex.size(), 3u);
+  for (std::size_t n = 0; n < apex.size(); ++n)
+    EXPECT_NEAR(apex[n], std::pow(kr, 2.0 * static_cast<double>(n + 1)) * h0, 0.01 * h0) << "apex " << n + 1;
+}
+
+TEST(Collision, FastParticleNeverEndsBelowThePlane) {
+  auto w = groundWorld(0.5, 0.0, 0.5, -100.0);
+  w->dt = 0.01;  // one step moves it 1 m: far past the plane
+  for (int i = 0; i < 300; ++i) {
+    w->step(w->dt);
+    ASSERT_GE(w->particles.x[1], 0.0) << "step " << i;
+  }
+}
+
+TEST(Collision, RestingParticleNeitherSinksNorJitters) {
+  auto w = groundWorld(0.5, 0.2, 0.0, 0.0);
+  w->dt = 1.0 / 600;
+  w->restSpeed = 2 * 9.81 * w->dt;
+  w->particles.x[0] = 0.0;
+  for (int i = 0; i < 6000; ++i) {  // 10 s
+    w->step(w->dt);
+    ASSERT_GE(w->particles.x[1], 0.0);
+    ASSERT_LT(w->particles.x[1], 1e-3) << "step " << i;
+    const double* v = w->particles.v.data();
+    ASSERT_LT(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), 0.01) << "step " << i;
+  }
+}
+
+TEST(Guard, NonFiniteStateStopsWithExitThreeNamingParticleAndHint) {
+  double x0[3] = {0, 1, 0}, v0[3] = {0, 0, 0};
+  auto w = oneParticleWorld("euler", x0, v0, 1.0, 0.0);
+  w->particles.v[1] = std::nan("");
+  try {
+    w->checkStable();
+    FAIL() << "expected UnstableError";
+  } catch (const UnstableError& e) {
+    EXPECT_EQ(e.exitCode(), 3);
+    const std::string m = e.what();
+    EXPECT_NE(m.find("particle 0"), std::string::npos) << m;
+    EXPECT_NE(m.find("gravity"), std::string::npos) << m;
+    EXPECT_NE(m.find("smaller dt"), std::string::npos) << m;
+  }
+  w->particles.v[1] = 2e4;  // finite but beyond max_speed
+  EXPECT_THROW(w->checkStable(), UnstableError);
+  w->particles.v[1] = 10.0;
+  EXPECT_NO_THROW(w->checkStable());
+}
+
+TEST(Emitter, RateIdsOrderAndLifetime) {
+  World w;
+  EmitterParams p;
+  p.rate = 1000;
+  p.lifetime = 0.5;
+  p.speed = 1.0;
+  w.emitters.push_back(std::make_unique<Emitter>(p, 1, 2));
+  w.integrator = makeIntegrator("euler");
+  w.dt = 1e-3;
+  w.advanceTo(0.3);
+  EXPECT_NEAR(static_cast<double>(w.particles.count()), 300.0, 1.0);
+  w.advanceTo(2.0);
+  // Steady state: rate × lifetime alive.
+  EXPECT_NEAR(static_cast<double>(w.particles.count()), 500.0, 2.0);
+  // Ids strictly increasing (order kept by removal) and never reused.
+  for (std::size_t i = 1; i < w.particles.count(); ++i)
+    ASSERT_LT(w.particles.id[i - 1], w.particles.id[i]);
+  EXPECT_GE(w.particles.id.front(), 1400u);  // the first 1.5 s of particles died
+  EXPECT_EQ(w.particles.nextId(), 2000u);
+  for (double a : w.particles.age) EXPECT_LT(a, 0.5);
+}
+
+TEST(Emitter, DirectionsStayInsideTheCone) {
+  World w;
+  EmitterParams p;
+  p.rate = 5000;
+  p.spreadDeg = 10;
+  p.speed = 3.0;
+  p.direction = {0, 0, 1};
+  w.emitters.push_back(std::make_unique<Emitter>(p, 9, 0));
+  w.integrator = makeIntegrator("euler");
+  w.dt = 0.01;
+  w.advanceTo(0.2);
+  ASSERT_GT(w.particles.count(), 900u);
+  double minCos = 1.0;
+  for (std::size_t i = 0; i < w.particles.count(); ++i) {
+    const double* v = &w.particles.v[3 * i];
+    minCos = std::min(minCos, v[2] / std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+  }
+  EXPECT_GE(minCos, std::cos(10.0 * M_PI / 180.0) - 1e-12);
+  EXPECT_LT(minCos, std::cos(9.0 * M_PI / 180.0));  // and the cone is actually filled
+}
+
+TEST(Removal, StableCompactionKeepsTheOrderOfTheLiving) {
+  ParticleSystem ps;
+  for (int i = 0; i < 6; ++i) {
+    ParticleInit p;
+    p.x[0] = i;
+    ps.add(p);
+  }
+  ps.removeIf({1, 0, 1, 0, 0, 1});
+  ASSERT_EQ(ps.count(), 3u);
+  EXPECT_EQ(ps.id[0], 1u);
+  EXPECT_EQ(ps.id[1], 3u);
+  EXPECT_EQ(ps.id[2], 4u);
+  EXPECT_EQ(ps.x[3], 3.0);
+  EXPECT_EQ(ps.x.size(), 9u);
+}
