@@ -107,7 +107,7 @@ radius = 0.3
 
   auto w = buildWorld(s);
   EXPECT_EQ(w->particles.count(), 102u);
-  EXPECT_EQ(w->particles.invMass[0], 0.0);  // pinned
+  EXPECT_EQ(w->particles.invMass[0], 0.0);      // pinned
   EXPECT_EQ(w->particles.forces().size(), 4u);  // gravity, drag, attraction, springs
   EXPECT_EQ(w->colliders.size(), 2u);
   EXPECT_TRUE(w->emitters.empty());
@@ -184,8 +184,9 @@ TEST(SceneErrors, OutOfRangeValues) {
   EXPECT_CONTAINS(errorOf(kHead + "[[particle]]\nmass = 0\n"), "[[particle]] mass: expected");
   EXPECT_CONTAINS(errorOf(kHead + "[solver]\ndt = -0.01\n"), "bad.toml:4:6: [solver] dt:");
   EXPECT_CONTAINS(errorOf(kHead + "[solver]\ndt = 0.0\n"), "[solver] dt:");
-  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"plane\"\nrestitution = 1.5\n"),
-                  "bad.toml:5:15: [[collider]] restitution: expected a restitution in [0, 1], got 1.5");
+  EXPECT_CONTAINS(
+      errorOf(kHead + "[[collider]]\ntype = \"plane\"\nrestitution = 1.5\n"),
+      "bad.toml:5:15: [[collider]] restitution: expected a restitution in [0, 1], got 1.5");
   EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"plane\"\nfriction = -0.1\n"),
                   "[[collider]] friction: expected a friction in [0, 1]");
   EXPECT_CONTAINS(errorOf(kHead + "fps = 0\n"), "bad.toml:3:7: [scene] fps:");
@@ -213,8 +214,7 @@ TEST(SceneErrors, SizesThatWouldExhaustMemory) {
   EXPECT_CONTAINS(errorOf(kHead + "[[particles]]\ncount = 15000000\n[[particles]]\ncount = "
                                   "15000000\n"),
                   "more than the limit of 20000000");
-  EXPECT_CONTAINS(errorOf(kHead + "[[emitter]]\nrate = 1e8\nlifetime = 10.0\n"),
-                  "rate × lifetime");
+  EXPECT_CONTAINS(errorOf(kHead + "[[emitter]]\nrate = 1e8\nlifetime = 10.0\n"), "rate × lifetime");
   EXPECT_CONTAINS(errorOf(kHead + "duration = 100000.0\nfps = 1000\n"), "more than 1000000 frames");
 }
 

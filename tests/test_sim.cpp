@@ -14,8 +14,8 @@ using namespace partsim;
 
 namespace {
 
-std::unique_ptr<World> oneParticleWorld(const std::string& integrator, double x0[3],
-                                        double v0[3], double m, double dragK) {
+std::unique_ptr<World> oneParticleWorld(const std::string& integrator, double x0[3], double v0[3],
+                                        double m, double dragK) {
   auto w = std::make_unique<World>();
   ParticleInit p;
   std::copy(x0, x0 + 3, p.x);
@@ -47,7 +47,7 @@ TEST(SolverInterface, StateIsPositionsThenVelocitiesAndDerivIsVelocityThenAccele
   EXPECT_EQ(s[6], 4);
   EXPECT_EQ(s[8], 6);
   ps.derivEval(d.data());
-  EXPECT_EQ(d[0], 4);   // dx/dt = v
+  EXPECT_EQ(d[0], 4);    // dx/dt = v
   EXPECT_EQ(d[7], -10);  // dv/dt = f/m = g for any mass
   EXPECT_EQ(d[10], -10);
   s[1] = 42;
@@ -110,9 +110,9 @@ namespace {
 std::unique_ptr<World> groundWorld(double restitution, double friction, double y0, double vy0) {
   double x0[3] = {0, y0, 0}, v0[3] = {0, vy0, 0};
   auto w = oneParticleWorld("symplectic-euler", x0, v0, 1.0, 0.0);
-  w->colliders.push_back(std::make_unique<PlaneCollider>(
-      std::array<double, 3>{0, 0, 0}, std::array<double, 3>{0, 1, 0},
-      ContactParams{restitution, friction}));
+  w->colliders.push_back(std::make_unique<PlaneCollider>(std::array<double, 3>{0, 0, 0},
+                                                         std::array<double, 3>{0, 1, 0},
+                                                         ContactParams{restitution, friction}));
   w->dt = 1e-4;
   w->restSpeed = 2 * 9.81 * w->dt;
   return w;
@@ -133,7 +133,8 @@ TEST(Collision, BounceApexFollowsRestitution) {
   }
   ASSERT_EQ(apex.size(), 3u);
   for (std::size_t n = 0; n < apex.size(); ++n)
-    EXPECT_NEAR(apex[n], std::pow(kr, 2.0 * static_cast<double>(n + 1)) * h0, 0.01 * h0) << "apex " << n + 1;
+    EXPECT_NEAR(apex[n], std::pow(kr, 2.0 * static_cast<double>(n + 1)) * h0, 0.01 * h0)
+        << "apex " << n + 1;
 }
 
 TEST(Collision, FastParticleNeverEndsBelowThePlane) {

@@ -14,7 +14,7 @@ struct DiffOptions {
   int threshold = 2;          // channel difference above which a pixel "differs"
   double maxDiffering = 0.0;  // allowed differing pixels: a count, or a percentage if percent
   bool percent = false;
-  double minPsnr = 0.0;       // 0 = not checked
+  double minPsnr = 0.0;  // 0 = not checked
 };
 int cmdDiff(const DiffOptions& o);
 

@@ -63,8 +63,8 @@ void printSummary(const SceneSpec& spec, const RunOptions& opt, const World& wor
   if (!opt.tracePath.empty()) std::printf("  %-10s %8.3f s\n", "trace", st.trace);
   std::printf("  effects (time, count):");
   for (const auto& e : world.effectTimings()) {
-    const char* unit = e.kind == "collider" ? "contacts"
-                       : e.kind == "emitter" ? "emitted"
+    const char* unit = e.kind == "collider"     ? "contacts"
+                       : e.kind == "emitter"    ? "emitted"
                        : e.kind == "integrator" ? "derivEvals"
                                                 : "calls";
     std::printf("\n    %-10s %-14s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(), e.seconds,
@@ -91,7 +91,8 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   std::unique_ptr<StagingDir> staging;
   std::string outDir;
   if (opt.render && (opt.png || opt.video)) {
-    outDir = opt.outDir.empty() ? (std::filesystem::path("output") / spec.name).string() : opt.outDir;
+    outDir =
+        opt.outDir.empty() ? (std::filesystem::path("output") / spec.name).string() : opt.outDir;
     staging = std::make_unique<StagingDir>(outDir);
   }
   std::unique_ptr<TraceWriter> trace;

@@ -22,10 +22,10 @@ struct Overrides {  // command-line values, which win over the scene's
 SceneSpec loadScene(const std::string& path, const Overrides& o);
 
 struct RunOptions {
-  bool render = false;     // create a renderer and draw frames
-  std::string outDir;      // render: where frames and the video go ("" = output/<name>)
+  bool render = false;  // create a renderer and draw frames
+  std::string outDir;   // render: where frames and the video go ("" = output/<name>)
   bool png = true, video = true;
-  std::string tracePath;   // "" = no trace
+  std::string tracePath;  // "" = no trace
   bool quiet = false;
   std::string command = "render";  // for the summary
 };

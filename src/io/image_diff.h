@@ -11,9 +11,9 @@
 namespace partsim {
 
 struct DiffMetrics {
-  double psnr = 0.0;        // dB; std::numeric_limits<double>::infinity() when identical
-  double rmse = 0.0;        // root-mean-square over R,G,B of all pixels, 0..255
-  int maxDiff = 0;          // largest |a-b| over R,G,B, 0..255
+  double psnr = 0.0;          // dB; std::numeric_limits<double>::infinity() when identical
+  double rmse = 0.0;          // root-mean-square over R,G,B of all pixels, 0..255
+  int maxDiff = 0;            // largest |a-b| over R,G,B, 0..255
   std::size_t differing = 0;  // pixels whose largest channel difference > threshold
   std::size_t pixels = 0;
 };

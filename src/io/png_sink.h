@@ -33,9 +33,9 @@ class PngSink {
   PngSink(const PngSink&) = delete;
   PngSink& operator=(const PngSink&) = delete;
 
-  void push(int frameIndex, Image image);  // takes ownership
-  void finish();                           // waits for all; throws the first worker error
-  double encodeSeconds() const;            // summed over workers (CPU-seconds of PNG work)
+  void push(int frameIndex, Image image);        // takes ownership
+  void finish();                                 // waits for all; throws the first worker error
+  double encodeSeconds() const;                  // summed over workers (CPU-seconds of PNG work)
   static std::string frameName(int frameIndex);  // "frame_00042.png"
 
   // Called right after each file is published, in publication order, on a worker thread,

@@ -46,7 +46,8 @@ void StagingDir::publish() {
   for (const auto& e : fs::directory_iterator(staging_)) {
     fs::rename(e.path(), fs::path(final_) / e.path().filename(), ec);
     if (ec)
-      throw RunError("moving " + e.path().string() + " into " + final_ + " failed: " + ec.message());
+      throw RunError("moving " + e.path().string() + " into " + final_ +
+                     " failed: " + ec.message());
   }
   published_ = true;
 }

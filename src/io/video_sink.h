@@ -29,8 +29,8 @@
 namespace partsim {
 
 struct VideoOptions {
-  int crf = 20;                      // x264 constant rate factor (lower = better)
-  std::string preset = "veryfast";   // x264 preset
+  int crf = 20;                     // x264 constant rate factor (lower = better)
+  std::string preset = "veryfast";  // x264 preset
 };
 
 class VideoSink {
@@ -41,7 +41,8 @@ class VideoSink {
   VideoSink& operator=(const VideoSink&) = delete;
 
   void push(const Image& frame);  // copies; blocks while the queue is full. Must be width x height.
-  void finish();                  // flushes the encoder, writes the trailer, renames
+  void finish();                  // flushes the encoder, writes the trailer, renames;
+                                  // RunError (and no file) if no frame was pushed
   double encodeSeconds() const;   // time spent converting + encoding + muxing
 
  private:
@@ -51,11 +52,11 @@ class VideoSink {
 
 // What a video file holds, decoded with the same libraries (for tests and `partsim check`).
 struct VideoInfo {
-  std::string codec;     // e.g. "h264"
+  std::string codec;        // e.g. "h264"
   std::string pixelFormat;  // e.g. "yuv420p"
   int width = 0, height = 0;
-  int frames = 0;        // decoded frame count
-  double fps = 0.0;      // average frame rate of the stream
+  int frames = 0;          // decoded frame count
+  double fps = 0.0;        // average frame rate of the stream
   bool faststart = false;  // moov atom before mdat
   std::string colorSpace;  // matrix tag, e.g. "bt709" ("unknown" when untagged)
   std::string colorRange;  // "tv" (limited), "pc" (full) or "unknown"

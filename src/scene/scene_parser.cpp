@@ -2,17 +2,18 @@
 // A Reader wraps one table: each get*() records the key as known, checks type and range,
 // and reports "file:line:column: [table] key: expected ..., got ...". After a table is
 // read, any key left unread is an error with the nearest known name suggested.
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <optional>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "core/error.h"
 #include "scene/scene_spec.h"
@@ -47,13 +48,27 @@ std::string nearest(const std::string& key, const std::vector<std::string>& know
 std::string describe(const toml::node& n) {
   std::ostringstream s;
   switch (n.type()) {
-    case toml::node_type::string: s << "the string \"" << n.as_string()->get() << "\""; break;
-    case toml::node_type::integer: s << "the integer " << n.as_integer()->get(); break;
-    case toml::node_type::floating_point: s << "the number " << n.as_floating_point()->get(); break;
-    case toml::node_type::boolean: s << (n.as_boolean()->get() ? "true" : "false"); break;
-    case toml::node_type::array: s << "an array of " << n.as_array()->size(); break;
-    case toml::node_type::table: s << "a table"; break;
-    default: s << "a date/time"; break;
+    case toml::node_type::string:
+      s << "the string \"" << n.as_string()->get() << "\"";
+      break;
+    case toml::node_type::integer:
+      s << "the integer " << n.as_integer()->get();
+      break;
+    case toml::node_type::floating_point:
+      s << "the number " << n.as_floating_point()->get();
+      break;
+    case toml::node_type::boolean:
+      s << (n.as_boolean()->get() ? "true" : "false");
+      break;
+    case toml::node_type::array:
+      s << "an array of " << n.as_array()->size();
+      break;
+    case toml::node_type::table:
+      s << "a table";
+      break;
+    default:
+      s << "a date/time";
+      break;
   }
   return s.str();
 }
@@ -72,8 +87,8 @@ class Reader {
   }
   [[noreturn]] void failTable(const std::string& msg) const {
     std::ostringstream s;
-    s << file_ << ":" << t_.source().begin.line << ":" << t_.source().begin.column << ": "
-      << where_ << ": " << msg;
+    s << file_ << ":" << t_.source().begin.line << ":" << t_.source().begin.column << ": " << where_
+      << ": " << msg;
     throw InputError(s.str());
   }
 
@@ -89,8 +104,9 @@ class Reader {
     if (n.is_integer()) v = static_cast<double>(n.as_integer()->get());
     if (!v) fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n));
     if (!std::isfinite(*v))
-      fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n) +
-                                " (NaN and infinity are not allowed)");
+      fail(n.source(), key,
+           std::string("expected ") + expected + ", got " + describe(n) +
+               " (NaN and infinity are not allowed)");
     return *v;
   }
 
@@ -166,7 +182,8 @@ class Reader {
     if (!n) return def;
     auto v = vec3(*n, key, "a non-zero direction [x, y, z]");
     const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    if (len < 1e-12) fail(n->source(), key, "expected a non-zero direction, got a zero-length vector");
+    if (len < 1e-12)
+      fail(n->source(), key, "expected a non-zero direction, got a zero-length vector");
     for (auto& c : v) c /= len;
     return v;
   }
@@ -186,7 +203,8 @@ class Reader {
     if (!n) return {};
     const toml::array* a = n->as_array();
     if (!a || a->empty())
-      fail(n->source(), key, "expected a non-empty array of colours [[r, g, b], ...], got " + describe(*n));
+      fail(n->source(), key,
+           "expected a non-empty array of colours [[r, g, b], ...], got " + describe(*n));
     std::vector<std::array<float, 3>> out;
     for (const auto& e : *a) out.push_back(color(e, key));
     return out;
@@ -212,9 +230,9 @@ class Reader {
   std::vector<std::string> known_;
 };
 
-const std::vector<std::string> kTopLevel = {"scene",    "solver", "camera",   "render",
-                                            "video",    "particle", "particles", "spring",
-                                            "force",    "collider", "emitter"};
+const std::vector<std::string> kTopLevel = {"scene", "solver",   "camera",    "render",
+                                            "video", "particle", "particles", "spring",
+                                            "force", "collider", "emitter"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(Reader& top, const std::string& key) {
@@ -238,17 +256,19 @@ std::vector<const toml::table*> tableArray(Reader& top, const std::string& key) 
 void readScene(Reader& r, SceneSpec& s) {
   const toml::node* nameNode = r.node("name");
   if (!nameNode) r.failTable("missing required key 'name'");
-  if (!nameNode->is_string()) r.fail(nameNode->source(), "name", "expected a string, got " + describe(*nameNode));
+  if (!nameNode->is_string())
+    r.fail(nameNode->source(), "name", "expected a string, got " + describe(*nameNode));
   s.name = nameNode->as_string()->get();
-  const bool ok = !s.name.empty() && s.name != "." && s.name != ".." && s.name.size() <= 100 &&
-                  std::all_of(s.name.begin(), s.name.end(), [](char c) {
-                    return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ||
-                           c == '.';
-                  });
+  const bool ok =
+      !s.name.empty() && s.name != "." && s.name != ".." && s.name.size() <= 100 &&
+      std::all_of(s.name.begin(), s.name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
+      });
   if (!ok)
     r.fail(nameNode->source(), "name",
            "expected a plain name of letters, digits, '-', '_' or '.' (it names the output "
-           "folder and must not leave it), got \"" + s.name + "\"");
+           "folder and must not leave it), got \"" +
+               s.name + "\"");
   s.duration = r.real("duration", s.duration, 0.0, 1e6, "a duration in seconds, > 0", true);
   s.fps = static_cast<int>(r.integer("fps", s.fps, 1, 1000, "frames per second, 1 to 1000"));
   s.seed = static_cast<std::uint64_t>(
@@ -266,8 +286,9 @@ void readSolver(Reader& r, SceneSpec& s) {
   s.integrator = r.string("integrator", s.integrator, contractIntegrators());
   if (!makeIntegrator(s.integrator))
     r.fail(r.table().get("integrator")->source(), "integrator",
-           "\"" + s.integrator + "\" is not available in this build yet (available: euler, "
-           "midpoint, rk4, symplectic-euler, verlet)");
+           "\"" + s.integrator +
+               "\" is not available in this build yet (available: euler, "
+               "midpoint, rk4, symplectic-euler, verlet)");
   s.dt = r.real("dt", s.dt, 0.0, 10.0, "a time step in seconds, > 0 and <= 10", true);
   s.tolerance = r.real("tolerance", s.tolerance, 0.0, 1.0, "a tolerance in (0, 1]", true);
   s.maxSpeed = r.real("max_speed", s.maxSpeed, 0.0, 1e12, "a speed in m/s, > 0", true);
@@ -345,8 +366,8 @@ void readParticle(Reader& r, SceneSpec& s) {
 
 void readBlock(Reader& r, SceneSpec& s) {
   BlockSpec b;
-  b.count = r.integer("count", -1, 0, SceneLimits::kMaxParticles,
-                      "a particle count, 0 to 20000000");
+  b.count =
+      r.integer("count", -1, 0, SceneLimits::kMaxParticles, "a particle count, 0 to 20000000");
   if (b.count < 0) r.failTable("missing required key 'count'");
   b.min = r.vec3("min", b.min);
   b.max = r.vec3("max", b.max);
@@ -355,14 +376,16 @@ void readBlock(Reader& r, SceneSpec& s) {
   b.velocity = r.vec3("velocity", b.velocity);
   b.velocityJitter = r.real("velocity_jitter", 0.0, 0.0, 1e6, "a speed in m/s, >= 0");
   b.mass = r.real("mass", b.mass, 0.0, kMaxMass, "a mass in kg, > 0", true);
-  b.radius = static_cast<float>(r.real("radius", b.radius, 0.0, 1e4, "a radius in metres, > 0", true));
+  b.radius =
+      static_cast<float>(r.real("radius", b.radius, 0.0, 1e4, "a radius in metres, > 0", true));
   b.color = r.color("color", b.color);
   s.blocks.push_back(b);
 }
 
 void readSpring(Reader& r, SceneSpec& s, std::size_t particleCount) {
   SpringSpec sp;
-  const std::string range = "an index of a [[particle]], 0 to " + std::to_string(particleCount) + " - 1";
+  const std::string range =
+      "an index of a [[particle]], 0 to " + std::to_string(particleCount) + " - 1";
   for (const char* key : {"a", "b"}) {
     const toml::node* n = r.node(key);
     if (!n) r.failTable(std::string("missing required key '") + key + "'");
@@ -418,7 +441,7 @@ void readEmitter(Reader& r, SceneSpec& s) {
   EmitterSpec e;
   EmitterParams& p = e.params;
   const std::string shape = r.string("shape", "point", {"point", "disc", "box"});
-  p.shape = shape == "point" ? EmitterShape::Point
+  p.shape = shape == "point"  ? EmitterShape::Point
             : shape == "disc" ? EmitterShape::Disc
                               : EmitterShape::Box;
   p.position = r.vec3("position", p.position);
@@ -456,9 +479,7 @@ void readEmitter(Reader& r, SceneSpec& s) {
 
 }  // namespace
 
-int SceneSpec::frameCount() const {
-  return static_cast<int>(std::llround(duration * fps)) + 1;
-}
+int SceneSpec::frameCount() const { return static_cast<int>(std::llround(duration * fps)) + 1; }
 
 long long SceneSpec::maxParticleEstimate() const {
   double n = static_cast<double>(particles.size());
@@ -485,7 +506,8 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
   s.path = path;
   Reader top(root, path, "scene file:");
   const toml::table* scene = subTable(top, "scene");
-  if (!scene) throw InputError(path + ":1:1: missing the required table [scene] (with name = \"...\")");
+  if (!scene)
+    throw InputError(path + ":1:1: missing the required table [scene] (with name = \"...\")");
   {
     Reader r(*scene, path, "[scene]");
     readScene(r, s);
@@ -518,13 +540,16 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
     const std::string key(k.str());
     if (std::find(kTopLevel.begin(), kTopLevel.end(), key) != kTopLevel.end()) continue;
     const std::string near = nearest(key, kTopLevel);
-    top.fail(k.source(), key,
-             "unknown table or key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
+    top.fail(
+        k.source(), key,
+        "unknown table or key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
   }
   if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
     throw InputError(path + ":1:1: the scene would hold up to " +
-                     std::to_string(s.maxParticleEstimate()) + " particles at once, more than the "
-                     "limit of " + std::to_string(SceneLimits::kMaxParticles) +
+                     std::to_string(s.maxParticleEstimate()) +
+                     " particles at once, more than the "
+                     "limit of " +
+                     std::to_string(SceneLimits::kMaxParticles) +
                      " (check [[particles]] count and [[emitter]] rate × lifetime)");
   return s;
 }

@@ -33,7 +33,7 @@ struct SpringSpec {  // [[spring]]
   double rest = -1.0;  // < 0: the initial distance
 };
 
-struct ForceSpec {  // [[force]]
+struct ForceSpec {   // [[force]]
   std::string type;  // gravity | drag | attraction
   Vec3d g{0, -9.81, 0};
   double k = 0.0;
@@ -41,7 +41,7 @@ struct ForceSpec {  // [[force]]
 };
 
 struct ColliderSpec {  // [[collider]]
-  std::string type;  // plane | sphere
+  std::string type;    // plane | sphere
   Vec3d point{0, 0, 0}, normal{0, 1, 0};
   Vec3d center{0, 0, 0};
   double radius = 1.0;
@@ -50,7 +50,7 @@ struct ColliderSpec {  // [[collider]]
 
 struct EmitterSpec {  // [[emitter]]
   EmitterParams params;
-  std::string colorBy = "none";  // none | age | speed
+  std::string colorBy = "none";              // none | age | speed
   std::vector<std::array<float, 3>> colors;  // the ramp, young/slow -> old/fast
   double speedLo = 0.0, speedHi = 10.0;
 };
@@ -85,7 +85,7 @@ struct SceneSpec {
   std::vector<ColliderSpec> colliders;
   std::vector<EmitterSpec> emitters;
 
-  int frameCount() const;              // round(duration * fps) + 1
+  int frameCount() const;                 // round(duration * fps) + 1
   long long maxParticleEstimate() const;  // explicit + blocks + emitters' rate × lifetime
 };
 

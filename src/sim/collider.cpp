@@ -33,7 +33,8 @@ void markResting(ParticleSystem& ps, std::size_t i, const double* n) {
 PlaneCollider::PlaneCollider(std::array<double, 3> point, std::array<double, 3> normal,
                              ContactParams c)
     : p_(point), c_(c) {
-  const double len = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+  const double len =
+      std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
   for (int k = 0; k < 3; ++k) n_[k] = normal[k] / len;
 }
 
@@ -46,7 +47,7 @@ void PlaneCollider::collide(ParticleSystem& ps, const double*, double restSpeed)
   for (std::size_t i = 0; i < n; ++i) {
     double* x = &ps.x[3 * i];
     const double d = distance(x);
-    if (d >= kEpsilon) continue;  // clearly on the legal side
+    if (d >= kEpsilon) continue;         // clearly on the legal side
     if (ps.invMass[i] == 0.0) continue;  // pinned particles are never moved
     if (d < 0.0)
       for (int k = 0; k < 3; ++k) x[k] -= d * n_[k];  // crossed: back onto the surface

@@ -13,7 +13,7 @@ class ParticleSystem;
 class Force {
  public:
   virtual ~Force() = default;
-  virtual std::string name() const = 0;  // e.g. "gravity", "spring x12"
+  virtual std::string name() const = 0;        // e.g. "gravity", "spring x12"
   virtual void apply(ParticleSystem& ps) = 0;  // f += this force's contribution
   virtual bool hasPotential() const { return false; }
   virtual double potentialEnergy(const ParticleSystem&) const { return 0.0; }

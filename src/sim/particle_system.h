@@ -21,7 +21,7 @@ struct ParticleInit {
   bool pinned = false;
   float radius = 0.02f;
   float color[3] = {1.0f, 1.0f, 1.0f};
-  double lifetime = 0.0;  // seconds; 0 = lives forever
+  double lifetime = 0.0;       // seconds; 0 = lives forever
   std::int16_t colorMap = -1;  // index into World's colour maps, -1 = use `color`
 };
 
@@ -30,8 +30,8 @@ class ParticleSystem final : public OdeSystem {
   // --- state and per-particle data (3 doubles per particle for x, v, f) ---
   std::vector<double> x, v, f;
   std::vector<double> mass, invMass;
-  std::vector<float> radius, color;  // color: rgb per particle
-  std::vector<std::uint64_t> id;     // stable for a particle's life, never reused
+  std::vector<float> radius, color;   // color: rgb per particle
+  std::vector<std::uint64_t> id;      // stable for a particle's life, never reused
   std::vector<double> age, lifetime;  // lifetime 0 = forever
   std::vector<std::int16_t> colorMap;
   double t = 0.0;

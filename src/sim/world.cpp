@@ -129,9 +129,10 @@ void World::fillFrame(Frame& frame) const {
 
 std::vector<EffectTiming> World::effectTimings() const {
   std::vector<EffectTiming> out;
-  out.push_back({"integrator", std::string(integrator->name()), integrateSeconds_,
-                 integrator->derivEvals()});
-  for (const auto& f : particles.forces()) out.push_back({"force", f->name(), f->seconds, f->calls});
+  out.push_back(
+      {"integrator", std::string(integrator->name()), integrateSeconds_, integrator->derivEvals()});
+  for (const auto& f : particles.forces())
+    out.push_back({"force", f->name(), f->seconds, f->calls});
   for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
   for (const auto& e : emitters) out.push_back({"emitter", "emitter", e->seconds, e->emitted});
   return out;

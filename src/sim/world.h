@@ -31,9 +31,9 @@ class World {
   std::vector<std::unique_ptr<Emitter>> emitters;
   std::vector<ColorMap> colorMaps;
   std::unique_ptr<Integrator> integrator;
-  double dt = 1e-3;          // requested step; the step used divides the frame interval
-  double maxSpeed = 1e4;     // blow-up guard: faster than this is a runaway (m/s)
-  double restSpeed = 0.05;   // normal speed under which a contact comes to rest (m/s)
+  double dt = 1e-3;         // requested step; the step used divides the frame interval
+  double maxSpeed = 1e4;    // blow-up guard: faster than this is a runaway (m/s)
+  double restSpeed = 0.05;  // normal speed under which a contact comes to rest (m/s)
 
   // Advances to time `target` in n = ceil((target - t)/dt) equal steps, so every output
   // frame lands exactly on its time (a dt that does not divide the frame interval is

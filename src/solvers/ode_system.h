@@ -12,10 +12,10 @@ namespace partsim {
 class OdeSystem {
  public:
   virtual ~OdeSystem() = default;
-  virtual std::size_t dim() const = 0;                   // length of the state vector
-  virtual void getState(double* out) const = 0;          // copy the state into out[dim()]
+  virtual std::size_t dim() const = 0;                    // length of the state vector
+  virtual void getState(double* out) const = 0;           // copy the state into out[dim()]
   virtual void setState(const double* in, double t) = 0;  // set state and time
-  virtual void derivEval(double* out) = 0;               // d(state)/dt at the current state
+  virtual void derivEval(double* out) = 0;                // d(state)/dt at the current state
   virtual double time() const = 0;
 };
 

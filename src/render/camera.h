@@ -1,0 +1,30 @@
+// camera.h — the view and projection matrices of a CameraSpec (GLM conventions:
+// right-handed eye space looking down -z, clip depth -1..1), plus what the passes derive.
+// Usage: Camera cam = makeCamera(spec, width, height);  // throws InputError if degenerate
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include "core/view.h"
+
+namespace partsim {
+
+struct Camera {
+  glm::mat4 view{1.0f};        // glm::lookAt(eye, target, up)
+  glm::mat4 projection{1.0f};  // glm::perspective(fovDeg vertical, width/height, near, far)
+  glm::vec3 eye{0.0f};
+  glm::vec3 target{0.0f};
+  float nearPlane = 0.05f;
+  float farPlane = 200.0f;
+  int width = 1;
+  int height = 1;
+
+  // Eye-space direction of a world-space direction (no translation).
+  glm::vec3 toEyeDirection(const glm::vec3& world) const { return glm::mat3(view) * world; }
+};
+
+// Throws InputError if the camera cannot be built (eye == target, up parallel to the view
+// direction, fov outside (0, 180), near <= 0 or far <= near, or a non-positive image size).
+Camera makeCamera(const CameraSpec& spec, int width, int height);
+
+}  // namespace partsim

@@ -1,0 +1,119 @@
+// render_target.cpp — FBO set-up, MSAA resolve and read-back.
+#include "render/render_target.h"
+
+#include <algorithm>
+#include <cstring>
+#include <string>
+
+#include "core/error.h"
+#include "render/gl_program.h"
+
+namespace partsim {
+namespace {
+
+GLuint makeRenderbuffer(GLenum format, int samples, int width, int height) {
+  GLuint rb = 0;
+  glGenRenderbuffers(1, &rb);
+  glBindRenderbuffer(GL_RENDERBUFFER, rb);
+  if (samples > 1) {
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, width, height);
+  } else {
+    glRenderbufferStorage(GL_RENDERBUFFER, format, width, height);
+  }
+  glBindRenderbuffer(GL_RENDERBUFFER, 0);
+  return rb;
+}
+
+void checkComplete(const char* which, int width, int height, int samples) {
+  const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+  if (status != GL_FRAMEBUFFER_COMPLETE) {
+    throw RunError(std::string("render target: the ") + which + " framebuffer (" +
+                   std::to_string(width) + "x" + std::to_string(height) + ", " +
+                   std::to_string(samples) + " samples) is incomplete: " + glEnumName(status));
+  }
+}
+
+}  // namespace
+
+RenderTarget::RenderTarget(int width, int height, int samples)
+    : width_(width), height_(height), samples_(1) {
+  GLint maxSize = 0, maxSamples = 1;
+  GLint maxViewport[2] = {0, 0};
+  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &maxSize);
+  glGetIntegerv(GL_MAX_VIEWPORT_DIMS, maxViewport);
+  glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
+  const int limit = std::min({maxSize, maxViewport[0], maxViewport[1]});
+  if (width <= 0 || height <= 0 || width > limit || height > limit) {
+    throw InputError("render: image size " + std::to_string(width) + "x" + std::to_string(height) +
+                     " is outside what this GL supports (1.." + std::to_string(limit) +
+                     " per side)");
+  }
+  samples_ = std::clamp(samples, 1, std::max(1, static_cast<int>(maxSamples)));
+
+  glGenFramebuffers(1, &resolveFbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, resolveFbo_);
+  resolveColor_ = makeRenderbuffer(GL_RGBA8, 1, width, height);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, resolveColor_);
+  if (samples_ == 1) {
+    resolveDepth_ = makeRenderbuffer(GL_DEPTH_COMPONENT24, 1, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, resolveDepth_);
+  }
+  checkComplete("single-sample", width, height, 1);
+
+  if (samples_ > 1) {
+    glGenFramebuffers(1, &msaaFbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, msaaFbo_);
+    msaaColor_ = makeRenderbuffer(GL_RGBA8, samples_, width, height);
+    msaaDepth_ = makeRenderbuffer(GL_DEPTH_COMPONENT24, samples_, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaaColor_);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaaDepth_);
+    checkComplete("multisampled", width, height, samples_);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  checkGLError("creating the render target");
+  row_.resize(static_cast<std::size_t>(width) * 4);
+}
+
+RenderTarget::~RenderTarget() {
+  const GLuint fbos[] = {msaaFbo_, resolveFbo_};
+  const GLuint rbs[] = {msaaColor_, msaaDepth_, resolveColor_, resolveDepth_};
+  glDeleteFramebuffers(2, fbos);  // zero names are ignored
+  glDeleteRenderbuffers(4, rbs);
+}
+
+void RenderTarget::bindForDrawing() const {
+  glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? msaaFbo_ : resolveFbo_);
+  glViewport(0, 0, width_, height_);
+}
+
+void RenderTarget::readback(Image& out) {
+  if (samples_ > 1) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, msaaFbo_);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolveFbo_);
+    glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
+                      GL_NEAREST);
+    checkGLError("resolving MSAA (glBlitFramebuffer)");
+  }
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, resolveFbo_);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  if (out.width != width_ || out.height != height_ || out.rgba.size() != row_.size() * height_) {
+    out = Image(width_, height_);
+  }
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  checkGLError("reading pixels back (glReadPixels)");
+
+  // GL's row 0 is the bottom; Image's is the top.
+  const std::size_t stride = row_.size();
+  for (int top = 0, bottom = height_ - 1; top < bottom; ++top, --bottom) {
+    unsigned char* a = out.rgba.data() + stride * static_cast<std::size_t>(top);
+    unsigned char* b = out.rgba.data() + stride * static_cast<std::size_t>(bottom);
+    std::memcpy(row_.data(), a, stride);
+    std::memcpy(a, b, stride);
+    std::memcpy(b, row_.data(), stride);
+  }
+}
+
+}  // namespace partsim

@@ -1,0 +1,43 @@
+// render_target.h — the offscreen target every pass draws into: a multisampled FBO
+// (RGBA8 + depth24 renderbuffers) blit-resolved into a single-sample FBO and read back upright.
+// With samples == 1 there is no multisampled FBO: passes draw straight into the resolve FBO.
+// Usage: RenderTarget t(w, h, 4); t.bindForDrawing(); ...draw...; t.readback(image);
+#pragma once
+
+#include <vector>
+
+#include "core/image.h"
+#include "render/gl_api.h"
+
+namespace partsim {
+
+class RenderTarget {
+ public:
+  // Throws RunError naming the framebuffer status if an FBO is incomplete. `samples` is
+  // clamped to GL_MAX_SAMPLES; samples() says what was used.
+  RenderTarget(int width, int height, int samples);
+  ~RenderTarget();
+  RenderTarget(const RenderTarget&) = delete;
+  RenderTarget& operator=(const RenderTarget&) = delete;
+
+  void bindForDrawing() const;  // binds the draw FBO and sets the viewport
+  void readback(Image& out);    // resolves (if multisampled) and reads RGBA, row 0 = top
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int samples() const { return samples_; }
+
+ private:
+  int width_;
+  int height_;
+  int samples_;
+  GLuint msaaFbo_ = 0;  // 0 when samples_ == 1
+  GLuint msaaColor_ = 0;
+  GLuint msaaDepth_ = 0;
+  GLuint resolveFbo_ = 0;
+  GLuint resolveColor_ = 0;
+  GLuint resolveDepth_ = 0;         // only when it is also the draw target (samples_ == 1)
+  std::vector<unsigned char> row_;  // one row, for flipping in place
+};
+
+}  // namespace partsim
