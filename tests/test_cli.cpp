@@ -10,9 +10,9 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <sstream>
 
-#include "cli_helpers.h"
 #include "io/png.h"
 #include "io/video_sink.h"
+#include "test_helpers.h"
 
 using namespace partsim;
 using namespace testutil;

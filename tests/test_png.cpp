@@ -20,24 +20,16 @@
 #include "core/error.h"
 #include "io/png.h"
 #include "io/png_sink.h"
+#include "test_helpers.h"
 
 namespace fs = std::filesystem;
 
 namespace partsim {
 namespace {
 
-std::string freshDir(const std::string& name) {
-  const fs::path dir = fs::path(PARTSIM_TEST_TMP) / ("png_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
+using testutil::listDir;
 
-std::set<std::string> listDir(const std::string& dir) {
-  std::set<std::string> names;
-  for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
-  return names;
-}
+std::string freshDir(const std::string& name) { return testutil::freshDir("png_" + name).string(); }
 
 std::vector<unsigned char> readFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -14,25 +14,19 @@
 
 #include "core/error.h"
 #include "io/video_sink.h"
+#include "test_helpers.h"
 
 namespace fs = std::filesystem;
 
 namespace partsim {
 namespace {
 
+using testutil::listDir;
+
 using Rgb = std::array<int, 3>;
 
 std::string freshDir(const std::string& name) {
-  const fs::path dir = fs::path(PARTSIM_TEST_TMP) / ("video_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::set<std::string> listDir(const std::string& dir) {
-  std::set<std::string> names;
-  for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
-  return names;
+  return testutil::freshDir("video_" + name).string();
 }
 
 void fillRect(Image& img, int x0, int y0, int x1, int y1, Rgb c) {

@@ -1,4 +1,5 @@
-// cli_helpers.h — running the partsim binary from tests: exit status and output.
+// test_helpers.h — shared by the tests: scratch folders under the build tree, small file
+// helpers, and running the partsim binary (exit status and output).
 #pragma once
 
 #include <sys/wait.h>
@@ -7,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
 namespace testutil {
@@ -45,6 +47,13 @@ inline std::string writeFile(const std::filesystem::path& p, const std::string& 
 inline std::string readFile(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+inline std::set<std::string> listDir(const std::filesystem::path& dir) {
+  std::set<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    names.insert(e.path().filename().string());
+  return names;
 }
 
 }  // namespace testutil
