@@ -99,7 +99,10 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
     world->emitters.push_back(std::make_unique<Emitter>(p, spec.seed, kEmitterStream + i));
   }
 
-  world->integrator = makeIntegrator(spec.integrator);
+  IntegratorOptions io;
+  io.dt = spec.dt;
+  io.tolerance = spec.tolerance;
+  world->integrator = makeIntegrator(spec.integrator, io);
   world->dt = spec.dt;
   world->maxSpeed = spec.maxSpeed;
   // A contact whose outgoing normal speed is below what gravity adds in a couple of steps

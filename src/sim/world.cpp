@@ -13,6 +13,18 @@ namespace partsim {
 double World::advanceTo(double target) {
   const double interval = target - particles.t;
   if (interval <= 0.0) return 0.0;
+  if (integrator->adaptive()) {
+    double smallest = interval;
+    while (particles.t < target) {
+      const double t0 = particles.t;
+      const double h = integrate(target - t0);
+      if (target - particles.t < 1e-12 * std::max(1.0, std::abs(target))) particles.t = target;
+      postStep(t0, h);
+      smallest = std::min(smallest, h);
+    }
+    particles.t = target;
+    return smallest;
+  }
   const auto n = std::max<long long>(1, static_cast<long long>(std::ceil(interval / dt - 1e-9)));
   const double h = interval / static_cast<double>(n);
   for (long long i = 0; i < n; ++i) step(h);
@@ -23,23 +35,28 @@ double World::advanceTo(double target) {
 void World::step(double h) {
   const double t0 = particles.t;
   integrate(h);
+  postStep(t0, h);
+}
+
+void World::postStep(double t0, double h) {
   collide();
   ageAndRemove(h);
   emit(t0, h);
   ++steps_;
 }
 
-void World::integrate(double h) {
+double World::integrate(double hMax) {
   if (particles.count() == 0) {
-    particles.t += h;
-    return;
+    particles.t += hMax;
+    return hMax;
   }
   const bool keepPrev = std::any_of(colliders.begin(), colliders.end(),
                                     [](const auto& c) { return c->needsPrevious(); });
   if (keepPrev) xPrev_ = particles.x;
   Stopwatch sw;
-  integrator->step(particles, h);
+  const double h = integrator->advance(particles, hMax);  // = hMax unless adaptive
   integrateSeconds_ += sw.seconds();
+  return h;
 }
 
 void World::collide() {

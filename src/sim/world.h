@@ -38,6 +38,8 @@ class World {
   // Advances to time `target` in n = ceil((target - t)/dt) equal steps, so every output
   // frame lands exactly on its time (a dt that does not divide the frame interval is
   // shortened to the next one that does); returns the step size used.
+  // Adaptive integrators (dopri5) instead take the accepted steps they choose, each
+  // followed by collisions, ageing and emission, and land exactly on `target` too.
   double advanceTo(double target);
   void step(double h);
 
@@ -51,7 +53,8 @@ class World {
   double energy() const { return particles.kineticEnergy() + particles.potentialEnergy(); }
 
  private:
-  void integrate(double h);
+  double integrate(double hMax);  // returns the step taken (adaptive: may be < hMax)
+  void postStep(double t0, double h);  // collide, age and remove, emit
   void collide();
   void ageAndRemove(double h);
   void emit(double t0, double h);

@@ -11,12 +11,27 @@
 
 namespace partsim {
 
+// Settings from [solver] that some methods use.
+struct IntegratorOptions {
+  double dt = 1e-3;         // the requested step; dopri5: the initial step
+  double tolerance = 1e-6;  // dopri5: error tolerance per step
+  double cgTolerance = 1e-10;  // implicit-euler: relative residual of the CG solve
+  int cgMaxIterations = 200;   // implicit-euler: CG iteration cap
+};
+
 class Integrator {
  public:
   virtual ~Integrator() = default;
   virtual std::string_view name() const = 0;
   // Advances sys from sys.time() to sys.time() + h.
   virtual void step(OdeSystem& sys, double h) = 0;
+  // Adaptive methods choose their own step: advance() takes one accepted step of at most
+  // hMax and returns its length. Fixed-step methods take exactly hMax.
+  virtual bool adaptive() const { return false; }
+  virtual double advance(OdeSystem& sys, double hMax) {
+    step(sys, hMax);
+    return hMax;
+  }
   // Derivative evaluations so far (the cost measure that is independent of the machine).
   long long derivEvals() const { return derivEvals_; }
 
@@ -31,6 +46,7 @@ class Integrator {
 // The names accepted by makeIntegrator, in the order documented.
 const std::vector<std::string>& integratorNames();
 // Returns nullptr for an unknown name.
-std::unique_ptr<Integrator> makeIntegrator(std::string_view name);
+std::unique_ptr<Integrator> makeIntegrator(std::string_view name,
+                                           const IntegratorOptions& options = {});
 
 }  // namespace partsim

@@ -9,7 +9,7 @@ const std::vector<std::string>& integratorNames() {
   return names;
 }
 
-std::unique_ptr<Integrator> makeIntegrator(std::string_view name) {
+std::unique_ptr<Integrator> makeIntegrator(std::string_view name, const IntegratorOptions&) {
   if (name == "euler") return makeEuler();
   if (name == "midpoint") return makeMidpoint();
   if (name == "rk4") return makeRungeKutta4();
