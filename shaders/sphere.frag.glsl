@@ -5,7 +5,15 @@
 // one ray per pixel (MSAA samples share it; the silhouette is antialiased through
 // alpha-to-coverage from the ray's miss distance in pixels, which uses the on-axis pixel
 // size), and a sphere cut by the near plane is shown hollow rather than capped.
-// Lighting: hemisphere ambient + Lambert diffuse + a small Blinn-Phong highlight.
+// Lighting: hemisphere ambient + Lambert diffuse + a small Blinn-Phong highlight, whose
+// strength and exponent a variant may override (sphere colliders are less glossy).
+
+#ifndef SPECULAR_STRENGTH
+#define SPECULAR_STRENGTH 0.28
+#endif
+#ifndef SHININESS
+#define SHININESS 60.0
+#endif
 
 flat in vec3 v_center;
 flat in float v_radius;
@@ -48,7 +56,8 @@ void main() {
   float ambient = mix(0.14, 0.34, 0.5 + 0.5 * dot(n, u_upEye));
   float diffuse = max(dot(n, u_lightEye), 0.0);
   vec3 halfway = normalize(u_lightEye + toEye);
-  float specular = diffuse > 0.0 ? 0.28 * pow(max(dot(n, halfway), 0.0), 60.0) : 0.0;
+  float specular =
+      diffuse > 0.0 ? SPECULAR_STRENGTH * pow(max(dot(n, halfway), 0.0), SHININESS) : 0.0;
   vec3 color = v_color * (ambient + 0.7 * diffuse) + vec3(specular);
   o_color = vec4(min(color, vec3(1.0)), clamp(inside + 0.5, 0.0, 1.0));
 }

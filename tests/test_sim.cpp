@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "scene/world_builder.h"
+#include "sim/forces/spring.h"
 #include "sim/forces/unary.h"
 #include "sim/world.h"
 
@@ -91,16 +92,19 @@ TEST(Drag, ProjectileWithLinearDragMatchesClosedForm) {
 }
 
 TEST(Pinned, APinnedParticleNeverMovesUnderAnyIntegrator) {
-  for (const std::string name : {"euler", "midpoint", "rk4", "symplectic-euler", "verlet"}) {
+  ASSERT_GE(integratorNames().size(), 5u);
+  for (const std::string& name : integratorNames()) {
     World w;
     ParticleInit p;
     p.x[1] = 3.0;
+    p.v[0] = 5.0;  // an initial velocity does not move a pinned particle either
     p.pinned = true;
     w.particles.add(p);
     w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -9.81, 0}));
     w.integrator = makeIntegrator(name);
     w.dt = 0.01;
     w.advanceTo(1.0);
+    EXPECT_EQ(w.particles.x[0], 0.0) << name;
     EXPECT_EQ(w.particles.x[1], 3.0) << name;
     EXPECT_EQ(w.particles.v[1], 0.0) << name;
   }
@@ -237,4 +241,42 @@ TEST(Removal, StableCompactionKeepsTheOrderOfTheLiving) {
   EXPECT_EQ(ps.id[2], 4u);
   EXPECT_EQ(ps.x[3], 3.0);
   EXPECT_EQ(ps.x.size(), 9u);
+}
+
+TEST(DampedOscillator, EveryIntegratorFollowsTheClosedForm) {
+  // A particle on a damped spring to a pinned one, moving along x: u = |l| - r obeys
+  // u'' = -(ks/m) u - (kd/m) u', so u(t) = A e^{-gamma t} (cos wd t + gamma/wd sin wd t).
+  const double m = 0.5, ks = 20.0, kd = 0.4, r = 1.0, A = 0.3, T = 3.0;
+  const double gamma = kd / (2 * m), wd = std::sqrt(ks / m - gamma * gamma);
+  for (const std::string& name : integratorNames()) {
+    World w;
+    ParticleInit anchor;
+    anchor.pinned = true;
+    w.particles.add(anchor);
+    ParticleInit bob;
+    bob.x[0] = r + A;
+    bob.mass = m;
+    w.particles.add(bob);
+    w.particles.addForce(
+        std::make_unique<DampedSprings>(std::vector<SpringDef>{{0, 1, ks, kd, r}}));
+    IntegratorOptions o;
+    o.dt = 1e-3;
+    o.tolerance = 1e-9;
+    w.integrator = makeIntegrator(name, o);
+    w.dt = 1e-3;
+    double maxErr = 0.0;
+    for (int k = 1; k <= 300; ++k) {
+      const double t = k * T / 300;
+      w.advanceTo(t);
+      const double u =
+          A * std::exp(-gamma * t) * (std::cos(wd * t) + gamma / wd * std::sin(wd * t));
+      maxErr = std::max(maxErr, std::abs(w.particles.x[3] - r - u));
+    }
+    // First-order methods leave O(h) error, second-order O(h²), rk4 and dopri5 far less.
+    const bool first = name == "euler" || name == "symplectic-euler" || name == "implicit-euler";
+    const bool second = name == "midpoint" || name == "verlet";
+    const double bound = first ? 0.02 * A : second ? 1e-4 * A : 1e-7 * A;
+    EXPECT_LT(maxErr, bound) << name;
+    EXPECT_GT(maxErr, 0.0) << name;
+  }
 }

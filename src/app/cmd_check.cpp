@@ -25,6 +25,11 @@ int cmdCheck(const std::string& scenePath, const Overrides& o) {
   for (const auto& f : s.forces) std::printf(" %s", f.type.c_str());
   if (!s.springs.empty()) std::printf(" springs x%zu", s.springs.size());
   if (s.forces.empty() && s.springs.empty()) std::printf(" none");
+  if (!s.fields.empty()) {  // a flow scene: velocity fields instead of forces
+    std::printf("\n  fields    ");
+    for (const auto& g : s.fields) std::printf(" %s", g.type.c_str());
+    std::printf(" (first order: dx/dt = g(x, t))");
+  }
   std::printf("\n  colliders ");
   for (const auto& c : s.colliders) std::printf(" %s", c.type.c_str());
   if (s.colliders.empty()) std::printf(" none");

@@ -47,8 +47,15 @@ void printSummary(const SceneSpec& spec, const RunOptions& opt, const World& wor
   if (opt.render) std::printf(" at %dx%d", spec.render.width, spec.render.height);
   std::printf(" in %.2f s (%.1f frames/s)\n", wall, wall > 0 ? frames / wall : 0.0);
   std::printf("  %-10s %8.3f s\n", "build", st.build);
-  std::printf("  %-10s %8.3f s   %lld steps of %.4g s, %s, up to %zu particles\n", "simulate",
-              st.simulate, world.steps(), stepUsed, spec.integrator.c_str(), peakParticles);
+  if (world.integrator->adaptive())
+    std::printf(
+        "  %-10s %8.3f s   %lld accepted steps, smallest %.4g s, %s (tolerance %g), up to "
+        "%zu particles\n",
+        "simulate", st.simulate, world.steps(), stepUsed, spec.integrator.c_str(), spec.tolerance,
+        peakParticles);
+  else
+    std::printf("  %-10s %8.3f s   %lld steps of %.4g s, %s, up to %zu particles\n", "simulate",
+                st.simulate, world.steps(), stepUsed, spec.integrator.c_str(), peakParticles);
   if (opt.render) {
     std::printf("  %-10s %8.3f s   %s\n", "render", st.render, renderer.c_str());
     std::printf("  %-10s %8.3f s\n", "read-back", st.readback);
@@ -67,7 +74,7 @@ void printSummary(const SceneSpec& spec, const RunOptions& opt, const World& wor
                        : e.kind == "emitter"    ? "emitted"
                        : e.kind == "integrator" ? "derivEvals"
                                                 : "calls";
-    std::printf("\n    %-10s %-14s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(), e.seconds,
+    std::printf("\n    %-10s %-18s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(), e.seconds,
                 e.count, unit);
   }
   std::printf("\n  energy     %.6g J -> %.6g J", e0, e1);
@@ -132,7 +139,10 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
       return 128 + interruptSignal();
     }
     sw.restart();
-    if (k > 0) stepUsed = world->advanceTo(static_cast<double>(k) / spec.fps);
+    if (k > 0) {
+      const double h = world->advanceTo(static_cast<double>(k) / spec.fps);
+      stepUsed = stepUsed > 0.0 ? std::min(stepUsed, h) : h;  // fixed steps: all equal
+    }
     world->checkStable();
     peak = std::max(peak, world->particles.count());
     st.simulate += sw.seconds();

@@ -3,11 +3,37 @@
 // Positions/colours are float (drawing precision); the simulation keeps doubles.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 namespace partsim {
+
+// A triangle mesh in world space (a cloth). The renderer computes smooth normals from the
+// deformed positions each frame and lights both sides.
+struct MeshDraw {
+  std::vector<float> positions;        // xyz per vertex, metres
+  std::vector<std::uint32_t> indices;  // 3 per triangle, counter-clockwise = front
+  std::array<float, 3> frontColor{0.8f, 0.2f, 0.2f};
+  std::array<float, 3> backColor{0.6f, 0.15f, 0.15f};
+};
+
+// Polylines through recent positions: trail k is points [offsets[k], offsets[k+1]) (offsets
+// has one more entry than there are trails), oldest point first; rgb per point (the colour
+// may fade along the trail; alpha fades from 0 at the oldest point to 1 at the newest).
+struct TrailDraw {
+  std::vector<float> points;           // xyz per point
+  std::vector<float> colors;           // rgb per point
+  std::vector<std::uint32_t> offsets;  // trails + 1 entries, offsets[0] = 0
+  float width = 2.0f;                  // pixels at 720 rows (scaled with the image height)
+};
+
+struct SphereDraw {
+  std::array<float, 3> center{0, 0, 0};
+  float radius = 1.0f;
+  std::array<float, 3> color{0.7f, 0.7f, 0.72f};
+};
 
 struct Frame {
   int index = 0;      // output frame number, 0-based
@@ -17,11 +43,20 @@ struct Frame {
   std::vector<float> colors;     // rgb per particle, linear 0..1
   std::vector<float> radii;      // one per particle, metres (drawing size)
 
+  // Optional layers: empty unless the scene declares them (and then the renderer runs
+  // their pass; an empty layer costs nothing).
+  std::vector<MeshDraw> meshes;     // e.g. cloth
+  std::vector<TrailDraw> trails;    // recent paths of particles (integral curves)
+  std::vector<SphereDraw> spheres;  // sphere colliders the scene asks to show
+
   std::size_t particleCount() const { return radii.size(); }
   void clear() {
     positions.clear();
     colors.clear();
     radii.clear();
+    meshes.clear();
+    trails.clear();
+    spheres.clear();
   }
 };
 

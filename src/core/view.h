@@ -32,6 +32,10 @@ struct RenderSpec {
   Vec3f groundColorB{0.26f, 0.27f, 0.30f};
 
   Vec3f lightDir{-0.4f, 1.0f, 0.6f};  // towards the light (normalised by the renderer)
+
+  // Contact shadows: soft dark blobs on the ground under each particle (and sphere),
+  // darker and smaller the closer the object is to the ground.
+  bool shadows = true;
 };
 
 }  // namespace partsim

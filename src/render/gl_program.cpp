@@ -85,22 +85,41 @@ GLuint compileShader(GLenum type, const ShaderStage& stage) {
 
 GLProgram::GLProgram(const ShaderStage& vertex, const ShaderStage& fragment)
     : name_(describeStage(vertex) + " + " + describeStage(fragment)) {
-  const GLuint vs = compileShader(GL_VERTEX_SHADER, vertex);
-  GLuint fs = 0;
+  std::vector<GLuint> shaders;
   try {
-    fs = compileShader(GL_FRAGMENT_SHADER, fragment);
+    shaders.push_back(compileShader(GL_VERTEX_SHADER, vertex));
+    shaders.push_back(compileShader(GL_FRAGMENT_SHADER, fragment));
   } catch (...) {
-    glDeleteShader(vs);
+    for (GLuint s : shaders) glDeleteShader(s);
     throw;
   }
+  link(shaders);
+}
+
+GLProgram::GLProgram(const ShaderStage& vertex, const ShaderStage& geometry,
+                     const ShaderStage& fragment)
+    : name_(describeStage(vertex) + " + " + describeStage(geometry) + " + " +
+            describeStage(fragment)) {
+  std::vector<GLuint> shaders;
+  try {
+    shaders.push_back(compileShader(GL_VERTEX_SHADER, vertex));
+    shaders.push_back(compileShader(GL_GEOMETRY_SHADER, geometry));
+    shaders.push_back(compileShader(GL_FRAGMENT_SHADER, fragment));
+  } catch (...) {
+    for (GLuint s : shaders) glDeleteShader(s);
+    throw;
+  }
+  link(shaders);
+}
+
+void GLProgram::link(const std::vector<GLuint>& shaders) {
   id_ = glCreateProgram();
-  glAttachShader(id_, vs);
-  glAttachShader(id_, fs);
+  for (GLuint s : shaders) glAttachShader(id_, s);
   glLinkProgram(id_);
-  glDetachShader(id_, vs);
-  glDetachShader(id_, fs);
-  glDeleteShader(vs);
-  glDeleteShader(fs);
+  for (GLuint s : shaders) {
+    glDetachShader(id_, s);
+    glDeleteShader(s);
+  }
   GLint ok = GL_FALSE;
   glGetProgramiv(id_, GL_LINK_STATUS, &ok);
   if (ok != GL_TRUE) {
@@ -115,6 +134,13 @@ GLProgram::GLProgram(const ShaderStage& vertex, const ShaderStage& fragment)
 GLProgram GLProgram::fromFiles(const std::string& vertexFile, const std::string& fragmentFile,
                                const std::string& defines) {
   return GLProgram(ShaderStage{vertexFile, shaderSource(vertexFile), defines},
+                   ShaderStage{fragmentFile, shaderSource(fragmentFile), defines});
+}
+
+GLProgram GLProgram::fromFiles(const std::string& vertexFile, const std::string& geometryFile,
+                               const std::string& fragmentFile, const std::string& defines) {
+  return GLProgram(ShaderStage{vertexFile, shaderSource(vertexFile), defines},
+                   ShaderStage{geometryFile, shaderSource(geometryFile), defines},
                    ShaderStage{fragmentFile, shaderSource(fragmentFile), defines});
 }
 

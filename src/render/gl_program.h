@@ -7,6 +7,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "render/gl_api.h"
 
@@ -24,9 +25,13 @@ class GLProgram {
  public:
   // Compiles both stages and links them; throws RunError naming the file and the driver log.
   GLProgram(const ShaderStage& vertex, const ShaderStage& fragment);
+  // With a geometry stage between them (GL 3.2+).
+  GLProgram(const ShaderStage& vertex, const ShaderStage& geometry, const ShaderStage& fragment);
   // Same, with the sources embedded from shaders/ (shader_sources.h).
   static GLProgram fromFiles(const std::string& vertexFile, const std::string& fragmentFile,
                              const std::string& defines = "");
+  static GLProgram fromFiles(const std::string& vertexFile, const std::string& geometryFile,
+                             const std::string& fragmentFile, const std::string& defines);
   ~GLProgram();
   GLProgram(GLProgram&& other) noexcept;
   GLProgram& operator=(GLProgram&& other) noexcept;
@@ -40,6 +45,8 @@ class GLProgram {
   GLint uniform(const char* uniformName) const;
 
  private:
+  void link(const std::vector<GLuint>& shaders);  // links, then deletes the shaders
+
   GLuint id_ = 0;
   std::string name_;  // "vert.glsl + frag.glsl", for messages
 };

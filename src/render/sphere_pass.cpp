@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "core/error.h"
 
@@ -29,10 +30,10 @@ void tangentSlopes(double lateral, double depth, double r, double& lo, double& h
 
 }  // namespace
 
-SpherePass::SpherePass(int samples)
+SpherePass::SpherePass(int samples, std::string defines)
     : samples_(samples),
-      points_(GLProgram::fromFiles(kVert, kFrag)),
-      quads_(GLProgram::fromFiles(kVert, kFrag, "SPHERE_QUADS")) {
+      defines_(std::move(defines)),
+      points_(GLProgram::fromFiles(kVert, kFrag, defines_)) {
   GLfloat range[2] = {1.0f, 1.0f};
   glGetFloatv(GL_POINT_SIZE_RANGE, range);
   maxPointSize_ = std::max(1.0f, range[1]);
@@ -96,7 +97,8 @@ void SpherePass::setUniforms(const GLProgram& program, const Camera& camera,
   glUniform1f(program.uniform("u_aaWidth"), samples_ > 1 ? 0.5f : 0.0f);
 }
 
-void SpherePass::selectLargeSpheres(const Frame& frame, const Camera& camera) {
+void SpherePass::selectLargeSpheres(const float* positions, const float* colors, const float* radii,
+                                    std::size_t count, const Camera& camera) {
   quadPositions_.clear();
   quadColors_.clear();
   quadRadii_.clear();
@@ -109,10 +111,9 @@ void SpherePass::selectLargeSpheres(const Frame& frame, const Camera& camera) {
   const double threshold = 0.75 * maxPointSize_;
   const double pixelsPerNdc = 0.5 * camera.height * camera.projection[1][1];  // = 0.5 W P00
   const glm::mat4& v = camera.view;
-  const std::size_t n = frame.particleCount();
-  for (std::size_t i = 0; i < n; ++i) {
-    const float* x = &frame.positions[3 * i];
-    const double r = frame.radii[i];
+  for (std::size_t i = 0; i < count; ++i) {
+    const float* x = positions + 3 * i;
+    const double r = radii[i];
     const double cx = v[0][0] * x[0] + v[1][0] * x[1] + v[2][0] * x[2] + v[3][0];
     const double cy = v[0][1] * x[0] + v[1][1] * x[1] + v[2][1] * x[2] + v[3][1];
     const double depth = -(v[0][2] * x[0] + v[1][2] * x[1] + v[2][2] * x[2] + v[3][2]);
@@ -126,8 +127,8 @@ void SpherePass::selectLargeSpheres(const Frame& frame, const Camera& camera) {
     }
     if (!large) continue;
     quadPositions_.insert(quadPositions_.end(), x, x + 3);
-    quadColors_.insert(quadColors_.end(), &frame.colors[3 * i], &frame.colors[3 * i] + 3);
-    quadRadii_.push_back(frame.radii[i]);
+    quadColors_.insert(quadColors_.end(), colors + 3 * i, colors + 3 * i + 3);
+    quadRadii_.push_back(radii[i]);
   }
 }
 
@@ -139,12 +140,17 @@ void SpherePass::draw(const Frame& frame, const Camera& camera, const RenderSpec
                    std::to_string(frame.colors.size()) +
                    " colour values (expected 3 per particle)");
   }
-  lastQuadCount_ = 0;
-  if (n == 0) return;
   if (n > static_cast<std::size_t>(1) << 30) {
     throw RunError("render: frame " + std::to_string(frame.index) + " has too many particles (" +
                    std::to_string(n) + ")");
   }
+  drawSpheres(frame.positions.data(), frame.colors.data(), frame.radii.data(), n, camera, spec);
+}
+
+void SpherePass::drawSpheres(const float* positions, const float* colors, const float* radii,
+                             std::size_t count, const Camera& camera, const RenderSpec& spec) {
+  lastQuadCount_ = 0;
+  if (count == 0) return;
 
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
@@ -152,17 +158,21 @@ void SpherePass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   glEnable(GL_PROGRAM_POINT_SIZE);
   if (samples_ > 1) glEnable(GL_SAMPLE_ALPHA_TO_COVERAGE);  // antialiased silhouettes
 
-  upload(pointStreams_, frame.positions.data(), frame.colors.data(), frame.radii.data(), n);
+  upload(pointStreams_, positions, colors, radii, count);
   setUniforms(points_, camera, spec);
   glBindVertexArray(pointStreams_.vao);
-  glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(n));
+  glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(count));
 
-  selectLargeSpheres(frame, camera);
+  selectLargeSpheres(positions, colors, radii, count, camera);
   lastQuadCount_ = quadRadii_.size();
   if (lastQuadCount_ > 0) {
+    if (!quads_) {
+      const std::string defines = defines_.empty() ? "SPHERE_QUADS" : defines_ + "\nSPHERE_QUADS";
+      quads_.emplace(GLProgram::fromFiles(kVert, kFrag, defines));
+    }
     upload(quadStreams_, quadPositions_.data(), quadColors_.data(), quadRadii_.data(),
            lastQuadCount_);
-    setUniforms(quads_, camera, spec);
+    setUniforms(*quads_, camera, spec);
     glBindVertexArray(quadStreams_.vao);
     glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(lastQuadCount_));
   }
@@ -171,7 +181,7 @@ void SpherePass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   glUseProgram(0);
   glDisable(GL_SAMPLE_ALPHA_TO_COVERAGE);
   glDisable(GL_PROGRAM_POINT_SIZE);
-  checkGLError("the sphere pass (particles)");
+  checkGLError(defines_.empty() ? "the sphere pass (particles)" : "the sphere pass (colliders)");
 }
 
 }  // namespace partsim

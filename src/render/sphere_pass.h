@@ -1,10 +1,15 @@
-// sphere_pass.h — draws a Frame's particles as lit sphere impostors (shaders/sphere.*.glsl):
+// sphere_pass.h — draws lit sphere impostors (shaders/sphere.*.glsl): a Frame's particles, or
+// any list of spheres (the scene's sphere colliders use a second, less glossy instance).
 // GL_POINTS sprites, with the few spheres too big for GL_POINT_SIZE_RANGE drawn as instanced
-// quads by the same fragment shader. Uploads the particle arrays every frame (orphaning).
+// quads by the same fragment shader (that program is compiled the first time one is needed).
+// Uploads the sphere arrays every draw (orphaning).
 // Usage: SpherePass pass(samples); pass.draw(frame, camera, spec);  // target already bound
+//        SpherePass colliders(samples, SpherePass::kMatte); colliders.drawSpheres(...);
 #pragma once
 
 #include <cstddef>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "core/frame.h"
@@ -17,16 +22,24 @@ namespace partsim {
 
 class SpherePass {
  public:
-  explicit SpherePass(int samples);
+  // Shader defines of a less glossy material (sphere colliders), for the constructor.
+  static constexpr const char* kMatte = "SPECULAR_STRENGTH 0.16\nSHININESS 28.0";
+
+  // `defines` go to both shader stages (empty: the particles' glossy look).
+  explicit SpherePass(int samples, std::string defines = "");
   ~SpherePass();
   SpherePass(const SpherePass&) = delete;
   SpherePass& operator=(const SpherePass&) = delete;
 
-  // Throws RunError if the frame's arrays disagree in length, or on a GL error.
+  // The frame's particles. Throws RunError if the frame's arrays disagree in length, or on a
+  // GL error.
   void draw(const Frame& frame, const Camera& camera, const RenderSpec& spec);
+  // `count` spheres: xyz, rgb and one radius each. Throws RunError on a GL error.
+  void drawSpheres(const float* positions, const float* colors, const float* radii,
+                   std::size_t count, const Camera& camera, const RenderSpec& spec);
 
   float maxPointSize() const { return maxPointSize_; }
-  // How many particles the last draw() sent to the quad path (for tests and statistics).
+  // How many spheres the last draw sent to the quad path (for tests and statistics).
   std::size_t lastQuadCount() const { return lastQuadCount_; }
 
  private:
@@ -40,13 +53,15 @@ class SpherePass {
   void upload(Streams& s, const float* positions, const float* colors, const float* radii,
               std::size_t count);
   void setUniforms(const GLProgram& program, const Camera& camera, const RenderSpec& spec) const;
-  // Copies the particles that may be too big for a point sprite into quadPositions_ etc.
-  void selectLargeSpheres(const Frame& frame, const Camera& camera);
+  // Copies the spheres that may be too big for a point sprite into quadPositions_ etc.
+  void selectLargeSpheres(const float* positions, const float* colors, const float* radii,
+                          std::size_t count, const Camera& camera);
 
   int samples_;
+  std::string defines_;
   float maxPointSize_ = 1.0f;
   GLProgram points_;
-  GLProgram quads_;
+  std::optional<GLProgram> quads_;  // compiled when the first large sphere appears
   Streams pointStreams_;
   Streams quadStreams_;
   std::vector<float> quadPositions_, quadColors_, quadRadii_;

@@ -232,7 +232,7 @@ class Reader {
 
 const std::vector<std::string> kTopLevel = {"scene", "solver",   "camera",    "render",
                                             "video", "particle", "particles", "spring",
-                                            "force", "collider", "emitter"};
+                                            "force", "collider", "emitter",   "field"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(Reader& top, const std::string& key) {
@@ -284,13 +284,19 @@ std::vector<std::string> contractIntegrators() {
 
 void readSolver(Reader& r, SceneSpec& s) {
   s.integrator = r.string("integrator", s.integrator, contractIntegrators());
-  if (!makeIntegrator(s.integrator))
+  if (!makeIntegrator(s.integrator)) {
+    std::string available;
+    for (const auto& n : integratorNames()) available += (available.empty() ? "" : ", ") + n;
     r.fail(r.table().get("integrator")->source(), "integrator",
-           "\"" + s.integrator +
-               "\" is not available in this build yet (available: euler, "
-               "midpoint, rk4, symplectic-euler, verlet)");
+           "\"" + s.integrator + "\" is not available in this build yet (available: " + available +
+               ")");
+  }
   s.dt = r.real("dt", s.dt, 0.0, 10.0, "a time step in seconds, > 0 and <= 10", true);
   s.tolerance = r.real("tolerance", s.tolerance, 0.0, 1.0, "a tolerance in (0, 1]", true);
+  s.cgTolerance =
+      r.real("cg_tolerance", s.cgTolerance, 0.0, 1.0, "a relative residual in (0, 1]", true);
+  s.cgMaxIterations = static_cast<int>(r.integer("cg_max_iterations", s.cgMaxIterations, 1, 1000000,
+                                                 "an iteration cap, 1 to 1000000"));
   s.maxSpeed = r.real("max_speed", s.maxSpeed, 0.0, 1e12, "a speed in m/s, > 0", true);
   s.restSpeed = r.real("rest_speed", s.restSpeed, 0.0, 1e6, "a speed in m/s, > 0", true);
 }
@@ -403,17 +409,123 @@ void readSpring(Reader& r, SceneSpec& s, std::size_t particleCount) {
 
 void readForce(Reader& r, SceneSpec& s) {
   ForceSpec f;
-  if (!r.has("type")) r.failTable("missing required key 'type' (gravity | drag | attraction)");
-  f.type = r.string("type", "", {"gravity", "drag", "attraction"});
+  if (!r.has("type"))
+    r.failTable(
+        "missing required key 'type' (gravity | drag | attraction | vortex | sink | source | "
+        "wind | point-attraction)");
+  f.type = r.string(
+      "type", "",
+      {"gravity", "drag", "attraction", "vortex", "sink", "source", "wind", "point-attraction"});
   if (f.type == "gravity") {
     f.g = r.vec3("g", f.g);
   } else if (f.type == "drag") {
     f.k = r.real("k", 0.1, 0.0, 1e9, "a drag coefficient in N·s/m, >= 0");
-  } else {
+  } else if (f.type == "attraction") {
     f.k = r.real("k", 1.0, 0.0, 1e30, "a strength, >= 0");
     f.softening = r.real("softening", 0.0, 0.0, 1e6, "a length in metres, >= 0");
+  } else if (f.type == "vortex") {
+    f.center = r.vec3("center", f.center);
+    f.axis = r.direction("axis", f.axis);
+    f.strength = r.real("strength", 1.0, -1e12, 1e12, "a swirl strength in m²/s², |s| <= 1e12");
+    f.core = r.real("core", 0.1, 0.0, 1e6, "a core radius in metres, > 0", true);
+    f.pull = r.real("pull", 0.0, 0.0, 1e12, "an inward acceleration in m/s², >= 0");
+  } else if (f.type == "sink" || f.type == "source") {
+    f.center = r.vec3("center", f.center);
+    f.strength = r.real("strength", 1.0, 0.0, 1e30, "a strength in m³/s², >= 0");
+    f.softening = r.real("softening", 0.1, 0.0, 1e6, "a length in metres, >= 0");
+  } else if (f.type == "point-attraction") {
+    f.center = r.vec3("center", f.center);
+    f.k = r.real("k", 1.0, 0.0, 1e30, "a strength in m³/s², >= 0");
+    f.softening = r.real("softening", 0.0, 0.0, 1e6, "a length in metres, >= 0");
+  } else {  // wind
+    f.velocity = r.vec3("velocity", f.velocity, "a wind velocity [x, y, z] in m/s");
+    f.k = r.real("k", 0.1, 0.0, 1e9, "a drag coefficient in N·s/m, >= 0");
+    f.turbulence = r.real("turbulence", 0.0, 0.0, 1e6, "a gust speed in m/s, >= 0");
+    f.scale = r.real("scale", 1.0, 0.0, 1e6, "a gust length in metres, > 0", true);
   }
   s.forces.push_back(f);
+}
+
+void readField(Reader& r, SceneSpec& s) {
+  FieldSpec g;
+  if (!r.has("type")) r.failTable("missing required key 'type' (rotation | double-gyre | uniform)");
+  g.type = r.string("type", "", {"rotation", "double-gyre", "uniform"});
+  if (g.type == "rotation") {
+    g.center = r.vec3("center", g.center);
+    g.axis = r.direction("axis", g.axis);
+    g.omega = r.real("omega", 1.0, -1e6, 1e6, "an angular velocity in rad/s, |ω| <= 1e6");
+  } else if (g.type == "double-gyre") {
+    g.origin = r.vec3("origin", g.origin);
+    g.size = r.real("size", 1.0, 0.0, 1e6, "a length in metres, > 0", true);
+    g.xAxis = r.direction("x_axis", g.xAxis);
+    g.yAxis = r.direction("y_axis", g.yAxis);
+    const double dot = g.xAxis[0] * g.yAxis[0] + g.xAxis[1] * g.yAxis[1] + g.xAxis[2] * g.yAxis[2];
+    if (std::abs(dot) > 1e-6) {
+      const char* key = r.has("y_axis") ? "y_axis" : "x_axis";  // defaults are perpendicular
+      r.fail(r.table().get(key)->source(), key,
+             "expected x_axis and y_axis to be perpendicular, got directions at " +
+                 std::to_string(std::acos(std::clamp(dot, -1.0, 1.0)) * 180.0 /
+                                3.14159265358979323846) +
+                 " degrees");
+    }
+    for (int k = 0; k < 3; ++k) g.yAxis[k] -= dot * g.xAxis[k];  // exactly orthonormal
+    const double len =
+        std::sqrt(g.yAxis[0] * g.yAxis[0] + g.yAxis[1] * g.yAxis[1] + g.yAxis[2] * g.yAxis[2]);
+    for (double& c : g.yAxis) c /= len;
+    g.amplitude = r.real("amplitude", 0.1, -1e6, 1e6, "an amplitude A in sizes per second");
+    g.epsilon = r.real("epsilon", 0.25, 0.0, 10.0, "a perturbation ε, 0 to 10");
+    g.omega = r.real("omega", 2.0 * 3.14159265358979323846 / 10.0, -1e6, 1e6,
+                     "an angular frequency in rad/s, |ω| <= 1e6");
+  } else {  // uniform
+    g.velocity = r.vec3("velocity", g.velocity, "a velocity [x, y, z] in m/s");
+  }
+  s.fields.push_back(g);
+}
+
+// Integrators that work on a generic first-order state (what a flow scene is).
+const std::vector<std::string>& flowIntegrators() {
+  static const std::vector<std::string> names = {"euler", "midpoint", "rk4", "dopri5"};
+  return names;
+}
+bool worksOnFlow(const std::string& integrator) {
+  const auto& ok = flowIntegrators();
+  return std::find(ok.begin(), ok.end(), integrator) != ok.end();
+}
+std::string flowIntegratorMessage(const std::string& integrator) {
+  return "\"" + integrator +
+         "\" needs the x/v split of a second-order (force) system, but a scene with "
+         "velocity fields ([[field]]) is the first-order system dx/dt = g(x, t); use one of "
+         "euler | midpoint | rk4 | dopri5";
+}
+
+// A flow scene (any [[field]]) is first order: no forces, no springs, a generic integrator.
+void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec& s) {
+  if (s.fields.empty()) return;
+  const auto firstTable = [&](const char* key) -> const toml::table* {
+    const toml::array* a = root.get(key) ? root.get(key)->as_array() : nullptr;
+    return a && !a->empty() ? a->get(0)->as_table() : nullptr;
+  };
+  const toml::table* field = firstTable("field");
+  const std::string fieldAt =
+      field ? " (the first [[field]] is at line " + std::to_string(field->source().begin.line) + ")"
+            : std::string();
+  for (const char* key : {"force", "spring"})
+    if (const toml::table* t = firstTable(key))
+      Reader(*t, path, std::string("[[") + key + "]]")
+          .failTable(std::string("a scene with velocity fields") + fieldAt +
+                     " cannot have forces or springs: dx/dt = g(x, t) sets the velocity "
+                     "directly, so they would have no effect; remove the [[" +
+                     key + "]] tables or the [[field]] tables");
+  const toml::node* solver = root.get("solver");
+  const toml::node* integ =
+      solver && solver->as_table() ? solver->as_table()->get("integrator") : nullptr;
+  if (!integ) {
+    s.integrator = "rk4";  // the default for flow scenes (symplectic-euler needs x/v)
+    return;
+  }
+  if (!worksOnFlow(s.integrator))
+    Reader(*solver->as_table(), path, "[solver]")
+        .fail(integ->source(), "integrator", flowIntegratorMessage(s.integrator));
 }
 
 ContactParams readContact(Reader& r, ContactParams c) {
@@ -535,6 +647,9 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
     each(t, "[[collider]]", [&](Reader& r) { readCollider(r, s); });
   for (const auto* t : tableArray(top, "emitter"))
     each(t, "[[emitter]]", [&](Reader& r) { readEmitter(r, s); });
+  for (const auto* t : tableArray(top, "field"))
+    each(t, "[[field]]", [&](Reader& r) { readField(r, s); });
+  checkFlowScene(root, path, s);
   // Unknown top-level tables, with a suggestion.
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
@@ -581,6 +696,8 @@ void validateOverrides(const SceneSpec& s) {
         "\" (euler | midpoint | rk4 | symplectic-euler | verlet | implicit-euler | dopri5)");
   if (!makeIntegrator(s.integrator))
     bad("--integrator: \"" + s.integrator + "\" is not available in this build yet");
+  if (!s.fields.empty() && !worksOnFlow(s.integrator))
+    bad("--integrator: " + flowIntegratorMessage(s.integrator));
   if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
     bad("the scene would hold more than " + std::to_string(SceneLimits::kMaxParticles) +
         " particles at once");

@@ -33,11 +33,32 @@ struct SpringSpec {  // [[spring]]
   double rest = -1.0;  // < 0: the initial distance
 };
 
-struct ForceSpec {   // [[force]]
-  std::string type;  // gravity | drag | attraction
+struct ForceSpec {  // [[force]]
+  // gravity | drag | attraction | vortex | sink | source | wind | point-attraction
+  std::string type;
   Vec3d g{0, -9.81, 0};
   double k = 0.0;
   double softening = 0.0;
+  // force fields (sim/forces/fields.h)
+  Vec3d center{0, 0, 0};    // vortex, sink, source, point-attraction
+  Vec3d axis{0, 1, 0};      // vortex (unit)
+  Vec3d velocity{0, 0, 0};  // wind: mean air velocity
+  double strength = 1.0;    // vortex (m²/s²), sink/source (m³/s²)
+  double core = 0.1;        // vortex core radius
+  double pull = 0.0;        // vortex inward pull (m/s²)
+  double turbulence = 0.0;  // wind: RMS gust speed (m/s)
+  double scale = 1.0;       // wind: gust length scale (m)
+};
+
+struct FieldSpec {   // [[field]]: a velocity field, ẋ = g(x, t) (sim/velocity_field.h)
+  std::string type;  // rotation | double-gyre | uniform
+  Vec3d center{0, 0, 0}, axis{0, 1, 0};  // rotation (axis unit)
+  double omega = 1.0;                    // rotation: rad/s; double-gyre: ω (rad/s)
+  Vec3d origin{0, 0, 0};                 // double-gyre: corner of the domain
+  Vec3d xAxis{1, 0, 0}, yAxis{0, 1, 0};  // double-gyre: orthonormal in-plane axes
+  double size = 1.0;                     // double-gyre: domain height (m); width 2·size
+  double amplitude = 0.1, epsilon = 0.25;
+  Vec3d velocity{0, 0, 0};  // uniform
 };
 
 struct ColliderSpec {  // [[collider]]
@@ -71,6 +92,8 @@ struct SceneSpec {
   std::string integrator = "symplectic-euler";
   double dt = 1e-3;
   double tolerance = 1e-6;
+  double cgTolerance = 1e-10;  // implicit-euler: CG relative residual (IntegratorOptions)
+  int cgMaxIterations = 200;   // implicit-euler: CG iteration cap
   double maxSpeed = 1e4;
   double restSpeed = -1.0;  // < 0: derived from gravity and the step
   // [camera], [render], [video]
@@ -82,6 +105,7 @@ struct SceneSpec {
   std::vector<BlockSpec> blocks;
   std::vector<SpringSpec> springs;
   std::vector<ForceSpec> forces;
+  std::vector<FieldSpec> fields;  // non-empty: a flow scene (first-order, no forces)
   std::vector<ColliderSpec> colliders;
   std::vector<EmitterSpec> emitters;
 

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "sim/forces/attraction.h"
+#include "sim/forces/fields.h"
 #include "sim/forces/spring.h"
 #include "sim/forces/unary.h"
 #include "sim/random.h"
@@ -13,6 +14,7 @@ namespace {
 // PCG32 streams, one per randomised thing, so adding an emitter never changes a block.
 constexpr std::uint64_t kBlockStream = 1000;
 constexpr std::uint64_t kEmitterStream = 2000;
+constexpr std::uint64_t kForceStream = 3000;  // + index of the [[force]] (wind turbulence)
 
 void placeBlock(ParticleSystem& ps, const BlockSpec& b, std::uint64_t seed, std::uint64_t stream) {
   Pcg32 rng(seed, stream);
@@ -50,7 +52,8 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
     placeBlock(ps, spec.blocks[i], spec.seed, kBlockStream + i);
 
   double gmax = 0.0;
-  for (const auto& f : spec.forces) {
+  for (std::size_t i = 0; i < spec.forces.size(); ++i) {
+    const ForceSpec& f = spec.forces[i];
     if (f.type == "gravity") {
       ps.addForce(std::make_unique<Gravity>(f.g));
       gmax = std::max(gmax, std::sqrt(f.g[0] * f.g[0] + f.g[1] * f.g[1] + f.g[2] * f.g[2]));
@@ -58,6 +61,16 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
       ps.addForce(std::make_unique<ViscousDrag>(f.k));
     } else if (f.type == "attraction") {
       ps.addForce(std::make_unique<Attraction>(f.k, f.softening));
+    } else if (f.type == "vortex") {
+      ps.addForce(std::make_unique<Vortex>(f.center, f.axis, f.strength, f.core, f.pull));
+    } else if (f.type == "sink" || f.type == "source") {
+      const double k = f.type == "sink" ? f.strength : -f.strength;
+      ps.addForce(std::make_unique<PointAttraction>(f.type, f.center, k, f.softening));
+    } else if (f.type == "point-attraction") {
+      ps.addForce(std::make_unique<PointAttraction>(f.type, f.center, f.k, f.softening));
+    } else if (f.type == "wind") {
+      ps.addForce(std::make_unique<Wind>(f.velocity, f.k, f.turbulence, f.scale, spec.seed,
+                                         kForceStream + i));
     }
   }
   if (!spec.springs.empty()) {
@@ -99,9 +112,25 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
     world->emitters.push_back(std::make_unique<Emitter>(p, spec.seed, kEmitterStream + i));
   }
 
+  if (!spec.fields.empty()) {  // a flow scene: x' = sum of g(x, t), integrated as first order
+    world->flow = std::make_unique<FlowSystem>(ps);
+    for (const auto& g : spec.fields) {
+      if (g.type == "rotation")
+        world->flow->addField(std::make_unique<RotationField>(g.center, g.axis, g.omega));
+      else if (g.type == "double-gyre")
+        world->flow->addField(std::make_unique<DoubleGyreField>(g.origin, g.xAxis, g.yAxis, g.size,
+                                                                g.amplitude, g.epsilon, g.omega));
+      else
+        world->flow->addField(std::make_unique<UniformField>(g.velocity));
+    }
+    world->flow->syncVelocities();  // frame 0 shows the flow velocity too
+  }
+
   IntegratorOptions io;
   io.dt = spec.dt;
   io.tolerance = spec.tolerance;
+  io.cgTolerance = spec.cgTolerance;
+  io.cgMaxIterations = spec.cgMaxIterations;
   world->integrator = makeIntegrator(spec.integrator, io);
   world->dt = spec.dt;
   world->maxSpeed = spec.maxSpeed;

@@ -1,5 +1,6 @@
 #include "sim/collider.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "sim/particle_system.h"
@@ -9,23 +10,42 @@ namespace {
 
 constexpr double kEpsilon = 1e-9;  // "on the surface" tolerance, metres
 
-// Response at a contact with unit normal n (pointing to the legal side).
-// Returns true when the particle ends in resting contact.
-bool respond(double* v, const double* n, const ContactParams& c, double restSpeed) {
+// Response at a contact with unit normal n (pointing to the legal side): the lecture's
+// v' = (1 - friction) v_T - k_r v_N when heading in. A contact whose outgoing normal speed
+// would be below restSpeed comes to rest instead (normal velocity zeroed) and is marked
+// resting, so derivEval applies the contact force and Coulomb friction from then on.
+void respond(ParticleSystem& ps, std::size_t i, const double* n, const ContactParams& c,
+             double restSpeed) {
+  double* v = &ps.v[3 * i];
   const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-  if (vn >= 0.0) return vn < restSpeed;  // leaving (or resting if it barely moves)
   double vt[3];
   for (int k = 0; k < 3; ++k) vt[k] = v[k] - vn * n[k];
-  const double outgoing = -c.restitution * vn;  // k_r |v_N|
-  const double keep = 1.0 - c.friction;
-  const bool rest = outgoing < restSpeed;
-  for (int k = 0; k < 3; ++k) v[k] = keep * vt[k] + (rest ? 0.0 : outgoing) * n[k];
-  return rest;
-}
-
-void markResting(ParticleSystem& ps, std::size_t i, const double* n) {
+  bool rest;
+  if (vn > -restSpeed) {
+    // Not an impact: leaving, or touching with a normal speed no larger than what the
+    // step's own rounding and gravity give. Resting contact: the normal velocity is zeroed
+    // (if inward) and tangential motion is left to Coulomb friction in derivEval; applying
+    // the per-impact friction loss here would brake a sliding particle every step.
+    rest = vn < restSpeed;
+    if (vn < 0.0)
+      for (int k = 0; k < 3; ++k) v[k] = vt[k];
+  } else {
+    const double outgoing = -c.restitution * vn;  // k_r |v_N|
+    rest = outgoing < restSpeed;
+    const double keep = 1.0 - c.friction;
+    for (int k = 0; k < 3; ++k) v[k] = keep * vt[k] + (rest ? 0.0 : outgoing) * n[k];
+    for (int k = 0; k < 3; ++k) vt[k] *= keep;
+  }
+  if (!rest) return;
   ps.resting[i] = 1;
-  for (int k = 0; k < 3; ++k) ps.restingNormal[3 * i + k] = static_cast<float>(n[k]);
+  auto& contact = ps.contact[i];
+  for (int k = 0; k < 3; ++k) contact.normal[k] = static_cast<float>(n[k]);
+  contact.friction = static_cast<float>(c.friction);
+  // Static friction held at the last force evaluation: the slow tangential drift left over
+  // from the step is stopped too, so a particle at rest on a slope stays exactly put.
+  const double vt2 = vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2];
+  if (ps.sticking[i] && vt2 < ps.stickSpeed * ps.stickSpeed)
+    for (int k = 0; k < 3; ++k) v[k] = std::max(0.0, vn) * n[k];
 }
 
 }  // namespace
@@ -42,19 +62,22 @@ double PlaneCollider::distance(const double* q) const {
   return (q[0] - p_[0]) * n_[0] + (q[1] - p_[1]) * n_[1] + (q[2] - p_[2]) * n_[2];
 }
 
-void PlaneCollider::collide(ParticleSystem& ps, const double*, double restSpeed) {
+std::size_t PlaneCollider::collide(ParticleSystem& ps, const double*, double restSpeed) {
   const std::size_t n = ps.count();
+  std::size_t moved = 0;
   for (std::size_t i = 0; i < n; ++i) {
     double* x = &ps.x[3 * i];
     const double d = distance(x);
     if (d >= kEpsilon) continue;         // clearly on the legal side
     if (ps.invMass[i] == 0.0) continue;  // pinned particles are never moved
-    if (d < 0.0)
+    if (d < 0.0) {
       for (int k = 0; k < 3; ++k) x[k] -= d * n_[k];  // crossed: back onto the surface
-    double* v = &ps.v[3 * i];
-    if (respond(v, n_.data(), c_, restSpeed)) markResting(ps, i, n_.data());
+      ++moved;
+    }
+    respond(ps, i, n_.data(), c_, restSpeed);
     ++contacts;
   }
+  return moved;
 }
 
 SphereCollider::SphereCollider(std::array<double, 3> center, double radius, ContactParams c)
@@ -65,14 +88,16 @@ double SphereCollider::distance(const double* q) const {
   return std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - r_;
 }
 
-void SphereCollider::collide(ParticleSystem& ps, const double* xPrev, double restSpeed) {
+std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, double restSpeed) {
   const std::size_t n = ps.count();
+  std::size_t moved = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (ps.invMass[i] == 0.0) continue;
     double* x = &ps.x[3 * i];
-    double d = distance(x);
-    if (d >= kEpsilon && xPrev != nullptr) {
-      // Swept test: did the segment xPrev -> x pass through the sphere during the step?
+    bool hit = false;
+    if (xPrev != nullptr) {
+      // Swept test: did the segment xPrev -> x enter the sphere during the step? Then the
+      // particle is put at the entry point, even if it ended inside or beyond the sphere.
       const double* x0 = &xPrev[3 * i];
       const double s[3] = {x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]};
       const double m[3] = {x0[0] - c_[0], x0[1] - c_[1], x0[2] - c_[2]};
@@ -80,27 +105,29 @@ void SphereCollider::collide(ParticleSystem& ps, const double* xPrev, double res
       const double b = m[0] * s[0] + m[1] * s[1] + m[2] * s[2];
       const double cc = m[0] * m[0] + m[1] * m[1] + m[2] * m[2] - r_ * r_;
       const double disc = b * b - a * cc;
-      if (a > 0.0 && cc > 0.0 && b < 0.0 && disc > 0.0) {
-        const double u = (-b - std::sqrt(disc)) / a;  // first entry, in [0, 1] if it hit
-        if (u <= 1.0)
+      if (a > 0.0 && cc > 0.0 && disc > 0.0) {
+        const double u = (-b - std::sqrt(disc)) / a;  // first crossing of the surface
+        if (u >= 0.0 && u <= 1.0) {
           for (int k = 0; k < 3; ++k) x[k] = x0[k] + u * s[k];
-        d = distance(x);
-        if (u > 1.0) continue;
-      } else {
-        continue;
+          hit = true;
+          ++moved;
+        }
       }
-    } else if (d >= kEpsilon) {
-      continue;
     }
+    const double d = distance(x);
+    if (!hit && d >= kEpsilon) continue;
     const double r[3] = {x[0] - c_[0], x[1] - c_[1], x[2] - c_[2]};
     const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
     const double nrm[3] = {len > 0 ? r[0] / len : 0.0, len > 0 ? r[1] / len : 1.0,
                            len > 0 ? r[2] / len : 0.0};
-    if (d < 0.0)
+    if (d < 0.0) {
       for (int k = 0; k < 3; ++k) x[k] = c_[k] + r_ * nrm[k];  // back onto the surface
-    if (respond(&ps.v[3 * i], nrm, cp_, restSpeed)) markResting(ps, i, nrm);
+      ++moved;
+    }
+    respond(ps, i, nrm, cp_, restSpeed);
     ++contacts;
   }
+  return moved;
 }
 
 }  // namespace partsim

@@ -25,7 +25,8 @@ class Collider {
   virtual std::string name() const = 0;
   // xPrev: positions at the start of the step (nullptr when not kept, see needsPrevious).
   // restSpeed: normal speeds below this end in resting contact instead of a bounce.
-  virtual void collide(ParticleSystem& ps, const double* xPrev, double restSpeed) = 0;
+  // Returns how many particles it had to move back onto the surface.
+  virtual std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) = 0;
   virtual bool needsPrevious() const { return false; }
   // Signed distance of a point to the surface (>= 0 on the legal side).
   virtual double distance(const double* p) const = 0;
@@ -38,7 +39,7 @@ class PlaneCollider final : public Collider {
  public:
   PlaneCollider(std::array<double, 3> point, std::array<double, 3> normal, ContactParams c);
   std::string name() const override { return "plane"; }
-  void collide(ParticleSystem& ps, const double* xPrev, double restSpeed) override;
+  std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) override;
   double distance(const double* p) const override;
 
  private:
@@ -50,7 +51,7 @@ class SphereCollider final : public Collider {
  public:
   SphereCollider(std::array<double, 3> center, double radius, ContactParams c);
   std::string name() const override { return "sphere"; }
-  void collide(ParticleSystem& ps, const double* xPrev, double restSpeed) override;
+  std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) override;
   bool needsPrevious() const override { return true; }
   double distance(const double* p) const override;
 

@@ -18,7 +18,18 @@ class Force {
   virtual bool hasPotential() const { return false; }
   virtual double potentialEnergy(const ParticleSystem&) const { return 0.0; }
 
-  double seconds = 0.0;  // wall time spent in apply(), for the summary
+  // Jacobians for implicit integrators (Baraff & Witkin 1998), matrix-free: a force with
+  // hasJacobians() adds out += (∂f/∂x)·dx + (∂f/∂v)·dv at the current state (3 per
+  // particle; dx or dv may be null). Exact: the true derivative. Symmetric: a symmetric,
+  // negative semi-definite approximation, which keeps the implicit system SPD for conjugate
+  // gradients (springs: see spring.h). A force without Jacobians is treated explicitly by
+  // implicit methods: only its f enters the step.
+  enum class JacobianForm { Symmetric, Exact };
+  virtual bool hasJacobians() const { return false; }
+  virtual void addJacobianProducts(const ParticleSystem&, const double* /*dx*/,
+                                   const double* /*dv*/, double* /*out*/, JacobianForm) const {}
+
+  double seconds = 0.0;  // wall time in apply() and Jacobian products, for the summary
   long long calls = 0;
 };
 

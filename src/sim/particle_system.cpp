@@ -1,6 +1,7 @@
 #include "sim/particle_system.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "core/stopwatch.h"
@@ -20,13 +21,19 @@ void ParticleSystem::reserve(std::size_t n) {
   lifetime.reserve(n);
   colorMap.reserve(n);
   resting.reserve(n);
-  restingNormal.reserve(3 * n);
+  sticking.reserve(n);
+  contact.reserve(n);
 }
 
 std::size_t ParticleSystem::add(const ParticleInit& p) {
   const std::size_t i = count();
   x.insert(x.end(), p.x, p.x + 3);
-  v.insert(v.end(), p.v, p.v + 3);
+  // A pinned particle never moves: it keeps no velocity either (only its zero inverse mass
+  // would stop forces from moving it, not an initial velocity).
+  if (p.pinned)
+    v.insert(v.end(), 3, 0.0);
+  else
+    v.insert(v.end(), p.v, p.v + 3);
   f.insert(f.end(), 3, 0.0);
   mass.push_back(p.mass);
   invMass.push_back(p.pinned ? 0.0 : 1.0 / p.mass);
@@ -37,7 +44,8 @@ std::size_t ParticleSystem::add(const ParticleInit& p) {
   lifetime.push_back(p.lifetime);
   colorMap.push_back(p.colorMap);
   resting.push_back(0);
-  restingNormal.insert(restingNormal.end(), 3, 0.0f);
+  sticking.push_back(0);
+  contact.emplace_back();
   return i;
 }
 
@@ -69,7 +77,8 @@ void ParticleSystem::removeIf(const std::vector<std::uint8_t>& dead) {
   compact(lifetime, dead, 1);
   compact(colorMap, dead, 1);
   compact(resting, dead, 1);
-  compact(restingNormal, dead, 3);
+  compact(sticking, dead, 1);
+  compact(contact, dead, 1);
 }
 
 void ParticleSystem::getState(double* out) const {
@@ -93,16 +102,48 @@ void ParticleSystem::computeForces() {
     force->seconds += sw.seconds();
     ++force->calls;
   }
-  // Resting contact: a particle lying on a collider feels no inward normal force
-  // (the contact force cancels it), so it neither sinks nor jitters.
+  if (contactsEnabled) applyContactForces();  // only scenes with colliders pay for it
+}
+
+void ParticleSystem::applyContactForces() {
+  // Resting contact (Witkin & Baraff): a particle lying on a collider feels no inward
+  // normal force — the contact force cancels it — so it neither sinks nor jitters. The
+  // cancelled force N drives Coulomb friction: static while |f_T| <= mu N and the particle
+  // is (nearly) still, kinetic (mu N against the sliding direction) otherwise.
   const std::size_t n = count();
   for (std::size_t i = 0; i < n; ++i) {
     if (!resting[i]) continue;
-    const float* nrm = &restingNormal[3 * i];
+    const float* nrm = contact[i].normal;
     double* fi = &f[3 * i];
     const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
-    if (fn < 0.0)
-      for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];
+    if (fn >= 0.0) {  // pulled off the surface: no contact force
+      sticking[i] = 0;
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];
+    const double normalForce = -fn, mu = contact[i].friction;
+    if (mu <= 0.0) continue;
+    const double* vi = &v[3 * i];
+    const double vn = vi[0] * nrm[0] + vi[1] * nrm[1] + vi[2] * nrm[2];
+    double vt[3], vtLen2 = 0.0, ftLen2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      vt[k] = vi[k] - vn * nrm[k];
+      vtLen2 += vt[k] * vt[k];
+      ftLen2 += fi[k] * fi[k];
+    }
+    const double limit = mu * normalForce;
+    if (vtLen2 < stickSpeed * stickSpeed && ftLen2 <= limit * limit) {
+      for (int k = 0; k < 3; ++k) fi[k] = 0.0;  // static friction holds
+      sticking[i] = 1;
+      continue;
+    }
+    sticking[i] = 0;
+    const double* dir = vtLen2 > 0.0 ? vt : fi;
+    const double len = std::sqrt(vtLen2 > 0.0 ? vtLen2 : ftLen2);
+    if (len > 0.0) {
+      const double s = limit / len;
+      for (int k = 0; k < 3; ++k) fi[k] -= s * dir[k];
+    }
   }
 }
 
@@ -117,6 +158,21 @@ void ParticleSystem::derivEval(double* out) {
     a[3 * i + 0] = f[3 * i + 0] * w;
     a[3 * i + 1] = f[3 * i + 1] * w;
     a[3 * i + 2] = f[3 * i + 2] * w;
+  }
+}
+
+void ParticleSystem::forceEval(double* out) {
+  computeForces();
+  std::memcpy(out, f.data(), f.size() * sizeof(double));
+}
+
+void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double* out) {
+  std::fill(out, out + x.size(), 0.0);
+  for (auto& force : forces_) {
+    if (!force->hasJacobians()) continue;  // treated explicitly: only its f enters
+    Stopwatch sw;
+    force->addJacobianProducts(*this, dx, dv, out, Force::JacobianForm::Symmetric);
+    force->seconds += sw.seconds();
   }
 }
 

@@ -1,7 +1,8 @@
 // particle_system.h — the particles (structure of arrays: x, v, f, mass, inverse mass)
 // and the force objects acting on them, exposed to integrators through the solver
 // interface (solvers/ode_system.h). derivEval = clear forces, apply every force, gather.
-// Pinned particles have inverse mass 0: their acceleration is always zero.
+// Pinned particles have inverse mass 0: their acceleration is always zero. Implicit
+// methods also see the forces and their Jacobians (solvers/implicit_system.h).
 #pragma once
 
 #include <cstdint>
@@ -10,7 +11,7 @@
 #include <vector>
 
 #include "sim/force.h"
-#include "solvers/ode_system.h"
+#include "solvers/implicit_system.h"
 
 namespace partsim {
 
@@ -25,7 +26,7 @@ struct ParticleInit {
   std::int16_t colorMap = -1;  // index into World's colour maps, -1 = use `color`
 };
 
-class ParticleSystem final : public OdeSystem {
+class ParticleSystem final : public ImplicitSystem {
  public:
   // --- state and per-particle data (3 doubles per particle for x, v, f) ---
   std::vector<double> x, v, f;
@@ -36,10 +37,19 @@ class ParticleSystem final : public OdeSystem {
   std::vector<std::int16_t> colorMap;
   double t = 0.0;
 
-  // Contact flags set by colliders after a step (1 = resting on some collider); derivEval
-  // cancels the inward normal force of resting particles (resting-contact condition).
-  std::vector<std::uint8_t> resting;
-  std::vector<float> restingNormal;  // 3 per particle, the collider normal when resting
+  // Resting contact, set by colliders after each step: derivEval cancels the inward normal
+  // force of a resting particle (the contact force) and applies Coulomb friction with the
+  // collider's `friction` as coefficient against the normal force N it cancelled: if the
+  // tangential force is within friction·N and the particle is not sliding, it sticks.
+  struct Contact {
+    float normal[3] = {0, 0, 0};
+    float friction = 0.0f;
+  };
+  std::vector<std::uint8_t> resting;   // 1 = resting on a collider this step
+  std::vector<std::uint8_t> sticking;  // 1 = static friction held at the last derivEval
+  std::vector<Contact> contact;        // valid where resting
+  double stickSpeed = 1e-3;      // tangential speed (m/s) below which a resting particle may stick
+  bool contactsEnabled = false;  // set by the World when the scene has colliders
 
   std::size_t count() const { return mass.size(); }
   std::uint64_t nextId() const { return nextId_; }
@@ -61,8 +71,18 @@ class ParticleSystem final : public OdeSystem {
   void derivEval(double* out) override;
   double time() const override { return t; }
 
+  // --- what implicit methods need besides (implicit_system.h) ---
+  std::size_t particleCount() const override { return count(); }
+  const double* masses() const override { return mass.data(); }
+  const double* inverseMasses() const override { return invMass.data(); }
+  void forceEval(double* out) override;  // computeForces(), then copy f
+  // Sum of the symmetric Jacobian products of the forces that have them.
+  void jacobianProducts(const double* dx, const double* dv, double* out) override;
+
   // Clear the force accumulators and apply every force object (steps 1-2 of derivEval).
   void computeForces();
+  // The resting-contact forces: cancel inward normal force, Coulomb friction (see above).
+  void applyContactForces();
 
   double kineticEnergy() const;
   double potentialEnergy() const;  // sum over forces that have one

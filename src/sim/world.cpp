@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "solvers/implicit_euler.h"
 
 namespace partsim {
 
@@ -34,14 +35,14 @@ double World::advanceTo(double target) {
 
 void World::step(double h) {
   const double t0 = particles.t;
-  integrate(h);
-  postStep(t0, h);
+  postStep(t0, integrate(h));  // an adaptive integrator may take less than h
 }
 
 void World::postStep(double t0, double h) {
   collide();
   ageAndRemove(h);
   emit(t0, h);
+  if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
   ++steps_;
 }
 
@@ -50,11 +51,15 @@ double World::integrate(double hMax) {
     particles.t += hMax;
     return hMax;
   }
-  const bool keepPrev = std::any_of(colliders.begin(), colliders.end(),
-                                    [](const auto& c) { return c->needsPrevious(); });
+  // The swept path (spheres) and the corner fallback (several colliders) need the positions
+  // at the start of the step.
+  const bool keepPrev =
+      colliders.size() > 1 || std::any_of(colliders.begin(), colliders.end(),
+                                          [](const auto& c) { return c->needsPrevious(); });
   if (keepPrev) xPrev_ = particles.x;
   Stopwatch sw;
-  const double h = integrator->advance(particles, hMax);  // = hMax unless adaptive
+  OdeSystem& sys = flow ? static_cast<OdeSystem&>(*flow) : particles;
+  const double h = integrator->advance(sys, hMax);  // = hMax unless adaptive
   integrateSeconds_ += sw.seconds();
   return h;
 }
@@ -62,11 +67,38 @@ double World::integrate(double hMax) {
 void World::collide() {
   if (colliders.empty()) return;
   std::fill(particles.resting.begin(), particles.resting.end(), std::uint8_t{0});
+  particles.stickSpeed = restSpeed;
+  particles.contactsEnabled = true;
   const double* prev = xPrev_.size() == particles.x.size() ? xPrev_.data() : nullptr;
-  for (auto& c : colliders) {
-    Stopwatch sw;
-    c->collide(particles, prev, restSpeed);
-    c->seconds += sw.seconds();
+  // Corners: pushing a particle out of one collider can push it into another (a wedge of
+  // two planes), so repeat until no collider had to move anyone (a box of six axis-aligned
+  // planes needs one pass; sharp wedges converge geometrically).
+  const int passes = colliders.size() > 1 ? 16 : 1;
+  std::size_t moved = 0;
+  for (int pass = 0; pass < passes; ++pass) {
+    moved = 0;
+    for (auto& c : colliders) {
+      Stopwatch sw;
+      moved += c->collide(particles, pass == 0 ? prev : nullptr, restSpeed);
+      c->seconds += sw.seconds();
+    }
+    if (moved == 0) return;
+  }
+  if (colliders.size() > 1 && prev != nullptr) restoreLegalPositions(prev);
+}
+
+void World::restoreLegalPositions(const double* prev) {
+  // A very sharp corner did not settle in the passes: a particle still on the wrong side
+  // of some collider goes back to where it was at the start of the step (on the legal side
+  // of all of them) and loses its velocity into every surface it touches there.
+  ParticleSystem& ps = particles;
+  for (std::size_t i = 0; i < ps.count(); ++i) {
+    double* x = &ps.x[3 * i];
+    const bool illegal = std::any_of(colliders.begin(), colliders.end(),
+                                     [&](const auto& c) { return c->distance(x) < 0.0; });
+    if (!illegal) continue;
+    std::copy_n(prev + 3 * i, 3, x);
+    std::fill_n(&ps.v[3 * i], 3, 0.0);
   }
 }
 
@@ -110,7 +142,10 @@ void World::checkStable() const {
     msg << ". Effects acting on it: ";
     for (std::size_t k = 0; k < ps.forces().size(); ++k)
       msg << (k ? ", " : "") << ps.forces()[k]->name();
-    if (ps.forces().empty()) msg << "none";
+    if (flow)
+      for (std::size_t k = 0; k < flow->fields().size(); ++k)
+        msg << (k || !ps.forces().empty() ? ", " : "") << "field " << flow->fields()[k]->name();
+    if (ps.forces().empty() && !flow) msg << "none";
     msg << "; integrator " << integrator->name() << " with dt = " << dt
         << " s. Hint: use a smaller dt, or integrator = \"implicit-euler\" for stiff springs.";
     throw UnstableError(msg.str());
@@ -146,10 +181,14 @@ void World::fillFrame(Frame& frame) const {
 
 std::vector<EffectTiming> World::effectTimings() const {
   std::vector<EffectTiming> out;
-  out.push_back(
-      {"integrator", std::string(integrator->name()), integrateSeconds_, integrator->derivEvals()});
+  std::string method(integrator->name());
+  if (const auto* ie = dynamic_cast<const ImplicitEuler*>(integrator.get()))
+    method += " (" + ie->statistics() + ")";  // CG iterations, unconverged-solve warnings
+  out.push_back({"integrator", method, integrateSeconds_, integrator->derivEvals()});
   for (const auto& f : particles.forces())
     out.push_back({"force", f->name(), f->seconds, f->calls});
+  if (flow)
+    for (const auto& g : flow->fields()) out.push_back({"field", g->name(), g->seconds, g->calls});
   for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
   for (const auto& e : emitters) out.push_back({"emitter", "emitter", e->seconds, e->emitted});
   return out;

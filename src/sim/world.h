@@ -12,13 +12,14 @@
 #include "core/frame.h"
 #include "sim/collider.h"
 #include "sim/emitter.h"
+#include "sim/flow_system.h"
 #include "sim/particle_system.h"
 #include "solvers/integrator.h"
 
 namespace partsim {
 
 struct EffectTiming {
-  std::string kind;  // "force", "collider", "emitter", "integrator"
+  std::string kind;  // "force", "field", "collider", "emitter", "integrator"
   std::string name;
   double seconds = 0.0;
   long long count = 0;  // calls, contacts or particles emitted
@@ -31,6 +32,10 @@ class World {
   std::vector<std::unique_ptr<Emitter>> emitters;
   std::vector<ColorMap> colorMaps;
   std::unique_ptr<Integrator> integrator;
+  // Set when the scene declares velocity fields: the integrator then advances this
+  // first-order system (ẋ = Σ g(x, t), positions only) instead of `particles`, and after
+  // each step v = g(x, t). Forces play no part then (validation forbids them).
+  std::unique_ptr<FlowSystem> flow;
   double dt = 1e-3;         // requested step; the step used divides the frame interval
   double maxSpeed = 1e4;    // blow-up guard: faster than this is a runaway (m/s)
   double restSpeed = 0.05;  // normal speed under which a contact comes to rest (m/s)
@@ -53,9 +58,10 @@ class World {
   double energy() const { return particles.kineticEnergy() + particles.potentialEnergy(); }
 
  private:
-  double integrate(double hMax);  // returns the step taken (adaptive: may be < hMax)
+  double integrate(double hMax);       // returns the step taken (adaptive: may be < hMax)
   void postStep(double t0, double h);  // collide, age and remove, emit
   void collide();
+  void restoreLegalPositions(const double* prev);
   void ageAndRemove(double h);
   void emit(double t0, double h);
 

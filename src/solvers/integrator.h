@@ -13,8 +13,8 @@ namespace partsim {
 
 // Settings from [solver] that some methods use.
 struct IntegratorOptions {
-  double dt = 1e-3;         // the requested step; dopri5: the initial step
-  double tolerance = 1e-6;  // dopri5: error tolerance per step
+  double dt = 1e-3;            // the requested step; dopri5: the initial step
+  double tolerance = 1e-6;     // dopri5: error tolerance per step
   double cgTolerance = 1e-10;  // implicit-euler: relative residual of the CG solve
   int cgMaxIterations = 200;   // implicit-euler: CG iteration cap
 };

@@ -12,5 +12,7 @@ std::unique_ptr<Integrator> makeMidpoint();
 std::unique_ptr<Integrator> makeRungeKutta4();
 std::unique_ptr<Integrator> makeSymplecticEuler();
 std::unique_ptr<Integrator> makeVelocityVerlet();
+std::unique_ptr<Integrator> makeImplicitEuler(const IntegratorOptions& options);
+std::unique_ptr<Integrator> makeDormandPrince5(const IntegratorOptions& options);
 
 }  // namespace partsim

@@ -1,5 +1,6 @@
 #include "sim/forces/spring.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "sim/particle_system.h"
@@ -44,6 +45,49 @@ double DampedSprings::potentialEnergy(const ParticleSystem& ps) const {
     e += 0.5 * s.ks * stretch * stretch;
   }
   return e;
+}
+
+void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* dx,
+                                        const double* dv, double* out, JacobianForm form) const {
+  const double* x = ps.x.data();
+  const double* v = ps.v.data();
+  const bool exact = form == JacobianForm::Exact;
+  for (const SpringDef& s : springs_) {
+    double l[3], ldot[3], dl[3] = {0, 0, 0}, dldot[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      l[k] = x[3 * s.a + k] - x[3 * s.b + k];
+      ldot[k] = v[3 * s.a + k] - v[3 * s.b + k];
+      if (dx) dl[k] = dx[3 * s.a + k] - dx[3 * s.b + k];
+      if (dv) dldot[k] = dv[3 * s.a + k] - dv[3 * s.b + k];
+    }
+    const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+    if (len < 1e-12) continue;  // no force there (apply), so no Jacobian
+    double u[3];
+    for (int k = 0; k < 3; ++k) u[k] = l[k] / len;
+    const double udl = u[0] * dl[0] + u[1] * dl[1] + u[2] * dl[2];
+    const double udldot = u[0] * dldot[0] + u[1] * dldot[1] + u[2] * dldot[2];
+    const double stretch = 1.0 - s.rest / len;  // transverse stiffness factor
+    const double transverse = exact ? stretch : std::max(0.0, stretch);
+    double df[3];  // K dl + D dl̇, the change of f_a (f_b changes by -df)
+    for (int k = 0; k < 3; ++k) {
+      const double pdl = dl[k] - udl * u[k];  // P dl
+      df[k] = -s.ks * (udl * u[k] + transverse * pdl) - s.kd * udldot * u[k];
+    }
+    if (exact && s.kd != 0.0) {
+      // Position derivative of the damping force: -kd [u (P l̇)·dl + (l̇·u) P dl] / |l|.
+      const double uldot = u[0] * ldot[0] + u[1] * ldot[1] + u[2] * ldot[2];
+      double pldotDl = 0.0;
+      for (int k = 0; k < 3; ++k) pldotDl += (ldot[k] - uldot * u[k]) * dl[k];
+      for (int k = 0; k < 3; ++k) {
+        const double pdl = dl[k] - udl * u[k];
+        df[k] -= s.kd * (u[k] * pldotDl + uldot * pdl) / len;
+      }
+    }
+    for (int k = 0; k < 3; ++k) {
+      out[3 * s.a + k] += df[k];
+      out[3 * s.b + k] -= df[k];
+    }
+  }
 }
 
 }  // namespace partsim

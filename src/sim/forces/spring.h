@@ -1,6 +1,13 @@
 // spring.h — damped springs between particle pairs (binary force), the lecture's
 //   f_a = -[ks(|l| - r) + kd (l̇·l)/|l|] l/|l|,  f_b = -f_a,  l = x_a - x_b.
 // One object holds all springs of a kind, so dispatch is per kind, not per spring.
+// Jacobians (u = l/|l|, P = I - u uᵀ, ∂f_a/∂x_a = K, ∂f_a/∂v_a = D = -kd u uᵀ):
+//   Exact:     K = -ks[u uᵀ + (1 - r/|l|) P] - kd[u (P l̇)ᵀ + (l̇·u) P]/|l|
+//   Symmetric: K = -ks[u uᵀ + max(0, 1 - r/|l|) P]; the damping's position derivative is
+//              dropped (the common simplification of Baraff & Witkin 1998: it is not
+//              symmetric) and a compressed spring's transverse term is clamped at 0, so
+//              K and D are negative semi-definite and bounded by ks, kd even as |l| -> 0.
+// A spring with |l| < 1e-12 exerts no force (below) and has zero Jacobian.
 #pragma once
 
 #include <cstddef>
@@ -22,6 +29,9 @@ class DampedSprings final : public Force {
   void apply(ParticleSystem& ps) override;
   bool hasPotential() const override { return true; }
   double potentialEnergy(const ParticleSystem& ps) const override;  // sum ks/2 (|l|-r)²
+  bool hasJacobians() const override { return true; }
+  void addJacobianProducts(const ParticleSystem& ps, const double* dx, const double* dv,
+                           double* out, JacobianForm form) const override;
   const std::vector<SpringDef>& springs() const { return springs_; }
 
  private:

@@ -34,4 +34,11 @@ void ViscousDrag::apply(ParticleSystem& ps) {
   for (std::size_t i = 0; i < n3; ++i) f[i] -= k_ * v[i];
 }
 
+void ViscousDrag::addJacobianProducts(const ParticleSystem& ps, const double*, const double* dv,
+                                      double* out, JacobianForm) const {
+  if (!dv) return;
+  const std::size_t n3 = ps.v.size();
+  for (std::size_t i = 0; i < n3; ++i) out[i] -= k_ * dv[i];
+}
+
 }  // namespace partsim

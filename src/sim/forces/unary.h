@@ -15,6 +15,8 @@ class Gravity final : public Force {
   void apply(ParticleSystem& ps) override;
   bool hasPotential() const override { return true; }
   double potentialEnergy(const ParticleSystem& ps) const override;  // -sum m g·x
+  // Constant force: both Jacobians are zero, nothing to add.
+  bool hasJacobians() const override { return true; }
 
  private:
   std::array<double, 3> g_;
@@ -26,6 +28,9 @@ class ViscousDrag final : public Force {
   std::string name() const override { return "drag"; }
   void apply(ParticleSystem& ps) override;
   double k() const { return k_; }
+  bool hasJacobians() const override { return true; }  // ∂f/∂x = 0, ∂f/∂v = -k I
+  void addJacobianProducts(const ParticleSystem& ps, const double* dx, const double* dv,
+                           double* out, JacobianForm form) const override;
 
  private:
   double k_;

@@ -1,0 +1,21 @@
+#version 330 core
+// shadow.frag.glsl — a soft blob, (1 - d^2)^2 of the normalised distance d from its centre
+// (smooth, zero at the rim), output as the factor the ground's colour is multiplied by; it
+// fades with the ground itself into the background (the same fog as ground.frag.glsl).
+
+in vec2 v_local;
+in vec2 v_ground;
+flat in float v_darkness;
+
+uniform vec2 u_center;  // the ground square's centre (x, z)
+uniform float u_extent;
+
+out vec4 o_factor;
+
+void main() {
+  float d2 = dot(v_local, v_local);
+  if (d2 >= 1.0) discard;
+  float blob = (1.0 - d2) * (1.0 - d2);
+  float ground = 1.0 - smoothstep(0.45, 1.0, length(v_ground - u_center) / u_extent);
+  o_factor = vec4(vec3(1.0 - v_darkness * blob * ground), 1.0);
+}

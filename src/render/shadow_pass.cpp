@@ -1,0 +1,103 @@
+// shadow_pass.cpp — one disc per shadow-casting object, chosen and sized on the CPU in the
+// frame's order (particles, sphere colliders, mesh vertices), drawn in one instanced call.
+#include "render/shadow_pass.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace partsim {
+namespace {
+
+// Darkness at the centre of the disc under an object resting on the ground (1: black).
+constexpr float kSphereDarkness = 0.6f;
+constexpr float kMeshDarkness = 0.16f;  // per vertex; neighbouring vertices' discs overlap
+
+}  // namespace
+
+ShadowPass::ShadowPass() : program_(GLProgram::fromFiles("shadow.vert.glsl", "shadow.frag.glsl")) {
+  glGenVertexArrays(1, &vao_);
+  glBindVertexArray(vao_);
+  glBindBuffer(GL_ARRAY_BUFFER, instances_.id());
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glVertexAttribDivisor(0, 1);
+  glBindVertexArray(0);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  checkGLError("setting up the shadow pass");
+}
+
+ShadowPass::~ShadowPass() { glDeleteVertexArrays(1, &vao_); }
+
+void ShadowPass::addSphere(float x, float y, float z, float r, float strength,
+                           const RenderSpec& spec, const Camera& camera) {
+  // Written so that NaN input casts nothing.
+  if (!(r > 0.0f) || !(y + r > spec.groundHeight)) return;  // no size, or wholly underground
+  const float gap = std::max(y - r - spec.groundHeight, 0.0f);
+  const float t = gap / (kFadeRadii * r);  // 0 touching the ground, 1 faded out
+  if (!(t < 1.0f)) return;
+  const float fade = (1.0f - t) * (1.0f - t);
+  const float radius = r * (1.25f + 2.0f * t);  // spreads as it rises
+  // Beyond the ground's edge (it fades into the background there) nothing shows.
+  const float dx = x - camera.target.x, dz = z - camera.target.z;
+  if (!(std::sqrt(dx * dx + dz * dz) - radius < spec.groundExtent)) return;
+  discs_.insert(discs_.end(), {x, z, radius, strength * fade});
+}
+
+void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
+  discs_.clear();
+  if (camera.eye.y <= spec.groundHeight) return;  // the ground is seen from below
+  const std::size_t n = frame.particleCount();
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* x = &frame.positions[3 * i];
+    addSphere(x[0], x[1], x[2], frame.radii[i], kSphereDarkness, spec, camera);
+  }
+  for (const SphereDraw& s : frame.spheres) {
+    addSphere(s.center[0], s.center[1], s.center[2], s.radius, kSphereDarkness, spec, camera);
+  }
+  for (const MeshDraw& mesh : frame.meshes) {
+    // A vertex stands for a patch about one edge across: its "radius" is the mean edge length.
+    const std::size_t triangles = mesh.indices.size() / 3;
+    if (triangles == 0) continue;
+    const float* p = mesh.positions.data();
+    double edges = 0.0;
+    for (std::size_t t = 0; t < triangles; ++t) {
+      for (int e = 0; e < 3; ++e) {
+        const float* a = p + 3 * mesh.indices[3 * t + static_cast<std::size_t>(e)];
+        const float* b = p + 3 * mesh.indices[3 * t + static_cast<std::size_t>((e + 1) % 3)];
+        const float ex = a[0] - b[0], ey = a[1] - b[1], ez = a[2] - b[2];
+        edges += std::sqrt(ex * ex + ey * ey + ez * ez);
+      }
+    }
+    const auto r = static_cast<float>(edges / (3.0 * static_cast<double>(triangles)));
+    const std::size_t vertices = mesh.positions.size() / 3;
+    for (std::size_t v = 0; v < vertices; ++v) {
+      // A vertex is a point on a thin sheet: its gap is its height above the ground.
+      addSphere(p[3 * v], p[3 * v + 1] + r, p[3 * v + 2], r, kMeshDarkness, spec, camera);
+    }
+  }
+  const std::size_t count = discs_.size() / 4;
+  if (count == 0) return;
+
+  glBindVertexArray(vao_);
+  instances_.upload(GL_ARRAY_BUFFER, discs_.data(), discs_.size() * sizeof(float));
+  const glm::mat4 viewProjection = camera.projection * camera.view;
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_ZERO, GL_SRC_COLOR);  // destination *= (1 - darkness)
+  glUseProgram(program_.id());
+  glUniformMatrix4fv(program_.uniform("u_viewProjection"), 1, GL_FALSE, &viewProjection[0][0]);
+  glUniform1f(program_.uniform("u_height"), spec.groundHeight);
+  glUniform2f(program_.uniform("u_center"), camera.target.x, camera.target.z);
+  glUniform1f(program_.uniform("u_extent"), spec.groundExtent);
+  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(count));
+  glBindVertexArray(0);
+  glUseProgram(0);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  glDisable(GL_BLEND);
+  glDepthMask(GL_TRUE);
+  glEnable(GL_DEPTH_TEST);
+  checkGLError("the shadow pass");
+}
+
+}  // namespace partsim

@@ -1,0 +1,50 @@
+// shadow_pass.h — contact shadows (shaders/shadow.*.glsl): a soft dark disc on the ground
+// under each particle, each sphere collider and each mesh vertex, darkest and smallest when
+// the object touches the ground and fading out as it rises (gone at kFadeRadii radii above).
+// Each disc is a real quad in the plane y = groundHeight (so perspective makes it the right
+// ellipse), drawn instanced after the ground and before everything else, multiplying the
+// ground's colour (no depth test needed: only the ground is there yet; no depth written).
+// Usage: ShadowPass pass; pass.draw(frame, camera, spec);  // right after GroundPass
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "core/frame.h"
+#include "core/view.h"
+#include "render/camera.h"
+#include "render/gl_api.h"
+#include "render/gl_buffer.h"
+#include "render/gl_program.h"
+
+namespace partsim {
+
+class ShadowPass {
+ public:
+  // A shadow fades out completely once the gap under the object is this many radii (for a
+  // mesh vertex: mesh edge lengths).
+  static constexpr float kFadeRadii = 10.0f;
+
+  ShadowPass();
+  ~ShadowPass();
+  ShadowPass(const ShadowPass&) = delete;
+  ShadowPass& operator=(const ShadowPass&) = delete;
+
+  void draw(const Frame& frame, const Camera& camera, const RenderSpec& spec);
+
+  // How many discs the last draw() drew (objects too high, under the ground or beyond its
+  // edge cast none).
+  std::size_t lastDiscCount() const { return discs_.size() / 4; }
+
+ private:
+  // Appends the disc under a sphere of radius r centred at (x, y, z), if it casts one.
+  void addSphere(float x, float y, float z, float r, float strength, const RenderSpec& spec,
+                 const Camera& camera);
+
+  GLProgram program_;
+  GLuint vao_ = 0;
+  StreamBuffer instances_;
+  std::vector<float> discs_;  // x, z, disc radius, darkness per disc
+};
+
+}  // namespace partsim

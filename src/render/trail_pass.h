@@ -1,0 +1,45 @@
+// trail_pass.h — draws a Frame's trails (polylines through recent positions) as camera-facing
+// ribbons of constant pixel width, expanded from each segment by a geometry shader
+// (shaders/trail.*.glsl) with mitred joins, so consecutive segments neither overlap nor gap.
+// Alpha fades from 0 at a trail's oldest point to 1 at its newest; ribbons are blended over
+// the scene in the frame's order (depth tested, never written) and edge-antialiased.
+// Usage: TrailPass pass; pass.draw(frame, camera, spec);  // after the opaque passes
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "core/frame.h"
+#include "core/view.h"
+#include "render/camera.h"
+#include "render/gl_api.h"
+#include "render/gl_buffer.h"
+#include "render/gl_program.h"
+
+namespace partsim {
+
+// Throws RunError naming the frame and the trail set if its arrays are malformed (points not
+// xyz triples, a colour count that differs, offsets not 0 .. point count non-decreasing).
+void validateTrails(const Frame& frame);
+
+class TrailPass {
+ public:
+  TrailPass();
+  ~TrailPass();
+  TrailPass(const TrailPass&) = delete;
+  TrailPass& operator=(const TrailPass&) = delete;
+
+  void draw(const Frame& frame, const Camera& camera, const RenderSpec& spec);
+
+ private:
+  GLProgram program_;
+  GLuint vao_ = 0;
+  StreamBuffer points_;  // xyz per point, all trail sets one after the other
+  StreamBuffer colors_;  // rgba per point (alpha from the point's place in its trail)
+  StreamBuffer indices_;
+  std::vector<float> rgba_;
+  std::vector<std::uint32_t> strip_;  // line strips with adjacency, separated by restarts
+};
+
+}  // namespace partsim

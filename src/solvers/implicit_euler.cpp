@@ -1,0 +1,159 @@
+// implicit_euler.cpp — Baraff & Witkin, "Large Steps in Cloth Simulation" (1998), eq. (6)
+// in its mass-matrix form: one Newton step of backward Euler, linearised at (x0, v0),
+//   (M - h ∂f/∂v - h² ∂f/∂x) Δv = h (f0 + h ∂f/∂x v0),   v1 = v0 + Δv,   x1 = x0 + h v1.
+// First order; unconditionally stable on linear damped springs (it damps, never gains).
+//
+// Why this form: M and the Jacobians the forces supply in their symmetric form (springs:
+// ∂f/∂x, ∂f/∂v negative semi-definite, see sim/forces/spring.h; drag -k I) make A
+// symmetric positive definite for every h > 0, which is what conjugate gradients needs.
+// (Dividing by M instead would lose the symmetry.) Forces without Jacobians (attraction,
+// fields, contact forces) enter through f0 only: they are treated explicitly.
+//
+// Why matrix-free: CG needs only products A·p, and each force object computes its
+// (∂f/∂x)·dx + (∂f/∂v)·dv on its own particles (ImplicitSystem::jacobianProducts). No
+// sparse matrix is assembled or stored, nothing is rebuilt when emitters add or remove
+// particles, and a force's Jacobian code sits next to its apply(). The price is redoing
+// each spring's geometry (one sqrt) per CG iteration, small next to an assembly.
+//
+// Pinned particles (inverse mass 0): B&W's filter S zeroes their components of the
+// right-hand side, the residual, the preconditioned residual and every A·p, so the
+// search directions never touch them and their Δv is exactly 0 (a pinned particle keeps
+// its velocity, as under the explicit methods, where its acceleration is 0).
+//
+// CG: preconditioned by the mass diagonal (so very different masses do not slow it),
+// stopped when |r| <= cgTolerance·|b| (relative residual of the unpreconditioned system,
+// Euclidean norm) or after cgMaxIterations. Defaults (IntegratorOptions): 1e-10 and 200.
+// 1e-10 keeps the solve error far below the O(h) truncation error, so the result is the
+// method's, not the solver's (the convergence tests rely on that); the well-conditioned
+// systems of typical scenes reach it in a few to a few tens of iterations. Scenes where
+// that is too slow can loosen it ([solver] cg_tolerance, e.g. 1e-6). A solve that stops
+// short is counted (cgUnconverged) and reported in the summary, never thrown.
+#include "solvers/implicit_euler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+#include "solvers/registry.h"
+
+namespace partsim {
+namespace {
+
+double dot(const double* a, const double* b, std::size_t n) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < n; ++i) s += a[i] * b[i];
+  return s;
+}
+
+}  // namespace
+
+ImplicitEuler::ImplicitEuler(const IntegratorOptions& options)
+    : tolerance_(options.cgTolerance), maxIterations_(std::max(1, options.cgMaxIterations)) {}
+
+void ImplicitEuler::filter(double* a) const {
+  const std::size_t n = n3_ / 3;
+  for (std::size_t i = 0; i < n; ++i)
+    if (invMass_[i] == 0.0) a[3 * i + 0] = a[3 * i + 1] = a[3 * i + 2] = 0.0;
+}
+
+void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out) {
+  for (std::size_t i = 0; i < n3_; ++i) {
+    hp_[i] = h * p[i];
+    h2p_[i] = h * h * p[i];
+  }
+  sys.jacobianProducts(h2p_.data(), hp_.data(), out);  // out = h² ∂f/∂x p + h ∂f/∂v p
+  for (std::size_t i = 0; i < n3_; ++i) out[i] = mass_[i / 3] * p[i] - out[i];
+  filter(out);
+}
+
+void ImplicitEuler::step(OdeSystem& base, double h) {
+  auto* sysp = dynamic_cast<ImplicitSystem*>(&base);
+  if (!sysp)
+    throw RunError(
+        "integrator implicit-euler needs a particle system with forces and their Jacobians "
+        "(x, v and masses); this system does not provide them (a first-order system such as "
+        "velocity fields): choose another integrator");
+  ImplicitSystem& sys = *sysp;
+  const std::size_t n = sys.particleCount(), n3 = 3 * n;
+  if (sys.dim() != 6 * n) throw RunError("implicit-euler: state is not [x | v] of 3n each");
+  n3_ = n3;
+  s_.resize(2 * n3);
+  for (auto* a : {&f0_, &b_, &dv_, &r_, &z_, &p_, &q_, &hp_, &h2p_}) a->resize(n3);
+  mass_ = sys.masses();
+  invMass_ = sys.inverseMasses();
+
+  // Right-hand side b = h (f0 + h ∂f/∂x v0), at the start-of-step state (x0, v0).
+  sys.getState(s_.data());
+  const double* x0 = s_.data();
+  const double* v0 = s_.data() + n3;
+  sys.forceEval(f0_.data());
+  ++derivEvals_;
+  sys.jacobianProducts(v0, nullptr, b_.data());
+  for (std::size_t i = 0; i < n3; ++i) b_[i] = h * (f0_[i] + h * b_[i]);
+  filter(b_.data());
+
+  // Filtered, mass-preconditioned conjugate gradients from Δv = 0.
+  std::fill(dv_.begin(), dv_.end(), 0.0);
+  const double bNorm = std::sqrt(dot(b_.data(), b_.data(), n3));
+  ++solves_;
+  int it = 0;
+  if (!std::isfinite(bNorm)) {
+    // NaN/Inf forces: pass them into the state so the blow-up guard names the particle.
+    for (std::size_t i = 0; i < n3; ++i) dv_[i] = b_[i] * invMass_[i / 3];
+  } else if (bNorm > 0.0) {
+    const double goal = tolerance_ * bNorm;
+    r_ = b_;
+    for (std::size_t i = 0; i < n3; ++i) z_[i] = r_[i] * invMass_[i / 3];  // M⁻¹ r, filtered
+    p_ = z_;
+    double rz = dot(r_.data(), z_.data(), n3);
+    bool converged = false;
+    while (it < maxIterations_) {
+      applyMatrix(sys, h, p_.data(), q_.data());
+      ++it;
+      const double pq = dot(p_.data(), q_.data(), n3);
+      if (!(pq > 0.0)) break;  // not positive definite along p (or NaN): stop short
+      const double alpha = rz / pq;
+      for (std::size_t i = 0; i < n3; ++i) {
+        dv_[i] += alpha * p_[i];
+        r_[i] -= alpha * q_[i];
+      }
+      if (std::sqrt(dot(r_.data(), r_.data(), n3)) <= goal) {
+        converged = true;
+        break;
+      }
+      for (std::size_t i = 0; i < n3; ++i) z_[i] = r_[i] * invMass_[i / 3];
+      const double rzNew = dot(r_.data(), z_.data(), n3);
+      const double beta = rzNew / rz;
+      rz = rzNew;
+      for (std::size_t i = 0; i < n3; ++i) p_[i] = z_[i] + beta * p_[i];
+    }
+    if (!converged) ++unconverged_;
+  }
+  iterations_ += it;
+  mostIterations_ = std::max(mostIterations_, it);
+
+  // v1 = v0 + Δv, x1 = x0 + h v1.
+  double* x = s_.data();
+  double* v = s_.data() + n3;
+  for (std::size_t i = 0; i < n3; ++i) {
+    v[i] = v0[i] + dv_[i];
+    x[i] = x0[i] + h * v[i];
+  }
+  sys.setState(s_.data(), sys.time() + h);
+}
+
+std::string ImplicitEuler::statistics() const {
+  std::ostringstream s;
+  s << "CG " << iterations_ << " it in " << solves_ << " solves (max " << mostIterations_ << ")";
+  if (unconverged_ > 0)
+    s << "; WARNING: " << unconverged_ << " solves stopped above cg_tolerance " << tolerance_
+      << " (cg_max_iterations " << maxIterations_ << ")";
+  return s.str();
+}
+
+std::unique_ptr<Integrator> makeImplicitEuler(const IntegratorOptions& options) {
+  return std::make_unique<ImplicitEuler>(options);
+}
+
+}  // namespace partsim

@@ -1,0 +1,48 @@
+// implicit_euler.h — Baraff & Witkin 1998 implicit Euler: one linearised backward-Euler step
+// per call, solved by conjugate gradients, stable for stiff springs at any step. Needs an
+// ImplicitSystem (implicit_system.h); stepping any other OdeSystem throws RunError.
+// The CG statistics (iterations, solves that stopped short) feed the run summary.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "solvers/implicit_system.h"
+#include "solvers/integrator.h"
+
+namespace partsim {
+
+class ImplicitEuler final : public Integrator {
+ public:
+  explicit ImplicitEuler(const IntegratorOptions& options = {});
+  std::string_view name() const override { return "implicit-euler"; }
+  void step(OdeSystem& sys, double h) override;
+
+  double cgTolerance() const { return tolerance_; }
+  int cgMaxIterations() const { return maxIterations_; }
+  long long cgIterations() const { return iterations_; }  // total over all solves
+  long long cgSolves() const { return solves_; }
+  int cgMostIterations() const { return mostIterations_; }  // in any one solve
+  // Solves that stopped without reaching the tolerance: the cap was hit, or the matrix
+  // was not positive definite along a search direction. The step still completes with
+  // the best Δv found (a warning in the summary, not an error).
+  long long cgUnconverged() const { return unconverged_; }
+  // One line for the run summary, e.g. "CG 1200 it in 400 solves (max 4)".
+  std::string statistics() const;
+
+ private:
+  // A·p = M p - h ∂f/∂v p - h² ∂f/∂x p, filtered (pinned components zero).
+  void applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out);
+  void filter(double* a) const;  // B&W's S: zero the components of pinned particles
+
+  double tolerance_;
+  int maxIterations_;
+  long long iterations_ = 0, solves_ = 0, unconverged_ = 0;
+  int mostIterations_ = 0;
+  std::vector<double> s_, f0_, b_, dv_, r_, z_, p_, q_, hp_, h2p_;
+  const double* invMass_ = nullptr;
+  const double* mass_ = nullptr;
+  std::size_t n3_ = 0;
+};
+
+}  // namespace partsim
