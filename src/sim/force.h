@@ -4,6 +4,7 @@
 // per particle. Each object times itself, so the run summary can show what it cost.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 namespace partsim {
@@ -28,6 +29,12 @@ class Force {
   virtual bool hasJacobians() const { return false; }
   virtual void addJacobianProducts(const ParticleSystem&, const double* /*dx*/,
                                    const double* /*dv*/, double* /*out*/, JacobianForm) const {}
+
+  // For the blow-up guard: how this force involves particle i, or "" if it does not act on
+  // it. h is the step in use (springs report their stiffness against it).
+  virtual std::string involvement(const ParticleSystem&, std::size_t /*i*/, double /*h*/) const {
+    return name();
+  }
 
   double seconds = 0.0;  // wall time in apply() and Jacobian products, for the summary
   long long calls = 0;

@@ -39,6 +39,7 @@ void World::step(double h) {
 }
 
 void World::postStep(double t0, double h) {
+  lastStep_ = h;
   collide();
   ageAndRemove(h);
   emit(t0, h);
@@ -140,13 +141,18 @@ void World::checkStable() const {
     else
       msg << ", speed " << std::sqrt(s2) << " m/s > max_speed " << maxSpeed << " m/s";
     msg << ". Effects acting on it: ";
-    for (std::size_t k = 0; k < ps.forces().size(); ++k)
-      msg << (k ? ", " : "") << ps.forces()[k]->name();
+    bool first = true;
+    for (const auto& force : ps.forces()) {
+      const std::string why = force->involvement(ps, i, lastStep_);
+      if (why.empty()) continue;
+      msg << (first ? "" : ", ") << why;
+      first = false;
+    }
     if (flow)
       for (std::size_t k = 0; k < flow->fields().size(); ++k)
-        msg << (k || !ps.forces().empty() ? ", " : "") << "field " << flow->fields()[k]->name();
-    if (ps.forces().empty() && !flow) msg << "none";
-    msg << "; integrator " << integrator->name() << " with dt = " << dt
+        msg << (k || !first ? ", " : "") << "field " << flow->fields()[k]->name();
+    if (first && !flow) msg << "none";
+    msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
         << " s. Hint: use a smaller dt, or integrator = \"implicit-euler\" for stiff springs.";
     throw UnstableError(msg.str());
   }

@@ -66,6 +66,7 @@ class World {
   void emit(double t0, double h);
 
   long long steps_ = 0;
+  double lastStep_ = 0.0;  // the step last taken, for the guard's message
   double integrateSeconds_ = 0.0;
   std::vector<double> xPrev_;       // kept only when a collider needs the swept path
   std::vector<std::uint8_t> dead_;  // scratch for removal

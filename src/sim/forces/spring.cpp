@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "sim/particle_system.h"
 
@@ -31,6 +32,20 @@ void DampedSprings::apply(ParticleSystem& ps) {
       f[3 * s.b + k] -= fa;
     }
   }
+}
+
+std::string DampedSprings::involvement(const ParticleSystem& ps, std::size_t i, double h) const {
+  double ks = -1.0;
+  std::size_t n = 0;
+  for (const SpringDef& s : springs_)
+    if (s.a == i || s.b == i) ks = std::max(ks, s.ks), ++n;
+  if (n == 0) return {};
+  const double ratio = ps.invMass[i] * ks * h * h;
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "%s (%zu on it, stiffest ks = %g N/m: ks·h²/m = %.3g, explicit methods need ≪ 1)",
+                name().c_str(), n, ks, ratio);
+  return buf;
 }
 
 double DampedSprings::potentialEnergy(const ParticleSystem& ps) const {

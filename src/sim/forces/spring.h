@@ -29,6 +29,8 @@ class DampedSprings final : public Force {
   void apply(ParticleSystem& ps) override;
   bool hasPotential() const override { return true; }
   double potentialEnergy(const ParticleSystem& ps) const override;  // sum ks/2 (|l|-r)²
+  // The stiffest spring on particle i and its ks·h²/m (explicit methods need it ≪ 1).
+  std::string involvement(const ParticleSystem& ps, std::size_t i, double h) const override;
   bool hasJacobians() const override { return true; }
   void addJacobianProducts(const ParticleSystem& ps, const double* dx, const double* dv,
                            double* out, JacobianForm form) const override;
