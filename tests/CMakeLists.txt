@@ -1,4 +1,4 @@
-# Unit tests (GoogleTest), discovered by CTest: one executable per tests/test_*.cpp,
+# Tests (GoogleTest), discovered by CTest: one executable per tests/test_*.cpp,
 # each testing one concept. Tests that drive the command-line tool get its path as
 # PARTSIM_EXE; files they write go under PARTSIM_TEST_TMP (inside the build folder).
 include(GoogleTest)
@@ -13,5 +13,12 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     PARTSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PARTSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${name} partsim)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  # Tests that drive the whole binary (render, gallery, folder diffs) are end-to-end ("e2e");
+  # the rest are unit tests, which CI also runs under ASan + UBSan.
+  if(name MATCHES "^test_(cli|gallery|diff_dirs)$")
+    set(label e2e)
+  else()
+    set(label unit)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endforeach()

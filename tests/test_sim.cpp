@@ -280,3 +280,41 @@ TEST(DampedOscillator, EveryIntegratorFollowsTheClosedForm) {
     EXPECT_GT(maxErr, 0.0) << name;
   }
 }
+
+TEST(Trails, HistoryFollowsEachParticleOldestFirstAndForgetsTheDead) {
+  World w;
+  EmitterParams p;
+  p.rate = 100;
+  p.lifetime = 0.25;
+  p.speed = 2.0;
+  p.direction = {1, 0, 0};
+  p.spreadDeg = 0;
+  w.emitters.push_back(std::make_unique<Emitter>(p, 1, 0));
+  w.integrator = makeIntegrator("euler");
+  w.dt = 0.01;
+  w.trails = std::make_unique<TrailHistory>(4);
+  Frame f;
+  for (int k = 1; k <= 10; ++k) {
+    w.advanceTo(k * 0.1);
+    w.fillFrame(f);
+  }
+  ASSERT_EQ(f.trails.size(), 1u);
+  const TrailDraw& t = f.trails[0];
+  // Particles born in the last 0.25 s: those alive for >= 2 recorded frames have a trail.
+  const std::size_t trails = t.offsets.size() - 1;
+  EXPECT_GE(trails, 1u);
+  EXPECT_LT(trails, w.particles.count() + 1);
+  for (std::size_t k = 0; k < trails; ++k) {
+    const std::uint32_t a = t.offsets[k], b = t.offsets[k + 1];
+    ASSERT_GE(b - a, 2u);
+    ASSERT_LE(b - a, 4u);
+    for (std::uint32_t j = a + 1; j < b; ++j)  // moving along +x: oldest point first
+      EXPECT_LT(t.points[3 * (j - 1)], t.points[3 * j]);
+  }
+  EXPECT_EQ(t.colors.size(), t.points.size());
+  // Without trails the frame carries none.
+  World plain;
+  plain.integrator = makeIntegrator("euler");
+  plain.fillFrame(f);
+  EXPECT_TRUE(f.trails.empty());
+}

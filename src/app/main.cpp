@@ -1,4 +1,4 @@
-// main.cpp — the partsim command line (CLI11): render, simulate, check, diff.
+// main.cpp — the partsim command line (CLI11): render, simulate, check, diff, gallery.
 // Exit status (CONTRACT.md): 0 ok, 1 failed run or comparison, 2 bad input or usage,
 // 3 unstable simulation.
 #include <CLI/CLI.hpp>
@@ -7,6 +7,7 @@
 
 #include "app/commands.h"
 #include "app/pipeline.h"
+#include "app/review_commands.h"
 #include "core/error.h"
 
 using namespace partsim;
@@ -90,9 +91,17 @@ int main(int argc, char** argv) {
   DiffOptions dopt;
   std::string maxDiffering = "0";
   auto* diff = app.add_subcommand("diff", "Compare two PNG images");
-  diff->add_option("a", dopt.a, "First image")->required();
-  diff->add_option("b", dopt.b, "Second image")->required();
+  diff->add_option("a", dopt.a, "First image (or folder of frame_*.png)")->required();
+  diff->add_option("b", dopt.b, "Second image (or folder of frame_*.png)")->required();
   diff->add_option("--diff", dopt.diffOut, "Write a picture of where they differ");
+  DiffSheetOptions sheet;
+  diff->add_option("--sheet", sheet.path,
+                   "Two folders: write the contact sheet of the worst frames here (default: " +
+                       std::string(kDefaultDiffSheet) + " in the current folder)");
+  auto* sheetRows = diff->add_option("--sheet-rows", sheet.rows,
+                                     "Two folders: worst frames on the sheet (0: no sheet)")
+                        ->capture_default_str()
+                        ->check(CLI::Range(0, 1000));
   diff->add_option("--threshold", dopt.threshold,
                    "Channel difference (0-255) above which a pixel counts as differing")
       ->capture_default_str()
@@ -102,6 +111,18 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   diff->add_option("--min-psnr", dopt.minPsnr, "Fail below this PSNR in dB (0: not checked)")
       ->capture_default_str();
+
+  GalleryOptions gopt;
+  CommonFlags gf;
+  auto* gallery = app.add_subcommand(
+      "gallery", "Render scenes into an HTML page with videos, contact sheets and run summaries");
+  gallery->add_option("scenes", gopt.scenes, "Scene files (default: every scenes/*.toml)");
+  gallery->add_option("-o,--output", gopt.outDir, "Output folder: <name>/ per scene and index.html")
+      ->capture_default_str();
+  gallery->add_option("--size", gf.size, "Frame size WxH for every scene (overrides [render])");
+  gallery->add_option("--fps", gf.fps, "Frames per second for every scene");
+  gallery->add_option("--duration", gf.duration, "Simulated seconds for every scene");
+  gallery->add_flag("-q,--quiet", gopt.quiet, "No progress line on stderr");
 
   try {
     app.parse(argc, argv);
@@ -135,7 +156,12 @@ int main(int argc, char** argv) {
         throw InputError("--max-differing: expected a count or a percentage, got \"" +
                          maxDiffering + "\"");
       }
-      return cmdDiff(dopt);
+      sheet.rowsGiven = sheetRows->count() > 0;
+      return cmdDiffPaths(dopt, sheet);
+    }
+    if (*gallery) {
+      gopt.overrides = toOverrides(gallery, gf);
+      return cmdGallery(gopt);
     }
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());

@@ -43,48 +43,51 @@ void printSummary(const SceneSpec& spec, const RunOptions& opt, const World& wor
                   double wall, const StageTimes& st, double pngSeconds, double encodeSeconds,
                   double stepUsed, std::size_t peakParticles, double e0, double e1,
                   const std::string& renderer, const std::string& wrote) {
-  std::printf("partsim %s: %s, %d frames", opt.command.c_str(), spec.name.c_str(), frames);
-  if (opt.render) std::printf(" at %dx%d", spec.render.width, spec.render.height);
-  std::printf(" in %.2f s (%.1f frames/s)\n", wall, wall > 0 ? frames / wall : 0.0);
-  std::printf("  %-10s %8.3f s\n", "build", st.build);
+  std::FILE* out = opt.summaryOut ? opt.summaryOut : stdout;
+  std::fprintf(out, "partsim %s: %s, %d frames", opt.command.c_str(), spec.name.c_str(), frames);
+  if (opt.render) std::fprintf(out, " at %dx%d", spec.render.width, spec.render.height);
+  std::fprintf(out, " in %.2f s (%.1f frames/s)\n", wall, wall > 0 ? frames / wall : 0.0);
+  std::fprintf(out, "  %-10s %8.3f s\n", "build", st.build);
   if (world.integrator->adaptive())
-    std::printf(
-        "  %-10s %8.3f s   %lld accepted steps, smallest %.4g s, %s (tolerance %g), up to "
-        "%zu particles\n",
-        "simulate", st.simulate, world.steps(), stepUsed, spec.integrator.c_str(), spec.tolerance,
-        peakParticles);
+    std::fprintf(out,
+                 "  %-10s %8.3f s   %lld accepted steps, smallest %.4g s, %s (tolerance %g), up to "
+                 "%zu particles\n",
+                 "simulate", st.simulate, world.steps(), stepUsed, spec.integrator.c_str(),
+                 spec.tolerance, peakParticles);
   else
-    std::printf("  %-10s %8.3f s   %lld steps of %.4g s, %s, up to %zu particles\n", "simulate",
-                st.simulate, world.steps(), stepUsed, spec.integrator.c_str(), peakParticles);
+    std::fprintf(out, "  %-10s %8.3f s   %lld steps of %.4g s, %s, up to %zu particles\n",
+                 "simulate", st.simulate, world.steps(), stepUsed, spec.integrator.c_str(),
+                 peakParticles);
   if (opt.render) {
-    std::printf("  %-10s %8.3f s   %s\n", "render", st.render, renderer.c_str());
-    std::printf("  %-10s %8.3f s\n", "read-back", st.readback);
+    std::fprintf(out, "  %-10s %8.3f s   %s\n", "render", st.render, renderer.c_str());
+    std::fprintf(out, "  %-10s %8.3f s\n", "read-back", st.readback);
     if (opt.png)
-      std::printf("  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png", pngSeconds);
+      std::fprintf(out, "  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png",
+                   pngSeconds);
     if (opt.video)
-      std::printf("  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n", "encode",
-                  encodeSeconds, spec.video.preset.c_str(), spec.video.crf);
-    std::printf("  %-10s %8.3f s   main thread blocked on full PNG/video queues\n", "wait",
-                st.sinkWait);
+      std::fprintf(out, "  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n",
+                   "encode", encodeSeconds, spec.video.preset.c_str(), spec.video.crf);
+    std::fprintf(out, "  %-10s %8.3f s   main thread blocked on full PNG/video queues\n", "wait",
+                 st.sinkWait);
   }
-  if (!opt.tracePath.empty()) std::printf("  %-10s %8.3f s\n", "trace", st.trace);
-  std::printf("  effects (time, count):");
+  if (!opt.tracePath.empty()) std::fprintf(out, "  %-10s %8.3f s\n", "trace", st.trace);
+  std::fprintf(out, "  effects (time, count):");
   for (const auto& e : world.effectTimings()) {
     const char* unit = e.kind == "collider"     ? "contacts"
                        : e.kind == "emitter"    ? "emitted"
                        : e.kind == "integrator" ? "derivEvals"
                                                 : "calls";
-    std::printf("\n    %-10s %-18s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(), e.seconds,
-                e.count, unit);
+    std::fprintf(out, "\n    %-10s %-18s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(),
+                 e.seconds, e.count, unit);
   }
-  std::printf("\n  energy     %.6g J -> %.6g J", e0, e1);
+  std::fprintf(out, "\n  energy     %.6g J -> %.6g J", e0, e1);
   if (world.emitters.empty() && std::abs(e0) > 0)
-    std::printf(" (drift %+.3g %%)", 100.0 * (e1 - e0) / std::abs(e0));
+    std::fprintf(out, " (drift %+.3g %%)", 100.0 * (e1 - e0) / std::abs(e0));
   else if (!world.emitters.empty())
-    std::printf(" (emitters add and remove particles: drift not meaningful)");
-  std::printf("\n");
-  if (!wrote.empty()) std::printf("  wrote      %s\n", wrote.c_str());
-  std::fflush(stdout);
+    std::fprintf(out, " (emitters add and remove particles: drift not meaningful)");
+  std::fprintf(out, "\n");
+  if (!wrote.empty()) std::fprintf(out, "  wrote      %s\n", wrote.c_str());
+  std::fflush(out);
 }
 
 }  // namespace

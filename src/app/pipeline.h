@@ -4,6 +4,7 @@
 // (no GL context is created).
 #pragma once
 
+#include <cstdio>
 #include <optional>
 #include <string>
 
@@ -27,7 +28,8 @@ struct RunOptions {
   bool png = true, video = true;
   std::string tracePath;  // "" = no trace
   bool quiet = false;
-  std::string command = "render";  // for the summary
+  std::string command = "render";   // for the summary
+  std::FILE* summaryOut = nullptr;  // where the closing summary goes (nullptr: stdout)
 };
 
 int runPipeline(const SceneSpec& spec, const RunOptions& opt);

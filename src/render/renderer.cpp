@@ -1,16 +1,84 @@
-// renderer.cpp — the frame: clear to the background, ground pass, sphere pass, glFinish;
-// readback resolves and copies. All GL state the passes need is set by the passes.
+// renderer.cpp — the frame: validate, clear to the background, then the passes the frame
+// needs in a fixed order (ground, shadows, meshes, sphere colliders, particles, trails: opaque
+// first, the blended trails last), glFinish; readback resolves and copies. Each pass is made
+// on first use and sets all the GL state it needs.
 #include "render/renderer.h"
 
+#include <chrono>
+#include <optional>
+#include <string>
+
+#include "core/error.h"
 #include "render/camera.h"
 #include "render/gl_api.h"
 #include "render/gl_context.h"
 #include "render/gl_program.h"
 #include "render/ground_pass.h"
+#include "render/mesh_pass.h"
 #include "render/render_target.h"
+#include "render/shadow_pass.h"
 #include "render/sphere_pass.h"
+#include "render/trail_pass.h"
 
 namespace partsim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// A pass made on first use, with its statistics.
+template <class Pass>
+struct LazyPass {
+  PassStats stats;
+  std::optional<Pass> pass;
+
+  explicit LazyPass(const char* name) { stats.name = name; }
+
+  // Makes the pass if needed (with `args`), then runs draw(pass) and counts it.
+  template <class Draw, class... Args>
+  void run(Draw&& draw, Args&&... args) {
+    if (!pass) {
+      const auto start = Clock::now();
+      pass.emplace(std::forward<Args>(args)...);
+      stats.setupSeconds += since(start);
+      stats.created = true;
+    }
+    const auto start = Clock::now();
+    draw(*pass);
+    stats.seconds += since(start);
+    ++stats.frames;
+  }
+};
+
+bool anyTriangles(const Frame& frame) {
+  for (const MeshDraw& m : frame.meshes)
+    if (!m.indices.empty()) return true;
+  return false;
+}
+
+bool anySegments(const Frame& frame) {
+  for (const TrailDraw& t : frame.trails)
+    for (std::size_t k = 0; k + 1 < t.offsets.size(); ++k)
+      if (t.offsets[k + 1] >= t.offsets[k] + 2) return true;
+  return false;
+}
+
+void validateFrame(const Frame& frame) {
+  const std::size_t n = frame.particleCount();
+  if (frame.positions.size() != 3 * n || frame.colors.size() != 3 * n) {
+    throw RunError("render: frame " + std::to_string(frame.index) + " has " + std::to_string(n) +
+                   " radii but " + std::to_string(frame.positions.size()) + " position and " +
+                   std::to_string(frame.colors.size()) +
+                   " colour values (expected 3 per particle)");
+  }
+  validateMeshes(frame);
+  validateTrails(frame);
+}
+
+}  // namespace
 
 struct Renderer::Impl {
   // Declaration order matters: the context is created first and destroyed last.
@@ -18,26 +86,51 @@ struct Renderer::Impl {
   RenderSpec spec;
   Camera camera;
   std::unique_ptr<RenderTarget> target;
-  std::unique_ptr<GroundPass> ground;
-  std::unique_ptr<SpherePass> spheres;
+  LazyPass<GroundPass> ground{"ground"};
+  LazyPass<ShadowPass> shadows{"shadows"};
+  LazyPass<MeshPass> meshes{"meshes"};
+  LazyPass<SpherePass> spheres{"spheres"};  // sphere colliders
+  LazyPass<SpherePass> particles{"particles"};
+  LazyPass<TrailPass> trails{"trails"};
+  PassStats finish;
+  std::vector<float> sphereArrays[3];  // the colliders as positions, colours, radii
 
   Impl(const RenderSpec& s, const CameraSpec& c)
       : context(createGLContext()), spec(s), camera(makeCamera(c, s.width, s.height)) {
     target = std::make_unique<RenderTarget>(s.width, s.height, s.msaa);
-    ground = std::make_unique<GroundPass>();
-    spheres = std::make_unique<SpherePass>(target->samples());
+    finish.name = "finish";
+    finish.created = true;
     checkGLError("creating the renderer");
   }
 
   ~Impl() {
     context->makeCurrent();  // GL objects belong to this context, whichever thread we are on
-    spheres.reset();
-    ground.reset();
+    trails.pass.reset();
+    particles.pass.reset();
+    spheres.pass.reset();
+    meshes.pass.reset();
+    shadows.pass.reset();
+    ground.pass.reset();
     target.reset();
   }
 
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
+
+  bool groundShown() const {
+    return spec.ground && spec.groundExtent > 0.0f && spec.groundTile > 0.0f;
+  }
+
+  void drawColliders(SpherePass& pass, const Frame& frame) {
+    for (auto& a : sphereArrays) a.clear();
+    for (const SphereDraw& s : frame.spheres) {
+      sphereArrays[0].insert(sphereArrays[0].end(), s.center.begin(), s.center.end());
+      sphereArrays[1].insert(sphereArrays[1].end(), s.color.begin(), s.color.end());
+      sphereArrays[2].push_back(s.radius);
+    }
+    pass.drawSpheres(sphereArrays[0].data(), sphereArrays[1].data(), sphereArrays[2].data(),
+                     frame.spheres.size(), camera, spec);
+  }
 };
 
 Renderer::Renderer(const RenderSpec& spec, const CameraSpec& camera)
@@ -47,6 +140,7 @@ Renderer::~Renderer() = default;
 
 void Renderer::render(const Frame& frame) {
   Impl& m = *impl_;
+  validateFrame(frame);
   m.context->makeCurrent();
   m.target->bindForDrawing();
   // Alpha stays 1 everywhere: the clear writes it, the passes never do (alpha-to-coverage
@@ -58,16 +152,43 @@ void Renderer::render(const Frame& frame) {
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   checkGLError("clearing the frame");
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
-  m.ground->draw(m.camera, m.spec);
-  m.spheres->draw(frame, m.camera, m.spec);
+
+  const Camera& cam = m.camera;
+  const RenderSpec& spec = m.spec;
+  const int samples = m.target->samples();
+  if (m.groundShown()) {
+    m.ground.run([&](GroundPass& p) { p.draw(cam, spec); });
+    const bool casters = frame.particleCount() > 0 || !frame.spheres.empty() || anyTriangles(frame);
+    if (spec.shadows && casters && cam.eye.y > spec.groundHeight) {
+      m.shadows.run([&](ShadowPass& p) { p.draw(frame, cam, spec); });
+    }
+  }
+  if (anyTriangles(frame)) m.meshes.run([&](MeshPass& p) { p.draw(frame, cam, spec); });
+  if (!frame.spheres.empty()) {
+    m.spheres.run([&](SpherePass& p) { m.drawColliders(p, frame); }, samples, SpherePass::kMatte);
+  }
+  if (frame.particleCount() > 0) {
+    m.particles.run([&](SpherePass& p) { p.draw(frame, cam, spec); }, samples);
+  }
+  if (anySegments(frame)) m.trails.run([&](TrailPass& p) { p.draw(frame, cam, spec); });
+
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  const auto start = Clock::now();
   glFinish();
+  m.finish.seconds += since(start);
+  ++m.finish.frames;
   checkGLError("finishing the frame");
 }
 
 void Renderer::readback(Image& out) {
   impl_->context->makeCurrent();
   impl_->target->readback(out);
+}
+
+std::vector<PassStats> Renderer::passStats() const {
+  const Impl& m = *impl_;
+  return {m.ground.stats,    m.shadows.stats, m.meshes.stats, m.spheres.stats,
+          m.particles.stats, m.trails.stats,  m.finish};
 }
 
 std::string Renderer::description() const { return impl_->context->description(); }

@@ -1,18 +1,33 @@
-// renderer.h — draws a Frame (particles as lit sphere impostors over a ground plane)
-// offscreen through the scene's camera into a multisampled FBO, and reads it back as an
-// upright RGBA Image. Knows nothing of forces: it consumes core/frame.h only.
+// renderer.h — draws a Frame offscreen through the scene's camera into a multisampled FBO and
+// reads it back as an upright RGBA Image: ground, contact shadows, meshes (cloth), sphere
+// colliders, particles (lit sphere impostors), trails. Knows nothing of forces: it consumes
+// core/frame.h only. Only the passes a frame needs run, and each pass's GL objects (shader
+// programs, buffers) are made the first time it runs; passStats() says which ran and for how long.
 // Usage: Renderer r(renderSpec, cameraSpec); r.render(frame); r.readback(image);
 // One Renderer per thread; its GL context is created in the constructor (gl_context.h).
 #pragma once
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/frame.h"
 #include "core/image.h"
 #include "core/view.h"
 
 namespace partsim {
+
+// One pass's record over the renderer's life. `seconds` is CPU time in the pass (uploads and
+// submission; on llvmpipe also vertex and geometry shading and binning), measured without any
+// extra glFinish; the pixel work of all passes together is the "finish" entry (the glFinish at
+// the end of each frame). Making the pass's GL objects is `setupSeconds`, not `seconds`.
+struct PassStats {
+  std::string name;  // "ground", "shadows", "meshes", "spheres", "particles", "trails", "finish"
+  long long frames = 0;  // frames in which the pass ran
+  double seconds = 0.0;
+  double setupSeconds = 0.0;
+  bool created = false;  // its shaders and buffers exist (it ran at least once)
+};
 
 class Renderer {
  public:
@@ -21,10 +36,14 @@ class Renderer {
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  // Draws the frame into the offscreen target (and waits for the GPU to finish).
+  // Draws the frame into the offscreen target (and waits for the GPU to finish). Throws
+  // RunError, before drawing anything, if one of the frame's arrays is malformed.
   void render(const Frame& frame);
   // Resolves MSAA and copies the pixels into `out` (resized as needed), row 0 = top.
   void readback(Image& out);
+
+  // Every pass in drawing order, then "finish"; passes that never ran have frames == 0.
+  std::vector<PassStats> passStats() const;
 
   // What the context is, for the run summary, e.g. "OSMesa 22.3.6, llvmpipe, GL 4.5 core".
   std::string description() const;

@@ -9,8 +9,10 @@ namespace partsim {
 namespace {
 
 // Darkness at the centre of the disc under an object resting on the ground (1: black).
-constexpr float kSphereDarkness = 0.6f;
-constexpr float kMeshDarkness = 0.16f;  // per vertex; neighbouring vertices' discs overlap
+constexpr float kSphereDarkness = 0.7f;
+constexpr float kMeshDarkness = 0.12f;  // per vertex; neighbouring vertices' discs overlap
+// Discs fainter than this change no pixel by more than about one level: not drawn.
+constexpr float kInvisible = 1.0f / 255.0f;
 
 }  // namespace
 
@@ -35,12 +37,13 @@ void ShadowPass::addSphere(float x, float y, float z, float r, float strength,
   const float gap = std::max(y - r - spec.groundHeight, 0.0f);
   const float t = gap / (kFadeRadii * r);  // 0 touching the ground, 1 faded out
   if (!(t < 1.0f)) return;
-  const float fade = (1.0f - t) * (1.0f - t);
-  const float radius = r * (1.25f + 2.0f * t);  // spreads as it rises
+  const float darkness = strength * (1.0f - t) * (1.0f - t);
+  if (!(darkness > kInvisible)) return;
+  const float radius = r * (2.0f + 2.0f * t);  // spreads as it rises
   // Beyond the ground's edge (it fades into the background there) nothing shows.
   const float dx = x - camera.target.x, dz = z - camera.target.z;
   if (!(std::sqrt(dx * dx + dz * dz) - radius < spec.groundExtent)) return;
-  discs_.insert(discs_.end(), {x, z, radius, strength * fade});
+  discs_.insert(discs_.end(), {x, z, radius, darkness});
 }
 
 void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {

@@ -230,9 +230,9 @@ class Reader {
   std::vector<std::string> known_;
 };
 
-const std::vector<std::string> kTopLevel = {"scene", "solver",   "camera",    "render",
-                                            "video", "particle", "particles", "spring",
-                                            "force", "collider", "emitter",   "field"};
+const std::vector<std::string> kTopLevel = {"scene",    "solver",    "camera", "render", "video",
+                                            "particle", "particles", "spring", "force",  "collider",
+                                            "emitter",  "field",     "cloth"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(Reader& top, const std::string& key) {
@@ -343,6 +343,11 @@ void readRender(Reader& r, SceneSpec& s) {
     rs.groundColorA = gc[0];
     rs.groundColorB = gc[1];
   }
+  rs.shadows = r.boolean("shadows", rs.shadows);
+  s.trails =
+      static_cast<int>(r.integer("trails", 0, 0, 1000, "a trail length in frames, 0 to 1000"));
+  s.trailWidth = static_cast<float>(
+      r.real("trail_width", s.trailWidth, 0.0, 64.0, "a width in pixels (at 720 rows), > 0", true));
   const auto l = r.direction("light_dir", {rs.lightDir[0], rs.lightDir[1], rs.lightDir[2]});
   rs.lightDir = {static_cast<float>(l[0]), static_cast<float>(l[1]), static_cast<float>(l[2])};
 }
@@ -370,6 +375,21 @@ void readParticle(Reader& r, SceneSpec& s) {
   s.particles.push_back(p);
 }
 
+void readColoring(Reader& r, ColoringSpec& c, const std::vector<std::string>& modes) {
+  c.by = r.string("color_by", "none", modes);
+  c.colors = r.colorList("colors");
+  if (const toml::node* n = r.node("speed_range")) {
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 2)
+      r.fail(n->source(), "speed_range", "expected [min, max] in m/s, got " + describe(*n));
+    c.speedLo = r.number(*a->get(0), "speed_range", "[min, max] in m/s");
+    c.speedHi = r.number(*a->get(1), "speed_range", "[min, max] in m/s");
+    if (!(c.speedHi > c.speedLo)) r.fail(n->source(), "speed_range", "expected max > min");
+  }
+  if (c.by != "none" && c.colors.empty())
+    c.colors = {{0.2f, 0.5f, 1.0f}, {0.6f, 0.9f, 1.0f}, {1.0f, 1.0f, 1.0f}};
+}
+
 void readBlock(Reader& r, SceneSpec& s) {
   BlockSpec b;
   b.count =
@@ -385,6 +405,7 @@ void readBlock(Reader& r, SceneSpec& s) {
   b.radius =
       static_cast<float>(r.real("radius", b.radius, 0.0, 1e4, "a radius in metres, > 0", true));
   b.color = r.color("color", b.color);
+  readColoring(r, b.coloring, {"none", "speed", "id"});
   s.blocks.push_back(b);
 }
 
@@ -509,7 +530,7 @@ void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec&
   const std::string fieldAt =
       field ? " (the first [[field]] is at line " + std::to_string(field->source().begin.line) + ")"
             : std::string();
-  for (const char* key : {"force", "spring"})
+  for (const char* key : {"force", "spring", "cloth"})
     if (const toml::table* t = firstTable(key))
       Reader(*t, path, std::string("[[") + key + "]]")
           .failTable(std::string("a scene with velocity fields") + fieldAt +
@@ -544,9 +565,108 @@ void readCollider(Reader& r, SceneSpec& s) {
   } else {
     c.center = r.vec3("center", c.center);
     c.radius = r.real("radius", 1.0, 0.0, 1e6, "a radius in metres, > 0", true);
+    c.show = r.boolean("show", false);
+    c.drawRadius = r.real("draw_radius", c.radius, 0.0, 1e6, "a drawn radius in metres, > 0", true);
+    c.color = r.color("color", c.color);
   }
   c.contact = readContact(r, c.contact);
   s.colliders.push_back(c);
+}
+
+// [[cloth]]: a rectangular grid of particles and springs (sim/cloth.h).
+void readCloth(Reader& r, SceneSpec& s, long long& clothParticles) {
+  ClothSpec c;
+  ClothParams& p = c.params;
+  p.origin = r.vec3("origin", p.origin, "a corner [x, y, z] in metres");
+  p.u = r.vec3("u", p.u, "an edge vector [x, y, z] in metres");
+  p.v = r.vec3("v", p.v, "an edge vector [x, y, z] in metres");
+  const auto len = [](const Vec3d& a) {
+    return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  };
+  const auto failAt = [&](const char* key, const std::string& msg) {
+    if (const toml::node* n = r.table().get(key)) r.fail(n->source(), key, msg);
+    r.failTable(std::string(key) + ": " + msg);
+  };
+  if (len(p.u) < 1e-9) failAt("u", "expected a non-zero edge vector, got a zero-length vector");
+  if (len(p.v) < 1e-9) failAt("v", "expected a non-zero edge vector, got a zero-length vector");
+  const Vec3d cross{p.u[1] * p.v[2] - p.u[2] * p.v[1], p.u[2] * p.v[0] - p.u[0] * p.v[2],
+                    p.u[0] * p.v[1] - p.u[1] * p.v[0]};
+  if (len(cross) < 1e-6 * len(p.u) * len(p.v))
+    failAt(r.has("v") ? "v" : "u", "expected u and v not parallel (they span the cloth)");
+
+  if (const toml::node* n = r.node("resolution")) {
+    const char* expected = "[nu, nv], particles along u and v, each an integer 2 to 512";
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 2)
+      r.fail(n->source(), "resolution",
+             std::string("expected ") + expected + ", got " + describe(*n));
+    int* side[2] = {&p.nu, &p.nv};
+    for (std::size_t k = 0; k < 2; ++k) {
+      const toml::node& e = *a->get(k);
+      if (!e.is_integer() || e.as_integer()->get() < 2 || e.as_integer()->get() > 512)
+        r.fail(e.source(), "resolution",
+               std::string("expected ") + expected + ", got " + describe(e));
+      *side[k] = static_cast<int>(e.as_integer()->get());
+    }
+  }
+  clothParticles += static_cast<long long>(p.nu) * p.nv;
+  if (clothParticles > SceneLimits::kMaxClothParticles)
+    failAt("resolution", "the [[cloth]] tables hold " + std::to_string(clothParticles) +
+                             " particles together, more than the limit of " +
+                             std::to_string(SceneLimits::kMaxClothParticles));
+
+  p.mass = r.real("mass", p.mass, 0.0, kMaxMass, "a total mass in kg, > 0", true);
+  p.radius =
+      static_cast<float>(r.real("radius", p.radius, 0.0, 1e4, "a radius in metres, > 0", true));
+  const char* stiff = "a stiffness in N/m (per spring), >= 0";
+  const char* damp = "a damping in N·s/m (per spring), >= 0";
+  p.structural.ks = r.real("ks_structural", p.structural.ks, 0.0, 1e12, stiff);
+  p.structural.kd = r.real("kd_structural", p.structural.kd, 0.0, 1e12, damp);
+  p.shear.ks = r.real("ks_shear", p.shear.ks, 0.0, 1e12, stiff);
+  p.shear.kd = r.real("kd_shear", p.shear.kd, 0.0, 1e12, damp);
+  p.bend.ks = r.real("ks_bend", p.bend.ks, 0.0, 1e12, stiff);
+  p.bend.kd = r.real("kd_bend", p.bend.kd, 0.0, 1e12, damp);
+
+  if (const toml::node* n = r.node("pins")) {
+    const auto& names = clothPinSetNames();
+    std::string list;
+    for (const auto& name : names) list += (list.empty() ? "" : " | ") + name;
+    const std::string expected = "a list of pin sets (" + list +
+                                 ") and/or grid coordinates [i, j] with 0 <= i < " +
+                                 std::to_string(p.nu) + " and 0 <= j < " + std::to_string(p.nv);
+    const toml::array* a = n->as_array();
+    if (!a) r.fail(n->source(), "pins", "expected " + expected + ", got " + describe(*n));
+    for (const auto& e : *a) {
+      if (e.is_string()) {
+        const std::string name = e.as_string()->get();
+        if (!clothPinSet(name, p.nu, p.nv, p.pins)) {
+          const std::string near = nearest(name, names);
+          r.fail(e.source(), "pins",
+                 "expected one of " + list + " or [i, j], got \"" + name + "\"" +
+                     (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
+        }
+        continue;
+      }
+      const toml::array* ij = e.as_array();
+      const int hi[2] = {p.nu, p.nv};
+      GridCoord g{};
+      bool ok = ij && ij->size() == 2;
+      for (std::size_t k = 0; ok && k < 2; ++k) {
+        const toml::node& c2 = *ij->get(k);
+        ok = c2.is_integer() && c2.as_integer()->get() >= 0 && c2.as_integer()->get() < hi[k];
+        if (ok) g[k] = static_cast<int>(c2.as_integer()->get());
+      }
+      if (!ok) r.fail(e.source(), "pins", "expected " + expected + ", got " + describe(e));
+      p.pins.push_back(g);
+    }
+    std::sort(p.pins.begin(), p.pins.end());
+    p.pins.erase(std::unique(p.pins.begin(), p.pins.end()), p.pins.end());
+  }
+  c.frontColor = r.color("front_color", c.frontColor);
+  c.backColor = r.color("back_color", c.backColor);
+  p.color = c.frontColor;
+  c.showParticles = r.boolean("show_particles", c.showParticles);
+  s.cloths.push_back(c);
 }
 
 void readEmitter(Reader& r, SceneSpec& s) {
@@ -574,18 +694,7 @@ void readEmitter(Reader& r, SceneSpec& s) {
   p.start = r.real("start", 0.0, 0.0, 1e6, "a time in seconds, >= 0");
   p.stop = r.real("stop", 1e6, 0.0, 1e6, "a time in seconds, >= 0");
   if (p.stop < p.start) r.failTable("'stop' is before 'start'");
-  e.colorBy = r.string("color_by", "none", {"none", "age", "speed"});
-  e.colors = r.colorList("colors");
-  if (const toml::node* n = r.node("speed_range")) {
-    const toml::array* a = n->as_array();
-    if (!a || a->size() != 2)
-      r.fail(n->source(), "speed_range", "expected [min, max] in m/s, got " + describe(*n));
-    e.speedLo = r.number(*a->get(0), "speed_range", "[min, max] in m/s");
-    e.speedHi = r.number(*a->get(1), "speed_range", "[min, max] in m/s");
-    if (!(e.speedHi > e.speedLo)) r.fail(n->source(), "speed_range", "expected max > min");
-  }
-  if (e.colorBy != "none" && e.colors.empty())
-    e.colors = {{0.2f, 0.5f, 1.0f}, {0.6f, 0.9f, 1.0f}, {1.0f, 1.0f, 1.0f}};
+  readColoring(r, e.coloring, {"none", "age", "speed", "id"});
   s.emitters.push_back(e);
 }
 
@@ -596,6 +705,7 @@ int SceneSpec::frameCount() const { return static_cast<int>(std::llround(duratio
 long long SceneSpec::maxParticleEstimate() const {
   double n = static_cast<double>(particles.size());
   for (const auto& b : blocks) n += static_cast<double>(b.count);
+  for (const auto& c : cloths) n += static_cast<double>(c.params.nu) * c.params.nv;
   for (const auto& e : emitters) {
     const double window = std::min(e.params.stop, duration) - e.params.start;
     const double life = e.params.lifetime + e.params.lifetimeJitter;
@@ -647,6 +757,9 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
     each(t, "[[collider]]", [&](Reader& r) { readCollider(r, s); });
   for (const auto* t : tableArray(top, "emitter"))
     each(t, "[[emitter]]", [&](Reader& r) { readEmitter(r, s); });
+  long long clothParticles = 0;
+  for (const auto* t : tableArray(top, "cloth"))
+    each(t, "[[cloth]]", [&](Reader& r) { readCloth(r, s, clothParticles); });
   for (const auto* t : tableArray(top, "field"))
     each(t, "[[field]]", [&](Reader& r) { readField(r, s); });
   checkFlowScene(root, path, s);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/view.h"
+#include "sim/cloth.h"
 #include "sim/collider.h"
 #include "sim/emitter.h"
 #include "sim/particle_system.h"
@@ -16,6 +17,12 @@
 namespace partsim {
 
 using Vec3d = std::array<double, 3>;
+
+struct ColoringSpec {       // color_by, colors, speed_range of [[emitter]] and [[particles]]
+  std::string by = "none";  // none | age | speed | id
+  std::vector<std::array<float, 3>> colors;  // the ramp, young/slow/low id -> old/fast
+  double speedLo = 0.0, speedHi = 10.0;
+};
 
 struct BlockSpec {  // [[particles]]
   long long count = 0;
@@ -25,6 +32,7 @@ struct BlockSpec {  // [[particles]]
   double mass = 0.01;
   float radius = 0.01f;
   std::array<float, 3> color{0.3f, 0.6f, 1.0f};
+  ColoringSpec coloring;  // by speed or id (age: block particles live forever)
 };
 
 struct SpringSpec {  // [[spring]]
@@ -67,13 +75,20 @@ struct ColliderSpec {  // [[collider]]
   Vec3d center{0, 0, 0};
   double radius = 1.0;
   ContactParams contact;
+  bool show = false;                              // sphere: draw it (a SphereDraw each frame)
+  double drawRadius = -1;                         // sphere: drawn radius, m; < 0: `radius`
+  std::array<float, 3> color{0.7f, 0.7f, 0.72f};  // sphere: drawn colour
+};
+
+struct ClothSpec {     // [[cloth]] (sim/cloth.h)
+  ClothParams params;  // grid, mass, springs, pins (resolved to grid coordinates)
+  std::array<float, 3> frontColor{0.8f, 0.2f, 0.2f}, backColor{0.6f, 0.15f, 0.15f};
+  bool showParticles = false;  // also draw the particles as spheres
 };
 
 struct EmitterSpec {  // [[emitter]]
   EmitterParams params;
-  std::string colorBy = "none";              // none | age | speed
-  std::vector<std::array<float, 3>> colors;  // the ramp, young/slow -> old/fast
-  double speedLo = 0.0, speedHi = 10.0;
+  ColoringSpec coloring;
 };
 
 struct VideoSpec {  // [video]
@@ -99,6 +114,8 @@ struct SceneSpec {
   // [camera], [render], [video]
   CameraSpec camera;
   RenderSpec render;
+  int trails = 0;           // [render] trails: frames of history per particle, 0 = none
+  float trailWidth = 2.0f;  // [render] trail_width, pixels at 720 rows
   VideoSpec video;
   // effects
   std::vector<ParticleInit> particles;
@@ -108,14 +125,16 @@ struct SceneSpec {
   std::vector<FieldSpec> fields;  // non-empty: a flow scene (first-order, no forces)
   std::vector<ColliderSpec> colliders;
   std::vector<EmitterSpec> emitters;
+  std::vector<ClothSpec> cloths;
 
   int frameCount() const;                 // round(duration * fps) + 1
-  long long maxParticleEstimate() const;  // explicit + blocks + emitters' rate × lifetime
+  long long maxParticleEstimate() const;  // explicit + blocks + cloth + emitters' rate × lifetime
 };
 
 // Limits that protect the machine from a typo (a 10⁹-particle block, a 10⁶-pixel frame).
 struct SceneLimits {
   static constexpr long long kMaxParticles = 20'000'000;
+  static constexpr long long kMaxClothParticles = 1'048'576;  // all [[cloth]] together
   static constexpr int kMaxImageSide = 8192;
   static constexpr long long kMaxFrames = 1'000'000;
 };

@@ -16,11 +16,13 @@ constexpr std::uint64_t kBlockStream = 1000;
 constexpr std::uint64_t kEmitterStream = 2000;
 constexpr std::uint64_t kForceStream = 3000;  // + index of the [[force]] (wind turbulence)
 
-void placeBlock(ParticleSystem& ps, const BlockSpec& b, std::uint64_t seed, std::uint64_t stream) {
+void placeBlock(ParticleSystem& ps, const BlockSpec& b, int colorMap, std::uint64_t seed,
+                std::uint64_t stream) {
   Pcg32 rng(seed, stream);
   ParticleInit p;
   p.mass = b.mass;
   p.radius = b.radius;
+  p.colorMap = static_cast<std::int16_t>(colorMap);
   std::copy(b.color.begin(), b.color.end(), p.color);
   for (long long i = 0; i < b.count; ++i) {
     for (int k = 0; k < 3; ++k) p.x[k] = rng.uniform(b.min[k], b.max[k]);
@@ -38,6 +40,20 @@ void placeBlock(ParticleSystem& ps, const BlockSpec& b, std::uint64_t seed, std:
   }
 }
 
+// The colour map a coloring asks for, as an index into world.colorMaps (-1: none).
+int addColorMap(World& world, const ColoringSpec& c) {
+  if (c.by == "none") return -1;
+  ColorMap m;
+  m.by = c.by == "age"     ? ColorMap::By::Age
+         : c.by == "speed" ? ColorMap::By::Speed
+                           : ColorMap::By::Id;
+  m.lo = c.speedLo;
+  m.hi = c.speedHi;
+  m.stops = c.colors;
+  world.colorMaps.push_back(m);
+  return static_cast<int>(world.colorMaps.size()) - 1;
+}
+
 }  // namespace
 
 std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
@@ -46,10 +62,27 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
 
   long long fixed = static_cast<long long>(spec.particles.size());
   for (const auto& b : spec.blocks) fixed += b.count;
+  for (const auto& c : spec.cloths) fixed += static_cast<long long>(c.params.nu) * c.params.nv;
   ps.reserve(static_cast<std::size_t>(fixed));
   for (const auto& p : spec.particles) ps.add(p);
   for (std::size_t i = 0; i < spec.blocks.size(); ++i)
-    placeBlock(ps, spec.blocks[i], spec.seed, kBlockStream + i);
+    placeBlock(ps, spec.blocks[i], addColorMap(*world, spec.blocks[i].coloring), spec.seed,
+               kBlockStream + i);
+  // Cloth particles come after the explicit ones (so [[spring]] indices are unchanged) and,
+  // like them, before any emitted particle: see World::permanent.
+  std::vector<ClothBuild> cloths;
+  for (const auto& c : spec.cloths) {
+    cloths.push_back(buildCloth(ps, c.params));
+    ClothMesh m;
+    m.first = cloths.back().first;
+    m.count = cloths.back().count;
+    m.triangles = std::move(cloths.back().triangles);
+    m.frontColor = c.frontColor;
+    m.backColor = c.backColor;
+    m.showParticles = c.showParticles;
+    world->cloths.push_back(std::move(m));
+  }
+  world->permanent = ps.count();
 
   double gmax = 0.0;
   for (std::size_t i = 0; i < spec.forces.size(); ++i) {
@@ -89,26 +122,36 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
     }
     ps.addForce(std::make_unique<DampedSprings>(std::move(defs)));
   }
+  // One force object per spring kind per cloth: "cloth structural springs x4032".
+  for (std::size_t i = 0; i < cloths.size(); ++i) {
+    const std::string label =
+        cloths.size() == 1 ? std::string("cloth") : "cloth " + std::to_string(i + 1);
+    for (auto [kind, defs] :
+         {std::pair{"structural", &cloths[i].structural}, std::pair{"shear", &cloths[i].shear},
+          std::pair{"bend", &cloths[i].bend}})
+      if (!defs->empty())
+        ps.addForce(
+            std::make_unique<DampedSprings>(std::move(*defs), label + " " + kind + " springs"));
+  }
 
   for (const auto& c : spec.colliders) {
     if (c.type == "plane")
       world->colliders.push_back(std::make_unique<PlaneCollider>(c.point, c.normal, c.contact));
     else
       world->colliders.push_back(std::make_unique<SphereCollider>(c.center, c.radius, c.contact));
+    if (c.show) {
+      SphereDraw d;
+      for (int k = 0; k < 3; ++k) d.center[k] = static_cast<float>(c.center[k]);
+      d.radius = static_cast<float>(c.drawRadius > 0.0 ? c.drawRadius : c.radius);
+      d.color = c.color;
+      world->shownSpheres.push_back(d);
+    }
   }
 
   for (std::size_t i = 0; i < spec.emitters.size(); ++i) {
     const EmitterSpec& e = spec.emitters[i];
     EmitterParams p = e.params;
-    if (e.colorBy != "none") {
-      ColorMap m;
-      m.by = e.colorBy == "age" ? ColorMap::By::Age : ColorMap::By::Speed;
-      m.lo = e.speedLo;
-      m.hi = e.speedHi;
-      m.stops = e.colors;
-      p.colorMap = static_cast<int>(world->colorMaps.size());
-      world->colorMaps.push_back(m);
-    }
+    p.colorMap = addColorMap(*world, e.coloring);
     world->emitters.push_back(std::make_unique<Emitter>(p, spec.seed, kEmitterStream + i));
   }
 
@@ -131,6 +174,10 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   io.tolerance = spec.tolerance;
   io.cgTolerance = spec.cgTolerance;
   io.cgMaxIterations = spec.cgMaxIterations;
+  if (spec.trails > 0) {
+    world->trails = std::make_unique<TrailHistory>(spec.trails);
+    world->trailWidth = spec.trailWidth;
+  }
   world->integrator = makeIntegrator(spec.integrator, io);
   world->dt = spec.dt;
   world->maxSpeed = spec.maxSpeed;

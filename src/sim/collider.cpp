@@ -97,7 +97,11 @@ std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, dou
     bool hit = false;
     if (xPrev != nullptr) {
       // Swept test: did the segment xPrev -> x enter the sphere during the step? Then the
-      // particle is put at the entry point, even if it ended inside or beyond the sphere.
+      // particle is put at the entry point if it ended beyond the sphere or past its centre
+      // (seen from the entry point). One that ended inside on the entry side is projected
+      // radially below instead: that keeps its motion along the surface, which the entry
+      // point would lose — a particle sliding over the sphere, whose every other step dips
+      // in from just above the surface, would stall there (and a cloth stretch around it).
       const double* x0 = &xPrev[3 * i];
       const double s[3] = {x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]};
       const double m[3] = {x0[0] - c_[0], x0[1] - c_[1], x0[2] - c_[2]};
@@ -107,7 +111,10 @@ std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, dou
       const double disc = b * b - a * cc;
       if (a > 0.0 && cc > 0.0 && disc > 0.0) {
         const double u = (-b - std::sqrt(disc)) / a;  // first crossing of the surface
-        if (u >= 0.0 && u <= 1.0) {
+        double entryOut = 0.0;  // (end - centre) · (entry - centre)
+        for (int k = 0; k < 3; ++k) entryOut += (x[k] - c_[k]) * (m[k] + u * s[k]);
+        const bool entrySide = distance(x) < 0.0 && entryOut > 0.0;
+        if (u >= 0.0 && u <= 1.0 && !entrySide) {
           for (int k = 0; k < 3; ++k) x[k] = x0[k] + u * s[k];
           hit = true;
           ++moved;

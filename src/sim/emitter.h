@@ -53,7 +53,7 @@ class Emitter {
 
 // Colour of a particle from its age or speed: a piecewise-linear ramp over `stops`.
 struct ColorMap {
-  enum class By { Age, Speed } by = By::Age;
+  enum class By { Age, Speed, Id } by = By::Age;
   double lo = 0.0, hi = 1.0;  // speed range (m/s) for By::Speed; age uses age/lifetime
   std::vector<std::array<float, 3>> stops;  // at least one
   std::array<float, 3> at(double s) const;  // s in [0, 1], clamped

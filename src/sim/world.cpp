@@ -108,8 +108,8 @@ void World::ageAndRemove(double h) {
   const std::size_t n = particles.count();
   dead_.assign(n, 0);
   bool any = false;
-  for (std::size_t i = 0; i < n; ++i) {
-    particles.age[i] += h;
+  for (std::size_t i = 0; i < n; ++i) particles.age[i] += h;
+  for (std::size_t i = permanent; i < n; ++i) {  // permanent particles never die (world.h)
     const double life = particles.lifetime[i];
     if (life > 0.0 && particles.age[i] >= life) dead_[i] = 1, any = true;
   }
@@ -158,7 +158,29 @@ void World::checkStable() const {
   }
 }
 
-void World::fillFrame(Frame& frame) const {
+std::array<float, 3> World::particleColor(std::size_t i) const {
+  const ParticleSystem& ps = particles;
+  const int m = ps.colorMap[i];
+  if (m < 0) return {ps.color[3 * i], ps.color[3 * i + 1], ps.color[3 * i + 2]};
+  const ColorMap& map = colorMaps[static_cast<std::size_t>(m)];
+  double s = 0.0;
+  switch (map.by) {
+    case ColorMap::By::Age:
+      s = ps.lifetime[i] > 0.0 ? ps.age[i] / ps.lifetime[i] : 0.0;
+      break;
+    case ColorMap::By::Speed: {
+      const double* v = &ps.v[3 * i];
+      s = (std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) - map.lo) / (map.hi - map.lo);
+      break;
+    }
+    case ColorMap::By::Id:  // golden-ratio hashing spreads consecutive ids over the ramp
+      s = std::fmod(static_cast<double>(ps.id[i]) * 0.6180339887498949, 1.0);
+      break;
+  }
+  return map.at(s);
+}
+
+void World::fillFrame(Frame& frame) {
   const ParticleSystem& ps = particles;
   const std::size_t n = ps.count();
   frame.time = ps.t;
@@ -167,22 +189,61 @@ void World::fillFrame(Frame& frame) const {
   frame.radii.assign(ps.radius.begin(), ps.radius.end());
   for (std::size_t i = 0; i < 3 * n; ++i) frame.positions[i] = static_cast<float>(ps.x[i]);
   for (std::size_t i = 0; i < n; ++i) {
-    const int m = ps.colorMap[i];
-    if (m < 0) {
-      std::copy_n(&ps.color[3 * i], 3, &frame.colors[3 * i]);
-      continue;
-    }
-    const ColorMap& map = colorMaps[static_cast<std::size_t>(m)];
-    double s;
-    if (map.by == ColorMap::By::Age) {
-      s = ps.lifetime[i] > 0.0 ? ps.age[i] / ps.lifetime[i] : 0.0;
-    } else {
-      const double* v = &ps.v[3 * i];
-      s = (std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) - map.lo) / (map.hi - map.lo);
-    }
-    const auto c = map.at(s);
+    const auto c = particleColor(i);
     std::copy_n(c.data(), 3, &frame.colors[3 * i]);
   }
+  frame.trails.clear();
+  if (trails) {  // only scenes that ask for trails keep a history
+    trails->record(ps);
+    frame.trails.emplace_back();
+    trails->fill(ps, frame.colors, frame.trails.back());
+    frame.trails.back().width = trailWidth;
+  }
+  frame.spheres.assign(shownSpheres.begin(), shownSpheres.end());
+  if (cloths.empty())
+    frame.meshes.clear();  // no cloth, no mesh work
+  else
+    exportCloth(frame);
+}
+
+void World::exportCloth(Frame& frame) const {
+  const ParticleSystem& ps = particles;
+  frame.meshes.resize(cloths.size());
+  bool hide = false;
+  for (std::size_t k = 0; k < cloths.size(); ++k) {
+    const ClothMesh& c = cloths[k];
+    MeshDraw& m = frame.meshes[k];
+    const double* x = &ps.x[3 * c.first];
+    m.positions.resize(3 * c.count);
+    for (std::size_t i = 0; i < 3 * c.count; ++i) m.positions[i] = static_cast<float>(x[i]);
+    m.indices.assign(c.triangles.begin(), c.triangles.end());
+    m.frontColor = c.frontColor;
+    m.backColor = c.backColor;
+    hide = hide || !c.showParticles;
+  }
+  if (!hide) return;
+  // Stable compaction of the sphere arrays, skipping the hidden cloths' ranges (in build
+  // order, so ascending and disjoint).
+  std::size_t out = 0, from = 0;
+  const auto keep = [&](std::size_t end) {  // keeps particles [from, end)
+    if (out != from) {
+      std::copy(frame.positions.begin() + 3 * from, frame.positions.begin() + 3 * end,
+                frame.positions.begin() + 3 * out);
+      std::copy(frame.colors.begin() + 3 * from, frame.colors.begin() + 3 * end,
+                frame.colors.begin() + 3 * out);
+      std::copy(frame.radii.begin() + from, frame.radii.begin() + end, frame.radii.begin() + out);
+    }
+    out += end - from;
+  };
+  for (const ClothMesh& c : cloths) {
+    if (c.showParticles) continue;
+    keep(c.first);
+    from = c.first + c.count;
+  }
+  keep(ps.count());
+  frame.positions.resize(3 * out);
+  frame.colors.resize(3 * out);
+  frame.radii.resize(out);
 }
 
 std::vector<EffectTiming> World::effectTimings() const {

@@ -10,10 +10,12 @@
 #include <vector>
 
 #include "core/frame.h"
+#include "sim/cloth.h"
 #include "sim/collider.h"
 #include "sim/emitter.h"
 #include "sim/flow_system.h"
 #include "sim/particle_system.h"
+#include "sim/trails.h"
 #include "solvers/integrator.h"
 
 namespace partsim {
@@ -31,6 +33,17 @@ class World {
   std::vector<std::unique_ptr<Collider>> colliders;
   std::vector<std::unique_ptr<Emitter>> emitters;
   std::vector<ColorMap> colorMaps;
+  // One per [[cloth]]: its particle range and triangles, exported as a MeshDraw each frame
+  // (empty: no mesh work at all). Cloth particles are permanent (see `permanent`).
+  std::vector<ClothMesh> cloths;
+  std::vector<SphereDraw> shownSpheres;  // sphere colliders with `show = true`, drawn as is
+  // Particles [0, permanent) are the scene's fixed ones ([[particle]], [[particles]],
+  // [[cloth]], built before any emitted particle): they never die, so removal (stable
+  // compaction of the dead emitted particles after them) never shifts their indices, and
+  // springs and cloth meshes may refer to them by index.
+  std::size_t permanent = 0;
+  std::unique_ptr<TrailHistory> trails;  // only when the scene asks for trails
+  float trailWidth = 2.0f;
   std::unique_ptr<Integrator> integrator;
   // Set when the scene declares velocity fields: the integrator then advances this
   // first-order system (ẋ = Σ g(x, t), positions only) instead of `particles`, and after
@@ -52,7 +65,10 @@ class World {
   // over x and v, called once per output frame.
   void checkStable() const;
 
-  void fillFrame(Frame& frame) const;
+  // Exports this moment's particles (and mesh, trail layers) for drawing; records the
+  // trail history when the scene has trails.
+  void fillFrame(Frame& frame);
+  std::array<float, 3> particleColor(std::size_t i) const;  // its colour map applied
   std::vector<EffectTiming> effectTimings() const;
   long long steps() const { return steps_; }
   double energy() const { return particles.kineticEnergy() + particles.potentialEnergy(); }
@@ -64,6 +80,9 @@ class World {
   void restoreLegalPositions(const double* prev);
   void ageAndRemove(double h);
   void emit(double t0, double h);
+  // The cloth meshes; removes from the sphere list the particles of cloths drawn as a
+  // mesh only (the other particles keep their order).
+  void exportCloth(Frame& frame) const;
 
   long long steps_ = 0;
   double lastStep_ = 0.0;  // the step last taken, for the guard's message

@@ -8,7 +8,7 @@
 
 namespace partsim {
 
-std::string DampedSprings::name() const { return "springs x" + std::to_string(springs_.size()); }
+std::string DampedSprings::name() const { return label_ + " x" + std::to_string(springs_.size()); }
 
 void DampedSprings::apply(ParticleSystem& ps) {
   double* f = ps.f.data();

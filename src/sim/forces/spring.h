@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "sim/force.h"
@@ -24,7 +25,10 @@ struct SpringDef {
 
 class DampedSprings final : public Force {
  public:
-  explicit DampedSprings(std::vector<SpringDef> springs) : springs_(std::move(springs)) {}
+  // `label` names the kind in the run summary ("cloth structural springs" -> "cloth
+  // structural springs x4032"); the default is "springs".
+  explicit DampedSprings(std::vector<SpringDef> springs, std::string label = "springs")
+      : springs_(std::move(springs)), label_(std::move(label)) {}
   std::string name() const override;
   void apply(ParticleSystem& ps) override;
   bool hasPotential() const override { return true; }
@@ -38,6 +42,7 @@ class DampedSprings final : public Force {
 
  private:
   std::vector<SpringDef> springs_;
+  std::string label_;
 };
 
 }  // namespace partsim

@@ -1,0 +1,580 @@
+// test_cloth.cpp — the [[cloth]] generator: grid construction (particles, spring counts per
+// kind, rest lengths, mass, pins), the triangle mesh (count, range, consistent winding),
+// a hanging cloth under implicit-euler (no NaN, bounded strain and energy, pins still), the
+// cloth dropped on a sphere (never inside it or below the ground), the Frame export (mesh,
+// cloth particles filtered from the sphere list, shown sphere colliders), emitters next to
+// a cloth (removal never shifts cloth or spring indices), and the validation errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+#include "core/error.h"
+#include "scene/scene_spec.h"
+#include "scene/world_builder.h"
+#include "sim/cloth.h"
+#include "sim/forces/spring.h"
+#include "sim/particle_system.h"
+#include "sim/world.h"
+
+using namespace partsim;
+
+namespace {
+
+const std::string kHead = "[scene]\nname = \"t\"\n";
+
+#define EXPECT_CONTAINS(hay, needle) \
+  EXPECT_NE((hay).find(needle), std::string::npos) << "message: " << (hay)
+
+std::string errorOf(const std::string& text) {
+  try {
+    parseSceneText(text, "bad.toml");
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.exitCode(), 2);
+    return e.what();
+  }
+  ADD_FAILURE() << "no error for:\n" << text;
+  return {};
+}
+
+std::unique_ptr<World> worldOf(const std::string& text) {
+  return buildWorld(parseSceneText(text, "test.toml"));
+}
+
+const DampedSprings* springsNamed(const World& w, const std::string& prefix) {
+  for (const auto& f : w.particles.forces())
+    if (f->name().rfind(prefix, 0) == 0) return dynamic_cast<const DampedSprings*>(f.get());
+  return nullptr;
+}
+
+double distance(const double* a, const double* b) {
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                   (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+// Mean of (|l| - r) / r over a set of springs.
+double meanStrain(const ParticleSystem& ps, const DampedSprings& s) {
+  double sum = 0.0;
+  for (const SpringDef& d : s.springs())
+    sum += (distance(&ps.x[3 * d.a], &ps.x[3 * d.b]) - d.rest) / d.rest;
+  return sum / static_cast<double>(s.springs().size());
+}
+
+}  // namespace
+
+TEST(ClothGrid, ParticleAndSpringCountsPerKind) {
+  for (auto [nu, nv] : {std::pair{2, 2}, std::pair{7, 5}, std::pair{3, 11}, std::pair{40, 40}}) {
+    ParticleSystem ps;
+    ps.add(ParticleInit{});  // something before the cloth: its range starts at 1
+    ClothParams p;
+    p.nu = nu, p.nv = nv;
+    const ClothBuild b = buildCloth(ps, p);
+    const std::size_t n = static_cast<std::size_t>(nu * nv);
+    EXPECT_EQ(b.first, 1u);
+    EXPECT_EQ(b.count, n);
+    EXPECT_EQ(ps.count(), n + 1);
+    EXPECT_EQ(b.structural.size(), static_cast<std::size_t>((nu - 1) * nv + nu * (nv - 1)));
+    EXPECT_EQ(b.shear.size(), static_cast<std::size_t>(2 * (nu - 1) * (nv - 1)));
+    EXPECT_EQ(b.bend.size(), static_cast<std::size_t>((nu - 2) * nv + nu * (nv - 2)));
+    EXPECT_EQ(b.triangles.size(), static_cast<std::size_t>(6 * (nu - 1) * (nv - 1)));
+    for (const auto* kind : {&b.structural, &b.shear, &b.bend})
+      for (const SpringDef& s : *kind) {
+        EXPECT_GE(s.a, b.first);
+        EXPECT_GE(s.b, b.first);
+        EXPECT_LT(s.a, b.first + n);
+        EXPECT_LT(s.b, b.first + n);
+        EXPECT_NE(s.a, s.b);
+      }
+  }
+}
+
+TEST(ClothGrid, PositionsRestLengthsAndMass) {
+  ParticleSystem ps;
+  ClothParams p;
+  p.origin = {0.5, 2.0, -1.0};
+  p.u = {2.0, 0.0, 0.0};
+  p.v = {0.0, 0.6, -0.8};  // not perpendicular to anything special: a tilted cloth
+  p.nu = 9, p.nv = 6;
+  p.mass = 1.35;
+  const ClothBuild b = buildCloth(ps, p);
+  // Particle (i, j) at origin + i/(nu-1) u + j/(nv-1) v, index first + j nu + i.
+  for (int j = 0; j < p.nv; ++j)
+    for (int i = 0; i < p.nu; ++i)
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(ps.x[3 * static_cast<std::size_t>(j * p.nu + i) + static_cast<std::size_t>(k)],
+                    p.origin[k] + i / 8.0 * p.u[k] + j / 5.0 * p.v[k], 1e-12);
+  double total = 0.0;
+  for (double m : ps.mass) {
+    EXPECT_NEAR(m, 1.35 / 54.0, 1e-15);
+    total += m;
+  }
+  EXPECT_NEAR(total, 1.35, 1e-12);
+  // Rest length = initial distance, and the lengths the grid implies.
+  const double du = 2.0 / 8, dv = 1.0 / 5, diag = std::hypot(du, dv);
+  for (const SpringDef& s : b.structural) {
+    EXPECT_DOUBLE_EQ(s.rest, distance(&ps.x[3 * s.a], &ps.x[3 * s.b]));
+    EXPECT_TRUE(std::abs(s.rest - du) < 1e-12 || std::abs(s.rest - dv) < 1e-12) << s.rest;
+    EXPECT_EQ(s.ks, p.structural.ks);
+    EXPECT_EQ(s.kd, p.structural.kd);
+  }
+  for (const SpringDef& s : b.shear) {
+    EXPECT_DOUBLE_EQ(s.rest, distance(&ps.x[3 * s.a], &ps.x[3 * s.b]));
+    EXPECT_NEAR(s.rest, diag, 1e-12);
+    EXPECT_EQ(s.ks, p.shear.ks);
+  }
+  for (const SpringDef& s : b.bend) {
+    EXPECT_DOUBLE_EQ(s.rest, distance(&ps.x[3 * s.a], &ps.x[3 * s.b]));
+    EXPECT_TRUE(std::abs(s.rest - 2 * du) < 1e-12 || std::abs(s.rest - 2 * dv) < 1e-12);
+    EXPECT_EQ(s.ks, p.bend.ks);
+  }
+}
+
+TEST(ClothGrid, KindsWithoutStiffnessOrDampingAreLeftOut) {
+  ParticleSystem ps;
+  ClothParams p;
+  p.nu = p.nv = 4;
+  p.bend = {0.0, 0.0};
+  p.shear = {0.0, 0.1};  // damping only: still springs
+  const ClothBuild b = buildCloth(ps, p);
+  EXPECT_TRUE(b.bend.empty());
+  EXPECT_EQ(b.shear.size(), 18u);
+}
+
+TEST(ClothGrid, TrianglesAreInRangeAndConsistentlyWound) {
+  ParticleSystem ps;
+  ClothParams p;
+  p.origin = {-0.8, 1.6, 0.8};
+  p.u = {1.6, 0, 0};
+  p.v = {0, 0, -1.6};  // u × v = +y: the front faces up
+  p.nu = 6, p.nv = 5;
+  const ClothBuild b = buildCloth(ps, p);
+  const std::size_t tris = b.triangles.size() / 3;
+  ASSERT_EQ(tris, 2u * 5 * 4);
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;  // edge -> uses
+  std::set<std::pair<std::uint32_t, std::uint32_t>> undirected;
+  double area = 0.0;
+  for (std::size_t t = 0; t < tris; ++t) {
+    const std::uint32_t* v = &b.triangles[3 * t];
+    for (int k = 0; k < 3; ++k) ASSERT_LT(v[k], b.count);
+    ASSERT_TRUE(v[0] != v[1] && v[1] != v[2] && v[0] != v[2]);
+    const double* a = &ps.x[3 * v[0]];
+    const double* bb = &ps.x[3 * v[1]];
+    const double* c = &ps.x[3 * v[2]];
+    const double e1[3] = {bb[0] - a[0], bb[1] - a[1], bb[2] - a[2]};
+    const double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    const double ny = e1[2] * e2[0] - e1[0] * e2[2];  // y of e1 × e2
+    const double nx = e1[1] * e2[2] - e1[2] * e2[1], nz = e1[0] * e2[1] - e1[1] * e2[0];
+    EXPECT_GT(ny, 0.0) << "triangle " << t << " faces down";
+    EXPECT_NEAR(nx, 0.0, 1e-12);
+    EXPECT_NEAR(nz, 0.0, 1e-12);
+    area += 0.5 * ny;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t from = v[k], to = v[(k + 1) % 3];
+      ++directed[{from, to}];
+      undirected.insert({std::min(from, to), std::max(from, to)});
+    }
+  }
+  EXPECT_NEAR(area, 1.6 * 1.6, 1e-12);  // the triangles tile the rectangle
+  // Consistent winding: no directed edge is used twice (a shared edge is traversed once
+  // each way), so the mesh is an oriented surface.
+  for (const auto& [e, uses] : directed) EXPECT_EQ(uses, 1) << e.first << "->" << e.second;
+  // Euler characteristic of a disc: V - E + F = 1.
+  EXPECT_EQ(static_cast<long long>(b.count) - static_cast<long long>(undirected.size()) +
+                static_cast<long long>(tris),
+            1);
+}
+
+TEST(ClothScene, BuildsOneSpringObjectPerKindAndKeepsExplicitIndices) {
+  auto w = worldOf(kHead + R"(
+[[particle]]
+position = [0.0, 3.0, 0.0]
+[[particle]]
+position = [0.0, 2.0, 0.0]
+[[particles]]
+count = 5
+[[spring]]
+a = 0
+b = 1
+[[cloth]]
+resolution = [7, 5]
+mass = 0.7
+pins = ["top-corners", [3, 0], [0, 4]]
+)");
+  const ParticleSystem& ps = w->particles;
+  ASSERT_EQ(ps.count(), 2u + 5u + 35u);
+  ASSERT_EQ(w->cloths.size(), 1u);
+  EXPECT_EQ(w->cloths[0].first, 7u);
+  EXPECT_EQ(w->cloths[0].count, 35u);
+  EXPECT_EQ(w->permanent, 42u);
+  EXPECT_EQ(ps.x[1], 3.0);  // explicit particles first, in file order
+  const auto* explicitSprings = springsNamed(*w, "springs x1");
+  ASSERT_NE(explicitSprings, nullptr);
+  EXPECT_EQ(explicitSprings->springs()[0].a, 0u);
+  EXPECT_EQ(explicitSprings->springs()[0].b, 1u);
+  ASSERT_NE(springsNamed(*w, "cloth structural springs x58"), nullptr);
+  ASSERT_NE(springsNamed(*w, "cloth shear springs x48"), nullptr);
+  ASSERT_NE(springsNamed(*w, "cloth bend springs x46"), nullptr);
+  double mass = 0.0;
+  for (std::size_t i = 7; i < ps.count(); ++i) mass += ps.mass[i];
+  EXPECT_NEAR(mass, 0.7, 1e-12);
+  // Pins: top-corners (0, 4), (6, 4), plus (3, 0) and (0, 4) again (counted once).
+  std::set<std::size_t> pinned;
+  for (std::size_t i = 7; i < ps.count(); ++i)
+    if (ps.invMass[i] == 0.0) pinned.insert(i - 7);
+  EXPECT_EQ(pinned, (std::set<std::size_t>{4 * 7 + 0, 4 * 7 + 6, 0 * 7 + 3}));
+}
+
+TEST(ClothScene, NamedPinSets) {
+  const int nu = 5, nv = 4;
+  auto set = [&](const std::string& name) {
+    std::vector<GridCoord> out;
+    EXPECT_TRUE(clothPinSet(name, nu, nv, out)) << name;
+    return std::set<GridCoord>(out.begin(), out.end());
+  };
+  EXPECT_EQ(set("corners"), (std::set<GridCoord>{{0, 0}, {4, 0}, {0, 3}, {4, 3}}));
+  EXPECT_EQ(set("top-corners"), (std::set<GridCoord>{{0, 3}, {4, 3}}));
+  EXPECT_EQ(set("bottom-corners"), (std::set<GridCoord>{{0, 0}, {4, 0}}));
+  EXPECT_EQ(set("left-corners"), (std::set<GridCoord>{{0, 0}, {0, 3}}));
+  EXPECT_EQ(set("right-corners"), (std::set<GridCoord>{{4, 0}, {4, 3}}));
+  EXPECT_EQ(set("top-edge").size(), 5u);
+  EXPECT_TRUE(set("top-edge").count({2, 3}));
+  EXPECT_EQ(set("left-edge").size(), 4u);
+  EXPECT_TRUE(set("left-edge").count({0, 2}));
+  EXPECT_TRUE(set("right-edge").count({4, 1}));
+  EXPECT_TRUE(set("bottom-edge").count({3, 0}));
+  EXPECT_EQ(set("edges").size(), 14u);  // 2·5 + 2·4 − 4 corners
+  EXPECT_EQ(set("top-center"), (std::set<GridCoord>{{2, 3}}));
+  EXPECT_EQ(set("center"), (std::set<GridCoord>{{2, 1}}));
+  std::vector<GridCoord> out;
+  EXPECT_FALSE(clothPinSet("middle", nu, nv, out));
+  for (const auto& name : clothPinSetNames()) EXPECT_FALSE(set(name).empty()) << name;
+}
+
+// A 1 m × 1 m cloth held horizontally by its two top corners, let go: it swings down and
+// hangs, under implicit-euler with a frame-sized step.
+TEST(ClothDynamics, HangingClothStaysStableAndBarelyStretches) {
+  auto w = worldOf(kHead + R"(
+[solver]
+integrator = "implicit-euler"
+dt = 0.016666666666666666
+cg_tolerance = 1e-8
+cg_max_iterations = 1000
+[[cloth]]
+origin = [-0.5, 2.0, 0.0]
+u = [1.0, 0.0, 0.0]
+v = [0.0, 0.0, -1.0]
+resolution = [25, 25]
+mass = 0.3
+pins = ["top-corners"]
+[[force]]
+type = "gravity"
+)");
+  World& world = *w;
+  const ParticleSystem& ps = world.particles;
+  const auto* structural = springsNamed(world, "cloth structural");
+  ASSERT_NE(structural, nullptr);
+  std::vector<std::size_t> pins;
+  for (std::size_t i = 0; i < ps.count(); ++i)
+    if (ps.invMass[i] == 0.0) pins.push_back(i);
+  ASSERT_EQ(pins.size(), 2u);
+  const std::vector<double> x0 = ps.x;
+  const double e0 = world.energy();
+  double worstStrain = 0.0, worstEnergy = e0, lowest = 2.0;
+  for (int k = 1; k <= 180; ++k) {  // 3 s at 60 frames/s, one step each
+    world.advanceTo(k / 60.0);
+    ASSERT_NO_THROW(world.checkStable()) << "t = " << k / 60.0;
+    for (double c : ps.x) ASSERT_TRUE(std::isfinite(c));
+    worstStrain = std::max(worstStrain, meanStrain(ps, *structural));
+    worstEnergy = std::max(worstEnergy, world.energy());
+    for (std::size_t i = 0; i < ps.count(); ++i) lowest = std::min(lowest, ps.x[3 * i + 1]);
+    for (std::size_t i : pins)
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(ps.x[3 * i + c], x0[3 * i + c]);  // exactly still
+  }
+  std::printf("    mean structural strain: worst %.3f %%, final %.3f %%; energy %.4g J -> max %.4g "
+              "J, final %.4g J; lowest y %.3f m\n",
+              100 * worstStrain, 100 * meanStrain(ps, *structural), e0, worstEnergy,
+              world.energy(), lowest);
+  EXPECT_LT(worstStrain, 0.05);
+  // Implicit Euler only dissipates: the total energy never rises above the start.
+  EXPECT_LE(worstEnergy, e0 + 1e-6 * std::abs(e0));
+  EXPECT_LT(world.energy(), e0);
+  EXPECT_LT(lowest, 1.1);  // it did swing down (the far edge falls by about a metre)
+}
+
+// scenes/cloth.toml's cloth and colliders: no cloth particle is ever inside the ball or
+// below the ground, checked after every step.
+TEST(ClothDynamics, ClothOnSphereNeverPenetrates) {
+  SceneSpec spec = parseScene(std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
+  ASSERT_EQ(spec.cloths.size(), 1u);
+  auto w = buildWorld(spec);
+  World& world = *w;
+  const ParticleSystem& ps = world.particles;
+  const ColliderSpec* sphere = nullptr;
+  const ColliderSpec* ground = nullptr;
+  for (const auto& c : spec.colliders) (c.type == "sphere" ? sphere : ground) = &c;
+  ASSERT_TRUE(sphere && ground);
+  const double h = 1.0 / 60.0;
+  std::size_t touching = 0, onGround = 0;
+  double worstInside = 0.0, worstBelow = 0.0;
+  for (int k = 1; k <= 6 * 60; ++k) {  // 6 s
+    world.step(h);
+    if (k % 30 == 0) {
+      ASSERT_NO_THROW(world.checkStable());
+    }
+    touching = onGround = 0;
+    for (std::size_t i = 0; i < ps.count(); ++i) {
+      const double* x = &ps.x[3 * i];
+      const double d = distance(x, sphere->center.data()) - sphere->radius;
+      const double y = x[1] - ground->point[1];
+      worstInside = std::min(worstInside, d);
+      worstBelow = std::min(worstBelow, y);
+      touching += d < 1e-3;
+      onGround += y < 1e-3;
+    }
+    if (k == 60) {
+      EXPECT_GT(touching, 100u) << "the cloth should lie on the ball after 1 s";
+    }
+  }
+  std::printf("    deepest inside the ball %.3g m, below the ground %.3g m; at 6 s %zu particles "
+              "on the ball, %zu on the ground\n",
+              worstInside, worstBelow, touching, onGround);
+  EXPECT_GE(worstInside, -1e-9);
+  EXPECT_GE(worstBelow, -1e-9);
+  EXPECT_GT(onGround, 100u) << "the cloth should reach the ground";
+}
+
+TEST(ClothFrame, ExportsTheMeshAndHidesClothParticles) {
+  const std::string scene = kHead + R"(
+[[particle]]
+position = [0.0, 3.0, 0.0]
+color = [0.0, 1.0, 0.0]
+[[particle]]
+position = [1.0, 3.0, 0.0]
+color = [0.0, 0.0, 1.0]
+[[cloth]]
+resolution = [4, 3]
+front_color = [0.1, 0.2, 0.3]
+back_color = [0.4, 0.5, 0.6]
+[[cloth]]
+origin = [0.0, 5.0, 0.0]
+resolution = [2, 2]
+show_particles = SHOW
+[[particles]]
+count = 3
+)";
+  for (const bool show : {false, true}) {
+    std::string text = scene;
+    text.replace(text.find("SHOW"), 4, show ? "true" : "false");
+    auto w = worldOf(text);
+    const ParticleSystem& ps = w->particles;
+    ASSERT_EQ(ps.count(), 2u + 3u + 12u + 4u);  // explicit, block, cloth 1, cloth 2
+    Frame f;
+    w->fillFrame(f);
+    ASSERT_EQ(f.meshes.size(), 2u);
+    const MeshDraw& m = f.meshes[0];
+    ASSERT_EQ(m.positions.size(), 3u * 12);
+    EXPECT_EQ(m.indices.size(), 3u * 2 * 3 * 2);
+    EXPECT_EQ(f.meshes[1].positions.size(), 3u * 4);
+    for (std::size_t i = 0; i < 3 * 12; ++i)
+      EXPECT_EQ(m.positions[i], static_cast<float>(ps.x[3 * 5 + i]));
+    EXPECT_EQ(m.frontColor, (std::array<float, 3>{0.1f, 0.2f, 0.3f}));
+    EXPECT_EQ(m.backColor, (std::array<float, 3>{0.4f, 0.5f, 0.6f}));
+    for (std::uint32_t idx : m.indices) EXPECT_LT(idx, 12u);
+    // Cloth 1 is never in the sphere list; cloth 2 only with show_particles. The others
+    // keep their order: the explicit particles first, then the block.
+    const std::size_t expected = 2 + 3 + (show ? 4 : 0);
+    ASSERT_EQ(f.particleCount(), expected);
+    ASSERT_EQ(f.positions.size(), 3 * expected);
+    ASSERT_EQ(f.colors.size(), 3 * expected);
+    EXPECT_EQ(f.positions[1], 3.0f);
+    EXPECT_EQ(f.colors[1], 1.0f);  // green
+    EXPECT_EQ(f.positions[3], 1.0f);
+    EXPECT_EQ(f.colors[5], 1.0f);  // blue
+    for (std::size_t k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c)
+        EXPECT_EQ(f.positions[3 * (2 + k) + c], static_cast<float>(ps.x[3 * (2 + k) + c]));
+    if (show) {
+      for (std::size_t k = 0; k < 4; ++k)
+        EXPECT_EQ(f.positions[3 * (5 + k) + 1], static_cast<float>(ps.x[3 * (17 + k) + 1]));
+    }
+    // A reused Frame is refilled, not appended to.
+    w->fillFrame(f);
+    EXPECT_EQ(f.meshes.size(), 2u);
+    EXPECT_EQ(f.particleCount(), expected);
+  }
+}
+
+TEST(ClothFrame, SceneWithoutClothExportsNoMeshes) {
+  auto w = worldOf(kHead + "[[particles]]\ncount = 10\n[[force]]\ntype = \"gravity\"\n");
+  EXPECT_TRUE(w->cloths.empty());
+  Frame f;
+  f.meshes.emplace_back();  // left over from some earlier use of the frame
+  w->fillFrame(f);
+  EXPECT_TRUE(f.meshes.empty());
+  EXPECT_TRUE(f.spheres.empty());
+  EXPECT_EQ(f.particleCount(), 10u);
+}
+
+TEST(ClothFrame, ShownSphereCollidersAreExported) {
+  auto w = worldOf(kHead + R"(
+[[collider]]
+type = "sphere"
+center = [1.0, 0.5, -2.0]
+radius = 0.51
+show = true
+draw_radius = 0.5
+color = [0.2, 0.3, 0.4]
+[[collider]]
+type = "sphere"
+radius = 0.3
+[[collider]]
+type = "sphere"
+center = [0.0, 2.0, 0.0]
+radius = 0.25
+show = true
+)");
+  Frame f;
+  w->fillFrame(f);
+  ASSERT_EQ(f.spheres.size(), 2u);
+  EXPECT_EQ(f.spheres[0].center, (std::array<float, 3>{1.0f, 0.5f, -2.0f}));
+  EXPECT_EQ(f.spheres[0].radius, 0.5f);
+  EXPECT_EQ(f.spheres[0].color, (std::array<float, 3>{0.2f, 0.3f, 0.4f}));
+  EXPECT_EQ(f.spheres[1].radius, 0.25f);  // draw_radius defaults to radius
+  w->fillFrame(f);
+  EXPECT_EQ(f.spheres.size(), 2u);
+}
+
+// Emitted particles die and are removed by stable compaction; everything built from the
+// scene (explicit particles, their springs, the cloth) sits before the first emitted one,
+// so no removal may shift it.
+TEST(ClothWithEmitter, RemovalNeverShiftsClothOrSpringIndices) {
+  auto w = worldOf(kHead + R"(
+[solver]
+integrator = "implicit-euler"
+dt = 0.005
+[[particle]]
+position = [2.0, 3.0, 0.0]
+pinned = true
+[[particle]]
+position = [2.0, 2.0, 0.0]
+[[spring]]
+a = 0
+b = 1
+ks = 200.0
+[[cloth]]
+origin = [-0.5, 1.5, 0.5]
+resolution = [10, 10]
+pins = ["corners"]
+[[emitter]]
+position = [0.0, 0.2, 0.0]
+rate = 2000.0
+lifetime = 0.05
+lifetime_jitter = 0.04
+speed = 2.0
+[[force]]
+type = "gravity"
+)");
+  World& world = *w;
+  const ParticleSystem& ps = world.particles;
+  ASSERT_EQ(world.permanent, 102u);
+  const std::vector<std::uint64_t> ids(ps.id.begin(), ps.id.end());
+  std::size_t peak = 0;
+  long long removed = 0;
+  for (int k = 1; k <= 60; ++k) {
+    const std::size_t before = ps.count();
+    world.advanceTo(k / 60.0);
+    peak = std::max(peak, ps.count());
+    removed += static_cast<long long>(before) - static_cast<long long>(ps.count());
+    ASSERT_GE(ps.count(), 102u);
+    for (std::size_t i = 0; i < 102; ++i) {
+      ASSERT_EQ(ps.id[i], ids[i]) << "permanent particle " << i << " moved at frame " << k;
+      ASSERT_EQ(ps.lifetime[i], 0.0);
+    }
+    for (std::size_t i = 102; i < ps.count(); ++i) ASSERT_GT(ps.lifetime[i], 0.0);
+  }
+  // Emitters did kill particles along the way (about 2000/s for 1 s, living ≤ 0.09 s).
+  const auto* emitted = world.emitters[0].get();
+  EXPECT_GT(emitted->emitted, 1500);
+  EXPECT_LT(peak, 102u + 300u);
+  EXPECT_GT(static_cast<long long>(emitted->emitted) -
+                static_cast<long long>(ps.count() - 102),
+            1000);
+  // The cloth's pinned corners are still where they started (their indices still theirs).
+  EXPECT_EQ(ps.invMass[2], 0.0);
+  EXPECT_EQ(ps.x[3 * 2 + 1], 1.5);
+  // And the mesh is exported from the right particles.
+  Frame f;
+  world.fillFrame(f);
+  ASSERT_EQ(f.meshes.size(), 1u);
+  for (std::size_t i = 0; i < 300; ++i)
+    EXPECT_EQ(f.meshes[0].positions[i], static_cast<float>(ps.x[3 * 2 + i]));
+  EXPECT_EQ(f.particleCount(), ps.count() - 100);
+  (void)removed;
+}
+
+TEST(ClothScene, ValidationErrorsNameFileLineColumn) {
+  const std::string c = kHead + "[[cloth]]\n";  // the cloth's keys start on line 4
+  EXPECT_CONTAINS(errorOf(c + "resolution = [1, 5]\n"),
+                  "bad.toml:4:15: [[cloth]] resolution: expected [nu, nv], particles along u and "
+                  "v, each an integer 2 to 512, got the integer 1");
+  EXPECT_CONTAINS(errorOf(c + "resolution = [5, 513]\n"), "bad.toml:4:18: [[cloth]] resolution");
+  EXPECT_CONTAINS(errorOf(c + "resolution = [5]\n"),
+                  "bad.toml:4:14: [[cloth]] resolution: expected [nu, nv]");
+  EXPECT_CONTAINS(errorOf(c + "resolution = [5.0, 5]\n"), "got the number 5");
+  EXPECT_CONTAINS(errorOf(c + "u = [0.0, 0.0, 0.0]\n"),
+                  "bad.toml:4:5: [[cloth]] u: expected a non-zero edge vector");
+  EXPECT_CONTAINS(errorOf(c + "u = [1.0, 0.0, 0.0]\nv = [-2.0, 0.0, 0.0]\n"),
+                  "bad.toml:5:5: [[cloth]] v: expected u and v not parallel");
+  EXPECT_CONTAINS(errorOf(c + "v = [1.0, 0.0]\n"),
+                  "bad.toml:4:5: [[cloth]] v: expected an edge vector [x, y, z] in metres");
+  EXPECT_CONTAINS(errorOf(c + "mass = 0.0\n"),
+                  "bad.toml:4:8: [[cloth]] mass: expected a total mass in kg, > 0, got 0");
+  EXPECT_CONTAINS(errorOf(c + "ks_shear = -1.0\n"),
+                  "bad.toml:4:12: [[cloth]] ks_shear: expected a stiffness in N/m");
+  EXPECT_CONTAINS(errorOf(c + "ks_structral = 10.0\n"),
+                  "bad.toml:4:1: [[cloth]] ks_structral: unknown key; did you mean "
+                  "'ks_structural'?");
+  EXPECT_CONTAINS(errorOf(c + "pins = [\"corners\", \"top-corner\"]\n"),
+                  "bad.toml:4:20: [[cloth]] pins: expected one of corners | top-corners");
+  EXPECT_CONTAINS(errorOf(c + "pins = [\"top-corner\"]\n"), "(did you mean \"top-corners\"?)");
+  EXPECT_CONTAINS(errorOf(c + "resolution = [4, 3]\npins = [[0, 0], [4, 0]]\n"),
+                  "bad.toml:5:17: [[cloth]] pins: expected a list of pin sets");
+  EXPECT_CONTAINS(errorOf(c + "resolution = [4, 3]\npins = [[0, 0], [4, 0]]\n"),
+                  "0 <= i < 4 and 0 <= j < 3, got an array of 2");
+  EXPECT_CONTAINS(errorOf(c + "pins = [[0, -1]]\n"), "bad.toml:4:9: [[cloth]] pins");
+  EXPECT_CONTAINS(errorOf(c + "pins = [[0, 1, 2]]\n"), "got an array of 3");
+  EXPECT_CONTAINS(errorOf(c + "pins = \"corners\"\n"),
+                  "bad.toml:4:8: [[cloth]] pins: expected a list of pin sets");
+  EXPECT_CONTAINS(errorOf(c + "front_color = [1.0, 2.0, 0.0]\n"),
+                  "bad.toml:4:15: [[cloth]] front_color: expected colour components in [0, 1]");
+  EXPECT_CONTAINS(errorOf(c + "show_particles = 1\n"),
+                  "bad.toml:4:18: [[cloth]] show_particles: expected true or false");
+  EXPECT_CONTAINS(errorOf(kHead + "[cloth]\nmass = 1.0\n"),
+                  "bad.toml:3:1: scene file: cloth: expected an array of tables [[cloth]]");
+  EXPECT_CONTAINS(errorOf(kHead + "[[clth]]\n"), "did you mean 'cloth'?");
+  // The total over all cloths is capped (5 × 512² > 2²⁰).
+  std::string many = kHead;
+  for (int i = 0; i < 5; ++i) many += "[[cloth]]\nresolution = [512, 512]\n";
+  EXPECT_CONTAINS(errorOf(many), "bad.toml:12:14: [[cloth]] resolution: the [[cloth]] tables hold "
+                                 "1310720 particles together, more than the limit of 1048576");
+  // A cloth is springs: not in a flow scene.
+  EXPECT_CONTAINS(errorOf(kHead + "[[field]]\ntype = \"uniform\"\n[[cloth]]\n"),
+                  "bad.toml:5:1: [[cloth]]: a scene with velocity fields");
+  // The sphere drawing keys belong to spheres.
+  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"plane\"\nshow = true\n"),
+                  "bad.toml:5:1: [[collider]] show: unknown key");
+  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"sphere\"\ndraw_radius = 0.0\n"),
+                  "bad.toml:5:15: [[collider]] draw_radius: expected a drawn radius in metres, > 0");
+}
+
+TEST(ClothScene, ExampleSceneIsValid) {
+  const SceneSpec s = parseScene(std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
+  ASSERT_EQ(s.cloths.size(), 1u);
+  EXPECT_EQ(s.integrator, "implicit-euler");
+  EXPECT_TRUE(s.cloths[0].params.pins.empty());
+  bool shown = false;
+  for (const auto& c : s.colliders) shown = shown || (c.type == "sphere" && c.show);
+  EXPECT_TRUE(shown);
+}
