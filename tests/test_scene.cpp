@@ -2,6 +2,7 @@
 // the key, and what was expected; each is an InputError (exit 2).
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "core/error.h"
@@ -117,12 +118,19 @@ radius = 0.3
   }
 }
 
-TEST(SceneParse, ShippedScenesAreValid) {
-  for (const char* name : {"fountain"}) {
-    const std::string path = std::string(PARTSIM_SOURCE_DIR) + "/scenes/" + name + ".toml";
-    const SceneSpec s = parseScene(path);
-    EXPECT_EQ(s.name, name);
+TEST(SceneParse, ShippedScenesAreValidAndNamedAfterTheirFile) {
+  int n = 0;
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(PARTSIM_SOURCE_DIR) + "/scenes")) {
+    if (e.path().extension() != ".toml") continue;
+    const SceneSpec s = parseScene(e.path().string());
+    EXPECT_EQ(s.name, e.path().stem().string());
+    EXPECT_EQ(s.frameCount(), 301) << s.name << ": shipped scenes are 10 s at 30 fps";
+    EXPECT_EQ(s.render.width, 1280) << s.name;
+    EXPECT_EQ(s.render.height, 720) << s.name;
+    ++n;
   }
+  EXPECT_GE(n, 6);
 }
 
 TEST(SceneErrors, MissingAndEmptyFiles) {
