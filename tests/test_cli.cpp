@@ -382,3 +382,38 @@ TEST(CliDiff, MetricsLineThresholdsAndExitStatus) {
             0);  // 1 of 1200 pixels = 0.083 %
   EXPECT_EQ(run("diff " + (dir / "a.png").string() + " " + (dir / "nope.png").string()).status, 2);
 }
+
+TEST(CliSimulate, CompareLanesRunEachIntegratorAndTraceUniqueOrderedIds) {
+  const fs::path dir = freshDir("simulate_lanes");
+  const std::string trace = (dir / "t.csv").string();
+  const CliResult r = run("simulate " + std::string(PARTSIM_SOURCE_DIR) +
+                          "/scenes/orbit-compare.toml --duration 4 --trace " + trace + " -q");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("euler | rk4 | verlet"), std::string::npos) << r.out;
+  std::istringstream in(readFile(trace));
+  std::string line;
+  std::getline(in, line);
+  int rows = 0;
+  double lastT = -1;
+  unsigned long lastId = 0;
+  std::vector<double> radius(6, 0.0);
+  while (std::getline(in, line)) {
+    double t, x, y, z;
+    unsigned long id;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lu,%lf,%lf,%lf", &t, &id, &x, &y, &z), 5);
+    if (t == lastT) {
+      EXPECT_GT(id, lastId) << "ids ascending within a frame";
+    }
+    lastT = t;
+    lastId = id;
+    ASSERT_LT(id, 6u);  // 2 particles × 3 lanes: id = particle · 3 + lane
+    radius[id] = std::hypot(x, z);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 6 * 121);
+  // After two periods: euler's planet (id 3 = particle 1, lane 0) has spiralled out; rk4's
+  // and verlet's are still on the r = 0.8 m circle.
+  EXPECT_GT(radius[3], 1.2);
+  EXPECT_NEAR(radius[4], 0.8, 0.01);
+  EXPECT_NEAR(radius[5], 0.8, 0.01);
+}

@@ -39,24 +39,32 @@ struct StageTimes {
   double build = 0, simulate = 0, render = 0, readback = 0, sinkWait = 0, trace = 0;
 };
 
-void printSummary(const SceneSpec& spec, const RunOptions& opt, const World& world, int frames,
+using Lanes = std::vector<std::unique_ptr<World>>;
+
+void printSummary(const SceneSpec& spec, const RunOptions& opt, const Lanes& lanes, int frames,
                   double wall, const StageTimes& st, double pngSeconds, double encodeSeconds,
-                  double stepUsed, std::size_t peakParticles, double e0, double e1,
+                  double stepUsed, std::size_t peakParticles, const std::vector<double>& e0,
                   const std::string& renderer, const std::string& wrote) {
   std::FILE* out = opt.summaryOut ? opt.summaryOut : stdout;
   std::fprintf(out, "partsim %s: %s, %d frames", opt.command.c_str(), spec.name.c_str(), frames);
   if (opt.render) std::fprintf(out, " at %dx%d", spec.render.width, spec.render.height);
   std::fprintf(out, " in %.2f s (%.1f frames/s)\n", wall, wall > 0 ? frames / wall : 0.0);
   std::fprintf(out, "  %-10s %8.3f s\n", "build", st.build);
-  if (world.integrator->adaptive())
+  std::string method = spec.integrator;  // compare scenes: every lane's
+  if (lanes.size() > 1) {
+    method.clear();
+    for (const auto& w : lanes)
+      method += (method.empty() ? "" : " | ") + std::string(w->integrator->name());
+  }
+  if (lanes.front()->integrator->adaptive())
     std::fprintf(out,
                  "  %-10s %8.3f s   %lld accepted steps, smallest %.4g s, %s (tolerance %g), up to "
                  "%zu particles\n",
-                 "simulate", st.simulate, world.steps(), stepUsed, spec.integrator.c_str(),
+                 "simulate", st.simulate, lanes.front()->steps(), stepUsed, method.c_str(),
                  spec.tolerance, peakParticles);
   else
     std::fprintf(out, "  %-10s %8.3f s   %lld steps of %.4g s, %s, up to %zu particles\n",
-                 "simulate", st.simulate, world.steps(), stepUsed, spec.integrator.c_str(),
+                 "simulate", st.simulate, lanes.front()->steps(), stepUsed, method.c_str(),
                  peakParticles);
   if (opt.render) {
     std::fprintf(out, "  %-10s %8.3f s   %s\n", "render", st.render, renderer.c_str());
@@ -71,23 +79,50 @@ void printSummary(const SceneSpec& spec, const RunOptions& opt, const World& wor
                  st.sinkWait);
   }
   if (!opt.tracePath.empty()) std::fprintf(out, "  %-10s %8.3f s\n", "trace", st.trace);
-  std::fprintf(out, "  effects (time, count):");
-  for (const auto& e : world.effectTimings()) {
-    const char* unit = e.kind == "collider"     ? "contacts"
-                       : e.kind == "emitter"    ? "emitted"
-                       : e.kind == "integrator" ? "derivEvals"
-                                                : "calls";
-    std::fprintf(out, "\n    %-10s %-18s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(),
-                 e.seconds, e.count, unit);
+  for (std::size_t lane = 0; lane < lanes.size(); ++lane) {
+    const World& world = *lanes[lane];
+    if (lanes.size() > 1)
+      std::fprintf(out, "  lane %zu: %s\n", lane, std::string(world.integrator->name()).c_str());
+    std::fprintf(out, "  effects (time, count):");
+    for (const auto& e : world.effectTimings()) {
+      const char* unit = e.kind == "collider"     ? "contacts"
+                         : e.kind == "emitter"    ? "emitted"
+                         : e.kind == "integrator" ? "derivEvals"
+                                                  : "calls";
+      std::fprintf(out, "\n    %-10s %-18s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(),
+                   e.seconds, e.count, unit);
+    }
+    const double e1 = world.energy();
+    std::fprintf(out, "\n  energy     %.6g J -> %.6g J", e0[lane], e1);
+    if (world.emitters.empty() && std::abs(e0[lane]) > 0)
+      std::fprintf(out, " (drift %+.3g %%)", 100.0 * (e1 - e0[lane]) / std::abs(e0[lane]));
+    else if (!world.emitters.empty())
+      std::fprintf(out, " (emitters add and remove particles: drift not meaningful)");
+    std::fprintf(out, "\n");
   }
-  std::fprintf(out, "\n  energy     %.6g J -> %.6g J", e0, e1);
-  if (world.emitters.empty() && std::abs(e0) > 0)
-    std::fprintf(out, " (drift %+.3g %%)", 100.0 * (e1 - e0) / std::abs(e0));
-  else if (!world.emitters.empty())
-    std::fprintf(out, " (emitters add and remove particles: drift not meaningful)");
-  std::fprintf(out, "\n");
   if (!wrote.empty()) std::fprintf(out, "  wrote      %s\n", wrote.c_str());
   std::fflush(out);
+}
+
+// Compare scenes: lane L's particle with id i is traced as id i·lanes + L (unique and stable),
+// rows merged so a frame's rows stay ordered by id.
+void writeLanesTrace(TraceWriter& trace, const Lanes& lanes) {
+  const std::size_t n = lanes.size();
+  std::vector<std::pair<std::uint64_t, std::pair<std::size_t, std::size_t>>> rows;
+  for (std::size_t lane = 0; lane < n; ++lane) {
+    const ParticleSystem& ps = lanes[lane]->particles;
+    for (std::size_t i = 0; i < ps.count(); ++i) rows.push_back({ps.id[i] * n + lane, {lane, i}});
+  }
+  std::sort(rows.begin(), rows.end());
+  std::vector<std::uint64_t> ids;
+  std::vector<double> x, v;
+  for (const auto& [id, at] : rows) {
+    const ParticleSystem& ps = lanes[at.first]->particles;
+    ids.push_back(id);
+    x.insert(x.end(), &ps.x[3 * at.second], &ps.x[3 * at.second] + 3);
+    v.insert(v.end(), &ps.v[3 * at.second], &ps.v[3 * at.second] + 3);
+  }
+  trace.write(lanes.front()->particles.t, ids.size(), ids.data(), x.data(), v.data());
 }
 
 }  // namespace
@@ -109,7 +144,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   if (!opt.tracePath.empty()) trace = std::make_unique<TraceWriter>(opt.tracePath);
 
   Stopwatch sw;
-  std::unique_ptr<World> world = buildWorld(spec);
+  Lanes lanes = buildLanes(spec);
   std::unique_ptr<Renderer> renderer;
   std::unique_ptr<PngSink> png;
   std::unique_ptr<VideoSink> video;
@@ -131,8 +166,13 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   Frame frame;
   Image image;
   double stepUsed = 0.0;
-  std::size_t peak = world->particles.count();
-  const double e0 = world->energy();
+  std::size_t peak = 0;
+  std::vector<double> e0;
+  for (const auto& w : lanes) {
+    peak += w->particles.count();
+    e0.push_back(w->energy());
+  }
+  Frame laneFrame;
 
   for (int k = 0; k < frames; ++k) {
     if (interrupted()) {
@@ -143,20 +183,38 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
     }
     sw.restart();
     if (k > 0) {
-      const double h = world->advanceTo(static_cast<double>(k) / spec.fps);
-      stepUsed = stepUsed > 0.0 ? std::min(stepUsed, h) : h;  // fixed steps: all equal
+      for (auto& w : lanes) {
+        const double h = w->advanceTo(static_cast<double>(k) / spec.fps);
+        stepUsed = stepUsed > 0.0 ? std::min(stepUsed, h) : h;  // fixed steps: all equal
+      }
     }
-    world->checkStable();
-    peak = std::max(peak, world->particles.count());
+    std::size_t alive = 0;
+    for (auto& w : lanes) {
+      w->checkStable();
+      alive += w->particles.count();
+    }
+    peak = std::max(peak, alive);
     st.simulate += sw.seconds();
 
     if (trace) {
-      const ParticleSystem& ps = world->particles;
-      trace->write(ps.t, ps.count(), ps.id.data(), ps.x.data(), ps.v.data());
+      if (lanes.size() == 1) {
+        const ParticleSystem& ps = lanes.front()->particles;
+        trace->write(ps.t, ps.count(), ps.id.data(), ps.x.data(), ps.v.data());
+      } else {
+        writeLanesTrace(*trace, lanes);
+      }
     }
     if (renderer) {
       sw.restart();
-      world->fillFrame(frame);
+      if (lanes.size() == 1) {
+        lanes.front()->fillFrame(frame);
+      } else {
+        frame.clear();
+        for (std::size_t lane = 0; lane < lanes.size(); ++lane) {
+          lanes[lane]->fillFrame(laneFrame);
+          frame.appendShifted(laneFrame, laneOffset(spec, lane, lanes.size()));
+        }
+      }
       frame.index = k;
       renderer->render(frame);
       st.render += sw.seconds();
@@ -189,8 +247,8 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   }
   if (!opt.tracePath.empty()) wrote += (wrote.empty() ? "" : ", ") + opt.tracePath;
   progress.finish();
-  printSummary(spec, opt, *world, frames, wall.seconds(), st, png ? png->encodeSeconds() : 0.0,
-               video ? video->encodeSeconds() : 0.0, stepUsed, peak, e0, world->energy(),
+  printSummary(spec, opt, lanes, frames, wall.seconds(), st, png ? png->encodeSeconds() : 0.0,
+               video ? video->encodeSeconds() : 0.0, stepUsed, peak, e0,
                renderer ? renderer->description() : std::string(), wrote);
   return kExitOk;
 }

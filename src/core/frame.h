@@ -50,6 +50,27 @@ struct Frame {
   std::vector<SphereDraw> spheres;  // sphere colliders the scene asks to show
 
   std::size_t particleCount() const { return radii.size(); }
+
+  // Appends every layer of `src`, moved by `shift` (side-by-side lanes of one picture).
+  void appendShifted(const Frame& src, const std::array<float, 3>& shift) {
+    const std::size_t p0 = positions.size();
+    positions.insert(positions.end(), src.positions.begin(), src.positions.end());
+    for (std::size_t i = p0; i < positions.size(); ++i) positions[i] += shift[i % 3];
+    colors.insert(colors.end(), src.colors.begin(), src.colors.end());
+    radii.insert(radii.end(), src.radii.begin(), src.radii.end());
+    for (MeshDraw m : src.meshes) {
+      for (std::size_t i = 0; i < m.positions.size(); ++i) m.positions[i] += shift[i % 3];
+      meshes.push_back(std::move(m));
+    }
+    for (TrailDraw t : src.trails) {
+      for (std::size_t i = 0; i < t.points.size(); ++i) t.points[i] += shift[i % 3];
+      trails.push_back(std::move(t));
+    }
+    for (SphereDraw s : src.spheres) {
+      for (int k = 0; k < 3; ++k) s.center[k] += shift[k];
+      spheres.push_back(s);
+    }
+  }
   void clear() {
     positions.clear();
     colors.clear();

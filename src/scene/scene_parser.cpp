@@ -230,9 +230,31 @@ class Reader {
   std::vector<std::string> known_;
 };
 
-const std::vector<std::string> kTopLevel = {"scene",    "solver",    "camera", "render", "video",
-                                            "particle", "particles", "spring", "force",  "collider",
-                                            "emitter",  "field",     "cloth"};
+void readCompare(Reader& r, SceneSpec& s) {
+  const toml::node* n = r.node("integrators");
+  if (!n) r.failTable("missing required key 'integrators' (e.g. [\"euler\", \"rk4\", \"verlet\"])");
+  const toml::array* a = n->as_array();
+  if (!a || a->empty() || a->size() > 8)
+    r.fail(n->source(), "integrators", "expected 1 to 8 integrator names, got " + describe(*n));
+  for (const auto& e : *a) {
+    if (!e.is_string()) r.fail(e.source(), "integrators", "expected a name, got " + describe(e));
+    const std::string name = e.as_string()->get();
+    if (!makeIntegrator(name)) {
+      std::string list;
+      for (const auto& c : integratorNames()) list += (list.empty() ? "" : " | ") + c;
+      const std::string near = nearest(name, integratorNames());
+      r.fail(e.source(), "integrators",
+             "expected one of " + list + ", got \"" + name + "\"" +
+                 (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
+    }
+    s.compareIntegrators.push_back(name);
+  }
+  s.compareOffset = r.vec3("offset", s.compareOffset, "a shift [x, y, z] in metres between copies");
+}
+
+const std::vector<std::string> kTopLevel = {"compare",  "scene",    "solver",    "camera", "render",
+                                            "video",    "particle", "particles", "spring", "force",
+                                            "collider", "emitter",  "field",     "cloth"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(Reader& top, const std::string& key) {
@@ -745,6 +767,7 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
   each(subTable(top, "camera"), "[camera]", [&](Reader& r) { readCamera(r, s); });
   each(subTable(top, "render"), "[render]", [&](Reader& r) { readRender(r, s); });
   each(subTable(top, "video"), "[video]", [&](Reader& r) { readVideo(r, s); });
+  each(subTable(top, "compare"), "[compare]", [&](Reader& r) { readCompare(r, s); });
   for (const auto* t : tableArray(top, "particle"))
     each(t, "[[particle]]", [&](Reader& r) { readParticle(r, s); });
   for (const auto* t : tableArray(top, "particles"))
@@ -763,6 +786,13 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
   for (const auto* t : tableArray(top, "field"))
     each(t, "[[field]]", [&](Reader& r) { readField(r, s); });
   checkFlowScene(root, path, s);
+  if (!s.fields.empty())
+    for (const auto& name : s.compareIntegrators)
+      if (!worksOnFlow(name))
+        Reader(*root.get("compare")->as_table(), path, "[compare]")
+            .failTable("integrator \"" + name +
+                       "\" needs the x/v split and cannot integrate a "
+                       "velocity-field scene (use euler, midpoint, rk4 or dopri5)");
   // Unknown top-level tables, with a suggestion.
   for (const auto& [k, v] : root) {
     const std::string key(k.str());

@@ -114,6 +114,10 @@ struct SceneSpec {
   // [camera], [render], [video]
   CameraSpec camera;
   RenderSpec render;
+  // [compare]: one copy of the scene per integrator, drawn side by side (lane k shifted by
+  // (k - (n-1)/2)·compareOffset); empty = a single world with `integrator`.
+  std::vector<std::string> compareIntegrators;
+  Vec3d compareOffset{2.5, 0.0, 0.0};
   int trails = 0;           // [render] trails: frames of history per particle, 0 = none
   float trailWidth = 2.0f;  // [render] trail_width, pixels at 720 rows
   VideoSpec video;

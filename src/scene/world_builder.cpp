@@ -189,4 +189,25 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   return world;
 }
 
+std::vector<std::unique_ptr<World>> buildLanes(const SceneSpec& spec) {
+  std::vector<std::unique_ptr<World>> lanes;
+  if (spec.compareIntegrators.empty()) {
+    lanes.push_back(buildWorld(spec));
+    return lanes;
+  }
+  for (const auto& name : spec.compareIntegrators) {
+    SceneSpec copy = spec;
+    copy.integrator = name;
+    lanes.push_back(buildWorld(copy));
+  }
+  return lanes;
+}
+
+std::array<float, 3> laneOffset(const SceneSpec& spec, std::size_t k, std::size_t n) {
+  const double s = static_cast<double>(k) - 0.5 * static_cast<double>(n - 1);
+  return {static_cast<float>(s * spec.compareOffset[0]),
+          static_cast<float>(s * spec.compareOffset[1]),
+          static_cast<float>(s * spec.compareOffset[2])};
+}
+
 }  // namespace partsim

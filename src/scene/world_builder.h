@@ -1,7 +1,9 @@
 // world_builder.h — SceneSpec -> World: one object per declared effect, nothing else.
 #pragma once
 
+#include <array>
 #include <memory>
+#include <vector>
 
 #include "scene/scene_spec.h"
 #include "sim/world.h"
@@ -9,5 +11,10 @@
 namespace partsim {
 
 std::unique_ptr<World> buildWorld(const SceneSpec& spec);
+
+// The worlds a run steps: one, or one per [compare] integrator (lanes drawn side by side).
+std::vector<std::unique_ptr<World>> buildLanes(const SceneSpec& spec);
+// Where lane k of n is drawn: shifted by (k - (n-1)/2) · [compare] offset.
+std::array<float, 3> laneOffset(const SceneSpec& spec, std::size_t k, std::size_t n);
 
 }  // namespace partsim
