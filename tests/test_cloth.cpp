@@ -292,10 +292,11 @@ type = "gravity"
     for (std::size_t i : pins)
       for (int c = 0; c < 3; ++c) ASSERT_EQ(ps.x[3 * i + c], x0[3 * i + c]);  // exactly still
   }
-  std::printf("    mean structural strain: worst %.3f %%, final %.3f %%; energy %.4g J -> max %.4g "
-              "J, final %.4g J; lowest y %.3f m\n",
-              100 * worstStrain, 100 * meanStrain(ps, *structural), e0, worstEnergy,
-              world.energy(), lowest);
+  std::printf(
+      "    mean structural strain: worst %.3f %%, final %.3f %%; energy %.4g J -> max %.4g "
+      "J, final %.4g J; lowest y %.3f m\n",
+      100 * worstStrain, 100 * meanStrain(ps, *structural), e0, worstEnergy, world.energy(),
+      lowest);
   EXPECT_LT(worstStrain, 0.05);
   // Implicit Euler only dissipates: the total energy never rises above the start.
   EXPECT_LE(worstEnergy, e0 + 1e-6 * std::abs(e0));
@@ -303,9 +304,14 @@ type = "gravity"
   EXPECT_LT(lowest, 1.1);  // it did swing down (the far edge falls by about a metre)
 }
 
-// scenes/cloth.toml's cloth and colliders: no cloth particle is ever inside the ball or
-// below the ground, checked after every step.
-TEST(ClothDynamics, ClothOnSphereNeverPenetrates) {
+// scenes/cloth.toml's cloth and colliders, for 4 s (it lands on the ball at 0.33 s and
+// reaches the ground by about 3 s): no cloth particle is ever inside the ball or below the
+// ground, checked after every step; the cloth never moves faster than its fall from 1.6 m
+// allows, and after landing its energy stays below the start (collisions that pulled
+// particles back out of the ball after each implicit step used to pump energy into the
+// springs until the cloth flew off at hundreds of m/s); the structural springs stay within
+// a few per cent.
+TEST(ClothDynamics, ClothOnSphereNeverPenetratesNorGainsEnergy) {
   SceneSpec spec = parseScene(std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
   ASSERT_EQ(spec.cloths.size(), 1u);
   auto w = buildWorld(spec);
@@ -315,34 +321,99 @@ TEST(ClothDynamics, ClothOnSphereNeverPenetrates) {
   const ColliderSpec* ground = nullptr;
   for (const auto& c : spec.colliders) (c.type == "sphere" ? sphere : ground) = &c;
   ASSERT_TRUE(sphere && ground);
-  const double h = 1.0 / 60.0;
-  std::size_t touching = 0, onGround = 0;
-  double worstInside = 0.0, worstBelow = 0.0;
-  for (int k = 1; k <= 6 * 60; ++k) {  // 6 s
+  const auto* structural = springsNamed(world, "cloth structural");
+  ASSERT_NE(structural, nullptr);
+  const double h = 1.0 / 60.0, e0 = world.energy();
+  std::size_t touching = 0, onGround = 0, mostTouching = 0;
+  double worstInside = 0.0, worstBelow = 0.0, fastest = 0.0, worstStrain = 0.0;
+  double worstEnergy = e0, worstLaterEnergy = 0.0;  // over the run; after the landing
+  for (int k = 1; k <= 4 * 60; ++k) {
     world.step(h);
-    if (k % 30 == 0) {
-      ASSERT_NO_THROW(world.checkStable());
-    }
     touching = onGround = 0;
     for (std::size_t i = 0; i < ps.count(); ++i) {
       const double* x = &ps.x[3 * i];
+      const double* v = &ps.v[3 * i];
       const double d = distance(x, sphere->center.data()) - sphere->radius;
       const double y = x[1] - ground->point[1];
+      ASSERT_TRUE(std::isfinite(d) && std::isfinite(v[0] + v[1] + v[2]));
       worstInside = std::min(worstInside, d);
       worstBelow = std::min(worstBelow, y);
+      fastest = std::max(fastest, std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
       touching += d < 1e-3;
       onGround += y < 1e-3;
     }
-    if (k == 60) {
-      EXPECT_GT(touching, 100u) << "the cloth should lie on the ball after 1 s";
-    }
+    mostTouching = std::max(mostTouching, touching);
+    worstEnergy = std::max(worstEnergy, world.energy());
+    if (k > 30) worstLaterEnergy = std::max(worstLaterEnergy, world.energy());
+    worstStrain = std::max(worstStrain, meanStrain(ps, *structural));
   }
-  std::printf("    deepest inside the ball %.3g m, below the ground %.3g m; at 6 s %zu particles "
-              "on the ball, %zu on the ground\n",
-              worstInside, worstBelow, touching, onGround);
+  std::printf(
+      "    deepest inside the ball %.3g m, below the ground %.3g m; up to %zu particles on "
+      "the ball, at 4 s %zu on the ground; fastest %.2f m/s; energy %.4g J -> max %.4g J "
+      "(after 0.5 s %.4g J), final %.4g J; mean structural strain at most %.2f %%\n",
+      worstInside, worstBelow, mostTouching, onGround, fastest, e0, worstEnergy, worstLaterEnergy,
+      world.energy(), 100 * worstStrain);
   EXPECT_GE(worstInside, -1e-9);
   EXPECT_GE(worstBelow, -1e-9);
-  EXPECT_GT(onGround, 100u) << "the cloth should reach the ground";
+  EXPECT_GT(mostTouching, 300u) << "the cloth should drape over the ball";
+  EXPECT_GT(onGround, 50u) << "the cloth should reach the ground";
+  EXPECT_LT(fastest, 6.0);  // free fall from 1.6 m: 5.6 m/s
+  // The landing stores a transient in the springs (the first particles to touch are put
+  // back on the ball while their neighbours still fall: about +45 % for two steps, damped
+  // at once); after it the energy stays below the start.
+  EXPECT_LT(worstEnergy, 2.0 * e0);
+  EXPECT_LT(worstLaterEnergy, e0);
+  EXPECT_LT(worstStrain, 0.05);
+}
+
+// A particle sliding over the top of a frictionless sphere keeps its speed along it: the
+// swept test used to put it back at its entry point on every other step (each step from
+// the surface dips in along the chord), so it covered only ~60 % of the way and a cloth
+// draped over the sphere stretched around such stalled particles.
+TEST(ClothSupport, AParticleSlidesOverASphereWithoutStalling) {
+  auto w = worldOf(kHead + R"(
+[solver]
+integrator = "symplectic-euler"
+dt = 0.01
+[[particle]]
+position = [0.0, 1.0, 0.0]
+velocity = [1.0, 0.0, 0.0]
+[[force]]
+type = "gravity"
+[[collider]]
+type = "sphere"
+radius = 1.0
+restitution = 0.0
+)");
+  for (int k = 1; k <= 10; ++k) w->advanceTo(k * 0.01);
+  const double* x = w->particles.x.data();
+  const double arc = std::atan2(x[0], x[1]);       // angle travelled over the top, radians
+  EXPECT_NEAR(std::hypot(x[0], x[1]), 1.0, 1e-3);  // on it (or a tangent step above it)
+  EXPECT_GT(arc, 0.095);  // at least ~1 m/s for 0.1 s (it speeds up as it goes over)
+}
+
+// B&W's filter for resting contact under implicit-euler: the normal component of a pressed
+// particle's velocity change is removed, the tangential one kept; pinned particles lose all
+// three; a particle resting but pulled off (not pressed) is free.
+TEST(ClothSupport, ImplicitFilterRemovesThePressedNormalComponent) {
+  ParticleSystem ps;
+  for (int i = 0; i < 4; ++i) ps.add(ParticleInit{});
+  ps.invMass[1] = 0.0;  // pinned
+  ps.contactsEnabled = true;
+  const float n[3] = {0.0f, 0.6f, 0.8f};
+  for (std::size_t i : {2u, 3u}) {
+    ps.resting[i] = 1;
+    std::copy(n, n + 3, ps.contact[i].normal);
+  }
+  ps.pressed[2] = 1;  // pressed into the surface; 3 is resting but being pulled off
+  std::vector<double> a = {1, 2, 3, 1, 2, 3, 1, 2, 3, 1, 2, 3};
+  ps.filter(a.data());
+  EXPECT_EQ(std::vector<double>(a.begin(), a.begin() + 3), (std::vector<double>{1, 2, 3}));
+  EXPECT_EQ(std::vector<double>(a.begin() + 3, a.begin() + 6), (std::vector<double>{0, 0, 0}));
+  EXPECT_NEAR(a[6] * n[0] + a[7] * n[1] + a[8] * n[2], 0.0, 1e-6);  // normal part gone
+  EXPECT_NEAR(a[6], 1.0, 1e-12);                                    // tangential part kept
+  EXPECT_NEAR(a[7] * 0.8 - a[8] * 0.6, 2 * 0.8 - 3 * 0.6, 1e-6);
+  EXPECT_EQ(std::vector<double>(a.begin() + 9, a.end()), (std::vector<double>{1, 2, 3}));
 }
 
 TEST(ClothFrame, ExportsTheMeshAndHidesClothParticles) {
@@ -498,8 +569,7 @@ type = "gravity"
   const auto* emitted = world.emitters[0].get();
   EXPECT_GT(emitted->emitted, 1500);
   EXPECT_LT(peak, 102u + 300u);
-  EXPECT_GT(static_cast<long long>(emitted->emitted) -
-                static_cast<long long>(ps.count() - 102),
+  EXPECT_GT(static_cast<long long>(emitted->emitted) - static_cast<long long>(ps.count() - 102),
             1000);
   // The cloth's pinned corners are still where they started (their indices still theirs).
   EXPECT_EQ(ps.invMass[2], 0.0);
@@ -557,16 +627,18 @@ TEST(ClothScene, ValidationErrorsNameFileLineColumn) {
   // The total over all cloths is capped (5 × 512² > 2²⁰).
   std::string many = kHead;
   for (int i = 0; i < 5; ++i) many += "[[cloth]]\nresolution = [512, 512]\n";
-  EXPECT_CONTAINS(errorOf(many), "bad.toml:12:14: [[cloth]] resolution: the [[cloth]] tables hold "
-                                 "1310720 particles together, more than the limit of 1048576");
+  EXPECT_CONTAINS(errorOf(many),
+                  "bad.toml:12:14: [[cloth]] resolution: the [[cloth]] tables hold "
+                  "1310720 particles together, more than the limit of 1048576");
   // A cloth is springs: not in a flow scene.
   EXPECT_CONTAINS(errorOf(kHead + "[[field]]\ntype = \"uniform\"\n[[cloth]]\n"),
                   "bad.toml:5:1: [[cloth]]: a scene with velocity fields");
   // The sphere drawing keys belong to spheres.
   EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"plane\"\nshow = true\n"),
                   "bad.toml:5:1: [[collider]] show: unknown key");
-  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"sphere\"\ndraw_radius = 0.0\n"),
-                  "bad.toml:5:15: [[collider]] draw_radius: expected a drawn radius in metres, > 0");
+  EXPECT_CONTAINS(
+      errorOf(kHead + "[[collider]]\ntype = \"sphere\"\ndraw_radius = 0.0\n"),
+      "bad.toml:5:15: [[collider]] draw_radius: expected a drawn radius in metres, > 0");
 }
 
 TEST(ClothScene, ExampleSceneIsValid) {

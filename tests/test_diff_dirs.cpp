@@ -4,7 +4,6 @@
 // (io/contact_sheet.h) directly.
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <sstream>
 
 #include "io/contact_sheet.h"
@@ -268,9 +267,17 @@ TEST(DiffDirs, TwoImageFormStillPrintsItsSingleMetricsLine) {
   const std::string b = (dir / "b" / frameName(3)).string();
   CliResult r = run("diff " + a + " " + b);
   EXPECT_EQ(r.status, 1);
-  const std::regex line(
-      R"(psnr=[0-9.]+ rmse=[0-9.]+ max=[0-9]+ differing=50 pixels=1200 threshold=2 result=fail\n)");
-  EXPECT_TRUE(std::regex_match(r.out, line)) << r.out;
+  // One line: "psnr=<dB> rmse=<x> max=<n> differing=50 pixels=1200 threshold=2 result=fail".
+  double psnr = 0, rmse = 0;
+  int max = 0, consumed = 0;
+  ASSERT_EQ(
+      std::sscanf(r.out.c_str(), "psnr=%lf rmse=%lf max=%d %n", &psnr, &rmse, &max, &consumed), 3)
+      << r.out;
+  EXPECT_EQ(r.out.substr(static_cast<std::size_t>(consumed)),
+            "differing=50 pixels=1200 threshold=2 result=fail\n");
+  EXPECT_GT(psnr, 0.0);
+  EXPECT_GT(rmse, 0.0);
+  EXPECT_GT(max, 0);
   r = run("diff " + a + " " + a + " --diff " + (dir / "d.png").string());
   EXPECT_EQ(r.status, 0);
   EXPECT_EQ(r.out, "psnr=inf rmse=0.000 max=0 differing=0 pixels=1200 threshold=2 result=pass\n");

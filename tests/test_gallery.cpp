@@ -5,7 +5,6 @@
 // screenshot that is not blank and every video playable (canPlayType + loaded metadata).
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <set>
 
 #include "io/contact_sheet.h"
@@ -85,10 +84,16 @@ fs::path renderGallery(const fs::path& dir) {
   return dir / "out";
 }
 
-std::vector<std::string> matches(const std::string& text, const std::regex& re) {
+// Every piece of `text` that follows `open`, up to (not including) the next `close`.
+std::vector<std::string> between(const std::string& text, const std::string& open,
+                                 const std::string& close) {
   std::vector<std::string> out;
-  for (std::sregex_iterator it(text.begin(), text.end(), re), end; it != end; ++it)
-    out.push_back((*it)[1].str());
+  for (std::size_t at = text.find(open); at != std::string::npos; at = text.find(open, at)) {
+    at += open.size();
+    const std::size_t end = text.find(close, at);
+    if (end == std::string::npos) break;
+    out.push_back(text.substr(at, end - at));
+  }
   return out;
 }
 
@@ -130,12 +135,12 @@ TEST(Gallery, PageHasEverySceneWithTitleDescriptionVideoSheetAndSummary) {
   EXPECT_EQ(html.find("not part of the description"), std::string::npos);
 
   // One <video> per scene, with the required attributes and a <source> that exists.
-  const auto videos = matches(html, std::regex("(<video [^>]*>)"));
+  const auto videos = between(html, "<video ", ">");
   ASSERT_EQ(videos.size(), 2u) << html;
   for (const auto& v : videos)
     for (const char* a : {"controls", "muted", "playsinline", "preload=\"metadata\""})
       EXPECT_NE(v.find(a), std::string::npos) << v;
-  const auto sources = matches(html, std::regex("<source src=\"([^\"]+)\" type=\"video/mp4\">"));
+  const auto sources = between(html, "<source src=\"", "\" type=\"video/mp4\">");
   ASSERT_EQ(sources, (std::vector<std::string>{"alpha/alpha.mp4", "beta/beta.mp4"})) << html;
   for (const auto& s : sources) {
     ASSERT_TRUE(fs::exists(out / s)) << s;
@@ -147,7 +152,7 @@ TEST(Gallery, PageHasEverySceneWithTitleDescriptionVideoSheetAndSummary) {
   }
 
   // The sheets: 4x3 cells at the frame width (11 frames: 3 rows), labelled.
-  const auto imgs = matches(html, std::regex("<img src=\"([^\"]+)\""));
+  const auto imgs = between(html, "<img src=\"", "\"");
   ASSERT_EQ(imgs, (std::vector<std::string>{"alpha/sheet.png", "beta/sheet.png"}));
   for (const auto& s : imgs) {
     const Image sheet = readPng((out / s).string());
@@ -156,7 +161,7 @@ TEST(Gallery, PageHasEverySceneWithTitleDescriptionVideoSheetAndSummary) {
   }
 
   // The run summaries in <pre>, escaped ("->" of the energy line).
-  EXPECT_EQ(matches(html, std::regex("<pre>(partsim render: )")).size(), 2u) << html;
+  EXPECT_EQ(between(html, "<pre>partsim render: ", "</pre>").size(), 2u) << html;
   EXPECT_NE(html.find("-&gt;"), std::string::npos);
   EXPECT_NE(html.find("11 frames at 160x120"), std::string::npos);
   EXPECT_FALSE(leftovers(out));
@@ -232,10 +237,15 @@ std::string shell(const std::string& cmd, int* status) {
   return out;
 }
 
+// The <body ...> start tag of a dumped DOM, and one of its numeric attributes (-1 if absent).
+std::string bodyTag(const std::string& dom) {
+  const auto tags = between(dom, "<body", ">");
+  return tags.empty() ? std::string() : tags.front();
+}
+
 int bodyAttr(const std::string& dom, const std::string& name) {
-  std::smatch m;
-  const std::regex re("<body[^>]*\\s" + name + "=\"([0-9]+)\"");
-  return std::regex_search(dom, m, re) ? std::stoi(m[1].str()) : -1;
+  const auto values = between(bodyTag(dom), " " + name + "=\"", "\"");
+  return values.empty() ? -1 : std::atoi(values.front().c_str());
 }
 
 }  // namespace
@@ -285,10 +295,7 @@ TEST(GalleryBrowser, ScreenshotIsNotBlankAndEveryVideoCanPlay) {
                      "--virtual-time-budget=10000 --dump-dom '" + url + "' 2>/dev/null"),
             &status);
   ASSERT_EQ(status, 0) << dom;
-  const std::string body = [&] {
-    std::smatch m;
-    return std::regex_search(dom, m, std::regex("<body[^>]*>")) ? m[0].str() : std::string();
-  }();
+  const std::string body = bodyTag(dom);
   EXPECT_EQ(bodyAttr(dom, "data-videos"), 2) << body;
   EXPECT_EQ(bodyAttr(dom, "data-videos-checked"), 2) << body;
   EXPECT_EQ(bodyAttr(dom, "data-videos-ok"), 2) << body;

@@ -18,9 +18,11 @@ struct CliResult {
   std::string out;  // stdout and stderr together
 };
 
-inline CliResult run(const std::string& args) {
+// Runs `partsim ARGS`, with `env` (e.g. "LP_NUM_THREADS=1") set for it when given.
+inline CliResult run(const std::string& args, const std::string& env = "") {
   CliResult r;
-  const std::string cmd = std::string(PARTSIM_EXE) + " " + args + " 2>&1";
+  const std::string cmd =
+      env + (env.empty() ? "" : " ") + std::string(PARTSIM_EXE) + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf{};

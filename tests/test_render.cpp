@@ -275,6 +275,7 @@ TEST(Render, GroundCutsASunkenSphere) {
   cam.target = {0.0f, 0.0f, 0.0f};
   RenderSpec spec = smallSpec();
   spec.groundHeight = 0.0f;
+  spec.shadows = false;  // the ray-traced reference knows no contact shadows
   const std::vector<Ball> balls = {{{0.0f, 0.0f, 0.0f}, 0.8f, 0}};
   Frame f;
   addParticle(f, balls[0].center, kRed, balls[0].radius);

@@ -20,19 +20,6 @@
 
 namespace partsim {
 
-SceneSpec loadScene(const std::string& path, const Overrides& o) {
-  SceneSpec s = parseScene(path);
-  if (o.width) s.render.width = *o.width;
-  if (o.height) s.render.height = *o.height;
-  if (o.fps) s.fps = *o.fps;
-  if (o.duration) s.duration = *o.duration;
-  if (o.dt) s.dt = *o.dt;
-  if (o.integrator) s.integrator = *o.integrator;
-  if (o.seed) s.seed = *o.seed;
-  validateOverrides(s);
-  return s;
-}
-
 namespace {
 
 struct StageTimes {
@@ -44,7 +31,8 @@ using Lanes = std::vector<std::unique_ptr<World>>;
 void printSummary(const SceneSpec& spec, const RunOptions& opt, const Lanes& lanes, int frames,
                   double wall, const StageTimes& st, double pngSeconds, double encodeSeconds,
                   double stepUsed, std::size_t peakParticles, const std::vector<double>& e0,
-                  const std::string& renderer, const std::string& wrote) {
+                  const std::string& renderer, const std::vector<PassStats>& passes,
+                  const std::string& wrote) {
   std::FILE* out = opt.summaryOut ? opt.summaryOut : stdout;
   std::fprintf(out, "partsim %s: %s, %d frames", opt.command.c_str(), spec.name.c_str(), frames);
   if (opt.render) std::fprintf(out, " at %dx%d", spec.render.width, spec.render.height);
@@ -69,6 +57,12 @@ void printSummary(const SceneSpec& spec, const RunOptions& opt, const Lanes& lan
   if (opt.render) {
     std::fprintf(out, "  %-10s %8.3f s   %s\n", "render", st.render, renderer.c_str());
     std::fprintf(out, "  %-10s %8.3f s\n", "read-back", st.readback);
+    // Only the passes the scene needed ran; each with its CPU time on the render thread
+    // ("finish" is where llvmpipe rasterises everything).
+    std::fprintf(out, "  passes    ");
+    for (const auto& p : passes)
+      if (p.frames > 0) std::fprintf(out, " %s %.3f s (%lld)", p.name.c_str(), p.seconds, p.frames);
+    std::fprintf(out, "\n");
     if (opt.png)
       std::fprintf(out, "  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png",
                    pngSeconds);
@@ -206,15 +200,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
     }
     if (renderer) {
       sw.restart();
-      if (lanes.size() == 1) {
-        lanes.front()->fillFrame(frame);
-      } else {
-        frame.clear();
-        for (std::size_t lane = 0; lane < lanes.size(); ++lane) {
-          lanes[lane]->fillFrame(laneFrame);
-          frame.appendShifted(laneFrame, laneOffset(spec, lane, lanes.size()));
-        }
-      }
+      fillLanesFrame(spec, lanes, frame, laneFrame);
       frame.index = k;
       renderer->render(frame);
       st.render += sw.seconds();
@@ -249,7 +235,8 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   progress.finish();
   printSummary(spec, opt, lanes, frames, wall.seconds(), st, png ? png->encodeSeconds() : 0.0,
                video ? video->encodeSeconds() : 0.0, stepUsed, peak, e0,
-               renderer ? renderer->description() : std::string(), wrote);
+               renderer ? renderer->description() : std::string(),
+               renderer ? renderer->passStats() : std::vector<PassStats>(), wrote);
   return kExitOk;
 }
 

@@ -8,19 +8,10 @@
 #include <optional>
 #include <string>
 
+#include "scene/overrides.h"
 #include "scene/scene_spec.h"
 
 namespace partsim {
-
-struct Overrides {  // command-line values, which win over the scene's
-  std::optional<int> width, height, fps;
-  std::optional<double> duration, dt;
-  std::optional<std::string> integrator;
-  std::optional<unsigned long long> seed;
-};
-
-// Parses the scene, applies and validates the overrides.
-SceneSpec loadScene(const std::string& path, const Overrides& o);
 
 struct RunOptions {
   bool render = false;  // create a renderer and draw frames

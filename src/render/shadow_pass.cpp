@@ -10,7 +10,11 @@ namespace {
 
 // Darkness at the centre of the disc under an object resting on the ground (1: black).
 constexpr float kSphereDarkness = 0.7f;
-constexpr float kMeshDarkness = 0.12f;  // per vertex; neighbouring vertices' discs overlap
+constexpr float kMeshDarkness = 0.2f;  // per vertex; neighbouring vertices' discs overlap
+// Disc radius on the ground, in radii (mesh: edge lengths), for an object touching the ground;
+// it grows by half as the object rises to the fade height.
+constexpr float kSphereSpread = 2.0f;
+constexpr float kMeshSpread = 1.5f;
 // Discs fainter than this change no pixel by more than about one level: not drawn.
 constexpr float kInvisible = 1.0f / 255.0f;
 
@@ -30,20 +34,24 @@ ShadowPass::ShadowPass() : program_(GLProgram::fromFiles("shadow.vert.glsl", "sh
 
 ShadowPass::~ShadowPass() { glDeleteVertexArrays(1, &vao_); }
 
-void ShadowPass::addSphere(float x, float y, float z, float r, float strength,
-                           const RenderSpec& spec, const Camera& camera) {
+void ShadowPass::addDisc(float x, float gap, float z, float size, float spread, float strength,
+                         const RenderSpec& spec, const Camera& camera) {
   // Written so that NaN input casts nothing.
-  if (!(r > 0.0f) || !(y + r > spec.groundHeight)) return;  // no size, or wholly underground
-  const float gap = std::max(y - r - spec.groundHeight, 0.0f);
-  const float t = gap / (kFadeRadii * r);  // 0 touching the ground, 1 faded out
-  if (!(t < 1.0f)) return;
+  if (!(size > 0.0f) || !(gap < kFadeRadii * size)) return;   // no size, or too high
+  const float t = std::max(gap, 0.0f) / (kFadeRadii * size);  // 0 on the ground, 1 faded out
   const float darkness = strength * (1.0f - t) * (1.0f - t);
   if (!(darkness > kInvisible)) return;
-  const float radius = r * (2.0f + 2.0f * t);  // spreads as it rises
+  const float radius = size * spread * (1.0f + 0.5f * t);  // spreads as it rises
   // Beyond the ground's edge (it fades into the background there) nothing shows.
   const float dx = x - camera.target.x, dz = z - camera.target.z;
   if (!(std::sqrt(dx * dx + dz * dz) - radius < spec.groundExtent)) return;
   discs_.insert(discs_.end(), {x, z, radius, darkness});
+}
+
+void ShadowPass::addSphere(float x, float y, float z, float r, const RenderSpec& spec,
+                           const Camera& camera) {
+  if (!(y + r > spec.groundHeight)) return;  // wholly under the ground (or NaN)
+  addDisc(x, y - r - spec.groundHeight, z, r, kSphereSpread, kSphereDarkness, spec, camera);
 }
 
 void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
@@ -52,10 +60,10 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   const std::size_t n = frame.particleCount();
   for (std::size_t i = 0; i < n; ++i) {
     const float* x = &frame.positions[3 * i];
-    addSphere(x[0], x[1], x[2], frame.radii[i], kSphereDarkness, spec, camera);
+    addSphere(x[0], x[1], x[2], frame.radii[i], spec, camera);
   }
   for (const SphereDraw& s : frame.spheres) {
-    addSphere(s.center[0], s.center[1], s.center[2], s.radius, kSphereDarkness, spec, camera);
+    addSphere(s.center[0], s.center[1], s.center[2], s.radius, spec, camera);
   }
   for (const MeshDraw& mesh : frame.meshes) {
     // A vertex stands for a patch about one edge across: its "radius" is the mean edge length.
@@ -75,7 +83,9 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
     const std::size_t vertices = mesh.positions.size() / 3;
     for (std::size_t v = 0; v < vertices; ++v) {
       // A vertex is a point on a thin sheet: its gap is its height above the ground.
-      addSphere(p[3 * v], p[3 * v + 1] + r, p[3 * v + 2], r, kMeshDarkness, spec, camera);
+      if (!(p[3 * v + 1] > spec.groundHeight)) continue;  // under the ground (or NaN)
+      addDisc(p[3 * v], p[3 * v + 1] - spec.groundHeight, p[3 * v + 2], r, kMeshSpread,
+              kMeshDarkness, spec, camera);
     }
   }
   const std::size_t count = discs_.size() / 4;
@@ -87,6 +97,9 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   glDisable(GL_DEPTH_TEST);
   glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
+  // Soft discs need no multisampling (their edges fade to nothing); off, the pass costs ~30 %
+  // less on llvmpipe.
+  glDisable(GL_MULTISAMPLE);
   glBlendFunc(GL_ZERO, GL_SRC_COLOR);  // destination *= (1 - darkness)
   glUseProgram(program_.id());
   glUniformMatrix4fv(program_.uniform("u_viewProjection"), 1, GL_FALSE, &viewProjection[0][0]);
@@ -98,6 +111,7 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   glUseProgram(0);
   glBindBuffer(GL_ARRAY_BUFFER, 0);
   glDisable(GL_BLEND);
+  glEnable(GL_MULTISAMPLE);
   glDepthMask(GL_TRUE);
   glEnable(GL_DEPTH_TEST);
   checkGLError("the shadow pass");

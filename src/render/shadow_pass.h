@@ -38,8 +38,11 @@ class ShadowPass {
 
  private:
   // Appends the disc under a sphere of radius r centred at (x, y, z), if it casts one.
-  void addSphere(float x, float y, float z, float r, float strength, const RenderSpec& spec,
-                 const Camera& camera);
+  void addSphere(float x, float y, float z, float r, const RenderSpec& spec, const Camera& camera);
+  // Appends the disc at (x, z) under an object of size `size` whose underside is `gap` above
+  // the ground, if it casts one: radius size * spread when touching, darkness `strength` then.
+  void addDisc(float x, float gap, float z, float size, float spread, float strength,
+               const RenderSpec& spec, const Camera& camera);
 
   GLProgram program_;
   GLuint vao_ = 0;

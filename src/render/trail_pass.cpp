@@ -75,10 +75,10 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
   if (pointCount == 0) return;
   rgba_.resize(4 * pointCount);
   strip_.clear();
-  std::vector<std::size_t> firstIndex;  // per trail set, into strip_, and one past the end
+  firstIndex_.clear();
   std::size_t base = 0;
   for (const TrailDraw& t : frame.trails) {
-    firstIndex.push_back(strip_.size());
+    firstIndex_.push_back(strip_.size());
     for (std::size_t k = 0; k + 1 < t.offsets.size(); ++k) {
       const std::uint32_t a = t.offsets[k], b = t.offsets[k + 1];
       const float last = b > a + 1 ? static_cast<float>(b - a - 1) : 1.0f;
@@ -99,7 +99,7 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
     }
     base += t.points.size() / 3;
   }
-  firstIndex.push_back(strip_.size());
+  firstIndex_.push_back(strip_.size());
   if (strip_.empty()) return;
 
   glBindVertexArray(vao_);
@@ -120,6 +120,9 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
   glDepthFunc(GL_LESS);
   glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
+  // The ribbons' edges are antialiased in the shader: multisampling would add nothing but
+  // cost (on llvmpipe it more than doubles the pass's rasterisation time).
+  glDisable(GL_MULTISAMPLE);
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glEnable(GL_PRIMITIVE_RESTART);
   glPrimitiveRestartIndex(kRestart);
@@ -130,7 +133,7 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
   const GLint halfWidth = program_.uniform("u_halfWidth");
   const GLint alphaScale = program_.uniform("u_alphaScale");
   for (std::size_t k = 0; k < frame.trails.size(); ++k) {
-    const std::size_t count = firstIndex[k + 1] - firstIndex[k];
+    const std::size_t count = firstIndex_[k + 1] - firstIndex_[k];
     if (count == 0) continue;
     // Width in pixels at 720 rows, scaled with the image. Thinner than a pixel, a ribbon is
     // drawn one pixel wide and proportionally fainter (a solid sub-pixel sliver would break up
@@ -140,13 +143,14 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
     glUniform1f(halfWidth, 0.5f * drawn);
     glUniform1f(alphaScale, width / drawn);
     glDrawElements(GL_LINE_STRIP_ADJACENCY, static_cast<GLsizei>(count), GL_UNSIGNED_INT,
-                   reinterpret_cast<const void*>(firstIndex[k] * sizeof(std::uint32_t)));
+                   reinterpret_cast<const void*>(firstIndex_[k] * sizeof(std::uint32_t)));
   }
   glBindVertexArray(0);
   glUseProgram(0);
   glBindBuffer(GL_ARRAY_BUFFER, 0);
   glDisable(GL_PRIMITIVE_RESTART);
   glDisable(GL_BLEND);
+  glEnable(GL_MULTISAMPLE);
   glDepthMask(GL_TRUE);
   checkGLError("the trail pass");
 }

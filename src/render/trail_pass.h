@@ -39,7 +39,8 @@ class TrailPass {
   StreamBuffer colors_;  // rgba per point (alpha from the point's place in its trail)
   StreamBuffer indices_;
   std::vector<float> rgba_;
-  std::vector<std::uint32_t> strip_;  // line strips with adjacency, separated by restarts
+  std::vector<std::uint32_t> strip_;     // line strips with adjacency, separated by restarts
+  std::vector<std::size_t> firstIndex_;  // per trail set, into strip_, and one past the end
 };
 
 }  // namespace partsim

@@ -210,4 +210,18 @@ std::array<float, 3> laneOffset(const SceneSpec& spec, std::size_t k, std::size_
           static_cast<float>(s * spec.compareOffset[2])};
 }
 
+void fillLanesFrame(const SceneSpec& spec, std::vector<std::unique_ptr<World>>& lanes, Frame& out,
+                    Frame& scratch) {
+  if (lanes.size() == 1) {
+    lanes.front()->fillFrame(out);
+    return;
+  }
+  out.clear();
+  out.time = lanes.front()->particles.t;
+  for (std::size_t lane = 0; lane < lanes.size(); ++lane) {
+    lanes[lane]->fillFrame(scratch);
+    out.appendShifted(scratch, laneOffset(spec, lane, lanes.size()));
+  }
+}
+
 }  // namespace partsim

@@ -16,5 +16,9 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec);
 std::vector<std::unique_ptr<World>> buildLanes(const SceneSpec& spec);
 // Where lane k of n is drawn: shifted by (k - (n-1)/2) · [compare] offset.
 std::array<float, 3> laneOffset(const SceneSpec& spec, std::size_t k, std::size_t n);
+// The picture of all lanes at this moment (one lane: its own frame; several: side by side).
+// `scratch` is reused between calls.
+void fillLanesFrame(const SceneSpec& spec, std::vector<std::unique_ptr<World>>& lanes, Frame& out,
+                    Frame& scratch);
 
 }  // namespace partsim

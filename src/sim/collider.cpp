@@ -97,11 +97,11 @@ std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, dou
     bool hit = false;
     if (xPrev != nullptr) {
       // Swept test: did the segment xPrev -> x enter the sphere during the step? Then the
-      // particle is put at the entry point if it ended beyond the sphere or past its centre
-      // (seen from the entry point). One that ended inside on the entry side is projected
-      // radially below instead: that keeps its motion along the surface, which the entry
-      // point would lose — a particle sliding over the sphere, whose every other step dips
-      // in from just above the surface, would stall there (and a cloth stretch around it).
+      // particle is put at the entry point, unless it ended inside close to it (within
+      // about 25° seen from the centre): that one is projected radially below instead,
+      // which keeps its motion along the surface. The entry point would lose it: a particle
+      // sliding over the sphere, whose every other step dips in from just above the
+      // surface, would stall there (and a cloth around it would stretch).
       const double* x0 = &xPrev[3 * i];
       const double s[3] = {x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]};
       const double m[3] = {x0[0] - c_[0], x0[1] - c_[1], x0[2] - c_[2]};
@@ -111,10 +111,12 @@ std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, dou
       const double disc = b * b - a * cc;
       if (a > 0.0 && cc > 0.0 && disc > 0.0) {
         const double u = (-b - std::sqrt(disc)) / a;  // first crossing of the surface
-        double entryOut = 0.0;  // (end - centre) · (entry - centre)
-        for (int k = 0; k < 3; ++k) entryOut += (x[k] - c_[k]) * (m[k] + u * s[k]);
-        const bool entrySide = distance(x) < 0.0 && entryOut > 0.0;
-        if (u >= 0.0 && u <= 1.0 && !entrySide) {
+        double cosine = 0.0;  // (end - centre) · (entry - centre), over |end - centre| r
+        for (int k = 0; k < 3; ++k) cosine += (x[k] - c_[k]) * (m[k] + u * s[k]);
+        const double dEnd = distance(x);
+        cosine /= std::max(1e-300, (dEnd + r_) * r_);
+        const bool nearEntry = dEnd < 0.0 && cosine > 0.9;
+        if (u >= 0.0 && u <= 1.0 && !nearEntry) {
           for (int k = 0; k < 3; ++k) x[k] = x0[k] + u * s[k];
           hit = true;
           ++moved;

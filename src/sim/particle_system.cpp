@@ -23,6 +23,7 @@ void ParticleSystem::reserve(std::size_t n) {
   resting.reserve(n);
   sticking.reserve(n);
   contact.reserve(n);
+  pressed.reserve(n);
 }
 
 std::size_t ParticleSystem::add(const ParticleInit& p) {
@@ -46,6 +47,7 @@ std::size_t ParticleSystem::add(const ParticleInit& p) {
   resting.push_back(0);
   sticking.push_back(0);
   contact.emplace_back();
+  pressed.push_back(0);
   return i;
 }
 
@@ -79,6 +81,7 @@ void ParticleSystem::removeIf(const std::vector<std::uint8_t>& dead) {
   compact(resting, dead, 1);
   compact(sticking, dead, 1);
   compact(contact, dead, 1);
+  compact(pressed, dead, 1);
 }
 
 void ParticleSystem::getState(double* out) const {
@@ -116,6 +119,7 @@ void ParticleSystem::applyContactForces() {
     const float* nrm = contact[i].normal;
     double* fi = &f[3 * i];
     const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
+    pressed[i] = fn < 0.0;
     if (fn >= 0.0) {  // pulled off the surface: no contact force
       sticking[i] = 0;
       continue;
@@ -173,6 +177,20 @@ void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double
     Stopwatch sw;
     force->addJacobianProducts(*this, dx, dv, out, Force::JacobianForm::Symmetric);
     force->seconds += sw.seconds();
+  }
+}
+
+void ParticleSystem::filter(double* a) const {
+  const std::size_t n = count();
+  for (std::size_t i = 0; i < n; ++i) {
+    double* ai = &a[3 * i];
+    if (invMass[i] == 0.0) {
+      ai[0] = ai[1] = ai[2] = 0.0;
+    } else if (contactsEnabled && resting[i] && pressed[i]) {
+      const float* nrm = contact[i].normal;
+      const double an = ai[0] * nrm[0] + ai[1] * nrm[1] + ai[2] * nrm[2];
+      for (int k = 0; k < 3; ++k) ai[k] -= an * nrm[k];
+    }
   }
 }
 

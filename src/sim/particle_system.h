@@ -48,6 +48,9 @@ class ParticleSystem final : public ImplicitSystem {
   std::vector<std::uint8_t> resting;   // 1 = resting on a collider this step
   std::vector<std::uint8_t> sticking;  // 1 = static friction held at the last derivEval
   std::vector<Contact> contact;        // valid where resting
+  // 1 = resting and pushed into the surface at the last force evaluation (the contact force
+  // was needed): implicit methods keep its normal velocity change at 0 (filter).
+  std::vector<std::uint8_t> pressed;
   double stickSpeed = 1e-3;      // tangential speed (m/s) below which a resting particle may stick
   bool contactsEnabled = false;  // set by the World when the scene has colliders
 
@@ -78,6 +81,8 @@ class ParticleSystem final : public ImplicitSystem {
   void forceEval(double* out) override;  // computeForces(), then copy f
   // Sum of the symmetric Jacobian products of the forces that have them.
   void jacobianProducts(const double* dx, const double* dv, double* out) override;
+  // B&W's S: pinned particles lose all three components, pressed ones the contact normal.
+  void filter(double* a) const override;
 
   // Clear the force accumulators and apply every force object (steps 1-2 of derivEval).
   void computeForces();

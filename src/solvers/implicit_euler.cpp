@@ -18,7 +18,11 @@
 // Pinned particles (inverse mass 0): B&W's filter S zeroes their components of the
 // right-hand side, the residual, the preconditioned residual and every A·p, so the
 // search directions never touch them and their Δv is exactly 0 (a pinned particle keeps
-// its velocity, as under the explicit methods, where its acceleration is 0).
+// its velocity, as under the explicit methods, where its acceleration is 0). Particles in
+// resting contact, pressed against a collider, lose the normal component the same way
+// (ImplicitSystem::filter): the step cannot push them into the surface, so collisions
+// need not pull them back out — a correction the springs of a cloth would otherwise
+// store as energy at every step.
 //
 // CG: preconditioned by the mass diagonal (so very different masses do not slow it),
 // stopped when |r| <= cgTolerance·|b| (relative residual of the unpreconditioned system,
@@ -51,12 +55,6 @@ double dot(const double* a, const double* b, std::size_t n) {
 ImplicitEuler::ImplicitEuler(const IntegratorOptions& options)
     : tolerance_(options.cgTolerance), maxIterations_(std::max(1, options.cgMaxIterations)) {}
 
-void ImplicitEuler::filter(double* a) const {
-  const std::size_t n = n3_ / 3;
-  for (std::size_t i = 0; i < n; ++i)
-    if (invMass_[i] == 0.0) a[3 * i + 0] = a[3 * i + 1] = a[3 * i + 2] = 0.0;
-}
-
 void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out) {
   for (std::size_t i = 0; i < n3_; ++i) {
     hp_[i] = h * p[i];
@@ -64,7 +62,7 @@ void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, 
   }
   sys.jacobianProducts(h2p_.data(), hp_.data(), out);  // out = h² ∂f/∂x p + h ∂f/∂v p
   for (std::size_t i = 0; i < n3_; ++i) out[i] = mass_[i / 3] * p[i] - out[i];
-  filter(out);
+  sys.filter(out);
 }
 
 void ImplicitEuler::step(OdeSystem& base, double h) {
@@ -91,7 +89,7 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   ++derivEvals_;
   sys.jacobianProducts(v0, nullptr, b_.data());
   for (std::size_t i = 0; i < n3; ++i) b_[i] = h * (f0_[i] + h * b_[i]);
-  filter(b_.data());
+  sys.filter(b_.data());
 
   // Filtered, mass-preconditioned conjugate gradients from Δv = 0.
   std::fill(dv_.begin(), dv_.end(), 0.0);

@@ -31,9 +31,8 @@ class ImplicitEuler final : public Integrator {
   std::string statistics() const;
 
  private:
-  // A·p = M p - h ∂f/∂v p - h² ∂f/∂x p, filtered (pinned components zero).
+  // A·p = M p - h ∂f/∂v p - h² ∂f/∂x p, filtered (ImplicitSystem::filter, B&W's S).
   void applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out);
-  void filter(double* a) const;  // B&W's S: zero the components of pinned particles
 
   double tolerance_;
   int maxIterations_;

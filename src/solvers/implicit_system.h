@@ -23,6 +23,16 @@ class ImplicitSystem : public OdeSystem {
   // null (that term is skipped). Forces without Jacobians add nothing: an implicit method
   // treats them explicitly (only their f enters).
   virtual void jacobianProducts(const double* dx, const double* dv, double* out) = 0;
+  // Baraff & Witkin's filter S (1998, section 5): removes from a[3n] (a velocity change, a
+  // residual, a product A·p) the components the particles are not free to change. By
+  // default all three of a pinned particle (inverse mass 0); a system with contacts also
+  // removes the normal component of particles pressed against a collider.
+  virtual void filter(double* a) const {
+    const std::size_t n = particleCount();
+    const double* w = inverseMasses();
+    for (std::size_t i = 0; i < n; ++i)
+      if (w[i] == 0.0) a[3 * i + 0] = a[3 * i + 1] = a[3 * i + 2] = 0.0;
+  }
 };
 
 }  // namespace partsim

@@ -1,0 +1,196 @@
+// test_golden.cpp — image-diff regression tests: frame 45 (t = 1.5 s) of every shipped
+// scene, rendered at 256×192 by the CLI, against a golden PNG in tests/golden/, compared with
+// the code of `partsim diff`. The tolerance (a channel may differ by 8/255; at most 2 pixels
+// may exceed that) absorbs llvmpipe rounding — which in practice is none: renders are
+// pixel-identical across processes and thread counts, tested below — and is proven tight by
+// mutation: moving one particle by ~3 pixels, changing the colours or dropping a pass fails it.
+//
+// Re-bless after an intended change:  PARTSIM_BLESS=1 ctest --test-dir build -R Golden
+// On failure the actual and diff images are written next to the test's scratch folder and
+// the message names them.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "io/image_diff.h"
+#include "io/png.h"
+#include "render/renderer.h"
+#include "scene/overrides.h"
+#include "scene/world_builder.h"
+#include "test_helpers.h"
+
+using namespace partsim;
+using namespace testutil;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kFrame = 45;  // t = 1.5 s at 30 fps
+constexpr int kThreshold = 8;
+constexpr std::size_t kMaxDiffering = 2;
+
+const fs::path kGoldenDir = fs::path(PARTSIM_SOURCE_DIR) / "tests" / "golden";
+
+std::vector<std::string> sceneNames() {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(fs::path(PARTSIM_SOURCE_DIR) / "scenes"))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string scenePath(const std::string& name) {
+  return (fs::path(PARTSIM_SOURCE_DIR) / "scenes" / (name + ".toml")).string();
+}
+
+SceneSpec smallSpec(const std::string& name) {
+  Overrides o;
+  o.width = 256;
+  o.height = 192;
+  o.duration = kFrame / 30.0;
+  return loadScene(scenePath(name), o);
+}
+
+// Renders frame kFrame of a scene with the CLI, as a user would.
+Image renderWithCli(const std::string& name, const fs::path& dir, const std::string& env = "") {
+  const CliResult r = run("render " + scenePath(name) + " --size 256x192 --duration 1.5 " +
+                              "--no-video -q -o " + dir.string(),
+                          env);
+  EXPECT_EQ(r.status, 0) << r.out;
+  return readPng((dir / "frame_00045.png").string());
+}
+
+// The same frame rendered in this process, with a hook to mutate it before drawing.
+Image renderInProcess(const SceneSpec& spec, const std::function<void(Frame&)>& mutate = {}) {
+  auto lanes = buildLanes(spec);
+  Frame frame, scratch;
+  for (int k = 0; k <= kFrame; ++k) {  // every frame, as the pipeline does (trail history)
+    for (auto& w : lanes) w->advanceTo(static_cast<double>(k) / spec.fps);
+    fillLanesFrame(spec, lanes, frame, scratch);
+  }
+  if (mutate) mutate(frame);
+  Renderer renderer(spec.render, spec.camera);
+  renderer.render(frame);
+  Image img;
+  renderer.readback(img);
+  return img;
+}
+
+bool withinTolerance(const Image& a, const Image& b) {
+  return compareImages(a, b, kThreshold).differing <= kMaxDiffering;
+}
+
+// Moves the most visible particle (largest on screen) by about 3 pixels sideways; a scene
+// that draws no particles (a cloth) gets its mesh vertex nearest the camera moved instead.
+void moveOneParticle(Frame& f, const CameraSpec& cam, int height) {
+  const double tanHalf = std::tan(cam.fovDeg * M_PI / 360.0);
+  auto dist = [&](const float* p) {
+    double d = 0;
+    for (int k = 0; k < 3; ++k) d += std::pow(p[k] - cam.eye[k], 2);
+    return std::sqrt(d);
+  };
+  float* target = nullptr;
+  double best = -1;
+  for (std::size_t i = 0; i < f.particleCount(); ++i) {
+    const double size = f.radii[i] / dist(&f.positions[3 * i]);
+    if (size > best) best = size, target = &f.positions[3 * i];
+  }
+  if (!target)
+    for (auto& m : f.meshes)
+      for (std::size_t v = 0; v < m.positions.size(); v += 3) {
+        const double near = 1.0 / dist(&m.positions[v]);
+        if (near > best) best = near, target = &m.positions[v];
+      }
+  ASSERT_NE(target, nullptr);
+  const double pixel = 2.0 * dist(target) * tanHalf / height;  // metres per pixel there
+  target[0] += static_cast<float>(3.0 * pixel);
+}
+
+// gtest names: letters, digits and '_' only.
+std::string testName(const ::testing::TestParamInfo<std::string>& p) {
+  std::string n = p.param;
+  std::replace(n.begin(), n.end(), '-', '_');
+  return n;
+}
+
+}  // namespace
+
+class Golden : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Golden, FrameMatchesTheGoldenImage) {
+  const std::string name = GetParam();
+  const fs::path dir = freshDir("golden_" + name);
+  const Image actual = renderWithCli(name, dir / "frames");
+  ASSERT_EQ(actual.width, 256);
+  const fs::path golden = kGoldenDir / (name + ".png");
+  if (std::getenv("PARTSIM_BLESS")) {
+    writePng(golden.string(), actual);
+    GTEST_SKIP() << "blessed " << golden;
+  }
+  ASSERT_TRUE(fs::exists(golden)) << golden << " is missing: run PARTSIM_BLESS=1 ctest -R Golden";
+  const Image want = readPng(golden.string());
+  const DiffMetrics m = compareImages(want, actual, kThreshold);
+  if (m.differing > kMaxDiffering) {
+    const fs::path a = dir / (name + "_actual.png"), d = dir / (name + "_diff.png");
+    writePng(a.string(), actual);
+    writePng(d.string(), diffImage(want, actual, kThreshold));
+    FAIL() << name << ": frame " << kFrame << " differs from " << golden << ": " << formatMetrics(m)
+           << "\n  actual: " << a << "\n  diff:   " << d;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, Golden, ::testing::ValuesIn(sceneNames()), testName);
+
+class GoldenMutation : public ::testing::TestWithParam<std::string> {};
+
+// The tolerance is tight: each mutation of the golden frame must fail the comparison, while
+// the unmutated in-process render passes it (it is the same picture as the CLI's).
+TEST_P(GoldenMutation, ToleranceCatchesAMovedParticleAChangedColourAndAMissingPass) {
+  const std::string name = GetParam();
+  const fs::path golden = kGoldenDir / (name + ".png");
+  if (!fs::exists(golden)) GTEST_SKIP() << "no golden yet";
+  const Image want = readPng(golden.string());
+  const SceneSpec spec = smallSpec(name);
+  ASSERT_TRUE(withinTolerance(want, renderInProcess(spec))) << "in-process render differs";
+
+  // One particle moved by about 3 pixels (sideways on screen, at its depth).
+  const Image moved =
+      renderInProcess(spec, [&](Frame& f) { moveOneParticle(f, spec.camera, 192); });
+  EXPECT_FALSE(withinTolerance(want, moved)) << name << ": a particle moved 3 px went unnoticed";
+
+  // A changed colour: every particle and mesh a little redder (+0.1).
+  const Image recoloured = renderInProcess(spec, [](Frame& f) {
+    for (std::size_t i = 0; i < f.colors.size(); i += 3)
+      f.colors[i] = std::min(1.0f, f.colors[i] + 0.1f);
+    for (auto& m : f.meshes) m.frontColor[0] = std::min(1.0f, m.frontColor[0] + 0.1f);
+  });
+  EXPECT_FALSE(withinTolerance(want, recoloured)) << name << ": a colour change went unnoticed";
+
+  // A missing pass: the scene's most specific layer (mesh, trails, collider spheres), or the
+  // shadows, or the ground.
+  SceneSpec noShadows = spec;
+  noShadows.render.shadows = false;
+  const Image missing = renderInProcess(noShadows, [](Frame& f) {
+    if (!f.meshes.empty())
+      f.meshes.clear();
+    else if (!f.trails.empty())
+      f.trails.clear();
+    else if (!f.spheres.empty())
+      f.spheres.clear();
+  });
+  EXPECT_FALSE(withinTolerance(want, missing)) << name << ": a missing pass went unnoticed";
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, GoldenMutation, ::testing::ValuesIn(sceneNames()), testName);
+
+TEST(Determinism, SameFrameIsPixelIdenticalAcrossProcessesAndRendererThreadCounts) {
+  const fs::path dir = freshDir("golden_determinism");
+  const Image a = renderWithCli("fountain", dir / "a", "");
+  const Image b = renderWithCli("fountain", dir / "b", "");
+  const Image one = renderWithCli("fountain", dir / "one", "LP_NUM_THREADS=1");
+  const Image two = renderWithCli("fountain", dir / "two", "LP_NUM_THREADS=2");
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a.rgba, b.rgba) << "two processes";
+  EXPECT_EQ(one.rgba, two.rgba) << "1 vs 2 renderer threads";
+  EXPECT_EQ(a.rgba, one.rgba);
+}
