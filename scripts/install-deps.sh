@@ -15,6 +15,7 @@ PACKAGES=(
   libcli11-dev           # app/: command line
   zlib1g-dev             # io/: fast deflate for PNG
   libgtest-dev           # tests
+  libbenchmark-dev       # bench/ (Google Benchmark)
   clang-format           # formatting check
 )
 
