@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages partsim needs, and only those that are missing.
-# Idempotent; run as root (or with sudo available). Usage: scripts/install-deps.sh
+# Idempotent; run as root (or with sudo available).
+# Usage: scripts/install-deps.sh [--browser]   (--browser: also Debian's chromium, which the
+#        gallery's headless-browser test uses; without it that test is skipped)
 set -euo pipefail
 
 PACKAGES=(
@@ -18,6 +20,9 @@ PACKAGES=(
   libbenchmark-dev       # bench/ (Google Benchmark)
   clang-format           # formatting check
 )
+if [ "${1:-}" = "--browser" ]; then
+  PACKAGES+=(chromium)   # tests/test_gallery.cpp: screenshot + DOM check of index.html
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

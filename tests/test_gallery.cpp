@@ -1,7 +1,7 @@
 // test_gallery.cpp — `partsim gallery` by running the binary on two tiny scenes (160x120,
 // 0.5 s): the page (titles, descriptions, <video> sources that exist, sheets, summaries,
 // escaping), the default scenes/*.toml, a failing scene, and — when Debian's `chromium` is
-// installed (scripts/install-gallery-test-deps.sh) — the page in a headless browser: a
+// installed (scripts/install-deps.sh --browser) — the page in a headless browser: a
 // screenshot that is not blank and every video playable (canPlayType + loaded metadata).
 #include <gtest/gtest.h>
 
@@ -253,7 +253,7 @@ int bodyAttr(const std::string& dom, const std::string& name) {
 TEST(GalleryBrowser, ScreenshotIsNotBlankAndEveryVideoCanPlay) {
   if (!fs::exists(kChromium))
     GTEST_SKIP() << kChromium
-                 << " not installed (optional: scripts/install-gallery-test-deps.sh installs "
+                 << " not installed (optional: scripts/install-deps.sh --browser installs "
                     "Debian's chromium); the page is checked without a browser by Gallery.*";
   const fs::path dir = freshDir("gallery_browser");
   const fs::path out = renderGallery(dir);

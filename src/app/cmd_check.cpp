@@ -30,6 +30,9 @@ int cmdCheck(const std::string& scenePath, const Overrides& o) {
     for (const auto& g : s.fields) std::printf(" %s", g.type.c_str());
     std::printf(" (first order: dx/dt = g(x, t))");
   }
+  for (const auto& c : s.cloths)
+    std::printf("\n  cloth      %dx%d particles, %.3g kg, %zu pinned", c.params.nu, c.params.nv,
+                c.params.mass, c.params.pins.size());
   std::printf("\n  colliders ");
   for (const auto& c : s.colliders) std::printf(" %s", c.type.c_str());
   if (s.colliders.empty()) std::printf(" none");

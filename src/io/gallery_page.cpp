@@ -30,7 +30,7 @@ nav ul { list-style: none; margin: 8px 0; padding: 0; display: flex; flex-wrap: 
 figure { margin: 0; max-width: 100%; }
 figcaption { color: #999; font-size: 13px; }
 video, img { display: block; max-width: 100%; height: auto; background: #000; border-radius: 4px; }
-video { width: 640px; }
+video { width: 480px; }
 pre { margin: 0; padding: 12px; overflow-x: auto; background: #111114; border-radius: 4px;
       font: 12px/1.4 ui-monospace, "DejaVu Sans Mono", monospace; color: #cfcfcf; }
 .error { color: #ff8a80; white-space: pre-wrap; }
