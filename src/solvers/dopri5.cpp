@@ -16,6 +16,7 @@
 // of 6, and always correct. k1 is reused for retries after a rejection (same state).
 #include "solvers/dopri5.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -47,6 +48,14 @@ constexpr double kMinFactor = 0.2;
 constexpr double kMaxFactor = 5.0;
 constexpr double kUnderflow = 1e-14;  // h < kUnderflow max(1, |t|) is below round-off of t
 
+// The integrator's buffers as Eigen vectors, without copies.
+Eigen::Map<Eigen::VectorXd> view(std::vector<double>& a) {
+  return {a.data(), static_cast<Eigen::Index>(a.size())};
+}
+Eigen::Map<const Eigen::VectorXd> view(const std::vector<double>& a) {
+  return {a.data(), static_cast<Eigen::Index>(a.size())};
+}
+
 bool allFinite(const std::vector<double>& a) {
   return std::all_of(a.begin(), a.end(), [](double x) { return std::isfinite(x); });
 }
@@ -58,14 +67,12 @@ Dopri5::Dopri5(double initialStep, double tolerance) : hNext_(initialStep), tol_
 double Dopri5::errorNorm(double h) const {
   const std::size_t n = y0_.size();
   if (n == 0) return 0.0;
-  double sum = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double e = h * (e1 * k_[0][i] + e3 * k_[2][i] + e4 * k_[3][i] + e5 * k_[4][i] +
-                          e6 * k_[5][i] + e7 * k_[6][i]);
-    const double sc = tol_ + tol_ * std::max(std::abs(y0_[i]), std::abs(y1_[i]));
-    sum += (e / sc) * (e / sc);
-  }
-  return std::sqrt(sum / static_cast<double>(n));
+  // RMS of err_i / (tol + tol max(|y0_i|, |y1_i|)), err = h Σ e_j k_j (5th − 4th order).
+  const Eigen::ArrayXd err = h * (e1 * view(k_[0]) + e3 * view(k_[2]) + e4 * view(k_[3]) +
+                                  e5 * view(k_[4]) + e6 * view(k_[5]) + e7 * view(k_[6]))
+                                     .array();
+  const Eigen::ArrayXd scale = tol_ + tol_ * view(y0_).array().abs().max(view(y1_).array().abs());
+  return std::sqrt((err / scale).square().sum() / static_cast<double>(n));
 }
 
 double Dopri5::advance(OdeSystem& sys, double hMax) {
@@ -89,13 +96,15 @@ double Dopri5::advance(OdeSystem& sys, double hMax) {
   const double hMin = kUnderflow * std::max(1.0, std::abs(t0));
   double h = std::min(hProposed, hMax);
   bool rejectedBefore = false;
-  const auto stage = [&](double c, auto&& combine, std::vector<double>& out) {
-    for (std::size_t i = 0; i < n; ++i) tmp_[i] = y0_[i] + h * combine(i);
+  // Stage i evaluates f at y0 + h Σ a_ij k_j (Eigen expressions over the stage buffers).
+  const auto stage = [&](double c, const auto& combination, std::vector<double>& out) {
+    view(tmp_) = view(y0_) + h * combination;
     sys.setState(tmp_.data(), t0 + c * h);
     eval(sys, out.data());
   };
-  const auto& k1 = k_[0];
-  auto &k2 = k_[1], &k3 = k_[2], &k4 = k_[3], &k5 = k_[4], &k6 = k_[5], &k7 = k_[6];
+  const auto k1 = view(k_[0]), k2 = view(k_[1]), k3 = view(k_[2]), k4 = view(k_[3]),
+             k5 = view(k_[4]), k6 = view(k_[5]);
+  auto& k7 = k_[6];
   for (;;) {
     // The caller may ask for a tiny last step to a frame time; only a step the controller
     // had to shrink below round-off is an underflow.
@@ -108,23 +117,12 @@ double Dopri5::advance(OdeSystem& sys, double hMax) {
              "the springs are stiff.";
       throw RunError(msg.str());
     }
-    stage(
-        c2, [&](std::size_t i) { return a21 * k1[i]; }, k2);
-    stage(
-        c3, [&](std::size_t i) { return a31 * k1[i] + a32 * k2[i]; }, k3);
-    stage(
-        c4, [&](std::size_t i) { return a41 * k1[i] + a42 * k2[i] + a43 * k3[i]; }, k4);
-    stage(
-        c5, [&](std::size_t i) { return a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]; },
-        k5);
-    stage(
-        1.0,
-        [&](std::size_t i) {
-          return a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i];
-        },
-        k6);
-    for (std::size_t i = 0; i < n; ++i)
-      y1_[i] = y0_[i] + h * (b1 * k1[i] + b3 * k3[i] + b4 * k4[i] + b5 * k5[i] + b6 * k6[i]);
+    stage(c2, a21 * k1, k_[1]);
+    stage(c3, a31 * k1 + a32 * k2, k_[2]);
+    stage(c4, a41 * k1 + a42 * k2 + a43 * k3, k_[3]);
+    stage(c5, a51 * k1 + a52 * k2 + a53 * k3 + a54 * k4, k_[4]);
+    stage(1.0, a61 * k1 + a62 * k2 + a63 * k3 + a64 * k4 + a65 * k5, k_[5]);
+    view(y1_) = view(y0_) + h * (b1 * k1 + b3 * k3 + b4 * k4 + b5 * k5 + b6 * k6);
     sys.setState(y1_.data(), t0 + h);
     eval(sys, k7.data());  // at y1: needed by the error estimate (and FSAL, unused here)
 
