@@ -18,30 +18,14 @@
 #include "sim/forces/spring.h"
 #include "sim/particle_system.h"
 #include "sim/world.h"
+#include "test_helpers.h"
 
 using namespace partsim;
+using testutil::errorOf;
+using testutil::kHead;
+using testutil::worldOf;
 
 namespace {
-
-const std::string kHead = "[scene]\nname = \"t\"\n";
-
-#define EXPECT_CONTAINS(hay, needle) \
-  EXPECT_NE((hay).find(needle), std::string::npos) << "message: " << (hay)
-
-std::string errorOf(const std::string& text) {
-  try {
-    parseSceneText(text, "bad.toml");
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.exitCode(), 2);
-    return e.what();
-  }
-  ADD_FAILURE() << "no error for:\n" << text;
-  return {};
-}
-
-std::unique_ptr<World> worldOf(const std::string& text) {
-  return buildWorld(parseSceneText(text, "test.toml"));
-}
 
 const DampedSprings* springsNamed(const World& w, const std::string& prefix) {
   for (const auto& f : w.particles.forces())

@@ -79,19 +79,6 @@ std::string summaryOf(const std::string& out) {
   return "";
 }
 
-CliResult runIn(const fs::path& cwd, const std::string& args) {
-  CliResult r;
-  const std::string cmd = "cd '" + cwd.string() + "' && " + PARTSIM_EXE + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  return r;
-}
-
 int expectedSheetWidth(int columns, int cell) { return columns * cell + (columns + 1) * kSheetGap; }
 int expectedSheetHeight(int rows, int cell, bool labels) {
   return rows * (cell + (labels ? kSheetLabelHeight : 0)) + (rows + 1) * kSheetGap;

@@ -17,6 +17,9 @@
 #include "test_helpers.h"
 
 using namespace partsim;
+using testutil::errorOf;
+using testutil::kHead;
+using testutil::worldOf;
 
 namespace {
 
@@ -27,24 +30,6 @@ std::string num(double v) {  // round-trips, unlike std::to_string's 6 decimals
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
-
-std::unique_ptr<World> worldOf(const std::string& text) {
-  return buildWorld(parseSceneText(text, "fields.toml"));
-}
-
-std::string errorOf(const std::string& text) {
-  try {
-    parseSceneText(text, "bad.toml");
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.exitCode(), 2);
-    return e.what();
-  }
-  ADD_FAILURE() << "no error for:\n" << text;
-  return {};
-}
-
-#define EXPECT_CONTAINS(hay, needle) \
-  EXPECT_NE((hay).find(needle), std::string::npos) << "message: " << (hay)
 
 // One particle at (1, 0, 0) in a rotation about the z axis with angular velocity ω.
 std::string rotationScene(const std::string& integrator, double omega, double dt,
@@ -82,8 +67,6 @@ std::array<double, 3> forceAt(World& w, const std::array<double, 3>& x, double t
   ps.computeForces();
   return {ps.f[0], ps.f[1], ps.f[2]};
 }
-
-const std::string kHead = "[scene]\nname = \"t\"\n";
 
 }  // namespace
 

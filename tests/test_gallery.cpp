@@ -62,19 +62,6 @@ std::vector<std::string> writeScenes(const fs::path& dir) {
           writeFile(dir / "beta.toml", sceneText(kBetaComment, "beta", "[0.1, 0.9, 0.2]"))};
 }
 
-CliResult runIn(const fs::path& cwd, const std::string& args) {
-  CliResult r;
-  const std::string cmd = "cd '" + cwd.string() + "' && " + PARTSIM_EXE + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  return r;
-}
-
 // Renders the two scenes into dir/out (160x120 by --size); asserts success.
 fs::path renderGallery(const fs::path& dir) {
   const std::vector<std::string> scenes = writeScenes(dir);

@@ -2,14 +2,20 @@
 // helpers, and running the partsim binary (exit status and output).
 #pragma once
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <set>
 #include <string>
+
+#include "core/error.h"
+#include "scene/scene_spec.h"
+#include "scene/world_builder.h"
 
 namespace testutil {
 
@@ -18,11 +24,14 @@ struct CliResult {
   std::string out;  // stdout and stderr together
 };
 
-// Runs `partsim ARGS`, with `env` (e.g. "LP_NUM_THREADS=1") set for it when given.
-inline CliResult run(const std::string& args, const std::string& env = "") {
+// Runs `partsim ARGS`, with `env` (e.g. "LP_NUM_THREADS=1") set for it when given, in the
+// folder `cwd` when given.
+inline CliResult run(const std::string& args, const std::string& env = "",
+                     const std::string& cwd = "") {
   CliResult r;
-  const std::string cmd =
-      env + (env.empty() ? "" : " ") + std::string(PARTSIM_EXE) + " " + args + " 2>&1";
+  const std::string cmd = (cwd.empty() ? std::string() : "cd \'" + cwd + "\' && ") + env +
+                          (env.empty() ? "" : " ") + std::string(PARTSIM_EXE) + " " + args +
+                          " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf{};
@@ -31,6 +40,10 @@ inline CliResult run(const std::string& args, const std::string& env = "") {
   const int st = pclose(p);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
   return r;
+}
+
+inline CliResult runIn(const std::filesystem::path& cwd, const std::string& args) {
+  return run(args, "", cwd.string());
 }
 
 // A fresh, empty folder under the build tree for one test.
@@ -58,4 +71,26 @@ inline std::set<std::string> listDir(const std::filesystem::path& dir) {
   return names;
 }
 
+// Scene files in tests: the smallest valid head, the error a text gives (an InputError,
+// exit 2), and the world a text builds.
+inline const std::string kHead = "[scene]\nname = \"t\"\n";
+
+inline std::string errorOf(const std::string& text) {
+  try {
+    partsim::parseSceneText(text, "bad.toml");
+  } catch (const partsim::InputError& e) {
+    EXPECT_EQ(e.exitCode(), 2);
+    return e.what();
+  }
+  ADD_FAILURE() << "no error for:\n" << text;
+  return {};
+}
+
+inline std::unique_ptr<partsim::World> worldOf(const std::string& text) {
+  return partsim::buildWorld(partsim::parseSceneText(text, "test.toml"));
+}
+
 }  // namespace testutil
+
+#define EXPECT_CONTAINS(hay, needle) \
+  EXPECT_NE((hay).find(needle), std::string::npos) << "message: " << (hay)

@@ -19,6 +19,7 @@
 #include "render/gl_program.h"
 #include "render/renderer.h"
 #include "render/shader_sources.h"
+#include "render_test_helpers.h"
 
 namespace partsim {
 namespace {
@@ -43,24 +44,6 @@ void addParticle(Frame& f, glm::vec3 p, glm::vec3 color, float radius) {
   f.radii.push_back(radius);
 }
 
-Image renderOnce(const RenderSpec& spec, const CameraSpec& cam, const Frame& frame) {
-  Renderer r(spec, cam);
-  r.render(frame);
-  Image img;
-  r.readback(img);
-  return img;
-}
-
-const glm::vec3 kRed{1.0f, 0.05f, 0.05f};
-const glm::vec3 kBlue{0.05f, 0.1f, 1.0f};
-const glm::vec3 kGreen{0.1f, 1.0f, 0.1f};
-
-// Classifiers that hold on the lit and the unlit side of a ball of that colour (its darkest
-// shade, ambient only, is about 36/255 in its channel) but not on the background, the ground,
-// or an antialiased edge pixel less than about half covered.
-bool isRed(const std::uint8_t* p) { return p[0] > p[1] + 20 && p[0] > p[2] + 20; }
-bool isBlue(const std::uint8_t* p) { return p[2] > p[0] + 20 && p[2] > p[1] + 20; }
-bool isGreen(const std::uint8_t* p) { return p[1] > p[0] + 20 && p[1] > p[2] + 20; }
 bool isGrey(const std::uint8_t* p) {  // the default ground colours, lit
   return std::abs(p[0] - p[1]) < 20 && std::abs(p[1] - p[2]) < 25 && p[0] > 30;
 }

@@ -20,6 +20,7 @@
 #include "core/error.h"
 #include "render/mesh_pass.h"
 #include "render/renderer.h"
+#include "render_test_helpers.h"
 
 namespace partsim {
 namespace {
@@ -76,21 +77,6 @@ MeshDraw tent(glm::vec3 color) {
   return m;
 }
 
-Image renderOnce(const RenderSpec& spec, const CameraSpec& cam, const Frame& frame) {
-  Renderer r(spec, cam);
-  r.render(frame);
-  Image img;
-  r.readback(img);
-  return img;
-}
-
-const glm::vec3 kRed{1.0f, 0.05f, 0.05f};
-const glm::vec3 kBlue{0.05f, 0.1f, 1.0f};
-const glm::vec3 kGreen{0.1f, 1.0f, 0.1f};
-
-bool isRed(const std::uint8_t* p) { return p[0] > p[1] + 20 && p[0] > p[2] + 20; }
-bool isBlue(const std::uint8_t* p) { return p[2] > p[0] + 20 && p[2] > p[1] + 20; }
-bool isGreen(const std::uint8_t* p) { return p[1] > p[0] + 20 && p[1] > p[2] + 20; }
 int brightness(const std::uint8_t* p) { return p[0] + p[1] + p[2]; }
 
 int bg(float channel) { return static_cast<int>(std::lround(channel * 255.0f)); }

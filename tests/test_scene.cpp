@@ -8,28 +8,14 @@
 #include "core/error.h"
 #include "scene/scene_spec.h"
 #include "scene/world_builder.h"
+#include "test_helpers.h"
 
 using namespace partsim;
+using testutil::errorOf;
+using testutil::kHead;
+using testutil::worldOf;
 
-namespace {
-
-std::string errorOf(const std::string& text) {
-  try {
-    parseSceneText(text, "bad.toml");
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.exitCode(), 2);
-    return e.what();
-  }
-  ADD_FAILURE() << "no error for:\n" << text;
-  return {};
-}
-
-const std::string kHead = "[scene]\nname = \"t\"\n";
-
-#define EXPECT_CONTAINS(hay, needle) \
-  EXPECT_NE((hay).find(needle), std::string::npos) << "message: " << (hay)
-
-}  // namespace
+namespace {}  // namespace
 
 TEST(SceneParse, ReadsEveryContractTable) {
   const std::string text = R"(

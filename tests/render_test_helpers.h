@@ -1,0 +1,33 @@
+// render_test_helpers.h — shared by the renderer tests: one-shot rendering of a frame, the
+// test colours, and classifiers that hold on the lit and the unlit side of a ball of that
+// colour (its darkest shade, ambient only, is about 36/255 in its channel) but not on the
+// background, the ground, or an antialiased edge pixel less than about half covered.
+#pragma once
+
+#include <cstdint>
+#include <glm/glm.hpp>
+
+#include "core/frame.h"
+#include "core/image.h"
+#include "core/view.h"
+#include "render/renderer.h"
+
+namespace partsim {
+
+inline Image renderOnce(const RenderSpec& spec, const CameraSpec& cam, const Frame& frame) {
+  Renderer r(spec, cam);
+  r.render(frame);
+  Image img;
+  r.readback(img);
+  return img;
+}
+
+inline const glm::vec3 kRed{1.0f, 0.05f, 0.05f};
+inline const glm::vec3 kBlue{0.05f, 0.1f, 1.0f};
+inline const glm::vec3 kGreen{0.1f, 1.0f, 0.1f};
+
+inline bool isRed(const std::uint8_t* p) { return p[0] > p[1] + 20 && p[0] > p[2] + 20; }
+inline bool isBlue(const std::uint8_t* p) { return p[2] > p[0] + 20 && p[2] > p[1] + 20; }
+inline bool isGreen(const std::uint8_t* p) { return p[1] > p[0] + 20 && p[1] > p[2] + 20; }
+
+}  // namespace partsim
