@@ -19,6 +19,7 @@ PACKAGES=(
   libgtest-dev           # tests
   libbenchmark-dev       # bench/ (Google Benchmark)
   clang-format           # formatting check
+  gnuplot-nox            # partsim study: work-precision plots (skipped without it)
 )
 if [ "${1:-}" = "--browser" ]; then
   PACKAGES+=(chromium)   # tests/test_gallery.cpp: screenshot + DOM check of index.html

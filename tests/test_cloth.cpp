@@ -634,3 +634,30 @@ TEST(ClothScene, ExampleSceneIsValid) {
   for (const auto& c : s.colliders) shown = shown || (c.type == "sphere" && c.show);
   EXPECT_TRUE(shown);
 }
+
+TEST(ClothTrails, AClothDrawnAsAMeshGetsNoTrailsWhileOtherParticlesDo) {
+  auto w = worldOf(kHead + R"(
+[render]
+trails = 4
+[[particle]]
+position = [0.0, 2.0, 0.0]
+velocity = [1.0, 0.0, 0.0]
+[[cloth]]
+origin = [-0.5, 1.0, 0.5]
+u = [1.0, 0.0, 0.0]
+v = [0.0, 0.0, -1.0]
+resolution = [4, 4]
+pins = ["corners"]
+[[force]]
+type = "gravity"
+)");
+  Frame f;
+  for (int k = 0; k <= 5; ++k) {
+    w->advanceTo(k / 30.0);
+    w->fillFrame(f);
+  }
+  ASSERT_EQ(f.trails.size(), 1u);
+  EXPECT_EQ(f.trails[0].offsets.size(), 2u);  // one trail: the lone particle's
+  EXPECT_EQ(f.particleCount(), 1u);
+  ASSERT_EQ(f.meshes.size(), 1u);
+}

@@ -1,4 +1,4 @@
-// main.cpp — the partsim command line (CLI11): render, simulate, check, diff, gallery.
+// main.cpp — the partsim command line (CLI11): render, simulate, check, diff, gallery, study.
 // Exit status (CONTRACT.md): 0 ok, 1 failed run or comparison, 2 bad input or usage,
 // 3 unstable simulation.
 #include <CLI/CLI.hpp>
@@ -8,6 +8,7 @@
 #include "app/commands.h"
 #include "app/pipeline.h"
 #include "app/review_commands.h"
+#include "app/study.h"
 #include "core/error.h"
 
 using namespace partsim;
@@ -124,6 +125,13 @@ int main(int argc, char** argv) {
   gallery->add_option("--duration", gf.duration, "Simulated seconds for every scene");
   gallery->add_flag("-q,--quiet", gopt.quiet, "No progress line on stderr");
 
+  StudyOptions stopt;
+  auto* study = app.add_subcommand(
+      "study", "Accuracy vs cost of every integrator on reference problems (CSV, Markdown, plots)");
+  study->add_option("-o,--output", stopt.outDir, "Output folder")->capture_default_str();
+  study->add_flag("--quick", stopt.quick, "Fewer steps and shorter runs (for tests)");
+  study->add_flag("-q,--quiet", stopt.quiet, "No progress on stderr");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -163,6 +171,7 @@ int main(int argc, char** argv) {
       gopt.overrides = toOverrides(gallery, gf);
       return cmdGallery(gopt);
     }
+    if (*study) return cmdStudy(stopt);
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return e.exitCode();

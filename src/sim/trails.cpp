@@ -7,7 +7,10 @@ namespace partsim {
 void TrailHistory::record(const ParticleSystem& ps) {
   ++stamp_;
   const std::size_t n = ps.count();
+  std::size_t recorded = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    if (isHidden(i)) continue;
+    ++recorded;
     Ring& r = rings_[ps.id[i]];
     if (r.xyz.empty()) r.xyz.resize(static_cast<std::size_t>(length_) * 3);
     for (int k = 0; k < 3; ++k)
@@ -16,7 +19,7 @@ void TrailHistory::record(const ParticleSystem& ps) {
     if (r.size < length_) ++r.size;
     r.stamp = stamp_;
   }
-  if (rings_.size() > n)  // some particles died: drop their rings
+  if (rings_.size() > recorded)  // some particles died: drop their rings
     std::erase_if(rings_, [&](const auto& kv) { return kv.second.stamp != stamp_; });
 }
 
@@ -27,6 +30,7 @@ void TrailHistory::fill(const ParticleSystem& ps, const std::vector<float>& colo
   out.offsets.assign(1, 0);
   const std::size_t n = ps.count();
   for (std::size_t i = 0; i < n; ++i) {
+    if (isHidden(i)) continue;
     const auto it = rings_.find(ps.id[i]);
     if (it == rings_.end() || it->second.size < 2) continue;
     const Ring& r = it->second;

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "core/frame.h"
@@ -22,6 +23,10 @@ class TrailHistory {
   // coloured like the particle (`colors`: rgb per particle, as in the Frame).
   void fill(const ParticleSystem& ps, const std::vector<float>& colors, TrailDraw& out) const;
   int length() const { return length_; }
+  // Particle index ranges [first, first + count) that get no trail (cloths drawn as a mesh).
+  void setHidden(std::vector<std::pair<std::size_t, std::size_t>> ranges) {
+    hidden_ = std::move(ranges);
+  }
 
  private:
   struct Ring {
@@ -29,7 +34,14 @@ class TrailHistory {
     int next = 0, size = 0;
     std::uint64_t stamp = 0;  // the last record() that saw the particle
   };
+  bool isHidden(std::size_t i) const {
+    for (const auto& [first, count] : hidden_)
+      if (i >= first && i < first + count) return true;
+    return false;
+  }
+
   int length_;
+  std::vector<std::pair<std::size_t, std::size_t>> hidden_;
   std::uint64_t stamp_ = 0;
   std::unordered_map<std::uint64_t, Ring> rings_;
 };

@@ -194,6 +194,10 @@ void World::fillFrame(Frame& frame) {
   }
   frame.trails.clear();
   if (trails) {  // only scenes that ask for trails keep a history
+    std::vector<std::pair<std::size_t, std::size_t>> hidden;
+    for (const ClothMesh& c : cloths)
+      if (!c.showParticles) hidden.emplace_back(c.first, c.count);  // drawn as a mesh only
+    trails->setHidden(std::move(hidden));
     trails->record(ps);
     frame.trails.emplace_back();
     trails->fill(ps, frame.colors, frame.trails.back());

@@ -1,0 +1,140 @@
+// test_study.cpp — `partsim study --quick`: the CSV has a row for every integrator x problem
+// x step, the numbers show the expected orders and stability, study.md has a table per
+// problem, and (when gnuplot is installed) every plot is a non-blank PNG.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "io/png.h"
+#include "solvers/integrator.h"
+#include "test_helpers.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kProblems = {"oscillator", "damped-spring", "drag", "orbit",
+                                            "stiff-chain"};
+
+struct Row {
+  std::string problem, integrator;
+  double dt = 0, tolerance = 0, error = 0;
+  bool stable = false;
+};
+
+double field(const std::string& s) { return s.empty() ? 0.0 : std::stod(s); }
+
+class Study : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(testutil::freshDir("study"));
+    result_ =
+        new testutil::CliResult(testutil::run("study --quick -o '" + dir_->string() + "' --quiet"));
+    std::istringstream in(testutil::readFile(*dir_ / "study.csv"));
+    std::string line;
+    std::getline(in, line);
+    header_ = new std::string(line);
+    rows_ = new std::vector<Row>;
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::stringstream ls(line);
+      std::string c;
+      while (std::getline(ls, c, ',')) f.push_back(c);
+      if (f.size() != 9) continue;
+      rows_->push_back({f[0], f[1], field(f[2]), field(f[3]), field(f[4]), f[8] == "1"});
+    }
+  }
+  static const Row* find(const std::string& p, const std::string& m, double dt) {
+    for (const auto& r : *rows_)
+      if (r.problem == p && r.integrator == m && std::abs(r.dt - dt) < 1e-12) return &r;
+    return nullptr;
+  }
+  static std::vector<double> dts(const std::string& p, const std::string& m) {
+    std::set<double> s;
+    for (const auto& r : *rows_)
+      if (r.problem == p && r.integrator == m) s.insert(r.dt);
+    return {s.begin(), s.end()};
+  }
+  static fs::path* dir_;
+  static testutil::CliResult* result_;
+  static std::string* header_;
+  static std::vector<Row>* rows_;
+};
+fs::path* Study::dir_ = nullptr;
+testutil::CliResult* Study::result_ = nullptr;
+std::string* Study::header_ = nullptr;
+std::vector<Row>* Study::rows_ = nullptr;
+
+TEST_F(Study, ExitsZeroAndWritesARowForEveryIntegratorProblemAndStep) {
+  ASSERT_EQ(result_->status, 0) << result_->out;
+  EXPECT_EQ(*header_,
+            "problem,integrator,dt,tolerance,error,seconds_per_sim_second,deriv_evals,"
+            "cg_iterations,stable");
+  for (const auto& p : kProblems)
+    for (const auto& m : partsim::integratorNames()) {
+      std::set<double> steps;
+      for (const auto& r : *rows_)
+        if (r.problem == p && r.integrator == m) steps.insert(m == "dopri5" ? r.tolerance : r.dt);
+      EXPECT_EQ(steps.size(), 3u) << p << " " << m;  // --quick: 3 steps (dopri5: tolerances)
+    }
+  EXPECT_EQ(rows_->size(), kProblems.size() * partsim::integratorNames().size() * 3);
+}
+
+TEST_F(Study, Rk4BeatsEulerByOrdersOfMagnitudeAndEulerIsFirstOrder) {
+  const auto d = dts("oscillator", "euler");
+  ASSERT_GE(d.size(), 2u);
+  const Row* e1 = find("oscillator", "euler", d[0]);
+  const Row* e2 = find("oscillator", "euler", d[1]);  // twice d[0]
+  const Row* r1 = find("oscillator", "rk4", d[0]);
+  ASSERT_TRUE(e1 && e2 && r1);
+  ASSERT_TRUE(e1->stable && e2->stable && r1->stable);
+  EXPECT_LT(r1->error * 1e3, e1->error);
+  const double order = std::log2(e2->error / e1->error);
+  EXPECT_NEAR(order, 1.0, 0.25) << e2->error << " -> " << e1->error;
+}
+
+TEST_F(Study, EulerBlowsUpOnTheStiffChainWhereImplicitEulerIsStable) {
+  const auto d = dts("stiff-chain", "euler");
+  ASSERT_FALSE(d.empty());
+  const Row* e = find("stiff-chain", "euler", d.back());
+  const Row* ie = find("stiff-chain", "implicit-euler", d.back());
+  ASSERT_TRUE(e && ie);
+  EXPECT_FALSE(e->stable);
+  EXPECT_TRUE(ie->stable);
+  EXPECT_TRUE(std::isfinite(ie->error));
+}
+
+TEST_F(Study, MarkdownHasATablePerProblem) {
+  const std::string md = testutil::readFile(*dir_ / "study.md");
+  for (const auto& p : kProblems) {
+    const auto at = md.find("## " + p + "\n");
+    ASSERT_NE(at, std::string::npos) << p;
+    EXPECT_NE(md.find("| integrator |", at), std::string::npos) << p;
+  }
+}
+
+TEST_F(Study, DrawsANonBlankPlotPerProblemWhenGnuplotIsInstalled) {
+  if (::access("/usr/bin/gnuplot", X_OK) != 0) GTEST_SKIP() << "gnuplot is not installed";
+  for (const auto& p : kProblems) {
+    const auto path = *dir_ / (p + ".png");
+    ASSERT_TRUE(fs::exists(path)) << path;
+    const partsim::Image img = partsim::readPng(path.string());
+    ASSERT_GT(img.width, 100);
+    ASSERT_GT(img.height, 100);
+    std::set<std::uint32_t> colours;
+    for (std::size_t i = 0; i + 3 < img.rgba.size(); i += 4)
+      colours.insert(static_cast<std::uint32_t>(img.rgba[i]) << 16 |
+                     static_cast<std::uint32_t>(img.rgba[i + 1]) << 8 | img.rgba[i + 2]);
+    EXPECT_GT(colours.size(), 4u) << path << " looks blank";
+  }
+  for (const auto& e : fs::directory_iterator(*dir_))
+    EXPECT_EQ(e.path().extension().string().find("tmp"), std::string::npos) << e.path();
+}
+
+}  // namespace
