@@ -91,7 +91,7 @@ void World::collide() {
 void World::restoreLegalPositions(const double* prev) {
   // A very sharp corner did not settle in the passes: a particle still on the wrong side
   // of some collider goes back to where it was at the start of the step (on the legal side
-  // of all of them) and loses its velocity into every surface it touches there.
+  // of all of them) and stops there; the next step's contacts start from a legal state.
   ParticleSystem& ps = particles;
   for (std::size_t i = 0; i < ps.count(); ++i) {
     double* x = &ps.x[3 * i];
