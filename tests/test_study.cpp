@@ -33,7 +33,8 @@ double field(const std::string& s) { return s.empty() ? 0.0 : std::stod(s); }
 class Study : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(testutil::freshDir("study"));
+    // One folder per process: CTest runs each test in its own process, in parallel.
+    dir_ = new fs::path(testutil::freshDir("study_" + std::to_string(::getpid())));
     result_ =
         new testutil::CliResult(testutil::run("study --quick -o '" + dir_->string() + "' --quiet"));
     std::istringstream in(testutil::readFile(*dir_ / "study.csv"));
