@@ -16,14 +16,13 @@
 #include "sim/forces/attraction.h"
 #include "sim/forces/spring.h"
 #include "sim/forces/unary.h"
+#include "sim/reference_problems.h"
 #include "sim/world.h"
 #include "solvers/dopri5.h"
 
 using namespace partsim;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // The fixed-step integrators with their theoretical order; implicit-euler joins when this
 // build has it.
@@ -43,59 +42,12 @@ struct Problem {
   std::function<double(const World&)> error;
 };
 
-// Harmonic oscillator: particle 1 (m = 1) on a spring (ks = 4π², kd = 0, rest 1) to the
-// pinned particle 0 at the origin, displaced along x only. The spring force acts along l,
-// which stays on the x axis with |l| in [0.5, 1.5], so the motion is 1-D and linear:
-//   x(t) = 1 + A cos ωt,  v(t) = -A ω sin ωt,  ω = sqrt(ks/m) = 2π (period 1 s), A = 0.5.
-constexpr double kOmega = 2 * kPi, kAmp = 0.5, kRest = 1.0;
-
-void buildOscillator(World& w) {
-  ParticleInit anchor;
-  anchor.pinned = true;
-  w.particles.add(anchor);
-  ParticleInit p;
-  p.x[0] = kRest + kAmp;
-  p.mass = 1.0;
-  w.particles.add(p);
-  w.particles.addForce(
-      std::make_unique<DampedSprings>(std::vector<SpringDef>{{1, 0, kOmega * kOmega, 0.0, kRest}}));
-}
-
-// Position error and velocity error / ω (both in metres), the larger of the two.
-double oscillatorError(const ParticleSystem& ps) {
-  const double t = ps.t;
-  const double x = kRest + kAmp * std::cos(kOmega * t);
-  const double v = -kAmp * kOmega * std::sin(kOmega * t);
-  double e = std::max(std::abs(ps.x[3] - x), std::abs(ps.v[3] - v) / kOmega);
-  for (int k : {4, 5}) e = std::max({e, std::abs(ps.x[k]), std::abs(ps.v[k])});
-  return e;
-}
-
-// Projectile with linear drag: m v' = m g - k v, so with τ = m/k and v∞ = g τ:
-//   v(t) = v∞ + (v0 - v∞) e^{-t/τ},  x(t) = v∞ t + (v0 - v∞) τ (1 - e^{-t/τ}).
-constexpr double kDragMass = 0.5, kDragK = 0.8;
-constexpr double kV0[3] = {3, 12, -1}, kG[3] = {0, -9.81, 0};
-
-void buildDrag(World& w) {
-  ParticleInit p;
-  std::copy(kV0, kV0 + 3, p.v);
-  p.mass = kDragMass;
-  w.particles.add(p);
-  w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{kG[0], kG[1], kG[2]}));
-  w.particles.addForce(std::make_unique<ViscousDrag>(kDragK));
-}
-
-double dragError(const ParticleSystem& ps) {
-  const double t = ps.t, tau = kDragMass / kDragK, decay = std::exp(-t / tau);
-  double e = 0.0;
-  for (int c = 0; c < 3; ++c) {
-    const double vinf = kG[c] * tau;
-    const double v = vinf + (kV0[c] - vinf) * decay;
-    const double x = vinf * t + (kV0[c] - vinf) * tau * (1 - decay);
-    e = std::max({e, std::abs(ps.x[c] - x), std::abs(ps.v[c] - v)});
-  }
-  return e;
-}
+// The reference problems (closed forms) are shared with `partsim study`:
+// sim/reference_problems.h. The oscillator is the undamped spring.
+void buildOscillator(World& w) { reference::buildSpring(w, 0.0); }
+double oscillatorError(const ParticleSystem& ps) { return reference::springError(ps, 0.0); }
+using reference::buildDrag;
+using reference::dragError;
 
 const Problem kOscillator{"spring", 2.0, buildOscillator,
                           [](const World& w) { return oscillatorError(w.particles); }};
@@ -350,25 +302,10 @@ TEST(Dopri5, StepSizeUnderflowStopsWithAClearMessage) {
 
 namespace {
 
-// A light particle (m = 1e-3) on a circular orbit around a pinned heavy one (M = 1) under
-// Attraction with k = 4π² and no softening. From f_p = -k m_p m_q l/|l|³ the light
-// particle's acceleration is -k M l/|l|³, so a circular orbit of radius r needs
-// v²/r = k M / r²: v = sqrt(k M / r) = 2π m/s at r = 1, period 2π sqrt(r³/(k M)) = 1 s.
-constexpr double kOrbitK = 4 * kPi * kPi, kOrbitPeriod = 1.0, kOrbitStep = kOrbitPeriod / 100;
+// The orbit of sim/reference_problems.h: period 1 s, step T/100, 1000 periods.
+constexpr double kOrbitPeriod = reference::kOrbitPeriod, kOrbitStep = kOrbitPeriod / 100;
 constexpr int kOrbitPeriods = 1000;
-
-void buildOrbit(World& w) {
-  ParticleInit sun;
-  sun.mass = 1.0;
-  sun.pinned = true;
-  w.particles.add(sun);
-  ParticleInit planet;
-  planet.mass = 1e-3;
-  planet.x[0] = 1.0;
-  planet.v[1] = std::sqrt(kOrbitK * sun.mass / 1.0);
-  w.particles.add(planet);
-  w.particles.addForce(std::make_unique<Attraction>(kOrbitK, 0.0));
-}
+using reference::buildOrbit;
 
 struct OrbitRun {
   double finalDrift = 0.0, maxDrift = 0.0;  // |E - E0| / |E0|

@@ -13,6 +13,7 @@
 #include "sim/forces/attraction.h"
 #include "sim/forces/spring.h"
 #include "sim/forces/unary.h"
+#include "sim/reference_problems.h"
 #include "sim/world.h"
 #include "solvers/implicit_euler.h"
 
@@ -20,7 +21,6 @@ namespace partsim {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kHuge = 1e6;  // an error above this counts as a blow-up
 
 struct Problem {
@@ -33,78 +33,13 @@ struct Problem {
   bool energy = false;  // also measure the relative energy drift
 };
 
-// ---- harmonic oscillator and damped spring -------------------------------------------
-// Particle 1 (m = 1) on a spring (ks = 4π², rest 1) to the pinned particle 0, displaced
-// by A = 0.5 along x; the motion stays 1-D: x(t) - 1 = e^{-γt}(A cos ωd t + B sin ωd t),
-// γ = kd/2m, ωd = sqrt(ω² - γ²), B = γA/ωd, v(t) = -A (ω²/ωd) e^{-γt} sin ωd t.
-constexpr double kOmega = 2 * kPi, kAmp = 0.5, kRest = 1.0;
-
-void buildSpring(World& w, double kd) {
-  ParticleInit anchor;
-  anchor.pinned = true;
-  w.particles.add(anchor);
-  ParticleInit p;
-  p.x[0] = kRest + kAmp;
-  w.particles.add(p);
-  w.particles.addForce(
-      std::make_unique<DampedSprings>(std::vector<SpringDef>{{1, 0, kOmega * kOmega, kd, kRest}}));
-}
-
-double springError(const ParticleSystem& ps, double kd) {
-  const double t = ps.t, g = kd / 2, wd = std::sqrt(kOmega * kOmega - g * g);
-  const double decay = std::exp(-g * t), b = g * kAmp / wd;
-  const double x = kRest + decay * (kAmp * std::cos(wd * t) + b * std::sin(wd * t));
-  const double v = -kAmp * (kOmega * kOmega / wd) * decay * std::sin(wd * t);
-  double e = std::max(std::abs(ps.x[3] - x), std::abs(ps.v[3] - v) / kOmega);
-  for (int k : {4, 5}) e = std::max({e, std::abs(ps.x[k]), std::abs(ps.v[k])});
-  return e;
-}
-
-// ---- projectile with linear drag -----------------------------------------------------
-constexpr double kDragMass = 0.5, kDragK = 0.8;
-constexpr double kV0[3] = {3, 12, -1}, kG[3] = {0, -9.81, 0};
-
-void buildDrag(World& w) {
-  ParticleInit p;
-  std::copy(kV0, kV0 + 3, p.v);
-  p.mass = kDragMass;
-  w.particles.add(p);
-  w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{kG[0], kG[1], kG[2]}));
-  w.particles.addForce(std::make_unique<ViscousDrag>(kDragK));
-}
-
-double dragError(const ParticleSystem& ps) {
-  const double t = ps.t, tau = kDragMass / kDragK, decay = std::exp(-t / tau);
-  double e = 0.0;
-  for (int c = 0; c < 3; ++c) {
-    const double vinf = kG[c] * tau;
-    const double v = vinf + (kV0[c] - vinf) * decay;
-    const double x = vinf * t + (kV0[c] - vinf) * tau * (1 - decay);
-    e = std::max({e, std::abs(ps.x[c] - x), std::abs(ps.v[c] - v)});
-  }
-  return e;
-}
-
-// ---- circular orbit ------------------------------------------------------------------
-// A light particle (m = 1e-3) at r0 = 1 around a pinned M = 1 under attraction k = 4π²:
-// circular speed sqrt(k M / r0) = 2π, period 1 s.
-constexpr double kOrbitK = 4 * kPi * kPi;
-
-void buildOrbit(World& w) {
-  ParticleInit sun;
-  sun.pinned = true;
-  w.particles.add(sun);
-  ParticleInit planet;
-  planet.mass = 1e-3;
-  planet.x[0] = 1.0;
-  planet.v[1] = std::sqrt(kOrbitK * sun.mass / 1.0);
-  w.particles.add(planet);
-  w.particles.addForce(std::make_unique<Attraction>(kOrbitK, 0.0));
-}
-
-double orbitError(const ParticleSystem& ps) {
-  return std::abs(std::hypot(ps.x[3], ps.x[4], ps.x[5]) - 1.0);
-}
+// The oscillator, damped spring, drag projectile and orbit are sim/reference_problems.h.
+using reference::buildDrag;
+using reference::buildOrbit;
+using reference::buildSpring;
+using reference::dragError;
+using reference::orbitRadiusError;
+using reference::springError;
 
 // ---- stiff hanging chain -------------------------------------------------------------
 // 10 particles (m = 0.1) 0.1 m apart along x, the first pinned, joined by springs
@@ -154,7 +89,7 @@ std::vector<Problem> makeProblems(bool quick) {
   p.push_back({info[2], 2.0, 1.0, 0.04, buildDrag,
                [](const World& w, long long) { return dragError(w.particles); }});
   p.push_back({info[3], 5.0, 1.0, 0.02, buildOrbit,
-               [](const World& w, long long) { return orbitError(w.particles); }, true});
+               [](const World& w, long long) { return orbitRadiusError(w.particles); }, true});
   const double chainSample = 0.01, chainDuration = quick ? 0.5 : 1.0;
   auto ref = chainReference(chainSample, chainDuration);
   p.push_back({info[4], 1.0, 0.5, chainSample, buildChain, [ref](const World& w, long long k) {

@@ -1,0 +1,30 @@
+// reference_problems.h — small particle systems with closed-form solutions, shared by the
+// integrator tests and `partsim study`: each build*() fills an empty World, each *Error()
+// is the largest deviation of the state from the solution at the system's current time.
+#pragma once
+
+#include "sim/world.h"
+
+namespace partsim::reference {
+
+// Spring oscillator: particle 1 (m = 1) on a spring (ks = 4π², damping kd, rest 1) to the
+// pinned particle 0, displaced by A = 0.5 along x; the motion stays 1-D and linear:
+//   x(t) − 1 = e^{−γt}(A cos ω_d t + B sin ω_d t),  γ = kd/2,  ω_d = sqrt(ω² − γ²),  B = γA/ω_d,
+//   v(t) = −A (ω²/ω_d) e^{−γt} sin ω_d t   (kd = 0: the harmonic oscillator, period 1 s).
+constexpr double kSpringOmega = 6.283185307179586, kSpringAmplitude = 0.5, kSpringRest = 1.0;
+void buildSpring(World& w, double kd);
+// max(|x − x(t)|, |v − v(t)|/ω), and the (zero) transverse motion.
+double springError(const ParticleSystem& ps, double kd);
+
+// Projectile with linear drag (m = 0.5, k = 0.8, v0 = (3, 12, −1)) under gravity:
+//   v(t) = v∞ + (v0 − v∞) e^{−t/τ},  x(t) = v∞ t + (v0 − v∞) τ (1 − e^{−t/τ}),  τ = m/k, v∞ = g τ.
+void buildDrag(World& w);
+double dragError(const ParticleSystem& ps);
+
+// Circular orbit: a light particle (m = 1e-3) at r = 1 around a pinned M = 1 under
+// Attraction with k = 4π², no softening: speed sqrt(k M / r) = 2π, period 1 s.
+constexpr double kOrbitK = 39.47841760435743, kOrbitPeriod = 1.0;
+void buildOrbit(World& w);
+double orbitRadiusError(const ParticleSystem& ps);  // | |x_planet| − 1 |
+
+}  // namespace partsim::reference
