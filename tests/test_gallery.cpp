@@ -111,7 +111,8 @@ TEST(Gallery, PageHasEverySceneWithTitleDescriptionVideoSheetAndSummary) {
   EXPECT_NE(html.find("<h2>alpha</h2>"), std::string::npos);
   EXPECT_NE(html.find("<h2>beta</h2>"), std::string::npos);
   // Descriptions from the leading comment blocks, escaped, the "alpha.toml — " prefix gone.
-  EXPECT_NE(html.find("A red ball &amp; a &lt;falling&gt; yellow one.\nSecond line of "
+  // Lines of a paragraph joined with a space; a blank comment line separates paragraphs.
+  EXPECT_NE(html.find("A red ball &amp; a &lt;falling&gt; yellow one. Second line of "
                       "alpha&#39;s &quot;description&quot;."),
             std::string::npos)
       << html;

@@ -83,7 +83,12 @@ std::string sceneDescription(const std::string& path) {
       }
       first = false;
     }
-    out += text + "\n";
+    // Lines of a paragraph are joined (the comment's own wrapping is not the page's); a
+    // blank comment line starts a new paragraph.
+    if (trim(text).empty())
+      out += "\n\n";
+    else
+      out += (out.empty() || out.back() == '\n' ? "" : " ") + text;
   }
   return trim(out);
 }
