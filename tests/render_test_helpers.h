@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "core/frame.h"
 #include "core/image.h"
@@ -29,5 +30,18 @@ inline const glm::vec3 kGreen{0.1f, 1.0f, 0.1f};
 inline bool isRed(const std::uint8_t* p) { return p[0] > p[1] + 20 && p[0] > p[2] + 20; }
 inline bool isBlue(const std::uint8_t* p) { return p[2] > p[0] + 20 && p[2] > p[1] + 20; }
 inline bool isGreen(const std::uint8_t* p) { return p[1] > p[0] + 20 && p[1] > p[2] + 20; }
+
+// Where glm says a world point lands, in Image pixel coordinates (x right, y down, pixel
+// (i, j) covering [i, i+1) x [j, j+1)).
+inline glm::vec2 projectToImage(const CameraSpec& c, int w, int h, glm::vec3 p) {
+  const glm::mat4 view = glm::lookAt(glm::vec3(c.eye[0], c.eye[1], c.eye[2]),
+                                     glm::vec3(c.target[0], c.target[1], c.target[2]),
+                                     glm::vec3(c.up[0], c.up[1], c.up[2]));
+  const glm::mat4 proj =
+      glm::perspective(glm::radians(c.fovDeg), float(w) / float(h), c.nearPlane, c.farPlane);
+  const glm::vec4 clip = proj * view * glm::vec4(p, 1.0f);
+  const glm::vec3 ndc = glm::vec3(clip) / clip.w;
+  return {(ndc.x * 0.5f + 0.5f) * float(w), float(h) - (ndc.y * 0.5f + 0.5f) * float(h)};
+}
 
 }  // namespace partsim

@@ -65,21 +65,6 @@ int count(const Image& img, bool (*pred)(const std::uint8_t*)) {
   return n;
 }
 
-// Where glm says a world point lands, in Image pixel coordinates (x right, y down, pixel
-// (i, j) covering [i, i+1) x [j, j+1)).
-glm::vec2 projectToImage(const CameraSpec& c, int w, int h, glm::vec3 p) {
-  const glm::mat4 view = glm::lookAt(glm::vec3(c.eye[0], c.eye[1], c.eye[2]),
-                                     glm::vec3(c.target[0], c.target[1], c.target[2]),
-                                     glm::vec3(c.up[0], c.up[1], c.up[2]));
-  const glm::mat4 proj =
-      glm::perspective(glm::radians(c.fovDeg), float(w) / float(h), c.nearPlane, c.farPlane);
-  const glm::vec4 clip = proj * view * glm::vec4(p, 1.0f);
-  const glm::vec3 ndc = glm::vec3(clip) / clip.w;
-  const float xWindow = (ndc.x * 0.5f + 0.5f) * float(w);
-  const float yWindow = (ndc.y * 0.5f + 0.5f) * float(h);  // from the bottom
-  return {xWindow, float(h) - yWindow};
-}
-
 // Ray-traces what should be visible through each pixel centre: the nearest of some spheres
 // and (optionally) the ground plane, as an independent reference for the depth tests.
 struct Ball {

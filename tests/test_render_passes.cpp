@@ -87,18 +87,6 @@ bool isBackground(const std::uint8_t* p) {
   return true;
 }
 
-// Where glm says a world point lands, in Image pixel coordinates (x right, y down).
-glm::vec2 projectToImage(const CameraSpec& c, int w, int h, glm::vec3 p) {
-  const glm::mat4 view = glm::lookAt(glm::vec3(c.eye[0], c.eye[1], c.eye[2]),
-                                     glm::vec3(c.target[0], c.target[1], c.target[2]),
-                                     glm::vec3(c.up[0], c.up[1], c.up[2]));
-  const glm::mat4 proj =
-      glm::perspective(glm::radians(c.fovDeg), float(w) / float(h), c.nearPlane, c.farPlane);
-  const glm::vec4 clip = proj * view * glm::vec4(p, 1.0f);
-  const glm::vec3 ndc = glm::vec3(clip) / clip.w;
-  return {(ndc.x * 0.5f + 0.5f) * float(w), float(h) - (ndc.y * 0.5f + 0.5f) * float(h)};
-}
-
 const std::uint8_t* at(const Image& img, glm::vec2 p) {
   return img.pixel(static_cast<int>(p.x), static_cast<int>(p.y));
 }
