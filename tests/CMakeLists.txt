@@ -14,9 +14,13 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     PARTSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${name} partsim)
   # Tests that drive the whole binary (render, gallery, folder diffs) are end-to-end ("e2e");
-  # the rest are unit tests, which CI also runs under ASan + UBSan.
+  # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
+  # steps, fast particles, resting contact; label "stability"); the rest are unit tests,
+  # which CI also runs under ASan + UBSan.
   if(name MATCHES "^test_(cli|gallery|diff_dirs)$")
     set(label e2e)
+  elseif(name MATCHES "^test_stability")
+    set(label stability)
   else()
     set(label unit)
   endif()
