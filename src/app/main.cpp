@@ -1,4 +1,5 @@
-// main.cpp — the partsim command line (CLI11): render, simulate, check, diff, gallery, study.
+// main.cpp — the partsim command line (CLI11): render, simulate, check, diff, gallery, study,
+// compare.
 // Exit status (CONTRACT.md): 0 ok, 1 failed run or comparison, 2 bad input or usage,
 // 3 unstable simulation.
 #include <CLI/CLI.hpp>
@@ -6,6 +7,7 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/compare.h"
 #include "app/pipeline.h"
 #include "app/review_commands.h"
 #include "app/study.h"
@@ -132,6 +134,27 @@ int main(int argc, char** argv) {
   study->add_flag("--quick", stopt.quick, "Fewer steps and shorter runs (for tests)");
   study->add_flag("-q,--quiet", stopt.quiet, "No progress on stderr");
 
+  CompareOptions copt;
+  CommonFlags pf;
+  auto* compare = app.add_subcommand(
+      "compare", "One video with a tile per integrator: cost per frame, error and energy drift");
+  compare->add_option("scene", copt.scene, "Scene file (TOML)")->required();
+  compare->add_option("--integrators", copt.integrators,
+                      "Comma-separated, e.g. euler,rk4,verlet,implicit-euler (default: euler, "
+                      "midpoint, rk4, symplectic-euler, verlet, implicit-euler)");
+  compare->add_option("--dt", pf.dt, "Time step in seconds for every tile (overrides [solver] dt)");
+  compare->add_option("-o,--output", copt.outDir, "Output folder (default: output/<name>-compare)");
+  compare->add_option("--size", pf.size, "Size WxH of the whole video (overrides [render])");
+  compare->add_option("--fps", pf.fps, "Frames per second (overrides [scene] fps)");
+  compare->add_option("--duration", pf.duration, "Simulated seconds (overrides [scene] duration)");
+  compare
+      ->add_option("--reference-substeps", copt.referenceSubsteps,
+                   "Error reference: rk4 at the tiles' step divided by this (0: no reference)")
+      ->capture_default_str();
+  compare->add_flag(
+      "--no-png", [&](std::int64_t) { copt.png = false; }, "Do not write PNG frames");
+  compare->add_flag("-q,--quiet", copt.quiet, "No progress line on stderr");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -172,6 +195,10 @@ int main(int argc, char** argv) {
       return cmdGallery(gopt);
     }
     if (*study) return cmdStudy(stopt);
+    if (*compare) {
+      copt.overrides = toOverrides(compare, pf);
+      return cmdCompare(copt);
+    }
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return e.exitCode();

@@ -1,0 +1,224 @@
+#include "io/compare_tiles.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wconversion"
+#pragma GCC diagnostic ignored "-Wsign-conversion"
+#pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#pragma GCC diagnostic ignored "-Wold-style-cast"
+#include <stb/stb_easy_font.h>
+#pragma GCC diagnostic pop
+
+namespace partsim {
+
+namespace {
+
+constexpr std::array<std::uint8_t, 3> kTitleColor{245, 245, 245};
+constexpr std::array<std::uint8_t, 3> kCostColor{200, 200, 205};
+constexpr std::array<std::uint8_t, 3> kErrorColor{255, 214, 96};
+constexpr std::array<std::uint8_t, 3> kDriftColor{128, 204, 255};
+constexpr std::array<std::uint8_t, 3> kBannerColor{255, 96, 80};
+constexpr std::array<std::uint8_t, 3> kLegendColor{190, 190, 196};
+
+// The widest texts the value lines can hold (the box is sized for them, whatever is shown).
+constexpr const char* kCostTemplate = "cost 8888.88 ms/frame";
+constexpr const char* kErrorTemplate = "err 8.88e-888 m rms";
+constexpr const char* kDriftTemplate = "drift 8.88e-888";
+
+std::string asciiOnly(const std::string& text) {
+  std::string s = text;
+  for (char& c : s)
+    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
+  return s;
+}
+
+Rect intersect(const Rect& a, const Rect& b) {
+  const int x0 = std::max(a.x, b.x), y0 = std::max(a.y, b.y);
+  const int x1 = std::min(a.x + a.w, b.x + b.w), y1 = std::min(a.y + a.h, b.y + b.h);
+  return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
+}
+
+Rect imageRect(const Image& img) { return {0, 0, img.width, img.height}; }
+
+void fillRect(Image& img, const Rect& r0, const std::array<std::uint8_t, 3>& rgb) {
+  const Rect r = intersect(r0, imageRect(img));
+  for (int y = r.y; y < r.y + r.h; ++y)
+    for (int x = r.x; x < r.x + r.w; ++x) {
+      std::uint8_t* p = img.pixel(x, y);
+      p[0] = rgb[0], p[1] = rgb[1], p[2] = rgb[2], p[3] = 255;
+    }
+}
+
+// p = p/4 + 4: a dark, still faintly see-through backing for text.
+void darken(Image& img, const Rect& r0) {
+  const Rect r = intersect(r0, imageRect(img));
+  for (int y = r.y; y < r.y + r.h; ++y)
+    for (int x = r.x; x < r.x + r.w; ++x) {
+      std::uint8_t* p = img.pixel(x, y);
+      for (int c = 0; c < 3; ++c) p[c] = static_cast<std::uint8_t>(p[c] / 4 + 4);
+      p[3] = 255;
+    }
+}
+
+}  // namespace
+
+Rect TileGrid::tile(int i) const {
+  const int c = i % cols, r = i / cols;
+  return {x0 + c * (tileW + kTileGap), y0 + r * (tileH + kTileGap), tileW, tileH};
+}
+
+TileGrid layoutTiles(int width, int height, int tiles, double aspect) {
+  TileGrid best;
+  best.width = width;
+  best.height = height;
+  best.tiles = std::max(1, tiles);
+  const int n = best.tiles;
+  double bestScore = std::numeric_limits<double>::infinity();
+  for (int cols = n; cols >= 1; --cols) {  // more columns first: they win ties
+    const int rows = (n + cols - 1) / cols;
+    if ((rows - 1) * cols >= n) continue;  // a whole row would be empty
+    const int tw = (width - (cols - 1) * kTileGap) / cols;
+    const int th = (height - (rows - 1) * kTileGap) / rows;
+    if (tw < 1 || th < 1) continue;
+    const double score =
+        std::abs(std::log((static_cast<double>(tw) / th) / aspect)) + 0.25 * (cols * rows - n);
+    if (score < bestScore - 1e-12) {
+      bestScore = score;
+      best.cols = cols;
+      best.rows = rows;
+      best.tileW = tw;
+      best.tileH = th;
+    }
+  }
+  if (!std::isfinite(bestScore)) {  // too small for any grid: one row, degenerate tiles
+    best.cols = n;
+    best.rows = 1;
+    best.tileW = std::max(0, (width - (n - 1) * kTileGap) / n);
+    best.tileH = height;
+  }
+  best.x0 = (width - (best.cols * best.tileW + (best.cols - 1) * kTileGap)) / 2;
+  best.y0 = (height - (best.rows * best.tileH + (best.rows - 1) * kTileGap)) / 2;
+  return best;
+}
+
+int textWidthUnits(const std::string& text) {
+  std::string s = asciiOnly(text);
+  return stb_easy_font_width(s.data());
+}
+
+Rect LabelLayout::line(int i) const {
+  return {box.x, box.y + pad + i * lineHeight, box.w, lineHeight};
+}
+
+LabelLayout labelLayout(int tileW, int tileH, const std::string& title) {
+  const int units = std::max({textWidthUnits(title), textWidthUnits(kCostTemplate),
+                              textWidthUnits(kErrorTemplate), textWidthUnits(kDriftTemplate)});
+  LabelLayout l;
+  // About 1/160 of the tile height per font unit (caps are 7 units): scale 2 in a 1280x720
+  // frame of 2x2 or 3x2 tiles; smaller if the box would not fit the tile's width.
+  l.scale = std::clamp(tileH / 160, 1, 4);
+  while (l.scale > 1 && units * l.scale + 2 * (3 * l.scale) + 2 * (2 * l.scale) > tileW) --l.scale;
+  const int s = l.scale;
+  l.pad = 3 * s;
+  l.lineHeight = 10 * s;
+  const int margin = 2 * s;
+  l.box = {
+      margin, margin, std::min(units * s + 2 * l.pad, std::max(0, tileW - 2 * margin)),
+      std::min(kLabelLines * l.lineHeight + 2 * l.pad - 2 * s, std::max(0, tileH - 2 * margin))};
+  return l;
+}
+
+void fillBackground(Image& img) { fillRect(img, imageRect(img), kCompareBackground); }
+
+void blitTile(Image& frame, const Image& tile, const Rect& at) {
+  const Rect r = intersect({at.x, at.y, std::min(at.w, tile.width), std::min(at.h, tile.height)},
+                           imageRect(frame));
+  for (int y = r.y; y < r.y + r.h; ++y)
+    std::copy_n(tile.pixel(r.x - at.x, y - at.y), 4 * static_cast<std::size_t>(r.w),
+                frame.pixel(r.x, y));
+}
+
+void drawTextClipped(Image& img, int x, int y, const std::string& text,
+                     const std::array<std::uint8_t, 3>& rgb, int scale, const Rect& clip) {
+  if (text.empty() || img.empty()) return;
+  scale = std::max(scale, 1);
+  std::string s = asciiOnly(text);
+  struct Vertex {
+    float x, y, z;
+    unsigned char color[4];
+  };
+  static_assert(sizeof(Vertex) == 16);
+  std::vector<Vertex> quads(s.size() * 80 + 64);  // ~270 bytes (17 vertices) per character
+  const int n = stb_easy_font_print(0.0f, 0.0f, s.data(), nullptr, quads.data(),
+                                    static_cast<int>(quads.size() * sizeof(Vertex)));
+  const Rect bounds = intersect(clip, imageRect(img));
+  const auto px = [&](float u) {
+    return static_cast<int>(std::lround(u * static_cast<float>(scale)));
+  };
+  for (int q = 0; q < n; ++q) {
+    const Vertex* v = &quads[static_cast<std::size_t>(q) * 4];
+    float minX = v[0].x, maxX = v[0].x, minY = v[0].y, maxY = v[0].y;
+    for (int k = 1; k < 4; ++k) {
+      minX = std::min(minX, v[k].x), maxX = std::max(maxX, v[k].x);
+      minY = std::min(minY, v[k].y), maxY = std::max(maxY, v[k].y);
+    }
+    const int x0 = x + px(minX), x1 = x + px(maxX), y0 = y + px(minY), y1 = y + px(maxY);
+    fillRect(img, intersect({x0, y0, x1 - x0, y1 - y0}, bounds), rgb);
+  }
+}
+
+void drawTileLabel(Image& frame, const Rect& at, const TileLabel& label) {
+  const LabelLayout l = labelLayout(at.w, at.h, label.title);
+  const Rect box{at.x + l.box.x, at.y + l.box.y, l.box.w, l.box.h};
+  darken(frame, box);
+  const std::string* lines[kLabelLines] = {&label.title, &label.cost, &label.error, &label.drift};
+  const std::array<std::uint8_t, 3>* colors[kLabelLines] = {&kTitleColor, &kCostColor, &kErrorColor,
+                                                            &kDriftColor};
+  const Rect inner{box.x + l.pad, box.y, std::max(0, box.w - 2 * l.pad), box.h};
+  for (int i = 0; i < kLabelLines; ++i)
+    drawTextClipped(frame, box.x + l.pad, box.y + l.pad + i * l.lineHeight, *lines[i], *colors[i],
+                    l.scale, inner);
+}
+
+void greyOut(Image& frame, const Rect& at) {
+  const Rect r = intersect(at, imageRect(frame));
+  for (int y = r.y; y < r.y + r.h; ++y)
+    for (int x = r.x; x < r.x + r.w; ++x) {
+      std::uint8_t* p = frame.pixel(x, y);
+      // Rec. 601 luma in 8-bit fixed point, then to 45 % plus a little lift.
+      const int luma = (77 * p[0] + 150 * p[1] + 29 * p[2]) >> 8;
+      const auto g = static_cast<std::uint8_t>(luma * 45 / 100 + 16);
+      p[0] = p[1] = p[2] = g;
+      p[3] = 255;
+    }
+}
+
+void drawBanner(Image& frame, const Rect& at, const std::string& text) {
+  int scale = std::clamp(at.h / 120, 1, 5);
+  const int units = textWidthUnits(text);
+  while (scale > 1 && (units + 8) * scale > at.w) --scale;
+  const int w = std::min(at.w, (units + 8) * scale), h = std::min(at.h, 15 * scale);
+  const Rect box{at.x + (at.w - w) / 2, at.y + (at.h - h) / 2, w, h};
+  fillRect(frame, box, kBannerColor);
+  const Rect inner{box.x + scale, box.y + scale, std::max(0, w - 2 * scale),
+                   std::max(0, h - 2 * scale)};
+  fillRect(frame, inner, {20, 8, 8});
+  drawTextClipped(frame, box.x + 4 * scale, box.y + 4 * scale, text, kBannerColor, scale, inner);
+}
+
+void drawTextLines(Image& frame, const Rect& at, const std::vector<std::string>& lines) {
+  int units = 1;
+  for (const auto& s : lines) units = std::max(units, textWidthUnits(s));
+  int scale = std::clamp(at.h / 160, 1, 4);
+  while (scale > 1 && (units + 8) * scale > at.w) --scale;
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    drawTextClipped(frame, at.x + 4 * scale, at.y + 4 * scale + static_cast<int>(i) * 11 * scale,
+                    lines[i], kLegendColor, scale, at);
+}
+
+}  // namespace partsim
