@@ -531,8 +531,48 @@ position = [1.0, 0.0, 0.0]
   EXPECT_CONTAINS(f.out, "--integrators: \"verlet\"");
   const CliResult g = run("compare " + scene + " --reference nope -o " + out.string());
   EXPECT_EQ(g.status, 2) << g.out;
-  EXPECT_CONTAINS(g.out, "--reference");
+  EXPECT_CONTAINS(g.out, "--reference: unknown integrator \"nope\"");
+  const CliResult h =
+      run("compare " + flow + " --integrators rk4 --reference verlet -o " + out.string());
+  EXPECT_EQ(h.status, 2) << h.out;
+  EXPECT_CONTAINS(h.out, "--reference: \"verlet\"");
   EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(CompareCli, TheReferenceCanBeChosenOrLeftOut) {
+  const fs::path dir = freshDir("compare_reference");
+  const std::string scene = writeFile(dir / "orbit.toml", kOrbit);
+  const CliResult none = run("compare " + scene + " --integrators euler --reference-substeps 0 " +
+                             "--duration 0.2 --no-png -q -o " + (dir / "none").string());
+  ASSERT_EQ(none.status, 0) << none.out;
+  EXPECT_CONTAINS(none.out, "reference  none");
+  for (const auto& row : readCsv(dir / "none" / "compare.csv")) {
+    EXPECT_EQ(row.at("error_rms"), "");
+    EXPECT_EQ(row.at("matched"), "0");
+  }
+  // verlet at dt/4 as the reference: euler's error against it equals the distance between
+  // the two traces, computed here.
+  const CliResult v =
+      run("compare " + scene + " --integrators euler --reference verlet " +
+          "--reference-substeps 4 --duration 0.2 --no-png -q -o " + (dir / "v").string());
+  ASSERT_EQ(v.status, 0) << v.out;
+  EXPECT_CONTAINS(v.out, "reference  verlet at 0.0025 s (dt/4)");
+  char refDt[64];
+  std::snprintf(refDt, sizeof refDt, "%.17g", 0.1 / 10 / 4);
+  ASSERT_EQ(run("simulate " + scene + " --duration 0.2 --integrator euler -q --trace " +
+                (dir / "e.csv").string())
+                .status,
+            0);
+  ASSERT_EQ(run("simulate " + scene + " --duration 0.2 --integrator verlet --dt " + refDt +
+                " -q --trace " + (dir / "r.csv").string())
+                .status,
+            0);
+  const auto e = traceOf(dir / "e.csv", 1).rbegin()->second;
+  const auto r = traceOf(dir / "r.csv", 1).rbegin()->second;
+  const double d = std::hypot(e[0] - r[0], e[1] - r[1], e[2] - r[2]);
+  const auto rows = readCsv(dir / "v" / "compare.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_NEAR(std::stod(rows.back().at("error_rms")), d, 1e-12 + 1e-9 * d);
 }
 
 TEST(CompareCli, EveryShippedSceneComparesWithItsDefaultIntegrators) {

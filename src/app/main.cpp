@@ -147,9 +147,12 @@ int main(int argc, char** argv) {
   compare->add_option("--size", pf.size, "Size WxH of the whole video (overrides [render])");
   compare->add_option("--fps", pf.fps, "Frames per second (overrides [scene] fps)");
   compare->add_option("--duration", pf.duration, "Simulated seconds (overrides [scene] duration)");
+  compare->add_option("--reference", copt.reference,
+                      "Integrator of the error reference (default: rk4; implicit-euler when the "
+                      "scene's own integrator is implicit-euler)");
   compare
       ->add_option("--reference-substeps", copt.referenceSubsteps,
-                   "Error reference: rk4 at the tiles' step divided by this (0: no reference)")
+                   "Error reference: the tiles' step divided by this (0: no reference)")
       ->capture_default_str();
   compare->add_flag(
       "--no-png", [&](std::int64_t) { copt.png = false; }, "Do not write PNG frames");
