@@ -583,9 +583,9 @@ TEST(CompareCli, EveryShippedSceneComparesWithItsDefaultIntegrators) {
     ++scenes;
     const std::string name = e.path().stem().string();
     const fs::path out = dir / name;
-    // Two frames at 10 fps, a coarse reference: this checks that it runs, not the numbers.
+    // Two frames at 20 fps, a coarse reference: this checks that it runs, not the numbers.
     const CliResult r = run("compare " + e.path().string() +
-                            " --size 128x72 --fps 10 --duration 0.1 --reference-substeps 2 "
+                            " --size 128x72 --fps 20 --duration 0.05 --reference-substeps 2 "
                             "--no-png -q -o " +
                             out.string());
     ASSERT_EQ(r.status, 0) << name << "\n" << r.out;
