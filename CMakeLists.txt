@@ -6,7 +6,7 @@ project(partsim VERSION 0.1.0 LANGUAGES C CXX)
 #   partsim_core   Frame, Image, errors            (header-only)
 #   partsim_sim    particles, forces, colliders, emitters, integrators   -> core, Eigen
 #   partsim_scene  TOML -> SceneSpec -> World                             -> sim, toml++
-#   partsim_render OSMesa context, shaders, passes                        -> core, OSMesa, GLM
+#   partsim_render GL context (OSMesa or EGL, dlopened), shaders, passes   -> core, GLM
 #   partsim_io     PNG, MP4, trace CSV, image diff                        -> core, stb, libav*
 #   partsim_lib    all of the above, what the CLI and the tests link
 
@@ -48,7 +48,7 @@ file(GLOB_RECURSE PARTSIM_SCENE_SOURCES CONFIGURE_DEPENDS src/scene/*.cpp)
 add_library(partsim_scene STATIC ${PARTSIM_SCENE_SOURCES})
 target_link_libraries(partsim_scene PUBLIC partsim_sim PRIVATE tomlplusplus::tomlplusplus)
 
-# ---- render (OSMesa + GLM; shaders embedded at build time) ------------------------
+# ---- render (GLM; OSMesa/EGL opened at run time; shaders embedded at build time) -----
 file(GLOB PARTSIM_SHADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.glsl)
 set(PARTSIM_SHADERS_CPP ${CMAKE_BINARY_DIR}/generated/shaders_embedded.cpp)
 add_custom_command(
@@ -59,8 +59,9 @@ add_custom_command(
   COMMENT "Embedding GLSL shaders from shaders/")
 file(GLOB_RECURSE PARTSIM_RENDER_SOURCES CONFIGURE_DEPENDS src/render/*.cpp)
 add_library(partsim_render STATIC ${PARTSIM_RENDER_SOURCES} ${PARTSIM_SHADERS_CPP})
-target_link_libraries(partsim_render PUBLIC partsim_core PRIVATE PkgConfig::OSMESA glm::glm)
-target_compile_definitions(partsim_render PRIVATE GL_GLEXT_PROTOTYPES)
+# No GL library is linked: the backends dlopen libOSMesa / libEGL (render/gl_api.h says why).
+target_link_libraries(partsim_render PUBLIC partsim_core PRIVATE partsim_gl_headers glm::glm
+                      ${CMAKE_DL_LIBS})
 
 # ---- io (stb, FFmpeg libraries, zlib) ---------------------------------------------
 file(GLOB_RECURSE PARTSIM_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)

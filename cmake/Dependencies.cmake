@@ -40,10 +40,34 @@ if(NOT ZLIB_FOUND)
   partsim_missing("zlib" "zlib1g-dev")
 endif()
 
-pkg_check_modules(OSMESA QUIET IMPORTED_TARGET osmesa)
-if(NOT OSMESA_FOUND)
-  partsim_missing("OSMesa (offscreen Mesa)" "libosmesa6-dev")
+# OpenGL: headers only at build time (GL/glcorearb.h, EGL/egl.h); the libraries are opened at
+# run time by the backend asked for (--gl): libOSMesa.so.8 (libosmesa6) for osmesa, glvnd's
+# libEGL.so.1 (libegl1) with Mesa's libEGL_mesa (libegl-mesa0, which needs libgbm1) and
+# llvmpipe's swrast_dri.so (libgl1-mesa-dri) for egl. Either one missing only disables its
+# backend, with a message that names the package.
+find_path(PARTSIM_GLCOREARB_DIR GL/glcorearb.h)
+if(NOT PARTSIM_GLCOREARB_DIR)
+  partsim_missing("the OpenGL core header GL/glcorearb.h" "libgl-dev")
 endif()
+find_path(PARTSIM_EGL_INCLUDE_DIR EGL/eglext.h)
+if(NOT PARTSIM_EGL_INCLUDE_DIR)
+  partsim_missing("the EGL headers (EGL/egl.h, EGL/eglext.h)" "libegl-dev")
+endif()
+add_library(partsim_gl_headers INTERFACE)
+target_include_directories(partsim_gl_headers INTERFACE ${PARTSIM_GLCOREARB_DIR}
+                           ${PARTSIM_EGL_INCLUDE_DIR})
+foreach(lib IN ITEMS "OSMesa;libOSMesa.so.8;libosmesa6;--gl osmesa (the default)"
+                     "EGL;libEGL.so.1;libegl1 libegl-mesa0 libgl1-mesa-dri;--gl egl")
+  list(GET lib 0 name)
+  list(GET lib 1 file)
+  list(GET lib 2 debpkg)
+  list(GET lib 3 flag)
+  find_library(PARTSIM_${name}_LIBRARY NAMES ${file})
+  if(NOT PARTSIM_${name}_LIBRARY)
+    message(WARNING "partsim: ${file} was not found: ${flag} will fail at run time.\n"
+                    "  Install the Debian packages: apt-get install ${debpkg}")
+  endif()
+endforeach()
 
 pkg_check_modules(STB QUIET IMPORTED_TARGET stb)
 if(NOT STB_FOUND)

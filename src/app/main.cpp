@@ -6,6 +6,7 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/gl_option.h"
 #include "app/pipeline.h"
 #include "app/review_commands.h"
 #include "app/study.h"
@@ -20,6 +21,7 @@ struct CommonFlags {
   int fps = 0;
   double duration = 0, dt = 0;
   unsigned long long seed = 0;
+  GLBackend gl = GLBackend::OSMesa;  // --gl (addGLOption)
 };
 
 void addSceneOverrides(CLI::App* cmd, CommonFlags& f, bool withRenderFlags) {
@@ -57,6 +59,7 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   if (given("--dt")) o.dt = f.dt;
   if (given("--integrator")) o.integrator = f.integrator;
   if (given("--seed")) o.seed = f.seed;
+  if (given("--gl")) o.gl = f.gl;
   return o;
 }
 
@@ -77,6 +80,7 @@ int main(int argc, char** argv) {
   render->add_flag("--no-video", noVideo, "Do not write the MP4");
   render->add_option("--trace", ro.tracePath, "Also write the trace CSV");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line on stderr");
+  addGLOption(render, rf.gl);
 
   CommonFlags sf;
   RunOptions so;
@@ -124,6 +128,7 @@ int main(int argc, char** argv) {
   gallery->add_option("--fps", gf.fps, "Frames per second for every scene");
   gallery->add_option("--duration", gf.duration, "Simulated seconds for every scene");
   gallery->add_flag("-q,--quiet", gopt.quiet, "No progress line on stderr");
+  addGLOption(gallery, gf.gl);
 
   StudyOptions stopt;
   auto* study = app.add_subcommand(

@@ -17,6 +17,16 @@ struct CameraSpec {
   float farPlane = 200.0f;
 };
 
+// Which OpenGL context backend draws (render/gl_context.h; the command line's --gl). Not a scene
+// key: on llvmpipe every backend gives the same pixels.
+enum class GLBackend {
+  OSMesa,          // "osmesa": Mesa's offscreen library (libOSMesa), software (llvmpipe)
+  EGL,             // "egl": an EGL GPU device if there is one, else Mesa's surfaceless platform
+  EGLDevice,       // "egl-device": EGL_EXT_platform_device only (a GPU first, else Mesa's software
+                   // device)
+  EGLSurfaceless,  // "egl-surfaceless": EGL_MESA_platform_surfaceless only
+};
+
 struct RenderSpec {
   int width = 1280;
   int height = 720;
@@ -36,6 +46,8 @@ struct RenderSpec {
   // Contact shadows: soft dark blobs on the ground under each particle (and sphere),
   // darker and smaller the closer the object is to the ground.
   bool shadows = true;
+
+  GLBackend gl = GLBackend::OSMesa;  // set from the command line (--gl), never from the scene
 };
 
 }  // namespace partsim

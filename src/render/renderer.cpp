@@ -98,7 +98,7 @@ struct Renderer::Impl {
   std::vector<float> sphereArrays[3];  // the colliders as positions, colours, radii
 
   Impl(const RenderSpec& s, const CameraSpec& c)
-      : context(createGLContext()), spec(s), camera(makeCamera(c, s.width, s.height)) {
+      : context(createGLContext(s.gl)), spec(s), camera(makeCamera(c, s.width, s.height)) {
     target = std::make_unique<RenderTarget>(s.width, s.height, s.msaa);
     finish.name = "finish";
     finish.created = true;

@@ -11,6 +11,7 @@ SceneSpec loadScene(const std::string& path, const Overrides& o) {
   if (o.dt) s.dt = *o.dt;
   if (o.integrator) s.integrator = *o.integrator;
   if (o.seed) s.seed = *o.seed;
+  if (o.gl) s.render.gl = *o.gl;
   validateOverrides(s);
   return s;
 }

@@ -14,6 +14,7 @@ struct Overrides {  // command-line values, which win over the scene's
   std::optional<double> duration, dt;
   std::optional<std::string> integrator;
   std::optional<unsigned long long> seed;
+  std::optional<GLBackend> gl;  // --gl: RenderSpec::gl
 };
 
 // Parses the scene, applies and validates the overrides (InputError naming the flag).
