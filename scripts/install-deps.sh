@@ -8,7 +8,9 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config git
   libeigen3-dev          # sim/ and solvers/: vectors, sparse-free CG
-  libosmesa6-dev         # render/: offscreen OpenGL (llvmpipe)
+  libgl-dev libegl-dev   # render/: GL and EGL headers (no GL library is linked)
+  libosmesa6             # render/: --gl osmesa (default), offscreen OpenGL on llvmpipe
+  libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri  # render/: --gl egl (Mesa EGL, llvmpipe)
   libglm-dev             # render/: camera matrices
   libstb-dev             # io/: stb_image_write (PNG), stb_image (PNG read for diff/tests)
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # io/: H.264 MP4 in-process
