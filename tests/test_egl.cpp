@@ -1,8 +1,9 @@
 // test_egl.cpp — the EGL context backend (--gl egl*) against the OSMesa one. On llvmpipe both
 // run the same Mesa rasterizer, and the renderer draws only into its own FBOs, so every frame
 // must be byte-identical: shipped scenes (MSAA, contact shadows, cloth meshes, sphere
-// colliders, trails; and without MSAA) through the Renderer API, with both backends alive in
-// one process and drawing in turn, and through the CLI (PNG files). That the EGL backend was
+// colliders, trails; and without MSAA) through the Renderer API, and through the CLI (PNG
+// files). Two contexts of different backends current in turn on one thread keep their own
+// state. That the EGL backend was
 // really used is checked independently of partsim, by asking libEGL for its current context,
 // and in the run summary. Also: a bad --gl value is a usage error (exit 2); an EGL without
 // any vendor library fails with exit 1 and a message that names --gl osmesa.
@@ -91,6 +92,26 @@ TEST(EGLContext, OSMesaIsNotAnEGLContext) {
   EXPECT_NE(libraryOfGlClear(), "?");
 }
 
+// Both backends current in turn on one thread: each call reaches the context made current
+// last (the two share Mesa's libglapi, so a stale dispatch would be easy to get).
+TEST(EGLContext, BackendsInTurnKeepTheirOwnState) {
+  auto osmesa = createGLContext(GLBackend::OSMesa);
+  auto egl = createGLContext(GLBackend::EGLSurfaceless);
+  const auto clearRed = [] {
+    GLfloat c[4] = {};
+    glGetFloatv(GL_COLOR_CLEAR_VALUE, c);
+    return c[0];
+  };
+  for (int round = 0; round < 3; ++round) {
+    osmesa->makeCurrent();
+    if (round == 0) glClearColor(0.25f, 0, 0, 1);
+    EXPECT_EQ(clearRed(), 0.25f) << "round " << round;
+    egl->makeCurrent();
+    if (round == 0) glClearColor(0.75f, 0, 0, 1);
+    EXPECT_EQ(clearRed(), 0.75f) << "round " << round;
+  }
+}
+
 TEST(EGLContext, DevicePlatformWorks) {
   // Mesa lists its software device where there is no GPU; egl-device takes a GPU first.
   auto ctx = createGLContext(GLBackend::EGLDevice);
@@ -124,8 +145,9 @@ TEST(EGLContext, MovesBetweenThreadsOnlyWhenReleased) {
   EXPECT_EQ(rendererString(), here);
 }
 
-// Every frame of `seconds` of the scene, drawn by an OSMesa and an EGL renderer in turn; the
-// passes in `mustRun` must have drawn (the comparison covers them), those in `mustNotRun` not.
+// Every frame of `seconds` of the scene, drawn by an OSMesa renderer, then (that one gone, so
+// no GL state can be shared) by an EGL one; the passes in `mustRun` must have drawn (the
+// comparison covers them), those in `mustNotRun` not.
 void expectSamePixels(const std::string& name, double seconds, int msaa,
                       const std::vector<std::string>& mustRun,
                       const std::vector<std::string>& mustNotRun = {}) {
@@ -136,33 +158,43 @@ void expectSamePixels(const std::string& name, double seconds, int msaa,
   o.duration = seconds;
   SceneSpec spec = loadScene(scenePath(name), o);
   if (msaa > 0) spec.render.msaa = msaa;
-  RenderSpec eglSpec = spec.render;
-  eglSpec.gl = GLBackend::EGLSurfaceless;
-  Renderer viaOSMesa(spec.render, spec.camera);
-  Renderer viaEGL(eglSpec, spec.camera);
-  ASSERT_NE(viaOSMesa.description().find("OSMesa"), std::string::npos);
-  ASSERT_NE(viaEGL.description().find("EGL"), std::string::npos);
-  // Same rasterizer, or the comparison means nothing: "llvmpipe (LLVM 15.0.6, 256 bits)".
-  const auto rendererOf = [](const std::string& d) { return d.substr(d.find(", ") + 2); };
-  ASSERT_EQ(rendererOf(viaOSMesa.description()), rendererOf(viaEGL.description()));
-
+  std::vector<Frame> frames;
   auto lanes = buildLanes(spec);
-  Frame frame, scratch;
-  Image a, b;
-  std::size_t drawn = 0;
+  Frame scratch;
   for (int k = 0; k < spec.frameCount(); ++k) {
     for (auto& w : lanes) w->advanceTo(static_cast<double>(k) / spec.fps);
-    fillLanesFrame(spec, lanes, frame, scratch);
-    frame.index = k;
-    viaOSMesa.render(frame);
-    viaOSMesa.readback(a);
-    viaEGL.render(frame);
+    fillLanesFrame(spec, lanes, frames.emplace_back(), scratch);
+    frames.back().index = k;
+  }
+
+  std::vector<Image> expected(frames.size());
+  std::string osmesaRenderer;
+  {
+    Renderer viaOSMesa(spec.render, spec.camera);
+    ASSERT_NE(viaOSMesa.description().find("OSMesa"), std::string::npos);
+    osmesaRenderer = viaOSMesa.description().substr(viaOSMesa.description().find(", ") + 2);
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      viaOSMesa.render(frames[k]);
+      viaOSMesa.readback(expected[k]);
+    }
+  }
+  RenderSpec eglSpec = spec.render;
+  eglSpec.gl = GLBackend::EGLSurfaceless;
+  Renderer viaEGL(eglSpec, spec.camera);
+  ASSERT_NE(viaEGL.description().find("EGL"), std::string::npos);
+  // Same rasterizer, or the comparison means nothing: "llvmpipe (LLVM 15.0.6, 256 bits), GL ..".
+  ASSERT_EQ(viaEGL.description().substr(viaEGL.description().find(", ") + 2), osmesaRenderer);
+  std::size_t drawn = 0;
+  Image got;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    viaEGL.render(frames[k]);
     EXPECT_NE(eglCurrentContext(), nullptr);
-    viaEGL.readback(b);
-    ASSERT_EQ(a.rgba.size(), b.rgba.size());
-    EXPECT_TRUE(a.rgba == b.rgba) << name << " frame " << k << " differs";
-    for (std::size_t i = 0; i < a.rgba.size(); i += 4)
-      drawn += a.rgba[i] != a.rgba[0] || a.rgba[i + 1] != a.rgba[1];
+    viaEGL.readback(got);
+    const Image& want = expected[k];
+    ASSERT_EQ(got.rgba.size(), want.rgba.size());
+    EXPECT_TRUE(got.rgba == want.rgba) << name << " frame " << k << " differs";
+    for (std::size_t i = 0; i < want.rgba.size(); i += 4)
+      drawn += want.rgba[i] != want.rgba[0] || want.rgba[i + 1] != want.rgba[1];
   }
   EXPECT_GT(drawn, 1000u) << "the frames are (nearly) empty: the comparison proves nothing";
   for (const PassStats& p : viaEGL.passStats()) {

@@ -205,6 +205,10 @@ class EGLContextImpl final : public GLContext {
 
  protected:
   void makeCurrentNative() override {
+    // Still current for EGL, but another partsim context (OSMesa: it shares Mesa's libglapi
+    // dispatch with Mesa's EGL) was made current since: EGL would skip a re-bind of the same
+    // context and gl* would keep reaching the other one, so unbind first.
+    if (api_.getCurrentContext() == context_) releaseNative();
     if (!api_.makeCurrent(display_, surface_, surface_, context_)) {
       const std::string why = api_.lastError();
       throw RunError("eglMakeCurrent failed for the renderer's context: " + why +
