@@ -76,6 +76,7 @@ target_link_libraries(partsim_lib INTERFACE partsim_scene partsim_sim partsim_re
 file(GLOB PARTSIM_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 add_executable(partsim ${PARTSIM_APP_SOURCES})
 target_link_libraries(partsim PRIVATE partsim_lib CLI11::CLI11)
+target_compile_definitions(partsim PRIVATE PARTSIM_VERSION="${PROJECT_VERSION}")
 
 # ---- tests ----------------------------------------------------------------------------
 if(PARTSIM_TESTS)

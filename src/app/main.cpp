@@ -1,10 +1,12 @@
-// main.cpp — the partsim command line (CLI11): render, simulate, check, diff, gallery, study.
+// main.cpp — the partsim command line (CLI11): render, simulate, check, diff, gallery, study,
+// assemble.
 // Exit status (CONTRACT.md): 0 ok, 1 failed run or comparison, 2 bad input or usage,
 // 3 unstable simulation.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <string>
 
+#include "app/cache_commands.h"
 #include "app/commands.h"
 #include "app/pipeline.h"
 #include "app/review_commands.h"
@@ -77,12 +79,20 @@ int main(int argc, char** argv) {
   render->add_flag("--no-video", noVideo, "Do not write the MP4");
   render->add_option("--trace", ro.tracePath, "Also write the trace CSV");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line on stderr");
+  std::string frameRange;
+  render->add_option("--from-cache", ro.fromCache,
+                     "Draw the frames stored by `simulate --cache DIR` (no simulation)");
+  render->add_option("--frames", frameRange,
+                     "Only frames A to B, inclusive (A:B); no MP4; other frames in the output "
+                     "folder stay (shards)");
 
   CommonFlags sf;
   RunOptions so;
   auto* simulate = app.add_subcommand("simulate", "Simulate without rendering (no GL context)");
-  addSceneOverrides(simulate, sf, false);
+  addSceneOverrides(simulate, sf, true);
   simulate->add_option("--trace", so.tracePath, "Write the trace CSV (t,id,x,y,z,vx,vy,vz)");
+  simulate->add_option("--cache", so.cacheDir,
+                       "Store every frame's state in this folder for `render --from-cache`");
   simulate->add_flag("-q,--quiet", so.quiet, "No progress line on stderr");
 
   CommonFlags cf;
@@ -132,6 +142,25 @@ int main(int argc, char** argv) {
   study->add_flag("--quick", stopt.quick, "Fewer steps and shorter runs (for tests)");
   study->add_flag("-q,--quiet", stopt.quiet, "No progress on stderr");
 
+  AssembleOptions aopt;
+  auto* assemble = app.add_subcommand(
+      "assemble", "Encode a folder of frame_*.png into the MP4 (as render does)");
+  assemble->add_option("dir", aopt.dir, "Folder of frame_00000.png, frame_00001.png, ...")
+      ->required();
+  assemble->add_option("-o,--output", aopt.out,
+                       "MP4 file (default: DIR/<scene or folder name>.mp4)");
+  assemble->add_option("--scene", aopt.scene,
+                       "Take fps, [video] settings, name and frame count from this scene");
+  assemble->add_option("--fps", aopt.fps, "Frames per second (default: the scene's, else 30)")
+      ->check(CLI::Range(1, 1000));
+  assemble->add_option("--duration", aopt.duration,
+                       "With --scene: the simulated seconds the frames cover (as given to render)");
+  assemble->add_option("--crf", aopt.crf, "x264 CRF (default: the scene's, else 20)")
+      ->check(CLI::Range(0, 51));
+  assemble->add_option("--preset", aopt.preset,
+                       "x264 preset (default: the scene's, else veryfast)");
+  assemble->add_flag("-q,--quiet", aopt.quiet, "No progress line on stderr");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -145,6 +174,10 @@ int main(int argc, char** argv) {
       ro.png = !noPng;
       ro.video = !noVideo;
       ro.command = "render";
+      if (!frameRange.empty()) {
+        parseFrameRange(frameRange, ro);
+        ro.video = false;  // a range is part of a video: `partsim assemble` makes the MP4
+      }
       return runPipeline(loadScene(rf.scene, toOverrides(render, rf)), ro);
     }
     if (*simulate) {
@@ -172,6 +205,7 @@ int main(int argc, char** argv) {
       return cmdGallery(gopt);
     }
     if (*study) return cmdStudy(stopt);
+    if (*assemble) return cmdAssemble(aopt);
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return e.exitCode();

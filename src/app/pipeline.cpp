@@ -7,10 +7,12 @@
 #include <memory>
 #include <thread>
 
+#include "app/cache_commands.h"
 #include "app/interrupt.h"
 #include "app/progress.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "io/frame_cache.h"
 #include "io/png_sink.h"
 #include "io/staging_dir.h"
 #include "io/trace.h"
@@ -98,30 +100,11 @@ void printSummary(const SceneSpec& spec, const RunOptions& opt, const Lanes& lan
   std::fflush(out);
 }
 
-// Compare scenes: lane L's particle with id i is traced as id i·lanes + L (unique and stable),
-// rows merged so a frame's rows stay ordered by id.
-void writeLanesTrace(TraceWriter& trace, const Lanes& lanes) {
-  const std::size_t n = lanes.size();
-  std::vector<std::pair<std::uint64_t, std::pair<std::size_t, std::size_t>>> rows;
-  for (std::size_t lane = 0; lane < n; ++lane) {
-    const ParticleSystem& ps = lanes[lane]->particles;
-    for (std::size_t i = 0; i < ps.count(); ++i) rows.push_back({ps.id[i] * n + lane, {lane, i}});
-  }
-  std::sort(rows.begin(), rows.end());
-  std::vector<std::uint64_t> ids;
-  std::vector<double> x, v;
-  for (const auto& [id, at] : rows) {
-    const ParticleSystem& ps = lanes[at.first]->particles;
-    ids.push_back(id);
-    x.insert(x.end(), &ps.x[3 * at.second], &ps.x[3 * at.second] + 3);
-    v.insert(v.end(), &ps.v[3 * at.second], &ps.v[3 * at.second] + 3);
-  }
-  trace.write(lanes.front()->particles.t, ids.size(), ids.data(), x.data(), v.data());
-}
-
 }  // namespace
 
 int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
+  if (!opt.fromCache.empty()) return renderFromCache(spec, opt);
+  const int last = checkFrameRange(spec.frameCount(), opt, "the scene");
   Stopwatch wall;
   StageTimes st;
   installInterruptHandlers();
@@ -136,6 +119,8 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   }
   std::unique_ptr<TraceWriter> trace;
   if (!opt.tracePath.empty()) trace = std::make_unique<TraceWriter>(opt.tracePath);
+  std::unique_ptr<FrameCacheWriter> cache;
+  if (!opt.cacheDir.empty()) cache = openCacheWriter(spec, opt.cacheDir);
 
   Stopwatch sw;
   Lanes lanes = buildLanes(spec);
@@ -155,7 +140,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   }
   st.build = sw.seconds();
 
-  const int frames = spec.frameCount();
+  const int frames = last + 1;  // simulated: up to the last frame asked for
   Progress progress(frames, opt.quiet);
   Frame frame;
   Image image;
@@ -167,6 +152,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
     e0.push_back(w->energy());
   }
   Frame laneFrame;
+  TraceRows rows;
 
   for (int k = 0; k < frames; ++k) {
     if (interrupted()) {
@@ -190,18 +176,21 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
     peak = std::max(peak, alive);
     st.simulate += sw.seconds();
 
-    if (trace) {
-      if (lanes.size() == 1) {
-        const ParticleSystem& ps = lanes.front()->particles;
-        trace->write(ps.t, ps.count(), ps.id.data(), ps.x.data(), ps.v.data());
-      } else {
-        writeLanesTrace(*trace, lanes);
-      }
+    const bool drawn = k >= opt.firstFrame;  // --frames A:B: frames before A are only simulated
+    if ((trace && drawn) || cache) {
+      collectTraceRows(lanes, rows);
+      if (trace && drawn)
+        trace->write(rows.t, rows.count(), rows.ids.data(), rows.x.data(), rows.v.data());
     }
-    if (renderer) {
+    if (renderer || cache) {
       sw.restart();
-      fillLanesFrame(spec, lanes, frame, laneFrame);
+      fillLanesFrame(spec, lanes, frame, laneFrame);  // every frame: trails keep their history
       frame.index = k;
+      st.render += sw.seconds();
+      if (cache) cache->write(frame, rows);
+    }
+    if (renderer && drawn) {
+      sw.restart();
       renderer->render(frame);
       st.render += sw.seconds();
       sw.restart();
@@ -225,10 +214,15 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   }
   st.sinkWait += sw.seconds();
   std::string wrote;
+  if (cache) {
+    cache->finish();
+    wrote = cacheSummary(*cache, frames);
+  }
   if (staging) {
-    staging->publish();
-    wrote = outDir + "/";
-    if (png) wrote += " (" + std::to_string(frames) + " PNG frames)";
+    staging->publish(opt.partial ? StagingDir::Publish::kKeepOthers
+                                 : StagingDir::Publish::kReplaceFrames);
+    wrote += (wrote.empty() ? "" : ", ") + outDir + "/";
+    if (png) wrote += " (" + framesWritten(opt, frames) + ")";
     if (video) wrote += " " + spec.name + ".mp4";
   }
   if (!opt.tracePath.empty()) wrote += (wrote.empty() ? "" : ", ") + opt.tracePath;

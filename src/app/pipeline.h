@@ -21,6 +21,12 @@ struct RunOptions {
   bool quiet = false;
   std::string command = "render";   // for the summary
   std::FILE* summaryOut = nullptr;  // where the closing summary goes (nullptr: stdout)
+  // Frame cache and shards (app/cache_commands.h):
+  std::string cacheDir;   // simulate: also store every frame's state in this cache folder
+  std::string fromCache;  // render: draw the frames stored in this cache (no simulation)
+  bool partial = false;   // render --frames A:B: only frames first..last, no MP4, other
+  int firstFrame = 0;     // frames in the output folder stay (a shard)
+  int lastFrame = -1;     // inclusive; -1: the last frame
 };
 
 int runPipeline(const SceneSpec& spec, const RunOptions& opt);

@@ -18,7 +18,14 @@ StagingDir::StagingDir(std::string finalDir) : final_(std::move(finalDir)) {
   if (ec || !fs::is_directory(final_))
     throw InputError("output folder " + final_ + ": cannot create it (" +
                      (ec ? ec.message() : std::string("not a directory")) + ")");
-  staging_ = (fs::path(final_) / (".partsim-staging-" + std::to_string(::getpid()))).string();
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+  std::string tag(host);
+  for (char& c : tag)
+    if (c == '/' || c == '.') c = '_';
+  staging_ = (fs::path(final_) /
+              (".partsim-staging-" + tag + (tag.empty() ? "" : "-") + std::to_string(::getpid())))
+                 .string();
   fs::remove_all(staging_, ec);
   if (!fs::create_directory(staging_, ec) || ec)
     throw InputError("output folder " + final_ + ": not writable (" + ec.message() + ")");
@@ -36,9 +43,10 @@ StagingDir::~StagingDir() {
   fs::remove_all(staging_, ec);
 }
 
-void StagingDir::publish() {
+void StagingDir::publish(Publish mode) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(final_, ec)) {
+    if (mode == Publish::kKeepOthers) break;  // a shard: other shards' frames stay
     const std::string name = e.path().filename().string();
     if (e.is_regular_file() && name.rfind("frame_", 0) == 0 && e.path().extension() == ".png")
       fs::remove(e.path(), ec);

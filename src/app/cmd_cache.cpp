@@ -1,0 +1,302 @@
+// cmd_cache.cpp — the frame cache on the app side: its manifest and key from a scene, the
+// trace rows of a moment, frame ranges, and `partsim render SCENE --from-cache DIR`, which
+// draws stored frames with the renderer and sinks of `render` and never simulates.
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "app/cache_commands.h"
+#include "app/interrupt.h"
+#include "app/progress.h"
+#include "core/error.h"
+#include "core/stopwatch.h"
+#include "io/png_sink.h"
+#include "io/staging_dir.h"
+#include "io/trace.h"
+#include "io/video_sink.h"
+#include "render/renderer.h"
+
+#ifndef PARTSIM_VERSION
+#define PARTSIM_VERSION "unknown"
+#endif
+
+namespace partsim {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string hexDouble(double d) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%a", d);
+  return b;
+}
+
+std::string num(double d) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", d);
+  return b;
+}
+
+}  // namespace
+
+CacheManifest cacheManifestFor(const SceneSpec& spec) {
+  CacheManifest m;
+  m.partsimVersion = PARTSIM_VERSION;
+  m.scene = spec.name;
+  m.sceneFile = spec.path;
+  std::ifstream in(spec.path, std::ios::binary);
+  if (!in)
+    throw InputError(spec.path + ": cannot read the scene file (" + std::strerror(errno) + ")");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string bytes = text.str();
+  m.sceneHash = hex64(hash64(bytes.data(), bytes.size()));
+  m.fps = spec.fps;
+  m.duration = spec.duration;
+  m.dt = spec.dt;
+  m.integrator = spec.integrator;
+  m.seed = spec.seed;
+  m.frames = spec.frameCount();
+  m.width = spec.render.width;
+  m.height = spec.render.height;
+  // Everything the simulated states depend on: the whole scene file (conservative: a change
+  // of a render-only key also asks for a new cache) and the overridable settings. --size is
+  // not in it: frames do not depend on the picture size.
+  const std::string keyText = "partsim-frame-cache-key 1\nscene_hash " + m.sceneHash + "\nfps " +
+                              std::to_string(m.fps) + "\nduration " + hexDouble(m.duration) +
+                              "\ndt " + hexDouble(m.dt) + "\nintegrator " + m.integrator +
+                              "\nseed " + std::to_string(m.seed) + "\n";
+  m.key = hash64(keyText.data(), keyText.size());
+  if (m.key == 0) m.key = 1;  // 0 means "not checked" to decodeFrame
+  return m;
+}
+
+std::unique_ptr<FrameCacheWriter> openCacheWriter(const SceneSpec& spec, const std::string& dir) {
+  return std::make_unique<FrameCacheWriter>(dir, cacheManifestFor(spec));
+}
+
+void checkCacheMatches(const FrameCacheReader& cache, const SceneSpec& spec) {
+  const CacheManifest& have = cache.manifest();
+  const CacheManifest want = cacheManifestFor(spec);
+  const std::string where = (fs::path(cache.dir()) / "manifest").string() + ": ";
+  const std::string redo = " (re-run: partsim simulate " + spec.path + " --cache " + cache.dir() +
+                           " with the same flags)";
+  auto differs = [&](const std::string& what, const std::string& a, const std::string& b) {
+    if (a != b)
+      throw InputError(where + "the cache was made with " + what + " " + a + ", this run has " + b +
+                       redo);
+  };
+  if (have.sceneHash != want.sceneHash)
+    throw InputError(where + "the cache was made from a different scene file (\"" + have.scene +
+                     "\" from " + have.sceneFile + ", content hash " + have.sceneHash + "; " +
+                     spec.path + " hashes to " + want.sceneHash + ")" + redo);
+  differs("--fps", std::to_string(have.fps), std::to_string(want.fps));
+  differs("--duration", num(have.duration), num(want.duration));
+  differs("--dt", num(have.dt), num(want.dt));
+  differs("--integrator", have.integrator, want.integrator);
+  differs("--seed", std::to_string(have.seed), std::to_string(want.seed));
+  if (have.key != want.key || have.frames != want.frames)
+    throw InputError(where + "the cache key " + hex64(have.key) + " does not match this run's " +
+                     hex64(want.key) + redo);
+}
+
+void collectTraceRows(const std::vector<std::unique_ptr<World>>& lanes, TraceRows& rows) {
+  rows.t = lanes.front()->particles.t;
+  if (lanes.size() == 1) {
+    const ParticleSystem& ps = lanes.front()->particles;
+    rows.ids.assign(ps.id.begin(), ps.id.end());
+    rows.x.assign(ps.x.begin(), ps.x.end());
+    rows.v.assign(ps.v.begin(), ps.v.end());
+    return;
+  }
+  const std::size_t n = lanes.size();
+  std::vector<std::pair<std::uint64_t, std::pair<std::size_t, std::size_t>>> order;
+  for (std::size_t lane = 0; lane < n; ++lane) {
+    const ParticleSystem& ps = lanes[lane]->particles;
+    for (std::size_t i = 0; i < ps.count(); ++i) order.push_back({ps.id[i] * n + lane, {lane, i}});
+  }
+  std::sort(order.begin(), order.end());
+  rows.ids.clear();
+  rows.x.clear();
+  rows.v.clear();
+  for (const auto& [id, at] : order) {
+    const ParticleSystem& ps = lanes[at.first]->particles;
+    rows.ids.push_back(id);
+    rows.x.insert(rows.x.end(), &ps.x[3 * at.second], &ps.x[3 * at.second] + 3);
+    rows.v.insert(rows.v.end(), &ps.v[3 * at.second], &ps.v[3 * at.second] + 3);
+  }
+}
+
+void parseFrameRange(const std::string& text, RunOptions& opt) {
+  long a = -1, b = -1;
+  char colon = 0, extra = 0;
+  const int n = std::sscanf(text.c_str(), "%ld%c%ld%c", &a, &colon, &b, &extra);
+  if (n == 1)
+    b = a;
+  else if (n != 3 || colon != ':')
+    throw InputError("--frames: expected A:B (first and last frame, inclusive, e.g. 0:99), got \"" +
+                     text + "\"");
+  if (a < 0 || b < a || b > SceneLimits::kMaxFrames)
+    throw InputError("--frames " + text + ": expected 0 <= A <= B");
+  opt.partial = true;
+  opt.firstFrame = static_cast<int>(a);
+  opt.lastFrame = static_cast<int>(b);
+}
+
+int checkFrameRange(int frames, const RunOptions& opt, const std::string& what) {
+  if (!opt.partial) return frames - 1;
+  if (opt.lastFrame >= frames)
+    throw InputError("--frames " + std::to_string(opt.firstFrame) + ":" +
+                     std::to_string(opt.lastFrame) + ": outside " + what +
+                     "'s frames 0:" + std::to_string(frames - 1));
+  return opt.lastFrame;
+}
+
+std::string framesWritten(const RunOptions& opt, int frames) {
+  if (!opt.partial) return std::to_string(frames) + " PNG frames";
+  return std::to_string(opt.lastFrame - opt.firstFrame + 1) + " PNG frames " +
+         std::to_string(opt.firstFrame) + ".." + std::to_string(opt.lastFrame);
+}
+
+std::string cacheSummary(const FrameCacheWriter& cache, int frames) {
+  char b[256];
+  std::snprintf(b, sizeof b,
+                "%s/ (frame cache: %d frames, %.2f MB, %.1f KB/frame, %.3f s to "
+                "encode and write)",
+                cache.dir().c_str(), frames, static_cast<double>(cache.bytes()) / 1e6,
+                static_cast<double>(cache.bytes()) / 1e3 / std::max(frames, 1), cache.seconds());
+  return b;
+}
+
+int renderFromCache(const SceneSpec& spec, const RunOptions& opt) {
+  Stopwatch wall;
+  installInterruptHandlers();
+  FrameCacheReader cache(opt.fromCache);
+  checkCacheMatches(cache, spec);
+  const int total = cache.manifest().frames;
+  const int last = checkFrameRange(total, opt, "the cache " + cache.dir());
+  const int first = opt.partial ? opt.firstFrame : 0;
+  const int count = last - first + 1;
+
+  // Every file of the range is checked before anything is written: a corrupt cache fails
+  // at once and leaves the output folder as it was.
+  Stopwatch sw;
+  for (int k = first; k <= last; ++k) cache.verify(k);
+  const double verifySeconds = sw.seconds();
+
+  std::unique_ptr<StagingDir> staging;
+  std::string outDir;
+  if (opt.png || opt.video) {
+    outDir = opt.outDir.empty() ? (fs::path("output") / spec.name).string() : opt.outDir;
+    staging = std::make_unique<StagingDir>(outDir);
+  }
+  std::unique_ptr<TraceWriter> trace;
+  if (!opt.tracePath.empty()) trace = std::make_unique<TraceWriter>(opt.tracePath);
+
+  sw.restart();
+  std::unique_ptr<Renderer> renderer;
+  std::unique_ptr<PngSink> png;
+  std::unique_ptr<VideoSink> video;
+  if (staging) {
+    renderer = std::make_unique<Renderer>(spec.render, spec.camera);
+    if (opt.png) {
+      const int workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      png = std::make_unique<PngSink>(staging->path(), workers, 2 * workers);
+    }
+    if (opt.video)
+      video = std::make_unique<VideoSink>(staging->path() + "/" + spec.name + ".mp4",
+                                          spec.render.width, spec.render.height, spec.fps,
+                                          VideoOptions{spec.video.crf, spec.video.preset});
+  }
+  const double buildSeconds = sw.seconds();
+
+  Progress progress(count, opt.quiet);
+  Frame frame;
+  TraceRows rows;
+  Image image;
+  double readSeconds = 0, renderSeconds = 0, readbackSeconds = 0, waitSeconds = 0;
+  for (int k = first; k <= last; ++k) {
+    if (interrupted()) {
+      progress.finish();
+      std::fprintf(stderr, "partsim: interrupted at frame %d; partial output removed\n", k);
+      return 128 + interruptSignal();
+    }
+    sw.restart();
+    cache.read(k, frame, rows);
+    readSeconds += sw.seconds();
+    if (trace) trace->write(rows.t, rows.count(), rows.ids.data(), rows.x.data(), rows.v.data());
+    if (renderer) {
+      sw.restart();
+      renderer->render(frame);
+      renderSeconds += sw.seconds();
+      sw.restart();
+      renderer->readback(image);
+      readbackSeconds += sw.seconds();
+      sw.restart();
+      if (video) video->push(image);
+      if (png) png->push(k, std::move(image));
+      waitSeconds += sw.seconds();
+    }
+    progress.update(k - first + 1);
+  }
+  sw.restart();
+  if (png) png->finish();
+  if (video) video->finish();
+  double traceSeconds = 0;
+  if (trace) {
+    traceSeconds = trace->seconds();
+    trace->finish();
+  }
+  waitSeconds += sw.seconds();
+  std::string wrote;
+  if (staging) {
+    staging->publish(opt.partial ? StagingDir::Publish::kKeepOthers
+                                 : StagingDir::Publish::kReplaceFrames);
+    wrote = outDir + "/";
+    if (png) wrote += " (" + framesWritten(opt, total) + ")";
+    if (video) wrote += " " + spec.name + ".mp4";
+  }
+  if (!opt.tracePath.empty()) wrote += (wrote.empty() ? "" : ", ") + opt.tracePath;
+  progress.finish();
+
+  std::FILE* out = opt.summaryOut ? opt.summaryOut : stdout;
+  const double w = wall.seconds();
+  std::fprintf(out, "partsim render: %s, frames %d..%d of %d from the cache %s/", spec.name.c_str(),
+               first, last, total, cache.dir().c_str());
+  if (renderer) std::fprintf(out, " at %dx%d", spec.render.width, spec.render.height);
+  std::fprintf(out, " in %.2f s (%.1f frames/s)\n", w, w > 0 ? count / w : 0.0);
+  std::fprintf(out, "  %-10s %8.3f s   checksums of %d frame files\n", "verify", verifySeconds,
+               count);
+  std::fprintf(out, "  %-10s %8.3f s\n", "build", buildSeconds);
+  std::fprintf(out, "  %-10s %8.3f s   read, inflate and decode (no simulation)\n", "read",
+               readSeconds);
+  if (renderer) {
+    std::fprintf(out, "  %-10s %8.3f s   %s\n", "render", renderSeconds,
+                 renderer->description().c_str());
+    std::fprintf(out, "  %-10s %8.3f s\n", "read-back", readbackSeconds);
+    std::fprintf(out, "  passes    ");
+    for (const auto& p : renderer->passStats())
+      if (p.frames > 0) std::fprintf(out, " %s %.3f s (%lld)", p.name.c_str(), p.seconds, p.frames);
+    std::fprintf(out, "\n");
+    if (png)
+      std::fprintf(out, "  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png",
+                   png->encodeSeconds());
+    if (video)
+      std::fprintf(out, "  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n",
+                   "encode", video->encodeSeconds(), spec.video.preset.c_str(), spec.video.crf);
+    std::fprintf(out, "  %-10s %8.3f s   main thread blocked on full PNG/video queues\n", "wait",
+                 waitSeconds);
+  }
+  if (trace) std::fprintf(out, "  %-10s %8.3f s\n", "trace", traceSeconds);
+  if (!wrote.empty()) std::fprintf(out, "  wrote      %s\n", wrote.c_str());
+  std::fflush(out);
+  return kExitOk;
+}
+
+}  // namespace partsim
