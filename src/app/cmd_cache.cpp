@@ -3,6 +3,7 @@
 // draws stored frames with the renderer and sinks of `render` and never simulates.
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -37,10 +38,10 @@ std::string hexDouble(double d) {
   return b;
 }
 
-std::string num(double d) {
+std::string num(double d) {  // the shortest text that reads back as d
   char b[64];
-  std::snprintf(b, sizeof b, "%.17g", d);
-  return b;
+  const auto r = std::to_chars(b, b + sizeof b, d);
+  return std::string(b, r.ptr);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <bit>
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
@@ -453,9 +454,9 @@ void decodeFrame(const std::string& bytes, const std::string& name, Frame& f, Tr
 std::string manifestText(const CacheManifest& m) {
   std::ostringstream s;
   char num[64];
-  auto dbl = [&](double d) {
-    std::snprintf(num, sizeof num, "%.17g", d);
-    return std::string(num);
+  auto dbl = [&](double d) {  // shortest text that reads back exactly
+    const auto r = std::to_chars(num, num + sizeof num, d);
+    return std::string(num, r.ptr);
   };
   s << kManifestMagic << ' ' << m.format << '\n'
     << "partsim " << m.partsimVersion << '\n'
