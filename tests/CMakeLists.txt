@@ -13,11 +13,11 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     PARTSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PARTSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${name} partsim)
-  # Tests that drive the whole binary (render, gallery, folder diffs) are end-to-end ("e2e");
+  # Tests that drive the whole binary (render, gallery, folder diffs, shards) are end-to-end ("e2e");
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,
   # which CI also runs under ASan + UBSan.
-  if(name MATCHES "^test_(cli|gallery|diff_dirs)$")
+  if(name MATCHES "^test_(cli|gallery|diff_dirs|shards)$")
     set(label e2e)
   elseif(name MATCHES "^test_stability")
     set(label stability)

@@ -1,0 +1,215 @@
+// test_shards.cpp — rendering that scales out, end to end: shards rendered concurrently from
+// one frame cache into one output folder give the PNG bytes of one unsplit `partsim render`,
+// and `partsim assemble` of them gives its MP4 bytes; `render --frames A:B` without a cache
+// (trails need the history before A) matches too; scripts/render-sharded.sh and the Slurm
+// array script (run with the array variables set) reproduce the render; assemble names the
+// first missing frame.
+#include <gtest/gtest.h>
+
+#include "io/png.h"
+#include "io/png_sink.h"
+#include "io/video_sink.h"
+#include "test_helpers.h"
+
+using namespace partsim;
+using namespace testutil;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string scenePath(const std::string& name) {
+  return (fs::path(PARTSIM_SOURCE_DIR) / "scenes" / (name + ".toml")).string();
+}
+
+const std::string kExe = PARTSIM_EXE;
+
+// Runs a shell command line; status and output (stdout + stderr).
+CliResult shell(const std::string& cmd) {
+  CliResult r;
+  FILE* p = popen(("(" + cmd + ") 2>&1").c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  return r;
+}
+
+std::set<std::string> pngsIn(const fs::path& dir) {
+  std::set<std::string> s;
+  for (const auto& n : listDir(dir))
+    if (n.rfind("frame_", 0) == 0 && fs::path(n).extension() == ".png") s.insert(n);
+  return s;
+}
+
+// Every frame_*.png of `want` is in `got` with the same bytes (and `got` has no others).
+void expectSameFrames(const fs::path& want, const fs::path& got) {
+  const auto names = pngsIn(want);
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(pngsIn(got), names);
+  int differing = 0;
+  for (const auto& n : names)
+    if (readFile(want / n) != readFile(got / n)) {
+      ADD_FAILURE() << n << " differs between " << want << " and " << got;
+      if (++differing > 3) break;
+    }
+}
+
+bool hasStaging(const fs::path& dir) {
+  for (const auto& n : listDir(dir))
+    if (n.find("partsim-staging") != std::string::npos || n.find(".tmp") != std::string::npos)
+      return true;
+  return false;
+}
+
+const std::string kFlags = " --size 160x90 --duration 1 --quiet";  // 31 frames
+
+}  // namespace
+
+TEST(Shards, ConcurrentShardsFromOneCacheGiveTheUnsplitFramesAndAssembleGivesItsMp4) {
+  const fs::path dir = freshDir("shards_cache");
+  const std::string s = scenePath("fountain");
+  const fs::path full = dir / "full", shards = dir / "shards", cache = dir / "cache";
+  ASSERT_EQ(run("render " + s + kFlags + " -o " + full.string()).status, 0);
+  ASSERT_EQ(run("simulate " + s + kFlags + " --cache " + cache.string()).status, 0);
+
+  // Something already in the output folder stays: shards never delete what is not theirs.
+  fs::create_directories(shards);
+  writeFile(shards / "notes.txt", "mine");
+  const std::string render = kExe + " render " + s + kFlags + " --from-cache " + cache.string() +
+                             " -o " + shards.string() + " --frames ";
+  const CliResult r =
+      shell(render + "0:9 & " + render + "10:20 & " + render + "21:30 & wait; echo waited");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_CONTAINS(r.out, "frames 10..20 of 31");
+  EXPECT_EQ(readFile(shards / "notes.txt"), "mine");
+  EXPECT_FALSE(fs::exists(shards / "fountain.mp4"));  // a range writes no video
+  EXPECT_FALSE(hasStaging(shards));
+  expectSameFrames(full, shards);
+
+  // A shard rendered again replaces its own frames and keeps the others.
+  ASSERT_EQ(shell(render + "5:6").status, 0);
+  EXPECT_EQ(pngsIn(shards).size(), 31u);
+
+  const CliResult a =
+      run("assemble " + shards.string() + " --scene " + s + " --duration 1 --quiet");
+  ASSERT_EQ(a.status, 0) << a.out;
+  // libx264 given the same frames with the same settings writes the same bytes (threads
+  // follow the core count, so this holds on one machine).
+  const std::string mp4 = readFile(full / "fountain.mp4");
+  ASSERT_GT(mp4.size(), 1000u);
+  EXPECT_TRUE(readFile(shards / "fountain.mp4") == mp4) << "assembled MP4 differs";
+  const VideoInfo info = probeVideo((shards / "fountain.mp4").string());
+  EXPECT_EQ(info.frames, 31);
+  EXPECT_EQ(info.width, 160);
+
+  // Rendering the whole cache (no --frames) is a whole render: frames and the MP4.
+  const fs::path whole = dir / "whole";
+  ASSERT_EQ(
+      run("render " + s + kFlags + " --from-cache " + cache.string() + " -o " + whole.string())
+          .status,
+      0);
+  expectSameFrames(full, whole);
+  EXPECT_TRUE(readFile(whole / "fountain.mp4") == mp4);
+}
+
+// Without a cache, --frames A:B simulates up to B and draws A..B; trails (springs) need every
+// frame's history before A, so this fails if the frames before A were skipped.
+TEST(Shards, FramesWithoutACacheMatchTheUnsplitRender) {
+  const fs::path dir = freshDir("shards_nocache");
+  const std::string s = scenePath("springs");
+  const fs::path full = dir / "full", part = dir / "part";
+  ASSERT_EQ(run("render " + s + kFlags + " -o " + full.string()).status, 0);
+  const CliResult r = run("render " + s + kFlags + " --frames 12:20 -o " + part.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_CONTAINS(r.out, "9 PNG frames 12..20");
+  const auto got = pngsIn(part);
+  ASSERT_EQ(got.size(), 9u);
+  EXPECT_EQ(*got.begin(), "frame_00012.png");
+  for (const auto& n : got) EXPECT_TRUE(readFile(full / n) == readFile(part / n)) << n;
+  EXPECT_FALSE(fs::exists(part / "springs.mp4"));
+
+  const CliResult out = run("render " + s + kFlags + " --frames 25:31 -o " + part.string());
+  EXPECT_EQ(out.status, 2);
+  EXPECT_CONTAINS(out.out, "--frames 25:31: outside the scene's frames 0:30");
+  EXPECT_EQ(pngsIn(part).size(), 9u);
+}
+
+// scripts/render-sharded.sh (background jobs, and GNU parallel where it is installed) and
+// docs/slurm-render.sbatch run as three array tasks reproduce the unsplit render.
+TEST(Shards, ShardedScriptAndSlurmArrayScriptReproduceTheRender) {
+  const fs::path dir = freshDir("shards_scripts");
+  const std::string s = scenePath("springs");
+  const fs::path full = dir / "full";
+  ASSERT_EQ(run("render " + s + kFlags + " -o " + full.string()).status, 0);
+  const std::string mp4 = readFile(full / "springs.mp4");
+  const std::string src = PARTSIM_SOURCE_DIR;
+  const std::string flags = " -- --size 160x90 --duration 1";
+
+  std::vector<std::string> runners = {"background"};
+  if (shell("command -v parallel").status == 0) runners.push_back("parallel");
+  for (const auto& runner : runners) {
+    SCOPED_TRACE(runner);
+    const fs::path out = dir / ("script_" + runner);
+    const CliResult r = shell("PARTSIM=" + kExe + " PARTSIM_SHARD_RUNNER=" + runner + " " + src +
+                              "/scripts/render-sharded.sh " + s + " -j 3 -o " + out.string() +
+                              " --cache " + (dir / ("cache_" + runner)).string() + flags);
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_CONTAINS(r.out, "31 frames in 3 shards: 0:9 10:19 20:30");
+    expectSameFrames(full, out);
+    EXPECT_TRUE(readFile(out / "springs.mp4") == mp4);
+  }
+  if (runners.size() == 1) std::printf("GNU parallel not installed: its runner was not tested\n");
+
+  // The Slurm array: simulate, 4 tasks (ids 1-4, as --array=1-4 numbers them), assemble.
+  const fs::path cache = dir / "slurm_cache", out = dir / "slurm_out";
+  ASSERT_EQ(run("simulate " + s + kFlags + " --cache " + cache.string()).status, 0);
+  std::string tasks;
+  for (int id = 1; id <= 4; ++id)
+    tasks +=
+        "SLURM_ARRAY_TASK_ID=" + std::to_string(id) +
+        " SLURM_ARRAY_TASK_MIN=1 SLURM_ARRAY_TASK_MAX=4 SLURM_ARRAY_TASK_COUNT=4 PARTSIM=" + kExe +
+        " bash " + src + "/docs/slurm-render.sbatch " + s + " " + cache.string() + " " +
+        out.string() + " --size 160x90 --duration 1 & ";
+  const CliResult r = shell(tasks + "wait");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_CONTAINS(r.out, "task 3 of 4: frames 23:30 of 31");
+  ASSERT_EQ(run("assemble " + out.string() + " --scene " + s + " --duration 1 --quiet").status, 0);
+  expectSameFrames(full, out);
+  EXPECT_TRUE(readFile(out / "springs.mp4") == mp4);
+}
+
+// Assemble needs frame_00000.png onwards without gaps (and, given --scene, up to its last
+// frame); otherwise exit 2 naming the first missing frame, and no MP4.
+TEST(Shards, AssembleNamesTheFirstMissingFrame) {
+  const fs::path dir = freshDir("shards_assemble");
+  Image img(32, 18);
+  for (auto& b : img.rgba) b = 200;
+  for (int k : {0, 1, 3, 4}) writePng((dir / PngSink::frameName(k)).string(), img);
+  CliResult r = run("assemble " + dir.string() + " --quiet");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_CONTAINS(r.out, (dir / "frame_00002.png").string() + ": missing");
+  EXPECT_FALSE(fs::exists(dir / (dir.filename().string() + ".mp4")));
+
+  writePng((dir / "frame_00002.png").string(), img);
+  // A scene of 0.2 s at 30 fps has 7 frames: frame_00005.png is the first missing one.
+  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") + " --duration 0.2");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_CONTAINS(r.out, (dir / "frame_00005.png").string() + ": missing");
+
+  // A frame of another size is named too.
+  writePng((dir / "frame_00005.png").string(), Image(30, 18));
+  writePng((dir / "frame_00006.png").string(), img);
+  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") + " --duration 0.2");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_CONTAINS(r.out, (dir / "frame_00005.png").string() + ": 30x18, the first frame is 32x18");
+  EXPECT_FALSE(fs::exists(dir / "bounce.mp4"));
+
+  writePng((dir / "frame_00005.png").string(), img);
+  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") +
+          " --duration 0.2 --quiet -o " + (dir / "b.mp4").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(probeVideo((dir / "b.mp4").string()).frames, 7);
+  EXPECT_EQ(run("assemble " + (dir / "nothing").string()).status, 2);
+}
