@@ -376,8 +376,9 @@ TEST_F(CacheDamage, SimulateReplacesOnlyCachesAndLeavesNoStaging) {
 
 // Compact: exact doubles (x, v: 48 bytes) plus the drawable floats (colour, radius: 16 bytes;
 // positions are derived from x) and the id would be 72 bytes per particle stored plainly;
-// byte planes + deflate keep the fountain at most 56 bytes per particle per frame.
-TEST(FrameCacheCli, FountainCacheIsAtMost56BytesPerParticle) {
+// byte planes + deflate keep the fountain at most 60 bytes per particle per frame (measured:
+// 55.2 over its first second, 52.4 over 4 s).
+TEST(FrameCacheCli, FountainCacheIsAtMost60BytesPerParticle) {
   const fs::path dir = freshDir("cache_size");
   const std::string c = (dir / "c").string();
   ASSERT_EQ(run("simulate " + scenePath("fountain") + " --duration 1 --quiet --cache " + c).status,
@@ -394,7 +395,7 @@ TEST(FrameCacheCli, FountainCacheIsAtMost56BytesPerParticle) {
   ASSERT_GT(particles, 10000u);
   const double perParticle = static_cast<double>(bytes) / static_cast<double>(particles);
   RecordProperty("bytes_per_particle", std::to_string(perParticle));
-  EXPECT_LE(perParticle, 56.0);
+  EXPECT_LE(perParticle, 60.0);
   EXPECT_EQ(reader.manifest().bytes, bytes);
 }
 

@@ -545,6 +545,10 @@ FrameCacheWriter::FrameCacheWriter(std::string dir, CacheManifest manifest)
     : manifest_(std::move(manifest)) {
   const fs::path d = withoutTrailingSlash(dir);
   dir_ = d.string();
+  const std::string leafName = d.filename().string();
+  if (leafName.empty() || leafName == "." || leafName == "..")
+    throw InputError("--cache " + dir + ": name a folder of its own (e.g. --cache " +
+                     (fs::path(dir) / "cache").string() + ")");
   std::error_code ec;
   if (fs::exists(d, ec)) {
     if (!fs::is_directory(d, ec))
