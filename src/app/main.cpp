@@ -77,6 +77,10 @@ int main(int argc, char** argv) {
   render->add_flag("--no-video", noVideo, "Do not write the MP4");
   render->add_option("--trace", ro.tracePath, "Also write the trace CSV");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line on stderr");
+  const char* substepHelp =
+      "When the blow-up guard fires, retry the frame from its start at dt/2, dt/4, ... (up to "
+      "dt/256); the summary lists the retried frames";
+  render->add_flag("--substep-on-instability", ro.substepOnInstability, substepHelp);
 
   CommonFlags sf;
   RunOptions so;
@@ -84,6 +88,7 @@ int main(int argc, char** argv) {
   addSceneOverrides(simulate, sf, false);
   simulate->add_option("--trace", so.tracePath, "Write the trace CSV (t,id,x,y,z,vx,vy,vz)");
   simulate->add_flag("-q,--quiet", so.quiet, "No progress line on stderr");
+  simulate->add_flag("--substep-on-instability", so.substepOnInstability, substepHelp);
 
   CommonFlags cf;
   auto* check = app.add_subcommand("check", "Validate a scene and print what it would simulate");

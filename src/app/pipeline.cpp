@@ -9,6 +9,7 @@
 
 #include "app/interrupt.h"
 #include "app/progress.h"
+#include "app/substep_report.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "io/png_sink.h"
@@ -167,6 +168,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
     e0.push_back(w->energy());
   }
   Frame laneFrame;
+  std::vector<FrameRetry> retries;  // --substep-on-instability
 
   for (int k = 0; k < frames; ++k) {
     if (interrupted()) {
@@ -177,8 +179,15 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
     }
     sw.restart();
     if (k > 0) {
-      for (auto& w : lanes) {
-        const double h = w->advanceTo(static_cast<double>(k) / spec.fps);
+      for (std::size_t lane = 0; lane < lanes.size(); ++lane) {
+        World& w = *lanes[lane];
+        const double target = static_cast<double>(k) / spec.fps;
+        if (opt.substepOnInstability) {  // retried frames: see retries (summary)
+          const int halvings = w.advanceToRetrying(target, kMaxSubstepHalvings);
+          if (halvings > 0) retries.push_back({k, static_cast<int>(lane), halvings});
+          continue;
+        }
+        const double h = w.advanceTo(target);
         stepUsed = stepUsed > 0.0 ? std::min(stepUsed, h) : h;  // fixed steps: all equal
       }
     }
@@ -237,6 +246,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
                video ? video->encodeSeconds() : 0.0, stepUsed, peak, e0,
                renderer ? renderer->description() : std::string(),
                renderer ? renderer->passStats() : std::vector<PassStats>(), wrote);
+  if (opt.substepOnInstability) printRetries(opt, retries, lanes.size() > 1);
   return kExitOk;
 }
 

@@ -21,7 +21,11 @@ struct RunOptions {
   bool quiet = false;
   std::string command = "render";   // for the summary
   std::FILE* summaryOut = nullptr;  // where the closing summary goes (nullptr: stdout)
+  // --substep-on-instability: a frame where the blow-up guard fires is retried from its
+  // start at dt/2, dt/4, … (up to kMaxSubstepHalvings halvings, then exit 3).
+  bool substepOnInstability = false;
 };
+inline constexpr int kMaxSubstepHalvings = 8;  // down to dt/256
 
 int runPipeline(const SceneSpec& spec, const RunOptions& opt);
 

@@ -56,6 +56,7 @@ class ParticleSystem final : public ImplicitSystem {
 
   std::size_t count() const { return mass.size(); }
   std::uint64_t nextId() const { return nextId_; }
+  void restoreNextId(std::uint64_t next) { nextId_ = next; }  // World::restore only
 
   // Appends a particle with a fresh id; returns its index.
   std::size_t add(const ParticleInit& p);

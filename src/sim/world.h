@@ -73,6 +73,17 @@ class World {
   long long steps() const { return steps_; }
   double energy() const { return particles.kineticEnergy() + particles.potentialEnergy(); }
 
+  // --substep-on-instability (sim/world_substep.cpp): advanceTo(target) and checkStable();
+  // when the guard fires, the frame is retried from the state at its start with the step
+  // halved, up to maxHalvings times (then the last UnstableError is thrown). Returns the
+  // halvings the frame needed (0: none). Adaptive integrators are not retried.
+  int advanceToRetrying(double target, int maxHalvings);
+  // Everything a step changes (particles, emitters with their random streams, the step
+  // counter), so a retried frame is bit-identical to one that ran at the smaller step.
+  struct Snapshot;
+  std::shared_ptr<const Snapshot> snapshot() const;
+  void restore(const Snapshot& s);
+
  private:
   double integrate(double hMax);       // returns the step taken (adaptive: may be < hMax)
   void postStep(double t0, double h);  // collide, age and remove, emit
