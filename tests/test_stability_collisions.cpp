@@ -7,9 +7,11 @@
 // of a valid scene can move. The tests go up to it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "sim/world.h"
 #include "test_helpers.h"
@@ -122,7 +124,9 @@ restitution = 1.0
 // A sphere (radius 1, centre (0, 0, 0)) and particles fired at it from outside at every speed
 // up to 1e12 m/s and several dt: head-on (the path ends inside, or far beyond it on the other
 // side in one step), on chords that clip it near the rim (entering and leaving within one
-// step), and from a start exactly on its surface heading in. None ever ends a step inside.
+// step), and from a start exactly on its surface heading in. No step's straight path from
+// where it was to where it ends cuts into the sphere (beyond rounding): it neither ends inside
+// nor passes through.
 TEST(FastParticles, NeverTunnelThroughASphere) {
   int cases = 0;
   for (double speed : {1e1, 1e4, 1e8, 1e12})
@@ -147,9 +151,22 @@ restitution = 0.5
 )",
                                dt, x0[0], x0[1], speed));
           for (int k = 1; k <= 10; ++k) {
+            const std::vector<double> before = w->particles.x;
             w->step(dt);
             const double* x = w->particles.x.data();
-            ASSERT_GE(norm(x) - 1.0, -roundingSlack(x, 1.0))
+            // The straight path of the step, before -> x, passes no deeper than rounding into
+            // the sphere: it neither ends inside nor crossed it.
+            const double* a = before.data();
+            const double s[3] = {x[0] - a[0], x[1] - a[1], x[2] - a[2]};
+            const double ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+            const double u =
+                ss > 0 ? std::clamp(-(a[0] * s[0] + a[1] * s[1] + a[2] * s[2]) / ss, 0.0, 1.0) : 0;
+            const double closest[3] = {a[0] + u * s[0], a[1] + u * s[1], a[2] + u * s[2]};
+            // Allowed: rounding, and the sagitta of a short chord between two surface points
+            // (a particle that ends just inside near its entry is projected radially, up to
+            // 25° from the entry: sagitta at most r (1 - cos 12.5°) = 0.0237 r).
+            const double sagitta = std::min(1.0 - std::sqrt(std::max(0.0, 1.0 - ss / 4.0)), 0.0237);
+            ASSERT_GE(norm(closest) - 1.0, -roundingSlack(x, 1.0) - sagitta)
                 << "speed " << speed << " dt " << dt << " offset " << offset << " start " << start
                 << " step " << k;
           }

@@ -121,6 +121,25 @@ std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, dou
           hit = true;
           ++moved;
         }
+      } else if (a > 0.0 && cc <= 0.0 && cc > -2.0 * r_ * kEpsilon && b < 0.0) {
+        // Started on the surface (where the last contact put it, within rounding) heading
+        // in. A fast one passes right through in the step, so the test above (which needs a
+        // start outside) must not skip it: unless the path stays near the start (within
+        // ~25°, a slow particle sliding on, as above), it stops where it started.
+        const double u2 = std::min(1.0, (-b + std::sqrt(std::max(0.0, disc))) / a);
+        double cosine = 0.0;  // (leaving point - centre) · (start - centre) / (|..| r)
+        double len2 = 0.0;
+        for (int k = 0; k < 3; ++k) {
+          const double q = m[k] + u2 * s[k];
+          cosine += q * m[k];
+          len2 += q * q;
+        }
+        cosine /= std::max(1e-300, std::sqrt(len2) * r_);
+        if (cosine <= 0.9) {
+          for (int k = 0; k < 3; ++k) x[k] = x0[k];
+          hit = true;
+          ++moved;
+        }
       }
     }
     const double d = distance(x);
