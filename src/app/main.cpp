@@ -90,6 +90,10 @@ int main(int argc, char** argv) {
   render->add_option("--frames", frameRange,
                      "Only frames A to B, inclusive (A:B); no MP4; other frames in the output "
                      "folder stay (shards)");
+  const char* substepHelp =
+      "When the blow-up guard fires, retry the frame from its start at dt/2, dt/4, ... (up to "
+      "dt/256); the summary lists the retried frames";
+  render->add_flag("--substep-on-instability", ro.substepOnInstability, substepHelp);
 
   CommonFlags sf;
   RunOptions so;
@@ -99,6 +103,7 @@ int main(int argc, char** argv) {
   simulate->add_option("--cache", so.cacheDir,
                        "Store every frame's state in this folder for `render --from-cache`");
   simulate->add_flag("-q,--quiet", so.quiet, "No progress line on stderr");
+  simulate->add_flag("--substep-on-instability", so.substepOnInstability, substepHelp);
 
   CommonFlags cf;
   auto* check = app.add_subcommand("check", "Validate a scene and print what it would simulate");

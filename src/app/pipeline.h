@@ -27,7 +27,11 @@ struct RunOptions {
   bool partial = false;   // render --frames A:B: only frames first..last, no MP4, other
   int firstFrame = 0;     // frames in the output folder stay (a shard)
   int lastFrame = -1;     // inclusive; -1: the last frame
+  // --substep-on-instability: a frame where the blow-up guard fires is retried from its
+  // start at dt/2, dt/4, … (up to kMaxSubstepHalvings halvings, then exit 3).
+  bool substepOnInstability = false;
 };
+inline constexpr int kMaxSubstepHalvings = 8;  // down to dt/256
 
 int runPipeline(const SceneSpec& spec, const RunOptions& opt);
 
