@@ -62,11 +62,11 @@ add_library(partsim_render STATIC ${PARTSIM_RENDER_SOURCES} ${PARTSIM_SHADERS_CP
 target_link_libraries(partsim_render PUBLIC partsim_core PRIVATE PkgConfig::OSMESA glm::glm)
 target_compile_definitions(partsim_render PRIVATE GL_GLEXT_PROTOTYPES)
 
-# ---- io (stb, FFmpeg libraries, zlib) ---------------------------------------------
+# ---- io (stb_image, libdeflate, FFmpeg libraries) ---------------------------------
 file(GLOB_RECURSE PARTSIM_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
 add_library(partsim_io STATIC ${PARTSIM_IO_SOURCES})
 target_link_libraries(partsim_io PUBLIC partsim_core Threads::Threads
-                      PRIVATE PkgConfig::STB PkgConfig::LIBAV ZLIB::ZLIB)
+                      PRIVATE PkgConfig::STB PkgConfig::LIBAV PkgConfig::LIBDEFLATE ZLIB::ZLIB)
 
 # ---- the library everything links ---------------------------------------------------
 add_library(partsim_lib INTERFACE)

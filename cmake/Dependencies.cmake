@@ -40,6 +40,11 @@ if(NOT ZLIB_FOUND)
   partsim_missing("zlib" "zlib1g-dev")
 endif()
 
+pkg_check_modules(LIBDEFLATE QUIET IMPORTED_TARGET libdeflate)
+if(NOT LIBDEFLATE_FOUND)
+  partsim_missing("libdeflate (fast deflate for PNG)" "libdeflate-dev")
+endif()
+
 pkg_check_modules(OSMESA QUIET IMPORTED_TARGET osmesa)
 if(NOT OSMESA_FOUND)
   partsim_missing("OSMesa (offscreen Mesa)" "libosmesa6-dev")

@@ -15,7 +15,8 @@ PACKAGES=(
   libx264-dev            # pulls the x264 encoder that libavcodec uses
   libtomlplusplus-dev    # scene/: TOML with line:column source regions
   libcli11-dev           # app/: command line
-  zlib1g-dev             # io/: fast deflate for PNG
+  zlib1g-dev             # tests: inflate PNG data independently of the writer
+  libdeflate-dev         # io/: fast deflate for PNG
   libgtest-dev           # tests
   libbenchmark-dev       # bench/ (Google Benchmark)
   clang-format           # formatting check

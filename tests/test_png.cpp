@@ -176,6 +176,94 @@ TEST(Png, FileIsAValidRgbPngOfTheRightSize) {
   EXPECT_EQ(listDir(dir), std::set<std::string>{"a.png"});  // no temporary left behind
 }
 
+// The filter bytes of every scanline, from an independent inflate (zlib) of the IDAT data.
+std::vector<int> rowFilters(const std::vector<std::uint8_t>& f, int w, int h) {
+  std::vector<unsigned char> idat;
+  for (std::size_t pos = 8; pos + 12 <= f.size();) {
+    const std::uint32_t len = be32(&f[pos]);
+    if (std::string(reinterpret_cast<const char*>(&f[pos + 4]), 4) == "IDAT")
+      idat.insert(idat.end(), &f[pos + 8], &f[pos + 8 + len]);
+    pos += 12 + len;
+  }
+  const std::size_t stride = static_cast<std::size_t>(w) * 3 + 1;
+  std::vector<unsigned char> raw(stride * h + 16);
+  uLongf rawLen = raw.size();
+  if (uncompress(raw.data(), &rawLen, idat.data(), idat.size()) != Z_OK || rawLen != stride * h)
+    return {};
+  std::vector<int> filters;
+  for (int y = 0; y < h; ++y) filters.push_back(raw[y * stride]);
+  return filters;
+}
+
+TEST(Png, EveryFilterAndLevelDecodesToTheSamePixels) {
+  // stb_image (an independent decoder) must get the pixels back whatever the settings; the
+  // rows carry the filter asked for (5: each row's own choice among 0..4).
+  const std::string dir = freshDir("settings");
+  const Image images[] = {noiseImage(37, 11, 3), renderedLooking(160, 90, 20), Image(1, 1)};
+  for (const Image& img : images) {
+    for (int filter = 0; filter <= 5; ++filter) {
+      for (int level : {0, 1, 6, 12}) {
+        SCOPED_TRACE("filter " + std::to_string(filter) + " level " + std::to_string(level) +
+                     " size " + std::to_string(img.width));
+        const std::vector<std::uint8_t> bytes = encodePng(img, PngEncoding{filter, level});
+        const std::vector<int> filters = rowFilters(bytes, img.width, img.height);
+        ASSERT_EQ(filters.size(), static_cast<std::size_t>(img.height));
+        for (int f : filters) {
+          if (filter < 5)
+            EXPECT_EQ(f, filter);
+          else
+            EXPECT_LE(f, 4);
+        }
+        const std::string path = dir + "/x.png";
+        {
+          std::ofstream out(path, std::ios::binary);
+          out.write(reinterpret_cast<const char*>(bytes.data()),
+                    static_cast<std::streamsize>(bytes.size()));
+        }
+        expectSameRgbOpaque(img, readPng(path));
+      }
+    }
+  }
+}
+
+TEST(Png, PerRowChoiceUsesSeveralFiltersOnMixedContent) {
+  // Rows of noise, a horizontal ramp and a copy of the ramp: the heuristic must not pick
+  // one filter for all of them (else filter 5 would be a fixed filter in disguise).
+  Image img(64, 6);
+  std::mt19937 rng(5);
+  for (int y = 0; y < 6; ++y)
+    for (int x = 0; x < 64; ++x)
+      for (int c = 0; c < 3; ++c) {
+        std::uint8_t v = 0;
+        if (y % 3 == 0) v = static_cast<std::uint8_t>(rng());
+        if (y % 3 == 1) v = static_cast<std::uint8_t>(x * 4 + c);
+        if (y % 3 == 2) v = img.pixel(x, y - 1)[c];  // same as the row above
+        img.pixel(x, y)[c] = v;
+      }
+  const std::vector<int> filters = rowFilters(encodePng(img, PngEncoding{5, 1}), 64, 6);
+  ASSERT_EQ(filters.size(), 6u);
+  EXPECT_GT(std::set<int>(filters.begin(), filters.end()).size(), 1u);
+}
+
+TEST(Png, EncodingIsDeterministicAcrossThreads) {
+  const Image frame = renderedLooking(320, 180, 60);
+  const std::vector<std::uint8_t> ref = encodePng(frame);
+  std::vector<std::uint8_t> a, b;
+  std::thread ta([&] { a = encodePng(frame); });
+  std::thread tb([&] { b = encodePng(frame); });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(a, ref);
+  EXPECT_EQ(b, ref);
+}
+
+TEST(Png, SettingsOutOfRangeAreRunErrors) {
+  const Image img = noiseImage(4, 4, 1);
+  EXPECT_THROW(encodePng(img, PngEncoding{6, 1}), RunError);
+  EXPECT_THROW(encodePng(img, PngEncoding{-1, 1}), RunError);
+  EXPECT_THROW(encodePng(img, PngEncoding{1, 13}), RunError);
+}
+
 TEST(Png, WritingIntoAMissingFolderThrowsRunErrorAndLeavesNothing) {
   const std::string dir = freshDir("missing");
   const std::string path = dir + "/no/such/dir/f.png";

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "app/interrupt.h"
+#include "app/malloc_policy.h"
 #include "app/progress.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
@@ -125,6 +126,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   Stopwatch wall;
   StageTimes st;
   installInterruptHandlers();
+  keepFreedMemory();  // frame buffers are reused, not re-faulted every frame
 
   // Outputs first: an unwritable folder fails before any work is done.
   std::unique_ptr<StagingDir> staging;

@@ -1,74 +1,33 @@
-// png.cpp — PNG writing through stb_image_write with zlib doing the deflate, reading
-// through stb_image.
+// png.cpp — PNG writing: our own encoder (RGBA -> filtered RGB scanlines in one pass, deflate
+// by libdeflate, IHDR/IDAT/IEND chunks); PNG reading through stb_image.
 //
-// Both stb implementations are compiled here, and only here, as `static` functions
-// (STB_IMAGE_WRITE_STATIC / STB_IMAGE_STATIC): no stb symbol leaves this file, so
-// nothing can clash with (or be interposed by) the copy in Debian's libstb.
+// stb_image is compiled here, and only here, as `static` functions (STB_IMAGE_STATIC): no stb
+// symbol leaves this file, so nothing can clash with the copy in Debian's libstb.
 //
-// Measured on a rendered-looking 1280x720 frame (gradient sky, perspective checker
-// ground, ~1000 shaded antialiased discs; 2-core Debian 12 box, best of 5):
-//   stb defaults (own deflate q8, per-row filter search)   100 ms  884 KiB
-//   stb deflate, filter 0                                     72 ms 1224 KiB
-//   zlib level 1, SUB                                         21 ms  813 KiB
-//   zlib level 3, SUB                                         33 ms  746 KiB
-//   zlib level 1, Paeth                                       26 ms  796 KiB
-//   zlib Z_RLE (any level), SUB                               18 ms  843 KiB   <- used
-//   zlib Z_RLE, Paeth                                         24 ms  756 KiB
-// and on a calmer frame (~400 discs): defaults 66 ms / 478 KiB, ours 11.6 ms / 453 KiB.
-// Z_RLE ignores the level; deflate itself is ~85 % of our time (zlib-bound).
+// Measured on rendered 1280x720 frames (bench/bench_png, CPU time, medians; the fountain at
+// t = 5 s unless named; 2-core Debian 12 box, heavily shared while measured):
+//   stb_image_write defaults (own deflate, per-row filter search)   ~46 ms  400 KiB
+//   previous writer: stb + zlib Z_RLE, SUB filter                    ~18 ms  (PLATFORM.md)
+//   libdeflate 1, SUB        9.7 ms 317 KiB  (cloth 9.8/221, flowfield 10.2/259, bounce 10.4/333)
+//   libdeflate 1, no filter  6.0 ms 309 KiB  (cloth 6.6/240, flowfield 5.8/257, bounce 6.8/397)
+//   libdeflate 3, SUB 7.8 ms 313 KiB; per-row filter choice 14.4 ms 334 KiB; Paeth 11.9 ms
+// Default: no filter, level 1 — the fastest everywhere, its files -3 % .. +19 % against SUB.
+// The scanline pass fuses the RGBA -> RGB conversion; deflate is most of the remaining time.
+// The pixels are lossless whatever the settings (tests/test_png.cpp round-trips them).
 #include "io/png.h"
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <cerrno>
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <mutex>
+#include <memory>
 
 #include "core/error.h"
 #include "io/atomic_file.h"
 
-namespace {
-
-constexpr int kPngFilter = 1;  // SUB for every row
-constexpr int kZlibLevel = 1;  // ignored by Z_RLE, kept for a strategy switch
-constexpr int kZlibStrategy = Z_RLE;
-
-// stb_image_write's deflate hook: returns a malloc'ed zlib stream (stb frees it with
-// STBIW_FREE = free), or nullptr on failure. Must not throw (called from C-style code).
-unsigned char* zlibCompress(unsigned char* data, int dataLen, int* outLen, int /*quality*/) {
-  z_stream zs{};
-  if (deflateInit2(&zs, kZlibLevel, Z_DEFLATED, 15, 8, kZlibStrategy) != Z_OK) return nullptr;
-  const uLong bound = deflateBound(&zs, static_cast<uLong>(dataLen));
-  auto* out = static_cast<unsigned char*>(std::malloc(bound));
-  if (out == nullptr) {
-    deflateEnd(&zs);
-    return nullptr;
-  }
-  zs.next_in = data;
-  zs.avail_in = static_cast<uInt>(dataLen);
-  zs.next_out = out;
-  zs.avail_out = static_cast<uInt>(bound);
-  const int rc = deflate(&zs, Z_FINISH);
-  const uLong total = zs.total_out;
-  deflateEnd(&zs);
-  if (rc != Z_STREAM_END || total > static_cast<uLong>(INT_MAX)) {
-    std::free(out);
-    return nullptr;
-  }
-  *outLen = static_cast<int>(total);
-  return out;
-}
-
-}  // namespace
-
-#define STBIW_ZLIB_COMPRESS zlibCompress
-#define STBIW_CRC32(buffer, len) static_cast<unsigned int>(crc32(0, buffer, static_cast<uInt>(len)))
-#define STB_IMAGE_WRITE_STATIC
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#define STBI_WRITE_NO_STDIO
 #define STB_IMAGE_STATIC
 #define STB_IMAGE_IMPLEMENTATION
 #define STBI_ONLY_PNG
@@ -80,19 +39,11 @@ unsigned char* zlibCompress(unsigned char* data, int dataLen, int* outLen, int /
 #pragma GCC diagnostic ignored "-Wshadow"
 #pragma GCC diagnostic ignored "-Wmissing-field-initializers"
 #include <stb/stb_image.h>
-#include <stb/stb_image_write.h>
 #pragma GCC diagnostic pop
 
 namespace partsim {
 
 namespace {
-
-// stbi_write_force_png_filter is a global read by every encode: set it once, before the
-// first encode, from whichever thread gets here first; afterwards it is only read.
-void configureStbOnce() {
-  static std::once_flag once;
-  std::call_once(once, [] { stbi_write_force_png_filter = kPngFilter; });
-}
 
 void checkImage(const Image& img) {
   if (img.width <= 0 || img.height <= 0 ||
@@ -110,24 +61,188 @@ void checkImage(const Image& img) {
 
 }  // namespace
 
-std::vector<std::uint8_t> encodePng(const Image& img) {
-  checkImage(img);
-  configureStbOnce();
-  const std::size_t n = static_cast<std::size_t>(img.width) * img.height;
-  std::vector<std::uint8_t> rgb(n * 3);
-  const std::uint8_t* src = img.rgba.data();
-  std::uint8_t* dst = rgb.data();
-  for (std::size_t i = 0; i < n; ++i, src += 4, dst += 3) {
-    dst[0] = src[0];
-    dst[1] = src[1];
-    dst[2] = src[2];
+namespace {
+
+// One compressor per thread and level (libdeflate compressors are not thread-safe, and
+// allocating one costs more than a small frame's compression).
+libdeflate_compressor* compressorFor(int level) {
+  struct Slot {
+    int level = -1;
+    libdeflate_compressor* c = nullptr;
+    ~Slot() { libdeflate_free_compressor(c); }
+  };
+  thread_local Slot slot;
+  if (slot.c == nullptr || slot.level != level) {
+    libdeflate_free_compressor(slot.c);
+    slot.c = libdeflate_alloc_compressor(level);
+    slot.level = slot.c ? level : -1;
   }
-  int len = 0;
-  unsigned char* png =
-      stbi_write_png_to_mem(rgb.data(), img.width * 3, img.width, img.height, 3, &len);
-  if (png == nullptr) throw RunError("cannot encode PNG: out of memory or deflate failed");
-  std::vector<std::uint8_t> out(png, png + len);
-  STBIW_FREE(png);
+  return slot.c;
+}
+
+inline std::uint8_t paeth(int a, int b, int c) {
+  const int p = a + b - c;
+  const int pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+  return static_cast<std::uint8_t>(pa <= pb && pa <= pc ? a : pb <= pc ? b : c);
+}
+
+// Filters one RGB row `cur` (with `prev` the row above, all zero for the first row) into
+// `out` with filter type `f` (PNG filter types 0..4); bytes per pixel 3.
+void filterRow(int f, const std::uint8_t* cur, const std::uint8_t* prev, std::size_t n,
+               std::uint8_t* out) {
+  switch (f) {
+    case 0:
+      std::memcpy(out, cur, n);
+      break;
+    case 1:
+      for (std::size_t i = 0; i < 3 && i < n; ++i) out[i] = cur[i];
+      for (std::size_t i = 3; i < n; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - cur[i - 3]);
+      break;
+    case 2:
+      for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - prev[i]);
+      break;
+    case 3:
+      for (std::size_t i = 0; i < 3 && i < n; ++i)
+        out[i] = static_cast<std::uint8_t>(cur[i] - (prev[i] >> 1));
+      for (std::size_t i = 3; i < n; ++i)
+        out[i] = static_cast<std::uint8_t>(cur[i] - ((cur[i - 3] + prev[i]) >> 1));
+      break;
+    default:
+      for (std::size_t i = 0; i < 3 && i < n; ++i)
+        out[i] = static_cast<std::uint8_t>(cur[i] - prev[i]);
+      for (std::size_t i = 3; i < n; ++i)
+        out[i] = static_cast<std::uint8_t>(cur[i] - paeth(cur[i - 3], prev[i], prev[i - 3]));
+      break;
+  }
+}
+
+// Sum of the filtered bytes as signed values: libpng's heuristic for picking a row's filter.
+unsigned long rowCost(const std::uint8_t* row, std::size_t n) {
+  unsigned long s = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    s += static_cast<unsigned long>(std::abs(static_cast<std::int8_t>(row[i])));
+  return s;
+}
+
+void append(std::vector<std::uint8_t>& out, const std::uint8_t* data, std::size_t n) {
+  const std::size_t at = out.size();
+  out.resize(at + n);
+  std::memcpy(out.data() + at, data, n);
+}
+
+void put32(std::vector<std::uint8_t>& out, std::uint32_t v) {
+  const std::uint8_t b[4] = {static_cast<std::uint8_t>(v >> 24), static_cast<std::uint8_t>(v >> 16),
+                             static_cast<std::uint8_t>(v >> 8), static_cast<std::uint8_t>(v)};
+  append(out, b, 4);
+}
+
+// Appends a chunk whose data is already at out[at + 8 ...] (length and type get written).
+void closeChunk(std::vector<std::uint8_t>& out, std::size_t at, const char* type) {
+  const std::size_t len = out.size() - at - 8;
+  for (int k = 0; k < 4; ++k) out[at + k] = static_cast<std::uint8_t>(len >> (24 - 8 * k));
+  std::memcpy(&out[at + 4], type, 4);
+  put32(out, libdeflate_crc32(0, &out[at + 4], len + 4));
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encodePng(const Image& img) { return encodePng(img, PngEncoding{}); }
+
+std::vector<std::uint8_t> encodePng(const Image& img, const PngEncoding& how) {
+  checkImage(img);
+  if (how.filter < 0 || how.filter > 5 || how.level < 0 || how.level > 12) {
+    throw RunError("cannot encode PNG: filter " + std::to_string(how.filter) + " / level " +
+                   std::to_string(how.level) + " out of range");
+  }
+  const std::size_t w = static_cast<std::size_t>(img.width);
+  const std::size_t h = static_cast<std::size_t>(img.height);
+  const std::size_t rowBytes = 3 * w;
+  const std::size_t stride = rowBytes + 1;
+
+  // Scanlines: filter byte + filtered RGB, rows top to bottom. The big buffers are kept per
+  // thread: fresh ones would be fresh pages (mmap'ed by glibc), faulted in on every frame.
+  thread_local std::vector<std::uint8_t> raw, rows, trial, packedBuf;
+  raw.resize(stride * h);
+  rows.assign(2 * rowBytes, 0);  // current and previous RGB row
+  trial.resize(how.filter == 5 ? 5 * rowBytes : 0);
+  for (std::size_t y = 0; y < h; ++y) {
+    std::uint8_t* cur = rows.data() + (y & 1) * rowBytes;
+    const std::uint8_t* prev = rows.data() + ((y + 1) & 1) * rowBytes;
+    if (y == 0) std::memset(rows.data() + rowBytes, 0, rowBytes);
+    const std::uint8_t* src = img.rgba.data() + y * w * 4;
+    std::uint8_t* line = raw.data() + y * stride;
+    if (how.filter == 0) {  // the default: RGBA -> RGB straight into the scanline
+      line[0] = 0;
+      std::uint8_t* o = line + 1;
+      for (std::size_t x = 0; x < w; ++x, src += 4, o += 3) {
+        o[0] = src[0];
+        o[1] = src[1];
+        o[2] = src[2];
+      }
+      continue;
+    }
+    if (how.filter == 1) {  // RGBA -> SUB-filtered RGB in one pass
+      line[0] = 1;
+      std::uint8_t* o = line + 1;
+      std::uint8_t pr = 0, pg = 0, pb = 0;
+      for (std::size_t x = 0; x < w; ++x, src += 4, o += 3) {
+        o[0] = static_cast<std::uint8_t>(src[0] - pr);
+        o[1] = static_cast<std::uint8_t>(src[1] - pg);
+        o[2] = static_cast<std::uint8_t>(src[2] - pb);
+        pr = src[0];
+        pg = src[1];
+        pb = src[2];
+      }
+      continue;
+    }
+    for (std::size_t x = 0; x < w; ++x) {
+      cur[3 * x] = src[4 * x];
+      cur[3 * x + 1] = src[4 * x + 1];
+      cur[3 * x + 2] = src[4 * x + 2];
+    }
+    if (how.filter < 5) {
+      line[0] = static_cast<std::uint8_t>(how.filter);
+      filterRow(how.filter, cur, prev, rowBytes, line + 1);
+    } else {  // per row, the filter whose output has the smallest sum of |signed byte|
+      int best = 0;
+      unsigned long bestCost = ~0ul;
+      for (int f = 0; f < 5; ++f) {
+        std::uint8_t* t = trial.data() + static_cast<std::size_t>(f) * rowBytes;
+        filterRow(f, cur, prev, rowBytes, t);
+        const unsigned long c = rowCost(t, rowBytes);
+        if (c < bestCost) bestCost = c, best = f;
+      }
+      line[0] = static_cast<std::uint8_t>(best);
+      std::memcpy(line + 1, trial.data() + static_cast<std::size_t>(best) * rowBytes, rowBytes);
+    }
+  }
+
+  libdeflate_compressor* z = compressorFor(how.level);
+  if (z == nullptr) throw RunError("cannot encode PNG: out of memory (deflate compressor)");
+  packedBuf.resize(libdeflate_zlib_compress_bound(z, raw.size()));
+  const std::size_t packed =
+      libdeflate_zlib_compress(z, raw.data(), raw.size(), packedBuf.data(), packedBuf.size());
+  if (packed == 0 || packed > 0x7fffffffu) throw RunError("cannot encode PNG: deflate failed");
+
+  std::vector<std::uint8_t> out;
+  out.reserve(8 + 25 + 12 + packed + 12);
+  const std::uint8_t signature[8] = {137, 80, 78, 71, 13, 10, 26, 10};
+  append(out, signature, 8);
+  std::size_t at = out.size();
+  out.resize(at + 8);
+  put32(out, static_cast<std::uint32_t>(w));
+  put32(out, static_cast<std::uint32_t>(h));
+  const std::uint8_t ihdr[5] = {8, 2, 0, 0,
+                                0};  // 8 bits, RGB, deflate, adaptive filters, no interlace
+  append(out, ihdr, 5);
+  closeChunk(out, at, "IHDR");
+  at = out.size();
+  out.resize(at + 8);
+  append(out, packedBuf.data(), packed);
+  closeChunk(out, at, "IDAT");
+  at = out.size();
+  out.resize(at + 8);
+  closeChunk(out, at, "IEND");
   return out;
 }
 
