@@ -188,9 +188,10 @@ echo "| full run (\`partsim render\`, PNG + MP4, overlapped) | $(fmt "$mf" 2) | 
 echo
 echo "full / sum: $(ratio "$mf" "$sum") (median of per-round ratios $(fmt "$mr" 2));" \
      "goal <= 0.6: $(goal "$(ratio "$mf" "$sum")" 0.6)."
-echo "Bounds for any overlap: the main thread's chain (a) / sum = $(ratio "$ms" "$sum");" \
-     "all the CPU work on $(nproc) cores, (CPU a+b+c) / $(nproc) / sum =" \
-     "$(awk -v c="$csum" -v n="$(nproc)" -v s="$sum" 'BEGIN { printf "%.2f", c / n / s }')."
+echo "No overlap can beat the main thread's chain: (a) / sum = $(ratio "$ms" "$sum")." \
+     "CPU: the full run used $(fmt "$cf" 2) s against $(fmt "$csum" 2) s for the stages alone," \
+     "$(awk -v c="$cf" -v w="$mf" 'BEGIN { printf "%.2f", c / w }') cores on average" \
+     "(load $(cut -d' ' -f1-3 /proc/loadavg))."
 echo
 echo "Last full run's summary:"
 echo
