@@ -40,6 +40,11 @@ if(NOT ZLIB_FOUND)
   partsim_missing("zlib" "zlib1g-dev")
 endif()
 
+pkg_check_modules(LIBDEFLATE QUIET IMPORTED_TARGET libdeflate)
+if(NOT LIBDEFLATE_FOUND)
+  partsim_missing("libdeflate (fast deflate for PNG)" "libdeflate-dev")
+endif()
+
 # OpenGL: headers only at build time (GL/glcorearb.h, EGL/egl.h); the libraries are opened at
 # run time by the backend asked for (--gl): libOSMesa.so.8 (libosmesa6) for osmesa, glvnd's
 # libEGL.so.1 (libegl1) with Mesa's libEGL_mesa (libegl-mesa0, which needs libgbm1) and

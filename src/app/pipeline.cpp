@@ -9,6 +9,7 @@
 
 #include "app/cache_commands.h"
 #include "app/interrupt.h"
+#include "app/malloc_policy.h"
 #include "app/progress.h"
 #include "app/substep_report.h"
 #include "core/error.h"
@@ -109,6 +110,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   Stopwatch wall;
   StageTimes st;
   installInterruptHandlers();
+  keepFreedMemory();  // frame buffers are reused, not re-faulted every frame
 
   // Outputs first: an unwritable folder fails before any work is done.
   std::unique_ptr<StagingDir> staging;
