@@ -19,8 +19,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kProblems = {"oscillator", "damped-spring", "drag", "orbit",
-                                            "stiff-chain"};
+const std::vector<std::string> kProblems = {"oscillator", "damped-spring", "drag",
+                                            "orbit",      "stiff-chain",   "cloth-drape"};
 
 struct Row {
   std::string problem, integrator;
@@ -109,6 +109,52 @@ TEST_F(Study, EulerBlowsUpOnTheStiffChainWhereImplicitEulerIsStable) {
   EXPECT_FALSE(e->stable);
   EXPECT_TRUE(ie->stable);
   EXPECT_TRUE(std::isfinite(ie->error));
+}
+
+// The cloth drape is measured against rk4 at a fine step; that reference is checked by rk4 at
+// twice its step, and the two must agree far better than any error the study reports.
+TEST_F(Study, TheClothDrapeReferenceIsConvergedFarBelowTheSmallestReportedError) {
+  std::istringstream in(testutil::readFile(*dir_ / "reference.csv"));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "problem,reference,dt,check_dt,check_difference");
+  double check = -1, dt = 0, checkDt = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    if (f.size() == 5 && f[0] == "cloth-drape") {
+      EXPECT_EQ(f[1], "rk4");
+      dt = std::stod(f[2]);
+      checkDt = std::stod(f[3]);
+      check = std::stod(f[4]);
+    }
+  }
+  ASSERT_GE(check, 0.0) << "no cloth-drape row in reference.csv";
+  EXPECT_DOUBLE_EQ(checkDt, 2 * dt);
+  double smallest = INFINITY;
+  for (const auto& r : *rows_)
+    if (r.problem == "cloth-drape" && r.stable) smallest = std::min(smallest, r.error);
+  ASSERT_TRUE(std::isfinite(smallest));
+  EXPECT_LT(check, 1e-2 * smallest) << "reference check " << check << " vs smallest " << smallest;
+}
+
+// The cloth drape: explicit Euler blows up at the largest quick step where implicit Euler is
+// stable; rk4 converges at 4th order and symplectic Euler at 1st.
+TEST_F(Study, ClothDrapeIsUnstableForEulerAtTheLargeStepAndConvergesAtTheMethodsOrder) {
+  const auto d = dts("cloth-drape", "euler");
+  ASSERT_EQ(d.size(), 3u);
+  const Row* e = find("cloth-drape", "euler", d.back());
+  const Row* ie = find("cloth-drape", "implicit-euler", d.back());
+  ASSERT_TRUE(e && ie);
+  EXPECT_FALSE(e->stable);
+  EXPECT_TRUE(ie->stable);
+  for (const auto& [m, p] : {std::pair{"rk4", 4.0}, std::pair{"symplectic-euler", 1.0}}) {
+    const Row* a = find("cloth-drape", m, d[1]);  // twice d[0]
+    const Row* b = find("cloth-drape", m, d[0]);
+    ASSERT_TRUE(a && b && a->stable && b->stable) << m;
+    EXPECT_NEAR(std::log2(a->error / b->error), p, 0.2) << m;
+  }
 }
 
 TEST_F(Study, MarkdownHasATablePerProblem) {

@@ -128,9 +128,20 @@ int main(int argc, char** argv) {
   StudyOptions stopt;
   auto* study = app.add_subcommand(
       "study", "Accuracy vs cost of every integrator on reference problems (CSV, Markdown, plots)");
-  study->add_option("-o,--output", stopt.outDir, "Output folder")->capture_default_str();
+  study->add_option("scene", stopt.scene,
+                    "Scene file (TOML) to study; without one, the reference problems");
+  study->add_option("-o,--output", stopt.outDir,
+                    "Output folder (default: output/study, or output/<name>-study for a scene)");
   study->add_flag("--quick", stopt.quick, "Fewer steps and shorter runs (for tests)");
   study->add_flag("-q,--quiet", stopt.quiet, "No progress on stderr");
+  auto* stInt = study->add_option("--integrators", stopt.integrators,
+                                  "Scene: comma list of integrators (default: all that apply)");
+  auto* stDts = study->add_option("--dts", stopt.dts,
+                                  "Scene: comma list of steps in s (default: its dt x 4 ... 1/8)");
+  auto* stTol = study->add_option("--tolerance", stopt.tolerance,
+                                  "Scene: RMS position error to meet, m (default 1e-3)");
+  auto* stDur = study->add_option("--duration", stopt.duration,
+                                  "Scene: simulated seconds (default: min(scene duration, 2 s))");
 
   try {
     app.parse(argc, argv);
@@ -171,7 +182,13 @@ int main(int argc, char** argv) {
       gopt.overrides = toOverrides(gallery, gf);
       return cmdGallery(gopt);
     }
-    if (*study) return cmdStudy(stopt);
+    if (*study) {
+      stopt.integratorsGiven = stInt->count() > 0;
+      stopt.dtsGiven = stDts->count() > 0;
+      stopt.toleranceGiven = stTol->count() > 0;
+      stopt.durationGiven = stDur->count() > 0;
+      return cmdStudy(stopt);
+    }
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return e.exitCode();

@@ -1,6 +1,8 @@
 // study.cpp — the reference problems of `partsim study` and the runs over them. The physics
 // is that of tests/test_integrators.cpp (oscillator, drag, orbit), plus a damped spring
-// (closed form) and a stiff hanging chain (reference: rk4 at a step 1000x below the largest).
+// (closed form), a stiff hanging chain (reference: rk4 at a step 1000x below the largest)
+// and a cloth drape (reference: rk4 at a step 800x below the largest). Each fine-step
+// reference is checked by the same run at twice its step (StudyReference).
 #include "app/study.h"
 
 #include <algorithm>
@@ -10,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "sim/cloth.h"
 #include "sim/forces/attraction.h"
 #include "sim/forces/spring.h"
 #include "sim/forces/unary.h"
@@ -23,14 +26,24 @@ namespace {
 
 constexpr double kHuge = 1e6;  // an error above this counts as a blow-up
 
+// The error of a state: `error` is what the tables and plots show; `max` (when >= 0) the
+// largest node distance, for problems whose `error` is an RMS.
+struct Sample {
+  double error = 0.0, max = -1.0;
+};
+
 struct Problem {
   StudyProblemInfo info;
   double duration, quickDuration;
   double sample;  // the output interval: the largest dt; every smaller one divides it
   std::function<void(World&)> build;
   // The error at sample k (time k * sample) of the World's current state.
-  std::function<double(const World&, long long)> error;
+  std::function<Sample(const World&, long long)> error;
   bool energy = false;  // also measure the relative energy drift
+  StudyReference reference{};
+  // dopri5's tolerances when not the common sweep (full, quick): the cloth's smooth motion
+  // lets dopri5 at 1e-11 reach round-off, below what a fine-step reference can resolve.
+  std::vector<double> tolerances{}, quickTolerances{};
 };
 
 // The oscillator, damped spring, drag projectile and orbit are sim/reference_problems.h.
@@ -63,49 +76,116 @@ void buildChain(World& w) {
   w.particles.addForce(std::make_unique<DampedSprings>(std::move(springs)));
 }
 
-// Positions at every sample time from rk4 at step `sample / 1000`.
-std::shared_ptr<std::vector<std::vector<double>>> chainReference(double sample, double duration) {
-  auto ref = std::make_shared<std::vector<std::vector<double>>>();
+// ---- cloth drape --------------------------------------------------------------------
+// A 12 x 12 cloth (1 m square, 0.25 kg) held horizontally at y = 1 by the two corners of
+// its far edge, released under gravity with light air drag: it falls and swings down into
+// a hanging drape. Structural ks = 40 N/m (ω_max ≈ sqrt(8 ks / m) ≈ 430 rad/s), so the
+// explicit methods are unstable at the largest steps and stable at the small ones.
+constexpr int kClothN = 12;
+
+void buildClothDrape(World& w) {
+  ClothParams p;
+  p.origin = {-0.5, 1.0, 0.5};
+  p.u = {1.0, 0.0, 0.0};
+  p.v = {0.0, 0.0, -1.0};
+  p.nu = p.nv = kClothN;
+  p.mass = 0.25;
+  p.structural = {40.0, 0.02};
+  p.shear = {10.0, 0.01};
+  p.bend = {2.0, 0.002};
+  p.pins = {{0, kClothN - 1}, {kClothN - 1, kClothN - 1}};
+  ClothBuild b = buildCloth(w.particles, p);
+  w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -9.81, 0}));
+  w.particles.addForce(std::make_unique<ViscousDrag>(5e-4));
+  for (auto* springs : {&b.structural, &b.shear, &b.bend})
+    w.particles.addForce(std::make_unique<DampedSprings>(std::move(*springs)));
+}
+
+using Positions = std::vector<std::vector<double>>;  // x of every particle at each sample
+
+// Positions at every sample time (0 .. duration) from `method` at step h.
+Positions fineRun(const std::function<void(World&)>& build, const std::string& method, double h,
+                  double sample, double duration) {
+  Positions out;
   World w;
-  buildChain(w);
-  w.integrator = makeIntegrator("rk4");
-  w.dt = sample / 1000;
-  ref->push_back(w.particles.x);
+  build(w);
+  w.integrator = makeIntegrator(method);
+  w.dt = h;
+  out.push_back(w.particles.x);
   const auto n = std::llround(duration / sample);
   for (long long k = 1; k <= n; ++k) {
     w.advanceTo(static_cast<double>(k) * sample);
-    ref->push_back(w.particles.x);
+    w.checkStable();
+    out.push_back(w.particles.x);
   }
+  return out;
+}
+
+// Node distances |a_i - b_i| over the particles: RMS and max.
+Sample distance(const std::vector<double>& a, const std::vector<double>& b, bool rms) {
+  double sum = 0.0, mx = 0.0;
+  for (std::size_t i = 0; i + 2 < a.size(); i += 3) {
+    const double d = std::hypot(a[i] - b[i], a[i + 1] - b[i + 1], a[i + 2] - b[i + 2]);
+    sum += d * d;
+    mx = std::max(mx, d);
+  }
+  const double n = static_cast<double>(a.size() / 3);
+  return rms ? Sample{std::sqrt(sum / n), mx} : Sample{mx, -1.0};
+}
+
+// The reference of a fine-step problem: `method` at step h, and its check: the same at 2h,
+// compared with it in the problem's own error measure (max over the samples).
+std::shared_ptr<Positions> fineReference(const std::function<void(World&)>& build,
+                                         const std::string& method, double h, double sample,
+                                         double duration, bool rms, StudyReference& info) {
+  auto ref = std::make_shared<Positions>(fineRun(build, method, h, sample, duration));
+  const Positions check = fineRun(build, method, 2 * h, sample, duration);
+  info.method = method;
+  info.dt = h;
+  info.checkDt = 2 * h;
+  info.checkDifference = 0.0;
+  for (std::size_t k = 0; k < ref->size(); ++k)
+    info.checkDifference = std::max(info.checkDifference, distance(check[k], (*ref)[k], rms).error);
   return ref;
 }
 
 std::vector<Problem> makeProblems(bool quick) {
   std::vector<Problem> p;
   const auto& info = studyProblems();
+  const auto closed = [](double e) { return Sample{e, -1.0}; };
   p.push_back({info[0], 2.0, 1.0, 0.04, [](World& w) { buildSpring(w, 0.0); },
-               [](const World& w, long long) { return springError(w.particles, 0.0); }});
+               [=](const World& w, long long) { return closed(springError(w.particles, 0.0)); }});
   p.push_back({info[1], 2.0, 1.0, 0.04, [](World& w) { buildSpring(w, 1.0); },
-               [](const World& w, long long) { return springError(w.particles, 1.0); }});
+               [=](const World& w, long long) { return closed(springError(w.particles, 1.0)); }});
   p.push_back({info[2], 2.0, 1.0, 0.04, buildDrag,
-               [](const World& w, long long) { return dragError(w.particles); }});
+               [=](const World& w, long long) { return closed(dragError(w.particles)); }});
   p.push_back({info[3], 5.0, 1.0, 0.02, buildOrbit,
-               [](const World& w, long long) { return orbitRadiusError(w.particles); }, true});
+               [=](const World& w, long long) { return closed(orbitRadiusError(w.particles)); },
+               true});
+  StudyReference chainInfo;
   const double chainSample = 0.01, chainDuration = quick ? 0.5 : 1.0;
-  auto ref = chainReference(chainSample, chainDuration);
-  p.push_back({info[4], 1.0, 0.5, chainSample, buildChain, [ref](const World& w, long long k) {
-                 const auto& r = (*ref)[static_cast<std::size_t>(k)];
-                 double e = 0.0;
-                 for (std::size_t i = 0; i + 2 < r.size(); i += 3)
-                   e = std::max(e,
-                                std::hypot(w.particles.x[i] - r[i], w.particles.x[i + 1] - r[i + 1],
-                                           w.particles.x[i + 2] - r[i + 2]));
-                 return e;
+  auto chainRef = fineReference(buildChain, "rk4", chainSample / 1000, chainSample, chainDuration,
+                                false, chainInfo);
+  p.push_back({info[4], 1.0, 0.5, chainSample, buildChain, [chainRef](const World& w, long long k) {
+                 return distance(w.particles.x, (*chainRef)[static_cast<std::size_t>(k)], false);
                }});
+  p.back().reference = chainInfo;
+  StudyReference clothInfo;
+  const double clothSample = 0.01, clothDuration = quick ? 0.5 : 1.0;
+  auto clothRef = fineReference(buildClothDrape, "rk4", clothSample / 800, clothSample,
+                                clothDuration, true, clothInfo);
+  p.push_back(
+      {info[5], 1.0, 0.5, clothSample, buildClothDrape, [clothRef](const World& w, long long k) {
+         return distance(w.particles.x, (*clothRef)[static_cast<std::size_t>(k)], true);
+       }});
+  p.back().reference = clothInfo;
+  p.back().tolerances = {1e-1, 1e-3, 1e-5, 1e-7, 1e-9};
+  for (std::size_t i = 0; i < p.size(); ++i) p[i].reference.problem = info[i].name;
   return p;
 }
 
 struct Run {
-  double error = 0.0, seconds = 0.0, simulated = 0.0, drift = 0.0;
+  double error = 0.0, maxError = -1.0, seconds = 0.0, simulated = 0.0, drift = 0.0;
   long long evals = 0, cg = 0;
   bool stable = true;
   std::string note;
@@ -132,13 +212,15 @@ Run runOnce(const Problem& pb, const std::string& name, double dt, double tol, d
       r.seconds += sw.seconds();
       r.simulated = w.particles.t;
       w.checkStable();
-      const double e = pb.error(w, k);
+      const Sample sample = pb.error(w, k);
+      const double e = sample.error;
       if (!std::isfinite(e) || e > kHuge) {
         r.stable = false;
         r.note = "error " + std::to_string(e) + " at t = " + std::to_string(w.particles.t);
         break;
       }
       r.error = std::max(r.error, e);
+      if (sample.max >= 0) r.maxError = std::max(r.maxError, sample.max);
       if (pb.energy) r.drift = std::max(r.drift, std::abs(w.energy() - e0) / std::abs(e0));
     }
   } catch (const Error& e) {
@@ -172,22 +254,32 @@ const std::vector<StudyProblemInfo>& studyProblems() {
        "10 particles (m = 0.1) hanging from a pinned one, springs ks = 1e4, kd = 0.5, under "
        "gravity (ks h²/m = 10 at h = 0.01)",
        "max over the run and the particles of |x - x_ref| (m); reference: rk4 at h = 1e-5 s"},
+      {"cloth-drape",
+       "a 12x12 cloth (1 m square, 0.25 kg; structural, shear and bend springs, ks = 40, 10, "
+       "2 N/m) held by two corners, falling and swinging under gravity with air drag",
+       "max over the run of the RMS over the nodes of |x - x_ref| (m; the Markdown also gives "
+       "the largest node distance); reference: rk4 at h = 1.25e-5 s"},
   };
   return p;
 }
 
-std::vector<StudyRow> runStudy(bool quick,
-                               const std::function<void(int, int, const std::string&)>& progress) {
+StudyResult runStudy(bool quick,
+                     const std::function<void(int, int, const std::string&)>& progress) {
   const std::vector<Problem> problems = makeProblems(quick);
-  std::vector<StudyRow> rows;
+  StudyResult result;
+  std::vector<StudyRow>& rows = result.rows;
+  for (const Problem& pb : problems) result.references.push_back(pb.reference);
   const std::vector<int> halvings =
       quick ? std::vector<int>{2, 3, 4} : std::vector<int>{0, 1, 2, 3, 4};
-  const std::vector<double> tolerances = quick ? std::vector<double>{1e-3, 1e-6, 1e-9}
-                                               : std::vector<double>{1e-3, 1e-5, 1e-7, 1e-9, 1e-11};
+  const std::vector<double> commonTolerances =
+      quick ? std::vector<double>{1e-3, 1e-6, 1e-9}
+            : std::vector<double>{1e-3, 1e-5, 1e-7, 1e-9, 1e-11};
   int k = 0;
   for (const Problem& pb : problems) {
     if (progress) progress(++k, static_cast<int>(problems.size()), pb.info.name);
     const double duration = quick ? pb.quickDuration : pb.duration;
+    const std::vector<double>& own = quick ? pb.quickTolerances : pb.tolerances;
+    const std::vector<double>& tolerances = own.empty() ? commonTolerances : own;
     for (const std::string& name : integratorNames()) {
       const bool adaptive = makeIntegrator(name)->adaptive();
       const std::size_t count = adaptive ? tolerances.size() : halvings.size();
@@ -213,12 +305,13 @@ std::vector<StudyRow> runStudy(bool quick,
         row.cgIterations = first.cg;
         row.stable = first.stable;
         row.energyDrift = pb.energy && first.stable ? first.drift : -1.0;
+        row.maxError = first.stable ? first.maxError : -1.0;
         row.note = first.note;
         rows.push_back(std::move(row));
       }
     }
   }
-  return rows;
+  return result;
 }
 
 }  // namespace partsim

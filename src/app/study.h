@@ -1,6 +1,8 @@
 // study.h — `partsim study`: every integrator on reference problems with known answers,
 // over a sweep of steps (dopri5: of tolerances), measuring accuracy against cost.
-// runStudy() does the runs; cmd_study.cpp writes study.csv, study.md and the plots.
+// runStudy() does the runs; cmd_study.cpp writes study.csv, study.md, reference.csv and the
+// plots. With a SCENE, `partsim study SCENE.toml` studies that scene instead
+// (scene_study.h).
 #pragma once
 
 #include <functional>
@@ -10,9 +12,16 @@
 namespace partsim {
 
 struct StudyOptions {
-  std::string outDir = "output/study";
+  std::string scene;   // "" = the reference problems; else the scene to study
+  std::string outDir;  // "" = output/study (reference problems) or output/<name>-study
   bool quick = false;  // fewer steps and shorter runs (for tests)
   bool quiet = false;  // no progress on stderr
+  // Scene study only (InputError when given without a scene):
+  std::string integrators;  // comma list, "" = all that apply to the scene
+  std::string dts;          // comma list of steps (s), "" = the scene's dt × 4 … 1/8
+  double tolerance = 1e-3;  // m, worst frame's RMS position error
+  double duration = 0.0;    // simulated seconds, 0 = min(scene duration, 2 s)
+  bool integratorsGiven = false, dtsGiven = false, toleranceGiven = false, durationGiven = false;
 };
 
 // One run: an integrator at one dt (or, for dopri5, one tolerance) on one problem.
@@ -26,6 +35,7 @@ struct StudyRow {
   long long cgIterations = 0;  // implicit-euler only
   bool stable = true;
   double energyDrift = -1.0;  // max |E - E0| / |E0| (orbit only; -1: not measured)
+  double maxError = -1.0;     // cloth-drape: max over the run and the nodes (-1: not measured)
   std::string note;           // why it was marked unstable
 };
 
@@ -33,11 +43,24 @@ struct StudyProblemInfo {
   std::string name, description, errorMeasure;
 };
 
+// How a problem's reference was obtained and checked: a closed form, or a fine-step run
+// whose own error is estimated by the same run at twice the step.
+struct StudyReference {
+  std::string problem;
+  std::string method = "closed form";  // or an integrator name
+  double dt = 0.0, checkDt = 0.0;      // 0: closed form
+  double checkDifference = 0.0;        // the error measure of the run at checkDt vs the one at dt
+};
+
 const std::vector<StudyProblemInfo>& studyProblems();
 
+struct StudyResult {
+  std::vector<StudyRow> rows;
+  std::vector<StudyReference> references;  // one per problem, in studyProblems() order
+};
+
 // Runs the whole study; progress(k, n, problem) is called before each problem.
-std::vector<StudyRow> runStudy(bool quick,
-                               const std::function<void(int, int, const std::string&)>& progress);
+StudyResult runStudy(bool quick, const std::function<void(int, int, const std::string&)>& progress);
 
 int cmdStudy(const StudyOptions& o);
 

@@ -1,0 +1,765 @@
+// scene_study.cpp — `partsim study SCENE.toml` (scene_study.h).
+//
+// Error norm: at each output frame, the RMS over the moving (unpinned) particles present in
+// both runs (matched by id) of |x − x_ref|; a run's error is the worst frame's RMS
+// (error_rms, what --tolerance bounds), and error_max the largest single distance.
+// Reference: rk4 at 1/8 of the smallest step of the sweep (a whole number of steps per
+// frame), checked by rk4 at twice that step: their distance, in the same norm, estimates
+// the reference's own error (an upper estimate: the finer run's error is about that
+// distance / (2^p − 1) for a method converging at order p). rk4 unstable there: 4x finer,
+// then the scene's own integrator. The check unstable: the reference is refined once more
+// (h/2) and compared with the first.
+#include "app/scene_study.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <numeric>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/interrupt.h"
+#include "app/study_plot.h"
+#include "core/error.h"
+#include "core/stopwatch.h"
+#include "scene/overrides.h"
+#include "scene/world_builder.h"
+#include "solvers/implicit_euler.h"
+
+namespace partsim {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kHuge = 1e6;           // m: a position error above this is a blow-up
+constexpr double kRepeatBelow = 0.25;   // s: runs faster than this are timed 3 times (median)
+constexpr int kReferenceFactor = 8;     // the reference step: the smallest swept step / 8
+constexpr double kDefaultDuration = 2;  // s: study at most this much of the scene by default
+constexpr double kQuickDuration = 0.5;
+
+struct Interrupted {};
+
+// The moving particles of one frame, ascending id.
+struct FrameState {
+  std::vector<std::uint64_t> id;
+  std::vector<double> x;
+};
+using Trajectory = std::vector<FrameState>;  // frames 1 .. N-1 (frame 0 is the same for all)
+
+void snapshot(const ParticleSystem& ps, FrameState& out) {
+  out.id.clear();
+  out.x.clear();
+  bool sorted = true;
+  for (std::size_t i = 0; i < ps.count(); ++i) {
+    if (ps.invMass[i] <= 0.0) continue;  // pinned: never moves, no error
+    if (!out.id.empty() && ps.id[i] < out.id.back()) sorted = false;
+    out.id.push_back(ps.id[i]);
+    out.x.insert(out.x.end(), &ps.x[3 * i], &ps.x[3 * i] + 3);
+  }
+  if (sorted) return;  // the World keeps ids ascending; sort defensively if not
+  std::vector<std::size_t> order(out.id.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return out.id[a] < out.id[b]; });
+  FrameState s;
+  for (auto k : order) {
+    s.id.push_back(out.id[k]);
+    s.x.insert(s.x.end(), &out.x[3 * k], &out.x[3 * k] + 3);
+  }
+  out = std::move(s);
+}
+
+struct FrameError {
+  double rms = 0.0, max = 0.0;
+  long long matched = 0, reference = 0;
+};
+
+FrameError compare(const FrameState& a, const FrameState& ref) {
+  FrameError e;
+  e.reference = static_cast<long long>(ref.id.size());
+  double sum = 0.0;
+  std::size_t i = 0, j = 0;
+  while (i < a.id.size() && j < ref.id.size()) {
+    if (a.id[i] < ref.id[j]) {
+      ++i;
+    } else if (ref.id[j] < a.id[i]) {
+      ++j;
+    } else {
+      const double* p = &a.x[3 * i];
+      const double* q = &ref.x[3 * j];
+      const double d = std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]);
+      sum += d * d;
+      e.max = std::max(e.max, std::isfinite(d) ? d : std::numeric_limits<double>::infinity());
+      ++e.matched;
+      ++i;
+      ++j;
+    }
+  }
+  e.rms = e.matched ? std::sqrt(sum / static_cast<double>(e.matched)) : 0.0;
+  return e;
+}
+
+struct Setting {
+  std::string integrator;
+  double dt = 0.0;         // requested step (dopri5: the scene's, its initial step)
+  double tolerance = 0.0;  // dopri5 only
+  bool adaptive = false;
+};
+
+struct SceneRun {
+  Setting setting;
+  double dtUsed = 0.0;  // fixed: the step taken (divides the frame interval); dopri5: mean
+  double errRms = 0.0, errMax = 0.0, matched = 1.0;
+  double perSimSecond = 0.0;  // wall time of the stepping per simulated second (median)
+  double simulated = 0.0;
+  long long evals = 0, cg = 0, steps = 0;
+  int repeats = 1;
+  std::string status = "ok";  // ok | unstable | failed
+  std::string note;
+  bool meets = false, recommended = false;
+  bool stable() const { return status == "ok"; }
+};
+
+struct Study {
+  SceneSpec spec;  // the scene as studied (duration set, [compare] dropped)
+  std::vector<Setting> settings;
+  double interval = 0.0;  // the frame interval, 1/fps
+  int frames = 0;
+  std::vector<std::string> notes;
+};
+
+// Steps per frame a requested dt gives (World::advanceTo).
+long long stepsPerFrame(double interval, double dt) {
+  return std::max<long long>(1, static_cast<long long>(std::ceil(interval / dt - 1e-9)));
+}
+
+double stepOf(double interval, long long n) { return interval / static_cast<double>(n); }
+
+SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Trajectory* record) {
+  SceneSpec s = st.spec;
+  s.integrator = set.integrator;
+  s.dt = set.dt;
+  if (set.adaptive) s.tolerance = set.tolerance;
+  SceneRun r;
+  r.setting = set;
+  std::unique_ptr<World> w = buildWorld(s);
+  double seconds = 0.0;
+  FrameState now;
+  long long matched = 0, total = 0;
+  try {
+    for (int k = 1; k < st.frames; ++k) {
+      if (interrupted()) throw Interrupted{};
+      const Stopwatch sw;
+      const double h = w->advanceTo(static_cast<double>(k) / s.fps);
+      seconds += sw.seconds();
+      r.simulated = w->particles.t;
+      if (!set.adaptive) r.dtUsed = h;
+      w->checkStable();
+      if (ref || record) snapshot(w->particles, now);
+      if (ref) {
+        const FrameError e = compare(now, (*ref)[static_cast<std::size_t>(k - 1)]);
+        if (!std::isfinite(e.rms) || !(e.max <= kHuge)) {
+          std::ostringstream m;
+          m << "positions diverged from the reference (" << e.max << " m) at t = " << w->particles.t
+            << " s";
+          throw UnstableError(m.str());
+        }
+        r.errRms = std::max(r.errRms, e.rms);
+        r.errMax = std::max(r.errMax, e.max);
+        matched += e.matched;
+        total += e.reference;
+      }
+      if (record) record->push_back(now);
+    }
+  } catch (const UnstableError& e) {
+    r.status = "unstable";
+    r.note = e.what();
+  } catch (const Error& e) {  // dopri5's step underflow, a CG breakdown
+    r.status = "failed";
+    r.note = e.what();
+  }
+  if (!r.stable()) r.errRms = r.errMax = std::numeric_limits<double>::infinity();
+  r.matched = total > 0 ? static_cast<double>(matched) / static_cast<double>(total) : 1.0;
+  r.perSimSecond = r.simulated > 0 ? seconds / r.simulated : 0.0;
+  r.evals = w->integrator->derivEvals();
+  if (const auto* ie = dynamic_cast<const ImplicitEuler*>(w->integrator.get()))
+    r.cg = ie->cgIterations();
+  r.steps = w->steps();
+  if (set.adaptive && r.steps > 0) r.dtUsed = r.simulated / static_cast<double>(r.steps);
+  return r;
+}
+
+// Error of one trajectory against another (both recorded), in the study's norm.
+SceneRun compareTrajectories(const Trajectory& a, const Trajectory& ref) {
+  SceneRun r;
+  for (std::size_t k = 0; k < std::min(a.size(), ref.size()); ++k) {
+    const FrameError e = compare(a[k], ref[k]);
+    r.errRms = std::max(r.errRms, e.rms);
+    r.errMax = std::max(r.errMax, e.max);
+  }
+  return r;
+}
+
+// ---- options ----------------------------------------------------------------------------
+
+std::vector<std::string> splitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const auto a = item.find_first_not_of(" \t");
+    const auto b = item.find_last_not_of(" \t");
+    out.push_back(a == std::string::npos ? "" : item.substr(a, b - a + 1));
+  }
+  return out;
+}
+
+std::string allNames() {
+  std::string s;
+  for (const auto& n : integratorNames()) s += (s.empty() ? "" : " | ") + n;
+  return s;
+}
+
+// The InputError validateOverrides gives for this integrator on this scene, "" if none.
+std::string integratorProblem(const SceneSpec& spec, const std::string& name) {
+  SceneSpec c = spec;
+  c.integrator = name;
+  try {
+    validateOverrides(c);
+  } catch (const InputError& e) {
+    std::string m = e.what();
+    const std::string prefix = "--integrator: ";
+    return m.rfind(prefix, 0) == 0 ? m.substr(prefix.size()) : m;
+  }
+  return "";
+}
+
+// The shortest of %.6g … %.17g that reads back as v (for the lines to paste).
+std::string exactNum(double v) {
+  char b[40];
+  for (int p = 6; p <= 17; ++p) {
+    std::snprintf(b, sizeof b, "%.*g", p, v);
+    if (std::strtod(b, nullptr) == v) break;
+  }
+  return b;
+}
+
+// v rounded to 12 significant digits (1e-6 · 100 is 9.999999999999999e-05, not 1e-4).
+double tidy(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.12g", v);
+  return std::strtod(b, nullptr);
+}
+
+Study prepare(const StudyOptions& o, std::vector<std::string>& integrators) {
+  Study st;
+  st.spec = loadScene(o.scene, Overrides{});
+  SceneSpec& spec = st.spec;
+
+  // Integrators.
+  if (o.integratorsGiven) {
+    for (const auto& n : splitList(o.integrators)) {
+      const auto& names = integratorNames();
+      if (std::find(names.begin(), names.end(), n) == names.end())
+        throw InputError("--integrators: unknown integrator \"" + n + "\" (" + allNames() + ")");
+      const std::string why = integratorProblem(spec, n);
+      if (!why.empty()) throw InputError("--integrators: " + why);
+      if (std::find(integrators.begin(), integrators.end(), n) == integrators.end())
+        integrators.push_back(n);
+    }
+    if (integrators.empty()) throw InputError("--integrators: expected a comma list of names");
+  } else {
+    std::vector<std::string> skipped;
+    for (const auto& n : integratorNames())
+      (integratorProblem(spec, n).empty() ? integrators : skipped).push_back(n);
+    if (!skipped.empty()) {
+      std::string list;
+      for (const auto& n : skipped) list += (list.empty() ? "" : ", ") + n;
+      st.notes.push_back("Not studied: " + list +
+                         " (a velocity-field scene is a first-order system; those methods need "
+                         "the x/v split).");
+    }
+  }
+
+  // Tolerance and duration.
+  if (!(o.tolerance > 0.0 && std::isfinite(o.tolerance)))
+    throw InputError("--tolerance: expected an RMS position error in metres, > 0");
+  if (o.durationGiven) {
+    if (!(o.duration > 0.0 && o.duration <= 1e6 && std::isfinite(o.duration)))
+      throw InputError("--duration: expected a duration in seconds, > 0");
+    spec.duration = o.duration;
+  } else {
+    const double cap = o.quick ? kQuickDuration : kDefaultDuration;
+    if (spec.duration > cap) {
+      std::ostringstream m;
+      m << "Studied the first " << studyNum(cap) << " s of the scene's " << studyNum(spec.duration)
+        << " s (the default: min(scene duration, " << studyNum(cap)
+        << " s); --duration S studies more).";
+      st.notes.push_back(m.str());
+      spec.duration = cap;
+    }
+  }
+  if (std::lround(spec.duration * spec.fps) < 1)
+    throw InputError("--duration: shorter than one frame (1/fps = " + studyNum(1.0 / spec.fps) +
+                     " s)");
+  if (spec.duration * spec.fps > static_cast<double>(SceneLimits::kMaxFrames))
+    throw InputError("--duration: more than " + std::to_string(SceneLimits::kMaxFrames) +
+                     " frames");
+  st.frames = spec.frameCount();
+  st.interval = 1.0 / spec.fps;
+
+  // Steps.
+  std::vector<double> dts;
+  if (o.dtsGiven) {
+    for (const auto& item : splitList(o.dts)) {
+      char* end = nullptr;
+      const double v = std::strtod(item.c_str(), &end);
+      if (item.empty() || *end != '\0' || !(v > 0.0 && v <= 10.0 && std::isfinite(v)))
+        throw InputError(
+            "--dts: expected a comma list of time steps in seconds, each > 0 and "
+            "<= 10, got \"" +
+            item + "\"");
+      dts.push_back(v);
+    }
+  } else {
+    const std::vector<double> factors =
+        o.quick ? std::vector<double>{2, 1, 0.5} : std::vector<double>{4, 2, 1, 0.5, 0.25, 0.125};
+    for (double f : factors) dts.push_back(spec.dt * f);
+  }
+  std::sort(dts.begin(), dts.end(), std::greater<>());
+  // Steps that give the same step per frame are one run (the smallest requested is kept:
+  // the closest to the step taken).
+  std::vector<double> unique;
+  for (double dt : dts) {
+    if (!unique.empty() &&
+        stepsPerFrame(st.interval, unique.back()) == stepsPerFrame(st.interval, dt)) {
+      std::ostringstream m;
+      m << "dt = " << studyNum(unique.back()) << " s and " << studyNum(dt)
+        << " s give the same step ("
+        << studyNum(stepOf(st.interval, stepsPerFrame(st.interval, dt)))
+        << " s, a whole number of steps per frame): run once, as dt = " << studyNum(dt) << ".";
+      st.notes.push_back(m.str());
+      unique.back() = dt;
+      continue;
+    }
+    unique.push_back(dt);
+  }
+
+  // dopri5: a sweep of tolerances around the scene's.
+  const std::vector<double> tolFactors = o.quick
+                                             ? std::vector<double>{10, 1, 0.1}
+                                             : std::vector<double>{1e2, 1e1, 1, 1e-1, 1e-2, 1e-3};
+  for (const auto& n : integrators) {
+    if (makeIntegrator(n)->adaptive()) {
+      for (double f : tolFactors)
+        st.settings.push_back({n, spec.dt, tidy(std::clamp(spec.tolerance * f, 1e-13, 0.1)), true});
+    } else {
+      for (double dt : unique) st.settings.push_back({n, dt, 0.0, false});
+    }
+  }
+
+  if (!spec.compareIntegrators.empty()) {
+    st.notes.push_back("The scene's [compare] lanes are not studied: the base scene (integrator " +
+                       spec.integrator + ") is.");
+    spec.compareIntegrators.clear();
+  }
+  if (!spec.emitters.empty())
+    st.notes.push_back(
+        "Emitters: ids do not depend on dt (the k-th particle emitted always gets the same id "
+        "and the same random draws), but birth and death times do: a particle is born inside "
+        "the step in which it falls due (births are spread evenly over that step) and dies at "
+        "the end of the step in which its age passes its lifetime. So emitted particles carry an "
+        "O(dt) position error for every integrator, and at each frame only the particles alive "
+        "in both runs are compared (column matched: the fraction of the reference's "
+        "particle-frames compared).");
+  if (!spec.colliders.empty())
+    st.notes.push_back(
+        "Colliders: contacts are resolved after each step, which is first order in dt whatever "
+        "the integrator, so every method's error falls at most linearly once contacts matter.");
+  return st;
+}
+
+// ---- output -----------------------------------------------------------------------------
+
+std::string settingText(const SceneRun& r) {
+  std::ostringstream s;
+  if (r.setting.adaptive)
+    s << "tolerance = " << studyNum(r.setting.tolerance);
+  else
+    s << "dt = " << studyNum(r.setting.dt);
+  return s.str();
+}
+
+std::string csvText(const std::vector<SceneRun>& runs) {
+  std::ostringstream s;
+  s << "integrator,dt,dt_used,tolerance,error_rms,error_max,matched,seconds_per_sim_second,"
+       "deriv_evals,cg_iterations,steps,stable,status,meets_tolerance,recommended\n";
+  for (const auto& r : runs)
+    s << r.setting.integrator << ',' << (r.setting.adaptive ? "" : exactNum(r.setting.dt)) << ','
+      << studyNum(r.dtUsed) << ','
+      << (r.setting.adaptive ? exactNum(r.setting.tolerance) : std::string()) << ','
+      << studyNum(r.errRms) << ',' << studyNum(r.errMax) << ',' << studyNum(r.matched) << ','
+      << studyNum(r.perSimSecond) << ',' << r.evals << ',' << r.cg << ',' << r.steps << ','
+      << (r.stable() ? 1 : 0) << ',' << r.status << ',' << (r.meets ? 1 : 0) << ','
+      << (r.recommended ? 1 : 0) << '\n';
+  return s.str();
+}
+
+struct Reference {
+  std::string method;
+  double dt = 0.0, checkDt = 0.0;
+  double checkRms = 0.0, checkMax = 0.0;
+  double seconds = 0.0;  // wall time of the reference and its check
+  std::string how;       // how it was chosen, when not the first choice
+};
+
+std::string pasteLines(const Study& st, const SceneRun& r) {
+  std::ostringstream s;
+  s << "[solver]\nintegrator = \"" << r.setting.integrator << "\"\n";
+  if (r.setting.adaptive)
+    s << "dt = " << exactNum(st.spec.dt) << "                # dopri5: the initial step\n"
+      << "tolerance = " << exactNum(r.setting.tolerance) << "\n";
+  else
+    s << "dt = " << exactNum(r.setting.dt) << "\n";
+  return s.str();
+}
+
+std::string refText(const Reference& ref) {
+  std::ostringstream s;
+  s << ref.method << " at dt = " << studyNum(ref.dt) << " s";
+  return s.str();
+}
+
+std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Reference& ref,
+                   const SceneRun* best, double tolerance, bool quick) {
+  std::ostringstream s;
+  s << "# partsim study: " << st.spec.name << (quick ? " (--quick)" : "") << "\n\n"
+    << "Scene `" << st.spec.path << "`, simulated for " << studyNum(st.spec.duration) << " s ("
+    << st.frames << " frames at " << st.spec.fps << " fps), no rendering.\n\n"
+    << "**Error**: at each output frame, the RMS over the moving particles present in both runs "
+       "(matched by id) of the distance |x − x_ref|; `error_rms` is the worst frame's RMS (what "
+       "the tolerance, "
+    << studyNum(tolerance)
+    << " m, bounds), `error_max` the largest single distance. **Cost**: wall time of the stepping "
+       "per simulated second (median of 3 when a run takes under "
+    << studyNum(kRepeatBelow)
+    << " s, else one run), derivative evaluations, CG iterations (implicit-euler).\n\n"
+    << "**Reference**: " << refText(ref) << ". " << ref.how << "Its own error, estimated by "
+    << ref.method << " at " << studyNum(ref.checkDt) << " s: RMS " << studyNum(ref.checkRms)
+    << " m, max " << studyNum(ref.checkMax)
+    << " m (an upper estimate: for a method of order p the finer run's error is about that / "
+       "(2^p − 1)).\n";
+  for (const auto& n : st.notes) s << "\n" << n << "\n";
+  s << "\n| integrator | dt (s) | step used (s) | tolerance | error_rms (m) | error_max (m) | "
+       "matched | s per sim s | deriv evals | CG iterations | stable | meets tolerance |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : runs) {
+    s << "| " << r.setting.integrator << (r.recommended ? " **(recommended)**" : "") << " | "
+      << (r.setting.adaptive ? "-" : studyNum(r.setting.dt)) << " | " << studyNum(r.dtUsed)
+      << (r.setting.adaptive ? " (mean)" : "") << " | "
+      << (r.setting.adaptive ? studyNum(r.setting.tolerance) : "-") << " | "
+      << (r.stable() ? studyNum(r.errRms) : "-") << " | " << (r.stable() ? studyNum(r.errMax) : "-")
+      << " | " << studyNum(r.matched) << " | " << studyNum(r.perSimSecond) << " | " << r.evals
+      << " | " << r.cg << " | " << (r.stable() ? "yes" : "**" + r.status + "**") << " | "
+      << (r.meets ? "yes" : "no") << " |\n";
+  }
+  bool anyNote = false;
+  for (const auto& r : runs)
+    if (!r.note.empty()) {
+      if (!anyNote) s << "\nWhy runs were marked unstable or failed:\n\n";
+      anyNote = true;
+      s << "- " << r.setting.integrator << ", " << settingText(r) << ": " << r.note << "\n";
+    }
+  s << "\n## Recommendation\n\n";
+  if (best) {
+    s << "The cheapest stable setting whose error_rms meets " << studyNum(tolerance) << " m: **"
+      << best->setting.integrator << "**, " << settingText(*best) << " (error_rms "
+      << studyNum(best->errRms) << " m, " << studyNum(best->perSimSecond)
+      << " s per simulated second). Paste into the scene:\n\n```toml\n"
+      << pasteLines(st, *best) << "```\n";
+  } else {
+    s << "No stable run met " << studyNum(tolerance)
+      << " m: use smaller steps (--dts), or a looser --tolerance.\n";
+  }
+  return s.str();
+}
+
+std::string referenceCsv(const Reference& ref) {
+  std::ostringstream s;
+  s << "reference,dt,check_dt,check_error_rms,check_error_max\n"
+    << ref.method << ',' << exactNum(ref.dt) << ',' << exactNum(ref.checkDt) << ','
+    << studyNum(ref.checkRms) << ',' << studyNum(ref.checkMax) << '\n';
+  return s.str();
+}
+
+bool drawPlot(const Study& st, const std::vector<SceneRun>& runs, const SceneRun* best,
+              double tolerance, const fs::path& png) {
+  WorkPrecisionPlot plot;
+  plot.title = "work-precision: " + st.spec.name + " (" + studyNum(st.spec.duration) + " s)";
+  plot.ylabel = "worst frame's RMS position error (m)";
+  for (const auto& r : runs) {
+    if (plot.series.empty() || plot.series.back().name != r.setting.integrator)
+      plot.series.push_back({r.setting.integrator, {}});
+    if (r.stable())
+      plot.series.back().points.emplace_back(r.perSimSecond, r.errRms);
+    else
+      plot.unstable.push_back(r.perSimSecond);
+  }
+  plot.tolerance = tolerance;
+  plot.toleranceLabel = "tolerance " + studyNum(tolerance) + " m";
+  if (best) {
+    plot.highlight = true;
+    plot.highlighted = {best->perSimSecond, best->errRms};
+    plot.highlightLabel = "recommended: " + best->setting.integrator + ", " + settingText(*best);
+  }
+  return drawWorkPrecisionPlot(plot, png);
+}
+
+// The output folder: created before the runs (so an unwritable one fails at once) and
+// removed again if the study fails while it is still empty and was made by us.
+class OutputDir {
+ public:
+  explicit OutputDir(fs::path dir) : dir_(std::move(dir)) {
+    std::error_code ec;
+    const bool existed = fs::exists(dir_, ec);
+    fs::create_directories(dir_, ec);
+    if (ec || !fs::is_directory(dir_) || ::access(dir_.c_str(), W_OK) != 0)
+      throw InputError("-o: cannot create or write the output folder " + dir_.string() +
+                       (ec ? ": " + ec.message() : ""));
+    created_ = !existed;
+  }
+  ~OutputDir() {
+    if (!created_ || done_) return;
+    std::error_code ec;
+    if (fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
+  }
+  OutputDir(const OutputDir&) = delete;
+  OutputDir& operator=(const OutputDir&) = delete;
+  const fs::path& path() const { return dir_; }
+  void done() { done_ = true; }
+
+ private:
+  fs::path dir_;
+  bool created_ = false, done_ = false;
+};
+
+class Progress {
+ public:
+  Progress(bool enabled, std::string name, int total)
+      : enabled_(enabled), name_(std::move(name)), total_(total) {}
+  void show(const std::string& what) {
+    if (!enabled_) return;
+    std::fprintf(stderr, "\r\033[Kstudy %s: %d/%d %s (%.0f s)", name_.c_str(), ++done_, total_,
+                 what.c_str(), clock_.seconds());
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_) std::fprintf(stderr, "\r\033[K");
+  }
+
+ private:
+  bool enabled_;
+  std::string name_;
+  int total_, done_ = 0;
+  Stopwatch clock_;
+};
+
+}  // namespace
+
+int cmdSceneStudy(const StudyOptions& o) {
+  const Stopwatch total;
+  installInterruptHandlers();
+  std::vector<std::string> integrators;
+  const Study st = prepare(o, integrators);
+  OutputDir out(o.outDir.empty() ? fs::path("output") / (st.spec.name + "-study")
+                                 : fs::path(o.outDir));
+
+  Progress progress(!o.quiet && ::isatty(2), st.spec.name,
+                    static_cast<int>(st.settings.size()) + 2);
+  try {
+    // ---- the reference ----
+    const Stopwatch refClock;
+    long long nMin = 1;
+    for (const auto& s : st.settings)
+      nMin = std::max(nMin, stepsPerFrame(st.interval, s.adaptive ? st.spec.dt : s.dt));
+    const long long nRef = kReferenceFactor * nMin;
+    Reference ref;
+    Trajectory refTraj;
+    {
+      std::vector<std::pair<std::string, long long>> tries = {{"rk4", nRef}, {"rk4", 4 * nRef}};
+      if (st.spec.integrator != "rk4") tries.push_back({st.spec.integrator, nRef});
+      std::string why;
+      for (const auto& [method, n] : tries) {
+        progress.show("reference: " + method + " at dt = " + studyNum(stepOf(st.interval, n)));
+        refTraj.clear();
+        const SceneRun r =
+            runScene(st, {method, stepOf(st.interval, n), 0.0, false}, nullptr, &refTraj);
+        if (r.stable()) {
+          ref.method = method;
+          ref.dt = stepOf(st.interval, n);
+          break;
+        }
+        why += method + " at dt = " + studyNum(stepOf(st.interval, n)) + " s was " + r.status +
+               " (" + r.note + "). ";
+      }
+      if (ref.method.empty())
+        throw UnstableError("study: no stable reference run: " + why +
+                            "The scene is too stiff for the steps studied; try smaller --dts.");
+      if (!why.empty())
+        ref.how = why + "So the reference is " + refText(ref) + ". ";
+      else
+        ref.how = "(" + std::to_string(kReferenceFactor) +
+                  " times finer than the smallest step studied.) ";
+    }
+    {
+      const long long n = std::llround(st.interval / ref.dt);
+      progress.show("reference check: " + ref.method + " at dt = " + studyNum(2 * ref.dt));
+      SceneRun check;
+      check.status = "unstable";
+      if (n % 2 == 0)
+        check =
+            runScene(st, {ref.method, stepOf(st.interval, n / 2), 0.0, false}, &refTraj, nullptr);
+      if (check.stable()) {
+        ref.checkDt = 2 * ref.dt;
+        ref.checkRms = check.errRms;
+        ref.checkMax = check.errMax;
+      } else {  // refine once: the finer run becomes the reference, the first one its check
+        Trajectory finer;
+        const SceneRun r =
+            runScene(st, {ref.method, stepOf(st.interval, 2 * n), 0.0, false}, nullptr, &finer);
+        if (!r.stable())
+          throw UnstableError("study: the reference " + ref.method +
+                              " became unstable at a "
+                              "smaller step: " +
+                              r.note);
+        const SceneRun c = compareTrajectories(refTraj, finer);
+        ref.checkDt = ref.dt;
+        ref.dt /= 2;
+        ref.checkRms = c.errRms;
+        ref.checkMax = c.errMax;
+        ref.how += ref.method +
+                   " at twice the step was unstable, so the reference was refined "
+                   "once more. ";
+        refTraj = std::move(finer);
+      }
+    }
+    ref.seconds = refClock.seconds();
+
+    // ---- the sweep ----
+    const Stopwatch sweepClock;
+    std::vector<SceneRun> runs;
+    for (const auto& set : st.settings) {
+      progress.show(set.integrator + (set.adaptive ? " tolerance = " + studyNum(set.tolerance)
+                                                   : " dt = " + studyNum(set.dt)));
+      SceneRun r = runScene(st, set, &refTraj, nullptr);
+      if (r.stable() && !o.quick && r.perSimSecond * r.simulated < kRepeatBelow) {
+        std::vector<double> t = {r.perSimSecond};
+        for (int rep = 0; rep < 2; ++rep)
+          t.push_back(runScene(st, set, nullptr, nullptr).perSimSecond);
+        std::sort(t.begin(), t.end());
+        r.perSimSecond = t[1];
+        r.repeats = 3;
+      }
+      r.meets = r.stable() && r.errRms <= o.tolerance;
+      runs.push_back(std::move(r));
+    }
+    const double sweepSeconds = sweepClock.seconds();
+    progress.finish();
+
+    SceneRun* best = nullptr;
+    for (auto& r : runs)
+      if (r.meets && (!best || r.perSimSecond < best->perSimSecond)) best = &r;
+    if (best) best->recommended = true;
+
+    // ---- output ----
+    const Stopwatch writeClock;
+    const fs::path& dir = out.path();
+    writeStudyText(dir / "study.csv", csvText(runs));
+    writeStudyText(dir / "study.md", mdText(st, runs, ref, best, o.tolerance, o.quick));
+    writeStudyText(dir / "reference.csv", referenceCsv(ref));
+    const bool haveGnuplot = findGnuplot();
+    const fs::path png = dir / (st.spec.name + ".png");
+    const bool plotted = haveGnuplot && drawPlot(st, runs, best, o.tolerance, png);
+    out.done();
+
+    // ---- summary ----
+    int unstable = 0;
+    for (const auto& r : runs) unstable += r.stable() ? 0 : 1;
+    std::printf("study of %s: %zu runs (%d unstable or failed), %s s simulated each (%d frames)\n",
+                st.spec.path.c_str(), runs.size(), unstable, studyNum(st.spec.duration).c_str(),
+                st.frames);
+    for (const auto& n : st.notes)
+      if (n.rfind("Studied the first", 0) == 0 || n.rfind("The scene's [compare]", 0) == 0 ||
+          n.rfind("Not studied", 0) == 0)
+        std::printf("  note: %s\n", n.c_str());
+    std::printf("  reference: %s; its own error, estimated by %s at %s s: RMS %s m, max %s m\n",
+                refText(ref).c_str(), ref.method.c_str(), studyNum(ref.checkDt).c_str(),
+                studyNum(ref.checkRms).c_str(), studyNum(ref.checkMax).c_str());
+    if (ref.checkRms > 0.1 * o.tolerance)
+      std::printf(
+          "  warning: the reference's estimated error is not far below the tolerance, so "
+          "errors near it are uncertain\n");
+    std::printf("  error: worst frame's RMS position error over matched particles (m)\n");
+    for (const auto& name : integrators) {
+      const SceneRun* cheapest = nullptr;
+      const SceneRun* accurate = nullptr;
+      int bad = 0, count = 0;
+      for (const auto& r : runs) {
+        if (r.setting.integrator != name) continue;
+        ++count;
+        if (!r.stable()) ++bad;
+        if (r.meets && (!cheapest || r.perSimSecond < cheapest->perSimSecond)) cheapest = &r;
+        if (r.stable() && (!accurate || r.errRms < accurate->errRms)) accurate = &r;
+      }
+      std::printf("  %-17s", name.c_str());
+      if (cheapest)
+        std::printf("cheapest within %s m: %s (error %s m, %s s per sim s)",
+                    studyNum(o.tolerance).c_str(), settingText(*cheapest).c_str(),
+                    studyNum(cheapest->errRms).c_str(), studyNum(cheapest->perSimSecond).c_str());
+      else if (accurate)
+        std::printf("never meets %s m; best %s m at %s", studyNum(o.tolerance).c_str(),
+                    studyNum(accurate->errRms).c_str(), settingText(*accurate).c_str());
+      else
+        std::printf("unstable at every setting studied");
+      if (bad > 0 && bad < count) std::printf(" (%d of %d runs unstable)", bad, count);
+      std::printf("\n");
+    }
+    if (best) {
+      std::printf("recommended (cheapest stable run with error <= %s m): %s, %s\n",
+                  studyNum(o.tolerance).c_str(), best->setting.integrator.c_str(),
+                  settingText(*best).c_str());
+      std::printf("paste into %s:\n", st.spec.path.c_str());
+      std::istringstream lines(pasteLines(st, *best));
+      for (std::string line; std::getline(lines, line);) std::printf("  %s\n", line.c_str());
+    } else {
+      std::printf(
+          "recommended: none: no stable run met %s m (try smaller --dts or a looser "
+          "--tolerance)\n",
+          studyNum(o.tolerance).c_str());
+    }
+    std::printf("  %s, %s, %s\n", (dir / "study.csv").string().c_str(),
+                (dir / "study.md").string().c_str(), (dir / "reference.csv").string().c_str());
+    if (plotted)
+      std::printf("  work-precision plot: %s\n", png.string().c_str());
+    else if (!haveGnuplot)
+      std::printf(
+          "  note: gnuplot is not installed, so the plot was skipped "
+          "(apt-get install gnuplot-nox)\n");
+    std::printf("time: reference %.1f s, sweep %.1f s, output %.1f s, total %.1f s\n", ref.seconds,
+                sweepSeconds, writeClock.seconds(), total.seconds());
+  } catch (const Interrupted&) {
+    progress.finish();
+    std::fprintf(stderr, "partsim: study interrupted; nothing written\n");
+    return 128 + interruptSignal();
+  }
+  return kExitOk;
+}
+
+}  // namespace partsim
