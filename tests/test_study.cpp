@@ -113,7 +113,7 @@ TEST_F(Study, EulerBlowsUpOnTheStiffChainWhereImplicitEulerIsStable) {
 
 // The cloth drape is measured against rk4 at a fine step; that reference is checked by rk4 at
 // twice its step, and the two must agree far better than any error the study reports.
-TEST_F(Study, TheClothDrapeReferenceIsConvergedFarBelowTheSmallestReportedError) {
+TEST_F(Study, ClothDrapeReferenceIsConvergedAndExplicitEulerIsUnstableAtTheLargeStep) {
   std::istringstream in(testutil::readFile(*dir_ / "reference.csv"));
   std::string line;
   std::getline(in, line);
@@ -137,11 +137,9 @@ TEST_F(Study, TheClothDrapeReferenceIsConvergedFarBelowTheSmallestReportedError)
     if (r.problem == "cloth-drape" && r.stable) smallest = std::min(smallest, r.error);
   ASSERT_TRUE(std::isfinite(smallest));
   EXPECT_LT(check, 1e-2 * smallest) << "reference check " << check << " vs smallest " << smallest;
-}
 
-// The cloth drape: explicit Euler blows up at the largest quick step where implicit Euler is
-// stable; rk4 converges at 4th order and symplectic Euler at 1st.
-TEST_F(Study, ClothDrapeIsUnstableForEulerAtTheLargeStepAndConvergesAtTheMethodsOrder) {
+  // Explicit Euler blows up at the largest quick step where implicit Euler is stable; rk4
+  // converges at 4th order and symplectic Euler at 1st.
   const auto d = dts("cloth-drape", "euler");
   ASSERT_EQ(d.size(), 3u);
   const Row* e = find("cloth-drape", "euler", d.back());

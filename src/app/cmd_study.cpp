@@ -59,8 +59,9 @@ std::string mdText(const StudyResult& result, bool quick) {
   std::ostringstream s;
   s << "# partsim study" << (quick ? " (--quick)" : "") << "\n\n"
     << "Every integrator on reference problems with known answers. error: the largest error "
-       "over the run; time: wall time of the stepping per simulated second (median of 3); "
-       "unstable: the run blew up (checkStable, or a non-finite/huge error).\n";
+       "over the run; time: wall time of the stepping per simulated second ("
+    << (quick ? "one run" : "median of 3")
+    << "); unstable: the run blew up (checkStable, or a non-finite/huge error).\n";
   const auto& problems = studyProblems();
   for (std::size_t i = 0; i < problems.size(); ++i) {
     const auto& p = problems[i];

@@ -127,7 +127,9 @@ int main(int argc, char** argv) {
 
   StudyOptions stopt;
   auto* study = app.add_subcommand(
-      "study", "Accuracy vs cost of every integrator on reference problems (CSV, Markdown, plots)");
+      "study",
+      "Accuracy vs cost of every integrator on reference problems, or on SCENE.toml with a "
+      "recommended [solver] (CSV, Markdown, plots)");
   study->add_option("scene", stopt.scene,
                     "Scene file (TOML) to study; without one, the reference problems");
   study->add_option("-o,--output", stopt.outDir,

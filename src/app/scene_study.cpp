@@ -39,8 +39,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kHuge = 1e6;           // m: a position error above this is a blow-up
-constexpr double kRepeatBelow = 0.25;   // s: runs faster than this are timed 3 times (median)
+constexpr double kHuge = 1e6;          // m: a position error above this is a blow-up
+constexpr double kRepeatBelow = 0.25;  // s: runs faster than this are timed again (median)
+constexpr double kRepeatTotal = 0.5;   // s: ... about this much stepping in all
+constexpr int kMaxRepeats = 15;
 constexpr int kReferenceFactor = 8;     // the reference step: the smallest swept step / 8
 constexpr double kDefaultDuration = 2;  // s: study at most this much of the scene by default
 constexpr double kQuickDuration = 0.5;
@@ -400,15 +402,15 @@ std::string settingText(const SceneRun& r) {
 std::string csvText(const std::vector<SceneRun>& runs) {
   std::ostringstream s;
   s << "integrator,dt,dt_used,tolerance,error_rms,error_max,matched,seconds_per_sim_second,"
-       "deriv_evals,cg_iterations,steps,stable,status,meets_tolerance,recommended\n";
+       "runs,deriv_evals,cg_iterations,steps,stable,status,meets_tolerance,recommended\n";
   for (const auto& r : runs)
     s << r.setting.integrator << ',' << (r.setting.adaptive ? "" : exactNum(r.setting.dt)) << ','
       << studyNum(r.dtUsed) << ','
       << (r.setting.adaptive ? exactNum(r.setting.tolerance) : std::string()) << ','
       << studyNum(r.errRms) << ',' << studyNum(r.errMax) << ',' << studyNum(r.matched) << ','
-      << studyNum(r.perSimSecond) << ',' << r.evals << ',' << r.cg << ',' << r.steps << ','
-      << (r.stable() ? 1 : 0) << ',' << r.status << ',' << (r.meets ? 1 : 0) << ','
-      << (r.recommended ? 1 : 0) << '\n';
+      << studyNum(r.perSimSecond) << ',' << r.repeats << ',' << r.evals << ',' << r.cg << ','
+      << r.steps << ',' << (r.stable() ? 1 : 0) << ',' << r.status << ',' << (r.meets ? 1 : 0)
+      << ',' << (r.recommended ? 1 : 0) << '\n';
   return s.str();
 }
 
@@ -448,9 +450,11 @@ std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Ref
        "the tolerance, "
     << studyNum(tolerance)
     << " m, bounds), `error_max` the largest single distance. **Cost**: wall time of the stepping "
-       "per simulated second (median of 3 when a run takes under "
-    << studyNum(kRepeatBelow)
-    << " s, else one run), derivative evaluations, CG iterations (implicit-euler).\n\n"
+       "per simulated second (a run whose stepping takes under "
+    << studyNum(kRepeatBelow) << " s is repeated, 3 to " << kMaxRepeats << " runs in all for about "
+    << studyNum(kRepeatTotal)
+    << " s, and the median kept; column runs), derivative evaluations, "
+       "CG iterations (implicit-euler).\n\n"
     << "**Reference**: " << refText(ref) << ". " << ref.how << "Its own error, estimated by "
     << ref.method << " at " << studyNum(ref.checkDt) << " s: RMS " << studyNum(ref.checkRms)
     << " m, max " << studyNum(ref.checkMax)
@@ -458,17 +462,18 @@ std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Ref
        "(2^p − 1)).\n";
   for (const auto& n : st.notes) s << "\n" << n << "\n";
   s << "\n| integrator | dt (s) | step used (s) | tolerance | error_rms (m) | error_max (m) | "
-       "matched | s per sim s | deriv evals | CG iterations | stable | meets tolerance |\n"
-    << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "matched | s per sim s | runs | deriv evals | CG iterations | stable | meets tolerance "
+       "|\n"
+    << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : runs) {
     s << "| " << r.setting.integrator << (r.recommended ? " **(recommended)**" : "") << " | "
       << (r.setting.adaptive ? "-" : studyNum(r.setting.dt)) << " | " << studyNum(r.dtUsed)
       << (r.setting.adaptive ? " (mean)" : "") << " | "
       << (r.setting.adaptive ? studyNum(r.setting.tolerance) : "-") << " | "
       << (r.stable() ? studyNum(r.errRms) : "-") << " | " << (r.stable() ? studyNum(r.errMax) : "-")
-      << " | " << studyNum(r.matched) << " | " << studyNum(r.perSimSecond) << " | " << r.evals
-      << " | " << r.cg << " | " << (r.stable() ? "yes" : "**" + r.status + "**") << " | "
-      << (r.meets ? "yes" : "no") << " |\n";
+      << " | " << studyNum(r.matched) << " | " << studyNum(r.perSimSecond) << " | " << r.repeats
+      << " | " << r.evals << " | " << r.cg << " | " << (r.stable() ? "yes" : "**" + r.status + "**")
+      << " | " << (r.meets ? "yes" : "no") << " |\n";
   }
   bool anyNote = false;
   for (const auto& r : runs)
@@ -659,13 +664,19 @@ int cmdSceneStudy(const StudyOptions& o) {
       progress.show(set.integrator + (set.adaptive ? " tolerance = " + studyNum(set.tolerance)
                                                    : " dt = " + studyNum(set.dt)));
       SceneRun r = runScene(st, set, &refTraj, nullptr);
-      if (r.stable() && !o.quick && r.perSimSecond * r.simulated < kRepeatBelow) {
+      const double first = r.perSimSecond * r.simulated;  // s of stepping
+      if (r.stable() && !o.quick && first < kRepeatBelow) {
+        // Cheap runs are timed again, to about kRepeatTotal s of stepping (3 to 15 runs),
+        // and the median is kept: a busy machine disturbs a few-millisecond run a lot.
+        const int count =
+            static_cast<int>(std::clamp(std::ceil(kRepeatTotal / std::max(first, 1e-6)), 3.0,
+                                        static_cast<double>(kMaxRepeats)));
         std::vector<double> t = {r.perSimSecond};
-        for (int rep = 0; rep < 2; ++rep)
+        while (static_cast<int>(t.size()) < count)
           t.push_back(runScene(st, set, nullptr, nullptr).perSimSecond);
         std::sort(t.begin(), t.end());
-        r.perSimSecond = t[1];
-        r.repeats = 3;
+        r.perSimSecond = t[t.size() / 2];
+        r.repeats = count;
       }
       r.meets = r.stable() && r.errRms <= o.tolerance;
       runs.push_back(std::move(r));

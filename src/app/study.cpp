@@ -288,7 +288,8 @@ StudyResult runStudy(bool quick,
         const double tol = adaptive ? tolerances[i] : 0.0;
         std::vector<double> perSim;
         Run first;
-        for (int rep = 0; rep < 3; ++rep) {
+        const int repeats = quick ? 1 : 3;  // --quick (the tests): timed once
+        for (int rep = 0; rep < repeats; ++rep) {
           Run r = runOnce(pb, name, dt, tol, duration);
           perSim.push_back(r.simulated > 0 ? r.seconds / r.simulated : 0.0);
           if (rep == 0) first = std::move(r);
@@ -300,7 +301,7 @@ StudyResult runStudy(bool quick,
         row.dt = dt;
         row.tolerance = tol;
         row.error = first.error;
-        row.secondsPerSimSecond = perSim[1];
+        row.secondsPerSimSecond = perSim[perSim.size() / 2];
         row.derivEvals = first.evals;
         row.cgIterations = first.cg;
         row.stable = first.stable;
