@@ -11,6 +11,7 @@
 // (h/2) and compared with the first.
 #include "app/scene_study.h"
 
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -43,11 +44,13 @@ constexpr double kHuge = 1e6;          // m: a position error above this is a bl
 constexpr double kRepeatBelow = 0.25;  // s: runs faster than this are timed again (median)
 constexpr double kRepeatTotal = 0.5;   // s: ... about this much stepping in all
 constexpr int kMaxRepeats = 15;
+constexpr double kRunBudget = 30;       // s of stepping: a run that takes longer is stopped
 constexpr int kReferenceFactor = 8;     // the reference step: the smallest swept step / 8
 constexpr double kDefaultDuration = 2;  // s: study at most this much of the scene by default
 constexpr double kQuickDuration = 0.5;
 
 struct Interrupted {};
+struct OverBudget {};
 
 // The moving particles of one frame, ascending id.
 struct FrameState {
@@ -142,9 +145,18 @@ long long stepsPerFrame(double interval, double dt) {
   return std::max<long long>(1, static_cast<long long>(std::ceil(interval / dt - 1e-9)));
 }
 
+// CPU time of this process (the run budget: unlike wall time, not stretched by other load).
+double cpuSeconds() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 double stepOf(double interval, long long n) { return interval / static_cast<double>(n); }
 
-SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Trajectory* record) {
+// budget > 0: stop the run (status "too slow") once its stepping has taken that long.
+SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Trajectory* record,
+                  double budget = 0.0) {
   SceneSpec s = st.spec;
   s.integrator = set.integrator;
   s.dt = set.dt;
@@ -153,6 +165,7 @@ SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Tr
   r.setting = set;
   std::unique_ptr<World> w = buildWorld(s);
   double seconds = 0.0;
+  const double cpu0 = cpuSeconds();
   FrameState now;
   long long matched = 0, total = 0;
   try {
@@ -179,7 +192,16 @@ SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Tr
         total += e.reference;
       }
       if (record) record->push_back(now);
+      if (budget > 0 && k + 1 < st.frames && cpuSeconds() - cpu0 > budget) throw OverBudget{};
     }
+  } catch (const OverBudget&) {
+    r.status = "too slow";
+    std::ostringstream m;
+    m << "stopped after " << studyNum(seconds)
+      << " s of stepping at t = " << studyNum(w->particles.t) << " s of "
+      << studyNum(st.spec.duration) << " s; the costlier settings of " << set.integrator
+      << " after it were not run";
+    r.note = m.str();
   } catch (const UnstableError& e) {
     r.status = "unstable";
     r.note = e.what();
@@ -455,6 +477,10 @@ std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Ref
     << studyNum(kRepeatTotal)
     << " s, and the median kept; column runs), derivative evaluations, "
        "CG iterations (implicit-euler).\n\n"
+    << "A run that takes more than " << studyNum(kRunBudget)
+    << " s of CPU is stopped (**too slow**), and the costlier settings of its integrator after it "
+       "are "
+       "**skipped**.\n\n"
     << "**Reference**: " << refText(ref) << ". " << ref.how << "Its own error, estimated by "
     << ref.method << " at " << studyNum(ref.checkDt) << " s: RMS " << studyNum(ref.checkRms)
     << " m, max " << studyNum(ref.checkMax)
@@ -465,6 +491,7 @@ std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Ref
        "matched | s per sim s | runs | deriv evals | CG iterations | stable | meets tolerance "
        "|\n"
     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  // "too slow": stopped after kRunBudget s; "skipped": a cheaper setting was too slow.
   for (const auto& r : runs) {
     s << "| " << r.setting.integrator << (r.recommended ? " **(recommended)**" : "") << " | "
       << (r.setting.adaptive ? "-" : studyNum(r.setting.dt)) << " | " << studyNum(r.dtUsed)
@@ -478,7 +505,7 @@ std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Ref
   bool anyNote = false;
   for (const auto& r : runs)
     if (!r.note.empty()) {
-      if (!anyNote) s << "\nWhy runs were marked unstable or failed:\n\n";
+      if (!anyNote) s << "\nWhy runs were marked unstable, failed or too slow:\n\n";
       anyNote = true;
       s << "- " << r.setting.integrator << ", " << settingText(r) << ": " << r.note << "\n";
     }
@@ -514,7 +541,7 @@ bool drawPlot(const Study& st, const std::vector<SceneRun>& runs, const SceneRun
       plot.series.push_back({r.setting.integrator, {}});
     if (r.stable())
       plot.series.back().points.emplace_back(r.perSimSecond, r.errRms);
-    else
+    else if (r.status == "unstable" || r.status == "failed")
       plot.unstable.push_back(r.perSimSecond);
   }
   plot.tolerance = tolerance;
@@ -631,27 +658,43 @@ int cmdSceneStudy(const StudyOptions& o) {
       if (n % 2 == 0)
         check =
             runScene(st, {ref.method, stepOf(st.interval, n / 2), 0.0, false}, &refTraj, nullptr);
-      if (check.stable()) {
+      const bool checked = check.stable();
+      if (checked) {
         ref.checkDt = 2 * ref.dt;
         ref.checkRms = check.errRms;
         ref.checkMax = check.errMax;
-      } else {  // refine once: the finer run becomes the reference, the first one its check
+      }
+      // The check unstable, or not far below the tolerance: refine once, the finer run
+      // becomes the reference and the first one its check.
+      if (!checked || check.errRms > 0.1 * o.tolerance) {
+        const double coarse = ref.checkRms;
+        progress.show("reference refined: " + ref.method + " at dt = " + studyNum(ref.dt / 2));
         Trajectory finer;
         const SceneRun r =
             runScene(st, {ref.method, stepOf(st.interval, 2 * n), 0.0, false}, nullptr, &finer);
         if (!r.stable())
           throw UnstableError("study: the reference " + ref.method +
-                              " became unstable at a "
-                              "smaller step: " +
-                              r.note);
+                              " became unstable at a smaller step: " + r.note);
         const SceneRun c = compareTrajectories(refTraj, finer);
         ref.checkDt = ref.dt;
         ref.dt /= 2;
         ref.checkRms = c.errRms;
         ref.checkMax = c.errMax;
-        ref.how += ref.method +
-                   " at twice the step was unstable, so the reference was refined "
-                   "once more. ";
+        std::ostringstream m;
+        if (!checked)
+          m << ref.method << " at twice the step was unstable, so the reference was refined once "
+            << "more. ";
+        else
+          m << ref.method << " at twice the step differed from it by " << studyNum(coarse)
+            << " m RMS, so the reference was refined once more (that difference is now "
+            << studyNum(c.errRms) << " m"
+            << (c.errRms > 0.5 * coarse
+                    ? ": it hardly shrinks with the step, so over this duration the scene is "
+                      "sensitive to small changes (contacts, chaos) and errors below it are "
+                      "not resolved; a shorter --duration studies the part before that"
+                    : "")
+            << "). ";
+        ref.how += m.str();
         refTraj = std::move(finer);
       }
     }
@@ -660,10 +703,22 @@ int cmdSceneStudy(const StudyOptions& o) {
     // ---- the sweep ----
     const Stopwatch sweepClock;
     std::vector<SceneRun> runs;
+    std::vector<std::string> overBudget;  // integrators whose last run was stopped
     for (const auto& set : st.settings) {
+      if (std::find(overBudget.begin(), overBudget.end(), set.integrator) != overBudget.end()) {
+        SceneRun skipped;
+        skipped.setting = set;
+        skipped.status = "skipped";
+        skipped.errRms = skipped.errMax = std::numeric_limits<double>::infinity();
+        skipped.repeats = 0;
+        runs.push_back(std::move(skipped));
+        progress.show(set.integrator + " skipped");
+        continue;
+      }
       progress.show(set.integrator + (set.adaptive ? " tolerance = " + studyNum(set.tolerance)
                                                    : " dt = " + studyNum(set.dt)));
-      SceneRun r = runScene(st, set, &refTraj, nullptr);
+      SceneRun r = runScene(st, set, &refTraj, nullptr, kRunBudget);
+      if (r.status == "too slow") overBudget.push_back(set.integrator);
       const double first = r.perSimSecond * r.simulated;  // s of stepping
       if (r.stable() && !o.quick && first < kRepeatBelow) {
         // Cheap runs are timed again, to about kRepeatTotal s of stepping (3 to 15 runs),
@@ -702,7 +757,7 @@ int cmdSceneStudy(const StudyOptions& o) {
 
     // ---- summary ----
     int unstable = 0;
-    for (const auto& r : runs) unstable += r.stable() ? 0 : 1;
+    for (const auto& r : runs) unstable += r.status == "unstable" || r.status == "failed";
     std::printf("study of %s: %zu runs (%d unstable or failed), %s s simulated each (%d frames)\n",
                 st.spec.path.c_str(), runs.size(), unstable, studyNum(st.spec.duration).c_str(),
                 st.frames);
@@ -721,11 +776,12 @@ int cmdSceneStudy(const StudyOptions& o) {
     for (const auto& name : integrators) {
       const SceneRun* cheapest = nullptr;
       const SceneRun* accurate = nullptr;
-      int bad = 0, count = 0;
+      int bad = 0, slow = 0, count = 0;
       for (const auto& r : runs) {
         if (r.setting.integrator != name) continue;
         ++count;
-        if (!r.stable()) ++bad;
+        if (r.status == "unstable" || r.status == "failed") ++bad;
+        if (r.status == "too slow" || r.status == "skipped") ++slow;
         if (r.meets && (!cheapest || r.perSimSecond < cheapest->perSimSecond)) cheapest = &r;
         if (r.stable() && (!accurate || r.errRms < accurate->errRms)) accurate = &r;
       }
@@ -737,9 +793,14 @@ int cmdSceneStudy(const StudyOptions& o) {
       else if (accurate)
         std::printf("never meets %s m; best %s m at %s", studyNum(o.tolerance).c_str(),
                     studyNum(accurate->errRms).c_str(), settingText(*accurate).c_str());
-      else
+      else if (bad == count)
         std::printf("unstable at every setting studied");
+      else
+        std::printf("no run completed");
       if (bad > 0 && bad < count) std::printf(" (%d of %d runs unstable)", bad, count);
+      if (slow > 0)
+        std::printf(" (%d of %d runs too slow or skipped: over %s s)", slow, count,
+                    studyNum(kRunBudget).c_str());
       std::printf("\n");
     }
     if (best) {
