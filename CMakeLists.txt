@@ -42,6 +42,10 @@ target_include_directories(partsim_core INTERFACE ${CMAKE_SOURCE_DIR}/src)
 file(GLOB_RECURSE PARTSIM_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp src/solvers/*.cpp)
 add_library(partsim_sim STATIC ${PARTSIM_SIM_SOURCES})
 target_link_libraries(partsim_sim PUBLIC partsim_core Eigen3::Eigen Threads::Threads)
+# Determinism across thread counts (core/parallel.h) needs every element computed by the same
+# operations wherever a loop is cut: no fused multiply-add contraction, which GCC may apply in
+# a vectorised loop body and not in its scalar remainder (only matters with -march/-mfma).
+target_compile_options(partsim_sim PRIVATE -ffp-contract=off)
 
 # ---- scene (TOML) ----------------------------------------------------------------
 file(GLOB_RECURSE PARTSIM_SCENE_SOURCES CONFIGURE_DEPENDS src/scene/*.cpp)

@@ -9,6 +9,7 @@
 #include "app/pipeline.h"
 #include "app/review_commands.h"
 #include "app/study.h"
+#include "app/threads.h"
 #include "core/error.h"
 
 using namespace partsim;
@@ -20,7 +21,15 @@ struct CommonFlags {
   int fps = 0;
   double duration = 0, dt = 0;
   unsigned long long seed = 0;
+  int threads = 0;  // --threads; 0: not given
 };
+
+void addThreadsOption(CLI::App* cmd, CommonFlags& f) {
+  cmd->add_option("--threads", f.threads,
+                  "Simulation threads (default: $PARTSIM_THREADS, else min(2, cores)); the "
+                  "result is bit-identical for every count")
+      ->check(CLI::Range(1, 256));
+}
 
 void addSceneOverrides(CLI::App* cmd, CommonFlags& f, bool withRenderFlags) {
   cmd->add_option("scene", f.scene, "Scene file (TOML)")->required();
@@ -77,6 +86,7 @@ int main(int argc, char** argv) {
   render->add_flag("--no-video", noVideo, "Do not write the MP4");
   render->add_option("--trace", ro.tracePath, "Also write the trace CSV");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line on stderr");
+  addThreadsOption(render, rf);
 
   CommonFlags sf;
   RunOptions so;
@@ -84,6 +94,7 @@ int main(int argc, char** argv) {
   addSceneOverrides(simulate, sf, false);
   simulate->add_option("--trace", so.tracePath, "Write the trace CSV (t,id,x,y,z,vx,vy,vz)");
   simulate->add_flag("-q,--quiet", so.quiet, "No progress line on stderr");
+  addThreadsOption(simulate, sf);
 
   CommonFlags cf;
   auto* check = app.add_subcommand("check", "Validate a scene and print what it would simulate");
@@ -124,6 +135,7 @@ int main(int argc, char** argv) {
   gallery->add_option("--fps", gf.fps, "Frames per second for every scene");
   gallery->add_option("--duration", gf.duration, "Simulated seconds for every scene");
   gallery->add_flag("-q,--quiet", gopt.quiet, "No progress line on stderr");
+  addThreadsOption(gallery, gf);
 
   StudyOptions stopt;
   auto* study = app.add_subcommand(
@@ -141,6 +153,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*render) {
+      configureSimThreads(rf.threads);
       ro.render = true;
       ro.png = !noPng;
       ro.video = !noVideo;
@@ -148,6 +161,7 @@ int main(int argc, char** argv) {
       return runPipeline(loadScene(rf.scene, toOverrides(render, rf)), ro);
     }
     if (*simulate) {
+      configureSimThreads(sf.threads);
       so.render = false;
       so.command = "simulate";
       return runPipeline(loadScene(sf.scene, toOverrides(simulate, sf)), so);
@@ -168,6 +182,7 @@ int main(int argc, char** argv) {
       return cmdDiffPaths(dopt, sheet);
     }
     if (*gallery) {
+      configureSimThreads(gf.threads);
       gopt.overrides = toOverrides(gallery, gf);
       return cmdGallery(gopt);
     }

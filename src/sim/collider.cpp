@@ -3,10 +3,20 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/parallel.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
 namespace {
+
+constexpr std::size_t kGrain = parallel::kGrainParticles;
+struct Counts {  // what a range of particles did: moved back, responses applied
+  std::size_t moved = 0;
+  long long contacts = 0;
+  friend Counts operator+(Counts a, const Counts& b) {
+    return {a.moved + b.moved, a.contacts + b.contacts};
+  }
+};
 
 constexpr double kEpsilon = 1e-9;  // "on the surface" tolerance, metres
 
@@ -63,21 +73,26 @@ double PlaneCollider::distance(const double* q) const {
 }
 
 std::size_t PlaneCollider::collide(ParticleSystem& ps, const double*, double restSpeed) {
-  const std::size_t n = ps.count();
-  std::size_t moved = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    double* x = &ps.x[3 * i];
-    const double d = distance(x);
-    if (d >= kEpsilon) continue;         // clearly on the legal side
-    if (ps.invMass[i] == 0.0) continue;  // pinned particles are never moved
-    if (d < 0.0) {
-      for (int k = 0; k < 3; ++k) x[k] -= d * n_[k];  // crossed: back onto the surface
-      ++moved;
-    }
-    respond(ps, i, n_.data(), c_, restSpeed);
-    ++contacts;
-  }
-  return moved;
+  // Each particle independently (parallel.h): only the counts are summed.
+  const Counts c =
+      parallel::sumCounts<Counts>(ps.count(), kGrain, [&](std::size_t b, std::size_t e) {
+        Counts r;
+        for (std::size_t i = b; i < e; ++i) {
+          double* x = &ps.x[3 * i];
+          const double d = distance(x);
+          if (d >= kEpsilon) continue;         // clearly on the legal side
+          if (ps.invMass[i] == 0.0) continue;  // pinned particles are never moved
+          if (d < 0.0) {
+            for (int k = 0; k < 3; ++k) x[k] -= d * n_[k];  // crossed: back onto the surface
+            ++r.moved;
+          }
+          respond(ps, i, n_.data(), c_, restSpeed);
+          ++r.contacts;
+        }
+        return r;
+      });
+  contacts += c.contacts;
+  return c.moved;
 }
 
 SphereCollider::SphereCollider(std::array<double, 3> center, double radius, ContactParams c)
@@ -89,9 +104,21 @@ double SphereCollider::distance(const double* q) const {
 }
 
 std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, double restSpeed) {
-  const std::size_t n = ps.count();
-  std::size_t moved = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  // Each particle independently (parallel.h): only the counts are summed.
+  const Counts c =
+      parallel::sumCounts<Counts>(ps.count(), kGrain, [&](std::size_t b, std::size_t e) {
+        Counts cnt;
+        collideRange(ps, xPrev, restSpeed, b, e, cnt.moved, cnt.contacts);
+        return cnt;
+      });
+  contacts += c.contacts;
+  return c.moved;
+}
+
+void SphereCollider::collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
+                                  std::size_t begin, std::size_t end, std::size_t& moved,
+                                  long long& hits) const {
+  for (std::size_t i = begin; i < end; ++i) {
     if (ps.invMass[i] == 0.0) continue;
     double* x = &ps.x[3 * i];
     bool hit = false;
@@ -134,9 +161,8 @@ std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, dou
       ++moved;
     }
     respond(ps, i, nrm, cp_, restSpeed);
-    ++contacts;
+    ++hits;
   }
-  return moved;
 }
 
 }  // namespace partsim

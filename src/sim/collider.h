@@ -56,6 +56,9 @@ class SphereCollider final : public Collider {
   double distance(const double* p) const override;
 
  private:
+  // Particles [begin, end): the loop of collide(), counting into moved and contacts.
+  void collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed, std::size_t begin,
+                    std::size_t end, std::size_t& moved, long long& hits) const;
   std::array<double, 3> c_;
   double r_;
   ContactParams cp_;

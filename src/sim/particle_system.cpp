@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/parallel.h"
 #include "core/stopwatch.h"
 
 namespace partsim {
@@ -86,20 +87,20 @@ void ParticleSystem::removeIf(const std::vector<std::uint8_t>& dead) {
 
 void ParticleSystem::getState(double* out) const {
   const std::size_t n3 = x.size();
-  std::memcpy(out, x.data(), n3 * sizeof(double));
-  std::memcpy(out + n3, v.data(), n3 * sizeof(double));
+  parallel::copy(x.data(), n3, out);
+  parallel::copy(v.data(), n3, out + n3);
 }
 
 void ParticleSystem::setState(const double* in, double time) {
   const std::size_t n3 = x.size();
-  std::memcpy(x.data(), in, n3 * sizeof(double));
-  std::memcpy(v.data(), in + n3, n3 * sizeof(double));
+  parallel::copy(in, n3, x.data());
+  parallel::copy(in + n3, n3, v.data());
   t = time;
 }
 
 void ParticleSystem::computeForces() {
-  std::fill(f.begin(), f.end(), 0.0);  // 1. clear force accumulators
-  for (auto& force : forces_) {        // 2. apply every force object
+  parallel::fill(f.data(), f.size(), 0.0);  // 1. clear force accumulators
+  for (auto& force : forces_) {             // 2. apply every force object
     Stopwatch sw;
     force->apply(*this);
     force->seconds += sw.seconds();
@@ -113,8 +114,12 @@ void ParticleSystem::applyContactForces() {
   // normal force — the contact force cancels it — so it neither sinks nor jitters. The
   // cancelled force N drives Coulomb friction: static while |f_T| <= mu N and the particle
   // is (nearly) still, kinetic (mu N against the sliding direction) otherwise.
-  const std::size_t n = count();
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel::forRange(count(), parallel::kGrainParticles,
+                     [this](std::size_t b, std::size_t e) { applyContactForces(b, e); });
+}
+
+void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end) {
+  for (std::size_t i = begin; i < end; ++i) {
     if (!resting[i]) continue;
     const float* nrm = contact[i].normal;
     double* fi = &f[3 * i];
@@ -155,23 +160,25 @@ void ParticleSystem::derivEval(double* out) {
   computeForces();
   // 3. gather [v, f/m]
   const std::size_t n = count(), n3 = 3 * n;
-  std::memcpy(out, v.data(), n3 * sizeof(double));
   double* a = out + n3;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double w = invMass[i];
-    a[3 * i + 0] = f[3 * i + 0] * w;
-    a[3 * i + 1] = f[3 * i + 1] * w;
-    a[3 * i + 2] = f[3 * i + 2] * w;
-  }
+  parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    std::memcpy(out + 3 * b, v.data() + 3 * b, 3 * (e - b) * sizeof(double));
+    for (std::size_t i = b; i < e; ++i) {
+      const double w = invMass[i];
+      a[3 * i + 0] = f[3 * i + 0] * w;
+      a[3 * i + 1] = f[3 * i + 1] * w;
+      a[3 * i + 2] = f[3 * i + 2] * w;
+    }
+  });
 }
 
 void ParticleSystem::forceEval(double* out) {
   computeForces();
-  std::memcpy(out, f.data(), f.size() * sizeof(double));
+  parallel::copy(f.data(), f.size(), out);
 }
 
 void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double* out) {
-  std::fill(out, out + x.size(), 0.0);
+  parallel::fill(out, x.size(), 0.0);
   for (auto& force : forces_) {
     if (!force->hasJacobians()) continue;  // treated explicitly: only its f enters
     Stopwatch sw;
@@ -181,28 +188,31 @@ void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double
 }
 
 void ParticleSystem::filter(double* a) const {
-  const std::size_t n = count();
-  for (std::size_t i = 0; i < n; ++i) {
-    double* ai = &a[3 * i];
-    if (invMass[i] == 0.0) {
-      ai[0] = ai[1] = ai[2] = 0.0;
-    } else if (contactsEnabled && resting[i] && pressed[i]) {
-      const float* nrm = contact[i].normal;
-      const double an = ai[0] * nrm[0] + ai[1] * nrm[1] + ai[2] * nrm[2];
-      for (int k = 0; k < 3; ++k) ai[k] -= an * nrm[k];
+  parallel::forRange(count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      double* ai = &a[3 * i];
+      if (invMass[i] == 0.0) {
+        ai[0] = ai[1] = ai[2] = 0.0;
+      } else if (contactsEnabled && resting[i] && pressed[i]) {
+        const float* nrm = contact[i].normal;
+        const double an = ai[0] * nrm[0] + ai[1] * nrm[1] + ai[2] * nrm[2];
+        for (int k = 0; k < 3; ++k) ai[k] -= an * nrm[k];
+      }
     }
-  }
+  });
 }
 
 double ParticleSystem::kineticEnergy() const {
-  double e = 0.0;
-  const std::size_t n = count();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (invMass[i] == 0.0) continue;  // pinned particles do not move
-    const double* vi = &v[3 * i];
-    e += 0.5 * mass[i] * (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
-  }
-  return e;
+  // Fixed chunks summed in order (parallel.h): the same bits for every thread count.
+  return parallel::sum(count(), parallel::kChunk, [&](std::size_t b, std::size_t end) {
+    double e = 0.0;
+    for (std::size_t i = b; i < end; ++i) {
+      if (invMass[i] == 0.0) continue;  // pinned particles do not move
+      const double* vi = &v[3 * i];
+      e += 0.5 * mass[i] * (vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
+    }
+    return e;
+  });
 }
 
 double ParticleSystem::potentialEnergy() const {

@@ -88,6 +88,7 @@ class ParticleSystem final : public ImplicitSystem {
   void computeForces();
   // The resting-contact forces: cancel inward normal force, Coulomb friction (see above).
   void applyContactForces();
+  void applyContactForces(std::size_t begin, std::size_t end);  // particles [begin, end)
 
   double kineticEnergy() const;
   double potentialEnergy() const;  // sum over forces that have one

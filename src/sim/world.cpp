@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "solvers/implicit_euler.h"
 
@@ -57,7 +58,10 @@ double World::integrate(double hMax) {
   const bool keepPrev =
       colliders.size() > 1 || std::any_of(colliders.begin(), colliders.end(),
                                           [](const auto& c) { return c->needsPrevious(); });
-  if (keepPrev) xPrev_ = particles.x;
+  if (keepPrev) {
+    xPrev_.resize(particles.x.size());
+    parallel::copy(particles.x.data(), particles.x.size(), xPrev_.data());
+  }
   Stopwatch sw;
   OdeSystem& sys = flow ? static_cast<OdeSystem&>(*flow) : particles;
   const double h = integrator->advance(sys, hMax);  // = hMax unless adaptive
@@ -93,27 +97,35 @@ void World::restoreLegalPositions(const double* prev) {
   // of some collider goes back to where it was at the start of the step (on the legal side
   // of all of them) and stops there; the next step's contacts start from a legal state.
   ParticleSystem& ps = particles;
-  for (std::size_t i = 0; i < ps.count(); ++i) {
-    double* x = &ps.x[3 * i];
-    const bool illegal = std::any_of(colliders.begin(), colliders.end(),
-                                     [&](const auto& c) { return c->distance(x) < 0.0; });
-    if (!illegal) continue;
-    std::copy_n(prev + 3 * i, 3, x);
-    std::fill_n(&ps.v[3 * i], 3, 0.0);
-  }
+  parallel::forRange(ps.count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      double* x = &ps.x[3 * i];
+      const bool illegal = std::any_of(colliders.begin(), colliders.end(),
+                                       [&](const auto& c) { return c->distance(x) < 0.0; });
+      if (!illegal) continue;
+      std::copy_n(prev + 3 * i, 3, x);
+      std::fill_n(&ps.v[3 * i], 3, 0.0);
+    }
+  });
 }
 
 void World::ageAndRemove(double h) {
   if (emitters.empty()) return;  // only emitted particles have lifetimes
   const std::size_t n = particles.count();
-  dead_.assign(n, 0);
-  bool any = false;
-  for (std::size_t i = 0; i < n; ++i) particles.age[i] += h;
-  for (std::size_t i = permanent; i < n; ++i) {  // permanent particles never die (world.h)
-    const double life = particles.lifetime[i];
-    if (life > 0.0 && particles.age[i] >= life) dead_[i] = 1, any = true;
-  }
-  if (any) particles.removeIf(dead_);
+  dead_.resize(n);
+  // Permanent particles never die (world.h).
+  const std::size_t deaths = parallel::sumCounts<std::size_t>(
+      n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+        std::size_t died = 0;
+        for (std::size_t i = b; i < e; ++i) {
+          particles.age[i] += h;
+          const double life = particles.lifetime[i];
+          dead_[i] = i >= permanent && life > 0.0 && particles.age[i] >= life;
+          died += dead_[i];
+        }
+        return died;
+      });
+  if (deaths > 0) particles.removeIf(dead_);
 }
 
 void World::emit(double t0, double h) {
@@ -124,12 +136,23 @@ void World::checkStable() const {
   const ParticleSystem& ps = particles;
   const std::size_t n = ps.count();
   const double max2 = maxSpeed * maxSpeed;
-  for (std::size_t i = 0; i < n; ++i) {
+  const auto speed2 = [&](std::size_t i) {
+    const double* v = &ps.v[3 * i];
+    return v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+  };
+  const auto isFinite = [&](std::size_t i) {
+    const double* x = &ps.x[3 * i];
+    return std::isfinite(x[0] + x[1] + x[2]) && std::isfinite(speed2(i));
+  };
+  // The first offending particle, as a scan in index order finds it (parallel.h).
+  const std::size_t i = parallel::findFirst(n, parallel::kGrainParticles, [&](std::size_t j) {
+    return !(isFinite(j) && speed2(j) <= max2);
+  });
+  if (i < n) {
     const double* x = &ps.x[3 * i];
     const double* v = &ps.v[3 * i];
-    const double s2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    const bool finite = std::isfinite(x[0] + x[1] + x[2]) && std::isfinite(s2);
-    if (finite && s2 <= max2) continue;
+    const double s2 = speed2(i);
+    const bool finite = isFinite(i);
 
     std::ostringstream msg;
     msg.precision(6);
@@ -187,11 +210,13 @@ void World::fillFrame(Frame& frame) {
   frame.positions.resize(3 * n);
   frame.colors.resize(3 * n);
   frame.radii.assign(ps.radius.begin(), ps.radius.end());
-  for (std::size_t i = 0; i < 3 * n; ++i) frame.positions[i] = static_cast<float>(ps.x[i]);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto c = particleColor(i);
-    std::copy_n(c.data(), 3, &frame.colors[3 * i]);
-  }
+  parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = 3 * b; i < 3 * e; ++i) frame.positions[i] = static_cast<float>(ps.x[i]);
+    for (std::size_t i = b; i < e; ++i) {
+      const auto c = particleColor(i);
+      std::copy_n(c.data(), 3, &frame.colors[3 * i]);
+    }
+  });
   frame.trails.clear();
   if (trails) {  // only scenes that ask for trails keep a history
     std::vector<std::pair<std::size_t, std::size_t>> hidden;

@@ -22,6 +22,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "solvers/registry.h"
 
 namespace partsim {
@@ -57,7 +58,20 @@ Eigen::Map<const Eigen::VectorXd> view(const std::vector<double>& a) {
 }
 
 bool allFinite(const std::vector<double>& a) {
-  return std::all_of(a.begin(), a.end(), [](double x) { return std::isfinite(x); });
+  return parallel::findFirst(a.size(), parallel::kGrainDoubles,
+                             [&](std::size_t i) { return !std::isfinite(a[i]); }) == a.size();
+}
+
+// dst = expr, element by element over ranges in parallel (core/parallel.h): the same
+// operations on every element as the whole-vector assignment.
+template <typename Dst, typename Expr>
+void assignParallel(Dst&& dst, const Expr& expr) {
+  parallel::forRange(static_cast<std::size_t>(dst.size()), parallel::kGrainDoubles,
+                     [&](std::size_t b, std::size_t e) {
+                       const auto i = static_cast<Eigen::Index>(b);
+                       const auto len = static_cast<Eigen::Index>(e - b);
+                       dst.segment(i, len) = expr.segment(i, len);
+                     });
 }
 
 }  // namespace
@@ -68,11 +82,14 @@ double Dopri5::errorNorm(double h) const {
   const std::size_t n = y0_.size();
   if (n == 0) return 0.0;
   // RMS of err_i / (tol + tol max(|y0_i|, |y1_i|)), err = h Σ e_j k_j (5th − 4th order).
-  const Eigen::ArrayXd err = h * (e1 * view(k_[0]) + e3 * view(k_[2]) + e4 * view(k_[3]) +
-                                  e5 * view(k_[4]) + e6 * view(k_[5]) + e7 * view(k_[6]))
-                                     .array();
-  const Eigen::ArrayXd scale = tol_ + tol_ * view(y0_).array().abs().max(view(y1_).array().abs());
-  return std::sqrt((err / scale).square().sum() / static_cast<double>(n));
+  // The squared ratios element by element in parallel, then one sum over them in order.
+  const auto err = h * (e1 * view(k_[0]) + e3 * view(k_[2]) + e4 * view(k_[3]) + e5 * view(k_[4]) +
+                        e6 * view(k_[5]) + e7 * view(k_[6]))
+                           .array();
+  const auto scale = tol_ + tol_ * view(y0_).array().abs().max(view(y1_).array().abs());
+  ratio2_.resize(static_cast<Eigen::Index>(n));
+  assignParallel(ratio2_, (err / scale).square());
+  return std::sqrt(ratio2_.sum() / static_cast<double>(n));
 }
 
 double Dopri5::advance(OdeSystem& sys, double hMax) {
@@ -98,7 +115,7 @@ double Dopri5::advance(OdeSystem& sys, double hMax) {
   bool rejectedBefore = false;
   // Stage i evaluates f at y0 + h Σ a_ij k_j (Eigen expressions over the stage buffers).
   const auto stage = [&](double c, const auto& combination, std::vector<double>& out) {
-    view(tmp_) = view(y0_) + h * combination;
+    assignParallel(view(tmp_), view(y0_) + h * combination);
     sys.setState(tmp_.data(), t0 + c * h);
     eval(sys, out.data());
   };
@@ -122,7 +139,7 @@ double Dopri5::advance(OdeSystem& sys, double hMax) {
     stage(c4, a41 * k1 + a42 * k2 + a43 * k3, k_[3]);
     stage(c5, a51 * k1 + a52 * k2 + a53 * k3 + a54 * k4, k_[4]);
     stage(1.0, a61 * k1 + a62 * k2 + a63 * k3 + a64 * k4 + a65 * k5, k_[5]);
-    view(y1_) = view(y0_) + h * (b1 * k1 + b3 * k3 + b4 * k4 + b5 * k5 + b6 * k6);
+    assignParallel(view(y1_), view(y0_) + h * (b1 * k1 + b3 * k3 + b4 * k4 + b5 * k5 + b6 * k6));
     sys.setState(y1_.data(), t0 + h);
     eval(sys, k7.data());  // at y1: needed by the error estimate (and FSAL, unused here)
 

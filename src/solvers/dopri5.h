@@ -5,6 +5,7 @@
 // per accepted step (k1 is always fresh, no FSAL: see dopri5.cpp), 6 per rejected retry.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <vector>
 
@@ -38,6 +39,7 @@ class Dopri5 final : public Integrator {
   long long accepted_ = 0, rejected_ = 0;
   std::vector<double> y0_, y1_, tmp_;
   std::array<std::vector<double>, 7> k_;
+  mutable Eigen::ArrayXd ratio2_;  // errorNorm's (err_i / sc_i)², aligned like Eigen's temporaries
 };
 
 }  // namespace partsim

@@ -1,4 +1,5 @@
 // euler.cpp — explicit (forward) Euler: x(t+h) = x(t) + h f(x, t). First order.
+#include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -14,7 +15,9 @@ class Euler final : public Integrator {
     dx_.resize(n);
     sys.getState(x_.data());
     eval(sys, dx_.data());
-    for (std::size_t i = 0; i < n; ++i) x_[i] += h * dx_[i];
+    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) x_[i] += h * dx_[i];
+    });
     sys.setState(x_.data(), sys.time() + h);
   }
 

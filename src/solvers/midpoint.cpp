@@ -1,5 +1,6 @@
 // midpoint.cpp — the midpoint method (second-order Runge-Kutta):
 // k1 = f(x, t); x(t+h) = x + h f(x + h/2 k1, t + h/2).
+#include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -17,10 +18,14 @@ class Midpoint final : public Integrator {
     tmp_.resize(n);
     sys.getState(x0_.data());
     eval(sys, k_.data());
-    for (std::size_t i = 0; i < n; ++i) tmp_[i] = x0_[i] + 0.5 * h * k_[i];
+    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) tmp_[i] = x0_[i] + 0.5 * h * k_[i];
+    });
     sys.setState(tmp_.data(), t0 + 0.5 * h);
     eval(sys, k_.data());
-    for (std::size_t i = 0; i < n; ++i) tmp_[i] = x0_[i] + h * k_[i];
+    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) tmp_[i] = x0_[i] + h * k_[i];
+    });
     sys.setState(tmp_.data(), t0 + h);
   }
 

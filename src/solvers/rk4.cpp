@@ -1,5 +1,6 @@
 // rk4.cpp — the classical fourth-order Runge-Kutta method:
 // x(t+h) = x + h/6 (k1 + 2 k2 + 2 k3 + k4).
+#include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -19,25 +20,33 @@ class RungeKutta4 final : public Integrator {
     sys.getState(x0_.data());
 
     eval(sys, k_.data());  // k1
-    for (std::size_t i = 0; i < n; ++i) {
-      acc_[i] = k_[i];
-      tmp_[i] = x0_[i] + 0.5 * h * k_[i];
-    }
+    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        acc_[i] = k_[i];
+        tmp_[i] = x0_[i] + 0.5 * h * k_[i];
+      }
+    });
     sys.setState(tmp_.data(), t0 + 0.5 * h);
     eval(sys, k_.data());  // k2
-    for (std::size_t i = 0; i < n; ++i) {
-      acc_[i] += 2.0 * k_[i];
-      tmp_[i] = x0_[i] + 0.5 * h * k_[i];
-    }
+    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        acc_[i] += 2.0 * k_[i];
+        tmp_[i] = x0_[i] + 0.5 * h * k_[i];
+      }
+    });
     sys.setState(tmp_.data(), t0 + 0.5 * h);
     eval(sys, k_.data());  // k3
-    for (std::size_t i = 0; i < n; ++i) {
-      acc_[i] += 2.0 * k_[i];
-      tmp_[i] = x0_[i] + h * k_[i];
-    }
+    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        acc_[i] += 2.0 * k_[i];
+        tmp_[i] = x0_[i] + h * k_[i];
+      }
+    });
     sys.setState(tmp_.data(), t0 + h);
     eval(sys, k_.data());  // k4
-    for (std::size_t i = 0; i < n; ++i) tmp_[i] = x0_[i] + (h / 6.0) * (acc_[i] + k_[i]);
+    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) tmp_[i] = x0_[i] + (h / 6.0) * (acc_[i] + k_[i]);
+    });
     sys.setState(tmp_.data(), t0 + h);
   }
 

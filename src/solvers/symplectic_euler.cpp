@@ -1,6 +1,7 @@
 // symplectic_euler.cpp — semi-implicit (symplectic) Euler: v' = v + h a(x, v); x' = x + h v'.
 // First order, but energy stays bounded on conservative problems (no spiral-out).
 // Uses the [x | v] halves of the state (ode_system.h).
+#include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -19,10 +20,12 @@ class SymplecticEuler final : public Integrator {
     double* x = s_.data();
     double* v = s_.data() + half;
     const double* a = ds_.data() + half;
-    for (std::size_t i = 0; i < half; ++i) {
-      v[i] += h * a[i];
-      x[i] += h * v[i];
-    }
+    parallel::forRange(half, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        v[i] += h * a[i];
+        x[i] += h * v[i];
+      }
+    });
     sys.setState(s_.data(), sys.time() + h);
   }
 

@@ -2,6 +2,7 @@
 // With velocity-dependent forces a' = a(x', v') is implicit in v'; we evaluate it at the
 // predictor v* = v + h a, which keeps the method second order (the predictor's O(h²)
 // error enters v' multiplied by h/2). Two derivative evaluations per step.
+#include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -23,14 +24,18 @@ class VelocityVerlet final : public Integrator {
     const double* x0 = s0_.data();
     const double* v0 = s0_.data() + half;
     const double* a0 = d0_.data() + half;
-    for (std::size_t i = 0; i < half; ++i) {
-      s1_[i] = x0[i] + h * v0[i] + 0.5 * h * h * a0[i];  // x'
-      s1_[half + i] = v0[i] + h * a0[i];                 // predictor v*
-    }
+    parallel::forRange(half, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        s1_[i] = x0[i] + h * v0[i] + 0.5 * h * h * a0[i];  // x'
+        s1_[half + i] = v0[i] + h * a0[i];                 // predictor v*
+      }
+    });
     sys.setState(s1_.data(), t0 + h);
     eval(sys, d1_.data());
     const double* a1 = d1_.data() + half;
-    for (std::size_t i = 0; i < half; ++i) s1_[half + i] = v0[i] + 0.5 * h * (a0[i] + a1[i]);
+    parallel::forRange(half, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) s1_[half + i] = v0[i] + 0.5 * h * (a0[i] + a1[i]);
+    });
     sys.setState(s1_.data(), t0 + h);
   }
 

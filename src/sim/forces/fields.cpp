@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/parallel.h"
 #include "sim/particle_system.h"
 #include "sim/random.h"
 
@@ -13,51 +14,54 @@ constexpr double kPi = 3.14159265358979323846;
 }
 
 void Vortex::apply(ParticleSystem& ps) {
-  const std::size_t n = ps.count();
   const double* x = ps.x.data();
   const double* m = ps.mass.data();
   double* f = ps.f.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    double r[3] = {x[3 * i] - c_[0], x[3 * i + 1] - c_[1], x[3 * i + 2] - c_[2]};
-    const double along = r[0] * a_[0] + r[1] * a_[1] + r[2] * a_[2];
-    for (int k = 0; k < 3; ++k) r[k] -= along * a_[k];  // the part ⟂ the axis
-    const double d2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + core2_;
-    if (d2 == 0.0) continue;  // on the axis with no core: no direction, no force
-    const double swirl = m[i] * s_ / d2;
-    const double in = m[i] * pull_ / std::sqrt(d2);
-    const double t[3] = {a_[1] * r[2] - a_[2] * r[1], a_[2] * r[0] - a_[0] * r[2],
-                         a_[0] * r[1] - a_[1] * r[0]};  // â × r
-    for (int k = 0; k < 3; ++k) f[3 * i + k] += swirl * t[k] - in * r[k];
-  }
+  parallel::forRange(ps.count(), parallel::kGrainHeavy, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      double r[3] = {x[3 * i] - c_[0], x[3 * i + 1] - c_[1], x[3 * i + 2] - c_[2]};
+      const double along = r[0] * a_[0] + r[1] * a_[1] + r[2] * a_[2];
+      for (int k = 0; k < 3; ++k) r[k] -= along * a_[k];  // the part ⟂ the axis
+      const double d2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + core2_;
+      if (d2 == 0.0) continue;  // on the axis with no core: no direction, no force
+      const double swirl = m[i] * s_ / d2;
+      const double in = m[i] * pull_ / std::sqrt(d2);
+      const double t[3] = {a_[1] * r[2] - a_[2] * r[1], a_[2] * r[0] - a_[0] * r[2],
+                           a_[0] * r[1] - a_[1] * r[0]};  // â × r
+      for (int k = 0; k < 3; ++k) f[3 * i + k] += swirl * t[k] - in * r[k];
+    }
+  });
 }
 
 void PointAttraction::apply(ParticleSystem& ps) {
-  const std::size_t n = ps.count();
   const double* x = ps.x.data();
   const double* m = ps.mass.data();
   double* f = ps.f.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const double l[3] = {x[3 * i] - p_[0], x[3 * i + 1] - p_[1], x[3 * i + 2] - p_[2]};
-    const double r2 = l[0] * l[0] + l[1] * l[1] + l[2] * l[2] + soft2_;
-    if (r2 == 0.0) continue;  // at the point and unsoftened: no direction, no force
-    const double s = k_ * m[i] / (r2 * std::sqrt(r2));
-    for (int k = 0; k < 3; ++k) f[3 * i + k] -= s * l[k];
-  }
+  parallel::forRange(ps.count(), parallel::kGrainHeavy, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double l[3] = {x[3 * i] - p_[0], x[3 * i + 1] - p_[1], x[3 * i + 2] - p_[2]};
+      const double r2 = l[0] * l[0] + l[1] * l[1] + l[2] * l[2] + soft2_;
+      if (r2 == 0.0) continue;  // at the point and unsoftened: no direction, no force
+      const double s = k_ * m[i] / (r2 * std::sqrt(r2));
+      for (int k = 0; k < 3; ++k) f[3 * i + k] -= s * l[k];
+    }
+  });
 }
 
 double PointAttraction::potentialEnergy(const ParticleSystem& ps) const {
-  double e = 0.0;
-  const std::size_t n = ps.count();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (ps.invMass[i] == 0.0) continue;  // pinned particles do not move
-    double r2 = soft2_;
-    for (int k = 0; k < 3; ++k) {
-      const double d = ps.x[3 * i + k] - p_[k];
-      r2 += d * d;
+  return parallel::sum(ps.count(), parallel::kChunk, [&](std::size_t b, std::size_t end) {
+    double e = 0.0;
+    for (std::size_t i = b; i < end; ++i) {
+      if (ps.invMass[i] == 0.0) continue;  // pinned particles do not move
+      double r2 = soft2_;
+      for (int k = 0; k < 3; ++k) {
+        const double d = ps.x[3 * i + k] - p_[k];
+        r2 += d * d;
+      }
+      if (r2 > 0.0) e -= k_ * ps.mass[i] / std::sqrt(r2);
     }
-    if (r2 > 0.0) e -= k_ * ps.mass[i] / std::sqrt(r2);
-  }
-  return e;
+    return e;
+  });
 }
 
 Wind::Wind(FieldVec velocity, double k, double turbulence, double scale, std::uint64_t seed,
@@ -106,10 +110,12 @@ void Wind::apply(ParticleSystem& ps) {
   const double* v = ps.v.data();
   double* f = ps.f.data();
   const double t = ps.t;  // the stage time the integrator set (setState), not the step start
-  for (std::size_t i = 0; i < n; ++i) {
-    const FieldVec w = airVelocity(&x[3 * i], t);
-    for (int c = 0; c < 3; ++c) f[3 * i + c] += k_ * (w[c] - v[3 * i + c]);
-  }
+  parallel::forRange(n, parallel::kGrainHeavy, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const FieldVec w = airVelocity(&x[3 * i], t);
+      for (int c = 0; c < 3; ++c) f[3 * i + c] += k_ * (w[c] - v[3 * i + c]);
+    }
+  });
 }
 
 }  // namespace partsim

@@ -4,9 +4,68 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/parallel.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
+
+namespace {
+
+constexpr std::size_t kGrainSprings = 2048;
+
+// f_a of spring s (f_b = -f_a); false when it exerts no force (|l| < 1e-12).
+inline bool springForce(const SpringDef& s, const double* x, const double* v, double* fa) {
+  double l[3], ldot[3];
+  for (int k = 0; k < 3; ++k) {
+    l[k] = x[3 * s.a + k] - x[3 * s.b + k];
+    ldot[k] = v[3 * s.a + k] - v[3 * s.b + k];
+  }
+  const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+  // As |l| -> 0 the direction l/|l| is undefined; the spring then exerts no force
+  // (by symmetry there is no preferred direction), instead of dividing by zero.
+  if (len < 1e-12) return false;
+  const double ldotl = ldot[0] * l[0] + ldot[1] * l[1] + ldot[2] * l[2];
+  const double mag = s.ks * (len - s.rest) + s.kd * ldotl / len;
+  for (int k = 0; k < 3; ++k) fa[k] = -mag * l[k] / len;
+  return true;
+}
+
+// K dl + D dl̇ of spring s, the change of f_a (f_b changes by -df); false when zero.
+inline bool springJacobianProduct(const SpringDef& s, const double* x, const double* v,
+                                  const double* dx, const double* dv, bool exact, double* df) {
+  double l[3], ldot[3], dl[3] = {0, 0, 0}, dldot[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    l[k] = x[3 * s.a + k] - x[3 * s.b + k];
+    ldot[k] = v[3 * s.a + k] - v[3 * s.b + k];
+    if (dx) dl[k] = dx[3 * s.a + k] - dx[3 * s.b + k];
+    if (dv) dldot[k] = dv[3 * s.a + k] - dv[3 * s.b + k];
+  }
+  const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+  if (len < 1e-12) return false;  // no force there (apply), so no Jacobian
+  double u[3];
+  for (int k = 0; k < 3; ++k) u[k] = l[k] / len;
+  const double udl = u[0] * dl[0] + u[1] * dl[1] + u[2] * dl[2];
+  const double udldot = u[0] * dldot[0] + u[1] * dldot[1] + u[2] * dldot[2];
+  const double stretch = 1.0 - s.rest / len;  // transverse stiffness factor
+  const double transverse = exact ? stretch : std::max(0.0, stretch);
+  for (int k = 0; k < 3; ++k) {
+    const double pdl = dl[k] - udl * u[k];  // P dl
+    df[k] = -s.ks * (udl * u[k] + transverse * pdl) - s.kd * udldot * u[k];
+  }
+  if (exact && s.kd != 0.0) {
+    // Position derivative of the damping force: -kd [u (P l̇)·dl + (l̇·u) P dl] / |l|.
+    const double uldot = u[0] * ldot[0] + u[1] * ldot[1] + u[2] * ldot[2];
+    double pldotDl = 0.0;
+    for (int k = 0; k < 3; ++k) pldotDl += (ldot[k] - uldot * u[k]) * dl[k];
+    for (int k = 0; k < 3; ++k) {
+      const double pdl = dl[k] - udl * u[k];
+      df[k] -= s.kd * (u[k] * pldotDl + uldot * pdl) / len;
+    }
+  }
+  return true;
+}
+
+}  // namespace
 
 std::string DampedSprings::name() const { return label_ + " x" + std::to_string(springs_.size()); }
 
@@ -14,24 +73,58 @@ void DampedSprings::apply(ParticleSystem& ps) {
   double* f = ps.f.data();
   const double* x = ps.x.data();
   const double* v = ps.v.data();
+  if (parallel::parts(springs_.size(), kGrainSprings) > 1) {
+    if (incEntry_.size() != 2 * springs_.size()) buildIncidence();
+    parallel::forRange(springs_.size(), kGrainSprings, [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j)
+        acts_[j] = springForce(springs_[j], x, v, &perSpring_[3 * j]);
+    });
+    gather(f);
+    return;
+  }
   for (const SpringDef& s : springs_) {
-    double l[3], ldot[3];
+    double fa[3];
+    if (!springForce(s, x, v, fa)) continue;
     for (int k = 0; k < 3; ++k) {
-      l[k] = x[3 * s.a + k] - x[3 * s.b + k];
-      ldot[k] = v[3 * s.a + k] - v[3 * s.b + k];
-    }
-    const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
-    // As |l| -> 0 the direction l/|l| is undefined; the spring then exerts no force
-    // (by symmetry there is no preferred direction), instead of dividing by zero.
-    if (len < 1e-12) continue;
-    const double ldotl = ldot[0] * l[0] + ldot[1] * l[1] + ldot[2] * l[2];
-    const double mag = s.ks * (len - s.rest) + s.kd * ldotl / len;
-    for (int k = 0; k < 3; ++k) {
-      const double fa = -mag * l[k] / len;
-      f[3 * s.a + k] += fa;
-      f[3 * s.b + k] -= fa;
+      f[3 * s.a + k] += fa[k];
+      f[3 * s.b + k] -= fa[k];
     }
   }
+}
+
+void DampedSprings::buildIncidence() const {
+  std::size_t touched = 0;
+  for (const SpringDef& s : springs_) touched = std::max({touched, s.a + 1, s.b + 1});
+  incStart_.assign(touched + 1, 0);
+  for (const SpringDef& s : springs_) ++incStart_[s.a + 1], ++incStart_[s.b + 1];
+  for (std::size_t i = 0; i < touched; ++i) incStart_[i + 1] += incStart_[i];
+  incEntry_.resize(2 * springs_.size());
+  std::vector<std::uint32_t> next(incStart_.begin(), incStart_.end() - 1);
+  for (std::size_t j = 0; j < springs_.size(); ++j) {  // spring order; a before b
+    const auto e = static_cast<std::uint32_t>(2 * j);
+    incEntry_[next[springs_[j].a]++] = e;
+    incEntry_[next[springs_[j].b]++] = e + 1;
+  }
+  perSpring_.resize(3 * springs_.size());
+  acts_.resize(springs_.size());
+}
+
+void DampedSprings::gather(double* out) const {
+  const std::size_t touched = incStart_.size() - 1;
+  parallel::forRange(touched, kGrainSprings / 2, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      double* o = &out[3 * i];
+      for (std::uint32_t k = incStart_[i]; k < incStart_[i + 1]; ++k) {
+        const std::uint32_t entry = incEntry_[k], j = entry >> 1;
+        if (!acts_[j]) continue;
+        const double* fs = &perSpring_[3 * j];
+        if (entry & 1u)
+          for (int c = 0; c < 3; ++c) o[c] -= fs[c];
+        else
+          for (int c = 0; c < 3; ++c) o[c] += fs[c];
+      }
+    }
+  });
 }
 
 std::string DampedSprings::involvement(const ParticleSystem& ps, std::size_t i, double h) const {
@@ -49,17 +142,20 @@ std::string DampedSprings::involvement(const ParticleSystem& ps, std::size_t i, 
 }
 
 double DampedSprings::potentialEnergy(const ParticleSystem& ps) const {
-  double e = 0.0;
-  for (const SpringDef& s : springs_) {
-    double l2 = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      const double d = ps.x[3 * s.a + k] - ps.x[3 * s.b + k];
-      l2 += d * d;
+  return parallel::sum(springs_.size(), parallel::kChunk, [&](std::size_t b, std::size_t end) {
+    double e = 0.0;
+    for (std::size_t j = b; j < end; ++j) {
+      const SpringDef& s = springs_[j];
+      double l2 = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const double d = ps.x[3 * s.a + k] - ps.x[3 * s.b + k];
+        l2 += d * d;
+      }
+      const double stretch = std::sqrt(l2) - s.rest;
+      e += 0.5 * s.ks * stretch * stretch;
     }
-    const double stretch = std::sqrt(l2) - s.rest;
-    e += 0.5 * s.ks * stretch * stretch;
-  }
-  return e;
+    return e;
+  });
 }
 
 void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* dx,
@@ -67,37 +163,18 @@ void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* 
   const double* x = ps.x.data();
   const double* v = ps.v.data();
   const bool exact = form == JacobianForm::Exact;
+  if (parallel::parts(springs_.size(), kGrainSprings) > 1) {
+    if (incEntry_.size() != 2 * springs_.size()) buildIncidence();
+    parallel::forRange(springs_.size(), kGrainSprings, [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j)
+        acts_[j] = springJacobianProduct(springs_[j], x, v, dx, dv, exact, &perSpring_[3 * j]);
+    });
+    gather(out);
+    return;
+  }
   for (const SpringDef& s : springs_) {
-    double l[3], ldot[3], dl[3] = {0, 0, 0}, dldot[3] = {0, 0, 0};
-    for (int k = 0; k < 3; ++k) {
-      l[k] = x[3 * s.a + k] - x[3 * s.b + k];
-      ldot[k] = v[3 * s.a + k] - v[3 * s.b + k];
-      if (dx) dl[k] = dx[3 * s.a + k] - dx[3 * s.b + k];
-      if (dv) dldot[k] = dv[3 * s.a + k] - dv[3 * s.b + k];
-    }
-    const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
-    if (len < 1e-12) continue;  // no force there (apply), so no Jacobian
-    double u[3];
-    for (int k = 0; k < 3; ++k) u[k] = l[k] / len;
-    const double udl = u[0] * dl[0] + u[1] * dl[1] + u[2] * dl[2];
-    const double udldot = u[0] * dldot[0] + u[1] * dldot[1] + u[2] * dldot[2];
-    const double stretch = 1.0 - s.rest / len;  // transverse stiffness factor
-    const double transverse = exact ? stretch : std::max(0.0, stretch);
-    double df[3];  // K dl + D dl̇, the change of f_a (f_b changes by -df)
-    for (int k = 0; k < 3; ++k) {
-      const double pdl = dl[k] - udl * u[k];  // P dl
-      df[k] = -s.ks * (udl * u[k] + transverse * pdl) - s.kd * udldot * u[k];
-    }
-    if (exact && s.kd != 0.0) {
-      // Position derivative of the damping force: -kd [u (P l̇)·dl + (l̇·u) P dl] / |l|.
-      const double uldot = u[0] * ldot[0] + u[1] * ldot[1] + u[2] * ldot[2];
-      double pldotDl = 0.0;
-      for (int k = 0; k < 3; ++k) pldotDl += (ldot[k] - uldot * u[k]) * dl[k];
-      for (int k = 0; k < 3; ++k) {
-        const double pdl = dl[k] - udl * u[k];
-        df[k] -= s.kd * (u[k] * pldotDl + uldot * pdl) / len;
-      }
-    }
+    double df[3];
+    if (!springJacobianProduct(s, x, v, dx, dv, exact, df)) continue;
     for (int k = 0; k < 3; ++k) {
       out[3 * s.a + k] += df[k];
       out[3 * s.b + k] -= df[k];

@@ -8,9 +8,13 @@
 //              symmetric) and a compressed spring's transverse term is clamped at 0, so
 //              K and D are negative semi-definite and bounded by ks, kd even as |l| -> 0.
 // A spring with |l| < 1e-12 exerts no force (below) and has zero Jacobian.
+// In parallel (core/parallel.h), each spring's f_a is computed once into a buffer and every
+// particle then gathers its springs' contributions in spring order — exactly the additions,
+// in exactly the order, of the one-thread scatter loop, so the bits do not change.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -41,8 +45,18 @@ class DampedSprings final : public Force {
   const std::vector<SpringDef>& springs() const { return springs_; }
 
  private:
+  // The parallel path: per-spring results (3 per spring, and whether the spring acts), then
+  // a gather over the particles through their incident springs.
+  void gather(double* out) const;
+  void buildIncidence() const;
+
   std::vector<SpringDef> springs_;
   std::string label_;
+  // Incidence (built on first parallel use): particle i's springs are incEntry_[incStart_[i]
+  // .. incStart_[i+1]), in spring order, each 2 s + (1 if i is the spring's b end).
+  mutable std::vector<std::uint32_t> incStart_, incEntry_;
+  mutable std::vector<double> perSpring_;
+  mutable std::vector<std::uint8_t> acts_;
 };
 
 }  // namespace partsim
