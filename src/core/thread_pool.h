@@ -160,7 +160,8 @@ class ThreadPool {
   }
 
   void workerLoop() {
-    std::uint32_t seen = generationOf(claim_.load(std::memory_order_acquire));
+    std::uint32_t seen = 0;  // generation 0 is no task; not read here: a thread that starts
+                             // late must still see the tasks (or the stop) posted before
     for (;;) {
       const auto posted = [&] {
         return generationOf(claim_.load(std::memory_order_acquire)) != seen;

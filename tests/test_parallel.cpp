@@ -1,0 +1,394 @@
+// The simulation on several threads (core/thread_pool.h, core/parallel.h) gives the same
+// bits as on one: the pool covers every index exactly once, reductions use fixed chunks,
+// exceptions come back as a sequential run would throw them, World states and traces are
+// identical for 1, 2 and 3 threads (3 catches results that depend on where ranges are cut),
+// and the parallel spring gather and attraction tiles equal the plain one-thread loops.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "sim/forces/attraction.h"
+#include "sim/forces/spring.h"
+#include "sim/particle_system.h"
+#include "sim/random.h"
+#include "test_helpers.h"
+
+using namespace partsim;
+
+namespace {
+
+// Restores one thread and no grain override when a test ends.
+struct ThreadsGuard {
+  ThreadsGuard(int threads, std::size_t grain = 0) {
+    parallel::setThreads(threads);
+    parallel::setGrainOverride(grain);
+  }
+  ~ThreadsGuard() {
+    parallel::setThreads(1);
+    parallel::setGrainOverride(0);
+  }
+};
+
+bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+// --- the pool and the loops -----------------------------------------------------------------
+
+TEST(ThreadPool, RunsEveryPartExactlyOnce) {
+  for (int threads : {1, 2, 3, 8}) {
+    ThreadPool pool(threads);
+    for (int parts = 0; parts <= threads; ++parts) {
+      for (int rep = 0; rep < 50; ++rep) {  // back to back: workers spinning and waking
+        std::vector<std::atomic<int>> hits(static_cast<std::size_t>(std::max(parts, 1)));
+        auto fn = [&](int k) { hits[static_cast<std::size_t>(k)].fetch_add(1); };
+        pool.run(parts, PartFn(fn));
+        for (int k = 0; k < parts; ++k)
+          ASSERT_EQ(hits[static_cast<std::size_t>(k)].load(), 1)
+              << "threads " << threads << " parts " << parts << " part " << k;
+      }
+    }
+  }
+}
+
+TEST(Parallel, ForRangeCoversEveryIndexOnceInContiguousRanges) {
+  for (int threads : {1, 2, 3, 7}) {
+    ThreadsGuard guard(threads);
+    for (std::size_t n : {0u, 1u, 2u, 3u, 5u, 7u, 100u, 1001u, 65537u}) {
+      for (std::size_t grain : {1u, 3u, 64u, 100000u}) {
+        std::vector<int> hits(n, 0);
+        std::atomic<int> calls{0};
+        parallel::forRange(n, grain, [&](std::size_t b, std::size_t e) {
+          ASSERT_LT(b, e);  // never an empty range
+          ASSERT_LE(e, n);
+          for (std::size_t i = b; i < e; ++i) ++hits[i];  // disjoint ranges: no race
+          calls.fetch_add(1);
+        });
+        for (std::size_t i = 0; i < n; ++i)
+          ASSERT_EQ(hits[i], 1) << "threads " << threads << " n " << n << " grain " << grain;
+        // As many ranges as threads allow, each at least `grain` long; one when n < 2 grains.
+        const std::size_t expected =
+            n == 0 ? 0 : std::max<std::size_t>(1, std::min<std::size_t>(threads, n / grain));
+        EXPECT_EQ(static_cast<std::size_t>(calls.load()), expected);
+      }
+    }
+  }
+}
+
+TEST(Parallel, NestedLoopsRunInlineAndStillCoverEverything) {
+  ThreadsGuard guard(3, 1);
+  const std::size_t n = 40, m = 50;
+  std::vector<int> hits(n * m, 0);
+  parallel::forRange(n, 1, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i)
+      parallel::forRange(m, 1, [&](std::size_t c, std::size_t d) {
+        for (std::size_t j = c; j < d; ++j) ++hits[i * m + j];
+      });
+  });
+  for (int h : hits) ASSERT_EQ(h, 1);
+}
+
+// An exception from a worker is rethrown by the caller; with several failing items the one
+// reported is the first a sequential loop meets, whichever thread got there first.
+TEST(Parallel, ExceptionsPropagateAsTheSequentialLoopWouldThrowThem) {
+  const std::size_t n = 10000;
+  const auto failing = [](std::size_t i) { return i == 6001 || i == 9000 || i == 7777; };
+  for (int threads : {1, 2, 3}) {
+    ThreadsGuard guard(threads);
+    for (int rep = 0; rep < 20; ++rep) {
+      std::string what;
+      try {
+        parallel::forRange(n, 16, [&](std::size_t b, std::size_t e) {
+          for (std::size_t i = b; i < e; ++i)
+            if (failing(i)) throw UnstableError("item " + std::to_string(i));
+        });
+      } catch (const UnstableError& e) {
+        what = e.what();
+      }
+      EXPECT_EQ(what, "item 6001") << "threads " << threads;
+    }
+    // The pool is still usable afterwards.
+    std::vector<int> hits(n, 0);
+    parallel::forRange(n, 16, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) ++hits[i];
+    });
+    EXPECT_EQ(std::accumulate(hits.begin(), hits.end(), 0), static_cast<int>(n));
+  }
+}
+
+TEST(Parallel, SumIsTheFixedChunkSumForEveryThreadCount) {
+  Pcg32 rng(42, 1);
+  const std::size_t n = 100003, chunk = 4096;
+  std::vector<double> a(n);
+  for (double& x : a) x = rng.symmetric() * std::pow(10.0, 8 * rng.uniform() - 4);
+  // Independent path: chunk sums from 0 in index order, added in chunk order.
+  double expected = 0.0;
+  for (std::size_t c = 0; c * chunk < n; ++c) {
+    double s = 0.0;
+    for (std::size_t i = c * chunk; i < std::min(n, (c + 1) * chunk); ++i) s += a[i];
+    expected = c == 0 ? s : expected + s;
+  }
+  for (int threads : {1, 2, 3, 5}) {
+    for (std::size_t grain : {0u, 1u}) {
+      ThreadsGuard guard(threads, grain);
+      const double s = parallel::sum(n, chunk, [&](std::size_t b, std::size_t e) {
+        double t = 0.0;
+        for (std::size_t i = b; i < e; ++i) t += a[i];
+        return t;
+      });
+      EXPECT_EQ(std::memcmp(&s, &expected, sizeof s), 0)
+          << "threads " << threads << ": " << s << " vs " << expected;
+    }
+  }
+}
+
+TEST(Parallel, FindFirstAndCountsMatchTheSequentialScan) {
+  const std::size_t n = 50000;
+  std::vector<std::uint8_t> flag(n, 0);
+  for (std::size_t i : {31000u, 12345u, 49999u}) flag[i] = 1;
+  for (int threads : {1, 2, 3}) {
+    ThreadsGuard guard(threads, 7);
+    EXPECT_EQ(parallel::findFirst(n, 1, [&](std::size_t i) { return flag[i] != 0; }), 12345u);
+    EXPECT_EQ(parallel::findFirst(n, 1, [](std::size_t) { return false; }), n);
+    EXPECT_EQ(parallel::findFirst(0, 1, [](std::size_t) { return true; }), 0u);
+    const auto count = parallel::sumCounts<std::size_t>(n, 1, [&](std::size_t b, std::size_t e) {
+      std::size_t c = 0;
+      for (std::size_t i = b; i < e; ++i) c += flag[i];
+      return c;
+    });
+    EXPECT_EQ(count, 3u);
+  }
+}
+
+// --- forces against the plain one-thread loops (independent paths) -----------------------------
+
+ParticleSystem randomParticles(std::size_t n, std::uint64_t seed) {
+  ParticleSystem ps;
+  Pcg32 rng(seed, 3);
+  for (std::size_t i = 0; i < n; ++i) {
+    ParticleInit p;
+    for (int k = 0; k < 3; ++k) {
+      p.x[k] = rng.symmetric();
+      p.v[k] = rng.symmetric();
+    }
+    p.mass = 0.5 + rng.uniform();
+    ps.add(p);
+  }
+  return ps;
+}
+
+TEST(Parallel, AttractionTilesEqualThePlainPairLoopBitForBit) {
+  const double k = 0.3, soft = 0.01;
+  for (std::size_t n : {97u, 300u}) {  // blocks of 32: a partial last block, and many
+    ParticleSystem ps = randomParticles(n, 5);
+    ps.x[3 * 7] = ps.x[3 * 8], ps.x[3 * 7 + 1] = ps.x[3 * 8 + 1], ps.x[3 * 7 + 2] = ps.x[3 * 8 + 2];
+    // The loop of the lectures, written out here: f_p -= s l, f_q += s l for p < q.
+    std::vector<double> expected(3 * n, 0.0);
+    for (std::size_t p = 0; p < n; ++p)
+      for (std::size_t q = p + 1; q < n; ++q) {
+        double l[3], r2 = soft * soft;
+        for (int c = 0; c < 3; ++c) l[c] = ps.x[3 * p + c] - ps.x[3 * q + c];
+        r2 = l[0] * l[0] + l[1] * l[1] + l[2] * l[2] + r2;
+        const double s = k * ps.mass[p] * ps.mass[q] / (r2 * std::sqrt(r2));
+        for (int c = 0; c < 3; ++c) {
+          expected[3 * p + c] -= s * l[c];
+          expected[3 * q + c] += s * l[c];
+        }
+      }
+    Attraction force(k, soft);
+    for (int threads : {1, 2, 3}) {
+      ThreadsGuard guard(threads);
+      std::fill(ps.f.begin(), ps.f.end(), 0.0);
+      force.apply(ps);
+      EXPECT_TRUE(sameBits(ps.f, expected)) << "n " << n << " threads " << threads;
+    }
+  }
+}
+
+TEST(Parallel, SpringGatherEqualsThePlainScatterLoopBitForBit) {
+  const std::size_t n = 3000;
+  ParticleSystem ps = randomParticles(n, 9);
+  Pcg32 rng(9, 4);
+  std::vector<SpringDef> defs;
+  for (std::size_t j = 0; j < 4 * n; ++j) {  // random pairs, some particles with many springs
+    SpringDef s;
+    s.a = rng.next() % n;
+    s.b = j % 5 == 0 ? (s.a + 1) % n : rng.next() % n;
+    s.ks = 10 + 100 * rng.uniform();
+    s.kd = rng.uniform();
+    s.rest = rng.uniform();
+    defs.push_back(s);
+  }
+  defs[10].b = defs[10].a;  // a degenerate spring (|l| = 0): no force, no Jacobian
+  // The scatter loop, written out here (spring.h): f_a += f, f_b -= f, in spring order.
+  std::vector<double> expected(3 * n, 0.0);
+  for (const SpringDef& s : defs) {
+    double l[3], ld[3];
+    for (int c = 0; c < 3; ++c) {
+      l[c] = ps.x[3 * s.a + c] - ps.x[3 * s.b + c];
+      ld[c] = ps.v[3 * s.a + c] - ps.v[3 * s.b + c];
+    }
+    const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+    if (len < 1e-12) continue;
+    const double mag =
+        s.ks * (len - s.rest) + s.kd * (ld[0] * l[0] + ld[1] * l[1] + ld[2] * l[2]) / len;
+    for (int c = 0; c < 3; ++c) {
+      const double fa = -mag * l[c] / len;
+      expected[3 * s.a + c] += fa;
+      expected[3 * s.b + c] -= fa;
+    }
+  }
+  DampedSprings springs(defs);
+  std::vector<double> jac1;
+  for (int threads : {1, 2, 3}) {
+    ThreadsGuard guard(threads);
+    std::fill(ps.f.begin(), ps.f.end(), 0.0);
+    springs.apply(ps);
+    EXPECT_TRUE(sameBits(ps.f, expected)) << "threads " << threads;
+    // The Jacobian products take the same path: identical for every thread count.
+    std::vector<double> out(3 * n, 0.0);
+    springs.addJacobianProducts(ps, ps.v.data(), ps.x.data(), out.data(),
+                                Force::JacobianForm::Exact);
+    if (threads == 1)
+      jac1 = out;
+    else
+      EXPECT_TRUE(sameBits(out, jac1)) << "threads " << threads;
+  }
+}
+
+// --- World states and traces --------------------------------------------------------------------
+
+std::string bigScene(const std::string& integrator, long long count, const std::string& extra) {
+  return "[scene]\nname = \"big\"\nseed = 4\nduration = 0.1\n[solver]\nintegrator = \"" +
+         integrator + "\"\ndt = 0.004\n[[particles]]\ncount = " + std::to_string(count) +
+         "\nmin = [-1.0, 0.0, -1.0]\nmax = [1.0, 2.0, 1.0]\nvelocity_jitter = 3.0\nmass = 0.01\n"
+         "[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.02\n"
+         "[[collider]]\ntype = \"plane\"\nrestitution = 0.5\nfriction = 0.3\n"
+         "[[collider]]\ntype = \"sphere\"\ncenter = [0.0, 0.4, 0.0]\nradius = 0.5\n"
+         "restitution = 0.3\nfriction = 0.2\n" +
+         extra;
+}
+
+struct State {
+  std::vector<double> x, v;
+  double energy = 0.0;
+};
+
+State runWorld(const std::string& text, int threads, std::size_t grain, int steps) {
+  ThreadsGuard guard(threads, grain);
+  auto world = testutil::worldOf(text);
+  for (int s = 0; s < steps; ++s) world->step(0.004);
+  world->checkStable();
+  return {world->particles.x, world->particles.v, world->energy()};
+}
+
+// Above every grain (13000 particles: 3 ranges of the 4096-particle grain), so the parallel
+// paths run with their default cuts.
+TEST(ParallelWorld, StatesAreBitIdenticalForOneTwoAndThreeThreads) {
+  const std::string fields =
+      "[[force]]\ntype = \"vortex\"\ncenter = [0.0, 1.0, 0.0]\naxis = [0.0, 1.0, 0.0]\n"
+      "strength = 0.5\ncore = 0.3\n[[force]]\ntype = \"wind\"\nvelocity = [1.0, 0.0, 0.0]\n"
+      "k = 0.001\nturbulence = 0.5\nscale = 0.5\n";
+  for (const std::string integrator :
+       {"symplectic-euler", "rk4", "verlet", "midpoint", "euler", "dopri5", "implicit-euler"}) {
+    const std::string text = bigScene(integrator, 13000, integrator == "rk4" ? fields : "");
+    const State one = runWorld(text, 1, 0, 6);
+    for (int threads : {2, 3}) {
+      const State many = runWorld(text, threads, 0, 6);
+      EXPECT_TRUE(sameBits(many.x, one.x)) << integrator << " x, threads " << threads;
+      EXPECT_TRUE(sameBits(many.v, one.v)) << integrator << " v, threads " << threads;
+      EXPECT_EQ(std::memcmp(&many.energy, &one.energy, sizeof(double)), 0) << integrator;
+    }
+  }
+}
+
+// The guard reports the first offending particle, as the one-thread scan does.
+TEST(ParallelWorld, TheGuardNamesTheSameParticleForEveryThreadCount) {
+  std::string first;
+  for (int threads : {1, 2, 3}) {
+    ThreadsGuard guard(threads, 1);
+    auto world = testutil::worldOf(bigScene("symplectic-euler", 20000, ""));
+    world->step(0.004);
+    auto& v = world->particles.v;
+    v[3 * 15000] = std::numeric_limits<double>::quiet_NaN();  // in the last thread's range
+    v[3 * 9001 + 1] = 1e9;                                    // runaway, earlier: this one
+    v[3 * 19999 + 2] = std::numeric_limits<double>::infinity();
+    std::string what;
+    try {
+      world->checkStable();
+    } catch (const UnstableError& e) {
+      what = e.what();
+    }
+    EXPECT_CONTAINS(what, "particle 9001 ");
+    if (threads == 1)
+      first = what;
+    else
+      EXPECT_EQ(what, first);
+  }
+}
+
+std::filesystem::path scratch() {
+  static const auto dir = testutil::freshDir("parallel_" + std::to_string(::getpid()));
+  return dir;
+}
+
+std::string traceOf(const std::string& scene, const std::string& args, const std::string& env,
+                    const std::string& tag) {
+  const auto out = scratch() / (tag + ".csv");
+  const auto r =
+      testutil::run("simulate '" + scene + "' -q --trace '" + out.string() + "' " + args, env);
+  EXPECT_EQ(r.status, 0) << r.out;
+  return testutil::readFile(out);
+}
+
+// Every shipped scene, briefly, with every loop cut into ranges (PARTSIM_PARALLEL_GRAIN=1:
+// even 50-particle scenes run on all threads), against one thread.
+TEST(ParallelTrace, EveryShippedSceneIsByteIdenticalForOneTwoAndThreeThreads) {
+  int scenes = 0;
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(PARTSIM_SOURCE_DIR) + "/scenes")) {
+    if (e.path().extension() != ".toml") continue;
+    ++scenes;
+    const std::string name = e.path().stem().string(), path = e.path().string();
+    const std::string one = traceOf(path, "--duration 0.15 --threads 1", "", name + "_1");
+    ASSERT_GT(one.size(), 100u) << name;
+    for (const std::string threads : {"2", "3"}) {
+      const std::string many = traceOf(path, "--duration 0.15 --threads " + threads,
+                                       "PARTSIM_PARALLEL_GRAIN=1", name + "_" + threads);
+      EXPECT_TRUE(many == one) << name << ": --threads " << threads << " changed the trace";
+    }
+  }
+  EXPECT_GE(scenes, 7);
+}
+
+// A large block with the default grains (the parallel paths as they run for users), and
+// PARTSIM_THREADS as the way to choose the count.
+TEST(ParallelTrace, ALargeSceneIsByteIdenticalForOneTwoAndThreeThreads) {
+  const auto scene =
+      testutil::writeFile(scratch() / "big.toml", bigScene("symplectic-euler", 15000, ""));
+  const std::string one = traceOf(scene, "--threads 1", "", "big_1");
+  EXPECT_TRUE(traceOf(scene, "--threads 2", "", "big_2") == one);
+  EXPECT_TRUE(traceOf(scene, "", "PARTSIM_THREADS=3", "big_3") == one);
+}
+
+TEST(ParallelCli, BadThreadCountsAreUsageErrors) {
+  const std::string scene = std::string(PARTSIM_SOURCE_DIR) + "/scenes/springs.toml";
+  auto r = testutil::run("simulate '" + scene + "' -q --duration 0.1 --threads 0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_CONTAINS(r.out, "--threads");
+  r = testutil::run("simulate '" + scene + "' -q --duration 0.1", "PARTSIM_THREADS=two");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_CONTAINS(r.out, "PARTSIM_THREADS");
+}
+
+}  // namespace
