@@ -48,7 +48,7 @@ bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
 TEST(ThreadPool, RunsEveryPartExactlyOnce) {
   for (int threads : {1, 2, 3, 8}) {
     ThreadPool pool(threads);
-    for (int parts = 0; parts <= threads; ++parts) {
+    for (int parts = 0; parts <= 4 * threads + 1; ++parts) {
       for (int rep = 0; rep < 50; ++rep) {  // back to back: workers spinning and waking
         std::vector<std::atomic<int>> hits(static_cast<std::size_t>(std::max(parts, 1)));
         auto fn = [&](int k) { hits[static_cast<std::size_t>(k)].fetch_add(1); };
@@ -76,9 +76,10 @@ TEST(Parallel, ForRangeCoversEveryIndexOnceInContiguousRanges) {
         });
         for (std::size_t i = 0; i < n; ++i)
           ASSERT_EQ(hits[i], 1) << "threads " << threads << " n " << n << " grain " << grain;
-        // As many ranges as threads allow, each at least `grain` long; one when n < 2 grains.
+        // Ranges at least `grain` long, at most 4 per thread; one range on one thread.
+        const std::size_t most = threads == 1 ? 1 : 4 * static_cast<std::size_t>(threads);
         const std::size_t expected =
-            n == 0 ? 0 : std::max<std::size_t>(1, std::min<std::size_t>(threads, n / grain));
+            n == 0 ? 0 : std::max<std::size_t>(1, std::min<std::size_t>(most, n / grain));
         EXPECT_EQ(static_cast<std::size_t>(calls.load()), expected);
       }
     }

@@ -50,16 +50,23 @@ inline int threads() { return detail::state().pool->size(); }
 inline void setGrainOverride(std::size_t grain) { detail::state().grainOverride = grain; }
 inline std::size_t grainOverride() { return detail::state().grainOverride; }
 
-// How many ranges forRange(n, grain, ...) cuts (1: it runs inline).
+// Ranges per thread: a few, so that when the OS runs a worker late (a busy machine, or the
+// renderer's threads beside the simulation) the other threads take over its ranges and
+// nobody waits long for a range that has not started.
+inline constexpr std::size_t kPartsPerThread = 4;
+
+// How many ranges forRange(n, grain, ...) cuts (1: it runs inline): min(n / grain,
+// kPartsPerThread · threads), or 1 on one thread.
 inline std::size_t parts(std::size_t n, std::size_t grain) {
   auto& s = detail::state();
+  const auto threads = static_cast<std::size_t>(s.pool->size());
+  if (threads == 1) return 1;
   const std::size_t g = std::max<std::size_t>(1, s.grainOverride ? s.grainOverride : grain);
-  return std::max<std::size_t>(
-      1, std::min<std::size_t>(static_cast<std::size_t>(s.pool->size()), n / g));
+  return std::max<std::size_t>(1, std::min(kPartsPerThread * threads, n / g));
 }
 
-// Calls body(begin, end) on min(threads, n / grain) contiguous ranges of [0, n) in parallel
-// (range k of P: [k n / P, (k + 1) n / P)); one range, inline, when that is <= 1.
+// Calls body(begin, end) on parts(n, grain) contiguous ranges of [0, n) in parallel (range k
+// of P: [k n / P, (k + 1) n / P)); one range, inline, when that is 1.
 template <typename Body>
 void forRange(std::size_t n, std::size_t grain, Body&& body) {
   if (n == 0) return;

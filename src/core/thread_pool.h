@@ -38,10 +38,10 @@ class PartFn {
 class ThreadPool {
  public:
   static constexpr int kMaxThreads = 256;
+  static constexpr int kMaxParts = 0xffff;
 
   explicit ThreadPool(int threads)
       : size_(threads < 1 ? 1 : (threads > kMaxThreads ? kMaxThreads : threads)) {
-    errors_.resize(static_cast<std::size_t>(size_));
     for (int k = 1; k < size_; ++k) workers_.emplace_back([this] { workerLoop(); });
   }
   ~ThreadPool() {
@@ -58,17 +58,18 @@ class ThreadPool {
 
   int size() const { return size_; }
 
-  // Runs fn(0) .. fn(parts-1), parts <= size(), in parallel; returns when all are done.
+  // Runs fn(0) .. fn(parts-1), parts <= kMaxParts, on the pool's threads (each part once,
+  // on whichever thread claims it first); returns when all are done.
   // Called from inside a part, or while another thread is using the pool, it runs the parts
   // one after another on the calling thread instead (the same results: parts never depend
   // on each other).
   void run(int parts, PartFn fn) {
     if (parts <= 0) return;
-    if (parts == 1 || parts > size_ || insidePartFlag() || busy_.exchange(true)) {
+    if (parts == 1 || size_ == 1 || parts > kMaxParts || insidePartFlag() || busy_.exchange(true)) {
       for (int k = 0; k < parts; ++k) fn(k);
       return;
     }
-    for (int k = 0; k < parts; ++k) errors_[static_cast<std::size_t>(k)] = nullptr;
+    errors_.assign(static_cast<std::size_t>(parts), nullptr);
     task_ = &fn;
     done_.store(0, std::memory_order_relaxed);
     std::uint32_t generation;
