@@ -13,6 +13,7 @@
 #include "app/pipeline.h"
 #include "app/review_commands.h"
 #include "app/study.h"
+#include "app/threads.h"
 #include "core/error.h"
 
 using namespace partsim;
@@ -25,7 +26,15 @@ struct CommonFlags {
   double duration = 0, dt = 0;
   unsigned long long seed = 0;
   GLBackend gl = GLBackend::OSMesa;  // --gl (addGLOption)
+  int threads = 0;                   // --threads; 0: not given
 };
+
+void addThreadsOption(CLI::App* cmd, CommonFlags& f) {
+  cmd->add_option("--threads", f.threads,
+                  "Simulation threads (default: $PARTSIM_THREADS, else min(2, cores)); the "
+                  "result is bit-identical for every count")
+      ->check(CLI::Range(1, 256));
+}
 
 void addSceneOverrides(CLI::App* cmd, CommonFlags& f, bool withRenderFlags) {
   cmd->add_option("scene", f.scene, "Scene file (TOML)")->required();
@@ -94,6 +103,7 @@ int main(int argc, char** argv) {
       "When the blow-up guard fires, retry the frame from its start at dt/2, dt/4, ... (up to "
       "dt/256); the summary lists the retried frames";
   render->add_flag("--substep-on-instability", ro.substepOnInstability, substepHelp);
+  addThreadsOption(render, rf);
 
   CommonFlags sf;
   RunOptions so;
@@ -104,6 +114,7 @@ int main(int argc, char** argv) {
                        "Store every frame's state in this folder for `render --from-cache`");
   simulate->add_flag("-q,--quiet", so.quiet, "No progress line on stderr");
   simulate->add_flag("--substep-on-instability", so.substepOnInstability, substepHelp);
+  addThreadsOption(simulate, sf);
 
   CommonFlags cf;
   auto* check = app.add_subcommand("check", "Validate a scene and print what it would simulate");
@@ -145,6 +156,7 @@ int main(int argc, char** argv) {
   gallery->add_option("--duration", gf.duration, "Simulated seconds for every scene");
   gallery->add_flag("-q,--quiet", gopt.quiet, "No progress line on stderr");
   addGLOption(gallery, gf.gl);
+  addThreadsOption(gallery, gf);
 
   StudyOptions stopt;
   auto* study = app.add_subcommand(
@@ -219,6 +231,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*render) {
+      configureSimThreads(rf.threads);
       ro.render = true;
       ro.png = !noPng;
       ro.video = !noVideo;
@@ -230,6 +243,7 @@ int main(int argc, char** argv) {
       return runPipeline(loadScene(rf.scene, toOverrides(render, rf)), ro);
     }
     if (*simulate) {
+      configureSimThreads(sf.threads);
       so.render = false;
       so.command = "simulate";
       return runPipeline(loadScene(sf.scene, toOverrides(simulate, sf)), so);
@@ -250,6 +264,7 @@ int main(int argc, char** argv) {
       return cmdDiffPaths(dopt, sheet);
     }
     if (*gallery) {
+      configureSimThreads(gf.threads);
       gopt.overrides = toOverrides(gallery, gf);
       return cmdGallery(gopt);
     }
