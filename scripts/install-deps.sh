@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages partsim needs, and only those that are missing.
 # Idempotent; run as root (or with sudo available).
-# Usage: scripts/install-deps.sh [--browser]   (--browser: also Debian's chromium, which the
-#        gallery's headless-browser test uses; without it that test is skipped)
+# Usage: scripts/install-deps.sh [--browser] [--bench]   (--browser: also Debian's chromium,
+#        which the gallery's headless-browser test uses; without it that test is skipped;
+#        --bench: also the comparison libraries of scripts/bench.sh, Boost.Odeint and Bullet)
 set -euo pipefail
 
 PACKAGES=(
@@ -21,9 +22,12 @@ PACKAGES=(
   clang-format           # formatting check
   gnuplot-nox            # partsim study: work-precision plots (skipped without it)
 )
-if [ "${1:-}" = "--browser" ]; then
-  PACKAGES+=(chromium)   # tests/test_gallery.cpp: screenshot + DOM check of index.html
-fi
+for arg in "$@"; do
+  case "$arg" in
+    --browser) PACKAGES+=(chromium) ;;  # tests/test_gallery.cpp: screenshot + DOM check of index.html
+    --bench) PACKAGES+=(libboost-dev libbullet-dev time) ;;  # bench/: Odeint, Bullet soft body, /usr/bin/time
+  esac
+done
 
 missing=()
 for p in "${PACKAGES[@]}"; do

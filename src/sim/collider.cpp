@@ -62,10 +62,31 @@ double PlaneCollider::distance(const double* q) const {
   return (q[0] - p_[0]) * n_[0] + (q[1] - p_[1]) * n_[1] + (q[2] - p_[2]) * n_[2];
 }
 
-std::size_t PlaneCollider::collide(ParticleSystem& ps, const double*, double restSpeed) {
-  const std::size_t n = ps.count();
+std::size_t Collider::collide(ParticleSystem& ps, const double* xPrev, double restSpeed) {
+  return collideRange(ps, xPrev, restSpeed, 0, ps.count());
+}
+
+std::size_t PlaneCollider::collideRange(ParticleSystem& ps, const double*, double restSpeed,
+                                        std::size_t begin, std::size_t end) {
   std::size_t moved = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  constexpr std::size_t kGroup = 32;
+  const double* xs = ps.x.data();
+  for (std::size_t g = begin; g < end; g += kGroup) {
+    // Most particles are clearly on the legal side: a branch-free count over a group (it
+    // vectorises) skips groups with none near the plane.
+    const std::size_t ge = std::min(end, g + kGroup);
+    int near = 0;
+    for (std::size_t i = g; i < ge; ++i) near += !(distance(&xs[3 * i]) >= kEpsilon);
+    if (near == 0) continue;
+    moved += collideEach(ps, restSpeed, g, ge);
+  }
+  return moved;
+}
+
+std::size_t PlaneCollider::collideEach(ParticleSystem& ps, double restSpeed, std::size_t begin,
+                                       std::size_t end) {
+  std::size_t moved = 0;
+  for (std::size_t i = begin; i < end; ++i) {
     double* x = &ps.x[3 * i];
     const double d = distance(x);
     if (d >= kEpsilon) continue;         // clearly on the legal side
@@ -88,10 +109,10 @@ double SphereCollider::distance(const double* q) const {
   return std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - r_;
 }
 
-std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, double restSpeed) {
-  const std::size_t n = ps.count();
+std::size_t SphereCollider::collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
+                                         std::size_t begin, std::size_t end) {
   std::size_t moved = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = begin; i < end; ++i) {
     if (ps.invMass[i] == 0.0) continue;
     double* x = &ps.x[3 * i];
     bool hit = false;

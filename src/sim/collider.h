@@ -26,7 +26,10 @@ class Collider {
   // xPrev: positions at the start of the step (nullptr when not kept, see needsPrevious).
   // restSpeed: normal speeds below this end in resting contact instead of a bounce.
   // Returns how many particles it had to move back onto the surface.
-  virtual std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) = 0;
+  std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed);
+  // The same for particles [begin, end) only (the World steps separable systems in blocks).
+  virtual std::size_t collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
+                                   std::size_t begin, std::size_t end) = 0;
   virtual bool needsPrevious() const { return false; }
   // Signed distance of a point to the surface (>= 0 on the legal side).
   virtual double distance(const double* p) const = 0;
@@ -39,10 +42,12 @@ class PlaneCollider final : public Collider {
  public:
   PlaneCollider(std::array<double, 3> point, std::array<double, 3> normal, ContactParams c);
   std::string name() const override { return "plane"; }
-  std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) override;
+  std::size_t collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
+                           std::size_t begin, std::size_t end) override;
   double distance(const double* p) const override;
 
  private:
+  std::size_t collideEach(ParticleSystem& ps, double restSpeed, std::size_t begin, std::size_t end);
   std::array<double, 3> p_, n_;  // n_ unit length
   ContactParams c_;
 };
@@ -51,7 +56,8 @@ class SphereCollider final : public Collider {
  public:
   SphereCollider(std::array<double, 3> center, double radius, ContactParams c);
   std::string name() const override { return "sphere"; }
-  std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) override;
+  std::size_t collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
+                           std::size_t begin, std::size_t end) override;
   bool needsPrevious() const override { return true; }
   double distance(const double* p) const override;
 

@@ -30,6 +30,16 @@ class Force {
   virtual void addJacobianProducts(const ParticleSystem&, const double* /*dx*/,
                                    const double* /*dv*/, double* /*out*/, JacobianForm) const {}
 
+  // The faster form for implicit methods: this force's part of the step matrix
+  // A = M - h ∂f/∂v - h² ∂f/∂x (symmetric form), linearised once per step at the current
+  // state by prepareImplicit, then out += (its part of A)·p per CG iteration and its 3×3
+  // diagonal blocks (6 per particle: xx yy zz xy xz yz) for the block-Jacobi preconditioner.
+  // An implicit method uses it when every force with Jacobians linearizes().
+  virtual bool linearizes() const { return false; }
+  virtual void prepareImplicit(const ParticleSystem&, double /*h*/) {}
+  virtual void addSystemProduct(const double* /*p*/, double* /*out*/) const {}
+  virtual void addDiagonalBlocks(double* /*blocks*/) const {}
+
   // For the blow-up guard: how this force involves particle i, or "" if it does not act on
   // it. h is the step in use (springs report their stiffness against it).
   virtual std::string involvement(const ParticleSystem&, std::size_t /*i*/, double /*h*/) const {
@@ -38,6 +48,19 @@ class Force {
 
   double seconds = 0.0;  // wall time in apply() and Jacobian products, for the summary
   long long calls = 0;
+};
+
+// A unary force whose value on particle i depends on particle i's own state (and t) alone:
+// gravity, drag, the force fields. applyRange adds it for particles [begin, end) only into
+// the accumulators f (f[3 (i - begin) + k] for particle i), so a system of such forces is
+// separable and the World can step it in cache-sized blocks of particles, each with its own
+// small accumulator (sim/particle_block.h). apply() is applyRange over all particles into
+// ps.f.
+class PerParticleForce : public Force {
+ public:
+  void apply(ParticleSystem& ps) final;
+  virtual void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end,
+                          double* f) = 0;
 };
 
 }  // namespace partsim

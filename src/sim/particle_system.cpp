@@ -108,16 +108,40 @@ void ParticleSystem::computeForces() {
   if (contactsEnabled) applyContactForces();  // only scenes with colliders pay for it
 }
 
-void ParticleSystem::applyContactForces() {
+void ParticleSystem::addForce(std::unique_ptr<Force> force) {
+  perParticle_.push_back(dynamic_cast<PerParticleForce*>(force.get()));
+  forces_.push_back(std::move(force));
+}
+
+bool ParticleSystem::separable() const {
+  return std::all_of(perParticle_.begin(), perParticle_.end(),
+                     [](const PerParticleForce* p) { return p != nullptr; });
+}
+
+void ParticleSystem::computeForces(std::size_t begin, std::size_t end, double* fBlock) {
+  std::fill(fBlock, fBlock + 3 * (end - begin), 0.0);
+  for (std::size_t k = 0; k < forces_.size(); ++k) {
+    Stopwatch sw;
+    perParticle_[k]->applyRange(*this, begin, end, fBlock);
+    forces_[k]->seconds += sw.seconds();
+    if (begin == 0) ++forces_[k]->calls;
+  }
+  if (contactsEnabled) applyContactForces(begin, end, fBlock);
+}
+
+void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, double* fBlock) {
   // Resting contact (Witkin & Baraff): a particle lying on a collider feels no inward
   // normal force — the contact force cancels it — so it neither sinks nor jitters. The
   // cancelled force N drives Coulomb friction: static while |f_T| <= mu N and the particle
   // is (nearly) still, kinetic (mu N against the sliding direction) otherwise.
-  const std::size_t n = count();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!resting[i]) continue;
+  // Only resting particles, found with memchr (a handful among many thousands).
+  const std::uint8_t* r = resting.data();
+  for (std::size_t i = begin; i < end; ++i) {
+    const void* next = std::memchr(r + i, 1, end - i);
+    if (!next) break;
+    i = static_cast<std::size_t>(static_cast<const std::uint8_t*>(next) - r);
     const float* nrm = contact[i].normal;
-    double* fi = &f[3 * i];
+    double* fi = &fBlock[3 * (i - begin)];
     const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
     pressed[i] = fn < 0.0;
     if (fn >= 0.0) {  // pulled off the surface: no contact force
@@ -152,11 +176,14 @@ void ParticleSystem::applyContactForces() {
 }
 
 void ParticleSystem::derivEval(double* out) {
-  computeForces();
   // 3. gather [v, f/m]
-  const std::size_t n = count(), n3 = 3 * n;
-  std::memcpy(out, v.data(), n3 * sizeof(double));
-  double* a = out + n3;
+  std::memcpy(out, v.data(), v.size() * sizeof(double));
+  accelEval(out + v.size());
+}
+
+void ParticleSystem::accelEval(double* a) {
+  computeForces();
+  const std::size_t n = count();
   for (std::size_t i = 0; i < n; ++i) {
     const double w = invMass[i];
     a[3 * i + 0] = f[3 * i + 0] * w;
@@ -178,6 +205,45 @@ void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double
     force->addJacobianProducts(*this, dx, dv, out, Force::JacobianForm::Symmetric);
     force->seconds += sw.seconds();
   }
+}
+
+bool ParticleSystem::prepareSystem(double h) {
+  for (auto& force : forces_)
+    if (force->hasJacobians() && !force->linearizes()) return false;
+  for (auto& force : forces_) {
+    if (!force->hasJacobians()) continue;
+    Stopwatch sw;
+    force->prepareImplicit(*this, h);
+    force->seconds += sw.seconds();
+  }
+  return true;
+}
+
+void ParticleSystem::systemProduct(const double* p, double* out) {
+  const std::size_t n = count();
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) out[3 * i + c] = mass[i] * p[3 * i + c];
+  for (auto& force : forces_) {
+    if (!force->hasJacobians()) continue;
+    Stopwatch sw;
+    force->addSystemProduct(p, out);
+    force->seconds += sw.seconds();
+  }
+}
+
+bool ParticleSystem::systemDiagonal(double* blocks) {
+  const std::size_t n = count();
+  if (contactsEnabled)
+    for (std::size_t i = 0; i < n; ++i)
+      if (resting[i] && pressed[i]) return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    double* b = &blocks[6 * i];
+    b[0] = b[1] = b[2] = mass[i];
+    b[3] = b[4] = b[5] = 0.0;
+  }
+  for (auto& force : forces_)
+    if (force->hasJacobians()) force->addDiagonalBlocks(blocks);
+  return true;
 }
 
 void ParticleSystem::filter(double* a) const {

@@ -64,8 +64,12 @@ class ParticleSystem final : public ImplicitSystem {
   void removeIf(const std::vector<std::uint8_t>& dead);
 
   // --- force objects ---
-  void addForce(std::unique_ptr<Force> force) { forces_.push_back(std::move(force)); }
+  void addForce(std::unique_ptr<Force> force);
   const std::vector<std::unique_ptr<Force>>& forces() const { return forces_; }
+  // Every force is per-particle (force.h: gravity, drag, fields; no springs, no attraction):
+  // each particle's derivative depends on its own state alone, so the system can be stepped
+  // in independent blocks of particles (sim/particle_block.h).
+  bool separable() const;
 
   // --- solver interface ---
   std::size_t dim() const override { return 6 * count(); }
@@ -73,6 +77,10 @@ class ParticleSystem final : public ImplicitSystem {
   void setState(const double* in, double time) override;
   void derivEval(double* out) override;
   double time() const override { return t; }
+  double* positions() override { return x.data(); }
+  double* velocities() override { return v.data(); }
+  void accelEval(double* out) override;  // computeForces(), then f/m
+  void setTime(double time) override { t = time; }
 
   // --- what implicit methods need besides (implicit_system.h) ---
   std::size_t particleCount() const override { return count(); }
@@ -81,19 +89,31 @@ class ParticleSystem final : public ImplicitSystem {
   void forceEval(double* out) override;  // computeForces(), then copy f
   // Sum of the symmetric Jacobian products of the forces that have them.
   void jacobianProducts(const double* dx, const double* dv, double* out) override;
+  // The step matrix through each force's cached linearisation (force.h), when every force
+  // with Jacobians provides one.
+  bool prepareSystem(double h) override;
+  void systemProduct(const double* p, double* out) override;
+  // false while a particle is pressed against a collider (see implicit_euler.cpp).
+  bool systemDiagonal(double* blocks) override;
   // B&W's S: pinned particles lose all three components, pressed ones the contact normal.
   void filter(double* a) const override;
 
   // Clear the force accumulators and apply every force object (steps 1-2 of derivEval).
   void computeForces();
+  // The same for particles [begin, end) of a separable system only, into the accumulators
+  // fBlock (fBlock[3 (i - begin) + k] for particle i; ps.f is not touched). A force's `calls`
+  // counts the blocks starting at 0, so it counts whole-system evaluations.
+  void computeForces(std::size_t begin, std::size_t end, double* fBlock);
   // The resting-contact forces: cancel inward normal force, Coulomb friction (see above).
-  void applyContactForces();
+  void applyContactForces() { applyContactForces(0, count(), f.data()); }
+  void applyContactForces(std::size_t begin, std::size_t end, double* fBlock);
 
   double kineticEnergy() const;
   double potentialEnergy() const;  // sum over forces that have one
 
  private:
   std::vector<std::unique_ptr<Force>> forces_;
+  std::vector<PerParticleForce*> perParticle_;  // forces_[k] as a per-particle force, or null
   std::uint64_t nextId_ = 0;
 };
 

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "sim/particle_block.h"
 #include "solvers/implicit_euler.h"
 
 namespace partsim {
@@ -35,12 +36,17 @@ double World::advanceTo(double target) {
 
 void World::step(double h) {
   const double t0 = particles.t;
-  postStep(t0, integrate(h));  // an adaptive integrator may take less than h
+  if (steppedInBlocks()) {
+    integrateAndCollideBlocks(h);
+    postStep(t0, h, /*collided=*/true);
+  } else {
+    postStep(t0, integrate(h));  // an adaptive integrator may take less than h
+  }
 }
 
-void World::postStep(double t0, double h) {
+void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
-  collide();
+  if (!collided) collide();
   ageAndRemove(h);
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
@@ -63,6 +69,55 @@ double World::integrate(double hMax) {
   const double h = integrator->advance(sys, hMax);  // = hMax unless adaptive
   integrateSeconds_ += sw.seconds();
   return h;
+}
+
+bool World::steppedInBlocks() const {
+  return !flow && particles.count() > 0 && colliders.size() <= 1 && integrator->stepsBlockwise() &&
+         particles.separable();
+}
+
+void World::integrateAndCollideBlocks(double h) {
+  ParticleSystem& ps = particles;
+  const double t0 = ps.t;
+  const std::size_t n = ps.count(), blocks = (n + kBlock - 1) / kBlock;
+  Collider* collider = colliders.empty() ? nullptr : colliders.front().get();
+  const bool keepPrev = collider && collider->needsPrevious();
+  if (keepPrev) xPrev_.resize(ps.x.size());
+  if (collider) {
+    ps.stickSpeed = restSpeed;
+    ps.contactsEnabled = true;
+  }
+  ParticleBlock block(ps);
+  double collideSeconds = 0.0;
+  Stopwatch sw;
+  integrator->stepParts(
+      blocks, h,
+      [&](std::size_t k) -> OdeSystem& {
+        const std::size_t b = k * kBlock, e = std::min(n, b + kBlock);
+        if (keepPrev) std::copy_n(ps.x.data() + 3 * b, 3 * (e - b), xPrev_.data() + 3 * b);
+        block.setRange(b, e);
+        ps.t = t0;
+        return block;
+      },
+      [&](std::size_t k) {
+        if (!collider) return;
+        const std::size_t b = k * kBlock, e = std::min(n, b + kBlock);
+        Stopwatch cw;
+        collideBlock(b, e, keepPrev ? xPrev_.data() : nullptr);
+        collideSeconds += cw.seconds();
+      });
+  ps.t = t0 + h;
+  integrateSeconds_ += sw.seconds() - collideSeconds;
+}
+
+void World::collideBlock(std::size_t begin, std::size_t end, const double* prev) {
+  // World::collide for one collider, on particles [begin, end).
+  std::fill(particles.resting.begin() + static_cast<std::ptrdiff_t>(begin),
+            particles.resting.begin() + static_cast<std::ptrdiff_t>(end), std::uint8_t{0});
+  Collider& c = *colliders.front();
+  Stopwatch sw;
+  c.collideRange(particles, prev, restSpeed, begin, end);
+  c.seconds += sw.seconds();
 }
 
 void World::collide() {

@@ -73,10 +73,24 @@ class World {
   long long steps() const { return steps_; }
   double energy() const { return particles.kineticEnergy() + particles.potentialEnergy(); }
 
+  // Particles per block when a separable system is stepped in blocks (see step()): the
+  // block's state, the integrator's buffers (rk4: 4 copies) and the collision pass stay in
+  // the L2 cache.
+  static constexpr std::size_t kBlock = 1024;
+  // Whether step() goes block by block: every force per-particle (ParticleSystem::
+  // separable), a fixed-step explicit integrator (Integrator::stepsBlockwise), at most one
+  // collider (corners need all colliders over all particles), no velocity fields.
+  bool steppedInBlocks() const;
+
  private:
-  double integrate(double hMax);       // returns the step taken (adaptive: may be < hMax)
-  void postStep(double t0, double h);  // collide, age and remove, emit
+  double integrate(double hMax);  // returns the step taken (adaptive: may be < hMax)
+  // One step of a separable system, block by block: integrate a block, collide it, next.
+  // The same arithmetic per particle as integrate() + collide(), in one pass over memory.
+  void integrateAndCollideBlocks(double h);
+  // collide (unless done block by block), age and remove, emit
+  void postStep(double t0, double h, bool collided = false);
   void collide();
+  void collideBlock(std::size_t begin, std::size_t end, const double* prev);
   void restoreLegalPositions(const double* prev);
   void ageAndRemove(double h);
   void emit(double t0, double h);

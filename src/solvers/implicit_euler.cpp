@@ -24,14 +24,17 @@
 // need not pull them back out — a correction the springs of a cloth would otherwise
 // store as energy at every step.
 //
-// CG: preconditioned by the mass diagonal (so very different masses do not slow it),
-// stopped when |r| <= cgTolerance·|b| (relative residual of the unpreconditioned system,
-// Euclidean norm) or after cgMaxIterations. Defaults (IntegratorOptions): 1e-10 and 200.
-// 1e-10 keeps the solve error far below the O(h) truncation error, so the result is the
-// method's, not the solver's (the convergence tests rely on that); the well-conditioned
-// systems of typical scenes reach it in a few to a few tens of iterations. Scenes where
-// that is too slow can loosen it ([solver] cg_tolerance, e.g. 1e-6). A solve that stops
-// short is counted (cgUnconverged) and reported in the summary, never thrown.
+// CG: preconditioned by the mass diagonal (so very different masses do not slow it). Block
+// Jacobi (the inverses of A's 3×3 diagonal blocks) is written but off (kBlockJacobi below). The
+// products A·p then use each force's linearisation cached once per step (Force::prepareImplicit:
+// per spring its direction and two coefficients, no sqrt per iteration). A system without that form
+// falls back to jacobianProducts and the mass diagonal. Stopped when |r| <= cgTolerance·|b|
+// (relative residual of the unpreconditioned system, Euclidean norm) or after cgMaxIterations.
+// Defaults (IntegratorOptions): 1e-10 and 200. 1e-10 keeps the solve error far below the O(h)
+// truncation error, so the result is the method's, not the solver's (the convergence tests rely on
+// that); the well-conditioned systems of typical scenes reach it in a few to a few tens of
+// iterations. Scenes where that is too slow can loosen it ([solver] cg_tolerance, e.g. 1e-6). A
+// solve that stops short is counted (cgUnconverged) and reported in the summary, never thrown.
 #include "solvers/implicit_euler.h"
 
 #include <algorithm>
@@ -43,6 +46,14 @@
 
 namespace partsim {
 namespace {
+
+// Warm start off: on the cloth-on-sphere test it let the cloth gain energy (a stale Δv of
+// particles whose contacts changed), and it saved few iterations on the cloth benchmark.
+constexpr bool kWarmStart = false;
+// Block Jacobi off: with it the cloth-on-sphere test (scenes/cloth.toml, CG 1e-4) gains
+// energy already in the fall (27 J from 6 J at 0.5 s); the cause is not found yet. The mass
+// diagonal (as before) passes it; the cloth benchmark's iteration counts are about the same.
+constexpr bool kBlockJacobi = false;
 
 double dot(const double* a, const double* b, std::size_t n) {
   double s = 0.0;
@@ -56,6 +67,11 @@ ImplicitEuler::ImplicitEuler(const IntegratorOptions& options)
     : tolerance_(options.cgTolerance), maxIterations_(std::max(1, options.cgMaxIterations)) {}
 
 void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out) {
+  if (linearised_) {  // the forces' cached linearisation (ImplicitSystem::prepareSystem)
+    sys.systemProduct(p, out);
+    sys.filter(out);
+    return;
+  }
   for (std::size_t i = 0; i < n3_; ++i) {
     hp_[i] = h * p[i];
     h2p_[i] = h * h * p[i];
@@ -63,6 +79,46 @@ void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, 
   sys.jacobianProducts(h2p_.data(), hp_.data(), out);  // out = h² ∂f/∂x p + h ∂f/∂v p
   for (std::size_t i = 0; i < n3_; ++i) out[i] = mass_[i / 3] * p[i] - out[i];
   sys.filter(out);
+}
+
+void ImplicitEuler::precondition(const ImplicitSystem& sys, const double* r, double* z) const {
+  const std::size_t n = n3_ / 3;
+  if (!blockJacobi_) {
+    for (std::size_t i = 0; i < n3_; ++i) z[i] = r[i] * invMass_[i / 3];  // M⁻¹ r, filtered
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {  // block-Jacobi: z_i = B_i⁻¹ r_i, then S z
+    const double* b = &blockInv_[6 * i];
+    const double* ri = &r[3 * i];
+    z[3 * i + 0] = b[0] * ri[0] + b[3] * ri[1] + b[4] * ri[2];
+    z[3 * i + 1] = b[3] * ri[0] + b[1] * ri[1] + b[5] * ri[2];
+    z[3 * i + 2] = b[4] * ri[0] + b[5] * ri[1] + b[2] * ri[2];
+  }
+  sys.filter(z);
+}
+
+bool ImplicitEuler::prepareBlockJacobi(ImplicitSystem& sys) {
+  // The inverses of A's 3×3 diagonal blocks (symmetric positive definite: the mass plus
+  // positive semi-definite spring and drag terms), by the adjugate.
+  const std::size_t n = n3_ / 3;
+  blockInv_.resize(6 * n);
+  if (!sys.systemDiagonal(blockInv_.data())) return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    double* b = &blockInv_[6 * i];
+    const double xx = b[0], yy = b[1], zz = b[2], xy = b[3], xz = b[4], yz = b[5];
+    const double cxx = yy * zz - yz * yz, cyy = xx * zz - xz * xz, czz = xx * yy - xy * xy;
+    const double cxy = xz * yz - xy * zz, cxz = xy * yz - xz * yy, cyz = xy * xz - xx * yz;
+    const double det = xx * cxx + xy * cxy + xz * cxz;
+    if (!(det > 0.0)) {  // not positive definite (NaN forces): fall back to the diagonal
+      b[0] = xx != 0.0 ? 1.0 / xx : 0.0, b[1] = yy != 0.0 ? 1.0 / yy : 0.0;
+      b[2] = zz != 0.0 ? 1.0 / zz : 0.0, b[3] = b[4] = b[5] = 0.0;
+      continue;
+    }
+    const double inv = 1.0 / det;
+    b[0] = cxx * inv, b[1] = cyy * inv, b[2] = czz * inv;
+    b[3] = cxy * inv, b[4] = cxz * inv, b[5] = cyz * inv;
+  }
+  return true;
 }
 
 void ImplicitEuler::step(OdeSystem& base, double h) {
@@ -90,9 +146,19 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   sys.jacobianProducts(v0, nullptr, b_.data());
   for (std::size_t i = 0; i < n3; ++i) b_[i] = h * (f0_[i] + h * b_[i]);
   sys.filter(b_.data());
+  linearised_ = sys.prepareSystem(h);
+  blockJacobi_ = kBlockJacobi && linearised_ && prepareBlockJacobi(sys);
 
-  // Filtered, mass-preconditioned conjugate gradients from Δv = 0.
-  std::fill(dv_.begin(), dv_.end(), 0.0);
+  // Filtered, preconditioned conjugate gradients from Δv = 0.
+  // Warm start (Baraff & Witkin 1998, section 5.3): from the last step's Δv when the system
+  // is the same size, since consecutive steps of a cloth change Δv little; else from 0.
+  const bool warm = kWarmStart && linearised_ && dvPrev_.size() == n3;
+  if (warm) {
+    dv_ = dvPrev_;
+    sys.filter(dv_.data());  // the constraints may have changed (contacts)
+  } else {
+    std::fill(dv_.begin(), dv_.end(), 0.0);
+  }
   const double bNorm = std::sqrt(dot(b_.data(), b_.data(), n3));
   ++solves_;
   int it = 0;
@@ -102,11 +168,15 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   } else if (bNorm > 0.0) {
     const double goal = tolerance_ * bNorm;
     r_ = b_;
-    for (std::size_t i = 0; i < n3; ++i) z_[i] = r_[i] * invMass_[i / 3];  // M⁻¹ r, filtered
+    if (warm) {  // r = b - A Δv0
+      applyMatrix(sys, h, dv_.data(), q_.data());
+      for (std::size_t i = 0; i < n3; ++i) r_[i] -= q_[i];
+    }
+    precondition(sys, r_.data(), z_.data());
     p_ = z_;
     double rz = dot(r_.data(), z_.data(), n3);
-    bool converged = false;
-    while (it < maxIterations_) {
+    bool converged = warm && std::sqrt(dot(r_.data(), r_.data(), n3)) <= goal;
+    while (!converged && it < maxIterations_) {
       applyMatrix(sys, h, p_.data(), q_.data());
       ++it;
       const double pq = dot(p_.data(), q_.data(), n3);
@@ -120,7 +190,7 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
         converged = true;
         break;
       }
-      for (std::size_t i = 0; i < n3; ++i) z_[i] = r_[i] * invMass_[i / 3];
+      precondition(sys, r_.data(), z_.data());
       const double rzNew = dot(r_.data(), z_.data(), n3);
       const double beta = rzNew / rz;
       rz = rzNew;
@@ -130,6 +200,7 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   }
   iterations_ += it;
   mostIterations_ = std::max(mostIterations_, it);
+  if (linearised_) dvPrev_ = dv_;
 
   // v1 = v0 + Δv, x1 = x0 + h v1.
   double* x = s_.data();

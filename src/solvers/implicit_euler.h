@@ -17,6 +17,7 @@ class ImplicitEuler final : public Integrator {
   explicit ImplicitEuler(const IntegratorOptions& options = {});
   std::string_view name() const override { return "implicit-euler"; }
   void step(OdeSystem& sys, double h) override;
+  bool stepsBlockwise() const override { return false; }  // needs the whole ImplicitSystem
 
   double cgTolerance() const { return tolerance_; }
   int cgMaxIterations() const { return maxIterations_; }
@@ -33,6 +34,9 @@ class ImplicitEuler final : public Integrator {
  private:
   // A·p = M p - h ∂f/∂v p - h² ∂f/∂x p, filtered (ImplicitSystem::filter, B&W's S).
   void applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out);
+  // z = the preconditioner applied to r (block Jacobi when linearised_, else M⁻¹), filtered.
+  void precondition(const ImplicitSystem& sys, const double* r, double* z) const;
+  bool prepareBlockJacobi(ImplicitSystem& sys);  // false: not available this step
 
   double tolerance_;
   int maxIterations_;
@@ -42,6 +46,10 @@ class ImplicitEuler final : public Integrator {
   const double* invMass_ = nullptr;
   const double* mass_ = nullptr;
   std::size_t n3_ = 0;
+  bool linearised_ = false;       // this step uses the system's cached linearisation
+  bool blockJacobi_ = false;      // this step preconditions by blockInv_ (else M⁻¹)
+  std::vector<double> blockInv_;  // 6 per particle: inverse diagonal blocks of A
+  std::vector<double> dvPrev_;    // the last step's Δv, the next solve's first guess
 };
 
 }  // namespace partsim

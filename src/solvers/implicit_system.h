@@ -23,6 +23,16 @@ class ImplicitSystem : public OdeSystem {
   // null (that term is skipped). Forces without Jacobians add nothing: an implicit method
   // treats them explicitly (only their f enters).
   virtual void jacobianProducts(const double* dx, const double* dv, double* out) = 0;
+  // Optional faster form of the step matrix A = M - h ∂f/∂v - h² ∂f/∂x (symmetric Jacobians):
+  // prepareSystem(h) linearises once per step at the current state and returns whether the
+  // other two are available; systemProduct(p, out) = A·p (unfiltered); systemDiagonal
+  // writes A's 3×3 diagonal blocks, 6 per particle (xx yy zz xy xz yz), for block Jacobi. Without
+  // it an implicit method builds A·p from jacobianProducts and preconditions by the masses.
+  virtual bool prepareSystem(double /*h*/) { return false; }
+  virtual void systemProduct(const double* /*p*/, double* /*out*/) {}
+  // false: not available at this state (then the masses precondition).
+  virtual bool systemDiagonal(double* /*blocks*/) { return false; }
+
   // Baraff & Witkin's filter S (1998, section 5): removes from a[3n] (a velocity change, a
   // residual, a product A·p) the components the particles are not free to change. By
   // default all three of a pinned particle (inverse mass 0); a system with contacts also

@@ -35,6 +35,26 @@ class Integrator {
   // Derivative evaluations so far (the cost measure that is independent of the machine).
   long long derivEvals() const { return derivEvals_; }
 
+  // Whether stepping each part of a separable system (one whose parts' derivatives depend on
+  // their own state alone) gives exactly the step of the whole: true for the fixed-step
+  // explicit methods, which keep nothing between steps and treat every component alike.
+  virtual bool stepsBlockwise() const { return !adaptive(); }
+  // One step of a separable system as independent parts (the World: blocks of particles
+  // small enough to stay in cache): step(part(k), h), then after(k) while part k's data is
+  // still in cache, for k = 0 .. parts-1; part(k) sets the system back to the step's start
+  // time. Derivative evaluations count as for one step of the whole system.
+  template <typename Part, typename After>
+  void stepParts(std::size_t parts, double h, Part&& part, After&& after) {
+    const long long before = derivEvals_;
+    long long perStep = 0;
+    for (std::size_t k = 0; k < parts; ++k) {
+      step(part(k), h);
+      if (k == 0) perStep = derivEvals_ - before;
+      after(k);
+    }
+    derivEvals_ = before + perStep;
+  }
+
  protected:
   void eval(OdeSystem& sys, double* out) {
     sys.derivEval(out);

@@ -17,6 +17,15 @@ class OdeSystem {
   virtual void setState(const double* in, double t) = 0;  // set state and time
   virtual void derivEval(double* out) = 0;                // d(state)/dt at the current state
   virtual double time() const = 0;
+
+  // Optional, for methods that need the x/v split and can update the state in place
+  // (symplectic-euler): the two halves of the state as arrays of dim()/2, the second half of
+  // derivEval alone, and the time. Systems that return nullptr are stepped through
+  // getState/setState copies instead.
+  virtual double* positions() { return nullptr; }
+  virtual double* velocities() { return nullptr; }
+  virtual void accelEval(double* /*out*/) {}  // out[dim()/2] = f/m
+  virtual void setTime(double /*t*/) {}
 };
 
 }  // namespace partsim

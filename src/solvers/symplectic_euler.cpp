@@ -12,6 +12,19 @@ class SymplecticEuler final : public Integrator {
   std::string_view name() const override { return "symplectic-euler"; }
   void step(OdeSystem& sys, double h) override {
     const std::size_t n = sys.dim(), half = n / 2;
+    if (double* x = sys.positions(), *v = sys.velocities(); x && v) {
+      // In place: the same arithmetic, without copying the state out and back.
+      ds_.resize(half);
+      sys.accelEval(ds_.data());
+      ++derivEvals_;
+      const double* a = ds_.data();
+      for (std::size_t i = 0; i < half; ++i) {
+        v[i] += h * a[i];
+        x[i] += h * v[i];
+      }
+      sys.setTime(sys.time() + h);
+      return;
+    }
     s_.resize(n);
     ds_.resize(n);
     sys.getState(s_.data());

@@ -12,12 +12,10 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 }
 
-void Vortex::apply(ParticleSystem& ps) {
-  const std::size_t n = ps.count();
-  const double* x = ps.x.data();
-  const double* m = ps.mass.data();
-  double* f = ps.f.data();
-  for (std::size_t i = 0; i < n; ++i) {
+void Vortex::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f) {
+  const double* x = ps.x.data() + 3 * begin;
+  const double* m = ps.mass.data() + begin;
+  for (std::size_t i = 0; i < end - begin; ++i) {
     double r[3] = {x[3 * i] - c_[0], x[3 * i + 1] - c_[1], x[3 * i + 2] - c_[2]};
     const double along = r[0] * a_[0] + r[1] * a_[1] + r[2] * a_[2];
     for (int k = 0; k < 3; ++k) r[k] -= along * a_[k];  // the part ⟂ the axis
@@ -31,12 +29,11 @@ void Vortex::apply(ParticleSystem& ps) {
   }
 }
 
-void PointAttraction::apply(ParticleSystem& ps) {
-  const std::size_t n = ps.count();
-  const double* x = ps.x.data();
-  const double* m = ps.mass.data();
-  double* f = ps.f.data();
-  for (std::size_t i = 0; i < n; ++i) {
+void PointAttraction::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end,
+                                 double* f) {
+  const double* x = ps.x.data() + 3 * begin;
+  const double* m = ps.mass.data() + begin;
+  for (std::size_t i = 0; i < end - begin; ++i) {
     const double l[3] = {x[3 * i] - p_[0], x[3 * i + 1] - p_[1], x[3 * i + 2] - p_[2]};
     const double r2 = l[0] * l[0] + l[1] * l[1] + l[2] * l[2] + soft2_;
     if (r2 == 0.0) continue;  // at the point and unsoftened: no direction, no force
@@ -100,13 +97,11 @@ FieldVec Wind::airVelocity(const double* x, double t) const {
   return w;
 }
 
-void Wind::apply(ParticleSystem& ps) {
-  const std::size_t n = ps.count();
-  const double* x = ps.x.data();
-  const double* v = ps.v.data();
-  double* f = ps.f.data();
+void Wind::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f) {
+  const double* x = ps.x.data() + 3 * begin;
+  const double* v = ps.v.data() + 3 * begin;
   const double t = ps.t;  // the stage time the integrator set (setState), not the step start
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < end - begin; ++i) {
     const FieldVec w = airVelocity(&x[3 * i], t);
     for (int c = 0; c < 3; ++c) f[3 * i + c] += k_ * (w[c] - v[3 * i + c]);
   }

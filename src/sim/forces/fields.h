@@ -20,12 +20,12 @@ using FieldVec = std::array<double, 3>;
 // (S = strength, m²/s²; c = core radius, m; P = inward pull, m/s²). The swirl is zero on
 // the axis, peaks at |r| = c with acceleration S/(2c) and decays like S/|r| outside,
 // a softened line vortex. The pull tends to P far from the axis.
-class Vortex final : public Force {
+class Vortex final : public PerParticleForce {
  public:
   Vortex(FieldVec center, FieldVec axis, double strength, double core, double pull)
       : c_(center), a_(axis), s_(strength), core2_(core * core), pull_(pull) {}
   std::string name() const override { return "vortex"; }
-  void apply(ParticleSystem& ps) override;
+  void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f) override;
 
  private:
   FieldVec c_, a_;  // a_ unit length
@@ -37,12 +37,12 @@ class Vortex final : public Force {
 //   f = −k m (x − p) / (|x − p|² + s²)^{3/2},   U = −k m / sqrt(|x − p|² + s²).
 // k (m³/s²) is G·M of the fixed partner; k < 0 repels. Used for "point-attraction",
 // "sink" (k = strength) and "source" (k = −strength).
-class PointAttraction final : public Force {
+class PointAttraction final : public PerParticleForce {
  public:
   PointAttraction(std::string name, FieldVec point, double k, double softening)
       : name_(std::move(name)), p_(point), k_(k), soft2_(softening * softening) {}
   std::string name() const override { return name_; }
-  void apply(ParticleSystem& ps) override;
+  void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f) override;
   bool hasPotential() const override { return true; }
   double potentialEnergy(const ParticleSystem& ps) const override;
 
@@ -60,13 +60,13 @@ class PointAttraction final : public Force {
 // and phases φ_j, all drawn once from a PCG32 stream of the scene seed. The pattern is
 // carried along by the mean wind; its RMS speed is A (`turbulence`), L is `scale`.
 // Deterministic and smooth (C^∞) in x and t.
-class Wind final : public Force {
+class Wind final : public PerParticleForce {
  public:
   static constexpr int kModes = 8;
   Wind(FieldVec velocity, double k, double turbulence, double scale, std::uint64_t seed,
        std::uint64_t stream);
   std::string name() const override { return "wind"; }
-  void apply(ParticleSystem& ps) override;
+  void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f) override;
   // The air velocity w(x, t) (what the particles are dragged toward).
   FieldVec airVelocity(const double* x, double t) const;
 

@@ -105,4 +105,51 @@ void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* 
   }
 }
 
+void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h) {
+  // The symmetric form of addJacobianProducts, once per step: -(h² K + h D) = α u uᵀ + β I.
+  const double* x = ps.x.data();
+  lin_.resize(springs_.size());
+  for (std::size_t k = 0; k < springs_.size(); ++k) {
+    const SpringDef& s = springs_[k];
+    Linearised& L = lin_[k];
+    double l[3];
+    for (int c = 0; c < 3; ++c) l[c] = x[3 * s.a + c] - x[3 * s.b + c];
+    const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+    if (len < 1e-12) {  // no force there (apply), so no Jacobian
+      L = Linearised{{0, 0, 0}, 0.0, 0.0};
+      continue;
+    }
+    for (int c = 0; c < 3; ++c) L.u[c] = l[c] / len;
+    const double transverse = std::max(0.0, 1.0 - s.rest / len);
+    L.alpha = h * h * s.ks * (1.0 - transverse) + h * s.kd;
+    L.beta = h * h * s.ks * transverse;
+  }
+}
+
+void DampedSprings::addSystemProduct(const double* p, double* out) const {
+  for (std::size_t k = 0; k < springs_.size(); ++k) {
+    const std::size_t a = springs_[k].a, b = springs_[k].b;
+    const Linearised& L = lin_[k];
+    const double d[3] = {p[3 * a] - p[3 * b], p[3 * a + 1] - p[3 * b + 1],
+                         p[3 * a + 2] - p[3 * b + 2]};
+    const double s = L.alpha * (L.u[0] * d[0] + L.u[1] * d[1] + L.u[2] * d[2]);
+    for (int c = 0; c < 3; ++c) {
+      const double q = s * L.u[c] + L.beta * d[c];  // C (p_a - p_b)
+      out[3 * a + c] += q;
+      out[3 * b + c] -= q;
+    }
+  }
+}
+
+void DampedSprings::addDiagonalBlocks(double* blocks) const {
+  for (std::size_t k = 0; k < springs_.size(); ++k) {
+    const Linearised& L = lin_[k];
+    const double c[6] = {L.alpha * L.u[0] * L.u[0] + L.beta, L.alpha * L.u[1] * L.u[1] + L.beta,
+                         L.alpha * L.u[2] * L.u[2] + L.beta, L.alpha * L.u[0] * L.u[1],
+                         L.alpha * L.u[0] * L.u[2],          L.alpha * L.u[1] * L.u[2]};
+    for (const std::size_t i : {springs_[k].a, springs_[k].b})
+      for (int e = 0; e < 6; ++e) blocks[6 * i + e] += c[e];
+  }
+}
+
 }  // namespace partsim

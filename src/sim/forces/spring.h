@@ -39,9 +39,19 @@ class DampedSprings final : public Force {
   void addJacobianProducts(const ParticleSystem& ps, const double* dx, const double* dv,
                            double* out, JacobianForm form) const override;
   const std::vector<SpringDef>& springs() const { return springs_; }
+  // Per spring, its part of A is the 3×3 block C = α u uᵀ + β I on the diagonal at a and b
+  // and -C off it, with α = h² ks (1 - t) + h kd, β = h² ks t, t = max(0, 1 - r/|l|).
+  bool linearizes() const override { return true; }
+  void prepareImplicit(const ParticleSystem& ps, double h) override;
+  void addSystemProduct(const double* p, double* out) const override;
+  void addDiagonalBlocks(double* blocks) const override;
 
  private:
+  struct Linearised {
+    double u[3], alpha, beta;
+  };
   std::vector<SpringDef> springs_;
+  std::vector<Linearised> lin_;
   std::string label_;
 };
 

@@ -4,12 +4,12 @@
 
 namespace partsim {
 
-void Gravity::apply(ParticleSystem& ps) {
-  const std::size_t n = ps.count();
-  double* f = ps.f.data();
-  const double* m = ps.mass.data();
+void PerParticleForce::apply(ParticleSystem& ps) { applyRange(ps, 0, ps.count(), ps.f.data()); }
+
+void Gravity::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f) {
+  const double* m = ps.mass.data() + begin;
   const double gx = g_[0], gy = g_[1], gz = g_[2];
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < end - begin; ++i) {
     f[3 * i + 0] += m[i] * gx;
     f[3 * i + 1] += m[i] * gy;
     f[3 * i + 2] += m[i] * gz;
@@ -27,11 +27,10 @@ double Gravity::potentialEnergy(const ParticleSystem& ps) const {
   return e;
 }
 
-void ViscousDrag::apply(ParticleSystem& ps) {
-  const std::size_t n3 = ps.f.size();
-  double* f = ps.f.data();
-  const double* v = ps.v.data();
-  for (std::size_t i = 0; i < n3; ++i) f[i] -= k_ * v[i];
+void ViscousDrag::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end,
+                             double* f) {
+  const double* v = ps.v.data() + 3 * begin;
+  for (std::size_t i = 0; i < 3 * (end - begin); ++i) f[i] -= k_ * v[i];
 }
 
 void ViscousDrag::addJacobianProducts(const ParticleSystem& ps, const double*, const double* dv,
@@ -39,6 +38,20 @@ void ViscousDrag::addJacobianProducts(const ParticleSystem& ps, const double*, c
   if (!dv) return;
   const std::size_t n3 = ps.v.size();
   for (std::size_t i = 0; i < n3; ++i) out[i] -= k_ * dv[i];
+}
+
+void ViscousDrag::prepareImplicit(const ParticleSystem& ps, double h) {
+  hk_ = h * k_;
+  n_ = ps.count();
+}
+
+void ViscousDrag::addSystemProduct(const double* p, double* out) const {
+  for (std::size_t i = 0; i < 3 * n_; ++i) out[i] += hk_ * p[i];
+}
+
+void ViscousDrag::addDiagonalBlocks(double* blocks) const {
+  for (std::size_t i = 0; i < n_; ++i)
+    for (int c = 0; c < 3; ++c) blocks[6 * i + c] += hk_;
 }
 
 }  // namespace partsim

@@ -8,32 +8,39 @@
 
 namespace partsim {
 
-class Gravity final : public Force {
+class Gravity final : public PerParticleForce {
  public:
   explicit Gravity(std::array<double, 3> g) : g_(g) {}
   std::string name() const override { return "gravity"; }
-  void apply(ParticleSystem& ps) override;
+  void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f) override;
   bool hasPotential() const override { return true; }
   double potentialEnergy(const ParticleSystem& ps) const override;  // -sum m g·x
   // Constant force: both Jacobians are zero, nothing to add.
   bool hasJacobians() const override { return true; }
+  bool linearizes() const override { return true; }
 
  private:
   std::array<double, 3> g_;
 };
 
-class ViscousDrag final : public Force {
+class ViscousDrag final : public PerParticleForce {
  public:
   explicit ViscousDrag(double k) : k_(k) {}
   std::string name() const override { return "drag"; }
-  void apply(ParticleSystem& ps) override;
+  void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f) override;
   double k() const { return k_; }
   bool hasJacobians() const override { return true; }  // ∂f/∂x = 0, ∂f/∂v = -k I
   void addJacobianProducts(const ParticleSystem& ps, const double* dx, const double* dv,
                            double* out, JacobianForm form) const override;
+  bool linearizes() const override { return true; }  // its part of A: h k I
+  void prepareImplicit(const ParticleSystem& ps, double h) override;
+  void addSystemProduct(const double* p, double* out) const override;
+  void addDiagonalBlocks(double* blocks) const override;
 
  private:
   double k_;
+  double hk_ = 0.0;
+  std::size_t n_ = 0;
 };
 
 }  // namespace partsim

@@ -1,0 +1,64 @@
+// bench_scaling.cpp — how partsim's cost grows. (1) ns per particle-step of the fountain-type
+// step (gravity + drag + ground plane, symplectic Euler, doubles; World::step in this
+// process, set-up excluded) from 10k to 4M particles, about 40M particle-steps per size.
+// (2) The cloth of bench_cloth_bullet from 16² to 128² particles: time per step and CG
+// iterations per step (implicit Euler, dt = 1/60, CG relative residual 1e-4), and the mean
+// strain of the grid links at the end. Single-threaded. Prints Markdown rows.
+// Usage: bench_scaling [particles|cloth|all]
+#include <cstdio>
+#include <cstring>
+
+#include "bench_util.h"
+
+using namespace partsim;
+
+int main(int argc, char** argv) {
+  const char* what = argc > 1 ? argv[1] : "all";
+  const bool all = std::strcmp(what, "all") == 0;
+  if (all || std::strcmp(what, "particles") == 0) {
+    std::printf(
+        "| particles | steps | ns per particle-step (median of 3) | working set (x, v, m, 1/m) |\n"
+        "|---|---|---|---|\n");
+    for (const long long n : {10000LL, 100000LL, 1000000LL, 4000000LL}) {
+      const int steps = static_cast<int>(std::max(10LL, 40000000LL / n));
+      auto w = bench::particleWorld(n, "symplectic-euler", 1e-3, 0.01,
+                                    "[[collider]]\ntype = \"plane\"\nrestitution = 0.5\n"
+                                    "friction = 0.2\n");
+      w->step(1e-3);  // first touch
+      std::vector<double> t;
+      for (int r = 0; r < 3; ++r) {
+        const double t0 = bench::now();
+        for (int k = 0; k < steps; ++k) w->step(1e-3);
+        t.push_back(bench::now() - t0);
+      }
+      std::printf("| %lld | %d | %.2f | %.0f MB |\n", n, steps,
+                  1e9 * bench::median(t) / (static_cast<double>(n) * steps),
+                  static_cast<double>(n) * 64 / 1e6);
+      std::fflush(stdout);
+    }
+    std::printf("\n");
+  }
+  if (all || std::strcmp(what, "cloth") == 0) {
+    std::printf(
+        "| cloth | springs | steps | ms per step | CG iterations per step | mean strain |\n"
+        "|---|---|---|---|---|---|\n");
+    for (const int nu : {16, 32, 64, 128}) {
+      const int steps = nu <= 64 ? 120 : 60;
+      auto w = bench::clothWorld(nu, 1e-4);
+      std::size_t springs = 0;
+      for (const auto& f : w->particles.forces())
+        if (const auto* s = dynamic_cast<const DampedSprings*>(f.get()))
+          springs += s->springs().size();
+      const double t0 = bench::now();
+      for (int k = 0; k < steps; ++k) w->step(1.0 / 60);
+      const double per = (bench::now() - t0) / steps;
+      const auto* ie = dynamic_cast<const ImplicitEuler*>(w->integrator.get());
+      std::printf("| %d×%d | %zu | %d | %.3f | %.1f | %.2f %% |\n", nu, nu, springs, steps,
+                  1e3 * per,
+                  static_cast<double>(ie->cgIterations()) / static_cast<double>(ie->cgSolves()),
+                  100 * bench::structuralStrain(*w));
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}

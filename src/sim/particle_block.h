@@ -1,0 +1,38 @@
+// particle_block.h — particles [begin, end) of a separable ParticleSystem (every force
+// per-particle, ParticleSystem::separable) seen through the solver interface: its own state
+// [x | v] of 3·(end - begin) each, derivEval on those particles alone, with its own force
+// accumulators (so ps.f is left as it was). An explicit
+// integrator stepping each block gives exactly the step of the whole system (the same
+// arithmetic per particle), while each block's data stays in cache through the step and
+// the collisions after it: the World steps such systems this way (world.h).
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "sim/particle_system.h"
+#include "solvers/ode_system.h"
+
+namespace partsim {
+
+class ParticleBlock final : public OdeSystem {
+ public:
+  explicit ParticleBlock(ParticleSystem& ps) : ps_(ps) {}
+  void setRange(std::size_t begin, std::size_t end) { begin_ = begin, end_ = end; }
+  std::size_t dim() const override { return 6 * (end_ - begin_); }
+  void getState(double* out) const override;
+  void setState(const double* in, double t) override;  // also sets the system's time
+  void derivEval(double* out) override;                // [v, f/m] of the block
+  double time() const override { return ps_.t; }
+  double* positions() override { return ps_.x.data() + 3 * begin_; }
+  double* velocities() override { return ps_.v.data() + 3 * begin_; }
+  void accelEval(double* out) override;  // f/m of the block
+  void setTime(double t) override { ps_.t = t; }
+
+ private:
+  ParticleSystem& ps_;
+  std::size_t begin_ = 0, end_ = 0;
+  std::vector<double> f_;  // the block's force accumulators (ps.f is not used)
+};
+
+}  // namespace partsim
