@@ -19,14 +19,28 @@ struct ContactParams {
   double friction = 0.0;     // tangential velocity loss in [0, 1]
 };
 
+// What a range of particles did in a collision pass: moved back, responses applied.
+struct CollideCounts {
+  std::size_t moved = 0;
+  long long contacts = 0;
+  friend CollideCounts operator+(CollideCounts a, const CollideCounts& b) {
+    return {a.moved + b.moved, a.contacts + b.contacts};
+  }
+};
+
 class Collider {
  public:
   virtual ~Collider() = default;
   virtual std::string name() const = 0;
   // xPrev: positions at the start of the step (nullptr when not kept, see needsPrevious).
   // restSpeed: normal speeds below this end in resting contact instead of a bounce.
-  // Returns how many particles it had to move back onto the surface.
-  virtual std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) = 0;
+  // Returns how many particles it had to move back onto the surface. Each particle is
+  // independent: collideRange over parallel ranges (parallel.h), counts summed into contacts.
+  std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed);
+  // The same for particles [begin, end) only (the World steps separable systems in blocks,
+  // possibly on several threads at once: it touches only those particles and no member).
+  virtual CollideCounts collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
+                                     std::size_t begin, std::size_t end) const = 0;
   virtual bool needsPrevious() const { return false; }
   // Signed distance of a point to the surface (>= 0 on the legal side).
   virtual double distance(const double* p) const = 0;
@@ -39,10 +53,13 @@ class PlaneCollider final : public Collider {
  public:
   PlaneCollider(std::array<double, 3> point, std::array<double, 3> normal, ContactParams c);
   std::string name() const override { return "plane"; }
-  std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) override;
+  CollideCounts collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
+                             std::size_t begin, std::size_t end) const override;
   double distance(const double* p) const override;
 
  private:
+  void collideEach(ParticleSystem& ps, double restSpeed, std::size_t begin, std::size_t end,
+                   CollideCounts& out) const;
   std::array<double, 3> p_, n_;  // n_ unit length
   ContactParams c_;
 };
@@ -51,14 +68,12 @@ class SphereCollider final : public Collider {
  public:
   SphereCollider(std::array<double, 3> center, double radius, ContactParams c);
   std::string name() const override { return "sphere"; }
-  std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed) override;
+  CollideCounts collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
+                             std::size_t begin, std::size_t end) const override;
   bool needsPrevious() const override { return true; }
   double distance(const double* p) const override;
 
  private:
-  // Particles [begin, end): the loop of collide(), counting into moved and contacts.
-  void collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed, std::size_t begin,
-                    std::size_t end, std::size_t& moved, long long& hits) const;
   std::array<double, 3> c_;
   double r_;
   ContactParams cp_;

@@ -35,6 +35,15 @@ class Integrator {
   // Derivative evaluations so far (the cost measure that is independent of the machine).
   long long derivEvals() const { return derivEvals_; }
 
+  // Whether stepping each part of a separable system (one whose parts' derivatives depend on
+  // their own state alone) gives exactly the step of the whole: true for the fixed-step
+  // explicit methods, which keep nothing between steps and treat every component alike.
+  virtual bool stepsBlockwise() const { return !adaptive(); }
+  // The World steps a separable system as independent blocks of particles (small enough to
+  // stay in cache), on several threads, each with its own copy of this method made by
+  // makeIntegrator(name()); the step then counts once here, as for the whole system.
+  void addDerivEvals(long long n) { derivEvals_ += n; }
+
  protected:
   void eval(OdeSystem& sys, double* out) {
     sys.derivEval(out);

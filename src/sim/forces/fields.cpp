@@ -13,39 +13,35 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 }
 
-void Vortex::apply(ParticleSystem& ps) {
-  const double* x = ps.x.data();
-  const double* m = ps.mass.data();
-  double* f = ps.f.data();
-  parallel::forRange(ps.count(), parallel::kGrainHeavy, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      double r[3] = {x[3 * i] - c_[0], x[3 * i + 1] - c_[1], x[3 * i + 2] - c_[2]};
-      const double along = r[0] * a_[0] + r[1] * a_[1] + r[2] * a_[2];
-      for (int k = 0; k < 3; ++k) r[k] -= along * a_[k];  // the part ⟂ the axis
-      const double d2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + core2_;
-      if (d2 == 0.0) continue;  // on the axis with no core: no direction, no force
-      const double swirl = m[i] * s_ / d2;
-      const double in = m[i] * pull_ / std::sqrt(d2);
-      const double t[3] = {a_[1] * r[2] - a_[2] * r[1], a_[2] * r[0] - a_[0] * r[2],
-                           a_[0] * r[1] - a_[1] * r[0]};  // â × r
-      for (int k = 0; k < 3; ++k) f[3 * i + k] += swirl * t[k] - in * r[k];
-    }
-  });
+void Vortex::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double,
+                        double* f) const {
+  const double* x = ps.x.data() + 3 * begin;
+  const double* m = ps.mass.data() + begin;
+  for (std::size_t i = 0; i < end - begin; ++i) {
+    double r[3] = {x[3 * i] - c_[0], x[3 * i + 1] - c_[1], x[3 * i + 2] - c_[2]};
+    const double along = r[0] * a_[0] + r[1] * a_[1] + r[2] * a_[2];
+    for (int k = 0; k < 3; ++k) r[k] -= along * a_[k];  // the part ⟂ the axis
+    const double d2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + core2_;
+    if (d2 == 0.0) continue;  // on the axis with no core: no direction, no force
+    const double swirl = m[i] * s_ / d2;
+    const double in = m[i] * pull_ / std::sqrt(d2);
+    const double t[3] = {a_[1] * r[2] - a_[2] * r[1], a_[2] * r[0] - a_[0] * r[2],
+                         a_[0] * r[1] - a_[1] * r[0]};  // â × r
+    for (int k = 0; k < 3; ++k) f[3 * i + k] += swirl * t[k] - in * r[k];
+  }
 }
 
-void PointAttraction::apply(ParticleSystem& ps) {
-  const double* x = ps.x.data();
-  const double* m = ps.mass.data();
-  double* f = ps.f.data();
-  parallel::forRange(ps.count(), parallel::kGrainHeavy, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      const double l[3] = {x[3 * i] - p_[0], x[3 * i + 1] - p_[1], x[3 * i + 2] - p_[2]};
-      const double r2 = l[0] * l[0] + l[1] * l[1] + l[2] * l[2] + soft2_;
-      if (r2 == 0.0) continue;  // at the point and unsoftened: no direction, no force
-      const double s = k_ * m[i] / (r2 * std::sqrt(r2));
-      for (int k = 0; k < 3; ++k) f[3 * i + k] -= s * l[k];
-    }
-  });
+void PointAttraction::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end,
+                                 double, double* f) const {
+  const double* x = ps.x.data() + 3 * begin;
+  const double* m = ps.mass.data() + begin;
+  for (std::size_t i = 0; i < end - begin; ++i) {
+    const double l[3] = {x[3 * i] - p_[0], x[3 * i + 1] - p_[1], x[3 * i + 2] - p_[2]};
+    const double r2 = l[0] * l[0] + l[1] * l[1] + l[2] * l[2] + soft2_;
+    if (r2 == 0.0) continue;  // at the point and unsoftened: no direction, no force
+    const double s = k_ * m[i] / (r2 * std::sqrt(r2));
+    for (int k = 0; k < 3; ++k) f[3 * i + k] -= s * l[k];
+  }
 }
 
 double PointAttraction::potentialEnergy(const ParticleSystem& ps) const {
@@ -104,18 +100,19 @@ FieldVec Wind::airVelocity(const double* x, double t) const {
   return w;
 }
 
-void Wind::apply(ParticleSystem& ps) {
-  const std::size_t n = ps.count();
-  const double* x = ps.x.data();
-  const double* v = ps.v.data();
-  double* f = ps.f.data();
-  const double t = ps.t;  // the stage time the integrator set (setState), not the step start
-  parallel::forRange(n, parallel::kGrainHeavy, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      const FieldVec w = airVelocity(&x[3 * i], t);
-      for (int c = 0; c < 3; ++c) f[3 * i + c] += k_ * (w[c] - v[3 * i + c]);
-    }
-  });
+void Wind::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double t,
+                      double* f) const {
+  const double* x = ps.x.data() + 3 * begin;
+  const double* v = ps.v.data() + 3 * begin;
+  // t: the stage time the integrator set (setState), not the step start
+  for (std::size_t i = 0; i < end - begin; ++i) {
+    const FieldVec w = airVelocity(&x[3 * i], t);
+    for (int c = 0; c < 3; ++c) f[3 * i + c] += k_ * (w[c] - v[3 * i + c]);
+  }
 }
+
+std::size_t Vortex::grain() const { return parallel::kGrainHeavy; }
+std::size_t PointAttraction::grain() const { return parallel::kGrainHeavy; }
+std::size_t Wind::grain() const { return parallel::kGrainHeavy; }
 
 }  // namespace partsim

@@ -5,17 +5,25 @@
 
 namespace partsim {
 
-void Gravity::apply(ParticleSystem& ps) {
+void PerParticleForce::apply(ParticleSystem& ps) {
+  // Each particle independently (parallel.h): any split gives the same values.
   double* f = ps.f.data();
-  const double* m = ps.mass.data();
+  const double t = ps.t;
+  parallel::forRange(ps.count(), grain(),
+                     [&](std::size_t b, std::size_t e) { applyRange(ps, b, e, t, f + 3 * b); });
+}
+
+std::size_t PerParticleForce::grain() const { return parallel::kGrainParticles; }
+
+void Gravity::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double,
+                         double* f) const {
+  const double* m = ps.mass.data() + begin;
   const double gx = g_[0], gy = g_[1], gz = g_[2];
-  parallel::forRange(ps.count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      f[3 * i + 0] += m[i] * gx;
-      f[3 * i + 1] += m[i] * gy;
-      f[3 * i + 2] += m[i] * gz;
-    }
-  });
+  for (std::size_t i = 0; i < end - begin; ++i) {
+    f[3 * i + 0] += m[i] * gx;
+    f[3 * i + 1] += m[i] * gy;
+    f[3 * i + 2] += m[i] * gz;
+  }
 }
 
 double Gravity::potentialEnergy(const ParticleSystem& ps) const {
@@ -30,12 +38,10 @@ double Gravity::potentialEnergy(const ParticleSystem& ps) const {
   });
 }
 
-void ViscousDrag::apply(ParticleSystem& ps) {
-  double* f = ps.f.data();
-  const double* v = ps.v.data();
-  parallel::forRange(ps.f.size(), parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) f[i] -= k_ * v[i];
-  });
+void ViscousDrag::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double,
+                             double* f) const {
+  const double* v = ps.v.data() + 3 * begin;
+  for (std::size_t i = 0; i < 3 * (end - begin); ++i) f[i] -= k_ * v[i];
 }
 
 void ViscousDrag::addJacobianProducts(const ParticleSystem& ps, const double*, const double* dv,
@@ -44,6 +50,22 @@ void ViscousDrag::addJacobianProducts(const ParticleSystem& ps, const double*, c
   parallel::forRange(ps.v.size(), parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) out[i] -= k_ * dv[i];
   });
+}
+
+void ViscousDrag::prepareImplicit(const ParticleSystem& ps, double h) {
+  hk_ = h * k_;
+  n_ = ps.count();
+}
+
+void ViscousDrag::addSystemProduct(const double* p, double* out) const {
+  parallel::forRange(3 * n_, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) out[i] += hk_ * p[i];
+  });
+}
+
+void ViscousDrag::addDiagonalBlocks(double* blocks) const {
+  for (std::size_t i = 0; i < n_; ++i)
+    for (int c = 0; c < 3; ++c) blocks[6 * i + c] += hk_;
 }
 
 }  // namespace partsim
