@@ -12,6 +12,11 @@ namespace partsim {
 namespace {
 
 constexpr std::size_t kGrainSprings = 2048;
+// The cached system product (prepareImplicit) is ~10 flops a spring, once per CG iteration:
+// below about 2 × this many springs the pool's hand-off costs more than it saves (the 64²
+// cloth, 23938 springs, ran 2.4× slower on 2 threads of a loaded 2-core machine with the
+// grain above), so smaller systems take the plain loop (the same sums either way).
+constexpr std::size_t kGrainSystemProduct = 65536;
 
 // f_a of spring s (f_b = -f_a); false when it exerts no force (|l| < 1e-12).
 inline bool springForce(const SpringDef& s, const double* x, const double* v, double* fa) {
@@ -218,7 +223,7 @@ inline void systemTerm(const Lin& L, std::size_t a, std::size_t b, const double*
 }  // namespace
 
 void DampedSprings::addSystemProduct(const double* p, double* out) const {
-  if (parallel::parts(springs_.size(), kGrainSprings) > 1) {
+  if (parallel::parts(springs_.size(), kGrainSystemProduct) > 1) {
     // Per spring, then the gather in spring order: the same sums as the loop below.
     if (incEntry_.size() != 2 * springs_.size()) buildIncidence();
     parallel::forRange(springs_.size(), kGrainSprings, [&](std::size_t b, std::size_t e) {
