@@ -10,13 +10,6 @@ namespace partsim {
 namespace {
 
 constexpr std::size_t kGrain = parallel::kGrainParticles;
-struct Counts {  // what a range of particles did: moved back, responses applied
-  std::size_t moved = 0;
-  long long contacts = 0;
-  friend Counts operator+(Counts a, const Counts& b) {
-    return {a.moved + b.moved, a.contacts + b.contacts};
-  }
-};
 
 constexpr double kEpsilon = 1e-9;  // "on the surface" tolerance, metres
 
@@ -72,27 +65,46 @@ double PlaneCollider::distance(const double* q) const {
   return (q[0] - p_[0]) * n_[0] + (q[1] - p_[1]) * n_[1] + (q[2] - p_[2]) * n_[2];
 }
 
-std::size_t PlaneCollider::collide(ParticleSystem& ps, const double*, double restSpeed) {
+std::size_t Collider::collide(ParticleSystem& ps, const double* xPrev, double restSpeed) {
   // Each particle independently (parallel.h): only the counts are summed.
-  const Counts c =
-      parallel::sumCounts<Counts>(ps.count(), kGrain, [&](std::size_t b, std::size_t e) {
-        Counts r;
-        for (std::size_t i = b; i < e; ++i) {
-          double* x = &ps.x[3 * i];
-          const double d = distance(x);
-          if (d >= kEpsilon) continue;         // clearly on the legal side
-          if (ps.invMass[i] == 0.0) continue;  // pinned particles are never moved
-          if (d < 0.0) {
-            for (int k = 0; k < 3; ++k) x[k] -= d * n_[k];  // crossed: back onto the surface
-            ++r.moved;
-          }
-          respond(ps, i, n_.data(), c_, restSpeed);
-          ++r.contacts;
-        }
-        return r;
-      });
+  const CollideCounts c = parallel::sumCounts<CollideCounts>(
+      ps.count(), kGrain,
+      [&](std::size_t b, std::size_t e) { return collideRange(ps, xPrev, restSpeed, b, e); });
   contacts += c.contacts;
   return c.moved;
+}
+
+CollideCounts PlaneCollider::collideRange(ParticleSystem& ps, const double*, double restSpeed,
+                                          std::size_t begin, std::size_t end) const {
+  CollideCounts c;
+  constexpr std::size_t kGroup = 32;
+  const double* xs = ps.x.data();
+  for (std::size_t g = begin; g < end; g += kGroup) {
+    // Most particles are clearly on the legal side: a branch-free count over a group (it
+    // vectorises) skips groups with none near the plane.
+    const std::size_t ge = std::min(end, g + kGroup);
+    int near = 0;
+    for (std::size_t i = g; i < ge; ++i) near += !(distance(&xs[3 * i]) >= kEpsilon);
+    if (near == 0) continue;
+    collideEach(ps, restSpeed, g, ge, c);
+  }
+  return c;
+}
+
+void PlaneCollider::collideEach(ParticleSystem& ps, double restSpeed, std::size_t begin,
+                                std::size_t end, CollideCounts& c) const {
+  for (std::size_t i = begin; i < end; ++i) {
+    double* x = &ps.x[3 * i];
+    const double d = distance(x);
+    if (d >= kEpsilon) continue;         // clearly on the legal side
+    if (ps.invMass[i] == 0.0) continue;  // pinned particles are never moved
+    if (d < 0.0) {
+      for (int k = 0; k < 3; ++k) x[k] -= d * n_[k];  // crossed: back onto the surface
+      ++c.moved;
+    }
+    respond(ps, i, n_.data(), c_, restSpeed);
+    ++c.contacts;
+  }
 }
 
 SphereCollider::SphereCollider(std::array<double, 3> center, double radius, ContactParams c)
@@ -103,21 +115,11 @@ double SphereCollider::distance(const double* q) const {
   return std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - r_;
 }
 
-std::size_t SphereCollider::collide(ParticleSystem& ps, const double* xPrev, double restSpeed) {
-  // Each particle independently (parallel.h): only the counts are summed.
-  const Counts c =
-      parallel::sumCounts<Counts>(ps.count(), kGrain, [&](std::size_t b, std::size_t e) {
-        Counts cnt;
-        collideRange(ps, xPrev, restSpeed, b, e, cnt.moved, cnt.contacts);
-        return cnt;
-      });
-  contacts += c.contacts;
-  return c.moved;
-}
-
-void SphereCollider::collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
-                                  std::size_t begin, std::size_t end, std::size_t& moved,
-                                  long long& hits) const {
+CollideCounts SphereCollider::collideRange(ParticleSystem& ps, const double* xPrev,
+                                           double restSpeed, std::size_t begin,
+                                           std::size_t end) const {
+  std::size_t moved = 0;
+  long long hits = 0;
   for (std::size_t i = begin; i < end; ++i) {
     if (ps.invMass[i] == 0.0) continue;
     double* x = &ps.x[3 * i];
@@ -182,6 +184,7 @@ void SphereCollider::collideRange(ParticleSystem& ps, const double* xPrev, doubl
     respond(ps, i, nrm, cp_, restSpeed);
     ++hits;
   }
+  return {moved, hits};
 }
 
 }  // namespace partsim

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 #include <sstream>
 
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/stopwatch.h"
+#include "sim/particle_block.h"
 #include "solvers/implicit_euler.h"
 
 namespace partsim {
@@ -36,12 +38,17 @@ double World::advanceTo(double target) {
 
 void World::step(double h) {
   const double t0 = particles.t;
-  postStep(t0, integrate(h));  // an adaptive integrator may take less than h
+  if (steppedInBlocks()) {
+    integrateAndCollideBlocks(h);
+    postStep(t0, h, /*collided=*/true);
+  } else {
+    postStep(t0, integrate(h));  // an adaptive integrator may take less than h
+  }
 }
 
-void World::postStep(double t0, double h) {
+void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
-  collide();
+  if (!collided) collide();
   ageAndRemove(h);
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
@@ -67,6 +74,118 @@ double World::integrate(double hMax) {
   const double h = integrator->advance(sys, hMax);  // = hMax unless adaptive
   integrateSeconds_ += sw.seconds();
   return h;
+}
+
+bool World::steppedInBlocks() const {
+  return !flow && particles.count() > 0 && colliders.size() <= 1 && integrator->stepsBlockwise() &&
+         particles.separable();
+}
+
+struct World::BlockWorkers {
+  struct Worker {
+    explicit Worker(ParticleSystem& ps) : block(ps) {}
+    std::unique_ptr<Integrator> integrator;
+    ParticleBlock block;
+  };
+  std::string method;  // the integrator the workers copy
+  std::mutex mutex;
+  std::vector<std::unique_ptr<Worker>> all;
+  std::vector<Worker*> idle;
+
+  Worker* take(ParticleSystem& ps) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!idle.empty()) {
+      Worker* w = idle.back();
+      idle.pop_back();
+      return w;
+    }
+    all.push_back(std::make_unique<Worker>(ps));
+    all.back()->integrator = makeIntegrator(method);
+    return all.back().get();
+  }
+  void give(Worker* w) {
+    std::lock_guard<std::mutex> lock(mutex);
+    idle.push_back(w);
+  }
+};
+
+void World::integrateAndCollideBlocks(double h) {
+  ParticleSystem& ps = particles;
+  const double t0 = ps.t;
+  const std::size_t n = ps.count(), blocks = (n + kBlock - 1) / kBlock;
+  Collider* collider = colliders.empty() ? nullptr : colliders.front().get();
+  const bool keepPrev = collider && collider->needsPrevious();
+  if (keepPrev) xPrev_.resize(ps.x.size());
+  if (collider) {
+    ps.stickSpeed = restSpeed;
+    ps.contactsEnabled = true;
+  }
+  if (!blockWorkers_ || blockWorkers_->method != integrator->name()) {
+    blockWorkers_ = std::make_shared<BlockWorkers>();
+    blockWorkers_->method = std::string(integrator->name());
+  }
+  BlockWorkers& workers = *blockWorkers_;
+  // What a run of blocks did: collisions, its evaluations per step, its time and the part of
+  // it spent colliding (for the timers only; they never feed back into the state).
+  struct Run {
+    CollideCounts counts;
+    long long evals = 0;
+    double seconds = 0.0, collideSeconds = 0.0;
+  };
+  Stopwatch sw;
+  const Run all = parallel::reduceExact(
+      blocks, 1, Run{},
+      [&](std::size_t kb, std::size_t ke) {
+        Run r;
+        Stopwatch rw;
+        BlockWorkers::Worker* w = workers.take(ps);
+        for (std::size_t k = kb; k < ke; ++k) {
+          const std::size_t b = k * kBlock, e = std::min(n, b + kBlock);
+          if (keepPrev) std::copy_n(ps.x.data() + 3 * b, 3 * (e - b), xPrev_.data() + 3 * b);
+          w->block.setRange(b, e, t0);
+          const long long before = w->integrator->derivEvals();
+          w->integrator->step(w->block, h);
+          r.evals = w->integrator->derivEvals() - before;
+          if (!collider) continue;
+          Stopwatch cw;
+          r.counts = r.counts + collideBlock(b, e, keepPrev ? xPrev_.data() : nullptr);
+          r.collideSeconds += cw.seconds();
+        }
+        workers.give(w);
+        r.seconds = rw.seconds();
+        return r;
+      },
+      [](Run a, const Run& b) {
+        a.counts = a.counts + b.counts;
+        a.evals = std::max(a.evals, b.evals);
+        a.seconds += b.seconds;
+        a.collideSeconds += b.collideSeconds;
+        return a;
+      });
+  ps.t = t0 + h;
+  integrator->addDerivEvals(all.evals);
+  // The timers: thread seconds, scaled to the wall time the step took.
+  const double wall = sw.seconds(), scale = all.seconds > 0.0 ? wall / all.seconds : 0.0;
+  const auto& forces = ps.forces();
+  for (auto& w : workers.all) {
+    std::vector<double>& sec = w->block.forceSeconds();
+    for (std::size_t k = 0; k < sec.size() && k < forces.size(); ++k) {
+      forces[k]->seconds += sec[k] * scale;
+      sec[k] = 0.0;
+    }
+  }
+  if (collider) {
+    collider->contacts += all.counts.contacts;
+    collider->seconds += all.collideSeconds * scale;
+  }
+  integrateSeconds_ += wall - all.collideSeconds * scale;
+}
+
+CollideCounts World::collideBlock(std::size_t begin, std::size_t end, const double* prev) {
+  // World::collide for one collider, on particles [begin, end).
+  std::fill(particles.resting.begin() + static_cast<std::ptrdiff_t>(begin),
+            particles.resting.begin() + static_cast<std::ptrdiff_t>(end), std::uint8_t{0});
+  return colliders.front()->collideRange(particles, prev, restSpeed, begin, end);
 }
 
 void World::collide() {

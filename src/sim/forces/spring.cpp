@@ -12,6 +12,11 @@ namespace partsim {
 namespace {
 
 constexpr std::size_t kGrainSprings = 2048;
+// The cached system product (prepareImplicit) is ~10 flops a spring, once per CG iteration:
+// below about 2 × this many springs the pool's hand-off costs more than it saves (the 64²
+// cloth, 23938 springs, ran 2.4× slower on 2 threads of a loaded 2-core machine with the
+// grain above), so smaller systems take the plain loop (the same sums either way).
+constexpr std::size_t kGrainSystemProduct = 65536;
 
 // f_a of spring s (f_b = -f_a); false when it exerts no force (|l| < 1e-12).
 inline bool springForce(const SpringDef& s, const double* x, const double* v, double* fa) {
@@ -179,6 +184,76 @@ void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* 
       out[3 * s.a + k] += df[k];
       out[3 * s.b + k] -= df[k];
     }
+  }
+}
+
+void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h) {
+  // The symmetric form of addJacobianProducts, once per step: -(h² K + h D) = α u uᵀ + β I.
+  // Each spring independently (parallel.h).
+  const double* x = ps.x.data();
+  lin_.resize(springs_.size());
+  parallel::forRange(springs_.size(), kGrainSprings, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      const SpringDef& s = springs_[k];
+      Linearised& L = lin_[k];
+      double l[3];
+      for (int c = 0; c < 3; ++c) l[c] = x[3 * s.a + c] - x[3 * s.b + c];
+      const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+      if (len < 1e-12) {  // no force there (apply), so no Jacobian
+        L = Linearised{{0, 0, 0}, 0.0, 0.0};
+        continue;
+      }
+      for (int c = 0; c < 3; ++c) L.u[c] = l[c] / len;
+      const double transverse = std::max(0.0, 1.0 - s.rest / len);
+      L.alpha = h * h * s.ks * (1.0 - transverse) + h * s.kd;
+      L.beta = h * h * s.ks * transverse;
+    }
+  });
+}
+
+namespace {
+// C (p_a - p_b) of one linearised spring.
+template <typename Lin>
+inline void systemTerm(const Lin& L, std::size_t a, std::size_t b, const double* p, double* q) {
+  const double d[3] = {p[3 * a] - p[3 * b], p[3 * a + 1] - p[3 * b + 1],
+                       p[3 * a + 2] - p[3 * b + 2]};
+  const double s = L.alpha * (L.u[0] * d[0] + L.u[1] * d[1] + L.u[2] * d[2]);
+  for (int c = 0; c < 3; ++c) q[c] = s * L.u[c] + L.beta * d[c];
+}
+}  // namespace
+
+void DampedSprings::addSystemProduct(const double* p, double* out) const {
+  if (parallel::parts(springs_.size(), kGrainSystemProduct) > 1) {
+    // Per spring, then the gather in spring order: the same sums as the loop below.
+    if (incEntry_.size() != 2 * springs_.size()) buildIncidence();
+    parallel::forRange(springs_.size(), kGrainSprings, [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j) {
+        systemTerm(lin_[j], springs_[j].a, springs_[j].b, p, &perSpring_[3 * j]);
+        acts_[j] = 1;
+      }
+    });
+    gather(out);
+    return;
+  }
+  for (std::size_t k = 0; k < springs_.size(); ++k) {
+    const std::size_t a = springs_[k].a, b = springs_[k].b;
+    double q[3];
+    systemTerm(lin_[k], a, b, p, q);
+    for (int c = 0; c < 3; ++c) {
+      out[3 * a + c] += q[c];
+      out[3 * b + c] -= q[c];
+    }
+  }
+}
+
+void DampedSprings::addDiagonalBlocks(double* blocks) const {
+  for (std::size_t k = 0; k < springs_.size(); ++k) {
+    const Linearised& L = lin_[k];
+    const double c[6] = {L.alpha * L.u[0] * L.u[0] + L.beta, L.alpha * L.u[1] * L.u[1] + L.beta,
+                         L.alpha * L.u[2] * L.u[2] + L.beta, L.alpha * L.u[0] * L.u[1],
+                         L.alpha * L.u[0] * L.u[2],          L.alpha * L.u[1] * L.u[2]};
+    for (const std::size_t i : {springs_[k].a, springs_[k].b})
+      for (int e = 0; e < 6; ++e) blocks[6 * i + e] += c[e];
   }
 }
 
