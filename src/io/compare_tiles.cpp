@@ -4,16 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#include <stb/stb_easy_font.h>
-#pragma GCC diagnostic pop
-
 namespace partsim {
 
 namespace {
@@ -29,30 +19,6 @@ constexpr std::array<std::uint8_t, 3> kLegendColor{190, 190, 196};
 constexpr const char* kCostTemplate = "cost 8888.88 ms/frame";
 constexpr const char* kErrorTemplate = "err 8.88e-888 m rms";
 constexpr const char* kDriftTemplate = "drift 8.88e-888";
-
-std::string asciiOnly(const std::string& text) {
-  std::string s = text;
-  for (char& c : s)
-    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
-  return s;
-}
-
-Rect intersect(const Rect& a, const Rect& b) {
-  const int x0 = std::max(a.x, b.x), y0 = std::max(a.y, b.y);
-  const int x1 = std::min(a.x + a.w, b.x + b.w), y1 = std::min(a.y + a.h, b.y + b.h);
-  return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
-}
-
-Rect imageRect(const Image& img) { return {0, 0, img.width, img.height}; }
-
-void fillRect(Image& img, const Rect& r0, const std::array<std::uint8_t, 3>& rgb) {
-  const Rect r = intersect(r0, imageRect(img));
-  for (int y = r.y; y < r.y + r.h; ++y)
-    for (int x = r.x; x < r.x + r.w; ++x) {
-      std::uint8_t* p = img.pixel(x, y);
-      p[0] = rgb[0], p[1] = rgb[1], p[2] = rgb[2], p[3] = 255;
-    }
-}
 
 // p = p/4 + 4: a dark, still faintly see-through backing for text.
 void darken(Image& img, const Rect& r0) {
@@ -106,18 +72,13 @@ TileGrid layoutTiles(int width, int height, int tiles, double aspect) {
   return best;
 }
 
-int textWidthUnits(const std::string& text) {
-  std::string s = asciiOnly(text);
-  return stb_easy_font_width(s.data());
-}
-
 Rect LabelLayout::line(int i) const {
   return {box.x, box.y + pad + i * lineHeight, box.w, lineHeight};
 }
 
 LabelLayout labelLayout(int tileW, int tileH, const std::string& title) {
-  const int units = std::max({textWidthUnits(title), textWidthUnits(kCostTemplate),
-                              textWidthUnits(kErrorTemplate), textWidthUnits(kDriftTemplate)});
+  const int units = std::max({textWidth(title), textWidth(kCostTemplate), textWidth(kErrorTemplate),
+                              textWidth(kDriftTemplate)});
   LabelLayout l;
   // About 1/160 of the tile height per font unit (caps are 7 units): scale 2 in a 1280x720
   // frame of 2x2 or 3x2 tiles; smaller if the box would not fit the tile's width.
@@ -143,35 +104,6 @@ void blitTile(Image& frame, const Image& tile, const Rect& at) {
                 frame.pixel(r.x, y));
 }
 
-void drawTextClipped(Image& img, int x, int y, const std::string& text,
-                     const std::array<std::uint8_t, 3>& rgb, int scale, const Rect& clip) {
-  if (text.empty() || img.empty()) return;
-  scale = std::max(scale, 1);
-  std::string s = asciiOnly(text);
-  struct Vertex {
-    float x, y, z;
-    unsigned char color[4];
-  };
-  static_assert(sizeof(Vertex) == 16);
-  std::vector<Vertex> quads(s.size() * 80 + 64);  // ~270 bytes (17 vertices) per character
-  const int n = stb_easy_font_print(0.0f, 0.0f, s.data(), nullptr, quads.data(),
-                                    static_cast<int>(quads.size() * sizeof(Vertex)));
-  const Rect bounds = intersect(clip, imageRect(img));
-  const auto px = [&](float u) {
-    return static_cast<int>(std::lround(u * static_cast<float>(scale)));
-  };
-  for (int q = 0; q < n; ++q) {
-    const Vertex* v = &quads[static_cast<std::size_t>(q) * 4];
-    float minX = v[0].x, maxX = v[0].x, minY = v[0].y, maxY = v[0].y;
-    for (int k = 1; k < 4; ++k) {
-      minX = std::min(minX, v[k].x), maxX = std::max(maxX, v[k].x);
-      minY = std::min(minY, v[k].y), maxY = std::max(maxY, v[k].y);
-    }
-    const int x0 = x + px(minX), x1 = x + px(maxX), y0 = y + px(minY), y1 = y + px(maxY);
-    fillRect(img, intersect({x0, y0, x1 - x0, y1 - y0}, bounds), rgb);
-  }
-}
-
 void drawTileLabel(Image& frame, const Rect& at, const TileLabel& label) {
   const LabelLayout l = labelLayout(at.w, at.h, label.title);
   const Rect box{at.x + l.box.x, at.y + l.box.y, l.box.w, l.box.h};
@@ -181,8 +113,8 @@ void drawTileLabel(Image& frame, const Rect& at, const TileLabel& label) {
                                                             &kDriftColor};
   const Rect inner{box.x + l.pad, box.y, std::max(0, box.w - 2 * l.pad), box.h};
   for (int i = 0; i < kLabelLines; ++i)
-    drawTextClipped(frame, box.x + l.pad, box.y + l.pad + i * l.lineHeight, *lines[i], *colors[i],
-                    l.scale, inner);
+    drawText(frame, box.x + l.pad, box.y + l.pad + i * l.lineHeight, *lines[i], *colors[i], l.scale,
+             inner);
 }
 
 void greyOut(Image& frame, const Rect& at) {
@@ -200,7 +132,7 @@ void greyOut(Image& frame, const Rect& at) {
 
 void drawBanner(Image& frame, const Rect& at, const std::string& text) {
   int scale = std::clamp(at.h / 120, 1, 5);
-  const int units = textWidthUnits(text);
+  const int units = textWidth(text);
   while (scale > 1 && (units + 8) * scale > at.w) --scale;
   const int w = std::min(at.w, (units + 8) * scale), h = std::min(at.h, 15 * scale);
   const Rect box{at.x + (at.w - w) / 2, at.y + (at.h - h) / 2, w, h};
@@ -208,17 +140,17 @@ void drawBanner(Image& frame, const Rect& at, const std::string& text) {
   const Rect inner{box.x + scale, box.y + scale, std::max(0, w - 2 * scale),
                    std::max(0, h - 2 * scale)};
   fillRect(frame, inner, {20, 8, 8});
-  drawTextClipped(frame, box.x + 4 * scale, box.y + 4 * scale, text, kBannerColor, scale, inner);
+  drawText(frame, box.x + 4 * scale, box.y + 4 * scale, text, kBannerColor, scale, inner);
 }
 
 void drawTextLines(Image& frame, const Rect& at, const std::vector<std::string>& lines) {
   int units = 1;
-  for (const auto& s : lines) units = std::max(units, textWidthUnits(s));
+  for (const auto& s : lines) units = std::max(units, textWidth(s));
   int scale = std::clamp(at.h / 160, 1, 4);
   while (scale > 1 && (units + 8) * scale > at.w) --scale;
   for (std::size_t i = 0; i < lines.size(); ++i)
-    drawTextClipped(frame, at.x + 4 * scale, at.y + 4 * scale + static_cast<int>(i) * 11 * scale,
-                    lines[i], kLegendColor, scale, at);
+    drawText(frame, at.x + 4 * scale, at.y + 4 * scale + static_cast<int>(i) * 11 * scale, lines[i],
+             kLegendColor, scale, at);
 }
 
 }  // namespace partsim

@@ -14,13 +14,9 @@
 #include <vector>
 
 #include "core/image.h"
+#include "io/image_draw.h"
 
 namespace partsim {
-
-struct Rect {
-  int x = 0, y = 0, w = 0, h = 0;
-  bool contains(int px, int py) const { return px >= x && px < x + w && py >= y && py < y + h; }
-};
 
 // `tiles` equal cells in `cols` x `rows`, kTileGap pixels apart, the grid centred in a
 // width x height frame (the few pixels left over are background).

@@ -6,16 +6,6 @@
 
 #include "core/error.h"
 
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#include <stb/stb_easy_font.h>
-#pragma GCC diagnostic pop
-
 namespace partsim {
 
 namespace {
@@ -45,22 +35,6 @@ std::vector<Tap> boxTaps(int srcSize, int dstSize) {
     }
   }
   return taps;
-}
-
-std::string asciiOnly(const std::string& text) {
-  std::string s = text;
-  for (char& c : s)
-    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
-  return s;
-}
-
-void fill(Image& img, int x0, int y0, int w, int h, const std::array<std::uint8_t, 3>& rgb) {
-  const int x1 = std::min(img.width, x0 + w), y1 = std::min(img.height, y0 + h);
-  for (int y = std::max(0, y0); y < y1; ++y)
-    for (int x = std::max(0, x0); x < x1; ++x) {
-      std::uint8_t* p = img.pixel(x, y);
-      p[0] = rgb[0], p[1] = rgb[1], p[2] = rgb[2], p[3] = 255;
-    }
 }
 
 void blit(Image& dst, const Image& src, int x0, int y0) {
@@ -112,39 +86,6 @@ Image resizeBox(const Image& src, int width, int height) {
   return out;
 }
 
-int textWidth(const std::string& text) {
-  std::string s = asciiOnly(text);
-  return stb_easy_font_width(s.data());
-}
-
-void drawText(Image& img, int x, int y, const std::string& text,
-              const std::array<std::uint8_t, 3>& rgb, int scale) {
-  if (text.empty() || !validImage(img)) return;
-  scale = std::max(scale, 1);
-  std::string s = asciiOnly(text);
-  struct Vertex {
-    float x, y, z;
-    unsigned char color[4];
-  };
-  static_assert(sizeof(Vertex) == 16);
-  std::vector<Vertex> quads(s.size() * 80 + 64);  // ~270 bytes (17 vertices) per character
-  const int n = stb_easy_font_print(0.0f, 0.0f, s.data(), nullptr, quads.data(),
-                                    static_cast<int>(quads.size() * sizeof(Vertex)));
-  for (int q = 0; q < n; ++q) {
-    const Vertex* v = &quads[static_cast<std::size_t>(q) * 4];
-    float minX = v[0].x, maxX = v[0].x, minY = v[0].y, maxY = v[0].y;
-    for (int k = 1; k < 4; ++k) {
-      minX = std::min(minX, v[k].x), maxX = std::max(maxX, v[k].x);
-      minY = std::min(minY, v[k].y), maxY = std::max(maxY, v[k].y);
-    }
-    const int x0 = x + static_cast<int>(std::lround(minX * static_cast<float>(scale)));
-    const int x1 = x + static_cast<int>(std::lround(maxX * static_cast<float>(scale)));
-    const int y0 = y + static_cast<int>(std::lround(minY * static_cast<float>(scale)));
-    const int y1 = y + static_cast<int>(std::lround(maxY * static_cast<float>(scale)));
-    fill(img, x0, y0, x1 - x0, y1 - y0, rgb);
-  }
-}
-
 Image makeContactSheet(const std::vector<Image>& images, int columns, int cellWidth,
                        const std::vector<std::string>& labels) {
   if (columns < 1 || cellWidth < 1)
@@ -161,7 +102,7 @@ Image makeContactSheet(const std::vector<Image>& images, int columns, int cellWi
   const int rows = (n + cols - 1) / cols;
   Image sheet(cols * cellWidth + (cols + 1) * kSheetGap,
               rows * (labelH + cellHeight) + (rows + 1) * kSheetGap);
-  fill(sheet, 0, 0, sheet.width, sheet.height, kSheetBackground);
+  fillRect(sheet, {0, 0, sheet.width, sheet.height}, kSheetBackground);
 
   for (int i = 0; i < n; ++i) {
     const int cx = kSheetGap + (i % cols) * (cellWidth + kSheetGap);
@@ -181,7 +122,7 @@ Image makeContactSheet(const std::vector<Image>& images, int columns, int cellWi
       while (!label.empty() && textWidth(label) > cellWidth) label.pop_back();
       // Clip to the label strip: draw into a strip image, then copy it.
       Image strip(cellWidth, labelH);
-      fill(strip, 0, 0, strip.width, strip.height, kSheetBackground);
+      fillRect(strip, {0, 0, strip.width, strip.height}, kSheetBackground);
       drawText(strip, 1, 2, label, kSheetLabelColor);
       blit(sheet, strip, cx, cy);
     }

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "io/image_draw.h"  // textWidth, drawText
 
 namespace partsim {
 
@@ -29,14 +30,6 @@ inline constexpr std::array<std::uint8_t, 3> kSheetLabelColor{220, 220, 220};
 // the coverage-weighted mean of the source pixels under it): exact for any scale factor,
 // down or up. Throws InputError on an empty source or a non-positive size.
 Image resizeBox(const Image& src, int width, int height);
-
-// Width in pixels of `text` in stb_easy_font at scale 1 (about 6 px per character).
-int textWidth(const std::string& text);
-
-// Draws `text` (ASCII; other bytes are drawn as '?') with its top-left corner at (x, y),
-// `scale` pixels per font unit (caps are 7 units tall), clipped to the image.
-void drawText(Image& img, int x, int y, const std::string& text,
-              const std::array<std::uint8_t, 3>& rgb, int scale = 1);
 
 // The grid described above. `labels` may be empty or shorter than `images` (missing labels
 // are blank); a label too wide for its cell is cut. Throws InputError if `images` is empty
