@@ -23,10 +23,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string scenePath(const std::string& name) {
-  return (fs::path(PARTSIM_SOURCE_DIR) / "scenes" / (name + ".toml")).string();
-}
-
 template <class T>
 ::testing::AssertionResult sameBits(const std::vector<T>& a, const std::vector<T>& b,
                                     const char* what) {

@@ -47,10 +47,6 @@ void* eglCurrentContext() {
   return fn ? fn() : nullptr;
 }
 
-std::string scenePath(const std::string& name) {
-  return (fs::path(PARTSIM_SOURCE_DIR) / "scenes" / (name + ".toml")).string();
-}
-
 std::string rendererString() { return reinterpret_cast<const char*>(glGetString(GL_RENDERER)); }
 
 // The shared library that this thread's glClear comes from: Mesa's libglapi (through

@@ -39,10 +39,6 @@ std::vector<std::string> sceneNames() {
   return names;
 }
 
-std::string scenePath(const std::string& name) {
-  return (fs::path(PARTSIM_SOURCE_DIR) / "scenes" / (name + ".toml")).string();
-}
-
 SceneSpec smallSpec(const std::string& name) {
   Overrides o;
   o.width = 256;

@@ -59,6 +59,11 @@ inline std::string writeFile(const std::filesystem::path& p, const std::string& 
   return p.string();
 }
 
+// A shipped scene by name: scenePath("fountain") = <source>/scenes/fountain.toml.
+inline std::string scenePath(const std::string& name) {
+  return (std::filesystem::path(PARTSIM_SOURCE_DIR) / "scenes" / (name + ".toml")).string();
+}
+
 inline std::string readFile(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});

@@ -17,10 +17,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string scenePath(const std::string& name) {
-  return (fs::path(PARTSIM_SOURCE_DIR) / "scenes" / (name + ".toml")).string();
-}
-
 const std::string kExe = PARTSIM_EXE;
 
 // Runs a shell command line; status and output (stdout + stderr).
