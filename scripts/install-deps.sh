@@ -3,7 +3,7 @@
 # Idempotent; run as root (or with sudo available).
 # Usage: scripts/install-deps.sh [--browser] [--bench]   (--browser: also Debian's chromium,
 #        which the gallery's headless-browser test uses; without it that test is skipped;
-#        --bench: also the comparison libraries of scripts/bench.sh, Boost.Odeint and Bullet)
+#        --bench: also what scripts/bench.sh compares with: Boost.Odeint, Bullet, OSMesa headers)
 set -euo pipefail
 
 PACKAGES=(
@@ -13,7 +13,7 @@ PACKAGES=(
   libosmesa6             # render/: --gl osmesa (default), offscreen OpenGL on llvmpipe
   libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri  # render/: --gl egl (Mesa EGL, llvmpipe)
   libglm-dev             # render/: camera matrices
-  libstb-dev             # io/: stb_image_write (PNG), stb_image (PNG read for diff/tests)
+  libstb-dev             # io/: stb_image (PNG read for diff/tests), stb_easy_font (labels)
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # io/: H.264 MP4 in-process
   libx264-dev            # pulls the x264 encoder that libavcodec uses
   libtomlplusplus-dev    # scene/: TOML with line:column source regions
@@ -28,7 +28,7 @@ PACKAGES=(
 for arg in "$@"; do
   case "$arg" in
     --browser) PACKAGES+=(chromium) ;;  # tests/test_gallery.cpp: screenshot + DOM check of index.html
-    --bench) PACKAGES+=(libboost-dev libbullet-dev time) ;;  # bench/: Odeint, Bullet soft body, /usr/bin/time
+    --bench) PACKAGES+=(libboost-dev libbullet-dev libosmesa6-dev time) ;;  # bench/: Odeint, Bullet soft body, osmesa_floor, /usr/bin/time
   esac
 done
 
