@@ -9,10 +9,10 @@
 
 #include "app/cache_commands.h"
 #include "app/interrupt.h"
-#include "app/malloc_policy.h"
 #include "app/progress.h"
 #include "app/substep_report.h"
 #include "core/error.h"
+#include "core/malloc_policy.h"
 #include "core/stopwatch.h"
 #include "io/frame_cache.h"
 #include "io/png_sink.h"

@@ -3,14 +3,12 @@
 // the --gl names. The backends are osmesa_context.cpp and egl_context.cpp.
 #include "render/gl_context.h"
 
-#include <malloc.h>
-
 #include <array>
 #include <cstdio>
-#include <mutex>
 #include <utility>
 
 #include "core/error.h"
+#include "core/malloc_policy.h"
 #include "render/gl_api.h"
 
 namespace partsim {
@@ -23,14 +21,6 @@ namespace {
 
 // The GLContext whose table `gl::current` is on this thread.
 constinit thread_local const GLContext* currentContext = nullptr;
-
-// PLATFORM.md: glibc hands llvmpipe's per-frame scratch memory back to the OS, and every frame
-// pays the page faults again; a high trim threshold halves the frame time and changes no pixel.
-// (llvmpipe behind EGL is the same code as behind OSMesa.)
-void keepScratchMemory() {
-  static std::once_flag once;
-  std::call_once(once, [] { mallopt(M_TRIM_THRESHOLD, 1 << 30); });
-}
 
 constexpr std::array<std::pair<GLBackend, std::string_view>, 4> kNames = {{
     {GLBackend::OSMesa, "osmesa"},
@@ -103,7 +93,7 @@ void GLContext::finishSetup(GetProc getProc, const std::string& head, const std:
 }
 
 std::unique_ptr<GLContext> createGLContext(GLBackend backend) {
-  keepScratchMemory();
+  keepFreedMemory();  // core/malloc_policy.h: llvmpipe scratch and frame buffers
   if (backend == GLBackend::OSMesa) return createOSMesaContext();
   return createEGLContext(backend);
 }
