@@ -21,6 +21,7 @@
 #include "render/mesh_pass.h"
 #include "render/renderer.h"
 #include "render_test_helpers.h"
+#include "test_helpers.h"
 
 namespace partsim {
 namespace {
@@ -684,8 +685,10 @@ TEST(Determinism, SamePixelsWithOneOrTwoRasterizerThreads) {
     const std::string cmd = "LP_NUM_THREADS=" + std::to_string(threads) + " PARTSIM_RENDER_DUMP='" +
                             out.string() + "' '" + self.string() +
                             "' --gtest_filter=Determinism.SamePixelsWithOneOrTwoRasterizerThreads"
-                            " > /dev/null 2>&1";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+                            " > '" +
+                            (out.string() + ".log") + "' 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd << "\nchild output:\n"
+                                           << testutil::readFile(out.string() + ".log");
     std::ifstream in(out, std::ios::binary);
     const std::vector<std::uint8_t> there((std::istreambuf_iterator<char>(in)),
                                           std::istreambuf_iterator<char>());
