@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "scene/scene_spec.h"
 #include "scene/world_builder.h"
+#include "sim/collider.h"
 #include "sim/forces/spring.h"
 #include "sim/forces/unary.h"
 #include "sim/world.h"
@@ -478,4 +479,37 @@ rest = 1.0
       EXPECT_NE(std::string(e.what()).find("b.toml:4:"), std::string::npos) << e.what();
     }
   }
+}
+
+// A stiff dumbbell (ks = 1e5 N/m, rest 0.1 m) falling upright at 3 m/s onto the ground, one
+// step of 1/30 s that would carry its lower end 5 cm through it. Inside the solve the lower
+// end is constrained to land on the ground (B&W 1998 section 6): it ends exactly on it with
+// no collision correction, and the upper end, solved around it, keeps the spring near its
+// rest length. Putting the lower end back after the step (the collision pass alone, as for
+// the explicit methods) would leave the spring 5 cm short: half its length.
+TEST(ImplicitEuler, ParticlesCrossingAPlaneLandOnItInsideTheSolve) {
+  auto w = std::make_unique<World>();
+  for (double y : {0.05, 0.15}) {
+    ParticleInit p = particle(0.0, y, 0.0, 0.1);
+    p.v[1] = -3.0;
+    w->particles.add(p);
+  }
+  w->particles.addForce(
+      std::make_unique<DampedSprings>(std::vector<SpringDef>{{0, 1, 1e5, 1.0, 0.1}}));
+  w->particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -9.81, 0}));
+  w->colliders.push_back(std::make_unique<PlaneCollider>(
+      std::array<double, 3>{0, 0, 0}, std::array<double, 3>{0, 1, 0}, ContactParams{0.0, 0.0}));
+  w->integrator = makeIntegrator("implicit-euler");
+  w->step(1.0 / 30);
+  const auto& x = w->particles.x;
+  EXPECT_EQ(x[1], 0.0) << "the lower end lands on the ground, exactly";
+  EXPECT_EQ(x[0], 0.0);
+  const double length = x[4] - x[1];
+  EXPECT_NEAR(length, 0.1, 0.01) << "the spring is not compressed by the landing";
+  EXPECT_EQ(w->particles.v[1], 0.0) << "restitution 0: the lower end stops";
+  EXPECT_EQ(implicitOf(*w).crossingConstraints(), 1);
+  EXPECT_EQ(implicitOf(*w).constrainedSolves(), 1);
+  EXPECT_NE(implicitOf(*w).statistics().find("1 collider crossings solved as constraints"),
+            std::string::npos)
+      << implicitOf(*w).statistics();
 }

@@ -200,23 +200,27 @@ TEST(ClothDrop, RobustToSizeStepAndTinyPerturbations) {
       }
 }
 
-// KNOWN FAILURE, kept for the record (run with --gtest_also_run_disabled_tests): the same
-// drop with a stiff cloth (ks_structural = 5000 N/m, ks·h²/m ≈ 6000 at 1/30 s) reaches
-// 8–20 m/s depending on size, step and the 1e-12 m perturbation, and the total energy spikes
-// to 30–500× its start for a few steps. Cause (see the report of the stability branch): a
-// particle that crossed the ground is put back on it after the implicit step, compressing
-// its stiff springs (up to ½ ks (v h)² per spring); with friction the stored energy is
-// turned into sliding: kinetic friction is applied explicitly as mu·N with N the cancelled
-// normal force, which includes that spring compression, so mu·N·h/m can exceed the
-// particle's tangential speed many times over and reverses it. Without friction the speed
-// stays at free fall. A fix needs the position correction inside the solve (Baraff &
-// Witkin 1998, section 6, the y term) or friction in the implicit matrix.
-TEST(ClothDrop, DISABLED_StiffClothDropStaysBelowFreeFallSpeed) {
+// The same drop with a stiff cloth (ks_structural = 5000 N/m, ks·h²/m ≈ 6000 at 1/30 s), and
+// 31² too. Before collisions were solved inside the implicit step, a particle that crossed
+// the ground was put back on it afterwards, compressing its stiff springs by up to h·v
+// (½ ks (h v)² each), and explicit kinetic friction mu·N with N that spring force turned it
+// into sliding at 8–20 m/s. Now such particles are constrained to land on the ground inside
+// the solve (ImplicitSystem::constrainCrossings), and the drop stays below free-fall speed.
+TEST(ClothDrop, StiffClothDropStaysBelowFreeFallSpeedAndDissipates) {
   const double freeFall = std::sqrt(2 * 9.81 * 1.2);
+  double fastest = 0.0, lowest = 1e9, worstRatio = 0.0;
   for (int res : {11, 21, 31})
     for (double dt : {1.0 / 30, 1.0 / 60})
       for (int seed = 0; seed < 3; ++seed) {
         const DropResult r = drop(res, dt, 5000.0, seed);
         EXPECT_LE(r.fastest, 1.5 * freeFall) << res << " " << dt << " " << seed;
+        EXPECT_GE(r.lowest, -1e-9) << res << " " << dt << " " << seed;
+        EXPECT_LT(r.eFinal, r.e0) << res << " " << dt << " " << seed;
+        fastest = std::max(fastest, r.fastest);
+        lowest = std::min(lowest, r.lowest);
+        worstRatio = std::max(worstRatio, r.eFinal / r.e0);
       }
+  std::printf(
+      "    fastest %.3f m/s (free fall %.3f), lowest %.3g m, final/initial energy <= %.3g\n",
+      fastest, freeFall, lowest, worstRatio);
 }

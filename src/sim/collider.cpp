@@ -115,6 +115,12 @@ double SphereCollider::distance(const double* q) const {
   return std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - r_;
 }
 
+void SphereCollider::normalAt(const double* p, double* n) const {
+  const double r[3] = {p[0] - c_[0], p[1] - c_[1], p[2] - c_[2]};
+  const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  for (int k = 0; k < 3; ++k) n[k] = len > 0.0 ? r[k] / len : (k == 1 ? 1.0 : 0.0);
+}
+
 CollideCounts SphereCollider::collideRange(ParticleSystem& ps, const double* xPrev,
                                            double restSpeed, std::size_t begin,
                                            std::size_t end) const {

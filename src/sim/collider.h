@@ -44,6 +44,14 @@ class Collider {
   virtual bool needsPrevious() const { return false; }
   // Signed distance of a point to the surface (>= 0 on the legal side).
   virtual double distance(const double* p) const = 0;
+  // Unit normal (towards the legal side) of the surface point nearest to p, into n.
+  virtual void normalAt(const double* p, double* n) const = 0;
+  // A plane: an implicit step can hold particles on it exactly with one linear constraint
+  // each (ParticleSystem::constrainCrossings). A curved surface is left to the collision
+  // pass: its tangent plane leaves a particle sliding along it above the surface, off
+  // contact, and tried on the cloth-on-ball scene that made the sliding cloth's energy jump
+  // by up to two thirds within ten steps (see README, "The physics").
+  virtual bool planar() const { return false; }
 
   double seconds = 0.0;
   long long contacts = 0;  // collision responses applied
@@ -56,6 +64,10 @@ class PlaneCollider final : public Collider {
   CollideCounts collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
                              std::size_t begin, std::size_t end) const override;
   double distance(const double* p) const override;
+  void normalAt(const double*, double* n) const override {
+    for (int k = 0; k < 3; ++k) n[k] = n_[k];
+  }
+  bool planar() const override { return true; }
 
  private:
   void collideEach(ParticleSystem& ps, double restSpeed, std::size_t begin, std::size_t end,
@@ -72,6 +84,7 @@ class SphereCollider final : public Collider {
                              std::size_t begin, std::size_t end) const override;
   bool needsPrevious() const override { return true; }
   double distance(const double* p) const override;
+  void normalAt(const double* p, double* n) const override;
 
  private:
   std::array<double, 3> c_;

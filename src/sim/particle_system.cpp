@@ -6,6 +6,7 @@
 
 #include "core/parallel.h"
 #include "core/stopwatch.h"
+#include "sim/collider.h"
 
 namespace partsim {
 
@@ -244,6 +245,7 @@ void ParticleSystem::systemProduct(const double* p, double* out) {
 
 bool ParticleSystem::systemDiagonal(double* blocks) {
   const std::size_t n = count();
+  if (!constraints_.empty()) return false;
   if (contactsEnabled)
     for (std::size_t i = 0; i < n; ++i)
       if (resting[i] && pressed[i]) return false;
@@ -270,6 +272,49 @@ void ParticleSystem::filter(double* a) const {
       }
     }
   });
+  for (const Constraint& k : constraints_) {  // few, and each particle at most once
+    double* ai = &a[3 * k.i];
+    const double an = ai[0] * k.n[0] + ai[1] * k.n[1] + ai[2] * k.n[2];
+    for (int c = 0; c < 3; ++c) ai[c] -= an * k.n[c];
+  }
+}
+
+std::size_t ParticleSystem::constrainCrossings(const double* x1, double h, double* dv) {
+  if (colliders_ == nullptr || colliders_->empty() || !(h > 0.0)) return 0;
+  const std::size_t n = count();
+  if (constrained_.size() != n) constrained_.assign(n, 0);
+  std::size_t added = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (invMass[i] == 0.0 || constrained_[i]) continue;
+    if (contactsEnabled && resting[i] && pressed[i]) continue;  // its normal is held already
+    const double* p = &x1[3 * i];
+    for (const auto& c : *colliders_) {
+      if (!c->planar()) continue;
+      const double d = c->distance(p);
+      if (!(d < 0.0)) continue;
+      Constraint k{i, {0.0, 0.0, 0.0}};
+      c->normalAt(p, k.n);
+      // End on the plane: n·x1' = n·x1 - d, i.e. normal velocity (n·(x1 - x0) - d) / h.
+      double moved = 0.0, vn = 0.0, dvn = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        moved += k.n[a] * (p[a] - x[3 * i + a]);
+        vn += k.n[a] * v[3 * i + a];
+        dvn += k.n[a] * dv[3 * i + a];
+      }
+      const double change = (moved - d) / h - vn;  // the prescribed Δv along n
+      for (int a = 0; a < 3; ++a) dv[3 * i + a] += (change - dvn) * k.n[a];
+      constraints_.push_back(k);
+      constrained_[i] = 1;
+      ++added;
+      break;
+    }
+  }
+  return added;
+}
+
+void ParticleSystem::clearConstraints() {
+  for (const Constraint& k : constraints_) constrained_[k.i] = 0;
+  constraints_.clear();
 }
 
 double ParticleSystem::kineticEnergy() const {

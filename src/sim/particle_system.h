@@ -26,6 +26,8 @@ struct ParticleInit {
   std::int16_t colorMap = -1;  // index into World's colour maps, -1 = use `color`
 };
 
+class Collider;
+
 class ParticleSystem final : public ImplicitSystem {
  public:
   // --- state and per-particle data (3 doubles per particle for x, v, f) ---
@@ -96,8 +98,16 @@ class ParticleSystem final : public ImplicitSystem {
   void systemProduct(const double* p, double* out) override;
   // false while a particle is pressed against a collider (see implicit_euler.cpp).
   bool systemDiagonal(double* blocks) override;
-  // B&W's S: pinned particles lose all three components, pressed ones the contact normal.
+  // B&W's S: pinned particles lose all three components, pressed and constrained ones the
+  // contact normal.
   void filter(double* a) const override;
+  // Crossing constraints of an implicit step (implicit_system.h) against the World's
+  // colliders, which it hands over here (nullptr or empty: none).
+  void setColliders(const std::vector<std::unique_ptr<Collider>>* colliders) {
+    colliders_ = colliders;
+  }
+  std::size_t constrainCrossings(const double* x1, double h, double* dv) override;
+  void clearConstraints() override;
 
   // Clear the force accumulators and apply every force object (steps 1-2 of derivEval).
   void computeForces();
@@ -119,6 +129,14 @@ class ParticleSystem final : public ImplicitSystem {
   std::vector<std::unique_ptr<Force>> forces_;
   std::vector<PerParticleForce*> perParticle_;  // forces_[k] as a per-particle force, or null
   std::uint64_t nextId_ = 0;
+  // One implicit step's crossing constraints (scratch, empty between steps: not state).
+  struct Constraint {
+    std::size_t i;
+    double n[3];  // the normal whose velocity component is prescribed
+  };
+  std::vector<Constraint> constraints_;
+  std::vector<std::uint8_t> constrained_;  // per particle, 1 while in constraints_
+  const std::vector<std::unique_ptr<Collider>>* colliders_ = nullptr;
 };
 
 }  // namespace partsim

@@ -70,6 +70,7 @@ double World::integrate(double hMax) {
     parallel::copy(particles.x.data(), particles.x.size(), xPrev_.data());
   }
   Stopwatch sw;
+  particles.setColliders(&colliders);  // an implicit step lands particles on them
   OdeSystem& sys = flow ? static_cast<OdeSystem&>(*flow) : particles;
   const double h = integrator->advance(sys, hMax);  // = hMax unless adaptive
   integrateSeconds_ += sw.seconds();

@@ -121,61 +121,25 @@ bool ImplicitEuler::prepareBlockJacobi(ImplicitSystem& sys) {
   return true;
 }
 
-void ImplicitEuler::step(OdeSystem& base, double h) {
-  auto* sysp = dynamic_cast<ImplicitSystem*>(&base);
-  if (!sysp)
-    throw RunError(
-        "integrator implicit-euler needs a particle system with forces and their Jacobians "
-        "(x, v and masses); this system does not provide them (a first-order system such as "
-        "velocity fields): choose another integrator");
-  ImplicitSystem& sys = *sysp;
-  const std::size_t n = sys.particleCount(), n3 = 3 * n;
-  if (sys.dim() != 6 * n) throw RunError("implicit-euler: state is not [x | v] of 3n each");
-  n3_ = n3;
-  s_.resize(2 * n3);
-  for (auto* a : {&f0_, &b_, &dv_, &r_, &z_, &p_, &q_, &hp_, &h2p_}) a->resize(n3);
-  mass_ = sys.masses();
-  invMass_ = sys.inverseMasses();
-
-  // Right-hand side b = h (f0 + h ∂f/∂x v0), at the start-of-step state (x0, v0).
-  sys.getState(s_.data());
-  const double* x0 = s_.data();
-  const double* v0 = s_.data() + n3;
-  sys.forceEval(f0_.data());
-  ++derivEvals_;
-  sys.jacobianProducts(v0, nullptr, b_.data());
-  for (std::size_t i = 0; i < n3; ++i) b_[i] = h * (f0_[i] + h * b_[i]);
-  sys.filter(b_.data());
-  linearised_ = sys.prepareSystem(h);
-  blockJacobi_ = kBlockJacobi && linearised_ && prepareBlockJacobi(sys);
-
-  // Filtered, preconditioned conjugate gradients from Δv = 0.
-  // Warm start (Baraff & Witkin 1998, section 5.3): from the last step's Δv when the system
-  // is the same size, since consecutive steps of a cloth change Δv little; else from 0.
-  const bool warm = kWarmStart && linearised_ && dvPrev_.size() == n3;
-  if (warm) {
-    dv_ = dvPrev_;
-    sys.filter(dv_.data());  // the constraints may have changed (contacts)
-  } else {
-    std::fill(dv_.begin(), dv_.end(), 0.0);
-  }
+bool ImplicitEuler::solve(ImplicitSystem& sys, double h, bool fromGuess) {
+  const std::size_t n3 = n3_;
   const double bNorm = std::sqrt(dot(b_.data(), b_.data(), n3));
   ++solves_;
   int it = 0;
   if (!std::isfinite(bNorm)) {
     // NaN/Inf forces: pass them into the state so the blow-up guard names the particle.
     for (std::size_t i = 0; i < n3; ++i) dv_[i] = b_[i] * invMass_[i / 3];
-  } else if (bNorm > 0.0) {
+  } else if (bNorm > 0.0 || fromGuess) {
     const double goal = tolerance_ * bNorm;
     r_ = b_;
-    if (warm) {  // r = b - A Δv0
+    if (fromGuess) {  // r = S (b - A Δv0)
       applyMatrix(sys, h, dv_.data(), q_.data());
       for (std::size_t i = 0; i < n3; ++i) r_[i] -= q_[i];
     }
     precondition(sys, r_.data(), z_.data());
     p_ = z_;
     double rz = dot(r_.data(), z_.data(), n3);
-    bool converged = warm && std::sqrt(dot(r_.data(), r_.data(), n3)) <= goal;
+    bool converged = fromGuess && std::sqrt(dot(r_.data(), r_.data(), n3)) <= goal;
     while (!converged && it < maxIterations_) {
       applyMatrix(sys, h, p_.data(), q_.data());
       ++it;
@@ -200,6 +164,69 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   }
   iterations_ += it;
   mostIterations_ = std::max(mostIterations_, it);
+  return std::isfinite(bNorm);
+}
+
+void ImplicitEuler::step(OdeSystem& base, double h) {
+  auto* sysp = dynamic_cast<ImplicitSystem*>(&base);
+  if (!sysp)
+    throw RunError(
+        "integrator implicit-euler needs a particle system with forces and their Jacobians "
+        "(x, v and masses); this system does not provide them (a first-order system such as "
+        "velocity fields): choose another integrator");
+  ImplicitSystem& sys = *sysp;
+  const std::size_t n = sys.particleCount(), n3 = 3 * n;
+  if (sys.dim() != 6 * n) throw RunError("implicit-euler: state is not [x | v] of 3n each");
+  n3_ = n3;
+  s_.resize(2 * n3);
+  for (auto* a : {&f0_, &bRaw_, &b_, &dv_, &r_, &z_, &p_, &q_, &hp_, &h2p_, &x1_}) a->resize(n3);
+  mass_ = sys.masses();
+  invMass_ = sys.inverseMasses();
+  sys.clearConstraints();
+
+  // Right-hand side b = h (f0 + h ∂f/∂x v0), at the start-of-step state (x0, v0).
+  sys.getState(s_.data());
+  const double* x0 = s_.data();
+  const double* v0 = s_.data() + n3;
+  sys.forceEval(f0_.data());
+  ++derivEvals_;
+  sys.jacobianProducts(v0, nullptr, bRaw_.data());
+  for (std::size_t i = 0; i < n3; ++i) bRaw_[i] = h * (f0_[i] + h * bRaw_[i]);
+  b_ = bRaw_;
+  sys.filter(b_.data());
+  linearised_ = sys.prepareSystem(h);
+  blockJacobi_ = kBlockJacobi && linearised_ && prepareBlockJacobi(sys);
+
+  // Filtered, preconditioned conjugate gradients from Δv = 0.
+  // Warm start (Baraff & Witkin 1998, section 5.3): from the last step's Δv when the system
+  // is the same size, since consecutive steps of a cloth change Δv little; else from 0.
+  const bool warm = kWarmStart && linearised_ && dvPrev_.size() == n3;
+  if (warm) {
+    dv_ = dvPrev_;
+    sys.filter(dv_.data());  // the constraints may have changed (contacts)
+  } else {
+    std::fill(dv_.begin(), dv_.end(), 0.0);
+  }
+  const bool finite = solve(sys, h, warm);
+
+  // Collisions inside the solve (B&W 1998, section 6): particles this Δv would carry into a
+  // collider get their normal velocity prescribed so that they land on it, and the rest of
+  // the system is solved again around them, from this Δv. A few rounds, since the
+  // constrained particles hold back their neighbours, which may then cross too; whatever
+  // still crosses after them is put back by the collision pass as before.
+  constexpr int kConstraintRounds = 4;
+  for (int round = 0; finite && round < kConstraintRounds; ++round) {
+    for (std::size_t i = 0; i < n3; ++i) x1_[i] = x0[i] + h * (v0[i] + dv_[i]);
+    const std::size_t added = sys.constrainCrossings(x1_.data(), h, dv_.data());
+    if (added == 0) break;
+    constrained_ += static_cast<long long>(added);
+    ++constrainedSolves_;
+    b_ = bRaw_;
+    sys.filter(b_.data());
+    if (blockJacobi_) blockJacobi_ = prepareBlockJacobi(sys);
+    solve(sys, h, true);
+  }
+  sys.clearConstraints();
   if (linearised_) dvPrev_ = dv_;
 
   // v1 = v0 + Δv, x1 = x0 + h v1.
@@ -215,6 +242,9 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
 std::string ImplicitEuler::statistics() const {
   std::ostringstream s;
   s << "CG " << iterations_ << " it in " << solves_ << " solves (max " << mostIterations_ << ")";
+  if (constrained_ > 0)
+    s << "; " << constrained_ << " collider crossings solved as constraints in "
+      << constrainedSolves_ << " extra solves";
   if (unconverged_ > 0)
     s << "; WARNING: " << unconverged_ << " solves stopped above cg_tolerance " << tolerance_
       << " (cg_max_iterations " << maxIterations_ << ")";

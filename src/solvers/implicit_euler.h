@@ -28,6 +28,10 @@ class ImplicitEuler final : public Integrator {
   // was not positive definite along a search direction. The step still completes with
   // the best Δv found (a warning in the summary, not an error).
   long long cgUnconverged() const { return unconverged_; }
+  // Particles constrained to land on a collider (ImplicitSystem::constrainCrossings), and the
+  // extra solves that took.
+  long long crossingConstraints() const { return constrained_; }
+  long long constrainedSolves() const { return constrainedSolves_; }
   // One line for the run summary, e.g. "CG 1200 it in 400 solves (max 4)".
   std::string statistics() const;
 
@@ -37,12 +41,16 @@ class ImplicitEuler final : public Integrator {
   // z = the preconditioner applied to r (block Jacobi when linearised_, else M⁻¹), filtered.
   void precondition(const ImplicitSystem& sys, const double* r, double* z) const;
   bool prepareBlockJacobi(ImplicitSystem& sys);  // false: not available this step
+  // Preconditioned CG on A Δv = S b from dv_ (zero or a first guess whose constrained
+  // components are final); false when b is not finite (then Δv carries the NaN on).
+  bool solve(ImplicitSystem& sys, double h, bool fromGuess);
 
   double tolerance_;
   int maxIterations_;
-  long long iterations_ = 0, solves_ = 0, unconverged_ = 0;
+  long long iterations_ = 0, solves_ = 0, unconverged_ = 0, constrained_ = 0,
+            constrainedSolves_ = 0;
   int mostIterations_ = 0;
-  std::vector<double> s_, f0_, b_, dv_, r_, z_, p_, q_, hp_, h2p_;
+  std::vector<double> s_, f0_, bRaw_, b_, dv_, r_, z_, p_, q_, hp_, h2p_, x1_;
   const double* invMass_ = nullptr;
   const double* mass_ = nullptr;
   std::size_t n3_ = 0;

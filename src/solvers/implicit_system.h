@@ -33,6 +33,20 @@ class ImplicitSystem : public OdeSystem {
   // false: not available at this state (then the masses precondition).
   virtual bool systemDiagonal(double* /*blocks*/) { return false; }
 
+  // Constraints with a prescribed velocity change: the z of Baraff & Witkin's modified
+  // conjugate gradients (1998, section 5.3), used for collisions as in their section 6.
+  // After a solve the method passes the step's end positions x1 = x0 + h (v0 + Δv) and its
+  // Δv. The system constrains the normal velocity of each free particle that x1 would put
+  // inside a (planar) collider, so that the step ends on the surface instead of being put back on
+  // it afterwards (which would compress the particle's springs by up to h·v): it writes that
+  // prescribed normal component into dv[3n], removes it in filter from then on, and returns
+  // how many particles it constrained (0: the solve stands; else the method solves again
+  // from dv). The constraints last until clearConstraints.
+  virtual std::size_t constrainCrossings(const double* /*x1*/, double /*h*/, double* /*dv*/) {
+    return 0;
+  }
+  virtual void clearConstraints() {}
+
   // Baraff & Witkin's filter S (1998, section 5): removes from a[3n] (a velocity change, a
   // residual, a product A·p) the components the particles are not free to change. By
   // default all three of a pinned particle (inverse mass 0); a system with contacts also
