@@ -1,7 +1,8 @@
 // bench_cloth_bullet.cpp — partsim's implicit-Euler cloth against Bullet's soft-body cloth:
 // a 64 × 64 grid, 1 m × 1 m, 0.5 kg, the four corners pinned, gravity, dt = 1/60 s, from flat
 // and at rest for STEPS steps. partsim: structural + shear + bend springs, implicit Euler
-// (B&W 1998), CG to a relative residual of 1e-4, block-Jacobi preconditioned. Bullet:
+// (B&W 1998), CG to a relative residual of 1e-4, preconditioned by the mass diagonal (the
+// default) and, in a second run, by block Jacobi with a warm start. Bullet:
 // btSoftBodyHelpers::CreatePatch (structural + diagonal links), 10 position iterations
 // (its default 1 explodes). Both single-threaded. Prints the median time per step over
 // interleaved repetitions, the ratio, the CG iterations, and each cloth's mean strain
@@ -64,8 +65,13 @@ Run runBullet(int steps) {
   return r;
 }
 
-Run runPartsim(int steps, double cgTol) {
+Run runPartsim(int steps, double cgTol, bool blockJacobi) {
   auto world = bench::clothWorld(kN, cgTol);
+  if (blockJacobi) {  // block Jacobi + warm start (not the defaults, see implicit_euler.cpp)
+    auto& ie = dynamic_cast<ImplicitEuler&>(*world->integrator);
+    ie.setPreconditioner(ImplicitEuler::Preconditioner::BlockJacobi);
+    ie.setWarmStart(true);
+  }
   const double t0 = bench::now();
   for (int k = 0; k < steps; ++k) world->step(kDt);
   Run r;
@@ -84,23 +90,29 @@ int main(int argc, char** argv) {
   // Simulation threads for partsim (default 1, like the library; results are the same).
   partsim::parallel::setThreads(argc > 3 ? std::atoi(argv[3]) : 1);
   constexpr double kTol = 1e-4;
-  std::vector<double> tb, tp;
-  Run b, p;
+  std::vector<double> tb, tp, tj;
+  Run b, p, j;
   for (int r = 0; r < reps; ++r) {
     b = runBullet(steps);
-    p = runPartsim(steps, kTol);
+    p = runPartsim(steps, kTol, false);
+    j = runPartsim(steps, kTol, true);
     tb.push_back(b.seconds);
     tp.push_back(p.seconds);
+    tj.push_back(j.seconds);
   }
-  const double mb = bench::median(tb), mp = bench::median(tp);
+  const double mb = bench::median(tb), mp = bench::median(tp), mj = bench::median(tj);
   std::printf("cloth %d x %d, corners pinned, dt = 1/60 s, %d steps, medians of %d:\n", kN, kN,
               steps, reps);
   std::printf("  Bullet btSoftBody, 10 position iterations  %.3f ms/step, mean strain %.2f %%\n",
               1e3 * mb, 100 * b.strain);
   std::printf(
       "  partsim implicit-euler, CG 1e-4            %.3f ms/step, mean strain %.2f %%, "
-      "%.1f CG iterations per step\n",
+      "%.1f CG iterations per step (mass diagonal, the default)\n",
       1e3 * mp, 100 * p.strain, p.cgPerSolve);
+  std::printf(
+      "  partsim implicit-euler, CG 1e-4            %.3f ms/step, mean strain %.2f %%, "
+      "%.1f CG iterations per step (block Jacobi + warm start)\n",
+      1e3 * mj, 100 * j.strain, j.cgPerSolve);
   std::printf(
       "| 64×64 cloth (structural + shear + bend), pinned corners, gravity, dt = 1/60, "
       "implicit-euler, CG rel. residual 1e-4, %d steps; mean strain %.2f %% (%.1f CG "
@@ -108,5 +120,7 @@ int main(int argc, char** argv) {
       "%.1f %% | %.3f ms/step | %.3f ms/step | %.2f× | ≤ 1.0×, strain ≤ 2 %% | %s |\n",
       steps, 100 * p.strain, p.cgPerSolve, 100 * b.strain, 1e3 * mp, 1e3 * mb, mp / mb,
       (mp <= mb && p.strain <= 0.02) ? "met" : "not met");
+  std::printf("  block Jacobi + warm start: %.3f ms/step, %.2f× Bullet, %.1f CG it/step, %s\n",
+              1e3 * mj, mj / mb, j.cgPerSolve, (mj <= mb && j.strain <= 0.02) ? "met" : "not met");
   return 0;
 }

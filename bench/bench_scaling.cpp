@@ -40,25 +40,31 @@ int main(int argc, char** argv) {
   }
   if (all || std::strcmp(what, "cloth") == 0) {
     std::printf(
-        "| cloth | springs | steps | ms per step | CG iterations per step | mean strain |\n"
-        "|---|---|---|---|---|---|\n");
-    for (const int nu : {16, 32, 64, 128}) {
-      const int steps = nu <= 64 ? 120 : 60;
-      auto w = bench::clothWorld(nu, 1e-4);
-      std::size_t springs = 0;
-      for (const auto& f : w->particles.forces())
-        if (const auto* s = dynamic_cast<const DampedSprings*>(f.get()))
-          springs += s->springs().size();
-      const double t0 = bench::now();
-      for (int k = 0; k < steps; ++k) w->step(1.0 / 60);
-      const double per = (bench::now() - t0) / steps;
-      const auto* ie = dynamic_cast<const ImplicitEuler*>(w->integrator.get());
-      std::printf("| %d×%d | %zu | %d | %.3f | %.1f | %.2f %% |\n", nu, nu, springs, steps,
-                  1e3 * per,
-                  static_cast<double>(ie->cgIterations()) / static_cast<double>(ie->cgSolves()),
-                  100 * bench::structuralStrain(*w));
-      std::fflush(stdout);
-    }
+        "| cloth | springs | preconditioner | steps | ms per step | CG iterations per step | mean "
+        "strain |\n|---|---|---|---|---|---|---|\n");
+    for (const int nu : {16, 32, 64, 128})
+      for (const bool bj : {false, true}) {
+        const int steps = nu <= 64 ? 120 : 60;
+        auto w = bench::clothWorld(nu, 1e-4);
+        if (bj) {  // block Jacobi + warm start (not the defaults, see implicit_euler.cpp)
+          auto& ie = dynamic_cast<ImplicitEuler&>(*w->integrator);
+          ie.setPreconditioner(ImplicitEuler::Preconditioner::BlockJacobi);
+          ie.setWarmStart(true);
+        }
+        std::size_t springs = 0;
+        for (const auto& f : w->particles.forces())
+          if (const auto* s = dynamic_cast<const DampedSprings*>(f.get()))
+            springs += s->springs().size();
+        const double t0 = bench::now();
+        for (int k = 0; k < steps; ++k) w->step(1.0 / 60);
+        const double per = (bench::now() - t0) / steps;
+        const auto* ie = dynamic_cast<const ImplicitEuler*>(w->integrator.get());
+        std::printf("| %d×%d | %zu | %s | %d | %.3f | %.1f | %.2f %% |\n", nu, nu, springs,
+                    bj ? "block Jacobi + warm start" : "mass diagonal", steps, 1e3 * per,
+                    static_cast<double>(ie->cgIterations()) / static_cast<double>(ie->cgSolves()),
+                    100 * bench::structuralStrain(*w));
+        std::fflush(stdout);
+      }
   }
   return 0;
 }

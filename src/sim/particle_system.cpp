@@ -244,9 +244,6 @@ void ParticleSystem::systemProduct(const double* p, double* out) {
 
 bool ParticleSystem::systemDiagonal(double* blocks) {
   const std::size_t n = count();
-  if (contactsEnabled)
-    for (std::size_t i = 0; i < n; ++i)
-      if (resting[i] && pressed[i]) return false;
   for (std::size_t i = 0; i < n; ++i) {
     double* b = &blocks[6 * i];
     b[0] = b[1] = b[2] = mass[i];
@@ -254,6 +251,25 @@ bool ParticleSystem::systemDiagonal(double* blocks) {
   }
   for (auto& force : forces_)
     if (force->hasJacobians()) force->addDiagonalBlocks(blocks);
+  if (!contactsEnabled) return true;
+  // A particle pressed against a collider is free only along the surface (filter): its block
+  // B becomes S B S + s n nᵀ, S = I - n nᵀ, s = nᵀ B n, whose inverse is (S B S)⁺ on the
+  // surface plus n nᵀ / s. After the filter the preconditioner applies (S B S)⁺, the exact
+  // inverse of the block of the filtered matrix S A S (Baraff & Witkin 1998, section 5.3).
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(resting[i] && pressed[i]) || invMass[i] == 0.0) continue;
+    double* b = &blocks[6 * i];
+    const double nx = contact[i].normal[0], ny = contact[i].normal[1], nz = contact[i].normal[2];
+    const double w[3] = {b[0] * nx + b[3] * ny + b[4] * nz, b[3] * nx + b[1] * ny + b[5] * nz,
+                         b[4] * nx + b[5] * ny + b[2] * nz};  // B n
+    const double s = nx * w[0] + ny * w[1] + nz * w[2];
+    const double nn[3] = {nx, ny, nz};
+    static constexpr int kRow[6] = {0, 1, 2, 0, 0, 1}, kCol[6] = {0, 1, 2, 1, 2, 2};
+    for (int e = 0; e < 6; ++e) {
+      const int r = kRow[e], c = kCol[e];
+      b[e] += -nn[r] * w[c] - w[r] * nn[c] + 2.0 * s * nn[r] * nn[c];
+    }
+  }
   return true;
 }
 

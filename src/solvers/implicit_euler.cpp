@@ -24,12 +24,26 @@
 // need not pull them back out — a correction the springs of a cloth would otherwise
 // store as energy at every step.
 //
-// CG: preconditioned by the mass diagonal (so very different masses do not slow it). Block
-// Jacobi (the inverses of A's 3×3 diagonal blocks) is written but off (kBlockJacobi below). The
-// products A·p then use each force's linearisation cached once per step (Force::prepareImplicit:
-// per spring its direction and two coefficients, no sqrt per iteration). A system without that form
-// falls back to jacobianProducts and the mass diagonal. Stopped when |r| <= cgTolerance·|b|
-// (relative residual of the unpreconditioned system, Euclidean norm) or after cgMaxIterations.
+// CG: preconditioned by the mass diagonal by default (so very different masses do not slow
+// it), or by block Jacobi (setPreconditioner): the inverses of A's 3×3 diagonal blocks, for a
+// particle pressed against a collider the inverse of its block of the filtered S A S (see
+// ParticleSystem::systemDiagonal), applied as S B⁻¹ S, so it is symmetric positive definite
+// on the free directions and CG converges to the same Δv (tests/test_implicit_precond.cpp
+// checks the blocks against A·e_k and the trajectories against the mass diagonal at CG 1e-13).
+// On the 64² pinned cloth of bench_cloth_bullet it cuts the iterations 259 -> 105 per step.
+// It is not the default yet: every change of the iterates changes the cloth-on-sphere
+// trajectory at CG 1e-4, and that scene's contacts can throw single particles off at 10-50 m/s
+// (one-step energy spikes of 15-400 J) — with the mass diagonal too at cg_tolerance 9e-5, 1e-5
+// and 1e-6; ClothDynamics.ClothOnSphere passes at 1e-4 with the mass diagonal by luck. Once the
+// contacts are fixed, kBlockJacobi can be turned on. The products A·p use each force's
+// linearisation cached once per step (Force::prepareImplicit: per spring its direction and two
+// coefficients, no sqrt per iteration). A system without that form falls back to
+// jacobianProducts and the mass diagonal. Stopped when |r| <= cgTolerance·|b| (relative
+// residual of the unpreconditioned system, Euclidean norm) or after cgMaxIterations. (Measured
+// on the 64² cloth: once it hangs still, b -> 0 and the relative criterion keeps CG at ~107
+// iterations per step chasing an ever smaller absolute residual; an absolute floor of 1e-4·h|Mg|
+// saves only 105 -> 81 per step over 240 steps, because the swinging phase costs as much, so
+// the criterion is kept: the iterations are the preconditioner's problem.)
 // Defaults (IntegratorOptions): 1e-10 and 200. 1e-10 keeps the solve error far below the O(h)
 // truncation error, so the result is the method's, not the solver's (the convergence tests rely on
 // that); the well-conditioned systems of typical scenes reach it in a few to a few tens of
@@ -47,12 +61,12 @@
 namespace partsim {
 namespace {
 
-// Warm start off: on the cloth-on-sphere test it let the cloth gain energy (a stale Δv of
-// particles whose contacts changed), and it saved few iterations on the cloth benchmark.
+// Warm start (setWarmStart) off by default: it starts from the last Δv filtered by this step's
+// constraints (S Δv_prev, exact for the filtered system: tests check it reaches the cold
+// start's steps at CG 1e-13), but saves little at CG 1e-4 (64² cloth: 105 -> 98 iterations per
+// step, block Jacobi) and, like block Jacobi, changes the cloth-on-sphere trajectory (above).
 constexpr bool kWarmStart = false;
-// Block Jacobi off: with it the cloth-on-sphere test (scenes/cloth.toml, CG 1e-4) gains
-// energy already in the fall (27 J from 6 J at 0.5 s); the cause is not found yet. The mass
-// diagonal (as before) passes it; the cloth benchmark's iteration counts are about the same.
+// Block Jacobi off by default: see the header comment (the cloth-on-sphere contact spikes).
 constexpr bool kBlockJacobi = false;
 
 double dot(const double* a, const double* b, std::size_t n) {
@@ -64,7 +78,10 @@ double dot(const double* a, const double* b, std::size_t n) {
 }  // namespace
 
 ImplicitEuler::ImplicitEuler(const IntegratorOptions& options)
-    : tolerance_(options.cgTolerance), maxIterations_(std::max(1, options.cgMaxIterations)) {}
+    : tolerance_(options.cgTolerance),
+      maxIterations_(std::max(1, options.cgMaxIterations)),
+      preconditioner_(kBlockJacobi ? Preconditioner::BlockJacobi : Preconditioner::Mass),
+      warmStart_(kWarmStart) {}
 
 void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out) {
   if (linearised_) {  // the forces' cached linearisation (ImplicitSystem::prepareSystem)
@@ -147,12 +164,14 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   for (std::size_t i = 0; i < n3; ++i) b_[i] = h * (f0_[i] + h * b_[i]);
   sys.filter(b_.data());
   linearised_ = sys.prepareSystem(h);
-  blockJacobi_ = kBlockJacobi && linearised_ && prepareBlockJacobi(sys);
+  blockJacobi_ =
+      preconditioner_ == Preconditioner::BlockJacobi && linearised_ && prepareBlockJacobi(sys);
+  blockJacobiSolves_ += blockJacobi_;
 
   // Filtered, preconditioned conjugate gradients from Δv = 0.
   // Warm start (Baraff & Witkin 1998, section 5.3): from the last step's Δv when the system
   // is the same size, since consecutive steps of a cloth change Δv little; else from 0.
-  const bool warm = kWarmStart && linearised_ && dvPrev_.size() == n3;
+  const bool warm = warmStart_ && linearised_ && dvPrev_.size() == n3;
   if (warm) {
     dv_ = dvPrev_;
     sys.filter(dv_.data());  // the constraints may have changed (contacts)

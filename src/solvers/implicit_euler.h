@@ -28,8 +28,19 @@ class ImplicitEuler final : public Integrator {
   // was not positive definite along a search direction. The step still completes with
   // the best Δv found (a warning in the summary, not an error).
   long long cgUnconverged() const { return unconverged_; }
+  // Solves preconditioned by block Jacobi (the rest used the mass diagonal).
+  long long cgBlockJacobiSolves() const { return blockJacobiSolves_; }
   // One line for the run summary, e.g. "CG 1200 it in 400 solves (max 4)".
   std::string statistics() const;
+
+  // The CG preconditioner: the mass diagonal M⁻¹, or block Jacobi (the inverses of A's 3×3
+  // diagonal blocks; used only where the system provides them, else the masses).
+  enum class Preconditioner { Mass, BlockJacobi };
+  void setPreconditioner(Preconditioner p) { preconditioner_ = p; }
+  Preconditioner preconditioner() const { return preconditioner_; }
+  // Warm start (B&W 1998 section 5.3): CG starts from the last step's Δv, filtered.
+  void setWarmStart(bool on) { warmStart_ = on; }
+  bool warmStart() const { return warmStart_; }
 
  private:
   // A·p = M p - h ∂f/∂v p - h² ∂f/∂x p, filtered (ImplicitSystem::filter, B&W's S).
@@ -40,12 +51,14 @@ class ImplicitEuler final : public Integrator {
 
   double tolerance_;
   int maxIterations_;
-  long long iterations_ = 0, solves_ = 0, unconverged_ = 0;
+  long long iterations_ = 0, solves_ = 0, unconverged_ = 0, blockJacobiSolves_ = 0;
   int mostIterations_ = 0;
   std::vector<double> s_, f0_, b_, dv_, r_, z_, p_, q_, hp_, h2p_;
   const double* invMass_ = nullptr;
   const double* mass_ = nullptr;
   std::size_t n3_ = 0;
+  Preconditioner preconditioner_ = Preconditioner::Mass;
+  bool warmStart_ = false;
   bool linearised_ = false;       // this step uses the system's cached linearisation
   bool blockJacobi_ = false;      // this step preconditions by blockInv_ (else M⁻¹)
   std::vector<double> blockInv_;  // 6 per particle: inverse diagonal blocks of A

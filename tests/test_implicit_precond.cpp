@@ -1,0 +1,187 @@
+// test_implicit_precond.cpp — the preconditioners and the warm start of implicit-euler's
+// conjugate gradients (solvers/implicit_euler.cpp). A preconditioner changes how fast CG
+// converges, never what it converges to: the block-Jacobi blocks are A's 3×3 diagonal blocks
+// (checked against A·e_k from the system product on a small stretched, pinned, damped cloth,
+// and, for particles pressed against a collider, against the filtered S A S), and at a tight
+// tolerance every preconditioner and the warm start give the same trajectory as the mass
+// diagonal — pinned, free and on the ground, while contacts come and go.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <vector>
+
+#include "sim/particle_system.h"
+#include "sim/world.h"
+#include "solvers/implicit_euler.h"
+#include "test_helpers.h"
+
+using namespace partsim;
+using testutil::kHead;
+using testutil::worldOf;
+
+namespace {
+
+using Pre = ImplicitEuler::Preconditioner;
+
+// A 6 × 5 cloth with its corners pinned, drag, gravity, at `y` above a ground plane (none if
+// y < 0), stiff enough that CG needs many iterations (ks·h²/m ≈ 90).
+std::string clothScene(double tol, double y) {
+  std::ostringstream t;
+  t << tol;
+  std::string s = kHead +
+                  "[solver]\nintegrator = \"implicit-euler\"\ndt = 0.0166666667\n"
+                  "cg_max_iterations = 1000\ncg_tolerance = " +
+                  t.str() + "\n[[cloth]]\norigin = [-0.5, " + std::to_string(y < 0 ? 1.0 : y) +
+                  ", 0.5]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 0.0, -1.0]\nresolution = [6, 5]\n"
+                  "mass = 0.03\nks_structural = 200.0\nkd_structural = 0.05\nks_shear = 100.0\n"
+                  "kd_shear = 0.02\nks_bend = 20.0\nkd_bend = 0.005\n" +
+                  std::string(y < 0 ? "pins = [\"corners\"]\n" : "pins = []\n") +
+                  "[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.001\n";
+  if (y >= 0)
+    s += "[[collider]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\n"
+         "restitution = 0.0\nfriction = 0.3\n";
+  return s;
+}
+
+ImplicitEuler& implicitOf(World& w) { return dynamic_cast<ImplicitEuler&>(*w.integrator); }
+
+// A's column k by the system product (A e_k), unfiltered.
+std::vector<double> column(ParticleSystem& ps, std::size_t k) {
+  std::vector<double> e(3 * ps.count(), 0.0), out(3 * ps.count(), 0.0);
+  e[k] = 1.0;
+  ps.systemProduct(e.data(), out.data());
+  return out;
+}
+
+// blocks (xx yy zz xy xz yz) of particle i against A's diagonal block from the product.
+void expectBlocksAreTheDiagonalOfA(ParticleSystem& ps, const std::vector<double>& blocks) {
+  static constexpr int kRow[6] = {0, 1, 2, 0, 0, 1}, kCol[6] = {0, 1, 2, 1, 2, 2};
+  for (std::size_t i = 0; i < ps.count(); ++i)
+    for (int e = 0; e < 6; ++e) {
+      const std::vector<double> c = column(ps, 3 * i + static_cast<std::size_t>(kCol[e]));
+      const double a = c[3 * i + static_cast<std::size_t>(kRow[e])];
+      EXPECT_NEAR(blocks[6 * i + static_cast<std::size_t>(e)], a, 1e-12 * (1.0 + std::abs(a)))
+          << "particle " << i << " entry " << e;
+    }
+}
+
+}  // namespace
+
+TEST(BlockJacobi, DiagonalBlocksAreTheDiagonalOfTheSystemMatrix) {
+  auto w = worldOf(clothScene(1e-10, -1.0));
+  ParticleSystem& ps = w->particles;
+  // Stretch some springs, compress others, tilt every one out of the axes (u has all three
+  // components; the transverse term is on for some and clamped for others), and move them.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> d(-0.06, 0.06);
+  for (std::size_t i = 0; i < ps.count(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      ps.x[3 * i + static_cast<std::size_t>(c)] += d(rng);
+      ps.v[3 * i + static_cast<std::size_t>(c)] = 10 * d(rng);
+    }
+  for (const double h : {1.0 / 60, 1e-3}) {
+    ASSERT_TRUE(ps.prepareSystem(h));
+    std::vector<double> blocks(6 * ps.count());
+    ASSERT_TRUE(ps.systemDiagonal(blocks.data()));
+    expectBlocksAreTheDiagonalOfA(ps, blocks);
+    // And A is symmetric (what CG and the block form both assume).
+    for (std::size_t j = 0; j < 3 * ps.count(); j += 5) {
+      const std::vector<double> cj = column(ps, j);
+      for (std::size_t k = 0; k < 3 * ps.count(); k += 3)
+        EXPECT_NEAR(cj[k], column(ps, k)[j], 1e-12 * (1.0 + std::abs(cj[k])));
+    }
+  }
+}
+
+TEST(BlockJacobi, BlocksOfPressedParticlesInvertTheFilteredBlock) {
+  // A cloth lying on the ground: after a step its particles are pressed against the plane,
+  // and the filter removes their normal component. The block of such a particle must then
+  // be that of S A S on the surface (its inverse after the filter is (S B S)⁺).
+  auto w = worldOf(clothScene(1e-10, 0.0));
+  ParticleSystem& ps = w->particles;
+  w->step(1.0 / 60);
+  w->step(1.0 / 60);
+  std::size_t pressed = 0;
+  for (std::size_t i = 0; i < ps.count(); ++i) pressed += ps.resting[i] && ps.pressed[i];
+  ASSERT_GT(pressed, 10u);
+  ASSERT_TRUE(ps.prepareSystem(1.0 / 60));
+  std::vector<double> blocks(6 * ps.count());
+  ASSERT_TRUE(ps.systemDiagonal(blocks.data()));
+  for (std::size_t i = 0; i < ps.count(); ++i) {
+    if (!(ps.resting[i] && ps.pressed[i])) continue;
+    // S A S e_k restricted to particle i, for tangent directions k (the plane's normal is y):
+    // the block entries off the normal must match; the normal row and column are decoupled.
+    for (const std::size_t c : {std::size_t{0}, std::size_t{2}}) {
+      std::vector<double> col = column(ps, 3 * i + c);
+      ps.filter(col.data());
+      const double* b = &blocks[6 * i];
+      EXPECT_NEAR(c == 0 ? b[0] : b[2], col[3 * i + c], 1e-12 * std::abs(col[3 * i + c]));
+      EXPECT_NEAR(b[4], col[3 * i + (2 - c)], 1e-12 * std::abs(b[0]));  // xz
+      EXPECT_NEAR(c == 0 ? b[3] : b[5], 0.0, 1e-6 * b[1]);              // xy, yz: decoupled
+    }
+    EXPECT_GT(blocks[6 * i + 1], 0.0);  // the normal entry stays positive (invertible)
+  }
+}
+
+TEST(BlockJacobi, ConvergesToTheSameStepsAsTheMassDiagonal) {
+  // At a tight tolerance the preconditioner cannot change the answer, only the iterations:
+  // a pinned cloth swinging under gravity (stretched, damped) and a cloth dropped onto the
+  // ground (contacts made and pressed particles filtered) follow the same trajectories.
+  for (const double y : {-1.0, 0.05}) {
+    auto a = worldOf(clothScene(1e-13, y));
+    auto b = worldOf(clothScene(1e-13, y));
+    implicitOf(*a).setPreconditioner(Pre::Mass);
+    implicitOf(*b).setPreconditioner(Pre::BlockJacobi);
+    double worst = 0.0;
+    for (int k = 0; k < 60; ++k) {
+      a->step(1.0 / 60);
+      b->step(1.0 / 60);
+      for (std::size_t i = 0; i < a->particles.x.size(); ++i) {
+        worst = std::max(worst, std::abs(a->particles.x[i] - b->particles.x[i]));
+        worst = std::max(worst, std::abs(a->particles.v[i] - b->particles.v[i]) / 60);
+      }
+    }
+    EXPECT_LT(worst, 1e-9) << "y " << y;
+    EXPECT_EQ(implicitOf(*a).cgUnconverged(), 0) << y;
+    EXPECT_EQ(implicitOf(*b).cgUnconverged(), 0) << y;
+    EXPECT_EQ(implicitOf(*b).cgBlockJacobiSolves(), 60) << y;
+    // The pinned, stretched cloth: fewer iterations. (In free fall the mass diagonal is exact:
+    // a uniform Δv does not strain the springs, so it takes one iteration.)
+    if (y < 0) {
+      EXPECT_LT(implicitOf(*b).cgIterations(), implicitOf(*a).cgIterations());
+    }
+  }
+}
+
+TEST(WarmStart, ConvergesToTheSameStepsAsAColdStart) {
+  // The last step's Δv as the first guess, filtered by this step's constraints: particles that
+  // land on the ground lose the normal component of their stale Δv, pinned ones keep 0. At a
+  // tight tolerance the trajectory is the cold start's.
+  for (const double y : {-1.0, 0.05})
+    for (const Pre pre : {Pre::Mass, Pre::BlockJacobi}) {
+      auto a = worldOf(clothScene(1e-13, y));
+      auto b = worldOf(clothScene(1e-13, y));
+      implicitOf(*a).setPreconditioner(pre);
+      implicitOf(*b).setPreconditioner(pre);
+      implicitOf(*a).setWarmStart(false);
+      implicitOf(*b).setWarmStart(true);
+      double worst = 0.0;
+      for (int k = 0; k < 60; ++k) {
+        a->step(1.0 / 60);
+        b->step(1.0 / 60);
+        for (std::size_t i = 0; i < a->particles.x.size(); ++i) {
+          worst = std::max(worst, std::abs(a->particles.x[i] - b->particles.x[i]));
+          worst = std::max(worst, std::abs(a->particles.v[i] - b->particles.v[i]) / 60);
+        }
+        for (std::size_t i = 0; i < b->particles.count(); ++i)
+          if (b->particles.invMass[i] == 0.0) {
+            for (int c = 0; c < 3; ++c)
+              ASSERT_EQ(b->particles.v[3 * i + static_cast<std::size_t>(c)], 0.0);
+          }
+      }
+      EXPECT_LT(worst, 1e-9) << "y " << y;
+      EXPECT_EQ(implicitOf(*b).cgUnconverged(), 0) << y;
+    }
+}
