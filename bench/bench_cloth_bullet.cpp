@@ -2,7 +2,8 @@
 // a 64 × 64 grid, 1 m × 1 m, 0.5 kg, the four corners pinned, gravity, dt = 1/60 s, from flat
 // and at rest for STEPS steps. partsim: structural + shear + bend springs, implicit Euler
 // (B&W 1998), CG to a relative residual of 1e-4, preconditioned by the mass diagonal (the
-// default) and, in a second run, by block Jacobi with a warm start. Bullet:
+// default) and, in two more runs, by block Jacobi and by multilevel, each with a warm start.
+// Bullet:
 // btSoftBodyHelpers::CreatePatch (structural + diagonal links), 10 position iterations
 // (its default 1 explodes). Both single-threaded. Prints the median time per step over
 // interleaved repetitions, the ratio, the CG iterations, and each cloth's mean strain
@@ -65,11 +66,11 @@ Run runBullet(int steps) {
   return r;
 }
 
-Run runPartsim(int steps, double cgTol, bool blockJacobi) {
+Run runPartsim(int steps, double cgTol, ImplicitEuler::Preconditioner pre) {
   auto world = bench::clothWorld(kN, cgTol);
-  if (blockJacobi) {  // block Jacobi + warm start (not the defaults, see implicit_euler.cpp)
+  if (pre != ImplicitEuler::Preconditioner::Mass) {  // + warm start (not the defaults)
     auto& ie = dynamic_cast<ImplicitEuler&>(*world->integrator);
-    ie.setPreconditioner(ImplicitEuler::Preconditioner::BlockJacobi);
+    ie.setPreconditioner(pre);
     ie.setWarmStart(true);
   }
   const double t0 = bench::now();
@@ -90,17 +91,21 @@ int main(int argc, char** argv) {
   // Simulation threads for partsim (default 1, like the library; results are the same).
   partsim::parallel::setThreads(argc > 3 ? std::atoi(argv[3]) : 1);
   constexpr double kTol = 1e-4;
-  std::vector<double> tb, tp, tj;
-  Run b, p, j;
+  using Pre = ImplicitEuler::Preconditioner;
+  std::vector<double> tb, tp, tj, tm;
+  Run b, p, j, ml;
   for (int r = 0; r < reps; ++r) {
     b = runBullet(steps);
-    p = runPartsim(steps, kTol, false);
-    j = runPartsim(steps, kTol, true);
+    p = runPartsim(steps, kTol, Pre::Mass);
+    j = runPartsim(steps, kTol, Pre::BlockJacobi);
+    ml = runPartsim(steps, kTol, Pre::Multilevel);
     tb.push_back(b.seconds);
     tp.push_back(p.seconds);
     tj.push_back(j.seconds);
+    tm.push_back(ml.seconds);
   }
-  const double mb = bench::median(tb), mp = bench::median(tp), mj = bench::median(tj);
+  const double mb = bench::median(tb), mp = bench::median(tp), mj = bench::median(tj),
+               mm = bench::median(tm);
   std::printf("cloth %d x %d, corners pinned, dt = 1/60 s, %d steps, medians of %d:\n", kN, kN,
               steps, reps);
   std::printf("  Bullet btSoftBody, 10 position iterations  %.3f ms/step, mean strain %.2f %%\n",
@@ -113,6 +118,10 @@ int main(int argc, char** argv) {
       "  partsim implicit-euler, CG 1e-4            %.3f ms/step, mean strain %.2f %%, "
       "%.1f CG iterations per step (block Jacobi + warm start)\n",
       1e3 * mj, 100 * j.strain, j.cgPerSolve);
+  std::printf(
+      "  partsim implicit-euler, CG 1e-4            %.3f ms/step, mean strain %.2f %%, "
+      "%.1f CG iterations per step (multilevel + warm start)\n",
+      1e3 * mm, 100 * ml.strain, ml.cgPerSolve);
   std::printf(
       "| 64×64 cloth (structural + shear + bend), pinned corners, gravity, dt = 1/60, "
       "implicit-euler, CG rel. residual 1e-4, %d steps; mean strain %.2f %% (%.1f CG "

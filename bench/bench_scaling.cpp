@@ -43,12 +43,14 @@ int main(int argc, char** argv) {
         "| cloth | springs | preconditioner | steps | ms per step | CG iterations per step | mean "
         "strain |\n|---|---|---|---|---|---|---|\n");
     for (const int nu : {16, 32, 64, 128})
-      for (const bool bj : {false, true}) {
+      for (const auto pre :
+           {ImplicitEuler::Preconditioner::Mass, ImplicitEuler::Preconditioner::BlockJacobi,
+            ImplicitEuler::Preconditioner::Multilevel}) {
         const int steps = nu <= 64 ? 120 : 60;
         auto w = bench::clothWorld(nu, 1e-4);
-        if (bj) {  // block Jacobi + warm start (not the defaults, see implicit_euler.cpp)
+        if (pre != ImplicitEuler::Preconditioner::Mass) {  // + warm start (not the defaults)
           auto& ie = dynamic_cast<ImplicitEuler&>(*w->integrator);
-          ie.setPreconditioner(ImplicitEuler::Preconditioner::BlockJacobi);
+          ie.setPreconditioner(pre);
           ie.setWarmStart(true);
         }
         std::size_t springs = 0;
@@ -60,7 +62,11 @@ int main(int argc, char** argv) {
         const double per = (bench::now() - t0) / steps;
         const auto* ie = dynamic_cast<const ImplicitEuler*>(w->integrator.get());
         std::printf("| %d×%d | %zu | %s | %d | %.3f | %.1f | %.2f %% |\n", nu, nu, springs,
-                    bj ? "block Jacobi + warm start" : "mass diagonal", steps, 1e3 * per,
+                    pre == ImplicitEuler::Preconditioner::Mass ? "mass diagonal"
+                    : pre == ImplicitEuler::Preconditioner::BlockJacobi
+                        ? "block Jacobi + warm start"
+                        : "multilevel + warm start",
+                    steps, 1e3 * per,
                     static_cast<double>(ie->cgIterations()) / static_cast<double>(ie->cgSolves()),
                     100 * bench::structuralStrain(*w));
         std::fflush(stdout);

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <sstream>
 #include <vector>
@@ -25,24 +26,22 @@ namespace {
 
 using Pre = ImplicitEuler::Preconditioner;
 
-// A 6 × 5 cloth with its corners pinned, drag, gravity, at `y` above a ground plane (none if
-// y < 0), stiff enough that CG needs many iterations (ks·h²/m ≈ 90).
-std::string clothScene(double tol, double y) {
-  std::ostringstream t;
-  t << tol;
-  std::string s = kHead +
-                  "[solver]\nintegrator = \"implicit-euler\"\ndt = 0.0166666667\n"
-                  "cg_max_iterations = 1000\ncg_tolerance = " +
-                  t.str() + "\n[[cloth]]\norigin = [-0.5, " + std::to_string(y < 0 ? 1.0 : y) +
-                  ", 0.5]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 0.0, -1.0]\nresolution = [6, 5]\n"
-                  "mass = 0.03\nks_structural = 200.0\nkd_structural = 0.05\nks_shear = 100.0\n"
-                  "kd_shear = 0.02\nks_bend = 20.0\nkd_bend = 0.005\n" +
-                  std::string(y < 0 ? "pins = [\"corners\"]\n" : "pins = []\n") +
-                  "[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.001\n";
+// A 6 × 5 cloth (or nu × nu, the same material) with its corners pinned, drag, gravity, at `y`
+// above a ground plane (none if y < 0), stiff enough that CG needs many iterations.
+std::string clothScene(double tol, double y, int nu = 0) {
+  std::ostringstream s;
+  s << kHead << "[solver]\nintegrator = \"implicit-euler\"\ndt = 0.0166666667\n"
+    << "cg_max_iterations = 1000\ncg_tolerance = " << tol << "\n[[cloth]]\norigin = [-0.5, "
+    << (y < 0 ? 1.0 : y) << ", 0.5]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 0.0, -1.0]\nresolution = ["
+    << (nu ? nu : 6) << ", " << (nu ? nu : 5) << "]\nmass = " << (nu ? 0.3 : 0.03)
+    << "\nks_structural = 200.0\nkd_structural = 0.05\nks_shear = 100.0\n"
+    << "kd_shear = 0.02\nks_bend = 20.0\nkd_bend = 0.005\npins = "
+    << (y < 0 ? "[\"corners\"]" : "[]")
+    << "\n[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.001\n";
   if (y >= 0)
-    s += "[[collider]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\n"
-         "restitution = 0.0\nfriction = 0.3\n";
-  return s;
+    s << "[[collider]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\n"
+      << "restitution = 0.0\nfriction = 0.3\n";
+  return s.str();
 }
 
 ImplicitEuler& implicitOf(World& w) { return dynamic_cast<ImplicitEuler&>(*w.integrator); }
@@ -155,12 +154,54 @@ TEST(BlockJacobi, ConvergesToTheSameStepsAsTheMassDiagonal) {
   }
 }
 
+TEST(Multilevel, ConvergesToTheSameStepsAsTheMassDiagonal) {
+  // Aggregation levels added to block Jacobi (a 32 × 32 cloth: two coarse levels, the last
+  // solved exactly): at a tight tolerance the same trajectories, pinned and swinging or
+  // dropped onto the ground (pressed particles filtered).
+  for (const double y : {-1.0, 0.05}) {
+    auto a = worldOf(clothScene(1e-13, y, 32));
+    auto b = worldOf(clothScene(1e-13, y, 32));
+    implicitOf(*a).setPreconditioner(Pre::Mass);
+    implicitOf(*b).setPreconditioner(Pre::Multilevel);
+    double worst = 0.0;
+    for (int k = 0; k < 30; ++k) {
+      a->step(1.0 / 60);
+      b->step(1.0 / 60);
+      for (std::size_t i = 0; i < a->particles.x.size(); ++i) {
+        worst = std::max(worst, std::abs(a->particles.x[i] - b->particles.x[i]));
+        worst = std::max(worst, std::abs(a->particles.v[i] - b->particles.v[i]) / 60);
+      }
+    }
+    EXPECT_LT(worst, 1e-9) << "y " << y;
+    EXPECT_EQ(implicitOf(*b).cgUnconverged(), 0) << y;
+    EXPECT_EQ(implicitOf(*b).levelSizes().size(), 2u) << y;
+  }
+}
+
+TEST(Multilevel, NeedsFewerIterationsThanBlockJacobiAtTheScenesTolerance) {
+  // What it is for: CG to 1e-4 on a large stiff cloth (64 × 64), where block Jacobi's iterations grow
+  // with the grid. (Not at 1e-13: there its larger spread of eigenvalues makes it slower than
+  // block Jacobi alone; see implicit_euler.cpp.)
+  auto b = worldOf(clothScene(1e-4, -1.0, 64));
+  auto c = worldOf(clothScene(1e-4, -1.0, 64));
+  implicitOf(*b).setPreconditioner(Pre::Multilevel);
+  implicitOf(*c).setPreconditioner(Pre::BlockJacobi);
+  for (int k = 0; k < 30; ++k) {
+    b->step(1.0 / 60);
+    c->step(1.0 / 60);
+  }
+  std::printf("    CG iterations in 30 steps: block Jacobi %lld, multilevel %lld\n",
+              implicitOf(*c).cgIterations(), implicitOf(*b).cgIterations());
+  EXPECT_LT(1.4 * static_cast<double>(implicitOf(*b).cgIterations()),
+            static_cast<double>(implicitOf(*c).cgIterations()));
+}
+
 TEST(WarmStart, ConvergesToTheSameStepsAsAColdStart) {
   // The last step's Δv as the first guess, filtered by this step's constraints: particles that
   // land on the ground lose the normal component of their stale Δv, pinned ones keep 0. At a
   // tight tolerance the trajectory is the cold start's.
   for (const double y : {-1.0, 0.05})
-    for (const Pre pre : {Pre::Mass, Pre::BlockJacobi}) {
+    for (const Pre pre : {Pre::Mass, Pre::BlockJacobi, Pre::Multilevel}) {
       auto a = worldOf(clothScene(1e-13, y));
       auto b = worldOf(clothScene(1e-13, y));
       implicitOf(*a).setPreconditioner(pre);

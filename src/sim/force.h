@@ -6,6 +6,9 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
+
+#include "solvers/implicit_system.h"
 
 namespace partsim {
 
@@ -39,6 +42,11 @@ class Force {
   virtual void prepareImplicit(const ParticleSystem&, double /*h*/) {}
   virtual void addSystemProduct(const double* /*p*/, double* /*out*/) const {}
   virtual void addDiagonalBlocks(double* /*blocks*/) const {}
+  // Its part of A as a graph (ImplicitSystem::systemGraph): pairwise terms appended to edges
+  // (true), or, for a force whose part is block-diagonal (blockDiagonalSystem()), none: then
+  // addDiagonalBlocks is its whole part.
+  virtual bool addSystemEdges(std::vector<SystemEdge>& /*edges*/) const { return false; }
+  virtual bool blockDiagonalSystem() const { return false; }
 
   // For the blow-up guard: how this force involves particle i, or "" if it does not act on
   // it. h is the step in use (springs report their stiffness against it).

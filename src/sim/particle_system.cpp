@@ -273,6 +273,21 @@ bool ParticleSystem::systemDiagonal(double* blocks) {
   return true;
 }
 
+bool ParticleSystem::systemGraph(std::vector<SystemEdge>& edges, double* node) {
+  edges.clear();
+  for (std::size_t i = 0; i < count(); ++i) {
+    double* b = &node[6 * i];
+    b[0] = b[1] = b[2] = mass[i];
+    b[3] = b[4] = b[5] = 0.0;
+  }
+  for (auto& force : forces_) {
+    if (!force->hasJacobians() || force->addSystemEdges(edges)) continue;
+    if (!force->blockDiagonalSystem()) return false;
+    force->addDiagonalBlocks(node);
+  }
+  return true;
+}
+
 void ParticleSystem::filter(double* a) const {
   parallel::forRange(count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {

@@ -96,6 +96,7 @@ class ParticleSystem final : public ImplicitSystem {
   void systemProduct(const double* p, double* out) override;
   // false while a particle is pressed against a collider (see implicit_euler.cpp).
   bool systemDiagonal(double* blocks) override;
+  bool systemGraph(std::vector<SystemEdge>& edges, double* node) override;
   // B&W's S: pinned particles lose all three components, pressed ones the contact normal.
   void filter(double* a) const override;
 

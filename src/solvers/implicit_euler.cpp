@@ -31,6 +31,17 @@
 // on the free directions and CG converges to the same Δv (tests/test_implicit_precond.cpp
 // checks the blocks against A·e_k and the trajectories against the mass diagonal at CG 1e-13).
 // On the 64² pinned cloth of bench_cloth_bullet it cuts the iterations 259 -> 105 per step.
+// Multilevel (setPreconditioner) adds to block Jacobi the coarse levels of an aggregation
+// hierarchy (prepareMultilevel: aggregates of a node and its neighbours in A's graph, from
+// ImplicitSystem::systemGraph, and their Galerkin operators Pᵀ A P, which for piecewise-constant
+// P are again a node block per aggregate plus edges between aggregates); additively,
+// z = S (B⁻¹ + P1 (D1⁻¹ + P2 (... + PL AL⁻¹ PLᵀ) ... P2ᵀ) P1ᵀ) S r, with each level's block
+// Jacobi D⁻¹ and the coarsest (<= 40 nodes) solved by dense Cholesky: a sum of symmetric
+// positive semi-definite terms, so still a valid preconditioner, and no extra product A·p per
+// iteration. At CG 1e-4 it needs 1.8× fewer iterations than block Jacobi on the 64² and 128²
+// cloths (1.2× on 32², none on 16²); it is not mesh-independent (piecewise-constant coarse
+// spaces are weak, and a multiplicative V-cycle would cost 2 more products per iteration), and
+// at CG 1e-13 it needs more iterations than block Jacobi (its eigenvalues spread wider).
 // It is not the default yet: every change of the iterates changes the cloth-on-sphere
 // trajectory at CG 1e-4, and that scene's contacts can throw single particles off at 10-50 m/s
 // (one-step energy spikes of 15-400 J) — with the mass diagonal too at cg_tolerance 9e-5, 1e-5
@@ -111,17 +122,15 @@ void ImplicitEuler::precondition(const ImplicitSystem& sys, const double* r, dou
     z[3 * i + 1] = b[3] * ri[0] + b[1] * ri[1] + b[5] * ri[2];
     z[3 * i + 2] = b[4] * ri[0] + b[5] * ri[1] + b[2] * ri[2];
   }
+  if (multilevel_) multilevelCorrection(r, z);
   sys.filter(z);
 }
 
-bool ImplicitEuler::prepareBlockJacobi(ImplicitSystem& sys) {
-  // The inverses of A's 3×3 diagonal blocks (symmetric positive definite: the mass plus
-  // positive semi-definite spring and drag terms), by the adjugate.
-  const std::size_t n = n3_ / 3;
-  blockInv_.resize(6 * n);
-  if (!sys.systemDiagonal(blockInv_.data())) return false;
+namespace {
+// Inverts n symmetric 3×3 blocks (xx yy zz xy xz yz) in place, by the adjugate.
+void invertBlocks(double* blocks, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
-    double* b = &blockInv_[6 * i];
+    double* b = &blocks[6 * i];
     const double xx = b[0], yy = b[1], zz = b[2], xy = b[3], xz = b[4], yz = b[5];
     const double cxx = yy * zz - yz * yz, cyy = xx * zz - xz * xz, czz = xx * yy - xy * xy;
     const double cxy = xz * yz - xy * zz, cxz = xy * yz - xz * yy, cyz = xy * xz - xx * yz;
@@ -135,7 +144,188 @@ bool ImplicitEuler::prepareBlockJacobi(ImplicitSystem& sys) {
     b[0] = cxx * inv, b[1] = cyy * inv, b[2] = czz * inv;
     b[3] = cxy * inv, b[4] = cxz * inv, b[5] = cyz * inv;
   }
+}
+
+void addBlock(double* to, const double* c) {
+  for (int e = 0; e < 6; ++e) to[e] += c[e];
+}
+
+// Aggregates of a graph's nodes (excluded ones get -1): a node none of whose neighbours is
+// taken seeds an aggregate of itself and its neighbours; the rest join a neighbour's
+// aggregate (or make their own). Node order decides: the same graph, the same aggregates.
+std::vector<std::int32_t> aggregate(std::size_t n, const std::vector<SystemEdge>& edges,
+                                    const std::vector<std::uint8_t>& excluded, std::size_t& count) {
+  std::vector<std::uint32_t> start(n + 1, 0), adj;
+  for (const SystemEdge& e : edges)
+    if (e.a != e.b) ++start[e.a + 1], ++start[e.b + 1];
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  adj.resize(start[n]);
+  std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
+  for (const SystemEdge& e : edges)
+    if (e.a != e.b) adj[next[e.a]++] = e.b, adj[next[e.b]++] = e.a;
+  std::vector<std::int32_t> agg(n, -1);
+  std::int32_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (excluded[i] || agg[i] >= 0) continue;
+    bool free = true;
+    for (std::uint32_t j = start[i]; j < start[i + 1] && free; ++j)
+      free = excluded[adj[j]] || agg[adj[j]] < 0;
+    if (!free) continue;
+    agg[i] = k;
+    for (std::uint32_t j = start[i]; j < start[i + 1]; ++j)
+      if (!excluded[adj[j]]) agg[adj[j]] = k;
+    ++k;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (excluded[i] || agg[i] >= 0) continue;
+    for (std::uint32_t j = start[i]; j < start[i + 1] && agg[i] < 0; ++j) agg[i] = agg[adj[j]];
+    if (agg[i] < 0) agg[i] = k++;
+  }
+  count = static_cast<std::size_t>(k);
+  return agg;
+}
+
+constexpr std::size_t kCoarsest = 40;  // nodes: solved exactly (dense Cholesky)
+}  // namespace
+
+bool ImplicitEuler::prepareBlockJacobi(ImplicitSystem& sys) {
+  // The inverses of A's 3×3 diagonal blocks (symmetric positive definite: the mass plus
+  // positive semi-definite spring and drag terms), by the adjugate.
+  const std::size_t n = n3_ / 3;
+  blockInv_.resize(6 * n);
+  if (!sys.systemDiagonal(blockInv_.data())) return false;
+  invertBlocks(blockInv_.data(), n);
   return true;
+}
+
+bool ImplicitEuler::prepareMultilevel(ImplicitSystem& sys) {
+  // Galerkin coarse levels Pᵀ A P of piecewise-constant aggregation: a node's block sums its
+  // members' blocks, an edge inside an aggregate drops out, an edge between two becomes an
+  // edge between them, one to an excluded (pinned) node only adds to the other's block.
+  const std::size_t n = n3_ / 3;
+  node_.resize(6 * n);
+  if (!sys.systemGraph(edges_, node_.data())) return false;
+  std::vector<std::uint8_t> excluded(n);
+  for (std::size_t i = 0; i < n; ++i) excluded[i] = invMass_[i] == 0.0;
+  levels_.clear();
+  std::size_t cur = n;
+  while (cur > kCoarsest) {
+    Level L;
+    L.agg = aggregate(cur, edges_, excluded, L.n);
+    if (L.n == 0 || 10 * L.n > 7 * cur) break;  // not coarsening
+    nodeNext_.assign(6 * L.n, 0.0);
+    for (std::size_t i = 0; i < cur; ++i)
+      if (L.agg[i] >= 0)
+        addBlock(&nodeNext_[6 * static_cast<std::size_t>(L.agg[i])], &node_[6 * i]);
+    edgesNext_.clear();
+    for (const SystemEdge& e : edges_) {
+      const std::int32_t A = L.agg[e.a], B = L.agg[e.b];
+      if (A == B) continue;  // inside one aggregate (or between two excluded nodes)
+      if (A < 0 || B < 0) {
+        addBlock(&nodeNext_[6 * static_cast<std::size_t>(A < 0 ? B : A)], e.c);
+        continue;
+      }
+      SystemEdge c = e;
+      c.a = static_cast<std::uint32_t>(A), c.b = static_cast<std::uint32_t>(B);
+      edgesNext_.push_back(c);
+    }
+    L.inv = nodeNext_;
+    for (const SystemEdge& e : edgesNext_) {
+      addBlock(&L.inv[6 * e.a], e.c);
+      addBlock(&L.inv[6 * e.b], e.c);
+    }
+    invertBlocks(L.inv.data(), L.n);
+    L.r.assign(3 * L.n, 0.0);
+    L.z.assign(3 * L.n, 0.0);
+    cur = L.n;
+    std::swap(edges_, edgesNext_);
+    std::swap(node_, nodeNext_);
+    excluded.assign(cur, 0);
+    levels_.push_back(std::move(L));
+  }
+  if (levels_.empty()) return false;
+  // The coarsest level's matrix, dense, and its Cholesky factor (lower, row-major).
+  const std::size_t m = 3 * cur;
+  coarseFactor_.assign(m * m, 0.0);
+  static constexpr int kEntry[3][3] = {{0, 3, 4}, {3, 1, 5}, {4, 5, 2}};  // (r, c) -> xx..yz
+  const auto add = [&](std::size_t i, std::size_t j, const double* c, double sign) {
+    for (std::size_t r = 0; r < 3; ++r)
+      for (std::size_t s = 0; s < 3; ++s)
+        coarseFactor_[(3 * i + r) * m + 3 * j + s] += sign * c[kEntry[r][s]];
+  };
+  for (std::size_t i = 0; i < cur; ++i) add(i, i, &node_[6 * i], 1.0);
+  for (const SystemEdge& e : edges_) {
+    add(e.a, e.a, e.c, 1.0);
+    add(e.b, e.b, e.c, 1.0);
+    add(e.a, e.b, e.c, -1.0);
+    add(e.b, e.a, e.c, -1.0);
+  }
+  double* a = coarseFactor_.data();
+  for (std::size_t j = 0; j < m; ++j) {
+    double d = a[j * m + j];
+    for (std::size_t k = 0; k < j; ++k) d -= a[j * m + k] * a[j * m + k];
+    if (!(d > 0.0)) return false;  // not positive definite (NaN forces): block Jacobi only
+    d = std::sqrt(d);
+    a[j * m + j] = d;
+    for (std::size_t i = j + 1; i < m; ++i) {
+      double s = a[i * m + j];
+      for (std::size_t k = 0; k < j; ++k) s -= a[i * m + k] * a[j * m + k];
+      a[i * m + j] = s / d;
+    }
+  }
+  return true;
+}
+
+void ImplicitEuler::multilevelCorrection(const double* r, double* z) const {
+  // z += P1 (D1⁻¹ r1 + P2 (D2⁻¹ r2 + ... + PL AL⁻¹ rL)), r(k+1) = P(k+1)ᵀ r(k): a sum of
+  // symmetric positive semi-definite terms, so with S B⁻¹ S it stays a valid preconditioner.
+  const double* fine = r;
+  for (const Level& L : levels_) {
+    std::fill(L.r.begin(), L.r.end(), 0.0);
+    for (std::size_t i = 0; i < L.agg.size(); ++i) {
+      const std::int32_t A = L.agg[i];
+      if (A < 0) continue;
+      for (int c = 0; c < 3; ++c) L.r[3 * static_cast<std::size_t>(A) + c] += fine[3 * i + c];
+    }
+    fine = L.r.data();
+  }
+  // The coarsest level exactly: forward and back substitution.
+  const Level& last = levels_.back();
+  const std::size_t m = 3 * last.n;
+  const double* f = coarseFactor_.data();
+  for (std::size_t i = 0; i < m; ++i) {
+    double s = last.r[i];
+    for (std::size_t k = 0; k < i; ++k) s -= f[i * m + k] * last.z[k];
+    last.z[i] = s / f[i * m + i];
+  }
+  for (std::size_t i = m; i-- > 0;) {
+    double s = last.z[i];
+    for (std::size_t k = i + 1; k < m; ++k) s -= f[k * m + i] * last.z[k];
+    last.z[i] = s / f[i * m + i];
+  }
+  // Up: each level's block Jacobi plus the coarser level's correction.
+  for (std::size_t l = levels_.size(); l-- > 0;) {
+    const Level& L = levels_[l];
+    if (l + 1 < levels_.size()) {
+      for (std::size_t i = 0; i < L.n; ++i) {
+        const double* b = &L.inv[6 * i];
+        const double* ri = &L.r[3 * i];
+        double* zi = &L.z[3 * i];
+        zi[0] = b[0] * ri[0] + b[3] * ri[1] + b[4] * ri[2];
+        zi[1] = b[3] * ri[0] + b[1] * ri[1] + b[5] * ri[2];
+        zi[2] = b[4] * ri[0] + b[5] * ri[1] + b[2] * ri[2];
+      }
+      const Level& C = levels_[l + 1];
+      for (std::size_t i = 0; i < C.agg.size(); ++i)
+        if (C.agg[i] >= 0)
+          for (int c = 0; c < 3; ++c)
+            L.z[3 * i + c] += C.z[3 * static_cast<std::size_t>(C.agg[i]) + c];
+    }
+  }
+  const Level& L0 = levels_.front();
+  for (std::size_t i = 0; i < L0.agg.size(); ++i)
+    if (L0.agg[i] >= 0)
+      for (int c = 0; c < 3; ++c) z[3 * i + c] += L0.z[3 * static_cast<std::size_t>(L0.agg[i]) + c];
 }
 
 void ImplicitEuler::step(OdeSystem& base, double h) {
@@ -164,8 +354,9 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   for (std::size_t i = 0; i < n3; ++i) b_[i] = h * (f0_[i] + h * b_[i]);
   sys.filter(b_.data());
   linearised_ = sys.prepareSystem(h);
-  blockJacobi_ =
-      preconditioner_ == Preconditioner::BlockJacobi && linearised_ && prepareBlockJacobi(sys);
+  blockJacobi_ = preconditioner_ != Preconditioner::Mass && linearised_ && prepareBlockJacobi(sys);
+  multilevel_ =
+      blockJacobi_ && preconditioner_ == Preconditioner::Multilevel && prepareMultilevel(sys);
   blockJacobiSolves_ += blockJacobi_;
 
   // Filtered, preconditioned conjugate gradients from Δv = 0.
@@ -201,11 +392,13 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
       const double pq = dot(p_.data(), q_.data(), n3);
       if (!(pq > 0.0)) break;  // not positive definite along p (or NaN): stop short
       const double alpha = rz / pq;
+      double rr = 0.0;  // |r|², in the order dot() sums it
       for (std::size_t i = 0; i < n3; ++i) {
         dv_[i] += alpha * p_[i];
         r_[i] -= alpha * q_[i];
+        rr += r_[i] * r_[i];
       }
-      if (std::sqrt(dot(r_.data(), r_.data(), n3)) <= goal) {
+      if (std::sqrt(rr) <= goal) {
         converged = true;
         break;
       }

@@ -4,6 +4,7 @@
 // The CG statistics (iterations, solves that stopped short) feed the run summary.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -35,19 +36,40 @@ class ImplicitEuler final : public Integrator {
 
   // The CG preconditioner: the mass diagonal M⁻¹, or block Jacobi (the inverses of A's 3×3
   // diagonal blocks; used only where the system provides them, else the masses).
-  enum class Preconditioner { Mass, BlockJacobi };
+  enum class Preconditioner { Mass, BlockJacobi, Multilevel };
   void setPreconditioner(Preconditioner p) { preconditioner_ = p; }
   Preconditioner preconditioner() const { return preconditioner_; }
   // Warm start (B&W 1998 section 5.3): CG starts from the last step's Δv, filtered.
   void setWarmStart(bool on) { warmStart_ = on; }
   bool warmStart() const { return warmStart_; }
+  // The multilevel preconditioner's coarse level sizes (nodes) at the last step; empty if unused.
+  std::vector<std::size_t> levelSizes() const {
+    std::vector<std::size_t> s;
+    if (multilevel_)
+      for (const Level& l : levels_) s.push_back(l.n);
+    return s;
+  }
 
  private:
   // A·p = M p - h ∂f/∂v p - h² ∂f/∂x p, filtered (ImplicitSystem::filter, B&W's S).
   void applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out);
   // z = the preconditioner applied to r (block Jacobi when linearised_, else M⁻¹), filtered.
   void precondition(const ImplicitSystem& sys, const double* r, double* z) const;
-  bool prepareBlockJacobi(ImplicitSystem& sys);  // false: not available this step
+  bool prepareBlockJacobi(ImplicitSystem& sys);                 // false: not available this step
+  bool prepareMultilevel(ImplicitSystem& sys);                  // false: not available this step
+  void multilevelCorrection(const double* r, double* z) const;  // z += coarse levels' part
+
+  // Multilevel (additive, aggregation): level k+1's nodes are aggregates of level k's.
+  struct Level {
+    std::size_t n = 0;              // nodes
+    std::vector<std::int32_t> agg;  // the finer level's node -> this level's node, -1: none
+    std::vector<double> inv;        // 6 per node: inverse of the diagonal block
+    mutable std::vector<double> r, z;
+  };
+  std::vector<Level> levels_;
+  std::vector<double> coarseFactor_;  // Cholesky factor of the coarsest level (dense, 3n × 3n)
+  std::vector<SystemEdge> edges_, edgesNext_;
+  std::vector<double> node_, nodeNext_;
 
   double tolerance_;
   int maxIterations_;
@@ -61,6 +83,7 @@ class ImplicitEuler final : public Integrator {
   bool warmStart_ = false;
   bool linearised_ = false;       // this step uses the system's cached linearisation
   bool blockJacobi_ = false;      // this step preconditions by blockInv_ (else M⁻¹)
+  bool multilevel_ = false;       // ... plus the coarse levels
   std::vector<double> blockInv_;  // 6 per particle: inverse diagonal blocks of A
   std::vector<double> dvPrev_;    // the last step's Δv, the next solve's first guess
 };

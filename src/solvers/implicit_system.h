@@ -5,10 +5,19 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "solvers/ode_system.h"
 
 namespace partsim {
+
+// One pairwise term of the step matrix: (e_a - e_b)ᵀ ⊗ C (e_a - e_b), C a symmetric 3×3 block
+// (xx yy zz xy xz yz): C on the diagonal at a and at b, -C between them (a spring's part of A).
+struct SystemEdge {
+  std::uint32_t a = 0, b = 0;
+  double c[6] = {0, 0, 0, 0, 0, 0};
+};
 
 class ImplicitSystem : public OdeSystem {
  public:
@@ -32,6 +41,10 @@ class ImplicitSystem : public OdeSystem {
   virtual void systemProduct(const double* /*p*/, double* /*out*/) {}
   // false: not available at this state (then the masses precondition).
   virtual bool systemDiagonal(double* /*blocks*/) { return false; }
+  // A (after prepareSystem) as a graph, for multilevel preconditioners: A = blockdiag(node) +
+  // the sum of the edges' terms. node: 6 per particle (the mass and other per-particle terms);
+  // edges replaced. false: not available (a force's part of A is neither).
+  virtual bool systemGraph(std::vector<SystemEdge>& /*edges*/, double* /*node*/) { return false; }
 
   // Baraff & Witkin's filter S (1998, section 5): removes from a[3n] (a velocity change, a
   // residual, a product A·p) the components the particles are not free to change. By

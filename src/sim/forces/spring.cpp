@@ -200,9 +200,11 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h) {
       for (int c = 0; c < 3; ++c) l[c] = x[3 * s.a + c] - x[3 * s.b + c];
       const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
       if (len < 1e-12) {  // no force there (apply), so no Jacobian
-        L = Linearised{{0, 0, 0}, 0.0, 0.0};
+        L = Linearised{
+            {0, 0, 0}, 0.0, 0.0, static_cast<std::uint32_t>(s.a), static_cast<std::uint32_t>(s.b)};
         continue;
       }
+      L.a = static_cast<std::uint32_t>(s.a), L.b = static_cast<std::uint32_t>(s.b);
       for (int c = 0; c < 3; ++c) L.u[c] = l[c] / len;
       const double transverse = std::max(0.0, 1.0 - s.rest / len);
       L.alpha = h * h * s.ks * (1.0 - transverse) + h * s.kd;
@@ -235,10 +237,10 @@ void DampedSprings::addSystemProduct(const double* p, double* out) const {
     gather(out);
     return;
   }
-  for (std::size_t k = 0; k < springs_.size(); ++k) {
-    const std::size_t a = springs_[k].a, b = springs_[k].b;
+  for (const Linearised& L : lin_) {
+    const std::size_t a = L.a, b = L.b;
     double q[3];
-    systemTerm(lin_[k], a, b, p, q);
+    systemTerm(L, a, b, p, q);
     for (int c = 0; c < 3; ++c) {
       out[3 * a + c] += q[c];
       out[3 * b + c] -= q[c];
@@ -255,6 +257,21 @@ void DampedSprings::addDiagonalBlocks(double* blocks) const {
     for (const std::size_t i : {springs_[k].a, springs_[k].b})
       for (int e = 0; e < 6; ++e) blocks[6 * i + e] += c[e];
   }
+}
+
+bool DampedSprings::addSystemEdges(std::vector<SystemEdge>& edges) const {
+  for (std::size_t k = 0; k < springs_.size(); ++k) {
+    const Linearised& L = lin_[k];
+    SystemEdge e;
+    e.a = static_cast<std::uint32_t>(springs_[k].a);
+    e.b = static_cast<std::uint32_t>(springs_[k].b);
+    const double c[6] = {L.alpha * L.u[0] * L.u[0] + L.beta, L.alpha * L.u[1] * L.u[1] + L.beta,
+                         L.alpha * L.u[2] * L.u[2] + L.beta, L.alpha * L.u[0] * L.u[1],
+                         L.alpha * L.u[0] * L.u[2],          L.alpha * L.u[1] * L.u[2]};
+    for (int i = 0; i < 6; ++i) e.c[i] = c[i];
+    edges.push_back(e);
+  }
+  return true;
 }
 
 }  // namespace partsim

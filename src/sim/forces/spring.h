@@ -49,6 +49,7 @@ class DampedSprings final : public Force {
   void prepareImplicit(const ParticleSystem& ps, double h) override;
   void addSystemProduct(const double* p, double* out) const override;
   void addDiagonalBlocks(double* blocks) const override;
+  bool addSystemEdges(std::vector<SystemEdge>& edges) const override;  // one per spring
 
  private:
   // The parallel path: per-spring results (3 per spring, and whether the spring acts), then
@@ -56,8 +57,9 @@ class DampedSprings final : public Force {
   void gather(double* out) const;
   void buildIncidence() const;
 
-  struct Linearised {
+  struct Linearised {  // with the spring's ends, so the product reads one array
     double u[3], alpha, beta;
+    std::uint32_t a, b;
   };
   std::vector<SpringDef> springs_;
   std::vector<Linearised> lin_;

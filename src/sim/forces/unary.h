@@ -19,6 +19,7 @@ class Gravity final : public PerParticleForce {
   // Constant force: both Jacobians are zero, nothing to add.
   bool hasJacobians() const override { return true; }
   bool linearizes() const override { return true; }
+  bool blockDiagonalSystem() const override { return true; }  // no part at all
 
  private:
   std::array<double, 3> g_;
@@ -38,6 +39,7 @@ class ViscousDrag final : public PerParticleForce {
   void prepareImplicit(const ParticleSystem& ps, double h) override;
   void addSystemProduct(const double* p, double* out) const override;
   void addDiagonalBlocks(double* blocks) const override;
+  bool blockDiagonalSystem() const override { return true; }
 
  private:
   double k_;
