@@ -131,5 +131,8 @@ int main(int argc, char** argv) {
       (mp <= mb && p.strain <= 0.02) ? "met" : "not met");
   std::printf("  block Jacobi + warm start: %.3f ms/step, %.2f× Bullet, %.1f CG it/step, %s\n",
               1e3 * mj, mj / mb, j.cgPerSolve, (mj <= mb && j.strain <= 0.02) ? "met" : "not met");
+  std::printf("  multilevel + warm start: %.3f ms/step, %.2f× Bullet, %.1f CG it/step, %s\n",
+              1e3 * mm, mm / mb, ml.cgPerSolve,
+              (mm <= mb && ml.strain <= 0.02) ? "met" : "not met");
   return 0;
 }

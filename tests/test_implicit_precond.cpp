@@ -3,8 +3,9 @@
 // converges, never what it converges to: the block-Jacobi blocks are A's 3×3 diagonal blocks
 // (checked against A·e_k from the system product on a small stretched, pinned, damped cloth,
 // and, for particles pressed against a collider, against the filtered S A S), and at a tight
-// tolerance every preconditioner and the warm start give the same trajectory as the mass
-// diagonal — pinned, free and on the ground, while contacts come and go.
+// tolerance every preconditioner (block Jacobi, multilevel) and the warm start give the same
+// trajectory as the mass diagonal — pinned, free and on the ground, while contacts come and go;
+// at the scenes' CG 1e-4 the multilevel one needs fewer iterations than block Jacobi.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -179,8 +180,8 @@ TEST(Multilevel, ConvergesToTheSameStepsAsTheMassDiagonal) {
 }
 
 TEST(Multilevel, NeedsFewerIterationsThanBlockJacobiAtTheScenesTolerance) {
-  // What it is for: CG to 1e-4 on a large stiff cloth (64 × 64), where block Jacobi's iterations grow
-  // with the grid. (Not at 1e-13: there its larger spread of eigenvalues makes it slower than
+  // What it is for: CG to 1e-4 on a large stiff cloth (64 × 64), where block Jacobi's iterations
+  // grow with the grid. (Not at 1e-13: there its larger spread of eigenvalues makes it slower than
   // block Jacobi alone; see implicit_euler.cpp.)
   auto b = worldOf(clothScene(1e-4, -1.0, 64));
   auto c = worldOf(clothScene(1e-4, -1.0, 64));

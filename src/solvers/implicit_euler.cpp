@@ -46,7 +46,7 @@
 // trajectory at CG 1e-4, and that scene's contacts can throw single particles off at 10-50 m/s
 // (one-step energy spikes of 15-400 J) — with the mass diagonal too at cg_tolerance 9e-5, 1e-5
 // and 1e-6; ClothDynamics.ClothOnSphere passes at 1e-4 with the mass diagonal by luck. Once the
-// contacts are fixed, kBlockJacobi can be turned on. The products A·p use each force's
+// contacts are fixed, kDefaultPreconditioner can be changed. The products A·p use each force's
 // linearisation cached once per step (Force::prepareImplicit: per spring its direction and two
 // coefficients, no sqrt per iteration). A system without that form falls back to
 // jacobianProducts and the mass diagonal. Stopped when |r| <= cgTolerance·|b| (relative
@@ -77,8 +77,9 @@ namespace {
 // start's steps at CG 1e-13), but saves little at CG 1e-4 (64² cloth: 105 -> 98 iterations per
 // step, block Jacobi) and, like block Jacobi, changes the cloth-on-sphere trajectory (above).
 constexpr bool kWarmStart = false;
-// Block Jacobi off by default: see the header comment (the cloth-on-sphere contact spikes).
-constexpr bool kBlockJacobi = false;
+// The mass diagonal by default: see the header comment (the cloth-on-sphere contact spikes).
+constexpr ImplicitEuler::Preconditioner kDefaultPreconditioner =
+    ImplicitEuler::Preconditioner::Mass;
 
 double dot(const double* a, const double* b, std::size_t n) {
   double s = 0.0;
@@ -91,7 +92,7 @@ double dot(const double* a, const double* b, std::size_t n) {
 ImplicitEuler::ImplicitEuler(const IntegratorOptions& options)
     : tolerance_(options.cgTolerance),
       maxIterations_(std::max(1, options.cgMaxIterations)),
-      preconditioner_(kBlockJacobi ? Preconditioner::BlockJacobi : Preconditioner::Mass),
+      preconditioner_(kDefaultPreconditioner),
       warmStart_(kWarmStart) {}
 
 void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out) {
