@@ -243,12 +243,28 @@ void ParticleSystem::systemProduct(const double* p, double* out) {
   }
 }
 
+namespace {
+
+// A particle free only along a surface of unit normal n (filter): its block B becomes
+// S B S + s n nᵀ, S = I - n nᵀ, s = nᵀ B n, whose inverse is (S B S)⁺ on the surface plus
+// n nᵀ / s. After the filter the preconditioner applies (S B S)⁺, the exact inverse of the
+// block of the filtered matrix S A S (Baraff & Witkin 1998, section 5.3).
+void filterBlock(double* b, const double* nn) {
+  const double w[3] = {b[0] * nn[0] + b[3] * nn[1] + b[4] * nn[2],
+                       b[3] * nn[0] + b[1] * nn[1] + b[5] * nn[2],
+                       b[4] * nn[0] + b[5] * nn[1] + b[2] * nn[2]};  // B n
+  const double s = nn[0] * w[0] + nn[1] * w[1] + nn[2] * w[2];
+  static constexpr int kRow[6] = {0, 1, 2, 0, 0, 1}, kCol[6] = {0, 1, 2, 1, 2, 2};
+  for (int e = 0; e < 6; ++e) {
+    const int r = kRow[e], c = kCol[e];
+    b[e] += -nn[r] * w[c] - w[r] * nn[c] + 2.0 * s * nn[r] * nn[c];
+  }
+}
+
+}  // namespace
+
 bool ParticleSystem::systemDiagonal(double* blocks) {
   const std::size_t n = count();
-  if (!constraints_.empty()) return false;
-  if (contactsEnabled)
-    for (std::size_t i = 0; i < n; ++i)
-      if (resting[i] && pressed[i]) return false;
   for (std::size_t i = 0; i < n; ++i) {
     double* b = &blocks[6 * i];
     b[0] = b[1] = b[2] = mass[i];
@@ -256,6 +272,28 @@ bool ParticleSystem::systemDiagonal(double* blocks) {
   }
   for (auto& force : forces_)
     if (force->hasJacobians()) force->addDiagonalBlocks(blocks);
+  if (contactsEnabled)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!(resting[i] && pressed[i]) || invMass[i] == 0.0) continue;
+      const double nn[3] = {contact[i].normal[0], contact[i].normal[1], contact[i].normal[2]};
+      filterBlock(&blocks[6 * i], nn);
+    }
+  for (const Constraint& k : constraints_) filterBlock(&blocks[6 * k.i], k.n);
+  return true;
+}
+
+bool ParticleSystem::systemGraph(std::vector<SystemEdge>& edges, double* node) {
+  edges.clear();
+  for (std::size_t i = 0; i < count(); ++i) {
+    double* b = &node[6 * i];
+    b[0] = b[1] = b[2] = mass[i];
+    b[3] = b[4] = b[5] = 0.0;
+  }
+  for (auto& force : forces_) {
+    if (!force->hasJacobians() || force->addSystemEdges(edges)) continue;
+    if (!force->blockDiagonalSystem()) return false;
+    force->addDiagonalBlocks(node);
+  }
   return true;
 }
 

@@ -96,8 +96,9 @@ class ParticleSystem final : public ImplicitSystem {
   // with Jacobians provides one.
   bool prepareSystem(double h) override;
   void systemProduct(const double* p, double* out) override;
-  // false while a particle is pressed against a collider (see implicit_euler.cpp).
+  // A's diagonal blocks; those of pressed and constrained particles filtered (S B S).
   bool systemDiagonal(double* blocks) override;
+  bool systemGraph(std::vector<SystemEdge>& edges, double* node) override;
   // B&W's S: pinned particles lose all three components, pressed and constrained ones the
   // contact normal.
   void filter(double* a) const override;
