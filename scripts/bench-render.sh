@@ -18,11 +18,13 @@
 #     partsim's encodePng against stb_image_write's defaults. Goal <= 15 ms.
 #  3. the full 10 s fountain (301 frames, 1280x720) to PNG + MP4: wall time of
 #     `partsim render scenes/fountain.toml` against the sum of its stages run one after
-#     another, each alone: (a) `partsim render --no-png --no-video` (simulation, rendering
-#     and read-back, serial on the main thread), (b) bench_stages png: the same 301 frames
-#     (read into memory first, untimed) through PngSink as the pipeline configures it (2
-#     workers), (c) bench_stages video: the same frames through VideoSink (libx264 veryfast
-#     CRF 20). Goal: full <= 0.6 x (a + b + c).
+#     another, each alone: (a) `PARTSIM_RENDER_OVERLAP=0 partsim render --no-png --no-video`
+#     (simulation, rendering and read-back, serial on the main thread: each frame read back
+#     right after it is submitted), (b) bench_stages png: the same 301 frames (read into
+#     memory first, untimed) through PngSink as the pipeline configures it (2 workers), (c)
+#     bench_stages video: the same frames through VideoSink (libx264 veryfast CRF 20). Goal:
+#     full <= 0.6 x (a + b + c). Also (a) with the overlap (simulating frame k+1 while llvmpipe
+#     rasterises frame k), and the full run's CPU use (user + system over wall, of nproc cores).
 #  4. x264 presets: bench_stages video at ultrafast / veryfast / medium, CRF 20, 1280x720.
 set -euo pipefail
 
@@ -142,7 +144,7 @@ timed_run() {
   t=$({ time "$@" >"$TMP/run.txt" 2>"$TMP/run.err"; } 2>&1)
   awk '{ printf "%s %s\n", $1, $2 + $3 }' <<<"$t"
 }
-FULL=(); SERIAL=(); PNGS=(); VIDS=(); RATIOS=(); CFULL=(); CSER=(); CPNG=(); CVID=()
+FULL=(); SERIAL=(); OVL=(); PNGS=(); VIDS=(); RATIOS=(); CFULL=(); CSER=(); COVL=(); CPNG=(); CVID=()
 declare -A PRESET_FPS PRESET_KIB PRESET_PSNR
 PRESETS=(ultrafast veryfast medium)
 for p in "${PRESETS[@]}"; do PRESET_FPS[$p]=""; PRESET_KIB[$p]=""; PRESET_PSNR[$p]=""; done
@@ -151,14 +153,16 @@ for ((r = 0; r < REPS; ++r)); do
   read -r full cfull < <(timed_run "$PARTSIM" render scenes/fountain.toml "${DURATION_ARGS[@]}" \
     -o "$TMP/full" -q)
   cp "$TMP/run.txt" "$TMP/full.txt"
-  read -r ser cser < <(timed_run "$PARTSIM" render scenes/fountain.toml "${DURATION_ARGS[@]}" \
+  read -r ser cser < <(timed_run env PARTSIM_RENDER_OVERLAP=0 "$PARTSIM" render \
+    scenes/fountain.toml "${DURATION_ARGS[@]}" --no-png --no-video -q)
+  read -r ovl covl < <(timed_run "$PARTSIM" render scenes/fountain.toml "${DURATION_ARGS[@]}" \
     --no-png --no-video -q)
   out=$("$BIN/bench_stages" png "$TMP/full" 2)
   png=$(field seconds <<<"$out"); cpng=$(field cpu <<<"$out")
   out=$("$BIN/bench_stages" video "$TMP/full" veryfast 20)
   vid=$(field seconds <<<"$out"); cvid=$(field cpu <<<"$out")
-  FULL+=("$full"); SERIAL+=("$ser"); PNGS+=("$png"); VIDS+=("$vid")
-  CFULL+=("$cfull"); CSER+=("$cser"); CPNG+=("$cpng"); CVID+=("$cvid")
+  FULL+=("$full"); SERIAL+=("$ser"); OVL+=("$ovl"); PNGS+=("$png"); VIDS+=("$vid")
+  CFULL+=("$cfull"); CSER+=("$cser"); COVL+=("$covl"); CPNG+=("$cpng"); CVID+=("$cvid")
   RATIOS+=("$(awk -v f="$full" -v s="$ser" -v p="$png" -v v="$vid" 'BEGIN { print f/(s+p+v) }')")
   for p in "${PRESETS[@]}"; do
     out=$("$BIN/bench_stages" video "$TMP/full" "$p" 20)
@@ -169,6 +173,7 @@ done
 frames=$(find "$TMP/full" -name 'frame_*.png' | wc -l)
 mf=$(median "${FULL[@]}"); ms=$(median "${SERIAL[@]}"); mpng=$(median "${PNGS[@]}")
 mv=$(median "${VIDS[@]}"); mr=$(median "${RATIOS[@]}")
+mo=$(median "${OVL[@]}"); co=$(median "${COVL[@]}")
 cf=$(median "${CFULL[@]}"); cs=$(median "${CSER[@]}"); cp=$(median "${CPNG[@]}")
 cv=$(median "${CVID[@]}")
 sum=$(awk -v s="$ms" -v p="$mpng" -v v="$mv" 'BEGIN { print s + p + v }')
@@ -178,20 +183,26 @@ echo "### Pipeline: fountain ($frames frames, 1280x720) to PNG + MP4 (medians of
 echo
 echo "| measurement | wall s | CPU s |"
 echo "|---|---|---|"
-echo "| (a) simulate + render + read-back alone (\`render --no-png --no-video\`) |" \
+echo "| (a) simulate + render + read-back alone, serial (\`PARTSIM_RENDER_OVERLAP=0 render --no-png --no-video\`) |" \
      "$(fmt "$ms" 2) | $(fmt "$cs" 2) |"
 echo "| (b) PNG stage alone (PngSink, 2 workers) | $(fmt "$mpng" 2) | $(fmt "$cp" 2) |"
 echo "| (c) encode stage alone (VideoSink, x264 veryfast CRF 20) | $(fmt "$mv" 2) |" \
      "$(fmt "$cv" 2) |"
 echo "| sum of stages (a + b + c) | $(fmt "$sum" 2) | $(fmt "$csum" 2) |"
 echo "| full run (\`partsim render\`, PNG + MP4, overlapped) | $(fmt "$mf" 2) | $(fmt "$cf" 2) |"
+echo "| (a) with the overlap (simulation of frame k+1 while frame k is rasterised) |" \
+     "$(fmt "$mo" 2) | $(fmt "$co" 2) |"
 echo
 echo "full / sum: $(ratio "$mf" "$sum") (median of per-round ratios $(fmt "$mr" 2));" \
      "goal <= 0.6: $(goal "$(ratio "$mf" "$sum")" 0.6)."
-echo "No overlap can beat the main thread's chain: (a) / sum = $(ratio "$ms" "$sum")." \
+echo "No overlap can beat the main thread's chain: (a) / sum = $(ratio "$ms" "$sum") serial," \
+     "$(ratio "$mo" "$sum") with the overlap." \
      "CPU: the full run used $(fmt "$cf" 2) s against $(fmt "$csum" 2) s for the stages alone," \
-     "$(awk -v c="$cf" -v w="$mf" 'BEGIN { printf "%.2f", c / w }') cores on average" \
-     "(load $(cut -d' ' -f1-3 /proc/loadavg))."
+     "$(awk -v c="$cf" -v w="$mf" 'BEGIN { printf "%.2f", c / w }') cores on average," \
+     "$(awk -v c="$cf" -v w="$mf" -v n="$(nproc)" 'BEGIN { printf "%.0f", 100 * c / w / n }') %" \
+     "of the $(nproc) (load $(cut -d' ' -f1-3 /proc/loadavg))." \
+     "CPU bound: full >= CPU / cores = $(awk -v c="$cf" -v n="$(nproc)" 'BEGIN { printf "%.2f", c / n }') s," \
+     "$(awk -v c="$cf" -v n="$(nproc)" -v s="$sum" 'BEGIN { printf "%.2f", c / n / s }') of the sum."
 echo
 echo "Last full run's summary:"
 echo

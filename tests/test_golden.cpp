@@ -10,7 +10,9 @@
 // the message names them.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
+#include <vector>
 
 #include "io/image_diff.h"
 #include "io/png.h"
@@ -189,4 +191,32 @@ TEST(Determinism, SameFrameIsPixelIdenticalAcrossProcessesAndRendererThreadCount
   EXPECT_EQ(a.rgba, b.rgba) << "two processes";
   EXPECT_EQ(one.rgba, two.rgba) << "1 vs 2 renderer threads";
   EXPECT_EQ(a.rgba, one.rgba);
+}
+
+// The pipeline's overlap (frame k rasterised while frame k-1 goes to the sinks) and the
+// read-back's row order by GL_MESA_pack_invert change no pixel: every frame equals the serial
+// order's and the flip-copy's.
+TEST(Determinism, OverlappedPipelineAndPackInvertGiveTheSameFrames) {
+  const fs::path dir = freshDir("golden_overlap");
+  auto frames = [&](const std::string& sub, const std::string& env) {
+    const CliResult r = run("render " + scenePath("fountain") + " --size 256x192 --duration 0.5 " +
+                                "--no-video -q -o " + (dir / sub).string(),
+                            env);
+    EXPECT_EQ(r.status, 0) << r.out;
+    std::vector<Image> out;
+    for (int k = 0; k <= 15; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%05d.png", k);
+      out.push_back(readPng((dir / sub / name).string()));
+    }
+    return out;
+  };
+  const std::vector<Image> overlapped = frames("overlapped", "");
+  const std::vector<Image> serial = frames("serial", "PARTSIM_RENDER_OVERLAP=0");
+  const std::vector<Image> flipped = frames("flipped", "PARTSIM_GL_PACK_INVERT=0");
+  for (std::size_t k = 0; k < overlapped.size(); ++k) {
+    ASSERT_FALSE(overlapped[k].empty());
+    EXPECT_EQ(overlapped[k].rgba, serial[k].rgba) << "frame " << k << ": overlapped vs serial";
+    EXPECT_EQ(overlapped[k].rgba, flipped[k].rgba) << "frame " << k << ": pack_invert vs flip";
+  }
 }

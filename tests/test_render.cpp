@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 #include <numbers>
@@ -345,6 +346,50 @@ TEST(Render, SameFrameGivesIdenticalPixels) {
   r.readback(b);
   EXPECT_EQ(a.rgba, b.rgba);
   EXPECT_EQ(renderOnce(spec, cam, f).rgba, a.rgba) << "a second renderer differs";
+}
+
+// submit() + readback() is render() + readback() with the wait moved: the same pixels, frame
+// after frame, and render() still works after it.
+TEST(Render, SubmitThenReadbackGivesTheSamePixelsAsRender) {
+  const RenderSpec spec = smallSpec();
+  const CameraSpec cam;
+  std::vector<Frame> frames(3);
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 100 * (k + 1); ++i) {
+      const float a = float(i) * 0.29f + float(k);
+      addParticle(frames[k], {std::sin(a) * 1.8f, 0.8f + std::cos(a * 1.7f), std::cos(a)},
+                  {0.2f, 0.5f + 0.1f * float(k), 0.9f}, 0.04f);
+    }
+  Renderer r(spec, cam);
+  for (int k = 0; k < 3; ++k) {
+    Image img;
+    r.submit(frames[k]);
+    r.readback(img);
+    EXPECT_EQ(img.rgba, renderOnce(spec, cam, frames[k]).rgba) << "frame " << k;
+  }
+  Image waited, plain;
+  r.submit(frames[1]);
+  r.waitSubmitted();
+  r.waitSubmitted();  // nothing left to wait for
+  r.readback(waited);
+  r.render(frames[1]);
+  r.readback(plain);
+  EXPECT_EQ(waited.rgba, plain.rgba);
+}
+
+// GL_MESA_pack_invert (when the GL has it) and the flip copy give the same upright image, for
+// an odd height too (a middle row that stays).
+TEST(Render, PackInvertAndTheFlipCopyGiveTheSameImage) {
+  RenderSpec spec = smallSpec(161, 121);
+  Frame f;
+  addParticle(f, {0, 1.2f, 0}, kBlue, 0.3f);
+  addParticle(f, {-1.0f, 0.2f, 0}, kRed, 0.2f);
+  const Image dflt = renderOnce(spec, frontCamera(), f);
+  setenv("PARTSIM_GL_PACK_INVERT", "0", 1);
+  const Image flipped = renderOnce(spec, frontCamera(), f);
+  unsetenv("PARTSIM_GL_PACK_INVERT");
+  ASSERT_FALSE(dflt.empty());
+  EXPECT_EQ(dflt.rgba, flipped.rgba);
 }
 
 TEST(Render, NoParticlesShowsJustGroundAndBackground) {

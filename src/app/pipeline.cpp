@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <thread>
@@ -31,6 +33,12 @@ struct StageTimes {
 };
 
 using Lanes = std::vector<std::unique_ptr<World>>;
+
+// PARTSIM_RENDER_OVERLAP=0: read each frame back right after submitting it.
+bool renderOverlap() {
+  const char* env = std::getenv("PARTSIM_RENDER_OVERLAP");
+  return env == nullptr || std::strcmp(env, "0") != 0;
+}
 
 void printSummary(const SceneSpec& spec, const RunOptions& opt, const Lanes& lanes, int frames,
                   double wall, const StageTimes& st, double pngSeconds, double encodeSeconds,
@@ -158,6 +166,33 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   TraceRows rows;
   std::vector<FrameRetry> retries;  // --substep-on-instability
 
+  // Overlap: frame k is submitted (Renderer::submit) and rasterised on llvmpipe's threads
+  // while the main thread hands frame k-1's image to the sinks and simulates frame k+1; its
+  // read-back waits until just before frame k+1 is submitted. PARTSIM_RENDER_OVERLAP=0 reads
+  // every frame back right after submitting it (the serial order; for A/B runs).
+  const bool overlap = renderOverlap();
+  int submitted = -1;  // the frame submitted and not read back yet, or -1
+  bool imageReady = false;
+  int imageIndex = -1;  // the frame in `image`, read back and not yet handed to the sinks
+  auto readSubmitted = [&] {
+    sw.restart();
+    renderer->waitSubmitted();
+    st.render += sw.seconds();
+    sw.restart();
+    renderer->readback(image);
+    st.readback += sw.seconds();
+    imageReady = true;
+    imageIndex = submitted;
+    submitted = -1;
+  };
+  auto pushImage = [&] {
+    sw.restart();
+    if (video) video->push(image);
+    if (png) png->push(imageIndex, std::move(image));
+    st.sinkWait += sw.seconds();
+    imageReady = false;
+  };
+
   for (int k = 0; k < frames; ++k) {
     if (interrupted()) {
       progress.finish();
@@ -201,19 +236,18 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
       if (cache) cache->write(frame, rows);
     }
     if (renderer && drawn) {
+      if (submitted >= 0) readSubmitted();  // frame k-1: the renderer is free for frame k
       sw.restart();
-      renderer->render(frame);
+      renderer->submit(frame);
       st.render += sw.seconds();
-      sw.restart();
-      renderer->readback(image);
-      st.readback += sw.seconds();
-      sw.restart();
-      if (video) video->push(image);
-      if (png) png->push(k, std::move(image));
-      st.sinkWait += sw.seconds();
+      submitted = k;
+      if (!overlap) readSubmitted();
+      if (imageReady) pushImage();  // while frame k is rasterised
     }
     progress.update(k + 1);
   }
+  if (submitted >= 0) readSubmitted();
+  if (imageReady) pushImage();
   if (stepUsed == 0.0) stepUsed = (1.0 / spec.fps) / std::ceil((1.0 / spec.fps) / spec.dt - 1e-9);
 
   sw.restart();

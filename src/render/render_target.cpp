@@ -2,6 +2,7 @@
 #include "render/render_target.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -33,6 +34,23 @@ void checkComplete(const char* which, int width, int height, int samples) {
   }
 }
 
+// GL_MESA_pack_invert (Mesa: OSMesa and EGL): glReadPixels writes the rows top-first.
+constexpr GLenum kPackInvertMesa = 0x8758;  // GL_PACK_INVERT_MESA
+
+// The extension is there and PARTSIM_GL_PACK_INVERT is not "0" (A/B runs; the test that both
+// ways give the same image).
+bool packInvertWanted() {
+  const char* env = std::getenv("PARTSIM_GL_PACK_INVERT");
+  if (env != nullptr && std::strcmp(env, "0") == 0) return false;
+  GLint n = 0;
+  glGetIntegerv(GL_NUM_EXTENSIONS, &n);
+  for (GLint i = 0; i < n; ++i) {
+    const auto* name = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, i));
+    if (name != nullptr && std::strcmp(name, "GL_MESA_pack_invert") == 0) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 RenderTarget::RenderTarget(int width, int height, int samples)
@@ -49,6 +67,7 @@ RenderTarget::RenderTarget(int width, int height, int samples)
                      " per side)");
   }
   samples_ = std::clamp(samples, 1, std::max(1, static_cast<int>(maxSamples)));
+  packInvert_ = packInvertWanted();
 
   glGenFramebuffers(1, &resolveFbo_);
   glBindFramebuffer(GL_FRAMEBUFFER, resolveFbo_);
@@ -71,7 +90,7 @@ RenderTarget::RenderTarget(int width, int height, int samples)
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   checkGLError("creating the render target");
-  row_.resize(static_cast<std::size_t>(width) * 4);
+  if (!packInvert_) row_.resize(static_cast<std::size_t>(width) * 4);
 }
 
 RenderTarget::~RenderTarget() {
@@ -96,17 +115,21 @@ void RenderTarget::readback(Image& out) {
   }
   glBindFramebuffer(GL_READ_FRAMEBUFFER, resolveFbo_);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
-  if (out.width != width_ || out.height != height_ || out.rgba.size() != row_.size() * height_) {
+  const std::size_t stride = static_cast<std::size_t>(width_) * 4;
+  if (out.width != width_ || out.height != height_ || out.rgba.size() != stride * height_) {
     out = Image(width_, height_);
   }
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+  // GL's row 0 is the bottom; Image's is the top. With GL_MESA_pack_invert glReadPixels
+  // writes them top-first; otherwise the rows are swapped in place after the read.
+  if (packInvert_) glPixelStorei(kPackInvertMesa, GL_TRUE);
   glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, out.rgba.data());
+  if (packInvert_) glPixelStorei(kPackInvertMesa, GL_FALSE);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   checkGLError("reading pixels back (glReadPixels)");
+  if (packInvert_) return;
 
-  // GL's row 0 is the bottom; Image's is the top.
-  const std::size_t stride = row_.size();
   for (int top = 0, bottom = height_ - 1; top < bottom; ++top, --bottom) {
     unsigned char* a = out.rgba.data() + stride * static_cast<std::size_t>(top);
     unsigned char* b = out.rgba.data() + stride * static_cast<std::size_t>(bottom);

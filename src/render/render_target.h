@@ -26,18 +26,21 @@ class RenderTarget {
   int width() const { return width_; }
   int height() const { return height_; }
   int samples() const { return samples_; }
+  // GL_MESA_pack_invert is used: glReadPixels returns the rows top-first (no flip copy).
+  bool packInvert() const { return packInvert_; }
 
  private:
   int width_;
   int height_;
   int samples_;
+  bool packInvert_ = false;
   GLuint msaaFbo_ = 0;  // 0 when samples_ == 1
   GLuint msaaColor_ = 0;
   GLuint msaaDepth_ = 0;
   GLuint resolveFbo_ = 0;
   GLuint resolveColor_ = 0;
   GLuint resolveDepth_ = 0;         // only when it is also the draw target (samples_ == 1)
-  std::vector<unsigned char> row_;  // one row, for flipping in place
+  std::vector<unsigned char> row_;  // one row, for flipping in place (without pack_invert)
 };
 
 }  // namespace partsim

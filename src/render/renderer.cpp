@@ -1,6 +1,7 @@
 // renderer.cpp — the frame: validate, clear to the background, then the passes the frame
 // needs in a fixed order (ground, shadows, meshes, sphere colliders, particles, trails: opaque
-// first, the blended trails last), glFinish; readback resolves and copies. Each pass is made
+// first, the blended trails last), glFlush (submit) and glFinish (render, or the readback
+// after a submit); readback resolves and copies. Each pass is made
 // on first use and sets all the GL state it needs.
 #include "render/renderer.h"
 
@@ -95,6 +96,7 @@ struct Renderer::Impl {
   LazyPass<SpherePass> particles{"particles"};
   LazyPass<TrailPass> trails{"trails"};
   PassStats finish;
+  bool submitted = false;              // a frame was submitted and not waited for yet
   std::vector<float> sphereArrays[3];  // the colliders as positions, colours, radii
 
   Impl(const RenderSpec& s, const CameraSpec& c)
@@ -141,6 +143,11 @@ Renderer::Renderer(const RenderSpec& spec, const CameraSpec& camera)
 Renderer::~Renderer() = default;
 
 void Renderer::render(const Frame& frame) {
+  submit(frame);
+  waitSubmitted();
+}
+
+void Renderer::submit(const Frame& frame) {
   Impl& m = *impl_;
   validateFrame(frame);
   m.context->makeCurrent();
@@ -175,14 +182,25 @@ void Renderer::render(const Frame& frame) {
   if (anySegments(frame)) m.trails.run([&](TrailPass& p) { p.draw(frame, cam, spec); });
 
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  glFlush();  // llvmpipe starts rasterising now, on its own threads
+  checkGLError("submitting the frame");
+  m.submitted = true;
+}
+
+void Renderer::waitSubmitted() {
+  Impl& m = *impl_;
+  if (!m.submitted) return;
+  m.context->makeCurrent();
   const auto start = Clock::now();
   glFinish();
   m.finish.seconds += since(start);
   ++m.finish.frames;
+  m.submitted = false;
   checkGLError("finishing the frame");
 }
 
 void Renderer::readback(Image& out) {
+  waitSubmitted();
   impl_->context->makeCurrent();
   impl_->target->readback(out);
 }

@@ -4,6 +4,7 @@
 // core/frame.h only. Only the passes a frame needs run, and each pass's GL objects (shader
 // programs, buffers) are made the first time it runs; passStats() says which ran and for how long.
 // Usage: Renderer r(renderSpec, cameraSpec); r.render(frame); r.readback(image);
+// or r.submit(frame); ...other work...; r.readback(image);
 // One Renderer per thread; its GL context is created in the constructor (gl_context.h).
 #pragma once
 
@@ -39,8 +40,17 @@ class Renderer {
   // Draws the frame into the offscreen target (and waits for the GPU to finish). Throws
   // RunError, before drawing anything, if one of the frame's arrays is malformed.
   void render(const Frame& frame);
-  // Resolves MSAA and copies the pixels into `out` (resized as needed), row 0 = top.
+  // Resolves MSAA and copies the pixels into `out` (resized as needed), row 0 = top. After
+  // submit(), waits for the frame first.
   void readback(Image& out);
+
+  // render() without the wait: queues the frame's drawing and returns (glFlush); llvmpipe
+  // rasterises it on its own threads while the caller works on other things (simulates the
+  // next frame, hands the previous image to the sinks) that do not touch this renderer. The
+  // next readback() or waitSubmitted() waits for it. Same pixels as render().
+  void submit(const Frame& frame);
+  // Waits until the submitted frame is drawn (counted in the "finish" pass); no-op if none is.
+  void waitSubmitted();
 
   // Every pass in drawing order, then "finish"; passes that never ran have frames == 0.
   std::vector<PassStats> passStats() const;
