@@ -201,7 +201,7 @@ echo "No overlap can beat the main thread's chain: (a) / sum = $(ratio "$ms" "$s
      "$(awk -v c="$cf" -v w="$mf" 'BEGIN { printf "%.2f", c / w }') cores on average," \
      "$(awk -v c="$cf" -v w="$mf" -v n="$(nproc)" 'BEGIN { printf "%.0f", 100 * c / w / n }') %" \
      "of the $(nproc) (load $(cut -d' ' -f1-3 /proc/loadavg))." \
-     "CPU bound: full >= CPU / cores = $(awk -v c="$cf" -v n="$(nproc)" 'BEGIN { printf "%.2f", c / n }') s," \
+     "CPU bound with all $(nproc) cores free: full >= CPU / cores = $(awk -v c="$cf" -v n="$(nproc)" 'BEGIN { printf "%.2f", c / n }') s," \
      "$(awk -v c="$cf" -v n="$(nproc)" -v s="$sum" 'BEGIN { printf "%.2f", c / n / s }') of the sum."
 echo
 echo "Last full run's summary:"
