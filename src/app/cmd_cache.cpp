@@ -13,6 +13,7 @@
 
 #include "app/cache_commands.h"
 #include "app/interrupt.h"
+#include "app/pipeline.h"
 #include "app/progress.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
@@ -222,6 +223,28 @@ int renderFromCache(const SceneSpec& spec, const RunOptions& opt) {
   TraceRows rows;
   Image image;
   double readSeconds = 0, renderSeconds = 0, readbackSeconds = 0, waitSeconds = 0;
+  // As in runPipeline: frame k is rasterised while frame k-1 goes to the sinks and frame k+1
+  // is read from the cache.
+  const bool overlap = renderOverlap();
+  int submitted = -1;   // submitted and not read back yet, or -1
+  int imageIndex = -1;  // the frame in `image`, not yet handed to the sinks, or -1
+  auto readSubmitted = [&] {
+    sw.restart();
+    renderer->waitSubmitted();
+    renderSeconds += sw.seconds();
+    sw.restart();
+    renderer->readback(image);
+    readbackSeconds += sw.seconds();
+    imageIndex = submitted;
+    submitted = -1;
+  };
+  auto pushImage = [&] {
+    sw.restart();
+    if (video) video->push(image);
+    if (png) png->push(imageIndex, std::move(image));
+    waitSeconds += sw.seconds();
+    imageIndex = -1;
+  };
   for (int k = first; k <= last; ++k) {
     if (interrupted()) {
       progress.finish();
@@ -233,19 +256,18 @@ int renderFromCache(const SceneSpec& spec, const RunOptions& opt) {
     readSeconds += sw.seconds();
     if (trace) trace->write(rows.t, rows.count(), rows.ids.data(), rows.x.data(), rows.v.data());
     if (renderer) {
+      if (submitted >= 0) readSubmitted();  // frame k-1: the renderer is free for frame k
       sw.restart();
-      renderer->render(frame);
+      renderer->submit(frame);
       renderSeconds += sw.seconds();
-      sw.restart();
-      renderer->readback(image);
-      readbackSeconds += sw.seconds();
-      sw.restart();
-      if (video) video->push(image);
-      if (png) png->push(k, std::move(image));
-      waitSeconds += sw.seconds();
+      submitted = k;
+      if (!overlap) readSubmitted();
+      if (imageIndex >= 0) pushImage();  // while frame k is rasterised
     }
     progress.update(k - first + 1);
   }
+  if (submitted >= 0) readSubmitted();
+  if (imageIndex >= 0) pushImage();
   sw.restart();
   if (png) png->finish();
   if (video) video->finish();

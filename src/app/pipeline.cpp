@@ -34,12 +34,6 @@ struct StageTimes {
 
 using Lanes = std::vector<std::unique_ptr<World>>;
 
-// PARTSIM_RENDER_OVERLAP=0: read each frame back right after submitting it.
-bool renderOverlap() {
-  const char* env = std::getenv("PARTSIM_RENDER_OVERLAP");
-  return env == nullptr || std::strcmp(env, "0") != 0;
-}
-
 void printSummary(const SceneSpec& spec, const RunOptions& opt, const Lanes& lanes, int frames,
                   double wall, const StageTimes& st, double pngSeconds, double encodeSeconds,
                   double stepUsed, std::size_t peakParticles, const std::vector<double>& e0,
@@ -111,6 +105,11 @@ void printSummary(const SceneSpec& spec, const RunOptions& opt, const Lanes& lan
 }
 
 }  // namespace
+
+bool renderOverlap() {
+  const char* env = std::getenv("PARTSIM_RENDER_OVERLAP");
+  return env == nullptr || std::strcmp(env, "0") != 0;
+}
 
 int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   if (!opt.fromCache.empty()) return renderFromCache(spec, opt);

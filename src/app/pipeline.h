@@ -35,4 +35,8 @@ inline constexpr int kMaxSubstepHalvings = 8;  // down to dt/256
 
 int runPipeline(const SceneSpec& spec, const RunOptions& opt);
 
+// Whether render loops overlap frame k's rasterisation with handing frame k-1 to the sinks
+// (Renderer::submit); PARTSIM_RENDER_OVERLAP=0 turns it off (the serial order, for A/B runs).
+bool renderOverlap();
+
 }  // namespace partsim
