@@ -314,43 +314,52 @@ TEST(ParallelWorld, StatesAreBitIdenticalForOneTwoAndThreeThreads) {
 }
 
 // A separable scene (per-particle forces only, one collider) is stepped in blocks of
-// World::kBlock particles, runs of blocks on the pool: 13000 particles are 13 blocks. Each
+// World::kBlock particles, runs of blocks on the pool (13002 particles: 102 blocks). Each
 // block has its own time (the wind reads it), accumulators and integrator copy. Its result
 // must not depend on the thread count or the cuts, and must equal the whole-system path:
 // the same scene with a spring of ks = kd = 0 (it adds only zeros, but makes the system not
 // separable, so World::step takes integrate() + collide() over all particles instead).
-std::string blockScene(const std::string& integrator, bool zeroSpring) {
+// The fused variant: gravity and drag only (ParticleSystem::fusedAccel) over a ground plane,
+// with a layer of particles placed on it at rest, so that some blocks have resting contacts
+// (their tiles take the force passes) and the others the fused loop.
+std::string blockScene(const std::string& integrator, bool zeroSpring, bool fused = false) {
   return "[scene]\nname = \"blocks\"\nseed = 5\nduration = 0.1\n[solver]\nintegrator = \"" +
          integrator +
          "\"\ndt = 0.004\n[[particles]]\ncount = 13000\nmin = [-1.0, 0.0, -1.0]\n"
          "max = [1.0, 2.0, 1.0]\nvelocity_jitter = 3.0\nmass = 0.01\n"
          "[[particle]]\nposition = [0.0, 1.5, 0.0]\nvelocity = [0.3, 0.1, 0.2]\n"
          "[[particle]]\nposition = [0.1, 1.5, 0.0]\nvelocity = [-0.2, 0.4, 0.1]\n"
-         "[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.02\n"
-         "[[force]]\ntype = \"wind\"\nvelocity = [1.0, 0.0, 0.0]\nk = 0.001\n"
-         "turbulence = 0.5\nscale = 0.5\n"
-         "[[collider]]\ntype = \"sphere\"\ncenter = [0.0, 0.4, 0.0]\nradius = 0.5\n"
-         "restitution = 0.3\nfriction = 0.2\n" +
+         "[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.02\n" +
+         (fused ? "[[particles]]\ncount = 500\nmin = [-1.0, 0.0, -1.0]\nmax = [1.0, 0.0, 1.0]\n"
+                  "mass = 0.01\n[[collider]]\ntype = \"plane\"\nrestitution = 0.3\n"
+                  "friction = 0.4\n"
+                : "[[force]]\ntype = \"wind\"\nvelocity = [1.0, 0.0, 0.0]\nk = 0.001\n"
+                  "turbulence = 0.5\nscale = 0.5\n"
+                  "[[collider]]\ntype = \"sphere\"\ncenter = [0.0, 0.4, 0.0]\nradius = 0.5\n"
+                  "restitution = 0.3\nfriction = 0.2\n") +
          (zeroSpring ? "[[spring]]\na = 0\nb = 1\nks = 0.0\nkd = 0.0\n" : "");
 }
 
 TEST(ParallelWorld, BlockSteppingIsBitIdenticalForEveryThreadCountAndToTheWholeSystemStep) {
-  for (const std::string integrator : {"symplectic-euler", "rk4", "verlet", "midpoint", "euler"}) {
-    {
-      auto blocks = testutil::worldOf(blockScene(integrator, false));
-      auto whole = testutil::worldOf(blockScene(integrator, true));
-      ASSERT_TRUE(blocks->steppedInBlocks()) << integrator;
-      ASSERT_FALSE(whole->steppedInBlocks()) << integrator;
-    }
-    const State ref = runWorld(blockScene(integrator, true), 1, 0, 8);
-    for (int threads : {1, 2, 3})
-      for (std::size_t grain : {std::size_t{0}, std::size_t{1}}) {
-        const State b = runWorld(blockScene(integrator, false), threads, grain, 8);
-        EXPECT_TRUE(sameBits(b.x, ref.x)) << integrator << " x, threads " << threads;
-        EXPECT_TRUE(sameBits(b.v, ref.v)) << integrator << " v, threads " << threads;
-        EXPECT_EQ(std::memcmp(&b.energy, &ref.energy, sizeof(double)), 0) << integrator;
+  for (const bool fused : {false, true})
+    for (const std::string integrator :
+         {"symplectic-euler", "rk4", "verlet", "midpoint", "euler"}) {
+      const std::string what = integrator + (fused ? " (fused)" : "");
+      {
+        auto blocks = testutil::worldOf(blockScene(integrator, false, fused));
+        auto whole = testutil::worldOf(blockScene(integrator, true, fused));
+        ASSERT_TRUE(blocks->steppedInBlocks()) << what;
+        ASSERT_FALSE(whole->steppedInBlocks()) << what;
       }
-  }
+      const State ref = runWorld(blockScene(integrator, true, fused), 1, 0, 8);
+      for (int threads : {1, 2, 3})
+        for (std::size_t grain : {std::size_t{0}, std::size_t{1}}) {
+          const State b = runWorld(blockScene(integrator, false, fused), threads, grain, 8);
+          EXPECT_TRUE(sameBits(b.x, ref.x)) << what << " x, threads " << threads;
+          EXPECT_TRUE(sameBits(b.v, ref.v)) << what << " v, threads " << threads;
+          EXPECT_EQ(std::memcmp(&b.energy, &ref.energy, sizeof(double)), 0) << what;
+        }
+    }
 }
 
 // The guard reports the first offending particle, as the one-thread scan does.

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <functional>
 
 #include "core/error.h"
 #include "scene/world_builder.h"
@@ -55,6 +57,59 @@ TEST(SolverInterface, StateIsPositionsThenVelocitiesAndDerivIsVelocityThenAccele
   ps.setState(s.data(), 0.5);
   EXPECT_EQ(ps.x[1], 42);
   EXPECT_EQ(ps.t, 0.5);
+}
+
+// The fused force loop (ParticleSystem::fusedAccel: gravity and drag, one or two of them, in
+// either order) gives the bits of the force passes and the gather, and declines whatever it
+// does not cover: three forces, a force without a fused form, a resting particle.
+TEST(SolverInterface, FusedForceLoopEqualsTheForcePassesBitForBit) {
+  using Make = std::function<std::unique_ptr<Force>()>;
+  const Make gravity = [] {
+    return std::make_unique<Gravity>(std::array<double, 3>{0.3, -9.81, -0.0});
+  };
+  const Make drag = [] { return std::make_unique<ViscousDrag>(0.37); };
+  const std::vector<std::vector<Make>> lists = {
+      {gravity}, {drag}, {gravity, drag}, {drag, gravity}, {gravity, gravity}, {drag, drag}};
+  constexpr std::size_t n = 37;
+  for (std::size_t l = 0; l < lists.size(); ++l) {
+    ParticleSystem ps;
+    for (std::size_t i = 0; i < n; ++i) {
+      ParticleInit p;
+      for (int k = 0; k < 3; ++k) {
+        p.x[k] = std::sin(1.0 + static_cast<double>(3 * i + k));
+        p.v[k] = 3.0 * std::cos(2.0 + static_cast<double>(7 * i + k));
+      }
+      p.v[0] = i == 5 ? -0.0 : p.v[0];
+      p.mass = 0.01 + 0.1 * static_cast<double>(i % 7);
+      p.pinned = i == 11;
+      ps.add(p);
+    }
+    for (const auto& make : lists[l]) ps.addForce(make());
+    const std::size_t b = 3, e = 31;  // a range that starts and ends inside the system
+    std::vector<double> f(3 * (e - b)), passes(3 * (e - b)), fused(3 * (e - b), 99.0);
+    std::vector<double> seconds(ps.forces().size());
+    ps.computeForces(b, e, 0.0, f.data(), seconds.data());
+    for (std::size_t i = b; i < e; ++i)
+      for (int k = 0; k < 3; ++k) passes[3 * (i - b) + k] = f[3 * (i - b) + k] * ps.invMass[i];
+    ASSERT_TRUE(ps.fusedAccel(b, e, fused.data(), seconds.data())) << l;
+    EXPECT_EQ(std::memcmp(fused.data(), passes.data(), passes.size() * sizeof(double)), 0) << l;
+    // A resting particle in the range: the contact forces need the passes.
+    ps.contactsEnabled = true;
+    ps.resting[20] = 1;
+    EXPECT_FALSE(ps.fusedAccel(b, e, fused.data(), nullptr)) << l;
+    EXPECT_TRUE(ps.fusedAccel(21, e, fused.data(), nullptr)) << l;
+  }
+  ParticleSystem three;
+  three.add(ParticleInit{});
+  for (const auto& make : {gravity, drag, gravity}) three.addForce(make());
+  std::vector<double> a(3);
+  EXPECT_FALSE(three.fusedAccel(0, 1, a.data(), nullptr));
+  ParticleSystem spring;
+  spring.add(ParticleInit{});
+  spring.add(ParticleInit{});
+  spring.addForce(gravity());
+  spring.addForce(std::make_unique<DampedSprings>(std::vector<SpringDef>{{0, 1, 1.0, 1.0, 0.1}}));
+  EXPECT_FALSE(spring.fusedAccel(0, 1, a.data(), nullptr));
 }
 
 TEST(FreeFall, EveryIntegratorMatchesTheParabola) {

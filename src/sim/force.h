@@ -63,6 +63,19 @@ class PerParticleForce : public Force {
   virtual void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double t,
                           double* f) const = 0;
   virtual std::size_t grain() const;  // parallel::kGrainParticles unless overridden
+
+  // The fused form: a force whose applyRange is exactly f += m g (gravity: Weight, with g)
+  // or f -= k v (viscous drag: Drag, with k) says so, and a block of particles under one or
+  // two such forces is evaluated in one loop, forces and gather together, with the same
+  // operations in the same order as the passes (ParticleSystem::fusedAccel). None: the
+  // force has only its applyRange.
+  struct Fused {
+    enum class Kind { None, Weight, Drag };
+    Kind kind = Kind::None;
+    double g[3] = {0.0, 0.0, 0.0};  // Weight
+    double k = 0.0;                 // Drag
+  };
+  virtual Fused fused() const { return {}; }
 };
 
 }  // namespace partsim

@@ -1,5 +1,6 @@
 #include "sim/particle_block.h"
 
+#include <algorithm>
 #include <cstring>
 
 namespace partsim {
@@ -25,16 +26,21 @@ void ParticleBlock::derivEval(double* out) {
 }
 
 void ParticleBlock::accelEval(double* a) {
-  f_.resize(3 * (end_ - begin_));
   seconds_.resize(ps_.forces().size());
-  ps_.computeForces(begin_, end_, t_, f_.data(),
-                    seconds_.data());  // 1-2: clear and apply the per-particle forces
-  const double* f = f_.data();
-  const double* w = ps_.invMass.data() + begin_;
-  for (std::size_t i = 0; i < end_ - begin_; ++i) {
-    a[3 * i + 0] = f[3 * i + 0] * w[i];
-    a[3 * i + 1] = f[3 * i + 1] * w[i];
-    a[3 * i + 2] = f[3 * i + 2] * w[i];
+  double* seconds = timed_ ? seconds_.data() : nullptr;
+  const double* w = ps_.invMass.data();
+  double f[3 * kTile];
+  for (std::size_t b = begin_; b < end_; b += kTile) {
+    const std::size_t e = std::min(end_, b + kTile);
+    double* ab = a + 3 * (b - begin_);
+    if (ps_.fusedAccel(b, e, ab, seconds)) continue;  // 1-3 in one loop
+    ps_.computeForces(b, e, t_, f, seconds);  // 1-2: clear and apply the per-particle forces
+    for (std::size_t i = 0; i < e - b; ++i) {
+      const double wi = w[b + i];
+      ab[3 * i + 0] = f[3 * i + 0] * wi;
+      ab[3 * i + 1] = f[3 * i + 1] * wi;
+      ab[3 * i + 2] = f[3 * i + 2] * wi;
+    }
   }
 }
 

@@ -1,7 +1,7 @@
 // particle_block.h — particles [begin, end) of a separable ParticleSystem (every force
 // per-particle, ParticleSystem::separable) seen through the solver interface: its own state
 // [x | v] of 3·(end - begin) each, derivEval on those particles alone, with its own force
-// accumulators (so ps.f is left as it was). An explicit
+// accumulators (so ps.f is left as it was; see kTile). An explicit
 // integrator stepping each block gives exactly the step of the whole system (the same
 // arithmetic per particle), while each block's data stays in cache through the step and
 // the collisions after it: the World steps such systems this way (world.h), several blocks
@@ -34,14 +34,21 @@ class ParticleBlock final : public OdeSystem {
   double* velocities() override { return ps_.v.data() + 3 * begin_; }
   void accelEval(double* out) override;  // f/m of the block
   void setTime(double t) override { t_ = t; }
+  // Whether the forces are timed on this block (forceSeconds); the World times a sample of
+  // the blocks only, as a clock read can cost as much as a force pass over a small block.
+  void setTimed(bool timed) { timed_ = timed; }
   // Seconds spent in each force (forces()[k]) since the last take; resets them.
   std::vector<double>& forceSeconds() { return seconds_; }
+  // accelEval goes through the block in tiles of this many particles, each with its force
+  // accumulators on the stack (3 kTile doubles), which stay in the L1 cache between the
+  // clear, the force passes, the contact forces and the gather.
+  static constexpr std::size_t kTile = 128;
 
  private:
   ParticleSystem& ps_;
   std::size_t begin_ = 0, end_ = 0;
   double t_ = 0.0;
-  std::vector<double> f_;        // the block's force accumulators (ps.f is not used)
+  bool timed_ = true;
   std::vector<double> seconds_;  // per force, see forceSeconds
 };
 

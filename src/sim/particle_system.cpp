@@ -111,7 +111,72 @@ void ParticleSystem::computeForces() {
 
 void ParticleSystem::addForce(std::unique_ptr<Force> force) {
   perParticle_.push_back(dynamic_cast<PerParticleForce*>(force.get()));
+  fused_.push_back(perParticle_.back() ? perParticle_.back()->fused() : PerParticleForce::Fused{});
   forces_.push_back(std::move(force));
+}
+
+namespace {
+
+using Kind = PerParticleForce::Fused::Kind;
+
+// One force's fused term on one force component: exactly what its applyRange does to it.
+template <Kind K>
+inline double fusedTerm(double f, double m, double v, const PerParticleForce::Fused& t, int c) {
+  if constexpr (K == Kind::Weight) return f + m * t.g[c];  // Gravity: f += m g
+  return f - t.k * v;                                      // ViscousDrag: f -= k v
+}
+
+// The fused loop for forces of kinds K0 (and K1 unless None): per component, the cleared
+// accumulator, each force's term in order, then the gather · (1/m).
+template <Kind K0, Kind K1>
+void fusedLoop(const double* m, const double* w, const double* v, const PerParticleForce::Fused& t0,
+               const PerParticleForce::Fused& t1, std::size_t n, double* a) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double mi = m[i], wi = w[i];
+    for (int c = 0; c < 3; ++c) {
+      double f = 0.0;
+      f = fusedTerm<K0>(f, mi, v[3 * i + c], t0, c);
+      if constexpr (K1 != Kind::None) f = fusedTerm<K1>(f, mi, v[3 * i + c], t1, c);
+      a[3 * i + c] = f * wi;
+    }
+  }
+}
+
+}  // namespace
+
+bool ParticleSystem::fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds) {
+  const std::size_t nf = forces_.size();
+  if (nf == 0 || nf > 2) return false;
+  for (const auto& term : fused_)
+    if (term.kind == Kind::None) return false;
+  if (contactsEnabled && std::memchr(resting.data() + begin, 1, end - begin)) return false;
+  const double start = seconds ? Stopwatch::now() : 0.0;
+  const double* m = mass.data() + begin;
+  const double* w = invMass.data() + begin;
+  const double* vs = v.data() + 3 * begin;
+  const std::size_t n = end - begin;
+  const auto& t0 = fused_[0];
+  const auto& t1 = nf > 1 ? fused_[1] : fused_[0];
+  const Kind k0 = t0.kind, k1 = nf > 1 ? t1.kind : Kind::None;
+  if (k0 == Kind::Weight && k1 == Kind::Drag)
+    fusedLoop<Kind::Weight, Kind::Drag>(m, w, vs, t0, t1, n, a);
+  else if (k0 == Kind::Drag && k1 == Kind::Weight)
+    fusedLoop<Kind::Drag, Kind::Weight>(m, w, vs, t0, t1, n, a);
+  else if (k0 == Kind::Weight && k1 == Kind::Weight)
+    fusedLoop<Kind::Weight, Kind::Weight>(m, w, vs, t0, t1, n, a);
+  else if (k0 == Kind::Drag && k1 == Kind::Drag)
+    fusedLoop<Kind::Drag, Kind::Drag>(m, w, vs, t0, t1, n, a);
+  else if (k0 == Kind::Weight)
+    fusedLoop<Kind::Weight, Kind::None>(m, w, vs, t0, t1, n, a);
+  else
+    fusedLoop<Kind::Drag, Kind::None>(m, w, vs, t0, t1, n, a);
+  if (seconds) {
+    const double share = (Stopwatch::now() - start) / static_cast<double>(nf);
+    for (std::size_t k = 0; k < nf; ++k) seconds[k] += share;
+  }
+  if (begin == 0)
+    for (auto& force : forces_) ++force->calls;
+  return true;
 }
 
 bool ParticleSystem::separable() const {
@@ -123,9 +188,13 @@ void ParticleSystem::computeForces(std::size_t begin, std::size_t end, double ti
                                    double* seconds) {
   std::fill(fBlock, fBlock + 3 * (end - begin), 0.0);
   for (std::size_t k = 0; k < forces_.size(); ++k) {
-    Stopwatch sw;
-    perParticle_[k]->applyRange(*this, begin, end, time, fBlock);
-    seconds[k] += sw.seconds();
+    if (seconds) {
+      Stopwatch sw;
+      perParticle_[k]->applyRange(*this, begin, end, time, fBlock);
+      seconds[k] += sw.seconds();
+    } else {
+      perParticle_[k]->applyRange(*this, begin, end, time, fBlock);
+    }
     if (begin == 0) ++forces_[k]->calls;
   }
   if (contactsEnabled) applyContactForces(begin, end, fBlock);

@@ -104,9 +104,16 @@ class ParticleSystem final : public ImplicitSystem {
   // The same for particles [begin, end) of a separable system only, at time t, into the
   // accumulators fBlock (fBlock[3 (i - begin) + k] for particle i; ps.f and ps.t are not
   // touched). Each force's time is added to seconds[k] (not to the force: blocks may run on
-  // several threads at once, the caller adds them up). A force's `calls` counts the blocks
-  // starting at 0, so it counts whole-system evaluations.
+  // several threads at once, the caller adds them up); seconds may be null: not timed. A
+  // force's `calls` counts the blocks starting at 0, so it counts whole-system evaluations.
   void computeForces(std::size_t begin, std::size_t end, double t, double* fBlock, double* seconds);
+  // The accelerations f/m of particles [begin, end) into a (a[3 (i - begin) + k]) in one
+  // loop, when the system has one or two forces, each with a fused form (force.h), and
+  // none of these particles rests on a collider: the same operations in the same order as
+  // computeForces(begin, end, ...) and the gather f · (1/m), so the same bits. The loop's
+  // time is shared equally among the forces in seconds (null: not timed). Returns false,
+  // having done nothing, otherwise.
+  bool fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds);
   // The resting-contact forces: cancel inward normal force, Coulomb friction (see above).
   // In parallel over ranges; the second form: particles [begin, end) with accumulators fBlock.
   void applyContactForces();
@@ -118,6 +125,7 @@ class ParticleSystem final : public ImplicitSystem {
  private:
   std::vector<std::unique_ptr<Force>> forces_;
   std::vector<PerParticleForce*> perParticle_;  // forces_[k] as a per-particle force, or null
+  std::vector<PerParticleForce::Fused> fused_;  // forces_[k]'s fused form (Kind::None: none)
   std::uint64_t nextId_ = 0;
 };
 

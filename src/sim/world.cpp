@@ -131,6 +131,7 @@ void World::integrateAndCollideBlocks(double h) {
     CollideCounts counts;
     long long evals = 0;
     double seconds = 0.0, collideSeconds = 0.0;
+    std::size_t timedParticles = 0;  // in the blocks whose forces and collisions were timed
   };
   Stopwatch sw;
   const Run all = parallel::reduceExact(
@@ -142,14 +143,17 @@ void World::integrateAndCollideBlocks(double h) {
         for (std::size_t k = kb; k < ke; ++k) {
           const std::size_t b = k * kBlock, e = std::min(n, b + kBlock);
           if (keepPrev) std::copy_n(ps.x.data() + 3 * b, 3 * (e - b), xPrev_.data() + 3 * b);
+          const bool timed = k % kTimedEvery == 0;
           w->block.setRange(b, e, t0);
+          w->block.setTimed(timed);
           const long long before = w->integrator->derivEvals();
           w->integrator->step(w->block, h);
           r.evals = w->integrator->derivEvals() - before;
+          if (timed) r.timedParticles += e - b;
           if (!collider) continue;
-          Stopwatch cw;
+          const double c0 = timed ? Stopwatch::now() : 0.0;
           r.counts = r.counts + collideBlock(b, e, keepPrev ? xPrev_.data() : nullptr);
-          r.collideSeconds += cw.seconds();
+          if (timed) r.collideSeconds += Stopwatch::now() - c0;
         }
         workers.give(w);
         r.seconds = rw.seconds();
@@ -160,25 +164,31 @@ void World::integrateAndCollideBlocks(double h) {
         a.evals = std::max(a.evals, b.evals);
         a.seconds += b.seconds;
         a.collideSeconds += b.collideSeconds;
+        a.timedParticles += b.timedParticles;
         return a;
       });
   ps.t = t0 + h;
   integrator->addDerivEvals(all.evals);
-  // The timers: thread seconds, scaled to the wall time the step took.
+  // The timers: thread seconds of the timed blocks, scaled up to all particles and then to
+  // the wall time the step took.
   const double wall = sw.seconds(), scale = all.seconds > 0.0 ? wall / all.seconds : 0.0;
+  const double sampled = all.timedParticles > 0
+                             ? static_cast<double>(n) / static_cast<double>(all.timedParticles)
+                             : 0.0;
   const auto& forces = ps.forces();
   for (auto& w : workers.all) {
     std::vector<double>& sec = w->block.forceSeconds();
     for (std::size_t k = 0; k < sec.size() && k < forces.size(); ++k) {
-      forces[k]->seconds += sec[k] * scale;
+      forces[k]->seconds += sec[k] * sampled * scale;
       sec[k] = 0.0;
     }
   }
+  const double collideSeconds = all.collideSeconds * sampled * scale;
   if (collider) {
     collider->contacts += all.counts.contacts;
-    collider->seconds += all.collideSeconds * scale;
+    collider->seconds += collideSeconds;
   }
-  integrateSeconds_ += wall - all.collideSeconds * scale;
+  integrateSeconds_ += wall - collideSeconds;
 }
 
 CollideCounts World::collideBlock(std::size_t begin, std::size_t end, const double* prev) {

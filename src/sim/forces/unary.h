@@ -19,6 +19,7 @@ class Gravity final : public PerParticleForce {
   // Constant force: both Jacobians are zero, nothing to add.
   bool hasJacobians() const override { return true; }
   bool linearizes() const override { return true; }
+  Fused fused() const override { return {Fused::Kind::Weight, {g_[0], g_[1], g_[2]}, 0.0}; }
 
  private:
   std::array<double, 3> g_;
@@ -38,6 +39,7 @@ class ViscousDrag final : public PerParticleForce {
   void prepareImplicit(const ParticleSystem& ps, double h) override;
   void addSystemProduct(const double* p, double* out) const override;
   void addDiagonalBlocks(double* blocks) const override;
+  Fused fused() const override { return {Fused::Kind::Drag, {0.0, 0.0, 0.0}, k_}; }
 
  private:
   double k_;
