@@ -2,15 +2,17 @@
 // 100k particles under gravity + drag (dx/dt = v, dv/dt = (m g - k v)/m), 1000 steps of
 // 1 ms from the same [[particles]] placement. Odeint steps a std::vector<double> state
 // [x | v] with its vector algebra; partsim steps its World (which goes block by block, as
-// the system is separable). Both single-threaded. Prints the median time of each over
-// interleaved repetitions, the ratio, and the largest difference of the final positions.
-// Usage: bench_odeint [PARTICLES] [STEPS] [REPETITIONS]
+// the system is separable). Both single-threaded unless THREADS (partsim's simulation
+// threads; Odeint's stepper stays on one). Prints the median time of each over interleaved
+// repetitions, the ratio, and the largest difference of the final positions.
+// Usage: bench_odeint [PARTICLES] [STEPS] [REPETITIONS] [THREADS]
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
 #include "bench_util.h"
+#include "core/parallel.h"
 
 using namespace partsim;
 
@@ -18,6 +20,8 @@ int main(int argc, char** argv) {
   const long long n = argc > 1 ? std::atoll(argv[1]) : 100000;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 1000;
   const int reps = argc > 3 ? std::atoi(argv[3]) : 3;
+  const int threads = argc > 4 ? std::atoi(argv[4]) : 1;
+  parallel::setThreads(threads);  // partsim's World only (the results are the same)
   constexpr double kH = 1e-3, kDrag = 0.01;
 
   const auto initial = bench::particleWorld(n, "rk4", kH, kDrag);
@@ -56,8 +60,10 @@ int main(int argc, char** argv) {
   double diff = 0.0;
   for (std::size_t i = 0; i < n3; ++i) diff = std::max(diff, std::abs(xOdeint[i] - xPartsim[i]));
   const double po = bench::median(tOdeint), pp = bench::median(tPartsim);
-  std::printf("rk4, %lld particles, gravity + drag, %d steps of %g s, medians of %d:\n", n, steps,
-              kH, reps);
+  std::printf(
+      "rk4, %lld particles, gravity + drag, %d steps of %g s, medians of %d, partsim on %d "
+      "thread(s):\n",
+      n, steps, kH, reps, threads);
   std::printf("  Boost.Odeint runge_kutta4  %.3f s  (%.3f ms/step)\n", po, 1e3 * po / steps);
   std::printf("  partsim rk4                %.3f s  (%.3f ms/step)\n", pp, 1e3 * pp / steps);
   std::printf("  ratio partsim/Odeint %.2f; largest final position difference %.2g m\n", pp / po,

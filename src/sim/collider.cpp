@@ -79,14 +79,20 @@ CollideCounts PlaneCollider::collideRange(ParticleSystem& ps, const double*, dou
   CollideCounts c;
   constexpr std::size_t kGroup = 32;
   const double* xs = ps.x.data();
+  const double p0 = p_[0], p1 = p_[1], p2 = p_[2], n0 = n_[0], n1 = n_[1], n2 = n_[2];
+  double d[kGroup];
   for (std::size_t g = begin; g < end; g += kGroup) {
-    // Most particles are clearly on the legal side: a branch-free count over a group (it
-    // vectorises) skips groups with none near the plane.
-    const std::size_t ge = std::min(end, g + kGroup);
-    int near = 0;
-    for (std::size_t i = g; i < ge; ++i) near += !(distance(&xs[3 * i]) >= kEpsilon);
-    if (near == 0) continue;
-    collideEach(ps, restSpeed, g, ge, c);
+    // Most particles are clearly on the legal side: the group's distances (as distance()
+    // computes them; this loop vectorises, a count folded into it does not), then a
+    // branch-free test skips groups with none near the plane.
+    const std::size_t m = std::min(end, g + kGroup) - g;
+    const double* q = xs + 3 * g;
+    for (std::size_t i = 0; i < m; ++i)
+      d[i] = (q[3 * i] - p0) * n0 + (q[3 * i + 1] - p1) * n1 + (q[3 * i + 2] - p2) * n2;
+    bool near = false;
+    for (std::size_t i = 0; i < m; ++i) near |= !(d[i] >= kEpsilon);
+    if (!near) continue;
+    collideEach(ps, restSpeed, g, g + m, c);
   }
   return c;
 }

@@ -29,18 +29,19 @@ void ParticleSystem::reserve(std::size_t n) {
 
 std::size_t ParticleSystem::add(const ParticleInit& p) {
   const std::size_t i = count();
-  x.insert(x.end(), p.x, p.x + 3);
-  // A pinned particle never moves: it keeps no velocity either (only its zero inverse mass
-  // would stop forces from moving it, not an initial velocity).
-  if (p.pinned)
-    v.insert(v.end(), 3, 0.0);
-  else
-    v.insert(v.end(), p.v, p.v + 3);
-  f.insert(f.end(), 3, 0.0);
+  // push_back per component: a range insert of 3 values calls memmove (placing 1M particles
+  // spent a quarter of its time there).
+  for (int k = 0; k < 3; ++k) {
+    x.push_back(p.x[k]);
+    // A pinned particle never moves: it keeps no velocity either (only its zero inverse
+    // mass would stop forces from moving it, not an initial velocity).
+    v.push_back(p.pinned ? 0.0 : p.v[k]);
+    f.push_back(0.0);
+    color.push_back(p.color[k]);
+  }
   mass.push_back(p.mass);
   invMass.push_back(p.pinned ? 0.0 : 1.0 / p.mass);
   radius.push_back(p.radius);
-  color.insert(color.end(), p.color, p.color + 3);
   id.push_back(nextId_++);
   age.push_back(0.0);
   lifetime.push_back(p.lifetime);
