@@ -59,9 +59,10 @@ TEST(SolverInterface, StateIsPositionsThenVelocitiesAndDerivIsVelocityThenAccele
   EXPECT_EQ(ps.t, 0.5);
 }
 
-// The fused force loop (ParticleSystem::fusedAccel: gravity and drag, one or two of them, in
-// either order) gives the bits of the force passes and the gather, and declines whatever it
-// does not cover: three forces, a force without a fused form, a resting particle.
+// The fused force loop (ParticleSystem::fusedAccel, and computeForces for a range: gravity
+// and drag, one or two of them, in either order) gives the bits of the force passes and the
+// gather (and of the passes and the contact forces), and fusedAccel declines whatever it does
+// not cover: three forces, a force without a fused form, a resting particle.
 TEST(SolverInterface, FusedForceLoopEqualsTheForcePassesBitForBit) {
   using Make = std::function<std::unique_ptr<Force>()>;
   const Make gravity = [] {
@@ -86,18 +87,40 @@ TEST(SolverInterface, FusedForceLoopEqualsTheForcePassesBitForBit) {
     }
     for (const auto& make : lists[l]) ps.addForce(make());
     const std::size_t b = 3, e = 31;  // a range that starts and ends inside the system
-    std::vector<double> f(3 * (e - b)), passes(3 * (e - b)), fused(3 * (e - b), 99.0);
-    std::vector<double> seconds(ps.forces().size());
-    ps.computeForces(b, e, 0.0, f.data(), seconds.data());
+    const std::size_t n3 = 3 * (e - b);
+    // The passes, written out: clear, each force's applyRange in order (then the contacts).
+    const auto passes = [&](bool contacts) {
+      std::vector<double> f(n3, 0.0);
+      for (const auto& force : ps.forces())
+        dynamic_cast<const PerParticleForce&>(*force).applyRange(ps, b, e, 0.0, f.data());
+      if (contacts) ps.applyContactForces(b, e, f.data());
+      return f;
+    };
+    const auto same = [](const std::vector<double>& p, const std::vector<double>& q) {
+      return p.size() == q.size() &&
+             std::memcmp(p.data(), q.data(), p.size() * sizeof(double)) == 0;
+    };
+    const std::vector<double> forces = passes(false);
+    std::vector<double> accel(n3), fused(n3, 99.0), f(n3, 99.0);
     for (std::size_t i = b; i < e; ++i)
-      for (int k = 0; k < 3; ++k) passes[3 * (i - b) + k] = f[3 * (i - b) + k] * ps.invMass[i];
+      for (int k = 0; k < 3; ++k) accel[3 * (i - b) + k] = forces[3 * (i - b) + k] * ps.invMass[i];
+    std::vector<double> seconds(ps.forces().size());
     ASSERT_TRUE(ps.fusedAccel(b, e, fused.data(), seconds.data())) << l;
-    EXPECT_EQ(std::memcmp(fused.data(), passes.data(), passes.size() * sizeof(double)), 0) << l;
-    // A resting particle in the range: the contact forces need the passes.
+    EXPECT_TRUE(same(fused, accel)) << l;
+    ps.computeForces(b, e, 0.0, f.data(), seconds.data());  // the fused loop, forces only
+    EXPECT_TRUE(same(f, forces)) << l;
+    // Resting particles in the range (one pressed into its surface, one pulled off it): the
+    // contact forces need the forces first; computeForces adds them to the fused loop's.
     ps.contactsEnabled = true;
-    ps.resting[20] = 1;
+    for (const std::size_t i : {std::size_t{20}, std::size_t{24}}) {
+      ps.resting[i] = 1;
+      ps.contact[i].normal[1] = i == 20 ? 1.0f : -1.0f;
+      ps.contact[i].friction = 0.3f;
+    }
     EXPECT_FALSE(ps.fusedAccel(b, e, fused.data(), nullptr)) << l;
-    EXPECT_TRUE(ps.fusedAccel(21, e, fused.data(), nullptr)) << l;
+    EXPECT_TRUE(ps.fusedAccel(25, e, fused.data(), nullptr)) << l;
+    ps.computeForces(b, e, 0.0, f.data(), nullptr);
+    EXPECT_TRUE(same(f, passes(true))) << l;
   }
   ParticleSystem three;
   three.add(ParticleInit{});

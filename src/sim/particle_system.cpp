@@ -114,6 +114,9 @@ void ParticleSystem::addForce(std::unique_ptr<Force> force) {
   perParticle_.push_back(dynamic_cast<PerParticleForce*>(force.get()));
   fused_.push_back(perParticle_.back() ? perParticle_.back()->fused() : PerParticleForce::Fused{});
   forces_.push_back(std::move(force));
+  fusable_ = fused_.size() <= 2 && std::all_of(fused_.begin(), fused_.end(), [](const auto& term) {
+               return term.kind != PerParticleForce::Fused::Kind::None;
+             });
 }
 
 namespace {
@@ -128,49 +131,56 @@ inline double fusedTerm(double f, double m, double v, const PerParticleForce::Fu
 }
 
 // The fused loop for forces of kinds K0 (and K1 unless None): per component, the cleared
-// accumulator, each force's term in order, then the gather · (1/m).
-template <Kind K0, Kind K1>
+// accumulator and each force's term in order; then, if Gather, the gather · (1/m) into out
+// (else out gets the forces).
+template <Kind K0, Kind K1, bool Gather>
 void fusedLoop(const double* m, const double* w, const double* v, const PerParticleForce::Fused& t0,
-               const PerParticleForce::Fused& t1, std::size_t n, double* a) {
+               const PerParticleForce::Fused& t1, std::size_t n, double* out) {
   for (std::size_t i = 0; i < n; ++i) {
     const double mi = m[i], wi = w[i];
     for (int c = 0; c < 3; ++c) {
       double f = 0.0;
       f = fusedTerm<K0>(f, mi, v[3 * i + c], t0, c);
       if constexpr (K1 != Kind::None) f = fusedTerm<K1>(f, mi, v[3 * i + c], t1, c);
-      a[3 * i + c] = f * wi;
+      out[3 * i + c] = Gather ? f * wi : f;
     }
   }
 }
 
+template <bool Gather>
+void fusedDispatch(const std::vector<PerParticleForce::Fused>& terms, const double* m,
+                   const double* w, const double* v, std::size_t n, double* out) {
+  const auto& t0 = terms[0];
+  const auto& t1 = terms.size() > 1 ? terms[1] : terms[0];
+  const Kind k0 = t0.kind, k1 = terms.size() > 1 ? t1.kind : Kind::None;
+  if (k0 == Kind::Weight && k1 == Kind::Drag)
+    fusedLoop<Kind::Weight, Kind::Drag, Gather>(m, w, v, t0, t1, n, out);
+  else if (k0 == Kind::Drag && k1 == Kind::Weight)
+    fusedLoop<Kind::Drag, Kind::Weight, Gather>(m, w, v, t0, t1, n, out);
+  else if (k0 == Kind::Weight && k1 == Kind::Weight)
+    fusedLoop<Kind::Weight, Kind::Weight, Gather>(m, w, v, t0, t1, n, out);
+  else if (k0 == Kind::Drag && k1 == Kind::Drag)
+    fusedLoop<Kind::Drag, Kind::Drag, Gather>(m, w, v, t0, t1, n, out);
+  else if (k0 == Kind::Weight)
+    fusedLoop<Kind::Weight, Kind::None, Gather>(m, w, v, t0, t1, n, out);
+  else
+    fusedLoop<Kind::Drag, Kind::None, Gather>(m, w, v, t0, t1, n, out);
+}
+
 }  // namespace
 
-bool ParticleSystem::fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds) {
-  const std::size_t nf = forces_.size();
-  if (nf == 0 || nf > 2) return false;
-  for (const auto& term : fused_)
-    if (term.kind == Kind::None) return false;
-  if (contactsEnabled && std::memchr(resting.data() + begin, 1, end - begin)) return false;
+bool ParticleSystem::fused(std::size_t begin, std::size_t end, bool gather, double* out,
+                           double* seconds) {
+  if (!fusable_) return false;
   const double start = seconds ? Stopwatch::now() : 0.0;
   const double* m = mass.data() + begin;
   const double* w = invMass.data() + begin;
   const double* vs = v.data() + 3 * begin;
-  const std::size_t n = end - begin;
-  const auto& t0 = fused_[0];
-  const auto& t1 = nf > 1 ? fused_[1] : fused_[0];
-  const Kind k0 = t0.kind, k1 = nf > 1 ? t1.kind : Kind::None;
-  if (k0 == Kind::Weight && k1 == Kind::Drag)
-    fusedLoop<Kind::Weight, Kind::Drag>(m, w, vs, t0, t1, n, a);
-  else if (k0 == Kind::Drag && k1 == Kind::Weight)
-    fusedLoop<Kind::Drag, Kind::Weight>(m, w, vs, t0, t1, n, a);
-  else if (k0 == Kind::Weight && k1 == Kind::Weight)
-    fusedLoop<Kind::Weight, Kind::Weight>(m, w, vs, t0, t1, n, a);
-  else if (k0 == Kind::Drag && k1 == Kind::Drag)
-    fusedLoop<Kind::Drag, Kind::Drag>(m, w, vs, t0, t1, n, a);
-  else if (k0 == Kind::Weight)
-    fusedLoop<Kind::Weight, Kind::None>(m, w, vs, t0, t1, n, a);
+  if (gather)
+    fusedDispatch<true>(fused_, m, w, vs, end - begin, out);
   else
-    fusedLoop<Kind::Drag, Kind::None>(m, w, vs, t0, t1, n, a);
+    fusedDispatch<false>(fused_, m, w, vs, end - begin, out);
+  const std::size_t nf = forces_.size();
   if (seconds) {
     const double share = (Stopwatch::now() - start) / static_cast<double>(nf);
     for (std::size_t k = 0; k < nf; ++k) seconds[k] += share;
@@ -180,6 +190,12 @@ bool ParticleSystem::fusedAccel(std::size_t begin, std::size_t end, double* a, d
   return true;
 }
 
+bool ParticleSystem::fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds) {
+  if (!fusable_) return false;
+  if (contactsEnabled && std::memchr(resting.data() + begin, 1, end - begin)) return false;
+  return fused(begin, end, /*gather=*/true, a, seconds);
+}
+
 bool ParticleSystem::separable() const {
   return std::all_of(perParticle_.begin(), perParticle_.end(),
                      [](const PerParticleForce* p) { return p != nullptr; });
@@ -187,6 +203,10 @@ bool ParticleSystem::separable() const {
 
 void ParticleSystem::computeForces(std::size_t begin, std::size_t end, double time, double* fBlock,
                                    double* seconds) {
+  if (fused(begin, end, /*gather=*/false, fBlock, seconds)) {  // 1-2 in one loop
+    if (contactsEnabled) applyContactForces(begin, end, fBlock);
+    return;
+  }
   std::fill(fBlock, fBlock + 3 * (end - begin), 0.0);
   for (std::size_t k = 0; k < forces_.size(); ++k) {
     if (seconds) {

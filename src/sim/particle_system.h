@@ -106,6 +106,7 @@ class ParticleSystem final : public ImplicitSystem {
   // touched). Each force's time is added to seconds[k] (not to the force: blocks may run on
   // several threads at once, the caller adds them up); seconds may be null: not timed. A
   // force's `calls` counts the blocks starting at 0, so it counts whole-system evaluations.
+  // Forces with a fused form (see fusedAccel) are applied in one loop, the same bits.
   void computeForces(std::size_t begin, std::size_t end, double t, double* fBlock, double* seconds);
   // The accelerations f/m of particles [begin, end) into a (a[3 (i - begin) + k]) in one
   // loop, when the system has one or two forces, each with a fused form (force.h), and
@@ -126,6 +127,10 @@ class ParticleSystem final : public ImplicitSystem {
   std::vector<std::unique_ptr<Force>> forces_;
   std::vector<PerParticleForce*> perParticle_;  // forces_[k] as a per-particle force, or null
   std::vector<PerParticleForce::Fused> fused_;  // forces_[k]'s fused form (Kind::None: none)
+  bool fusable_ = false;                        // one or two forces, all with a fused form
+  // The fused loop over [begin, end): the forces into out, or with gather f/m; false if not
+  // fusable_.
+  bool fused(std::size_t begin, std::size_t end, bool gather, double* out, double* seconds);
   std::uint64_t nextId_ = 0;
 };
 

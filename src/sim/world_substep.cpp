@@ -30,9 +30,10 @@ struct World::Snapshot {
 
 // A new per-particle array in ParticleSystem must be added to the snapshot above (or a
 // retried frame would not start from the same state): this fails to compile until then.
-// (472: ParticleSystem::perParticle_ and fused_, the force list seen as per-particle forces
-// and their fused forms, are not state: they follow forces_, which a step does not change.)
-static_assert(sizeof(ParticleSystem) == 472,
+// (480: ParticleSystem::perParticle_, fused_ and fusable_, the force list seen as
+// per-particle forces and their fused forms, are not state: they follow forces_, which a step
+// does not change.)
+static_assert(sizeof(ParticleSystem) == 480,
               "ParticleSystem changed: add its new state to World::Snapshot (world_substep.cpp) "
               "and update this size");
 
