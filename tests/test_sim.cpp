@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <functional>
 
 #include "core/error.h"
 #include "scene/world_builder.h"
@@ -55,6 +57,82 @@ TEST(SolverInterface, StateIsPositionsThenVelocitiesAndDerivIsVelocityThenAccele
   ps.setState(s.data(), 0.5);
   EXPECT_EQ(ps.x[1], 42);
   EXPECT_EQ(ps.t, 0.5);
+}
+
+// The fused force loop (ParticleSystem::fusedAccel, and computeForces for a range: gravity
+// and drag, one or two of them, in either order) gives the bits of the force passes and the
+// gather (and of the passes and the contact forces), and fusedAccel declines whatever it does
+// not cover: three forces, a force without a fused form, a resting particle.
+TEST(SolverInterface, FusedForceLoopEqualsTheForcePassesBitForBit) {
+  using Make = std::function<std::unique_ptr<Force>()>;
+  const Make gravity = [] {
+    return std::make_unique<Gravity>(std::array<double, 3>{0.3, -9.81, -0.0});
+  };
+  const Make drag = [] { return std::make_unique<ViscousDrag>(0.37); };
+  const std::vector<std::vector<Make>> lists = {
+      {gravity}, {drag}, {gravity, drag}, {drag, gravity}, {gravity, gravity}, {drag, drag}};
+  constexpr std::size_t n = 37;
+  for (std::size_t l = 0; l < lists.size(); ++l) {
+    ParticleSystem ps;
+    for (std::size_t i = 0; i < n; ++i) {
+      ParticleInit p;
+      for (int k = 0; k < 3; ++k) {
+        p.x[k] = std::sin(1.0 + static_cast<double>(3 * i + k));
+        p.v[k] = 3.0 * std::cos(2.0 + static_cast<double>(7 * i + k));
+      }
+      p.v[0] = i == 5 ? -0.0 : p.v[0];
+      p.mass = 0.01 + 0.1 * static_cast<double>(i % 7);
+      p.pinned = i == 11;
+      ps.add(p);
+    }
+    for (const auto& make : lists[l]) ps.addForce(make());
+    const std::size_t b = 3, e = 31;  // a range that starts and ends inside the system
+    const std::size_t n3 = 3 * (e - b);
+    // The passes, written out: clear, each force's applyRange in order (then the contacts).
+    const auto passes = [&](bool contacts) {
+      std::vector<double> f(n3, 0.0);
+      for (const auto& force : ps.forces())
+        dynamic_cast<const PerParticleForce&>(*force).applyRange(ps, b, e, 0.0, f.data());
+      if (contacts) ps.applyContactForces(b, e, f.data());
+      return f;
+    };
+    const auto same = [](const std::vector<double>& p, const std::vector<double>& q) {
+      return p.size() == q.size() &&
+             std::memcmp(p.data(), q.data(), p.size() * sizeof(double)) == 0;
+    };
+    const std::vector<double> forces = passes(false);
+    std::vector<double> accel(n3), fused(n3, 99.0), f(n3, 99.0);
+    for (std::size_t i = b; i < e; ++i)
+      for (int k = 0; k < 3; ++k) accel[3 * (i - b) + k] = forces[3 * (i - b) + k] * ps.invMass[i];
+    std::vector<double> seconds(ps.forces().size());
+    ASSERT_TRUE(ps.fusedAccel(b, e, fused.data(), seconds.data())) << l;
+    EXPECT_TRUE(same(fused, accel)) << l;
+    ps.computeForces(b, e, 0.0, f.data(), seconds.data());  // the fused loop, forces only
+    EXPECT_TRUE(same(f, forces)) << l;
+    // Resting particles in the range (one pressed into its surface, one pulled off it): the
+    // contact forces need the forces first; computeForces adds them to the fused loop's.
+    ps.contactsEnabled = true;
+    for (const std::size_t i : {std::size_t{20}, std::size_t{24}}) {
+      ps.resting[i] = 1;
+      ps.contact[i].normal[1] = i == 20 ? 1.0f : -1.0f;
+      ps.contact[i].friction = 0.3f;
+    }
+    EXPECT_FALSE(ps.fusedAccel(b, e, fused.data(), nullptr)) << l;
+    EXPECT_TRUE(ps.fusedAccel(25, e, fused.data(), nullptr)) << l;
+    ps.computeForces(b, e, 0.0, f.data(), nullptr);
+    EXPECT_TRUE(same(f, passes(true))) << l;
+  }
+  ParticleSystem three;
+  three.add(ParticleInit{});
+  for (const auto& make : {gravity, drag, gravity}) three.addForce(make());
+  std::vector<double> a(3);
+  EXPECT_FALSE(three.fusedAccel(0, 1, a.data(), nullptr));
+  ParticleSystem spring;
+  spring.add(ParticleInit{});
+  spring.add(ParticleInit{});
+  spring.addForce(gravity());
+  spring.addForce(std::make_unique<DampedSprings>(std::vector<SpringDef>{{0, 1, 1.0, 1.0, 0.1}}));
+  EXPECT_FALSE(spring.fusedAccel(0, 1, a.data(), nullptr));
 }
 
 TEST(FreeFall, EveryIntegratorMatchesTheParabola) {

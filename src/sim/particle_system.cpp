@@ -30,18 +30,19 @@ void ParticleSystem::reserve(std::size_t n) {
 
 std::size_t ParticleSystem::add(const ParticleInit& p) {
   const std::size_t i = count();
-  x.insert(x.end(), p.x, p.x + 3);
-  // A pinned particle never moves: it keeps no velocity either (only its zero inverse mass
-  // would stop forces from moving it, not an initial velocity).
-  if (p.pinned)
-    v.insert(v.end(), 3, 0.0);
-  else
-    v.insert(v.end(), p.v, p.v + 3);
-  f.insert(f.end(), 3, 0.0);
+  // push_back per component: a range insert of 3 values calls memmove (placing 1M particles
+  // spent a quarter of its time there).
+  for (int k = 0; k < 3; ++k) {
+    x.push_back(p.x[k]);
+    // A pinned particle never moves: it keeps no velocity either (only its zero inverse
+    // mass would stop forces from moving it, not an initial velocity).
+    v.push_back(p.pinned ? 0.0 : p.v[k]);
+    f.push_back(0.0);
+    color.push_back(p.color[k]);
+  }
   mass.push_back(p.mass);
   invMass.push_back(p.pinned ? 0.0 : 1.0 / p.mass);
   radius.push_back(p.radius);
-  color.insert(color.end(), p.color, p.color + 3);
   id.push_back(nextId_++);
   age.push_back(0.0);
   lifetime.push_back(p.lifetime);
@@ -112,7 +113,88 @@ void ParticleSystem::computeForces() {
 
 void ParticleSystem::addForce(std::unique_ptr<Force> force) {
   perParticle_.push_back(dynamic_cast<PerParticleForce*>(force.get()));
+  fused_.push_back(perParticle_.back() ? perParticle_.back()->fused() : PerParticleForce::Fused{});
   forces_.push_back(std::move(force));
+  fusable_ = fused_.size() <= 2 && std::all_of(fused_.begin(), fused_.end(), [](const auto& term) {
+               return term.kind != PerParticleForce::Fused::Kind::None;
+             });
+}
+
+namespace {
+
+using Kind = PerParticleForce::Fused::Kind;
+
+// One force's fused term on one force component: exactly what its applyRange does to it.
+template <Kind K>
+inline double fusedTerm(double f, double m, double v, const PerParticleForce::Fused& t, int c) {
+  if constexpr (K == Kind::Weight) return f + m * t.g[c];  // Gravity: f += m g
+  return f - t.k * v;                                      // ViscousDrag: f -= k v
+}
+
+// The fused loop for forces of kinds K0 (and K1 unless None): per component, the cleared
+// accumulator and each force's term in order; then, if Gather, the gather · (1/m) into out
+// (else out gets the forces).
+template <Kind K0, Kind K1, bool Gather>
+void fusedLoop(const double* m, const double* w, const double* v, const PerParticleForce::Fused& t0,
+               const PerParticleForce::Fused& t1, std::size_t n, double* out) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double mi = m[i], wi = w[i];
+    for (int c = 0; c < 3; ++c) {
+      double f = 0.0;
+      f = fusedTerm<K0>(f, mi, v[3 * i + c], t0, c);
+      if constexpr (K1 != Kind::None) f = fusedTerm<K1>(f, mi, v[3 * i + c], t1, c);
+      out[3 * i + c] = Gather ? f * wi : f;
+    }
+  }
+}
+
+template <bool Gather>
+void fusedDispatch(const std::vector<PerParticleForce::Fused>& terms, const double* m,
+                   const double* w, const double* v, std::size_t n, double* out) {
+  const auto& t0 = terms[0];
+  const auto& t1 = terms.size() > 1 ? terms[1] : terms[0];
+  const Kind k0 = t0.kind, k1 = terms.size() > 1 ? t1.kind : Kind::None;
+  if (k0 == Kind::Weight && k1 == Kind::Drag)
+    fusedLoop<Kind::Weight, Kind::Drag, Gather>(m, w, v, t0, t1, n, out);
+  else if (k0 == Kind::Drag && k1 == Kind::Weight)
+    fusedLoop<Kind::Drag, Kind::Weight, Gather>(m, w, v, t0, t1, n, out);
+  else if (k0 == Kind::Weight && k1 == Kind::Weight)
+    fusedLoop<Kind::Weight, Kind::Weight, Gather>(m, w, v, t0, t1, n, out);
+  else if (k0 == Kind::Drag && k1 == Kind::Drag)
+    fusedLoop<Kind::Drag, Kind::Drag, Gather>(m, w, v, t0, t1, n, out);
+  else if (k0 == Kind::Weight)
+    fusedLoop<Kind::Weight, Kind::None, Gather>(m, w, v, t0, t1, n, out);
+  else
+    fusedLoop<Kind::Drag, Kind::None, Gather>(m, w, v, t0, t1, n, out);
+}
+
+}  // namespace
+
+bool ParticleSystem::fused(std::size_t begin, std::size_t end, bool gather, double* out,
+                           double* seconds) {
+  if (!fusable_) return false;
+  const double start = seconds ? Stopwatch::now() : 0.0;
+  const double* m = mass.data() + begin;
+  const double* w = invMass.data() + begin;
+  const double* vs = v.data() + 3 * begin;
+  if (gather)
+    fusedDispatch<true>(fused_, m, w, vs, end - begin, out);
+  else
+    fusedDispatch<false>(fused_, m, w, vs, end - begin, out);
+  const std::size_t nf = forces_.size();
+  if (seconds) {
+    const double share = (Stopwatch::now() - start) / static_cast<double>(nf);
+    for (std::size_t k = 0; k < nf; ++k) seconds[k] += share;
+  }
+  if (begin == 0)
+    for (auto& force : forces_) ++force->calls;
+  return true;
+}
+
+bool ParticleSystem::fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds) {
+  if (!fusable_) return false;
+  if (contactsEnabled && std::memchr(resting.data() + begin, 1, end - begin)) return false;
+  return fused(begin, end, /*gather=*/true, a, seconds);
 }
 
 bool ParticleSystem::separable() const {
@@ -122,11 +204,19 @@ bool ParticleSystem::separable() const {
 
 void ParticleSystem::computeForces(std::size_t begin, std::size_t end, double time, double* fBlock,
                                    double* seconds) {
+  if (fused(begin, end, /*gather=*/false, fBlock, seconds)) {  // 1-2 in one loop
+    if (contactsEnabled) applyContactForces(begin, end, fBlock);
+    return;
+  }
   std::fill(fBlock, fBlock + 3 * (end - begin), 0.0);
   for (std::size_t k = 0; k < forces_.size(); ++k) {
-    Stopwatch sw;
-    perParticle_[k]->applyRange(*this, begin, end, time, fBlock);
-    seconds[k] += sw.seconds();
+    if (seconds) {
+      Stopwatch sw;
+      perParticle_[k]->applyRange(*this, begin, end, time, fBlock);
+      seconds[k] += sw.seconds();
+    } else {
+      perParticle_[k]->applyRange(*this, begin, end, time, fBlock);
+    }
     if (begin == 0) ++forces_[k]->calls;
   }
   if (contactsEnabled) applyContactForces(begin, end, fBlock);

@@ -20,6 +20,7 @@ class Gravity final : public PerParticleForce {
   bool hasJacobians() const override { return true; }
   bool linearizes() const override { return true; }
   bool blockDiagonalSystem() const override { return true; }  // no part at all
+  Fused fused() const override { return {Fused::Kind::Weight, {g_[0], g_[1], g_[2]}, 0.0}; }
 
  private:
   std::array<double, 3> g_;
@@ -40,6 +41,7 @@ class ViscousDrag final : public PerParticleForce {
   void addSystemProduct(const double* p, double* out) const override;
   void addDiagonalBlocks(double* blocks) const override;
   bool blockDiagonalSystem() const override { return true; }
+  Fused fused() const override { return {Fused::Kind::Drag, {0.0, 0.0, 0.0}, k_}; }
 
  private:
   double k_;
