@@ -221,30 +221,11 @@ int renderFromCache(const SceneSpec& spec, const RunOptions& opt) {
   Progress progress(count, opt.quiet);
   Frame frame;
   TraceRows rows;
-  Image image;
   double readSeconds = 0, renderSeconds = 0, readbackSeconds = 0, waitSeconds = 0;
   // As in runPipeline: frame k is rasterised while frame k-1 goes to the sinks and frame k+1
   // is read from the cache.
-  const bool overlap = renderOverlap();
-  int submitted = -1;   // submitted and not read back yet, or -1
-  int imageIndex = -1;  // the frame in `image`, not yet handed to the sinks, or -1
-  auto readSubmitted = [&] {
-    sw.restart();
-    renderer->waitSubmitted();
-    renderSeconds += sw.seconds();
-    sw.restart();
-    renderer->readback(image);
-    readbackSeconds += sw.seconds();
-    imageIndex = submitted;
-    submitted = -1;
-  };
-  auto pushImage = [&] {
-    sw.restart();
-    if (video) video->push(image);
-    if (png) png->push(imageIndex, std::move(image));
-    waitSeconds += sw.seconds();
-    imageIndex = -1;
-  };
+  std::optional<FramesInFlight> inFlight;
+  if (renderer) inFlight.emplace(*renderer, video.get(), png.get());
   for (int k = first; k <= last; ++k) {
     if (interrupted()) {
       progress.finish();
@@ -255,19 +236,15 @@ int renderFromCache(const SceneSpec& spec, const RunOptions& opt) {
     cache.read(k, frame, rows);
     readSeconds += sw.seconds();
     if (trace) trace->write(rows.t, rows.count(), rows.ids.data(), rows.x.data(), rows.v.data());
-    if (renderer) {
-      if (submitted >= 0) readSubmitted();  // frame k-1: the renderer is free for frame k
-      sw.restart();
-      renderer->submit(frame);
-      renderSeconds += sw.seconds();
-      submitted = k;
-      if (!overlap) readSubmitted();
-      if (imageIndex >= 0) pushImage();  // while frame k is rasterised
-    }
+    if (inFlight) inFlight->submit(frame, k);
     progress.update(k - first + 1);
   }
-  if (submitted >= 0) readSubmitted();
-  if (imageIndex >= 0) pushImage();
+  if (inFlight) {
+    inFlight->finish();
+    renderSeconds += inFlight->render;
+    readbackSeconds += inFlight->readback;
+    waitSeconds += inFlight->sinkWait;
+  }
   sw.restart();
   if (png) png->finish();
   if (video) video->finish();

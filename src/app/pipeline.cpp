@@ -111,6 +111,43 @@ bool renderOverlap() {
   return env == nullptr || std::strcmp(env, "0") != 0;
 }
 
+FramesInFlight::FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png)
+    : renderer_(renderer), video_(video), png_(png), overlap_(renderOverlap()) {}
+
+void FramesInFlight::readSubmitted() {
+  Stopwatch sw;
+  renderer_.waitSubmitted();
+  render += sw.seconds();
+  sw.restart();
+  renderer_.readback(image_);
+  readback += sw.seconds();
+  imageIndex_ = submitted_;
+  submitted_ = -1;
+}
+
+void FramesInFlight::pushImage() {
+  Stopwatch sw;
+  if (video_) video_->push(image_);
+  if (png_) png_->push(imageIndex_, std::move(image_));
+  sinkWait += sw.seconds();
+  imageIndex_ = -1;
+}
+
+void FramesInFlight::submit(const Frame& frame, int index) {
+  if (submitted_ >= 0) readSubmitted();  // frame k-1: the renderer is free for frame k
+  Stopwatch sw;
+  renderer_.submit(frame);
+  render += sw.seconds();
+  submitted_ = index;
+  if (!overlap_) readSubmitted();
+  if (imageIndex_ >= 0) pushImage();  // while frame k is rasterised
+}
+
+void FramesInFlight::finish() {
+  if (submitted_ >= 0) readSubmitted();
+  if (imageIndex_ >= 0) pushImage();
+}
+
 int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   if (!opt.fromCache.empty()) return renderFromCache(spec, opt);
   const int last = checkFrameRange(spec.frameCount(), opt, "the scene");
@@ -153,7 +190,6 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   const int frames = last + 1;  // simulated: up to the last frame asked for
   Progress progress(frames, opt.quiet);
   Frame frame;
-  Image image;
   double stepUsed = 0.0;
   std::size_t peak = 0;
   std::vector<double> e0;
@@ -165,32 +201,9 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   TraceRows rows;
   std::vector<FrameRetry> retries;  // --substep-on-instability
 
-  // Overlap: frame k is submitted (Renderer::submit) and rasterised on llvmpipe's threads
-  // while the main thread hands frame k-1's image to the sinks and simulates frame k+1; its
-  // read-back waits until just before frame k+1 is submitted. PARTSIM_RENDER_OVERLAP=0 reads
-  // every frame back right after submitting it (the serial order; for A/B runs).
-  const bool overlap = renderOverlap();
-  int submitted = -1;  // the frame submitted and not read back yet, or -1
-  bool imageReady = false;
-  int imageIndex = -1;  // the frame in `image`, read back and not yet handed to the sinks
-  auto readSubmitted = [&] {
-    sw.restart();
-    renderer->waitSubmitted();
-    st.render += sw.seconds();
-    sw.restart();
-    renderer->readback(image);
-    st.readback += sw.seconds();
-    imageReady = true;
-    imageIndex = submitted;
-    submitted = -1;
-  };
-  auto pushImage = [&] {
-    sw.restart();
-    if (video) video->push(image);
-    if (png) png->push(imageIndex, std::move(image));
-    st.sinkWait += sw.seconds();
-    imageReady = false;
-  };
+  // Frame k is rasterised while frame k-1 goes to the sinks and frame k+1 is simulated.
+  std::optional<FramesInFlight> inFlight;
+  if (renderer) inFlight.emplace(*renderer, video.get(), png.get());
 
   for (int k = 0; k < frames; ++k) {
     if (interrupted()) {
@@ -234,19 +247,15 @@ int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
       st.render += sw.seconds();
       if (cache) cache->write(frame, rows);
     }
-    if (renderer && drawn) {
-      if (submitted >= 0) readSubmitted();  // frame k-1: the renderer is free for frame k
-      sw.restart();
-      renderer->submit(frame);
-      st.render += sw.seconds();
-      submitted = k;
-      if (!overlap) readSubmitted();
-      if (imageReady) pushImage();  // while frame k is rasterised
-    }
+    if (renderer && drawn) inFlight->submit(frame, k);
     progress.update(k + 1);
   }
-  if (submitted >= 0) readSubmitted();
-  if (imageReady) pushImage();
+  if (inFlight) {
+    inFlight->finish();
+    st.render += inFlight->render;
+    st.readback += inFlight->readback;
+    st.sinkWait += inFlight->sinkWait;
+  }
   if (stepUsed == 0.0) stepUsed = (1.0 / spec.fps) / std::ceil((1.0 / spec.fps) / spec.dt - 1e-9);
 
   sw.restart();
