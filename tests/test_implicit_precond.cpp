@@ -67,6 +67,19 @@ void expectBlocksAreTheDiagonalOfA(ParticleSystem& ps, const std::vector<double>
     }
 }
 
+// Both worlds take one step of 1/60 s; returns the largest difference of their positions and
+// of their velocities times the step (metres).
+double stepBoth(World& a, World& b) {
+  a.step(1.0 / 60);
+  b.step(1.0 / 60);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.particles.x.size(); ++i) {
+    worst = std::max(worst, std::abs(a.particles.x[i] - b.particles.x[i]));
+    worst = std::max(worst, std::abs(a.particles.v[i] - b.particles.v[i]) / 60);
+  }
+  return worst;
+}
+
 }  // namespace
 
 TEST(BlockJacobi, DiagonalBlocksAreTheDiagonalOfTheSystemMatrix) {
@@ -135,14 +148,7 @@ TEST(BlockJacobi, ConvergesToTheSameStepsAsTheMassDiagonal) {
     implicitOf(*a).setPreconditioner(Pre::Mass);
     implicitOf(*b).setPreconditioner(Pre::BlockJacobi);
     double worst = 0.0;
-    for (int k = 0; k < 60; ++k) {
-      a->step(1.0 / 60);
-      b->step(1.0 / 60);
-      for (std::size_t i = 0; i < a->particles.x.size(); ++i) {
-        worst = std::max(worst, std::abs(a->particles.x[i] - b->particles.x[i]));
-        worst = std::max(worst, std::abs(a->particles.v[i] - b->particles.v[i]) / 60);
-      }
-    }
+    for (int k = 0; k < 60; ++k) worst = std::max(worst, stepBoth(*a, *b));
     EXPECT_LT(worst, 1e-9) << "y " << y;
     EXPECT_EQ(implicitOf(*a).cgUnconverged(), 0) << y;
     EXPECT_EQ(implicitOf(*b).cgUnconverged(), 0) << y;
@@ -165,14 +171,7 @@ TEST(Multilevel, ConvergesToTheSameStepsAsTheMassDiagonal) {
     implicitOf(*a).setPreconditioner(Pre::Mass);
     implicitOf(*b).setPreconditioner(Pre::Multilevel);
     double worst = 0.0;
-    for (int k = 0; k < 30; ++k) {
-      a->step(1.0 / 60);
-      b->step(1.0 / 60);
-      for (std::size_t i = 0; i < a->particles.x.size(); ++i) {
-        worst = std::max(worst, std::abs(a->particles.x[i] - b->particles.x[i]));
-        worst = std::max(worst, std::abs(a->particles.v[i] - b->particles.v[i]) / 60);
-      }
-    }
+    for (int k = 0; k < 30; ++k) worst = std::max(worst, stepBoth(*a, *b));
     EXPECT_LT(worst, 1e-9) << "y " << y;
     EXPECT_EQ(implicitOf(*b).cgUnconverged(), 0) << y;
     EXPECT_EQ(implicitOf(*b).levelSizes().size(), 2u) << y;
@@ -211,12 +210,7 @@ TEST(WarmStart, ConvergesToTheSameStepsAsAColdStart) {
       implicitOf(*b).setWarmStart(true);
       double worst = 0.0;
       for (int k = 0; k < 60; ++k) {
-        a->step(1.0 / 60);
-        b->step(1.0 / 60);
-        for (std::size_t i = 0; i < a->particles.x.size(); ++i) {
-          worst = std::max(worst, std::abs(a->particles.x[i] - b->particles.x[i]));
-          worst = std::max(worst, std::abs(a->particles.v[i] - b->particles.v[i]) / 60);
-        }
+        worst = std::max(worst, stepBoth(*a, *b));
         for (std::size_t i = 0; i < b->particles.count(); ++i)
           if (b->particles.invMass[i] == 0.0) {
             for (int c = 0; c < 3; ++c)
