@@ -350,6 +350,86 @@ TEST(ClothDynamics, ClothOnSphereNeverPenetratesNorGainsEnergy) {
   EXPECT_LT(worstStrain, 0.05);
 }
 
+// The landing must not depend on the CG iterates: the worst energy after it stays below
+// the start, and nothing moves faster than free fall from the cloth's height, for CG
+// tolerances around the scene's (and far below it). Friction used to be explicit: a cloth
+// corner landing on the ground (mu 0.5) pressed with N up to ~1000 times its weight
+// (springs squeezed against the ground) got h·mu·N/m ≈ 15–90 m/s of friction per step
+// against a slide of 0.2–0.5 m/s (kinetic), or had up to mu·N of spring force cancelled
+// (static) while the implicit step relaxed the springs, and was thrown off at 8–20 m/s:
+// the energy jumped from ~3 J to 7–33 J at tolerances 1.1e-4, 9e-5, 1e-5 and 1e-6 (with the
+// plane constraints of the implicit step switched off; with them the same throws waited
+// for other iterates, e.g. another preconditioner). Friction now enters the implicit step
+// as a drag (ParticleSystem::applyContactForces): it can stop a slide, never reverse it.
+TEST(ClothDynamics, ClothOnSphereLandsWithoutSpikesForAnyCgTolerance) {
+  for (double tolerance : {1e-4, 1.1e-4, 9e-5, 1e-5, 1e-6}) {
+    SCOPED_TRACE("cg_tolerance " + std::to_string(tolerance));
+    SceneSpec spec = parseScene(std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
+    spec.cgTolerance = tolerance;
+    auto w = buildWorld(spec);
+    World& world = *w;
+    const ParticleSystem& ps = world.particles;
+    const double h = 1.0 / 60.0, e0 = world.energy();
+    double fastest = 0.0, worstLaterEnergy = 0.0;
+    std::size_t fastestParticle = 0;
+    int fastestStep = 0;
+    for (int k = 1; k <= 2 * 60; ++k) {
+      world.step(h);
+      for (std::size_t i = 0; i < ps.count(); ++i) {
+        const double* v = &ps.v[3 * i];
+        const double speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        ASSERT_TRUE(std::isfinite(speed));
+        if (speed > fastest) fastest = speed, fastestParticle = i, fastestStep = k;
+      }
+      if (k > 30) worstLaterEnergy = std::max(worstLaterEnergy, world.energy());
+    }
+    std::printf(
+        "    cg_tolerance %g: energy %.4g J, after 0.5 s at most %.4g J; fastest %.2f m/s "
+        "(particle %zu, step %d)\n",
+        tolerance, e0, worstLaterEnergy, fastest, fastestParticle, fastestStep);
+    EXPECT_LT(worstLaterEnergy, e0);
+    EXPECT_LT(fastest, 6.0);  // free fall from 1.6 m: 5.6 m/s
+  }
+}
+
+// Kinetic friction can stop a slide in a step but never send it back. A particle sliding at
+// 1 m/s on a plane (mu 0.5) under a strong gravity, 1000 m/s²: explicit friction would
+// change its velocity by h·mu·g = 5 m/s a step and throw it back at 4 m/s. As a drag in the
+// implicit step it slows to v/(1 + h·mu·g/v) each step and comes to rest going forward.
+TEST(ClothSupport, ImplicitFrictionStopsASlideWithoutReversingIt) {
+  auto w = worldOf(kHead + R"(
+[solver]
+integrator = "implicit-euler"
+dt = 0.01
+rest_speed = 0.01
+[[particle]]
+position = [0.0, 0.0, 0.0]
+velocity = [1.0, 0.0, 0.0]
+[[force]]
+type = "gravity"
+g = [0.0, -1000.0, 0.0]
+[[collider]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 1.0, 0.0]
+restitution = 0.0
+friction = 0.5
+)");
+  const ParticleSystem& ps = w->particles;
+  double vPrev = 1.0, xPrev = 0.0;
+  for (int k = 1; k <= 20; ++k) {
+    w->step(0.01);
+    const double vx = ps.v[0], x = ps.x[0];
+    EXPECT_GE(vx, 0.0) << "step " << k;            // never reversed
+    EXPECT_LE(vx, vPrev + 1e-12) << "step " << k;  // only slowed
+    EXPECT_GE(x, xPrev - 1e-12) << "step " << k;   // never back
+    EXPECT_NEAR(ps.x[1], 0.0, 1e-9) << "step " << k;
+    vPrev = vx, xPrev = x;
+  }
+  EXPECT_LT(vPrev, 1e-2);  // at rest (stuck) by the end
+  EXPECT_LT(xPrev, 0.05);  // it stopped within a few steps, not sliding on at 1 m/s
+}
+
 // A particle sliding over the top of a frictionless sphere keeps its speed along it: the
 // swept test used to put it back at its entry point on every other step (each step from
 // the surface dips in along the chord), so it covered only ~60 % of the way and a cloth

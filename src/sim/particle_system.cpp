@@ -107,7 +107,13 @@ void ParticleSystem::computeForces() {
     force->seconds += sw.seconds();
     ++force->calls;
   }
-  if (contactsEnabled) applyContactForces();  // only scenes with colliders pay for it
+  if (contactsEnabled) {  // only scenes with colliders pay for it
+    frictionDrag_.resize(count());
+    parallel::fill(frictionDrag_.data(), frictionDrag_.size(), 0.0);
+    applyContactForces();
+  } else {
+    frictionDrag_.clear();
+  }
 }
 
 void ParticleSystem::addForce(std::unique_ptr<Force> force) {
@@ -171,15 +177,44 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
     const double limit = mu * normalForce;
     if (vtLen2 < stickSpeed * stickSpeed && ftLen2 <= limit * limit) {
       for (int k = 0; k < 3; ++k) fi[k] = 0.0;  // static friction holds
+      // It holds against the forces of the start of the step; an implicit step also
+      // moves the springs, and a cancelled f_t that they relax during the step would push
+      // the particle instead (up to mu·N: with N hundreds of times the weight, tens of m/s,
+      // see below). So it also resists the tangential velocity the step produces, as a
+      // drag that reaches mu·N at the sticking speed (c = mu·N / stickSpeed): a particle
+      // that sticks leaves the step below about stickSpeed, and respond() stops it there.
+      if (frictionDrag_.size() == count()) frictionDrag_[i] = limit / stickSpeed;
       sticking[i] = 1;
       continue;
     }
     sticking[i] = 0;
-    const double* dir = vtLen2 > 0.0 ? vt : fi;
-    const double len = std::sqrt(vtLen2 > 0.0 ? vtLen2 : ftLen2);
+    // Kinetic friction, mu·N against the sliding. Applied explicitly over a step h it is
+    // an impulse mu·N·h, which can exceed the momentum of the sliding: it would not stop
+    // the particle but send it back. Implicit steps therefore see it as what it is at
+    // this velocity, a drag -c v_t with c = mu·N/|v_t| (jacobianProducts, systemProduct):
+    // backward Euler evaluates it at the end of the step, mu·N·|v_t'|/|v_t| against v_t',
+    // which can slow a slide to rest and never reverses it — for the particle together
+    // with the cloth its springs tie it to, which an explicit cap at m|v_t|/h would not
+    // know about. Measured on scenes/cloth.toml with CG iterates other than those of
+    // cg_tolerance 1e-4 (and no plane constraints): a cloth corner landing on the ground
+    // (mu 0.5), pressed with N ≈ 0.4–1.7 N (up to 700 times its weight: springs squeezed
+    // against the ground), sliding at 0.3–0.5 m/s, got h·mu·N/m ≈ 15–58 m/s of explicit
+    // "friction" and was thrown back at 8–20 m/s, the energy rising from 3 to 7–33 J.
+    // (The drag's coefficient is at most that of static friction, mu·N / stickSpeed: a
+    // particle barely moving, pushed on by more than mu·N, must not make the step's matrix
+    // arbitrarily stiff.)
+    if (vtLen2 > 0.0) {
+      const double len = std::sqrt(vtLen2);
+      for (int k = 0; k < 3; ++k) fi[k] -= limit / len * vt[k];
+      if (frictionDrag_.size() == count())
+        frictionDrag_[i] = limit / std::max(len, stickSpeed > 0.0 ? stickSpeed : len);
+      continue;
+    }
+    // Not moving, tangential force above mu·N: mu·N against that force (less than it).
+    const double len = std::sqrt(ftLen2);
     if (len > 0.0) {
       const double s = limit / len;
-      for (int k = 0; k < 3; ++k) fi[k] -= s * dir[k];
+      for (int k = 0; k < 3; ++k) fi[k] -= s * fi[k];
     }
   }
 }
@@ -206,6 +241,9 @@ void ParticleSystem::accelEval(double* a) {
 void ParticleSystem::forceEval(double* out) {
   computeForces();
   parallel::copy(f.data(), f.size(), out);
+  frictionList_.clear();  // the sliding particles whose friction the step treats as a drag
+  for (std::size_t i = 0; i < frictionDrag_.size(); ++i)
+    if (frictionDrag_[i] > 0.0) frictionList_.push_back(i);
 }
 
 void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double* out) {
@@ -215,6 +253,13 @@ void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double
     Stopwatch sw;
     force->addJacobianProducts(*this, dx, dv, out, Force::JacobianForm::Symmetric);
     force->seconds += sw.seconds();
+  }
+  if (dv == nullptr) return;
+  for (std::size_t i : frictionList_) {  // kinetic friction as a drag: ∂f/∂v = -c P_t
+    const float* nrm = contact[i].normal;
+    const double* d = &dv[3 * i];
+    const double dn = d[0] * nrm[0] + d[1] * nrm[1] + d[2] * nrm[2];
+    for (int k = 0; k < 3; ++k) out[3 * i + k] -= frictionDrag_[i] * (d[k] - dn * nrm[k]);
   }
 }
 
@@ -227,6 +272,7 @@ bool ParticleSystem::prepareSystem(double h) {
     force->prepareImplicit(*this, h);
     force->seconds += sw.seconds();
   }
+  systemStep_ = h;
   return true;
 }
 
@@ -240,6 +286,13 @@ void ParticleSystem::systemProduct(const double* p, double* out) {
     Stopwatch sw;
     force->addSystemProduct(p, out);
     force->seconds += sw.seconds();
+  }
+  for (std::size_t i : frictionList_) {  // - h ∂f/∂v of the friction drag: h c P_t
+    const float* nrm = contact[i].normal;
+    const double* d = &p[3 * i];
+    const double dn = d[0] * nrm[0] + d[1] * nrm[1] + d[2] * nrm[2];
+    const double hc = systemStep_ * frictionDrag_[i];
+    for (int k = 0; k < 3; ++k) out[3 * i + k] += hc * (d[k] - dn * nrm[k]);
   }
 }
 
@@ -256,6 +309,14 @@ bool ParticleSystem::systemDiagonal(double* blocks) {
   }
   for (auto& force : forces_)
     if (force->hasJacobians()) force->addDiagonalBlocks(blocks);
+  for (std::size_t i : frictionList_) {  // the friction drag's h c P_t
+    const float* u = contact[i].normal;
+    const double hc = systemStep_ * frictionDrag_[i];
+    double* b = &blocks[6 * i];
+    b[0] += hc * (1.0 - u[0] * u[0]), b[1] += hc * (1.0 - u[1] * u[1]);
+    b[2] += hc * (1.0 - u[2] * u[2]);
+    b[3] -= hc * u[0] * u[1], b[4] -= hc * u[0] * u[2], b[5] -= hc * u[1] * u[2];
+  }
   return true;
 }
 

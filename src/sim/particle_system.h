@@ -137,6 +137,13 @@ class ParticleSystem final : public ImplicitSystem {
   std::vector<Constraint> constraints_;
   std::vector<std::uint8_t> constrained_;  // per particle, 1 while in constraints_
   const std::vector<std::unique_ptr<Collider>>* colliders_ = nullptr;
+  // Kinetic friction as a drag for implicit steps (applyContactForces): per particle the
+  // coefficient c = mu·N/|v_t| of the last force evaluation (0: none), the particles that
+  // have one (gathered by forceEval), and the step prepareSystem was given. Scratch of one
+  // step, not state: forceEval at the start of every step sets them.
+  std::vector<double> frictionDrag_;
+  std::vector<std::size_t> frictionList_;
+  double systemStep_ = 0.0;
 };
 
 }  // namespace partsim

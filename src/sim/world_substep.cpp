@@ -32,8 +32,9 @@ struct World::Snapshot {
 // retried frame would not start from the same state): this fails to compile until then.
 // (ParticleSystem::perParticle_, the force list seen as per-particle forces, is not state: it
 // follows forces_, which a step does not change; nor are constraints_ and constrained_, one
-// implicit step's scratch, empty between steps, and colliders_, the World's own list.)
-static_assert(sizeof(ParticleSystem) == 504,
+// implicit step's scratch, empty between steps, and colliders_, the World's own list; nor
+// frictionDrag_, frictionList_ and systemStep_, which every step's force evaluation sets.)
+static_assert(sizeof(ParticleSystem) == 560,
               "ParticleSystem changed: add its new state to World::Snapshot (world_substep.cpp) "
               "and update this size");
 
