@@ -343,7 +343,7 @@ TEST(ClothDynamics, ClothOnSphereNeverPenetratesNorGainsEnergy) {
   EXPECT_GT(onGround, 50u) << "the cloth should reach the ground";
   EXPECT_LT(fastest, 6.0);  // free fall from 1.6 m: 5.6 m/s
   // The landing stores a transient in the springs (the first particles to touch are put
-  // back on the ball while their neighbours still fall: about +45 % for two steps, damped
+  // back on the ball while their neighbours still fall: +45–65 % for two steps, damped
   // at once); after it the energy stays below the start.
   EXPECT_LT(worstEnergy, 2.0 * e0);
   EXPECT_LT(worstLaterEnergy, e0);
