@@ -18,6 +18,7 @@
 #include "sim/forces/spring.h"
 #include "sim/particle_system.h"
 #include "sim/world.h"
+#include "solvers/implicit_euler.h"
 #include "test_helpers.h"
 
 using namespace partsim;
@@ -361,13 +362,22 @@ TEST(ClothDynamics, ClothOnSphereNeverPenetratesNorGainsEnergy) {
 // plane constraints of the implicit step switched off; with them the same throws waited
 // for other iterates, e.g. another preconditioner). Friction now enters the implicit step
 // as a drag (ParticleSystem::applyContactForces): it can stop a slide, never reverse it.
+// The same at the scene's tolerance with the other preconditioners (other iterates again).
 TEST(ClothDynamics, ClothOnSphereLandsWithoutSpikesForAnyCgTolerance) {
-  for (double tolerance : {1e-4, 1.1e-4, 9e-5, 1e-5, 1e-6}) {
-    SCOPED_TRACE("cg_tolerance " + std::to_string(tolerance));
+  using Pre = ImplicitEuler::Preconditioner;
+  const std::pair<double, Pre> cases[] = {
+      {1e-4, Pre::Mass}, {1.1e-4, Pre::Mass},      {9e-5, Pre::Mass},      {1e-5, Pre::Mass},
+      {1e-6, Pre::Mass}, {1e-4, Pre::BlockJacobi}, {1e-4, Pre::Multilevel}};
+  for (const auto& [tolerance, preconditioner] : cases) {
+    const char* preName = preconditioner == Pre::Mass          ? "mass"
+                          : preconditioner == Pre::BlockJacobi ? "block Jacobi"
+                                                               : "multilevel";
+    SCOPED_TRACE("cg_tolerance " + std::to_string(tolerance) + ", " + preName);
     SceneSpec spec = parseScene(std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
     spec.cgTolerance = tolerance;
     auto w = buildWorld(spec);
     World& world = *w;
+    dynamic_cast<ImplicitEuler&>(*world.integrator).setPreconditioner(preconditioner);
     const ParticleSystem& ps = world.particles;
     const double h = 1.0 / 60.0, e0 = world.energy();
     double fastest = 0.0, worstLaterEnergy = 0.0;
@@ -384,9 +394,9 @@ TEST(ClothDynamics, ClothOnSphereLandsWithoutSpikesForAnyCgTolerance) {
       if (k > 30) worstLaterEnergy = std::max(worstLaterEnergy, world.energy());
     }
     std::printf(
-        "    cg_tolerance %g: energy %.4g J, after 0.5 s at most %.4g J; fastest %.2f m/s "
+        "    cg_tolerance %g, %s: energy %.4g J, after 0.5 s at most %.4g J; fastest %.2f m/s "
         "(particle %zu, step %d)\n",
-        tolerance, e0, worstLaterEnergy, fastest, fastestParticle, fastestStep);
+        tolerance, preName, e0, worstLaterEnergy, fastest, fastestParticle, fastestStep);
     EXPECT_LT(worstLaterEnergy, e0);
     EXPECT_LT(fastest, 6.0);  // free fall from 1.6 m: 5.6 m/s
   }

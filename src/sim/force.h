@@ -6,6 +6,9 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
+
+#include "solvers/implicit_system.h"
 
 namespace partsim {
 
@@ -39,6 +42,11 @@ class Force {
   virtual void prepareImplicit(const ParticleSystem&, double /*h*/) {}
   virtual void addSystemProduct(const double* /*p*/, double* /*out*/) const {}
   virtual void addDiagonalBlocks(double* /*blocks*/) const {}
+  // Its part of A as a graph (ImplicitSystem::systemGraph): pairwise terms appended to edges
+  // (true), or, for a force whose part is block-diagonal (blockDiagonalSystem()), none: then
+  // addDiagonalBlocks is its whole part.
+  virtual bool addSystemEdges(std::vector<SystemEdge>& /*edges*/) const { return false; }
+  virtual bool blockDiagonalSystem() const { return false; }
 
   // For the blow-up guard: how this force involves particle i, or "" if it does not act on
   // it. h is the step in use (springs report their stiffness against it).
@@ -63,6 +71,19 @@ class PerParticleForce : public Force {
   virtual void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double t,
                           double* f) const = 0;
   virtual std::size_t grain() const;  // parallel::kGrainParticles unless overridden
+
+  // The fused form: a force whose applyRange is exactly f += m g (gravity: Weight, with g)
+  // or f -= k v (viscous drag: Drag, with k) says so, and a block of particles under one or
+  // two such forces is evaluated in one loop, forces and gather together, with the same
+  // operations in the same order as the passes (ParticleSystem::fusedAccel). None: the
+  // force has only its applyRange.
+  struct Fused {
+    enum class Kind { None, Weight, Drag };
+    Kind kind = Kind::None;
+    double g[3] = {0.0, 0.0, 0.0};  // Weight
+    double k = 0.0;                 // Drag
+  };
+  virtual Fused fused() const { return {}; }
 };
 
 }  // namespace partsim
