@@ -42,11 +42,13 @@
 // cloths (1.2× on 32², none on 16²); it is not mesh-independent (piecewise-constant coarse
 // spaces are weak, and a multiplicative V-cycle would cost 2 more products per iteration), and
 // at CG 1e-13 it needs more iterations than block Jacobi (its eigenvalues spread wider).
-// It is not the default yet: every change of the iterates changes the cloth-on-sphere
-// trajectory at CG 1e-4, and that scene's contacts can throw single particles off at 10-50 m/s
-// (one-step energy spikes of 15-400 J) — with the mass diagonal too at cg_tolerance 9e-5, 1e-5
-// and 1e-6; ClothDynamics.ClothOnSphere passes at 1e-4 with the mass diagonal by luck. Once the
-// contacts are fixed, kDefaultPreconditioner can be changed. The products A·p use each force's
+// It is not the default yet. It was held back by one-step energy spikes of the cloth-on-sphere
+// scene (15-400 J, cloth particles pressed into the ground thrown off at 10-50 m/s) that any
+// change of the iterates could trigger, with the mass diagonal too. Their cause was friction
+// applied as an explicit force, now a drag inside the solve (ParticleSystem, contacts), and
+// ClothDynamics.ClothOnSphereLandsWithoutSpikesForAnyCgTolerance checks all three
+// preconditioners; switching kDefaultPreconditioner (and re-blessing the cloth golden image)
+// is the next step. The products A·p use each force's
 // linearisation cached once per step (Force::prepareImplicit: per spring its direction and two
 // coefficients, no sqrt per iteration). A system without that form falls back to
 // jacobianProducts and the mass diagonal. Stopped when |r| <= cgTolerance·|b| (relative
