@@ -344,12 +344,16 @@ void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double
     force->addJacobianProducts(*this, dx, dv, out, Force::JacobianForm::Symmetric);
     force->seconds += sw.seconds();
   }
-  if (dv == nullptr) return;
-  for (std::size_t i : frictionList_) {  // kinetic friction as a drag: ∂f/∂v = -c P_t
+  if (dv != nullptr) addFrictionDrag(dv, -1.0, out);  // kinetic friction: ∂f/∂v = -c P_t
+}
+
+void ParticleSystem::addFrictionDrag(const double* d, double scale, double* out) const {
+  for (std::size_t i : frictionList_) {
     const float* nrm = contact[i].normal;
-    const double* d = &dv[3 * i];
-    const double dn = d[0] * nrm[0] + d[1] * nrm[1] + d[2] * nrm[2];
-    for (int k = 0; k < 3; ++k) out[3 * i + k] -= frictionDrag_[i] * (d[k] - dn * nrm[k]);
+    const double* di = &d[3 * i];
+    const double dn = di[0] * nrm[0] + di[1] * nrm[1] + di[2] * nrm[2];
+    const double c = scale * frictionDrag_[i];
+    for (int k = 0; k < 3; ++k) out[3 * i + k] += c * (di[k] - dn * nrm[k]);
   }
 }
 
@@ -377,13 +381,7 @@ void ParticleSystem::systemProduct(const double* p, double* out) {
     force->addSystemProduct(p, out);
     force->seconds += sw.seconds();
   }
-  for (std::size_t i : frictionList_) {  // - h ∂f/∂v of the friction drag: h c P_t
-    const float* nrm = contact[i].normal;
-    const double* d = &p[3 * i];
-    const double dn = d[0] * nrm[0] + d[1] * nrm[1] + d[2] * nrm[2];
-    const double hc = systemStep_ * frictionDrag_[i];
-    for (int k = 0; k < 3; ++k) out[3 * i + k] += hc * (d[k] - dn * nrm[k]);
-  }
+  addFrictionDrag(p, systemStep_, out);  // - h ∂f/∂v of the friction drag: h c P_t
 }
 
 namespace {
@@ -478,7 +476,11 @@ void ParticleSystem::filter(double* a) const {
 }
 
 std::size_t ParticleSystem::constrainCrossings(const double* x1, double h, double* dv) {
-  if (colliders_ == nullptr || colliders_->empty() || !(h > 0.0)) return 0;
+  // Only planes constrain (Collider::planar): without one, no pass over the particles.
+  if (colliders_ == nullptr || !(h > 0.0) ||
+      std::none_of(colliders_->begin(), colliders_->end(),
+                   [](const auto& c) { return c->planar(); }))
+    return 0;
   const std::size_t n = count();
   if (constrained_.size() != n) constrained_.assign(n, 0);
   std::size_t added = 0;

@@ -135,6 +135,9 @@ class ParticleSystem final : public ImplicitSystem {
   double potentialEnergy() const;  // sum over forces that have one
 
  private:
+  // out += scale · c P_t d for the sliding particles (frictionList_): the friction drag's
+  // product, -∂f/∂v scaled (jacobianProducts: -1; systemProduct: h).
+  void addFrictionDrag(const double* d, double scale, double* out) const;
   std::vector<std::unique_ptr<Force>> forces_;
   std::vector<PerParticleForce*> perParticle_;  // forces_[k] as a per-particle force, or null
   std::vector<PerParticleForce::Fused> fused_;  // forces_[k]'s fused form (Kind::None: none)
