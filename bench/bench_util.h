@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -45,7 +46,11 @@ inline std::unique_ptr<World> particleWorld(long long count, const std::string& 
 // (ks ∝ nu - 1, so every size is the same material; 64² has ks_structural = 200 N/m).
 inline std::unique_ptr<World> clothWorld(int nu, double cgTol) {
   const double scale = (nu - 1) / 63.0;
-  const auto num = [](double v) { return std::to_string(v); };
+  const auto num = [](double v) {  // all digits (std::to_string would print 1e-10 as 0.000000)
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return std::string(buf);
+  };
   const std::string text =
       "[scene]\nname = \"cloth\"\n[solver]\nintegrator = \"implicit-euler\"\ndt = " +
       num(1.0 / 60) + "\ncg_tolerance = " + num(cgTol) +

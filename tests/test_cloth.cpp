@@ -402,6 +402,48 @@ TEST(ClothDynamics, ClothOnSphereLandsWithoutSpikesForAnyCgTolerance) {
   }
 }
 
+// CG needs A symmetric: xᵀ(A y) = yᵀ(A x). For cloth lying on the sphere and the ground
+// (pressed particles filtered, friction as a drag) it was not, by ~1e-9 relative: the float
+// contact normals are unit only to ~1e-7, so I - n nᵀ was not a projector and static
+// friction's large drag c amplified the difference. That stalled CG at tight tolerances, and
+// at cg_tolerance 1e-9 the scene blew up at step 32. Now the normals are made unit in double.
+TEST(ClothDynamics, FilteredSystemWithContactsIsSymmetric) {
+  SceneSpec spec = parseScene(std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
+  auto w = buildWorld(spec);
+  World& world = *w;
+  ParticleSystem& ps = world.particles;
+  const double h = 1.0 / 60.0;
+  for (int k = 0; k < 40; ++k) world.step(h);  // draped over the sphere, corners on the ground
+  std::size_t pressed = 0;
+  for (std::size_t i = 0; i < ps.count(); ++i) pressed += ps.resting[i] && ps.pressed[i];
+  ASSERT_GT(pressed, 10u);
+  const std::size_t n3 = 3 * ps.count();
+  std::vector<double> f(n3), x(n3), y(n3), ax(n3), ay(n3);
+  ps.forceEval(f.data());  // contacts and friction drags of this state
+  ASSERT_TRUE(ps.prepareSystem(h));
+  std::uint64_t s = 42;
+  const auto rnd = [&] {
+    s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(s >> 11) / 9007199254740992.0 - 0.5;
+  };
+  double worst = 0.0;
+  for (int trial = 0; trial < 20; ++trial) {
+    for (std::size_t i = 0; i < n3; ++i) x[i] = rnd(), y[i] = rnd();
+    ps.filter(x.data());
+    ps.filter(y.data());
+    ps.systemProduct(x.data(), ax.data());
+    ps.filter(ax.data());
+    ps.systemProduct(y.data(), ay.data());
+    ps.filter(ay.data());
+    double xay = 0.0, yax = 0.0, xax = 0.0;
+    for (std::size_t i = 0; i < n3; ++i)
+      xay += x[i] * ay[i], yax += y[i] * ax[i], xax += x[i] * ax[i];
+    worst = std::max(worst, std::abs(xay - yax) / xax);
+  }
+  std::printf("    %zu pressed particles; worst |xᵀAy - yᵀAx| / xᵀAx = %.2e\n", pressed, worst);
+  EXPECT_LT(worst, 1e-13);
+}
+
 // Kinetic friction can stop a slide in a step but never send it back. A particle sliding at
 // 1 m/s on a plane (mu 0.5) under a strong gravity, 1000 m/s²: explicit friction would
 // change its velocity by h·mu·g = 5 m/s a step and throw it back at 4 m/s. As a drag in the

@@ -450,6 +450,8 @@ integrator = "implicit-euler"
 dt = 0.01
 cg_tolerance = 1e-7
 cg_max_iterations = 17
+cg_preconditioner = "block-jacobi"
+cg_warm_start = false
 [[particle]]
 pinned = true
 [[particle]]
@@ -467,11 +469,19 @@ rest = 1.0
   const ImplicitEuler& ie = implicitOf(*w);
   EXPECT_EQ(ie.cgTolerance(), 1e-7);
   EXPECT_EQ(ie.cgMaxIterations(), 17);
+  EXPECT_EQ(ie.preconditioner(), ImplicitEuler::Preconditioner::BlockJacobi);
+  EXPECT_FALSE(ie.warmStart());
   const SceneSpec d = parseSceneText("[scene]\nname = \"d\"\n", "d.toml");
   EXPECT_EQ(d.cgTolerance, IntegratorOptions{}.cgTolerance);
   EXPECT_EQ(d.cgMaxIterations, IntegratorOptions{}.cgMaxIterations);
-  for (const char* bad : {"cg_tolerance = 0", "cg_tolerance = 2.0", "cg_max_iterations = 0",
-                          "cg_max_iterations = 1.5", "cg_tolerance = \"x\""}) {
+  auto dw = buildWorld(parseSceneText(
+      "[scene]\nname = \"d\"\n[solver]\nintegrator = \"implicit-euler\"\n", "d.toml"));
+  EXPECT_EQ(implicitOf(*dw).preconditioner(), ImplicitEuler::Preconditioner::Multilevel);
+  EXPECT_TRUE(implicitOf(*dw).warmStart());
+  for (const char* bad :
+       {"cg_tolerance = 0", "cg_tolerance = 2.0", "cg_max_iterations = 0",
+        "cg_max_iterations = 1.5", "cg_tolerance = \"x\"", "cg_preconditioner = \"jacobi\"",
+        "cg_preconditioner = 1", "cg_warm_start = 1"}) {
     try {
       parseSceneText(std::string("[scene]\nname = \"b\"\n[solver]\n") + bad + "\n", "b.toml");
       ADD_FAILURE() << "no error for " << bad;

@@ -17,6 +17,7 @@
 
 #include "core/error.h"
 #include "scene/scene_spec.h"
+#include "solvers/implicit_euler.h"
 #include "solvers/integrator.h"
 
 namespace partsim {
@@ -319,6 +320,9 @@ void readSolver(Reader& r, SceneSpec& s) {
       r.real("cg_tolerance", s.cgTolerance, 0.0, 1.0, "a relative residual in (0, 1]", true);
   s.cgMaxIterations = static_cast<int>(r.integer("cg_max_iterations", s.cgMaxIterations, 1, 1000000,
                                                  "an iteration cap, 1 to 1000000"));
+  s.cgPreconditioner =
+      r.string("cg_preconditioner", s.cgPreconditioner, ImplicitEuler::preconditionerNames());
+  s.cgWarmStart = r.boolean("cg_warm_start", s.cgWarmStart);
   s.maxSpeed = r.real("max_speed", s.maxSpeed, 0.0, 1e12, "a speed in m/s, > 0", true);
   s.restSpeed = r.real("rest_speed", s.restSpeed, 0.0, 1e6, "a speed in m/s, > 0", true);
 }

@@ -174,6 +174,8 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   io.tolerance = spec.tolerance;
   io.cgTolerance = spec.cgTolerance;
   io.cgMaxIterations = spec.cgMaxIterations;
+  io.cgPreconditioner = spec.cgPreconditioner;
+  io.cgWarmStart = spec.cgWarmStart;
   if (spec.trails > 0) {
     world->trails = std::make_unique<TrailHistory>(spec.trails);
     world->trailWidth = spec.trailWidth;

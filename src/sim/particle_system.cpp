@@ -55,6 +55,19 @@ std::size_t ParticleSystem::add(const ParticleInit& p) {
 }
 
 namespace {
+// A contact's normal in double precision, scaled to unit length there: the float normal is
+// unit only to ~1e-7, and with it I - n nᵀ is not quite a projector, so the filtered system
+// S A S and the friction drag's c (I - n nᵀ) came out non-symmetric by ~1e-9 relative (large
+// with static friction's large c): enough to stall CG at tight tolerances and, on
+// scenes/cloth.toml at cg_tolerance 1e-9, to make it diverge. Used by every product and block
+// of the implicit solve; the explicit contact force keeps the float normal.
+inline void unitNormal(const float* f, double* n) {
+  const double x = f[0], y = f[1], z = f[2];
+  const double len = std::sqrt(x * x + y * y + z * z);
+  const double inv = len > 0.0 ? 1.0 / len : 0.0;
+  n[0] = x * inv, n[1] = y * inv, n[2] = z * inv;
+}
+
 // Keeps the elements whose particle is alive; `width` values per particle.
 template <typename T>
 void compact(std::vector<T>& a, const std::vector<std::uint8_t>& dead, std::size_t width) {
@@ -349,7 +362,8 @@ void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double
 
 void ParticleSystem::addFrictionDrag(const double* d, double scale, double* out) const {
   for (std::size_t i : frictionList_) {
-    const float* nrm = contact[i].normal;
+    double nrm[3];
+    unitNormal(contact[i].normal, nrm);
     const double* di = &d[3 * i];
     const double dn = di[0] * nrm[0] + di[1] * nrm[1] + di[2] * nrm[2];
     const double c = scale * frictionDrag_[i];
@@ -408,7 +422,8 @@ void addFrictionBlocks(const std::vector<std::size_t>& list, const std::vector<d
                        const std::vector<ParticleSystem::Contact>& contact, double h,
                        double* blocks) {
   for (std::size_t i : list) {
-    const float* u = contact[i].normal;
+    double u[3];
+    unitNormal(contact[i].normal, u);
     const double hc = h * drag[i];
     double* b = &blocks[6 * i];
     b[0] += hc * (1.0 - u[0] * u[0]), b[1] += hc * (1.0 - u[1] * u[1]);
@@ -432,7 +447,8 @@ bool ParticleSystem::systemDiagonal(double* blocks) {
   if (contactsEnabled)
     for (std::size_t i = 0; i < n; ++i) {
       if (!(resting[i] && pressed[i]) || invMass[i] == 0.0) continue;
-      const double nn[3] = {contact[i].normal[0], contact[i].normal[1], contact[i].normal[2]};
+      double nn[3];
+      unitNormal(contact[i].normal, nn);
       filterBlock(&blocks[6 * i], nn);
     }
   for (const Constraint& k : constraints_) filterBlock(&blocks[6 * k.i], k.n);
@@ -462,7 +478,8 @@ void ParticleSystem::filter(double* a) const {
       if (invMass[i] == 0.0) {
         ai[0] = ai[1] = ai[2] = 0.0;
       } else if (contactsEnabled && resting[i] && pressed[i]) {
-        const float* nrm = contact[i].normal;
+        double nrm[3];
+        unitNormal(contact[i].normal, nrm);
         const double an = ai[0] * nrm[0] + ai[1] * nrm[1] + ai[2] * nrm[2];
         for (int k = 0; k < 3; ++k) ai[k] -= an * nrm[k];
       }

@@ -24,31 +24,29 @@
 // need not pull them back out — a correction the springs of a cloth would otherwise
 // store as energy at every step.
 //
-// CG: preconditioned by the mass diagonal by default (so very different masses do not slow
-// it), or by block Jacobi (setPreconditioner): the inverses of A's 3×3 diagonal blocks, for a
-// particle pressed against a collider the inverse of its block of the filtered S A S (see
-// ParticleSystem::systemDiagonal), applied as S B⁻¹ S, so it is symmetric positive definite
-// on the free directions and CG converges to the same Δv (tests/test_implicit_precond.cpp
-// checks the blocks against A·e_k and the trajectories against the mass diagonal at CG 1e-13).
-// On the 64² pinned cloth of bench_cloth_bullet it cuts the iterations 259 -> 105 per step.
-// Multilevel (setPreconditioner) adds to block Jacobi the coarse levels of an aggregation
-// hierarchy (prepareMultilevel: aggregates of a node and its neighbours in A's graph, from
-// ImplicitSystem::systemGraph, and their Galerkin operators Pᵀ A P, which for piecewise-constant
-// P are again a node block per aggregate plus edges between aggregates); additively,
-// z = S (B⁻¹ + P1 (D1⁻¹ + P2 (... + PL AL⁻¹ PLᵀ) ... P2ᵀ) P1ᵀ) S r, with each level's block
-// Jacobi D⁻¹ and the coarsest (<= 40 nodes) solved by dense Cholesky: a sum of symmetric
-// positive semi-definite terms, so still a valid preconditioner, and no extra product A·p per
-// iteration. At CG 1e-4 it needs 1.8× fewer iterations than block Jacobi on the 64² and 128²
-// cloths (1.2× on 32², none on 16²); it is not mesh-independent (piecewise-constant coarse
-// spaces are weak, and a multiplicative V-cycle would cost 2 more products per iteration), and
-// at CG 1e-13 it needs more iterations than block Jacobi (its eigenvalues spread wider).
-// It is not the default yet. It was held back by one-step energy spikes of the cloth-on-sphere
-// scene (15-400 J, cloth particles pressed into the ground thrown off at 10-50 m/s) that any
-// change of the iterates could trigger, with the mass diagonal too. Their cause was friction
-// applied as an explicit force, now a drag inside the solve (ParticleSystem, contacts), and
+// CG ([solver] cg_preconditioner, setPreconditioner): preconditioned by the mass diagonal
+// (so very different masses do not slow it), by block Jacobi: the inverses of A's 3×3 diagonal
+// blocks, for a particle pressed against a collider the inverse of its block of the filtered S A S
+// (see ParticleSystem::systemDiagonal), applied as S B⁻¹ S, so it is symmetric positive definite on
+// the free directions and CG converges to the same Δv (tests/test_implicit_precond.cpp checks the
+// blocks against A·e_k and the trajectories against the mass diagonal at CG 1e-13). On the 64²
+// pinned cloth of bench_cloth_bullet it cuts the iterations 259 -> 105 per step. Multilevel (the
+// default) adds to block Jacobi the coarse levels of an aggregation hierarchy (prepareMultilevel:
+// aggregates of a node and its neighbours in A's graph, from ImplicitSystem::systemGraph, and their
+// Galerkin operators Pᵀ A P, which for piecewise-constant P are again a node block per aggregate
+// plus edges between aggregates); additively, z = S (B⁻¹ + P1 (D1⁻¹ + P2 (... + PL AL⁻¹ PLᵀ) ...
+// P2ᵀ) P1ᵀ) S r, with each level's block Jacobi D⁻¹ and the coarsest (<= 40 nodes) solved by dense
+// Cholesky: a sum of symmetric positive semi-definite terms, so still a valid preconditioner, and
+// no extra product A·p per iteration. At CG 1e-4 it needs 1.8× fewer iterations than block Jacobi
+// on the 64² and 128² cloths (1.2× on 32², none on 16²); it is not mesh-independent
+// (piecewise-constant coarse spaces are weak, and a multiplicative V-cycle would cost 2 more
+// products per iteration), and at CG 1e-13 it needs more iterations than block Jacobi (its
+// eigenvalues spread wider). It became the default once the one-step energy spikes of the
+// cloth-on-sphere scene (15-400 J, cloth particles pressed into the ground thrown off at 10-50
+// m/s), which any change of the iterates could trigger, with the mass diagonal too, were traced to
+// friction applied as an explicit force (now a drag inside the solve: ParticleSystem, contacts);
 // ClothDynamics.ClothOnSphereLandsWithoutSpikesForAnyCgTolerance checks all three
-// preconditioners; switching kDefaultPreconditioner (and re-blessing the cloth golden image)
-// is the next step. The products A·p use each force's
+// preconditioners. The products A·p use each force's
 // linearisation cached once per step (Force::prepareImplicit: per spring its direction and two
 // coefficients, no sqrt per iteration). A system without that form falls back to
 // jacobianProducts and the mass diagonal. Stopped when |r| <= cgTolerance·|b| (relative
@@ -74,14 +72,13 @@
 namespace partsim {
 namespace {
 
-// Warm start (setWarmStart) off by default: it starts from the last Δv filtered by this step's
-// constraints (S Δv_prev, exact for the filtered system: tests check it reaches the cold
-// start's steps at CG 1e-13), but saves little at CG 1e-4 (64² cloth: 105 -> 98 iterations per
-// step, block Jacobi) and, like block Jacobi, changes the cloth-on-sphere trajectory (above).
-constexpr bool kWarmStart = false;
-// The mass diagonal by default: see the header comment (the cloth-on-sphere contact spikes).
-constexpr ImplicitEuler::Preconditioner kDefaultPreconditioner =
-    ImplicitEuler::Preconditioner::Mass;
+// The defaults (IntegratorOptions, [solver] cg_preconditioner and cg_warm_start): multilevel
+// with a warm start. Multilevel needs 53 iterations per step on the 64² cloth at CG 1e-4 against
+// block Jacobi's 98 and the mass diagonal's 259; systems without the cached linearisation or
+// the graph fall back to block Jacobi, then to the masses. The warm start starts from the last
+// Δv filtered by this step's constraints (S Δv_prev, exact for the filtered system: tests check
+// it reaches the cold start's steps at CG 1e-13); it saves most at loose tolerances, where the
+// last Δv is most of the answer.
 
 double dot(const double* a, const double* b, std::size_t n) {
   double s = 0.0;
@@ -91,11 +88,23 @@ double dot(const double* a, const double* b, std::size_t n) {
 
 }  // namespace
 
+std::vector<std::string> ImplicitEuler::preconditionerNames() {
+  return {"mass", "block-jacobi", "multilevel"};
+}
+
+ImplicitEuler::Preconditioner ImplicitEuler::preconditionerFromName(const std::string& name) {
+  const std::vector<std::string> names = preconditionerNames();
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<Preconditioner>(i);
+  throw InputError("implicit-euler: unknown CG preconditioner \"" + name +
+                   "\" (mass, block-jacobi or multilevel)");
+}
+
 ImplicitEuler::ImplicitEuler(const IntegratorOptions& options)
     : tolerance_(options.cgTolerance),
       maxIterations_(std::max(1, options.cgMaxIterations)),
-      preconditioner_(kDefaultPreconditioner),
-      warmStart_(kWarmStart) {}
+      preconditioner_(preconditionerFromName(options.cgPreconditioner)),
+      warmStart_(options.cgWarmStart) {}
 
 void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out) {
   if (linearised_) {  // the forces' cached linearisation (ImplicitSystem::prepareSystem)
@@ -331,9 +340,14 @@ void ImplicitEuler::multilevelCorrection(const double* r, double* z) const {
       for (int c = 0; c < 3; ++c) z[3 * i + c] += L0.z[3 * static_cast<std::size_t>(L0.agg[i]) + c];
 }
 
-bool ImplicitEuler::solve(ImplicitSystem& sys, double h, bool fromGuess) {
+bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
   const std::size_t n3 = n3_;
   const double bNorm = std::sqrt(dot(b_.data(), b_.data(), n3));
+  if (guess == Guess::Warm && bNorm == 0.0) {  // then Δv = 0 exactly (A is positive definite)
+    std::fill(dv_.begin(), dv_.end(), 0.0);
+    guess = Guess::Zero;
+  }
+  bool fromGuess = guess != Guess::Zero;
   ++solves_;
   int it = 0;
   if (!std::isfinite(bNorm)) {
@@ -345,6 +359,16 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, bool fromGuess) {
     if (fromGuess) {  // r = S (b - A Δv0)
       applyMatrix(sys, h, dv_.data(), q_.data());
       for (std::size_t i = 0; i < n3; ++i) r_[i] -= q_[i];
+      // A warm start worse than zero (|r0| >= |b|: the motion reversed, or b fell by orders
+      // of magnitude as a stiff mode died out) is dropped: else r0 = b - A Δv0 cancels, and its
+      // rounding error, ~ε |A Δv0|, can lie above the goal tolerance·|b|, which CG then never
+      // reaches (a stiff spring at CG 1e-10 did so in half its steps).
+      if (guess == Guess::Warm && !(dot(r_.data(), r_.data(), n3) < bNorm * bNorm)) {
+        std::fill(dv_.begin(), dv_.end(), 0.0);
+        r_ = b_;
+        fromGuess = false;
+        ++coldRestarts_;
+      }
     }
     precondition(sys, r_.data(), z_.data());
     p_ = z_;
@@ -422,7 +446,7 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   } else {
     std::fill(dv_.begin(), dv_.end(), 0.0);
   }
-  const bool finite = solve(sys, h, warm);
+  const bool finite = solve(sys, h, warm ? Guess::Warm : Guess::Zero);
 
   // Collisions inside the solve (B&W 1998, section 6): particles this Δv would carry into a
   // collider get their normal velocity prescribed so that they land on it, and the rest of
@@ -442,7 +466,7 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
       blockJacobi_ = prepareBlockJacobi(sys);
       multilevel_ = blockJacobi_ && multilevel_ && prepareMultilevel(sys);
     }
-    solve(sys, h, true);
+    solve(sys, h, Guess::Constrained);
   }
   sys.clearConstraints();
   if (linearised_) dvPrev_ = dv_;

@@ -35,12 +35,18 @@ class ImplicitEuler final : public Integrator {
   long long constrainedSolves() const { return constrainedSolves_; }
   // Solves preconditioned by block Jacobi (the rest used the mass diagonal).
   long long cgBlockJacobiSolves() const { return blockJacobiSolves_; }
+  // Warm starts dropped because the last Δv was a worse first guess than zero.
+  long long cgColdRestarts() const { return coldRestarts_; }
   // One line for the run summary, e.g. "CG 1200 it in 400 solves (max 4)".
   std::string statistics() const;
 
   // The CG preconditioner: the mass diagonal M⁻¹, or block Jacobi (the inverses of A's 3×3
   // diagonal blocks; used only where the system provides them, else the masses).
   enum class Preconditioner { Mass, BlockJacobi, Multilevel };
+  // The scene names ([solver] cg_preconditioner), in the enum's order: mass, block-jacobi,
+  // multilevel; preconditionerFromName throws InputError for any other.
+  static std::vector<std::string> preconditionerNames();
+  static Preconditioner preconditionerFromName(const std::string& name);
   void setPreconditioner(Preconditioner p) { preconditioner_ = p; }
   Preconditioner preconditioner() const { return preconditioner_; }
   // Warm start (B&W 1998 section 5.3): CG starts from the last step's Δv, filtered.
@@ -61,9 +67,11 @@ class ImplicitEuler final : public Integrator {
   void precondition(const ImplicitSystem& sys, const double* r, double* z) const;
   bool prepareBlockJacobi(ImplicitSystem& sys);  // false: not available this step
   bool prepareMultilevel(ImplicitSystem& sys);   // false: not available this step
-  // Preconditioned CG on A Δv = S b from dv_ (zero or a first guess whose constrained
-  // components are final); false when b is not finite (then Δv carries the NaN on).
-  bool solve(ImplicitSystem& sys, double h, bool fromGuess);
+  // Preconditioned CG on A Δv = S b from dv_: zero, the last step's Δv (Warm: dropped for
+  // zero when its residual is larger than b's), or a first guess whose constrained components
+  // are final (Constrained); false when b is not finite (then Δv carries the NaN on).
+  enum class Guess { Zero, Warm, Constrained };
+  bool solve(ImplicitSystem& sys, double h, Guess guess);
   void multilevelCorrection(const double* r, double* z) const;  // z += coarse levels' part
 
   // Multilevel (additive, aggregation): level k+1's nodes are aggregates of level k's.
@@ -81,7 +89,7 @@ class ImplicitEuler final : public Integrator {
   double tolerance_;
   int maxIterations_;
   long long iterations_ = 0, solves_ = 0, unconverged_ = 0, blockJacobiSolves_ = 0,
-            constrained_ = 0, constrainedSolves_ = 0;
+            constrained_ = 0, constrainedSolves_ = 0, coldRestarts_ = 0;
   int mostIterations_ = 0;
   std::vector<double> s_, f0_, bRaw_, b_, dv_, r_, z_, p_, q_, hp_, h2p_, x1_;
   const double* invMass_ = nullptr;

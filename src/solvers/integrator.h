@@ -17,6 +17,9 @@ struct IntegratorOptions {
   double tolerance = 1e-6;     // dopri5: error tolerance per step
   double cgTolerance = 1e-10;  // implicit-euler: relative residual of the CG solve
   int cgMaxIterations = 200;   // implicit-euler: CG iteration cap
+  // implicit-euler: "multilevel", "block-jacobi" or "mass" (ImplicitEuler::Preconditioner)
+  std::string cgPreconditioner = "multilevel";
+  bool cgWarmStart = true;  // implicit-euler: CG starts from the last step's Δv
 };
 
 class Integrator {
