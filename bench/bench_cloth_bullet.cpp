@@ -1,13 +1,17 @@
 // bench_cloth_bullet.cpp — partsim's implicit-Euler cloth against Bullet's soft-body cloth:
 // a 64 × 64 grid, 1 m × 1 m, 0.5 kg, the four corners pinned, gravity, dt = 1/60 s, from flat
 // and at rest for STEPS steps. partsim: structural + shear + bend springs, implicit Euler
-// (B&W 1998), CG to a relative residual of 1e-4, preconditioned by the mass diagonal (the
-// default) and, in two more runs, by block Jacobi and by multilevel, each with a warm start.
-// Bullet:
-// btSoftBodyHelpers::CreatePatch (structural + diagonal links), 10 position iterations
-// (its default 1 explodes). Both single-threaded. Prints the median time per step over
-// interleaved repetitions, the ratio, the CG iterations, and each cloth's mean strain
-// |l/r - 1| over its grid links at the end. Usage: bench_cloth_bullet [STEPS] [REPS]
+// (B&W 1998), its defaults (multilevel preconditioner, warm start) at CG relative residuals
+// 3e-2, 1e-2, 1e-3 and 1e-4, and at 1e-4 also block Jacobi and the mass diagonal. Bullet:
+// btSoftBodyHelpers::CreatePatch (structural + diagonal links), 10 position iterations (its
+// default 1 explodes). Both single-threaded unless THREADS says otherwise (partsim only).
+//
+// Prints the median time per step over interleaved repetitions, the ratio to Bullet, the CG
+// iterations, each cloth's mean strain |l/r - 1| over its grid links at the end, and, from
+// untimed runs, what each CG tolerance costs in accuracy: the largest distance of any node at
+// any step from the same cloth solved to CG 1e-10 (the solver's error), beside the method's
+// own error at dt = 1/60 (the same, 1e-10, against ten steps of 1/600 per step).
+// Usage: bench_cloth_bullet [STEPS] [REPS] [THREADS]
 #include <BulletSoftBody/btSoftBodyHelpers.h>
 #include <BulletSoftBody/btSoftBodyRigidBodyCollisionConfiguration.h>
 #include <BulletSoftBody/btSoftRigidDynamicsWorld.h>
@@ -25,6 +29,7 @@ namespace {
 
 constexpr int kN = 64;
 constexpr double kDt = 1.0 / 60;
+using Pre = ImplicitEuler::Preconditioner;
 
 struct Run {
   double seconds = 0.0, strain = 0.0;
@@ -66,13 +71,14 @@ Run runBullet(int steps) {
   return r;
 }
 
-Run runPartsim(int steps, double cgTol, ImplicitEuler::Preconditioner pre) {
+std::unique_ptr<World> partsimCloth(double cgTol, Pre pre) {
   auto world = bench::clothWorld(kN, cgTol);
-  if (pre != ImplicitEuler::Preconditioner::Mass) {  // + warm start (not the defaults)
-    auto& ie = dynamic_cast<ImplicitEuler&>(*world->integrator);
-    ie.setPreconditioner(pre);
-    ie.setWarmStart(true);
-  }
+  dynamic_cast<ImplicitEuler&>(*world->integrator).setPreconditioner(pre);
+  return world;
+}
+
+Run runPartsim(int steps, double cgTol, Pre pre) {
+  auto world = partsimCloth(cgTol, pre);
   const double t0 = bench::now();
   for (int k = 0; k < steps; ++k) world->step(kDt);
   Run r;
@@ -83,6 +89,23 @@ Run runPartsim(int steps, double cgTol, ImplicitEuler::Preconditioner pre) {
   return r;
 }
 
+// The largest distance between a node of `x` and the same node of `ref`.
+double maxDistance(const std::vector<double>& x, const std::vector<double>& ref) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i + 2 < x.size(); i += 3) {
+    double d2 = 0.0;
+    for (int c = 0; c < 3; ++c) d2 += (x[i + c] - ref[i + c]) * (x[i + c] - ref[i + c]);
+    worst = std::max(worst, std::sqrt(d2));
+  }
+  return worst;
+}
+
+struct Config {
+  const char* label;
+  double tol;
+  Pre pre;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -90,49 +113,85 @@ int main(int argc, char** argv) {
   const int reps = argc > 2 ? std::atoi(argv[2]) : 3;
   // Simulation threads for partsim (default 1, like the library; results are the same).
   partsim::parallel::setThreads(argc > 3 ? std::atoi(argv[3]) : 1);
-  constexpr double kTol = 1e-4;
-  using Pre = ImplicitEuler::Preconditioner;
-  std::vector<double> tb, tp, tj, tm;
-  Run b, p, j, ml;
+  const Config configs[] = {
+      {"multilevel + warm start (the defaults)", 3e-2, Pre::Multilevel},
+      {"multilevel + warm start (the defaults)", 1e-2, Pre::Multilevel},
+      {"multilevel + warm start (the defaults)", 1e-3, Pre::Multilevel},
+      {"multilevel + warm start (the defaults)", 1e-4, Pre::Multilevel},
+      {"block Jacobi + warm start", 1e-4, Pre::BlockJacobi},
+      {"mass diagonal + warm start", 1e-4, Pre::Mass},
+  };
+  constexpr std::size_t kConfigs = sizeof configs / sizeof configs[0];
+
+  // Timed, interleaved: Bullet, then every configuration, REPS times.
+  std::vector<double> tb, tp[kConfigs];
+  Run b, p[kConfigs];
   for (int r = 0; r < reps; ++r) {
     b = runBullet(steps);
-    p = runPartsim(steps, kTol, Pre::Mass);
-    j = runPartsim(steps, kTol, Pre::BlockJacobi);
-    ml = runPartsim(steps, kTol, Pre::Multilevel);
     tb.push_back(b.seconds);
-    tp.push_back(p.seconds);
-    tj.push_back(j.seconds);
-    tm.push_back(ml.seconds);
+    for (std::size_t c = 0; c < kConfigs; ++c) {
+      p[c] = runPartsim(steps, configs[c].tol, configs[c].pre);
+      tp[c].push_back(p[c].seconds);
+    }
   }
-  const double mb = bench::median(tb), mp = bench::median(tp), mj = bench::median(tj),
-               mm = bench::median(tm);
+  // Untimed: the reference (CG 1e-10) at every step, the method's error, each tolerance's.
+  std::vector<std::vector<double>> ref;
+  {
+    auto w = partsimCloth(1e-10, Pre::Multilevel);
+    for (int k = 0; k < steps; ++k) {
+      w->step(kDt);
+      ref.push_back(w->particles.x);
+    }
+  }
+  double methodError = 0.0;
+  {
+    auto w = partsimCloth(1e-10, Pre::Multilevel);
+    for (int k = 0; k < steps; ++k) {
+      for (int s = 0; s < 10; ++s) w->step(kDt / 10);
+      methodError = std::max(methodError, maxDistance(w->particles.x, ref[k]));
+    }
+  }
+  double solverError[kConfigs] = {};
+  for (std::size_t c = 0; c < kConfigs; ++c) {
+    auto w = partsimCloth(configs[c].tol, configs[c].pre);
+    for (int k = 0; k < steps; ++k) {
+      w->step(kDt);
+      solverError[c] = std::max(solverError[c], maxDistance(w->particles.x, ref[k]));
+    }
+  }
+
+  const double mb = bench::median(tb);
   std::printf("cloth %d x %d, corners pinned, dt = 1/60 s, %d steps, medians of %d:\n", kN, kN,
               steps, reps);
-  std::printf("  Bullet btSoftBody, 10 position iterations  %.3f ms/step, mean strain %.2f %%\n",
+  std::printf("  Bullet btSoftBody, 10 position iterations: %.3f ms/step, mean strain %.2f %%\n",
               1e3 * mb, 100 * b.strain);
+  std::printf("  method error of implicit Euler at dt = 1/60 (against dt = 1/600): %.1f mm\n",
+              1e3 * methodError);
   std::printf(
-      "  partsim implicit-euler, CG 1e-4            %.3f ms/step, mean strain %.2f %%, "
-      "%.1f CG iterations per step (mass diagonal, the default)\n",
-      1e3 * mp, 100 * p.strain, p.cgPerSolve);
-  std::printf(
-      "  partsim implicit-euler, CG 1e-4            %.3f ms/step, mean strain %.2f %%, "
-      "%.1f CG iterations per step (block Jacobi + warm start)\n",
-      1e3 * mj, 100 * j.strain, j.cgPerSolve);
-  std::printf(
-      "  partsim implicit-euler, CG 1e-4            %.3f ms/step, mean strain %.2f %%, "
-      "%.1f CG iterations per step (multilevel + warm start)\n",
-      1e3 * mm, 100 * ml.strain, ml.cgPerSolve);
-  std::printf(
-      "| 64×64 cloth (structural + shear + bend), pinned corners, gravity, dt = 1/60, "
-      "implicit-euler, CG rel. residual 1e-4, %d steps; mean strain %.2f %% (%.1f CG "
-      "it/step) | Bullet btSoftBody 64×64 patch, 10 position iterations; mean strain "
-      "%.1f %% | %.3f ms/step | %.3f ms/step | %.2f× | ≤ 1.0×, strain ≤ 2 %% | %s |\n",
-      steps, 100 * p.strain, p.cgPerSolve, 100 * b.strain, 1e3 * mp, 1e3 * mb, mp / mb,
-      (mp <= mb && p.strain <= 0.02) ? "met" : "not met");
-  std::printf("  block Jacobi + warm start: %.3f ms/step, %.2f× Bullet, %.1f CG it/step, %s\n",
-              1e3 * mj, mj / mb, j.cgPerSolve, (mj <= mb && j.strain <= 0.02) ? "met" : "not met");
-  std::printf("  multilevel + warm start: %.3f ms/step, %.2f× Bullet, %.1f CG it/step, %s\n",
-              1e3 * mm, mm / mb, ml.cgPerSolve,
-              (mm <= mb && ml.strain <= 0.02) ? "met" : "not met");
+      "  partsim implicit-euler: CG tolerance, preconditioner: ms/step, x Bullet, CG it/step, "
+      "strain, largest node distance from CG 1e-10 (solver error)\n");
+  double m[kConfigs];
+  for (std::size_t c = 0; c < kConfigs; ++c) {
+    m[c] = bench::median(tp[c]);
+    std::printf(
+        "    %.0e, %s: %.3f ms/step, %.2fx, %.1f it/step, strain %.2f %%, %.3f mm (%.2f %% "
+        "of the method's)\n",
+        configs[c].tol, configs[c].label, 1e3 * m[c], m[c] / mb, p[c].cgPerSolve, 100 * p[c].strain,
+        1e3 * solverError[c], 100 * solverError[c] / methodError);
+  }
+  // The table rows (scripts/bench.sh collects lines starting "| "): the defaults at 1e-2,
+  // whose solver error is far below the method's, and at 1e-4.
+  for (std::size_t c : {std::size_t{1}, std::size_t{3}}) {
+    std::printf(
+        "| 64×64 cloth (structural + shear + bend), pinned corners, gravity, dt = 1/60, "
+        "implicit-euler (multilevel, warm start), CG rel. residual %.0e, %d steps; mean strain "
+        "%.2f %%, %.1f CG it/step, largest node distance from the CG 1e-10 solve %.2f mm (the "
+        "method's own error at this dt: %.0f mm) | Bullet btSoftBody 64×64 patch, 10 position "
+        "iterations; mean strain %.1f %% | %.3f ms/step | %.3f ms/step | %.2f× | ≤ 1.0×, "
+        "strain ≤ 2 %% | %s |\n",
+        configs[c].tol, steps, 100 * p[c].strain, p[c].cgPerSolve, 1e3 * solverError[c],
+        1e3 * methodError, 100 * b.strain, 1e3 * m[c], 1e3 * mb, m[c] / mb,
+        (m[c] <= mb && p[c].strain <= 0.02) ? "met" : "not met");
+  }
   return 0;
 }
