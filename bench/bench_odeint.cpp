@@ -16,6 +16,16 @@
 
 using namespace partsim;
 
+// How Odeint's code (instantiated here) was compiled: bench_odeint with the project's flags
+// (baseline x86-64: SSE2, the two-double vectors partsim's own baseline code has too),
+// bench_odeint_avx2 with -mavx2 (four-double vectors, as partsim's multi-versioned rk4 loops
+// get on an AVX2 machine): the comparison against an Odeint built for this CPU.
+#ifdef PARTSIM_ODEINT_AVX2
+constexpr const char* kOdeintFlags = "compiled with -mavx2";
+#else
+constexpr const char* kOdeintFlags = "compiled with the project's flags";
+#endif
+
 int main(int argc, char** argv) {
   const long long n = argc > 1 ? std::atoll(argv[1]) : 100000;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 1000;
@@ -64,13 +74,14 @@ int main(int argc, char** argv) {
       "rk4, %lld particles, gravity + drag, %d steps of %g s, medians of %d, partsim on %d "
       "thread(s):\n",
       n, steps, kH, reps, threads);
-  std::printf("  Boost.Odeint runge_kutta4  %.3f s  (%.3f ms/step)\n", po, 1e3 * po / steps);
+  std::printf("  Boost.Odeint runge_kutta4  %.3f s  (%.3f ms/step), %s\n", po, 1e3 * po / steps,
+              kOdeintFlags);
   std::printf("  partsim rk4                %.3f s  (%.3f ms/step)\n", pp, 1e3 * pp / steps);
   std::printf("  ratio partsim/Odeint %.2f; largest final position difference %.2g m\n", pp / po,
               diff);
   std::printf(
       "| %lld particles, gravity + drag, rk4, %d steps of 1 ms | Boost.Odeint "
-      "`runge_kutta4` (std::vector, same ODE) | %.3f s | %.3f s | %.2f× | ≤ 0.5× | %s |\n",
-      n, steps, pp, po, pp / po, pp / po <= 0.5 ? "met" : "not met");
+      "`runge_kutta4` (std::vector, same ODE, %s) | %.3f s | %.3f s | %.2f× | ≤ 0.5× | %s |\n",
+      n, steps, kOdeintFlags, pp, po, pp / po, pp / po <= 0.5 ? "met" : "not met");
   return 0;
 }

@@ -17,6 +17,7 @@
 #include <exception>
 #include <vector>
 
+#include "core/multiversion.h"
 #include "scene/scene_spec.h"
 #include "sim/random.h"
 
@@ -103,8 +104,9 @@ struct Floor {
       for (int c = 0; c < 3; ++c) vi[c] = std::max(0.0, vn) * n[c];
   }
 
-  // One step of particles [b, e).
-  void stepBlock(std::size_t b, std::size_t e, double h) {
+  // One step of particles [b, e). Multi-versioned like partsim's force and rk4 loops
+  // (core/multiversion.h), so that the floor gets the same vector width on this CPU.
+  PARTSIM_MULTIVERSION void stepBlock(std::size_t b, std::size_t e, double h) {
     // Pass 1, vectorisable: particles neither resting nor ending the step at the plane.
     // The others (flag) keep their state for pass 2 (an arithmetic select, no branch).
     for (std::size_t i = b; i < e; ++i) {

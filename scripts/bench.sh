@@ -15,6 +15,7 @@ LAUNCHER=$(command -v ccache >/dev/null && echo -DCMAKE_CXX_COMPILER_LAUNCHER=cc
 cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DPARTSIM_BENCH=ON -DPARTSIM_TESTS=OFF $LAUNCHER >/dev/null
 cmake --build build-bench -j"$(nproc)" --target partsim floor_simulate bench_scaling bench_effects \
   $(grep -q bench_odeint build-bench/Makefile 2>/dev/null && echo bench_odeint) \
+  $(grep -q bench_odeint_avx2 build-bench/Makefile 2>/dev/null && echo bench_odeint_avx2) \
   $(grep -q bench_cloth_bullet build-bench/Makefile 2>/dev/null && echo bench_cloth_bullet)
 
 OUT=output/bench
@@ -93,6 +94,12 @@ if [ -x $B/bench_odeint ]; then
   echo "bench: rk4 vs Boost.Odeint"
   $B/bench_odeint 100000 $([ $QUICK = 1 ] && echo 200 || echo 1000) $REPS | tee "$WORK/odeint.out"
   ROW2=$(grep '^| ' "$WORK/odeint.out")
+  if [ -x $B/bench_odeint_avx2 ] && grep -qw avx2 /proc/cpuinfo; then
+    echo "bench: rk4 vs Boost.Odeint compiled with -mavx2"
+    $B/bench_odeint_avx2 100000 $([ $QUICK = 1 ] && echo 200 || echo 1000) $REPS |
+      tee "$WORK/odeint_avx2.out"
+    ROW2+=$'\n'$(grep '^| ' "$WORK/odeint_avx2.out")
+  fi
 fi
 ROW3="| 64×64 cloth | Bullet btSoftBody | — | — | — | ≤ 1.0× | not built (libbullet-dev missing) |"
 if [ -x $B/bench_cloth_bullet ]; then

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/multiversion.h"
 #include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "sim/collider.h"
@@ -154,8 +155,9 @@ inline double fusedTerm(double f, double m, double v, const PerParticleForce::Fu
 // accumulator and each force's term in order; then, if Gather, the gather · (1/m) into out
 // (else out gets the forces).
 template <Kind K0, Kind K1, bool Gather>
-void fusedLoop(const double* m, const double* w, const double* v, const PerParticleForce::Fused& t0,
-               const PerParticleForce::Fused& t1, std::size_t n, double* out) {
+PARTSIM_MULTIVERSION void fusedLoop(const double* m, const double* w, const double* v,
+                                    const PerParticleForce::Fused& t0,
+                                    const PerParticleForce::Fused& t1, std::size_t n, double* out) {
   for (std::size_t i = 0; i < n; ++i) {
     const double mi = m[i], wi = w[i];
     for (int c = 0; c < 3; ++c) {

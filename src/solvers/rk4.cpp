@@ -1,5 +1,6 @@
 // rk4.cpp — the classical fourth-order Runge-Kutta method:
 // x(t+h) = x + h/6 (k1 + 2 k2 + 2 k3 + k4).
+#include "core/multiversion.h"
 #include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
@@ -96,10 +97,11 @@ class RungeKutta4 final : public Integrator {
   // ax/av: the weighted sum of the k so far; a: the acceleration half of this stage's k). Stages
   // 1-3: acc (+)= w k, then the next stage's state x0 + c k with c = h/2, h/2, h (the copying
   // path's `0.5 * h * k` is (0.5 h) k, so the same rounding). Stage 4: x0 + h/6 (acc + k).
-  static void combine(int s, double c, double h, std::size_t b, std::size_t e,
-                      double* __restrict x0, double* __restrict v0, double* __restrict ax,
-                      double* __restrict av, const double* __restrict a, double* __restrict x,
-                      double* __restrict v) {
+  PARTSIM_MULTIVERSION static void combine(int s, double c, double h, std::size_t b, std::size_t e,
+                                           double* __restrict x0, double* __restrict v0,
+                                           double* __restrict ax, double* __restrict av,
+                                           const double* __restrict a, double* __restrict x,
+                                           double* __restrict v) {
     if (s == 1) {  // also keeps the start state (the copying path's getState)
       for (std::size_t i = b; i < e; ++i) {
         const double xi = x[i], vi = v[i];
