@@ -48,11 +48,7 @@ int main(int argc, char** argv) {
             ImplicitEuler::Preconditioner::Multilevel}) {
         const int steps = nu <= 64 ? 120 : 60;
         auto w = bench::clothWorld(nu, 1e-4);
-        if (pre != ImplicitEuler::Preconditioner::Mass) {  // + warm start (not the defaults)
-          auto& ie = dynamic_cast<ImplicitEuler&>(*w->integrator);
-          ie.setPreconditioner(pre);
-          ie.setWarmStart(true);
-        }
+        dynamic_cast<ImplicitEuler&>(*w->integrator).setPreconditioner(pre);  // + warm start
         std::size_t springs = 0;
         for (const auto& f : w->particles.forces())
           if (const auto* s = dynamic_cast<const DampedSprings*>(f.get()))
@@ -62,10 +58,10 @@ int main(int argc, char** argv) {
         const double per = (bench::now() - t0) / steps;
         const auto* ie = dynamic_cast<const ImplicitEuler*>(w->integrator.get());
         std::printf("| %d×%d | %zu | %s | %d | %.3f | %.1f | %.2f %% |\n", nu, nu, springs,
-                    pre == ImplicitEuler::Preconditioner::Mass ? "mass diagonal"
+                    pre == ImplicitEuler::Preconditioner::Mass ? "mass diagonal + warm start"
                     : pre == ImplicitEuler::Preconditioner::BlockJacobi
                         ? "block Jacobi + warm start"
-                        : "multilevel + warm start",
+                        : "multilevel + warm start (the defaults)",
                     steps, 1e3 * per,
                     static_cast<double>(ie->cgIterations()) / static_cast<double>(ie->cgSolves()),
                     100 * bench::structuralStrain(*w));

@@ -24,7 +24,7 @@
 #     memory first, untimed) through PngSink as the pipeline configures it (2 workers), (c)
 #     bench_stages video: the same frames through VideoSink (libx264 veryfast CRF 20). Goal:
 #     full <= 0.6 x (a + b + c). Also (a) with the overlap (simulating frame k+1 while llvmpipe
-#     rasterises frame k), and the full run's CPU use (user + system over wall, of nproc cores).
+#     rasterises frame k), and the full run's CPU use (user + system over wall, of all cores).
 #  4. x264 presets: bench_stages video at ultrafast / veryfast / medium, CRF 20, 1280x720.
 set -euo pipefail
 
@@ -44,7 +44,7 @@ if [ ! -x "$BIN/bench_render" ] || [ ! -x "$BIN/bench_png" ] || [ ! -x "$BIN/ben
   cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DPARTSIM_BENCH=ON >/dev/null
 fi
 # Always (cheap when up to date): never benchmark a stale binary.
-cmake --build "$BUILD" -j"$(nproc)" --target partsim bench_render bench_png bench_stages \
+cmake --build "$BUILD" -j"$(getconf _NPROCESSORS_ONLN)" --target partsim bench_render bench_png bench_stages \
   osmesa_floor >/dev/null
 PARTSIM="$BUILD/partsim"
 
@@ -60,7 +60,7 @@ goal() { awk -v v="$1" -v g="$2" 'BEGIN { print (v <= g) ? "yes" : "no" }'; }
 now() { date +%s.%N; }
 field() { tr ' ' '\n' | sed -n "s/^$1=//p"; }  # "k=v k2=v2" lines -> the value of key $1
 
-echo "bench-render: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $REPS rounds" >&2
+echo "bench-render: $(getconf _NPROCESSORS_ONLN) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $REPS rounds" >&2
 
 # ---- 1. render + read-back ------------------------------------------------------------------
 if want render; then
@@ -199,10 +199,10 @@ echo "No overlap can beat the main thread's chain: (a) / sum = $(ratio "$ms" "$s
      "$(ratio "$mo" "$sum") with the overlap." \
      "CPU: the full run used $(fmt "$cf" 2) s against $(fmt "$csum" 2) s for the stages alone," \
      "$(awk -v c="$cf" -v w="$mf" 'BEGIN { printf "%.2f", c / w }') cores on average," \
-     "$(awk -v c="$cf" -v w="$mf" -v n="$(nproc)" 'BEGIN { printf "%.0f", 100 * c / w / n }') %" \
-     "of the $(nproc) (load $(cut -d' ' -f1-3 /proc/loadavg))." \
-     "CPU bound with all $(nproc) cores free: full >= CPU / cores = $(awk -v c="$cf" -v n="$(nproc)" 'BEGIN { printf "%.2f", c / n }') s," \
-     "$(awk -v c="$cf" -v n="$(nproc)" -v s="$sum" 'BEGIN { printf "%.2f", c / n / s }') of the sum."
+     "$(awk -v c="$cf" -v w="$mf" -v n="$(getconf _NPROCESSORS_ONLN)" 'BEGIN { printf "%.0f", 100 * c / w / n }') %" \
+     "of the $(getconf _NPROCESSORS_ONLN) (load $(cut -d' ' -f1-3 /proc/loadavg))." \
+     "CPU bound with all $(getconf _NPROCESSORS_ONLN) cores free: full >= CPU / cores = $(awk -v c="$cf" -v n="$(getconf _NPROCESSORS_ONLN)" 'BEGIN { printf "%.2f", c / n }') s," \
+     "$(awk -v c="$cf" -v n="$(getconf _NPROCESSORS_ONLN)" -v s="$sum" 'BEGIN { printf "%.2f", c / n / s }') of the sum."
 echo
 echo "Last full run's summary:"
 echo

@@ -13,7 +13,7 @@ QUICK=0
 scripts/install-deps.sh --bench
 LAUNCHER=$(command -v ccache >/dev/null && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache || true)
 cmake -S . -B build-bench -DCMAKE_BUILD_TYPE=Release -DPARTSIM_BENCH=ON -DPARTSIM_TESTS=OFF $LAUNCHER >/dev/null
-cmake --build build-bench -j"$(nproc)" --target partsim floor_simulate bench_scaling bench_effects \
+cmake --build build-bench -j"$(getconf _NPROCESSORS_ONLN)" --target partsim floor_simulate bench_scaling bench_effects \
   $(grep -q bench_odeint build-bench/Makefile 2>/dev/null && echo bench_odeint) \
   $(grep -q bench_odeint_avx2 build-bench/Makefile 2>/dev/null && echo bench_odeint_avx2) \
   $(grep -q bench_cloth_bullet build-bench/Makefile 2>/dev/null && echo bench_cloth_bullet)
@@ -117,7 +117,7 @@ EFFECTS_ROWS=$(awk '/_median/ {printf "| `%s` | %s %s |\n", $1, $2, $3}' "$WORK/
 {
   echo "# partsim benchmark results"
   echo
-  echo "$(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)), load average at start: $(cut -d' ' -f1-3 /proc/loadavg). Release build (\`build-bench/\`), single-threaded simulation; medians of $REPS interleaved runs; ratio = partsim / comparison (lower is better)."
+  echo "$(date -u '+%Y-%m-%d %H:%M UTC'), $(getconf _NPROCESSORS_ONLN) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)), load average at start: $(cut -d' ' -f1-3 /proc/loadavg). Release build (\`build-bench/\`), single-threaded simulation; medians of $REPS interleaved runs; ratio = partsim / comparison (lower is better)."
   echo
   echo "| workload | compared with | partsim | comparison | ratio | goal | goal met |"
   echo "|---|---|---|---|---|---|---|"

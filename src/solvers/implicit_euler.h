@@ -40,8 +40,9 @@ class ImplicitEuler final : public Integrator {
   // One line for the run summary, e.g. "CG 1200 it in 400 solves (max 4)".
   std::string statistics() const;
 
-  // The CG preconditioner: the mass diagonal M⁻¹, or block Jacobi (the inverses of A's 3×3
-  // diagonal blocks; used only where the system provides them, else the masses).
+  // The CG preconditioner ([solver] cg_preconditioner; default multilevel): the mass diagonal
+  // M⁻¹, block Jacobi (the inverses of A's 3×3 diagonal blocks; used only where the system
+  // provides them, else the masses), or multilevel (block Jacobi plus aggregation levels).
   enum class Preconditioner { Mass, BlockJacobi, Multilevel };
   // The scene names ([solver] cg_preconditioner), in the enum's order: mass, block-jacobi,
   // multilevel; preconditionerFromName throws InputError for any other.
@@ -49,7 +50,8 @@ class ImplicitEuler final : public Integrator {
   static Preconditioner preconditionerFromName(const std::string& name);
   void setPreconditioner(Preconditioner p) { preconditioner_ = p; }
   Preconditioner preconditioner() const { return preconditioner_; }
-  // Warm start (B&W 1998 section 5.3): CG starts from the last step's Δv, filtered.
+  // Warm start (B&W 1998 section 5.3; [solver] cg_warm_start, default on): CG starts from the
+  // last step's Δv, filtered; dropped for zero in a step where it is the worse guess.
   void setWarmStart(bool on) { warmStart_ = on; }
   bool warmStart() const { return warmStart_; }
   // The multilevel preconditioner's coarse level sizes (nodes) at the last step; empty if unused.
