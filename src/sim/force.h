@@ -39,7 +39,9 @@ class Force {
   // diagonal blocks (6 per particle: xx yy zz xy xz yz) for the block-Jacobi preconditioner.
   // An implicit method uses it when every force with Jacobians linearizes().
   virtual bool linearizes() const { return false; }
-  virtual void prepareImplicit(const ParticleSystem&, double /*h*/) {}
+  // kv (may be null): also out += (∂f/∂x)·v, symmetric form, the same sums as
+  // addJacobianProducts(ps, ps.v, nullptr, kv, Symmetric), which is what this default does.
+  virtual void prepareImplicit(const ParticleSystem& ps, double h, double* kv);
   virtual void addSystemProduct(const double* /*p*/, double* /*out*/) const {}
   virtual void addDiagonalBlocks(double* /*blocks*/) const {}
   // Its part of A as a graph (ImplicitSystem::systemGraph): pairwise terms appended to edges

@@ -373,13 +373,18 @@ void ParticleSystem::addFrictionDrag(const double* d, double scale, double* out)
   }
 }
 
-bool ParticleSystem::prepareSystem(double h) {
+void Force::prepareImplicit(const ParticleSystem& ps, double, double* kv) {
+  if (kv) addJacobianProducts(ps, ps.v.data(), nullptr, kv, JacobianForm::Symmetric);
+}
+
+bool ParticleSystem::prepareSystem(double h, double* stiffnessTimesVelocity) {
   for (auto& force : forces_)
     if (force->hasJacobians() && !force->linearizes()) return false;
-  for (auto& force : forces_) {
+  if (stiffnessTimesVelocity) parallel::fill(stiffnessTimesVelocity, x.size(), 0.0);
+  for (auto& force : forces_) {  // in jacobianProducts' order, so the same sums
     if (!force->hasJacobians()) continue;
     Stopwatch sw;
-    force->prepareImplicit(*this, h);
+    force->prepareImplicit(*this, h, stiffnessTimesVelocity);
     force->seconds += sw.seconds();
   }
   systemStep_ = h;

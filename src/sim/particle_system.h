@@ -94,7 +94,7 @@ class ParticleSystem final : public ImplicitSystem {
   void jacobianProducts(const double* dx, const double* dv, double* out) override;
   // The step matrix through each force's cached linearisation (force.h), when every force
   // with Jacobians provides one.
-  bool prepareSystem(double h) override;
+  bool prepareSystem(double h, double* stiffnessTimesVelocity = nullptr) override;
   void systemProduct(const double* p, double* out) override;
   // A's diagonal blocks; those of pressed and constrained particles filtered (S B S).
   bool systemDiagonal(double* blocks) override;

@@ -426,11 +426,12 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   const double* v0 = s_.data() + n3;
   sys.forceEval(f0_.data());
   ++derivEvals_;
-  sys.jacobianProducts(v0, nullptr, bRaw_.data());
+  // The linearisation, and ∂f/∂x v0 in the same pass where the system can (else apart).
+  linearised_ = sys.prepareSystem(h, bRaw_.data());
+  if (!linearised_) sys.jacobianProducts(v0, nullptr, bRaw_.data());
   for (std::size_t i = 0; i < n3; ++i) bRaw_[i] = h * (f0_[i] + h * bRaw_[i]);
   b_ = bRaw_;
   sys.filter(b_.data());
-  linearised_ = sys.prepareSystem(h);
   blockJacobi_ = preconditioner_ != Preconditioner::Mass && linearised_ && prepareBlockJacobi(sys);
   multilevel_ =
       blockJacobi_ && preconditioner_ == Preconditioner::Multilevel && prepareMultilevel(sys);

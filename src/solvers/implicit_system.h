@@ -37,7 +37,12 @@ class ImplicitSystem : public OdeSystem {
   // other two are available; systemProduct(p, out) = A·p (unfiltered); systemDiagonal
   // writes A's 3×3 diagonal blocks, 6 per particle (xx yy zz xy xz yz), for block Jacobi. Without
   // it an implicit method builds A·p from jacobianProducts and preconditions by the masses.
-  virtual bool prepareSystem(double /*h*/) { return false; }
+  // With stiffnessTimesVelocity, a successful prepareSystem also writes there what
+  // jacobianProducts(v, nullptr, ·) would, (∂f/∂x)·v at the current state (the same sums), in
+  // the same pass over each force (a spring's direction and length once per step, not twice).
+  virtual bool prepareSystem(double /*h*/, double* /*stiffnessTimesVelocity*/ = nullptr) {
+    return false;
+  }
   virtual void systemProduct(const double* /*p*/, double* /*out*/) {}
   // false: not available at this state (then the masses precondition).
   virtual bool systemDiagonal(double* /*blocks*/) { return false; }

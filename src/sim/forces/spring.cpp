@@ -187,11 +187,16 @@ void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* 
   }
 }
 
-void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h) {
+void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h, double* kv) {
   // The symmetric form of addJacobianProducts, once per step: -(h² K + h D) = α u uᵀ + β I.
-  // Each spring independently (parallel.h).
+  // Each spring independently (parallel.h). With kv, in the same pass, kv += K v with
+  // springJacobianProduct's operations (dx = v, dv = null, symmetric), summed as
+  // addJacobianProducts sums them: in spring order on one part, else per spring and gathered.
   const double* x = ps.x.data();
+  const double* v = ps.v.data();
   lin_.resize(springs_.size());
+  const bool split = kv && parallel::parts(springs_.size(), kGrainSprings) > 1;
+  if (split && incEntry_.size() != 2 * springs_.size()) buildIncidence();
   parallel::forRange(springs_.size(), kGrainSprings, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const SpringDef& s = springs_[k];
@@ -202,6 +207,7 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h) {
       if (len < 1e-12) {  // no force there (apply), so no Jacobian
         L = Linearised{
             {0, 0, 0}, 0.0, 0.0, static_cast<std::uint32_t>(s.a), static_cast<std::uint32_t>(s.b)};
+        if (split) acts_[k] = 0;
         continue;
       }
       L.a = static_cast<std::uint32_t>(s.a), L.b = static_cast<std::uint32_t>(s.b);
@@ -209,8 +215,30 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h) {
       const double transverse = std::max(0.0, 1.0 - s.rest / len);
       L.alpha = h * h * s.ks * (1.0 - transverse) + h * s.kd;
       L.beta = h * h * s.ks * transverse;
+      if (!kv) continue;
+      double dl[3];
+      for (int c = 0; c < 3; ++c) dl[c] = v[3 * s.a + c] - v[3 * s.b + c];
+      const double udl = L.u[0] * dl[0] + L.u[1] * dl[1] + L.u[2] * dl[2];
+      // u·dl̇ with dl̇ = 0, computed as springJacobianProduct does (the same signed zeros).
+      const double udldot = L.u[0] * 0.0 + L.u[1] * 0.0 + L.u[2] * 0.0;
+      double* df = split ? &perSpring_[3 * k] : nullptr;
+      double dfLocal[3];
+      if (!df) df = dfLocal;
+      for (int c = 0; c < 3; ++c) {
+        const double pdl = dl[c] - udl * L.u[c];  // P dl
+        df[c] = -s.ks * (udl * L.u[c] + transverse * pdl) - s.kd * udldot * L.u[c];
+      }
+      if (split) {
+        acts_[k] = 1;
+      } else {
+        for (int c = 0; c < 3; ++c) {
+          kv[3 * s.a + c] += df[c];
+          kv[3 * s.b + c] -= df[c];
+        }
+      }
     }
   });
+  if (split) gather(kv);
 }
 
 namespace {

@@ -46,7 +46,7 @@ class DampedSprings final : public Force {
   // Per spring, its part of A is the 3×3 block C = α u uᵀ + β I on the diagonal at a and b
   // and -C off it, with α = h² ks (1 - t) + h kd, β = h² ks t, t = max(0, 1 - r/|l|).
   bool linearizes() const override { return true; }
-  void prepareImplicit(const ParticleSystem& ps, double h) override;
+  void prepareImplicit(const ParticleSystem& ps, double h, double* kv) override;
   void addSystemProduct(const double* p, double* out) const override;
   void addDiagonalBlocks(double* blocks) const override;
   bool addSystemEdges(std::vector<SystemEdge>& edges) const override;  // one per spring

@@ -52,8 +52,8 @@ void ViscousDrag::addJacobianProducts(const ParticleSystem& ps, const double*, c
   });
 }
 
-void ViscousDrag::prepareImplicit(const ParticleSystem& ps, double h) {
-  hk_ = h * k_;
+void ViscousDrag::prepareImplicit(const ParticleSystem& ps, double h, double*) {
+  hk_ = h * k_;  // no ∂f/∂x: nothing to add to kv (as addJacobianProducts with dv null)
   n_ = ps.count();
 }
 

@@ -37,7 +37,7 @@ class ViscousDrag final : public PerParticleForce {
   void addJacobianProducts(const ParticleSystem& ps, const double* dx, const double* dv,
                            double* out, JacobianForm form) const override;
   bool linearizes() const override { return true; }  // its part of A: h k I
-  void prepareImplicit(const ParticleSystem& ps, double h) override;
+  void prepareImplicit(const ParticleSystem& ps, double h, double* kv) override;
   void addSystemProduct(const double* p, double* out) const override;
   void addDiagonalBlocks(double* blocks) const override;
   bool blockDiagonalSystem() const override { return true; }
