@@ -240,6 +240,18 @@ TEST(CliCheck, ValidSceneExitsZeroAndDescribesIt) {
   EXPECT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("valid scene \"fountain\""), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("301 frames"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("cg "), std::string::npos) << r.out;  // not implicit-euler: no CG line
+}
+
+TEST(CliCheck, AnImplicitSceneShowsItsCgSettings) {
+  // scenes/cloth.toml sets cg_tolerance 1e-4 and cg_max_iterations 400; the preconditioner
+  // and the warm start are the defaults.
+  const CliResult r = run("check " + std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("cg         to 0.0001 relative residual (at most 400 iterations), "
+                       "multilevel preconditioner, warm start"),
+            std::string::npos)
+      << r.out;
 }
 
 TEST(CliErrors, BadInputExitsTwoWithAClearMessage) {

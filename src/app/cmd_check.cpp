@@ -15,6 +15,11 @@ int cmdCheck(const std::string& scenePath, const Overrides& o) {
   std::printf("  time       %g s at %d fps = %d frames\n", s.duration, s.fps, s.frameCount());
   std::printf("  solver     %s, dt %g s (%g steps of %.6g s per frame)\n", s.integrator.c_str(),
               s.dt, steps, frameStep / steps);
+  if (s.integrator == "implicit-euler")
+    std::printf(
+        "  cg         to %g relative residual (at most %d iterations), %s preconditioner%s\n",
+        s.cgTolerance, s.cgMaxIterations, s.cgPreconditioner.c_str(),
+        s.cgWarmStart ? ", warm start" : "");
   std::printf("  particles  %zu explicit", s.particles.size());
   long long blocks = 0;
   for (const auto& b : s.blocks) blocks += b.count;
