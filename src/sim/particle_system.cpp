@@ -114,7 +114,9 @@ void ParticleSystem::setState(const double* in, double time) {
   t = time;
 }
 
-void ParticleSystem::computeForces() {
+void ParticleSystem::computeForces() { evaluateForces(false); }
+
+void ParticleSystem::evaluateForces(bool frictionDrags) {
   parallel::fill(f.data(), f.size(), 0.0);  // 1. clear force accumulators
   for (auto& force : forces_) {             // 2. apply every force object
     Stopwatch sw;
@@ -122,13 +124,16 @@ void ParticleSystem::computeForces() {
     force->seconds += sw.seconds();
     ++force->calls;
   }
-  if (contactsEnabled) {  // only scenes with colliders pay for it
+  // The friction drags only for an implicit step (forceEval), which is the only user of them:
+  // an explicit evaluation does not clear or write them (applyContactForces writes them only
+  // when they are sized).
+  if (contactsEnabled && frictionDrags) {
     frictionDrag_.resize(count());
     parallel::fill(frictionDrag_.data(), frictionDrag_.size(), 0.0);
-    applyContactForces();
   } else {
     frictionDrag_.clear();
   }
+  if (contactsEnabled) applyContactForces();  // only scenes with colliders pay for it
 }
 
 void ParticleSystem::addForce(std::unique_ptr<Force> force) {
@@ -344,7 +349,7 @@ void ParticleSystem::accelEval(double* a) {
 }
 
 void ParticleSystem::forceEval(double* out) {
-  computeForces();
+  evaluateForces(true);
   parallel::copy(f.data(), f.size(), out);
   frictionList_.clear();  // the sliding particles whose friction the step treats as a drag
   for (std::size_t i = 0; i < frictionDrag_.size(); ++i)

@@ -161,6 +161,9 @@ class ParticleSystem final : public ImplicitSystem {
   std::vector<double> frictionDrag_;
   std::vector<std::size_t> frictionList_;
   double systemStep_ = 0.0;
+
+  // computeForces, and with frictionDrags (forceEval: an implicit step) the drags above.
+  void evaluateForces(bool frictionDrags);
 };
 
 }  // namespace partsim
