@@ -41,21 +41,20 @@
 // on the 64² and 128² cloths (1.2× on 32², none on 16²); it is not mesh-independent
 // (piecewise-constant coarse spaces are weak, and a multiplicative V-cycle would cost 2 more
 // products per iteration), and at CG 1e-13 it needs more iterations than block Jacobi (its
-// eigenvalues spread wider). The hierarchy is rebuilt every kLevelsLifetime steps (4) and kept
-// in between: one built from an earlier step's A is still a valid preconditioner, and on the 64²
-// cloth that saves ~8 % of the time for ~2 % more iterations. It became the default once the
-// one-step energy spikes of the cloth-on-sphere scene (15-400 J, cloth particles pressed into the
-// ground thrown off at 10-50 m/s), which any change of the iterates could trigger, with the mass
-// diagonal too, were traced to friction applied as an explicit force (now a drag inside the solve:
-// ParticleSystem, contacts); ClothDynamics.ClothOnSphereLandsWithoutSpikesForAnyCgTolerance checks
-// all three preconditioners. The products A·p use each force's linearisation cached once per step
-// (Force::prepareImplicit: per spring its direction and two coefficients, no sqrt per iteration). A
-// system without that form falls back to jacobianProducts and the mass diagonal. Stopped when |r|
-// <= cgTolerance·|b| (relative residual of the unpreconditioned system, Euclidean norm) or after
-// cgMaxIterations. (Measured on the 64² cloth: once it hangs still, b -> 0 and the relative
-// criterion keeps CG at ~107 iterations per step chasing an ever smaller absolute residual; an
-// absolute floor of 1e-4·h|Mg| saves only 105 -> 81 per step over 240 steps, because the swinging
-// phase costs as much, so the criterion is kept: the iterations are the preconditioner's problem.)
+// eigenvalues spread wider). It became the default once the one-step energy spikes of the
+// cloth-on-sphere scene (15-400 J, cloth particles pressed into the ground thrown off at 10-50
+// m/s), which any change of the iterates could trigger, with the mass diagonal too, were traced to
+// friction applied as an explicit force (now a drag inside the solve: ParticleSystem, contacts);
+// ClothDynamics.ClothOnSphereLandsWithoutSpikesForAnyCgTolerance checks all three
+// preconditioners. The products A·p use each force's
+// linearisation cached once per step (Force::prepareImplicit: per spring its direction and two
+// coefficients, no sqrt per iteration). A system without that form falls back to
+// jacobianProducts and the mass diagonal. Stopped when |r| <= cgTolerance·|b| (relative
+// residual of the unpreconditioned system, Euclidean norm) or after cgMaxIterations. (Measured
+// on the 64² cloth: once it hangs still, b -> 0 and the relative criterion keeps CG at ~107
+// iterations per step chasing an ever smaller absolute residual; an absolute floor of 1e-4·h|Mg|
+// saves only 105 -> 81 per step over 240 steps, because the swinging phase costs as much, so
+// the criterion is kept: the iterations are the preconditioner's problem.)
 // Defaults (IntegratorOptions): 1e-10 and 200. 1e-10 keeps the solve error far below the O(h)
 // truncation error, so the result is the method's, not the solver's (the convergence tests rely on
 // that); the well-conditioned systems of typical scenes reach it in a few to a few tens of
@@ -199,11 +198,6 @@ std::vector<std::int32_t> aggregate(std::size_t n, const std::vector<SystemEdge>
 }
 
 constexpr std::size_t kCoarsest = 40;  // nodes: solved exactly (dense Cholesky)
-// Steps the multilevel hierarchy is kept (ImplicitEuler::step). Measured on the 64² cloth of
-// bench_cloth_bullet over 480 steps: rebuilt every 1 / 2 / 4 / 8 steps, 8838 / 8867 / 8982 /
-// 9321 CG iterations at 3e-2 and 1.91 / 1.75 / 1.75 / 1.77 s; at 1e-2 11492 / 11538 / 11676 /
-// 12113 and 2.21 / 2.13 / 2.08 / 2.12 s.
-constexpr int kLevelsLifetime = 4;
 }  // namespace
 
 bool ImplicitEuler::prepareBlockJacobi(ImplicitSystem& sys) {
@@ -439,18 +433,8 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   b_ = bRaw_;
   sys.filter(b_.data());
   blockJacobi_ = preconditioner_ != Preconditioner::Mass && linearised_ && prepareBlockJacobi(sys);
-  // The coarse levels are rebuilt every kLevelsLifetime steps, and used as they are in
-  // between (any of them is a valid preconditioner: each term is positive semi-definite); the
-  // fine level's blocks are new every step.
-  const bool wantLevels = blockJacobi_ && preconditioner_ == Preconditioner::Multilevel;
-  if (wantLevels && levelsValid_ && ++levelsAge_ < kLevelsLifetime &&
-      levels_.front().agg.size() == n) {
-    multilevel_ = true;
-  } else {
-    multilevel_ = wantLevels && prepareMultilevel(sys);
-    levelsValid_ = multilevel_;
-    levelsAge_ = 0;
-  }
+  multilevel_ =
+      blockJacobi_ && preconditioner_ == Preconditioner::Multilevel && prepareMultilevel(sys);
   blockJacobiSolves_ += blockJacobi_;
 
   // Filtered, preconditioned conjugate gradients from Δv = 0.
@@ -482,8 +466,6 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
     if (blockJacobi_) {  // the constrained particles' blocks are now filtered
       blockJacobi_ = prepareBlockJacobi(sys);
       multilevel_ = blockJacobi_ && multilevel_ && prepareMultilevel(sys);
-      levelsValid_ = multilevel_;
-      levelsAge_ = 0;
     }
     solve(sys, h, Guess::Constrained);
   }

@@ -102,8 +102,6 @@ class ImplicitEuler final : public Integrator {
   bool linearised_ = false;       // this step uses the system's cached linearisation
   bool blockJacobi_ = false;      // this step preconditions by blockInv_ (else M⁻¹)
   bool multilevel_ = false;       // ... plus the coarse levels
-  bool levelsValid_ = false;      // levels_ hold a hierarchy built at an earlier step
-  int levelsAge_ = 0;             // steps since levels_ were built
   std::vector<double> blockInv_;  // 6 per particle: inverse diagonal blocks of A
   std::vector<double> dvPrev_;    // the last step's Δv, the next solve's first guess
 };
