@@ -367,7 +367,6 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
         std::fill(dv_.begin(), dv_.end(), 0.0);
         r_ = b_;
         fromGuess = false;
-        ++coldRestarts_;
       }
     }
     precondition(sys, r_.data(), z_.data());

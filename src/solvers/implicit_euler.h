@@ -35,8 +35,6 @@ class ImplicitEuler final : public Integrator {
   long long constrainedSolves() const { return constrainedSolves_; }
   // Solves preconditioned by block Jacobi (the rest used the mass diagonal).
   long long cgBlockJacobiSolves() const { return blockJacobiSolves_; }
-  // Warm starts dropped because the last Δv was a worse first guess than zero.
-  long long cgColdRestarts() const { return coldRestarts_; }
   // One line for the run summary, e.g. "CG 1200 it in 400 solves (max 4)".
   std::string statistics() const;
 
@@ -91,7 +89,7 @@ class ImplicitEuler final : public Integrator {
   double tolerance_;
   int maxIterations_;
   long long iterations_ = 0, solves_ = 0, unconverged_ = 0, blockJacobiSolves_ = 0,
-            constrained_ = 0, constrainedSolves_ = 0, coldRestarts_ = 0;
+            constrained_ = 0, constrainedSolves_ = 0;
   int mostIterations_ = 0;
   std::vector<double> s_, f0_, bRaw_, b_, dv_, r_, z_, p_, q_, hp_, h2p_, x1_;
   const double* invMass_ = nullptr;

@@ -35,6 +35,18 @@ inline bool springForce(const SpringDef& s, const double* x, const double* v, do
   return true;
 }
 
+// The symmetric part of K dl + D dl̇ for a spring of direction u: df = -ks (u uᵀ dl +
+// transverse P dl) - kd (u·dl̇) u, P = I - u uᵀ. Returns u·dl.
+inline double springSymmetricTerm(const SpringDef& s, const double* u, const double* dl,
+                                  double udldot, double transverse, double* df) {
+  const double udl = u[0] * dl[0] + u[1] * dl[1] + u[2] * dl[2];
+  for (int k = 0; k < 3; ++k) {
+    const double pdl = dl[k] - udl * u[k];  // P dl
+    df[k] = -s.ks * (udl * u[k] + transverse * pdl) - s.kd * udldot * u[k];
+  }
+  return udl;
+}
+
 // K dl + D dl̇ of spring s, the change of f_a (f_b changes by -df); false when zero.
 inline bool springJacobianProduct(const SpringDef& s, const double* x, const double* v,
                                   const double* dx, const double* dv, bool exact, double* df) {
@@ -49,14 +61,10 @@ inline bool springJacobianProduct(const SpringDef& s, const double* x, const dou
   if (len < 1e-12) return false;  // no force there (apply), so no Jacobian
   double u[3];
   for (int k = 0; k < 3; ++k) u[k] = l[k] / len;
-  const double udl = u[0] * dl[0] + u[1] * dl[1] + u[2] * dl[2];
   const double udldot = u[0] * dldot[0] + u[1] * dldot[1] + u[2] * dldot[2];
   const double stretch = 1.0 - s.rest / len;  // transverse stiffness factor
   const double transverse = exact ? stretch : std::max(0.0, stretch);
-  for (int k = 0; k < 3; ++k) {
-    const double pdl = dl[k] - udl * u[k];  // P dl
-    df[k] = -s.ks * (udl * u[k] + transverse * pdl) - s.kd * udldot * u[k];
-  }
+  const double udl = springSymmetricTerm(s, u, dl, udldot, transverse, df);
   if (exact && s.kd != 0.0) {
     // Position derivative of the damping force: -kd [u (P l̇)·dl + (l̇·u) P dl] / |l|.
     const double uldot = u[0] * ldot[0] + u[1] * ldot[1] + u[2] * ldot[2];
@@ -216,18 +224,12 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h, double* 
       L.alpha = h * h * s.ks * (1.0 - transverse) + h * s.kd;
       L.beta = h * h * s.ks * transverse;
       if (!kv) continue;
-      double dl[3];
+      double dl[3], dfLocal[3];
       for (int c = 0; c < 3; ++c) dl[c] = v[3 * s.a + c] - v[3 * s.b + c];
-      const double udl = L.u[0] * dl[0] + L.u[1] * dl[1] + L.u[2] * dl[2];
       // u·dl̇ with dl̇ = 0, computed as springJacobianProduct does (the same signed zeros).
       const double udldot = L.u[0] * 0.0 + L.u[1] * 0.0 + L.u[2] * 0.0;
-      double* df = split ? &perSpring_[3 * k] : nullptr;
-      double dfLocal[3];
-      if (!df) df = dfLocal;
-      for (int c = 0; c < 3; ++c) {
-        const double pdl = dl[c] - udl * L.u[c];  // P dl
-        df[c] = -s.ks * (udl * L.u[c] + transverse * pdl) - s.kd * udldot * L.u[c];
-      }
+      double* df = split ? &perSpring_[3 * k] : dfLocal;
+      springSymmetricTerm(s, L.u, dl, udldot, transverse, df);
       if (split) {
         acts_[k] = 1;
       } else {
