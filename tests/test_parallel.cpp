@@ -267,6 +267,55 @@ TEST(Parallel, SpringGatherEqualsThePlainScatterLoopBitForBit) {
   }
 }
 
+// The cached system product of a spring force large enough to run over blocks of particles
+// (DampedSprings::buildProductOrder: from 16384 springs; most of these join near neighbours, as a
+// cloth's do, the rest any two particles, so both the blocks and the springs between them
+// are used): the same bits on 1, 2 and 3 threads, and the operator of the matrix-free path,
+// C (p_a - p_b) = -(h² K + h D)(p_a - p_b) in the symmetric form, to rounding.
+TEST(Parallel, BlockedSystemProductIsTheJacobianOperatorOnEveryThreadCount) {
+  const std::size_t n = 6000;
+  ParticleSystem ps = randomParticles(n, 11);
+  Pcg32 rng(11, 2);
+  std::vector<SpringDef> defs;
+  for (std::size_t j = 0; j < 20000; ++j) {
+    SpringDef s;
+    s.a = rng.next() % n;
+    s.b = j % 10 == 0 ? rng.next() % n : std::min(n - 1, s.a + 1 + rng.next() % 40);
+    s.ks = 10 + 100 * rng.uniform();
+    s.kd = rng.uniform();
+    s.rest = 0.5 * rng.uniform();
+    defs.push_back(s);
+  }
+  DampedSprings springs(defs);
+  const double h = 0.01;
+  std::vector<double> p(3 * n), hp(3 * n), h2p(3 * n);
+  for (std::size_t i = 0; i < 3 * n; ++i) {
+    p[i] = rng.uniform() - 0.5;
+    hp[i] = h * p[i];
+    h2p[i] = h * h * p[i];
+  }
+  std::vector<double> expected(3 * n, 0.0);
+  springs.addJacobianProducts(ps, h2p.data(), hp.data(), expected.data(),
+                              Force::JacobianForm::Symmetric);
+  double scale = 0.0;
+  for (double& e : expected) e = -e, scale = std::max(scale, std::abs(e));
+  ASSERT_GT(scale, 0.0);
+  std::vector<double> one;
+  for (int threads : {1, 2, 3}) {
+    ThreadsGuard guard(threads);
+    springs.prepareImplicit(ps, h, nullptr);
+    std::vector<double> out(3 * n, 0.0);
+    springs.addSystemProduct(p.data(), out.data());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < 3 * n; ++i) worst = std::max(worst, std::abs(out[i] - expected[i]));
+    EXPECT_LT(worst, 1e-12 * scale) << "threads " << threads;
+    if (threads == 1)
+      one = out;
+    else
+      EXPECT_TRUE(sameBits(out, one)) << "threads " << threads;
+  }
+}
+
 // --- World states and traces --------------------------------------------------------------------
 
 std::string bigScene(const std::string& integrator, long long count, const std::string& extra) {

@@ -67,6 +67,8 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/multiversion.h"
+#include "core/parallel.h"
 #include "solvers/registry.h"
 
 namespace partsim {
@@ -80,10 +82,63 @@ namespace {
 // it reaches the cold start's steps at CG 1e-13); it saves most at loose tolerances, where the
 // last Δv is most of the answer.
 
+// CG's inner products, in 8 interleaved partial sums (element i into sum i mod 8, combined
+// pairwise): eight independent addition chains instead of one, so a 12k-element product is no
+// longer bound by the latency of 12k dependent additions (and the compiler may put the sums in
+// vector lanes: the same additions in the same order either way, so the same bits).
+constexpr std::size_t kLanes = 8;
+double combineLanes(const double* s) {
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
+}
+
+PARTSIM_MULTIVERSION
 double dot(const double* a, const double* b, std::size_t n) {
-  double s = 0.0;
-  for (std::size_t i = 0; i < n; ++i) s += a[i] * b[i];
-  return s;
+  double s[kLanes] = {};
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (std::size_t k = 0; k < kLanes; ++k) s[k] += a[i + k] * b[i + k];
+  for (std::size_t k = 0; i < n; ++i, ++k) s[k] += a[i] * b[i];
+  return combineLanes(s);
+}
+
+// The CG's reductions over long vectors: the sums of fixed chunks of kCgChunk doubles (each
+// summed as above), added in chunk order, so the same bits on any number of threads. The chunks
+// run on the pool (core/parallel.h) from 2 kCgGrainChunks of them on (24k doubles: the 128²
+// cloth's 49k do; the 64² cloth's 12k run inline, where the hand-off costs more than it saves).
+constexpr std::size_t kCgChunk = 4096;
+constexpr std::size_t kCgGrainChunks = 3;
+template <typename ChunkSum>
+double chunkedSum(std::size_t n, std::vector<double>& partial, ChunkSum&& chunkSum) {
+  const std::size_t chunks = (n + kCgChunk - 1) / kCgChunk;
+  if (chunks <= 1) return chunkSum(std::size_t{0}, n);
+  partial.resize(chunks);
+  parallel::forRange(chunks, kCgGrainChunks, [&](std::size_t b, std::size_t e) {
+    for (std::size_t c = b; c < e; ++c)
+      partial[c] = chunkSum(c * kCgChunk, std::min(n, (c + 1) * kCgChunk));
+  });
+  double sum = partial[0];
+  for (std::size_t c = 1; c < chunks; ++c) sum += partial[c];
+  return sum;
+}
+
+// dv += alpha p, r -= alpha q; returns |r|² summed as dot(r, r) sums it.
+PARTSIM_MULTIVERSION
+double stepAndNorm(double alpha, const double* p, const double* q, double* dv, double* r,
+                   std::size_t n) {
+  double s[kLanes] = {};
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      dv[i + k] += alpha * p[i + k];
+      r[i + k] -= alpha * q[i + k];
+      s[k] += r[i + k] * r[i + k];
+    }
+  for (std::size_t k = 0; i < n; ++i, ++k) {
+    dv[i] += alpha * p[i];
+    r[i] -= alpha * q[i];
+    s[k] += r[i] * r[i];
+  }
+  return combineLanes(s);
 }
 
 }  // namespace
@@ -127,13 +182,16 @@ void ImplicitEuler::precondition(const ImplicitSystem& sys, const double* r, dou
     for (std::size_t i = 0; i < n3_; ++i) z[i] = r[i] * invMass_[i / 3];  // M⁻¹ r, filtered
     return;
   }
-  for (std::size_t i = 0; i < n; ++i) {  // block-Jacobi: z_i = B_i⁻¹ r_i, then S z
-    const double* b = &blockInv_[6 * i];
-    const double* ri = &r[3 * i];
-    z[3 * i + 0] = b[0] * ri[0] + b[3] * ri[1] + b[4] * ri[2];
-    z[3 * i + 1] = b[3] * ri[0] + b[1] * ri[1] + b[5] * ri[2];
-    z[3 * i + 2] = b[4] * ri[0] + b[5] * ri[1] + b[2] * ri[2];
-  }
+  // Block Jacobi: z_i = B_i⁻¹ r_i, then S z.
+  parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const double* b = &blockInv_[6 * i];
+      const double* ri = &r[3 * i];
+      z[3 * i + 0] = b[0] * ri[0] + b[3] * ri[1] + b[4] * ri[2];
+      z[3 * i + 1] = b[3] * ri[0] + b[1] * ri[1] + b[5] * ri[2];
+      z[3 * i + 2] = b[4] * ri[0] + b[5] * ri[1] + b[2] * ri[2];
+    }
+  });
   if (multilevel_) multilevelCorrection(r, z);
   sys.filter(z);
 }
@@ -272,19 +330,19 @@ bool ImplicitEuler::prepareMultilevel(ImplicitSystem& sys) {
     add(e.a, e.b, e.c, -1.0);
     add(e.b, e.a, e.c, -1.0);
   }
+  // Cholesky by rows (Cholesky–Banachiewicz): every sum is over two contiguous row prefixes.
   double* a = coarseFactor_.data();
-  for (std::size_t j = 0; j < m; ++j) {
-    double d = a[j * m + j];
-    for (std::size_t k = 0; k < j; ++k) d -= a[j * m + k] * a[j * m + k];
+  for (std::size_t i = 0; i < m; ++i) {
+    double* ai = &a[i * m];
+    for (std::size_t j = 0; j < i; ++j) ai[j] = (ai[j] - dot(ai, &a[j * m], j)) / a[j * m + j];
+    const double d = ai[i] - dot(ai, ai, i);
     if (!(d > 0.0)) return false;  // not positive definite (NaN forces): block Jacobi only
-    d = std::sqrt(d);
-    a[j * m + j] = d;
-    for (std::size_t i = j + 1; i < m; ++i) {
-      double s = a[i * m + j];
-      for (std::size_t k = 0; k < j; ++k) s -= a[i * m + k] * a[j * m + k];
-      a[i * m + j] = s / d;
-    }
+    ai[i] = std::sqrt(d);
   }
+  // Its transpose too, so that the back substitution also sums along rows.
+  coarseFactorT_.assign(m * m, 0.0);
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = 0; j <= i; ++j) coarseFactorT_[j * m + i] = a[i * m + j];
   return true;
 }
 
@@ -305,16 +363,11 @@ void ImplicitEuler::multilevelCorrection(const double* r, double* z) const {
   const Level& last = levels_.back();
   const std::size_t m = 3 * last.n;
   const double* f = coarseFactor_.data();
-  for (std::size_t i = 0; i < m; ++i) {
-    double s = last.r[i];
-    for (std::size_t k = 0; k < i; ++k) s -= f[i * m + k] * last.z[k];
-    last.z[i] = s / f[i * m + i];
-  }
-  for (std::size_t i = m; i-- > 0;) {
-    double s = last.z[i];
-    for (std::size_t k = i + 1; k < m; ++k) s -= f[k * m + i] * last.z[k];
-    last.z[i] = s / f[i * m + i];
-  }
+  const double* ft = coarseFactorT_.data();
+  double* zc = last.z.data();
+  for (std::size_t i = 0; i < m; ++i) zc[i] = (last.r[i] - dot(&f[i * m], zc, i)) / f[i * m + i];
+  for (std::size_t i = m; i-- > 0;)
+    zc[i] = (zc[i] - dot(&ft[i * m + i + 1], &zc[i + 1], m - i - 1)) / ft[i * m + i];
   // Up: each level's block Jacobi plus the coarser level's correction.
   for (std::size_t l = levels_.size(); l-- > 0;) {
     const Level& L = levels_[l];
@@ -335,14 +388,22 @@ void ImplicitEuler::multilevelCorrection(const double* r, double* z) const {
     }
   }
   const Level& L0 = levels_.front();
-  for (std::size_t i = 0; i < L0.agg.size(); ++i)
-    if (L0.agg[i] >= 0)
-      for (int c = 0; c < 3; ++c) z[3 * i + c] += L0.z[3 * static_cast<std::size_t>(L0.agg[i]) + c];
+  parallel::forRange(L0.agg.size(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i)
+      if (L0.agg[i] >= 0)
+        for (int c = 0; c < 3; ++c)
+          z[3 * i + c] += L0.z[3 * static_cast<std::size_t>(L0.agg[i]) + c];
+  });
+}
+
+double ImplicitEuler::dotChunked(const double* a, const double* b) {
+  return chunkedSum(n3_, partial_,
+                    [&](std::size_t i, std::size_t e) { return dot(a + i, b + i, e - i); });
 }
 
 bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
   const std::size_t n3 = n3_;
-  const double bNorm = std::sqrt(dot(b_.data(), b_.data(), n3));
+  const double bNorm = std::sqrt(dotChunked(b_.data(), b_.data()));
   if (guess == Guess::Warm && bNorm == 0.0) {  // then Δv = 0 exactly (A is positive definite)
     std::fill(dv_.begin(), dv_.end(), 0.0);
     guess = Guess::Zero;
@@ -358,12 +419,14 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
     r_ = b_;
     if (fromGuess) {  // r = S (b - A Δv0)
       applyMatrix(sys, h, dv_.data(), q_.data());
-      for (std::size_t i = 0; i < n3; ++i) r_[i] -= q_[i];
+      parallel::forRange(n3, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) r_[i] -= q_[i];
+      });
       // A warm start worse than zero (|r0| >= |b|: the motion reversed, or b fell by orders
       // of magnitude as a stiff mode died out) is dropped: else r0 = b - A Δv0 cancels, and its
       // rounding error, ~ε |A Δv0|, can lie above the goal tolerance·|b|, which CG then never
       // reaches (a stiff spring at CG 1e-10 did so in half its steps).
-      if (guess == Guess::Warm && !(dot(r_.data(), r_.data(), n3) < bNorm * bNorm)) {
+      if (guess == Guess::Warm && !(dotChunked(r_.data(), r_.data()) < bNorm * bNorm)) {
         std::fill(dv_.begin(), dv_.end(), 0.0);
         r_ = b_;
         fromGuess = false;
@@ -371,29 +434,29 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
     }
     precondition(sys, r_.data(), z_.data());
     p_ = z_;
-    double rz = dot(r_.data(), z_.data(), n3);
-    bool converged = fromGuess && std::sqrt(dot(r_.data(), r_.data(), n3)) <= goal;
+    double rz = dotChunked(r_.data(), z_.data());
+    bool converged = fromGuess && std::sqrt(dotChunked(r_.data(), r_.data())) <= goal;
     while (!converged && it < maxIterations_) {
       applyMatrix(sys, h, p_.data(), q_.data());
       ++it;
-      const double pq = dot(p_.data(), q_.data(), n3);
+      const double pq = dotChunked(p_.data(), q_.data());
       if (!(pq > 0.0)) break;  // not positive definite along p (or NaN): stop short
       const double alpha = rz / pq;
-      double rr = 0.0;  // |r|², in the order dot() sums it
-      for (std::size_t i = 0; i < n3; ++i) {
-        dv_[i] += alpha * p_[i];
-        r_[i] -= alpha * q_[i];
-        rr += r_[i] * r_[i];
-      }
+      const double rr = chunkedSum(n3, partial_, [&](std::size_t i, std::size_t e) {
+        return stepAndNorm(alpha, p_.data() + i, q_.data() + i, dv_.data() + i, r_.data() + i,
+                           e - i);
+      });
       if (std::sqrt(rr) <= goal) {
         converged = true;
         break;
       }
       precondition(sys, r_.data(), z_.data());
-      const double rzNew = dot(r_.data(), z_.data(), n3);
+      const double rzNew = dotChunked(r_.data(), z_.data());
       const double beta = rzNew / rz;
       rz = rzNew;
-      for (std::size_t i = 0; i < n3; ++i) p_[i] = z_[i] + beta * p_[i];
+      parallel::forRange(n3, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) p_[i] = z_[i] + beta * p_[i];
+      });
     }
     if (!converged) ++unconverged_;
   }

@@ -72,6 +72,7 @@ class ImplicitEuler final : public Integrator {
   // are final (Constrained); false when b is not finite (then Δv carries the NaN on).
   enum class Guess { Zero, Warm, Constrained };
   bool solve(ImplicitSystem& sys, double h, Guess guess);
+  double dotChunked(const double* a, const double* b);          // aᵀb over n3_, in fixed chunks
   void multilevelCorrection(const double* r, double* z) const;  // z += coarse levels' part
 
   // Multilevel (additive, aggregation): level k+1's nodes are aggregates of level k's.
@@ -82,7 +83,8 @@ class ImplicitEuler final : public Integrator {
     mutable std::vector<double> r, z;
   };
   std::vector<Level> levels_;
-  std::vector<double> coarseFactor_;  // Cholesky factor of the coarsest level (dense, 3n × 3n)
+  std::vector<double> coarseFactor_;   // Cholesky factor L of the coarsest level (dense, 3n × 3n)
+  std::vector<double> coarseFactorT_;  // and its transpose, for the back substitution
   std::vector<SystemEdge> edges_, edgesNext_;
   std::vector<double> node_, nodeNext_;
 
@@ -102,6 +104,7 @@ class ImplicitEuler final : public Integrator {
   bool multilevel_ = false;       // ... plus the coarse levels
   std::vector<double> blockInv_;  // 6 per particle: inverse diagonal blocks of A
   std::vector<double> dvPrev_;    // the last step's Δv, the next solve's first guess
+  std::vector<double> partial_;   // the chunk sums of a reduction (chunkedSum)
 };
 
 }  // namespace partsim

@@ -12,11 +12,14 @@ namespace partsim {
 namespace {
 
 constexpr std::size_t kGrainSprings = 2048;
-// The cached system product (prepareImplicit) is ~10 flops a spring, once per CG iteration:
-// below about 2 × this many springs the pool's hand-off costs more than it saves (the 64²
-// cloth, 23938 springs, ran 2.4× slower on 2 threads of a loaded 2-core machine with the
-// grain above), so smaller systems take the plain loop (the same sums either way).
-constexpr std::size_t kGrainSystemProduct = 65536;
+// The cached system product (prepareImplicit) is ~10 flops a spring, once per CG iteration. From
+// this many springs in one force on, it runs over kProductBlocks blocks of particles in parallel
+// (buildProductOrder). Measured on this 2-core machine (one product, 1 -> 2 threads): the 128²
+// cloth's (32k springs a kind, 4.6 % of them between blocks) 327 -> 214 µs, the 96² cloth's
+// 179 -> 123 µs (its step 14.7 -> 11.3 ms); the 64² cloth's 8k a kind, 80 -> 67 µs, but its
+// whole step was no faster, so it keeps the plain loop (one block).
+constexpr std::size_t kBlockedProductSprings = 16384;
+constexpr std::size_t kProductBlocks = 8;
 
 // f_a of spring s (f_b = -f_a); false when it exerts no force (|l| < 1e-12).
 inline bool springForce(const SpringDef& s, const double* x, const double* v, double* fa) {
@@ -202,13 +205,14 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h, double* 
   // addJacobianProducts sums them: in spring order on one part, else per spring and gathered.
   const double* x = ps.x.data();
   const double* v = ps.v.data();
+  if (slot_.size() != springs_.size()) buildProductOrder();
   lin_.resize(springs_.size());
   const bool split = kv && parallel::parts(springs_.size(), kGrainSprings) > 1;
   if (split && incEntry_.size() != 2 * springs_.size()) buildIncidence();
   parallel::forRange(springs_.size(), kGrainSprings, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const SpringDef& s = springs_[k];
-      Linearised& L = lin_[k];
+      Linearised& L = lin_[slot_[k]];
       double l[3];
       for (int c = 0; c < 3; ++c) l[c] = x[3 * s.a + c] - x[3 * s.b + c];
       const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
@@ -252,35 +256,83 @@ inline void systemTerm(const Lin& L, std::size_t a, std::size_t b, const double*
   const double s = L.alpha * (L.u[0] * d[0] + L.u[1] * d[1] + L.u[2] * d[2]);
   for (int c = 0; c < 3; ++c) q[c] = s * L.u[c] + L.beta * d[c];
 }
-}  // namespace
-
-void DampedSprings::addSystemProduct(const double* p, double* out) const {
-  if (parallel::parts(springs_.size(), kGrainSystemProduct) > 1) {
-    // Per spring, then the gather in spring order: the same sums as the loop below.
-    if (incEntry_.size() != 2 * springs_.size()) buildIncidence();
-    parallel::forRange(springs_.size(), kGrainSprings, [&](std::size_t b, std::size_t e) {
-      for (std::size_t j = b; j < e; ++j) {
-        systemTerm(lin_[j], springs_[j].a, springs_[j].b, p, &perSpring_[3 * j]);
-        acts_[j] = 1;
-      }
-    });
-    gather(out);
-    return;
-  }
-  for (const Linearised& L : lin_) {
-    const std::size_t a = L.a, b = L.b;
-    double q[3];
-    systemTerm(L, a, b, p, q);
+// out_a += C (p_a - p_b), out_b -= C (p_a - p_b), spring after spring. Two springs at a time:
+// both terms are computed before either is added, so the arithmetic of the second overlaps
+// the additions of the first (p and out do not alias), which in spring order would wait on
+// each other wherever consecutive springs share a particle. The additions into out stay
+// in spring order: the same bits as one spring at a time.
+template <typename Lin>
+void scatterSystemProduct(const Lin* lin, std::size_t count, const double* __restrict p,
+                          double* __restrict out) {
+  std::size_t k = 0;
+  for (; k + 2 <= count; k += 2) {
+    const Lin& L0 = lin[k];
+    const Lin& L1 = lin[k + 1];
+    double q0[3], q1[3];
+    systemTerm(L0, L0.a, L0.b, p, q0);
+    systemTerm(L1, L1.a, L1.b, p, q1);
     for (int c = 0; c < 3; ++c) {
-      out[3 * a + c] += q[c];
-      out[3 * b + c] -= q[c];
+      out[3 * std::size_t{L0.a} + c] += q0[c];
+      out[3 * std::size_t{L0.b} + c] -= q0[c];
+    }
+    for (int c = 0; c < 3; ++c) {
+      out[3 * std::size_t{L1.a} + c] += q1[c];
+      out[3 * std::size_t{L1.b} + c] -= q1[c];
     }
   }
+  for (; k < count; ++k) {
+    const Lin& L = lin[k];
+    double q[3];
+    systemTerm(L, L.a, L.b, p, q);
+    for (int c = 0; c < 3; ++c) {
+      out[3 * std::size_t{L.a} + c] += q[c];
+      out[3 * std::size_t{L.b} + c] -= q[c];
+    }
+  }
+}
+}  // namespace
+
+void DampedSprings::buildProductOrder() const {
+  // Node blocks: [k·n/K, (k+1)·n/K) for the n particles the springs touch. lin_ holds first
+  // every block's interior springs (both ends in it), block after block, then the springs
+  // between blocks; each group in spring order.
+  std::size_t touched = 0;
+  for (const SpringDef& sp : springs_) touched = std::max({touched, sp.a + 1, sp.b + 1});
+  const std::size_t blocks = springs_.size() >= kBlockedProductSprings ? kProductBlocks : 1;
+  const auto blockOf = [&](std::size_t i) { return i * blocks / touched; };
+  std::vector<std::size_t> count(blocks + 1, 0);
+  for (const SpringDef& sp : springs_) {
+    const std::size_t ba = blockOf(sp.a);
+    ++count[ba == blockOf(sp.b) ? ba : blocks];
+  }
+  blockStart_.assign(blocks + 1, 0);
+  for (std::size_t k = 1; k <= blocks; ++k) blockStart_[k] = blockStart_[k - 1] + count[k - 1];
+  std::vector<std::size_t> next(blockStart_.begin(), blockStart_.end());
+  slot_.resize(springs_.size());
+  for (std::size_t j = 0; j < springs_.size(); ++j) {
+    const std::size_t ba = blockOf(springs_[j].a);
+    slot_[j] = static_cast<std::uint32_t>(next[ba == blockOf(springs_[j].b) ? ba : blocks]++);
+  }
+}
+
+void DampedSprings::addSystemProduct(const double* p, double* out) const {
+  // The blocks' interior springs touch disjoint particles, so the blocks run in parallel; then
+  // the springs between blocks. Which thread runs a block changes nothing: every particle gets
+  // its block's springs in order, then its springs to other blocks in order, on any number of
+  // threads.
+  const std::size_t blocks = blockStart_.size() - 1;
+  parallel::forRange(blocks, 1, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k)
+      scatterSystemProduct(lin_.data() + blockStart_[k], blockStart_[k + 1] - blockStart_[k], p,
+                           out);
+  });
+  scatterSystemProduct(lin_.data() + blockStart_[blocks], lin_.size() - blockStart_[blocks], p,
+                       out);
 }
 
 void DampedSprings::addDiagonalBlocks(double* blocks) const {
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    const Linearised& L = lin_[k];
+    const Linearised& L = lin_[slot_[k]];
     const double c[6] = {L.alpha * L.u[0] * L.u[0] + L.beta, L.alpha * L.u[1] * L.u[1] + L.beta,
                          L.alpha * L.u[2] * L.u[2] + L.beta, L.alpha * L.u[0] * L.u[1],
                          L.alpha * L.u[0] * L.u[2],          L.alpha * L.u[1] * L.u[2]};
@@ -291,7 +343,7 @@ void DampedSprings::addDiagonalBlocks(double* blocks) const {
 
 bool DampedSprings::addSystemEdges(std::vector<SystemEdge>& edges) const {
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    const Linearised& L = lin_[k];
+    const Linearised& L = lin_[slot_[k]];
     SystemEdge e;
     e.a = static_cast<std::uint32_t>(springs_[k].a);
     e.b = static_cast<std::uint32_t>(springs_[k].b);

@@ -10,7 +10,9 @@
 // A spring with |l| < 1e-12 exerts no force (below) and has zero Jacobian.
 // In parallel (core/parallel.h), each spring's f_a is computed once into a buffer and every
 // particle then gathers its springs' contributions in spring order — exactly the additions,
-// in exactly the order, of the one-thread scatter loop, so the bits do not change.
+// in exactly the order, of the one-thread scatter loop, so the bits do not change. The step
+// matrix's product (addSystemProduct) runs over fixed blocks of particles instead: each block's
+// springs in parallel, then the springs between blocks, the same order on any thread count.
 #pragma once
 
 #include <cstddef>
@@ -56,6 +58,10 @@ class DampedSprings final : public Force {
   // a gather over the particles through their incident springs.
   void gather(double* out) const;
   void buildIncidence() const;
+  // The system product's order: lin_[slot_[k]] is spring k's linearisation, grouped by the
+  // block of particles that holds both its ends, lin_[blockStart_[b] .. blockStart_[b+1]), and
+  // the springs between blocks after them (from blockStart_.back()). Built on first use.
+  void buildProductOrder() const;
 
   struct Linearised {  // with the spring's ends, so the product reads one array
     double u[3], alpha, beta;
@@ -69,6 +75,8 @@ class DampedSprings final : public Force {
   mutable std::vector<std::uint32_t> incStart_, incEntry_;
   mutable std::vector<double> perSpring_;
   mutable std::vector<std::uint8_t> acts_;
+  mutable std::vector<std::uint32_t> slot_;
+  mutable std::vector<std::size_t> blockStart_;
 };
 
 }  // namespace partsim
