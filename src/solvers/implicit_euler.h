@@ -49,7 +49,8 @@ class ImplicitEuler final : public Integrator {
   void setPreconditioner(Preconditioner p) { preconditioner_ = p; }
   Preconditioner preconditioner() const { return preconditioner_; }
   // Warm start (B&W 1998 section 5.3; [solver] cg_warm_start, default on): CG starts from the
-  // last step's Δv, filtered; dropped for zero in a step where it is the worse guess.
+  // last step's Δv, or once there are two, from their extrapolation 2 Δv(n-1) - Δv(n-2),
+  // filtered; dropped for zero in a step where it is the worse guess.
   void setWarmStart(bool on) { warmStart_ = on; }
   bool warmStart() const { return warmStart_; }
   // The multilevel preconditioner's coarse level sizes (nodes) at the last step; empty if unused.
@@ -99,12 +100,12 @@ class ImplicitEuler final : public Integrator {
   std::size_t n3_ = 0;
   Preconditioner preconditioner_ = Preconditioner::Mass;
   bool warmStart_ = false;
-  bool linearised_ = false;       // this step uses the system's cached linearisation
-  bool blockJacobi_ = false;      // this step preconditions by blockInv_ (else M⁻¹)
-  bool multilevel_ = false;       // ... plus the coarse levels
-  std::vector<double> blockInv_;  // 6 per particle: inverse diagonal blocks of A
-  std::vector<double> dvPrev_;    // the last step's Δv, the next solve's first guess
-  std::vector<double> partial_;   // the chunk sums of a reduction (chunkedSum)
+  bool linearised_ = false;               // this step uses the system's cached linearisation
+  bool blockJacobi_ = false;              // this step preconditions by blockInv_ (else M⁻¹)
+  bool multilevel_ = false;               // ... plus the coarse levels
+  std::vector<double> blockInv_;          // 6 per particle: inverse diagonal blocks of A
+  std::vector<double> dvPrev_, dvPrev2_;  // the last two steps' Δv: the next solve's first guess
+  std::vector<double> partial_;           // the chunk sums of a reduction (chunkedSum)
 };
 
 }  // namespace partsim
