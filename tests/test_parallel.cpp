@@ -300,15 +300,36 @@ TEST(Parallel, BlockedSystemProductIsTheJacobianOperatorOnEveryThreadCount) {
   double scale = 0.0;
   for (double& e : expected) e = -e, scale = std::max(scale, std::abs(e));
   ASSERT_GT(scale, 0.0);
-  std::vector<double> one;
+  std::vector<double> one, onePadded;
+  std::vector<double> p4(4 * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) p4[4 * i + c] = p[3 * i + c];
+  const auto worstError = [&](const std::vector<double>& out, std::size_t stride) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(out[stride * i + c] - expected[3 * i + c]));
+    return worst;
+  };
   for (int threads : {1, 2, 3}) {
     ThreadsGuard guard(threads);
     springs.prepareImplicit(ps, h, nullptr);
     std::vector<double> out(3 * n, 0.0);
     springs.addSystemProduct(p.data(), out.data());
-    double worst = 0.0;
-    for (std::size_t i = 0; i < 3 * n; ++i) worst = std::max(worst, std::abs(out[i] - expected[i]));
-    EXPECT_LT(worst, 1e-12 * scale) << "threads " << threads;
+    EXPECT_LT(worstError(out, 3), 1e-12 * scale) << "threads " << threads;
+    // The padded form (4 doubles a particle; AVX2 where the CPU has it, else plain C++): the
+    // same operator, and the same bits from both copies.
+    for (bool portable : {false, true}) {
+      DampedSprings::usePortableProduct(portable);
+      std::vector<double> out4(4 * n, 0.0);
+      ASSERT_TRUE(springs.addSystemProductPadded(p4.data(), out4.data()));
+      DampedSprings::usePortableProduct(false);
+      EXPECT_LT(worstError(out4, 4), 1e-12 * scale) << "threads " << threads;
+      if (onePadded.empty())
+        onePadded = out4;
+      else
+        EXPECT_TRUE(sameBits(out4, onePadded)) << "threads " << threads << " portable " << portable;
+    }
     if (threads == 1)
       one = out;
     else

@@ -401,11 +401,38 @@ void ParticleSystem::systemProduct(const double* p, double* out) {
     for (std::size_t i = b; i < e; ++i)
       for (int c = 0; c < 3; ++c) out[3 * i + c] = mass[i] * p[3 * i + c];
   });
+  bool padded = false;
   for (auto& force : forces_) {
     if (!force->hasJacobians()) continue;
+    if (force->systemProductPadded()) {
+      padded = true;
+      continue;
+    }
     Stopwatch sw;
     force->addSystemProduct(p, out);
     force->seconds += sw.seconds();
+  }
+  if (padded) {  // the springs: into a padded sum from 0, then added to out
+    const std::size_t n = count();
+    p4_.resize(4 * n);
+    out4_.resize(4 * n);
+    parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        for (int c = 0; c < 3; ++c) p4_[4 * i + c] = p[3 * i + c];
+        p4_[4 * i + 3] = 0.0;
+        for (int c = 0; c < 4; ++c) out4_[4 * i + c] = 0.0;
+      }
+    });
+    for (auto& force : forces_) {
+      if (!force->hasJacobians() || !force->systemProductPadded()) continue;
+      Stopwatch sw;
+      force->addSystemProductPadded(p4_.data(), out4_.data());
+      force->seconds += sw.seconds();
+    }
+    parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i)
+        for (int c = 0; c < 3; ++c) out[3 * i + c] += out4_[4 * i + c];
+    });
   }
   addFrictionDrag(p, systemStep_, out);  // - h ∂f/∂v of the friction drag: h c P_t
 }

@@ -161,6 +161,8 @@ class ParticleSystem final : public ImplicitSystem {
   std::vector<double> frictionDrag_;
   std::vector<std::size_t> frictionList_;
   double systemStep_ = 0.0;
+  // systemProduct's p and the padded forces' sum, 4 doubles per particle (force.h).
+  std::vector<double> p4_, out4_;
 
   // computeForces, and with frictionDrags (forceEval: an implicit step) the drags above.
   void evaluateForces(bool frictionDrags);

@@ -34,8 +34,9 @@ struct World::Snapshot {
 // forces and their fused forms, are not state: they follow forces_, which a step does not
 // change; nor are constraints_ and constrained_, one implicit step's scratch, empty between
 // steps, and colliders_, the World's own list; nor frictionDrag_, frictionList_ and
-// systemStep_, which every step's force evaluation sets.)
-static_assert(sizeof(ParticleSystem) == 592,
+// systemStep_, which every step's force evaluation sets; nor p4_ and out4_, scratch of one
+// systemProduct call.)
+static_assert(sizeof(ParticleSystem) == 640,
               "ParticleSystem changed: add its new state to World::Snapshot (world_substep.cpp) "
               "and update this size");
 
