@@ -178,6 +178,30 @@ TEST(Multilevel, ConvergesToTheSameStepsAsTheMassDiagonal) {
   }
 }
 
+TEST(Multilevel, AKeptHierarchyStepsAsAFreshOneAndIsRebuiltWhenThePinsChange) {
+  // The aggregates and the merged coarse edges are kept from step to step while A's graph and
+  // the pins stay the same; only the values are summed again. At a loose tolerance (where the
+  // preconditioner shapes every iterate) a world that kept its hierarchy for 5 steps takes the
+  // same next step, bit for bit, as a fresh world given its state; and after a particle is
+  // pinned, too (the kept hierarchy, with that particle in an aggregate, would not).
+  auto a = worldOf(clothScene(1e-2, -1.0, 32));
+  implicitOf(*a).setWarmStart(false);
+  for (int k = 0; k < 5; ++k) a->step(1.0 / 60);
+  for (const bool pin : {false, true}) {
+    if (pin) a->particles.invMass[500] = 0.0;
+    auto b = worldOf(clothScene(1e-2, -1.0, 32));
+    implicitOf(*b).setWarmStart(false);
+    b->particles.x = a->particles.x;
+    b->particles.v = a->particles.v;
+    b->particles.invMass = a->particles.invMass;
+    a->step(1.0 / 60);
+    b->step(1.0 / 60);
+    EXPECT_EQ(a->particles.x, b->particles.x) << "pin " << pin;
+    EXPECT_EQ(a->particles.v, b->particles.v) << "pin " << pin;
+    EXPECT_EQ(implicitOf(*a).levelSizes(), implicitOf(*b).levelSizes()) << "pin " << pin;
+  }
+}
+
 TEST(Multilevel, NeedsFewerIterationsThanBlockJacobiAtTheScenesTolerance) {
   // What it is for: CG to 1e-4 on a large stiff cloth (64 × 64), where block Jacobi's iterations
   // grow with the grid. (Not at 1e-13: there its larger spread of eigenvalues makes it slower than

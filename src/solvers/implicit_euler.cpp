@@ -65,6 +65,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <unordered_map>
 
 #include "core/error.h"
 #include "core/multiversion.h"
@@ -223,16 +224,17 @@ void addBlock(double* to, const double* c) {
 // Aggregates of a graph's nodes (excluded ones get -1): a node none of whose neighbours is
 // taken seeds an aggregate of itself and its neighbours; the rest join a neighbour's
 // aggregate (or make their own). Node order decides: the same graph, the same aggregates.
-std::vector<std::int32_t> aggregate(std::size_t n, const std::vector<SystemEdge>& edges,
+std::vector<std::int32_t> aggregate(std::size_t n, const std::vector<std::uint32_t>& ea,
+                                    const std::vector<std::uint32_t>& eb,
                                     const std::vector<std::uint8_t>& excluded, std::size_t& count) {
   std::vector<std::uint32_t> start(n + 1, 0), adj;
-  for (const SystemEdge& e : edges)
-    if (e.a != e.b) ++start[e.a + 1], ++start[e.b + 1];
+  for (std::size_t e = 0; e < ea.size(); ++e)
+    if (ea[e] != eb[e]) ++start[ea[e] + 1], ++start[eb[e] + 1];
   for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
   adj.resize(start[n]);
   std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
-  for (const SystemEdge& e : edges)
-    if (e.a != e.b) adj[next[e.a]++] = e.b, adj[next[e.b]++] = e.a;
+  for (std::size_t e = 0; e < ea.size(); ++e)
+    if (ea[e] != eb[e]) adj[next[ea[e]]++] = eb[e], adj[next[eb[e]]++] = ea[e];
   std::vector<std::int32_t> agg(n, -1);
   std::int32_t k = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -268,67 +270,113 @@ bool ImplicitEuler::prepareBlockJacobi(ImplicitSystem& sys) {
   return true;
 }
 
+bool ImplicitEuler::buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded) {
+  // The levels' structure from A's graph (edges_) and the pins: aggregates until at most
+  // kCoarsest nodes remain (or aggregation stops coarsening), each level's edges merged by
+  // the pair of aggregates they join, and where each finer edge goes (edgeTarget).
+  levels_.clear();
+  topoNodes_ = n;
+  topoExcluded_ = excluded;
+  topoA_.resize(edges_.size());
+  topoB_.resize(edges_.size());
+  for (std::size_t e = 0; e < edges_.size(); ++e) topoA_[e] = edges_[e].a, topoB_[e] = edges_[e].b;
+  std::vector<std::uint32_t> ea = topoA_, eb = topoB_;
+  std::vector<std::uint8_t> skip = excluded;
+  std::size_t cur = n;
+  while (cur > kCoarsest) {
+    Level L;
+    L.agg = aggregate(cur, ea, eb, skip, L.n);
+    if (L.n == 0 || 10 * L.n > 7 * cur) break;  // not coarsening
+    std::unordered_map<std::uint64_t, std::int32_t> merged;
+    L.edgeTarget.resize(ea.size());
+    for (std::size_t e = 0; e < ea.size(); ++e) {
+      const std::int32_t A = L.agg[ea[e]], B = L.agg[eb[e]];
+      if (A == B) {
+        L.edgeTarget[e] = -1;
+      } else if (A < 0 || B < 0) {
+        L.edgeTarget[e] = -2 - (A < 0 ? B : A);
+      } else {
+        const auto lo = static_cast<std::uint32_t>(std::min(A, B));
+        const auto hi = static_cast<std::uint32_t>(std::max(A, B));
+        const auto [it, added] = merged.try_emplace((std::uint64_t{lo} << 32) | hi,
+                                                    static_cast<std::int32_t>(L.ea.size()));
+        if (added) L.ea.push_back(lo), L.eb.push_back(hi);
+        L.edgeTarget[e] = it->second;
+      }
+    }
+    L.r.assign(3 * L.n, 0.0);
+    L.z.assign(3 * L.n, 0.0);
+    cur = L.n;
+    ea = L.ea;
+    eb = L.eb;
+    skip.assign(cur, 0);
+    levels_.push_back(std::move(L));
+  }
+  return !levels_.empty();
+}
+
 bool ImplicitEuler::prepareMultilevel(ImplicitSystem& sys) {
   // Galerkin coarse levels Pᵀ A P of piecewise-constant aggregation: a node's block sums its
-  // members' blocks, an edge inside an aggregate drops out, an edge between two becomes an
-  // edge between them, one to an excluded (pinned) node only adds to the other's block.
+  // members' blocks, an edge inside an aggregate drops out, the edges between two aggregates
+  // become one edge between them (their blocks summed), one to an excluded (pinned) node only
+  // adds to the other's block. The aggregates and where each edge goes depend only on A's
+  // graph and the pins, so they are kept while those stay the same (a cloth's whole run);
+  // each step only sums the new values along them.
   const std::size_t n = n3_ / 3;
   node_.resize(6 * n);
   if (!sys.systemGraph(edges_, node_.data())) return false;
   std::vector<std::uint8_t> excluded(n);
   for (std::size_t i = 0; i < n; ++i) excluded[i] = invMass_[i] == 0.0;
-  levels_.clear();
-  std::size_t cur = n;
-  while (cur > kCoarsest) {
-    Level L;
-    L.agg = aggregate(cur, edges_, excluded, L.n);
-    if (L.n == 0 || 10 * L.n > 7 * cur) break;  // not coarsening
-    nodeNext_.assign(6 * L.n, 0.0);
-    for (std::size_t i = 0; i < cur; ++i)
+  bool same = levels_.size() > 0 && topoNodes_ == n && topoA_.size() == edges_.size() &&
+              topoExcluded_ == excluded;
+  for (std::size_t e = 0; same && e < edges_.size(); ++e)
+    same = topoA_[e] == edges_[e].a && topoB_[e] == edges_[e].b;
+  if (!same && !buildHierarchy(n, excluded)) return false;
+
+  // The values, level by level: finer node blocks and edge blocks -> this level's.
+  const double* fineNode = node_.data();
+  for (std::size_t l = 0; l < levels_.size(); ++l) {
+    Level& L = levels_[l];
+    L.node.assign(6 * L.n, 0.0);
+    L.edge.assign(6 * L.ea.size(), 0.0);
+    for (std::size_t i = 0; i < L.agg.size(); ++i)
       if (L.agg[i] >= 0)
-        addBlock(&nodeNext_[6 * static_cast<std::size_t>(L.agg[i])], &node_[6 * i]);
-    edgesNext_.clear();
-    for (const SystemEdge& e : edges_) {
-      const std::int32_t A = L.agg[e.a], B = L.agg[e.b];
-      if (A == B) continue;  // inside one aggregate (or between two excluded nodes)
-      if (A < 0 || B < 0) {
-        addBlock(&nodeNext_[6 * static_cast<std::size_t>(A < 0 ? B : A)], e.c);
-        continue;
-      }
-      SystemEdge c = e;
-      c.a = static_cast<std::uint32_t>(A), c.b = static_cast<std::uint32_t>(B);
-      edgesNext_.push_back(c);
+        addBlock(&L.node[6 * static_cast<std::size_t>(L.agg[i])], &fineNode[6 * i]);
+    const std::size_t fineEdges = l == 0 ? edges_.size() : levels_[l - 1].ea.size();
+    for (std::size_t e = 0; e < fineEdges; ++e) {
+      const std::int32_t t = L.edgeTarget[e];
+      if (t == -1) continue;  // inside one aggregate (or between two excluded nodes)
+      const double* c = l == 0 ? edges_[e].c : &levels_[l - 1].edge[6 * e];
+      if (t >= 0)
+        addBlock(&L.edge[6 * static_cast<std::size_t>(t)], c);
+      else
+        addBlock(&L.node[6 * static_cast<std::size_t>(-2 - t)], c);
     }
-    L.inv = nodeNext_;
-    for (const SystemEdge& e : edgesNext_) {
-      addBlock(&L.inv[6 * e.a], e.c);
-      addBlock(&L.inv[6 * e.b], e.c);
+    L.inv = L.node;
+    for (std::size_t j = 0; j < L.ea.size(); ++j) {
+      addBlock(&L.inv[6 * L.ea[j]], &L.edge[6 * j]);
+      addBlock(&L.inv[6 * L.eb[j]], &L.edge[6 * j]);
     }
     invertBlocks(L.inv.data(), L.n);
-    L.r.assign(3 * L.n, 0.0);
-    L.z.assign(3 * L.n, 0.0);
-    cur = L.n;
-    std::swap(edges_, edgesNext_);
-    std::swap(node_, nodeNext_);
-    excluded.assign(cur, 0);
-    levels_.push_back(std::move(L));
+    fineNode = L.node.data();
   }
-  if (levels_.empty()) return false;
   // The coarsest level's matrix, dense, and its Cholesky factor (lower, row-major).
-  const std::size_t m = 3 * cur;
+  const Level& last = levels_.back();
+  const std::size_t m = 3 * last.n;
   coarseFactor_.assign(m * m, 0.0);
   static constexpr int kEntry[3][3] = {{0, 3, 4}, {3, 1, 5}, {4, 5, 2}};  // (r, c) -> xx..yz
   const auto add = [&](std::size_t i, std::size_t j, const double* c, double sign) {
     for (std::size_t r = 0; r < 3; ++r)
-      for (std::size_t s = 0; s < 3; ++s)
-        coarseFactor_[(3 * i + r) * m + 3 * j + s] += sign * c[kEntry[r][s]];
+      for (std::size_t k = 0; k < 3; ++k)
+        coarseFactor_[(3 * i + r) * m + 3 * j + k] += sign * c[kEntry[r][k]];
   };
-  for (std::size_t i = 0; i < cur; ++i) add(i, i, &node_[6 * i], 1.0);
-  for (const SystemEdge& e : edges_) {
-    add(e.a, e.a, e.c, 1.0);
-    add(e.b, e.b, e.c, 1.0);
-    add(e.a, e.b, e.c, -1.0);
-    add(e.b, e.a, e.c, -1.0);
+  for (std::size_t i = 0; i < last.n; ++i) add(i, i, &last.node[6 * i], 1.0);
+  for (std::size_t j = 0; j < last.ea.size(); ++j) {
+    const double* c = &last.edge[6 * j];
+    add(last.ea[j], last.ea[j], c, 1.0);
+    add(last.eb[j], last.eb[j], c, 1.0);
+    add(last.ea[j], last.eb[j], c, -1.0);
+    add(last.eb[j], last.ea[j], c, -1.0);
   }
   // Cholesky by rows (Cholesky–Banachiewicz): every sum is over two contiguous row prefixes.
   double* a = coarseFactor_.data();

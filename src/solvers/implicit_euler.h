@@ -80,14 +80,24 @@ class ImplicitEuler final : public Integrator {
   struct Level {
     std::size_t n = 0;              // nodes
     std::vector<std::int32_t> agg;  // the finer level's node -> this level's node, -1: none
-    std::vector<double> inv;        // 6 per node: inverse of the diagonal block
+    // Per finer-level edge: the merged edge of this level it adds to (>= 0), -1: none (inside
+    // an aggregate), -2 - k: node k's block (its other end is excluded).
+    std::vector<std::int32_t> edgeTarget;
+    std::vector<std::uint32_t> ea, eb;  // this level's edges (merged): their two nodes
+    std::vector<double> node, edge;     // this step's blocks: 6 per node, 6 per edge
+    std::vector<double> inv;            // 6 per node: inverse of the diagonal block
     mutable std::vector<double> r, z;
   };
+  // The levels' structure, from A's graph and the pins; kept while they stay the same.
+  bool buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded);
+  std::size_t topoNodes_ = 0;
+  std::vector<std::uint32_t> topoA_, topoB_;  // the graph the structure was built from
+  std::vector<std::uint8_t> topoExcluded_;
   std::vector<Level> levels_;
   std::vector<double> coarseFactor_;   // Cholesky factor L of the coarsest level (dense, 3n × 3n)
   std::vector<double> coarseFactorT_;  // and its transpose, for the back substitution
-  std::vector<SystemEdge> edges_, edgesNext_;
-  std::vector<double> node_, nodeNext_;
+  std::vector<SystemEdge> edges_;
+  std::vector<double> node_;
 
   double tolerance_;
   int maxIterations_;
