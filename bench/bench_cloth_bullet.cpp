@@ -6,6 +6,8 @@
 // btSoftBodyHelpers::CreatePatch (structural + diagonal links), 10 position iterations (its
 // default 1 explodes). Both single-threaded unless THREADS says otherwise (partsim only).
 //
+// Also Bullet with 40, 160 and 640 position iterations (one run each: what its strain costs to
+// bring down), and partsim's defaults on 2 threads.
 // Prints the median time per step over interleaved repetitions, the ratio to Bullet, the CG
 // iterations, each cloth's mean strain |l/r - 1| over its grid links at the end, and, from
 // untimed runs, what each CG tolerance costs in accuracy: the largest distance of any node at
@@ -36,7 +38,7 @@ struct Run {
   double cgPerSolve = 0.0;
 };
 
-Run runBullet(int steps) {
+Run runBullet(int steps, int iterations = 10) {
   btSoftBodyRigidBodyCollisionConfiguration config;
   btCollisionDispatcher dispatcher(&config);
   btDbvtBroadphase broadphase;
@@ -49,7 +51,7 @@ Run runBullet(int steps) {
   btSoftBody* cloth = btSoftBodyHelpers::CreatePatch(
       info, btVector3(-0.5f, 1, 0.5f), btVector3(0.5f, 1, 0.5f), btVector3(-0.5f, 1, -0.5f),
       btVector3(0.5f, 1, -0.5f), kN, kN, 1 + 2 + 4 + 8, true);
-  cloth->m_cfg.piterations = 10;
+  cloth->m_cfg.piterations = iterations;
   cloth->setTotalMass(0.5f);
   world.addSoftBody(cloth);
   const double t0 = bench::now();
@@ -104,6 +106,7 @@ struct Config {
   const char* label;
   double tol;
   Pre pre;
+  int threads;  // partsim's simulation threads (0: THREADS, the command line's)
 };
 
 }  // namespace
@@ -112,14 +115,19 @@ int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::atoi(argv[1]) : 240;
   const int reps = argc > 2 ? std::atoi(argv[2]) : 3;
   // Simulation threads for partsim (default 1, like the library; results are the same).
-  partsim::parallel::setThreads(argc > 3 ? std::atoi(argv[3]) : 1);
+  const int threads = argc > 3 ? std::atoi(argv[3]) : 1;
   const Config configs[] = {
-      {"multilevel + warm start (the defaults)", 3e-2, Pre::Multilevel},
-      {"multilevel + warm start (the defaults)", 1e-2, Pre::Multilevel},
-      {"multilevel + warm start (the defaults)", 1e-3, Pre::Multilevel},
-      {"multilevel + warm start (the defaults)", 1e-4, Pre::Multilevel},
-      {"block Jacobi + warm start", 1e-4, Pre::BlockJacobi},
-      {"mass diagonal + warm start", 1e-4, Pre::Mass},
+      {"multilevel + warm start (the defaults)", 3e-2, Pre::Multilevel, 0},
+      {"multilevel + warm start (the defaults)", 1e-2, Pre::Multilevel, 0},
+      {"multilevel + warm start (the defaults)", 1e-3, Pre::Multilevel, 0},
+      {"multilevel + warm start (the defaults)", 1e-4, Pre::Multilevel, 0},
+      {"block Jacobi + warm start", 1e-4, Pre::BlockJacobi, 0},
+      {"mass diagonal + warm start", 1e-4, Pre::Mass, 0},
+      {"the defaults, 2 threads", 3e-2, Pre::Multilevel, 2},
+      {"the defaults, 2 threads", 1e-2, Pre::Multilevel, 2},
+  };
+  const auto setThreadsFor = [&](const Config& c) {
+    partsim::parallel::setThreads(c.threads ? c.threads : threads);
   };
   constexpr std::size_t kConfigs = sizeof configs / sizeof configs[0];
 
@@ -130,10 +138,16 @@ int main(int argc, char** argv) {
     b = runBullet(steps);
     tb.push_back(b.seconds);
     for (std::size_t c = 0; c < kConfigs; ++c) {
+      setThreadsFor(configs[c]);
       p[c] = runPartsim(steps, configs[c].tol, configs[c].pre);
       tp[c].push_back(p[c].seconds);
     }
   }
+  partsim::parallel::setThreads(threads);
+  // Bullet with more position iterations: what its strain costs to bring down (one run each).
+  const int sweep[] = {40, 160, 640};
+  Run bs[3];
+  for (int k = 0; k < 3; ++k) bs[k] = runBullet(steps, sweep[k]);
   // Untimed: the reference (CG 1e-10) at every step, the method's error, each tolerance's.
   std::vector<std::vector<double>> ref;
   {
@@ -153,6 +167,7 @@ int main(int argc, char** argv) {
   }
   double solverError[kConfigs] = {};
   for (std::size_t c = 0; c < kConfigs; ++c) {
+    setThreadsFor(configs[c]);
     auto w = partsimCloth(configs[c].tol, configs[c].pre);
     for (int k = 0; k < steps; ++k) {
       w->step(kDt);
@@ -165,6 +180,11 @@ int main(int argc, char** argv) {
               steps, reps);
   std::printf("  Bullet btSoftBody, 10 position iterations: %.3f ms/step, mean strain %.2f %%\n",
               1e3 * mb, 100 * b.strain);
+  for (int k = 0; k < 3; ++k)
+    std::printf(
+        "  Bullet btSoftBody, %d position iterations (one run): %.3f ms/step, %.1fx the "
+        "10's, mean strain %.2f %%\n",
+        sweep[k], 1e3 * bs[k].seconds, bs[k].seconds / mb, 100 * bs[k].strain);
   std::printf("  method error of implicit Euler at dt = 1/60 (against dt = 1/600): %.1f mm\n",
               1e3 * methodError);
   std::printf(
@@ -180,18 +200,28 @@ int main(int argc, char** argv) {
         1e3 * solverError[c], 100 * solverError[c] / methodError);
   }
   // The table rows (scripts/bench.sh collects lines starting "| "): the defaults at 1e-2,
-  // whose solver error is far below the method's, and at 1e-4.
-  for (std::size_t c : {std::size_t{1}, std::size_t{3}}) {
+  // whose solver error is far below the method's, at 1e-4, and at 1e-2 on 2 threads.
+  for (std::size_t c : {std::size_t{1}, std::size_t{3}, std::size_t{7}}) {
     std::printf(
         "| 64×64 cloth (structural + shear + bend), pinned corners, gravity, dt = 1/60, "
-        "implicit-euler (multilevel, warm start), CG rel. residual %.0e, %d steps; mean strain "
+        "implicit-euler (multilevel, warm start), CG rel. residual %.0e, %d steps, %d "
+        "thread(s); mean strain "
         "%.2f %%, %.1f CG it/step, largest node distance from the CG 1e-10 solve %.2f mm (the "
         "method's own error at this dt: %.0f mm) | Bullet btSoftBody 64×64 patch, 10 position "
         "iterations; mean strain %.1f %% | %.3f ms/step | %.3f ms/step | %.2f× | ≤ 1.0×, "
         "strain ≤ 2 %% | %s |\n",
-        configs[c].tol, steps, 100 * p[c].strain, p[c].cgPerSolve, 1e3 * solverError[c],
-        1e3 * methodError, 100 * b.strain, 1e3 * m[c], 1e3 * mb, m[c] / mb,
-        (m[c] <= mb && p[c].strain <= 0.02) ? "met" : "not met");
+        configs[c].tol, steps, configs[c].threads ? configs[c].threads : threads, 100 * p[c].strain,
+        p[c].cgPerSolve, 1e3 * solverError[c], 1e3 * methodError, 100 * b.strain, 1e3 * m[c],
+        1e3 * mb, m[c] / mb, (m[c] <= mb && p[c].strain <= 0.02) ? "met" : "not met");
   }
+  // At equal accuracy: Bullet with the position iterations that bring its strain to 2 % or
+  // less (the last of the sweep), against the defaults at 1e-2.
+  std::printf(
+      "| the same cloth at equal accuracy: partsim's defaults, CG rel. residual 1e-02, mean "
+      "strain %.2f %% | Bullet btSoftBody, %d position iterations (one run); mean strain %.2f "
+      "%% | %.3f ms/step | %.3f ms/step | %.3f× | (not a goal: shows the strain Bullet's time "
+      "buys) | — |\n",
+      100 * p[1].strain, sweep[2], 100 * bs[2].strain, 1e3 * m[1], 1e3 * bs[2].seconds,
+      m[1] / bs[2].seconds);
   return 0;
 }
