@@ -397,42 +397,45 @@ bool ParticleSystem::prepareSystem(double h, double* stiffnessTimesVelocity) {
 }
 
 void ParticleSystem::systemProduct(const double* p, double* out) {
-  parallel::forRange(count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i)
-      for (int c = 0; c < 3; ++c) out[3 * i + c] = mass[i] * p[3 * i + c];
-  });
-  bool padded = false;
-  for (auto& force : forces_) {
-    if (!force->hasJacobians()) continue;
-    if (force->systemProductPadded()) {
-      padded = true;
-      continue;
-    }
-    Stopwatch sw;
-    force->addSystemProduct(p, out);
-    force->seconds += sw.seconds();
-  }
-  if (padded) {  // the springs: into a padded sum from 0, then added to out
-    const std::size_t n = count();
+  const std::size_t n = count();
+  // The padded form (force.h) for systems whose vectors stay in cache: beyond, packing them
+  // costs more memory traffic than the 4-wide loads save (measured, one product of a cloth's
+  // springs: 64² 80 -> 57 µs, 128² 327 -> 231 µs; 256² 1403 -> 1470-1714 µs). All on this
+  // thread: at these sizes another core's share came back slower than it went (the 96²
+  // cloth's product, 114 µs on one thread, took 140 on two: the vectors' cache lines moved
+  // between the cores at every product). out = M p + the padded forces' sum, then the rest.
+  constexpr std::size_t kPaddedProductParticles = 32768;
+  const bool padded = n <= kPaddedProductParticles &&
+                      std::any_of(forces_.begin(), forces_.end(), [](const auto& force) {
+                        return force->hasJacobians() && force->systemProductPadded();
+                      });
+  if (padded) {
     p4_.resize(4 * n);
     out4_.resize(4 * n);
-    parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        for (int c = 0; c < 3; ++c) p4_[4 * i + c] = p[3 * i + c];
-        p4_[4 * i + 3] = 0.0;
-        for (int c = 0; c < 4; ++c) out4_[4 * i + c] = 0.0;
-      }
-    });
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < 3; ++c) p4_[4 * i + c] = p[3 * i + c];
+      p4_[4 * i + 3] = 0.0;
+      for (int c = 0; c < 4; ++c) out4_[4 * i + c] = 0.0;
+    }
     for (auto& force : forces_) {
       if (!force->hasJacobians() || !force->systemProductPadded()) continue;
       Stopwatch sw;
       force->addSystemProductPadded(p4_.data(), out4_.data());
       force->seconds += sw.seconds();
     }
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) out[3 * i + c] = mass[i] * p[3 * i + c] + out4_[4 * i + c];
+  } else {
     parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i)
-        for (int c = 0; c < 3; ++c) out[3 * i + c] += out4_[4 * i + c];
+        for (int c = 0; c < 3; ++c) out[3 * i + c] = mass[i] * p[3 * i + c];
     });
+  }
+  for (auto& force : forces_) {
+    if (!force->hasJacobians() || (padded && force->systemProductPadded())) continue;
+    Stopwatch sw;
+    force->addSystemProduct(p, out);
+    force->seconds += sw.seconds();
   }
   addFrictionDrag(p, systemStep_, out);  // - h ∂f/∂v of the friction drag: h c P_t
 }
@@ -511,7 +514,10 @@ bool ParticleSystem::systemGraph(std::vector<SystemEdge>& edges, double* node) {
 }
 
 void ParticleSystem::filter(double* a) const {
-  parallel::forRange(count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+  // Called on CG vectors, a few times per iteration: on the pool only for systems as large as
+  // those whose CG loops go there (implicit_euler.cpp: from 32768 particles).
+  constexpr std::size_t kGrainFilter = 16384;
+  parallel::forRange(count(), kGrainFilter, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       double* ai = &a[3 * i];
       if (invMass[i] == 0.0) {

@@ -103,11 +103,16 @@ double dot(const double* a, const double* b, std::size_t n) {
 }
 
 // The CG's reductions over long vectors: the sums of fixed chunks of kCgChunk doubles (each
-// summed as above), added in chunk order, so the same bits on any number of threads. The chunks
-// run on the pool (core/parallel.h) from 2 kCgGrainChunks of them on (24k doubles: the 128²
-// cloth's 49k do; the 64² cloth's 12k run inline, where the hand-off costs more than it saves).
+// summed as above), added in chunk order, so the same bits on any number of threads.
+// What the CG's loops run on the pool: systems of 2 kCgGrainParticles particles or more (the
+// 128² cloth's 16384 do not). Measured on this 2-core machine: below that, the vectors (100-400
+// KB) stay in one core's cache, and every loop handed to the other core costs more in moving
+// them than it saves: on 2 threads the 96² cloth's step took 12.4 ms against 9.5-10.0 ms on 1,
+// the 128²'s 24.7-24.9 against 20.5, with the product on one thread; the 64²'s was the same.
 constexpr std::size_t kCgChunk = 4096;
-constexpr std::size_t kCgGrainChunks = 3;
+constexpr std::size_t kCgGrainParticles = 16384;
+constexpr std::size_t kCgGrainChunks = 3 * kCgGrainParticles / kCgChunk;
+constexpr std::size_t kCgGrainDoubles = 3 * kCgGrainParticles;
 template <typename ChunkSum>
 double chunkedSum(std::size_t n, std::vector<double>& partial, ChunkSum&& chunkSum) {
   const std::size_t chunks = (n + kCgChunk - 1) / kCgChunk;
@@ -184,7 +189,7 @@ void ImplicitEuler::precondition(const ImplicitSystem& sys, const double* r, dou
     return;
   }
   // Block Jacobi: z_i = B_i⁻¹ r_i, then S z.
-  parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t begin, std::size_t end) {
+  parallel::forRange(n, kCgGrainParticles, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       const double* b = &blockInv_[6 * i];
       const double* ri = &r[3 * i];
@@ -436,7 +441,7 @@ void ImplicitEuler::multilevelCorrection(const double* r, double* z) const {
     }
   }
   const Level& L0 = levels_.front();
-  parallel::forRange(L0.agg.size(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+  parallel::forRange(L0.agg.size(), kCgGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i)
       if (L0.agg[i] >= 0)
         for (int c = 0; c < 3; ++c)
@@ -467,7 +472,7 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
     r_ = b_;
     if (fromGuess) {  // r = S (b - A Δv0)
       applyMatrix(sys, h, dv_.data(), q_.data());
-      parallel::forRange(n3, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      parallel::forRange(n3, kCgGrainDoubles, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) r_[i] -= q_[i];
       });
       // A warm start worse than zero (|r0| >= |b|: the motion reversed, or b fell by orders
@@ -502,7 +507,7 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
       const double rzNew = dotChunked(r_.data(), z_.data());
       const double beta = rzNew / rz;
       rz = rzNew;
-      parallel::forRange(n3, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
+      parallel::forRange(n3, kCgGrainDoubles, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) p_[i] = z_[i] + beta * p_[i];
       });
     }

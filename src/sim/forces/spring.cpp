@@ -18,11 +18,10 @@ namespace {
 
 constexpr std::size_t kGrainSprings = 2048;
 // The cached system product (prepareImplicit) is ~10 flops a spring, once per CG iteration. From
-// this many springs in one force on, it runs over kProductBlocks blocks of particles in parallel
-// (buildProductOrder). Measured on this 2-core machine (one product, 1 -> 2 threads): the 128²
-// cloth's (32k springs a kind, 4.6 % of them between blocks) 327 -> 214 µs, the 96² cloth's
-// 179 -> 123 µs (its step 14.7 -> 11.3 ms); the 64² cloth's 8k a kind, 80 -> 67 µs, but its
-// whole step was no faster, so it keeps the plain loop (one block).
+// this many springs in one force on, it runs over kProductBlocks blocks of particles, in parallel
+// in the 3-wide form (addSystemProduct, which ParticleSystem uses for systems too large for the
+// padded one): measured on this 2-core machine, one product of the 256² cloth's springs
+// (130k a kind, 2.3 % of them between blocks), 1740 -> 1020 µs on 2 threads. Below, one block.
 constexpr std::size_t kBlockedProductSprings = 16384;
 constexpr std::size_t kProductBlocks = 8;
 
@@ -401,11 +400,13 @@ void DampedSprings::usePortableProduct(bool on) { portableOnly.store(on); }
 
 bool DampedSprings::addSystemProductPadded(const double* p4, double* out4) const {
   static_assert(offsetof(Linearised, alpha) == 3 * sizeof(double), "u then alpha: one load");
+  // The blocks in the order of addSystemProduct, on this thread: ParticleSystem uses this
+  // form only for systems that fit in cache, where handing blocks to another core cost more
+  // than it saved (the 96² cloth's springs: 34 µs a kind on one thread, 27-45 µs on two, its
+  // step 10 -> 14 ms: the particles' cache lines move between the cores at every product).
   const std::size_t blocks = blockStart_.size() - 1;
-  parallel::forRange(blocks, 1, [&](std::size_t b, std::size_t e) {
-    for (std::size_t k = b; k < e; ++k)
-      scatterPadded(lin_.data() + blockStart_[k], blockStart_[k + 1] - blockStart_[k], p4, out4);
-  });
+  for (std::size_t k = 0; k < blocks; ++k)
+    scatterPadded(lin_.data() + blockStart_[k], blockStart_[k + 1] - blockStart_[k], p4, out4);
   scatterPadded(lin_.data() + blockStart_[blocks], lin_.size() - blockStart_[blocks], p4, out4);
   return true;
 }
