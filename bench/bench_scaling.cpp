@@ -4,11 +4,13 @@
 // (2) The cloth of bench_cloth_bullet from 16² to 128² particles: time per step and CG
 // iterations per step (implicit Euler, dt = 1/60, CG relative residual 1e-4), and the mean
 // strain of the grid links at the end. Single-threaded. Prints Markdown rows.
-// Usage: bench_scaling [particles|cloth|all]
+// (3) cloth-threads (not in all): the 64², 128² and 256² cloths at CG 1e-2 on 1 and 2 threads.
+// Usage: bench_scaling [particles|cloth|all|cloth-threads]
 #include <cstdio>
 #include <cstring>
 
 #include "bench_util.h"
+#include "core/parallel.h"
 
 using namespace partsim;
 
@@ -67,6 +69,30 @@ int main(int argc, char** argv) {
                     100 * bench::structuralStrain(*w));
         std::fflush(stdout);
       }
+  }
+  if (std::strcmp(what, "cloth-threads") == 0) {
+    // The cloths on 1 and 2 simulation threads (the defaults at CG 1e-2), interleaved,
+    // median of 3: where the implicit solve gains from the second core.
+    std::printf(
+        "| cloth | steps | ms per step, 1 thread | 2 threads | speed-up "
+        "|\n|---|---|---|---|---|\n");
+    for (const int nu : {64, 128, 256}) {
+      const int steps = nu <= 64 ? 240 : nu <= 128 ? 60 : 20;
+      std::vector<double> t[2];
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 2; ++k) {
+          parallel::setThreads(k + 1);
+          auto w = bench::clothWorld(nu, 1e-2);
+          const double t0 = bench::now();
+          for (int s = 0; s < steps; ++s) w->step(1.0 / 60);
+          t[k].push_back((bench::now() - t0) / steps);
+        }
+      parallel::setThreads(1);
+      const double one = bench::median(t[0]), two = bench::median(t[1]);
+      std::printf("| %d×%d | %d | %.2f | %.2f | %.2f× |\n", nu, nu, steps, 1e3 * one, 1e3 * two,
+                  one / two);
+      std::fflush(stdout);
+    }
   }
   return 0;
 }
