@@ -76,12 +76,12 @@ namespace partsim {
 namespace {
 
 // The defaults (IntegratorOptions, [solver] cg_preconditioner and cg_warm_start): multilevel
-// with a warm start. Multilevel needs 53 iterations per step on the 64² cloth at CG 1e-4 against
-// block Jacobi's 98 and the mass diagonal's 259; systems without the cached linearisation or
-// the graph fall back to block Jacobi, then to the masses. The warm start starts from the last
-// Δv filtered by this step's constraints (S Δv_prev, exact for the filtered system: tests check
-// it reaches the cold start's steps at CG 1e-13); it saves most at loose tolerances, where the
-// last Δv is most of the answer.
+// with a warm start. Multilevel needs 47 iterations per step on the 64² cloth at CG 1e-4 against
+// block Jacobi's 92 and the mass diagonal's 199 (all with the warm start); systems without the
+// cached linearisation or the graph fall back to block Jacobi, then to the masses. The warm start
+// starts from the last Δv filtered by this step's constraints (S Δv_prev, exact for the filtered
+// system: tests check it reaches the cold start's steps at CG 1e-13); it saves most at loose
+// tolerances, where the last Δv is most of the answer.
 
 // CG's inner products, in 8 interleaved partial sums (element i into sum i mod 8, combined
 // pairwise): eight independent addition chains instead of one, so a 12k-element product is no
