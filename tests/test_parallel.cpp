@@ -322,7 +322,8 @@ TEST(Parallel, BlockedSystemProductIsTheJacobianOperatorOnEveryThreadCount) {
     for (bool portable : {false, true}) {
       DampedSprings::usePortableProduct(portable);
       std::vector<double> out4(4 * n, 0.0);
-      ASSERT_TRUE(springs.addSystemProductPadded(p4.data(), out4.data()));
+      ASSERT_TRUE(springs.systemProductPadded());
+      springs.addSystemProductPadded(p4.data(), out4.data());
       DampedSprings::usePortableProduct(false);
       EXPECT_LT(worstError(out4, 4), 1e-12 * scale) << "threads " << threads;
       if (onePadded.empty())

@@ -44,13 +44,10 @@ class Force {
   virtual void prepareImplicit(const ParticleSystem& ps, double h, double* kv);
   virtual void addSystemProduct(const double* /*p*/, double* /*out*/) const {}
   // The same product on vectors of 4 doubles per particle (x, y, z, then a 0 in p, scratch in
-  // out): false when this force has no such form (then addSystemProduct is used). A spring
-  // reads and writes a particle with one 4-wide load and store (ParticleSystem packs p once
-  // for all such forces).
-  virtual bool addSystemProductPadded(const double* /*p4*/, double* /*out4*/) const {
-    return false;
-  }
+  // out), for a force with systemProductPadded(): a spring reads and writes a particle with one
+  // 4-wide load and store (ParticleSystem packs p once for all such forces).
   virtual bool systemProductPadded() const { return false; }
+  virtual void addSystemProductPadded(const double* /*p4*/, double* /*out4*/) const {}
   virtual void addDiagonalBlocks(double* /*blocks*/) const {}
   // Its part of A as a graph (ImplicitSystem::systemGraph): pairwise terms appended to edges
   // (true), or, for a force whose part is block-diagonal (blockDiagonalSystem()), none: then

@@ -398,7 +398,7 @@ void DampedSprings::addSystemProduct(const double* p, double* out) const {
 
 void DampedSprings::usePortableProduct(bool on) { portableOnly.store(on); }
 
-bool DampedSprings::addSystemProductPadded(const double* p4, double* out4) const {
+void DampedSprings::addSystemProductPadded(const double* p4, double* out4) const {
   static_assert(offsetof(Linearised, alpha) == 3 * sizeof(double), "u then alpha: one load");
   // The blocks in the order of addSystemProduct, on this thread: ParticleSystem uses this
   // form only for systems that fit in cache, where handing blocks to another core cost more
@@ -408,7 +408,6 @@ bool DampedSprings::addSystemProductPadded(const double* p4, double* out4) const
   for (std::size_t k = 0; k < blocks; ++k)
     scatterPadded(lin_.data() + blockStart_[k], blockStart_[k + 1] - blockStart_[k], p4, out4);
   scatterPadded(lin_.data() + blockStart_[blocks], lin_.size() - blockStart_[blocks], p4, out4);
-  return true;
 }
 
 void DampedSprings::addDiagonalBlocks(double* blocks) const {

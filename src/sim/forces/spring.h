@@ -50,8 +50,8 @@ class DampedSprings final : public Force {
   bool linearizes() const override { return true; }
   void prepareImplicit(const ParticleSystem& ps, double h, double* kv) override;
   void addSystemProduct(const double* p, double* out) const override;
-  bool addSystemProductPadded(const double* p4, double* out4) const override;
   bool systemProductPadded() const override { return true; }
+  void addSystemProductPadded(const double* p4, double* out4) const override;
   // Testing: the padded product's plain C++ copy even where the CPU has AVX2 (process-wide;
   // the two give the same bits, which tests check).
   static void usePortableProduct(bool on);
