@@ -162,5 +162,11 @@ inline constexpr std::size_t kGrainParticles = 4096;  // light per-particle loop
 inline constexpr std::size_t kGrainDoubles = 3 * kGrainParticles;
 inline constexpr std::size_t kGrainHeavy = 512;  // per-particle loops with sqrt, sin, ...
 inline constexpr std::size_t kChunk = 4096;      // fixed reduction chunk (never thread-dependent)
+// The loops of an implicit solve over its CG vectors (ImplicitEuler's, ParticleSystem's
+// filter and systemProduct), a few per CG iteration: they go to the pool only from
+// 2 × this many particles. Below, the vectors (up to ~400 KB) stay in one core's cache, and
+// moving them to another core at every loop cost more than it saved (measured on a 2-core VM:
+// implicit_euler.cpp).
+inline constexpr std::size_t kGrainSolverParticles = 16384;
 
 }  // namespace partsim::parallel

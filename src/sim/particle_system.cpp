@@ -404,8 +404,7 @@ void ParticleSystem::systemProduct(const double* p, double* out) {
   // thread: at these sizes another core's share came back slower than it went (the 96²
   // cloth's product, 114 µs on one thread, took 140 on two: the vectors' cache lines moved
   // between the cores at every product). out = M p + the padded forces' sum, then the rest.
-  constexpr std::size_t kPaddedProductParticles = 32768;
-  const bool padded = n <= kPaddedProductParticles &&
+  const bool padded = n <= 2 * parallel::kGrainSolverParticles &&
                       std::any_of(forces_.begin(), forces_.end(), [](const auto& force) {
                         return force->hasJacobians() && force->systemProductPadded();
                       });
@@ -514,10 +513,8 @@ bool ParticleSystem::systemGraph(std::vector<SystemEdge>& edges, double* node) {
 }
 
 void ParticleSystem::filter(double* a) const {
-  // Called on CG vectors, a few times per iteration: on the pool only for systems as large as
-  // those whose CG loops go there (implicit_euler.cpp: from 32768 particles).
-  constexpr std::size_t kGrainFilter = 16384;
-  parallel::forRange(count(), kGrainFilter, [&](std::size_t b, std::size_t e) {
+  // Called on CG vectors, a few times per iteration (parallel.h, kGrainSolverParticles).
+  parallel::forRange(count(), parallel::kGrainSolverParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       double* ai = &a[3 * i];
       if (invMass[i] == 0.0) {

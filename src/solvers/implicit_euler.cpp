@@ -104,13 +104,13 @@ double dot(const double* a, const double* b, std::size_t n) {
 
 // The CG's reductions over long vectors: the sums of fixed chunks of kCgChunk doubles (each
 // summed as above), added in chunk order, so the same bits on any number of threads.
-// What the CG's loops run on the pool: systems of 2 kCgGrainParticles particles or more (the
-// 128² cloth's 16384 do not). Measured on this 2-core machine: below that, the vectors (100-400
-// KB) stay in one core's cache, and every loop handed to the other core costs more in moving
-// them than it saves: on 2 threads the 96² cloth's step took 12.4 ms against 9.5-10.0 ms on 1,
-// the 128²'s 24.7-24.9 against 20.5, with the product on one thread; the 64²'s was the same.
+// What the CG's loops run on the pool: systems of 2 parallel::kGrainSolverParticles particles or
+// more (the 128² cloth's 16384 do not). Measured on this 2-core machine: below that, the vectors
+// (100-400 KB) stay in one core's cache, and every loop handed to the other core costs more in
+// moving them than it saves: on 2 threads the 96² cloth's step took 12.4 ms against 9.5-10.0 ms
+// on 1, the 128²'s 24.7-24.9 against 20.5, with the product on one thread; the 64²'s was the same.
 constexpr std::size_t kCgChunk = 4096;
-constexpr std::size_t kCgGrainParticles = 16384;
+constexpr std::size_t kCgGrainParticles = parallel::kGrainSolverParticles;
 constexpr std::size_t kCgGrainChunks = 3 * kCgGrainParticles / kCgChunk;
 constexpr std::size_t kCgGrainDoubles = 3 * kCgGrainParticles;
 template <typename ChunkSum>
@@ -280,7 +280,6 @@ bool ImplicitEuler::buildHierarchy(std::size_t n, const std::vector<std::uint8_t
   // kCoarsest nodes remain (or aggregation stops coarsening), each level's edges merged by
   // the pair of aggregates they join, and where each finer edge goes (edgeTarget).
   levels_.clear();
-  topoNodes_ = n;
   topoExcluded_ = excluded;
   topoA_.resize(edges_.size());
   topoB_.resize(edges_.size());
@@ -332,8 +331,7 @@ bool ImplicitEuler::prepareMultilevel(ImplicitSystem& sys) {
   if (!sys.systemGraph(edges_, node_.data())) return false;
   std::vector<std::uint8_t> excluded(n);
   for (std::size_t i = 0; i < n; ++i) excluded[i] = invMass_[i] == 0.0;
-  bool same = levels_.size() > 0 && topoNodes_ == n && topoA_.size() == edges_.size() &&
-              topoExcluded_ == excluded;
+  bool same = levels_.size() > 0 && topoA_.size() == edges_.size() && topoExcluded_ == excluded;
   for (std::size_t e = 0; same && e < edges_.size(); ++e)
     same = topoA_[e] == edges_[e].a && topoB_[e] == edges_[e].b;
   if (!same && !buildHierarchy(n, excluded)) return false;

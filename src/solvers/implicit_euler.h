@@ -90,9 +90,8 @@ class ImplicitEuler final : public Integrator {
   };
   // The levels' structure, from A's graph and the pins; kept while they stay the same.
   bool buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded);
-  std::size_t topoNodes_ = 0;
   std::vector<std::uint32_t> topoA_, topoB_;  // the graph the structure was built from
-  std::vector<std::uint8_t> topoExcluded_;
+  std::vector<std::uint8_t> topoExcluded_;    // and its pins, one per particle
   std::vector<Level> levels_;
   std::vector<double> coarseFactor_;   // Cholesky factor L of the coarsest level (dense, 3n × 3n)
   std::vector<double> coarseFactorT_;  // and its transpose, for the back substitution
