@@ -32,7 +32,6 @@
 #include "core/stopwatch.h"
 #include "scene/overrides.h"
 #include "scene/world_builder.h"
-#include "solvers/implicit_euler.h"
 
 namespace partsim {
 
@@ -213,8 +212,7 @@ SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Tr
   r.matched = total > 0 ? static_cast<double>(matched) / static_cast<double>(total) : 1.0;
   r.perSimSecond = r.simulated > 0 ? seconds / r.simulated : 0.0;
   r.evals = w->integrator->derivEvals();
-  if (const auto* ie = dynamic_cast<const ImplicitEuler*>(w->integrator.get()))
-    r.cg = ie->cgIterations();
+  r.cg = w->integrator->linearSolveIterations();
   r.steps = w->steps();
   if (set.adaptive && r.steps > 0) r.dtUsed = r.simulated / static_cast<double>(r.steps);
   return r;

@@ -18,7 +18,6 @@
 #include "sim/forces/unary.h"
 #include "sim/reference_problems.h"
 #include "sim/world.h"
-#include "solvers/implicit_euler.h"
 
 namespace partsim {
 
@@ -229,8 +228,7 @@ Run runOnce(const Problem& pb, const std::string& name, double dt, double tol, d
   }
   if (!r.stable) r.error = std::numeric_limits<double>::infinity();
   r.evals = w.integrator->derivEvals();
-  if (const auto* ie = dynamic_cast<const ImplicitEuler*>(w.integrator.get()))
-    r.cg = ie->cgIterations();
+  r.cg = w.integrator->linearSolveIterations();
   return r;
 }
 

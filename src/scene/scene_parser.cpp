@@ -17,7 +17,7 @@
 
 #include "core/error.h"
 #include "scene/scene_spec.h"
-#include "solvers/implicit_euler.h"
+#include "sim/cloth.h"
 #include "solvers/integrator.h"
 
 namespace partsim {
@@ -320,8 +320,7 @@ void readSolver(Reader& r, SceneSpec& s) {
       r.real("cg_tolerance", s.cgTolerance, 0.0, 1.0, "a relative residual in (0, 1]", true);
   s.cgMaxIterations = static_cast<int>(r.integer("cg_max_iterations", s.cgMaxIterations, 1, 1000000,
                                                  "an iteration cap, 1 to 1000000"));
-  s.cgPreconditioner =
-      r.string("cg_preconditioner", s.cgPreconditioner, ImplicitEuler::preconditionerNames());
+  s.cgPreconditioner = r.string("cg_preconditioner", s.cgPreconditioner, cgPreconditionerNames());
   s.cgWarmStart = r.boolean("cg_warm_start", s.cgWarmStart);
   s.maxSpeed = r.real("max_speed", s.maxSpeed, 0.0, 1e12, "a speed in m/s, > 0", true);
   s.restSpeed = r.real("rest_speed", s.restSpeed, 0.0, 1e6, "a speed in m/s, > 0", true);

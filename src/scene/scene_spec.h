@@ -9,10 +9,7 @@
 #include <vector>
 
 #include "core/view.h"
-#include "sim/cloth.h"
-#include "sim/collider.h"
-#include "sim/emitter.h"
-#include "sim/particle_system.h"
+#include "sim/params.h"
 
 namespace partsim {
 

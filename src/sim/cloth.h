@@ -12,29 +12,11 @@
 #include <vector>
 
 #include "sim/forces/spring.h"
+#include "sim/params.h"
 
 namespace partsim {
 
 class ParticleSystem;
-
-struct ClothSpringParams {
-  double ks = 0.0, kd = 0.0;  // N/m, N·s/m, per spring
-};
-
-// Grid coordinate (i, j): i = 0 .. nu-1 along u, j = 0 .. nv-1 along v. Reading the grid as
-// a picture with u pointing right and v pointing up, `origin` is the bottom-left corner.
-using GridCoord = std::array<int, 2>;
-
-struct ClothParams {
-  std::array<double, 3> origin{-0.5, 1.0, 0.5};
-  std::array<double, 3> u{1.0, 0.0, 0.0}, v{0.0, 0.0, -1.0};
-  int nu = 20, nv = 20;
-  double mass = 0.5;                             // total, kg, spread evenly over the particles
-  float radius = 0.01f;                          // drawing radius of the particles (if shown)
-  std::array<float, 3> color{0.8f, 0.2f, 0.2f};  // particle colour (if shown)
-  ClothSpringParams structural{400.0, 0.05}, shear{100.0, 0.02}, bend{20.0, 0.005};
-  std::vector<GridCoord> pins;  // distinct grid coordinates of pinned particles
-};
 
 struct ClothBuild {
   std::size_t first = 0, count = 0;  // the particles [first, first + count)

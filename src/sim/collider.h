@@ -10,14 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "sim/params.h"
+
 namespace partsim {
 
 class ParticleSystem;
-
-struct ContactParams {
-  double restitution = 0.5;  // k_r in [0, 1]
-  double friction = 0.0;     // tangential velocity loss in [0, 1]
-};
 
 // What a range of particles did in a collision pass: moved back, responses applied.
 struct CollideCounts {

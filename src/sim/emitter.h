@@ -10,30 +10,12 @@
 #include <string>
 #include <vector>
 
+#include "sim/params.h"
 #include "sim/random.h"
 
 namespace partsim {
 
 class ParticleSystem;
-
-enum class EmitterShape { Point, Disc, Box };
-
-struct EmitterParams {
-  EmitterShape shape = EmitterShape::Point;
-  std::array<double, 3> position{0, 0, 0};
-  double discRadius = 0.1;                       // shape = disc: radius, in the plane ⟂ direction
-  std::array<double, 3> boxHalf{0.1, 0.1, 0.1};  // shape = box: half extents
-  double rate = 100.0;                           // particles per second
-  std::array<double, 3> direction{0, 1, 0};      // unit
-  double spreadDeg = 10.0;                       // cone half-angle
-  double speed = 5.0, speedJitter = 0.0;         // speed ± speedJitter (uniform)
-  double lifetime = 3.0, lifetimeJitter = 0.0;
-  double mass = 0.001;
-  float size = 0.02f, sizeJitter = 0.0f;  // drawing radius ± jitter
-  std::array<float, 3> color{1, 1, 1};
-  int colorMap = -1;                 // index into the world's colour maps, -1: `color`
-  double start = 0.0, stop = 1e300;  // emission window, seconds
-};
 
 class Emitter {
  public:

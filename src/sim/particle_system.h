@@ -11,20 +11,10 @@
 #include <vector>
 
 #include "sim/force.h"
+#include "sim/params.h"
 #include "solvers/implicit_system.h"
 
 namespace partsim {
-
-struct ParticleInit {
-  double x[3] = {0, 0, 0};
-  double v[3] = {0, 0, 0};
-  double mass = 1.0;
-  bool pinned = false;
-  float radius = 0.02f;
-  float color[3] = {1.0f, 1.0f, 1.0f};
-  double lifetime = 0.0;       // seconds; 0 = lives forever
-  std::int16_t colorMap = -1;  // index into World's colour maps, -1 = use `color`
-};
 
 class Collider;
 

@@ -10,7 +10,6 @@
 #include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "sim/particle_block.h"
-#include "solvers/implicit_euler.h"
 
 namespace partsim {
 
@@ -408,8 +407,8 @@ void World::exportCloth(Frame& frame) const {
 std::vector<EffectTiming> World::effectTimings() const {
   std::vector<EffectTiming> out;
   std::string method(integrator->name());
-  if (const auto* ie = dynamic_cast<const ImplicitEuler*>(integrator.get()))
-    method += " (" + ie->statistics() + ")";  // CG iterations, unconverged-solve warnings
+  if (const std::string stats = integrator->statistics(); !stats.empty())
+    method += " (" + stats + ")";  // e.g. implicit-euler's CG iterations and warnings
   out.push_back({"integrator", method, integrateSeconds_, integrator->derivEvals()});
   for (const auto& f : particles.forces())
     out.push_back({"force", f->name(), f->seconds, f->calls});

@@ -149,12 +149,8 @@ double stepAndNorm(double alpha, const double* p, const double* q, double* dv, d
 
 }  // namespace
 
-std::vector<std::string> ImplicitEuler::preconditionerNames() {
-  return {"mass", "block-jacobi", "multilevel"};
-}
-
 ImplicitEuler::Preconditioner ImplicitEuler::preconditionerFromName(const std::string& name) {
-  const std::vector<std::string> names = preconditionerNames();
+  const std::vector<std::string>& names = cgPreconditionerNames();
   for (std::size_t i = 0; i < names.size(); ++i)
     if (names[i] == name) return static_cast<Preconditioner>(i);
   throw InputError("implicit-euler: unknown CG preconditioner \"" + name +

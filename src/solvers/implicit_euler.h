@@ -23,6 +23,7 @@ class ImplicitEuler final : public Integrator {
   double cgTolerance() const { return tolerance_; }
   int cgMaxIterations() const { return maxIterations_; }
   long long cgIterations() const { return iterations_; }  // total over all solves
+  long long linearSolveIterations() const override { return iterations_; }
   long long cgSolves() const { return solves_; }
   int cgMostIterations() const { return mostIterations_; }  // in any one solve
   // Solves that stopped without reaching the tolerance: the cap was hit, or the matrix
@@ -36,15 +37,14 @@ class ImplicitEuler final : public Integrator {
   // Solves preconditioned by block Jacobi (the rest used the mass diagonal).
   long long cgBlockJacobiSolves() const { return blockJacobiSolves_; }
   // One line for the run summary, e.g. "CG 1200 it in 400 solves (max 4)".
-  std::string statistics() const;
+  std::string statistics() const override;
 
   // The CG preconditioner ([solver] cg_preconditioner; default multilevel): the mass diagonal
   // M⁻¹, block Jacobi (the inverses of A's 3×3 diagonal blocks; used only where the system
   // provides them, else the masses), or multilevel (block Jacobi plus aggregation levels).
   enum class Preconditioner { Mass, BlockJacobi, Multilevel };
-  // The scene names ([solver] cg_preconditioner), in the enum's order: mass, block-jacobi,
-  // multilevel; preconditionerFromName throws InputError for any other.
-  static std::vector<std::string> preconditionerNames();
+  // By its scene name (cgPreconditionerNames(), in the enum's order: mass, block-jacobi,
+  // multilevel); throws InputError for any other.
   static Preconditioner preconditionerFromName(const std::string& name);
   void setPreconditioner(Preconditioner p) { preconditioner_ = p; }
   Preconditioner preconditioner() const { return preconditioner_; }

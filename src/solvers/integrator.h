@@ -17,7 +17,7 @@ struct IntegratorOptions {
   double tolerance = 1e-6;     // dopri5: error tolerance per step
   double cgTolerance = 1e-10;  // implicit-euler: relative residual of the CG solve
   int cgMaxIterations = 200;   // implicit-euler: CG iteration cap
-  // implicit-euler: "multilevel", "block-jacobi" or "mass" (ImplicitEuler::Preconditioner)
+  // implicit-euler: one of cgPreconditionerNames()
   std::string cgPreconditioner = "multilevel";
   bool cgWarmStart = true;  // implicit-euler: CG starts from the last step's Δv
 };
@@ -37,6 +37,12 @@ class Integrator {
   }
   // Derivative evaluations so far (the cost measure that is independent of the machine).
   long long derivEvals() const { return derivEvals_; }
+  // Iterations of the method's linear solves so far (implicit-euler: conjugate gradients);
+  // 0 for methods that solve nothing.
+  virtual long long linearSolveIterations() const { return 0; }
+  // A line for the run summary about the method's own work (implicit-euler: its CG
+  // statistics); empty when there is nothing to say.
+  virtual std::string statistics() const { return {}; }
 
   // Whether stepping each part of a separable system (one whose parts' derivatives depend on
   // their own state alone) gives exactly the step of the whole: true for the fixed-step
@@ -57,6 +63,8 @@ class Integrator {
 
 // The names accepted by makeIntegrator, in the order documented.
 const std::vector<std::string>& integratorNames();
+// The values IntegratorOptions::cgPreconditioner accepts ([solver] cg_preconditioner).
+const std::vector<std::string>& cgPreconditionerNames();
 // Returns nullptr for an unknown name.
 std::unique_ptr<Integrator> makeIntegrator(std::string_view name,
                                            const IntegratorOptions& options = {});

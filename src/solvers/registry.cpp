@@ -9,6 +9,11 @@ const std::vector<std::string>& integratorNames() {
   return names;
 }
 
+const std::vector<std::string>& cgPreconditionerNames() {
+  static const std::vector<std::string> names = {"mass", "block-jacobi", "multilevel"};
+  return names;
+}
+
 std::unique_ptr<Integrator> makeIntegrator(std::string_view name,
                                            const IntegratorOptions& options) {
   if (name == "euler") return makeEuler();
