@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Prints one line per shipped scene and integrator: the SHA-256 of its full-length trace
+# Prints one line per shipped scene and integrator: the SHA-256 of its full-length trace (cloth with dopri5: its first 0.5 s)
 # (`partsim simulate --trace`) and the exit status, so that two builds can be compared for
 # byte-identical behaviour (a refactoring must leave every line unchanged).
 # Usage: scripts/trace-digests.sh [PARTSIM_BINARY]   (default: build/partsim)
@@ -11,7 +11,11 @@ trap 'rm -rf "$WORK"' EXIT
 for scene in scenes/*.toml; do
   for method in euler midpoint rk4 symplectic-euler verlet implicit-euler dopri5; do
     rc=0
-    "$BIN" simulate "$scene" --integrator "$method" --trace "$WORK/t.csv" --quiet \
+    extra=()
+    # dopri5 on the stiff cloth takes thousands of tiny steps per second (> 10 minutes for the
+    # whole scene): its first half second is compared instead.
+    [ "$method" = dopri5 ] && [ "$(basename "$scene")" = cloth.toml ] && extra=(--duration 0.5)
+    "$BIN" simulate "$scene" --integrator "$method" "${extra[@]}" --trace "$WORK/t.csv" --quiet \
       > /dev/null 2> "$WORK/err" || rc=$?
     digest=$( [ -f "$WORK/t.csv" ] && sha256sum < "$WORK/t.csv" | cut -c1-16 || echo none)
     echo "$(basename "$scene" .toml) $method exit=$rc $digest"
