@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "scene/world_builder.h"
+#include "sim/fast/block_forces.h"
 #include "sim/forces/spring.h"
 #include "sim/forces/unary.h"
 #include "sim/world.h"
@@ -59,7 +60,7 @@ TEST(SolverInterface, StateIsPositionsThenVelocitiesAndDerivIsVelocityThenAccele
   EXPECT_EQ(ps.t, 0.5);
 }
 
-// The fused force loop (ParticleSystem::fusedAccel, and computeForces for a range: gravity
+// The fused force loop (fast::BlockForces::fusedAccel, and forces() for a range: gravity
 // and drag, one or two of them, in either order) gives the bits of the force passes and the
 // gather (and of the passes and the contact forces), and fusedAccel declines whatever it does
 // not cover: three forces, a force without a fused form, a resting particle.
@@ -105,9 +106,10 @@ TEST(SolverInterface, FusedForceLoopEqualsTheForcePassesBitForBit) {
     for (std::size_t i = b; i < e; ++i)
       for (int k = 0; k < 3; ++k) accel[3 * (i - b) + k] = forces[3 * (i - b) + k] * ps.invMass[i];
     std::vector<double> seconds(ps.forces().size());
-    ASSERT_TRUE(ps.fusedAccel(b, e, fused.data(), seconds.data())) << l;
+    fast::BlockForces blockForces(ps);
+    ASSERT_TRUE(blockForces.fusedAccel(b, e, fused.data(), seconds.data())) << l;
     EXPECT_TRUE(same(fused, accel)) << l;
-    ps.computeForces(b, e, 0.0, f.data(), seconds.data());  // the fused loop, forces only
+    blockForces.forces(b, e, 0.0, f.data(), seconds.data());  // the fused loop, forces only
     EXPECT_TRUE(same(f, forces)) << l;
     // Resting particles in the range (one pressed into its surface, one pulled off it): the
     // contact forces need the forces first; computeForces adds them to the fused loop's.
@@ -117,22 +119,22 @@ TEST(SolverInterface, FusedForceLoopEqualsTheForcePassesBitForBit) {
       ps.contact[i].normal[1] = i == 20 ? 1.0f : -1.0f;
       ps.contact[i].friction = 0.3f;
     }
-    EXPECT_FALSE(ps.fusedAccel(b, e, fused.data(), nullptr)) << l;
-    EXPECT_TRUE(ps.fusedAccel(25, e, fused.data(), nullptr)) << l;
-    ps.computeForces(b, e, 0.0, f.data(), nullptr);
+    EXPECT_FALSE(blockForces.fusedAccel(b, e, fused.data(), nullptr)) << l;
+    EXPECT_TRUE(blockForces.fusedAccel(25, e, fused.data(), nullptr)) << l;
+    blockForces.forces(b, e, 0.0, f.data(), nullptr);
     EXPECT_TRUE(same(f, passes(true))) << l;
   }
   ParticleSystem three;
   three.add(ParticleInit{});
   for (const auto& make : {gravity, drag, gravity}) three.addForce(make());
   std::vector<double> a(3);
-  EXPECT_FALSE(three.fusedAccel(0, 1, a.data(), nullptr));
+  EXPECT_FALSE(fast::BlockForces(three).fusedAccel(0, 1, a.data(), nullptr));
   ParticleSystem spring;
   spring.add(ParticleInit{});
   spring.add(ParticleInit{});
   spring.addForce(gravity());
   spring.addForce(std::make_unique<DampedSprings>(std::vector<SpringDef>{{0, 1, 1.0, 1.0, 0.1}}));
-  EXPECT_FALSE(spring.fusedAccel(0, 1, a.data(), nullptr));
+  EXPECT_FALSE(fast::BlockForces(spring).fusedAccel(0, 1, a.data(), nullptr));
 }
 
 TEST(FreeFall, EveryIntegratorMatchesTheParabola) {
@@ -280,7 +282,7 @@ TEST(Emitter, RateIdsOrderAndLifetime) {
   for (std::size_t i = 1; i < w.particles.count(); ++i)
     ASSERT_LT(w.particles.id[i - 1], w.particles.id[i]);
   EXPECT_GE(w.particles.id.front(), 1400u);  // the first 1.5 s of particles died
-  EXPECT_EQ(w.particles.nextId(), 2000u);
+  EXPECT_EQ(w.particles.nextId, 2000u);
   for (double a : w.particles.age) EXPECT_LT(a, 0.5);
 }
 

@@ -1,12 +1,12 @@
 // world_substep.cpp — snapshot/restore of a World's state and the retry of an unstable
-// frame at halved steps (--substep-on-instability). A snapshot holds every value a step
-// reads or writes: the particle arrays (with resting-contact state and the next id), the
-// emitters (their random streams and emitted counts) and the step counter. What it leaves
-// out is only measured, never read by the simulation: effect timings and call counts, the
-// integrators' scratch buffers (fixed-step integrators keep no state between steps) and
-// the trail history (recorded after a frame is complete, so never by a retried attempt).
+// frame at halved steps (--substep-on-instability). A snapshot is a copy of the state: the
+// particles' ParticleState (sim/particle_state.h), the emitters (their random streams and
+// emitted counts) and the step counter. What it leaves out is the model (forces, colliders,
+// settings: a step does not change them) and what is only measured, never read by the
+// simulation: effect timings and call counts, the integrators' scratch buffers (fixed-step
+// integrators keep no state between steps) and the trail history (recorded after a frame is
+// complete, so never by a retried attempt).
 #include <cmath>
-#include <type_traits>
 
 #include "core/error.h"
 #include "sim/world.h"
@@ -14,63 +14,32 @@
 namespace partsim {
 
 struct World::Snapshot {
-  std::vector<double> x, v, f, mass, invMass, age, lifetime;
-  std::vector<float> radius, color;
-  std::vector<std::uint64_t> id;
-  std::vector<std::int16_t> colorMap;
-  std::vector<std::uint8_t> resting, sticking, pressed;
-  std::vector<ParticleSystem::Contact> contact;
-  double t = 0.0, stickSpeed = 0.0, dt = 0.0;
-  bool contactsEnabled = false;
-  std::uint64_t nextId = 0;
-  std::vector<Emitter> emitters;
+  ParticleState particles;
+  std::vector<Emitter> emitters;  // their random streams and emitted counts
+  double dt = 0.0;
   long long steps = 0;
   double lastStep = 0.0;
 };
 
-// A new per-particle array in ParticleSystem must be added to the snapshot above (or a
-// retried frame would not start from the same state): this fails to compile until then.
-// (ParticleSystem::perParticle_, fused_ and fusable_, the force list seen as per-particle
-// forces and their fused forms, are not state: they follow forces_, which a step does not
-// change; nor are constraints_ and constrained_, one implicit step's scratch, empty between
-// steps, and colliders_, the World's own list; nor frictionDrag_, frictionList_ and
-// systemStep_, which every step's force evaluation sets; nor p4_ and out4_, scratch of one
-// systemProduct call.)
-static_assert(sizeof(ParticleSystem) == 640,
-              "ParticleSystem changed: add its new state to World::Snapshot (world_substep.cpp) "
-              "and update this size");
-
 std::shared_ptr<const World::Snapshot> World::snapshot() const {
   auto s = std::make_shared<Snapshot>();
-  const ParticleSystem& ps = particles;
-  s->x = ps.x, s->v = ps.v, s->f = ps.f, s->mass = ps.mass, s->invMass = ps.invMass;
-  s->age = ps.age, s->lifetime = ps.lifetime, s->radius = ps.radius, s->color = ps.color;
-  s->id = ps.id, s->colorMap = ps.colorMap, s->resting = ps.resting, s->sticking = ps.sticking;
-  s->pressed = ps.pressed, s->contact = ps.contact;
-  s->t = ps.t, s->stickSpeed = ps.stickSpeed, s->contactsEnabled = ps.contactsEnabled;
-  s->nextId = ps.nextId();
-  s->dt = dt;
+  s->particles = particles.particleState();
   for (const auto& e : emitters) s->emitters.push_back(*e);
+  s->dt = dt;
   s->steps = steps_;
   s->lastStep = lastStep_;
   return s;
 }
 
 void World::restore(const Snapshot& s) {
-  ParticleSystem& ps = particles;
-  ps.x = s.x, ps.v = s.v, ps.f = s.f, ps.mass = s.mass, ps.invMass = s.invMass;
-  ps.age = s.age, ps.lifetime = s.lifetime, ps.radius = s.radius, ps.color = s.color;
-  ps.id = s.id, ps.colorMap = s.colorMap, ps.resting = s.resting, ps.sticking = s.sticking;
-  ps.pressed = s.pressed, ps.contact = s.contact;
-  ps.t = s.t, ps.stickSpeed = s.stickSpeed, ps.contactsEnabled = s.contactsEnabled;
-  ps.restoreNextId(s.nextId);
-  dt = s.dt;
+  particles.setParticleState(s.particles);
   for (std::size_t k = 0; k < emitters.size(); ++k) {
     // Keep the measured time; everything else (stream, count) as it was.
     const double seconds = emitters[k]->seconds;
     *emitters[k] = s.emitters[k];
     emitters[k]->seconds = seconds;
   }
+  dt = s.dt;
   steps_ = s.steps;
   lastStep_ = s.lastStep;
 }

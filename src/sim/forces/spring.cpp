@@ -1,15 +1,12 @@
 #include "sim/forces/spring.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
-#endif
 
 #include "core/parallel.h"
+#include "sim/fast/spring_padded_product.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
@@ -294,68 +291,6 @@ void scatterSystemProduct(const Lin* lin, std::size_t count, const double* __res
     }
   }
 }
-// The padded product (addSystemProductPadded): particles 4 doubles apart, p's 4th a 0, out's
-// 4th scratch. A spring's term as 4-lane arithmetic, w = (u, α), d = p_a - p_b (d₃ = 0):
-//   v = w ∘ d,  s = α ((v₀ + v₂) + (v₁ + v₃)),  q = s w + β d,  out_a += q,  out_b -= q.
-// Two copies: plain C++ and AVX2 intrinsics (one 256-bit register per particle), the same
-// operations in the same order lane by lane, so the same bits on any x86-64 CPU; the AVX2
-// copy where the CPU has it (measured on a 64² cloth's springs: 46 µs against 76 µs for the
-// 3-wide loop). No fused multiply-add in either (-ffp-contract=off; "avx2" does not enable FMA).
-template <typename Lin>
-void scatterPaddedPortable(const Lin* lin, std::size_t count, const double* __restrict p,
-                           double* __restrict out) {
-  for (std::size_t k = 0; k < count; ++k) {
-    const Lin& L = lin[k];
-    const double* pa = &p[4 * std::size_t{L.a}];
-    const double* pb = &p[4 * std::size_t{L.b}];
-    const double w[4] = {L.u[0], L.u[1], L.u[2], L.alpha};
-    double d[4], v[4], q[4];
-    for (int c = 0; c < 4; ++c) d[c] = pa[c] - pb[c];
-    for (int c = 0; c < 4; ++c) v[c] = w[c] * d[c];
-    const double sv = L.alpha * ((v[0] + v[2]) + (v[1] + v[3]));
-    for (int c = 0; c < 4; ++c) q[c] = sv * w[c] + L.beta * d[c];
-    for (int c = 0; c < 4; ++c) out[4 * std::size_t{L.a} + c] += q[c];
-    for (int c = 0; c < 4; ++c) out[4 * std::size_t{L.b} + c] -= q[c];
-  }
-}
-
-#if defined(__x86_64__) && defined(__GNUC__)
-#define PARTSIM_SPRING_AVX2 1
-template <typename Lin>
-__attribute__((target("avx2"))) void scatterPaddedAvx2(const Lin* lin, std::size_t count,
-                                                       const double* __restrict p,
-                                                       double* __restrict out) {
-  for (std::size_t k = 0; k < count; ++k) {
-    const Lin& L = lin[k];
-    double* oa = &out[4 * std::size_t{L.a}];
-    double* ob = &out[4 * std::size_t{L.b}];
-    const __m256d d = _mm256_sub_pd(_mm256_loadu_pd(&p[4 * std::size_t{L.a}]),
-                                    _mm256_loadu_pd(&p[4 * std::size_t{L.b}]));
-    const __m256d w = _mm256_loadu_pd(reinterpret_cast<const double*>(&L));  // u, α
-    const __m256d v = _mm256_mul_pd(w, d);
-    const __m256d t = _mm256_add_pd(v, _mm256_permute2f128_pd(v, v, 1));  // v0+v2, v1+v3, ..
-    const __m256d sum = _mm256_add_pd(t, _mm256_permute_pd(t, 5));        // (v0+v2)+(v1+v3)
-    const __m256d sv = _mm256_mul_pd(_mm256_permute4x64_pd(w, 0xff), sum);
-    const __m256d q = _mm256_add_pd(_mm256_mul_pd(sv, w), _mm256_mul_pd(_mm256_set1_pd(L.beta), d));
-    _mm256_storeu_pd(oa, _mm256_add_pd(_mm256_loadu_pd(oa), q));
-    _mm256_storeu_pd(ob, _mm256_sub_pd(_mm256_loadu_pd(ob), q));
-  }
-}
-#endif
-
-std::atomic<bool> portableOnly{false};  // DampedSprings::usePortableProduct (tests)
-
-template <typename Lin>
-void scatterPadded(const Lin* lin, std::size_t count, const double* p, double* out) {
-#ifdef PARTSIM_SPRING_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2 && !portableOnly.load(std::memory_order_relaxed)) {
-    scatterPaddedAvx2(lin, count, p, out);
-    return;
-  }
-#endif
-  scatterPaddedPortable(lin, count, p, out);
-}
 }  // namespace
 
 void DampedSprings::buildProductOrder() const {
@@ -396,18 +331,19 @@ void DampedSprings::addSystemProduct(const double* p, double* out) const {
                        out);
 }
 
-void DampedSprings::usePortableProduct(bool on) { portableOnly.store(on); }
+void DampedSprings::usePortableProduct(bool on) { fast::usePortableSpringProduct(on); }
 
 void DampedSprings::addSystemProductPadded(const double* p4, double* out4) const {
-  static_assert(offsetof(Linearised, alpha) == 3 * sizeof(double), "u then alpha: one load");
   // The blocks in the order of addSystemProduct, on this thread: ParticleSystem uses this
   // form only for systems that fit in cache, where handing blocks to another core cost more
   // than it saved (the 96² cloth's springs: 34 µs a kind on one thread, 27-45 µs on two, its
   // step 10 -> 14 ms: the particles' cache lines move between the cores at every product).
   const std::size_t blocks = blockStart_.size() - 1;
   for (std::size_t k = 0; k < blocks; ++k)
-    scatterPadded(lin_.data() + blockStart_[k], blockStart_[k + 1] - blockStart_[k], p4, out4);
-  scatterPadded(lin_.data() + blockStart_[blocks], lin_.size() - blockStart_[blocks], p4, out4);
+    fast::scatterSpringsPadded(lin_.data() + blockStart_[k], blockStart_[k + 1] - blockStart_[k],
+                               p4, out4);
+  fast::scatterSpringsPadded(lin_.data() + blockStart_[blocks], lin_.size() - blockStart_[blocks],
+                             p4, out4);
 }
 
 void DampedSprings::addDiagonalBlocks(double* blocks) const {

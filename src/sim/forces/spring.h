@@ -20,7 +20,9 @@
 #include <string>
 #include <vector>
 
+#include "sim/fast/spring_padded_product.h"
 #include "sim/force.h"
+#include "sim/step_matrix_force.h"
 
 namespace partsim {
 
@@ -29,7 +31,7 @@ struct SpringDef {
   double ks = 0.0, kd = 0.0, rest = 0.0;
 };
 
-class DampedSprings final : public Force {
+class DampedSprings final : public Force, public StepMatrixForce {
  public:
   // `label` names the kind in the run summary ("cloth structural springs" -> "cloth
   // structural springs x4032"); the default is "springs".
@@ -47,7 +49,6 @@ class DampedSprings final : public Force {
   const std::vector<SpringDef>& springs() const { return springs_; }
   // Per spring, its part of A is the 3×3 block C = α u uᵀ + β I on the diagonal at a and b
   // and -C off it, with α = h² ks (1 - t) + h kd, β = h² ks t, t = max(0, 1 - r/|l|).
-  bool linearizes() const override { return true; }
   void prepareImplicit(const ParticleSystem& ps, double h, double* kv) override;
   void addSystemProduct(const double* p, double* out) const override;
   bool systemProductPadded() const override { return true; }
@@ -68,10 +69,7 @@ class DampedSprings final : public Force {
   // the springs between blocks after them (from blockStart_.back()). Built on first use.
   void buildProductOrder() const;
 
-  struct Linearised {  // with the spring's ends, so the product reads one array
-    double u[3], alpha, beta;
-    std::uint32_t a, b;
-  };
+  using Linearised = fast::SpringLinearisation;  // u, α, β and the ends (one array read)
   std::vector<SpringDef> springs_;
   std::vector<Linearised> lin_;
   std::string label_;

@@ -5,10 +5,11 @@
 #include <array>
 
 #include "sim/force.h"
+#include "sim/step_matrix_force.h"
 
 namespace partsim {
 
-class Gravity final : public PerParticleForce {
+class Gravity final : public PerParticleForce, public StepMatrixForce {
  public:
   explicit Gravity(std::array<double, 3> g) : g_(g) {}
   std::string name() const override { return "gravity"; }
@@ -16,17 +17,17 @@ class Gravity final : public PerParticleForce {
                   double* f) const override;
   bool hasPotential() const override { return true; }
   double potentialEnergy(const ParticleSystem& ps) const override;  // -sum m g·x
-  // Constant force: both Jacobians are zero, nothing to add.
+  const std::array<double, 3>& g() const { return g_; }
+  // Constant force: both Jacobians are zero, nothing to add, no part of the step matrix.
   bool hasJacobians() const override { return true; }
-  bool linearizes() const override { return true; }
-  bool blockDiagonalSystem() const override { return true; }  // no part at all
-  Fused fused() const override { return {Fused::Kind::Weight, {g_[0], g_[1], g_[2]}, 0.0}; }
+  void prepareImplicit(const ParticleSystem&, double, double*) override {}
+  bool blockDiagonalSystem() const override { return true; }
 
  private:
   std::array<double, 3> g_;
 };
 
-class ViscousDrag final : public PerParticleForce {
+class ViscousDrag final : public PerParticleForce, public StepMatrixForce {
  public:
   explicit ViscousDrag(double k) : k_(k) {}
   std::string name() const override { return "drag"; }
@@ -36,12 +37,11 @@ class ViscousDrag final : public PerParticleForce {
   bool hasJacobians() const override { return true; }  // ∂f/∂x = 0, ∂f/∂v = -k I
   void addJacobianProducts(const ParticleSystem& ps, const double* dx, const double* dv,
                            double* out, JacobianForm form) const override;
-  bool linearizes() const override { return true; }  // its part of A: h k I
+  // Its part of the step matrix: h k I.
   void prepareImplicit(const ParticleSystem& ps, double h, double* kv) override;
   void addSystemProduct(const double* p, double* out) const override;
   void addDiagonalBlocks(double* blocks) const override;
   bool blockDiagonalSystem() const override { return true; }
-  Fused fused() const override { return {Fused::Kind::Drag, {0.0, 0.0, 0.0}, k_}; }
 
  private:
   double k_;

@@ -1,9 +1,9 @@
-#include "sim/particle_block.h"
+#include "sim/fast/particle_block.h"
 
 #include <algorithm>
 #include <cstring>
 
-namespace partsim {
+namespace partsim::fast {
 
 void ParticleBlock::getState(double* out) const {
   const std::size_t n3 = 3 * (end_ - begin_);
@@ -26,15 +26,15 @@ void ParticleBlock::derivEval(double* out) {
 }
 
 void ParticleBlock::accelEval(double* a) {
-  seconds_.resize(ps_.forces().size());
+  seconds_.resize(forces_.forceCount());
   double* seconds = timed_ ? seconds_.data() : nullptr;
   const double* w = ps_.invMass.data();
   double f[3 * kTile];
   for (std::size_t b = begin_; b < end_; b += kTile) {
     const std::size_t e = std::min(end_, b + kTile);
     double* ab = a + 3 * (b - begin_);
-    if (ps_.fusedAccel(b, e, ab, seconds)) continue;  // 1-3 in one loop
-    ps_.computeForces(b, e, t_, f, seconds);  // 1-2: clear and apply the per-particle forces
+    if (forces_.fusedAccel(b, e, ab, seconds)) continue;  // 1-4 in one loop
+    forces_.forces(b, e, t_, f, seconds);  // 1-3: clear, the per-particle forces, contacts
     for (std::size_t i = 0; i < e - b; ++i) {
       const double wi = w[b + i];
       ab[3 * i + 0] = f[3 * i + 0] * wi;
@@ -44,4 +44,4 @@ void ParticleBlock::accelEval(double* a) {
   }
 }
 
-}  // namespace partsim
+}  // namespace partsim::fast

@@ -1,26 +1,28 @@
-// particle_block.h — particles [begin, end) of a separable ParticleSystem (every force
-// per-particle, ParticleSystem::separable) seen through the solver interface: its own state
-// [x | v] of 3·(end - begin) each, derivEval on those particles alone, with its own force
-// accumulators (so ps.f is left as it was; see kTile). An explicit
-// integrator stepping each block gives exactly the step of the whole system (the same
-// arithmetic per particle), while each block's data stays in cache through the step and
-// the collisions after it: the World steps such systems this way (world.h), several blocks
-// at once on the thread pool, each thread with its own ParticleBlock: a block writes only its
-// particles and its own members (its time, accumulators and force timers), never ps.t, ps.f
-// or a force's seconds.
+// particle_block.h — fast layer: particles [begin, end) of a separable ParticleSystem (every
+// force per-particle, ParticleSystem::separable) seen through the solver interface: its own
+// state [x | v] of 3·(end - begin) each, derivEval on those particles alone, with its own
+// force accumulators (so ps.f is left as it was; see kTile). An explicit integrator stepping
+// each block gives exactly the step of the whole system (the same arithmetic per particle),
+// while each block's data stays in cache through the step and the collisions after it: the
+// World steps such systems this way (sim/fast/world_blocks.cpp), several blocks at once on
+// the thread pool, each thread with its own ParticleBlock: a block writes only its particles
+// and its own members (its time, accumulators and force timers), never ps.t, ps.f or a
+// force's seconds.
 #pragma once
 
 #include <cstddef>
 #include <vector>
 
+#include "sim/fast/block_forces.h"
 #include "sim/particle_system.h"
 #include "solvers/ode_system.h"
 
-namespace partsim {
+namespace partsim::fast {
 
 class ParticleBlock final : public OdeSystem {
  public:
-  explicit ParticleBlock(ParticleSystem& ps) : ps_(ps) {}
+  // Build it after the system's forces are added (BlockForces reads them once).
+  explicit ParticleBlock(ParticleSystem& ps) : ps_(ps), forces_(ps) {}
   // Particles [begin, end), at time t (the step's start).
   void setRange(std::size_t begin, std::size_t end, double t) {
     begin_ = begin, end_ = end, t_ = t;
@@ -46,10 +48,11 @@ class ParticleBlock final : public OdeSystem {
 
  private:
   ParticleSystem& ps_;
+  BlockForces forces_;
   std::size_t begin_ = 0, end_ = 0;
   double t_ = 0.0;
   bool timed_ = true;
   std::vector<double> seconds_;  // per force, see forceSeconds
 };
 
-}  // namespace partsim
+}  // namespace partsim::fast

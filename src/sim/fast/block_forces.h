@@ -1,0 +1,52 @@
+// block_forces.h — fast layer: the forces of a separable ParticleSystem (every force a
+// PerParticleForce, sim/force.h) on one block of particles [begin, end), into the block's own
+// accumulators, for ParticleBlock (sim/fast/particle_block.h).
+// The reference is ParticleSystem::computeForces restricted to the block: clear, each
+// force's applyRange in order, the contact forces. Where the system has one or two forces
+// and each is gravity (f += m g) or viscous drag (f -= k v), the forces (and the gather
+// f · (1/m)) run as one fused loop with the same operations in the same order per element:
+// the same bits, in one pass over memory.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "sim/particle_system.h"
+
+namespace partsim::fast {
+
+class BlockForces {
+ public:
+  // Reads ps.forces() once; build it after the forces are added.
+  explicit BlockForces(ParticleSystem& ps);
+  std::size_t forceCount() const { return forces_.size(); }
+
+  // Clear, apply every force at time t, then the contact forces, on particles [begin, end)
+  // into fBlock (fBlock[3 (i - begin) + k] for particle i; ps.f and ps.t are not touched).
+  // Each force's time is added to seconds[k] (not to the force: blocks may run on several
+  // threads at once, the caller adds them up); seconds may be null: not timed. A force's
+  // `calls` counts the blocks starting at 0, so it counts whole-system evaluations.
+  void forces(std::size_t begin, std::size_t end, double t, double* fBlock, double* seconds);
+  // The accelerations f/m of [begin, end) into a in one loop, when the forces are fusable
+  // and none of these particles rests on a collider (the contact forces need f first). The
+  // loop's time is shared equally among the forces in seconds (null: not timed). Returns
+  // false, having done nothing, otherwise.
+  bool fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds);
+
+  // A force's fused form: f += m g (Weight) or f -= k v (Drag); None: not fusable.
+  struct Term {
+    enum class Kind { None, Weight, Drag };
+    Kind kind = Kind::None;
+    double g[3] = {0.0, 0.0, 0.0};  // Weight
+    double k = 0.0;                 // Drag
+  };
+
+ private:
+  bool fused(std::size_t begin, std::size_t end, bool gather, double* out, double* seconds);
+  ParticleSystem& ps_;
+  std::vector<PerParticleForce*> forces_;
+  std::vector<Term> terms_;
+  bool fusable_ = false;  // one or two forces (not none), each with a fused form
+};
+
+}  // namespace partsim::fast

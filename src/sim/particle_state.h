@@ -1,0 +1,43 @@
+// particle_state.h — the state of a particle system, as plain copyable data: the phase-space
+// point of Witkin & Baraff's particle notes (positions x and velocities v, 3 doubles per
+// particle, and the time t), the per-particle attributes that travel with a particle while
+// emitters add and remove them (mass, radius, colour, id, age, lifetime), and the contact
+// state the colliders leave for the next step. Everything a step reads and writes is here,
+// nothing else is: copying a ParticleState is a snapshot, assigning it back is a restore.
+// The model (force objects, colliders, settings) and per-evaluation scratch (the force
+// accumulators) live in ParticleSystem, not here.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace partsim {
+
+struct ParticleState {
+  double t = 0.0;
+  std::vector<double> x, v;            // 3 per particle
+  std::vector<double> mass, invMass;   // inverse mass 0 = pinned
+  std::vector<float> radius, color;    // color: rgb per particle
+  std::vector<std::uint64_t> id;       // stable for a particle's life, never reused
+  std::uint64_t nextId = 0;            // the id the next added particle gets
+  std::vector<double> age, lifetime;   // lifetime 0 = forever
+  std::vector<std::int16_t> colorMap;  // index into World::colorMaps, -1: its own colour
+
+  // Resting contact, set by the colliders after each step (sim/collider.h) and read by the
+  // contact forces of the next (ParticleSystem::applyContactForces).
+  struct Contact {
+    float normal[3] = {0, 0, 0};
+    float friction = 0.0f;
+  };
+  std::vector<std::uint8_t> resting;   // 1 = resting on a collider this step
+  std::vector<std::uint8_t> sticking;  // 1 = static friction held at the last evaluation
+  std::vector<Contact> contact;        // valid where resting
+  // 1 = resting and pushed into the surface at the last force evaluation (the contact force
+  // was needed): implicit methods keep its normal velocity change at 0 (their filter).
+  std::vector<std::uint8_t> pressed;
+
+  std::size_t count() const { return mass.size(); }
+};
+
+}  // namespace partsim
