@@ -4,10 +4,10 @@
 //
 // Why: llvmpipe frees and re-allocates its per-frame scratch memory, and a render run
 // allocates and frees frame-sized buffers (3.7 MB at 1280x720) every frame on several
-// threads. By default glibc returns the scratch memory to the OS (PLATFORM.md: a high trim
-// threshold halves the frame time and changes no pixel), and setting M_TRIM_THRESHOLD alone
-// also freezes the mmap threshold at 128 KiB, so every frame buffer comes from a fresh mmap
-// and pays its page faults again (bench/bench_png: a 2.7 MB buffer cost ~8 ms a frame).
+// threads. By default glibc returns the scratch memory to the OS, and setting
+// M_TRIM_THRESHOLD alone also freezes the mmap threshold at 128 KiB, so every frame buffer
+// comes from a fresh mmap: either way each frame pays its page faults again. Neither setting
+// changes a pixel. (measurements: docs/notes-render-io.md#malloc_policyh)
 #pragma once
 
 #include <malloc.h>

@@ -157,7 +157,7 @@ inline void fill(double* dst, std::size_t n, double value) {
 }
 
 // Grains (items per part at least) for the simulation's loops: a part should take a few
-// microseconds, against about a microsecond to hand it to a spinning worker.
+// microseconds, well above what handing it to a spinning worker costs.
 inline constexpr std::size_t kGrainParticles = 4096;  // light per-particle loops
 inline constexpr std::size_t kGrainDoubles = 3 * kGrainParticles;
 inline constexpr std::size_t kGrainHeavy = 512;  // per-particle loops with sqrt, sin, ...
@@ -165,8 +165,8 @@ inline constexpr std::size_t kChunk = 4096;      // fixed reduction chunk (never
 // The loops of an implicit solve over its CG vectors (ImplicitEuler's, ParticleSystem's
 // filter and systemProduct), a few per CG iteration: they go to the pool only from
 // 2 × this many particles. Below, the vectors (up to ~400 KB) stay in one core's cache, and
-// moving them to another core at every loop cost more than it saved (measured on a 2-core VM:
-// implicit_euler.cpp).
+// moving them to another core at every loop costs more than it saves.
+// (measurements: docs/notes-render-io.md#parallelh)
 inline constexpr std::size_t kGrainSolverParticles = 16384;
 
 }  // namespace partsim::parallel

@@ -158,8 +158,8 @@ class PayloadReader {
 };
 
 // One deflate and one inflate stream per thread, reset between frames, and scratch buffers
-// that keep their capacity: zlib's ~300 KB of state allocated and freed per frame costs
-// page faults that took 7x the compression itself (measured).
+// that keep their capacity: zlib's ~300 KB of state, allocated and freed per frame, would pay
+// fresh page faults every frame. (measurements: docs/notes-render-io.md#frame_cachecpp)
 struct ZStreams {
   z_stream def{}, inf{};
   int level = -100;

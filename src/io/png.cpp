@@ -4,16 +4,11 @@
 // stb_image is compiled here, and only here, as `static` functions (STB_IMAGE_STATIC): no stb
 // symbol leaves this file, so nothing can clash with the copy in Debian's libstb.
 //
-// Measured on rendered 1280x720 frames (bench/bench_png, CPU time, medians; the fountain at
-// t = 5 s unless named; 2-core Debian 12 box, heavily shared while measured):
-//   stb_image_write defaults (own deflate, per-row filter search)   ~46 ms  400 KiB
-//   previous writer: stb + zlib Z_RLE, SUB filter  ~18 ms on busy frames (earlier session)
-//   libdeflate 1, SUB        9.7 ms 317 KiB  (cloth 9.8/221, flowfield 10.2/259, bounce 10.4/333)
-//   libdeflate 1, no filter  6.0 ms 309 KiB  (cloth 6.6/240, flowfield 5.8/257, bounce 6.8/397)
-//   libdeflate 3, SUB 7.8 ms 313 KiB; per-row filter choice 14.4 ms 334 KiB; Paeth 11.9 ms
-// Default: no filter, level 1 — the fastest everywhere, its files -3 % .. +19 % against SUB.
-// The scanline pass fuses the RGBA -> RGB conversion; deflate is most of the remaining time.
-// The pixels are lossless whatever the settings (tests/test_png.cpp round-trips them).
+// Default settings (PngEncoding in png.h): no row filter, libdeflate level 1 — the fastest
+// setting tried on rendered frames, for files about as small as the SUB filter's. The
+// scanline pass converts RGBA to (filtered) RGB in one pass; the rest is deflate. The pixels
+// are lossless whatever the settings (tests/test_png.cpp round-trips them).
+// (measurements: docs/notes-render-io.md#pngcpp)
 #include "io/png.h"
 
 #include <libdeflate.h>

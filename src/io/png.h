@@ -2,9 +2,9 @@
 // libdeflate), read with stb_image (for diff and tests). Writes go to a temporary name and
 // are renamed when complete, so a reader never sees half a file.
 //
-// Encoding settings (measured, see src/io/png.cpp and bench/bench_png.cpp): no row filter,
-// libdeflate level 1 — several times faster than stb_image_write's defaults, for a file of
-// about the same size.
+// Encoding settings: by default no row filter and libdeflate level 1 (PngEncoding below),
+// chosen for speed at files no larger than stb_image_write's defaults give.
+// (measurements: docs/notes-render-io.md#pngcpp)
 #pragma once
 
 #include <cstdint>

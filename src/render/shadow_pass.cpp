@@ -97,8 +97,8 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   glDisable(GL_DEPTH_TEST);
   glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
-  // Soft discs need no multisampling (their edges fade to nothing); off, the pass costs ~30 %
-  // less on llvmpipe.
+  // Soft discs need no multisampling (their edges fade to nothing), so it is off: it would
+  // only add rasterisation work. (measurements: docs/notes-render-io.md#shadow_passcpp)
   glDisable(GL_MULTISAMPLE);
   glBlendFunc(GL_ZERO, GL_SRC_COLOR);  // destination *= (1 - darkness)
   glUseProgram(program_.id());

@@ -121,7 +121,7 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
   glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
   // The ribbons' edges are antialiased in the shader: multisampling would add nothing but
-  // cost (on llvmpipe it more than doubles the pass's rasterisation time).
+  // rasterisation work, so it is off. (measurements: docs/notes-render-io.md#trail_passcpp)
   glDisable(GL_MULTISAMPLE);
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glEnable(GL_PRIMITIVE_RESTART);
