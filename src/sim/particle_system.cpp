@@ -150,8 +150,7 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
                                         double* drag) {
   // Resting contact (Witkin & Baraff): a particle lying on a collider feels no inward
   // normal force — the contact force cancels it — so it neither sinks nor jitters. The
-  // cancelled force N drives Coulomb friction: static while |f_T| <= mu N and the particle
-  // is (nearly) still, kinetic (mu N against the sliding direction) otherwise.
+  // cancelled force N drives Coulomb friction (applyFriction).
   // Only resting particles, found with memchr (a handful among many thousands).
   const std::uint8_t* r = resting.data();
   for (std::size_t i = begin; i < end; ++i) {
@@ -166,58 +165,59 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
       sticking[i] = 0;
       continue;
     }
-    for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];
-    const double normalForce = -fn, mu = contact[i].friction;
-    if (mu <= 0.0) continue;
-    const double* vi = &v[3 * i];
-    const double vn = vi[0] * nrm[0] + vi[1] * nrm[1] + vi[2] * nrm[2];
-    double vt[3], vtLen2 = 0.0, ftLen2 = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      vt[k] = vi[k] - vn * nrm[k];
-      vtLen2 += vt[k] * vt[k];
-      ftLen2 += fi[k] * fi[k];
-    }
-    const double limit = mu * normalForce;
-    if (vtLen2 < stickSpeed * stickSpeed && ftLen2 <= limit * limit) {
-      for (int k = 0; k < 3; ++k) fi[k] = 0.0;  // static friction holds
-      // It holds against the forces of the start of the step; an implicit step also
-      // moves the springs, and a cancelled f_t that they relax during the step would push
-      // the particle instead (up to mu·N: with N hundreds of times the weight, tens of m/s,
-      // see below). So it also resists the tangential velocity the step produces, as a
-      // drag that reaches mu·N at the sticking speed (c = mu·N / stickSpeed): a particle
-      // that sticks leaves the step below about stickSpeed, and respond() stops it there.
-      if (drag) drag[i] = limit / stickSpeed;
-      sticking[i] = 1;
-      continue;
-    }
-    sticking[i] = 0;
-    // Kinetic friction, mu·N against the sliding. Applied explicitly over a step h it is
-    // an impulse mu·N·h, which can exceed the momentum of the sliding: it would not stop
-    // the particle but send it back. Implicit steps therefore see it as what it is at
-    // this velocity, a drag -c v_t with c = mu·N/|v_t| (jacobianProducts, systemProduct):
-    // backward Euler evaluates it at the end of the step, mu·N·|v_t'|/|v_t| against v_t',
-    // which can slow a slide to rest and never reverses it — for the particle together
-    // with the cloth its springs tie it to, which an explicit cap at m|v_t|/h would not
-    // know about. Measured on scenes/cloth.toml with CG iterates other than those of
-    // cg_tolerance 1e-4 (and no plane constraints): a cloth corner landing on the ground
-    // (mu 0.5), pressed with N ≈ 0.4–1.7 N (up to 700 times its weight: springs squeezed
-    // against the ground), sliding at 0.3–0.5 m/s, got h·mu·N/m ≈ 15–58 m/s of explicit
-    // "friction" and was thrown back at 8–20 m/s, the energy rising from 3 to 7–33 J.
-    // (The drag's coefficient is at most that of static friction, mu·N / stickSpeed: a
-    // particle barely moving, pushed on by more than mu·N, must not make the step's matrix
-    // arbitrarily stiff.)
-    if (vtLen2 > 0.0) {
-      const double len = std::sqrt(vtLen2);
-      for (int k = 0; k < 3; ++k) fi[k] -= limit / len * vt[k];
-      if (drag) drag[i] = limit / std::max(len, stickSpeed > 0.0 ? stickSpeed : len);
-      continue;
-    }
-    // Not moving, tangential force above mu·N: mu·N against that force (less than it).
-    const double len = std::sqrt(ftLen2);
-    if (len > 0.0) {
-      const double s = limit / len;
-      for (int k = 0; k < 3; ++k) fi[k] -= s * fi[k];
-    }
+    for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];  // the contact force cancels f_n
+    if (contact[i].friction > 0.0f) applyFriction(i, fi, -fn, drag);
+  }
+}
+
+void ParticleSystem::applyFriction(std::size_t i, double* fi, double normalForce, double* drag) {
+  // Coulomb friction against the normal force N: static while |f_t| <= mu N and the particle
+  // is (nearly) still, kinetic (mu N against the sliding direction) otherwise.
+  const float* nrm = contact[i].normal;
+  const double mu = contact[i].friction;
+  const double* vi = &v[3 * i];
+  const double vn = vi[0] * nrm[0] + vi[1] * nrm[1] + vi[2] * nrm[2];
+  double vt[3], vtLen2 = 0.0, ftLen2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    vt[k] = vi[k] - vn * nrm[k];
+    vtLen2 += vt[k] * vt[k];
+    ftLen2 += fi[k] * fi[k];
+  }
+  const double limit = mu * normalForce;
+  if (vtLen2 < stickSpeed * stickSpeed && ftLen2 <= limit * limit) {
+    for (int k = 0; k < 3; ++k) fi[k] = 0.0;  // static friction holds
+    // It holds against the forces of the start of the step; an implicit step also
+    // moves the springs, and a cancelled f_t that they relax during the step would push
+    // the particle instead (up to mu·N: with N hundreds of times the weight, tens of m/s,
+    // see below). So it also resists the tangential velocity the step produces, as a
+    // drag that reaches mu·N at the sticking speed (c = mu·N / stickSpeed): a particle
+    // that sticks leaves the step below about stickSpeed, and respond() stops it there.
+    if (drag) drag[i] = limit / stickSpeed;
+    sticking[i] = 1;
+    return;
+  }
+  sticking[i] = 0;
+  // Kinetic friction, mu·N against the sliding. Applied explicitly over a step h it is
+  // an impulse mu·N·h, which can exceed the momentum of the sliding: it would not stop
+  // the particle but send it back. Implicit steps therefore see it as what it is at
+  // this velocity, a drag -c v_t with c = mu·N/|v_t| (jacobianProducts, systemProduct):
+  // backward Euler evaluates it at the end of the step, mu·N·|v_t'|/|v_t| against v_t',
+  // which can slow a slide to rest and never reverses it — for the particle together
+  // with the cloth its springs tie it to, which an explicit cap at m|v_t|/h would not
+  // know about (docs/notes-sim.md#friction-as-a-drag). (The drag's coefficient is at most that of
+  // static friction, mu·N / stickSpeed: a particle barely moving, pushed on by more than mu·N, must
+  // not make the step's matrix arbitrarily stiff.)
+  if (vtLen2 > 0.0) {
+    const double len = std::sqrt(vtLen2);
+    for (int k = 0; k < 3; ++k) fi[k] -= limit / len * vt[k];
+    if (drag) drag[i] = limit / std::max(len, stickSpeed > 0.0 ? stickSpeed : len);
+    return;
+  }
+  // Not moving, tangential force above mu·N: mu·N against that force (less than it).
+  const double len = std::sqrt(ftLen2);
+  if (len > 0.0) {
+    const double s = limit / len;
+    for (int k = 0; k < 3; ++k) fi[k] -= s * fi[k];
   }
 }
 

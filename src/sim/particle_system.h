@@ -111,6 +111,8 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
 
  private:
   void applyForces();  // step 2 of derivEval: every force object, timed
+  // Coulomb friction on resting particle i with accumulator fi, pressed with normal force N.
+  void applyFriction(std::size_t i, double* fi, double normalForce, double* drag);
   // out += scale · c P_t d for the sliding particles (frictionList_): the friction drag's
   // product, -∂f/∂v scaled (jacobianProducts: -1; systemProduct: h).
   void addFrictionDrag(const double* d, double scale, double* out) const;

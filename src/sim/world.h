@@ -86,12 +86,11 @@ class World {
 
   // Particles per block when a separable system is stepped in blocks (see step()): the
   // block's state (6 KB), the integrator's buffers (rk4: 15 KB) and the collision pass stay
-  // in the L1 cache from the force loop to the collider. Measured (1M particles, symplectic
-  // Euler + plane; 100k, rk4): 128 and 64 alike, 256 ~10 % and 1024 ~30 % slower.
+  // in the L1 cache from the force loop to the collider (docs/notes-sim.md#block-size).
   static constexpr std::size_t kBlock = 128;
   // The forces and the collider are timed (for the run summary) on every kTimedEvery-th
-  // block only, and their seconds scaled up by the particle count: a clock read costs
-  // 20-150 ns (more on some virtual machines), as much as a force pass over a small block.
+  // block only, and their seconds scaled up by the particle count: a clock read can cost as
+  // much as a force pass over a small block (docs/notes-sim.md#sampled-timers).
   static constexpr std::size_t kTimedEvery = 8;
   // Whether step() goes block by block: every force per-particle (ParticleSystem::
   // separable), a fixed-step explicit integrator (Integrator::stepsBlockwise), at most one

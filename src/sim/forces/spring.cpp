@@ -17,8 +17,7 @@ constexpr std::size_t kGrainSprings = 2048;
 // The cached system product (prepareImplicit) is ~10 flops a spring, once per CG iteration. From
 // this many springs in one force on, it runs over kProductBlocks blocks of particles, in parallel
 // in the 3-wide form (addSystemProduct, which ParticleSystem uses for systems too large for the
-// padded one): measured on this 2-core machine, one product of the 256² cloth's springs
-// (130k a kind, 2.3 % of them between blocks), 1740 -> 1020 µs on 2 threads. Below, one block.
+// padded one). Below, one block. (Measurements: docs/notes-sim.md#blocked-spring-product.)
 constexpr std::size_t kBlockedProductSprings = 16384;
 constexpr std::size_t kProductBlocks = 8;
 
@@ -335,9 +334,8 @@ void DampedSprings::usePortableProduct(bool on) { fast::usePortableSpringProduct
 
 void DampedSprings::addSystemProductPadded(const double* p4, double* out4) const {
   // The blocks in the order of addSystemProduct, on this thread: ParticleSystem uses this
-  // form only for systems that fit in cache, where handing blocks to another core cost more
-  // than it saved (the 96² cloth's springs: 34 µs a kind on one thread, 27-45 µs on two, its
-  // step 10 -> 14 ms: the particles' cache lines move between the cores at every product).
+  // form only for systems that fit in cache, where handing blocks to another core costs more
+  // than it saves (docs/notes-sim.md#padded-product).
   const std::size_t blocks = blockStart_.size() - 1;
   for (std::size_t k = 0; k < blocks; ++k)
     fast::scatterSpringsPadded(lin_.data() + blockStart_[k], blockStart_[k + 1] - blockStart_[k],
