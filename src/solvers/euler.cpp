@@ -1,4 +1,5 @@
-// euler.cpp — explicit (forward) Euler: x(t+h) = x(t) + h f(x, t). First order.
+// euler.cpp — explicit (forward) Euler: x(t+h) = x(t) + h f(x, t). First order; one derivEval
+// per step. Written over getState/setState/derivEval only.
 #include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"

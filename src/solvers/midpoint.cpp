@@ -1,5 +1,6 @@
 // midpoint.cpp — the midpoint method (second-order Runge-Kutta):
-// k1 = f(x, t); x(t+h) = x + h f(x + h/2 k1, t + h/2).
+//   k1 = f(x, t),   x(t+h) = x + h f(x + h/2 k1, t + h/2).
+// Second order; two derivEvals per step. Written over getState/setState/derivEval only.
 #include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"

@@ -18,10 +18,11 @@ class OdeSystem {
   virtual void derivEval(double* out) = 0;                // d(state)/dt at the current state
   virtual double time() const = 0;
 
-  // Optional, for methods that need the x/v split and can update the state in place
-  // (symplectic-euler): the two halves of the state as arrays of dim()/2, the second half of
-  // derivEval alone, and the time. Systems that return nullptr are stepped through
-  // getState/setState copies instead.
+  // Optional, for the in-place fast paths (solvers/fast/in_place.h: rk4, symplectic-euler):
+  // the two halves of the state as arrays of dim()/2, the second half of derivEval alone, and
+  // the time. The reference steps never call them: systems that return nullptr, and every
+  // system while the fast paths are off (core/fast_paths.h), are stepped through
+  // getState/setState/derivEval, with the same bits.
   virtual double* positions() { return nullptr; }
   virtual double* velocities() { return nullptr; }
   virtual void accelEval(double* /*out*/) {}  // out[dim()/2] = f/m

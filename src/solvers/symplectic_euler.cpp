@@ -1,7 +1,12 @@
-// symplectic_euler.cpp — semi-implicit (symplectic) Euler: v' = v + h a(x, v); x' = x + h v'.
-// First order, but energy stays bounded on conservative problems (no spiral-out).
-// Uses the [x | v] halves of the state (ode_system.h).
+// symplectic_euler.cpp — semi-implicit (symplectic) Euler, a method for the second-order form
+// x'' = a(x, v, t) of a particle system: with the state [x | v] and derivEval's second half
+// a (ode_system.h),
+//   v1 = v0 + h a(x0, v0, t0),   x1 = x0 + h v1.
+// First order, but energy stays bounded on conservative problems (no spiral-out). Limits:
+// needs that [x | v] layout (a first-order system such as a velocity field has none).
+// Fast path: fast/in_place.h (the same bits, written into x and v).
 #include "core/parallel.h"
+#include "solvers/fast/in_place.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -12,22 +17,17 @@ class SymplecticEuler final : public Integrator {
  public:
   std::string_view name() const override { return "symplectic-euler"; }
   void step(OdeSystem& sys, double h) override {
-    const std::size_t n = sys.dim(), half = n / 2;
-    if (double* x = sys.positions(), *v = sys.velocities(); x && v) {
-      // In place: the same arithmetic, without copying the state out and back.
-      ds_.resize(half);
-      sys.accelEval(ds_.data());
-      ++derivEvals_;
-      const double* a = ds_.data();
-      parallel::forRange(half, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-        for (std::size_t i = b; i < e; ++i) {
-          v[i] += h * a[i];
-          x[i] += h * v[i];
-        }
-      });
-      sys.setTime(sys.time() + h);
+    if (const fast::StateHalves s = fast::inPlaceHalves(sys)) {
+      derivEvals_ += inPlace_.step(sys, s, h);
       return;
     }
+    referenceStep(sys, h);
+  }
+
+ private:
+  // Over getState/setState/derivEval only, on the two halves of a copy of the state.
+  void referenceStep(OdeSystem& sys, double h) {
+    const std::size_t n = sys.dim(), half = n / 2;
     s_.resize(n);
     ds_.resize(n);
     sys.getState(s_.data());
@@ -44,8 +44,8 @@ class SymplecticEuler final : public Integrator {
     sys.setState(s_.data(), sys.time() + h);
   }
 
- private:
   std::vector<double> s_, ds_;
+  fast::SymplecticEulerInPlace inPlace_;
 };
 
 }  // namespace

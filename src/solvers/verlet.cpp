@@ -1,7 +1,10 @@
-// verlet.cpp — velocity Verlet: x' = x + h v + h²/2 a(x, v); v' = v + h/2 (a + a').
-// With velocity-dependent forces a' = a(x', v') is implicit in v'; we evaluate it at the
-// predictor v* = v + h a, which keeps the method second order (the predictor's O(h²)
-// error enters v' multiplied by h/2). Two derivative evaluations per step.
+// verlet.cpp — velocity Verlet, a method for the second-order form x'' = a(x, v, t) of a
+// particle system: with the state [x | v] and derivEval's second half a (ode_system.h),
+//   x1 = x0 + h v0 + h²/2 a0,   v1 = v0 + h/2 (a0 + a1),   a0 = a(x0, v0, t0).
+// With velocity-dependent forces a1 = a(x1, v1) is implicit in v1; it is evaluated at the
+// predictor v* = v0 + h a0 instead, a1 = a(x1, v*, t0 + h), which keeps the method second
+// order (the predictor's O(h²) error enters v1 multiplied by h/2). Two derivEvals per step.
+// Limits: needs that [x | v] layout. Written over getState/setState/derivEval only.
 #include "core/parallel.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
