@@ -7,13 +7,12 @@
 //   from the same state with h min(1, max(0.2, 0.9 err^(-1/5))). h never exceeds hMax;
 //   a step cut short by hMax keeps the proposal for the next call.
 // Underflow: a step the controller must shrink below 1e-14 max(1, |t|) throws RunError.
+// Written over getState/setState/derivEval only.
 //
-// FSAL ("first same as last": k7 of a step is k1 of the next) is deliberately given up:
-// between two advance() calls the World applies collisions (which change v and the
-// resting-contact flags that derivEval reads), removes dead particles and emits new ones,
-// so the cached k7 would be the derivative of a state that no longer exists. k1 is
-// evaluated fresh at the start of every advance(): 7 evaluations per accepted step instead
-// of 6, and always correct. k1 is reused for retries after a rejection (same state).
+// Limits: no FSAL ("first same as last": k7 of a step is k1 of the next): between two
+// advance() calls the World applies collisions, removes and emits particles, so k1 is evaluated
+// fresh at the start of every advance() (7 evaluations per accepted step, not 6); it is reused
+// for the retries after a rejection (same state). Notes: docs/notes-solvers.md.
 #include "solvers/dopri5.h"
 
 #include <Eigen/Core>

@@ -4,12 +4,13 @@
 // The CG statistics (iterations, solves that stopped short) feed the run summary.
 #pragma once
 
-#include <cstdint>
 #include <string>
 #include <vector>
 
+#include "solvers/block_jacobi.h"
 #include "solvers/implicit_system.h"
 #include "solvers/integrator.h"
+#include "solvers/multilevel_preconditioner.h"
 
 namespace partsim {
 
@@ -55,48 +56,35 @@ class ImplicitEuler final : public Integrator {
   bool warmStart() const { return warmStart_; }
   // The multilevel preconditioner's coarse level sizes (nodes) at the last step; empty if unused.
   std::vector<std::size_t> levelSizes() const {
-    std::vector<std::size_t> s;
-    if (multilevel_)
-      for (const Level& l : levels_) s.push_back(l.n);
-    return s;
+    return useMultilevel_ ? multilevel_.levelSizes() : std::vector<std::size_t>{};
   }
 
  private:
+  // The parts of step(), in order (implicit_euler.cpp).
+  static ImplicitSystem& implicitSystemOf(OdeSystem& base);
+  void resize(ImplicitSystem& sys);
+  void rightHandSide(ImplicitSystem& sys, double h, const double* v0);  // bRaw_, b_
+  void preparePreconditioner(ImplicitSystem& sys);                      // useBlockJacobi_, ...
+  bool startsWarm(ImplicitSystem& sys);                                 // dv_: the first guess
+  void solveCrossings(ImplicitSystem& sys, double h, const double* x0, const double* v0);
+
   // A·p = M p - h ∂f/∂v p - h² ∂f/∂x p, filtered (ImplicitSystem::filter, B&W's S).
   void applyMatrix(ImplicitSystem& sys, double h, const double* p, double* out);
-  // z = the preconditioner applied to r (block Jacobi when linearised_, else M⁻¹), filtered.
+  // z = the preconditioner applied to r (block Jacobi, plus the coarse levels, when this step
+  // has them, else M⁻¹), filtered.
   void precondition(const ImplicitSystem& sys, const double* r, double* z) const;
-  bool prepareBlockJacobi(ImplicitSystem& sys);  // false: not available this step
-  bool prepareMultilevel(ImplicitSystem& sys);   // false: not available this step
   // Preconditioned CG on A Δv = S b from dv_: zero, the last step's Δv (Warm: dropped for
   // zero when its residual is larger than b's), or a first guess whose constrained components
   // are final (Constrained); false when b is not finite (then Δv carries the NaN on).
   enum class Guess { Zero, Warm, Constrained };
   bool solve(ImplicitSystem& sys, double h, Guess guess);
-  double dotChunked(const double* a, const double* b);          // aᵀb over n3_, in fixed chunks
-  void multilevelCorrection(const double* r, double* z) const;  // z += coarse levels' part
-
-  // Multilevel (additive, aggregation): level k+1's nodes are aggregates of level k's.
-  struct Level {
-    std::size_t n = 0;              // nodes
-    std::vector<std::int32_t> agg;  // the finer level's node -> this level's node, -1: none
-    // Per finer-level edge: the merged edge of this level it adds to (>= 0), -1: none (inside
-    // an aggregate), -2 - k: node k's block (its other end is excluded).
-    std::vector<std::int32_t> edgeTarget;
-    std::vector<std::uint32_t> ea, eb;  // this level's edges (merged): their two nodes
-    std::vector<double> node, edge;     // this step's blocks: 6 per node, 6 per edge
-    std::vector<double> inv;            // 6 per node: inverse of the diagonal block
-    mutable std::vector<double> r, z;
-  };
-  // The levels' structure, from A's graph and the pins; kept while they stay the same.
-  bool buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded);
-  std::vector<std::uint32_t> topoA_, topoB_;  // the graph the structure was built from
-  std::vector<std::uint8_t> topoExcluded_;    // and its pins, one per particle
-  std::vector<Level> levels_;
-  std::vector<double> coarseFactor_;   // Cholesky factor L of the coarsest level (dense, 3n × 3n)
-  std::vector<double> coarseFactorT_;  // and its transpose, for the back substitution
-  std::vector<SystemEdge> edges_;
-  std::vector<double> node_;
+  // r_ = S (b - A dv_) for a first guess; false: a Warm guess was no better than zero, and
+  // dv_ = 0, r_ = b instead.
+  bool residualOfGuess(ImplicitSystem& sys, double h, Guess guess, double bNorm);
+  // CG iterations from r_ and dv_ until |r| <= goal or the cap; returns how many, and in
+  // converged whether it reached the goal.
+  int iterate(ImplicitSystem& sys, double h, double goal, bool fromGuess, bool& converged);
+  double dotChunked(const double* a, const double* b);  // aᵀb over n3_ (cg_reductions.h)
 
   double tolerance_;
   int maxIterations_;
@@ -109,12 +97,13 @@ class ImplicitEuler final : public Integrator {
   std::size_t n3_ = 0;
   Preconditioner preconditioner_ = Preconditioner::Mass;
   bool warmStart_ = false;
-  bool linearised_ = false;               // this step uses the system's cached linearisation
-  bool blockJacobi_ = false;              // this step preconditions by blockInv_ (else M⁻¹)
-  bool multilevel_ = false;               // ... plus the coarse levels
-  std::vector<double> blockInv_;          // 6 per particle: inverse diagonal blocks of A
+  bool linearised_ = false;      // this step uses the system's cached linearisation
+  bool useBlockJacobi_ = false;  // this step preconditions by blockJacobi_ (else M⁻¹)
+  bool useMultilevel_ = false;   // ... plus multilevel_'s coarse levels
+  BlockJacobi blockJacobi_;
+  MultilevelPreconditioner multilevel_;
   std::vector<double> dvPrev_, dvPrev2_;  // the last two steps' Δv: the next solve's first guess
-  std::vector<double> partial_;           // the chunk sums of a reduction (chunkedSum)
+  std::vector<double> partial_;           // the chunk sums of a reduction (cg::chunkedSum)
 };
 
 }  // namespace partsim

@@ -1,0 +1,250 @@
+// multilevel_preconditioner.cpp — multilevel_preconditioner.h: aggregation, Galerkin levels,
+// the coarsest level's Cholesky factor, and the correction applied per CG iteration.
+#include "solvers/multilevel_preconditioner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "core/parallel.h"
+#include "solvers/block_jacobi.h"
+#include "solvers/cg_reductions.h"
+
+namespace partsim {
+namespace {
+
+constexpr std::size_t kCoarsest = 40;  // nodes: solved exactly (dense Cholesky)
+
+void addBlock(double* to, const double* c) {
+  for (int e = 0; e < 6; ++e) to[e] += c[e];
+}
+
+// Aggregates of a graph's nodes (excluded ones get -1): a node none of whose neighbours is
+// taken seeds an aggregate of itself and its neighbours; the rest join a neighbour's
+// aggregate (or make their own). Node order decides: the same graph, the same aggregates.
+std::vector<std::int32_t> aggregate(std::size_t n, const std::vector<std::uint32_t>& ea,
+                                    const std::vector<std::uint32_t>& eb,
+                                    const std::vector<std::uint8_t>& excluded, std::size_t& count) {
+  std::vector<std::uint32_t> start(n + 1, 0), adj;  // the adjacency lists, compressed
+  for (std::size_t e = 0; e < ea.size(); ++e)
+    if (ea[e] != eb[e]) ++start[ea[e] + 1], ++start[eb[e] + 1];
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  adj.resize(start[n]);
+  std::vector<std::uint32_t> next(start.begin(), start.end() - 1);
+  for (std::size_t e = 0; e < ea.size(); ++e)
+    if (ea[e] != eb[e]) adj[next[ea[e]]++] = eb[e], adj[next[eb[e]]++] = ea[e];
+  std::vector<std::int32_t> agg(n, -1);
+  std::int32_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (excluded[i] || agg[i] >= 0) continue;
+    bool free = true;
+    for (std::uint32_t j = start[i]; j < start[i + 1] && free; ++j)
+      free = excluded[adj[j]] || agg[adj[j]] < 0;
+    if (!free) continue;
+    agg[i] = k;
+    for (std::uint32_t j = start[i]; j < start[i + 1]; ++j)
+      if (!excluded[adj[j]]) agg[adj[j]] = k;
+    ++k;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (excluded[i] || agg[i] >= 0) continue;
+    for (std::uint32_t j = start[i]; j < start[i + 1] && agg[i] < 0; ++j) agg[i] = agg[adj[j]];
+    if (agg[i] < 0) agg[i] = k++;
+  }
+  count = static_cast<std::size_t>(k);
+  return agg;
+}
+
+}  // namespace
+
+std::vector<std::size_t> MultilevelPreconditioner::levelSizes() const {
+  std::vector<std::size_t> s;
+  for (const Level& l : levels_) s.push_back(l.n);
+  return s;
+}
+
+bool MultilevelPreconditioner::prepare(ImplicitSystem& sys) {
+  const std::size_t n = sys.particleCount();
+  const double* invMass = sys.inverseMasses();
+  node_.resize(6 * n);
+  if (!sys.systemGraph(edges_, node_.data())) return false;
+  std::vector<std::uint8_t> excluded(n);
+  for (std::size_t i = 0; i < n; ++i) excluded[i] = invMass[i] == 0.0;
+  if (!sameGraph(excluded) && !buildHierarchy(n, excluded)) return false;
+  sumGalerkinLevels();
+  return factorCoarsest();
+}
+
+bool MultilevelPreconditioner::sameGraph(const std::vector<std::uint8_t>& excluded) const {
+  bool same = levels_.size() > 0 && topoA_.size() == edges_.size() && topoExcluded_ == excluded;
+  for (std::size_t e = 0; same && e < edges_.size(); ++e)
+    same = topoA_[e] == edges_[e].a && topoB_[e] == edges_[e].b;
+  return same;
+}
+
+bool MultilevelPreconditioner::buildHierarchy(std::size_t n,
+                                              const std::vector<std::uint8_t>& excluded) {
+  // Aggregates until at most kCoarsest nodes remain (or aggregation stops coarsening), each
+  // level's edges merged by the pair of aggregates they join, and where each finer edge goes.
+  levels_.clear();
+  topoExcluded_ = excluded;
+  topoA_.resize(edges_.size());
+  topoB_.resize(edges_.size());
+  for (std::size_t e = 0; e < edges_.size(); ++e) topoA_[e] = edges_[e].a, topoB_[e] = edges_[e].b;
+  std::vector<std::uint32_t> ea = topoA_, eb = topoB_;
+  std::vector<std::uint8_t> skip = excluded;
+  std::size_t cur = n;
+  while (cur > kCoarsest) {
+    Level L;
+    L.agg = aggregate(cur, ea, eb, skip, L.n);
+    if (L.n == 0 || 10 * L.n > 7 * cur) break;  // not coarsening
+    std::unordered_map<std::uint64_t, std::int32_t> merged;
+    L.edgeTarget.resize(ea.size());
+    for (std::size_t e = 0; e < ea.size(); ++e) {
+      const std::int32_t A = L.agg[ea[e]], B = L.agg[eb[e]];
+      if (A == B) {
+        L.edgeTarget[e] = -1;
+      } else if (A < 0 || B < 0) {
+        L.edgeTarget[e] = -2 - (A < 0 ? B : A);
+      } else {
+        const auto lo = static_cast<std::uint32_t>(std::min(A, B));
+        const auto hi = static_cast<std::uint32_t>(std::max(A, B));
+        const auto [it, added] = merged.try_emplace((std::uint64_t{lo} << 32) | hi,
+                                                    static_cast<std::int32_t>(L.ea.size()));
+        if (added) L.ea.push_back(lo), L.eb.push_back(hi);
+        L.edgeTarget[e] = it->second;
+      }
+    }
+    L.r.assign(3 * L.n, 0.0);
+    L.z.assign(3 * L.n, 0.0);
+    cur = L.n;
+    ea = L.ea;
+    eb = L.eb;
+    skip.assign(cur, 0);
+    levels_.push_back(std::move(L));
+  }
+  return !levels_.empty();
+}
+
+void MultilevelPreconditioner::sumGalerkinLevels() {
+  // Pᵀ A P for piecewise-constant P: a node's block sums its members' blocks, an edge inside an
+  // aggregate drops out, the edges between two aggregates become one edge between them (their
+  // blocks summed), one to an excluded (pinned) node only adds to the other's block.
+  const double* fineNode = node_.data();
+  for (std::size_t l = 0; l < levels_.size(); ++l) {
+    Level& L = levels_[l];
+    L.node.assign(6 * L.n, 0.0);
+    L.edge.assign(6 * L.ea.size(), 0.0);
+    for (std::size_t i = 0; i < L.agg.size(); ++i)
+      if (L.agg[i] >= 0)
+        addBlock(&L.node[6 * static_cast<std::size_t>(L.agg[i])], &fineNode[6 * i]);
+    const std::size_t fineEdges = l == 0 ? edges_.size() : levels_[l - 1].ea.size();
+    for (std::size_t e = 0; e < fineEdges; ++e) {
+      const std::int32_t t = L.edgeTarget[e];
+      if (t == -1) continue;  // inside one aggregate (or between two excluded nodes)
+      const double* c = l == 0 ? edges_[e].c : &levels_[l - 1].edge[6 * e];
+      if (t >= 0)
+        addBlock(&L.edge[6 * static_cast<std::size_t>(t)], c);
+      else
+        addBlock(&L.node[6 * static_cast<std::size_t>(-2 - t)], c);
+    }
+    // The diagonal blocks: the node block plus each incident edge's.
+    L.inv = L.node;
+    for (std::size_t j = 0; j < L.ea.size(); ++j) {
+      addBlock(&L.inv[6 * L.ea[j]], &L.edge[6 * j]);
+      addBlock(&L.inv[6 * L.eb[j]], &L.edge[6 * j]);
+    }
+    invertBlocks(L.inv.data(), L.n);
+    fineNode = L.node.data();
+  }
+}
+
+bool MultilevelPreconditioner::factorCoarsest() {
+  // The coarsest level's matrix, dense, and its Cholesky factor (lower, row-major).
+  const Level& last = levels_.back();
+  const std::size_t m = 3 * last.n;
+  coarseFactor_.assign(m * m, 0.0);
+  static constexpr int kEntry[3][3] = {{0, 3, 4}, {3, 1, 5}, {4, 5, 2}};  // (r, c) -> xx..yz
+  const auto add = [&](std::size_t i, std::size_t j, const double* c, double sign) {
+    for (std::size_t r = 0; r < 3; ++r)
+      for (std::size_t k = 0; k < 3; ++k)
+        coarseFactor_[(3 * i + r) * m + 3 * j + k] += sign * c[kEntry[r][k]];
+  };
+  for (std::size_t i = 0; i < last.n; ++i) add(i, i, &last.node[6 * i], 1.0);
+  for (std::size_t j = 0; j < last.ea.size(); ++j) {
+    const double* c = &last.edge[6 * j];
+    add(last.ea[j], last.ea[j], c, 1.0);
+    add(last.eb[j], last.eb[j], c, 1.0);
+    add(last.ea[j], last.eb[j], c, -1.0);
+    add(last.eb[j], last.ea[j], c, -1.0);
+  }
+  // Cholesky by rows (Cholesky–Banachiewicz): every sum is over two contiguous row prefixes.
+  double* a = coarseFactor_.data();
+  for (std::size_t i = 0; i < m; ++i) {
+    double* ai = &a[i * m];
+    for (std::size_t j = 0; j < i; ++j) ai[j] = (ai[j] - cg::dot(ai, &a[j * m], j)) / a[j * m + j];
+    const double d = ai[i] - cg::dot(ai, ai, i);
+    if (!(d > 0.0)) return false;  // not positive definite (NaN forces): block Jacobi only
+    ai[i] = std::sqrt(d);
+  }
+  // Its transpose too, so that the back substitution also sums along rows.
+  coarseFactorT_.assign(m * m, 0.0);
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = 0; j <= i; ++j) coarseFactorT_[j * m + i] = a[i * m + j];
+  return true;
+}
+
+void MultilevelPreconditioner::restrictToLevels(const double* r) const {
+  // r(k+1) = P(k+1)ᵀ r(k): each aggregate sums its members' residuals.
+  const double* fine = r;
+  for (const Level& L : levels_) {
+    std::fill(L.r.begin(), L.r.end(), 0.0);
+    for (std::size_t i = 0; i < L.agg.size(); ++i) {
+      const std::int32_t A = L.agg[i];
+      if (A < 0) continue;
+      for (int c = 0; c < 3; ++c) L.r[3 * static_cast<std::size_t>(A) + c] += fine[3 * i + c];
+    }
+    fine = L.r.data();
+  }
+}
+
+void MultilevelPreconditioner::solveCoarsest() const {
+  // L Lᵀ z = r: forward and back substitution.
+  const Level& last = levels_.back();
+  const std::size_t m = 3 * last.n;
+  const double* f = coarseFactor_.data();
+  const double* ft = coarseFactorT_.data();
+  double* zc = last.z.data();
+  for (std::size_t i = 0; i < m; ++i)
+    zc[i] = (last.r[i] - cg::dot(&f[i * m], zc, i)) / f[i * m + i];
+  for (std::size_t i = m; i-- > 0;)
+    zc[i] = (zc[i] - cg::dot(&ft[i * m + i + 1], &zc[i + 1], m - i - 1)) / ft[i * m + i];
+}
+
+void MultilevelPreconditioner::prolongAndSmooth() const {
+  // Each finer level's z = D⁻¹ r (its block Jacobi) plus the coarser level's z prolonged.
+  for (std::size_t l = levels_.size() - 1; l-- > 0;) {
+    const Level& L = levels_[l];
+    for (std::size_t i = 0; i < L.n; ++i) applyBlock(&L.inv[6 * i], &L.r[3 * i], &L.z[3 * i]);
+    const Level& C = levels_[l + 1];
+    for (std::size_t i = 0; i < C.agg.size(); ++i)
+      if (C.agg[i] >= 0)
+        for (int c = 0; c < 3; ++c)
+          L.z[3 * i + c] += C.z[3 * static_cast<std::size_t>(C.agg[i]) + c];
+  }
+}
+
+void MultilevelPreconditioner::addCorrection(const double* r, double* z) const {
+  restrictToLevels(r);
+  solveCoarsest();
+  prolongAndSmooth();
+  const Level& L0 = levels_.front();
+  parallel::forRange(L0.agg.size(), cg::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i)
+      if (L0.agg[i] >= 0)
+        for (int c = 0; c < 3; ++c)
+          z[3 * i + c] += L0.z[3 * static_cast<std::size_t>(L0.agg[i]) + c];
+  });
+}
+
+}  // namespace partsim

@@ -1,0 +1,71 @@
+// multilevel_preconditioner.h — the coarse levels of the implicit step's "multilevel" CG
+// preconditioner ([solver] cg_preconditioner, the default): additive aggregation on the graph
+// of the step matrix A (ImplicitSystem::systemGraph). With block Jacobi B⁻¹ (block_jacobi.h)
+// as the finest level,
+//   z = S (B⁻¹ + P1 (D1⁻¹ + P2 (D2⁻¹ + ... + PL AL⁻¹ PLᵀ) ... P2ᵀ) P1ᵀ) S r,
+// P(k) piecewise-constant prolongation from aggregates (a node and its neighbours), A(k) =
+// P(k)ᵀ A(k-1) P(k) the Galerkin operators (again a node block per aggregate plus edges
+// between aggregates), D(k) their 3×3 diagonal blocks and the coarsest (<= 40 nodes) solved by
+// dense Cholesky. A sum of symmetric positive semi-definite terms: a valid preconditioner,
+// with no extra product A·p per CG iteration.
+// A preconditioner choice, not a fast path: CG reaches the same Δv within its tolerance as with
+// block Jacobi or the masses, through other iterates (other bits); PARTSIM_REFERENCE does not
+// change it. Limits: not mesh-independent (piecewise-constant coarse spaces are weak); needs the
+// system's graph of A (else the step uses block Jacobi alone). Measurements:
+// docs/notes-solvers.md.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "solvers/implicit_system.h"
+
+namespace partsim {
+
+class MultilevelPreconditioner {
+ public:
+  // This step's levels at the system's current linearisation (after prepareSystem), its pins
+  // (inverse mass 0) excluded. The aggregates depend only on A's graph and the pins and are
+  // kept while those stay the same; each call sums the new values along them. false: not
+  // available this step (no graph, aggregation does not coarsen, or the coarsest level is not
+  // positive definite).
+  bool prepare(ImplicitSystem& sys);
+  // z += the coarse levels' part, P1 (D1⁻¹ r1 + P2 (... + PL AL⁻¹ rL)) with r(k+1) = P(k+1)ᵀ r(k),
+  // for a residual r of 3 per particle (after a successful prepare).
+  void addCorrection(const double* r, double* z) const;
+  // The coarse levels' sizes (nodes), finest first.
+  std::vector<std::size_t> levelSizes() const;
+
+ private:
+  // Level k+1's nodes are aggregates of level k's (level 0: the particles).
+  struct Level {
+    std::size_t n = 0;              // nodes
+    std::vector<std::int32_t> agg;  // the finer level's node -> this level's node, -1: none
+    // Per finer-level edge: the merged edge of this level it adds to (>= 0), -1: none (inside
+    // an aggregate), -2 - k: node k's block (its other end is excluded).
+    std::vector<std::int32_t> edgeTarget;
+    std::vector<std::uint32_t> ea, eb;  // this level's edges (merged): their two nodes
+    std::vector<double> node, edge;     // this step's blocks: 6 per node, 6 per edge
+    std::vector<double> inv;            // 6 per node: inverse of the diagonal block
+    mutable std::vector<double> r, z;
+  };
+  bool sameGraph(const std::vector<std::uint8_t>& excluded) const;
+  // The levels' structure from A's graph (edges_) and the pins.
+  bool buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded);
+  void sumGalerkinLevels();  // each level's node and edge blocks, and its inverse blocks
+  bool factorCoarsest();     // coarseFactor_ of the coarsest level; false: not positive definite
+  void restrictToLevels(const double* r) const;  // every level's r
+  void solveCoarsest() const;                    // the coarsest level's z = AL⁻¹ r
+  void prolongAndSmooth() const;                 // the finer levels' z, coarsest to finest
+
+  std::vector<SystemEdge> edges_;             // A's graph this step (systemGraph)
+  std::vector<double> node_;                  // and its node blocks, 6 per particle
+  std::vector<std::uint32_t> topoA_, topoB_;  // the graph the structure was built from
+  std::vector<std::uint8_t> topoExcluded_;    // and its pins, one per particle
+  std::vector<Level> levels_;
+  std::vector<double> coarseFactor_;   // Cholesky factor L of the coarsest level (dense, 3n × 3n)
+  std::vector<double> coarseFactorT_;  // and its transpose, for the back substitution
+};
+
+}  // namespace partsim
