@@ -3,6 +3,8 @@
 #include <atomic>
 #include <cstddef>
 
+#include "core/fast_paths.h"
+
 namespace partsim::fast {
 
 static_assert(offsetof(SpringLinearisation, alpha) == 3 * sizeof(double),
@@ -35,7 +37,7 @@ void scatterSpringsPadded(const SpringLinearisation* lin, std::size_t count, con
                           double* out4) {
 #if defined(__x86_64__) && defined(__GNUC__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2 && !portableOnly.load(std::memory_order_relaxed)) {
+  if (avx2 && fast::enabled() && !portableOnly.load(std::memory_order_relaxed)) {
     detail::scatterSpringsPaddedAvx2(lin, count, p4, out4);
     return;
   }
