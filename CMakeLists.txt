@@ -2,13 +2,15 @@ cmake_minimum_required(VERSION 3.22)
 project(partsim VERSION 0.1.0 LANGUAGES C CXX)
 
 # partsim: a scene file -> simulation -> OSMesa -> PNG frames -> MP4, with no display.
-# Libraries (one per layer, dependencies pointing one way, see DESIGN.md):
-#   partsim_core   Frame, Image, errors            (header-only)
-#   partsim_sim    particles, forces, colliders, emitters, integrators   -> core, Eigen
-#   partsim_scene  TOML -> SceneSpec -> World                             -> sim, toml++
-#   partsim_render GL context (OSMesa or EGL, dlopened), shaders, passes   -> core, GLM
-#   partsim_io     PNG, MP4, trace CSV, image diff                        -> core, stb, libav*
-#   partsim_lib    all of the above, what the CLI and the tests link
+# Libraries (one per layer, dependencies pointing one way, see DESIGN.md; the include edges
+# each layer may use are checked by cmake/CheckLayers.cmake, which holds the table):
+#   partsim_core    Frame, Image, errors                      (header-only) -> Threads
+#   partsim_solvers integrators behind the solver interface    -> core, Eigen, Threads
+#   partsim_sim     particles, forces, colliders, emitters      -> solvers
+#   partsim_scene   TOML -> SceneSpec -> World                  -> sim, toml++ (private)
+#   partsim_render  GL context (OSMesa or EGL, dlopened), shaders, passes -> core, GLM
+#   partsim_io      PNG, MP4, trace CSV, image diff             -> core, stb, libav* (private)
+#   partsim_lib     all of the above, what the CLI, the tests and the benchmarks link
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -34,18 +36,40 @@ if(PARTSIM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# ---- the layering check -------------------------------------------------------------
+# Re-run (before any library compiles) whenever a source under src/ changes; a forbidden
+# include fails the build with file:line and the edge.
+file(GLOB_RECURSE PARTSIM_ALL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*)
+set(PARTSIM_LAYERS_STAMP ${PROJECT_BINARY_DIR}/check_layers.stamp)
+add_custom_command(
+  OUTPUT ${PARTSIM_LAYERS_STAMP}
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DSTAMP=${PARTSIM_LAYERS_STAMP}
+          -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake
+  DEPENDS ${PARTSIM_ALL_SOURCES} ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake
+  COMMENT "Checking the layering of src/ (cmake/CheckLayers.cmake)")
+add_custom_target(partsim_check_layers ALL DEPENDS ${PARTSIM_LAYERS_STAMP})
+
 # ---- core -------------------------------------------------------------------
 add_library(partsim_core INTERFACE)
-target_include_directories(partsim_core INTERFACE ${CMAKE_SOURCE_DIR}/src)
+target_include_directories(partsim_core INTERFACE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(partsim_core INTERFACE Threads::Threads)  # core/thread_pool.h
 
-# ---- sim + solvers (Eigen only) --------------------------------------------------
-file(GLOB_RECURSE PARTSIM_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp src/solvers/*.cpp)
-add_library(partsim_sim STATIC ${PARTSIM_SIM_SOURCES})
-target_link_libraries(partsim_sim PUBLIC partsim_core Eigen3::Eigen Threads::Threads)
 # Determinism across thread counts (core/parallel.h) needs every element computed by the same
 # operations wherever a loop is cut: no fused multiply-add contraction, which GCC may apply in
 # a vectorised loop body and not in its scalar remainder (only matters with -march/-mfma).
-target_compile_options(partsim_sim PRIVATE -ffp-contract=off)
+set(PARTSIM_FP_FLAGS -ffp-contract=off)
+
+# ---- solvers (Eigen only) ---------------------------------------------------------------
+file(GLOB_RECURSE PARTSIM_SOLVERS_SOURCES CONFIGURE_DEPENDS src/solvers/*.cpp)
+add_library(partsim_solvers STATIC ${PARTSIM_SOLVERS_SOURCES})
+target_link_libraries(partsim_solvers PUBLIC partsim_core Eigen3::Eigen Threads::Threads)
+target_compile_options(partsim_solvers PRIVATE ${PARTSIM_FP_FLAGS})
+
+# ---- sim (every folder under src/sim/, e.g. forces/) ---------------------------------------
+file(GLOB_RECURSE PARTSIM_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
+add_library(partsim_sim STATIC ${PARTSIM_SIM_SOURCES})
+target_link_libraries(partsim_sim PUBLIC partsim_solvers)
+target_compile_options(partsim_sim PRIVATE ${PARTSIM_FP_FLAGS})
 
 # ---- scene (TOML) ----------------------------------------------------------------
 file(GLOB_RECURSE PARTSIM_SCENE_SOURCES CONFIGURE_DEPENDS src/scene/*.cpp)
@@ -53,13 +77,13 @@ add_library(partsim_scene STATIC ${PARTSIM_SCENE_SOURCES})
 target_link_libraries(partsim_scene PUBLIC partsim_sim PRIVATE tomlplusplus::tomlplusplus)
 
 # ---- render (GLM; OSMesa/EGL opened at run time; shaders embedded at build time) -----
-file(GLOB PARTSIM_SHADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.glsl)
-set(PARTSIM_SHADERS_CPP ${CMAKE_BINARY_DIR}/generated/shaders_embedded.cpp)
+file(GLOB PARTSIM_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.glsl)
+set(PARTSIM_SHADERS_CPP ${PROJECT_BINARY_DIR}/generated/shaders_embedded.cpp)
 add_custom_command(
   OUTPUT ${PARTSIM_SHADERS_CPP}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${PARTSIM_SHADERS_CPP} -DSHADER_DIR=${CMAKE_SOURCE_DIR}/shaders
-          -P ${CMAKE_SOURCE_DIR}/cmake/EmbedShaders.cmake
-  DEPENDS ${PARTSIM_SHADERS} ${CMAKE_SOURCE_DIR}/cmake/EmbedShaders.cmake
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${PARTSIM_SHADERS_CPP} -DSHADER_DIR=${PROJECT_SOURCE_DIR}/shaders
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
+  DEPENDS ${PARTSIM_SHADERS} ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
   COMMENT "Embedding GLSL shaders from shaders/")
 file(GLOB_RECURSE PARTSIM_RENDER_SOURCES CONFIGURE_DEPENDS src/render/*.cpp)
 add_library(partsim_render STATIC ${PARTSIM_RENDER_SOURCES} ${PARTSIM_SHADERS_CPP})
@@ -75,13 +99,26 @@ target_link_libraries(partsim_io PUBLIC partsim_core Threads::Threads
 
 # ---- the library everything links ---------------------------------------------------
 add_library(partsim_lib INTERFACE)
-target_link_libraries(partsim_lib INTERFACE partsim_scene partsim_sim partsim_render partsim_io)
+target_link_libraries(partsim_lib INTERFACE partsim_scene partsim_sim partsim_solvers
+                      partsim_render partsim_io)
+
+set(PARTSIM_LAYER_TARGETS partsim_core partsim_solvers partsim_sim partsim_scene partsim_render
+    partsim_io)
+foreach(t IN LISTS PARTSIM_LAYER_TARGETS)
+  string(REGEX REPLACE "^partsim_" "" layer ${t})
+  add_library(partsim::${layer} ALIAS ${t})
+  if(NOT t STREQUAL "partsim_core")
+    add_dependencies(${t} partsim_check_layers)
+  endif()
+endforeach()
+add_library(partsim::partsim ALIAS partsim_lib)
 
 # ---- the command-line tool -----------------------------------------------------------
 file(GLOB PARTSIM_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 add_executable(partsim ${PARTSIM_APP_SOURCES})
 target_link_libraries(partsim PRIVATE partsim_lib CLI11::CLI11)
 target_compile_definitions(partsim PRIVATE PARTSIM_VERSION="${PROJECT_VERSION}")
+add_dependencies(partsim partsim_check_layers)
 
 # ---- tests ----------------------------------------------------------------------------
 if(PARTSIM_TESTS)

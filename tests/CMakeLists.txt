@@ -29,3 +29,14 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endforeach()
+
+# The layering check (cmake/CheckLayers.cmake, also part of the default build) on the tree,
+# and on a copy with planted forbidden includes, where it must fail and name each one.
+add_test(NAME Layers.Check
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+                 -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+add_test(NAME Layers.PlantedIncludeFails
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/tmp/layers_planted
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/planted_include.cmake)
+set_tests_properties(Layers.Check Layers.PlantedIncludeFails PROPERTIES LABELS build)
