@@ -4,7 +4,7 @@ project(partsim VERSION 0.1.0 LANGUAGES C CXX)
 # partsim: a scene file -> simulation -> OSMesa -> PNG frames -> MP4, with no display.
 # Libraries (one per layer, dependencies pointing one way, see DESIGN.md; the include edges
 # each layer may use are checked by cmake/CheckLayers.cmake, which holds the table):
-#   partsim_core    Frame, Image, errors                      (header-only) -> Threads
+#   partsim_core    Frame, Image, errors, core/version.h      (header-only) -> Threads
 #   partsim_solvers integrators behind the solver interface    -> core, Eigen, Threads
 #   partsim_sim     particles, forces, colliders, emitters      -> solvers
 #   partsim_scene   TOML -> SceneSpec -> World                  -> sim, toml++ (private)
@@ -49,9 +49,14 @@ add_custom_command(
   COMMENT "Checking the layering of src/ (cmake/CheckLayers.cmake)")
 add_custom_target(partsim_check_layers ALL DEPENDS ${PARTSIM_LAYERS_STAMP})
 
+# ---- the version: project(VERSION) above is the one place it is written ------------------
+configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/core/version.h @ONLY)
+
 # ---- core -------------------------------------------------------------------
 add_library(partsim_core INTERFACE)
-target_include_directories(partsim_core INTERFACE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(partsim_core INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)  # core/version.h
 target_link_libraries(partsim_core INTERFACE Threads::Threads)  # core/thread_pool.h
 
 # Determinism across thread counts (core/parallel.h) needs every element computed by the same
@@ -117,7 +122,6 @@ add_library(partsim::partsim ALIAS partsim_lib)
 file(GLOB PARTSIM_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 add_executable(partsim ${PARTSIM_APP_SOURCES})
 target_link_libraries(partsim PRIVATE partsim_lib CLI11::CLI11)
-target_compile_definitions(partsim PRIVATE PARTSIM_VERSION="${PROJECT_VERSION}")
 add_dependencies(partsim partsim_check_layers)
 
 # ---- tests ----------------------------------------------------------------------------

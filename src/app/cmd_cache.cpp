@@ -17,6 +17,7 @@
 #include "app/progress.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "core/version.h"
 #include "io/png_sink.h"
 #include "io/staging_dir.h"
 #include "io/trace.h"
