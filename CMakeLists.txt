@@ -11,6 +11,9 @@ project(partsim VERSION 0.1.0 LANGUAGES C CXX)
 #   partsim_render  GL context (OSMesa or EGL, dlopened), shaders, passes -> core, GLM
 #   partsim_io      PNG, MP4, trace CSV, image diff             -> core, stb, libav* (private)
 #   partsim_lib     all of the above, what the CLI, the tests and the benchmarks link
+# `cmake --install` installs bin/partsim, the static libraries, their headers under
+# include/partsim/ and the CMake package partsim (targets partsim::core, ... partsim::partsim)
+# plus lib/pkgconfig/partsim.pc.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -36,6 +39,9 @@ if(PARTSIM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
 # ---- the layering check -------------------------------------------------------------
 # Re-run (before any library compiles) whenever a source under src/ changes; a forbidden
 # include fails the build with file:line and the edge.
@@ -56,7 +62,9 @@ configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/generated/core/version.h
 add_library(partsim_core INTERFACE)
 target_include_directories(partsim_core INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
-  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)  # core/version.h
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>  # core/version.h
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/partsim>)
+target_compile_features(partsim_core INTERFACE cxx_std_20)
 target_link_libraries(partsim_core INTERFACE Threads::Threads)  # core/thread_pool.h
 
 # Determinism across thread counts (core/parallel.h) needs every element computed by the same
@@ -93,8 +101,11 @@ add_custom_command(
 file(GLOB_RECURSE PARTSIM_RENDER_SOURCES CONFIGURE_DEPENDS src/render/*.cpp)
 add_library(partsim_render STATIC ${PARTSIM_RENDER_SOURCES} ${PARTSIM_SHADERS_CPP})
 # No GL library is linked: the backends dlopen libOSMesa / libEGL (render/gl_api.h says why).
-target_link_libraries(partsim_render PUBLIC partsim_core PRIVATE partsim_gl_headers glm::glm
-                      ${CMAKE_DL_LIBS})
+# GLM is public (render/camera.h includes it); the GL/EGL headers are found in the system
+# include path by whoever includes the GL-level headers (gl_api.h, the passes), so they are a
+# build-tree detail and not exported.
+target_link_libraries(partsim_render PUBLIC partsim_core glm::glm
+                      PRIVATE $<BUILD_INTERFACE:partsim_gl_headers> ${CMAKE_DL_LIBS})
 
 # ---- io (stb_image, libdeflate, FFmpeg libraries) ---------------------------------
 file(GLOB_RECURSE PARTSIM_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
@@ -111,11 +122,13 @@ set(PARTSIM_LAYER_TARGETS partsim_core partsim_solvers partsim_sim partsim_scene
     partsim_io)
 foreach(t IN LISTS PARTSIM_LAYER_TARGETS)
   string(REGEX REPLACE "^partsim_" "" layer ${t})
-  add_library(partsim::${layer} ALIAS ${t})
+  set_target_properties(${t} PROPERTIES EXPORT_NAME ${layer})
+  add_library(partsim::${layer} ALIAS ${t})  # the installed package's names, in-tree too
   if(NOT t STREQUAL "partsim_core")
     add_dependencies(${t} partsim_check_layers)
   endif()
 endforeach()
+set_target_properties(partsim_lib PROPERTIES EXPORT_NAME partsim)
 add_library(partsim::partsim ALIAS partsim_lib)
 
 # ---- the command-line tool -----------------------------------------------------------
@@ -123,6 +136,43 @@ file(GLOB PARTSIM_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 add_executable(partsim ${PARTSIM_APP_SOURCES})
 target_link_libraries(partsim PRIVATE partsim_lib CLI11::CLI11)
 add_dependencies(partsim partsim_check_layers)
+
+# ---- install: bin/partsim, the static libraries, headers, CMake package, pkg-config -------
+install(TARGETS partsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ${PARTSIM_LAYER_TARGETS} partsim_lib EXPORT partsimTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+foreach(layer IN ITEMS core solvers sim scene render io)
+  install(DIRECTORY src/${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/partsim/${layer}
+          FILES_MATCHING PATTERN "*.h")
+endforeach()
+install(FILES ${PROJECT_BINARY_DIR}/generated/core/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/partsim/core)
+
+set(PARTSIM_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/partsim)
+install(EXPORT partsimTargets NAMESPACE partsim:: DESTINATION ${PARTSIM_CMAKE_DIR})
+configure_package_config_file(cmake/partsimConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/partsimConfig.cmake INSTALL_DESTINATION ${PARTSIM_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/partsimConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/partsimConfig.cmake
+        ${PROJECT_BINARY_DIR}/partsimConfigVersion.cmake DESTINATION ${PARTSIM_CMAKE_DIR})
+
+# partsim.pc: the same dependencies as pkg-config modules (every one has a .pc on Debian 12).
+set(PARTSIM_PC_REQUIRES "eigen3 >= 3.3, glm, tomlplusplus >= 3, zlib")
+foreach(spec IN LISTS PARTSIM_PKG_EXPORT)
+  string(REGEX REPLACE "^[^=]*=" "" mods "${spec}")
+  string(REPLACE "," ", " mods "${mods}")
+  string(APPEND PARTSIM_PC_REQUIRES ", ${mods}")
+endforeach()
+set(PARTSIM_PC_DL "")
+foreach(lib IN LISTS CMAKE_DL_LIBS)
+  string(APPEND PARTSIM_PC_DL " -l${lib}")
+endforeach()
+string(STRIP "${PARTSIM_PC_DL}" PARTSIM_PC_DL)
+file(RELATIVE_PATH PARTSIM_PC_TO_PREFIX /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)
+string(REGEX REPLACE "/$" "" PARTSIM_PC_TO_PREFIX "${PARTSIM_PC_TO_PREFIX}")
+configure_file(cmake/partsim.pc.in ${PROJECT_BINARY_DIR}/partsim.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/partsim.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 # ---- tests ----------------------------------------------------------------------------
 if(PARTSIM_TESTS)

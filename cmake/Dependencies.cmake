@@ -8,6 +8,15 @@ macro(partsim_missing what debpkg)
     "  (or run scripts/install-deps.sh, which installs everything partsim needs)")
 endmacro()
 
+# pkg_check_modules(<PREFIX> QUIET IMPORTED_TARGET <modules>) for a dependency of the static
+# libraries' link interfaces: also recorded (PARTSIM_PKG_EXPORT) so the installed
+# partsimConfig.cmake re-creates the same PkgConfig::<PREFIX> target for consumers.
+macro(partsim_pkg_check prefix)
+  pkg_check_modules(${prefix} QUIET IMPORTED_TARGET ${ARGN})
+  string(REPLACE ";" "," _partsim_mods "${ARGN}")
+  list(APPEND PARTSIM_PKG_EXPORT "${prefix}=${_partsim_mods}")
+endmacro()
+
 find_package(Threads REQUIRED)
 
 find_package(PkgConfig QUIET)
@@ -40,7 +49,7 @@ if(NOT ZLIB_FOUND)
   partsim_missing("zlib" "zlib1g-dev")
 endif()
 
-pkg_check_modules(LIBDEFLATE QUIET IMPORTED_TARGET libdeflate)
+partsim_pkg_check(LIBDEFLATE libdeflate)
 if(NOT LIBDEFLATE_FOUND)
   partsim_missing("libdeflate (fast deflate for PNG)" "libdeflate-dev")
 endif()
@@ -74,12 +83,12 @@ foreach(lib IN ITEMS "OSMesa;libOSMesa.so.8;libosmesa6;--gl osmesa (the default)
   endif()
 endforeach()
 
-pkg_check_modules(STB QUIET IMPORTED_TARGET stb)
+partsim_pkg_check(STB stb)
 if(NOT STB_FOUND)
   partsim_missing("stb (stb_image_write.h)" "libstb-dev")
 endif()
 
-pkg_check_modules(LIBAV QUIET IMPORTED_TARGET libavformat libavcodec libavutil libswscale)
+partsim_pkg_check(LIBAV libavformat libavcodec libavutil libswscale)
 if(NOT LIBAV_FOUND)
   partsim_missing("FFmpeg libraries (libavformat, libavcodec, libavutil, libswscale)"
                   "libavformat-dev libavcodec-dev libavutil-dev libswscale-dev")

@@ -40,3 +40,15 @@ add_test(NAME Layers.PlantedIncludeFails
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/tmp/layers_planted
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/planted_include.cmake)
 set_tests_properties(Layers.Check Layers.PlantedIncludeFails PROPERTIES LABELS build)
+
+# `cmake --install` into a fresh prefix, the installed binary run from outside the tree, and
+# programs built against the prefix with find_package(partsim) and with pkg-config
+# (tests/install/run.sh). Not under the sanitizers: the consumers are plain builds, and the
+# instrumented static libraries would need the sanitizer runtimes linked in.
+if(NOT PARTSIM_SANITIZE)
+  add_test(NAME Install.Package
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION} ${CMAKE_INSTALL_LIBDIR}
+                   ${CMAKE_CXX_COMPILER})
+  set_tests_properties(Install.Package PROPERTIES LABELS install TIMEOUT 300)
+endif()
