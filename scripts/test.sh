@@ -4,6 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh --browser  # + Chromium, for the gallery's browser test
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DPARTSIM_WERROR=ON
-cmake --build build -j"$(nproc)"
-ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
+# The release presets (CMakePresets.json): build/, Release, warnings as errors.
+cmake --preset release
+cmake --build --preset release -j"$(nproc)"
+ctest --preset release -j"$(nproc)" "$@"
