@@ -29,3 +29,26 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endforeach()
+
+# The layering check (cmake/CheckLayers.cmake, also part of the default build) on the tree,
+# and on a copy with planted forbidden includes, where it must fail and name each one.
+add_test(NAME Layers.Check
+         COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+                 -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+add_test(NAME Layers.PlantedIncludeFails
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/tmp/layers_planted
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/planted_include.cmake)
+set_tests_properties(Layers.Check Layers.PlantedIncludeFails PROPERTIES LABELS build)
+
+# `cmake --install` into a fresh prefix, the installed binary run from outside the tree, and
+# programs built against the prefix with find_package(partsim) and with pkg-config
+# (tests/install/run.sh). Not under the sanitizers: the consumers are plain builds, and the
+# instrumented static libraries would need the sanitizer runtimes linked in.
+if(NOT PARTSIM_SANITIZE)
+  add_test(NAME Install.Package
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION} ${CMAKE_INSTALL_LIBDIR}
+                   ${CMAKE_CXX_COMPILER})
+  set_tests_properties(Install.Package PROPERTIES LABELS install TIMEOUT 300)
+endif()
