@@ -1,7 +1,5 @@
-// scene_parser.cpp — TOML (toml++) -> SceneSpec, validating every value as it is read.
-// A Reader wraps one table: each get*() records the key as known, checks type and range,
-// and reports "file:line:column: [table] key: expected ..., got ...". After a table is
-// read, any key left unread is an error with the nearest known name suggested.
+// scene_parser.cpp — TOML (toml++) -> SceneSpec, validating every value as it is read
+// (table_reader.h). Each table has its read*() function.
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -11,227 +9,18 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <optional>
-#include <set>
 #include <sstream>
 
 #include "core/error.h"
 #include "scene/scene_spec.h"
+#include "scene/table_reader.h"
 #include "sim/cloth.h"
 #include "solvers/integrator.h"
 
 namespace partsim {
 namespace {
 
-std::size_t editDistance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
-std::string nearest(const std::string& key, const std::vector<std::string>& known) {
-  std::string best;
-  std::size_t bestD = std::numeric_limits<std::size_t>::max();
-  for (const auto& k : known) {
-    const std::size_t d = editDistance(key, k);
-    if (d < bestD) bestD = d, best = k;
-  }
-  // Suggest only plausible typos: at most a third of the word (and at least 2 edits) away.
-  return bestD <= std::max<std::size_t>(2, key.size() / 3) ? best : std::string();
-}
-
-std::string describe(const toml::node& n) {
-  std::ostringstream s;
-  switch (n.type()) {
-    case toml::node_type::string:
-      s << "the string \"" << n.as_string()->get() << "\"";
-      break;
-    case toml::node_type::integer:
-      s << "the integer " << n.as_integer()->get();
-      break;
-    case toml::node_type::floating_point:
-      s << "the number " << n.as_floating_point()->get();
-      break;
-    case toml::node_type::boolean:
-      s << (n.as_boolean()->get() ? "true" : "false");
-      break;
-    case toml::node_type::array:
-      s << "an array of " << n.as_array()->size();
-      break;
-    case toml::node_type::table:
-      s << "a table";
-      break;
-    default:
-      s << "a date/time";
-      break;
-  }
-  return s.str();
-}
-
-class Reader {
- public:
-  Reader(const toml::table& t, std::string file, std::string where)
-      : t_(t), file_(std::move(file)), where_(std::move(where)) {}
-
-  [[noreturn]] void fail(const toml::source_region& at, const std::string& key,
-                         const std::string& msg) const {
-    std::ostringstream s;
-    s << file_ << ":" << at.begin.line << ":" << at.begin.column << ": " << where_ << " " << key
-      << ": " << msg;
-    throw InputError(s.str());
-  }
-  [[noreturn]] void failTable(const std::string& msg) const {
-    std::ostringstream s;
-    s << file_ << ":" << t_.source().begin.line << ":" << t_.source().begin.column << ": " << where_
-      << ": " << msg;
-    throw InputError(s.str());
-  }
-
-  const toml::node* node(const std::string& key) {
-    known_.push_back(key);
-    return t_.get(key);
-  }
-  bool has(const std::string& key) const { return t_.contains(key); }
-
-  double number(const toml::node& n, const std::string& key, const char* expected) const {
-    std::optional<double> v;
-    if (n.is_floating_point()) v = n.as_floating_point()->get();
-    if (n.is_integer()) v = static_cast<double>(n.as_integer()->get());
-    if (!v) fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n));
-    if (!std::isfinite(*v))
-      fail(n.source(), key,
-           std::string("expected ") + expected + ", got " + describe(n) +
-               " (NaN and infinity are not allowed)");
-    return *v;
-  }
-
-  // A number in [lo, hi] (open ends when loOpen/hiOpen).
-  double real(const std::string& key, double def, double lo, double hi, const char* expected,
-              bool loOpen = false) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    const double v = number(*n, key, expected);
-    if (v < lo || v > hi || (loOpen && v == lo)) {
-      std::ostringstream s;
-      s << "expected " << expected << ", got " << v;
-      fail(n->source(), key, s.str());
-    }
-    return v;
-  }
-
-  long long integer(const std::string& key, long long def, long long lo, long long hi,
-                    const char* expected) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    if (!n->is_integer())
-      fail(n->source(), key, std::string("expected ") + expected + ", got " + describe(*n));
-    const long long v = n->as_integer()->get();
-    if (v < lo || v > hi) {
-      std::ostringstream s;
-      s << "expected " << expected << ", got " << v;
-      fail(n->source(), key, s.str());
-    }
-    return v;
-  }
-
-  bool boolean(const std::string& key, bool def) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    if (!n->is_boolean()) fail(n->source(), key, "expected true or false, got " + describe(*n));
-    return n->as_boolean()->get();
-  }
-
-  std::string string(const std::string& key, const std::string& def,
-                     const std::vector<std::string>& choices = {}) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    if (!n->is_string()) fail(n->source(), key, "expected a string, got " + describe(*n));
-    std::string v = n->as_string()->get();
-    if (!choices.empty() && std::find(choices.begin(), choices.end(), v) == choices.end()) {
-      std::string list;
-      for (const auto& c : choices) list += (list.empty() ? "" : " | ") + c;
-      const std::string near = nearest(v, choices);
-      fail(n->source(), key,
-           "expected one of " + list + ", got \"" + v + "\"" +
-               (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
-    }
-    return v;
-  }
-
-  std::array<double, 3> vec3(const toml::node& n, const std::string& key, const char* expected) {
-    const toml::array* a = n.as_array();
-    if (!a || a->size() != 3)
-      fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n));
-    std::array<double, 3> v{};
-    for (std::size_t i = 0; i < 3; ++i) v[i] = number(*a->get(i), key, expected);
-    return v;
-  }
-  std::array<double, 3> vec3(const std::string& key, std::array<double, 3> def,
-                             const char* expected = "an array of 3 numbers") {
-    const toml::node* n = node(key);
-    return n ? vec3(*n, key, expected) : def;
-  }
-  // A non-zero vector, returned normalised.
-  std::array<double, 3> direction(const std::string& key, std::array<double, 3> def) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    auto v = vec3(*n, key, "a non-zero direction [x, y, z]");
-    const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    if (len < 1e-12)
-      fail(n->source(), key, "expected a non-zero direction, got a zero-length vector");
-    for (auto& c : v) c /= len;
-    return v;
-  }
-  std::array<float, 3> color(const toml::node& n, const std::string& key) {
-    const auto v = vec3(n, key, "a colour [r, g, b] with components in [0, 1]");
-    for (double c : v)
-      if (c < 0.0 || c > 1.0)
-        fail(n.source(), key, "expected colour components in [0, 1], got " + std::to_string(c));
-    return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
-  }
-  std::array<float, 3> color(const std::string& key, std::array<float, 3> def) {
-    const toml::node* n = node(key);
-    return n ? color(*n, key) : def;
-  }
-  std::vector<std::array<float, 3>> colorList(const std::string& key) {
-    const toml::node* n = node(key);
-    if (!n) return {};
-    const toml::array* a = n->as_array();
-    if (!a || a->empty())
-      fail(n->source(), key,
-           "expected a non-empty array of colours [[r, g, b], ...], got " + describe(*n));
-    std::vector<std::array<float, 3>> out;
-    for (const auto& e : *a) out.push_back(color(e, key));
-    return out;
-  }
-
-  // Unknown keys: an error naming the nearest known one.
-  void finish() const {
-    for (const auto& [k, v] : t_) {
-      const std::string key(k.str());
-      if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
-      const std::string near = nearest(key, known_);
-      fail(k.source(), key,
-           "unknown key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
-    }
-  }
-
-  const toml::table& table() const { return t_; }
-  const std::string& file() const { return file_; }
-
- private:
-  const toml::table& t_;
-  std::string file_, where_;
-  std::vector<std::string> known_;
-};
-
-void readCompare(Reader& r, SceneSpec& s) {
+void readCompare(TableReader& r, SceneSpec& s) {
   const toml::node* n = r.node("integrators");
   if (!n) r.failTable("missing required key 'integrators' (e.g. [\"euler\", \"rk4\", \"verlet\"])");
   const toml::array* a = n->as_array();
@@ -258,14 +47,14 @@ const std::vector<std::string> kTopLevel = {"compare",  "scene",    "solver",   
                                             "collider", "emitter",  "field",     "cloth"};
 
 // The table (or array of tables) named `key`, with its kind checked.
-const toml::table* subTable(Reader& top, const std::string& key) {
+const toml::table* subTable(TableReader& top, const std::string& key) {
   const toml::node* n = top.node(key);
   if (!n) return nullptr;
   if (!n->is_table())
     top.fail(n->source(), key, "expected a table [" + key + "], got " + describe(*n));
   return n->as_table();
 }
-std::vector<const toml::table*> tableArray(Reader& top, const std::string& key) {
+std::vector<const toml::table*> tableArray(TableReader& top, const std::string& key) {
   std::vector<const toml::table*> out;
   const toml::node* n = top.node(key);
   if (!n) return out;
@@ -276,7 +65,7 @@ std::vector<const toml::table*> tableArray(Reader& top, const std::string& key) 
   return out;
 }
 
-void readScene(Reader& r, SceneSpec& s) {
+void readScene(TableReader& r, SceneSpec& s) {
   const toml::node* nameNode = r.node("name");
   if (!nameNode) r.failTable("missing required key 'name'");
   if (!nameNode->is_string())
@@ -305,7 +94,7 @@ std::vector<std::string> contractIntegrators() {
   return {"euler", "midpoint", "rk4", "symplectic-euler", "verlet", "implicit-euler", "dopri5"};
 }
 
-void readSolver(Reader& r, SceneSpec& s) {
+void readSolver(TableReader& r, SceneSpec& s) {
   s.integrator = r.string("integrator", s.integrator, contractIntegrators());
   if (!makeIntegrator(s.integrator)) {
     std::string available;
@@ -326,7 +115,7 @@ void readSolver(Reader& r, SceneSpec& s) {
   s.restSpeed = r.real("rest_speed", s.restSpeed, 0.0, 1e6, "a speed in m/s, > 0", true);
 }
 
-void readCamera(Reader& r, SceneSpec& s) {
+void readCamera(TableReader& r, SceneSpec& s) {
   auto f3 = [](std::array<double, 3> d) {
     return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
   };
@@ -348,7 +137,7 @@ void readCamera(Reader& r, SceneSpec& s) {
   s.camera.up = f3(up);
 }
 
-void readRender(Reader& r, SceneSpec& s) {
+void readRender(TableReader& r, SceneSpec& s) {
   RenderSpec& rs = s.render;
   const char* side = "a size in pixels, 2 to 8192";
   rs.width = static_cast<int>(r.integer("width", rs.width, 2, SceneLimits::kMaxImageSide, side));
@@ -377,7 +166,7 @@ void readRender(Reader& r, SceneSpec& s) {
   rs.lightDir = {static_cast<float>(l[0]), static_cast<float>(l[1]), static_cast<float>(l[2])};
 }
 
-void readVideo(Reader& r, SceneSpec& s) {
+void readVideo(TableReader& r, SceneSpec& s) {
   s.video.crf = static_cast<int>(r.integer("crf", s.video.crf, 0, 51, "an x264 CRF, 0 to 51"));
   s.video.preset = r.string("preset", s.video.preset,
                             {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium",
@@ -386,7 +175,7 @@ void readVideo(Reader& r, SceneSpec& s) {
 
 constexpr double kMaxMass = 1e12;
 
-void readParticle(Reader& r, SceneSpec& s) {
+void readParticle(TableReader& r, SceneSpec& s) {
   ParticleInit p;
   const auto x = r.vec3("position", {0, 0, 0});
   const auto v = r.vec3("velocity", {0, 0, 0});
@@ -400,7 +189,7 @@ void readParticle(Reader& r, SceneSpec& s) {
   s.particles.push_back(p);
 }
 
-void readColoring(Reader& r, ColoringSpec& c, const std::vector<std::string>& modes) {
+void readColoring(TableReader& r, ColoringSpec& c, const std::vector<std::string>& modes) {
   c.by = r.string("color_by", "none", modes);
   c.colors = r.colorList("colors");
   if (const toml::node* n = r.node("speed_range")) {
@@ -415,7 +204,7 @@ void readColoring(Reader& r, ColoringSpec& c, const std::vector<std::string>& mo
     c.colors = {{0.2f, 0.5f, 1.0f}, {0.6f, 0.9f, 1.0f}, {1.0f, 1.0f, 1.0f}};
 }
 
-void readBlock(Reader& r, SceneSpec& s) {
+void readBlock(TableReader& r, SceneSpec& s) {
   BlockSpec b;
   b.count =
       r.integer("count", -1, 0, SceneLimits::kMaxParticles, "a particle count, 0 to 20000000");
@@ -434,7 +223,7 @@ void readBlock(Reader& r, SceneSpec& s) {
   s.blocks.push_back(b);
 }
 
-void readSpring(Reader& r, SceneSpec& s, std::size_t particleCount) {
+void readSpring(TableReader& r, SceneSpec& s, std::size_t particleCount) {
   SpringSpec sp;
   const std::string range =
       "an index of a [[particle]], 0 to " + std::to_string(particleCount) + " - 1";
@@ -453,7 +242,7 @@ void readSpring(Reader& r, SceneSpec& s, std::size_t particleCount) {
   s.springs.push_back(sp);
 }
 
-void readForce(Reader& r, SceneSpec& s) {
+void readForce(TableReader& r, SceneSpec& s) {
   ForceSpec f;
   if (!r.has("type"))
     r.failTable(
@@ -492,7 +281,7 @@ void readForce(Reader& r, SceneSpec& s) {
   s.forces.push_back(f);
 }
 
-void readField(Reader& r, SceneSpec& s) {
+void readField(TableReader& r, SceneSpec& s) {
   FieldSpec g;
   if (!r.has("type")) r.failTable("missing required key 'type' (rotation | double-gyre | uniform)");
   g.type = r.string("type", "", {"rotation", "double-gyre", "uniform"});
@@ -557,7 +346,7 @@ void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec&
             : std::string();
   for (const char* key : {"force", "spring", "cloth"})
     if (const toml::table* t = firstTable(key))
-      Reader(*t, path, std::string("[[") + key + "]]")
+      TableReader(*t, path, std::string("[[") + key + "]]")
           .failTable(std::string("a scene with velocity fields") + fieldAt +
                      " cannot have forces or springs: dx/dt = g(x, t) sets the velocity "
                      "directly, so they would have no effect; remove the [[" +
@@ -570,17 +359,17 @@ void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec&
     return;
   }
   if (!worksOnFlow(s.integrator))
-    Reader(*solver->as_table(), path, "[solver]")
+    TableReader(*solver->as_table(), path, "[solver]")
         .fail(integ->source(), "integrator", flowIntegratorMessage(s.integrator));
 }
 
-ContactParams readContact(Reader& r, ContactParams c) {
+ContactParams readContact(TableReader& r, ContactParams c) {
   c.restitution = r.real("restitution", c.restitution, 0.0, 1.0, "a restitution in [0, 1]");
   c.friction = r.real("friction", c.friction, 0.0, 1.0, "a friction in [0, 1]");
   return c;
 }
 
-void readCollider(Reader& r, SceneSpec& s) {
+void readCollider(TableReader& r, SceneSpec& s) {
   ColliderSpec c;
   if (!r.has("type")) r.failTable("missing required key 'type' (plane | sphere)");
   c.type = r.string("type", "", {"plane", "sphere"});
@@ -599,7 +388,7 @@ void readCollider(Reader& r, SceneSpec& s) {
 }
 
 // [[cloth]]: a rectangular grid of particles and springs (sim/cloth.h).
-void readCloth(Reader& r, SceneSpec& s, long long& clothParticles) {
+void readCloth(TableReader& r, SceneSpec& s, long long& clothParticles) {
   ClothSpec c;
   ClothParams& p = c.params;
   p.origin = r.vec3("origin", p.origin, "a corner [x, y, z] in metres");
@@ -694,7 +483,7 @@ void readCloth(Reader& r, SceneSpec& s, long long& clothParticles) {
   s.cloths.push_back(c);
 }
 
-void readEmitter(Reader& r, SceneSpec& s) {
+void readEmitter(TableReader& r, SceneSpec& s) {
   EmitterSpec e;
   EmitterParams& p = e.params;
   const std::string shape = r.string("shape", "point", {"point", "disc", "box"});
@@ -751,48 +540,48 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
   }
   SceneSpec s;
   s.path = path;
-  Reader top(root, path, "scene file:");
+  TableReader top(root, path, "scene file:");
   const toml::table* scene = subTable(top, "scene");
   if (!scene)
     throw InputError(path + ":1:1: missing the required table [scene] (with name = \"...\")");
   {
-    Reader r(*scene, path, "[scene]");
+    TableReader r(*scene, path, "[scene]");
     readScene(r, s);
     r.finish();
   }
   auto each = [&](const toml::table* t, const char* where, auto&& fn) {
     if (!t) return;
-    Reader r(*t, path, where);
+    TableReader r(*t, path, where);
     fn(r);
     r.finish();
   };
-  each(subTable(top, "solver"), "[solver]", [&](Reader& r) { readSolver(r, s); });
-  each(subTable(top, "camera"), "[camera]", [&](Reader& r) { readCamera(r, s); });
-  each(subTable(top, "render"), "[render]", [&](Reader& r) { readRender(r, s); });
-  each(subTable(top, "video"), "[video]", [&](Reader& r) { readVideo(r, s); });
-  each(subTable(top, "compare"), "[compare]", [&](Reader& r) { readCompare(r, s); });
+  each(subTable(top, "solver"), "[solver]", [&](TableReader& r) { readSolver(r, s); });
+  each(subTable(top, "camera"), "[camera]", [&](TableReader& r) { readCamera(r, s); });
+  each(subTable(top, "render"), "[render]", [&](TableReader& r) { readRender(r, s); });
+  each(subTable(top, "video"), "[video]", [&](TableReader& r) { readVideo(r, s); });
+  each(subTable(top, "compare"), "[compare]", [&](TableReader& r) { readCompare(r, s); });
   for (const auto* t : tableArray(top, "particle"))
-    each(t, "[[particle]]", [&](Reader& r) { readParticle(r, s); });
+    each(t, "[[particle]]", [&](TableReader& r) { readParticle(r, s); });
   for (const auto* t : tableArray(top, "particles"))
-    each(t, "[[particles]]", [&](Reader& r) { readBlock(r, s); });
+    each(t, "[[particles]]", [&](TableReader& r) { readBlock(r, s); });
   for (const auto* t : tableArray(top, "spring"))
-    each(t, "[[spring]]", [&](Reader& r) { readSpring(r, s, s.particles.size()); });
+    each(t, "[[spring]]", [&](TableReader& r) { readSpring(r, s, s.particles.size()); });
   for (const auto* t : tableArray(top, "force"))
-    each(t, "[[force]]", [&](Reader& r) { readForce(r, s); });
+    each(t, "[[force]]", [&](TableReader& r) { readForce(r, s); });
   for (const auto* t : tableArray(top, "collider"))
-    each(t, "[[collider]]", [&](Reader& r) { readCollider(r, s); });
+    each(t, "[[collider]]", [&](TableReader& r) { readCollider(r, s); });
   for (const auto* t : tableArray(top, "emitter"))
-    each(t, "[[emitter]]", [&](Reader& r) { readEmitter(r, s); });
+    each(t, "[[emitter]]", [&](TableReader& r) { readEmitter(r, s); });
   long long clothParticles = 0;
   for (const auto* t : tableArray(top, "cloth"))
-    each(t, "[[cloth]]", [&](Reader& r) { readCloth(r, s, clothParticles); });
+    each(t, "[[cloth]]", [&](TableReader& r) { readCloth(r, s, clothParticles); });
   for (const auto* t : tableArray(top, "field"))
-    each(t, "[[field]]", [&](Reader& r) { readField(r, s); });
+    each(t, "[[field]]", [&](TableReader& r) { readField(r, s); });
   checkFlowScene(root, path, s);
   if (!s.fields.empty())
     for (const auto& name : s.compareIntegrators)
       if (!worksOnFlow(name))
-        Reader(*root.get("compare")->as_table(), path, "[compare]")
+        TableReader(*root.get("compare")->as_table(), path, "[compare]")
             .failTable("integrator \"" + name +
                        "\" needs the x/v split and cannot integrate a "
                        "velocity-field scene (use euler, midpoint, rk4 or dopri5)");
