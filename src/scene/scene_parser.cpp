@@ -1,5 +1,6 @@
 // scene_parser.cpp — TOML (toml++) -> SceneSpec, validating every value as it is read
-// (table_reader.h). Each table has its read*() function.
+// (table_reader.h). Each table has its read*() function; [[force]], [[collider]] and
+// [[field]] types are read by their registry entries (scene_types.h).
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 
 #include "core/error.h"
 #include "scene/scene_spec.h"
+#include "scene/scene_types.h"
 #include "scene/table_reader.h"
 #include "sim/cloth.h"
 #include "solvers/integrator.h"
@@ -242,78 +244,25 @@ void readSpring(TableReader& r, SceneSpec& s, std::size_t particleCount) {
   s.springs.push_back(sp);
 }
 
+// The `type` of a [[force]], [[collider]] or [[field]] table (one of `types`), then the
+// keys its registry entry reads.
+template <class Spec, class Target>
+void readTyped(TableReader& r, const std::vector<SceneType<Spec, Target>>& types, Spec& spec) {
+  const std::vector<std::string> names = typeNames(types);
+  if (!r.has("type")) r.failTable("missing required key 'type' (" + joinNames(names) + ")");
+  spec.type = r.string("type", "", names);
+  findType(types, spec.type)->parse(r, spec);
+}
+
 void readForce(TableReader& r, SceneSpec& s) {
   ForceSpec f;
-  if (!r.has("type"))
-    r.failTable(
-        "missing required key 'type' (gravity | drag | attraction | vortex | sink | source | "
-        "wind | point-attraction)");
-  f.type = r.string(
-      "type", "",
-      {"gravity", "drag", "attraction", "vortex", "sink", "source", "wind", "point-attraction"});
-  if (f.type == "gravity") {
-    f.g = r.vec3("g", f.g);
-  } else if (f.type == "drag") {
-    f.k = r.real("k", 0.1, 0.0, 1e9, "a drag coefficient in N·s/m, >= 0");
-  } else if (f.type == "attraction") {
-    f.k = r.real("k", 1.0, 0.0, 1e30, "a strength, >= 0");
-    f.softening = r.real("softening", 0.0, 0.0, 1e6, "a length in metres, >= 0");
-  } else if (f.type == "vortex") {
-    f.center = r.vec3("center", f.center);
-    f.axis = r.direction("axis", f.axis);
-    f.strength = r.real("strength", 1.0, -1e12, 1e12, "a swirl strength in m²/s², |s| <= 1e12");
-    f.core = r.real("core", 0.1, 0.0, 1e6, "a core radius in metres, > 0", true);
-    f.pull = r.real("pull", 0.0, 0.0, 1e12, "an inward acceleration in m/s², >= 0");
-  } else if (f.type == "sink" || f.type == "source") {
-    f.center = r.vec3("center", f.center);
-    f.strength = r.real("strength", 1.0, 0.0, 1e30, "a strength in m³/s², >= 0");
-    f.softening = r.real("softening", 0.1, 0.0, 1e6, "a length in metres, >= 0");
-  } else if (f.type == "point-attraction") {
-    f.center = r.vec3("center", f.center);
-    f.k = r.real("k", 1.0, 0.0, 1e30, "a strength in m³/s², >= 0");
-    f.softening = r.real("softening", 0.0, 0.0, 1e6, "a length in metres, >= 0");
-  } else {  // wind
-    f.velocity = r.vec3("velocity", f.velocity, "a wind velocity [x, y, z] in m/s");
-    f.k = r.real("k", 0.1, 0.0, 1e9, "a drag coefficient in N·s/m, >= 0");
-    f.turbulence = r.real("turbulence", 0.0, 0.0, 1e6, "a gust speed in m/s, >= 0");
-    f.scale = r.real("scale", 1.0, 0.0, 1e6, "a gust length in metres, > 0", true);
-  }
+  readTyped(r, forceTypes(), f);
   s.forces.push_back(f);
 }
 
 void readField(TableReader& r, SceneSpec& s) {
   FieldSpec g;
-  if (!r.has("type")) r.failTable("missing required key 'type' (rotation | double-gyre | uniform)");
-  g.type = r.string("type", "", {"rotation", "double-gyre", "uniform"});
-  if (g.type == "rotation") {
-    g.center = r.vec3("center", g.center);
-    g.axis = r.direction("axis", g.axis);
-    g.omega = r.real("omega", 1.0, -1e6, 1e6, "an angular velocity in rad/s, |ω| <= 1e6");
-  } else if (g.type == "double-gyre") {
-    g.origin = r.vec3("origin", g.origin);
-    g.size = r.real("size", 1.0, 0.0, 1e6, "a length in metres, > 0", true);
-    g.xAxis = r.direction("x_axis", g.xAxis);
-    g.yAxis = r.direction("y_axis", g.yAxis);
-    const double dot = g.xAxis[0] * g.yAxis[0] + g.xAxis[1] * g.yAxis[1] + g.xAxis[2] * g.yAxis[2];
-    if (std::abs(dot) > 1e-6) {
-      const char* key = r.has("y_axis") ? "y_axis" : "x_axis";  // defaults are perpendicular
-      r.fail(r.table().get(key)->source(), key,
-             "expected x_axis and y_axis to be perpendicular, got directions at " +
-                 std::to_string(std::acos(std::clamp(dot, -1.0, 1.0)) * 180.0 /
-                                3.14159265358979323846) +
-                 " degrees");
-    }
-    for (int k = 0; k < 3; ++k) g.yAxis[k] -= dot * g.xAxis[k];  // exactly orthonormal
-    const double len =
-        std::sqrt(g.yAxis[0] * g.yAxis[0] + g.yAxis[1] * g.yAxis[1] + g.yAxis[2] * g.yAxis[2]);
-    for (double& c : g.yAxis) c /= len;
-    g.amplitude = r.real("amplitude", 0.1, -1e6, 1e6, "an amplitude A in sizes per second");
-    g.epsilon = r.real("epsilon", 0.25, 0.0, 10.0, "a perturbation ε, 0 to 10");
-    g.omega = r.real("omega", 2.0 * 3.14159265358979323846 / 10.0, -1e6, 1e6,
-                     "an angular frequency in rad/s, |ω| <= 1e6");
-  } else {  // uniform
-    g.velocity = r.vec3("velocity", g.velocity, "a velocity [x, y, z] in m/s");
-  }
+  readTyped(r, fieldTypes(), g);
   s.fields.push_back(g);
 }
 
@@ -371,18 +320,7 @@ ContactParams readContact(TableReader& r, ContactParams c) {
 
 void readCollider(TableReader& r, SceneSpec& s) {
   ColliderSpec c;
-  if (!r.has("type")) r.failTable("missing required key 'type' (plane | sphere)");
-  c.type = r.string("type", "", {"plane", "sphere"});
-  if (c.type == "plane") {
-    c.point = r.vec3("point", c.point);
-    c.normal = r.direction("normal", c.normal);
-  } else {
-    c.center = r.vec3("center", c.center);
-    c.radius = r.real("radius", 1.0, 0.0, 1e6, "a radius in metres, > 0", true);
-    c.show = r.boolean("show", false);
-    c.drawRadius = r.real("draw_radius", c.radius, 0.0, 1e6, "a drawn radius in metres, > 0", true);
-    c.color = r.color("color", c.color);
-  }
+  readTyped(r, colliderTypes(), c);
   c.contact = readContact(r, c.contact);
   s.colliders.push_back(c);
 }

@@ -38,9 +38,10 @@ struct SpringSpec {  // [[spring]]
   double rest = -1.0;  // < 0: the initial distance
 };
 
-struct ForceSpec {  // [[force]]
-  // gravity | drag | attraction | vortex | sink | source | wind | point-attraction
-  std::string type;
+// [[force]], [[field]], [[collider]]: `type` names a registry entry (scene_types.h), which
+// reads the parameters below that it uses; the others keep their defaults.
+struct ForceSpec {   // [[force]]
+  std::string type;  // a forceTypes() name
   Vec3d g{0, -9.81, 0};
   double k = 0.0;
   double softening = 0.0;
@@ -56,7 +57,7 @@ struct ForceSpec {  // [[force]]
 };
 
 struct FieldSpec {   // [[field]]: a velocity field, ẋ = g(x, t) (sim/velocity_field.h)
-  std::string type;  // rotation | double-gyre | uniform
+  std::string type;  // a fieldTypes() name
   Vec3d center{0, 0, 0}, axis{0, 1, 0};  // rotation (axis unit)
   double omega = 1.0;                    // rotation: rad/s; double-gyre: ω (rad/s)
   Vec3d origin{0, 0, 0};                 // double-gyre: corner of the domain
@@ -67,7 +68,7 @@ struct FieldSpec {   // [[field]]: a velocity field, ẋ = g(x, t) (sim/velocity
 };
 
 struct ColliderSpec {  // [[collider]]
-  std::string type;    // plane | sphere
+  std::string type;    // a colliderTypes() name
   Vec3d point{0, 0, 0}, normal{0, 1, 0};
   Vec3d center{0, 0, 0};
   double radius = 1.0;

@@ -1,11 +1,8 @@
-#include "scene/world_builder.h"
-
 #include <cmath>
 
-#include "sim/forces/attraction.h"
-#include "sim/forces/fields.h"
+#include "scene/scene_types.h"
+#include "scene/world_builder.h"
 #include "sim/forces/spring.h"
-#include "sim/forces/unary.h"
 #include "sim/random.h"
 
 namespace partsim {
@@ -84,27 +81,10 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   }
   world->permanent = ps.count();
 
-  double gmax = 0.0;
+  ForceTarget forces{.particles = ps, .seed = spec.seed};
   for (std::size_t i = 0; i < spec.forces.size(); ++i) {
-    const ForceSpec& f = spec.forces[i];
-    if (f.type == "gravity") {
-      ps.addForce(std::make_unique<Gravity>(f.g));
-      gmax = std::max(gmax, std::sqrt(f.g[0] * f.g[0] + f.g[1] * f.g[1] + f.g[2] * f.g[2]));
-    } else if (f.type == "drag") {
-      ps.addForce(std::make_unique<ViscousDrag>(f.k));
-    } else if (f.type == "attraction") {
-      ps.addForce(std::make_unique<Attraction>(f.k, f.softening));
-    } else if (f.type == "vortex") {
-      ps.addForce(std::make_unique<Vortex>(f.center, f.axis, f.strength, f.core, f.pull));
-    } else if (f.type == "sink" || f.type == "source") {
-      const double k = f.type == "sink" ? f.strength : -f.strength;
-      ps.addForce(std::make_unique<PointAttraction>(f.type, f.center, k, f.softening));
-    } else if (f.type == "point-attraction") {
-      ps.addForce(std::make_unique<PointAttraction>(f.type, f.center, f.k, f.softening));
-    } else if (f.type == "wind") {
-      ps.addForce(std::make_unique<Wind>(f.velocity, f.k, f.turbulence, f.scale, spec.seed,
-                                         kForceStream + i));
-    }
+    forces.stream = kForceStream + i;
+    typeNamed(forceTypes(), spec.forces[i].type, "[[force]]").build(spec.forces[i], forces);
   }
   if (!spec.springs.empty()) {
     std::vector<SpringDef> defs;
@@ -134,19 +114,8 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
             std::make_unique<DampedSprings>(std::move(*defs), label + " " + kind + " springs"));
   }
 
-  for (const auto& c : spec.colliders) {
-    if (c.type == "plane")
-      world->colliders.push_back(std::make_unique<PlaneCollider>(c.point, c.normal, c.contact));
-    else
-      world->colliders.push_back(std::make_unique<SphereCollider>(c.center, c.radius, c.contact));
-    if (c.show) {
-      SphereDraw d;
-      for (int k = 0; k < 3; ++k) d.center[k] = static_cast<float>(c.center[k]);
-      d.radius = static_cast<float>(c.drawRadius > 0.0 ? c.drawRadius : c.radius);
-      d.color = c.color;
-      world->shownSpheres.push_back(d);
-    }
-  }
+  for (const auto& c : spec.colliders)
+    typeNamed(colliderTypes(), c.type, "[[collider]]").build(c, *world);
 
   for (std::size_t i = 0; i < spec.emitters.size(); ++i) {
     const EmitterSpec& e = spec.emitters[i];
@@ -157,15 +126,8 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
 
   if (!spec.fields.empty()) {  // a flow scene: x' = sum of g(x, t), integrated as first order
     world->flow = std::make_unique<FlowSystem>(ps);
-    for (const auto& g : spec.fields) {
-      if (g.type == "rotation")
-        world->flow->addField(std::make_unique<RotationField>(g.center, g.axis, g.omega));
-      else if (g.type == "double-gyre")
-        world->flow->addField(std::make_unique<DoubleGyreField>(g.origin, g.xAxis, g.yAxis, g.size,
-                                                                g.amplitude, g.epsilon, g.omega));
-      else
-        world->flow->addField(std::make_unique<UniformField>(g.velocity));
-    }
+    for (const auto& g : spec.fields)
+      typeNamed(fieldTypes(), g.type, "[[field]]").build(g, *world->flow);
     world->flow->syncVelocities();  // frame 0 shows the flow velocity too
   }
 
@@ -187,7 +149,8 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   // comes to rest: otherwise a particle on the ground would hop by g·h every step.
   const double frameStep = 1.0 / spec.fps;
   const double h = frameStep / std::ceil(frameStep / spec.dt - 1e-9);
-  world->restSpeed = spec.restSpeed > 0.0 ? spec.restSpeed : std::max(1e-3, 2.0 * gmax * h);
+  world->restSpeed =
+      spec.restSpeed > 0.0 ? spec.restSpeed : std::max(1e-3, 2.0 * forces.gravity * h);
   return world;
 }
 

@@ -1,0 +1,48 @@
+// collider_types.cpp — the [[collider]] types (scene_types.h): keys, validation, and the
+// collider each builds (sim/collider.h). The contact keys (restitution, friction) are read
+// for every type by the parser. Documented in docs/scene-format.md, [[collider]].
+#include <memory>
+
+#include "scene/scene_types.h"
+#include "scene/table_reader.h"
+#include "sim/world.h"
+
+namespace partsim {
+namespace {
+
+void parsePlane(TableReader& r, ColliderSpec& c) {
+  c.point = r.vec3("point", c.point);
+  c.normal = r.direction("normal", c.normal);
+}
+void buildPlane(const ColliderSpec& c, World& w) {
+  w.colliders.push_back(std::make_unique<PlaneCollider>(c.point, c.normal, c.contact));
+}
+
+void parseSphere(TableReader& r, ColliderSpec& c) {
+  c.center = r.vec3("center", c.center);
+  c.radius = r.real("radius", 1.0, 0.0, 1e6, "a radius in metres, > 0", true);
+  c.show = r.boolean("show", false);
+  c.drawRadius = r.real("draw_radius", c.radius, 0.0, 1e6, "a drawn radius in metres, > 0", true);
+  c.color = r.color("color", c.color);
+}
+void buildSphere(const ColliderSpec& c, World& w) {
+  w.colliders.push_back(std::make_unique<SphereCollider>(c.center, c.radius, c.contact));
+  if (!c.show) return;
+  SphereDraw d;
+  for (int k = 0; k < 3; ++k) d.center[k] = static_cast<float>(c.center[k]);
+  d.radius = static_cast<float>(c.drawRadius > 0.0 ? c.drawRadius : c.radius);
+  d.color = c.color;
+  w.shownSpheres.push_back(d);
+}
+
+}  // namespace
+
+const std::vector<ColliderType>& colliderTypes() {
+  static const std::vector<ColliderType> types = {
+      {"plane", {"point", "normal"}, parsePlane, buildPlane},
+      {"sphere", {"center", "radius", "show", "draw_radius", "color"}, parseSphere, buildSphere},
+  };
+  return types;
+}
+
+}  // namespace partsim
