@@ -22,6 +22,11 @@
 namespace partsim {
 namespace {
 
+bool isIntegrator(const std::string& name) {
+  const auto& names = integratorNames();
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
 void readCompare(TableReader& r, SceneSpec& s) {
   const toml::node* n = r.node("integrators");
   if (!n) r.failTable("missing required key 'integrators' (e.g. [\"euler\", \"rk4\", \"verlet\"])");
@@ -31,14 +36,8 @@ void readCompare(TableReader& r, SceneSpec& s) {
   for (const auto& e : *a) {
     if (!e.is_string()) r.fail(e.source(), "integrators", "expected a name, got " + describe(e));
     const std::string name = e.as_string()->get();
-    if (!makeIntegrator(name)) {
-      std::string list;
-      for (const auto& c : integratorNames()) list += (list.empty() ? "" : " | ") + c;
-      const std::string near = nearest(name, integratorNames());
-      r.fail(e.source(), "integrators",
-             "expected one of " + list + ", got \"" + name + "\"" +
-                 (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
-    }
+    if (!isIntegrator(name))
+      r.fail(e.source(), "integrators", expectedOneOf(integratorNames(), name));
     s.compareIntegrators.push_back(name);
   }
   s.compareOffset = r.vec3("offset", s.compareOffset, "a shift [x, y, z] in metres between copies");
@@ -92,19 +91,8 @@ void readScene(TableReader& r, SceneSpec& s) {
                 " frames");
 }
 
-std::vector<std::string> contractIntegrators() {
-  return {"euler", "midpoint", "rk4", "symplectic-euler", "verlet", "implicit-euler", "dopri5"};
-}
-
 void readSolver(TableReader& r, SceneSpec& s) {
-  s.integrator = r.string("integrator", s.integrator, contractIntegrators());
-  if (!makeIntegrator(s.integrator)) {
-    std::string available;
-    for (const auto& n : integratorNames()) available += (available.empty() ? "" : ", ") + n;
-    r.fail(r.table().get("integrator")->source(), "integrator",
-           "\"" + s.integrator + "\" is not available in this build yet (available: " + available +
-               ")");
-  }
+  s.integrator = r.string("integrator", s.integrator, integratorNames());
   s.dt = r.real("dt", s.dt, 0.0, 10.0, "a time step in seconds, > 0 and <= 10", true);
   s.tolerance = r.real("tolerance", s.tolerance, 0.0, 1.0, "a tolerance in (0, 1]", true);
   s.cgTolerance =
@@ -278,8 +266,16 @@ bool worksOnFlow(const std::string& integrator) {
 std::string flowIntegratorMessage(const std::string& integrator) {
   return "\"" + integrator +
          "\" needs the x/v split of a second-order (force) system, but a scene with "
-         "velocity fields ([[field]]) is the first-order system dx/dt = g(x, t); use one of "
-         "euler | midpoint | rk4 | dopri5";
+         "velocity fields ([[field]]) is the first-order system dx/dt = g(x, t); use one of " +
+         joinNames(flowIntegrators());
+}
+// "euler, midpoint, rk4 or dopri5"
+std::string flowIntegratorList() {
+  const auto& names = flowIntegrators();
+  std::string list = names.front();
+  for (std::size_t i = 1; i < names.size(); ++i)
+    list += (i + 1 < names.size() ? ", " : " or ") + names[i];
+  return list;
 }
 
 // A flow scene (any [[field]]) is first order: no forces, no springs, a generic integrator.
@@ -521,8 +517,8 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
       if (!worksOnFlow(name))
         TableReader(*root.get("compare")->as_table(), path, "[compare]")
             .failTable("integrator \"" + name +
-                       "\" needs the x/v split and cannot integrate a "
-                       "velocity-field scene (use euler, midpoint, rk4 or dopri5)");
+                       "\" needs the x/v split and cannot integrate a velocity-field scene (use " +
+                       flowIntegratorList() + ")");
   // Unknown top-level tables, with a suggestion.
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
@@ -563,12 +559,9 @@ void validateOverrides(const SceneSpec& s) {
   if (s.render.width < 2 || s.render.height < 2 || s.render.width > SceneLimits::kMaxImageSide ||
       s.render.height > SceneLimits::kMaxImageSide)
     bad("--size: expected WxH with each side 2 to 8192");
-  const auto names = contractIntegrators();
-  if (std::find(names.begin(), names.end(), s.integrator) == names.end())
-    bad("--integrator: unknown integrator \"" + s.integrator +
-        "\" (euler | midpoint | rk4 | symplectic-euler | verlet | implicit-euler | dopri5)");
-  if (!makeIntegrator(s.integrator))
-    bad("--integrator: \"" + s.integrator + "\" is not available in this build yet");
+  if (!isIntegrator(s.integrator))
+    bad("--integrator: unknown integrator \"" + s.integrator + "\" (" +
+        joinNames(integratorNames()) + ")");
   if (!s.fields.empty() && !worksOnFlow(s.integrator))
     bad("--integrator: " + flowIntegratorMessage(s.integrator));
   if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
