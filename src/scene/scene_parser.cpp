@@ -321,48 +321,51 @@ void readCollider(TableReader& r, SceneSpec& s) {
   s.colliders.push_back(c);
 }
 
-// [[cloth]]: a rectangular grid of particles and springs (sim/cloth.h).
-void readCloth(TableReader& r, SceneSpec& s, long long& clothParticles) {
-  ClothSpec c;
-  ClothParams& p = c.params;
+// A cloth error at `key` (or at the table when the key is absent: its default is at fault).
+[[noreturn]] void failClothKey(TableReader& r, const char* key, const std::string& msg) {
+  if (const toml::node* n = r.table().get(key)) r.fail(n->source(), key, msg);
+  r.failTable(std::string(key) + ": " + msg);
+}
+
+// [[cloth]] origin, u, v: the grid's corner and edges (non-zero, not parallel).
+void readClothGeometry(TableReader& r, ClothParams& p) {
   p.origin = r.vec3("origin", p.origin, "a corner [x, y, z] in metres");
   p.u = r.vec3("u", p.u, "an edge vector [x, y, z] in metres");
   p.v = r.vec3("v", p.v, "an edge vector [x, y, z] in metres");
   const auto len = [](const Vec3d& a) {
     return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
   };
-  const auto failAt = [&](const char* key, const std::string& msg) {
-    if (const toml::node* n = r.table().get(key)) r.fail(n->source(), key, msg);
-    r.failTable(std::string(key) + ": " + msg);
-  };
-  if (len(p.u) < 1e-9) failAt("u", "expected a non-zero edge vector, got a zero-length vector");
-  if (len(p.v) < 1e-9) failAt("v", "expected a non-zero edge vector, got a zero-length vector");
+  if (len(p.u) < 1e-9)
+    failClothKey(r, "u", "expected a non-zero edge vector, got a zero-length vector");
+  if (len(p.v) < 1e-9)
+    failClothKey(r, "v", "expected a non-zero edge vector, got a zero-length vector");
   const Vec3d cross{p.u[1] * p.v[2] - p.u[2] * p.v[1], p.u[2] * p.v[0] - p.u[0] * p.v[2],
                     p.u[0] * p.v[1] - p.u[1] * p.v[0]};
   if (len(cross) < 1e-6 * len(p.u) * len(p.v))
-    failAt(r.has("v") ? "v" : "u", "expected u and v not parallel (they span the cloth)");
+    failClothKey(r, r.has("v") ? "v" : "u", "expected u and v not parallel (they span the cloth)");
+}
 
-  if (const toml::node* n = r.node("resolution")) {
-    const char* expected = "[nu, nv], particles along u and v, each an integer 2 to 512";
-    const toml::array* a = n->as_array();
-    if (!a || a->size() != 2)
-      r.fail(n->source(), "resolution",
-             std::string("expected ") + expected + ", got " + describe(*n));
-    int* side[2] = {&p.nu, &p.nv};
-    for (std::size_t k = 0; k < 2; ++k) {
-      const toml::node& e = *a->get(k);
-      if (!e.is_integer() || e.as_integer()->get() < 2 || e.as_integer()->get() > 512)
-        r.fail(e.source(), "resolution",
-               std::string("expected ") + expected + ", got " + describe(e));
-      *side[k] = static_cast<int>(e.as_integer()->get());
-    }
+// [[cloth]] resolution = [nu, nv].
+void readClothResolution(TableReader& r, ClothParams& p) {
+  const toml::node* n = r.node("resolution");
+  if (!n) return;
+  const char* expected = "[nu, nv], particles along u and v, each an integer 2 to 512";
+  const toml::array* a = n->as_array();
+  if (!a || a->size() != 2)
+    r.fail(n->source(), "resolution",
+           std::string("expected ") + expected + ", got " + describe(*n));
+  int* side[2] = {&p.nu, &p.nv};
+  for (std::size_t k = 0; k < 2; ++k) {
+    const toml::node& e = *a->get(k);
+    if (!e.is_integer() || e.as_integer()->get() < 2 || e.as_integer()->get() > 512)
+      r.fail(e.source(), "resolution",
+             std::string("expected ") + expected + ", got " + describe(e));
+    *side[k] = static_cast<int>(e.as_integer()->get());
   }
-  clothParticles += static_cast<long long>(p.nu) * p.nv;
-  if (clothParticles > SceneLimits::kMaxClothParticles)
-    failAt("resolution", "the [[cloth]] tables hold " + std::to_string(clothParticles) +
-                             " particles together, more than the limit of " +
-                             std::to_string(SceneLimits::kMaxClothParticles));
+}
 
+// [[cloth]] mass, radius and the stiffness and damping of the three spring kinds.
+void readClothMaterial(TableReader& r, ClothParams& p) {
   p.mass = r.real("mass", p.mass, 0.0, kMaxMass, "a total mass in kg, > 0", true);
   p.radius =
       static_cast<float>(r.real("radius", p.radius, 0.0, 1e4, "a radius in metres, > 0", true));
@@ -374,42 +377,57 @@ void readCloth(TableReader& r, SceneSpec& s, long long& clothParticles) {
   p.shear.kd = r.real("kd_shear", p.shear.kd, 0.0, 1e12, damp);
   p.bend.ks = r.real("ks_bend", p.bend.ks, 0.0, 1e12, stiff);
   p.bend.kd = r.real("kd_bend", p.bend.kd, 0.0, 1e12, damp);
+}
 
-  if (const toml::node* n = r.node("pins")) {
-    const auto& names = clothPinSetNames();
-    std::string list;
-    for (const auto& name : names) list += (list.empty() ? "" : " | ") + name;
-    const std::string expected = "a list of pin sets (" + list +
-                                 ") and/or grid coordinates [i, j] with 0 <= i < " +
-                                 std::to_string(p.nu) + " and 0 <= j < " + std::to_string(p.nv);
-    const toml::array* a = n->as_array();
-    if (!a) r.fail(n->source(), "pins", "expected " + expected + ", got " + describe(*n));
-    for (const auto& e : *a) {
-      if (e.is_string()) {
-        const std::string name = e.as_string()->get();
-        if (!clothPinSet(name, p.nu, p.nv, p.pins)) {
-          const std::string near = nearest(name, names);
-          r.fail(e.source(), "pins",
-                 "expected one of " + list + " or [i, j], got \"" + name + "\"" +
-                     (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
-        }
-        continue;
-      }
-      const toml::array* ij = e.as_array();
-      const int hi[2] = {p.nu, p.nv};
-      GridCoord g{};
-      bool ok = ij && ij->size() == 2;
-      for (std::size_t k = 0; ok && k < 2; ++k) {
-        const toml::node& c2 = *ij->get(k);
-        ok = c2.is_integer() && c2.as_integer()->get() >= 0 && c2.as_integer()->get() < hi[k];
-        if (ok) g[k] = static_cast<int>(c2.as_integer()->get());
-      }
-      if (!ok) r.fail(e.source(), "pins", "expected " + expected + ", got " + describe(e));
-      p.pins.push_back(g);
+// [[cloth]] pins: named sets (clothPinSetNames()) and grid coordinates [i, j], sorted and
+// without repeats.
+void readClothPins(TableReader& r, ClothParams& p) {
+  const toml::node* n = r.node("pins");
+  if (!n) return;
+  const auto& names = clothPinSetNames();
+  const std::string expected = "a list of pin sets (" + joinNames(names) +
+                               ") and/or grid coordinates [i, j] with 0 <= i < " +
+                               std::to_string(p.nu) + " and 0 <= j < " + std::to_string(p.nv);
+  const toml::array* a = n->as_array();
+  if (!a) r.fail(n->source(), "pins", "expected " + expected + ", got " + describe(*n));
+  for (const auto& e : *a) {
+    if (e.is_string()) {
+      const std::string name = e.as_string()->get();
+      if (!clothPinSet(name, p.nu, p.nv, p.pins))
+        r.fail(e.source(), "pins", expectedOneOf(names, name, " or [i, j]"));
+      continue;
     }
-    std::sort(p.pins.begin(), p.pins.end());
-    p.pins.erase(std::unique(p.pins.begin(), p.pins.end()), p.pins.end());
+    const toml::array* ij = e.as_array();
+    const int hi[2] = {p.nu, p.nv};
+    GridCoord g{};
+    bool ok = ij && ij->size() == 2;
+    for (std::size_t k = 0; ok && k < 2; ++k) {
+      const toml::node& c2 = *ij->get(k);
+      ok = c2.is_integer() && c2.as_integer()->get() >= 0 && c2.as_integer()->get() < hi[k];
+      if (ok) g[k] = static_cast<int>(c2.as_integer()->get());
+    }
+    if (!ok) r.fail(e.source(), "pins", "expected " + expected + ", got " + describe(e));
+    p.pins.push_back(g);
   }
+  std::sort(p.pins.begin(), p.pins.end());
+  p.pins.erase(std::unique(p.pins.begin(), p.pins.end()), p.pins.end());
+}
+
+// [[cloth]]: a rectangular grid of particles and springs (sim/cloth.h). `clothParticles`
+// counts the particles of all [[cloth]] tables so far (SceneLimits::kMaxClothParticles).
+void readCloth(TableReader& r, SceneSpec& s, long long& clothParticles) {
+  ClothSpec c;
+  ClothParams& p = c.params;
+  readClothGeometry(r, p);
+  readClothResolution(r, p);
+  clothParticles += static_cast<long long>(p.nu) * p.nv;
+  if (clothParticles > SceneLimits::kMaxClothParticles)
+    failClothKey(r, "resolution",
+                 "the [[cloth]] tables hold " + std::to_string(clothParticles) +
+                     " particles together, more than the limit of " +
+                     std::to_string(SceneLimits::kMaxClothParticles));
+  readClothMaterial(r, p);
+  readClothPins(r, p);
   c.frontColor = r.color("front_color", c.frontColor);
   c.backColor = r.color("back_color", c.backColor);
   p.color = c.frontColor;
@@ -446,49 +464,30 @@ void readEmitter(TableReader& r, SceneSpec& s) {
   s.emitters.push_back(e);
 }
 
-}  // namespace
-
-int SceneSpec::frameCount() const { return static_cast<int>(std::llround(duration * fps)) + 1; }
-
-long long SceneSpec::maxParticleEstimate() const {
-  double n = static_cast<double>(particles.size());
-  for (const auto& b : blocks) n += static_cast<double>(b.count);
-  for (const auto& c : cloths) n += static_cast<double>(c.params.nu) * c.params.nv;
-  for (const auto& e : emitters) {
-    const double window = std::min(e.params.stop, duration) - e.params.start;
-    const double life = e.params.lifetime + e.params.lifetimeJitter;
-    n += e.params.rate * std::max(0.0, std::min(window, life)) + 1.0;
-  }
-  return static_cast<long long>(std::min(n, 1e18));
-}
-
-SceneSpec parseSceneText(const std::string& text, const std::string& path) {
-  toml::table root;
+// The parsed TOML document; a syntax error is an InputError naming file:line:column.
+toml::table parseToml(const std::string& text, const std::string& path) {
   try {
-    root = toml::parse(text, path);
+    return toml::parse(text, path);
   } catch (const toml::parse_error& e) {
     std::ostringstream s;
     s << path << ":" << e.source().begin.line << ":" << e.source().begin.column
       << ": TOML syntax error: " << e.description();
     throw InputError(s.str());
   }
-  SceneSpec s;
-  s.path = path;
-  TableReader top(root, path, "scene file:");
+}
+
+// Every table of the file, each with its read*() function and then checked for unknown keys.
+void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
   const toml::table* scene = subTable(top, "scene");
   if (!scene)
     throw InputError(path + ":1:1: missing the required table [scene] (with name = \"...\")");
-  {
-    TableReader r(*scene, path, "[scene]");
-    readScene(r, s);
-    r.finish();
-  }
   auto each = [&](const toml::table* t, const char* where, auto&& fn) {
     if (!t) return;
     TableReader r(*t, path, where);
     fn(r);
     r.finish();
   };
+  each(scene, "[scene]", [&](TableReader& r) { readScene(r, s); });
   each(subTable(top, "solver"), "[solver]", [&](TableReader& r) { readSolver(r, s); });
   each(subTable(top, "camera"), "[camera]", [&](TableReader& r) { readCamera(r, s); });
   each(subTable(top, "render"), "[render]", [&](TableReader& r) { readRender(r, s); });
@@ -511,15 +510,21 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
     each(t, "[[cloth]]", [&](TableReader& r) { readCloth(r, s, clothParticles); });
   for (const auto* t : tableArray(top, "field"))
     each(t, "[[field]]", [&](TableReader& r) { readField(r, s); });
-  checkFlowScene(root, path, s);
-  if (!s.fields.empty())
-    for (const auto& name : s.compareIntegrators)
-      if (!worksOnFlow(name))
-        TableReader(*root.get("compare")->as_table(), path, "[compare]")
-            .failTable("integrator \"" + name +
-                       "\" needs the x/v split and cannot integrate a velocity-field scene (use " +
-                       flowIntegratorList() + ")");
-  // Unknown top-level tables, with a suggestion.
+}
+
+// [compare] lanes of a flow scene need integrators that work on a first-order state.
+void checkCompareOnFlow(const toml::table& root, const std::string& path, const SceneSpec& s) {
+  if (s.fields.empty()) return;
+  for (const auto& name : s.compareIntegrators)
+    if (!worksOnFlow(name))
+      TableReader(*root.get("compare")->as_table(), path, "[compare]")
+          .failTable("integrator \"" + name +
+                     "\" needs the x/v split and cannot integrate a velocity-field scene (use " +
+                     flowIntegratorList() + ")");
+}
+
+// Unknown top-level tables, with a suggestion.
+void checkTopLevel(const toml::table& root, const TableReader& top) {
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (std::find(kTopLevel.begin(), kTopLevel.end(), key) != kTopLevel.end()) continue;
@@ -528,13 +533,42 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
         k.source(), key,
         "unknown table or key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
   }
+}
+
+void checkParticleLimit(const SceneSpec& s, const std::string& path) {
   if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
-    throw InputError(path + ":1:1: the scene would hold up to " +
-                     std::to_string(s.maxParticleEstimate()) +
-                     " particles at once, more than the "
-                     "limit of " +
-                     std::to_string(SceneLimits::kMaxParticles) +
-                     " (check [[particles]] count and [[emitter]] rate × lifetime)");
+    throw InputError(
+        path + ":1:1: the scene would hold up to " + std::to_string(s.maxParticleEstimate()) +
+        " particles at once, more than the limit of " + std::to_string(SceneLimits::kMaxParticles) +
+        " (check [[particles]] count and [[emitter]] rate × lifetime)");
+}
+
+}  // namespace
+
+int SceneSpec::frameCount() const { return static_cast<int>(std::llround(duration * fps)) + 1; }
+
+long long SceneSpec::maxParticleEstimate() const {
+  double n = static_cast<double>(particles.size());
+  for (const auto& b : blocks) n += static_cast<double>(b.count);
+  for (const auto& c : cloths) n += static_cast<double>(c.params.nu) * c.params.nv;
+  for (const auto& e : emitters) {
+    const double window = std::min(e.params.stop, duration) - e.params.start;
+    const double life = e.params.lifetime + e.params.lifetimeJitter;
+    n += e.params.rate * std::max(0.0, std::min(window, life)) + 1.0;
+  }
+  return static_cast<long long>(std::min(n, 1e18));
+}
+
+SceneSpec parseSceneText(const std::string& text, const std::string& path) {
+  const toml::table root = parseToml(text, path);
+  SceneSpec s;
+  s.path = path;
+  TableReader top(root, path, "scene file:");
+  readTables(top, path, s);
+  checkFlowScene(root, path, s);
+  checkCompareOnFlow(root, path, s);
+  checkTopLevel(root, top);
+  checkParticleLimit(s, path);
   return s;
 }
 

@@ -1,7 +1,8 @@
+#include "scene/world_builder.h"
+
 #include <cmath>
 
 #include "scene/scene_types.h"
-#include "scene/world_builder.h"
 #include "sim/forces/spring.h"
 #include "sim/random.h"
 
@@ -51,19 +52,16 @@ int addColorMap(World& world, const ColoringSpec& c) {
   return static_cast<int>(world.colorMaps.size()) - 1;
 }
 
-}  // namespace
-
-std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
-  auto world = std::make_unique<World>();
-  ParticleSystem& ps = world->particles;
-
+// The explicit particles, then the blocks', then the cloths' (whose springs are returned).
+std::vector<ClothBuild> addParticles(World& world, const SceneSpec& spec) {
+  ParticleSystem& ps = world.particles;
   long long fixed = static_cast<long long>(spec.particles.size());
   for (const auto& b : spec.blocks) fixed += b.count;
   for (const auto& c : spec.cloths) fixed += static_cast<long long>(c.params.nu) * c.params.nv;
   ps.reserve(static_cast<std::size_t>(fixed));
   for (const auto& p : spec.particles) ps.add(p);
   for (std::size_t i = 0; i < spec.blocks.size(); ++i)
-    placeBlock(ps, spec.blocks[i], addColorMap(*world, spec.blocks[i].coloring), spec.seed,
+    placeBlock(ps, spec.blocks[i], addColorMap(world, spec.blocks[i].coloring), spec.seed,
                kBlockStream + i);
   // Cloth particles come after the explicit ones (so [[spring]] indices are unchanged) and,
   // like them, before any emitted particle: see World::permanent.
@@ -77,10 +75,15 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
     m.frontColor = c.frontColor;
     m.backColor = c.backColor;
     m.showParticles = c.showParticles;
-    world->cloths.push_back(std::move(m));
+    world.cloths.push_back(std::move(m));
   }
-  world->permanent = ps.count();
+  world.permanent = ps.count();
+  return cloths;
+}
 
+// The [[force]] objects (registry), the [[spring]]s, then the cloths' springs. Returns the
+// largest |g| of the gravity forces.
+double addForces(ParticleSystem& ps, const SceneSpec& spec, std::vector<ClothBuild>& cloths) {
   ForceTarget forces{.particles = ps, .seed = spec.seed};
   for (std::size_t i = 0; i < spec.forces.size(); ++i) {
     forces.stream = kForceStream + i;
@@ -113,24 +116,11 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
         ps.addForce(
             std::make_unique<DampedSprings>(std::move(*defs), label + " " + kind + " springs"));
   }
+  return forces.gravity;
+}
 
-  for (const auto& c : spec.colliders)
-    typeNamed(colliderTypes(), c.type, "[[collider]]").build(c, *world);
-
-  for (std::size_t i = 0; i < spec.emitters.size(); ++i) {
-    const EmitterSpec& e = spec.emitters[i];
-    EmitterParams p = e.params;
-    p.colorMap = addColorMap(*world, e.coloring);
-    world->emitters.push_back(std::make_unique<Emitter>(p, spec.seed, kEmitterStream + i));
-  }
-
-  if (!spec.fields.empty()) {  // a flow scene: x' = sum of g(x, t), integrated as first order
-    world->flow = std::make_unique<FlowSystem>(ps);
-    for (const auto& g : spec.fields)
-      typeNamed(fieldTypes(), g.type, "[[field]]").build(g, *world->flow);
-    world->flow->syncVelocities();  // frame 0 shows the flow velocity too
-  }
-
+// The integrator and the step settings; `gravity` (the largest |g|) sets the rest speed.
+void setUpStepping(World& world, const SceneSpec& spec, double gravity) {
   IntegratorOptions io;
   io.dt = spec.dt;
   io.tolerance = spec.tolerance;
@@ -139,18 +129,40 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   io.cgPreconditioner = spec.cgPreconditioner;
   io.cgWarmStart = spec.cgWarmStart;
   if (spec.trails > 0) {
-    world->trails = std::make_unique<TrailHistory>(spec.trails);
-    world->trailWidth = spec.trailWidth;
+    world.trails = std::make_unique<TrailHistory>(spec.trails);
+    world.trailWidth = spec.trailWidth;
   }
-  world->integrator = makeIntegrator(spec.integrator, io);
-  world->dt = spec.dt;
-  world->maxSpeed = spec.maxSpeed;
+  world.integrator = makeIntegrator(spec.integrator, io);
+  world.dt = spec.dt;
+  world.maxSpeed = spec.maxSpeed;
   // A contact whose outgoing normal speed is below what gravity adds in a couple of steps
   // comes to rest: otherwise a particle on the ground would hop by g·h every step.
   const double frameStep = 1.0 / spec.fps;
   const double h = frameStep / std::ceil(frameStep / spec.dt - 1e-9);
-  world->restSpeed =
-      spec.restSpeed > 0.0 ? spec.restSpeed : std::max(1e-3, 2.0 * forces.gravity * h);
+  world.restSpeed = spec.restSpeed > 0.0 ? spec.restSpeed : std::max(1e-3, 2.0 * gravity * h);
+}
+
+}  // namespace
+
+std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
+  auto world = std::make_unique<World>();
+  std::vector<ClothBuild> cloths = addParticles(*world, spec);
+  const double gravity = addForces(world->particles, spec, cloths);
+  for (const auto& c : spec.colliders)
+    typeNamed(colliderTypes(), c.type, "[[collider]]").build(c, *world);
+  for (std::size_t i = 0; i < spec.emitters.size(); ++i) {
+    const EmitterSpec& e = spec.emitters[i];
+    EmitterParams p = e.params;
+    p.colorMap = addColorMap(*world, e.coloring);
+    world->emitters.push_back(std::make_unique<Emitter>(p, spec.seed, kEmitterStream + i));
+  }
+  if (!spec.fields.empty()) {  // a flow scene: x' = sum of g(x, t), integrated as first order
+    world->flow = std::make_unique<FlowSystem>(world->particles);
+    for (const auto& g : spec.fields)
+      typeNamed(fieldTypes(), g.type, "[[field]]").build(g, *world->flow);
+    world->flow->syncVelocities();  // frame 0 shows the flow velocity too
+  }
+  setUpStepping(*world, spec, gravity);
   return world;
 }
 
