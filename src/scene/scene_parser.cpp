@@ -1,7 +1,6 @@
-// scene_parser.cpp — TOML (toml++) -> SceneSpec, validating every value as it is read.
-// A Reader wraps one table: each get*() records the key as known, checks type and range,
-// and reports "file:line:column: [table] key: expected ..., got ...". After a table is
-// read, any key left unread is an error with the nearest known name suggested.
+// scene_parser.cpp — TOML (toml++) -> SceneSpec, validating every value as it is read
+// (table_reader.h). Each table has its read*() function; [[force]], [[collider]] and
+// [[field]] types are read by their registry entries (scene_types.h).
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -11,227 +10,24 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <optional>
-#include <set>
 #include <sstream>
 
 #include "core/error.h"
 #include "scene/scene_spec.h"
+#include "scene/scene_types.h"
+#include "scene/table_reader.h"
 #include "sim/cloth.h"
 #include "solvers/integrator.h"
 
 namespace partsim {
 namespace {
 
-std::size_t editDistance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
+bool isIntegrator(const std::string& name) {
+  const auto& names = integratorNames();
+  return std::find(names.begin(), names.end(), name) != names.end();
 }
 
-std::string nearest(const std::string& key, const std::vector<std::string>& known) {
-  std::string best;
-  std::size_t bestD = std::numeric_limits<std::size_t>::max();
-  for (const auto& k : known) {
-    const std::size_t d = editDistance(key, k);
-    if (d < bestD) bestD = d, best = k;
-  }
-  // Suggest only plausible typos: at most a third of the word (and at least 2 edits) away.
-  return bestD <= std::max<std::size_t>(2, key.size() / 3) ? best : std::string();
-}
-
-std::string describe(const toml::node& n) {
-  std::ostringstream s;
-  switch (n.type()) {
-    case toml::node_type::string:
-      s << "the string \"" << n.as_string()->get() << "\"";
-      break;
-    case toml::node_type::integer:
-      s << "the integer " << n.as_integer()->get();
-      break;
-    case toml::node_type::floating_point:
-      s << "the number " << n.as_floating_point()->get();
-      break;
-    case toml::node_type::boolean:
-      s << (n.as_boolean()->get() ? "true" : "false");
-      break;
-    case toml::node_type::array:
-      s << "an array of " << n.as_array()->size();
-      break;
-    case toml::node_type::table:
-      s << "a table";
-      break;
-    default:
-      s << "a date/time";
-      break;
-  }
-  return s.str();
-}
-
-class Reader {
- public:
-  Reader(const toml::table& t, std::string file, std::string where)
-      : t_(t), file_(std::move(file)), where_(std::move(where)) {}
-
-  [[noreturn]] void fail(const toml::source_region& at, const std::string& key,
-                         const std::string& msg) const {
-    std::ostringstream s;
-    s << file_ << ":" << at.begin.line << ":" << at.begin.column << ": " << where_ << " " << key
-      << ": " << msg;
-    throw InputError(s.str());
-  }
-  [[noreturn]] void failTable(const std::string& msg) const {
-    std::ostringstream s;
-    s << file_ << ":" << t_.source().begin.line << ":" << t_.source().begin.column << ": " << where_
-      << ": " << msg;
-    throw InputError(s.str());
-  }
-
-  const toml::node* node(const std::string& key) {
-    known_.push_back(key);
-    return t_.get(key);
-  }
-  bool has(const std::string& key) const { return t_.contains(key); }
-
-  double number(const toml::node& n, const std::string& key, const char* expected) const {
-    std::optional<double> v;
-    if (n.is_floating_point()) v = n.as_floating_point()->get();
-    if (n.is_integer()) v = static_cast<double>(n.as_integer()->get());
-    if (!v) fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n));
-    if (!std::isfinite(*v))
-      fail(n.source(), key,
-           std::string("expected ") + expected + ", got " + describe(n) +
-               " (NaN and infinity are not allowed)");
-    return *v;
-  }
-
-  // A number in [lo, hi] (open ends when loOpen/hiOpen).
-  double real(const std::string& key, double def, double lo, double hi, const char* expected,
-              bool loOpen = false) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    const double v = number(*n, key, expected);
-    if (v < lo || v > hi || (loOpen && v == lo)) {
-      std::ostringstream s;
-      s << "expected " << expected << ", got " << v;
-      fail(n->source(), key, s.str());
-    }
-    return v;
-  }
-
-  long long integer(const std::string& key, long long def, long long lo, long long hi,
-                    const char* expected) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    if (!n->is_integer())
-      fail(n->source(), key, std::string("expected ") + expected + ", got " + describe(*n));
-    const long long v = n->as_integer()->get();
-    if (v < lo || v > hi) {
-      std::ostringstream s;
-      s << "expected " << expected << ", got " << v;
-      fail(n->source(), key, s.str());
-    }
-    return v;
-  }
-
-  bool boolean(const std::string& key, bool def) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    if (!n->is_boolean()) fail(n->source(), key, "expected true or false, got " + describe(*n));
-    return n->as_boolean()->get();
-  }
-
-  std::string string(const std::string& key, const std::string& def,
-                     const std::vector<std::string>& choices = {}) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    if (!n->is_string()) fail(n->source(), key, "expected a string, got " + describe(*n));
-    std::string v = n->as_string()->get();
-    if (!choices.empty() && std::find(choices.begin(), choices.end(), v) == choices.end()) {
-      std::string list;
-      for (const auto& c : choices) list += (list.empty() ? "" : " | ") + c;
-      const std::string near = nearest(v, choices);
-      fail(n->source(), key,
-           "expected one of " + list + ", got \"" + v + "\"" +
-               (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
-    }
-    return v;
-  }
-
-  std::array<double, 3> vec3(const toml::node& n, const std::string& key, const char* expected) {
-    const toml::array* a = n.as_array();
-    if (!a || a->size() != 3)
-      fail(n.source(), key, std::string("expected ") + expected + ", got " + describe(n));
-    std::array<double, 3> v{};
-    for (std::size_t i = 0; i < 3; ++i) v[i] = number(*a->get(i), key, expected);
-    return v;
-  }
-  std::array<double, 3> vec3(const std::string& key, std::array<double, 3> def,
-                             const char* expected = "an array of 3 numbers") {
-    const toml::node* n = node(key);
-    return n ? vec3(*n, key, expected) : def;
-  }
-  // A non-zero vector, returned normalised.
-  std::array<double, 3> direction(const std::string& key, std::array<double, 3> def) {
-    const toml::node* n = node(key);
-    if (!n) return def;
-    auto v = vec3(*n, key, "a non-zero direction [x, y, z]");
-    const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    if (len < 1e-12)
-      fail(n->source(), key, "expected a non-zero direction, got a zero-length vector");
-    for (auto& c : v) c /= len;
-    return v;
-  }
-  std::array<float, 3> color(const toml::node& n, const std::string& key) {
-    const auto v = vec3(n, key, "a colour [r, g, b] with components in [0, 1]");
-    for (double c : v)
-      if (c < 0.0 || c > 1.0)
-        fail(n.source(), key, "expected colour components in [0, 1], got " + std::to_string(c));
-    return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])};
-  }
-  std::array<float, 3> color(const std::string& key, std::array<float, 3> def) {
-    const toml::node* n = node(key);
-    return n ? color(*n, key) : def;
-  }
-  std::vector<std::array<float, 3>> colorList(const std::string& key) {
-    const toml::node* n = node(key);
-    if (!n) return {};
-    const toml::array* a = n->as_array();
-    if (!a || a->empty())
-      fail(n->source(), key,
-           "expected a non-empty array of colours [[r, g, b], ...], got " + describe(*n));
-    std::vector<std::array<float, 3>> out;
-    for (const auto& e : *a) out.push_back(color(e, key));
-    return out;
-  }
-
-  // Unknown keys: an error naming the nearest known one.
-  void finish() const {
-    for (const auto& [k, v] : t_) {
-      const std::string key(k.str());
-      if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
-      const std::string near = nearest(key, known_);
-      fail(k.source(), key,
-           "unknown key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
-    }
-  }
-
-  const toml::table& table() const { return t_; }
-  const std::string& file() const { return file_; }
-
- private:
-  const toml::table& t_;
-  std::string file_, where_;
-  std::vector<std::string> known_;
-};
-
-void readCompare(Reader& r, SceneSpec& s) {
+void readCompare(TableReader& r, SceneSpec& s) {
   const toml::node* n = r.node("integrators");
   if (!n) r.failTable("missing required key 'integrators' (e.g. [\"euler\", \"rk4\", \"verlet\"])");
   const toml::array* a = n->as_array();
@@ -240,14 +36,8 @@ void readCompare(Reader& r, SceneSpec& s) {
   for (const auto& e : *a) {
     if (!e.is_string()) r.fail(e.source(), "integrators", "expected a name, got " + describe(e));
     const std::string name = e.as_string()->get();
-    if (!makeIntegrator(name)) {
-      std::string list;
-      for (const auto& c : integratorNames()) list += (list.empty() ? "" : " | ") + c;
-      const std::string near = nearest(name, integratorNames());
-      r.fail(e.source(), "integrators",
-             "expected one of " + list + ", got \"" + name + "\"" +
-                 (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
-    }
+    if (!isIntegrator(name))
+      r.fail(e.source(), "integrators", expectedOneOf(integratorNames(), name));
     s.compareIntegrators.push_back(name);
   }
   s.compareOffset = r.vec3("offset", s.compareOffset, "a shift [x, y, z] in metres between copies");
@@ -258,14 +48,14 @@ const std::vector<std::string> kTopLevel = {"compare",  "scene",    "solver",   
                                             "collider", "emitter",  "field",     "cloth"};
 
 // The table (or array of tables) named `key`, with its kind checked.
-const toml::table* subTable(Reader& top, const std::string& key) {
+const toml::table* subTable(TableReader& top, const std::string& key) {
   const toml::node* n = top.node(key);
   if (!n) return nullptr;
   if (!n->is_table())
     top.fail(n->source(), key, "expected a table [" + key + "], got " + describe(*n));
   return n->as_table();
 }
-std::vector<const toml::table*> tableArray(Reader& top, const std::string& key) {
+std::vector<const toml::table*> tableArray(TableReader& top, const std::string& key) {
   std::vector<const toml::table*> out;
   const toml::node* n = top.node(key);
   if (!n) return out;
@@ -276,7 +66,7 @@ std::vector<const toml::table*> tableArray(Reader& top, const std::string& key) 
   return out;
 }
 
-void readScene(Reader& r, SceneSpec& s) {
+void readScene(TableReader& r, SceneSpec& s) {
   const toml::node* nameNode = r.node("name");
   if (!nameNode) r.failTable("missing required key 'name'");
   if (!nameNode->is_string())
@@ -301,19 +91,8 @@ void readScene(Reader& r, SceneSpec& s) {
                 " frames");
 }
 
-std::vector<std::string> contractIntegrators() {
-  return {"euler", "midpoint", "rk4", "symplectic-euler", "verlet", "implicit-euler", "dopri5"};
-}
-
-void readSolver(Reader& r, SceneSpec& s) {
-  s.integrator = r.string("integrator", s.integrator, contractIntegrators());
-  if (!makeIntegrator(s.integrator)) {
-    std::string available;
-    for (const auto& n : integratorNames()) available += (available.empty() ? "" : ", ") + n;
-    r.fail(r.table().get("integrator")->source(), "integrator",
-           "\"" + s.integrator + "\" is not available in this build yet (available: " + available +
-               ")");
-  }
+void readSolver(TableReader& r, SceneSpec& s) {
+  s.integrator = r.string("integrator", s.integrator, integratorNames());
   s.dt = r.real("dt", s.dt, 0.0, 10.0, "a time step in seconds, > 0 and <= 10", true);
   s.tolerance = r.real("tolerance", s.tolerance, 0.0, 1.0, "a tolerance in (0, 1]", true);
   s.cgTolerance =
@@ -326,7 +105,7 @@ void readSolver(Reader& r, SceneSpec& s) {
   s.restSpeed = r.real("rest_speed", s.restSpeed, 0.0, 1e6, "a speed in m/s, > 0", true);
 }
 
-void readCamera(Reader& r, SceneSpec& s) {
+void readCamera(TableReader& r, SceneSpec& s) {
   auto f3 = [](std::array<double, 3> d) {
     return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
   };
@@ -348,7 +127,7 @@ void readCamera(Reader& r, SceneSpec& s) {
   s.camera.up = f3(up);
 }
 
-void readRender(Reader& r, SceneSpec& s) {
+void readRender(TableReader& r, SceneSpec& s) {
   RenderSpec& rs = s.render;
   const char* side = "a size in pixels, 2 to 8192";
   rs.width = static_cast<int>(r.integer("width", rs.width, 2, SceneLimits::kMaxImageSide, side));
@@ -377,7 +156,7 @@ void readRender(Reader& r, SceneSpec& s) {
   rs.lightDir = {static_cast<float>(l[0]), static_cast<float>(l[1]), static_cast<float>(l[2])};
 }
 
-void readVideo(Reader& r, SceneSpec& s) {
+void readVideo(TableReader& r, SceneSpec& s) {
   s.video.crf = static_cast<int>(r.integer("crf", s.video.crf, 0, 51, "an x264 CRF, 0 to 51"));
   s.video.preset = r.string("preset", s.video.preset,
                             {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium",
@@ -386,7 +165,7 @@ void readVideo(Reader& r, SceneSpec& s) {
 
 constexpr double kMaxMass = 1e12;
 
-void readParticle(Reader& r, SceneSpec& s) {
+void readParticle(TableReader& r, SceneSpec& s) {
   ParticleInit p;
   const auto x = r.vec3("position", {0, 0, 0});
   const auto v = r.vec3("velocity", {0, 0, 0});
@@ -400,7 +179,7 @@ void readParticle(Reader& r, SceneSpec& s) {
   s.particles.push_back(p);
 }
 
-void readColoring(Reader& r, ColoringSpec& c, const std::vector<std::string>& modes) {
+void readColoring(TableReader& r, ColoringSpec& c, const std::vector<std::string>& modes) {
   c.by = r.string("color_by", "none", modes);
   c.colors = r.colorList("colors");
   if (const toml::node* n = r.node("speed_range")) {
@@ -415,7 +194,7 @@ void readColoring(Reader& r, ColoringSpec& c, const std::vector<std::string>& mo
     c.colors = {{0.2f, 0.5f, 1.0f}, {0.6f, 0.9f, 1.0f}, {1.0f, 1.0f, 1.0f}};
 }
 
-void readBlock(Reader& r, SceneSpec& s) {
+void readBlock(TableReader& r, SceneSpec& s) {
   BlockSpec b;
   b.count =
       r.integer("count", -1, 0, SceneLimits::kMaxParticles, "a particle count, 0 to 20000000");
@@ -434,7 +213,7 @@ void readBlock(Reader& r, SceneSpec& s) {
   s.blocks.push_back(b);
 }
 
-void readSpring(Reader& r, SceneSpec& s, std::size_t particleCount) {
+void readSpring(TableReader& r, SceneSpec& s, std::size_t particleCount) {
   SpringSpec sp;
   const std::string range =
       "an index of a [[particle]], 0 to " + std::to_string(particleCount) + " - 1";
@@ -453,78 +232,25 @@ void readSpring(Reader& r, SceneSpec& s, std::size_t particleCount) {
   s.springs.push_back(sp);
 }
 
-void readForce(Reader& r, SceneSpec& s) {
+// The `type` of a [[force]], [[collider]] or [[field]] table (one of `types`), then the
+// keys its registry entry reads.
+template <class Spec, class Target>
+void readTyped(TableReader& r, const std::vector<SceneType<Spec, Target>>& types, Spec& spec) {
+  const std::vector<std::string> names = typeNames(types);
+  if (!r.has("type")) r.failTable("missing required key 'type' (" + joinNames(names) + ")");
+  spec.type = r.string("type", "", names);
+  findType(types, spec.type)->parse(r, spec);
+}
+
+void readForce(TableReader& r, SceneSpec& s) {
   ForceSpec f;
-  if (!r.has("type"))
-    r.failTable(
-        "missing required key 'type' (gravity | drag | attraction | vortex | sink | source | "
-        "wind | point-attraction)");
-  f.type = r.string(
-      "type", "",
-      {"gravity", "drag", "attraction", "vortex", "sink", "source", "wind", "point-attraction"});
-  if (f.type == "gravity") {
-    f.g = r.vec3("g", f.g);
-  } else if (f.type == "drag") {
-    f.k = r.real("k", 0.1, 0.0, 1e9, "a drag coefficient in N·s/m, >= 0");
-  } else if (f.type == "attraction") {
-    f.k = r.real("k", 1.0, 0.0, 1e30, "a strength, >= 0");
-    f.softening = r.real("softening", 0.0, 0.0, 1e6, "a length in metres, >= 0");
-  } else if (f.type == "vortex") {
-    f.center = r.vec3("center", f.center);
-    f.axis = r.direction("axis", f.axis);
-    f.strength = r.real("strength", 1.0, -1e12, 1e12, "a swirl strength in m²/s², |s| <= 1e12");
-    f.core = r.real("core", 0.1, 0.0, 1e6, "a core radius in metres, > 0", true);
-    f.pull = r.real("pull", 0.0, 0.0, 1e12, "an inward acceleration in m/s², >= 0");
-  } else if (f.type == "sink" || f.type == "source") {
-    f.center = r.vec3("center", f.center);
-    f.strength = r.real("strength", 1.0, 0.0, 1e30, "a strength in m³/s², >= 0");
-    f.softening = r.real("softening", 0.1, 0.0, 1e6, "a length in metres, >= 0");
-  } else if (f.type == "point-attraction") {
-    f.center = r.vec3("center", f.center);
-    f.k = r.real("k", 1.0, 0.0, 1e30, "a strength in m³/s², >= 0");
-    f.softening = r.real("softening", 0.0, 0.0, 1e6, "a length in metres, >= 0");
-  } else {  // wind
-    f.velocity = r.vec3("velocity", f.velocity, "a wind velocity [x, y, z] in m/s");
-    f.k = r.real("k", 0.1, 0.0, 1e9, "a drag coefficient in N·s/m, >= 0");
-    f.turbulence = r.real("turbulence", 0.0, 0.0, 1e6, "a gust speed in m/s, >= 0");
-    f.scale = r.real("scale", 1.0, 0.0, 1e6, "a gust length in metres, > 0", true);
-  }
+  readTyped(r, forceTypes(), f);
   s.forces.push_back(f);
 }
 
-void readField(Reader& r, SceneSpec& s) {
+void readField(TableReader& r, SceneSpec& s) {
   FieldSpec g;
-  if (!r.has("type")) r.failTable("missing required key 'type' (rotation | double-gyre | uniform)");
-  g.type = r.string("type", "", {"rotation", "double-gyre", "uniform"});
-  if (g.type == "rotation") {
-    g.center = r.vec3("center", g.center);
-    g.axis = r.direction("axis", g.axis);
-    g.omega = r.real("omega", 1.0, -1e6, 1e6, "an angular velocity in rad/s, |ω| <= 1e6");
-  } else if (g.type == "double-gyre") {
-    g.origin = r.vec3("origin", g.origin);
-    g.size = r.real("size", 1.0, 0.0, 1e6, "a length in metres, > 0", true);
-    g.xAxis = r.direction("x_axis", g.xAxis);
-    g.yAxis = r.direction("y_axis", g.yAxis);
-    const double dot = g.xAxis[0] * g.yAxis[0] + g.xAxis[1] * g.yAxis[1] + g.xAxis[2] * g.yAxis[2];
-    if (std::abs(dot) > 1e-6) {
-      const char* key = r.has("y_axis") ? "y_axis" : "x_axis";  // defaults are perpendicular
-      r.fail(r.table().get(key)->source(), key,
-             "expected x_axis and y_axis to be perpendicular, got directions at " +
-                 std::to_string(std::acos(std::clamp(dot, -1.0, 1.0)) * 180.0 /
-                                3.14159265358979323846) +
-                 " degrees");
-    }
-    for (int k = 0; k < 3; ++k) g.yAxis[k] -= dot * g.xAxis[k];  // exactly orthonormal
-    const double len =
-        std::sqrt(g.yAxis[0] * g.yAxis[0] + g.yAxis[1] * g.yAxis[1] + g.yAxis[2] * g.yAxis[2]);
-    for (double& c : g.yAxis) c /= len;
-    g.amplitude = r.real("amplitude", 0.1, -1e6, 1e6, "an amplitude A in sizes per second");
-    g.epsilon = r.real("epsilon", 0.25, 0.0, 10.0, "a perturbation ε, 0 to 10");
-    g.omega = r.real("omega", 2.0 * 3.14159265358979323846 / 10.0, -1e6, 1e6,
-                     "an angular frequency in rad/s, |ω| <= 1e6");
-  } else {  // uniform
-    g.velocity = r.vec3("velocity", g.velocity, "a velocity [x, y, z] in m/s");
-  }
+  readTyped(r, fieldTypes(), g);
   s.fields.push_back(g);
 }
 
@@ -540,8 +266,16 @@ bool worksOnFlow(const std::string& integrator) {
 std::string flowIntegratorMessage(const std::string& integrator) {
   return "\"" + integrator +
          "\" needs the x/v split of a second-order (force) system, but a scene with "
-         "velocity fields ([[field]]) is the first-order system dx/dt = g(x, t); use one of "
-         "euler | midpoint | rk4 | dopri5";
+         "velocity fields ([[field]]) is the first-order system dx/dt = g(x, t); use one of " +
+         joinNames(flowIntegrators());
+}
+// "euler, midpoint, rk4 or dopri5"
+std::string flowIntegratorList() {
+  const auto& names = flowIntegrators();
+  std::string list = names.front();
+  for (std::size_t i = 1; i < names.size(); ++i)
+    list += (i + 1 < names.size() ? ", " : " or ") + names[i];
+  return list;
 }
 
 // A flow scene (any [[field]]) is first order: no forces, no springs, a generic integrator.
@@ -557,7 +291,7 @@ void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec&
             : std::string();
   for (const char* key : {"force", "spring", "cloth"})
     if (const toml::table* t = firstTable(key))
-      Reader(*t, path, std::string("[[") + key + "]]")
+      TableReader(*t, path, std::string("[[") + key + "]]")
           .failTable(std::string("a scene with velocity fields") + fieldAt +
                      " cannot have forces or springs: dx/dt = g(x, t) sets the velocity "
                      "directly, so they would have no effect; remove the [[" +
@@ -570,76 +304,68 @@ void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec&
     return;
   }
   if (!worksOnFlow(s.integrator))
-    Reader(*solver->as_table(), path, "[solver]")
+    TableReader(*solver->as_table(), path, "[solver]")
         .fail(integ->source(), "integrator", flowIntegratorMessage(s.integrator));
 }
 
-ContactParams readContact(Reader& r, ContactParams c) {
+ContactParams readContact(TableReader& r, ContactParams c) {
   c.restitution = r.real("restitution", c.restitution, 0.0, 1.0, "a restitution in [0, 1]");
   c.friction = r.real("friction", c.friction, 0.0, 1.0, "a friction in [0, 1]");
   return c;
 }
 
-void readCollider(Reader& r, SceneSpec& s) {
+void readCollider(TableReader& r, SceneSpec& s) {
   ColliderSpec c;
-  if (!r.has("type")) r.failTable("missing required key 'type' (plane | sphere)");
-  c.type = r.string("type", "", {"plane", "sphere"});
-  if (c.type == "plane") {
-    c.point = r.vec3("point", c.point);
-    c.normal = r.direction("normal", c.normal);
-  } else {
-    c.center = r.vec3("center", c.center);
-    c.radius = r.real("radius", 1.0, 0.0, 1e6, "a radius in metres, > 0", true);
-    c.show = r.boolean("show", false);
-    c.drawRadius = r.real("draw_radius", c.radius, 0.0, 1e6, "a drawn radius in metres, > 0", true);
-    c.color = r.color("color", c.color);
-  }
+  readTyped(r, colliderTypes(), c);
   c.contact = readContact(r, c.contact);
   s.colliders.push_back(c);
 }
 
-// [[cloth]]: a rectangular grid of particles and springs (sim/cloth.h).
-void readCloth(Reader& r, SceneSpec& s, long long& clothParticles) {
-  ClothSpec c;
-  ClothParams& p = c.params;
+// A cloth error at `key` (or at the table when the key is absent: its default is at fault).
+[[noreturn]] void failClothKey(TableReader& r, const char* key, const std::string& msg) {
+  if (const toml::node* n = r.table().get(key)) r.fail(n->source(), key, msg);
+  r.failTable(std::string(key) + ": " + msg);
+}
+
+// [[cloth]] origin, u, v: the grid's corner and edges (non-zero, not parallel).
+void readClothGeometry(TableReader& r, ClothParams& p) {
   p.origin = r.vec3("origin", p.origin, "a corner [x, y, z] in metres");
   p.u = r.vec3("u", p.u, "an edge vector [x, y, z] in metres");
   p.v = r.vec3("v", p.v, "an edge vector [x, y, z] in metres");
   const auto len = [](const Vec3d& a) {
     return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
   };
-  const auto failAt = [&](const char* key, const std::string& msg) {
-    if (const toml::node* n = r.table().get(key)) r.fail(n->source(), key, msg);
-    r.failTable(std::string(key) + ": " + msg);
-  };
-  if (len(p.u) < 1e-9) failAt("u", "expected a non-zero edge vector, got a zero-length vector");
-  if (len(p.v) < 1e-9) failAt("v", "expected a non-zero edge vector, got a zero-length vector");
+  if (len(p.u) < 1e-9)
+    failClothKey(r, "u", "expected a non-zero edge vector, got a zero-length vector");
+  if (len(p.v) < 1e-9)
+    failClothKey(r, "v", "expected a non-zero edge vector, got a zero-length vector");
   const Vec3d cross{p.u[1] * p.v[2] - p.u[2] * p.v[1], p.u[2] * p.v[0] - p.u[0] * p.v[2],
                     p.u[0] * p.v[1] - p.u[1] * p.v[0]};
   if (len(cross) < 1e-6 * len(p.u) * len(p.v))
-    failAt(r.has("v") ? "v" : "u", "expected u and v not parallel (they span the cloth)");
+    failClothKey(r, r.has("v") ? "v" : "u", "expected u and v not parallel (they span the cloth)");
+}
 
-  if (const toml::node* n = r.node("resolution")) {
-    const char* expected = "[nu, nv], particles along u and v, each an integer 2 to 512";
-    const toml::array* a = n->as_array();
-    if (!a || a->size() != 2)
-      r.fail(n->source(), "resolution",
-             std::string("expected ") + expected + ", got " + describe(*n));
-    int* side[2] = {&p.nu, &p.nv};
-    for (std::size_t k = 0; k < 2; ++k) {
-      const toml::node& e = *a->get(k);
-      if (!e.is_integer() || e.as_integer()->get() < 2 || e.as_integer()->get() > 512)
-        r.fail(e.source(), "resolution",
-               std::string("expected ") + expected + ", got " + describe(e));
-      *side[k] = static_cast<int>(e.as_integer()->get());
-    }
+// [[cloth]] resolution = [nu, nv].
+void readClothResolution(TableReader& r, ClothParams& p) {
+  const toml::node* n = r.node("resolution");
+  if (!n) return;
+  const char* expected = "[nu, nv], particles along u and v, each an integer 2 to 512";
+  const toml::array* a = n->as_array();
+  if (!a || a->size() != 2)
+    r.fail(n->source(), "resolution",
+           std::string("expected ") + expected + ", got " + describe(*n));
+  int* side[2] = {&p.nu, &p.nv};
+  for (std::size_t k = 0; k < 2; ++k) {
+    const toml::node& e = *a->get(k);
+    if (!e.is_integer() || e.as_integer()->get() < 2 || e.as_integer()->get() > 512)
+      r.fail(e.source(), "resolution",
+             std::string("expected ") + expected + ", got " + describe(e));
+    *side[k] = static_cast<int>(e.as_integer()->get());
   }
-  clothParticles += static_cast<long long>(p.nu) * p.nv;
-  if (clothParticles > SceneLimits::kMaxClothParticles)
-    failAt("resolution", "the [[cloth]] tables hold " + std::to_string(clothParticles) +
-                             " particles together, more than the limit of " +
-                             std::to_string(SceneLimits::kMaxClothParticles));
+}
 
+// [[cloth]] mass, radius and the stiffness and damping of the three spring kinds.
+void readClothMaterial(TableReader& r, ClothParams& p) {
   p.mass = r.real("mass", p.mass, 0.0, kMaxMass, "a total mass in kg, > 0", true);
   p.radius =
       static_cast<float>(r.real("radius", p.radius, 0.0, 1e4, "a radius in metres, > 0", true));
@@ -651,42 +377,57 @@ void readCloth(Reader& r, SceneSpec& s, long long& clothParticles) {
   p.shear.kd = r.real("kd_shear", p.shear.kd, 0.0, 1e12, damp);
   p.bend.ks = r.real("ks_bend", p.bend.ks, 0.0, 1e12, stiff);
   p.bend.kd = r.real("kd_bend", p.bend.kd, 0.0, 1e12, damp);
+}
 
-  if (const toml::node* n = r.node("pins")) {
-    const auto& names = clothPinSetNames();
-    std::string list;
-    for (const auto& name : names) list += (list.empty() ? "" : " | ") + name;
-    const std::string expected = "a list of pin sets (" + list +
-                                 ") and/or grid coordinates [i, j] with 0 <= i < " +
-                                 std::to_string(p.nu) + " and 0 <= j < " + std::to_string(p.nv);
-    const toml::array* a = n->as_array();
-    if (!a) r.fail(n->source(), "pins", "expected " + expected + ", got " + describe(*n));
-    for (const auto& e : *a) {
-      if (e.is_string()) {
-        const std::string name = e.as_string()->get();
-        if (!clothPinSet(name, p.nu, p.nv, p.pins)) {
-          const std::string near = nearest(name, names);
-          r.fail(e.source(), "pins",
-                 "expected one of " + list + " or [i, j], got \"" + name + "\"" +
-                     (near.empty() ? "" : " (did you mean \"" + near + "\"?)"));
-        }
-        continue;
-      }
-      const toml::array* ij = e.as_array();
-      const int hi[2] = {p.nu, p.nv};
-      GridCoord g{};
-      bool ok = ij && ij->size() == 2;
-      for (std::size_t k = 0; ok && k < 2; ++k) {
-        const toml::node& c2 = *ij->get(k);
-        ok = c2.is_integer() && c2.as_integer()->get() >= 0 && c2.as_integer()->get() < hi[k];
-        if (ok) g[k] = static_cast<int>(c2.as_integer()->get());
-      }
-      if (!ok) r.fail(e.source(), "pins", "expected " + expected + ", got " + describe(e));
-      p.pins.push_back(g);
+// [[cloth]] pins: named sets (clothPinSetNames()) and grid coordinates [i, j], sorted and
+// without repeats.
+void readClothPins(TableReader& r, ClothParams& p) {
+  const toml::node* n = r.node("pins");
+  if (!n) return;
+  const auto& names = clothPinSetNames();
+  const std::string expected = "a list of pin sets (" + joinNames(names) +
+                               ") and/or grid coordinates [i, j] with 0 <= i < " +
+                               std::to_string(p.nu) + " and 0 <= j < " + std::to_string(p.nv);
+  const toml::array* a = n->as_array();
+  if (!a) r.fail(n->source(), "pins", "expected " + expected + ", got " + describe(*n));
+  for (const auto& e : *a) {
+    if (e.is_string()) {
+      const std::string name = e.as_string()->get();
+      if (!clothPinSet(name, p.nu, p.nv, p.pins))
+        r.fail(e.source(), "pins", expectedOneOf(names, name, " or [i, j]"));
+      continue;
     }
-    std::sort(p.pins.begin(), p.pins.end());
-    p.pins.erase(std::unique(p.pins.begin(), p.pins.end()), p.pins.end());
+    const toml::array* ij = e.as_array();
+    const int hi[2] = {p.nu, p.nv};
+    GridCoord g{};
+    bool ok = ij && ij->size() == 2;
+    for (std::size_t k = 0; ok && k < 2; ++k) {
+      const toml::node& c2 = *ij->get(k);
+      ok = c2.is_integer() && c2.as_integer()->get() >= 0 && c2.as_integer()->get() < hi[k];
+      if (ok) g[k] = static_cast<int>(c2.as_integer()->get());
+    }
+    if (!ok) r.fail(e.source(), "pins", "expected " + expected + ", got " + describe(e));
+    p.pins.push_back(g);
   }
+  std::sort(p.pins.begin(), p.pins.end());
+  p.pins.erase(std::unique(p.pins.begin(), p.pins.end()), p.pins.end());
+}
+
+// [[cloth]]: a rectangular grid of particles and springs (sim/cloth.h). `clothParticles`
+// counts the particles of all [[cloth]] tables so far (SceneLimits::kMaxClothParticles).
+void readCloth(TableReader& r, SceneSpec& s, long long& clothParticles) {
+  ClothSpec c;
+  ClothParams& p = c.params;
+  readClothGeometry(r, p);
+  readClothResolution(r, p);
+  clothParticles += static_cast<long long>(p.nu) * p.nv;
+  if (clothParticles > SceneLimits::kMaxClothParticles)
+    failClothKey(r, "resolution",
+                 "the [[cloth]] tables hold " + std::to_string(clothParticles) +
+                     " particles together, more than the limit of " +
+                     std::to_string(SceneLimits::kMaxClothParticles));
+  readClothMaterial(r, p);
+  readClothPins(r, p);
   c.frontColor = r.color("front_color", c.frontColor);
   c.backColor = r.color("back_color", c.backColor);
   p.color = c.frontColor;
@@ -694,7 +435,7 @@ void readCloth(Reader& r, SceneSpec& s, long long& clothParticles) {
   s.cloths.push_back(c);
 }
 
-void readEmitter(Reader& r, SceneSpec& s) {
+void readEmitter(TableReader& r, SceneSpec& s) {
   EmitterSpec e;
   EmitterParams& p = e.params;
   const std::string shape = r.string("shape", "point", {"point", "disc", "box"});
@@ -723,6 +464,85 @@ void readEmitter(Reader& r, SceneSpec& s) {
   s.emitters.push_back(e);
 }
 
+// The parsed TOML document; a syntax error is an InputError naming file:line:column.
+toml::table parseToml(const std::string& text, const std::string& path) {
+  try {
+    return toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << path << ":" << e.source().begin.line << ":" << e.source().begin.column
+      << ": TOML syntax error: " << e.description();
+    throw InputError(s.str());
+  }
+}
+
+// Every table of the file, each with its read*() function and then checked for unknown keys.
+void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
+  const toml::table* scene = subTable(top, "scene");
+  if (!scene)
+    throw InputError(path + ":1:1: missing the required table [scene] (with name = \"...\")");
+  auto each = [&](const toml::table* t, const char* where, auto&& fn) {
+    if (!t) return;
+    TableReader r(*t, path, where);
+    fn(r);
+    r.finish();
+  };
+  each(scene, "[scene]", [&](TableReader& r) { readScene(r, s); });
+  each(subTable(top, "solver"), "[solver]", [&](TableReader& r) { readSolver(r, s); });
+  each(subTable(top, "camera"), "[camera]", [&](TableReader& r) { readCamera(r, s); });
+  each(subTable(top, "render"), "[render]", [&](TableReader& r) { readRender(r, s); });
+  each(subTable(top, "video"), "[video]", [&](TableReader& r) { readVideo(r, s); });
+  each(subTable(top, "compare"), "[compare]", [&](TableReader& r) { readCompare(r, s); });
+  for (const auto* t : tableArray(top, "particle"))
+    each(t, "[[particle]]", [&](TableReader& r) { readParticle(r, s); });
+  for (const auto* t : tableArray(top, "particles"))
+    each(t, "[[particles]]", [&](TableReader& r) { readBlock(r, s); });
+  for (const auto* t : tableArray(top, "spring"))
+    each(t, "[[spring]]", [&](TableReader& r) { readSpring(r, s, s.particles.size()); });
+  for (const auto* t : tableArray(top, "force"))
+    each(t, "[[force]]", [&](TableReader& r) { readForce(r, s); });
+  for (const auto* t : tableArray(top, "collider"))
+    each(t, "[[collider]]", [&](TableReader& r) { readCollider(r, s); });
+  for (const auto* t : tableArray(top, "emitter"))
+    each(t, "[[emitter]]", [&](TableReader& r) { readEmitter(r, s); });
+  long long clothParticles = 0;
+  for (const auto* t : tableArray(top, "cloth"))
+    each(t, "[[cloth]]", [&](TableReader& r) { readCloth(r, s, clothParticles); });
+  for (const auto* t : tableArray(top, "field"))
+    each(t, "[[field]]", [&](TableReader& r) { readField(r, s); });
+}
+
+// [compare] lanes of a flow scene need integrators that work on a first-order state.
+void checkCompareOnFlow(const toml::table& root, const std::string& path, const SceneSpec& s) {
+  if (s.fields.empty()) return;
+  for (const auto& name : s.compareIntegrators)
+    if (!worksOnFlow(name))
+      TableReader(*root.get("compare")->as_table(), path, "[compare]")
+          .failTable("integrator \"" + name +
+                     "\" needs the x/v split and cannot integrate a velocity-field scene (use " +
+                     flowIntegratorList() + ")");
+}
+
+// Unknown top-level tables, with a suggestion.
+void checkTopLevel(const toml::table& root, const TableReader& top) {
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    if (std::find(kTopLevel.begin(), kTopLevel.end(), key) != kTopLevel.end()) continue;
+    const std::string near = nearest(key, kTopLevel);
+    top.fail(
+        k.source(), key,
+        "unknown table or key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
+  }
+}
+
+void checkParticleLimit(const SceneSpec& s, const std::string& path) {
+  if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
+    throw InputError(
+        path + ":1:1: the scene would hold up to " + std::to_string(s.maxParticleEstimate()) +
+        " particles at once, more than the limit of " + std::to_string(SceneLimits::kMaxParticles) +
+        " (check [[particles]] count and [[emitter]] rate × lifetime)");
+}
+
 }  // namespace
 
 int SceneSpec::frameCount() const { return static_cast<int>(std::llround(duration * fps)) + 1; }
@@ -740,78 +560,15 @@ long long SceneSpec::maxParticleEstimate() const {
 }
 
 SceneSpec parseSceneText(const std::string& text, const std::string& path) {
-  toml::table root;
-  try {
-    root = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream s;
-    s << path << ":" << e.source().begin.line << ":" << e.source().begin.column
-      << ": TOML syntax error: " << e.description();
-    throw InputError(s.str());
-  }
+  const toml::table root = parseToml(text, path);
   SceneSpec s;
   s.path = path;
-  Reader top(root, path, "scene file:");
-  const toml::table* scene = subTable(top, "scene");
-  if (!scene)
-    throw InputError(path + ":1:1: missing the required table [scene] (with name = \"...\")");
-  {
-    Reader r(*scene, path, "[scene]");
-    readScene(r, s);
-    r.finish();
-  }
-  auto each = [&](const toml::table* t, const char* where, auto&& fn) {
-    if (!t) return;
-    Reader r(*t, path, where);
-    fn(r);
-    r.finish();
-  };
-  each(subTable(top, "solver"), "[solver]", [&](Reader& r) { readSolver(r, s); });
-  each(subTable(top, "camera"), "[camera]", [&](Reader& r) { readCamera(r, s); });
-  each(subTable(top, "render"), "[render]", [&](Reader& r) { readRender(r, s); });
-  each(subTable(top, "video"), "[video]", [&](Reader& r) { readVideo(r, s); });
-  each(subTable(top, "compare"), "[compare]", [&](Reader& r) { readCompare(r, s); });
-  for (const auto* t : tableArray(top, "particle"))
-    each(t, "[[particle]]", [&](Reader& r) { readParticle(r, s); });
-  for (const auto* t : tableArray(top, "particles"))
-    each(t, "[[particles]]", [&](Reader& r) { readBlock(r, s); });
-  for (const auto* t : tableArray(top, "spring"))
-    each(t, "[[spring]]", [&](Reader& r) { readSpring(r, s, s.particles.size()); });
-  for (const auto* t : tableArray(top, "force"))
-    each(t, "[[force]]", [&](Reader& r) { readForce(r, s); });
-  for (const auto* t : tableArray(top, "collider"))
-    each(t, "[[collider]]", [&](Reader& r) { readCollider(r, s); });
-  for (const auto* t : tableArray(top, "emitter"))
-    each(t, "[[emitter]]", [&](Reader& r) { readEmitter(r, s); });
-  long long clothParticles = 0;
-  for (const auto* t : tableArray(top, "cloth"))
-    each(t, "[[cloth]]", [&](Reader& r) { readCloth(r, s, clothParticles); });
-  for (const auto* t : tableArray(top, "field"))
-    each(t, "[[field]]", [&](Reader& r) { readField(r, s); });
+  TableReader top(root, path, "scene file:");
+  readTables(top, path, s);
   checkFlowScene(root, path, s);
-  if (!s.fields.empty())
-    for (const auto& name : s.compareIntegrators)
-      if (!worksOnFlow(name))
-        Reader(*root.get("compare")->as_table(), path, "[compare]")
-            .failTable("integrator \"" + name +
-                       "\" needs the x/v split and cannot integrate a "
-                       "velocity-field scene (use euler, midpoint, rk4 or dopri5)");
-  // Unknown top-level tables, with a suggestion.
-  for (const auto& [k, v] : root) {
-    const std::string key(k.str());
-    if (std::find(kTopLevel.begin(), kTopLevel.end(), key) != kTopLevel.end()) continue;
-    const std::string near = nearest(key, kTopLevel);
-    top.fail(
-        k.source(), key,
-        "unknown table or key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
-  }
-  if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
-    throw InputError(path + ":1:1: the scene would hold up to " +
-                     std::to_string(s.maxParticleEstimate()) +
-                     " particles at once, more than the "
-                     "limit of " +
-                     std::to_string(SceneLimits::kMaxParticles) +
-                     " (check [[particles]] count and [[emitter]] rate × lifetime)");
+  checkCompareOnFlow(root, path, s);
+  checkTopLevel(root, top);
+  checkParticleLimit(s, path);
   return s;
 }
 
@@ -836,12 +593,9 @@ void validateOverrides(const SceneSpec& s) {
   if (s.render.width < 2 || s.render.height < 2 || s.render.width > SceneLimits::kMaxImageSide ||
       s.render.height > SceneLimits::kMaxImageSide)
     bad("--size: expected WxH with each side 2 to 8192");
-  const auto names = contractIntegrators();
-  if (std::find(names.begin(), names.end(), s.integrator) == names.end())
-    bad("--integrator: unknown integrator \"" + s.integrator +
-        "\" (euler | midpoint | rk4 | symplectic-euler | verlet | implicit-euler | dopri5)");
-  if (!makeIntegrator(s.integrator))
-    bad("--integrator: \"" + s.integrator + "\" is not available in this build yet");
+  if (!isIntegrator(s.integrator))
+    bad("--integrator: unknown integrator \"" + s.integrator + "\" (" +
+        joinNames(integratorNames()) + ")");
   if (!s.fields.empty() && !worksOnFlow(s.integrator))
     bad("--integrator: " + flowIntegratorMessage(s.integrator));
   if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
