@@ -255,10 +255,7 @@ void readField(TableReader& r, SceneSpec& s) {
 }
 
 // Integrators that work on a generic first-order state (what a flow scene is).
-const std::vector<std::string>& flowIntegrators() {
-  static const std::vector<std::string> names = {"euler", "midpoint", "rk4", "dopri5"};
-  return names;
-}
+const std::vector<std::string>& flowIntegrators() { return firstOrderIntegratorNames(); }
 bool worksOnFlow(const std::string& integrator) {
   const auto& ok = flowIntegrators();
   return std::find(ok.begin(), ok.end(), integrator) != ok.end();

@@ -63,6 +63,9 @@ class Integrator {
 
 // The names accepted by makeIntegrator, in the order documented.
 const std::vector<std::string>& integratorNames();
+// Those of them that step any OdeSystem, a first-order ẋ = g(x, t) too (the velocity-field
+// scenes): not the second-order methods, not implicit-euler.
+const std::vector<std::string>& firstOrderIntegratorNames();
 // The values IntegratorOptions::cgPreconditioner accepts ([solver] cg_preconditioner).
 const std::vector<std::string>& cgPreconditionerNames();
 // Returns nullptr for an unknown name.
