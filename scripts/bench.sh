@@ -28,32 +28,7 @@ REPS=3
 [ $QUICK = 1 ] && REPS=1
 
 # --- 1M particles, whole process: partsim simulate against the floor ----------------------
-scene() {  # scene COUNT DURATION: gravity + drag + ground plane, symplectic Euler, dt = 1 ms
-  cat <<EOF
-[scene]
-name = "p$1"
-duration = $2
-fps = 10
-seed = 1
-[solver]
-integrator = "symplectic-euler"
-dt = 0.001
-[[particles]]
-count = $1
-min = [-1.0, 0.5, -1.0]
-max = [1.0, 2.0, 1.0]
-velocity_jitter = 2.0
-[[force]]
-type = "gravity"
-[[force]]
-type = "drag"
-k = 0.01
-[[collider]]
-type = "plane"
-restitution = 0.5
-friction = 0.2
-EOF
-}
+source "$ROOT/scripts/bench-scene.inc"  # scene COUNT DURATION
 N=1000000
 STEPS=1000
 [ $QUICK = 1 ] && STEPS=200

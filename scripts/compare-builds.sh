@@ -138,32 +138,7 @@ failed_note() {  # failed_note NAME LABEL: a note row when some run of NAME fail
 }
 
 # --- simulate: 1M particles, whole `partsim simulate` process ------------------------------
-scene() {  # scene COUNT DURATION: bench.sh's scene (gravity + drag + ground plane, dt = 1 ms)
-  cat <<EOF
-[scene]
-name = "p$1"
-duration = $2
-fps = 10
-seed = 1
-[solver]
-integrator = "symplectic-euler"
-dt = 0.001
-[[particles]]
-count = $1
-min = [-1.0, 0.5, -1.0]
-max = [1.0, 2.0, 1.0]
-velocity_jitter = 2.0
-[[force]]
-type = "gravity"
-[[force]]
-type = "drag"
-k = 0.01
-[[collider]]
-type = "plane"
-restitution = 0.5
-friction = 0.2
-EOF
-}
+source scripts/bench-scene.inc  # scene COUNT DURATION: bench.sh's scene
 timed() {  # timed CMD...: CMD's stdout and stderr, then a line "@time wall user rss_kb"
   /usr/bin/time -f "@time %e %U %M" -o "$WORK/time" "$@" 2>&1
   local status=$?
