@@ -1,6 +1,6 @@
 // cmd_cache.cpp — the frame cache on the app side: its manifest and key from a scene, the
-// trace rows of a moment, frame ranges, and `partsim render SCENE --from-cache DIR`, which
-// draws stored frames with the renderer and sinks of `render` and never simulates.
+// trace rows of a moment, frame ranges and the summary texts. `partsim render SCENE
+// --from-cache DIR` itself is render_from_cache.cpp.
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
@@ -9,19 +9,10 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include "app/cache_commands.h"
-#include "app/interrupt.h"
 #include "app/pipeline.h"
-#include "app/progress.h"
 #include "core/error.h"
-#include "core/stopwatch.h"
-#include "io/png_sink.h"
-#include "io/staging_dir.h"
-#include "io/trace.h"
-#include "io/video_sink.h"
-#include "render/renderer.h"
 
 #ifndef PARTSIM_VERSION
 #define PARTSIM_VERSION "unknown"
@@ -174,129 +165,6 @@ std::string cacheSummary(const FrameCacheWriter& cache, int frames) {
                 cache.dir().c_str(), frames, static_cast<double>(cache.bytes()) / 1e6,
                 static_cast<double>(cache.bytes()) / 1e3 / std::max(frames, 1), cache.seconds());
   return b;
-}
-
-int renderFromCache(const SceneSpec& spec, const RunOptions& opt) {
-  Stopwatch wall;
-  installInterruptHandlers();
-  FrameCacheReader cache(opt.fromCache);
-  checkCacheMatches(cache, spec);
-  const int total = cache.manifest().frames;
-  const int last = checkFrameRange(total, opt, "the cache " + cache.dir());
-  const int first = opt.partial ? opt.firstFrame : 0;
-  const int count = last - first + 1;
-
-  // Every file of the range is checked before anything is written: a corrupt cache fails
-  // at once and leaves the output folder as it was.
-  Stopwatch sw;
-  for (int k = first; k <= last; ++k) cache.verify(k);
-  const double verifySeconds = sw.seconds();
-
-  std::unique_ptr<StagingDir> staging;
-  std::string outDir;
-  if (opt.png || opt.video) {
-    outDir = opt.outDir.empty() ? (fs::path("output") / spec.name).string() : opt.outDir;
-    staging = std::make_unique<StagingDir>(outDir);
-  }
-  std::unique_ptr<TraceWriter> trace;
-  if (!opt.tracePath.empty()) trace = std::make_unique<TraceWriter>(opt.tracePath);
-
-  sw.restart();
-  std::unique_ptr<Renderer> renderer;
-  std::unique_ptr<PngSink> png;
-  std::unique_ptr<VideoSink> video;
-  if (staging) {
-    renderer = std::make_unique<Renderer>(spec.render, spec.camera);
-    if (opt.png) {
-      const int workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-      png = std::make_unique<PngSink>(staging->path(), workers, 2 * workers);
-    }
-    if (opt.video)
-      video = std::make_unique<VideoSink>(staging->path() + "/" + spec.name + ".mp4",
-                                          spec.render.width, spec.render.height, spec.fps,
-                                          VideoOptions{spec.video.crf, spec.video.preset});
-  }
-  const double buildSeconds = sw.seconds();
-
-  Progress progress(count, opt.quiet);
-  Frame frame;
-  TraceRows rows;
-  double readSeconds = 0, renderSeconds = 0, readbackSeconds = 0, waitSeconds = 0;
-  // As in runPipeline: frame k is rasterised while frame k-1 goes to the sinks and frame k+1
-  // is read from the cache.
-  std::optional<FramesInFlight> inFlight;
-  if (renderer) inFlight.emplace(*renderer, video.get(), png.get());
-  for (int k = first; k <= last; ++k) {
-    if (interrupted()) {
-      progress.finish();
-      std::fprintf(stderr, "partsim: interrupted at frame %d; partial output removed\n", k);
-      return 128 + interruptSignal();
-    }
-    sw.restart();
-    cache.read(k, frame, rows);
-    readSeconds += sw.seconds();
-    if (trace) trace->write(rows.t, rows.count(), rows.ids.data(), rows.x.data(), rows.v.data());
-    if (inFlight) inFlight->submit(frame, k);
-    progress.update(k - first + 1);
-  }
-  if (inFlight) {
-    inFlight->finish();
-    renderSeconds += inFlight->render;
-    readbackSeconds += inFlight->readback;
-    waitSeconds += inFlight->sinkWait;
-  }
-  sw.restart();
-  if (png) png->finish();
-  if (video) video->finish();
-  double traceSeconds = 0;
-  if (trace) {
-    traceSeconds = trace->seconds();
-    trace->finish();
-  }
-  waitSeconds += sw.seconds();
-  std::string wrote;
-  if (staging) {
-    staging->publish(opt.partial ? StagingDir::Publish::kKeepOthers
-                                 : StagingDir::Publish::kReplaceFrames);
-    wrote = outDir + "/";
-    if (png) wrote += " (" + framesWritten(opt, total) + ")";
-    if (video) wrote += " " + spec.name + ".mp4";
-  }
-  if (!opt.tracePath.empty()) wrote += (wrote.empty() ? "" : ", ") + opt.tracePath;
-  progress.finish();
-
-  std::FILE* out = opt.summaryOut ? opt.summaryOut : stdout;
-  const double w = wall.seconds();
-  std::fprintf(out, "partsim render: %s, frames %d..%d of %d from the cache %s/", spec.name.c_str(),
-               first, last, total, cache.dir().c_str());
-  if (renderer) std::fprintf(out, " at %dx%d", spec.render.width, spec.render.height);
-  std::fprintf(out, " in %.2f s (%.1f frames/s)\n", w, w > 0 ? count / w : 0.0);
-  std::fprintf(out, "  %-10s %8.3f s   checksums of %d frame files\n", "verify", verifySeconds,
-               count);
-  std::fprintf(out, "  %-10s %8.3f s\n", "build", buildSeconds);
-  std::fprintf(out, "  %-10s %8.3f s   read, inflate and decode (no simulation)\n", "read",
-               readSeconds);
-  if (renderer) {
-    std::fprintf(out, "  %-10s %8.3f s   %s\n", "render", renderSeconds,
-                 renderer->description().c_str());
-    std::fprintf(out, "  %-10s %8.3f s\n", "read-back", readbackSeconds);
-    std::fprintf(out, "  passes    ");
-    for (const auto& p : renderer->passStats())
-      if (p.frames > 0) std::fprintf(out, " %s %.3f s (%lld)", p.name.c_str(), p.seconds, p.frames);
-    std::fprintf(out, "\n");
-    if (png)
-      std::fprintf(out, "  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png",
-                   png->encodeSeconds());
-    if (video)
-      std::fprintf(out, "  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n",
-                   "encode", video->encodeSeconds(), spec.video.preset.c_str(), spec.video.crf);
-    std::fprintf(out, "  %-10s %8.3f s   main thread blocked on full PNG/video queues\n", "wait",
-                 waitSeconds);
-  }
-  if (trace) std::fprintf(out, "  %-10s %8.3f s\n", "trace", traceSeconds);
-  if (!wrote.empty()) std::fprintf(out, "  wrote      %s\n", wrote.c_str());
-  std::fflush(out);
-  return kExitOk;
 }
 
 }  // namespace partsim

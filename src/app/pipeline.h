@@ -5,19 +5,12 @@
 #pragma once
 
 #include <cstdio>
-#include <optional>
 #include <string>
 
-#include "core/image.h"
 #include "scene/overrides.h"
 #include "scene/scene_spec.h"
 
 namespace partsim {
-
-struct Frame;
-class Renderer;
-class VideoSink;
-class PngSink;
 
 struct RunOptions {
   bool render = false;  // create a renderer and draw frames
@@ -39,33 +32,9 @@ struct RunOptions {
 };
 inline constexpr int kMaxSubstepHalvings = 8;  // down to dt/256
 
+// `partsim render` and `partsim simulate` (and each scene of `gallery`): the stages are
+// open outputs -> build world, renderer and sinks -> frame loop (app/frame_loop.h) ->
+// finish -> summary. With opt.fromCache, `render --from-cache` (cache_commands.h).
 int runPipeline(const SceneSpec& spec, const RunOptions& opt);
-
-// Whether render loops overlap frame k's rasterisation with handing frame k-1 to the sinks
-// (Renderer::submit); PARTSIM_RENDER_OVERLAP=0 turns it off (the serial order, for A/B runs).
-bool renderOverlap();
-
-// The render loops' one frame in flight (runPipeline, render --from-cache): frame k is
-// submitted and rasterised on llvmpipe's threads while the caller hands frame k-1's image to
-// the sinks and prepares frame k+1; frame k is read back just before frame k+1 is submitted.
-// Serial (read back right after the submit) when renderOverlap() is false.
-class FramesInFlight {
- public:
-  FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png);
-  void submit(const Frame& frame, int index);
-  void finish();  // reads back the last frame and hands it to the sinks
-  double render = 0.0, readback = 0.0, sinkWait = 0.0;  // seconds spent in each
-
- private:
-  void readSubmitted();
-  void pushImage();
-  Renderer& renderer_;
-  VideoSink* video_;
-  PngSink* png_;
-  const bool overlap_;
-  Image image_;
-  int submitted_ = -1;   // submitted and not read back yet, or -1
-  int imageIndex_ = -1;  // the frame in image_, not yet handed to the sinks, or -1
-};
 
 }  // namespace partsim

@@ -1,0 +1,174 @@
+#include "app/run_outputs.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <thread>
+
+#include "app/cache_commands.h"
+#include "core/stopwatch.h"
+#include "io/frame_cache.h"
+#include "io/png_sink.h"
+#include "io/staging_dir.h"
+#include "io/trace.h"
+#include "io/video_sink.h"
+#include "render/renderer.h"
+
+namespace partsim {
+
+// ---- the frame in flight ------------------------------------------------------------------
+
+bool renderOverlap() {
+  const char* env = std::getenv("PARTSIM_RENDER_OVERLAP");
+  return env == nullptr || std::strcmp(env, "0") != 0;
+}
+
+FramesInFlight::FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png)
+    : renderer_(renderer), video_(video), png_(png), overlap_(renderOverlap()) {}
+
+void FramesInFlight::readSubmitted() {
+  Stopwatch sw;
+  renderer_.waitSubmitted();
+  render += sw.seconds();
+  sw.restart();
+  renderer_.readback(image_);
+  readback += sw.seconds();
+  imageIndex_ = submitted_;
+  submitted_ = -1;
+}
+
+void FramesInFlight::pushImage() {
+  Stopwatch sw;
+  if (video_) video_->push(image_);
+  if (png_) png_->push(imageIndex_, std::move(image_));
+  sinkWait += sw.seconds();
+  imageIndex_ = -1;
+}
+
+void FramesInFlight::submit(const Frame& frame, int index) {
+  if (submitted_ >= 0) readSubmitted();  // frame k-1: the renderer is free for frame k
+  Stopwatch sw;
+  renderer_.submit(frame);
+  render += sw.seconds();
+  submitted_ = index;
+  if (!overlap_) readSubmitted();
+  if (imageIndex_ >= 0) pushImage();  // while frame k is rasterised
+}
+
+void FramesInFlight::finish() {
+  if (submitted_ >= 0) readSubmitted();
+  if (imageIndex_ >= 0) pushImage();
+}
+
+// ---- sinks ----------------------------------------------------------------------------------
+
+std::unique_ptr<PngSink> openPngSink(const std::string& dir) {
+  const int workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return std::make_unique<PngSink>(dir, workers, 2 * workers);
+}
+
+std::unique_ptr<VideoSink> openVideoSink(const std::string& path, int width, int height,
+                                         const SceneSpec& spec) {
+  return std::make_unique<VideoSink>(path, width, height, spec.fps,
+                                     VideoOptions{spec.video.crf, spec.video.preset});
+}
+
+// ---- the outputs of a run -----------------------------------------------------------------
+
+RunOutputs::RunOutputs() = default;
+RunOutputs::~RunOutputs() = default;
+
+void RunOutputs::openFiles(const SceneSpec& spec, const RunOptions& opt) {
+  if (opt.render && (opt.png || opt.video)) {
+    outDir_ =
+        opt.outDir.empty() ? (std::filesystem::path("output") / spec.name).string() : opt.outDir;
+    staging_ = std::make_unique<StagingDir>(outDir_);
+  }
+  if (!opt.tracePath.empty()) trace_ = std::make_unique<TraceWriter>(opt.tracePath);
+  if (!opt.cacheDir.empty()) cache_ = openCacheWriter(spec, opt.cacheDir);
+}
+
+void RunOutputs::openRenderer(const SceneSpec& spec, const RunOptions& opt, bool withRenderer) {
+  if (withRenderer) renderer_ = std::make_unique<Renderer>(spec.render, spec.camera);
+  if (staging_ && opt.png) png_ = openPngSink(staging_->path());
+  if (staging_ && opt.video)
+    video_ = openVideoSink(staging_->path() + "/" + spec.name + ".mp4", spec.render.width,
+                           spec.render.height, spec);
+  if (renderer_) inFlight_.emplace(*renderer_, video_.get(), png_.get());
+}
+
+void RunOutputs::submit(const Frame& frame, int index) {
+  if (inFlight_) inFlight_->submit(frame, index);
+}
+
+void RunOutputs::writeTrace(const TraceRows& rows) {
+  trace_->write(rows.t, rows.count(), rows.ids.data(), rows.x.data(), rows.v.data());
+}
+
+std::string RunOutputs::finish(const SceneSpec& spec, const RunOptions& opt, int frames,
+                               StageTimes& st) {
+  if (inFlight_) {
+    inFlight_->finish();
+    st.render += inFlight_->render;
+    st.readback += inFlight_->readback;
+    st.sinkWait += inFlight_->sinkWait;
+  }
+  Stopwatch sw;
+  if (png_) png_->finish();
+  if (video_) video_->finish();
+  if (trace_) {
+    st.trace = trace_->seconds();
+    trace_->finish();
+  }
+  st.sinkWait += sw.seconds();
+  std::string wrote;
+  if (cache_) {
+    cache_->finish();
+    wrote = cacheSummary(*cache_, frames);
+  }
+  if (staging_) {
+    staging_->publish(opt.partial ? StagingDir::Publish::kKeepOthers
+                                  : StagingDir::Publish::kReplaceFrames);
+    wrote += (wrote.empty() ? "" : ", ") + outDir_ + "/";
+    if (png_) wrote += " (" + framesWritten(opt, frames) + ")";
+    if (video_) wrote += " " + spec.name + ".mp4";
+  }
+  if (!opt.tracePath.empty()) wrote += (wrote.empty() ? "" : ", ") + opt.tracePath;
+  return wrote;
+}
+
+// ---- summary lines --------------------------------------------------------------------------
+
+std::FILE* summaryFile(const RunOptions& opt) { return opt.summaryOut ? opt.summaryOut : stdout; }
+
+void printSinkLines(std::FILE* out, const PngSink* png, const VideoSink* video,
+                    const SceneSpec& spec, double sinkWait) {
+  if (png)
+    std::fprintf(out, "  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png",
+                 png->encodeSeconds());
+  if (video)
+    std::fprintf(out, "  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n",
+                 "encode", video->encodeSeconds(), spec.video.preset.c_str(), spec.video.crf);
+  std::fprintf(out, "  %-10s %8.3f s   main thread blocked on full PNG/video queues\n", "wait",
+               sinkWait);
+}
+
+void RunOutputs::printOutputLines(std::FILE* out, const SceneSpec& spec,
+                                  const StageTimes& st) const {
+  if (renderer_) {
+    std::fprintf(out, "  %-10s %8.3f s   %s\n", "render", st.render,
+                 renderer_->description().c_str());
+    std::fprintf(out, "  %-10s %8.3f s\n", "read-back", st.readback);
+    // Only the passes the scene needed ran; each with its CPU time on the render thread
+    // ("finish" is where llvmpipe rasterises everything).
+    std::fprintf(out, "  passes    ");
+    for (const auto& p : renderer_->passStats())
+      if (p.frames > 0) std::fprintf(out, " %s %.3f s (%lld)", p.name.c_str(), p.seconds, p.frames);
+    std::fprintf(out, "\n");
+    printSinkLines(out, png_.get(), video_.get(), spec, st.sinkWait);
+  }
+  if (trace_) std::fprintf(out, "  %-10s %8.3f s\n", "trace", st.trace);
+}
+
+}  // namespace partsim
