@@ -3,8 +3,13 @@
 // at tile size with the scene's camera, composed into a grid with a label per tile, and
 // written as PNG frames + MP4 (+ compare.csv) through the same staging folder and sinks as
 // `render`. Alongside runs a reference (rk4 at the tiles' step / 16 by default;
-// implicit-euler for a scene that uses it); a tile's
-// error is the RMS distance of its free particles to the reference's, matched by id.
+// implicit-euler for a scene that uses it); a tile's error is the RMS distance of its free
+// particles to the reference's, matched by id.
+//
+// Stages: plan (every input checked, before any output exists) -> open the staging folder
+// -> build worlds, reference, renderer and sinks -> frame loop (app/frame_loop.h: simulate
+// and measure -> draw the tiles and compose the grid -> CSV rows, PNG, MP4) -> finish ->
+// summary.
 //
 // Choices (README "compare"): [compare] lanes of a scene are not drawn — their integrators
 // are the default tile list and the tiles show the base scene; a tile whose simulation
@@ -16,12 +21,14 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
-#include <thread>
 
 #include "app/compare.h"
+#include "app/frame_loop.h"
 #include "app/interrupt.h"
 #include "app/progress.h"
+#include "app/run_outputs.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "io/compare_tiles.h"
@@ -151,7 +158,8 @@ void csvRow(std::ostringstream& csv, int k, double time, const Tile& t) {
 
 // Advances one world to `target` and runs the guard; a partsim error stops it.
 // Returns false (and fills kind/message) when it did not get there in a good state.
-bool advance(World& w, double target, double& seconds, std::string& kind, std::string& message) {
+bool advanceGuarded(World& w, double target, double& seconds, std::string& kind,
+                    std::string& message) {
   Stopwatch sw;
   try {
     w.advanceTo(target);
@@ -169,280 +177,402 @@ bool advance(World& w, double target, double& seconds, std::string& kind, std::s
   return true;
 }
 
-}  // namespace
+// ---- plan: the scene, the integrators, the grid ----------------------------------------------
 
-int cmdCompare(const CompareOptions& o) {
-  Stopwatch wall;
-  installInterruptHandlers();
+// Everything decided from the options and the scene, all checked before any output exists.
+struct ComparePlan {
+  SceneSpec spec;         // the base scene at the video's size, without [compare] lanes
+  bool hadLanes = false;  // the scene had [compare] lanes (their integrators are the tiles)
+  std::vector<std::string> names;    // one tile per integrator
+  std::vector<SceneSpec> tileSpecs;  // spec with the tile's integrator, at tile size
+  TileGrid grid;
+  std::string refName;  // the reference's integrator
+  SceneSpec refSpec;    // its scene (dt set when the worlds are built)
+  double h = 0.0;       // the tiles' step: what World::advanceTo takes for spec.dt
+  int frames = 0;
+  std::string outDir, videoName;
+};
 
-  // --- the scene, the integrators, the grid: all input checked before any output exists ---
+// validateOverrides(s), its "--integrator:" messages renamed to `flag` (the flag that set it).
+void validateAs(const SceneSpec& s, const std::string& flag) {
+  try {
+    validateOverrides(s);
+  } catch (const InputError& e) {
+    std::string m = e.what();
+    if (m.rfind("--integrator:", 0) == 0) m = flag + ":" + m.substr(13);
+    throw InputError(m);
+  }
+}
+
+// The scene at the video's size (--size is the whole video, not a tile); `sceneAspect` is the
+// scene's own width/height, which its camera was framed for.
+SceneSpec loadCompareScene(const CompareOptions& o, double& sceneAspect) {
   Overrides noSize = o.overrides;
   noSize.width.reset();
   noSize.height.reset();
   SceneSpec spec = loadScene(o.scene, noSize);
-  const double sceneAspect = static_cast<double>(spec.render.width) / spec.render.height;
+  sceneAspect = static_cast<double>(spec.render.width) / spec.render.height;
   if (o.overrides.width) spec.render.width = *o.overrides.width;
   if (o.overrides.height) spec.render.height = *o.overrides.height;
   validateOverrides(spec);
-  const bool hadLanes = !spec.compareIntegrators.empty();
-  std::vector<std::string> names;
-  if (!o.integrators.empty())
-    names = parseIntegrators(o.integrators);
-  else if (hadLanes)
-    names = spec.compareIntegrators;
-  else
-    names = spec.fields.empty() ? kDefaultIntegrators : kDefaultFlowIntegrators;
-  spec.compareIntegrators.clear();  // tiles, not lanes: every tile shows the base scene
+  return spec;
+}
 
+std::vector<std::string> tileIntegrators(const CompareOptions& o, const SceneSpec& spec) {
+  if (!o.integrators.empty()) return parseIntegrators(o.integrators);
+  if (!spec.compareIntegrators.empty()) return spec.compareIntegrators;
+  return spec.fields.empty() ? kDefaultIntegrators : kDefaultFlowIntegrators;
+}
+
+TileGrid layoutGrid(const SceneSpec& spec, std::size_t tiles, double sceneAspect) {
   const int width = spec.render.width, height = spec.render.height;
-  const TileGrid grid = layoutTiles(width, height, static_cast<int>(names.size()), sceneAspect);
+  const TileGrid grid = layoutTiles(width, height, static_cast<int>(tiles), sceneAspect);
   if (grid.tileW < 16 || grid.tileH < 16)
     throw InputError("--size: " + std::to_string(width) + "x" + std::to_string(height) +
-                     " is too small for " + std::to_string(names.size()) +
+                     " is too small for " + std::to_string(tiles) +
                      " tiles (each needs at least 16x16 pixels)");
-  std::vector<SceneSpec> tileSpecs;
-  for (const auto& name : names) {
-    SceneSpec s = spec;
+  return grid;
+}
+
+void planTiles(ComparePlan& p) {
+  for (const auto& name : p.names) {
+    SceneSpec s = p.spec;
     s.integrator = name;
-    s.render.width = grid.tileW;
-    s.render.height = grid.tileH;
-    try {
-      validateOverrides(s);
-    } catch (const InputError& e) {
-      std::string m = e.what();
-      if (m.rfind("--integrator:", 0) == 0) m = "--integrators:" + m.substr(13);
-      throw InputError(m);
-    }
-    tileSpecs.push_back(std::move(s));
+    s.render.width = p.grid.tileW;
+    s.render.height = p.grid.tileH;
+    validateAs(s, "--integrators");
+    p.tileSpecs.push_back(std::move(s));
   }
+}
+
+void planReference(const CompareOptions& o, ComparePlan& p) {
   if (o.referenceSubsteps < 0) throw InputError("--reference-substeps: expected 0 or more");
   // Explicit references blow up on the stiff springs an implicit-euler scene was made for.
-  const std::string refName =
-      !o.reference.empty() ? o.reference
-                           : (spec.integrator == "implicit-euler" ? "implicit-euler" : "rk4");
-  SceneSpec refSpec = spec;
-  refSpec.integrator = refName;
-  if (o.referenceSubsteps > 0) {
-    try {
-      validateOverrides(refSpec);
-    } catch (const InputError& e) {
-      std::string m = e.what();
-      if (m.rfind("--integrator:", 0) == 0) m = "--reference:" + m.substr(13);
-      throw InputError(m);
-    }
-  }
+  p.refName = !o.reference.empty()
+                  ? o.reference
+                  : (p.spec.integrator == "implicit-euler" ? "implicit-euler" : "rk4");
+  p.refSpec = p.spec;
+  p.refSpec.integrator = p.refName;
+  if (o.referenceSubsteps > 0) validateAs(p.refSpec, "--reference");
+}
 
-  const std::string outDir =
-      o.outDir.empty() ? (fs::path("output") / (spec.name + "-compare")).string() : o.outDir;
-  const std::string videoName = spec.name + "-compare.mp4";
-  StagingDir staging(outDir);
+ComparePlan planCompare(const CompareOptions& o) {
+  ComparePlan p;
+  double sceneAspect = 1.0;
+  p.spec = loadCompareScene(o, sceneAspect);
+  p.hadLanes = !p.spec.compareIntegrators.empty();
+  p.names = tileIntegrators(o, p.spec);
+  p.spec.compareIntegrators.clear();  // tiles, not lanes: every tile shows the base scene
+  p.grid = layoutGrid(p.spec, p.names.size(), sceneAspect);
+  planTiles(p);
+  planReference(o, p);
+  p.outDir =
+      o.outDir.empty() ? (fs::path("output") / (p.spec.name + "-compare")).string() : o.outDir;
+  p.videoName = p.spec.name + "-compare.mp4";
+  const double interval = 1.0 / p.spec.fps;
+  p.h = interval / std::ceil(interval / p.spec.dt - 1e-9);
+  p.frames = p.spec.frameCount();
+  return p;
+}
 
-  // --- worlds, reference, renderer, sinks ---
+// ---- the run: the frame loop's stages --------------------------------------------------------
+
+struct CompareTimes {
+  double build = 0, render = 0, readback = 0, compose = 0, wait = 0;
+};
+
+class CompareRun final : public FrameStages {
+ public:
+  CompareRun(const ComparePlan& plan, const CompareOptions& o);
+  void advance(int k) override;  // every live tile, then the reference; errors, drift, labels
+  void draw(int k) override;     // each live tile through the one renderer; the grid composed
+  void write(int k) override;    // CSV rows, the composite to the MP4 and PNG sinks
+  void finish();                 // drain the sinks, write compare.csv, publish the folder
+  void printSummary(double wall) const;
+  Progress& progress() { return *progress_; }
+
+ private:
+  void buildTiles();
+  void buildReference();
+  void advanceTile(Tile& t, int k, double target);
+  void stopTile(Tile& t, int k, double target, const std::string& kind, const std::string& msg);
+  void advanceReference(double target);
+  void measure();
+  void renderTiles(int k);
+  void compose();
+  void printTileRow(const Tile& t) const;
+  void printReferenceLines() const;
+  void printTimes() const;
+
+  const ComparePlan& plan_;
+  const CompareOptions& o_;
+  StagingDir staging_;  // first: an unwritable folder fails before any world is built
+  std::vector<Tile> tiles_;
+  Reference ref_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<PngSink> png_;
+  std::unique_ptr<VideoSink> video_;
+  CompareTimes times_;
+  std::ostringstream csv_;
+  std::vector<std::string> legend_;
+  Frame frame_;
+  Image composite_;
+  std::optional<Progress> progress_;
+};
+
+CompareRun::CompareRun(const ComparePlan& plan, const CompareOptions& o)
+    : plan_(plan), o_(o), staging_(plan.outDir) {
   Stopwatch sw;
-  const double interval = 1.0 / spec.fps;
-  const double h = interval / std::ceil(interval / spec.dt - 1e-9);  // what World::advanceTo takes
-  std::vector<Tile> tiles(names.size());
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    Tile& t = tiles[i];
-    t.name = names[i];
-    t.world = buildWorld(tileSpecs[i]);
+  buildTiles();
+  buildReference();
+  renderer_ = std::make_unique<Renderer>(plan.tileSpecs.front().render, plan.spec.camera);
+  if (o.png) png_ = openPngSink(staging_.path());
+  const int width = plan.spec.render.width, height = plan.spec.render.height;
+  video_ = openVideoSink(staging_.path() + "/" + plan.videoName, width, height, plan.spec);
+  times_.build = sw.seconds();
+
+  csv_ << "frame,t,integrator,status,steps,sim_seconds,ms_per_frame,error_rms,error_max,matched,"
+          "drift\n";
+  legend_ = {"err: RMS distance of the free particles",
+             o.referenceSubsteps > 0 ? "  to " + plan.refName + " at dt/" +
+                                           std::to_string(o.referenceSubsteps) + ", metres"
+                                     : std::string("  (no reference run)"),
+             "drift: |E - E0| / |E0|", "cost: simulation wall time per frame"};
+  composite_ = Image(width, height);
+  progress_.emplace(plan.frames, o.quiet);
+}
+
+void CompareRun::buildTiles() {
+  tiles_.resize(plan_.names.size());
+  for (std::size_t i = 0; i < tiles_.size(); ++i) {
+    Tile& t = tiles_[i];
+    t.name = plan_.names[i];
+    t.world = buildWorld(plan_.tileSpecs[i]);
     t.e0 = t.world->energy();
     t.driftMeaningful = t.world->emitters.empty() && std::abs(t.e0) > 0.0;
-    t.label.title = titleOf(t, spec, h);
+    t.label.title = titleOf(t, plan_.spec, plan_.h);
   }
-  Reference ref;
-  if (o.referenceSubsteps > 0) {
-    refSpec.dt = h / o.referenceSubsteps;
-    ref.world = buildWorld(refSpec);
-    // The same resting-contact threshold as the tiles (it is derived from the step): the
-    // reference differs from them in the integration only.
-    ref.world->restSpeed = tiles.front().world->restSpeed;
-    ref.alive = true;
-  }
-  Renderer renderer(tileSpecs.front().render, spec.camera);
-  std::unique_ptr<PngSink> png;
-  if (o.png) {
-    const int workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    png = std::make_unique<PngSink>(staging.path(), workers, 2 * workers);
-  }
-  VideoSink video(staging.path() + "/" + videoName, width, height, spec.fps,
-                  VideoOptions{spec.video.crf, spec.video.preset});
-  const double buildSeconds = sw.seconds();
+}
 
-  std::ostringstream csv;
-  csv << "frame,t,integrator,status,steps,sim_seconds,ms_per_frame,error_rms,error_max,matched,"
-         "drift\n";
-  const std::vector<std::string> legend = {
-      "err: RMS distance of the free particles",
-      o.referenceSubsteps > 0
-          ? "  to " + refName + " at dt/" + std::to_string(o.referenceSubsteps) + ", metres"
-          : std::string("  (no reference run)"),
-      "drift: |E - E0| / |E0|", "cost: simulation wall time per frame"};
+void CompareRun::buildReference() {
+  if (o_.referenceSubsteps <= 0) return;
+  SceneSpec refSpec = plan_.refSpec;
+  refSpec.dt = plan_.h / o_.referenceSubsteps;
+  ref_.world = buildWorld(refSpec);
+  // The same resting-contact threshold as the tiles (it is derived from the step): the
+  // reference differs from them in the integration only.
+  ref_.world->restSpeed = tiles_.front().world->restSpeed;
+  ref_.alive = true;
+}
 
-  const int frames = spec.frameCount();
-  Progress progress(frames, o.quiet);
-  double renderSeconds = 0.0, readbackSeconds = 0.0, composeSeconds = 0.0, waitSeconds = 0.0;
-  Frame frame;
-  Image composite(width, height);
-  for (int k = 0; k < frames; ++k) {
-    if (interrupted()) {
-      progress.finish();
-      std::fprintf(stderr, "partsim: interrupted at frame %d/%d; partial output removed\n", k,
-                   frames);
-      return 128 + interruptSignal();
+// ---- advance: simulate and measure ----
+
+void CompareRun::advance(int k) {
+  const double target = static_cast<double>(k) / plan_.spec.fps;  // as `render` computes it
+  for (Tile& t : tiles_)
+    if (!t.stopped) advanceTile(t, k, target);  // k = 0: the guard on the initial state
+  if (ref_.alive) advanceReference(target);
+  measure();
+}
+
+void CompareRun::advanceTile(Tile& t, int k, double target) {
+  std::string kind, message;
+  const bool ok = advanceGuarded(*t.world, target, t.simSeconds, kind, message);
+  if (k > 0) ++t.framesAdvanced;
+  if (!ok) stopTile(t, k, target, kind, message);
+}
+
+// The tile freezes on its last good frame, greyed; the run goes on.
+void CompareRun::stopTile(Tile& t, int k, double target, const std::string& kind,
+                          const std::string& msg) {
+  t.stopped = true;
+  t.stopKind = kind;
+  t.stopMessage = msg;
+  t.stopTime = target;
+  t.stopStep = t.world->steps();
+  t.lastGoodFrame = k - 1;
+  if (!t.image.empty()) greyOut(t.image, {0, 0, t.image.width, t.image.height});
+  updateLabel(t);  // the cost with the failed frame; error and drift as last measured
+  progress_->finish();
+  std::fprintf(stderr, "partsim compare: %s: %s (its tile stays on frame %d)\n", t.name.c_str(),
+               msg.c_str(), std::max(0, k - 1));
+}
+
+// A failed reference leaves the errors n/a from this frame on.
+void CompareRun::advanceReference(double target) {
+  std::string kind, message;
+  if (advanceGuarded(*ref_.world, target, ref_.seconds, kind, message)) return;
+  ref_.alive = false;
+  ref_.failure = "became " + std::string(kind == "UNSTABLE" ? "unstable" : "failed") +
+                 " at t <= " + format("%.4g", target) +
+                 " s: errors n/a from then on (try a larger --reference-substeps, or "
+                 "--reference implicit-euler for stiff springs)";
+  progress_->finish();
+  std::fprintf(stderr,
+               "partsim compare: the reference (%s at dt/%d): %s (errors n/a from "
+               "here on)\n",
+               plan_.refName.c_str(), o_.referenceSubsteps, message.c_str());
+}
+
+// Error against the reference, energy drift (frozen tiles keep their values).
+void CompareRun::measure() {
+  for (Tile& t : tiles_) {
+    if (t.stopped) continue;
+    if (ref_.alive) {
+      t.error = positionError(t.world->particles, ref_.world->particles);
+      t.errorKnown = t.error.matched > 0;
+    } else {
+      t.errorKnown = false;
     }
-    const double target = static_cast<double>(k) / spec.fps;  // as `render` computes it
-    // Simulate: every live tile, then the reference (k = 0: the guard on the initial state).
-    for (Tile& t : tiles) {
-      if (t.stopped) continue;
-      std::string kind, message;
-      const bool ok = k == 0 ? advance(*t.world, 0.0, t.simSeconds, kind, message)
-                             : advance(*t.world, target, t.simSeconds, kind, message);
-      if (k > 0) ++t.framesAdvanced;
-      if (!ok) {
-        t.stopped = true;
-        t.stopKind = kind;
-        t.stopMessage = message;
-        t.stopTime = target;
-        t.stopStep = t.world->steps();
-        t.lastGoodFrame = k - 1;
-        if (!t.image.empty()) greyOut(t.image, {0, 0, t.image.width, t.image.height});
-        updateLabel(t);  // the cost with the failed frame; error and drift as last measured
-        progress.finish();
-        std::fprintf(stderr, "partsim compare: %s: %s (its tile stays on frame %d)\n",
-                     t.name.c_str(), message.c_str(), std::max(0, k - 1));
-      }
-    }
-    if (ref.alive) {
-      std::string kind, message;
-      if (!advance(*ref.world, target, ref.seconds, kind, message)) {
-        ref.alive = false;
-        ref.failure = "became " + std::string(kind == "UNSTABLE" ? "unstable" : "failed") +
-                      " at t <= " + format("%.4g", target) +
-                      " s: errors n/a from then on (try a larger --reference-substeps, or "
-                      "--reference implicit-euler for stiff springs)";
-        progress.finish();
-        std::fprintf(stderr,
-                     "partsim compare: the reference (%s at dt/%d): %s (errors n/a from "
-                     "here on)\n",
-                     refName.c_str(), o.referenceSubsteps, message.c_str());
-      }
-    }
-    // Measure: error against the reference, energy drift (frozen tiles keep their values).
-    for (Tile& t : tiles) {
-      if (t.stopped) continue;
-      if (ref.alive) {
-        t.error = positionError(t.world->particles, ref.world->particles);
-        t.errorKnown = t.error.matched > 0;
-      } else {
-        t.errorKnown = false;
-      }
-      if (t.driftMeaningful) t.drift = std::abs(t.world->energy() - t.e0) / std::abs(t.e0);
-      updateLabel(t);
-    }
-    // Draw: each live tile through the one renderer; compose the grid with the labels.
-    for (Tile& t : tiles) {
-      if (t.stopped) continue;
-      sw.restart();
-      t.world->fillFrame(frame);
-      frame.index = k;
-      renderer.render(frame);
-      renderSeconds += sw.seconds();
-      sw.restart();
-      renderer.readback(t.image);
-      readbackSeconds += sw.seconds();
-    }
+    if (t.driftMeaningful) t.drift = std::abs(t.world->energy() - t.e0) / std::abs(t.e0);
+    updateLabel(t);
+  }
+}
+
+// ---- draw: render the tiles, compose the grid ----
+
+void CompareRun::draw(int k) {
+  renderTiles(k);
+  compose();
+}
+
+void CompareRun::renderTiles(int k) {
+  Stopwatch sw;
+  for (Tile& t : tiles_) {
+    if (t.stopped) continue;
     sw.restart();
-    fillBackground(composite);
-    for (std::size_t i = 0; i < tiles.size(); ++i) {
-      Tile& t = tiles[i];
-      const Rect at = grid.tile(static_cast<int>(i));
-      if (!t.image.empty()) blitTile(composite, t.image, at);
-      drawTileLabel(composite, at, t.label);
-      if (t.stopped)
-        drawBanner(composite, at, t.stopKind + " at t = " + format("%.3g", t.stopTime) + " s");
-    }
-    if (grid.cells() > static_cast<int>(tiles.size()))
-      drawTextLines(composite, grid.tile(static_cast<int>(tiles.size())), legend);
-    for (const Tile& t : tiles) csvRow(csv, k, target, t);
-    composeSeconds += sw.seconds();
+    t.world->fillFrame(frame_);
+    frame_.index = k;
+    renderer_->render(frame_);
+    times_.render += sw.seconds();
     sw.restart();
-    video.push(composite);
-    if (png) png->push(k, composite);
-    waitSeconds += sw.seconds();
-    progress.update(k + 1);
+    renderer_->readback(t.image);
+    times_.readback += sw.seconds();
   }
+}
 
+void CompareRun::compose() {
+  Stopwatch sw;
+  const TileGrid& grid = plan_.grid;
+  fillBackground(composite_);
+  for (std::size_t i = 0; i < tiles_.size(); ++i) {
+    const Tile& t = tiles_[i];
+    const Rect at = grid.tile(static_cast<int>(i));
+    if (!t.image.empty()) blitTile(composite_, t.image, at);
+    drawTileLabel(composite_, at, t.label);
+    if (t.stopped)
+      drawBanner(composite_, at, t.stopKind + " at t = " + format("%.3g", t.stopTime) + " s");
+  }
+  if (grid.cells() > static_cast<int>(tiles_.size()))
+    drawTextLines(composite_, grid.tile(static_cast<int>(tiles_.size())), legend_);
+  times_.compose += sw.seconds();
+}
+
+// ---- write: CSV rows and the sinks ----
+
+void CompareRun::write(int k) {
+  Stopwatch sw;
+  const double time = static_cast<double>(k) / plan_.spec.fps;
+  for (const Tile& t : tiles_) csvRow(csv_, k, time, t);
+  times_.compose += sw.seconds();
   sw.restart();
-  if (png) png->finish();
-  video.finish();
-  {
-    const std::string path = staging.path() + "/compare.csv";
-    std::ofstream out(path, std::ios::binary);
-    out << csv.str();
-    if (!out.good()) throw RunError("writing " + path + " failed");
-  }
-  waitSeconds += sw.seconds();
-  staging.publish();
-  progress.finish();
+  video_->push(composite_);
+  if (png_) png_->push(k, composite_);
+  times_.wait += sw.seconds();
+}
 
-  // --- summary ---
-  std::printf(
-      "partsim compare: %s, %zu integrators, %d frames at %dx%d (%dx%d tiles of %dx%d) "
-      "in %.2f s\n",
-      spec.name.c_str(), tiles.size(), frames, width, height, grid.cols, grid.rows, grid.tileW,
-      grid.tileH, wall.seconds());
-  if (hadLanes)
-    std::printf("  the scene's [compare] lanes are not drawn: each tile shows the base scene\n");
-  std::printf("  %-17s %-11s %9s %9s %10s %12s %12s  %s\n", "integrator", "step", "steps", "sim s",
-              "ms/frame", "err rms (m)", "drift", "result");
-  int stoppedCount = 0;
-  for (const Tile& t : tiles) {
-    const std::string step = t.world->integrator->adaptive() ? "adaptive" : format("%.4g s", h);
-    const std::string err = t.errorKnown ? format("%.3e", t.error.rms) : std::string("n/a");
-    const std::string drift = t.driftMeaningful ? format("%.3e", t.drift) : std::string("n/a");
-    std::string result = "stable";
-    if (t.stopped) {
-      ++stoppedCount;
-      result = (t.stopKind == "UNSTABLE" ? "UNSTABLE by step " : "FAILED by step ") +
-               std::to_string(t.stopStep) + " (t <= " + format("%.4g", t.stopTime) +
-               " s), frozen on frame " + std::to_string(std::max(0, t.lastGoodFrame));
-    }
-    std::printf("  %-17s %-11s %9lld %9.3f %10.4f %12s %12s  %s\n", t.name.c_str(), step.c_str(),
-                t.world->steps(), t.simSeconds,
-                t.framesAdvanced > 0 ? 1e3 * t.simSeconds / t.framesAdvanced : 0.0, err.c_str(),
-                drift.c_str(), result.c_str());
-  }
-  if (ref.world)
-    std::printf("  reference  %s at %.4g s (dt/%d): %lld steps, %.3f s%s\n", refName.c_str(),
-                h / o.referenceSubsteps, o.referenceSubsteps, ref.world->steps(), ref.seconds,
-                ref.alive ? "" : ("; " + ref.failure).c_str());
+void CompareRun::finish() {
+  Stopwatch sw;
+  if (png_) png_->finish();
+  video_->finish();
+  const std::string path = staging_.path() + "/compare.csv";
+  std::ofstream out(path, std::ios::binary);
+  out << csv_.str();
+  if (!out.good()) throw RunError("writing " + path + " failed");
+  out.close();
+  times_.wait += sw.seconds();
+  staging_.publish();
+}
+
+// ---- summary ----
+
+void CompareRun::printTileRow(const Tile& t) const {
+  const std::string step = t.world->integrator->adaptive() ? "adaptive" : format("%.4g s", plan_.h);
+  const std::string err = t.errorKnown ? format("%.3e", t.error.rms) : std::string("n/a");
+  const std::string drift = t.driftMeaningful ? format("%.3e", t.drift) : std::string("n/a");
+  std::string result = "stable";
+  if (t.stopped)
+    result = (t.stopKind == "UNSTABLE" ? "UNSTABLE by step " : "FAILED by step ") +
+             std::to_string(t.stopStep) + " (t <= " + format("%.4g", t.stopTime) +
+             " s), frozen on frame " + std::to_string(std::max(0, t.lastGoodFrame));
+  std::printf("  %-17s %-11s %9lld %9.3f %10.4f %12s %12s  %s\n", t.name.c_str(), step.c_str(),
+              t.world->steps(), t.simSeconds,
+              t.framesAdvanced > 0 ? 1e3 * t.simSeconds / t.framesAdvanced : 0.0, err.c_str(),
+              drift.c_str(), result.c_str());
+}
+
+void CompareRun::printReferenceLines() const {
+  if (ref_.world)
+    std::printf("  reference  %s at %.4g s (dt/%d): %lld steps, %.3f s%s\n", plan_.refName.c_str(),
+                plan_.h / o_.referenceSubsteps, o_.referenceSubsteps, ref_.world->steps(),
+                ref_.seconds, ref_.alive ? "" : ("; " + ref_.failure).c_str());
   else
     std::printf("  reference  none (--reference-substeps 0): errors n/a\n");
   std::printf(
       "  err = RMS over the free particles (matched by id) of the distance to the "
       "reference at the same frame; drift = |E - E0| / |E0| (n/a with emitters or E0 = 0)\n");
-  if (stoppedCount > 0) {
+  const bool anyStopped =
+      std::any_of(tiles_.begin(), tiles_.end(), [](const Tile& t) { return t.stopped; });
+  if (anyStopped) {
     std::printf("  unstable:");
-    for (const Tile& t : tiles)
+    for (const Tile& t : tiles_)
       if (t.stopped) std::printf(" %s (t <= %.4g s)", t.name.c_str(), t.stopTime);
     std::printf("\n");
   }
-  std::printf("  %-10s %8.3f s\n", "build", buildSeconds);
-  std::printf("  %-10s %8.3f s   %s\n", "render", renderSeconds, renderer.description().c_str());
-  std::printf("  %-10s %8.3f s\n", "read-back", readbackSeconds);
-  std::printf("  %-10s %8.3f s   grid, labels, CSV\n", "compose", composeSeconds);
-  if (png)
-    std::printf("  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png",
-                png->encodeSeconds());
-  std::printf("  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n", "encode",
-              video.encodeSeconds(), spec.video.preset.c_str(), spec.video.crf);
-  std::printf("  %-10s %8.3f s   main thread blocked on full PNG/video queues\n", "wait",
-              waitSeconds);
-  std::printf("  wrote      %s/%s %s compare.csv\n", outDir.c_str(),
-              png ? (" (" + std::to_string(frames) + " PNG frames)").c_str() : "",
-              videoName.c_str());
+}
+
+void CompareRun::printTimes() const {
+  std::printf("  %-10s %8.3f s\n", "build", times_.build);
+  std::printf("  %-10s %8.3f s   %s\n", "render", times_.render, renderer_->description().c_str());
+  std::printf("  %-10s %8.3f s\n", "read-back", times_.readback);
+  std::printf("  %-10s %8.3f s   grid, labels, CSV\n", "compose", times_.compose);
+  printSinkLines(stdout, png_.get(), video_.get(), plan_.spec, times_.wait);
+}
+
+void CompareRun::printSummary(double wall) const {
+  const SceneSpec& spec = plan_.spec;
+  const TileGrid& grid = plan_.grid;
+  std::printf(
+      "partsim compare: %s, %zu integrators, %d frames at %dx%d (%dx%d tiles of %dx%d) "
+      "in %.2f s\n",
+      spec.name.c_str(), tiles_.size(), plan_.frames, spec.render.width, spec.render.height,
+      grid.cols, grid.rows, grid.tileW, grid.tileH, wall);
+  if (plan_.hadLanes)
+    std::printf("  the scene's [compare] lanes are not drawn: each tile shows the base scene\n");
+  std::printf("  %-17s %-11s %9s %9s %10s %12s %12s  %s\n", "integrator", "step", "steps", "sim s",
+              "ms/frame", "err rms (m)", "drift", "result");
+  for (const Tile& t : tiles_) printTileRow(t);
+  printReferenceLines();
+  printTimes();
+  std::printf("  wrote      %s/%s %s compare.csv\n", plan_.outDir.c_str(),
+              png_ ? (" (" + std::to_string(plan_.frames) + " PNG frames)").c_str() : "",
+              plan_.videoName.c_str());
   std::fflush(stdout);
+}
+
+}  // namespace
+
+int cmdCompare(const CompareOptions& o) {
+  Stopwatch wall;
+  installInterruptHandlers();
+  const ComparePlan plan = planCompare(o);
+  CompareRun run(plan, o);
+  const int rc = runFrameLoop({.first = 0, .last = plan.frames - 1, .total = plan.frames},
+                              run.progress(), run);
+  if (rc != kExitOk) return rc;
+  run.finish();
+  run.progress().finish();
+  run.printSummary(wall.seconds());
   return kExitOk;
 }
 
