@@ -75,211 +75,303 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   return o;
 }
 
-}  // namespace
+const char* const kSubstepHelp =
+    "When the blow-up guard fires, retry the frame from its start at dt/2, dt/4, ... (up to "
+    "dt/256); the summary lists the retried frames";
 
-int main(int argc, char** argv) {
-  CLI::App app{"partsim — physically based particle animations, rendered headlessly"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", "partsim 0.1.0");
+// One struct per subcommand: add() declares its options (in the order --help lists them),
+// run() turns the parsed values into the command's options and runs it.
 
-  CommonFlags rf;
-  RunOptions ro;
+struct RenderCommand {
+  CLI::App* cmd = nullptr;
+  CommonFlags flags;
+  RunOptions opt;
   bool noPng = false, noVideo = false;
-  auto* render = app.add_subcommand("render", "Simulate and render frames (PNG) and a video (MP4)");
-  addSceneOverrides(render, rf, true);
-  render->add_option("-o,--output", ro.outDir, "Output folder (default: output/<scene name>)");
-  render->add_flag("--no-png", noPng, "Do not write PNG frames");
-  render->add_flag("--no-video", noVideo, "Do not write the MP4");
-  render->add_option("--trace", ro.tracePath, "Also write the trace CSV");
-  render->add_flag("-q,--quiet", ro.quiet, "No progress line on stderr");
-  addGLOption(render, rf.gl);
   std::string frameRange;
-  render->add_option("--from-cache", ro.fromCache,
-                     "Draw the frames stored by `simulate --cache DIR` (no simulation)");
-  render->add_option("--frames", frameRange,
-                     "Only frames A to B, inclusive (A:B); no MP4; other frames in the output "
-                     "folder stay (shards)");
-  const char* substepHelp =
-      "When the blow-up guard fires, retry the frame from its start at dt/2, dt/4, ... (up to "
-      "dt/256); the summary lists the retried frames";
-  render->add_flag("--substep-on-instability", ro.substepOnInstability, substepHelp);
-  addThreadsOption(render, rf);
 
-  CommonFlags sf;
-  RunOptions so;
-  auto* simulate = app.add_subcommand("simulate", "Simulate without rendering (no GL context)");
-  addSceneOverrides(simulate, sf, true);
-  simulate->add_option("--trace", so.tracePath, "Write the trace CSV (t,id,x,y,z,vx,vy,vz)");
-  simulate->add_option("--cache", so.cacheDir,
-                       "Store every frame's state in this folder for `render --from-cache`");
-  simulate->add_flag("-q,--quiet", so.quiet, "No progress line on stderr");
-  simulate->add_flag("--substep-on-instability", so.substepOnInstability, substepHelp);
-  addThreadsOption(simulate, sf);
-
-  CommonFlags cf;
-  auto* check = app.add_subcommand("check", "Validate a scene and print what it would simulate");
-  addSceneOverrides(check, cf, true);
-
-  DiffOptions dopt;
-  std::string maxDiffering = "0";
-  auto* diff = app.add_subcommand("diff", "Compare two PNG images");
-  diff->add_option("a", dopt.a, "First image (or folder of frame_*.png)")->required();
-  diff->add_option("b", dopt.b, "Second image (or folder of frame_*.png)")->required();
-  diff->add_option("--diff", dopt.diffOut, "Write a picture of where they differ");
-  DiffSheetOptions sheet;
-  diff->add_option("--sheet", sheet.path,
-                   "Two folders: write the contact sheet of the worst frames here (default: " +
-                       std::string(kDefaultDiffSheet) + " in the current folder)");
-  auto* sheetRows = diff->add_option("--sheet-rows", sheet.rows,
-                                     "Two folders: worst frames on the sheet (0: no sheet)")
-                        ->capture_default_str()
-                        ->check(CLI::Range(0, 1000));
-  diff->add_option("--threshold", dopt.threshold,
-                   "Channel difference (0-255) above which a pixel counts as differing")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 255));
-  diff->add_option("--max-differing", maxDiffering,
-                   "Differing pixels allowed: a count (e.g. 10) or a percentage (e.g. 0.5%)")
-      ->capture_default_str();
-  diff->add_option("--min-psnr", dopt.minPsnr, "Fail below this PSNR in dB (0: not checked)")
-      ->capture_default_str();
-
-  GalleryOptions gopt;
-  CommonFlags gf;
-  auto* gallery = app.add_subcommand(
-      "gallery", "Render scenes into an HTML page with videos, contact sheets and run summaries");
-  gallery->add_option("scenes", gopt.scenes, "Scene files (default: every scenes/*.toml)");
-  gallery->add_option("-o,--output", gopt.outDir, "Output folder: <name>/ per scene and index.html")
-      ->capture_default_str();
-  gallery->add_option("--size", gf.size, "Frame size WxH for every scene (overrides [render])");
-  gallery->add_option("--fps", gf.fps, "Frames per second for every scene");
-  gallery->add_option("--duration", gf.duration, "Simulated seconds for every scene");
-  gallery->add_flag("-q,--quiet", gopt.quiet, "No progress line on stderr");
-  addGLOption(gallery, gf.gl);
-  addThreadsOption(gallery, gf);
-
-  StudyOptions stopt;
-  auto* study = app.add_subcommand(
-      "study",
-      "Accuracy vs cost of every integrator on reference problems, or on SCENE.toml with a "
-      "recommended [solver] (CSV, Markdown, plots)");
-  study->add_option("scene", stopt.scene,
-                    "Scene file (TOML) to study; without one, the reference problems");
-  study->add_option("-o,--output", stopt.outDir,
-                    "Output folder (default: output/study, or output/<name>-study for a scene)");
-  study->add_flag("--quick", stopt.quick, "Fewer steps and shorter runs (for tests)");
-  study->add_flag("-q,--quiet", stopt.quiet, "No progress on stderr");
-  auto* stInt = study->add_option("--integrators", stopt.integrators,
-                                  "Scene: comma list of integrators (default: all that apply)");
-  auto* stDts = study->add_option("--dts", stopt.dts,
-                                  "Scene: comma list of steps in s (default: its dt x 4 ... 1/8)");
-  auto* stTol = study->add_option("--tolerance", stopt.tolerance,
-                                  "Scene: RMS position error to meet, m (default 1e-3)");
-  auto* stDur = study->add_option("--duration", stopt.duration,
-                                  "Scene: simulated seconds (default: min(scene duration, 2 s))");
-
-  CompareOptions copt;
-  CommonFlags pf;
-  auto* compare = app.add_subcommand(
-      "compare", "One video with a tile per integrator: cost per frame, error and energy drift");
-  compare->add_option("scene", copt.scene, "Scene file (TOML)")->required();
-  compare->add_option("--integrators", copt.integrators,
-                      "Comma-separated, e.g. euler,rk4,verlet,implicit-euler (default: euler, "
-                      "midpoint, rk4, symplectic-euler, verlet, implicit-euler)");
-  compare->add_option("--dt", pf.dt, "Time step in seconds for every tile (overrides [solver] dt)");
-  compare->add_option("-o,--output", copt.outDir, "Output folder (default: output/<name>-compare)");
-  compare->add_option("--size", pf.size, "Size WxH of the whole video (overrides [render])");
-  compare->add_option("--fps", pf.fps, "Frames per second (overrides [scene] fps)");
-  compare->add_option("--duration", pf.duration, "Simulated seconds (overrides [scene] duration)");
-  compare->add_option("--reference", copt.reference,
-                      "Integrator of the error reference (default: rk4; implicit-euler when the "
-                      "scene's own integrator is implicit-euler)");
-  compare
-      ->add_option("--reference-substeps", copt.referenceSubsteps,
-                   "Error reference: the tiles' step divided by this (0: no reference)")
-      ->capture_default_str();
-  compare->add_flag(
-      "--no-png", [&](std::int64_t) { copt.png = false; }, "Do not write PNG frames");
-  compare->add_flag("-q,--quiet", copt.quiet, "No progress line on stderr");
-  addGLOption(compare, pf.gl);
-
-  AssembleOptions aopt;
-  auto* assemble = app.add_subcommand(
-      "assemble", "Encode a folder of frame_*.png into the MP4 (as render does)");
-  assemble->add_option("dir", aopt.dir, "Folder of frame_00000.png, frame_00001.png, ...")
-      ->required();
-  assemble->add_option("-o,--output", aopt.out,
-                       "MP4 file (default: DIR/<scene or folder name>.mp4)");
-  assemble->add_option("--scene", aopt.scene,
-                       "Take fps, [video] settings, name and frame count from this scene");
-  assemble->add_option("--fps", aopt.fps, "Frames per second (default: the scene's, else 30)")
-      ->check(CLI::Range(1, 1000));
-  assemble->add_option("--duration", aopt.duration,
-                       "With --scene: the simulated seconds the frames cover (as given to render)");
-  assemble->add_option("--crf", aopt.crf, "x264 CRF (default: the scene's, else 20)")
-      ->check(CLI::Range(0, 51));
-  assemble->add_option("--preset", aopt.preset,
-                       "x264 preset (default: the scene's, else veryfast)");
-  assemble->add_flag("-q,--quiet", aopt.quiet, "No progress line on stderr");
-
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitBadInput;
+  void add(CLI::App& app) {
+    cmd = app.add_subcommand("render", "Simulate and render frames (PNG) and a video (MP4)");
+    addSceneOverrides(cmd, flags, true);
+    cmd->add_option("-o,--output", opt.outDir, "Output folder (default: output/<scene name>)");
+    cmd->add_flag("--no-png", noPng, "Do not write PNG frames");
+    cmd->add_flag("--no-video", noVideo, "Do not write the MP4");
+    cmd->add_option("--trace", opt.tracePath, "Also write the trace CSV");
+    cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
+    addGLOption(cmd, flags.gl);
+    cmd->add_option("--from-cache", opt.fromCache,
+                    "Draw the frames stored by `simulate --cache DIR` (no simulation)");
+    cmd->add_option("--frames", frameRange,
+                    "Only frames A to B, inclusive (A:B); no MP4; other frames in the output "
+                    "folder stay (shards)");
+    cmd->add_flag("--substep-on-instability", opt.substepOnInstability, kSubstepHelp);
+    addThreadsOption(cmd, flags);
   }
 
+  int run() {
+    configureSimThreads(flags.threads);
+    opt.render = true;
+    opt.png = !noPng;
+    opt.video = !noVideo;
+    opt.command = "render";
+    if (!frameRange.empty()) {
+      parseFrameRange(frameRange, opt);
+      opt.video = false;  // a range is part of a video: `partsim assemble` makes the MP4
+    }
+    return runPipeline(loadScene(flags.scene, toOverrides(cmd, flags)), opt);
+  }
+};
+
+struct SimulateCommand {
+  CLI::App* cmd = nullptr;
+  CommonFlags flags;
+  RunOptions opt;
+
+  void add(CLI::App& app) {
+    cmd = app.add_subcommand("simulate", "Simulate without rendering (no GL context)");
+    addSceneOverrides(cmd, flags, true);
+    cmd->add_option("--trace", opt.tracePath, "Write the trace CSV (t,id,x,y,z,vx,vy,vz)");
+    cmd->add_option("--cache", opt.cacheDir,
+                    "Store every frame's state in this folder for `render --from-cache`");
+    cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
+    cmd->add_flag("--substep-on-instability", opt.substepOnInstability, kSubstepHelp);
+    addThreadsOption(cmd, flags);
+  }
+
+  int run() {
+    configureSimThreads(flags.threads);
+    opt.render = false;
+    opt.command = "simulate";
+    return runPipeline(loadScene(flags.scene, toOverrides(cmd, flags)), opt);
+  }
+};
+
+struct CheckCommand {
+  CLI::App* cmd = nullptr;
+  CommonFlags flags;
+
+  void add(CLI::App& app) {
+    cmd = app.add_subcommand("check", "Validate a scene and print what it would simulate");
+    addSceneOverrides(cmd, flags, true);
+  }
+
+  int run() { return cmdCheck(flags.scene, toOverrides(cmd, flags)); }
+};
+
+// "--max-differing": a count ("10") or a percentage ("0.5%") into o.maxDiffering, o.percent.
+void parseMaxDiffering(const std::string& text, DiffOptions& o) {
+  std::string m = text;
+  if (!m.empty() && m.back() == '%') o.percent = true, m.pop_back();
   try {
-    if (*render) {
-      configureSimThreads(rf.threads);
-      ro.render = true;
-      ro.png = !noPng;
-      ro.video = !noVideo;
-      ro.command = "render";
-      if (!frameRange.empty()) {
-        parseFrameRange(frameRange, ro);
-        ro.video = false;  // a range is part of a video: `partsim assemble` makes the MP4
-      }
-      return runPipeline(loadScene(rf.scene, toOverrides(render, rf)), ro);
-    }
-    if (*simulate) {
-      configureSimThreads(sf.threads);
-      so.render = false;
-      so.command = "simulate";
-      return runPipeline(loadScene(sf.scene, toOverrides(simulate, sf)), so);
-    }
-    if (*check) return cmdCheck(cf.scene, toOverrides(check, cf));
-    if (*diff) {
-      std::string m = maxDiffering;
-      if (!m.empty() && m.back() == '%') dopt.percent = true, m.pop_back();
-      try {
-        std::size_t used = 0;
-        dopt.maxDiffering = std::stod(m, &used);
-        if (used != m.size() || dopt.maxDiffering < 0) throw std::invalid_argument(m);
-      } catch (const std::exception&) {
-        throw InputError("--max-differing: expected a count or a percentage, got \"" +
-                         maxDiffering + "\"");
-      }
-      sheet.rowsGiven = sheetRows->count() > 0;
-      return cmdDiffPaths(dopt, sheet);
-    }
-    if (*gallery) {
-      configureSimThreads(gf.threads);
-      gopt.overrides = toOverrides(gallery, gf);
-      return cmdGallery(gopt);
-    }
-    if (*study) {
-      stopt.integratorsGiven = stInt->count() > 0;
-      stopt.dtsGiven = stDts->count() > 0;
-      stopt.toleranceGiven = stTol->count() > 0;
-      stopt.durationGiven = stDur->count() > 0;
-      return cmdStudy(stopt);
-    }
-    if (*compare) {
-      copt.overrides = toOverrides(compare, pf);
-      return cmdCompare(copt);
-    }
-    if (*assemble) return cmdAssemble(aopt);
+    std::size_t used = 0;
+    o.maxDiffering = std::stod(m, &used);
+    if (used != m.size() || o.maxDiffering < 0) throw std::invalid_argument(m);
+  } catch (const std::exception&) {
+    throw InputError("--max-differing: expected a count or a percentage, got \"" + text + "\"");
+  }
+}
+
+struct DiffCommand {
+  CLI::App* cmd = nullptr;
+  DiffOptions opt;
+  DiffSheetOptions sheet;
+  std::string maxDiffering = "0";
+  CLI::Option* sheetRows = nullptr;
+
+  void add(CLI::App& app) {
+    cmd = app.add_subcommand("diff", "Compare two PNG images");
+    cmd->add_option("a", opt.a, "First image (or folder of frame_*.png)")->required();
+    cmd->add_option("b", opt.b, "Second image (or folder of frame_*.png)")->required();
+    cmd->add_option("--diff", opt.diffOut, "Write a picture of where they differ");
+    cmd->add_option("--sheet", sheet.path,
+                    "Two folders: write the contact sheet of the worst frames here (default: " +
+                        std::string(kDefaultDiffSheet) + " in the current folder)");
+    sheetRows = cmd->add_option("--sheet-rows", sheet.rows,
+                                "Two folders: worst frames on the sheet (0: no sheet)")
+                    ->capture_default_str()
+                    ->check(CLI::Range(0, 1000));
+    cmd->add_option("--threshold", opt.threshold,
+                    "Channel difference (0-255) above which a pixel counts as differing")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 255));
+    cmd->add_option("--max-differing", maxDiffering,
+                    "Differing pixels allowed: a count (e.g. 10) or a percentage (e.g. 0.5%)")
+        ->capture_default_str();
+    cmd->add_option("--min-psnr", opt.minPsnr, "Fail below this PSNR in dB (0: not checked)")
+        ->capture_default_str();
+  }
+
+  int run() {
+    parseMaxDiffering(maxDiffering, opt);
+    sheet.rowsGiven = sheetRows->count() > 0;
+    return cmdDiffPaths(opt, sheet);
+  }
+};
+
+struct GalleryCommand {
+  CLI::App* cmd = nullptr;
+  GalleryOptions opt;
+  CommonFlags flags;
+
+  void add(CLI::App& app) {
+    cmd = app.add_subcommand(
+        "gallery", "Render scenes into an HTML page with videos, contact sheets and run summaries");
+    cmd->add_option("scenes", opt.scenes, "Scene files (default: every scenes/*.toml)");
+    cmd->add_option("-o,--output", opt.outDir, "Output folder: <name>/ per scene and index.html")
+        ->capture_default_str();
+    cmd->add_option("--size", flags.size, "Frame size WxH for every scene (overrides [render])");
+    cmd->add_option("--fps", flags.fps, "Frames per second for every scene");
+    cmd->add_option("--duration", flags.duration, "Simulated seconds for every scene");
+    cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
+    addGLOption(cmd, flags.gl);
+    addThreadsOption(cmd, flags);
+  }
+
+  int run() {
+    configureSimThreads(flags.threads);
+    opt.overrides = toOverrides(cmd, flags);
+    return cmdGallery(opt);
+  }
+};
+
+struct StudyCommand {
+  CLI::App* cmd = nullptr;
+  StudyOptions opt;
+  CLI::Option *integrators = nullptr, *dts = nullptr, *tolerance = nullptr, *duration = nullptr;
+
+  void add(CLI::App& app) {
+    cmd = app.add_subcommand(
+        "study",
+        "Accuracy vs cost of every integrator on reference problems, or on SCENE.toml with a "
+        "recommended [solver] (CSV, Markdown, plots)");
+    cmd->add_option("scene", opt.scene,
+                    "Scene file (TOML) to study; without one, the reference problems");
+    cmd->add_option("-o,--output", opt.outDir,
+                    "Output folder (default: output/study, or output/<name>-study for a scene)");
+    cmd->add_flag("--quick", opt.quick, "Fewer steps and shorter runs (for tests)");
+    cmd->add_flag("-q,--quiet", opt.quiet, "No progress on stderr");
+    integrators = cmd->add_option("--integrators", opt.integrators,
+                                  "Scene: comma list of integrators (default: all that apply)");
+    dts = cmd->add_option("--dts", opt.dts,
+                          "Scene: comma list of steps in s (default: its dt x 4 ... 1/8)");
+    tolerance = cmd->add_option("--tolerance", opt.tolerance,
+                                "Scene: RMS position error to meet, m (default 1e-3)");
+    duration = cmd->add_option("--duration", opt.duration,
+                               "Scene: simulated seconds (default: min(scene duration, 2 s))");
+  }
+
+  int run() {
+    opt.integratorsGiven = integrators->count() > 0;
+    opt.dtsGiven = dts->count() > 0;
+    opt.toleranceGiven = tolerance->count() > 0;
+    opt.durationGiven = duration->count() > 0;
+    return cmdStudy(opt);
+  }
+};
+
+struct CompareCommand {
+  CLI::App* cmd = nullptr;
+  CompareOptions opt;
+  CommonFlags flags;
+
+  void add(CLI::App& app) {
+    cmd = app.add_subcommand(
+        "compare", "One video with a tile per integrator: cost per frame, error and energy drift");
+    cmd->add_option("scene", opt.scene, "Scene file (TOML)")->required();
+    cmd->add_option("--integrators", opt.integrators,
+                    "Comma-separated, e.g. euler,rk4,verlet,implicit-euler (default: euler, "
+                    "midpoint, rk4, symplectic-euler, verlet, implicit-euler)");
+    cmd->add_option("--dt", flags.dt,
+                    "Time step in seconds for every tile (overrides [solver] dt)");
+    cmd->add_option("-o,--output", opt.outDir, "Output folder (default: output/<name>-compare)");
+    cmd->add_option("--size", flags.size, "Size WxH of the whole video (overrides [render])");
+    cmd->add_option("--fps", flags.fps, "Frames per second (overrides [scene] fps)");
+    cmd->add_option("--duration", flags.duration, "Simulated seconds (overrides [scene] duration)");
+    cmd->add_option("--reference", opt.reference,
+                    "Integrator of the error reference (default: rk4; implicit-euler when the "
+                    "scene's own integrator is implicit-euler)");
+    cmd->add_option("--reference-substeps", opt.referenceSubsteps,
+                    "Error reference: the tiles' step divided by this (0: no reference)")
+        ->capture_default_str();
+    cmd->add_flag(
+        "--no-png", [this](std::int64_t) { opt.png = false; }, "Do not write PNG frames");
+    cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
+    addGLOption(cmd, flags.gl);
+  }
+
+  int run() {
+    opt.overrides = toOverrides(cmd, flags);
+    return cmdCompare(opt);
+  }
+};
+
+struct AssembleCommand {
+  CLI::App* cmd = nullptr;
+  AssembleOptions opt;
+
+  void add(CLI::App& app) {
+    cmd = app.add_subcommand("assemble",
+                             "Encode a folder of frame_*.png into the MP4 (as render does)");
+    cmd->add_option("dir", opt.dir, "Folder of frame_00000.png, frame_00001.png, ...")->required();
+    cmd->add_option("-o,--output", opt.out, "MP4 file (default: DIR/<scene or folder name>.mp4)");
+    cmd->add_option("--scene", opt.scene,
+                    "Take fps, [video] settings, name and frame count from this scene");
+    cmd->add_option("--fps", opt.fps, "Frames per second (default: the scene's, else 30)")
+        ->check(CLI::Range(1, 1000));
+    cmd->add_option("--duration", opt.duration,
+                    "With --scene: the simulated seconds the frames cover (as given to render)");
+    cmd->add_option("--crf", opt.crf, "x264 CRF (default: the scene's, else 20)")
+        ->check(CLI::Range(0, 51));
+    cmd->add_option("--preset", opt.preset, "x264 preset (default: the scene's, else veryfast)");
+    cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
+  }
+
+  int run() { return cmdAssemble(opt); }
+};
+
+// Every subcommand, in the order of --help. Not copyable: CLI11 holds pointers into it.
+struct Commands {
+  RenderCommand render;
+  SimulateCommand simulate;
+  CheckCommand check;
+  DiffCommand diff;
+  GalleryCommand gallery;
+  StudyCommand study;
+  CompareCommand compare;
+  AssembleCommand assemble;
+
+  Commands() = default;
+  Commands(const Commands&) = delete;
+  Commands& operator=(const Commands&) = delete;
+
+  void add(CLI::App& app) {
+    render.add(app);
+    simulate.add(app);
+    check.add(app);
+    diff.add(app);
+    gallery.add(app);
+    study.add(app);
+    compare.add(app);
+    assemble.add(app);
+  }
+
+  int run() {
+    if (*render.cmd) return render.run();
+    if (*simulate.cmd) return simulate.run();
+    if (*check.cmd) return check.run();
+    if (*diff.cmd) return diff.run();
+    if (*gallery.cmd) return gallery.run();
+    if (*study.cmd) return study.run();
+    if (*compare.cmd) return compare.run();
+    if (*assemble.cmd) return assemble.run();
+    return kExitBadInput;
+  }
+};
+
+// Runs the parsed subcommand; an error becomes "partsim: error: ..." on stderr and its exit
+// status (Error::exitCode(); 1 for out of memory and other exceptions).
+int runReportingErrors(Commands& commands) {
+  try {
+    return commands.run();
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return e.exitCode();
@@ -290,5 +382,21 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return kExitFailed;
   }
-  return kExitBadInput;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"partsim — physically based particle animations, rendered headlessly"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "partsim 0.1.0");
+  Commands commands;
+  commands.add(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitBadInput;
+  }
+  return runReportingErrors(commands);
 }
