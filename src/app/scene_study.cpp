@@ -153,54 +153,85 @@ double cpuSeconds() {
 
 double stepOf(double interval, long long n) { return interval / static_cast<double>(n); }
 
-// budget > 0: stop the run (status "too slow") once its stepping has taken that long.
-SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Trajectory* record,
-                  double budget = 0.0) {
+// The scene as one setting runs it.
+SceneSpec sceneFor(const Study& st, const Setting& set) {
   SceneSpec s = st.spec;
   s.integrator = set.integrator;
   s.dt = set.dt;
   if (set.adaptive) s.tolerance = set.tolerance;
+  return s;
+}
+
+// Particle-frames compared with the reference, and the reference's.
+struct MatchCount {
+  long long matched = 0, total = 0;
+};
+
+// One frame's positions against the reference's: the run's worst RMS and largest distance;
+// an UnstableError when they diverged (non-finite, or beyond kHuge).
+void scoreFrame(const FrameState& now, const FrameState& ref, double t, SceneRun& r,
+                MatchCount& count) {
+  const FrameError e = compare(now, ref);
+  if (!std::isfinite(e.rms) || !(e.max <= kHuge)) {
+    std::ostringstream m;
+    m << "positions diverged from the reference (" << e.max << " m) at t = " << t << " s";
+    throw UnstableError(m.str());
+  }
+  r.errRms = std::max(r.errRms, e.rms);
+  r.errMax = std::max(r.errMax, e.max);
+  count.matched += e.matched;
+  count.total += e.reference;
+}
+
+std::string overBudgetNote(const Study& st, const Setting& set, double seconds, double t) {
+  std::ostringstream m;
+  m << "stopped after " << studyNum(seconds) << " s of stepping at t = " << studyNum(t) << " s of "
+    << studyNum(st.spec.duration) << " s; the costlier settings of " << set.integrator
+    << " after it were not run";
+  return m.str();
+}
+
+// What the run's World counted, and the per-run figures derived from it.
+void finishRun(const World& w, double seconds, const MatchCount& count, SceneRun& r) {
+  if (!r.stable()) r.errRms = r.errMax = std::numeric_limits<double>::infinity();
+  r.matched =
+      count.total > 0 ? static_cast<double>(count.matched) / static_cast<double>(count.total) : 1.0;
+  r.perSimSecond = r.simulated > 0 ? seconds / r.simulated : 0.0;
+  r.evals = w.integrator->derivEvals();
+  r.cg = w.integrator->linearSolveIterations();
+  r.steps = w.steps();
+  if (r.setting.adaptive && r.steps > 0) r.dtUsed = r.simulated / static_cast<double>(r.steps);
+}
+
+// One run of the scene at one setting, frames 1 .. N-1: scored against `ref` and/or recorded
+// into `record` when given. budget > 0: stop the run (status "too slow") once its stepping
+// has taken that long. Ctrl-C throws Interrupted.
+SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Trajectory* record,
+                  double budget = 0.0) {
   SceneRun r;
   r.setting = set;
-  std::unique_ptr<World> w = buildWorld(s);
+  std::unique_ptr<World> w = buildWorld(sceneFor(st, set));
   double seconds = 0.0;
   const double cpu0 = cpuSeconds();
   FrameState now;
-  long long matched = 0, total = 0;
+  MatchCount count;
   try {
     for (int k = 1; k < st.frames; ++k) {
       if (interrupted()) throw Interrupted{};
       const Stopwatch sw;
-      const double h = w->advanceTo(static_cast<double>(k) / s.fps);
+      const double h = w->advanceTo(static_cast<double>(k) / st.spec.fps);
       seconds += sw.seconds();
       r.simulated = w->particles.t;
       if (!set.adaptive) r.dtUsed = h;
       w->checkStable();
       if (ref || record) snapshot(w->particles, now);
-      if (ref) {
-        const FrameError e = compare(now, (*ref)[static_cast<std::size_t>(k - 1)]);
-        if (!std::isfinite(e.rms) || !(e.max <= kHuge)) {
-          std::ostringstream m;
-          m << "positions diverged from the reference (" << e.max << " m) at t = " << w->particles.t
-            << " s";
-          throw UnstableError(m.str());
-        }
-        r.errRms = std::max(r.errRms, e.rms);
-        r.errMax = std::max(r.errMax, e.max);
-        matched += e.matched;
-        total += e.reference;
-      }
+      if (ref) scoreFrame(now, (*ref)[static_cast<std::size_t>(k - 1)], w->particles.t, r, count);
       if (record) record->push_back(now);
       if (budget > 0 && k + 1 < st.frames && cpuSeconds() - cpu0 > budget) throw OverBudget{};
     }
   } catch (const OverBudget&) {
     r.status = "too slow";
-    std::ostringstream m;
-    m << "stopped after " << studyNum(seconds)
-      << " s of stepping at t = " << studyNum(w->particles.t) << " s of "
-      << studyNum(st.spec.duration) << " s; the costlier settings of " << set.integrator
-      << " after it were not run";
-    r.note = m.str();
+    r.note = overBudgetNote(st, set, seconds, w->particles.t);
   } catch (const UnstableError& e) {
     r.status = "unstable";
     r.note = e.what();
@@ -208,13 +239,7 @@ SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Tr
     r.status = "failed";
     r.note = e.what();
   }
-  if (!r.stable()) r.errRms = r.errMax = std::numeric_limits<double>::infinity();
-  r.matched = total > 0 ? static_cast<double>(matched) / static_cast<double>(total) : 1.0;
-  r.perSimSecond = r.simulated > 0 ? seconds / r.simulated : 0.0;
-  r.evals = w->integrator->derivEvals();
-  r.cg = w->integrator->linearSolveIterations();
-  r.steps = w->steps();
-  if (set.adaptive && r.steps > 0) r.dtUsed = r.simulated / static_cast<double>(r.steps);
+  finishRun(*w, seconds, count, r);
   return r;
 }
 
@@ -280,39 +305,40 @@ double tidy(double v) {
   return std::strtod(b, nullptr);
 }
 
-Study prepare(const StudyOptions& o, std::vector<std::string>& integrators) {
-  Study st;
-  st.spec = loadScene(o.scene, Overrides{});
-  SceneSpec& spec = st.spec;
-
-  // Integrators.
+// The integrators studied: --integrators (each known and applicable to the scene), else every
+// one that applies (a note names those that do not).
+std::vector<std::string> studiedIntegrators(const StudyOptions& o, Study& st) {
+  std::vector<std::string> integrators;
   if (o.integratorsGiven) {
     for (const auto& n : splitList(o.integrators)) {
       const auto& names = integratorNames();
       if (std::find(names.begin(), names.end(), n) == names.end())
         throw InputError("--integrators: unknown integrator \"" + n + "\" (" + allNames() + ")");
-      const std::string why = integratorProblem(spec, n);
+      const std::string why = integratorProblem(st.spec, n);
       if (!why.empty()) throw InputError("--integrators: " + why);
       if (std::find(integrators.begin(), integrators.end(), n) == integrators.end())
         integrators.push_back(n);
     }
     if (integrators.empty()) throw InputError("--integrators: expected a comma list of names");
-  } else {
-    std::vector<std::string> skipped;
-    for (const auto& n : integratorNames())
-      (integratorProblem(spec, n).empty() ? integrators : skipped).push_back(n);
-    if (!skipped.empty()) {
-      std::string list;
-      for (const auto& n : skipped) list += (list.empty() ? "" : ", ") + n;
-      st.notes.push_back("Not studied: " + list +
-                         " (a velocity-field scene is a first-order system; those methods need "
-                         "the x/v split).");
-    }
+    return integrators;
   }
+  std::vector<std::string> skipped;
+  for (const auto& n : integratorNames())
+    (integratorProblem(st.spec, n).empty() ? integrators : skipped).push_back(n);
+  if (!skipped.empty()) {
+    std::string list;
+    for (const auto& n : skipped) list += (list.empty() ? "" : ", ") + n;
+    st.notes.push_back("Not studied: " + list +
+                       " (a velocity-field scene is a first-order system; those methods need "
+                       "the x/v split).");
+  }
+  return integrators;
+}
 
-  // Tolerance and duration.
-  if (!(o.tolerance > 0.0 && std::isfinite(o.tolerance)))
-    throw InputError("--tolerance: expected an RMS position error in metres, > 0");
+// The simulated duration: --duration, else the scene's capped at kDefaultDuration
+// (kQuickDuration with --quick); at least one frame, at most SceneLimits::kMaxFrames.
+void setDuration(const StudyOptions& o, Study& st) {
+  SceneSpec& spec = st.spec;
   if (o.durationGiven) {
     if (!(o.duration > 0.0 && o.duration <= 1e6 && std::isfinite(o.duration)))
       throw InputError("--duration: expected a duration in seconds, > 0");
@@ -336,8 +362,10 @@ Study prepare(const StudyOptions& o, std::vector<std::string>& integrators) {
                      " frames");
   st.frames = spec.frameCount();
   st.interval = 1.0 / spec.fps;
+}
 
-  // Steps.
+// --dts (each in (0, 10] s), else the scene's dt times 4 .. 1/8 (2 .. 1/2 with --quick).
+std::vector<double> requestedSteps(const StudyOptions& o, const SceneSpec& spec) {
   std::vector<double> dts;
   if (o.dtsGiven) {
     for (const auto& item : splitList(o.dts)) {
@@ -356,10 +384,14 @@ Study prepare(const StudyOptions& o, std::vector<std::string>& integrators) {
     for (double f : factors) dts.push_back(spec.dt * f);
   }
   std::sort(dts.begin(), dts.end(), std::greater<>());
-  // Steps that give the same step per frame are one run (the smallest requested is kept:
-  // the closest to the step taken).
+  return dts;
+}
+
+// The steps run, largest first: requested steps that give the same step per frame are one
+// run (the smallest requested is kept: the closest to the step taken), with a note.
+std::vector<double> sweptSteps(const StudyOptions& o, Study& st) {
   std::vector<double> unique;
-  for (double dt : dts) {
+  for (double dt : requestedSteps(o, st.spec)) {
     if (!unique.empty() &&
         stepsPerFrame(st.interval, unique.back()) == stepsPerFrame(st.interval, dt)) {
       std::ostringstream m;
@@ -373,20 +405,30 @@ Study prepare(const StudyOptions& o, std::vector<std::string>& integrators) {
     }
     unique.push_back(dt);
   }
+  return unique;
+}
 
-  // dopri5: a sweep of tolerances around the scene's.
+// One setting per integrator and step; dopri5: a sweep of tolerances around the scene's.
+void addSettings(const StudyOptions& o, const std::vector<std::string>& integrators,
+                 const std::vector<double>& steps, Study& st) {
   const std::vector<double> tolFactors = o.quick
                                              ? std::vector<double>{10, 1, 0.1}
                                              : std::vector<double>{1e2, 1e1, 1, 1e-1, 1e-2, 1e-3};
+  const SceneSpec& spec = st.spec;
   for (const auto& n : integrators) {
     if (makeIntegrator(n)->adaptive()) {
       for (double f : tolFactors)
         st.settings.push_back({n, spec.dt, tidy(std::clamp(spec.tolerance * f, 1e-13, 0.1)), true});
     } else {
-      for (double dt : unique) st.settings.push_back({n, dt, 0.0, false});
+      for (double dt : steps) st.settings.push_back({n, dt, 0.0, false});
     }
   }
+}
 
+// What the study cannot show about this scene: [compare] lanes (dropped: the base scene is
+// studied), emitters and colliders (both limit the order of every method).
+void addSceneNotes(Study& st) {
+  SceneSpec& spec = st.spec;
   if (!spec.compareIntegrators.empty()) {
     st.notes.push_back("The scene's [compare] lanes are not studied: the base scene (integrator " +
                        spec.integrator + ") is.");
@@ -405,6 +447,18 @@ Study prepare(const StudyOptions& o, std::vector<std::string>& integrators) {
     st.notes.push_back(
         "Colliders: contacts are resolved after each step, which is first order in dt whatever "
         "the integrator, so every method's error falls at most linearly once contacts matter.");
+}
+
+// The scene and the settings to run, every option checked (InputError naming it).
+Study prepare(const StudyOptions& o, std::vector<std::string>& integrators) {
+  Study st;
+  st.spec = loadScene(o.scene, Overrides{});
+  integrators = studiedIntegrators(o, st);
+  if (!(o.tolerance > 0.0 && std::isfinite(o.tolerance)))
+    throw InputError("--tolerance: expected an RMS position error in metres, > 0");
+  setDuration(o, st);
+  addSettings(o, integrators, sweptSteps(o, st), st);
+  addSceneNotes(st);
   return st;
 }
 
@@ -459,9 +513,8 @@ std::string refText(const Reference& ref) {
   return s.str();
 }
 
-std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Reference& ref,
-                   const SceneRun* best, double tolerance, bool quick) {
-  std::ostringstream s;
+// study.md, the introduction: what was run, the error and cost measures, the reference.
+void mdIntro(std::ostream& s, const Study& st, const Reference& ref, double tolerance, bool quick) {
   s << "# partsim study: " << st.spec.name << (quick ? " (--quick)" : "") << "\n\n"
     << "Scene `" << st.spec.path << "`, simulated for " << studyNum(st.spec.duration) << " s ("
     << st.frames << " frames at " << st.spec.fps << " fps), no rendering.\n\n"
@@ -484,12 +537,15 @@ std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Ref
     << " m, max " << studyNum(ref.checkMax)
     << " m (an upper estimate: for a method of order p the finer run's error is about that / "
        "(2^p − 1)).\n";
-  for (const auto& n : st.notes) s << "\n" << n << "\n";
+}
+
+// study.md, the table: one row per run. "too slow": stopped after kRunBudget s; "skipped": a
+// cheaper setting was too slow.
+void mdTable(std::ostream& s, const std::vector<SceneRun>& runs) {
   s << "\n| integrator | dt (s) | step used (s) | tolerance | error_rms (m) | error_max (m) | "
        "matched | s per sim s | runs | deriv evals | CG iterations | stable | meets tolerance "
        "|\n"
     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  // "too slow": stopped after kRunBudget s; "skipped": a cheaper setting was too slow.
   for (const auto& r : runs) {
     s << "| " << r.setting.integrator << (r.recommended ? " **(recommended)**" : "") << " | "
       << (r.setting.adaptive ? "-" : studyNum(r.setting.dt)) << " | " << studyNum(r.dtUsed)
@@ -507,6 +563,10 @@ std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Ref
       anyNote = true;
       s << "- " << r.setting.integrator << ", " << settingText(r) << ": " << r.note << "\n";
     }
+}
+
+// study.md, the recommendation, with the [solver] lines to paste.
+void mdRecommendation(std::ostream& s, const Study& st, const SceneRun* best, double tolerance) {
   s << "\n## Recommendation\n\n";
   if (best) {
     s << "The cheapest stable setting whose error_rms meets " << studyNum(tolerance) << " m: **"
@@ -518,6 +578,15 @@ std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Ref
     s << "No stable run met " << studyNum(tolerance)
       << " m: use smaller steps (--dts), or a looser --tolerance.\n";
   }
+}
+
+std::string mdText(const Study& st, const std::vector<SceneRun>& runs, const Reference& ref,
+                   const SceneRun* best, double tolerance, bool quick) {
+  std::ostringstream s;
+  mdIntro(s, st, ref, tolerance, quick);
+  for (const auto& n : st.notes) s << "\n" << n << "\n";
+  mdTable(s, runs);
+  mdRecommendation(s, st, best, tolerance);
   return s.str();
 }
 
@@ -601,8 +670,299 @@ class Progress {
   Stopwatch clock_;
 };
 
+// ---- the reference ------------------------------------------------------------------------
+
+// The reference run and its recorded trajectory (what every sweep run is scored against).
+struct ReferenceRun {
+  Reference ref;
+  Trajectory traj;
+};
+
+// The first stable of: rk4 at kReferenceFactor times finer than the smallest step studied,
+// rk4 4x finer still, the scene's own integrator (UnstableError when none is).
+void chooseReference(const Study& st, Progress& progress, ReferenceRun& r) {
+  long long nMin = 1;
+  for (const auto& s : st.settings)
+    nMin = std::max(nMin, stepsPerFrame(st.interval, s.adaptive ? st.spec.dt : s.dt));
+  const long long nRef = kReferenceFactor * nMin;
+  std::vector<std::pair<std::string, long long>> tries = {{"rk4", nRef}, {"rk4", 4 * nRef}};
+  if (st.spec.integrator != "rk4") tries.push_back({st.spec.integrator, nRef});
+  std::string why;
+  for (const auto& [method, n] : tries) {
+    progress.show("reference: " + method + " at dt = " + studyNum(stepOf(st.interval, n)));
+    r.traj.clear();
+    const SceneRun run =
+        runScene(st, {method, stepOf(st.interval, n), 0.0, false}, nullptr, &r.traj);
+    if (run.stable()) {
+      r.ref.method = method;
+      r.ref.dt = stepOf(st.interval, n);
+      break;
+    }
+    why += method + " at dt = " + studyNum(stepOf(st.interval, n)) + " s was " + run.status + " (" +
+           run.note + "). ";
+  }
+  if (r.ref.method.empty())
+    throw UnstableError("study: no stable reference run: " + why +
+                        "The scene is too stiff for the steps studied; try smaller --dts.");
+  if (!why.empty())
+    r.ref.how = why + "So the reference is " + refText(r.ref) + ". ";
+  else
+    r.ref.how =
+        "(" + std::to_string(kReferenceFactor) + " times finer than the smallest step studied.) ";
+}
+
+// How the refinement came about, for ref.how.
+std::string refinedText(const std::string& method, bool checked, double coarse, double now) {
+  std::ostringstream m;
+  if (!checked)
+    m << method << " at twice the step was unstable, so the reference was refined once "
+      << "more. ";
+  else
+    m << method << " at twice the step differed from it by " << studyNum(coarse)
+      << " m RMS, so the reference was refined once more (that difference is now " << studyNum(now)
+      << " m"
+      << (now > 0.5 * coarse
+              ? ": it hardly shrinks with the step, so over this duration the scene is "
+                "sensitive to small changes (contacts, chaos) and errors below it are "
+                "not resolved; a shorter --duration studies the part before that"
+              : "")
+      << "). ";
+  return m.str();
+}
+
+// The reference at half its step (n steps per frame now): the finer run becomes the reference
+// and the first one its check.
+void refineReference(const Study& st, long long n, bool checked, Progress& progress,
+                     ReferenceRun& r) {
+  Reference& ref = r.ref;
+  const double coarse = ref.checkRms;
+  progress.show("reference refined: " + ref.method + " at dt = " + studyNum(ref.dt / 2));
+  Trajectory finer;
+  const SceneRun run =
+      runScene(st, {ref.method, stepOf(st.interval, 2 * n), 0.0, false}, nullptr, &finer);
+  if (!run.stable())
+    throw UnstableError("study: the reference " + ref.method +
+                        " became unstable at a smaller step: " + run.note);
+  const SceneRun c = compareTrajectories(r.traj, finer);
+  ref.checkDt = ref.dt;
+  ref.dt /= 2;
+  ref.checkRms = c.errRms;
+  ref.checkMax = c.errMax;
+  ref.how += refinedText(ref.method, checked, coarse, c.errRms);
+  r.traj = std::move(finer);
+}
+
+// The reference's own error: the same method at twice its step. That check unstable, or not
+// far below the tolerance: the reference is refined once.
+void checkReference(const Study& st, double tolerance, Progress& progress, ReferenceRun& r) {
+  Reference& ref = r.ref;
+  const long long n = std::llround(st.interval / ref.dt);
+  progress.show("reference check: " + ref.method + " at dt = " + studyNum(2 * ref.dt));
+  SceneRun check;
+  check.status = "unstable";
+  if (n % 2 == 0)
+    check = runScene(st, {ref.method, stepOf(st.interval, n / 2), 0.0, false}, &r.traj, nullptr);
+  const bool checked = check.stable();
+  if (checked) {
+    ref.checkDt = 2 * ref.dt;
+    ref.checkRms = check.errRms;
+    ref.checkMax = check.errMax;
+  }
+  if (!checked || check.errRms > 0.1 * tolerance) refineReference(st, n, checked, progress, r);
+}
+
+ReferenceRun makeReference(const Study& st, double tolerance, Progress& progress) {
+  const Stopwatch clock;
+  ReferenceRun r;
+  chooseReference(st, progress, r);
+  checkReference(st, tolerance, progress, r);
+  r.ref.seconds = clock.seconds();
+  return r;
+}
+
+// ---- the sweep ----------------------------------------------------------------------------
+
+SceneRun skippedRun(const Setting& set) {
+  SceneRun skipped;
+  skipped.setting = set;
+  skipped.status = "skipped";
+  skipped.errRms = skipped.errMax = std::numeric_limits<double>::infinity();
+  skipped.repeats = 0;
+  return skipped;
+}
+
+// A cheap run (under kRepeatBelow s of stepping) is timed again, to about kRepeatTotal s of
+// stepping (3 to kMaxRepeats runs), and the median kept: one short run is noisy.
+void retime(const Study& st, const Setting& set, SceneRun& r) {
+  const double first = r.perSimSecond * r.simulated;  // s of stepping
+  if (first >= kRepeatBelow) return;
+  const int count = static_cast<int>(std::clamp(std::ceil(kRepeatTotal / std::max(first, 1e-6)),
+                                                3.0, static_cast<double>(kMaxRepeats)));
+  std::vector<double> t = {r.perSimSecond};
+  while (static_cast<int>(t.size()) < count)
+    t.push_back(runScene(st, set, nullptr, nullptr).perSimSecond);
+  std::sort(t.begin(), t.end());
+  r.perSimSecond = t[t.size() / 2];
+  r.repeats = count;
+}
+
+// Every setting, scored against the reference; after a run over kRunBudget, the costlier
+// settings of its integrator are skipped.
+std::vector<SceneRun> sweep(const Study& st, const StudyOptions& o, const Trajectory& refTraj,
+                            Progress& progress) {
+  std::vector<SceneRun> runs;
+  std::vector<std::string> overBudget;  // integrators whose last run was stopped
+  for (const auto& set : st.settings) {
+    if (std::find(overBudget.begin(), overBudget.end(), set.integrator) != overBudget.end()) {
+      runs.push_back(skippedRun(set));
+      progress.show(set.integrator + " skipped");
+      continue;
+    }
+    progress.show(set.integrator + (set.adaptive ? " tolerance = " + studyNum(set.tolerance)
+                                                 : " dt = " + studyNum(set.dt)));
+    SceneRun r = runScene(st, set, &refTraj, nullptr, kRunBudget);
+    if (r.status == "too slow") overBudget.push_back(set.integrator);
+    if (r.stable() && !o.quick) retime(st, set, r);
+    r.meets = r.stable() && r.errRms <= o.tolerance;
+    runs.push_back(std::move(r));
+  }
+  return runs;
+}
+
+// The cheapest run that meets the tolerance, marked recommended; nullptr if none does.
+SceneRun* recommend(std::vector<SceneRun>& runs) {
+  SceneRun* best = nullptr;
+  for (auto& r : runs)
+    if (r.meets && (!best || r.perSimSecond < best->perSimSecond)) best = &r;
+  if (best) best->recommended = true;
+  return best;
+}
+
+// ---- output and summary -------------------------------------------------------------------
+
+struct StudyFiles {
+  fs::path dir, png;
+  bool haveGnuplot = false, plotted = false;
+};
+
+StudyFiles writeFiles(const Study& st, const std::vector<SceneRun>& runs, const Reference& ref,
+                      const SceneRun* best, const StudyOptions& o, const fs::path& dir) {
+  StudyFiles f;
+  f.dir = dir;
+  writeStudyText(dir / "study.csv", csvText(runs));
+  writeStudyText(dir / "study.md", mdText(st, runs, ref, best, o.tolerance, o.quick));
+  writeStudyText(dir / "reference.csv", referenceCsv(ref));
+  f.haveGnuplot = findGnuplot();
+  f.png = dir / (st.spec.name + ".png");
+  f.plotted = f.haveGnuplot && drawPlot(st, runs, best, o.tolerance, f.png);
+  return f;
+}
+
+void printHeadline(const Study& st, const std::vector<SceneRun>& runs, const Reference& ref,
+                   double tolerance) {
+  int unstable = 0;
+  for (const auto& r : runs) unstable += r.status == "unstable" || r.status == "failed";
+  std::printf("study of %s: %zu runs (%d unstable or failed), %s s simulated each (%d frames)\n",
+              st.spec.path.c_str(), runs.size(), unstable, studyNum(st.spec.duration).c_str(),
+              st.frames);
+  for (const auto& n : st.notes)
+    if (n.rfind("Studied the first", 0) == 0 || n.rfind("The scene's [compare]", 0) == 0 ||
+        n.rfind("Not studied", 0) == 0)
+      std::printf("  note: %s\n", n.c_str());
+  std::printf("  reference: %s; its own error, estimated by %s at %s s: RMS %s m, max %s m\n",
+              refText(ref).c_str(), ref.method.c_str(), studyNum(ref.checkDt).c_str(),
+              studyNum(ref.checkRms).c_str(), studyNum(ref.checkMax).c_str());
+  if (ref.checkRms > 0.1 * tolerance)
+    std::printf(
+        "  warning: the reference's estimated error is not far below the tolerance, so "
+        "errors near it are uncertain\n");
+}
+
+// One integrator's runs: the cheapest that meets the tolerance, the most accurate stable one,
+// and how many were unstable/failed and too slow/skipped.
+struct IntegratorTally {
+  const SceneRun* cheapest = nullptr;
+  const SceneRun* accurate = nullptr;
+  int bad = 0, slow = 0, count = 0;
+};
+
+IntegratorTally tally(const std::vector<SceneRun>& runs, const std::string& name) {
+  IntegratorTally t;
+  for (const auto& r : runs) {
+    if (r.setting.integrator != name) continue;
+    ++t.count;
+    if (r.status == "unstable" || r.status == "failed") ++t.bad;
+    if (r.status == "too slow" || r.status == "skipped") ++t.slow;
+    if (r.meets && (!t.cheapest || r.perSimSecond < t.cheapest->perSimSecond)) t.cheapest = &r;
+    if (r.stable() && (!t.accurate || r.errRms < t.accurate->errRms)) t.accurate = &r;
+  }
+  return t;
+}
+
+void printIntegratorLine(const std::vector<SceneRun>& runs, const std::string& name,
+                         double tolerance) {
+  const IntegratorTally t = tally(runs, name);
+  std::printf("  %-17s", name.c_str());
+  if (t.cheapest)
+    std::printf("cheapest within %s m: %s (error %s m, %s s per sim s)",
+                studyNum(tolerance).c_str(), settingText(*t.cheapest).c_str(),
+                studyNum(t.cheapest->errRms).c_str(), studyNum(t.cheapest->perSimSecond).c_str());
+  else if (t.accurate)
+    std::printf("never meets %s m; best %s m at %s", studyNum(tolerance).c_str(),
+                studyNum(t.accurate->errRms).c_str(), settingText(*t.accurate).c_str());
+  else if (t.bad == t.count)
+    std::printf("unstable at every setting studied");
+  else
+    std::printf("no run completed");
+  if (t.bad > 0 && t.bad < t.count) std::printf(" (%d of %d runs unstable)", t.bad, t.count);
+  if (t.slow > 0)
+    std::printf(" (%d of %d runs too slow or skipped: over %s s)", t.slow, t.count,
+                studyNum(kRunBudget).c_str());
+  std::printf("\n");
+}
+
+void printRecommendation(const Study& st, const SceneRun* best, double tolerance) {
+  if (!best) {
+    std::printf(
+        "recommended: none: no stable run met %s m (try smaller --dts or a looser "
+        "--tolerance)\n",
+        studyNum(tolerance).c_str());
+    return;
+  }
+  std::printf("recommended (cheapest stable run with error <= %s m): %s, %s\n",
+              studyNum(tolerance).c_str(), best->setting.integrator.c_str(),
+              settingText(*best).c_str());
+  std::printf("paste into %s:\n", st.spec.path.c_str());
+  std::istringstream lines(pasteLines(st, *best));
+  for (std::string line; std::getline(lines, line);) std::printf("  %s\n", line.c_str());
+}
+
+void printFiles(const StudyFiles& f) {
+  std::printf("  %s, %s, %s\n", (f.dir / "study.csv").string().c_str(),
+              (f.dir / "study.md").string().c_str(), (f.dir / "reference.csv").string().c_str());
+  if (f.plotted)
+    std::printf("  work-precision plot: %s\n", f.png.string().c_str());
+  else if (!f.haveGnuplot)
+    std::printf(
+        "  note: gnuplot is not installed, so the plot was skipped "
+        "(apt-get install gnuplot-nox)\n");
+}
+
+void printSummary(const Study& st, const std::vector<SceneRun>& runs, const Reference& ref,
+                  const SceneRun* best, const std::vector<std::string>& integrators,
+                  double tolerance, const StudyFiles& files) {
+  printHeadline(st, runs, ref, tolerance);
+  std::printf("  error: worst frame's RMS position error over matched particles (m)\n");
+  for (const auto& name : integrators) printIntegratorLine(runs, name, tolerance);
+  printRecommendation(st, best, tolerance);
+  printFiles(files);
+}
+
 }  // namespace
 
+// Stages: prepare (every option checked) -> output folder -> reference (chosen, checked,
+// refined) -> sweep -> recommendation -> files -> summary. Ctrl-C stops it with nothing
+// written (an output folder it created is removed).
 int cmdSceneStudy(const StudyOptions& o) {
   const Stopwatch total;
   installInterruptHandlers();
@@ -610,220 +970,22 @@ int cmdSceneStudy(const StudyOptions& o) {
   const Study st = prepare(o, integrators);
   OutputDir out(o.outDir.empty() ? fs::path("output") / (st.spec.name + "-study")
                                  : fs::path(o.outDir));
-
   Progress progress(!o.quiet && ::isatty(2), st.spec.name,
                     static_cast<int>(st.settings.size()) + 2);
   try {
-    // ---- the reference ----
-    const Stopwatch refClock;
-    long long nMin = 1;
-    for (const auto& s : st.settings)
-      nMin = std::max(nMin, stepsPerFrame(st.interval, s.adaptive ? st.spec.dt : s.dt));
-    const long long nRef = kReferenceFactor * nMin;
-    Reference ref;
-    Trajectory refTraj;
-    {
-      std::vector<std::pair<std::string, long long>> tries = {{"rk4", nRef}, {"rk4", 4 * nRef}};
-      if (st.spec.integrator != "rk4") tries.push_back({st.spec.integrator, nRef});
-      std::string why;
-      for (const auto& [method, n] : tries) {
-        progress.show("reference: " + method + " at dt = " + studyNum(stepOf(st.interval, n)));
-        refTraj.clear();
-        const SceneRun r =
-            runScene(st, {method, stepOf(st.interval, n), 0.0, false}, nullptr, &refTraj);
-        if (r.stable()) {
-          ref.method = method;
-          ref.dt = stepOf(st.interval, n);
-          break;
-        }
-        why += method + " at dt = " + studyNum(stepOf(st.interval, n)) + " s was " + r.status +
-               " (" + r.note + "). ";
-      }
-      if (ref.method.empty())
-        throw UnstableError("study: no stable reference run: " + why +
-                            "The scene is too stiff for the steps studied; try smaller --dts.");
-      if (!why.empty())
-        ref.how = why + "So the reference is " + refText(ref) + ". ";
-      else
-        ref.how = "(" + std::to_string(kReferenceFactor) +
-                  " times finer than the smallest step studied.) ";
-    }
-    {
-      const long long n = std::llround(st.interval / ref.dt);
-      progress.show("reference check: " + ref.method + " at dt = " + studyNum(2 * ref.dt));
-      SceneRun check;
-      check.status = "unstable";
-      if (n % 2 == 0)
-        check =
-            runScene(st, {ref.method, stepOf(st.interval, n / 2), 0.0, false}, &refTraj, nullptr);
-      const bool checked = check.stable();
-      if (checked) {
-        ref.checkDt = 2 * ref.dt;
-        ref.checkRms = check.errRms;
-        ref.checkMax = check.errMax;
-      }
-      // The check unstable, or not far below the tolerance: refine once, the finer run
-      // becomes the reference and the first one its check.
-      if (!checked || check.errRms > 0.1 * o.tolerance) {
-        const double coarse = ref.checkRms;
-        progress.show("reference refined: " + ref.method + " at dt = " + studyNum(ref.dt / 2));
-        Trajectory finer;
-        const SceneRun r =
-            runScene(st, {ref.method, stepOf(st.interval, 2 * n), 0.0, false}, nullptr, &finer);
-        if (!r.stable())
-          throw UnstableError("study: the reference " + ref.method +
-                              " became unstable at a smaller step: " + r.note);
-        const SceneRun c = compareTrajectories(refTraj, finer);
-        ref.checkDt = ref.dt;
-        ref.dt /= 2;
-        ref.checkRms = c.errRms;
-        ref.checkMax = c.errMax;
-        std::ostringstream m;
-        if (!checked)
-          m << ref.method << " at twice the step was unstable, so the reference was refined once "
-            << "more. ";
-        else
-          m << ref.method << " at twice the step differed from it by " << studyNum(coarse)
-            << " m RMS, so the reference was refined once more (that difference is now "
-            << studyNum(c.errRms) << " m"
-            << (c.errRms > 0.5 * coarse
-                    ? ": it hardly shrinks with the step, so over this duration the scene is "
-                      "sensitive to small changes (contacts, chaos) and errors below it are "
-                      "not resolved; a shorter --duration studies the part before that"
-                    : "")
-            << "). ";
-        ref.how += m.str();
-        refTraj = std::move(finer);
-      }
-    }
-    ref.seconds = refClock.seconds();
-
-    // ---- the sweep ----
+    const ReferenceRun reference = makeReference(st, o.tolerance, progress);
     const Stopwatch sweepClock;
-    std::vector<SceneRun> runs;
-    std::vector<std::string> overBudget;  // integrators whose last run was stopped
-    for (const auto& set : st.settings) {
-      if (std::find(overBudget.begin(), overBudget.end(), set.integrator) != overBudget.end()) {
-        SceneRun skipped;
-        skipped.setting = set;
-        skipped.status = "skipped";
-        skipped.errRms = skipped.errMax = std::numeric_limits<double>::infinity();
-        skipped.repeats = 0;
-        runs.push_back(std::move(skipped));
-        progress.show(set.integrator + " skipped");
-        continue;
-      }
-      progress.show(set.integrator + (set.adaptive ? " tolerance = " + studyNum(set.tolerance)
-                                                   : " dt = " + studyNum(set.dt)));
-      SceneRun r = runScene(st, set, &refTraj, nullptr, kRunBudget);
-      if (r.status == "too slow") overBudget.push_back(set.integrator);
-      const double first = r.perSimSecond * r.simulated;  // s of stepping
-      if (r.stable() && !o.quick && first < kRepeatBelow) {
-        // Cheap runs are timed again, to about kRepeatTotal s of stepping (3 to 15 runs),
-        // and the median is kept: a busy machine disturbs a few-millisecond run a lot.
-        const int count =
-            static_cast<int>(std::clamp(std::ceil(kRepeatTotal / std::max(first, 1e-6)), 3.0,
-                                        static_cast<double>(kMaxRepeats)));
-        std::vector<double> t = {r.perSimSecond};
-        while (static_cast<int>(t.size()) < count)
-          t.push_back(runScene(st, set, nullptr, nullptr).perSimSecond);
-        std::sort(t.begin(), t.end());
-        r.perSimSecond = t[t.size() / 2];
-        r.repeats = count;
-      }
-      r.meets = r.stable() && r.errRms <= o.tolerance;
-      runs.push_back(std::move(r));
-    }
+    std::vector<SceneRun> runs = sweep(st, o, reference.traj, progress);
     const double sweepSeconds = sweepClock.seconds();
     progress.finish();
+    const SceneRun* best = recommend(runs);
 
-    SceneRun* best = nullptr;
-    for (auto& r : runs)
-      if (r.meets && (!best || r.perSimSecond < best->perSimSecond)) best = &r;
-    if (best) best->recommended = true;
-
-    // ---- output ----
     const Stopwatch writeClock;
-    const fs::path& dir = out.path();
-    writeStudyText(dir / "study.csv", csvText(runs));
-    writeStudyText(dir / "study.md", mdText(st, runs, ref, best, o.tolerance, o.quick));
-    writeStudyText(dir / "reference.csv", referenceCsv(ref));
-    const bool haveGnuplot = findGnuplot();
-    const fs::path png = dir / (st.spec.name + ".png");
-    const bool plotted = haveGnuplot && drawPlot(st, runs, best, o.tolerance, png);
+    const StudyFiles files = writeFiles(st, runs, reference.ref, best, o, out.path());
     out.done();
-
-    // ---- summary ----
-    int unstable = 0;
-    for (const auto& r : runs) unstable += r.status == "unstable" || r.status == "failed";
-    std::printf("study of %s: %zu runs (%d unstable or failed), %s s simulated each (%d frames)\n",
-                st.spec.path.c_str(), runs.size(), unstable, studyNum(st.spec.duration).c_str(),
-                st.frames);
-    for (const auto& n : st.notes)
-      if (n.rfind("Studied the first", 0) == 0 || n.rfind("The scene's [compare]", 0) == 0 ||
-          n.rfind("Not studied", 0) == 0)
-        std::printf("  note: %s\n", n.c_str());
-    std::printf("  reference: %s; its own error, estimated by %s at %s s: RMS %s m, max %s m\n",
-                refText(ref).c_str(), ref.method.c_str(), studyNum(ref.checkDt).c_str(),
-                studyNum(ref.checkRms).c_str(), studyNum(ref.checkMax).c_str());
-    if (ref.checkRms > 0.1 * o.tolerance)
-      std::printf(
-          "  warning: the reference's estimated error is not far below the tolerance, so "
-          "errors near it are uncertain\n");
-    std::printf("  error: worst frame's RMS position error over matched particles (m)\n");
-    for (const auto& name : integrators) {
-      const SceneRun* cheapest = nullptr;
-      const SceneRun* accurate = nullptr;
-      int bad = 0, slow = 0, count = 0;
-      for (const auto& r : runs) {
-        if (r.setting.integrator != name) continue;
-        ++count;
-        if (r.status == "unstable" || r.status == "failed") ++bad;
-        if (r.status == "too slow" || r.status == "skipped") ++slow;
-        if (r.meets && (!cheapest || r.perSimSecond < cheapest->perSimSecond)) cheapest = &r;
-        if (r.stable() && (!accurate || r.errRms < accurate->errRms)) accurate = &r;
-      }
-      std::printf("  %-17s", name.c_str());
-      if (cheapest)
-        std::printf("cheapest within %s m: %s (error %s m, %s s per sim s)",
-                    studyNum(o.tolerance).c_str(), settingText(*cheapest).c_str(),
-                    studyNum(cheapest->errRms).c_str(), studyNum(cheapest->perSimSecond).c_str());
-      else if (accurate)
-        std::printf("never meets %s m; best %s m at %s", studyNum(o.tolerance).c_str(),
-                    studyNum(accurate->errRms).c_str(), settingText(*accurate).c_str());
-      else if (bad == count)
-        std::printf("unstable at every setting studied");
-      else
-        std::printf("no run completed");
-      if (bad > 0 && bad < count) std::printf(" (%d of %d runs unstable)", bad, count);
-      if (slow > 0)
-        std::printf(" (%d of %d runs too slow or skipped: over %s s)", slow, count,
-                    studyNum(kRunBudget).c_str());
-      std::printf("\n");
-    }
-    if (best) {
-      std::printf("recommended (cheapest stable run with error <= %s m): %s, %s\n",
-                  studyNum(o.tolerance).c_str(), best->setting.integrator.c_str(),
-                  settingText(*best).c_str());
-      std::printf("paste into %s:\n", st.spec.path.c_str());
-      std::istringstream lines(pasteLines(st, *best));
-      for (std::string line; std::getline(lines, line);) std::printf("  %s\n", line.c_str());
-    } else {
-      std::printf(
-          "recommended: none: no stable run met %s m (try smaller --dts or a looser "
-          "--tolerance)\n",
-          studyNum(o.tolerance).c_str());
-    }
-    std::printf("  %s, %s, %s\n", (dir / "study.csv").string().c_str(),
-                (dir / "study.md").string().c_str(), (dir / "reference.csv").string().c_str());
-    if (plotted)
-      std::printf("  work-precision plot: %s\n", png.string().c_str());
-    else if (!haveGnuplot)
-      std::printf(
-          "  note: gnuplot is not installed, so the plot was skipped "
-          "(apt-get install gnuplot-nox)\n");
-    std::printf("time: reference %.1f s, sweep %.1f s, output %.1f s, total %.1f s\n", ref.seconds,
-                sweepSeconds, writeClock.seconds(), total.seconds());
+    printSummary(st, runs, reference.ref, best, integrators, o.tolerance, files);
+    std::printf("time: reference %.1f s, sweep %.1f s, output %.1f s, total %.1f s\n",
+                reference.ref.seconds, sweepSeconds, writeClock.seconds(), total.seconds());
   } catch (const Interrupted&) {
     progress.finish();
     std::fprintf(stderr, "partsim: study interrupted; nothing written\n");
