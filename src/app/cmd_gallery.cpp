@@ -144,16 +144,16 @@ std::string detailsOf(const SceneSpec& s) {
   return buf;
 }
 
-}  // namespace
+// One scene of the gallery: its spec (none when it failed to load) and its page section.
+struct Item {
+  std::optional<SceneSpec> spec;
+  GallerySection section;
+  int status = kExitOk;
+};
 
-int cmdGallery(const GalleryOptions& o) {
-  const std::vector<std::string> paths = o.scenes.empty() ? defaultScenes() : o.scenes;
-
-  struct Item {
-    std::optional<SceneSpec> spec;
-    GallerySection section;
-    int status = kExitOk;
-  };
+// Every scene loaded (a failure is reported and kept as its section's error); two scenes of
+// one [scene] name are an InputError, since their outputs would overwrite each other.
+std::vector<Item> loadItems(const std::vector<std::string>& paths, const Overrides& overrides) {
   std::vector<Item> items(paths.size());
   std::map<std::string, std::string> fileOfName;
   for (std::size_t i = 0; i < paths.size(); ++i) {
@@ -162,7 +162,7 @@ int cmdGallery(const GalleryOptions& o) {
     it.section.title = fs::path(paths[i]).stem().string();
     it.section.description = sceneDescription(paths[i]);
     try {
-      it.spec = loadScene(paths[i], o.overrides);
+      it.spec = loadScene(paths[i], overrides);
     } catch (const Error& e) {
       std::fprintf(stderr, "partsim: error: %s\n", e.what());
       it.section.error = e.what();
@@ -177,67 +177,97 @@ int cmdGallery(const GalleryOptions& o) {
     it.section.title = name;
     it.section.details = detailsOf(*it.spec);
   }
+  return items;
+}
 
+void makeOutputFolder(const std::string& dir) {
   std::error_code ec;
-  fs::create_directories(o.outDir, ec);
-  if (!fs::is_directory(o.outDir))
-    throw InputError("gallery: cannot create output folder '" + o.outDir + "'" +
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir))
+    throw InputError("gallery: cannot create output folder '" + dir + "'" +
                      (ec ? ": " + ec.message() : std::string()));
+}
 
+// The section of a rendered scene: its summary (also printed), video, poster and sheet.
+void fillRendered(Item& it, const SceneSpec& spec, const fs::path& dir, int rc,
+                  const std::string& summary) {
+  it.status = rc;
+  it.section.summary = summary;
+  std::fputs(it.section.summary.c_str(), stdout);
+  if (rc != kExitOk) {
+    it.section.error = "render exited with status " + std::to_string(rc);
+    return;
+  }
+  writeSceneSheet(spec, dir);
+  it.section.ok = true;
+  it.section.video = spec.name + "/" + spec.name + ".mp4";
+  it.section.poster = spec.name + "/frame_00000.png";
+  it.section.sheet = spec.name + "/sheet.png";
+  it.section.width = spec.render.width;
+  it.section.height = spec.render.height;
+}
+
+// Renders scene i of n into outDir/<name>/ with the pipeline of `render`. Returns the
+// pipeline's status when it was interrupted (>= 128), else kExitOk (the scene's own status
+// is in it.status).
+int renderItem(Item& it, std::size_t i, std::size_t n, const std::string& path,
+               const GalleryOptions& o) {
+  const SceneSpec& spec = *it.spec;
+  const fs::path dir = fs::path(o.outDir) / spec.name;
+  std::printf("gallery: [%zu/%zu] %s (%s)\n", i + 1, n, spec.name.c_str(), path.c_str());
+  std::fflush(stdout);
+  RunOptions ro;
+  ro.render = true;
+  ro.outDir = dir.string();
+  ro.quiet = o.quiet;
+  ro.command = "render";
+  MemoryStream summary;
+  ro.summaryOut = summary.file();
+  try {
+    const int rc = runPipeline(spec, ro);
+    if (rc >= 128) return rc;  // interrupted: stop, leave the page as it was
+    fillRendered(it, spec, dir, rc, summary.text());
+  } catch (const Error& e) {
+    std::fprintf(stderr, "partsim: error: %s: %s\n", path.c_str(), e.what());
+    it.section.ok = false;
+    it.section.error = e.what();
+    it.status = e.exitCode();
+  }
+  return kExitOk;
+}
+
+void writeIndex(const std::vector<Item>& items, const std::string& outDir, int failed) {
+  std::vector<GallerySection> sections;
+  for (const Item& it : items) sections.push_back(it.section);
+  const std::string index = (fs::path(outDir) / "index.html").string();
+  writeTextFileAtomic(index, galleryHtml(sections, "partsim gallery"));
+  std::printf("gallery: wrote %s (%zu scene%s, %d failed)\n", index.c_str(), items.size(),
+              items.size() == 1 ? "" : "s", failed);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+// Stages: load every scene -> output folder -> render each (a failure is its section's
+// error) -> index.html. The exit status is the first failure's.
+int cmdGallery(const GalleryOptions& o) {
+  const std::vector<std::string> paths = o.scenes.empty() ? defaultScenes() : o.scenes;
+  std::vector<Item> items = loadItems(paths, o.overrides);
+  makeOutputFolder(o.outDir);
   int status = kExitOk, failed = 0;
   for (std::size_t i = 0; i < items.size(); ++i) {
     Item& it = items[i];
     if (interrupted()) return 128 + interruptSignal();
     if (it.spec) {
-      const SceneSpec& spec = *it.spec;
-      const fs::path dir = fs::path(o.outDir) / spec.name;
-      std::printf("gallery: [%zu/%zu] %s (%s)\n", i + 1, items.size(), spec.name.c_str(),
-                  paths[i].c_str());
-      std::fflush(stdout);
-      RunOptions ro;
-      ro.render = true;
-      ro.outDir = dir.string();
-      ro.quiet = o.quiet;
-      ro.command = "render";
-      MemoryStream summary;
-      ro.summaryOut = summary.file();
-      try {
-        const int rc = runPipeline(spec, ro);
-        if (rc >= 128) return rc;  // interrupted: stop, leave the page as it was
-        it.status = rc;
-        it.section.summary = summary.text();
-        std::fputs(it.section.summary.c_str(), stdout);
-        if (rc == kExitOk) {
-          writeSceneSheet(spec, dir);
-          it.section.ok = true;
-          it.section.video = spec.name + "/" + spec.name + ".mp4";
-          it.section.poster = spec.name + "/frame_00000.png";
-          it.section.sheet = spec.name + "/sheet.png";
-          it.section.width = spec.render.width;
-          it.section.height = spec.render.height;
-        } else {
-          it.section.error = "render exited with status " + std::to_string(rc);
-        }
-      } catch (const Error& e) {
-        std::fprintf(stderr, "partsim: error: %s: %s\n", paths[i].c_str(), e.what());
-        it.section.ok = false;
-        it.section.error = e.what();
-        it.status = e.exitCode();
-      }
+      const int rc = renderItem(it, i, items.size(), paths[i], o);
+      if (rc >= 128) return rc;
     }
     if (it.status != kExitOk) {
       ++failed;
       if (status == kExitOk) status = it.status;
     }
   }
-
-  std::vector<GallerySection> sections;
-  for (const Item& it : items) sections.push_back(it.section);
-  const std::string index = (fs::path(o.outDir) / "index.html").string();
-  writeTextFileAtomic(index, galleryHtml(sections, "partsim gallery"));
-  std::printf("gallery: wrote %s (%zu scene%s, %d failed)\n", index.c_str(), items.size(),
-              items.size() == 1 ? "" : "s", failed);
-  std::fflush(stdout);
+  writeIndex(items, o.outDir, failed);
   return status;
 }
 
