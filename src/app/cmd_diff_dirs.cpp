@@ -145,7 +145,9 @@ int writeSheet(const std::string& path, const std::vector<const FrameResult*>& w
   return static_cast<int>(worst.size());
 }
 
-int diffDirs(const DiffOptions& o, const DiffSheetOptions& sheet) {
+// The sheet's path, checked before any frame is read: --diff does not apply to folders, and
+// the sheet's folder must exist.
+std::string checkSheetOptions(const DiffOptions& o, const DiffSheetOptions& sheet) {
   if (!o.diffOut.empty())
     throw InputError("diff: --diff applies to two images; for two folders use --sheet OUT.png");
   const std::string sheetPath = sheetPathFor(sheet);
@@ -156,7 +158,11 @@ int diffDirs(const DiffOptions& o, const DiffSheetOptions& sheet) {
     if (!parent.empty() && !fs::is_directory(parent, ec))
       throw InputError("--sheet: folder '" + parent.string() + "' does not exist");
   }
+  return sheetPath;
+}
 
+// One result per frame name in either folder, by name (InputError if a folder has none).
+std::vector<FrameResult> frameUnion(const DiffOptions& o) {
   const std::vector<std::string> inA = listFrames(o.a), inB = listFrames(o.b);
   if (inA.empty()) throw InputError("diff: no frame_*.png in folder '" + o.a + "'");
   if (inB.empty()) throw InputError("diff: no frame_*.png in folder '" + o.b + "'");
@@ -168,19 +174,17 @@ int diffDirs(const DiffOptions& o, const DiffSheetOptions& sheet) {
     r.name = name;
     results.push_back(r);
   }
-  compareAll(results, o);
-  printTable(results);
+  return results;
+}
 
-  std::vector<const FrameResult*> compared;
+// The summary line and the failed frames; returns how many failed.
+int printSummary(const std::vector<FrameResult>& results,
+                 const std::vector<const FrameResult*>& compared, const DiffOptions& o) {
   int failed = 0, missing = 0;
   for (const auto& r : results) {
-    if (r.compared) compared.push_back(&r);
     if (!r.pass) ++failed;
     if (!r.inA || !r.inB) ++missing;
   }
-  std::sort(compared.begin(), compared.end(),
-            [](const FrameResult* x, const FrameResult* y) { return worse(*x, *y); });
-
   std::printf("summary: frames=%zu compared=%zu failed=%d missing=%d", results.size(),
               compared.size(), failed, missing);
   if (!compared.empty())
@@ -195,19 +199,42 @@ int diffDirs(const DiffOptions& o, const DiffSheetOptions& sheet) {
       if (!r.pass) std::printf(" %s", r.name.c_str());
     std::printf("\n");
   }
+  return failed;
+}
 
-  if (sheet.rows > 0 && !compared.empty()) {
-    const std::vector<const FrameResult*> worst(
-        compared.begin(),
-        compared.begin() +
-            std::min<std::ptrdiff_t>(sheet.rows, static_cast<std::ptrdiff_t>(compared.size())));
-    std::fflush(stdout);
-    const int rows = writeSheet(sheetPath, worst, o);
-    std::printf("sheet: %s (%d worst frame%s: A | B | diff)\n", sheetPath.c_str(), rows,
-                rows == 1 ? "" : "s");
-  } else if (sheet.rows > 0) {
+// The contact sheet of the sheet.rows worst frames (`compared` is worst first).
+void writeWorstSheet(const std::string& sheetPath, const DiffSheetOptions& sheet,
+                     const std::vector<const FrameResult*>& compared, const DiffOptions& o) {
+  if (sheet.rows <= 0) return;
+  if (compared.empty()) {
     std::printf("sheet: not written (no pair of frames could be compared)\n");
+    return;
   }
+  const std::vector<const FrameResult*> worst(
+      compared.begin(),
+      compared.begin() +
+          std::min<std::ptrdiff_t>(sheet.rows, static_cast<std::ptrdiff_t>(compared.size())));
+  std::fflush(stdout);
+  const int rows = writeSheet(sheetPath, worst, o);
+  std::printf("sheet: %s (%d worst frame%s: A | B | diff)\n", sheetPath.c_str(), rows,
+              rows == 1 ? "" : "s");
+}
+
+// Stages: check the options -> list both folders -> compare every frame (in parallel) ->
+// table -> summary -> sheet of the worst frames.
+int diffDirs(const DiffOptions& o, const DiffSheetOptions& sheet) {
+  const std::string sheetPath = checkSheetOptions(o, sheet);
+  std::vector<FrameResult> results = frameUnion(o);
+  compareAll(results, o);
+  printTable(results);
+
+  std::vector<const FrameResult*> compared;
+  for (const auto& r : results)
+    if (r.compared) compared.push_back(&r);
+  std::sort(compared.begin(), compared.end(),
+            [](const FrameResult* x, const FrameResult* y) { return worse(*x, *y); });
+  const int failed = printSummary(results, compared, o);
+  writeWorstSheet(sheetPath, sheet, compared, o);
   std::fflush(stdout);
   return failed == 0 ? kExitOk : kExitFailed;
 }
