@@ -232,6 +232,35 @@ Run runOnce(const Problem& pb, const std::string& name, double dt, double tol, d
   return r;
 }
 
+// One row of the table: the run timed `repeats` times (the median kept; --quick, the tests:
+// once), the error and counts of the first.
+StudyRow studyRow(const Problem& pb, const std::string& name, double dt, double tol,
+                  double duration, bool quick) {
+  std::vector<double> perSim;
+  Run first;
+  const int repeats = quick ? 1 : 3;
+  for (int rep = 0; rep < repeats; ++rep) {
+    Run r = runOnce(pb, name, dt, tol, duration);
+    perSim.push_back(r.simulated > 0 ? r.seconds / r.simulated : 0.0);
+    if (rep == 0) first = std::move(r);
+  }
+  std::sort(perSim.begin(), perSim.end());
+  StudyRow row;
+  row.problem = pb.info.name;
+  row.integrator = name;
+  row.dt = dt;
+  row.tolerance = tol;
+  row.error = first.error;
+  row.secondsPerSimSecond = perSim[perSim.size() / 2];
+  row.derivEvals = first.evals;
+  row.cgIterations = first.cg;
+  row.stable = first.stable;
+  row.energyDrift = pb.energy && first.stable ? first.drift : -1.0;
+  row.maxError = first.stable ? first.maxError : -1.0;
+  row.note = first.note;
+  return row;
+}
+
 }  // namespace
 
 const std::vector<StudyProblemInfo>& studyProblems() {
@@ -265,7 +294,6 @@ StudyResult runStudy(bool quick,
                      const std::function<void(int, int, const std::string&)>& progress) {
   const std::vector<Problem> problems = makeProblems(quick);
   StudyResult result;
-  std::vector<StudyRow>& rows = result.rows;
   for (const Problem& pb : problems) result.references.push_back(pb.reference);
   const std::vector<int> halvings =
       quick ? std::vector<int>{2, 3, 4} : std::vector<int>{0, 1, 2, 3, 4};
@@ -284,29 +312,7 @@ StudyResult runStudy(bool quick,
       for (std::size_t i = 0; i < count; ++i) {
         const double dt = adaptive ? 0.0 : pb.sample / std::ldexp(1.0, halvings[i]);
         const double tol = adaptive ? tolerances[i] : 0.0;
-        std::vector<double> perSim;
-        Run first;
-        const int repeats = quick ? 1 : 3;  // --quick (the tests): timed once
-        for (int rep = 0; rep < repeats; ++rep) {
-          Run r = runOnce(pb, name, dt, tol, duration);
-          perSim.push_back(r.simulated > 0 ? r.seconds / r.simulated : 0.0);
-          if (rep == 0) first = std::move(r);
-        }
-        std::sort(perSim.begin(), perSim.end());
-        StudyRow row;
-        row.problem = pb.info.name;
-        row.integrator = name;
-        row.dt = dt;
-        row.tolerance = tol;
-        row.error = first.error;
-        row.secondsPerSimSecond = perSim[perSim.size() / 2];
-        row.derivEvals = first.evals;
-        row.cgIterations = first.cg;
-        row.stable = first.stable;
-        row.energyDrift = pb.energy && first.stable ? first.drift : -1.0;
-        row.maxError = first.stable ? first.maxError : -1.0;
-        row.note = first.note;
-        rows.push_back(std::move(row));
+        result.rows.push_back(studyRow(pb, name, dt, tol, duration, quick));
       }
     }
   }
