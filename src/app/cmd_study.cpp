@@ -55,6 +55,40 @@ std::vector<StudyRow> sortedFor(const std::vector<StudyRow>& rows, const std::st
   return out;
 }
 
+// study.md, a fine-step problem's reference and how far its check run is from it.
+void mdReference(std::ostream& s, const StudyReference& ref, const std::vector<StudyRow>& pr) {
+  double smallest = std::numeric_limits<double>::infinity();
+  for (const auto& r : pr)
+    if (r.stable && r.error > 0) smallest = std::min(smallest, r.error);
+  s << "\nReference: " << ref.method << " at h = " << num(ref.dt) << " s. Check: " << ref.method
+    << " at " << num(ref.checkDt) << " s differs from it by " << num(ref.checkDifference)
+    << " (same error measure), against a smallest reported error "
+    << "of " << num(smallest)
+    << ": the reference's own error is at most that difference (about 1/15 of it at "
+       "4th order).\n";
+}
+
+// study.md, a problem's table: one row per run; the max node error and energy drift columns
+// only where some run measured them.
+void mdTable(std::ostream& s, const std::vector<StudyRow>& pr) {
+  const bool drift = std::any_of(pr.begin(), pr.end(), [](auto& r) { return r.energyDrift >= 0; });
+  const bool maxCol = std::any_of(pr.begin(), pr.end(), [](auto& r) { return r.maxError >= 0; });
+  s << "\n| integrator | dt (s) | tolerance | error | s per sim s | deriv evals | CG iterations "
+       "| stable |"
+    << (maxCol ? " max node error |" : "") << (drift ? " energy drift |" : "") << "\n";
+  s << "|---|---|---|---|---|---|---|---|" << (maxCol ? "---|" : "") << (drift ? "---|" : "")
+    << "\n";
+  for (const auto& r : pr) {
+    s << "| " << r.integrator << " | " << (r.dt > 0 ? num(r.dt) : "-") << " | "
+      << (r.tolerance > 0 ? num(r.tolerance) : "-") << " | " << (r.stable ? num(r.error) : "-")
+      << " | " << num(r.secondsPerSimSecond) << " | " << r.derivEvals << " | " << r.cgIterations
+      << " | " << (r.stable ? "yes" : "**no**") << " |";
+    if (maxCol) s << ' ' << (r.maxError >= 0 ? num(r.maxError) : "-") << " |";
+    if (drift) s << ' ' << (r.energyDrift >= 0 ? num(r.energyDrift) : "-") << " |";
+    s << "\n";
+  }
+}
+
 std::string mdText(const StudyResult& result, bool quick) {
   std::ostringstream s;
   s << "# partsim study" << (quick ? " (--quick)" : "") << "\n\n"
@@ -66,36 +100,10 @@ std::string mdText(const StudyResult& result, bool quick) {
   for (std::size_t i = 0; i < problems.size(); ++i) {
     const auto& p = problems[i];
     const auto pr = sortedFor(result.rows, p.name);
-    const bool drift =
-        std::any_of(pr.begin(), pr.end(), [](auto& r) { return r.energyDrift >= 0; });
-    const bool maxCol = std::any_of(pr.begin(), pr.end(), [](auto& r) { return r.maxError >= 0; });
     s << "\n## " << p.name << "\n\n" << p.description << ". Error: " << p.errorMeasure << ".\n";
-    if (i < result.references.size() && result.references[i].dt > 0) {
-      const StudyReference& ref = result.references[i];
-      double smallest = std::numeric_limits<double>::infinity();
-      for (const auto& r : pr)
-        if (r.stable && r.error > 0) smallest = std::min(smallest, r.error);
-      s << "\nReference: " << ref.method << " at h = " << num(ref.dt) << " s. Check: " << ref.method
-        << " at " << num(ref.checkDt) << " s differs from it by " << num(ref.checkDifference)
-        << " (same error measure), against a smallest reported error "
-        << "of " << num(smallest)
-        << ": the reference's own error is at most that difference (about 1/15 of it at "
-           "4th order).\n";
-    }
-    s << "\n| integrator | dt (s) | tolerance | error | s per sim s | deriv evals | CG iterations "
-         "| stable |"
-      << (maxCol ? " max node error |" : "") << (drift ? " energy drift |" : "") << "\n";
-    s << "|---|---|---|---|---|---|---|---|" << (maxCol ? "---|" : "") << (drift ? "---|" : "")
-      << "\n";
-    for (const auto& r : pr) {
-      s << "| " << r.integrator << " | " << (r.dt > 0 ? num(r.dt) : "-") << " | "
-        << (r.tolerance > 0 ? num(r.tolerance) : "-") << " | " << (r.stable ? num(r.error) : "-")
-        << " | " << num(r.secondsPerSimSecond) << " | " << r.derivEvals << " | " << r.cgIterations
-        << " | " << (r.stable ? "yes" : "**no**") << " |";
-      if (maxCol) s << ' ' << (r.maxError >= 0 ? num(r.maxError) : "-") << " |";
-      if (drift) s << ' ' << (r.energyDrift >= 0 ? num(r.energyDrift) : "-") << " |";
-      s << "\n";
-    }
+    if (i < result.references.size() && result.references[i].dt > 0)
+      mdReference(s, result.references[i], pr);
+    mdTable(s, pr);
   }
   return s.str();
 }
@@ -131,10 +139,8 @@ int drawPlots(const std::vector<StudyRow>& rows, const fs::path& dir) {
   return drawn;
 }
 
-}  // namespace
-
-int cmdStudy(const StudyOptions& o) {
-  if (!o.scene.empty()) return cmdSceneStudy(o);
+// The scene-only options given without a scene: an InputError naming the first.
+void checkNoSceneOptions(const StudyOptions& o) {
   for (const auto& [given, flag] :
        {std::pair{o.integratorsGiven, "--integrators"}, std::pair{o.dtsGiven, "--dts"},
         std::pair{o.toleranceGiven, "--tolerance"}, std::pair{o.durationGiven, "--duration"}})
@@ -142,31 +148,33 @@ int cmdStudy(const StudyOptions& o) {
       throw InputError(std::string(flag) +
                        ": applies to the study of a scene (partsim study SCENE.toml); without "
                        "one, study runs the reference problems");
-  const Stopwatch total;
+}
+
+fs::path makeOutputFolder(const StudyOptions& o) {
   const fs::path dir(o.outDir.empty() ? "output/study" : o.outDir);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir))
     throw InputError("study: cannot create output folder " + dir.string() + ": " + ec.message());
+  return dir;
+}
 
+// The study with "study: problem k/n NAME" on stderr (a terminal, no --quiet).
+StudyResult runWithProgress(const StudyOptions& o) {
   const bool showProgress = !o.quiet && ::isatty(2);
   const StudyResult result = runStudy(o.quick, [&](int k, int n, const std::string& name) {
     if (showProgress) std::fprintf(stderr, "\rstudy: problem %d/%d %-20s", k, n, name.c_str());
   });
   if (showProgress) std::fprintf(stderr, "\r%60s\r", "");
-  const std::vector<StudyRow>& rows = result.rows;
+  return result;
+}
 
-  writeStudyText(dir / "study.csv", csvText(rows));
-  writeStudyText(dir / "study.md", mdText(result, o.quick));
-  writeStudyText(dir / "reference.csv", referenceCsv(result.references));
-  int plots = 0;
-  const bool haveGnuplot = findGnuplot();
-  if (haveGnuplot) plots = drawPlots(rows, dir);
-
+void printSummary(const std::vector<StudyRow>& rows, const fs::path& dir, bool haveGnuplot,
+                  int plots, double seconds) {
   long long unstable = 0;
   for (const auto& r : rows) unstable += r.stable ? 0 : 1;
   std::printf("study: %zu runs (%lld unstable) on %zu problems in %.1f s\n", rows.size(), unstable,
-              studyProblems().size(), total.seconds());
+              studyProblems().size(), seconds);
   std::printf("  %s, %s, %s\n", (dir / "study.csv").string().c_str(),
               (dir / "study.md").string().c_str(), (dir / "reference.csv").string().c_str());
   if (haveGnuplot)
@@ -175,6 +183,24 @@ int cmdStudy(const StudyOptions& o) {
     std::printf(
         "  note: gnuplot is not installed, so the plots were skipped "
         "(apt-get install gnuplot-nox)\n");
+}
+
+}  // namespace
+
+// Stages: options -> output folder -> the runs -> study.csv, study.md, reference.csv, plots
+// -> summary.
+int cmdStudy(const StudyOptions& o) {
+  if (!o.scene.empty()) return cmdSceneStudy(o);
+  checkNoSceneOptions(o);
+  const Stopwatch total;
+  const fs::path dir = makeOutputFolder(o);
+  const StudyResult result = runWithProgress(o);
+  writeStudyText(dir / "study.csv", csvText(result.rows));
+  writeStudyText(dir / "study.md", mdText(result, o.quick));
+  writeStudyText(dir / "reference.csv", referenceCsv(result.references));
+  const bool haveGnuplot = findGnuplot();
+  const int plots = haveGnuplot ? drawPlots(result.rows, dir) : 0;
+  printSummary(result.rows, dir, haveGnuplot, plots, total.seconds());
   return kExitOk;
 }
 
