@@ -1,5 +1,6 @@
-// interrupt.h — Ctrl-C / SIGTERM: the handler only sets a flag; the frame loop checks it
-// and unwinds, so every sink's destructor removes its temporary files.
+// interrupt.h — Ctrl-C / SIGTERM: the handler only sets a flag; the frame loop
+// (app/frame_loop.h), the scene study's runs and gallery's scene loop check it and unwind,
+// so every sink's destructor removes its temporary files.
 #pragma once
 
 namespace partsim {

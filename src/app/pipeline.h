@@ -1,7 +1,7 @@
 // pipeline.h — the one-way pipeline of a run: scene -> World -> (Frame -> Renderer ->
-// Image -> PNG/MP4 sinks) and/or trace, with progress and the closing summary.
-// `partsim render` and `partsim simulate` are both this loop; simulate has no renderer
-// (no GL context is created).
+// Image -> PNG/MP4 sinks) and/or trace and frame cache, with progress and the closing
+// summary. `partsim render` and `partsim simulate` are both this pipeline; simulate has no
+// renderer (no GL context is created).
 #pragma once
 
 #include <cstdio>

@@ -7,8 +7,8 @@
 // frame), checked by rk4 at twice that step: their distance, in the same norm, estimates
 // the reference's own error (an upper estimate: the finer run's error is about that
 // distance / (2^p − 1) for a method converging at order p). rk4 unstable there: 4x finer,
-// then the scene's own integrator. The check unstable: the reference is refined once more
-// (h/2) and compared with the first.
+// then the scene's own integrator. The check unstable, or its distance above a tenth of
+// --tolerance: the reference is refined once more (h/2) and compared with the first.
 #include "app/scene_study.h"
 
 #include <time.h>
@@ -792,7 +792,8 @@ SceneRun skippedRun(const Setting& set) {
 }
 
 // A cheap run (under kRepeatBelow s of stepping) is timed again, to about kRepeatTotal s of
-// stepping (3 to kMaxRepeats runs), and the median kept: one short run is noisy.
+// stepping (3 to kMaxRepeats runs), and the median kept: a few-millisecond run's time varies
+// with other load (docs/notes-app.md).
 void retime(const Study& st, const Setting& set, SceneRun& r) {
   const double first = r.perSimSecond * r.simulated;  // s of stepping
   if (first >= kRepeatBelow) return;

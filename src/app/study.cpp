@@ -40,8 +40,8 @@ struct Problem {
   std::function<Sample(const World&, long long)> error;
   bool energy = false;  // also measure the relative energy drift
   StudyReference reference{};
-  // dopri5's tolerances when not the common sweep (full, quick): the cloth's smooth motion
-  // lets dopri5 at 1e-11 reach round-off, below what a fine-step reference can resolve.
+  // dopri5's tolerances (full, quick) where the common sweep goes below what the problem's
+  // fine-step reference resolves (docs/notes-app.md, study.cpp).
   std::vector<double> tolerances{}, quickTolerances{};
 };
 
