@@ -9,10 +9,19 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "app/cache_commands.h"
+#include "app/interrupt.h"
 #include "app/pipeline.h"
+#include "app/progress.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
+#include "io/png_sink.h"
+#include "io/staging_dir.h"
+#include "io/trace.h"
+#include "io/video_sink.h"
+#include "render/renderer.h"
 
 #ifndef PARTSIM_VERSION
 #define PARTSIM_VERSION "unknown"
