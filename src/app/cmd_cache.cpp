@@ -24,10 +24,6 @@
 #include "io/video_sink.h"
 #include "render/renderer.h"
 
-#ifndef PARTSIM_VERSION
-#define PARTSIM_VERSION "unknown"
-#endif
-
 namespace partsim {
 
 namespace fs = std::filesystem;

@@ -38,6 +38,7 @@
 #include "render/renderer.h"
 #include "scene/world_builder.h"
 #include "sim/position_error.h"
+#include "solvers/integrator.h"
 
 namespace partsim {
 
@@ -47,8 +48,6 @@ namespace {
 
 const std::vector<std::string> kDefaultIntegrators = {
     "euler", "midpoint", "rk4", "symplectic-euler", "verlet", "implicit-euler"};
-// Velocity-field scenes are first order: only the generic methods apply.
-const std::vector<std::string> kDefaultFlowIntegrators = {"euler", "midpoint", "rk4", "dopri5"};
 
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t");
@@ -221,7 +220,8 @@ SceneSpec loadCompareScene(const CompareOptions& o, double& sceneAspect) {
 std::vector<std::string> tileIntegrators(const CompareOptions& o, const SceneSpec& spec) {
   if (!o.integrators.empty()) return parseIntegrators(o.integrators);
   if (!spec.compareIntegrators.empty()) return spec.compareIntegrators;
-  return spec.fields.empty() ? kDefaultIntegrators : kDefaultFlowIntegrators;
+  // Velocity-field scenes are first order: only the generic methods apply.
+  return spec.fields.empty() ? kDefaultIntegrators : firstOrderIntegratorNames();
 }
 
 TileGrid layoutGrid(const SceneSpec& spec, std::size_t tiles, double sceneAspect) {

@@ -15,6 +15,7 @@
 #include "app/study.h"
 #include "app/threads.h"
 #include "core/error.h"
+#include "core/version.h"
 
 using namespace partsim;
 
@@ -389,7 +390,7 @@ int runReportingErrors(Commands& commands) {
 int main(int argc, char** argv) {
   CLI::App app{"partsim — physically based particle animations, rendered headlessly"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "partsim 0.1.0");
+  app.set_version_flag("--version", "partsim " PARTSIM_VERSION);
   Commands commands;
   commands.add(app);
   try {
