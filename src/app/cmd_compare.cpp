@@ -46,8 +46,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::vector<std::string> kDefaultIntegrators = {
-    "euler", "midpoint", "rk4", "symplectic-euler", "verlet", "implicit-euler"};
+// The default lanes: every fixed-step method of the registry (an adaptive one chooses its own
+// steps, so its lane would not show what a step size costs).
+const std::vector<std::string>& defaultIntegrators() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const std::string& n : integratorNames())
+      if (!makeIntegrator(n)->adaptive()) out.push_back(n);
+    return out;
+  }();
+  return names;
+}
 
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t");
@@ -221,7 +230,7 @@ std::vector<std::string> tileIntegrators(const CompareOptions& o, const SceneSpe
   if (!o.integrators.empty()) return parseIntegrators(o.integrators);
   if (!spec.compareIntegrators.empty()) return spec.compareIntegrators;
   // Velocity-field scenes are first order: only the generic methods apply.
-  return spec.fields.empty() ? kDefaultIntegrators : firstOrderIntegratorNames();
+  return spec.fields.empty() ? defaultIntegrators() : firstOrderIntegratorNames();
 }
 
 TileGrid layoutGrid(const SceneSpec& spec, std::size_t tiles, double sceneAspect) {
