@@ -131,15 +131,15 @@ void ParticleSystem::derivEval(double* out) {
   // 4. gather [v, f/m]
   const std::size_t n3 = v.size();
   parallel::copy(v.data(), n3, out);
-  double* a = out + n3;
-  parallel::forRange(count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i)
-      for (int k = 0; k < 3; ++k) a[3 * i + k] = f[3 * i + k] * invMass[i];
-  });
+  gatherAccelerations(out + n3);
 }
 
 void ParticleSystem::accelEval(double* a) {
   computeForces();
+  gatherAccelerations(a);
+}
+
+void ParticleSystem::gatherAccelerations(double* a) const {
   parallel::forRange(count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i)
       for (int k = 0; k < 3; ++k) a[3 * i + k] = f[3 * i + k] * invMass[i];

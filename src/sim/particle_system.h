@@ -110,7 +110,8 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   double potentialEnergy() const;  // sum over forces that have one
 
  private:
-  void applyForces();  // step 2 of derivEval: every force object, timed
+  void applyForces();                         // step 2 of derivEval: every force object, timed
+  void gatherAccelerations(double* a) const;  // a = f/m, 3 per particle
   // Coulomb friction on resting particle i with accumulator fi, pressed with normal force N.
   void applyFriction(std::size_t i, double* fi, double normalForce, double* drag);
   // out += scale · c P_t d for the sliding particles (frictionList_): the friction drag's
