@@ -7,13 +7,16 @@
 // springs, and leaves the output folder untouched); a cloth dropped onto the ground under
 // implicit-euler, for several sizes, steps and 1e-12 m perturbations of its initial positions,
 // never goes below the ground and never moves faster than its free fall allows (an earlier build
-// blew up to 51 m/s here when only the rounding order of the CG vector algebra changed).
+// blew up to 51 m/s here when only the rounding order of the CG vector algebra changed); a
+// self-colliding cloth thrown onto another at frame-sized steps, several thicknesses per step,
+// stays on top of it with no two unjoined particles within half the thickness.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <string>
 
+#include "self_collision_checks.h"
 #include "sim/forces/spring.h"
 #include "sim/random.h"
 #include "sim/world.h"
@@ -223,4 +226,70 @@ TEST(ClothDrop, StiffClothDropStaysBelowFreeFallSpeedAndDissipates) {
   std::printf(
       "    fastest %.3f m/s (free fall %.3f), lowest %.3g m, final/initial energy <= %.3g\n",
       fastest, freeFall, lowest, worstRatio);
+}
+
+// Self-collision where a step is many thicknesses long: a 9 × 9 cloth (0.32 m, 4 cm apart)
+// thrown down at 8 m/s onto a 21 × 21 one lying on the ground, both self_collision with a
+// thickness of 4 cm, implicit-euler at dt = 1/30 and 1/60 s: the thrown cloth moves 13–27 cm,
+// 3–7 thicknesses, in a step. Over every step no two particles that no spring joins come
+// within half the thickness (the O(n²) check), the thrown cloth ends above the other one,
+// the stage needed more than one substep, and the energy never rose. Its particles fall onto
+// the middles of the lower cloth's cells (the two grids are half a cell apart), where points
+// collide least: without self_collision it falls through, between them, to the ground.
+namespace {
+
+struct ThrowResult {
+  double closest = 1e300;  // the closest unjoined pair over every step
+  double gap = 0.0;        // lowest particle of the thrown cloth - highest of the lower one
+  int mostSubsteps = 0;
+  double e0 = 0.0, highest = 0.0;
+};
+
+ThrowResult throwOnto(double dt, bool selfCollision) {
+  const std::string keys = selfCollision ? testutil::kSelfCollision : "";
+  auto w = testutil::worldOf(
+      testutil::clothDropHead(dt, 1.0) +
+      testutil::clothTable({-0.4, 0.005, 0.4}, {0.8, 0, 0}, {0, 0, -0.8}, 21, 21, 0.1, keys) +
+      testutil::clothTable({-0.14, 0.4, 0.18}, {0.32, 0, 0}, {0, 0, -0.32}, 9, 9, 0.02, keys));
+  ParticleSystem& ps = w->particles;
+  constexpr std::size_t kLower = 21 * 21;
+  for (std::size_t i = kLower; i < ps.count(); ++i) ps.v[3 * i + 1] = -8.0;
+  const auto joined = testutil::springPairs(*w);
+  ThrowResult r;
+  r.e0 = r.highest = w->energy();
+  const int steps = static_cast<int>(std::lround(1.0 / dt));
+  for (int k = 1; k <= steps; ++k) {  // 1 s, one step at a time
+    w->advanceTo(k * dt);
+    EXPECT_NO_THROW(w->checkStable());
+    r.closest = std::min(r.closest, testutil::closestUnjoined(*w, joined));
+    r.highest = std::max(r.highest, w->energy());
+    if (w->selfCollision) r.mostSubsteps = std::max(r.mostSubsteps, w->selfCollision->lastSubsteps);
+  }
+  double lowerTop = -1e300, upperBottom = 1e300;
+  for (std::size_t i = 0; i < ps.count(); ++i) {
+    const double y = ps.x[3 * i + 1];
+    if (i < kLower)
+      lowerTop = std::max(lowerTop, y);
+    else
+      upperBottom = std::min(upperBottom, y);
+  }
+  r.gap = upperBottom - lowerTop;
+  return r;
+}
+
+}  // namespace
+
+TEST(ClothSelfCollision, AClothThrownOntoAnotherAtFrameStepsStaysOnTop) {
+  for (const double dt : {1.0 / 30, 1.0 / 60}) {
+    const ThrowResult on = throwOnto(dt, true);
+    std::printf(
+        "    dt %.4f: closest %.4f m, gap %.4f m, up to %d substeps, energy %.3g -> max %.3g J\n",
+        dt, on.closest, on.gap, on.mostSubsteps, on.e0, on.highest);
+    EXPECT_GE(on.closest, 0.02) << dt;
+    EXPECT_GE(on.gap, 0.02) << dt;
+    EXPECT_GT(on.mostSubsteps, 1) << dt;
+    EXPECT_LE(on.highest, on.e0 + 1e-9) << dt;
+    const ThrowResult off = throwOnto(dt, false);
+    EXPECT_LT(off.gap, 0.02) << dt;  // through the lower cloth, between its particles
+  }
 }

@@ -35,9 +35,23 @@ int cmdCheck(const std::string& scenePath, const Overrides& o) {
     for (const auto& g : s.fields) std::printf(" %s", g.type.c_str());
     std::printf(" (first order: dx/dt = g(x, t))");
   }
-  for (const auto& c : s.cloths)
-    std::printf("\n  cloth      %dx%d particles, %.3g kg, %zu pinned", c.params.nu, c.params.nv,
-                c.params.mass, c.params.pins.size());
+  for (const auto& c : s.cloths) {
+    const ClothParams& p = c.params;
+    std::printf("\n  cloth      %dx%d particles, %.3g kg, %zu pinned", p.nu, p.nv, p.mass,
+                p.pins.size());
+    if (!p.selfCollision) continue;
+    // A particle crossing the middle of a grid cell passes its corners at half the cell's
+    // diagonal: a thinner cloth can slip through itself there (docs/scene-format.md).
+    const double su = std::hypot(p.u[0], p.u[1], p.u[2]) / (p.nu - 1);
+    const double sv = std::hypot(p.v[0], p.v[1], p.v[2]) / (p.nv - 1);
+    const double halfDiagonal = 0.5 * std::hypot(su, sv);
+    std::printf(", self-collision at %.3g m", p.thickness);
+    if (p.thickness <= halfDiagonal)
+      std::printf(
+          " (warning: not above half a grid cell's diagonal, %.3g m: layers can slip "
+          "through between particles)",
+          halfDiagonal);
+  }
   std::printf("\n  colliders ");
   for (const auto& c : s.colliders) std::printf(" %s", c.type.c_str());
   if (s.colliders.empty()) std::printf(" none");

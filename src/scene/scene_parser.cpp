@@ -410,6 +410,15 @@ void readClothPins(TableReader& r, ClothParams& p) {
   p.pins.erase(std::unique(p.pins.begin(), p.pins.end()), p.pins.end());
 }
 
+// [[cloth]] self_collision and thickness (default: twice the radius; only with self_collision).
+void readClothSelfCollision(TableReader& r, ClothParams& p) {
+  p.selfCollision = r.boolean("self_collision", false);
+  p.thickness = r.real("thickness", 2.0 * static_cast<double>(p.radius), 0.0, 1e4,
+                       "a thickness in metres, > 0", true);
+  if (r.has("thickness") && !p.selfCollision)
+    failClothKey(r, "thickness", "only used with self_collision = true (add it, or remove this)");
+}
+
 // [[cloth]]: a rectangular grid of particles and springs (sim/cloth.h). `clothParticles`
 // counts the particles of all [[cloth]] tables so far (SceneLimits::kMaxClothParticles).
 void readCloth(TableReader& r, SceneSpec& s, long long& clothParticles) {
@@ -429,6 +438,7 @@ void readCloth(TableReader& r, SceneSpec& s, long long& clothParticles) {
   c.backColor = r.color("back_color", c.backColor);
   p.color = c.frontColor;
   c.showParticles = r.boolean("show_particles", c.showParticles);
+  readClothSelfCollision(r, p);
   s.cloths.push_back(c);
 }
 

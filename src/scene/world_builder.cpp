@@ -81,6 +81,22 @@ std::vector<ClothBuild> addParticles(World& world, const SceneSpec& spec) {
   return cloths;
 }
 
+// The self-collision stage of the cloths that ask for it (none: no stage), before their
+// springs move into the force objects: it needs to know which pairs they join.
+void addSelfCollision(World& world, const SceneSpec& spec, const std::vector<ClothBuild>& cloths) {
+  std::vector<ClothSelfCollision::Cloth> colliding;
+  for (std::size_t i = 0; i < cloths.size(); ++i) {
+    const ClothParams& p = spec.cloths[i].params;
+    if (!p.selfCollision) continue;
+    ClothSelfCollision::Cloth c{cloths[i].first, cloths[i].count, p.thickness, {}};
+    for (const auto* kind : {&cloths[i].structural, &cloths[i].shear, &cloths[i].bend})
+      for (const SpringDef& d : *kind) c.joined.emplace_back(d.a, d.b);
+    colliding.push_back(std::move(c));
+  }
+  if (!colliding.empty())
+    world.selfCollision = std::make_unique<ClothSelfCollision>(world.particles, colliding);
+}
+
 // The [[force]] objects (registry), the [[spring]]s, then the cloths' springs. Returns the
 // largest |g| of the gravity forces.
 double addForces(ParticleSystem& ps, const SceneSpec& spec, std::vector<ClothBuild>& cloths) {
@@ -147,6 +163,7 @@ void setUpStepping(World& world, const SceneSpec& spec, double gravity) {
 std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   auto world = std::make_unique<World>();
   std::vector<ClothBuild> cloths = addParticles(*world, spec);
+  addSelfCollision(*world, spec, cloths);
   const double gravity = addForces(world->particles, spec, cloths);
   for (const auto& c : spec.colliders)
     typeNamed(colliderTypes(), c.type, "[[collider]]").build(c, *world);

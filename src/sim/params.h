@@ -61,6 +61,9 @@ struct ClothParams {
   std::array<float, 3> color{0.8f, 0.2f, 0.2f};  // particle colour (if shown)
   ClothSpringParams structural{400.0, 0.05}, shear{100.0, 0.02}, bend{20.0, 0.005};
   std::vector<GridCoord> pins;  // distinct grid coordinates of pinned particles
+  // Self-collision (sim/cloth_self_collision.h): unjoined particles stay `thickness` apart.
+  bool selfCollision = false;
+  double thickness = 0.0;  // m; 0: twice `radius`
 };
 
 }  // namespace partsim

@@ -46,7 +46,9 @@ void World::step(double h) {
 
 void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
+  if (selfCollision) selfCollision->apply(particles);  // before the colliders: they end legal
   if (!collided) collide();
+  if (selfCollision) selfCollision->markRestingContacts(particles, !colliders.empty());
   ageAndRemove(h);
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
@@ -67,6 +69,7 @@ double World::integrate(double hMax) {
     xPrev_.resize(particles.x.size());
     parallel::copy(particles.x.data(), particles.x.size(), xPrev_.data());
   }
+  if (selfCollision) selfCollision->beginStep(particles);  // x0 of the step's paths
   Stopwatch sw;
   particles.setColliders(&colliders);  // an implicit step lands particles on them
   OdeSystem& sys = flow ? static_cast<OdeSystem&>(*flow) : particles;
@@ -292,6 +295,9 @@ std::vector<EffectTiming> World::effectTimings() const {
   if (flow)
     for (const auto& g : flow->fields()) out.push_back({"field", g->name(), g->seconds, g->calls});
   for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
+  if (selfCollision)
+    out.push_back(
+        {"collider", selfCollision->name(), selfCollision->seconds, selfCollision->contacts});
   for (const auto& e : emitters) out.push_back({"emitter", "emitter", e->seconds, e->emitted});
   return out;
 }

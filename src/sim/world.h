@@ -11,6 +11,7 @@
 
 #include "core/frame.h"
 #include "sim/cloth.h"
+#include "sim/cloth_self_collision.h"
 #include "sim/collider.h"
 #include "sim/emitter.h"
 #include "sim/flow_system.h"
@@ -36,6 +37,9 @@ class World {
   // One per [[cloth]]: its particle range and triangles, exported as a MeshDraw each frame
   // (empty: no mesh work at all). Cloth particles are permanent (see `permanent`).
   std::vector<ClothMesh> cloths;
+  // Only when a [[cloth]] has self_collision = true: a stage between the integrator and the
+  // colliders.
+  std::unique_ptr<ClothSelfCollision> selfCollision;
   std::vector<SphereDraw> shownSpheres;  // sphere colliders with `show = true`, drawn as is
   // Particles [0, permanent) are the scene's fixed ones ([[particle]], [[particles]],
   // [[cloth]], built before any emitted particle): they never die, so removal (stable
@@ -94,7 +98,8 @@ class World {
   static constexpr std::size_t kTimedEvery = 8;
   // Whether step() goes block by block: every force per-particle (ParticleSystem::
   // separable), a fixed-step explicit integrator (Integrator::stepsBlockwise), at most one
-  // collider (corners need all colliders over all particles), no velocity fields.
+  // collider (corners need all colliders over all particles), no velocity fields, no cloth
+  // self-collision.
   bool steppedInBlocks() const;
 
  private:
@@ -104,7 +109,7 @@ class World {
   // Runs of consecutive blocks go to the thread pool (parallel.h): blocks are independent
   // and each has fixed bounds, so the result does not depend on the thread count.
   void integrateAndCollideBlocks(double h);
-  // collide (unless done block by block), age and remove, emit
+  // cloth self-collision, collide (unless done block by block), age and remove, emit
   void postStep(double t0, double h, bool collided = false);
   void collide();
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);

@@ -15,8 +15,8 @@
 namespace partsim {
 
 bool World::steppedInBlocks() const {
-  return !flow && particles.count() > 0 && colliders.size() <= 1 && integrator->stepsBlockwise() &&
-         particles.separable();
+  return !flow && !selfCollision && particles.count() > 0 && colliders.size() <= 1 &&
+         integrator->stepsBlockwise() && particles.separable();
 }
 
 struct World::BlockWorkers {
