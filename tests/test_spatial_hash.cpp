@@ -1,10 +1,11 @@
 // test_spatial_hash.cpp — the broadphase of cloth self-collision (sim/spatial_hash.h).
 // Invariant: findPairs lists exactly the pairs of points closer than the radius that a
-// brute-force test of every pair finds, each once, in the same order (by a, then b) — for
+// brute-force test of every pair finds, each once with a < b, the same twice — for
 // random points of several densities, for points on a grid at exactly the radius (not
 // closer: left out), far from the origin beyond the clamped cells and at negative coordinates.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "sim/random.h"
@@ -28,11 +29,20 @@ Pairs bruteForce(const std::vector<double>& p, double radius) {
   return out;
 }
 
+// The hash's pairs, sorted (after checking a < b, none twice, and the same on a second call).
 Pairs hashed(SpatialHash& hash, const std::vector<double>& p, double radius) {
   std::vector<SpatialHash::Pair> found;
   hash.findPairs(p.data(), p.size() / 3, radius, found);
-  Pairs out;
-  for (const auto& q : found) out.emplace_back(q.a, q.b);
+  Pairs out, again;
+  for (const auto& q : found) {
+    EXPECT_LT(q.a, q.b);
+    out.emplace_back(q.a, q.b);
+  }
+  hash.findPairs(p.data(), p.size() / 3, radius, found);
+  for (const auto& q : found) again.emplace_back(q.a, q.b);
+  EXPECT_EQ(again, out);  // the same order every time
+  std::sort(out.begin(), out.end());
+  EXPECT_EQ(std::adjacent_find(out.begin(), out.end()), out.end()) << "a pair found twice";
   return out;
 }
 

@@ -17,7 +17,7 @@ double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] 
 constexpr double kReach = 1.5;
 // The pair list's skin, in thicknesses: the list holds the pairs within reach plus the skin
 // and is rebuilt when a particle has moved half of it (relative to the mean).
-constexpr double kSkin = 1.0;
+constexpr double kSkin = 2.0;
 // A pair at most this many minimum distances apart is in contact (resting on each other);
 // one whose particles rested on the cloth in the last step stays so up to kContactKeep.
 constexpr double kContact = 1.01;
@@ -52,9 +52,10 @@ ClothSelfCollision::ClothSelfCollision(const ParticleSystem& ps, const std::vect
     }
   for (std::size_t l = 0; l < n; ++l)
     std::sort(adj_.begin() + adjStart_[l], adj_.begin() + adjStart_[l + 1]);
-  for (auto* v : {&x0_, &y_, &push_, &dv_, &restNormal_}) v->resize(3 * n);
+  for (auto* v : {&x0_, &d_, &xb_, &y_, &push_, &dv_, &restNormal_}) v->resize(3 * n);
   involved_.assign(n, 0);
   touches_.assign(n, 0);
+  moved_.assign(n, 0.0);
   onCloth_.assign(n, 0);
 }
 
@@ -75,6 +76,12 @@ void ClothSelfCollision::apply(ParticleSystem& ps) {
 }
 
 void ClothSelfCollision::markRestingContacts(ParticleSystem& ps, bool collidersCleared) {
+  const Stopwatch sw;
+  struct Timed {  // this too counts as the stage's time, however it returns
+    double& seconds;
+    const Stopwatch& sw;
+    ~Timed() { seconds += sw.seconds(); }
+  } timed{seconds, sw};
   // The last step's marks go (the colliders cleared every contact already, if there are
   // any); onCloth_ still flags them, for the hysteresis below.
   if (!collidersCleared)
@@ -125,7 +132,8 @@ double ClothSelfCollision::minDistance(std::uint32_t a, std::uint32_t b) const {
   // Müller's rule: a pair closer at rest than the thickness keeps its rest distance.
   const double* ra = &rest_[3 * a];
   const double* rb = &rest_[3 * b];
-  return std::min(ta, std::hypot(rb[0] - ra[0], rb[1] - ra[1], rb[2] - ra[2]));
+  const double d[3] = {rb[0] - ra[0], rb[1] - ra[1], rb[2] - ra[2]};
+  return std::min(ta, std::sqrt(dot(d, d)));
 }
 
 void ClothSelfCollision::findPairs(const ParticleSystem& ps) {
@@ -140,19 +148,64 @@ void ClothSelfCollision::findPairs(const ParticleSystem& ps) {
     }
   for (int k = 0; k < 3; ++k)
     mean0[k] /= static_cast<double>(n), mean1[k] /= static_cast<double>(n);
-  if (!listCovers(ps, mean0, mean1)) buildList(ps, mean0, mean1);
-
-  // Narrowphase: the closest approach of the linear relative motion p(s) = p0 + s r,
-  // s in [0, 1], of each listed pair; kept when within kReach × its minimum distance.
+  for (std::size_t l = 0; l < n; ++l)  // each particle's motion over the step
+    for (int k = 0; k < 3; ++k) d_[3 * l + k] = ps.x[3 * global_[l] + k] - x0_[3 * l + k];
+  for (std::size_t l = 0; l < n; ++l) {  // and how far that is from the mean motion
+    double d[3];
+    for (int k = 0; k < 3; ++k) d[k] = d_[3 * l + k] - (mean1[k] - mean0[k]);
+    moved_[l] = std::sqrt(dot(d, d));
+  }
   pairs_.clear();
   mostRelative_ = 0.0;
+  if (listCovers(ps, mean0, mean1)) {
+    addContacts();
+    sortPairs();
+    return;
+  }
+  // A step that moves particles farther (relative to the mean) than the list allows is cut
+  // into m intervals that each move them at most 0.4 × the skin, and a list is built at the
+  // start of each (the last one is kept for the next steps); the contacts of the step are
+  // those of all of them. m is at most kMaxSubsteps (then the skin grows instead).
+  const double tMax = *std::max_element(thickness_.begin(), thickness_.end());
+  const double most = *std::max_element(moved_.begin(), moved_.end());
+  const double intervals =
+      std::clamp(std::ceil(2.5 * most / (kSkin * tMax)), 1.0, static_cast<double>(kMaxSubsteps));
+  skin_ = std::max(kSkin * tMax, 2.5 * most / intervals);
+  const int m = static_cast<int>(intervals);
+  for (int i = 0; i < m; ++i) {
+    const double s = static_cast<double>(i) / m;
+    for (std::size_t l = 0; l < n; ++l)
+      for (int k = 0; k < 3; ++k) xb_[3 * l + k] = x0_[3 * l + k] + s * d_[3 * l + k];
+    for (int k = 0; k < 3; ++k) meanb_[k] = mean0[k] + s * (mean1[k] - mean0[k]);
+    buildList(ps, tMax);
+    addContacts();
+  }
+  sortPairs();
+}
+
+void ClothSelfCollision::sortPairs() {
+  // In (a, b) order, whatever the list's order and history (the pushes are Gauss–Seidel: the
+  // order matters), and the same pair from several lists once.
+  const auto before = [](const Pair& p, const Pair& q) {
+    return p.a != q.a ? p.a < q.a : p.b < q.b;
+  };
+  const auto same = [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; };
+  std::sort(pairs_.begin(), pairs_.end(), before);
+  pairs_.erase(std::unique(pairs_.begin(), pairs_.end(), same), pairs_.end());
+}
+
+void ClothSelfCollision::addContacts() {
+  // Narrowphase: the closest approach of the linear relative motion p(s) = p0 + s r,
+  // s in [0, 1], of each listed pair; kept when within kReach × its minimum distance.
   for (const Listed& q : list_) {
-    const std::size_t ga = global_[q.a], gb = global_[q.b];
-    double p0[3], r[3];
-    for (int k = 0; k < 3; ++k) {
-      p0[k] = x0_[3 * q.b + k] - x0_[3 * q.a + k];
-      r[k] = (ps.x[3 * gb + k] - x0_[3 * q.b + k]) - (ps.x[3 * ga + k] - x0_[3 * q.a + k]);
-    }
+    double p0[3];
+    for (int k = 0; k < 3; ++k) p0[k] = x0_[3 * q.b + k] - x0_[3 * q.a + k];
+    // |p0 + s r| >= |p0| - |r| and |r| <= |d_a - mean| + |d_b - mean|: most pairs of a
+    // quiet step are out of reach on that bound alone.
+    const double bound = kReach * q.minDistance + moved_[q.a] + moved_[q.b];
+    if (dot(p0, p0) >= bound * bound) continue;
+    double r[3];
+    for (int k = 0; k < 3; ++k) r[k] = d_[3 * q.b + k] - d_[3 * q.a + k];
     const double rr = dot(r, r);
     const double s = rr > 0.0 ? std::clamp(-dot(p0, r) / rr, 0.0, 1.0) : 0.0;
     const double c[3] = {p0[0] + s * r[0], p0[1] + s * r[1], p0[2] + s * r[2]};
@@ -180,22 +233,8 @@ bool ClothSelfCollision::listCovers(const ParticleSystem& ps, const double* mean
   return true;
 }
 
-void ClothSelfCollision::buildList(const ParticleSystem& ps, const double* mean0,
-                                   const double* mean1) {
-  // The skin: one thickness, or more where this step alone moves a particle farther from
-  // the others (relative to the mean) than half of that, so that the list covers this step.
+void ClothSelfCollision::buildList(const ParticleSystem& ps, double tMax) {
   const std::size_t n = global_.size();
-  const double tMax = *std::max_element(thickness_.begin(), thickness_.end());
-  double most2 = 0.0;
-  for (std::size_t l = 0; l < n; ++l) {
-    double d[3];
-    for (int k = 0; k < 3; ++k)
-      d[k] = (ps.x[3 * global_[l] + k] - x0_[3 * l + k]) - (mean1[k] - mean0[k]);
-    most2 = std::max(most2, dot(d, d));
-  }
-  skin_ = std::max(kSkin * tMax, 2.5 * std::sqrt(most2));
-  xb_ = x0_;
-  std::copy_n(mean0, 3, meanb_);
   // Every pair that can come within kReach × its minimum distance while the list is valid:
   // closer now than that plus the skin, not joined by a spring, not both pinned.
   hash_.findPairs(xb_.data(), n, kReach * tMax + skin_, hashPairs_);

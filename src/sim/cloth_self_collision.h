@@ -28,7 +28,8 @@
 // rests on the ground. The colliders run after steps 1-3, before step 4.
 // Limits: particles are points, so a layer could slip between the particles of another
 // where the thickness is below ~0.71 × the grid spacing (scene-format.md); above 64 substeps
-// (a relative speed over 32 thicknesses per step) a pair may still cross. Single-threaded
+// (a relative speed over 32 thicknesses per step) a pair may still cross; a settled pile
+// creeps by a few cm/s (docs/notes-sim.md). Single-threaded
 // in a fixed order: the same bits on any thread count. Cost O(n + listed pairs) per step, and
 // O(n + pairs within reach and skin) for a step that rebuilds the list.
 #pragma once
@@ -90,9 +91,12 @@ class ClothSelfCollision {
     bool touched;  // pushed apart at some substep of this step
   };
   void findPairs(const ParticleSystem& ps);  // step 1
-  // Whether the pair list still holds every pair that can come near in this step; builds it.
+  // Whether the pair list still holds every pair that can come near in this step; builds it
+  // from the positions xb_ with the skin skin_; adds its pairs that come near to pairs_.
   bool listCovers(const ParticleSystem& ps, const double* mean0, const double* mean1) const;
-  void buildList(const ParticleSystem& ps, const double* mean0, const double* mean1);
+  void buildList(const ParticleSystem& ps, double tMax);
+  void addContacts();
+  void sortPairs();
   int substeps() const;  // K, from the largest relative motion of a pair
   // Whether a collider holds particle g against a correction along dir: resting on it and
   // pressed into it.
@@ -114,7 +118,8 @@ class ClothSelfCollision {
   std::vector<double> rest_;                   // 3 per l: positions at rest
   std::vector<std::uint32_t> adjStart_, adj_;  // l's spring partners: adj_[adjStart_[l] ...]
   // Scratch of one step.
-  std::vector<double> x0_;              // 3 per l
+  std::vector<double> x0_, d_;          // 3 per l: position at the step's start, motion over it
+  std::vector<double> moved_;           // per l: |motion - the mean motion|
   std::vector<double> y_, push_;        // 3 per l: replayed position, accumulated push
   std::vector<double> dv_;              // 3 per l: a Jacobi iteration's velocity change
   std::vector<std::uint32_t> touches_;  // per l: touched pairs (only while damping)

@@ -41,33 +41,41 @@ void SpatialHash::findPairs(const double* points, std::size_t count, double radi
   for (std::size_t k = 0; k < count; ++k) ++start_[bucket(&cells_[3 * k])];
   for (std::size_t h = 1; h <= size; ++h) start_[h] += start_[h - 1];
   entries_.resize(count);
-  for (std::size_t k = count; k-- > 0;)
-    entries_[--start_[bucket(&cells_[3 * k])]] = static_cast<std::uint32_t>(k);
+  for (std::size_t k = count; k-- > 0;) {
+    const std::int32_t* c = &cells_[3 * k];
+    entries_[--start_[bucket(c)]] = {static_cast<std::uint32_t>(k),
+                                     {c[0], c[1], c[2]},
+                                     {points[3 * k], points[3 * k + 1], points[3 * k + 2]}};
+  }
 
-  // 2. Each point against the points of the 27 cells around its own (a point within the
-  // radius is at most one cell away on each axis). A bucket mixes cells: only the points of
-  // the cell asked for count, so no pair is found twice.
+  // 2. Each point against the points of its own cell with a larger index and of the 13 cells
+  // of the half of its 26 neighbours that lie "ahead" (dz > 0, or dz = 0 and dy > 0, or
+  // dz = dy = 0 and dx > 0): a point within the radius is at most one cell away on each
+  // axis, and of two neighbouring cells exactly one is ahead of the other, so each pair is
+  // found once. A bucket mixes cells: only the points of the cell asked for count.
+  static constexpr std::int32_t kAhead[13][3] = {
+      {1, 0, 0},  {-1, 1, 0}, {0, 1, 0}, {1, 1, 0},  {-1, -1, 1}, {0, -1, 1}, {1, -1, 1},
+      {-1, 0, 1}, {0, 0, 1},  {1, 0, 1}, {-1, 1, 1}, {0, 1, 1},   {1, 1, 1}};
   const double r2 = radius * radius;
+  const auto scan = [&](std::uint32_t a, const std::int32_t* c, bool sameCell) {
+    const double* pa = &points[3 * a];
+    const std::uint32_t h = bucket(c);
+    for (std::uint32_t e = start_[h]; e < start_[h + 1]; ++e) {
+      const Entry& x = entries_[e];
+      if ((sameCell && x.point <= a) || x.cell[0] != c[0] || x.cell[1] != c[1] || x.cell[2] != c[2])
+        continue;
+      const double d[3] = {x.p[0] - pa[0], x.p[1] - pa[1], x.p[2] - pa[2]};
+      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r2)
+        out.push_back({std::min(a, x.point), std::max(a, x.point)});
+    }
+  };
   for (std::uint32_t a = 0; a < count; ++a) {
     const std::int32_t* ca = &cells_[3 * a];
-    const double* pa = &points[3 * a];
-    const std::size_t first = out.size();
-    std::int32_t c[3];
-    for (c[2] = ca[2] - 1; c[2] <= ca[2] + 1; ++c[2])
-      for (c[1] = ca[1] - 1; c[1] <= ca[1] + 1; ++c[1])
-        for (c[0] = ca[0] - 1; c[0] <= ca[0] + 1; ++c[0]) {
-          const std::uint32_t h = bucket(c);
-          for (std::uint32_t e = start_[h]; e < start_[h + 1]; ++e) {
-            const std::uint32_t b = entries_[e];
-            const std::int32_t* cb = &cells_[3 * b];
-            if (b <= a || cb[0] != c[0] || cb[1] != c[1] || cb[2] != c[2]) continue;
-            const double* pb = &points[3 * b];
-            const double d[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
-            if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r2) out.push_back({a, b});
-          }
-        }
-    std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end(),
-              [](const Pair& x, const Pair& y) { return x.b < y.b; });
+    scan(a, ca, true);
+    for (const auto& d : kAhead) {
+      const std::int32_t c[3] = {ca[0] + d[0], ca[1] + d[1], ca[2] + d[2]};
+      scan(a, c, false);
+    }
   }
 }
 
