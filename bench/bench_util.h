@@ -40,29 +40,52 @@ inline std::unique_ptr<World> particleWorld(long long count, const std::string& 
   return buildWorld(parseSceneText(text, "bench.toml"));
 }
 
-// The cloth of the cloth rows: 1 m × 1 m, horizontal at y = 1, nu × nu particles, 0.5 kg,
-// structural + shear + bend springs, the four corners pinned, gravity, implicit Euler at
-// dt = 1/60 with CG tolerance `cgTol`. Spring constants per spring are scaled with the grid
-// (ks ∝ nu - 1, so every size is the same material; 64² has ks_structural = 200 N/m).
-inline std::unique_ptr<World> clothWorld(int nu, double cgTol) {
+// All digits of v (std::to_string would print 1e-10 as 0.000000).
+inline std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// The material of the cloth rows, 0.5 kg on nu × nu particles: spring constants per spring
+// scaled with the grid (ks ∝ nu - 1, so every size is the same material; 64² has
+// ks_structural = 200 N/m).
+inline std::string clothMaterial(int nu) {
   const double scale = (nu - 1) / 63.0;
-  const auto num = [](double v) {  // all digits (std::to_string would print 1e-10 as 0.000000)
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return std::string(buf);
-  };
+  return "resolution = [" + std::to_string(nu) + ", " + std::to_string(nu) +
+         "]\nmass = 0.5\nks_structural = " + num(200.0 * scale) +
+         "\nkd_structural = " + num(0.05 * scale) + "\nks_shear = " + num(300.0 * scale) +
+         "\nkd_shear = " + num(0.02 * scale) + "\nks_bend = " + num(20.0 * scale) +
+         "\nkd_bend = " + num(0.005 * scale) + "\n";
+}
+
+// The cloth of the cloth rows: 1 m × 1 m, horizontal at y = 1, nu × nu particles, 0.5 kg,
+// structural + shear + bend springs (clothMaterial), the four corners pinned, gravity,
+// implicit Euler at dt = 1/60 with CG tolerance `cgTol`.
+inline std::unique_ptr<World> clothWorld(int nu, double cgTol) {
   const std::string text =
       "[scene]\nname = \"cloth\"\n[solver]\nintegrator = \"implicit-euler\"\ndt = " +
       num(1.0 / 60) + "\ncg_tolerance = " + num(cgTol) +
       "\ncg_max_iterations = 1000\n[[cloth]]\norigin = [-0.5, 1.0, 0.5]\nu = [1.0, 0.0, 0.0]\n"
-      "v = [0.0, 0.0, -1.0]\nresolution = [" +
-      std::to_string(nu) + ", " + std::to_string(nu) +
-      "]\nmass = 0.5\nks_structural = " + num(200.0 * scale) +
-      "\nkd_structural = " + num(0.05 * scale) + "\nks_shear = " + num(300.0 * scale) +
-      "\nkd_shear = " + num(0.02 * scale) + "\nks_bend = " + num(20.0 * scale) +
-      "\nkd_bend = " + num(0.005 * scale) +
-      "\npins = [\"corners\"]\n[[force]]\ntype = \"gravity\"\n";
+      "v = [0.0, 0.0, -1.0]\n" +
+      clothMaterial(nu) + "pins = [\"corners\"]\n[[force]]\ntype = \"gravity\"\n";
   return buildWorld(parseSceneText(text, "cloth.toml"));
+}
+
+// The cloth of the self-collision rows: the cloth of clothWorld (1 m square, nu × nu, the same
+// material), unpinned, standing on a corner 0.8 m above a ground plane (turned 45° in its
+// plane, the plane 3° from vertical), so it falls, piles onto itself and topples, as
+// scenes/cloth-fold.toml; with self_collision at a thickness of one grid spacing, or without.
+inline std::unique_ptr<World> clothFoldWorld(int nu, bool selfCollision) {
+  const std::string text =
+      "[scene]\nname = \"fold\"\n[solver]\nintegrator = \"implicit-euler\"\ndt = " + num(1.0 / 60) +
+      "\ncg_tolerance = 1e-4\ncg_max_iterations = 1000\n[[cloth]]\norigin = [0.0, 0.8, 0.0]\n"
+      "u = [0.70711, 0.70614, -0.03701]\nv = [-0.70711, 0.70614, -0.03701]\n" +
+      clothMaterial(nu) +
+      (selfCollision ? "self_collision = true\nthickness = " + num(1.0 / (nu - 1)) + "\n" : "") +
+      "[[force]]\ntype = \"gravity\"\n[[collider]]\ntype = \"plane\"\nrestitution = 0.0\n"
+      "friction = 0.5\n";
+  return buildWorld(parseSceneText(text, "fold.toml"));
 }
 
 // Mean |l/r - 1| over a world's structural springs (the grid links).
