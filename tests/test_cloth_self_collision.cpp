@@ -334,3 +334,18 @@ TEST(ClothSelfCollision, CheckWarnsWhenThinnerThanHalfACellDiagonal) {
         << r.out;
   }
 }
+
+// A frame retried from a snapshot (--substep-on-instability) starts from the same state,
+// the stage's resting marks included: restored and run again, the same bits.
+TEST(ClothSelfCollision, ASnapshotRestoresTheStageToo) {
+  auto w = foldingCloth(kOn);
+  w->advanceTo(0.8);  // the halves are meeting: contacts and resting marks
+  const auto start = w->snapshot();
+  w->advanceTo(1.2);
+  const std::vector<double> x = w->particles.x, v = w->particles.v;
+  EXPECT_FALSE(w->selfCollision->restingMarks().empty());
+  w->restore(*start);
+  w->advanceTo(1.2);
+  EXPECT_EQ(std::memcmp(w->particles.x.data(), x.data(), x.size() * sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(w->particles.v.data(), v.data(), v.size() * sizeof(double)), 0);
+}

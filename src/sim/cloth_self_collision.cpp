@@ -122,6 +122,12 @@ void ClothSelfCollision::markRestingContacts(ParticleSystem& ps, bool collidersC
   if (!marked_.empty()) ps.contactsEnabled = true;
 }
 
+void ClothSelfCollision::setRestingMarks(const std::vector<std::uint32_t>& marks) {
+  for (const std::uint32_t l : marked_) onCloth_[l] = 0;
+  marked_ = marks;
+  for (const std::uint32_t l : marked_) onCloth_[l] = 1;
+}
+
 bool ClothSelfCollision::joined(std::uint32_t a, std::uint32_t b) const {
   return std::binary_search(adj_.begin() + adjStart_[a], adj_.begin() + adjStart_[a + 1], b);
 }

@@ -70,6 +70,11 @@ class ClothSelfCollision {
   // (else this stage clears its own). Step 4 above.
   void markRestingContacts(ParticleSystem& ps, bool collidersCleared);
 
+  // The particles step 4 marked as resting on the cloth: part of the state a step reads
+  // (World::snapshot keeps them, so a retried frame starts from the same marks).
+  const std::vector<std::uint32_t>& restingMarks() const { return marked_; }
+  void setRestingMarks(const std::vector<std::uint32_t>& marks);
+
   std::string name() const { return "cloth self-collision"; }
   double seconds = 0.0;
   long long contacts = 0;    // pairs pushed apart, summed over the steps

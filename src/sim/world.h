@@ -37,8 +37,8 @@ class World {
   // One per [[cloth]]: its particle range and triangles, exported as a MeshDraw each frame
   // (empty: no mesh work at all). Cloth particles are permanent (see `permanent`).
   std::vector<ClothMesh> cloths;
-  // Only when a [[cloth]] has self_collision = true: a stage between the integrator and the
-  // colliders.
+  // Only when a [[cloth]] has self_collision = true: a stage before the colliders (pushes
+  // and impulses) and after them (resting contacts on the cloth).
   std::unique_ptr<ClothSelfCollision> selfCollision;
   std::vector<SphereDraw> shownSpheres;  // sphere colliders with `show = true`, drawn as is
   // Particles [0, permanent) are the scene's fixed ones ([[particle]], [[particles]],
@@ -109,7 +109,8 @@ class World {
   // Runs of consecutive blocks go to the thread pool (parallel.h): blocks are independent
   // and each has fixed bounds, so the result does not depend on the thread count.
   void integrateAndCollideBlocks(double h);
-  // cloth self-collision, collide (unless done block by block), age and remove, emit
+  // cloth self-collision, collide (unless done block by block), the cloth's resting
+  // contacts, age and remove, emit
   void postStep(double t0, double h, bool collided = false);
   void collide();
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);

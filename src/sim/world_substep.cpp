@@ -1,11 +1,11 @@
 // world_substep.cpp — snapshot/restore of a World's state and the retry of an unstable
 // frame at halved steps (--substep-on-instability). A snapshot is a copy of the state: the
 // particles' ParticleState (sim/particle_state.h), the emitters (their random streams and
-// emitted counts) and the step counter. What it leaves out is the model (forces, colliders,
-// settings: a step does not change them) and what is only measured, never read by the
-// simulation: effect timings and call counts, the integrators' scratch buffers (fixed-step
-// integrators keep no state between steps) and the trail history (recorded after a frame is
-// complete, so never by a retried attempt).
+// emitted counts), cloth self-collision's resting marks and the step counter. What it leaves out is
+// the model (forces, colliders, settings: a step does not change them) and what is only measured,
+// never read by the simulation: effect timings and call counts, the integrators' scratch buffers
+// (fixed-step integrators keep no state between steps) and the trail history (recorded after a
+// frame is complete, so never by a retried attempt).
 #include <cmath>
 
 #include "core/error.h"
@@ -15,7 +15,8 @@ namespace partsim {
 
 struct World::Snapshot {
   ParticleState particles;
-  std::vector<Emitter> emitters;  // their random streams and emitted counts
+  std::vector<Emitter> emitters;          // their random streams and emitted counts
+  std::vector<std::uint32_t> clothMarks;  // cloth self-collision's resting marks, if any
   double dt = 0.0;
   long long steps = 0;
   double lastStep = 0.0;
@@ -25,6 +26,7 @@ std::shared_ptr<const World::Snapshot> World::snapshot() const {
   auto s = std::make_shared<Snapshot>();
   s->particles = particles.particleState();
   for (const auto& e : emitters) s->emitters.push_back(*e);
+  if (selfCollision) s->clothMarks = selfCollision->restingMarks();
   s->dt = dt;
   s->steps = steps_;
   s->lastStep = lastStep_;
@@ -39,6 +41,7 @@ void World::restore(const Snapshot& s) {
     *emitters[k] = s.emitters[k];
     emitters[k]->seconds = seconds;
   }
+  if (selfCollision) selfCollision->setRestingMarks(s.clothMarks);
   dt = s.dt;
   steps_ = s.steps;
   lastStep_ = s.lastStep;
