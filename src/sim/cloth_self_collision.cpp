@@ -76,12 +76,12 @@ void ClothSelfCollision::apply(ParticleSystem& ps) {
 }
 
 void ClothSelfCollision::markRestingContacts(ParticleSystem& ps, bool collidersCleared) {
-  const Stopwatch sw;
-  struct Timed {  // this too counts as the stage's time, however it returns
-    double& seconds;
-    const Stopwatch& sw;
-    ~Timed() { seconds += sw.seconds(); }
-  } timed{seconds, sw};
+  Stopwatch sw;
+  markContacts(ps, collidersCleared);
+  seconds += sw.seconds();  // the stage's time too
+}
+
+void ClothSelfCollision::markContacts(ParticleSystem& ps, bool collidersCleared) {
   // The last step's marks go (the colliders cleared every contact already, if there are
   // any); onCloth_ still flags them, for the hysteresis below.
   if (!collidersCleared)

@@ -108,8 +108,9 @@ class ClothSelfCollision {
   static bool held(const ParticleSystem& ps, std::size_t g, const double* dir);
   void push(const ParticleSystem& ps, Pair& p);  // one position correction on y_
 
-  void separate(ParticleSystem& ps, int substeps);  // step 2
-  void dampApproach(ParticleSystem& ps);            // step 3
+  void separate(ParticleSystem& ps, int substeps);               // step 2
+  void dampApproach(ParticleSystem& ps);                         // step 3
+  void markContacts(ParticleSystem& ps, bool collidersCleared);  // step 4
   // One pair's inelastic impulse with friction from the current velocities: the changes of
   // a's and b's velocity; false if the pair is not approaching.
   bool pairImpulse(const ParticleSystem& ps, const Pair& p, double* dva, double* dvb) const;
