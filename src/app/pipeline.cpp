@@ -145,10 +145,10 @@ void SimulatedRun::printLane(std::FILE* out, std::size_t lane) const {
     std::fprintf(out, "  lane %zu: %s\n", lane, std::string(world.integrator->name()).c_str());
   std::fprintf(out, "  effects (time, count):");
   for (const auto& e : world.effectTimings()) {
-    const char* unit = e.kind == "collider"     ? "contacts"
-                       : e.kind == "emitter"    ? "emitted"
-                       : e.kind == "integrator" ? "derivEvals"
-                                                : "calls";
+    const char* unit = e.kind == "collider" || e.kind == "contacts" ? "contacts"
+                       : e.kind == "emitter"                        ? "emitted"
+                       : e.kind == "integrator"                     ? "derivEvals"
+                                                                    : "calls";
     std::fprintf(out, "\n    %-10s %-18s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(),
                  e.seconds, e.count, unit);
   }

@@ -43,9 +43,9 @@ void readCompare(TableReader& r, SceneSpec& s) {
   s.compareOffset = r.vec3("offset", s.compareOffset, "a shift [x, y, z] in metres between copies");
 }
 
-const std::vector<std::string> kTopLevel = {"compare",  "scene",    "solver",    "camera", "render",
-                                            "video",    "particle", "particles", "spring", "force",
-                                            "collider", "emitter",  "field",     "cloth"};
+const std::vector<std::string> kTopLevel = {
+    "compare", "scene", "solver",   "camera",  "render", "video", "particle",  "particles",
+    "spring",  "force", "collider", "emitter", "field",  "cloth", "collisions"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(TableReader& top, const std::string& key) {
@@ -286,6 +286,14 @@ void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec&
   const std::string fieldAt =
       field ? " (the first [[field]] is at line " + std::to_string(field->source().begin.line) + ")"
             : std::string();
+  if (s.collisions.particles) {
+    const toml::table& t = *root.get("collisions")->as_table();
+    TableReader(t, path, "[collisions]")
+        .fail(t.get("particles")->source(), "particles",
+              "a scene with velocity fields" + fieldAt +
+                  " cannot have particle contacts: dx/dt = g(x, t) sets every velocity, so "
+                  "contact impulses would have no effect; remove the key or the [[field]] tables");
+  }
   for (const char* key : {"force", "spring", "cloth"})
     if (const toml::table* t = firstTable(key))
       TableReader(*t, path, std::string("[[") + key + "]]")
@@ -309,6 +317,17 @@ ContactParams readContact(TableReader& r, ContactParams c) {
   c.restitution = r.real("restitution", c.restitution, 0.0, 1.0, "a restitution in [0, 1]");
   c.friction = r.real("friction", c.friction, 0.0, 1.0, "a friction in [0, 1]");
   return c;
+}
+
+// [collisions]: particles as solid spheres (sim/particle_contacts.h).
+void readCollisions(TableReader& r, SceneSpec& s) {
+  CollisionsSpec& c = s.collisions;
+  c.particles = r.boolean("particles", c.particles);
+  ParticleContactParams& p = c.params;
+  p.restitution = r.real("restitution", p.restitution, 0.0, 1.0, "a restitution in [0, 1]");
+  p.friction = r.real("friction", p.friction, 0.0, 1.0, "a friction coefficient in [0, 1]");
+  p.iterations = static_cast<int>(
+      r.integer("iterations", p.iterations, 1, 1000, "sweeps per step, 1 to 1000"));
 }
 
 void readCollider(TableReader& r, SceneSpec& s) {
@@ -507,6 +526,7 @@ void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
     each(t, "[[cloth]]", [&](TableReader& r) { readCloth(r, s, clothParticles); });
   for (const auto* t : tableArray(top, "field"))
     each(t, "[[field]]", [&](TableReader& r) { readField(r, s); });
+  each(subTable(top, "collisions"), "[collisions]", [&](TableReader& r) { readCollisions(r, s); });
 }
 
 // [compare] lanes of a flow scene need integrators that work on a first-order state.

@@ -89,6 +89,11 @@ struct EmitterSpec {  // [[emitter]]
   ColoringSpec coloring;
 };
 
+struct CollisionsSpec {    // [collisions] (sim/particle_contacts.h)
+  bool particles = false;  // every particle a solid sphere of its radius
+  ParticleContactParams params;
+};
+
 struct VideoSpec {  // [video]
   int crf = 20;
   std::string preset = "veryfast";
@@ -130,6 +135,7 @@ struct SceneSpec {
   std::vector<ColliderSpec> colliders;
   std::vector<EmitterSpec> emitters;
   std::vector<ClothSpec> cloths;
+  CollisionsSpec collisions;
 
   int frameCount() const;                 // round(duration * fps) + 1
   long long maxParticleEstimate() const;  // explicit + blocks + cloth + emitters' rate × lifetime

@@ -142,14 +142,29 @@ void setUpStepping(World& world, const SceneSpec& spec, double gravity) {
   world.restSpeed = spec.restSpeed > 0.0 ? spec.restSpeed : std::max(1e-3, 2.0 * gravity * h);
 }
 
+// [collisions] particles = true: the contact stage, with every collider as a static body of
+// its surface's restitution and friction, and each cloth's own pairs skipped.
+void addParticleContacts(World& world, const CollisionsSpec& c,
+                         const std::vector<ContactParams>& surfaces) {
+  world.particleContacts = std::make_unique<ParticleContacts>(c.params);
+  for (std::size_t k = 0; k < world.colliders.size(); ++k)
+    world.particleContacts->addCollider(*world.colliders[k], surfaces[k]);
+  for (const ClothMesh& m : world.cloths) world.particleContacts->addGroup(m.first, m.count);
+  world.particleContacts->separate(world.particles);  // frame 0 shows no overlap
+}
+
 }  // namespace
 
 std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   auto world = std::make_unique<World>();
   std::vector<ClothBuild> cloths = addParticles(*world, spec);
   const double gravity = addForces(world->particles, spec, cloths);
-  for (const auto& c : spec.colliders)
+  std::vector<ContactParams> surfaces;  // per built collider, its [[collider]]'s keys
+  for (const auto& c : spec.colliders) {
     typeNamed(colliderTypes(), c.type, "[[collider]]").build(c, *world);
+    surfaces.resize(world->colliders.size(), c.contact);  // a type may build several
+  }
+  if (spec.collisions.particles) addParticleContacts(*world, spec.collisions, surfaces);
   for (std::size_t i = 0; i < spec.emitters.size(); ++i) {
     const EmitterSpec& e = spec.emitters[i];
     EmitterParams p = e.params;

@@ -25,6 +25,13 @@ struct ContactParams {
   double friction = 0.0;     // tangential velocity loss in [0, 1]
 };
 
+// [collisions]: particles as solid spheres of their radius (sim/particle_contacts.h).
+struct ParticleContactParams {
+  double restitution = 0.5;  // between particles, in [0, 1]
+  double friction = 0.3;     // between particles, Coulomb coefficient in [0, 1]
+  int iterations = 10;       // sweeps of the contact and the position passes
+};
+
 enum class EmitterShape { Point, Disc, Box };
 
 struct EmitterParams {

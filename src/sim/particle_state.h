@@ -37,6 +37,18 @@ struct ParticleState {
   // was needed): implicit methods keep its normal velocity change at 0 (their filter).
   std::vector<std::uint8_t> pressed;
 
+  // Particle contacts ([collisions], sim/particle_contacts.h): the impulses the contact pass
+  // ended the last step with, keyed by the ids of the two particles (a < b; a collider k is
+  // b = kColliderKey - k), sorted by (a, b). They warm-start the next step's pass. Keyed by
+  // ids, not indices: removing dead emitted particles shifts indices but never ids.
+  struct ContactImpulse {
+    std::uint64_t a = 0, b = 0;
+    double normal = 0.0;     // accumulated normal impulse, N·s (>= 0)
+    double tangent[3] = {};  // accumulated friction impulse, N·s
+  };
+  static constexpr std::uint64_t kColliderKey = ~std::uint64_t{0};
+  std::vector<ContactImpulse> contactImpulses;
+
   std::size_t count() const { return mass.size(); }
 };
 

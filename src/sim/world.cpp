@@ -38,7 +38,7 @@ void World::step(double h) {
   const double t0 = particles.t;
   if (fast::enabled() && steppedInBlocks()) {  // the fast layer: sim/fast/world_blocks.cpp
     integrateAndCollideBlocks(h);
-    postStep(t0, h, /*collided=*/true);
+    postStep(t0, h, /*collided=*/!particleContacts);  // the contact stage runs after the blocks
   } else {
     postStep(t0, integrate(h));  // an adaptive integrator may take less than h
   }
@@ -46,7 +46,7 @@ void World::step(double h) {
 
 void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
-  if (!collided) collide();
+  if (!collided) collide(h);
   ageAndRemove(h);
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
@@ -58,24 +58,29 @@ double World::integrate(double hMax) {
     particles.t += hMax;
     return hMax;
   }
-  // The swept path (spheres) and the corner fallback (several colliders) need the positions
-  // at the start of the step.
-  const bool keepPrev =
-      colliders.size() > 1 || std::any_of(colliders.begin(), colliders.end(),
-                                          [](const auto& c) { return c->needsPrevious(); });
+  // The swept path (spheres, particle contacts) and the corner fallback (several colliders)
+  // need the positions at the start of the step.
+  const bool keepPrev = particleContacts || colliders.size() > 1 ||
+                        std::any_of(colliders.begin(), colliders.end(),
+                                    [](const auto& c) { return c->needsPrevious(); });
   if (keepPrev) {
     xPrev_.resize(particles.x.size());
     parallel::copy(particles.x.data(), particles.x.size(), xPrev_.data());
   }
   Stopwatch sw;
-  particles.setColliders(&colliders);  // an implicit step lands particles on them
+  // An implicit step lands particles on the colliders, unless the contact stage owns them.
+  particles.setColliders(particleContacts ? nullptr : &colliders);
   OdeSystem& sys = flow ? static_cast<OdeSystem&>(*flow) : particles;
   const double h = integrator->advance(sys, hMax);  // = hMax unless adaptive
   integrateSeconds_ += sw.seconds();
   return h;
 }
 
-void World::collide() {
+void World::collide(double h) {
+  if (particleContacts) {  // spheres against spheres and colliders (sim/particle_contacts.h)
+    particleContacts->step(particles, xPrev_.data(), h, restSpeed);
+    return;
+  }
   if (colliders.empty()) return;
   std::fill(particles.resting.begin(), particles.resting.end(), std::uint8_t{0});
   particles.stickSpeed = restSpeed;
@@ -291,6 +296,9 @@ std::vector<EffectTiming> World::effectTimings() const {
     out.push_back({"force", f->name(), f->seconds, f->calls});
   if (flow)
     for (const auto& g : flow->fields()) out.push_back({"field", g->name(), g->seconds, g->calls});
+  if (particleContacts)
+    out.push_back(
+        {"contacts", "particle contacts", particleContacts->seconds, particleContacts->contacts});
   for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
   for (const auto& e : emitters) out.push_back({"emitter", "emitter", e->seconds, e->emitted});
   return out;

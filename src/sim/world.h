@@ -1,6 +1,8 @@
 // world.h — a built scene in motion: the particle system with its force objects, the
 // colliders, emitters and colour maps the scene declared (nothing else), and the
 // integrator. One step = integrate, collide, age and remove, emit (stage functions below).
+// With [collisions] particles = true, "collide" is the particle contact stage
+// (sim/particle_contacts.h), which then also owns the particles' contacts with the colliders.
 // advanceFrame() covers one output-frame interval in equal steps; fillFrame() exports the
 // plain arrays the renderer draws. checkStable() is the blow-up guard (exit 3).
 #pragma once
@@ -14,6 +16,7 @@
 #include "sim/collider.h"
 #include "sim/emitter.h"
 #include "sim/flow_system.h"
+#include "sim/particle_contacts.h"
 #include "sim/particle_system.h"
 #include "sim/trails.h"
 #include "solvers/integrator.h"
@@ -45,6 +48,10 @@ class World {
   std::unique_ptr<TrailHistory> trails;  // only when the scene asks for trails
   float trailWidth = 2.0f;
   std::unique_ptr<Integrator> integrator;
+  // Set when the scene declares [collisions] particles = true: every particle is a solid
+  // sphere of its radius, and this stage replaces the colliders' point collisions and
+  // resting-contact forces (null: no contact code runs, nothing is allocated).
+  std::unique_ptr<ParticleContacts> particleContacts;
   // Set when the scene declares velocity fields: the integrator then advances this
   // first-order system (ẋ = Σ g(x, t), positions only) instead of `particles`, and after
   // each step v = g(x, t). Forces play no part then (validation forbids them).
@@ -94,7 +101,8 @@ class World {
   static constexpr std::size_t kTimedEvery = 8;
   // Whether step() goes block by block: every force per-particle (ParticleSystem::
   // separable), a fixed-step explicit integrator (Integrator::stepsBlockwise), at most one
-  // collider (corners need all colliders over all particles), no velocity fields.
+  // collider (corners need all colliders over all particles; with particle contacts the
+  // colliders are the contact stage's, after the blocks), no velocity fields.
   bool steppedInBlocks() const;
 
  private:
@@ -106,7 +114,7 @@ class World {
   void integrateAndCollideBlocks(double h);
   // collide (unless done block by block), age and remove, emit
   void postStep(double t0, double h, bool collided = false);
-  void collide();
+  void collide(double h);
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);
   void restoreLegalPositions(const double* prev);
   void ageAndRemove(double h);

@@ -15,8 +15,8 @@
 namespace partsim {
 
 bool World::steppedInBlocks() const {
-  return !flow && particles.count() > 0 && colliders.size() <= 1 && integrator->stepsBlockwise() &&
-         particles.separable();
+  return !flow && particles.count() > 0 && (colliders.size() <= 1 || particleContacts) &&
+         integrator->stepsBlockwise() && particles.separable();
 }
 
 struct World::BlockWorkers {
@@ -51,8 +51,9 @@ void World::integrateAndCollideBlocks(double h) {
   ParticleSystem& ps = particles;
   const double t0 = ps.t;
   const std::size_t n = ps.count(), blocks = (n + kBlock - 1) / kBlock;
-  Collider* collider = colliders.empty() ? nullptr : colliders.front().get();
-  const bool keepPrev = collider && collider->needsPrevious();
+  // With particle contacts the blocks only integrate (keeping x0): the contact stage follows.
+  Collider* collider = colliders.empty() || particleContacts ? nullptr : colliders.front().get();
+  const bool keepPrev = particleContacts || (collider && collider->needsPrevious());
   if (keepPrev) xPrev_.resize(ps.x.size());
   if (collider) {
     ps.stickSpeed = restSpeed;

@@ -1,0 +1,674 @@
+#include "sim/particle_contacts.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "core/parallel.h"
+#include "core/stopwatch.h"
+#include "sim/particle_system.h"
+
+namespace partsim {
+namespace {
+
+// Spheres within kSlop·(r_i + r_j) of touching count as touching (an impact, or a resting
+// contact left exactly touching by the last step, despite rounding). Spheres whose path comes
+// within kMargin·(r_i + r_j) are contacts too (speculative: they act only if the solve would
+// close the gap), so that a pair pushed together by the other contacts' impulses within the
+// step — a resting stack, where every pair is barely apart or barely touching — is solved
+// in the same step.
+constexpr double kSlop = 1e-6;
+constexpr double kMargin = 0.05;
+constexpr std::size_t kChunkBodies = 1024;  // fixed detection chunks (parallel.h)
+constexpr std::size_t kGrainContacts = 2048;
+constexpr int kColours = 64;  // colours kept in a body's mask; more go to one sequential colour
+
+double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+}  // namespace
+
+void ParticleContacts::addCollider(Collider& c, ContactParams surface) {
+  statics_.push_back({&c, surface});
+}
+
+void ParticleContacts::addGroup(std::size_t first, std::size_t count) {
+  groups_.emplace_back(first, first + count);
+}
+
+void ParticleContacts::step(ParticleSystem& ps, const double* x0, double h, double restSpeed) {
+  Stopwatch sw;
+  if (ps.count() == 0 || !(h > 0.0)) {
+    ps.contactImpulses.clear();
+    return;
+  }
+  ids_ = ps.id.data();
+  gatherBodies(ps, x0, h);
+  findContacts(h);
+  warmStart(ps);
+  colour();
+  scheduleLevels();
+  collisionPass(h, restSpeed);
+  contactPass(h);
+  positionPass(h);
+  scatter(ps);
+  storeImpulses(ps);
+  for (std::size_t s = 0; s < statics_.size(); ++s)
+    statics_[s].collider->contacts += staticCounts_[s];
+  lastContacts = static_cast<long long>(contacts_.size());
+  contacts += lastContacts;
+  seconds += sw.seconds();
+}
+
+void ParticleContacts::separate(ParticleSystem& ps, int rounds) {
+  if (ps.count() == 0) return;
+  ids_ = ps.id.data();
+  for (int round = 0; round < rounds; ++round) {
+    gatherBodies(ps, ps.x.data(), 0.0);  // h = 0: only what touches now
+    findContacts(0.0);
+    colour();
+    scheduleLevels();
+    const double tolerance = kSlop * 2.0 * rMax_;
+    if (std::none_of(contacts_.begin(), contacts_.end(),
+                     [&](const Contact& c) { return c.gap < -tolerance; }))
+      return;
+    projectAll();
+    scatter(ps);  // the velocities are unchanged
+  }
+}
+
+// --- 1. detection ------------------------------------------------------------------------
+
+void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, double h) {
+  const std::size_t n = ps.count();
+  // The largest radius sets the cell (a pair's centres are at most one diameter apart when
+  // touching); the largest displacement of the step widens every particle's search.
+  struct Extremes {
+    double r = 0.0, v2 = 0.0;
+  };
+  const Extremes m = parallel::reduceExact(
+      n, parallel::kGrainParticles, Extremes{},
+      [&](std::size_t b, std::size_t e) {
+        Extremes r;
+        for (std::size_t i = b; i < e; ++i) {
+          r.r = std::max(r.r, static_cast<double>(ps.radius[i]));
+          r.v2 = std::max(r.v2, dot(&ps.v[3 * i], &ps.v[3 * i]));
+        }
+        return r;
+      },
+      [](Extremes a, const Extremes& b) {
+        return Extremes{std::max(a.r, b.r), std::max(a.v2, b.v2)};
+      });
+  rMax_ = m.r;
+  dMax_ = h * std::sqrt(m.v2);
+  grid_.build(x0, n, std::max(2.0 * rMax_, 1e-12));
+  bodies_.resize(n);
+  parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      const std::uint32_t p = grid_.point(k);
+      Body& B = bodies_[k];
+      for (int d = 0; d < 3; ++d) {
+        B.x[d] = x0[3 * p + d];
+        B.v[d] = ps.v[3 * p + d];
+        B.shift[d] = 0.0;
+      }
+      B.tau = 0.0;
+      B.invMass = ps.invMass[p];
+      B.radius = ps.radius[p];
+      // A partner j can touch this body in the step only if |x0_j − x0_i| <= r_i + r_j +
+      // slop + h|v_i| + h|v_j|: bounded with r_j <= rMax and h|v_j| <= dMax (symmetric, so
+      // both find each other).
+      B.reach = (1.0 + 2.0 * kMargin) * (B.radius + rMax_) + h * std::sqrt(dot(B.v, B.v)) + dMax_;
+      B.particle = p;
+      B.group = 0;
+      for (std::size_t g = 0; g < groups_.size(); ++g)
+        if (p >= groups_[g].first && p < groups_[g].second)
+          B.group = static_cast<std::uint32_t>(g + 1);
+    }
+  });
+}
+
+void ParticleContacts::findContacts(double h) {
+  // Fixed chunks of bodies, each with its own list, joined in chunk order: the same contacts
+  // in the same order whatever the thread count.
+  const std::size_t n = bodies_.size(), chunks = (n + kChunkBodies - 1) / kChunkBodies;
+  chunkContacts_.resize(chunks);
+  parallel::forRange(chunks, 1, [&](std::size_t cb, std::size_t ce) {
+    for (std::size_t c = cb; c < ce; ++c) {
+      std::vector<Contact>& out = chunkContacts_[c];
+      out.clear();
+      for (std::size_t k = c * kChunkBodies; k < std::min(n, (c + 1) * kChunkBodies); ++k) {
+        findPairs(k, h, out);
+        for (std::size_t s = 0; s < statics_.size(); ++s) findStatic(k, s, h, out);
+      }
+    }
+  });
+}
+
+void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& out) const {
+  const Body& A = bodies_[k];
+  double lo[3], hi[3];
+  for (int d = 0; d < 3; ++d) {
+    lo[d] = A.x[d] - A.reach;
+    hi[d] = A.x[d] + A.reach;
+  }
+  grid_.forEachAfter(k, lo, hi, [&](std::size_t k2) {
+    const Body& B = bodies_[k2];
+    if (A.invMass == 0.0 && B.invMass == 0.0) return;  // two pinned particles
+    if (A.group != 0 && A.group == B.group) return;    // the same cloth
+    // Swept test: d(s) = d0 + s·dv, the centres' offset along the step; the first s in
+    // [0, 1] with |d(s)| <= R + margin (a contact), and with |d(s)| <= R + slop (an impact),
+    // from |d(s)|² = (R + ·)².
+    const double R = A.radius + B.radius;
+    double d0[3], dv[3];
+    for (int d = 0; d < 3; ++d) {
+      d0[d] = B.x[d] - A.x[d];
+      dv[d] = h * (B.v[d] - A.v[d]);
+    }
+    const auto firstWithin = [&](double distance) {  // 2: never within it in the step
+      const double c = dot(d0, d0) - distance * distance;
+      if (c <= 0.0) return 0.0;
+      const double a = dot(dv, dv), b = dot(d0, dv), disc = b * b - a * c;
+      if (!(a > 0.0) || b >= 0.0 || disc < 0.0) return 2.0;  // not closing in, or passing by
+      const double s = (-b - std::sqrt(disc)) / a;
+      return s <= 1.0 ? s : 2.0;
+    };
+    const double near = firstWithin((1.0 + kMargin) * R);
+    if (near > 1.0) return;
+    const double touch = firstWithin((1.0 + kSlop) * R);
+    const double s = touch <= 1.0 ? touch : near;  // the normal: where they touch, or near
+    Contact ct{};
+    ct.i = static_cast<std::uint32_t>(k);
+    ct.j = static_cast<std::uint32_t>(k2);
+    double p[3], len2 = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      p[d] = d0[d] + s * dv[d];
+      len2 += p[d] * p[d];
+    }
+    const double len = std::sqrt(len2);
+    for (int d = 0; d < 3; ++d) ct.n[d] = len > 0.0 ? p[d] / len : (d == 1 ? 1.0 : 0.0);
+    ct.gap = dot(ct.n, d0) - R;
+    ct.toi = touch;
+    ct.massN = 1.0 / (A.invMass + B.invMass);
+    ct.e = params_.restitution;
+    ct.mu = params_.friction;
+    const std::uint64_t ia = ids_[A.particle], ib = ids_[B.particle];
+    ct.keyA = std::min(ia, ib);
+    ct.keyB = std::max(ia, ib);
+    out.push_back(ct);
+  });
+}
+
+void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
+                                  std::vector<Contact>& out) const {
+  const Body& B = bodies_[k];
+  if (B.invMass == 0.0) return;
+  const Collider& col = *statics_[s].collider;
+  const double slop = kSlop * 2.0 * B.radius, margin = kMargin * 2.0 * B.radius;
+  const double d0 = col.distance(B.x) - B.radius;
+  const double step[3] = {h * B.v[0], h * B.v[1], h * B.v[2]};
+  const double L = std::sqrt(dot(step, step));
+  if (d0 - L > margin) return;  // too far to come near it in the step
+  // Conservative advancement (the distance is 1-Lipschitz): step along the path by the
+  // distance to the surface, from t, until within `limit` of it; false if not in the step.
+  const auto advance = [&](double& t, double& dist, double* p, double limit) {
+    for (int it = 0; it < 64 && dist > limit; ++it) {
+      if (!(L > 0.0)) return false;
+      t += (dist - 0.5 * limit) / L;
+      if (t > 1.0) return false;
+      for (int d = 0; d < 3; ++d) p[d] = B.x[d] + t * step[d];
+      dist = col.distance(p) - B.radius;
+    }
+    return dist <= limit;
+  };
+  double t = 0.0, dist = d0, p[3] = {B.x[0], B.x[1], B.x[2]};
+  if (!advance(t, dist, p, margin)) return;  // a contact: near the surface in the step
+  double touch = t, touchDist = dist, q[3] = {p[0], p[1], p[2]};
+  const bool impact = advance(touch, touchDist, q, slop);  // and touching it
+  Contact ct{};
+  ct.i = kStatic;
+  ct.j = static_cast<std::uint32_t>(k);
+  ct.collider = static_cast<std::uint32_t>(s);
+  col.normalAt(impact ? q : p, ct.n);
+  ct.gap = d0;
+  ct.toi = impact ? touch : 2.0;
+  ct.massN = 1.0 / B.invMass;
+  ct.e = statics_[s].surface.restitution;
+  ct.mu = statics_[s].surface.friction;
+  ct.keyA = ids_[B.particle];
+  ct.keyB = ParticleState::kColliderKey - s;
+  out.push_back(ct);
+}
+
+// Last step's impulses for this step's contacts: the stored list is sorted by (a, b) and the
+// particles by id, so one merge finds each particle's run of stored impulses.
+void ParticleContacts::warmStart(const ParticleSystem& ps) {
+  const auto& stored = ps.contactImpulses;
+  const std::size_t n = ps.count();
+  runStart_.resize(n);
+  runEnd_.resize(n);
+  std::size_t q = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    while (q < stored.size() && stored[q].a < ps.id[i]) ++q;
+    runStart_[i] = static_cast<std::uint32_t>(q);
+    while (q < stored.size() && stored[q].a == ps.id[i]) ++q;
+    runEnd_[i] = static_cast<std::uint32_t>(q);
+  }
+  parallel::forRange(chunkContacts_.size(), 1, [&](std::size_t b, std::size_t e) {
+    for (std::size_t chunk = b; chunk < e; ++chunk)
+      for (Contact& ct : chunkContacts_[chunk]) {
+        ct.lambdaN = 0.0;
+        ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
+        const Body& J = bodies_[ct.j];
+        const std::uint32_t pa =
+            ct.i == kStatic || ids_[J.particle] == ct.keyA ? J.particle : bodies_[ct.i].particle;
+        for (std::uint32_t r = runStart_[pa]; r < runEnd_[pa]; ++r) {
+          if (stored[r].b != ct.keyB) continue;
+          // The old impulse on the new normal: its normal part, and its friction projected
+          // onto the new tangent plane and kept in the friction cone.
+          ct.lambdaN = stored[r].normal;
+          const double tn = dot(stored[r].tangent, ct.n);
+          double t2 = 0.0;
+          for (int d = 0; d < 3; ++d) {
+            ct.lambdaT[d] = stored[r].tangent[d] - tn * ct.n[d];
+            t2 += ct.lambdaT[d] * ct.lambdaT[d];
+          }
+          const double limit = ct.mu * ct.lambdaN;
+          if (t2 > limit * limit) {
+            const double scale = limit / std::sqrt(t2);
+            for (double& l : ct.lambdaT) l *= scale;
+          }
+          break;
+        }
+      }
+  });
+}
+
+// Greedy colouring in detection order (each contact gets the lowest colour none of its
+// particles' contacts has yet), then the contacts in colour order.
+void ParticleContacts::colour() {
+  std::size_t m = 0;
+  for (const auto& chunk : chunkContacts_) m += chunk.size();
+  colourMask_.assign(bodies_.size(), 0);
+  inContact_.assign(bodies_.size(), 0);
+  staticCounts_.assign(statics_.size(), 0);
+  colours_.resize(m);
+  std::size_t counts[kColours + 1] = {};
+  std::size_t c = 0;
+  for (const auto& chunk : chunkContacts_)
+    for (const Contact& ct : chunk) {
+      const std::uint64_t used = (ct.i == kStatic ? 0 : colourMask_[ct.i]) | colourMask_[ct.j];
+      const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
+      if (k < kColours) {
+        const std::uint64_t bit = std::uint64_t{1} << k;
+        if (ct.i != kStatic) colourMask_[ct.i] |= bit;
+        colourMask_[ct.j] |= bit;
+      }
+      colours_[c++] = static_cast<std::uint8_t>(k);
+      ++counts[k];
+      inContact_[ct.j] = 1;
+      if (ct.i != kStatic)
+        inContact_[ct.i] = 1;
+      else
+        ++staticCounts_[ct.collider];
+    }
+  colourStart_.assign(kColours + 2, 0);
+  for (int k = 0; k <= kColours; ++k) colourStart_[k + 1] = colourStart_[k] + counts[k];
+  std::size_t next[kColours + 1];
+  std::copy(colourStart_.begin(), colourStart_.end() - 1, next);
+  contacts_.resize(m);
+  c = 0;
+  for (const auto& chunk : chunkContacts_)
+    for (const Contact& ct : chunk) contacts_[next[colours_[c++]]++] = ct;
+}
+
+template <class Fn>
+void ParticleContacts::eachColour(Fn&& fn) {
+  for (int k = 0; k <= kColours; ++k) {
+    const std::size_t b = colourStart_[k], e = colourStart_[k + 1];
+    if (k == kColours) {  // the overflow colour shares particles: in order, on this thread
+      for (std::size_t c = b; c < e; ++c) fn(contacts_[c]);
+      continue;
+    }
+    parallel::forRange(e - b, kGrainContacts, [&](std::size_t rb, std::size_t re) {
+      for (std::size_t c = b + rb; c < b + re; ++c) fn(contacts_[c]);
+    });
+  }
+}
+
+void ParticleContacts::applyImpulse(const Contact& c, const double* p) {
+  Body& J = bodies_[c.j];
+  for (int d = 0; d < 3; ++d) J.v[d] += J.invMass * p[d];
+  if (c.i == kStatic) return;
+  Body& I = bodies_[c.i];
+  for (int d = 0; d < 3; ++d) I.v[d] -= I.invMass * p[d];
+}
+
+// The relative velocity v_j − v_i of a contact (the surface does not move).
+namespace {
+template <class B>
+void relativeVelocity(const B* I, const B& J, double* u) {
+  for (int d = 0; d < 3; ++d) u[d] = J.v[d] - (I ? I->v[d] : 0.0);
+}
+}  // namespace
+
+// --- 2. collision pass: restitution -------------------------------------------------------
+
+bool ParticleContacts::collide(Contact& c, double h, double restSpeed) {
+  const Body* I = c.i == kStatic ? nullptr : &bodies_[c.i];
+  Body& J = bodies_[c.j];
+  double u[3];
+  relativeVelocity(I, J, u);
+  const double un = dot(u, c.n);
+  // Not touching in the step, separating, or too slow to bounce.
+  if (c.toi > 1.0 || un >= 0.0 || -c.e * un < restSpeed) return false;
+  // Normal impulse P_n = −(1 + e) u_n m (m = 1/(w_i + w_j)); friction: the impulse that
+  // stops the tangential sliding, within the Coulomb cone |P_t| <= μ P_n.
+  const double pn = -(1.0 + c.e) * un * c.massN;
+  double ut[3];
+  for (int d = 0; d < 3; ++d) ut[d] = u[d] - un * c.n[d];
+  const double utLen = std::sqrt(dot(ut, ut));
+  const double stick = utLen * c.massN, pt = std::min(stick, c.mu * pn);
+  double p[3];
+  for (int d = 0; d < 3; ++d) p[d] = pn * c.n[d] - (utLen > 0.0 ? pt / utLen : 0.0) * ut[d];
+  applyImpulse(c, p);
+  // The impulse acts from the time of impact on: x = x0 + h v + shift, shift = −t·h·Δv. Its
+  // time t is the contact's time of impact, or later: the time the velocity that made it
+  // arrived (a row of touching balls passes an impulse on at the moment it was struck).
+  const double t = std::max({c.toi, J.tau, I ? I->tau : 0.0});
+  for (int d = 0; d < 3; ++d) J.shift[d] -= t * h * J.invMass * p[d];
+  J.tau = t;
+  if (I) {
+    Body& Iw = bodies_[c.i];
+    for (int d = 0; d < 3; ++d) Iw.shift[d] += t * h * Iw.invMass * p[d];
+    Iw.tau = t;
+  }
+  return true;
+}
+
+void ParticleContacts::collisionPass(double h, double restSpeed) {
+  for (int sweep = 0; sweep < std::max(1, params_.iterations); ++sweep) {
+    long long applied = 0;
+    for (int k = 0; k <= kColours; ++k) {
+      const std::size_t b = colourStart_[k], e = colourStart_[k + 1];
+      const std::size_t grain = k == kColours ? e - b + 1 : kGrainContacts;  // overflow: inline
+      applied += parallel::sumCounts<long long>(e - b, grain, [&](std::size_t rb, std::size_t re) {
+        long long count = 0;
+        for (std::size_t c = b + rb; c < b + re; ++c) count += collide(contacts_[c], h, restSpeed);
+        return count;
+      });
+    }
+    if (applied == 0) return;
+  }
+}
+
+// --- 3. contact pass: e = 0, warm-started sequential impulses ------------------------------
+
+void ParticleContacts::solveContact(Contact& c, double h) {
+  const Body* I = c.i == kStatic ? nullptr : &bodies_[c.i];
+  double u[3];
+  relativeVelocity(I, bodies_[c.j], u);
+  // Normal: u_n >= −max(gap, 0)/h (it may close its gap in the step, no more), λ_n >= 0.
+  const double target = -std::max(c.gap, 0.0) / h;
+  const double un = dot(u, c.n);
+  const double lambda = std::max(0.0, c.lambdaN + c.massN * (target - un));
+  const double dn = lambda - c.lambdaN;
+  c.lambdaN = lambda;
+  double p[3];
+  for (int d = 0; d < 3; ++d) {
+    p[d] = dn * c.n[d];
+    u[d] += dn / c.massN * c.n[d];  // the relative velocity after it
+  }
+  // Friction: stop the sliding, the accumulated impulse within |λ_t| <= μ λ_n.
+  const double un2 = dot(u, c.n);
+  double lt[3], lt2 = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    lt[d] = c.lambdaT[d] - c.massN * (u[d] - un2 * c.n[d]);
+    lt2 += lt[d] * lt[d];
+  }
+  const double limit = c.mu * c.lambdaN;
+  if (lt2 > limit * limit) {
+    const double scale = limit / std::sqrt(lt2);
+    for (double& l : lt) l *= scale;
+  }
+  for (int d = 0; d < 3; ++d) {
+    p[d] += lt[d] - c.lambdaT[d];
+    c.lambdaT[d] = lt[d];
+  }
+  applyImpulse(c, p);
+}
+
+void ParticleContacts::contactPass(double h) {
+  // The gaps after the impacts' position corrections; then last step's impulses (warm start).
+  eachColour([&](Contact& c) {
+    const double* si = c.i == kStatic ? nullptr : bodies_[c.i].shift;
+    const double* sj = bodies_[c.j].shift;
+    for (int d = 0; d < 3; ++d) c.gap += c.n[d] * (sj[d] - (si ? si[d] : 0.0));
+    double p[3];
+    for (int d = 0; d < 3; ++d) p[d] = c.lambdaN * c.n[d] + c.lambdaT[d];
+    applyImpulse(c, p);
+  });
+  for (int it = 0; it < params_.iterations; ++it)
+    eachColour([&](Contact& c) { solveContact(c, h); });
+  eachLevel([&](Contact& c) { return shock(c, h); });
+}
+
+// Shock propagation (GBF §5.2): level by level up from the colliders, each contact still
+// closing faster than its gap allows gets the normal impulse that stops it, applied to its
+// upper particle alone (the lower one as if of infinite mass). A stack the iterations left
+// not quite converged is then at rest at once. The accumulated impulses (the next step's warm
+// start) are left as the iterations found them.
+bool ParticleContacts::shock(Contact& c, double h) {
+  if (c.i != kStatic && c.frozen == 0) return false;  // a pair of one level: done already
+  Body& J = bodies_[c.j];
+  Body* I = c.i == kStatic ? nullptr : &bodies_[c.i];
+  double u[3];
+  relativeVelocity(I, J, u);
+  const double deficit = -std::max(c.gap, 0.0) / h - dot(u, c.n);
+  if (!(deficit > 0.0)) return false;
+  const bool jMoves = !I || c.frozen == 1;
+  Body& upper = jMoves ? J : *I;
+  for (int d = 0; d < 3; ++d) upper.v[d] += (jMoves ? deficit : -deficit) * c.n[d];
+  return true;
+}
+
+// --- 4. positions --------------------------------------------------------------------------
+
+// The level schedule of the shock propagation and the projection. Levels by breadth-first
+// search over the contact graph from the particles touching a collider (level 0); a pair of
+// different levels has its lower particle `frozen` for the shock propagation. Groups in level
+// order — group L holds the contacts whose upper particle has level L — then the contacts of
+// particles not connected to any collider; within a group the contacts are coloured by their
+// particles, so each colour of a group runs in parallel.
+void ParticleContacts::scheduleLevels() {
+  constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  const std::size_t nb = bodies_.size(), m = contacts_.size();
+  adjStart_.assign(nb + 1, 0);
+  for (const Contact& c : contacts_)
+    if (c.i != kStatic) {
+      ++adjStart_[c.i + 1];
+      ++adjStart_[c.j + 1];
+    }
+  for (std::size_t k = 0; k < nb; ++k) adjStart_[k + 1] += adjStart_[k];
+  adj_.resize(adjStart_[nb]);
+  queue_.assign(adjStart_.begin(), adjStart_.end() - 1);  // as the fill positions first
+  for (const Contact& c : contacts_)
+    if (c.i != kStatic) {
+      adj_[queue_[c.i]++] = c.j;
+      adj_[queue_[c.j]++] = c.i;
+    }
+  level_.assign(nb, kNone);
+  queue_.clear();
+  for (const Contact& c : contacts_)
+    if (c.i == kStatic && level_[c.j] == kNone) {
+      level_[c.j] = 0;
+      queue_.push_back(c.j);
+    }
+  for (std::size_t q = 0; q < queue_.size(); ++q)
+    for (std::uint32_t a = adjStart_[queue_[q]]; a < adjStart_[queue_[q] + 1]; ++a)
+      if (level_[adj_[a]] == kNone) {
+        level_[adj_[a]] = level_[queue_[q]] + 1;
+        queue_.push_back(adj_[a]);
+      }
+  // Each contact's group (its upper particle's level; unconnected last) and frozen side.
+  std::uint32_t levels = 0;
+  for (const std::uint32_t l : level_)
+    if (l != kNone) levels = std::max(levels, l + 1);
+  projGroup_.resize(m);
+  std::vector<std::size_t> groupStart(static_cast<std::size_t>(levels) + 2, 0);
+  for (std::size_t k = 0; k < m; ++k) {
+    Contact& c = contacts_[k];
+    const std::uint32_t lj = level_[c.j], li = c.i == kStatic ? lj : level_[c.i];
+    c.frozen = c.i != kStatic && li != lj ? (li < lj ? 1 : 2) : 0;
+    projGroup_[k] = lj == kNone ? levels : std::max(li, lj);
+    ++groupStart[projGroup_[k] + 1];
+  }
+  for (std::size_t g = 0; g + 1 < groupStart.size(); ++g) groupStart[g + 1] += groupStart[g];
+  std::vector<std::uint32_t> byGroup(m);
+  {
+    std::vector<std::size_t> next(groupStart.begin(), groupStart.end() - 1);
+    for (std::size_t k = 0; k < m; ++k)
+      byGroup[next[projGroup_[k]]++] = static_cast<std::uint32_t>(k);
+  }
+  // Colour each group; its particles' masks are cleared after it.
+  colourMask_.assign(nb, 0);
+  projOrder_.resize(m);
+  projRanges_.clear();
+  std::size_t out = 0;
+  for (std::size_t g = 0; g + 1 < groupStart.size(); ++g) {
+    const std::size_t b = groupStart[g], e = groupStart[g + 1];
+    std::size_t counts[kColours + 1] = {};
+    for (std::size_t q = b; q < e; ++q) {
+      const Contact& c = contacts_[byGroup[q]];
+      const bool pair = c.i != kStatic;
+      const std::uint64_t used = (pair ? colourMask_[c.i] : 0) | colourMask_[c.j];
+      const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
+      if (k < kColours) {
+        if (pair) colourMask_[c.i] |= std::uint64_t{1} << k;
+        colourMask_[c.j] |= std::uint64_t{1} << k;
+      }
+      colours_[q] = static_cast<std::uint8_t>(k);  // reused: indexed by schedule position
+      ++counts[k];
+    }
+    std::size_t next[kColours + 1];
+    for (int k = 0; k <= kColours; ++k) {
+      next[k] = out;
+      if (counts[k] > 0) projRanges_.push_back({out, out + counts[k], k < kColours});
+      out += counts[k];
+    }
+    for (std::size_t q = b; q < e; ++q) {
+      const Contact& c = contacts_[byGroup[q]];
+      projOrder_[next[colours_[q]]++] = byGroup[q];
+      colourMask_[c.j] = 0;
+      if (c.i != kStatic) colourMask_[c.i] = 0;
+    }
+  }
+}
+
+bool ParticleContacts::project(Contact& c) {
+  Body& J = bodies_[c.j];
+  if (c.i == kStatic) {
+    const Collider& col = *statics_[c.collider].collider;
+    const double C = col.distance(J.x) - J.radius;
+    if (C >= -kSlop * J.radius) return false;
+    double n[3];
+    col.normalAt(J.x, n);
+    for (int d = 0; d < 3; ++d) J.x[d] -= C * n[d];
+    return true;
+  }
+  // Two spheres: move them apart along the line of centres, in inverse proportion to their
+  // masses, until they touch (C = |x_j − x_i| − R = 0; position-based, Müller et al. 2007).
+  Body& I = bodies_[c.i];
+  double d[3];
+  for (int a = 0; a < 3; ++a) d[a] = J.x[a] - I.x[a];
+  const double len = std::sqrt(dot(d, d)), R = I.radius + J.radius, C = len - R;
+  if (C >= -kSlop * R) return false;
+  const double* dir = c.n;
+  double unit[3];
+  if (len > 1e-9 * R) {
+    for (int a = 0; a < 3; ++a) unit[a] = d[a] / len;
+    dir = unit;
+  }
+  const double move = -C * c.massN;
+  for (int a = 0; a < 3; ++a) {
+    J.x[a] += move * J.invMass * dir[a];
+    I.x[a] -= move * I.invMass * dir[a];
+  }
+  return true;
+}
+
+template <class Fn>
+long long ParticleContacts::eachLevel(Fn&& fn) {
+  long long changed = 0;
+  for (const Range& r : projRanges_)
+    changed += parallel::sumCounts<long long>(
+        r.end - r.begin, r.parallel ? kGrainContacts : r.end - r.begin + 1,
+        [&](std::size_t b, std::size_t e) {
+          long long count = 0;
+          for (std::size_t q = r.begin + b; q < r.begin + e; ++q)
+            count += fn(contacts_[projOrder_[q]]);
+          return count;
+        });
+  return changed;
+}
+
+void ParticleContacts::projectAll() {
+  for (int it = 0; it < params_.iterations; ++it)
+    if (eachLevel([&](Contact& c) { return project(c); }) == 0) return;
+}
+
+void ParticleContacts::positionPass(double h) {
+  parallel::forRange(bodies_.size(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      if (!inContact_[k]) continue;
+      Body& B = bodies_[k];
+      for (int d = 0; d < 3; ++d) B.x[d] += h * B.v[d] + B.shift[d];
+    }
+  });
+  projectAll();
+}
+
+void ParticleContacts::scatter(ParticleSystem& ps) const {
+  parallel::forRange(bodies_.size(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      if (!inContact_[k]) continue;  // no contact: the integrator's step stands
+      const Body& B = bodies_[k];
+      for (int d = 0; d < 3; ++d) {
+        ps.x[3 * B.particle + d] = B.x[d];
+        ps.v[3 * B.particle + d] = B.v[d];
+      }
+    }
+  });
+}
+
+// This step's impulses for the next: sorted by (a, b) — by the particle of id a (particles
+// are in id order) with a counting sort, then each particle's few by b.
+void ParticleContacts::storeImpulses(ParticleSystem& ps) {
+  const std::size_t n = ps.count();
+  storeCount_.assign(n + 1, 0);
+  const auto lowParticle = [&](const Contact& c) {
+    const std::uint32_t pj = bodies_[c.j].particle;
+    return c.i == kStatic || ids_[pj] == c.keyA ? pj : bodies_[c.i].particle;
+  };
+  for (const Contact& c : contacts_)
+    if (c.lambdaN > 0.0) ++storeCount_[lowParticle(c) + 1];
+  for (std::size_t i = 0; i < n; ++i) storeCount_[i + 1] += storeCount_[i];
+  auto& out = ps.contactImpulses;
+  out.resize(storeCount_[n]);
+  for (const Contact& c : contacts_) {
+    if (!(c.lambdaN > 0.0)) continue;
+    ParticleState::ContactImpulse& r = out[storeCount_[lowParticle(c)]++];
+    r.a = c.keyA;
+    r.b = c.keyB;
+    r.normal = c.lambdaN;
+    for (int d = 0; d < 3; ++d) r.tangent[d] = c.lambdaT[d];
+  }
+  // storeCount_[i] is now the end of particle i's run, which starts at storeCount_[i − 1].
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t b = i == 0 ? 0 : storeCount_[i - 1], e = storeCount_[i];
+    std::sort(out.begin() + static_cast<std::ptrdiff_t>(b),
+              out.begin() + static_cast<std::ptrdiff_t>(e),
+              [](const auto& x, const auto& y) { return x.b < y.b; });
+  }
+}
+
+}  // namespace partsim

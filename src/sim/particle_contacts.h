@@ -1,0 +1,159 @@
+// particle_contacts.h — particles as solid spheres of their radius ([collisions] particles =
+// true): a stage after the integrator's step that finds the contacts between particles, and
+// between particles and colliders (met at the particle's radius), and resolves them with
+// impulses, after Guendelman, Bridson & Fedkiw 2003, "Nonconvex rigid bodies with stacking"
+// (GBF), whose separate collision and contact passes let stacks rest and Newton's cradle work:
+//   1. detection: a grid over the step-start positions x0 (sim/contact_grid.h); a pair is a
+//      contact when its spheres, moving along x0 + s·h·v (s in [0, 1], v the integrator's new
+//      velocity), touch during the step — a swept test, so a fast particle cannot pass through
+//      another; a collider when the sphere's path comes within its radius of the surface
+//      (Collider::distance, by conservative advancement: any collider type works).
+//   2. collision pass (GBF §4): restitution, pairwise Gauss–Seidel on the current approach
+//      velocity, u_n' = −e u_n, with Coulomb friction on the impulse; repeated until no
+//      contact touched in the step approaches (impacts slower than restSpeed·(1/e) are left
+//      to the contact pass, as the colliders leave them to resting contact).
+//   3. contact pass (GBF §5): e = 0, sequential impulses with accumulated clamping (Catto,
+//      "Iterative dynamics with temporal coherence", 2005), warm-started from the last
+//      step's impulses (ParticleState::contactImpulses): a contact may close at most its gap
+//      in the step, u_n >= −max(gap, 0)/h, with λ_n >= 0 and friction |λ_t| <= μ λ_n. Then
+//      GBF's shock propagation (§5.2): level by level up from the colliders, a contact still
+//      closing gets the normal impulse that stops it on its upper particle alone (the lower
+//      as if of infinite mass), so a stack the iterations left unconverged rests at once.
+//   4. positions: a particle with a contact moves x = x0 + h v (its corrected velocity acts
+//      over the step; an impact's impulse only from its time of impact on, and an impulse
+//      passed on through touching particles from the time it arrived), then a projection
+//      removes the overlap left (Gauss–Seidel, level by level up from the colliders), moving
+//      positions only: it changes no velocity, so it adds no kinetic energy.
+// Passes 2–4 go colour by colour (a greedy colouring of the contacts: no two contacts of one
+// colour share a particle), each colour in parallel: the same bits on any thread count.
+// Pairwise impulses are equal and opposite (momentum is conserved to rounding), and no pass
+// raises the kinetic energy for restitution <= 1 — except the shock propagation, which acts
+// only on particles connected through contacts to a collider (which takes up momentum
+// anyway), and which can raise it where a lower particle moves up into an upper one.
+// Limits: the spheres do not rotate (no rolling; friction slows the relative sliding); a
+// pair not on a touching course at detection but pushed into contact within the step by
+// another contact's impulse is found, and separated, at the next step.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "sim/collider.h"
+#include "sim/contact_grid.h"
+#include "sim/params.h"
+
+namespace partsim {
+
+class ParticleSystem;
+
+class ParticleContacts {
+ public:
+  explicit ParticleContacts(ParticleContactParams p) : params_(p) {}
+
+  // A collider as a static body of infinite mass, with its surface's restitution and
+  // friction. Its `contacts` count grows by the particle contacts it had.
+  void addCollider(Collider& c, ContactParams surface);
+  // Pairs of particles both in [first, first + count) are skipped (a cloth's own particles).
+  void addGroup(std::size_t first, std::size_t count);
+
+  // One step: x0 holds the positions at the start of the step of length h, ps the
+  // integrator's result. restSpeed: impacts whose outgoing speed e·|u_n| would be below it
+  // get no bounce (World::restSpeed).
+  void step(ParticleSystem& ps, const double* x0, double h, double restSpeed);
+  // Pushes apart particles that overlap each other or a collider, by projection (positions
+  // only), before the first step: a [[particles]] block is placed at random. Detects again
+  // after each round of `iterations` sweeps, up to `rounds` times.
+  void separate(ParticleSystem& ps, int rounds = 50);
+
+  const ParticleContactParams& params() const { return params_; }
+  double seconds = 0.0;
+  long long contacts = 0;      // contacts found, summed over the steps
+  long long lastContacts = 0;  // in the last step
+
+ private:
+  static constexpr std::uint32_t kStatic = ~std::uint32_t{0};
+
+  struct Body {       // one particle, in grid order
+    double x[3];      // x0; after the solve, the end position
+    double v[3];      // the integrator's velocity, then corrected
+    double shift[3];  // position correction of the impacts (impulses act from their time on)
+    double invMass;
+    double radius;
+    double reach;  // how far (m) from x0 a contact partner's x0 can be
+    double tau;    // the fraction of the step from which its velocity holds (impacts)
+    std::uint32_t particle;
+    std::uint32_t group;  // 0: none; g: in addGroup's g-th range
+  };
+  struct Contact {
+    std::uint32_t i, j;      // bodies; i = kStatic for a collider (j is the particle)
+    std::uint32_t collider;  // the collider's index (i = kStatic)
+    double n[3];             // unit normal from i to j (from the surface to the particle)
+    double gap;    // n·(x0_j − x0_i) − (r_i + r_j) (surface: distance − r); < 0 overlap
+    double toi;    // the fraction of the step at which they first touch
+    double massN;  // 1 / (w_i + w_j), the effective mass along any direction
+    double e, mu;  // restitution, friction
+    double lambdaN, lambdaT[3];  // the contact pass's accumulated impulses
+    std::uint64_t keyA, keyB;    // ParticleState::ContactImpulse key
+    std::uint8_t frozen;         // in the shock propagation: 1 = i does not move, 2 = j does not
+  };
+  struct Range {  // contacts_[projOrder_[begin .. end)] of the level schedule; parallel or not
+    std::size_t begin, end;
+    bool parallel;
+  };
+  struct Static {
+    Collider* collider;
+    ContactParams surface;
+  };
+
+  void gatherBodies(const ParticleSystem& ps, const double* x0, double h);
+  void findContacts(double h);
+  void findPairs(std::size_t k, double h, std::vector<Contact>& out) const;
+  void findStatic(std::size_t k, std::size_t s, double h, std::vector<Contact>& out) const;
+  void warmStart(const ParticleSystem& ps);
+  void colour();
+  void collisionPass(double h, double restSpeed);
+  void contactPass(double h);
+  void scheduleLevels();
+  void positionPass(double h);
+  void projectAll();  // the projection sweeps, until nothing overlaps
+  void scatter(ParticleSystem& ps) const;
+  void storeImpulses(ParticleSystem& ps);
+
+  bool collide(Contact& c, double h, double restSpeed);  // one impact; true if it applied one
+  void solveContact(Contact& c, double h);               // one sequential impulse
+  bool project(Contact& c);  // one position projection; true if it moved a particle
+  void applyImpulse(const Contact& c, const double* p);  // v_i −= w_i p, v_j += w_j p
+  // fn(contact) over every contact, colour by colour, each colour in parallel.
+  template <class Fn>
+  void eachColour(Fn&& fn);
+  // fn(contact) (true: it changed something) over every contact level by level (the level
+  // schedule), each colour of a level in parallel; returns how many changed.
+  template <class Fn>
+  long long eachLevel(Fn&& fn);
+  bool shock(Contact& c, double h);  // shock propagation at one contact
+
+  ParticleContactParams params_;
+  std::vector<Static> statics_;
+  const std::uint64_t* ids_ = nullptr;                       // the particles' ids, during step()
+  std::vector<std::pair<std::size_t, std::size_t>> groups_;  // [first, end) particle ranges
+
+  // Scratch of one step (not state: step() rebuilds all of it).
+  ContactGrid grid_;
+  double rMax_ = 0.0, dMax_ = 0.0;  // largest radius, largest step displacement h|v|
+  std::vector<Body> bodies_;
+  std::vector<std::uint8_t> inContact_;  // per body
+  std::vector<std::vector<Contact>> chunkContacts_;
+  std::vector<Contact> contacts_;          // in colour order
+  std::vector<std::uint8_t> colours_;      // per contact in detection order
+  std::vector<std::size_t> colourStart_;   // contacts_ of colour c: [colourStart_[c], [c + 1])
+  std::vector<std::uint64_t> colourMask_;  // per body: the colours of its contacts so far
+  std::vector<std::uint32_t> runStart_, runEnd_;  // per particle: its stored impulses
+  // The level schedule (scheduleLevels): per body its level, the contact graph's
+  // adjacency, the breadth-first queue; the contacts in schedule order and its ranges.
+  std::vector<std::uint32_t> level_, adjStart_, adj_, queue_, projOrder_, projGroup_;
+  std::vector<Range> projRanges_;
+  std::vector<std::uint32_t> storeCount_;
+  std::vector<long long> staticCounts_;
+};
+
+}  // namespace partsim
