@@ -60,7 +60,12 @@ if(BULLET_FOUND)
   target_include_directories(bench_cloth_bullet SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
   target_compile_options(bench_cloth_bullet PRIVATE -Wno-shadow)  # Bullet has a global `seed`
   target_link_libraries(bench_cloth_bullet PRIVATE partsim_lib ${BULLET_LINK_LIBRARIES})
+  # Particle contacts against Bullet's rigid spheres, and their cost from 10k to 1M balls.
+  add_executable(bench_contacts bench_contacts.cpp)
+  target_include_directories(bench_contacts SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
+  target_compile_options(bench_contacts PRIVATE -Wno-shadow)
+  target_link_libraries(bench_contacts PRIVATE partsim_lib ${BULLET_LINK_LIBRARIES})
 else()
-  message(STATUS "bench_cloth_bullet not built: Bullet not found "
+  message(STATUS "bench_cloth_bullet, bench_contacts not built: Bullet not found "
                  "(install libbullet-dev: scripts/install-deps.sh --bench)")
 endif()

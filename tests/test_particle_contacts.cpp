@@ -271,7 +271,7 @@ TEST(ParticleContacts, ARandomBlockStartsWithoutOverlap) {
   const ParticleState& p = w->particles;
   double worst = 0.0, before = 0.0;
   for (std::size_t i = 0; i < p.count(); ++i) {
-    EXPECT_GE(p.x[3 * i + 1], 0.03 * (1 - 1e-6));
+    EXPECT_GE(p.x[3 * i + 1], 0.03 - 1e-4 * 0.06 * (1 + 1e-9));
     EXPECT_EQ(vel(*w, i), vel(*points, i));
     for (std::size_t j = i + 1; j < p.count(); ++j) {
       worst = std::max(worst, 0.06 - dist(pos(*w, i), pos(*w, j)));
@@ -279,5 +279,5 @@ TEST(ParticleContacts, ARandomBlockStartsWithoutOverlap) {
     }
   }
   EXPECT_GT(before, 0.01);  // the block did overlap
-  EXPECT_LE(worst, 1e-6);
+  EXPECT_LE(worst, 1e-4 * 0.06);  // what the projection leaves: 1e-4 of r_i + r_j
 }

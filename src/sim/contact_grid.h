@@ -30,10 +30,10 @@ class ContactGrid {
   // The index of the point at sorted position k.
   std::uint32_t point(std::size_t k) const { return order_[k]; }
 
-  // fn(k) for every sorted position k > after whose point lies in a cell that overlaps the
-  // box [lo, hi] (so each pair is seen once, from its lower sorted position).
+  // fn(k) for every sorted position k >= first whose point lies in a cell that overlaps the
+  // box [lo, hi] (first = k + 1 for a point k: each pair seen once, from its lower position).
   template <class Fn>
-  void forEachAfter(std::size_t after, const double* lo, const double* hi, Fn&& fn) const {
+  void forEachFrom(std::size_t first, const double* lo, const double* hi, Fn&& fn) const {
     Cell a, b;
     for (int d = 0; d < 3; ++d) {
       a[d] = std::max(cellOf(lo[d]), min_[d]);
@@ -44,14 +44,13 @@ class ContactGrid {
       for (std::int32_t j = a[1]; j <= b[1]; ++j) {
         if (dense_) {  // the row's cells a[0] .. b[0] are consecutive buckets
           const std::size_t end = start_[bucket({b[0], j, k}) + 1];
-          for (std::size_t q = std::max(start_[bucket({a[0], j, k})], after + 1); q < end; ++q)
-            fn(q);
+          for (std::size_t q = std::max(start_[bucket({a[0], j, k})], first); q < end; ++q) fn(q);
           continue;
         }
         for (std::int32_t i = a[0]; i <= b[0]; ++i) {
           const Cell c{i, j, k};
           const std::size_t bk = bucket(c), end = start_[bk + 1];
-          for (std::size_t q = std::max(start_[bk], after + 1); q < end; ++q)
+          for (std::size_t q = std::max(start_[bk], first); q < end; ++q)
             if (sortedCell_[q] == c) fn(q);
         }
       }

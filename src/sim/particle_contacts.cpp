@@ -19,6 +19,10 @@ namespace {
 // in the same step.
 constexpr double kSlop = 1e-6;
 constexpr double kMargin = 0.05;
+// The projection leaves overlaps below kOverlap·(r_i + r_j) alone (and stops when none is
+// left): correcting what rounding and the unconverged solve leave each step is not worth
+// a sweep.
+constexpr double kOverlap = 1e-4;
 constexpr std::size_t kChunkBodies = 1024;  // fixed detection chunks (parallel.h)
 constexpr std::size_t kGrainContacts = 2048;
 constexpr int kColours = 64;  // colours kept in a body's mask; more go to one sequential colour
@@ -67,7 +71,7 @@ void ParticleContacts::separate(ParticleSystem& ps, int rounds) {
     findContacts(0.0);
     colour();
     scheduleLevels();
-    const double tolerance = kSlop * 2.0 * rMax_;
+    const double tolerance = kOverlap * 2.0 * rMax_;
     if (std::none_of(contacts_.begin(), contacts_.end(),
                      [&](const Contact& c) { return c.gap < -tolerance; }))
       return;
@@ -100,6 +104,7 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
       });
   rMax_ = m.r;
   dMax_ = h * std::sqrt(m.v2);
+  dSlow_ = 0.25 * rMax_;
   grid_.build(x0, n, std::max(2.0 * rMax_, 1e-12));
   bodies_.resize(n);
   parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
@@ -114,10 +119,14 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
       B.tau = 0.0;
       B.invMass = ps.invMass[p];
       B.radius = ps.radius[p];
-      // A partner j can touch this body in the step only if |x0_j − x0_i| <= r_i + r_j +
-      // slop + h|v_i| + h|v_j|: bounded with r_j <= rMax and h|v_j| <= dMax (symmetric, so
-      // both find each other).
-      B.reach = (1.0 + 2.0 * kMargin) * (B.radius + rMax_) + h * std::sqrt(dot(B.v, B.v)) + dMax_;
+      // A partner j can come near this body i in the step only if |x0_j − x0_i| <=
+      // (r_i + r_j)(1 + margin) + h|v_i| + h|v_j|, with r_j <= rMax. A slow body (h|v| <=
+      // dSlow) looks for slow partners only, as far as two slow ones can reach: each of a
+      // slow pair finds the other. A fast one looks as far as the fastest can reach, and
+      // finds every partner (the slow ones do not look for it).
+      const double d = h * std::sqrt(dot(B.v, B.v));
+      B.fast = d > dSlow_;
+      B.reach = (1.0 + 2.0 * kMargin) * (B.radius + rMax_) + (B.fast ? d + dMax_ : 2.0 * dSlow_);
       B.particle = p;
       B.group = 0;
       for (std::size_t g = 0; g < groups_.size(); ++g)
@@ -145,14 +154,18 @@ void ParticleContacts::findContacts(double h) {
 }
 
 void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& out) const {
-  const Body& A = bodies_[k];
+  const Body& self = bodies_[k];
   double lo[3], hi[3];
   for (int d = 0; d < 3; ++d) {
-    lo[d] = A.x[d] - A.reach;
-    hi[d] = A.x[d] + A.reach;
+    lo[d] = self.x[d] - self.reach;
+    hi[d] = self.x[d] + self.reach;
   }
-  grid_.forEachAfter(k, lo, hi, [&](std::size_t k2) {
-    const Body& B = bodies_[k2];
+  // Slow: the slow partners after it (each slow pair once). Fast: the slow ones anywhere and
+  // the fast ones after it.
+  grid_.forEachFrom(self.fast ? 0 : k + 1, lo, hi, [&](std::size_t other) {
+    if (other == k || (bodies_[other].fast && (!self.fast || other < k))) return;
+    const std::size_t ka = std::min(k, other), kb = std::max(k, other);
+    const Body &A = bodies_[ka], &B = bodies_[kb];
     if (A.invMass == 0.0 && B.invMass == 0.0) return;  // two pinned particles
     if (A.group != 0 && A.group == B.group) return;    // the same cloth
     // Swept test: d(s) = d0 + s·dv, the centres' offset along the step; the first s in
@@ -177,8 +190,8 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& 
     const double touch = firstWithin((1.0 + kSlop) * R);
     const double s = touch <= 1.0 ? touch : near;  // the normal: where they touch, or near
     Contact ct{};
-    ct.i = static_cast<std::uint32_t>(k);
-    ct.j = static_cast<std::uint32_t>(k2);
+    ct.i = static_cast<std::uint32_t>(ka);
+    ct.j = static_cast<std::uint32_t>(kb);
     double p[3], len2 = 0.0;
     for (int d = 0; d < 3; ++d) {
       p[d] = d0[d] + s * dv[d];
@@ -322,17 +335,19 @@ void ParticleContacts::colour() {
 }
 
 template <class Fn>
-void ParticleContacts::eachColour(Fn&& fn) {
+long long ParticleContacts::eachColour(Fn&& fn) {
+  long long changed = 0;
   for (int k = 0; k <= kColours; ++k) {
     const std::size_t b = colourStart_[k], e = colourStart_[k + 1];
-    if (k == kColours) {  // the overflow colour shares particles: in order, on this thread
-      for (std::size_t c = b; c < e; ++c) fn(contacts_[c]);
-      continue;
-    }
-    parallel::forRange(e - b, kGrainContacts, [&](std::size_t rb, std::size_t re) {
-      for (std::size_t c = b + rb; c < b + re; ++c) fn(contacts_[c]);
+    // The overflow colour shares particles: in order, on this thread.
+    const std::size_t grain = k == kColours ? e - b + 1 : kGrainContacts;
+    changed += parallel::sumCounts<long long>(e - b, grain, [&](std::size_t rb, std::size_t re) {
+      long long count = 0;
+      for (std::size_t c = b + rb; c < b + re; ++c) count += fn(contacts_[c]);
+      return count;
     });
   }
+  return changed;
 }
 
 void ParticleContacts::applyImpulse(const Contact& c, const double* p) {
@@ -386,19 +401,8 @@ bool ParticleContacts::collide(Contact& c, double h, double restSpeed) {
 }
 
 void ParticleContacts::collisionPass(double h, double restSpeed) {
-  for (int sweep = 0; sweep < std::max(1, params_.iterations); ++sweep) {
-    long long applied = 0;
-    for (int k = 0; k <= kColours; ++k) {
-      const std::size_t b = colourStart_[k], e = colourStart_[k + 1];
-      const std::size_t grain = k == kColours ? e - b + 1 : kGrainContacts;  // overflow: inline
-      applied += parallel::sumCounts<long long>(e - b, grain, [&](std::size_t rb, std::size_t re) {
-        long long count = 0;
-        for (std::size_t c = b + rb; c < b + re; ++c) count += collide(contacts_[c], h, restSpeed);
-        return count;
-      });
-    }
-    if (applied == 0) return;
-  }
+  for (int sweep = 0; sweep < params_.iterations; ++sweep)
+    if (eachColour([&](Contact& c) { return collide(c, h, restSpeed); }) == 0) return;
 }
 
 // --- 3. contact pass: e = 0, warm-started sequential impulses ------------------------------
@@ -446,9 +450,13 @@ void ParticleContacts::contactPass(double h) {
     double p[3];
     for (int d = 0; d < 3; ++d) p[d] = c.lambdaN * c.n[d] + c.lambdaT[d];
     applyImpulse(c, p);
+    return false;
   });
   for (int it = 0; it < params_.iterations; ++it)
-    eachColour([&](Contact& c) { solveContact(c, h); });
+    eachColour([&](Contact& c) {
+      solveContact(c, h);
+      return false;
+    });
   eachLevel([&](Contact& c) { return shock(c, h); });
 }
 
@@ -473,7 +481,7 @@ bool ParticleContacts::shock(Contact& c, double h) {
 
 // --- 4. positions --------------------------------------------------------------------------
 
-// The level schedule of the shock propagation and the projection. Levels by breadth-first
+// The level schedule of the shock propagation. Levels by breadth-first
 // search over the contact graph from the particles touching a collider (level 0); a pair of
 // different levels has its lower particle `frozen` for the shock propagation. Groups in level
 // order — group L holds the contacts whose upper particle has level L — then the contacts of
@@ -514,7 +522,8 @@ void ParticleContacts::scheduleLevels() {
   for (const std::uint32_t l : level_)
     if (l != kNone) levels = std::max(levels, l + 1);
   projGroup_.resize(m);
-  std::vector<std::size_t> groupStart(static_cast<std::size_t>(levels) + 2, 0);
+  std::vector<std::size_t>& groupStart = groupStart_;
+  groupStart.assign(static_cast<std::size_t>(levels) + 2, 0);
   for (std::size_t k = 0; k < m; ++k) {
     Contact& c = contacts_[k];
     const std::uint32_t lj = level_[c.j], li = c.i == kStatic ? lj : level_[c.i];
@@ -523,7 +532,8 @@ void ParticleContacts::scheduleLevels() {
     ++groupStart[projGroup_[k] + 1];
   }
   for (std::size_t g = 0; g + 1 < groupStart.size(); ++g) groupStart[g + 1] += groupStart[g];
-  std::vector<std::uint32_t> byGroup(m);
+  std::vector<std::uint32_t>& byGroup = byGroup_;
+  byGroup.resize(m);
   {
     std::vector<std::size_t> next(groupStart.begin(), groupStart.end() - 1);
     for (std::size_t k = 0; k < m; ++k)
@@ -569,7 +579,7 @@ bool ParticleContacts::project(Contact& c) {
   if (c.i == kStatic) {
     const Collider& col = *statics_[c.collider].collider;
     const double C = col.distance(J.x) - J.radius;
-    if (C >= -kSlop * J.radius) return false;
+    if (C >= -kOverlap * 2.0 * J.radius) return false;
     double n[3];
     col.normalAt(J.x, n);
     for (int d = 0; d < 3; ++d) J.x[d] -= C * n[d];
@@ -580,8 +590,9 @@ bool ParticleContacts::project(Contact& c) {
   Body& I = bodies_[c.i];
   double d[3];
   for (int a = 0; a < 3; ++a) d[a] = J.x[a] - I.x[a];
-  const double len = std::sqrt(dot(d, d)), R = I.radius + J.radius, C = len - R;
-  if (C >= -kSlop * R) return false;
+  const double R = I.radius + J.radius, len2 = dot(d, d), least = (1.0 - kOverlap) * R;
+  if (len2 >= least * least) return false;  // apart, or overlapping by less than kOverlap·R
+  const double len = std::sqrt(len2), C = len - R;
   const double* dir = c.n;
   double unit[3];
   if (len > 1e-9 * R) {
@@ -613,7 +624,7 @@ long long ParticleContacts::eachLevel(Fn&& fn) {
 
 void ParticleContacts::projectAll() {
   for (int it = 0; it < params_.iterations; ++it)
-    if (eachLevel([&](Contact& c) { return project(c); }) == 0) return;
+    if (eachColour([&](Contact& c) { return project(c); }) == 0) return;
 }
 
 void ParticleContacts::positionPass(double h) {

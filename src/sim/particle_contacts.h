@@ -22,8 +22,8 @@
 //   4. positions: a particle with a contact moves x = x0 + h v (its corrected velocity acts
 //      over the step; an impact's impulse only from its time of impact on, and an impulse
 //      passed on through touching particles from the time it arrived), then a projection
-//      removes the overlap left (Gauss–Seidel, level by level up from the colliders), moving
-//      positions only: it changes no velocity, so it adds no kinetic energy.
+//      removes the overlap left (Gauss–Seidel over the contacts), moving positions only: it
+//      changes no velocity, so it adds no kinetic energy.
 // Passes 2–4 go colour by colour (a greedy colouring of the contacts: no two contacts of one
 // colour share a particle), each colour in parallel: the same bits on any thread count.
 // Pairwise impulses are equal and opposite (momentum is conserved to rounding), and no pass
@@ -79,7 +79,8 @@ class ParticleContacts {
     double shift[3];  // position correction of the impacts (impulses act from their time on)
     double invMass;
     double radius;
-    double reach;  // how far (m) from x0 a contact partner's x0 can be
+    double reach;  // how far (m) from x0 it looks for contact partners' x0
+    bool fast;     // it moves more than dSlow_ in the step
     double tau;    // the fraction of the step from which its velocity holds (impacts)
     std::uint32_t particle;
     std::uint32_t group;  // 0: none; g: in addGroup's g-th range
@@ -123,9 +124,10 @@ class ParticleContacts {
   void solveContact(Contact& c, double h);               // one sequential impulse
   bool project(Contact& c);  // one position projection; true if it moved a particle
   void applyImpulse(const Contact& c, const double* p);  // v_i −= w_i p, v_j += w_j p
-  // fn(contact) over every contact, colour by colour, each colour in parallel.
+  // fn(contact) (true: it changed something) over every contact, colour by colour, each
+  // colour in parallel; returns how many changed.
   template <class Fn>
-  void eachColour(Fn&& fn);
+  long long eachColour(Fn&& fn);
   // fn(contact) (true: it changed something) over every contact level by level (the level
   // schedule), each colour of a level in parallel; returns how many changed.
   template <class Fn>
@@ -140,6 +142,7 @@ class ParticleContacts {
   // Scratch of one step (not state: step() rebuilds all of it).
   ContactGrid grid_;
   double rMax_ = 0.0, dMax_ = 0.0;  // largest radius, largest step displacement h|v|
+  double dSlow_ = 0.0;              // displacements up to this are slow (a quarter of rMax)
   std::vector<Body> bodies_;
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Contact>> chunkContacts_;
@@ -152,6 +155,8 @@ class ParticleContacts {
   // adjacency, the breadth-first queue; the contacts in schedule order and its ranges.
   std::vector<std::uint32_t> level_, adjStart_, adj_, queue_, projOrder_, projGroup_;
   std::vector<Range> projRanges_;
+  std::vector<std::size_t> groupStart_;  // scheduleLevels' counting sort by level
+  std::vector<std::uint32_t> byGroup_;
   std::vector<std::uint32_t> storeCount_;
   std::vector<long long> staticCounts_;
 };
