@@ -71,18 +71,23 @@ target_link_libraries(partsim_core INTERFACE Threads::Threads)  # core/thread_po
 # operations wherever a loop is cut: no fused multiply-add contraction, which GCC may apply in
 # a vectorised loop body and not in its scalar remainder (only matters with -march/-mfma).
 set(PARTSIM_FP_FLAGS -ffp-contract=off)
+# The simulation's hot loops are short and memory-bound (v += h a; x += h v over a block):
+# their speed moved by 5-7 % with where the linker happened to place them relative to a 64-byte
+# boundary (docs/bench-history.md, "Loop alignment"). Aligning every loop head to 64 bytes
+# makes that placement fixed. Layout only: the same instructions, the same bits.
+set(PARTSIM_LOOP_FLAGS -falign-loops=64)
 
 # ---- solvers (Eigen only) ---------------------------------------------------------------
 file(GLOB_RECURSE PARTSIM_SOLVERS_SOURCES CONFIGURE_DEPENDS src/solvers/*.cpp)
 add_library(partsim_solvers STATIC ${PARTSIM_SOLVERS_SOURCES})
 target_link_libraries(partsim_solvers PUBLIC partsim_core Eigen3::Eigen Threads::Threads)
-target_compile_options(partsim_solvers PRIVATE ${PARTSIM_FP_FLAGS})
+target_compile_options(partsim_solvers PRIVATE ${PARTSIM_FP_FLAGS} ${PARTSIM_LOOP_FLAGS})
 
 # ---- sim (every folder under src/sim/, e.g. forces/) ---------------------------------------
 file(GLOB_RECURSE PARTSIM_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cpp)
 add_library(partsim_sim STATIC ${PARTSIM_SIM_SOURCES})
 target_link_libraries(partsim_sim PUBLIC partsim_solvers)
-target_compile_options(partsim_sim PRIVATE ${PARTSIM_FP_FLAGS})
+target_compile_options(partsim_sim PRIVATE ${PARTSIM_FP_FLAGS} ${PARTSIM_LOOP_FLAGS})
 
 # ---- scene (TOML) ----------------------------------------------------------------
 file(GLOB_RECURSE PARTSIM_SCENE_SOURCES CONFIGURE_DEPENDS src/scene/*.cpp)
