@@ -170,7 +170,8 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
   }
 }
 
-void ParticleSystem::applyFriction(std::size_t i, double* fi, double normalForce, double* drag) {
+inline void ParticleSystem::applyFriction(std::size_t i, double* fi, double normalForce,
+                                          double* drag) {
   // Coulomb friction against the normal force N: static while |f_t| <= mu N and the particle
   // is (nearly) still, kinetic (mu N against the sliding direction) otherwise.
   const float* nrm = contact[i].normal;

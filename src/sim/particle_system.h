@@ -113,7 +113,10 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   void applyForces();                         // step 2 of derivEval: every force object, timed
   void gatherAccelerations(double* a) const;  // a = f/m, 3 per particle
   // Coulomb friction on resting particle i with accumulator fi, pressed with normal force N.
-  void applyFriction(std::size_t i, double* fi, double normalForce, double* drag);
+  // Inlined into applyContactForces (its only caller, per resting particle and evaluation):
+  // as a call it cost 5 % of a scene at rest (docs/bench-history.md).
+  [[gnu::always_inline]] inline void applyFriction(std::size_t i, double* fi, double normalForce,
+                                                   double* drag);
   // out += scale · c P_t d for the sliding particles (frictionList_): the friction drag's
   // product, -∂f/∂v scaled (jacobianProducts: -1; systemProduct: h).
   void addFrictionDrag(const double* d, double scale, double* out) const;
