@@ -6,6 +6,8 @@
 // first missing frame.
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include "io/png.h"
 #include "io/png_sink.h"
 #include "io/video_sink.h"
@@ -174,6 +176,35 @@ TEST(Shards, ShardedScriptAndSlurmArrayScriptReproduceTheRender) {
   ASSERT_EQ(run("assemble " + out.string() + " --scene " + s + " --duration 1 --quiet").status, 0);
   expectSameFrames(full, out);
   EXPECT_TRUE(readFile(out / "springs.mp4") == mp4);
+}
+
+// x264 left to itself takes its thread count from the CPUs it may use (1.5 x cores) and
+// encodes differently for each count; the sink fixes the count, so a render pinned to one CPU,
+// a render on all of them and an assemble on one CPU write the same MP4 bytes. The settings
+// are in the summary and in the options x264 writes into the stream.
+TEST(Shards, Mp4BytesDoNotDependOnTheCpusTheProcessSees) {
+  if (shell("command -v taskset").status != 0) GTEST_SKIP() << "taskset (util-linux) missing";
+  const fs::path dir = freshDir("shards_cpus");
+  const std::string s = scenePath("springs");
+  const fs::path all = dir / "all", one = dir / "one";
+  const CliResult r = run("render " + s + kFlags + " -o " + all.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string settings = "threads=3 lookahead_threads=1 sliced_threads=0";
+  EXPECT_CONTAINS(r.out, "libx264 veryfast CRF 20, " + settings);
+  const CliResult pinned =
+      shell("taskset -c 0 " + kExe + " render " + s + kFlags + " -o " + one.string());
+  ASSERT_EQ(pinned.status, 0) << pinned.out;
+  const std::string mp4 = readFile(all / "springs.mp4");
+  EXPECT_NE(mp4.find(settings), std::string::npos) << "x264's options SEI";
+  EXPECT_TRUE(readFile(one / "springs.mp4") == mp4) << "the MP4 pinned to CPU 0 differs";
+  const fs::path assembled = dir / "assembled.mp4";
+  const CliResult a = shell("taskset -c 0 " + kExe + " assemble " + all.string() + " --scene " + s +
+                            " --duration 1 --quiet -o " + assembled.string());
+  ASSERT_EQ(a.status, 0) << a.out;
+  EXPECT_CONTAINS(a.out, settings);
+  EXPECT_TRUE(readFile(assembled) == mp4) << "the MP4 assembled on CPU 0 differs";
+  if (std::thread::hardware_concurrency() < 2)
+    std::printf("one CPU only: the pinned and unpinned runs saw the same CPUs\n");
 }
 
 // Assemble needs frame_00000.png onwards without gaps (and, given --scene, up to its last

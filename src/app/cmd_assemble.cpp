@@ -121,6 +121,7 @@ class PngFrames final : public FrameStages {
   int width() const { return width_; }
   int height() const { return height_; }
   double encodeSeconds() const { return sink_.encodeSeconds(); }
+  const VideoOptions& videoOptions() const { return sink_.options(); }
   double decodeSeconds = 0;
 
  private:
@@ -154,8 +155,8 @@ int cmdAssemble(const AssembleOptions& o) {
               o.dir.c_str(), frames, run.width(), run.height(), plan.fps, w,
               w > 0 ? frames / w : 0.0);
   std::printf("  %-10s %8.3f s   PNG read on the main thread\n", "decode", run.decodeSeconds);
-  std::printf("  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n", "encode",
-              run.encodeSeconds(), plan.video.preset.c_str(), plan.video.crf);
+  std::printf("  %-10s %8.3f s   %s, on its own thread, overlapped\n", "encode",
+              run.encodeSeconds(), videoSettingsText(run.videoOptions()).c_str());
   std::printf("  wrote      %s\n", plan.out.c_str());
   return kExitOk;
 }

@@ -545,7 +545,7 @@ void CompareRun::printTimes() const {
   std::printf("  %-10s %8.3f s   %s\n", "render", times_.render, renderer_->description().c_str());
   std::printf("  %-10s %8.3f s\n", "read-back", times_.readback);
   std::printf("  %-10s %8.3f s   grid, labels, CSV\n", "compose", times_.compose);
-  printSinkLines(stdout, png_.get(), video_.get(), plan_.spec, times_.wait);
+  printSinkLines(stdout, png_.get(), video_.get(), times_.wait);
 }
 
 void CompareRun::printSummary(double wall) const {

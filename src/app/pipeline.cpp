@@ -168,7 +168,7 @@ void SimulatedRun::printSummary(double wall) const {
   std::fprintf(out, " in %.2f s (%.1f frames/s)\n", wall, wall > 0 ? frames_ / wall : 0.0);
   std::fprintf(out, "  %-10s %8.3f s\n", "build", st_.build);
   printSimulateLine(out);
-  outputs_.printOutputLines(out, spec_, st_);
+  outputs_.printOutputLines(out, st_);
   for (std::size_t lane = 0; lane < lanes_.size(); ++lane) printLane(out, lane);
   if (!wrote_.empty()) std::fprintf(out, "  wrote      %s\n", wrote_.c_str());
   std::fflush(out);

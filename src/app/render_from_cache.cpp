@@ -89,7 +89,7 @@ void CachedRun::printSummary(double wall) const {
   std::fprintf(out, "  %-10s %8.3f s\n", "build", st_.build);
   std::fprintf(out, "  %-10s %8.3f s   read, inflate and decode (no simulation)\n", "read",
                st_.read);
-  outputs_.printOutputLines(out, spec_, st_);
+  outputs_.printOutputLines(out, st_);
   if (!wrote_.empty()) std::fprintf(out, "  wrote      %s\n", wrote_.c_str());
   std::fflush(out);
 }

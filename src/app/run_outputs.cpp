@@ -142,20 +142,18 @@ std::string RunOutputs::finish(const SceneSpec& spec, const RunOptions& opt, int
 
 std::FILE* summaryFile(const RunOptions& opt) { return opt.summaryOut ? opt.summaryOut : stdout; }
 
-void printSinkLines(std::FILE* out, const PngSink* png, const VideoSink* video,
-                    const SceneSpec& spec, double sinkWait) {
+void printSinkLines(std::FILE* out, const PngSink* png, const VideoSink* video, double sinkWait) {
   if (png)
     std::fprintf(out, "  %-10s %8.3f s   CPU time on worker threads, overlapped\n", "png",
                  png->encodeSeconds());
   if (video)
-    std::fprintf(out, "  %-10s %8.3f s   libx264 %s CRF %d on its own thread, overlapped\n",
-                 "encode", video->encodeSeconds(), spec.video.preset.c_str(), spec.video.crf);
+    std::fprintf(out, "  %-10s %8.3f s   %s, on its own thread, overlapped\n", "encode",
+                 video->encodeSeconds(), videoSettingsText(video->options()).c_str());
   std::fprintf(out, "  %-10s %8.3f s   main thread blocked on full PNG/video queues\n", "wait",
                sinkWait);
 }
 
-void RunOutputs::printOutputLines(std::FILE* out, const SceneSpec& spec,
-                                  const StageTimes& st) const {
+void RunOutputs::printOutputLines(std::FILE* out, const StageTimes& st) const {
   if (renderer_) {
     std::fprintf(out, "  %-10s %8.3f s   %s\n", "render", st.render,
                  renderer_->description().c_str());
@@ -166,7 +164,7 @@ void RunOutputs::printOutputLines(std::FILE* out, const SceneSpec& spec,
     for (const auto& p : renderer_->passStats())
       if (p.frames > 0) std::fprintf(out, " %s %.3f s (%lld)", p.name.c_str(), p.seconds, p.frames);
     std::fprintf(out, "\n");
-    printSinkLines(out, png_.get(), video_.get(), spec, st.sinkWait);
+    printSinkLines(out, png_.get(), video_.get(), st.sinkWait);
   }
   if (trace_) std::fprintf(out, "  %-10s %8.3f s\n", "trace", st.trace);
 }

@@ -90,7 +90,7 @@ class RunOutputs {
   std::string finish(const SceneSpec& spec, const RunOptions& opt, int frames, StageTimes& st);
 
   // The summary lines of the picture side (render .. wait) and of the trace.
-  void printOutputLines(std::FILE* out, const SceneSpec& spec, const StageTimes& st) const;
+  void printOutputLines(std::FILE* out, const StageTimes& st) const;
 
  private:
   std::string outDir_;
@@ -106,7 +106,6 @@ class RunOutputs {
 // Where a run's closing summary goes: opt.summaryOut, else stdout.
 std::FILE* summaryFile(const RunOptions& opt);
 // The summary lines of the PNG and MP4 sinks and of the wait for them (either may be null).
-void printSinkLines(std::FILE* out, const PngSink* png, const VideoSink* video,
-                    const SceneSpec& spec, double sinkWait);
+void printSinkLines(std::FILE* out, const PngSink* png, const VideoSink* video, double sinkWait);
 
 }  // namespace partsim

@@ -51,12 +51,19 @@ std::string fileUrl(const std::string& path) { return "file:" + path; }
 
 }  // namespace
 
+std::string videoSettingsText(const VideoOptions& o) {
+  return "libx264 " + o.preset + " CRF " + std::to_string(o.crf) +
+         ", threads=" + std::to_string(o.threads) +
+         " lookahead_threads=" + std::to_string(o.lookaheadThreads) + " sliced_threads=0";
+}
+
 // ---------------------------------------------------------------------------------------
 // VideoSink
 // ---------------------------------------------------------------------------------------
 
 struct VideoSink::Impl {
   std::string path, tmp;
+  VideoOptions options;
   int width = 0, height = 0, encW = 0, encH = 0, fps = 0;
 
   AVFormatContext* fmt = nullptr;
@@ -106,7 +113,7 @@ struct VideoSink::Impl {
     if (rc < 0) fail(call, rc);
   }
 
-  void open(const VideoOptions& options) {
+  void open() {
     quietLibavLogs();
     const std::string url = fileUrl(tmp);
     check(avformat_alloc_output_context2(&fmt, nullptr, "mp4", url.c_str()),
@@ -138,10 +145,17 @@ struct VideoSink::Impl {
     enc->color_primaries = AVCOL_PRI_BT709;
     enc->color_trc = AVCOL_TRC_BT709;
     if ((fmt->oformat->flags & AVFMT_GLOBALHEADER) != 0) enc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    // Frame threads, a fixed count (video_sink.h, "Threads"): libx264 passes thread_count to
+    // x264's i_threads and FF_THREAD_FRAME turns sliced threads off.
+    enc->thread_count = options.threads;
+    enc->thread_type = FF_THREAD_FRAME;
     if (isX264) {
       check(av_opt_set(enc->priv_data, "preset", options.preset.c_str(), 0), "av_opt_set(preset)");
       check(av_opt_set_double(enc->priv_data, "crf", static_cast<double>(options.crf), 0),
             "av_opt_set(crf)");
+      const std::string params = "lookahead-threads=" + std::to_string(options.lookaheadThreads);
+      check(av_opt_set(enc->priv_data, "x264-params", params.c_str(), 0),
+            "av_opt_set(x264-params)");
     }
     {
       const int rc = avcodec_open2(enc, codec, nullptr);
@@ -281,9 +295,10 @@ VideoSink::VideoSink(std::string path, int width, int height, int fps, VideoOpti
   s.encW = width + (width & 1);
   s.encH = height + (height & 1);
   s.fps = fps;
+  s.options = options;
   s.tmp = tempPathFor(path);
   s.path = std::move(path);
-  s.open(options);  // on a throw, ~Impl frees everything and removes the temporary
+  s.open();  // on a throw, ~Impl frees everything and removes the temporary
   s.thread = std::thread([&s] { s.run(); });
 }
 
@@ -339,6 +354,8 @@ void VideoSink::finish() {
 double VideoSink::encodeSeconds() const {
   return static_cast<double>(impl_->encodeNs.load()) * 1e-9;
 }
+
+const VideoOptions& VideoSink::options() const { return impl_->options; }
 
 // ---------------------------------------------------------------------------------------
 // probeVideo

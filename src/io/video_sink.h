@@ -8,6 +8,11 @@
 // - Encoder: libx264 (falls back to any H.264 encoder, without CRF/preset), yuv420p,
 //   time base 1/fps, tagged BT.709 (primaries, transfer, matrix) with limited ("tv")
 //   range; the RGB->YUV conversion uses the same BT.709 limited-range matrix.
+// - Threads: x264 left to itself picks its thread count from the CPUs the process may run
+//   on (1.5 x cores), and its output depends on that count; so the count is fixed
+//   (VideoOptions::threads frame threads, lookaheadThreads lookahead threads, no sliced
+//   threads) and the same frames give the same bytes on any machine and allocation with the
+//   same libx264 (x264's default "deterministic" mode makes a given count repeatable).
 // - Padding: a W x H frame with odd W (or H) is encoded as W+1 (or H+1): the last column
 //   (row) is repeated. The file's size is the padded size; no crop is signalled.
 // - Temporary file: "<path>.<pid>-<n>.tmp" in the same folder, muxed as "mp4" whatever
@@ -31,7 +36,15 @@ namespace partsim {
 struct VideoOptions {
   int crf = 20;                     // x264 constant rate factor (lower = better)
   std::string preset = "veryfast";  // x264 preset
+  // Fixed, whatever the CPU count (see "Threads" above). 3 frame threads is what x264 chose by
+  // itself on 2 cores, so MP4s made before the count was fixed, there, keep their bytes.
+  int threads = 3;           // x264 frame threads (threads=)
+  int lookaheadThreads = 1;  // x264 lookahead threads (lookahead_threads=)
 };
+
+// "libx264 veryfast CRF 20, threads=3 lookahead_threads=1 sliced_threads=0": the settings of
+// the summaries, named as x264 writes them into the stream's options SEI.
+std::string videoSettingsText(const VideoOptions& options);
 
 class VideoSink {
  public:
@@ -44,6 +57,7 @@ class VideoSink {
   void finish();                  // flushes the encoder, writes the trailer, renames;
                                   // RunError (and no file) if no frame was pushed
   double encodeSeconds() const;   // time spent converting + encoding + muxing
+  const VideoOptions& options() const;  // the encoder settings it was opened with
 
  private:
   struct Impl;
