@@ -54,22 +54,19 @@ if [[ -z $out ]]; then  # render's default: output/<scene name>
 fi
 [[ -n $cache ]] || cache=$(dirname "$out")/.$(basename "$out").cache
 "$partsim" simulate "$scene" --cache "$cache" --quiet "${flags[@]}" > /dev/null
-frames=$(awk '$1 == "frames" {print $2; exit}' "$cache/manifest")
 
-ranges=()
-for ((i = 0; i < shards; ++i)); do
-  first=$((i * frames / shards)) last=$(((i + 1) * frames / shards - 1))
-  ((last >= first)) && ranges+=("$first:$last")
-done
-echo "render-sharded.sh: $frames frames in ${#ranges[@]} shards: ${ranges[*]}"
+# Shard i of N draws frames floor(i·F/N) .. floor((i+1)·F/N) - 1 (partsim render --shard).
+shard_ids=()
+for ((i = 0; i < shards; ++i)); do shard_ids+=("$i/$shards"); done
+echo "render-sharded.sh: $shards shards, --shard 0/$shards to $((shards - 1))/$shards"
 
-render=("$partsim" render "$scene" --from-cache "$cache" -o "$out" --quiet "${flags[@]}" --frames)
-# (each shard prints its summary; the frames it wrote are named in its "wrote" line)
+render=("$partsim" render "$scene" --from-cache "$cache" -o "$out" --quiet "${flags[@]}" --shard)
+# (each shard prints its summary; its "shard" line names its frames)
 if [[ ${PARTSIM_SHARD_RUNNER:-} != background ]] && command -v parallel > /dev/null; then
-  parallel --will-cite -q --halt now,fail=1 "${render[@]}" {} ::: "${ranges[@]}"
+  parallel --will-cite -q --halt now,fail=1 "${render[@]}" {} ::: "${shard_ids[@]}"
 else
   pids=()
-  for r in "${ranges[@]}"; do
+  for r in "${shard_ids[@]}"; do
     "${render[@]}" "$r" &
     pids+=($!)
   done

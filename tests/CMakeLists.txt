@@ -52,3 +52,7 @@ if(NOT PARTSIM_SANITIZE)
                    ${CMAKE_CXX_COMPILER})
   set_tests_properties(Install.Package PROPERTIES LABELS install TIMEOUT 300)
 endif()
+
+# test_shard.cpp tests the app's --shard parsing (src/app/shard.cpp, part of the partsim
+# executable, not of partsim_lib): compiled into the test.
+target_sources(test_shard PRIVATE ${PROJECT_SOURCE_DIR}/src/app/shard.cpp)

@@ -2,8 +2,9 @@
 // one frame cache into one output folder give the PNG bytes of one unsplit `partsim render`,
 // and `partsim assemble` of them gives its MP4 bytes; `render --frames A:B` without a cache
 // (trails need the history before A) matches too; scripts/render-sharded.sh and the Slurm
-// array script (run with the array variables set) reproduce the render; assemble names the
-// first missing frame.
+// array script (run with the array variables of a stepped array set) reproduce the render, and
+// --shard I/N alone draws only its frames; the MP4 does not depend on the CPUs the process
+// sees; assemble names the first missing frame.
 #include <gtest/gtest.h>
 
 #include <thread>
@@ -135,7 +136,9 @@ TEST(Shards, FramesWithoutACacheMatchTheUnsplitRender) {
 }
 
 // scripts/render-sharded.sh (background jobs, and GNU parallel where it is installed) and
-// docs/slurm-render.sbatch run as three array tasks reproduce the unsplit render.
+// docs/slurm-render.sbatch run as the tasks of a stepped array (--array=0-6:2: ids 0, 2, 4, 6)
+// reproduce the unsplit render, each frame drawn by exactly one shard; one shard run again
+// alone with --shard I/N draws its frames only.
 TEST(Shards, ShardedScriptAndSlurmArrayScriptReproduceTheRender) {
   const fs::path dir = freshDir("shards_scripts");
   const std::string s = scenePath("springs");
@@ -154,28 +157,40 @@ TEST(Shards, ShardedScriptAndSlurmArrayScriptReproduceTheRender) {
                               "/scripts/render-sharded.sh " + s + " -j 3 -o " + out.string() +
                               " --cache " + (dir / ("cache_" + runner)).string() + flags);
     ASSERT_EQ(r.status, 0) << r.out;
-    EXPECT_CONTAINS(r.out, "31 frames in 3 shards: 0:9 10:19 20:30");
+    EXPECT_CONTAINS(r.out, "shard      1 of 3: frames 10..19 of 31");
     expectSameFrames(full, out);
     EXPECT_TRUE(readFile(out / "springs.mp4") == mp4);
   }
   if (runners.size() == 1) std::printf("GNU parallel not installed: its runner was not tested\n");
 
-  // The Slurm array: simulate, 4 tasks (ids 1-4, as --array=1-4 numbers them), assemble.
+  // The Slurm array --array=0-6:2: simulate, 4 tasks, assemble.
   const fs::path cache = dir / "slurm_cache", out = dir / "slurm_out";
   ASSERT_EQ(run("simulate " + s + kFlags + " --cache " + cache.string()).status, 0);
   std::string tasks;
-  for (int id = 1; id <= 4; ++id)
-    tasks +=
-        "SLURM_ARRAY_TASK_ID=" + std::to_string(id) +
-        " SLURM_ARRAY_TASK_MIN=1 SLURM_ARRAY_TASK_MAX=4 SLURM_ARRAY_TASK_COUNT=4 PARTSIM=" + kExe +
-        " bash " + src + "/docs/slurm-render.sbatch " + s + " " + cache.string() + " " +
-        out.string() + " --size 160x90 --duration 1 & ";
+  for (int id = 0; id <= 6; id += 2)
+    tasks += "SLURM_ARRAY_TASK_ID=" + std::to_string(id) +
+             " SLURM_ARRAY_TASK_MIN=0 SLURM_ARRAY_TASK_MAX=6 SLURM_ARRAY_TASK_STEP=2 "
+             "SLURM_ARRAY_TASK_COUNT=4 PARTSIM=" +
+             kExe + " bash " + src + "/docs/slurm-render.sbatch " + s + " " + cache.string() + " " +
+             out.string() + " --size 160x90 --duration 1 & ";
   const CliResult r = shell(tasks + "wait");
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_CONTAINS(r.out, "task 3 of 4: frames 23:30 of 31");
+  for (const char* line : {"0 of 4: frames 0..6 of 31", "1 of 4: frames 7..14 of 31",
+                           "2 of 4: frames 15..22 of 31", "3 of 4: frames 23..30 of 31"})
+    EXPECT_CONTAINS(r.out, std::string("shard      ") + line);
   ASSERT_EQ(run("assemble " + out.string() + " --scene " + s + " --duration 1 --quiet").status, 0);
   expectSameFrames(full, out);
   EXPECT_TRUE(readFile(out / "springs.mp4") == mp4);
+
+  // Shard 2 of 4 alone, into an empty folder: frames 15..22 only, the unsplit render's bytes.
+  const fs::path again = dir / "again";
+  const CliResult one = run("render " + s + kFlags + " --from-cache " + cache.string() +
+                            " --shard 2/4 -o " + again.string());
+  ASSERT_EQ(one.status, 0) << one.out;
+  std::set<std::string> want;
+  for (int k = 15; k <= 22; ++k) want.insert(PngSink::frameName(k));
+  EXPECT_EQ(pngsIn(again), want);
+  for (const auto& n : want) EXPECT_TRUE(readFile(full / n) == readFile(again / n)) << n;
 }
 
 // x264 left to itself takes its thread count from the CPUs it may use (1.5 x cores) and

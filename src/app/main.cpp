@@ -12,6 +12,7 @@
 #include "app/gl_option.h"
 #include "app/pipeline.h"
 #include "app/review_commands.h"
+#include "app/shard.h"
 #include "app/study.h"
 #include "app/threads.h"
 #include "core/error.h"
@@ -88,7 +89,7 @@ struct RenderCommand {
   CommonFlags flags;
   RunOptions opt;
   bool noPng = false, noVideo = false;
-  std::string frameRange;
+  std::string frameRange, shard;
 
   void add(CLI::App& app) {
     cmd = app.add_subcommand("render", "Simulate and render frames (PNG) and a video (MP4)");
@@ -104,6 +105,10 @@ struct RenderCommand {
     cmd->add_option("--frames", frameRange,
                     "Only frames A to B, inclusive (A:B); no MP4; other frames in the output "
                     "folder stay (shards)");
+    cmd->add_option("--shard", shard,
+                    "Only the frames of shard I of N (I/N, 0-based; slurm, slurm/N or k8s/N: I "
+                    "and N from the job array); no MP4")
+        ->excludes("--frames");
     cmd->add_flag("--substep-on-instability", opt.substepOnInstability, kSubstepHelp);
     addThreadsOption(cmd, flags);
   }
@@ -114,10 +119,10 @@ struct RenderCommand {
     opt.png = !noPng;
     opt.video = !noVideo;
     opt.command = "render";
-    if (!frameRange.empty()) {
-      parseFrameRange(frameRange, opt);
-      opt.video = false;  // a range is part of a video: `partsim assemble` makes the MP4
-    }
+    if (!frameRange.empty()) parseFrameRange(frameRange, opt);
+    if (!shard.empty()) parseShard(shard, opt);
+    // a range is part of a video: `partsim assemble` makes the MP4
+    if (!frameRange.empty() || !shard.empty()) opt.video = false;
     return runPipeline(loadScene(flags.scene, toOverrides(cmd, flags)), opt);
   }
 };

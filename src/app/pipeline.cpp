@@ -11,6 +11,7 @@
 #include "app/interrupt.h"
 #include "app/progress.h"
 #include "app/run_outputs.h"
+#include "app/shard.h"
 #include "app/substep_report.h"
 #include "core/error.h"
 #include "core/malloc_policy.h"
@@ -169,6 +170,7 @@ void SimulatedRun::printSummary(double wall) const {
   std::fprintf(out, "  %-10s %8.3f s\n", "build", st_.build);
   printSimulateLine(out);
   outputs_.printOutputLines(out, st_);
+  printShardLine(out, opt_, spec_.frameCount());
   for (std::size_t lane = 0; lane < lanes_.size(); ++lane) printLane(out, lane);
   if (!wrote_.empty()) std::fprintf(out, "  wrote      %s\n", wrote_.c_str());
   std::fflush(out);
@@ -177,7 +179,12 @@ void SimulatedRun::printSummary(double wall) const {
 
 }  // namespace
 
-int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
+int runPipeline(const SceneSpec& spec, const RunOptions& options) {
+  RunOptions opt = options;
+  if (!applyShard(opt, spec.frameCount())) {  // an empty shard: nothing to draw, success
+    printShardLine(summaryFile(opt), opt, spec.frameCount());
+    return kExitOk;
+  }
   if (!opt.fromCache.empty()) return renderFromCache(spec, opt);
   const int last = checkFrameRange(spec.frameCount(), opt, "the scene");
   Stopwatch wall;

@@ -26,6 +26,10 @@ struct RunOptions {
   bool partial = false;   // render --frames A:B: only frames first..last, no MP4, other
   int firstFrame = 0;     // frames in the output folder stay (a shard)
   int lastFrame = -1;     // inclusive; -1: the last frame
+  // render --shard (app/shard.h): shard shardIndex of shardCount, turned into the frame range
+  // above once the frame count is known; shardOrigin names where it came from (Slurm, ...).
+  int shardIndex = 0, shardCount = 0;  // shardCount 0: no --shard
+  std::string shardOrigin;
   // --substep-on-instability: a frame where the blow-up guard fires is retried from its
   // start at dt/2, dt/4, … (up to kMaxSubstepHalvings halvings, then exit 3).
   bool substepOnInstability = false;

@@ -9,6 +9,7 @@
 #include "app/interrupt.h"
 #include "app/progress.h"
 #include "app/run_outputs.h"
+#include "app/shard.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "io/frame_cache.h"
@@ -90,6 +91,7 @@ void CachedRun::printSummary(double wall) const {
   std::fprintf(out, "  %-10s %8.3f s   read, inflate and decode (no simulation)\n", "read",
                st_.read);
   outputs_.printOutputLines(out, st_);
+  printShardLine(out, opt_, total_);
   if (!wrote_.empty()) std::fprintf(out, "  wrote      %s\n", wrote_.c_str());
   std::fflush(out);
 }
