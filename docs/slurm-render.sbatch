@@ -10,10 +10,10 @@
 #   arr=$(sbatch --parsable --dependency=afterok:$sim --kill-on-invalid-dep=yes --array=0-15 \
 #           docs/slurm-render.sbatch s.toml /shared/s.cache /shared/out/s)
 #   sbatch --dependency=afterok:$arr --kill-on-invalid-dep=yes \
-#          --wrap "partsim assemble /shared/out/s --scene s.toml"
+#          --wrap "partsim assemble /shared/out/s --cache /shared/s.cache"
 #
-# Arguments: SCENE.toml CACHE_DIR OUTPUT_DIR [FLAGS...] (FLAGS: the scene overrides given to
-# simulate, e.g. --size 1920x1080). PARTSIM_SHARD=slurm/N instead of the
+# Arguments: SCENE.toml CACHE_DIR OUTPUT_DIR [FLAGS...]. The size, fps, duration, ... come from
+# the cache's manifest (FLAGS that contradict it are an error naming both values). PARTSIM_SHARD=slurm/N instead of the
 # default `slurm` makes the task id the shard index of N shards: `sbatch --array=3,5 ...` with
 # PARTSIM_SHARD=slurm/16 re-renders shards 3 and 5 of 16 only. The cache and output folders
 # must be on a file system all nodes share; shards write disjoint frames, each staged and moved

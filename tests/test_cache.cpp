@@ -13,6 +13,8 @@
 #include <cstring>
 
 #include "io/frame_cache.h"
+#include "io/png.h"
+#include "io/png_sink.h"
 #include "scene/overrides.h"
 #include "scene/world_builder.h"
 #include "test_helpers.h"
@@ -140,6 +142,9 @@ TEST(FrameCacheFormat, ManifestRoundTripsAndRejectsEdits) {
   m.frames = 9;
   m.width = 161;
   m.height = 91;
+  m.camera = "eye=0,2,6 target=0,1,0 up=0,1,0 fov=45";
+  m.videoCrf = 23;
+  m.videoPreset = "medium";
   m.key = 0xfedcba9876543210ull;
   const std::string text = manifestText(m);
   const CacheManifest back = parseManifest(text, "manifest");
@@ -150,6 +155,9 @@ TEST(FrameCacheFormat, ManifestRoundTripsAndRejectsEdits) {
   EXPECT_EQ(back.key, m.key);
   EXPECT_EQ(back.width, 161);
   EXPECT_EQ(back.frames, 9);
+  EXPECT_EQ(back.camera, m.camera);
+  EXPECT_EQ(back.videoCrf, 23);
+  EXPECT_EQ(back.videoPreset, "medium");
   std::string edited = text;
   edited.replace(edited.find("fps 24"), 6, "fps 25");
   try {
@@ -322,9 +330,13 @@ TEST_F(CacheDamage, AnotherSceneOrSettingOrCacheIsAMismatch) {
       writeFile(base_ / "fountain_edited.toml", readFile(scenePath("fountain")) + "# edited\n");
   expectRejected(c, (c / "manifest").string() + ": the cache was made from a different scene file",
                  "", edited);
-  expectRejected(c, "made with --seed 7, this run has 99", " --seed 99");
-  expectRejected(c, "made with --dt 0.002, this run has 0.001", " --dt 0.001");
-  expectRejected(c, "made with --fps 30, this run has 24", " --fps 24");
+  // A flag that contradicts the cache names both values.
+  const std::string cache = " contradicts the frame cache " + c.string() + ", made with ";
+  expectRejected(c, "--seed 99" + cache + "--seed 7", " --seed 99");
+  expectRejected(c, "--dt 0.001" + cache + "--dt 0.002", " --dt 0.001");
+  expectRejected(c, "--fps 24" + cache + "--fps 30", " --fps 24");
+  expectRejected(c, "--integrator rk4" + cache + "--integrator symplectic-euler",
+                 " --integrator rk4");
   // A frame file of another cache (another seed) copied in.
   const fs::path other = base_ / "other_seed";
   ASSERT_EQ(
@@ -368,6 +380,67 @@ TEST_F(CacheDamage, SimulateReplacesOnlyCachesAndLeavesNoStaging) {
   EXPECT_CONTAINS(readFile(c / "manifest"), "\nseed 3\n");
   for (const auto& e : fs::directory_iterator(base_))
     EXPECT_EQ(e.path().filename().string().find("partsim-staging"), std::string::npos) << e.path();
+}
+
+// The manifest records what simulate was given (scene file, duration, size, ...): a render from
+// the cache with no scene and no flags draws the frames of `render SCENE FLAGS`, assemble
+// --cache encodes its MP4, and a flag or a frame that contradicts the cache is an error naming
+// both values.
+TEST(FrameCacheCli, RenderAndAssembleTakeTheSettingsFromTheCache) {
+  const fs::path dir = freshDir("cache_settings");
+  const std::string s = scenePath("springs"), flags = " --size 160x90 --duration 1 --quiet";
+  const fs::path c = dir / "c", full = dir / "full", out = dir / "out";
+  ASSERT_EQ(run("simulate " + s + flags + " --cache " + c.string()).status, 0);
+  const CacheManifest m = FrameCacheReader(c.string()).manifest();
+  EXPECT_EQ(m.sceneFile, fs::absolute(s).lexically_normal().string());
+  EXPECT_EQ(m.width, 160);
+  EXPECT_EQ(m.height, 90);
+  EXPECT_EQ(m.duration, 1.0);
+  EXPECT_EQ(m.frames, 31);
+  EXPECT_EQ(m.camera, "eye=0,1.3,4.2 target=0,1,0 up=0,1,0 fov=45");  // springs.toml's [camera]
+  EXPECT_EQ(m.videoCrf, 20);
+  EXPECT_EQ(m.videoPreset, "veryfast");
+
+  ASSERT_EQ(run("render " + s + flags + " -o " + full.string()).status, 0);
+  const CliResult r = run("render --from-cache " + c.string() + " --quiet -o " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_CONTAINS(r.out, "at 160x90");
+  for (int k : {0, 15, 30}) {
+    const std::string n = PngSink::frameName(k);
+    EXPECT_TRUE(readFile(full / n) == readFile(out / n)) << n;
+  }
+  fs::remove(out / "springs.mp4");
+  const CliResult a = run("assemble " + out.string() + " --cache " + c.string() + " --quiet");
+  ASSERT_EQ(a.status, 0) << a.out;
+  EXPECT_TRUE(readFile(out / "springs.mp4") == readFile(full / "springs.mp4"));
+
+  const std::string cache = " contradicts the frame cache " + c.string() + ", made with ";
+  CliResult bad = run("render --from-cache " + c.string() + " --size 320x180 -o " + out.string());
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_CONTAINS(bad.out, "--size 320x180" + cache + "--size 160x90");
+  bad = run("assemble " + out.string() + " --cache " + c.string() + " --duration 2");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_CONTAINS(bad.out, "--duration 2" + cache + "--duration 1");
+  bad = run("assemble " + out.string() + " --cache " + c.string() + " --scene " +
+            scenePath("bounce"));
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_CONTAINS(bad.out, "--scene " + scenePath("bounce") + " (content hash");
+  // Frames of another size than the cache's (a shard given the wrong --size).
+  writePng((out / "frame_00000.png").string(), Image(320, 180));
+  bad = run("assemble " + out.string() + " --cache " + c.string());
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_CONTAINS(bad.out, "frame_00000.png: 320x180, the frame cache " + c.string() +
+                               " draws its frames at 160x90");
+
+  // The scene file named by the manifest is gone: render asks for it.
+  const std::string copy = writeFile(dir / "moved.toml", readFile(s));
+  const fs::path c2 = dir / "c2";
+  ASSERT_EQ(run("simulate " + copy + flags + " --cache " + c2.string()).status, 0);
+  fs::remove(copy);
+  bad = run("render --from-cache " + c2.string() + " -o " + out.string());
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_CONTAINS(bad.out, "the scene file " + fs::absolute(copy).string() +
+                               " the cache was made from is not there");
 }
 
 // Compact: exact doubles (x, v: 48 bytes) plus the drawable floats (colour, radius: 16 bytes;

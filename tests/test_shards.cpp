@@ -4,7 +4,7 @@
 // (trails need the history before A) matches too; scripts/render-sharded.sh and the Slurm
 // array script (run with the array variables of a stepped array set) reproduce the render, and
 // --shard I/N alone draws only its frames; the MP4 does not depend on the CPUs the process
-// sees; assemble names the first missing frame.
+// sees; assemble names every missing range.
 #include <gtest/gtest.h>
 
 #include <thread>
@@ -223,35 +223,44 @@ TEST(Shards, Mp4BytesDoNotDependOnTheCpusTheProcessSees) {
 }
 
 // Assemble needs frame_00000.png onwards without gaps (and, given --scene, up to its last
-// frame); otherwise exit 2 naming the first missing frame, and no MP4.
-TEST(Shards, AssembleNamesTheFirstMissingFrame) {
+// frame); otherwise exit 2 naming every missing range (with --shards N also the shards they
+// fall in), and no MP4.
+TEST(Shards, AssembleNamesEveryMissingRange) {
   const fs::path dir = freshDir("shards_assemble");
   Image img(32, 18);
   for (auto& b : img.rgba) b = 200;
-  for (int k : {0, 1, 3, 4}) writePng((dir / PngSink::frameName(k)).string(), img);
+  for (int k : {0, 1, 3, 4, 8, 10, 11}) writePng((dir / PngSink::frameName(k)).string(), img);
   CliResult r = run("assemble " + dir.string() + " --quiet");
   EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_CONTAINS(r.out, (dir / "frame_00002.png").string() + ": missing");
+  EXPECT_CONTAINS(r.out, dir.string() + ": 5 of the 12 frames missing: frame_00002.png, " +
+                             "frame_00005.png..frame_00007.png, frame_00009.png (");
   EXPECT_FALSE(fs::exists(dir / (dir.filename().string() + ".mp4")));
 
-  writePng((dir / "frame_00002.png").string(), img);
-  // A scene of 0.2 s at 30 fps has 7 frames: frame_00005.png is the first missing one.
-  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") + " --duration 0.2");
+  // At 10 fps, 1.4 s of the scene is 15 frames: 12..14 are missing too. Six shards of 15
+  // frames: 0..1 (complete), 2..4, 5..6, 7..9, 10..11 (complete), 12..14.
+  const std::string scene = " --scene " + scenePath("bounce") + " --fps 10 --duration 1.4";
+  r = run("assemble " + dir.string() + scene + " --shards 6");
   EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_CONTAINS(r.out, (dir / "frame_00005.png").string() + ": missing");
+  EXPECT_CONTAINS(r.out, "8 of the 15 frames missing: frame_00002.png, frame_00005.png.." +
+                             std::string("frame_00007.png, frame_00009.png, frame_00012.png..") +
+                             "frame_00014.png");
+  EXPECT_CONTAINS(r.out, "shards with missing frames (of 6): 1,2,3,5 (");
+  // --check: the same verdict, and exit 0 once complete, without an MP4.
+  EXPECT_EQ(run("assemble " + dir.string() + scene + " --check").status, 2);
+  for (int k : {2, 5, 6, 7, 9, 12, 13}) writePng((dir / PngSink::frameName(k)).string(), img);
 
   // A frame of another size is named too.
-  writePng((dir / "frame_00005.png").string(), Image(30, 18));
-  writePng((dir / "frame_00006.png").string(), img);
-  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") + " --duration 0.2");
+  writePng((dir / "frame_00014.png").string(), Image(30, 18));
+  EXPECT_EQ(run("assemble " + dir.string() + scene + " --check").status, 0);
+  EXPECT_FALSE(fs::exists(dir / "bounce.mp4"));
+  r = run("assemble " + dir.string() + scene);
   EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_CONTAINS(r.out, (dir / "frame_00005.png").string() + ": 30x18, the first frame is 32x18");
+  EXPECT_CONTAINS(r.out, (dir / "frame_00014.png").string() + ": 30x18, the first frame is 32x18");
   EXPECT_FALSE(fs::exists(dir / "bounce.mp4"));
 
-  writePng((dir / "frame_00005.png").string(), img);
-  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") +
-          " --duration 0.2 --quiet -o " + (dir / "b.mp4").string());
+  writePng((dir / "frame_00014.png").string(), img);
+  r = run("assemble " + dir.string() + scene + " --quiet -o " + (dir / "b.mp4").string());
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_EQ(probeVideo((dir / "b.mp4").string()).frames, 7);
+  EXPECT_EQ(probeVideo((dir / "b.mp4").string()).frames, 15);
   EXPECT_EQ(run("assemble " + (dir / "nothing").string()).status, 2);
 }

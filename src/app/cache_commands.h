@@ -18,6 +18,19 @@ namespace partsim {
 // What a cache made from `spec` records; `key` hashes the scene file's bytes and the settings
 // the simulation depends on (fps, duration, dt, integrator, seed).
 CacheManifest cacheManifestFor(const SceneSpec& spec);
+std::string sceneFileHash(const std::string& path);  // 16 hex digits of the file's bytes
+std::string shortestText(double d);                  // the shortest text that reads back as d
+// `render --from-cache DIR [SCENE]`: the scene (SCENE, else the file the manifest names)
+// loaded with the settings the cache records — size, fps, duration, dt, integrator, seed —
+// and --gl from `given`. A flag in `given` that differs from the cache is an InputError
+// naming both values (checkFlagAgrees).
+SceneSpec loadCachedScene(const std::string& cacheDir, const std::string& scenePath,
+                          const Overrides& given);
+// InputError "FLAG GIVEN contradicts the frame cache DIR, made with FLAG RECORDED ..." unless
+// the two texts are equal; `command` is named as the one that takes the value from the cache.
+void checkFlagAgrees(const FrameCacheReader& cache, const std::string& flag,
+                     const std::string& given, const std::string& recorded,
+                     const std::string& command);
 std::unique_ptr<FrameCacheWriter> openCacheWriter(const SceneSpec& spec, const std::string& dir);
 // InputError naming the manifest and the first setting that differs from `spec`'s.
 void checkCacheMatches(const FrameCacheReader& cache, const SceneSpec& spec);
@@ -40,11 +53,15 @@ int renderFromCache(const SceneSpec& spec, const RunOptions& opt);
 struct AssembleOptions {
   std::string dir;      // folder of frame_NNNNN.png
   std::string out;      // "" = DIR/<scene name or folder name>.mp4
+  std::string cache;    // optional: fps, [video] settings, name, frame count and size from
+                        // this frame cache's manifest (--scene, --fps, --duration must agree)
   std::string scene;    // optional: fps, [video] settings, name and frame count from this scene
   int fps = 0;          // 0: the scene's, else 30
   double duration = 0;  // > 0: overrides the scene's (for its frame count)
   int crf = -1;         // < 0: the scene's [video] crf, else 20
   std::string preset;   // "": the scene's, else veryfast
+  int shards = 0;       // > 0: missing frames are also named by their shard of this many
+  bool check = false;   // only check that the frames are complete; no MP4
   bool quiet = false;
 };
 int cmdAssemble(const AssembleOptions& o);

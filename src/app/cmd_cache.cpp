@@ -36,26 +36,45 @@ std::string hexDouble(double d) {
   return b;
 }
 
-std::string num(double d) {  // the shortest text that reads back as d
+template <class T>
+std::string num(T d) {  // the shortest text that reads back as d
   char b[64];
   const auto r = std::to_chars(b, b + sizeof b, d);
   return std::string(b, r.ptr);
 }
 
+std::string vec3(const Vec3f& v) { return num(v[0]) + "," + num(v[1]) + "," + num(v[2]); }
+
+std::string cameraText(const CameraSpec& c) {
+  return "eye=" + vec3(c.eye) + " target=" + vec3(c.target) + " up=" + vec3(c.up) +
+         " fov=" + num(c.fovDeg);
+}
+
+std::string sizeText(int width, int height) {
+  return std::to_string(width) + "x" + std::to_string(height);
+}
+
 }  // namespace
+
+std::string shortestText(double d) { return num(d); }
+
+std::string sceneFileHash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot read the scene file (" + std::strerror(errno) + ")");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string bytes = text.str();
+  return hex64(hash64(bytes.data(), bytes.size()));
+}
 
 CacheManifest cacheManifestFor(const SceneSpec& spec) {
   CacheManifest m;
   m.partsimVersion = PARTSIM_VERSION;
   m.scene = spec.name;
-  m.sceneFile = spec.path;
-  std::ifstream in(spec.path, std::ios::binary);
-  if (!in)
-    throw InputError(spec.path + ": cannot read the scene file (" + std::strerror(errno) + ")");
-  std::ostringstream text;
-  text << in.rdbuf();
-  const std::string bytes = text.str();
-  m.sceneHash = hex64(hash64(bytes.data(), bytes.size()));
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(spec.path, ec);
+  m.sceneFile = (ec ? fs::path(spec.path) : absolute).lexically_normal().string();
+  m.sceneHash = sceneFileHash(spec.path);
   m.fps = spec.fps;
   m.duration = spec.duration;
   m.dt = spec.dt;
@@ -64,6 +83,9 @@ CacheManifest cacheManifestFor(const SceneSpec& spec) {
   m.frames = spec.frameCount();
   m.width = spec.render.width;
   m.height = spec.render.height;
+  m.camera = cameraText(spec.camera);
+  m.videoCrf = spec.video.crf;
+  m.videoPreset = spec.video.preset;
   // Everything the simulated states depend on: the whole scene file (conservative: a change
   // of a render-only key also asks for a new cache) and the overridable settings. --size is
   // not in it: frames do not depend on the picture size.
@@ -103,6 +125,49 @@ void checkCacheMatches(const FrameCacheReader& cache, const SceneSpec& spec) {
   if (have.key != want.key || have.frames != want.frames)
     throw InputError(where + "the cache key " + hex64(have.key) + " does not match this run's " +
                      hex64(want.key) + redo);
+}
+
+void checkFlagAgrees(const FrameCacheReader& cache, const std::string& flag,
+                     const std::string& given, const std::string& recorded,
+                     const std::string& command) {
+  if (given == recorded) return;
+  throw InputError(flag + " " + given + " contradicts the frame cache " + cache.dir() +
+                   ", made with " + flag + " " + recorded + " (" +
+                   (fs::path(cache.dir()) / "manifest").string() + "); leave " + flag +
+                   " out: " + command + " takes it from the cache");
+}
+
+SceneSpec loadCachedScene(const std::string& cacheDir, const std::string& scenePath,
+                          const Overrides& given) {
+  const FrameCacheReader cache(cacheDir);
+  const CacheManifest& m = cache.manifest();
+  auto agrees = [&](const char* flag, const std::string& a, const std::string& b) {
+    checkFlagAgrees(cache, flag, a, b, "render --from-cache");
+  };
+  if (given.width)
+    agrees("--size", sizeText(*given.width, *given.height), sizeText(m.width, m.height));
+  if (given.fps) agrees("--fps", std::to_string(*given.fps), std::to_string(m.fps));
+  if (given.duration) agrees("--duration", num(*given.duration), num(m.duration));
+  if (given.dt) agrees("--dt", num(*given.dt), num(m.dt));
+  if (given.integrator) agrees("--integrator", *given.integrator, m.integrator);
+  if (given.seed) agrees("--seed", std::to_string(*given.seed), std::to_string(m.seed));
+
+  const Overrides o{.width = m.width,  // everything the cache records; --gl is the command line's
+                    .height = m.height,
+                    .fps = m.fps,
+                    .duration = m.duration,
+                    .dt = m.dt,
+                    .integrator = m.integrator,
+                    .seed = m.seed,
+                    .gl = given.gl};
+  std::error_code ec;
+  if (scenePath.empty() && !fs::is_regular_file(m.sceneFile, ec))
+    throw InputError((fs::path(cache.dir()) / "manifest").string() + ": the scene file " +
+                     m.sceneFile +
+                     " the cache was made from is not there; give it: partsim render "
+                     "SCENE.toml --from-cache " +
+                     cache.dir());
+  return loadScene(scenePath.empty() ? m.sceneFile : scenePath, o);
 }
 
 void collectTraceRows(const std::vector<std::unique_ptr<World>>& lanes, TraceRows& rows) {

@@ -38,8 +38,11 @@ void addThreadsOption(CLI::App* cmd, CommonFlags& f) {
       ->check(CLI::Range(1, 256));
 }
 
-void addSceneOverrides(CLI::App* cmd, CommonFlags& f, bool withRenderFlags) {
-  cmd->add_option("scene", f.scene, "Scene file (TOML)")->required();
+void addSceneOverrides(CLI::App* cmd, CommonFlags& f, bool withRenderFlags,
+                       const char* sceneHelp = nullptr) {
+  // sceneHelp: the scene may be left out (render --from-cache: the manifest names it)
+  cmd->add_option("scene", f.scene, sceneHelp ? sceneHelp : "Scene file (TOML)")
+      ->required(sceneHelp == nullptr);
   if (withRenderFlags) {
     cmd->add_option("--size", f.size, "Frame size WxH, e.g. 1280x720 (overrides [render])");
     cmd->add_option("--fps", f.fps, "Frames per second (overrides [scene] fps)");
@@ -93,7 +96,9 @@ struct RenderCommand {
 
   void add(CLI::App& app) {
     cmd = app.add_subcommand("render", "Simulate and render frames (PNG) and a video (MP4)");
-    addSceneOverrides(cmd, flags, true);
+    addSceneOverrides(cmd, flags, true,
+                      "Scene file (TOML); with --from-cache, by default the one the cache "
+                      "was made from");
     cmd->add_option("-o,--output", opt.outDir, "Output folder (default: output/<scene name>)");
     cmd->add_flag("--no-png", noPng, "Do not write PNG frames");
     cmd->add_flag("--no-video", noVideo, "Do not write the MP4");
@@ -101,7 +106,8 @@ struct RenderCommand {
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
     addGLOption(cmd, flags.gl);
     cmd->add_option("--from-cache", opt.fromCache,
-                    "Draw the frames stored by `simulate --cache DIR` (no simulation)");
+                    "Draw the frames stored by `simulate --cache DIR` (no simulation), with the "
+                    "size, fps, duration, dt, integrator and seed it records");
     cmd->add_option("--frames", frameRange,
                     "Only frames A to B, inclusive (A:B); no MP4; other frames in the output "
                     "folder stay (shards)");
@@ -123,7 +129,12 @@ struct RenderCommand {
     if (!shard.empty()) parseShard(shard, opt);
     // a range is part of a video: `partsim assemble` makes the MP4
     if (!frameRange.empty() || !shard.empty()) opt.video = false;
-    return runPipeline(loadScene(flags.scene, toOverrides(cmd, flags)), opt);
+    const Overrides given = toOverrides(cmd, flags);
+    if (!opt.fromCache.empty())
+      return runPipeline(loadCachedScene(opt.fromCache, flags.scene, given), opt);
+    if (flags.scene.empty())
+      throw InputError("render: give a scene file (or --from-cache DIR, whose manifest names it)");
+    return runPipeline(loadScene(flags.scene, given), opt);
   }
 };
 
@@ -319,6 +330,9 @@ struct AssembleCommand {
                              "Encode a folder of frame_*.png into the MP4 (as render does)");
     cmd->add_option("dir", opt.dir, "Folder of frame_00000.png, frame_00001.png, ...")->required();
     cmd->add_option("-o,--output", opt.out, "MP4 file (default: DIR/<scene or folder name>.mp4)");
+    cmd->add_option("--cache", opt.cache,
+                    "Take fps, [video] settings, name, frame count and size from this frame "
+                    "cache (simulate --cache DIR); flags must agree with it");
     cmd->add_option("--scene", opt.scene,
                     "Take fps, [video] settings, name and frame count from this scene");
     cmd->add_option("--fps", opt.fps, "Frames per second (default: the scene's, else 30)")
@@ -328,6 +342,12 @@ struct AssembleCommand {
     cmd->add_option("--crf", opt.crf, "x264 CRF (default: the scene's, else 20)")
         ->check(CLI::Range(0, 51));
     cmd->add_option("--preset", opt.preset, "x264 preset (default: the scene's, else veryfast)");
+    cmd->add_option("--shards", opt.shards,
+                    "Also name the shards (render --shard I/N) of N whose frames are missing")
+        ->check(CLI::Range(1, 1000000));
+    cmd->add_flag("--check", opt.check,
+                  "Only check that every frame is there (exit 0) or name the missing ones "
+                  "(exit 2); no MP4");
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
   }
 

@@ -470,6 +470,9 @@ std::string manifestText(const CacheManifest& m) {
     << "seed " << m.seed << '\n'
     << "frames " << m.frames << '\n'
     << "size " << m.width << 'x' << m.height << '\n'
+    << "camera " << m.camera << '\n'
+    << "video_crf " << m.videoCrf << '\n'
+    << "video_preset " << m.videoPreset << '\n'
     << "key " << hex64(m.key) << '\n'
     << "bytes " << m.bytes << '\n';
   std::string text = s.str();
@@ -527,6 +530,12 @@ CacheManifest parseManifest(const std::string& text, const std::string& name) {
       m.frames = std::atoi(v.c_str());
     else if (k == "size")
       std::sscanf(v.c_str(), "%dx%d", &m.width, &m.height);
+    else if (k == "camera")
+      m.camera = v;
+    else if (k == "video_crf")
+      m.videoCrf = std::atoi(v.c_str());
+    else if (k == "video_preset")
+      m.videoPreset = v;
     else if (k == "key")
       m.key = std::strtoull(v.c_str(), nullptr, 16);
     else if (k == "bytes")
@@ -629,13 +638,12 @@ void FrameCacheWriter::finish() {
 
 // ---- reader ---------------------------------------------------------------------------
 
-FrameCacheReader::FrameCacheReader(std::string dir) : dir_(withoutTrailingSlash(dir).string()) {
+FrameCacheReader::FrameCacheReader(std::string dir, const std::string& flag)
+    : dir_(withoutTrailingSlash(dir).string()) {
   std::error_code ec;
   if (!fs::is_directory(dir_, ec))
-    throw InputError("--from-cache " + dir_ +
-                     ": no such folder (make it with partsim simulate "
-                     "SCENE --cache " +
-                     dir_ + ")");
+    throw InputError(flag + " " + dir_ +
+                     ": no such folder (make it with partsim simulate SCENE --cache " + dir_ + ")");
   const std::string name = (fs::path(dir_) / "manifest").string();
   manifest_ = parseManifest(readAll(name, ""), name);
 }

@@ -3,9 +3,12 @@
 // file per frame, and a text manifest. Frames can then be rendered in any order, by many
 // processes, without simulating; every float and double is stored bit for bit.
 //
-// DIR/manifest          text, "key value" lines (format, partsim version, scene, scene-file
-//                       hash, fps, duration, dt, integrator, seed, frames, size, key), ending
-//                       with "crc32 XXXXXXXX" over the lines before it.
+// DIR/manifest          text, "key value" lines (format, partsim version, scene, scene file,
+//                       its hash, fps, duration, dt, integrator, seed, frames, size, camera,
+//                       video settings, key), ending with "crc32 XXXXXXXX" over the lines
+//                       before it. What the simulation ran with and what the frames are to be
+//                       drawn with: `render --from-cache` and `assemble --cache` take it from
+//                       here.
 // DIR/frame_NNNNN.state little-endian: a 60-byte header — magic "PSIMFRM\0", u32 format
 //                       version, u32 frame index, u64 cache key, u32 encoding (1), u64 packed
 //                       size, u64 deflated size, u64 plain size, u32 CRC-32 of the payload,
@@ -35,14 +38,19 @@ struct CacheManifest {
   int format = kFrameCacheFormat;
   std::string partsimVersion;
   std::string scene;      // scene name
-  std::string sceneFile;  // the scene's path when the cache was made (informational)
+  std::string sceneFile;  // the scene file's absolute path when the cache was made
   std::string sceneHash;  // 16 hex digits: hash64 of the scene file's bytes
   int fps = 0;
   double duration = 0.0, dt = 0.0;
   std::string integrator;
   std::uint64_t seed = 0;
   int frames = 0;
-  int width = 0, height = 0;  // the scene's size when simulated (frames do not depend on it)
+  int width = 0, height = 0;  // the picture size given to simulate (scene or --size); frames
+                              // are drawn at it (the states do not depend on it)
+  std::string camera;         // "eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=F" (for the reader: the
+                              // scene file, hashed, fixes it)
+  int videoCrf = -1;          // the scene's [video] crf and preset, for `assemble --cache`;
+  std::string videoPreset;    // -1 and "" in a manifest that does not record them
   std::uint64_t key = 0;      // hash of everything above that the simulation depends on
   std::uint64_t bytes = 0;    // total size of the frame files (informational)
 };
@@ -91,7 +99,8 @@ class FrameCacheWriter {
 
 class FrameCacheReader {
  public:
-  explicit FrameCacheReader(std::string dir);  // reads and checks DIR/manifest
+  // Reads and checks DIR/manifest; `flag` (the option that named DIR) is in the messages.
+  explicit FrameCacheReader(std::string dir, const std::string& flag = "--from-cache");
   const CacheManifest& manifest() const { return manifest_; }
   const std::string& dir() const { return dir_; }
   std::string framePath(int index) const;
