@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages partsim needs, and only those that are missing.
 # Idempotent; run as root (or with sudo available).
-# Usage: scripts/install-deps.sh [--browser] [--bench]   (--browser: also Debian's chromium,
-#        which the gallery's headless-browser test uses; without it that test is skipped;
-#        --bench: also what scripts/bench.sh compares with: Boost.Odeint, Bullet, OSMesa headers)
+# Usage: scripts/install-deps.sh [--browser] [--bench] [--slurm]   (--browser: also Debian's
+#        chromium, which the gallery's headless-browser test uses; without it that test is
+#        skipped; --bench: also what scripts/bench.sh compares with: Boost.Odeint, Bullet, OSMesa
+#        headers; --slurm: Slurm (slurmctld, slurmd, the client commands) and munge, for
+#        tests/slurm/run.sh, the one-node cluster test)
 set -euo pipefail
 
 PACKAGES=(
@@ -29,6 +31,7 @@ for arg in "$@"; do
   case "$arg" in
     --browser) PACKAGES+=(chromium) ;;  # tests/test_gallery.cpp: screenshot + DOM check of index.html
     --bench) PACKAGES+=(libboost-dev libbullet-dev libosmesa6-dev time) ;;  # bench/: Odeint, Bullet soft body, osmesa_floor, /usr/bin/time
+    --slurm) PACKAGES+=(slurm-wlm munge) ;;  # tests/slurm/run.sh: a one-node Slurm cluster
   esac
 done
 
