@@ -182,6 +182,16 @@ TEST(Shards, ShardedScriptAndSlurmArrayScriptReproduceTheRender) {
   expectSameFrames(full, out);
   EXPECT_TRUE(readFile(out / "springs.mp4") == mp4);
 
+  // A wrong cache path is reported by partsim, naming the flag and the folder.
+  const CliResult wrong = shell(
+      "SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_MIN=0 "
+      "SLURM_ARRAY_TASK_MAX=0 PARTSIM=" +
+      kExe + " bash " + src + "/docs/slurm-render.sbatch " + s + " " + (dir / "no_cache").string() +
+      " " + out.string());
+  EXPECT_EQ(wrong.status, 2);
+  EXPECT_CONTAINS(wrong.out, "partsim: error: --from-cache " + (dir / "no_cache").string() +
+                                 ": no such folder");
+
   // Shard 2 of 4 alone, into an empty folder: frames 15..22 only, the unsplit render's bytes.
   const fs::path again = dir / "again";
   const CliResult one = run("render " + s + kFlags + " --from-cache " + cache.string() +
