@@ -192,6 +192,18 @@ TEST(SceneErrors, OutOfRangeValues) {
                   "[[spring]] a: expected an index of a [[particle]]");
 }
 
+TEST(SceneErrors, ABoxNeedsMaxAboveMinOnEveryAxis) {
+  EXPECT_CONTAINS(
+      errorOf(kHead + "[[collider]]\ntype = \"box\"\nmin = [0, 0, 0]\nmax = [1, 0, 1]\n"),
+      "bad.toml:6:7: [[collider]] max: expected max > min on every axis, but on y min is 0 and "
+      "max is 0");
+  // Only min given: its value is at fault (the default max is [1, 2, 1]).
+  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"box\"\nmin = [0, 0, 3]\n"),
+                  "bad.toml:5:7: [[collider]] min: expected max > min on every axis, but on z");
+  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"box\"\ninside = 1\n"),
+                  "bad.toml:5:10: [[collider]] inside:");
+}
+
 TEST(SceneErrors, DegenerateCamera) {
   EXPECT_CONTAINS(errorOf(kHead + "[camera]\neye = [0.0, 1.0, 0.0]\ntarget = [0.0, 1.0, 0.0]\n"),
                   "bad.toml:3:1: [camera]: degenerate camera: eye and target are the same point");

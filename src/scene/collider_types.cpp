@@ -2,9 +2,11 @@
 // collider each builds (sim/collider.h). The contact keys (restitution, friction) are read
 // for every type by the parser. Documented in docs/scene-format.md, [[collider]].
 #include <memory>
+#include <sstream>
 
 #include "scene/scene_types.h"
 #include "scene/table_reader.h"
+#include "sim/box_collider.h"
 #include "sim/world.h"
 
 namespace partsim {
@@ -35,12 +37,31 @@ void buildSphere(const ColliderSpec& c, World& w) {
   w.shownSpheres.push_back(d);
 }
 
+void parseBox(TableReader& r, ColliderSpec& c) {
+  c.boxMin = r.vec3("min", c.boxMin, "a corner [x, y, z] in metres");
+  c.boxMax = r.vec3("max", c.boxMax, "a corner [x, y, z] in metres");
+  for (int k = 0; k < 3; ++k) {
+    if (c.boxMin[k] < c.boxMax[k]) continue;
+    std::ostringstream msg;
+    msg << "expected max > min on every axis, but on "
+        << "xyz"[k] << " min is " << c.boxMin[k] << " and max is " << c.boxMax[k];
+    const char* key = r.has("max") ? "max" : "min";  // the key given (or the table: defaults)
+    if (const toml::node* at = r.table().get(key)) r.fail(at->source(), key, msg.str());
+    r.failTable(msg.str());
+  }
+  c.inside = r.boolean("inside", c.inside);
+}
+void buildBox(const ColliderSpec& c, World& w) {
+  w.colliders.push_back(std::make_unique<BoxCollider>(c.boxMin, c.boxMax, c.inside, c.contact));
+}
+
 }  // namespace
 
 const std::vector<ColliderType>& colliderTypes() {
   static const std::vector<ColliderType> types = {
       {"plane", {"point", "normal"}, parsePlane, buildPlane},
       {"sphere", {"center", "radius", "show", "draw_radius", "color"}, parseSphere, buildSphere},
+      {"box", {"min", "max", "inside"}, parseBox, buildBox},
   };
   return types;
 }

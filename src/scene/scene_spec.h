@@ -72,6 +72,8 @@ struct ColliderSpec {  // [[collider]]
   Vec3d point{0, 0, 0}, normal{0, 1, 0};
   Vec3d center{0, 0, 0};
   double radius = 1.0;
+  Vec3d boxMin{-1, 0, -1}, boxMax{1, 2, 1};  // box: corners, min < max on every axis
+  bool inside = true;                        // box: a container (else a solid block)
   ContactParams contact;
   bool show = false;                              // sphere: draw it (a SphereDraw each frame)
   double drawRadius = -1;                         // sphere: drawn radius, m; < 0: `radius`

@@ -11,7 +11,9 @@ namespace {
 
 constexpr std::size_t kGrain = parallel::kGrainParticles;
 
-constexpr double kEpsilon = 1e-9;  // "on the surface" tolerance, metres
+constexpr double kEpsilon = kSurfaceEpsilon;
+
+}  // namespace
 
 // Response at a contact with unit normal n (pointing to the legal side): the lecture's
 // v' = (1 - friction) v_T - k_r v_N when heading in. A contact whose outgoing normal speed
@@ -50,8 +52,6 @@ void respond(ParticleSystem& ps, std::size_t i, const double* n, const ContactPa
   if (ps.sticking[i] && vt2 < ps.stickSpeed * ps.stickSpeed)
     for (int k = 0; k < 3; ++k) v[k] = std::max(0.0, vn) * n[k];
 }
-
-}  // namespace
 
 PlaneCollider::PlaneCollider(std::array<double, 3> point, std::array<double, 3> normal,
                              ContactParams c)

@@ -3,7 +3,8 @@
 // and mark resting contact (on the surface with ~zero normal velocity) so derivEval
 // cancels the inward normal force. The legal side of a plane is a half-space, so ending
 // a step on the wrong side means the particle crossed: it is put back on the surface.
-// Spheres use the path swept during the step, so a fast particle cannot pass through.
+// Spheres and solid boxes use the path swept during the step, so a fast particle cannot pass
+// through. Box colliders (axis-aligned; a container or a solid block) are in box_collider.h.
 #pragma once
 
 #include <array>
@@ -15,6 +16,16 @@
 namespace partsim {
 
 class ParticleSystem;
+
+// "On the surface" tolerance, metres: a particle closer than this to a collider is in contact.
+inline constexpr double kSurfaceEpsilon = 1e-9;
+
+// The response at a contact of particle i with unit normal n (pointing to the legal side), for
+// every collider type: the lecture's v' = (1 - friction) v_T - k_r v_N when heading in, or
+// resting contact (ParticleState::resting, contact) when the outgoing normal speed would be
+// below restSpeed.
+void respond(ParticleSystem& ps, std::size_t i, const double* n, const ContactParams& c,
+             double restSpeed);
 
 // What a range of particles did in a collision pass: moved back, responses applied.
 struct CollideCounts {
