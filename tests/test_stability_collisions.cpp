@@ -250,3 +250,48 @@ friction = 0.5
   EXPECT_LE(fastest, 1e-3);
   EXPECT_LE(creep, 1e-3);
 }
+
+// A particle dropped on a frictionless sphere just off its top slides down and off it, and a
+// second collider it never touches (a plane 50 m below) changes nothing: the same path to
+// 1e-6 m, with the energy conserved to O(dt) while it slides (no friction, no bounce: the
+// contact force does no work).
+TEST(RestingContact, AFrictionlessSphereLetsAParticleSlideOffWhateverElseTheSceneHas) {
+  const std::string base = R"([scene]
+name = "slide"
+[solver]
+integrator = "symplectic-euler"
+dt = 0.001
+[[particle]]
+position = [-1.45, 1.87, 0.0]
+[[force]]
+type = "gravity"
+[[collider]]
+type = "sphere"
+center = [-1.5, 1.3, 0.0]
+radius = 0.56
+restitution = 0.0
+friction = 0.0
+)";
+  auto alone = worldOf(base);
+  auto withPlane = worldOf(base + "[[collider]]\ntype = \"plane\"\npoint = [0.0, -50.0, 0.0]\n");
+  const auto energy = [](const partsim::World& w) {
+    const double* v = w.particles.v.data();
+    return 0.5 * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) + 9.81 * w.particles.x[1];
+  };
+  double apart = 0.0, e0 = 0.0, drift = 0.0;
+  for (int k = 1; k <= 90; ++k) {  // 3 s at 30 frames per second
+    alone->advanceTo(k / 30.0);
+    withPlane->advanceTo(k / 30.0);
+    const double* a = alone->particles.x.data();
+    const double* b = withPlane->particles.x.data();
+    const double d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    apart = std::max(apart, norm(d));
+    const double onSphere = withPlane->colliders[0]->distance(b);
+    if (k == 15) e0 = energy(*withPlane);  // landed on it by 0.5 s
+    if (k > 15 && onSphere < 1e-6) drift = std::max(drift, std::abs(energy(*withPlane) - e0));
+  }
+  EXPECT_LT(apart, 1e-6) << "the plane 50 m below changed the path";
+  EXPECT_LT(withPlane->particles.x[1], 1.3 - 0.56) << "still on the sphere after 3 s";
+  EXPECT_LT(alone->particles.x[1], 1.3 - 0.56);
+  EXPECT_LT(drift, 0.02 * 9.81 * 0.56) << "energy changed while sliding";
+}

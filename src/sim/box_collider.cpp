@@ -87,7 +87,7 @@ void BoxCollider::collideContainer(ParticleSystem& ps, double restSpeed, std::si
       if (d >= kSurfaceEpsilon) continue;
       if (d < 0.0) {
         x[k] = face;  // crossed: back onto the face
-        moved = true;
+        moved = moved || d < -kSurfaceEpsilon;
       }
       double n[3] = {0.0, 0.0, 0.0};
       n[k] = -side;  // inwards
@@ -146,7 +146,7 @@ void BoxCollider::collideSolid(ParticleSystem& ps, const double* xPrev, double r
       int face = 0;
       nearestFace(x, face, side);
       x[face] = side < 0 ? lo_[face] : hi_[face];
-      ++out.moved;
+      out.moved += d < -kSurfaceEpsilon;
     }
     outwardNormal(x, n);
   }

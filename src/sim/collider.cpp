@@ -106,7 +106,7 @@ void PlaneCollider::collideEach(ParticleSystem& ps, double restSpeed, std::size_
     if (ps.invMass[i] == 0.0) continue;  // pinned particles are never moved
     if (d < 0.0) {
       for (int k = 0; k < 3; ++k) x[k] -= d * n_[k];  // crossed: back onto the surface
-      ++c.moved;
+      c.moved += d < -kEpsilon;
     }
     respond(ps, i, n_.data(), c_, restSpeed);
     ++c.contacts;
@@ -191,7 +191,7 @@ CollideCounts SphereCollider::collideRange(ParticleSystem& ps, const double* xPr
                            len > 0 ? r[2] / len : 0.0};
     if (d < 0.0) {
       for (int k = 0; k < 3; ++k) x[k] = c_[k] + r_ * nrm[k];  // back onto the surface
-      ++moved;
+      moved += d < -kEpsilon;
     }
     respond(ps, i, nrm, cp_, restSpeed);
     ++hits;

@@ -27,7 +27,10 @@ inline constexpr double kSurfaceEpsilon = 1e-9;
 void respond(ParticleSystem& ps, std::size_t i, const double* n, const ContactParams& c,
              double restSpeed);
 
-// What a range of particles did in a collision pass: moved back, responses applied.
+// What a range of particles did in a collision pass: moved back, responses applied. A
+// particle counts as moved when it was more than kSurfaceEpsilon on the wrong side: one
+// closer than that is on the surface (it is still put exactly on it), so the World's corner
+// passes do not repeat for the rounding of a projection onto a curved surface.
 struct CollideCounts {
   std::size_t moved = 0;
   long long contacts = 0;
@@ -42,8 +45,8 @@ class Collider {
   virtual std::string name() const = 0;
   // xPrev: positions at the start of the step (nullptr when not kept, see needsPrevious).
   // restSpeed: normal speeds below this end in resting contact instead of a bounce.
-  // Returns how many particles it had to move back onto the surface. Each particle is
-  // independent: collideRange over parallel ranges (parallel.h), counts summed into contacts.
+  // Returns how many particles it had to move back onto the surface (CollideCounts). Each particle
+  // is independent: collideRange over parallel ranges (parallel.h), counts summed into contacts.
   std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed);
   // The same for particles [begin, end) only (the World steps separable systems in blocks,
   // possibly on several threads at once: it touches only those particles and no member).

@@ -100,14 +100,16 @@ void World::collide() {
 
 void World::restoreLegalPositions(const double* prev) {
   // A very sharp corner did not settle in the passes: a particle still on the wrong side
-  // of some collider goes back to where it was at the start of the step (on the legal side
-  // of all of them) and stops there; the next step's contacts start from a legal state.
+  // of some collider (by more than kSurfaceEpsilon) goes back to where it was at the start of the
+  // step (on the legal side of all of them) and stops there; the next step's contacts start from a
+  // legal state.
   ParticleSystem& ps = particles;
   parallel::forRange(ps.count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       double* x = &ps.x[3 * i];
-      const bool illegal = std::any_of(colliders.begin(), colliders.end(),
-                                       [&](const auto& c) { return c->distance(x) < 0.0; });
+      const bool illegal = std::any_of(colliders.begin(), colliders.end(), [&](const auto& c) {
+        return c->distance(x) < -kSurfaceEpsilon;  // closer is on the surface (collider.h)
+      });
       if (!illegal) continue;
       std::copy_n(prev + 3 * i, 3, x);
       std::fill_n(&ps.v[3 * i], 3, 0.0);
