@@ -293,3 +293,55 @@ TEST(BoxCollider, AParticleSlidesOffTheEdgeOfATableAndFallsToTheFloor) {
   }
   EXPECT_NEAR(landedAt, 0.5 + std::sqrt(2 * 0.8 / kG), 0.005);
 }
+// ---- friction with several contacts ------------------------------------------------------
+
+namespace {
+
+// A particle on the floor (y = 0) against a wall (x = 1, facing -x), sliding along the wall at
+// v0 = 0.5 m/s under gravity g = (gx, -9.81, 0), friction mu on both: Coulomb's closed form
+// is a deceleration mu (9.81 + gx): the floor's normal force m 9.81, plus the wall's m gx
+// when gravity presses it into the wall (gx > 0). The wall as a plane after the floor, or
+// both as faces of one container.
+struct CornerSlide {
+  double speedAt(double t) const { return std::max(0.0, v0 - mu * (kG + gx) * t); }
+  double v0 = 0.5, mu = 0.2, gx = 0.0;
+};
+
+std::unique_ptr<World> cornerWorld(const CornerSlide& c, bool box) {
+  auto w = std::make_unique<World>();
+  w->particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{c.gx, -kG, 0}));
+  w->integrator = makeIntegrator("symplectic-euler");
+  w->dt = 1.0 / 1000;
+  w->restSpeed = 2 * kG * w->dt;
+  if (box) {
+    addBox(*w, {-1, 0, -1}, {1, 2, 1}, true, 0.3, c.mu);
+  } else {
+    addPlane(*w, {0, 0, 0}, {0, 1, 0}, 0.3, c.mu);
+    addPlane(*w, {1, 0, 0}, {-1, 0, 0}, 0.3, c.mu);
+  }
+  addParticle(*w, {1, 0, 0}, {0, 0, c.v0});
+  return w;
+}
+
+}  // namespace
+
+TEST(Collisions, FrictionStopsAParticleSlidingAlongAWallOnTheFloor) {
+  for (const double gx : {0.0, 4.9})  // resting against the wall, then pressed into it
+    for (const bool box : {false, true}) {
+      CornerSlide c;
+      c.gx = gx;
+      auto w = cornerWorld(c, box);
+      const double stop = c.v0 / (c.mu * (kG + gx));
+      for (const double t : {0.25 * stop, 0.5 * stop, 0.75 * stop}) {
+        w->advanceTo(t);
+        EXPECT_NEAR(w->particles.v[2], c.speedAt(t), 0.01 * c.v0)
+            << "t = " << t << ", gx = " << gx << (box ? ", box" : ", planes");
+      }
+      w->advanceTo(stop + 0.05);
+      const double* x = w->particles.x.data();
+      EXPECT_LT(std::abs(w->particles.v[2]), 1e-9) << "still sliding, gx = " << gx;
+      EXPECT_NEAR(x[2], c.v0 * c.v0 / (2 * c.mu * (kG + gx)), 0.02 * c.v0 * stop);
+      EXPECT_NEAR(x[0], 1.0, 1e-9);  // against the wall
+      EXPECT_NEAR(x[1], 0.0, 1e-9);  // on the floor
+    }
+}

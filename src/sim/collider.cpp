@@ -13,6 +13,26 @@ constexpr std::size_t kGrain = parallel::kGrainParticles;
 
 constexpr double kEpsilon = kSurfaceEpsilon;
 
+// Records a resting contact of particle i with the surface of unit normal n: the first of the
+// step (resting was 0) replaces what the last step left; a later one with the same normal
+// (within about 0.8°: the same surface, met again in another pass) updates it; another
+// surface is added, up to Contact::kMax.
+void addRestingContact(ParticleSystem& ps, std::size_t i, const double* n, double friction) {
+  auto& contact = ps.contact[i];
+  if (!ps.resting[i]) contact.count = 0;
+  ps.resting[i] = 1;
+  int slot = 0;
+  while (slot < contact.count) {
+    const float* m = contact.normal[slot];
+    if (m[0] * n[0] + m[1] * n[1] + m[2] * n[2] > 0.9999) break;
+    ++slot;
+  }
+  if (slot == ParticleState::Contact::kMax) return;  // more surfaces than kept: the first ones
+  if (slot == contact.count) ++contact.count;
+  for (int k = 0; k < 3; ++k) contact.normal[slot][k] = static_cast<float>(n[k]);
+  contact.friction[slot] = static_cast<float>(friction);
+}
+
 }  // namespace
 
 // Response at a contact with unit normal n (pointing to the legal side): the lecture's
@@ -42,10 +62,7 @@ void respond(ParticleSystem& ps, std::size_t i, const double* n, const ContactPa
     for (int k = 0; k < 3; ++k) vt[k] *= keep;
   }
   if (!rest) return;
-  ps.resting[i] = 1;
-  auto& contact = ps.contact[i];
-  for (int k = 0; k < 3; ++k) contact.normal[k] = static_cast<float>(n[k]);
-  contact.friction = static_cast<float>(c.friction);
+  addRestingContact(ps, i, n, c.friction);
   // Static friction held at the last force evaluation: the slow tangential drift left over
   // from the step is stopped too, so a particle at rest on a slope stays exactly put.
   const double vt2 = vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2];

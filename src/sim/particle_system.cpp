@@ -157,8 +157,12 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
     const void* next = std::memchr(r + i, 1, end - i);
     if (!next) break;
     i = static_cast<std::size_t>(static_cast<const std::uint8_t*>(next) - r);
-    const float* nrm = contact[i].normal;
     double* fi = &fBlock[3 * (i - begin)];
+    if (contact[i].count > 1) {
+      applyCornerContact(i, fi, drag);
+      continue;
+    }
+    const float* nrm = contact[i].normal[0];
     const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
     pressed[i] = fn < 0.0;
     if (fn >= 0.0) {  // pulled off the surface: no contact force
@@ -166,24 +170,63 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
       continue;
     }
     for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];  // the contact force cancels f_n
-    if (contact[i].friction > 0.0f) applyFriction(i, fi, -fn, drag);
+    if (contact[i].friction[0] > 0.0f) {
+      const double* vi = &v[3 * i];
+      const double vn = vi[0] * nrm[0] + vi[1] * nrm[1] + vi[2] * nrm[2];
+      double vt[3];
+      for (int k = 0; k < 3; ++k) vt[k] = vi[k] - vn * nrm[k];
+      applyFriction(i, fi, contact[i].friction[0] * -fn, vt, drag);
+    }
   }
 }
 
-void ParticleSystem::applyFriction(std::size_t i, double* fi, double normalForce, double* drag) {
+void ParticleSystem::applyCornerContact(std::size_t i, double* fi, double* drag) {
+  // Several surfaces at once (a floor and a wall): each cancels the part of f pushing into
+  // it, in turn. For surfaces at right angles (a box) one sweep is exact; at other angles
+  // (a wedge) a cancellation can push into a surface already passed, so the sweeps repeat
+  // (they converge geometrically; what little is left, the collision pass corrects).
+  const Contact& c = contact[i];
+  double normalForce[Contact::kMax] = {};
+  std::uint8_t mask = 0;
+  for (int sweep = 0; sweep < 4; ++sweep) {
+    bool cancelled = false;
+    for (int s = 0; s < c.count; ++s) {
+      const float* nrm = c.normal[s];
+      const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
+      if (!(fn < 0.0)) continue;
+      for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];
+      normalForce[s] -= fn;
+      mask = static_cast<std::uint8_t>(mask | (1u << s));
+      cancelled = true;
+    }
+    if (!cancelled) break;
+  }
+  pressed[i] = mask;
+  if (mask == 0) {  // pulled off every surface
+    sticking[i] = 0;
+    return;
+  }
+  // Coulomb friction against the sum of the normal forces, each with its surface's
+  // coefficient, in the directions all the pressed surfaces leave free.
+  double limit = 0.0;
+  for (int s = 0; s < c.count; ++s) limit += c.friction[s] * normalForce[s];
+  if (!(limit > 0.0)) return;
+  double q[Contact::kMax][3];
+  const int m = contactBasis(c, mask, q);
+  double vt[3] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+  projectOut(q, m, vt);
+  applyFriction(i, fi, limit, vt, drag);
+}
+
+void ParticleSystem::applyFriction(std::size_t i, double* fi, double limit, const double* vt,
+                                   double* drag) {
   // Coulomb friction against the normal force N: static while |f_t| <= mu N and the particle
-  // is (nearly) still, kinetic (mu N against the sliding direction) otherwise.
-  const float* nrm = contact[i].normal;
-  const double mu = contact[i].friction;
-  const double* vi = &v[3 * i];
-  const double vn = vi[0] * nrm[0] + vi[1] * nrm[1] + vi[2] * nrm[2];
-  double vt[3], vtLen2 = 0.0, ftLen2 = 0.0;
+  // is (nearly) still, kinetic (mu N against the sliding direction) otherwise. limit = mu N.
+  double vtLen2 = 0.0, ftLen2 = 0.0;
   for (int k = 0; k < 3; ++k) {
-    vt[k] = vi[k] - vn * nrm[k];
     vtLen2 += vt[k] * vt[k];
     ftLen2 += fi[k] * fi[k];
   }
-  const double limit = mu * normalForce;
   if (vtLen2 < stickSpeed * stickSpeed && ftLen2 <= limit * limit) {
     for (int k = 0; k < 3; ++k) fi[k] = 0.0;  // static friction holds
     // It holds against the forces of the start of the step; an implicit step also
@@ -256,12 +299,12 @@ void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double
 
 void ParticleSystem::addFrictionDrag(const double* d, double scale, double* out) const {
   for (std::size_t i : frictionList_) {
-    double nrm[3];
-    unitNormal(contact[i].normal, nrm);
-    const double* di = &d[3 * i];
-    const double dn = di[0] * nrm[0] + di[1] * nrm[1] + di[2] * nrm[2];
+    double q[Contact::kMax][3];
+    const int m = contactBasis(contact[i], pressed[i], q);
+    double dt[3] = {d[3 * i], d[3 * i + 1], d[3 * i + 2]};
+    projectOut(q, m, dt);  // P_t d, the tangential part
     const double c = scale * frictionDrag_[i];
-    for (int k = 0; k < 3; ++k) out[3 * i + k] += c * (di[k] - dn * nrm[k]);
+    for (int k = 0; k < 3; ++k) out[3 * i + k] += c * dt[k];
   }
 }
 
@@ -273,10 +316,8 @@ void ParticleSystem::filter(double* a) const {
       if (invMass[i] == 0.0) {
         ai[0] = ai[1] = ai[2] = 0.0;
       } else if (contactsEnabled && resting[i] && pressed[i]) {
-        double nrm[3];
-        unitNormal(contact[i].normal, nrm);
-        const double an = ai[0] * nrm[0] + ai[1] * nrm[1] + ai[2] * nrm[2];
-        for (int k = 0; k < 3; ++k) ai[k] -= an * nrm[k];
+        double q[Contact::kMax][3];
+        projectOut(q, contactBasis(contact[i], pressed[i], q), ai);
       }
     }
   });

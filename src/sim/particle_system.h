@@ -112,8 +112,12 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
  private:
   void applyForces();                         // step 2 of derivEval: every force object, timed
   void gatherAccelerations(double* a) const;  // a = f/m, 3 per particle
-  // Coulomb friction on resting particle i with accumulator fi, pressed with normal force N.
-  void applyFriction(std::size_t i, double* fi, double normalForce, double* drag);
+  // The contact forces of resting particle i on several surfaces at once (a corner), its
+  // accumulator fi: each surface's normal force, and friction against their sum.
+  void applyCornerContact(std::size_t i, double* fi, double* drag);
+  // Coulomb friction on resting particle i with accumulator fi (its normal forces already
+  // cancelled), limit = mu·N (summed over its surfaces), vt its tangential velocity.
+  void applyFriction(std::size_t i, double* fi, double limit, const double* vt, double* drag);
   // out += scale · c P_t d for the sliding particles (frictionList_): the friction drag's
   // product, -∂f/∂v scaled (jacobianProducts: -1; systemProduct: h).
   void addFrictionDrag(const double* d, double scale, double* out) const;

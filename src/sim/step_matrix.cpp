@@ -91,16 +91,20 @@ void filterBlock(double* b, const double* nn) {
 // The friction drag's h c P_t (applyContactForces) on the diagonal blocks of the particles
 // in `list` (blocks: xx, yy, zz, xy, xz, yz).
 void addFrictionBlocks(const std::vector<std::size_t>& list, const std::vector<double>& drag,
-                       const std::vector<ParticleState::Contact>& contact, double h,
-                       double* blocks) {
+                       const std::vector<ParticleState::Contact>& contact,
+                       const std::vector<std::uint8_t>& pressed, double h, double* blocks) {
   for (std::size_t i : list) {
-    double u[3];
-    unitNormal(contact[i].normal, u);
+    double u[ParticleState::Contact::kMax][3];
+    const int m = contactBasis(contact[i], pressed[i], u);
+    double diag[3] = {1.0, 1.0, 1.0};  // P_t = I - sum u uᵀ
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < 3; ++k) diag[k] -= u[j][k] * u[j][k];
     const double hc = h * drag[i];
     double* b = &blocks[6 * i];
-    b[0] += hc * (1.0 - u[0] * u[0]), b[1] += hc * (1.0 - u[1] * u[1]);
-    b[2] += hc * (1.0 - u[2] * u[2]);
-    b[3] -= hc * u[0] * u[1], b[4] -= hc * u[0] * u[2], b[5] -= hc * u[1] * u[2];
+    b[0] += hc * diag[0], b[1] += hc * diag[1], b[2] += hc * diag[2];
+    for (int j = 0; j < m; ++j)
+      b[3] -= hc * u[j][0] * u[j][1], b[4] -= hc * u[j][0] * u[j][2],
+          b[5] -= hc * u[j][1] * u[j][2];
   }
 }
 
@@ -115,13 +119,13 @@ bool ParticleSystem::systemDiagonal(double* blocks) {
   }
   for (std::size_t k = 0; k < forces_.size(); ++k)
     if (forces_[k]->hasJacobians()) stepMatrix_[k]->addDiagonalBlocks(blocks);
-  addFrictionBlocks(frictionList_, frictionDrag_, contact, systemStep_, blocks);
+  addFrictionBlocks(frictionList_, frictionDrag_, contact, pressed, systemStep_, blocks);
   if (contactsEnabled)
     for (std::size_t i = 0; i < n; ++i) {
       if (!(resting[i] && pressed[i]) || invMass[i] == 0.0) continue;
-      double nn[3];
-      unitNormal(contact[i].normal, nn);
-      filterBlock(&blocks[6 * i], nn);
+      double q[ParticleState::Contact::kMax][3];
+      const int m = contactBasis(contact[i], pressed[i], q);
+      for (int j = 0; j < m; ++j) filterBlock(&blocks[6 * i], q[j]);  // S B S, q orthonormal
     }
   for (const Constraint& k : constraints_) filterBlock(&blocks[6 * k.i], k.n);
   return true;
@@ -141,7 +145,7 @@ bool ParticleSystem::systemGraph(std::vector<SystemEdge>& edges, double* node) {
     if (!part.blockDiagonalSystem()) return false;
     part.addDiagonalBlocks(node);
   }
-  addFrictionBlocks(frictionList_, frictionDrag_, contact, systemStep_, node);
+  addFrictionBlocks(frictionList_, frictionDrag_, contact, pressed, systemStep_, node);
   return true;
 }
 
