@@ -59,6 +59,23 @@ void expectSameFrame(const Frame& a, const Frame& b, const TraceRows& ra, const 
     EXPECT_EQ(a.spheres[i].radius, b.spheres[i].radius);
     EXPECT_EQ(a.spheres[i].color, b.spheres[i].color);
   }
+  ASSERT_EQ(a.boxes.size(), b.boxes.size());
+  for (std::size_t i = 0; i < a.boxes.size(); ++i) {
+    EXPECT_EQ(a.boxes[i].min, b.boxes[i].min);
+    EXPECT_EQ(a.boxes[i].max, b.boxes[i].max);
+    EXPECT_EQ(a.boxes[i].color, b.boxes[i].color);
+    EXPECT_EQ(a.boxes[i].opacity, b.boxes[i].opacity);
+  }
+  ASSERT_EQ(a.planes.size(), b.planes.size());
+  for (std::size_t i = 0; i < a.planes.size(); ++i) {
+    EXPECT_TRUE(sameBits(std::vector<float>(a.planes[i].center.begin(), a.planes[i].center.end()),
+                         std::vector<float>(b.planes[i].center.begin(), b.planes[i].center.end()),
+                         "plane centre"));
+    EXPECT_EQ(a.planes[i].u, b.planes[i].u);
+    EXPECT_EQ(a.planes[i].v, b.planes[i].v);
+    EXPECT_EQ(a.planes[i].color, b.planes[i].color);
+    EXPECT_EQ(a.planes[i].opacity, b.planes[i].opacity);
+  }
   EXPECT_EQ(std::bit_cast<std::uint64_t>(ra.t), std::bit_cast<std::uint64_t>(rb.t));
   EXPECT_TRUE(sameBits(ra.ids, rb.ids, "ids"));
   EXPECT_TRUE(sameBits(ra.x, rb.x, "x"));
@@ -89,6 +106,9 @@ void handMadeFrame(Frame& f, TraceRows& r) {
   t.width = 3.5f;
   f.trails = {t};
   f.spheres = {SphereDraw{{1.f, 2.f, 3.f}, 0.75f, {0.9f, 0.8f, 0.7f}}};
+  f.boxes = {BoxDraw{{-1.f, 0.f, -2.f}, {1.f, 0.5f, 3.f}, {0.2f, 0.3f, 0.4f}, 0.25f}, BoxDraw{}};
+  f.planes = {
+      PlaneDraw{{0.f, 1e-40f, -0.f}, {2.f, 0.f, 0.f}, {0.f, 0.f, 1.5f}, {0.5f, 0.6f, 0.7f}, 1.0f}};
   r.t = f.time;
   for (std::uint64_t i = 0; i < 10; ++i) {
     r.ids.push_back(3 * i + 1000000007ull);
@@ -298,21 +318,21 @@ TEST_F(CacheDamage, TruncatedAndMissingFramesAreNamed) {
 
 TEST_F(CacheDamage, OtherFormatVersionsAreRejectedByVersion) {
   const fs::path c = copyCache("version");
-  // A frame file of version 2 with a consistent header checksum.
+  // A frame file of version 3 with a consistent header checksum.
   const fs::path f = c / "frame_00003.state";
   std::string b = readFile(f);
-  b[8] = 2;
+  b[8] = 3;
   const auto sum =
       static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(b.data()), 56));
   std::memcpy(&b[56], &sum, 4);
   std::ofstream(f, std::ios::binary | std::ios::trunc) << b;
-  expectRejected(c, f.string() + ": frame-cache format version 2, this partsim reads version 1");
-  // A manifest of version 2.
+  expectRejected(c, f.string() + ": frame-cache format version 3, this partsim reads version 2");
+  // A manifest of version 3.
   const fs::path c2 = copyCache("version_manifest");
   std::string m = readFile(c2 / "manifest");
-  m.replace(0, std::string("partsim-frame-cache 1").size(), "partsim-frame-cache 2");
+  m.replace(0, std::string("partsim-frame-cache 2").size(), "partsim-frame-cache 3");
   writeFile(c2 / "manifest", m);
-  expectRejected(c2, (c2 / "manifest").string() + ": frame-cache format version 2");
+  expectRejected(c2, (c2 / "manifest").string() + ": frame-cache format version 3");
 }
 
 TEST_F(CacheDamage, AnotherSceneOrSettingOrCacheIsAMismatch) {

@@ -751,8 +751,8 @@ TEST(ClothScene, ValidationErrorsNameFileLineColumn) {
   EXPECT_CONTAINS(errorOf(kHead + "[[field]]\ntype = \"uniform\"\n[[cloth]]\n"),
                   "bad.toml:5:1: [[cloth]]: a scene with velocity fields");
   // The sphere drawing keys belong to spheres.
-  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"plane\"\nshow = true\n"),
-                  "bad.toml:5:1: [[collider]] show: unknown key");
+  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"plane\"\ndraw_radius = 0.5\n"),
+                  "bad.toml:5:1: [[collider]] draw_radius: unknown key");
   EXPECT_CONTAINS(
       errorOf(kHead + "[[collider]]\ntype = \"sphere\"\ndraw_radius = 0.0\n"),
       "bad.toml:5:15: [[collider]] draw_radius: expected a drawn radius in metres, > 0");

@@ -44,10 +44,13 @@ TEST(Effects, AGravityOnlySceneBuildsAndRunsNothingElse) {
   EXPECT_TRUE(frame.meshes.empty());
   EXPECT_TRUE(frame.trails.empty());
   EXPECT_TRUE(frame.spheres.empty());
+  EXPECT_TRUE(frame.boxes.empty());
+  EXPECT_TRUE(frame.planes.empty());
   Renderer renderer(spec.render, spec.camera);
   renderer.render(frame);
   for (const auto& p : renderer.passStats()) {
-    if (p.name == "meshes" || p.name == "trails" || p.name == "spheres") {
+    if (p.name == "meshes" || p.name == "trails" || p.name == "spheres" || p.name == "surfaces" ||
+        p.name == "translucent") {
       EXPECT_EQ(p.frames, 0) << p.name;
       EXPECT_FALSE(p.created) << p.name << ": its shaders and buffers were made anyway";
     }

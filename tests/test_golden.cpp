@@ -164,8 +164,8 @@ TEST_P(GoldenMutation, ToleranceCatchesAMovedParticleAChangedColourAndAMissingPa
   });
   EXPECT_FALSE(withinTolerance(want, recoloured)) << name << ": a colour change went unnoticed";
 
-  // A missing pass: the scene's most specific layer (mesh, trails, collider spheres), or the
-  // shadows, or the ground.
+  // A missing pass: the scene's most specific layer (mesh, trails, collider spheres, boxes),
+  // or the shadows, or the ground.
   SceneSpec noShadows = spec;
   noShadows.render.shadows = false;
   const Image missing = renderInProcess(noShadows, [](Frame& f) {
@@ -175,6 +175,8 @@ TEST_P(GoldenMutation, ToleranceCatchesAMovedParticleAChangedColourAndAMissingPa
       f.trails.clear();
     else if (!f.spheres.empty())
       f.spheres.clear();
+    else if (!f.boxes.empty())
+      f.boxes.clear();
   });
   EXPECT_FALSE(withinTolerance(want, missing)) << name << ": a missing pass went unnoticed";
 }

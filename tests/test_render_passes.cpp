@@ -1,6 +1,8 @@
 // render passes: the optional layers of a Frame — meshes (smooth normals, two-sided lighting,
 // depth against spheres), trails (ribbons along the projected path, fading with age), sphere
-// colliders (projected size), contact shadows (under low objects, not high ones) — and that a
+// colliders (projected size), box and plane colliders (opaque: hiding what is behind, lit per
+// face, shadowed; translucent: letting it show, outlined; pixels changed only within their
+// outline), contact shadows (under low objects, not high ones) — and that a
 // frame runs only the passes it needs (pass statistics), deterministically.
 #include <gtest/gtest.h>
 
@@ -542,6 +544,150 @@ TEST(Shadows, OffOrWithoutGroundTheShadowPassNeverRuns) {
   EXPECT_EQ(img.rgba, renderOnce(off, s.cam, high).rgba);
 }
 
+// ---- box and plane colliders ---------------------------------------------------------------
+
+BoxDraw box(glm::vec3 lo, glm::vec3 hi, glm::vec3 color, float opacity) {
+  BoxDraw b;
+  b.min = {lo.x, lo.y, lo.z};
+  b.max = {hi.x, hi.y, hi.z};
+  b.color = {color.x, color.y, color.z};
+  b.opacity = opacity;
+  return b;
+}
+
+// The pixels where a and b differ, and the bounding box of the points' projections (pixels).
+struct Footprint {
+  float left = 1e9f, right = -1e9f, top = 1e9f, bottom = -1e9f;
+  bool contains(int x, int y, float margin) const {
+    return float(x) + 0.5f >= left - margin && float(x) + 0.5f <= right + margin &&
+           float(y) + 0.5f >= top - margin && float(y) + 0.5f <= bottom + margin;
+  }
+};
+Footprint footprint(const CameraSpec& cam, const std::vector<glm::vec3>& points) {
+  Footprint f;
+  for (const glm::vec3& p : points) {
+    const glm::vec2 q = projectToImage(cam, 160, 120, p);
+    f.left = std::min(f.left, q.x), f.right = std::max(f.right, q.x);
+    f.top = std::min(f.top, q.y), f.bottom = std::max(f.bottom, q.y);
+  }
+  return f;
+}
+std::vector<glm::vec3> corners(glm::vec3 lo, glm::vec3 hi) {
+  std::vector<glm::vec3> c;
+  for (int i = 0; i < 8; ++i)
+    c.push_back({i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z});
+  return c;
+}
+// Pixels that differ between a and b, and those of them outside the footprint (+ margin).
+std::pair<int, int> changed(const Image& a, const Image& b, const Footprint& f, float margin) {
+  int all = 0, outside = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      const std::uint8_t *p = a.pixel(x, y), *q = b.pixel(x, y);
+      if (std::equal(p, p + 3, q)) continue;
+      ++all;
+      outside += !f.contains(x, y, margin);
+    }
+  return {all, outside};
+}
+
+TEST(SurfacePass, AnOpaqueBoxHidesWhatIsBehindItAndIsLitFaceByFace) {
+  RenderSpec spec = smallSpec();
+  spec.ground = false;
+  spec.lightDir = {0.0f, 1.0f, 0.3f};  // from above: the top face is the brightest
+  const CameraSpec cam = camera({1.5f, 2.5f, 4.0f}, {0.0f, 0.0f, 0.0f});
+  const glm::vec3 lo(-0.6f, -0.4f, -0.6f), hi(0.6f, 0.4f, 0.6f);
+  Frame behind;
+  addParticle(behind, {0.0f, -0.2f, -1.0f}, kRed, 0.3f);  // hidden by the box from this eye
+  Frame with = behind;
+  with.boxes.push_back(box(lo, hi, kGreen, 1.0f));
+  const Image a = renderOnce(spec, cam, behind), b = renderOnce(spec, cam, with);
+  const glm::vec2 red = projectToImage(cam, 160, 120, {0.0f, -0.2f, -1.0f});
+  EXPECT_TRUE(isRed(at(a, red)));
+  EXPECT_TRUE(isGreen(at(b, red))) << "the particle behind the box shows through it";
+  // Top face (normal +y) brighter than the front face (+z), lit from above.
+  const int top = brightness(at(b, projectToImage(cam, 160, 120, {0.0f, 0.4f, 0.0f})));
+  const int front = brightness(at(b, projectToImage(cam, 160, 120, {0.0f, 0.0f, 0.6f})));
+  EXPECT_GT(top, front + 60);
+  // Only pixels within the box's outline (or the hidden particle's) change.
+  const auto [all, outside] = changed(a, b, footprint(cam, corners(lo, hi)), 1.5f);
+  EXPECT_GT(all, 1500);
+  EXPECT_EQ(outside, 0);
+}
+
+TEST(SurfacePass, ATranslucentContainerLetsTheParticleInsideShowAndOutlinesItsEdges) {
+  RenderSpec spec = smallSpec();
+  spec.ground = false;
+  const CameraSpec cam = camera({0.8f, 1.2f, 4.0f}, {0.0f, 0.0f, 0.0f});
+  const glm::vec3 lo(-1.0f, -0.7f, -1.0f), hi(1.0f, 0.7f, 1.0f);
+  Frame inside;
+  addParticle(inside, {0.0f, 0.0f, 0.0f}, kRed, 0.3f);
+  Frame glass = inside;
+  glass.boxes.push_back(box(lo, hi, {0.6f, 0.8f, 1.0f}, 0.15f));
+  const Image a = renderOnce(spec, cam, inside), b = renderOnce(spec, cam, glass);
+  const glm::vec2 centre = projectToImage(cam, 160, 120, {0.0f, 0.0f, 0.0f});
+  EXPECT_TRUE(isRed(at(b, centre))) << "the walls hide the particle inside";
+  EXPECT_NE(brightness(at(a, centre)), brightness(at(b, centre))) << "seen through no glass";
+  // Through two walls (front and back) the background is tinted, by little: opacity 0.15.
+  const glm::vec2 wall = projectToImage(cam, 160, 120, {-0.6f, 0.4f, 1.0f});
+  ASSERT_TRUE(isBackground(at(a, wall)));
+  EXPECT_GT(brightness(at(b, wall)), brightness(at(a, wall)) + 10);
+  EXPECT_LT(brightness(at(b, wall)), brightness(at(a, wall)) + 200);
+  // An edge is outlined: brighter than the wall beside it.
+  const glm::vec2 edge = projectToImage(cam, 160, 120, {-1.0f, 0.0f, 1.0f});
+  const glm::vec2 beside = projectToImage(cam, 160, 120, {-0.8f, 0.0f, 1.0f});
+  EXPECT_GT(brightness(at(b, edge)), brightness(at(b, beside)) + 60);
+  const auto [all, outside] = changed(a, b, footprint(cam, corners(lo, hi)), 1.5f);
+  EXPECT_GT(all, 3000);
+  EXPECT_EQ(outside, 0);
+}
+
+TEST(SurfacePass, APlanePatchCoversItsParallelogramAndWinsOverTheGround) {
+  RenderSpec spec = smallSpec();
+  const CameraSpec cam = camera({0.0f, 2.5f, 4.0f}, {0.0f, 0.0f, 0.0f});
+  Frame none;
+  Frame patch;
+  PlaneDraw p;  // 2 m x 1 m, lying on the ground itself
+  p.center = {0.0f, 0.0f, 0.0f};
+  p.u = {1.0f, 0.0f, 0.0f};
+  p.v = {0.0f, 0.0f, 0.5f};
+  p.color = {kBlue.x, kBlue.y, kBlue.z};
+  patch.planes.push_back(p);
+  const Image a = renderOnce(spec, cam, none), b = renderOnce(spec, cam, patch);
+  for (const glm::vec3 q :
+       {glm::vec3(0.0f, 0.0f, 0.0f), glm::vec3(0.9f, 0.0f, 0.4f), glm::vec3(-0.9f, 0.0f, -0.4f)})
+    EXPECT_TRUE(isBlue(at(b, projectToImage(cam, 160, 120, q)))) << q.x << " " << q.z;
+  const Footprint f = footprint(cam, {{-1, 0, -0.5f}, {1, 0, -0.5f}, {-1, 0, 0.5f}, {1, 0, 0.5f}});
+  const auto [all, outside] = changed(a, b, f, 1.5f);
+  EXPECT_GT(all, 1000);
+  EXPECT_EQ(outside, 0);
+  EXPECT_FALSE(isBlue(at(b, projectToImage(cam, 160, 120, {1.3f, 0.0f, 0.0f}))));
+}
+
+TEST(SurfacePass, OnlyAnOpaqueBoxCastsAContactShadow) {
+  ShadowScene s;
+  RenderSpec off = s.spec;
+  off.shadows = false;
+  const glm::vec3 lo(-0.3f, 0.0f, -0.3f), hi(0.3f, 0.5f, 0.3f);
+  const glm::vec2 below = projectToImage(s.cam, 160, 120, {0.0f, 0.0f, 0.0f});
+  Frame solid;
+  solid.boxes.push_back(box(lo, hi, kGreen, 1.0f));
+  const Darkening d =
+      compare(renderOnce(off, s.cam, solid), renderOnce(s.spec, s.cam, solid), below);
+  EXPECT_GT(d.sum, 300) << "a dark rim round its base";
+  EXPECT_EQ(d.brighter, 0);
+  Frame glass;
+  glass.boxes.push_back(box(lo, hi, kGreen, 0.2f));
+  Renderer r(s.spec, s.cam);
+  r.render(glass);
+  Image img;
+  r.readback(img);
+  EXPECT_EQ(img.rgba, renderOnce(off, s.cam, glass).rgba);
+  EXPECT_EQ(stat(r, "shadows").frames, 0);
+  EXPECT_EQ(stat(r, "translucent").frames, 1);
+  EXPECT_EQ(stat(r, "surfaces").frames, 0);
+}
+
 // ---- which passes run ---------------------------------------------------------------------
 
 Frame everyLayer() {
@@ -579,6 +725,13 @@ Frame everyLayer() {
     t.offsets.push_back(static_cast<std::uint32_t>(t.points.size() / 3));
   }
   f.trails.push_back(t);
+  f.boxes.push_back(box({1.2f, 0.0f, -1.4f}, {1.8f, 0.4f, -0.8f}, {0.8f, 0.6f, 0.3f}, 1.0f));
+  f.boxes.push_back(box({-2.0f, 0.0f, -2.0f}, {2.0f, 1.5f, 2.0f}, {0.6f, 0.8f, 1.0f}, 0.15f));
+  PlaneDraw wall;
+  wall.center = {0.0f, 0.8f, -2.5f};
+  wall.u = {1.5f, 0.0f, 0.0f};
+  wall.v = {0.0f, 0.8f, 0.0f};
+  f.planes.push_back(wall);
   return f;
 }
 
@@ -596,8 +749,8 @@ TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   const std::vector<PassStats> stats = r.passStats();
   std::vector<std::string> names;
   for (const PassStats& s : stats) names.push_back(s.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"ground", "shadows", "meshes", "spheres", "particles",
-                                             "trails", "finish"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"ground", "shadows", "meshes", "surfaces", "spheres",
+                                             "particles", "trails", "translucent", "finish"}));
   for (const PassStats& s : stats) {
     const bool needed =
         s.name == "ground" || s.name == "shadows" || s.name == "particles" || s.name == "finish";
@@ -620,6 +773,8 @@ TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   EXPECT_EQ(stat(r, "meshes").frames, 1);
   EXPECT_EQ(stat(r, "spheres").frames, 1);
   EXPECT_EQ(stat(r, "trails").frames, 1);
+  EXPECT_EQ(stat(r, "surfaces").frames, 1);
+  EXPECT_EQ(stat(r, "translucent").frames, 1);
   EXPECT_EQ(stat(r, "finish").frames, 4);
 }
 
@@ -650,13 +805,17 @@ TEST(Determinism, EveryLayerGivesIdenticalPixelsOnReRender) {
   r.readback(b);
   EXPECT_EQ(a.rgba, b.rgba);
   EXPECT_EQ(renderOnce(spec, cam, f).rgba, a.rgba) << "a second renderer differs";
-  // Every layer shows: meshes, colliders, particles and trails all change the picture.
-  for (int layer = 0; layer < 4; ++layer) {
+  // Every layer shows: meshes, colliders (spheres, boxes, planes), particles and trails all
+  // change the picture.
+  for (int layer = 0; layer < 7; ++layer) {
     Frame g = f;
     if (layer == 0) g.meshes.clear();
     if (layer == 1) g.spheres.clear();
     if (layer == 2) g.positions.clear(), g.colors.clear(), g.radii.clear();
     if (layer == 3) g.trails.clear();
+    if (layer == 4) g.boxes.erase(g.boxes.begin());  // the opaque one
+    if (layer == 5) g.boxes.pop_back();              // the translucent one
+    if (layer == 6) g.planes.clear();
     r.render(g);
     r.readback(c);
     EXPECT_NE(c.rgba, a.rgba) << "layer " << layer << " made no difference";

@@ -5,6 +5,7 @@
 // and [compare] names are the solver registry's.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 #include <sstream>
 
@@ -114,6 +115,8 @@ TEST(SceneRegistry, EachColliderTypeParsesAndBuildsOneCollider) {
     EXPECT_EQ(w->colliders.size(), 1u) << t.name;
     EXPECT_TRUE(w->particles.forces().empty()) << t.name;
     EXPECT_TRUE(w->shownSpheres.empty()) << t.name;  // show = false by default
+    EXPECT_TRUE(w->shownBoxes.empty()) << t.name;
+    EXPECT_TRUE(w->shownPlanes.empty()) << t.name;
   }
 }
 
@@ -180,4 +183,75 @@ TEST(SceneRegistry, SolverNamesAreTheSolverRegistrys) {
     EXPECT_EQ(std::string(e.what()),
               "--integrator: unknown integrator " + bad + " (" + joined(integratorNames()) + ")");
   }
+}
+
+// show = true: a box is drawn draw_margin beyond its surface on the illegal side (a container
+// larger, a solid block smaller) with its opacity (default: 0.15 for a container, 1 solid); a
+// plane as a patch centred on `point`, its edges u (across) and v (up the slope) perpendicular
+// to the normal and to each other, half the `size` long.
+TEST(SceneRegistry, ShownBoxesAndPlanesBecomeTheirDrawData) {
+  const auto w = worldOf(kHead + R"([[collider]]
+type = "box"
+min = [-1.0, 0.0, -1.0]
+max = [1.0, 2.0, 1.0]
+show = true
+draw_margin = 0.1
+[[collider]]
+type = "box"
+min = [0.0, 0.0, 0.0]
+max = [1.0, 0.5, 1.0]
+inside = false
+show = true
+draw_margin = 0.1
+color = [0.2, 0.3, 0.4]
+[[collider]]
+type = "plane"
+point = [0.0, 1.0, 2.0]
+normal = [0.0, 1.0, 1.0]
+show = true
+size = [3.0, 1.0]
+opacity = 0.5
+[[collider]]
+type = "plane"
+)");
+  ASSERT_EQ(w->shownBoxes.size(), 2u);
+  const BoxDraw& tank = w->shownBoxes[0];
+  EXPECT_FLOAT_EQ(tank.min[1], -0.1f);
+  EXPECT_FLOAT_EQ(tank.max[0], 1.1f);
+  EXPECT_FLOAT_EQ(tank.opacity, 0.15f);
+  const BoxDraw& block = w->shownBoxes[1];
+  EXPECT_FLOAT_EQ(block.min[1], 0.1f);
+  EXPECT_FLOAT_EQ(block.max[1], 0.4f);
+  EXPECT_FLOAT_EQ(block.opacity, 1.0f);
+  EXPECT_EQ(block.color, (std::array<float, 3>{0.2f, 0.3f, 0.4f}));
+  ASSERT_EQ(w->shownPlanes.size(), 1u);  // the second plane is not shown
+  const PlaneDraw& p = w->shownPlanes[0];
+  EXPECT_EQ(p.center, (std::array<float, 3>{0.0f, 1.0f, 2.0f}));
+  const auto dot = [](const std::array<float, 3>& a, const std::array<float, 3>& b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  };
+  const std::array<float, 3> n{0.0f, 0.70710678f, 0.70710678f};
+  EXPECT_NEAR(std::sqrt(dot(p.u, p.u)), 1.5, 1e-6);
+  EXPECT_NEAR(std::sqrt(dot(p.v, p.v)), 0.5, 1e-6);
+  EXPECT_NEAR(dot(p.u, n), 0.0, 1e-6);
+  EXPECT_NEAR(dot(p.v, n), 0.0, 1e-6);
+  EXPECT_NEAR(dot(p.u, p.v), 0.0, 1e-6);
+  EXPECT_NEAR(p.u[1], 0.0, 1e-6) << "the width runs across the slope";
+  EXPECT_FLOAT_EQ(p.opacity, 0.5f);
+  EXPECT_EQ(w->colliders.size(), 4u);
+}
+
+TEST(SceneRegistry, DrawingKeysOfBoxesAndPlanesAreValidated) {
+  const std::string box = kHead + "[[collider]]\ntype = \"box\"\n";
+  EXPECT_CONTAINS(errorOf(box + "opacity = 1.5\n"),
+                  "bad.toml:5:11: [[collider]] opacity: expected an opacity in [0, 1], got 1.5");
+  EXPECT_CONTAINS(errorOf(box + "inside = false\nmax = [1.0, 0.4, 1.0]\ndraw_margin = 0.2\n"),
+                  "bad.toml:7:15: [[collider]] draw_margin: expected less than half the solid "
+                  "box's smallest edge (0.4 m), got 0.2");
+  const std::string plane = kHead + "[[collider]]\ntype = \"plane\"\n";
+  EXPECT_CONTAINS(errorOf(plane + "size = [1.0]\n"),
+                  "bad.toml:5:8: [[collider]] size: expected a patch size [width, height] in "
+                  "metres, each > 0, got an array of 1");
+  EXPECT_CONTAINS(errorOf(plane + "size = [1.0, -2.0]\n"), "bad.toml:5:14: [[collider]] size:");
+  EXPECT_CONTAINS(errorOf(plane + "sizes = [1.0, 2.0]\n"), "did you mean 'size'?");
 }

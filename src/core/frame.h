@@ -35,6 +35,24 @@ struct SphereDraw {
   std::array<float, 3> color{0.7f, 0.7f, 0.72f};
 };
 
+// An axis-aligned box collider the scene asks to show. Opaque (opacity 1): lit faces that
+// hide what is behind them and cast a contact shadow (a solid block); translucent: faces
+// blended over what is behind them with their edges drawn, no depth written (a container).
+struct BoxDraw {
+  std::array<float, 3> min{-1, 0, -1}, max{1, 2, 1};  // corners, metres
+  std::array<float, 3> color{0.7f, 0.7f, 0.72f};
+  float opacity = 1.0f;  // 0..1
+};
+
+// A finite patch of a plane collider: the parallelogram center + s u + t v, s, t in [-1, 1]
+// (u, v: half the patch's edges), lit on both sides; opaque or translucent as a box.
+struct PlaneDraw {
+  std::array<float, 3> center{0, 0, 0};
+  std::array<float, 3> u{1, 0, 0}, v{0, 0, 1};  // metres
+  std::array<float, 3> color{0.7f, 0.7f, 0.72f};
+  float opacity = 1.0f;
+};
+
 struct Frame {
   int index = 0;      // output frame number, 0-based
   double time = 0.0;  // simulated time of this frame, seconds
@@ -48,6 +66,8 @@ struct Frame {
   std::vector<MeshDraw> meshes;     // e.g. cloth
   std::vector<TrailDraw> trails;    // recent paths of particles (integral curves)
   std::vector<SphereDraw> spheres;  // sphere colliders the scene asks to show
+  std::vector<BoxDraw> boxes;       // box colliders the scene asks to show
+  std::vector<PlaneDraw> planes;    // plane colliders the scene asks to show (finite patches)
 
   std::size_t particleCount() const { return radii.size(); }
 
@@ -70,6 +90,14 @@ struct Frame {
       for (int k = 0; k < 3; ++k) s.center[k] += shift[k];
       spheres.push_back(s);
     }
+    for (BoxDraw b : src.boxes) {
+      for (int k = 0; k < 3; ++k) b.min[k] += shift[k], b.max[k] += shift[k];
+      boxes.push_back(b);
+    }
+    for (PlaneDraw p : src.planes) {
+      for (int k = 0; k < 3; ++k) p.center[k] += shift[k];
+      planes.push_back(p);
+    }
   }
   void clear() {
     positions.clear();
@@ -78,6 +106,8 @@ struct Frame {
     meshes.clear();
     trails.clear();
     spheres.clear();
+    boxes.clear();
+    planes.clear();
   }
 };
 

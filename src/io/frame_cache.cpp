@@ -356,6 +356,21 @@ void encodeFrame(const Frame& f, const TraceRows& r, std::uint64_t key, std::str
     w.scalar<float>(s.radius);
     w.fixed(s.color);
   }
+  w.scalar<std::uint32_t>(static_cast<std::uint32_t>(f.boxes.size()));
+  for (const BoxDraw& b : f.boxes) {
+    w.fixed(b.min);
+    w.fixed(b.max);
+    w.fixed(b.color);
+    w.scalar<float>(b.opacity);
+  }
+  w.scalar<std::uint32_t>(static_cast<std::uint32_t>(f.planes.size()));
+  for (const PlaneDraw& p : f.planes) {
+    w.fixed(p.center);
+    w.fixed(p.u);
+    w.fixed(p.v);
+    w.fixed(p.color);
+    w.scalar<float>(p.opacity);
+  }
   w.scalar<double>(r.t);
   w.array(r.ids);
   w.array(r.x);
@@ -438,6 +453,21 @@ void decodeFrame(const std::string& bytes, const std::string& name, Frame& f, Tr
     in.fixed(s.center);
     s.radius = in.scalar<float>();
     in.fixed(s.color);
+  }
+  f.boxes.resize(in.count(10 * 4));
+  for (BoxDraw& b : f.boxes) {
+    in.fixed(b.min);
+    in.fixed(b.max);
+    in.fixed(b.color);
+    b.opacity = in.scalar<float>();
+  }
+  f.planes.resize(in.count(13 * 4));
+  for (PlaneDraw& p : f.planes) {
+    in.fixed(p.center);
+    in.fixed(p.u);
+    in.fixed(p.v);
+    in.fixed(p.color);
+    p.opacity = in.scalar<float>();
   }
   r.t = in.scalar<double>();
   in.array(r.ids);

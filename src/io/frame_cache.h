@@ -29,7 +29,8 @@
 
 namespace partsim {
 
-inline constexpr int kFrameCacheFormat = 1;
+// 2: the frame's shown boxes and planes (Frame::boxes, Frame::planes) after its spheres.
+inline constexpr int kFrameCacheFormat = 2;
 
 struct CacheManifest {
   int format = kFrameCacheFormat;

@@ -1,6 +1,7 @@
 // renderer.cpp — the frame: validate, clear to the background, then the passes the frame
-// needs in a fixed order (ground, shadows, meshes, sphere colliders, particles, trails: opaque
-// first, the blended trails last), glFlush (submit) and glFinish (render, or the readback
+// needs in a fixed order (ground, shadows, meshes, opaque box and plane colliders, sphere
+// colliders, particles, trails, translucent boxes and planes: opaque first, the blended trails
+// and translucent surfaces last), glFlush (submit) and glFinish (render, or the readback
 // after a submit); readback resolves and copies. Each pass is made
 // on first use and sets all the GL state it needs.
 #include "render/renderer.h"
@@ -21,6 +22,7 @@
 #include "render/render_target.h"
 #include "render/shadow_pass.h"
 #include "render/sphere_pass.h"
+#include "render/surface_pass.h"
 #include "render/trail_pass.h"
 
 namespace partsim {
@@ -92,9 +94,11 @@ struct Renderer::Impl {
   LazyPass<GroundPass> ground{"ground"};
   LazyPass<ShadowPass> shadows{"shadows"};
   LazyPass<MeshPass> meshes{"meshes"};
-  LazyPass<SpherePass> spheres{"spheres"};  // sphere colliders
+  LazyPass<SurfacePass> surfaces{"surfaces"};  // opaque box and plane colliders
+  LazyPass<SpherePass> spheres{"spheres"};     // sphere colliders
   LazyPass<SpherePass> particles{"particles"};
   LazyPass<TrailPass> trails{"trails"};
+  LazyPass<SurfacePass> translucent{"translucent"};  // translucent box and plane colliders
   PassStats finish;
   bool submitted = false;              // a frame was submitted and not waited for yet
   std::vector<float> sphereArrays[3];  // the colliders as positions, colours, radii
@@ -109,9 +113,11 @@ struct Renderer::Impl {
 
   ~Impl() {
     context->makeCurrent();  // GL objects belong to this context, whichever thread we are on
+    translucent.pass.reset();
     trails.pass.reset();
     particles.pass.reset();
     spheres.pass.reset();
+    surfaces.pass.reset();
     meshes.pass.reset();
     shadows.pass.reset();
     ground.pass.reset();
@@ -167,12 +173,15 @@ void Renderer::submit(const Frame& frame) {
   const int samples = m.target->samples();
   if (m.groundShown()) {
     m.ground.run([&](GroundPass& p) { p.draw(cam, spec); });
-    const bool casters = frame.particleCount() > 0 || !frame.spheres.empty() || anyTriangles(frame);
+    const bool casters = frame.particleCount() > 0 || !frame.spheres.empty() ||
+                         anyTriangles(frame) || anySurfaces(frame, false);
     if (spec.shadows && casters && cam.eye.y > spec.groundHeight) {
       m.shadows.run([&](ShadowPass& p) { p.draw(frame, cam, spec); });
     }
   }
   if (anyTriangles(frame)) m.meshes.run([&](MeshPass& p) { p.draw(frame, cam, spec); });
+  if (anySurfaces(frame, false))
+    m.surfaces.run([&](SurfacePass& p) { p.draw(frame, cam, spec); }, false);
   if (!frame.spheres.empty()) {
     m.spheres.run([&](SpherePass& p) { m.drawColliders(p, frame); }, samples, SpherePass::kMatte);
   }
@@ -180,6 +189,8 @@ void Renderer::submit(const Frame& frame) {
     m.particles.run([&](SpherePass& p) { p.draw(frame, cam, spec); }, samples);
   }
   if (anySegments(frame)) m.trails.run([&](TrailPass& p) { p.draw(frame, cam, spec); });
+  if (anySurfaces(frame, true))
+    m.translucent.run([&](SurfacePass& p) { p.draw(frame, cam, spec); }, true);
 
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   glFlush();  // llvmpipe starts rasterising now, on its own threads
@@ -207,8 +218,9 @@ void Renderer::readback(Image& out) {
 
 std::vector<PassStats> Renderer::passStats() const {
   const Impl& m = *impl_;
-  return {m.ground.stats,    m.shadows.stats, m.meshes.stats, m.spheres.stats,
-          m.particles.stats, m.trails.stats,  m.finish};
+  return {m.ground.stats,   m.shadows.stats,     m.meshes.stats,
+          m.surfaces.stats, m.spheres.stats,     m.particles.stats,
+          m.trails.stats,   m.translucent.stats, m.finish};
 }
 
 std::string Renderer::description() const { return impl_->context->description(); }

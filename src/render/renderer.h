@@ -1,6 +1,7 @@
 // renderer.h — draws a Frame offscreen through the scene's camera into a multisampled FBO and
-// reads it back as an upright RGBA Image: ground, contact shadows, meshes (cloth), sphere
-// colliders, particles (lit sphere impostors), trails. Knows nothing of forces: it consumes
+// reads it back as an upright RGBA Image: ground, contact shadows, meshes (cloth), opaque box
+// and plane colliders, sphere colliders, particles (lit sphere impostors), trails, translucent
+// box and plane colliders. Knows nothing of forces: it consumes
 // core/frame.h only. Only the passes a frame needs run, and each pass's GL objects (shader
 // programs, buffers) are made the first time it runs; passStats() says which ran and for how long.
 // Usage: Renderer r(renderSpec, cameraSpec); r.render(frame); r.readback(image);
@@ -23,7 +24,8 @@ namespace partsim {
 // extra glFinish; the pixel work of all passes together is the "finish" entry (the glFinish at
 // the end of each frame). Making the pass's GL objects is `setupSeconds`, not `seconds`.
 struct PassStats {
-  std::string name;  // "ground", "shadows", "meshes", "spheres", "particles", "trails", "finish"
+  std::string name;      // "ground", "shadows", "meshes", "surfaces", "spheres", "particles",
+                         // "trails", "translucent", "finish"
   long long frames = 0;  // frames in which the pass ran
   double seconds = 0.0;
   double setupSeconds = 0.0;

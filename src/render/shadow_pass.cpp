@@ -1,5 +1,6 @@
 // shadow_pass.cpp — one disc per shadow-casting object, chosen and sized on the CPU in the
-// frame's order (particles, sphere colliders, mesh vertices), drawn in one instanced call.
+// frame's order (particles, sphere colliders, opaque boxes' footprints, mesh vertices), drawn
+// in one instanced call.
 #include "render/shadow_pass.h"
 
 #include <algorithm>
@@ -15,6 +16,10 @@ constexpr float kMeshDarkness = 0.2f;  // per vertex; neighbouring vertices' dis
 // it grows by half as the object rises to the fade height.
 constexpr float kSphereSpread = 2.0f;
 constexpr float kMeshSpread = 1.5f;
+// An opaque box's footprint is covered by a grid of discs, at most this many a side, each
+// this dark at its centre (they overlap: the ground under the box is darker, but hidden).
+constexpr int kBoxCells = 12;
+constexpr float kBoxDarkness = 0.35f;
 // Discs fainter than this change no pixel by more than about one level: not drawn.
 constexpr float kInvisible = 1.0f / 255.0f;
 
@@ -54,6 +59,24 @@ void ShadowPass::addSphere(float x, float y, float z, float r, const RenderSpec&
   addDisc(x, y - r - spec.groundHeight, z, r, kSphereSpread, kSphereDarkness, spec, camera);
 }
 
+void ShadowPass::addBox(const BoxDraw& b, const RenderSpec& spec, const Camera& camera) {
+  // Its footprint on the ground as a grid of square cells, a disc of the cell's size in each
+  // (like the vertices of a flat sheet at the height of the box's underside).
+  if (!(b.max[1] > spec.groundHeight)) return;  // wholly under the ground (or NaN)
+  const float wx = b.max[0] - b.min[0], wz = b.max[2] - b.min[2];
+  if (!(wx > 0.0f && wz > 0.0f)) return;
+  const float cell = std::max({wx / kBoxCells, wz / kBoxCells, std::min(wx, wz) / 4.0f});
+  const int nx = std::max(1, static_cast<int>(std::ceil(wx / cell)));
+  const int nz = std::max(1, static_cast<int>(std::ceil(wz / cell)));
+  const float gap = std::max(b.min[1], spec.groundHeight) - spec.groundHeight;
+  for (int i = 0; i < nx; ++i)
+    for (int k = 0; k < nz; ++k) {
+      const float x = b.min[0] + (static_cast<float>(i) + 0.5f) * wx / static_cast<float>(nx);
+      const float z = b.min[2] + (static_cast<float>(k) + 0.5f) * wz / static_cast<float>(nz);
+      addDisc(x, gap, z, cell, kMeshSpread, kBoxDarkness, spec, camera);
+    }
+}
+
 void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
   discs_.clear();
   if (camera.eye.y <= spec.groundHeight) return;  // the ground is seen from below
@@ -65,6 +88,8 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   for (const SphereDraw& s : frame.spheres) {
     addSphere(s.center[0], s.center[1], s.center[2], s.radius, spec, camera);
   }
+  for (const BoxDraw& b : frame.boxes)
+    if (!(b.opacity < 1.0f)) addBox(b, spec, camera);
   for (const MeshDraw& mesh : frame.meshes) {
     // A vertex stands for a patch about one edge across: its "radius" is the mean edge length.
     const std::size_t triangles = mesh.indices.size() / 3;

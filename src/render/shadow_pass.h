@@ -1,8 +1,8 @@
 // shadow_pass.h — contact shadows (shaders/shadow.*.glsl): a soft dark disc on the ground
-// under each particle, each sphere collider and each mesh vertex, darkest and smallest when
-// the object touches the ground and fading out as it rises (gone at kFadeRadii radii above).
-// Each disc is a real quad in the plane y = groundHeight (so perspective makes it the right
-// ellipse), drawn instanced after the ground and before everything else, multiplying the
+// under each particle, each sphere collider, each opaque box collider and each mesh vertex, darkest
+// and smallest when the object touches the ground and fading out as it rises (gone at kFadeRadii
+// radii above). Each disc is a real quad in the plane y = groundHeight (so perspective makes it the
+// right ellipse), drawn instanced after the ground and before everything else, multiplying the
 // ground's colour (no depth test needed: only the ground is there yet; no depth written).
 // Usage: ShadowPass pass; pass.draw(frame, camera, spec);  // right after GroundPass
 #pragma once
@@ -39,6 +39,8 @@ class ShadowPass {
  private:
   // Appends the disc under a sphere of radius r centred at (x, y, z), if it casts one.
   void addSphere(float x, float y, float z, float r, const RenderSpec& spec, const Camera& camera);
+  // Appends the discs under an opaque box (a grid over its footprint).
+  void addBox(const BoxDraw& b, const RenderSpec& spec, const Camera& camera);
   // Appends the disc at (x, z) under an object of size `size` whose underside is `gap` above
   // the ground, if it casts one: radius size * spread when touching, darkness `strength` then.
   void addDisc(float x, float gap, float z, float size, float spread, float strength,

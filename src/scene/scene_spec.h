@@ -75,9 +75,12 @@ struct ColliderSpec {  // [[collider]]
   Vec3d boxMin{-1, 0, -1}, boxMax{1, 2, 1};  // box: corners, min < max on every axis
   bool inside = true;                        // box: a container (else a solid block)
   ContactParams contact;
-  bool show = false;                              // sphere: draw it (a SphereDraw each frame)
+  bool show = false;                              // draw it (a SphereDraw, BoxDraw, PlaneDraw)
   double drawRadius = -1;                         // sphere: drawn radius, m; < 0: `radius`
-  std::array<float, 3> color{0.7f, 0.7f, 0.72f};  // sphere: drawn colour
+  std::array<float, 3> color{0.7f, 0.7f, 0.72f};  // drawn colour
+  double opacity = 1.0;                           // box, plane: drawn opacity, 0..1
+  double drawMargin = 0.0;                        // box: drawn this far beyond its surface, m
+  std::array<double, 2> size{4.0, 4.0};           // plane: the drawn patch's width and height, m
 };
 
 struct ClothSpec {     // [[cloth]] (sim/cloth.h)

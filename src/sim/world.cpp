@@ -237,6 +237,8 @@ void World::fillFrame(Frame& frame) {
     frame.trails.back().width = trailWidth;
   }
   frame.spheres.assign(shownSpheres.begin(), shownSpheres.end());
+  frame.boxes.assign(shownBoxes.begin(), shownBoxes.end());
+  frame.planes.assign(shownPlanes.begin(), shownPlanes.end());
   if (cloths.empty())
     frame.meshes.clear();  // no cloth, no mesh work
   else

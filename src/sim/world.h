@@ -37,6 +37,8 @@ class World {
   // (empty: no mesh work at all). Cloth particles are permanent (see `permanent`).
   std::vector<ClothMesh> cloths;
   std::vector<SphereDraw> shownSpheres;  // sphere colliders with `show = true`, drawn as is
+  std::vector<BoxDraw> shownBoxes;       // box colliders with `show = true`
+  std::vector<PlaneDraw> shownPlanes;    // plane colliders with `show = true` (finite patches)
   // Particles [0, permanent) are the scene's fixed ones ([[particle]], [[particles]],
   // [[cloth]], built before any emitted particle): they never die, so removal (stable
   // compaction of the dead emitted particles after them) never shifts their indices, and
