@@ -519,7 +519,8 @@ TEST(ClothSupport, ImplicitFilterRemovesThePressedNormalComponent) {
   const float n[3] = {0.0f, 0.6f, 0.8f};
   for (std::size_t i : {2u, 3u}) {
     ps.resting[i] = 1;
-    std::copy(n, n + 3, ps.contact[i].normal);
+    std::copy(n, n + 3, ps.contact[i].normal[0]);
+    ps.contact[i].count = 1;
   }
   ps.pressed[2] = 1;  // pressed into the surface; 3 is resting but being pulled off
   std::vector<double> a = {1, 2, 3, 1, 2, 3, 1, 2, 3, 1, 2, 3};
@@ -750,8 +751,8 @@ TEST(ClothScene, ValidationErrorsNameFileLineColumn) {
   EXPECT_CONTAINS(errorOf(kHead + "[[field]]\ntype = \"uniform\"\n[[cloth]]\n"),
                   "bad.toml:5:1: [[cloth]]: a scene with velocity fields");
   // The sphere drawing keys belong to spheres.
-  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"plane\"\nshow = true\n"),
-                  "bad.toml:5:1: [[collider]] show: unknown key");
+  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"plane\"\ndraw_radius = 0.5\n"),
+                  "bad.toml:5:1: [[collider]] draw_radius: unknown key");
   EXPECT_CONTAINS(
       errorOf(kHead + "[[collider]]\ntype = \"sphere\"\ndraw_radius = 0.0\n"),
       "bad.toml:5:15: [[collider]] draw_radius: expected a drawn radius in metres, > 0");

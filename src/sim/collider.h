@@ -3,7 +3,8 @@
 // and mark resting contact (on the surface with ~zero normal velocity) so derivEval
 // cancels the inward normal force. The legal side of a plane is a half-space, so ending
 // a step on the wrong side means the particle crossed: it is put back on the surface.
-// Spheres use the path swept during the step, so a fast particle cannot pass through.
+// Spheres and solid boxes use the path swept during the step, so a fast particle cannot pass
+// through. Box colliders (axis-aligned; a container or a solid block) are in box_collider.h.
 #pragma once
 
 #include <array>
@@ -16,7 +17,20 @@ namespace partsim {
 
 class ParticleSystem;
 
-// What a range of particles did in a collision pass: moved back, responses applied.
+// "On the surface" tolerance, metres: a particle closer than this to a collider is in contact.
+inline constexpr double kSurfaceEpsilon = 1e-9;
+
+// The response at a contact of particle i with unit normal n (pointing to the legal side), for
+// every collider type: the lecture's v' = (1 - friction) v_T - k_r v_N when heading in, or
+// resting contact (ParticleState::resting, contact) when the outgoing normal speed would be
+// below restSpeed.
+void respond(ParticleSystem& ps, std::size_t i, const double* n, const ContactParams& c,
+             double restSpeed);
+
+// What a range of particles did in a collision pass: moved back, responses applied. A
+// particle counts as moved when it was more than kSurfaceEpsilon on the wrong side: one
+// closer than that is on the surface (it is still put exactly on it), so the World's corner
+// passes do not repeat for the rounding of a projection onto a curved surface.
 struct CollideCounts {
   std::size_t moved = 0;
   long long contacts = 0;
@@ -31,8 +45,8 @@ class Collider {
   virtual std::string name() const = 0;
   // xPrev: positions at the start of the step (nullptr when not kept, see needsPrevious).
   // restSpeed: normal speeds below this end in resting contact instead of a bounce.
-  // Returns how many particles it had to move back onto the surface. Each particle is
-  // independent: collideRange over parallel ranges (parallel.h), counts summed into contacts.
+  // Returns how many particles it had to move back onto the surface (CollideCounts). Each particle
+  // is independent: collideRange over parallel ranges (parallel.h), counts summed into contacts.
   std::size_t collide(ParticleSystem& ps, const double* xPrev, double restSpeed);
   // The same for particles [begin, end) only (the World steps separable systems in blocks,
   // possibly on several threads at once: it touches only those particles and no member).
