@@ -11,7 +11,29 @@ namespace {
 
 constexpr std::size_t kGrain = parallel::kGrainParticles;
 
-constexpr double kEpsilon = 1e-9;  // "on the surface" tolerance, metres
+constexpr double kEpsilon = kSurfaceEpsilon;
+
+// Records a resting contact of particle i with the surface of unit normal n: the first of the
+// step (resting was 0) replaces what the last step left; a later one with the same normal
+// (within about 0.8°: the same surface, met again in another pass) updates it; another
+// surface is added, up to Contact::kMax.
+void addRestingContact(ParticleSystem& ps, std::size_t i, const double* n, double friction) {
+  auto& contact = ps.contact[i];
+  if (!ps.resting[i]) contact.count = 0;
+  ps.resting[i] = 1;
+  int slot = 0;
+  while (slot < contact.count) {
+    const float* m = contact.normal[slot];
+    if (m[0] * n[0] + m[1] * n[1] + m[2] * n[2] > 0.9999) break;
+    ++slot;
+  }
+  if (slot == ParticleState::Contact::kMax) return;  // more surfaces than kept: the first ones
+  if (slot == contact.count) ++contact.count;
+  for (int k = 0; k < 3; ++k) contact.normal[slot][k] = static_cast<float>(n[k]);
+  contact.friction[slot] = static_cast<float>(friction);
+}
+
+}  // namespace
 
 // Response at a contact with unit normal n (pointing to the legal side): the lecture's
 // v' = (1 - friction) v_T - k_r v_N when heading in. A contact whose outgoing normal speed
@@ -40,18 +62,13 @@ void respond(ParticleSystem& ps, std::size_t i, const double* n, const ContactPa
     for (int k = 0; k < 3; ++k) vt[k] *= keep;
   }
   if (!rest) return;
-  ps.resting[i] = 1;
-  auto& contact = ps.contact[i];
-  for (int k = 0; k < 3; ++k) contact.normal[k] = static_cast<float>(n[k]);
-  contact.friction = static_cast<float>(c.friction);
+  addRestingContact(ps, i, n, c.friction);
   // Static friction held at the last force evaluation: the slow tangential drift left over
   // from the step is stopped too, so a particle at rest on a slope stays exactly put.
   const double vt2 = vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2];
   if (ps.sticking[i] && vt2 < ps.stickSpeed * ps.stickSpeed)
     for (int k = 0; k < 3; ++k) v[k] = std::max(0.0, vn) * n[k];
 }
-
-}  // namespace
 
 PlaneCollider::PlaneCollider(std::array<double, 3> point, std::array<double, 3> normal,
                              ContactParams c)
@@ -106,7 +123,7 @@ void PlaneCollider::collideEach(ParticleSystem& ps, double restSpeed, std::size_
     if (ps.invMass[i] == 0.0) continue;  // pinned particles are never moved
     if (d < 0.0) {
       for (int k = 0; k < 3; ++k) x[k] -= d * n_[k];  // crossed: back onto the surface
-      ++c.moved;
+      c.moved += d < -kEpsilon;
     }
     respond(ps, i, n_.data(), c_, restSpeed);
     ++c.contacts;
@@ -191,7 +208,7 @@ CollideCounts SphereCollider::collideRange(ParticleSystem& ps, const double* xPr
                            len > 0 ? r[2] / len : 0.0};
     if (d < 0.0) {
       for (int k = 0; k < 3; ++k) x[k] = c_[k] + r_ * nrm[k];  // back onto the surface
-      ++moved;
+      moved += d < -kEpsilon;
     }
     respond(ps, i, nrm, cp_, restSpeed);
     ++hits;
