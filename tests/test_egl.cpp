@@ -1,7 +1,7 @@
 // test_egl.cpp — the EGL context backend (--gl egl*) against the OSMesa one. On llvmpipe both
 // run the same Mesa rasterizer, and the renderer draws only into its own FBOs, so every frame
 // must be byte-identical: shipped scenes (MSAA, contact shadows, cloth meshes, sphere
-// colliders, trails; and without MSAA) through the Renderer API, and through the CLI (PNG
+// colliders, opaque and translucent box colliders, trails; and without MSAA) through the Renderer API, and through the CLI (PNG
 // files). Two contexts of different backends current in turn on one thread keep their own
 // state. That the EGL backend was
 // really used is checked independently of partsim, by asking libEGL for its current context,
@@ -211,6 +211,14 @@ TEST(EGLPixels, SpringsTrails) {
 }
 TEST(EGLPixels, FountainParticlesShadows) {
   expectSamePixels("fountain", 1.0, -1, {"ground", "shadows", "particles"});
+}
+TEST(EGLPixels, BounceTranslucentBox) {
+  expectSamePixels("bounce", 0.5, -1, {"ground", "shadows", "particles", "translucent"},
+                   {"surfaces"});
+}
+TEST(EGLPixels, StairsOpaqueBoxesAndTheirShadows) {
+  expectSamePixels("stairs", 1.0, -1, {"ground", "shadows", "surfaces", "particles"},
+                   {"translucent"});
 }
 TEST(EGLPixels, FlowfieldTrailsNoShadowsNoMsaa) {
   expectSamePixels("flowfield", 1.0, 1, {"particles", "trails"}, {"shadows"});

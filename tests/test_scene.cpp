@@ -111,7 +111,10 @@ TEST(SceneParse, ShippedScenesAreValidAndNamedAfterTheirFile) {
     if (e.path().extension() != ".toml") continue;
     const SceneSpec s = parseScene(e.path().string());
     EXPECT_EQ(s.name, e.path().stem().string());
-    EXPECT_EQ(s.frameCount(), 301) << s.name << ": shipped scenes are 10 s at 30 fps";
+    // Shipped scenes are 10 s at 30 fps (301 frames); a short one (stairs) at least 5 s.
+    EXPECT_EQ(s.fps, 30) << s.name;
+    EXPECT_GE(s.frameCount(), 151) << s.name;
+    EXPECT_LE(s.frameCount(), 301) << s.name;
     EXPECT_EQ(s.render.width, 1280) << s.name;
     EXPECT_EQ(s.render.height, 720) << s.name;
     ++n;
