@@ -218,8 +218,8 @@ void ParticleSystem::applyCornerContact(std::size_t i, double* fi, double* drag)
   applyFriction(i, fi, limit, vt, drag);
 }
 
-void ParticleSystem::applyFriction(std::size_t i, double* fi, double limit, const double* vt,
-                                   double* drag) {
+inline void ParticleSystem::applyFriction(std::size_t i, double* fi, double limit, const double* vt,
+                                          double* drag) {
   // Coulomb friction against the normal force N: static while |f_t| <= mu N and the particle
   // is (nearly) still, kinetic (mu N against the sliding direction) otherwise. limit = mu N.
   double vtLen2 = 0.0, ftLen2 = 0.0;

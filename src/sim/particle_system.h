@@ -117,7 +117,10 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   void applyCornerContact(std::size_t i, double* fi, double* drag);
   // Coulomb friction on resting particle i with accumulator fi (its normal forces already
   // cancelled), limit = mu·N (summed over its surfaces), vt its tangential velocity.
-  void applyFriction(std::size_t i, double* fi, double limit, const double* vt, double* drag);
+  // Inlined into its callers (applyContactForces, applyCornerContact; per resting particle
+  // and evaluation): as a call it cost 5 % of a scene at rest (docs/bench-history.md).
+  [[gnu::always_inline]] inline void applyFriction(std::size_t i, double* fi, double limit,
+                                                   const double* vt, double* drag);
   // out += scale · c P_t d for the sliding particles (frictionList_): the friction drag's
   // product, -∂f/∂v scaled (jacobianProducts: -1; systemProduct: h).
   void addFrictionDrag(const double* d, double scale, double* out) const;
