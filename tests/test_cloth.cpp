@@ -519,8 +519,7 @@ TEST(ClothSupport, ImplicitFilterRemovesThePressedNormalComponent) {
   const float n[3] = {0.0f, 0.6f, 0.8f};
   for (std::size_t i : {2u, 3u}) {
     ps.resting[i] = 1;
-    std::copy(n, n + 3, ps.contact[i].normal[0]);
-    ps.contact[i].count = 1;
+    std::copy(n, n + 3, ps.contact[i].normal);
   }
   ps.pressed[2] = 1;  // pressed into the surface; 3 is resting but being pulled off
   std::vector<double> a = {1, 2, 3, 1, 2, 3, 1, 2, 3, 1, 2, 3};

@@ -116,9 +116,8 @@ TEST(SolverInterface, FusedForceLoopEqualsTheForcePassesBitForBit) {
     ps.contactsEnabled = true;
     for (const std::size_t i : {std::size_t{20}, std::size_t{24}}) {
       ps.resting[i] = 1;
-      ps.contact[i].normal[0][1] = i == 20 ? 1.0f : -1.0f;
-      ps.contact[i].friction[0] = 0.3f;
-      ps.contact[i].count = 1;
+      ps.contact[i].normal[1] = i == 20 ? 1.0f : -1.0f;
+      ps.contact[i].friction = 0.3f;
     }
     EXPECT_FALSE(blockForces.fusedAccel(b, e, fused.data(), nullptr)) << l;
     EXPECT_TRUE(blockForces.fusedAccel(25, e, fused.data(), nullptr)) << l;

@@ -31,6 +31,7 @@ class BoxCollider final : public Collider {
   CollideCounts collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
                              std::size_t begin, std::size_t end) const override;
   bool needsPrevious() const override { return !inside_; }
+  bool oneSurface() const override { return false; }
   double distance(const double* p) const override;
   void normalAt(const double* p, double* n) const override;
 

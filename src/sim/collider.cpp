@@ -13,24 +13,30 @@ constexpr std::size_t kGrain = parallel::kGrainParticles;
 
 constexpr double kEpsilon = kSurfaceEpsilon;
 
-// Records a resting contact of particle i with the surface of unit normal n: the first of the
-// step (resting was 0) replaces what the last step left; a later one with the same normal
-// (within about 0.8°: the same surface, met again in another pass) updates it; another
-// surface is added, up to Contact::kMax.
+// Records a resting contact of particle i with the surface of unit normal n. The first of the
+// step (resting was 0) replaces what the last step left, and so does the same surface met
+// again (a normal within about 0.8°, in another pass). Another surface goes to moreContacts
+// (the first MoreContacts::kMax of them), where the scene has them; without them the latest
+// surface is the one kept.
 void addRestingContact(ParticleSystem& ps, std::size_t i, const double* n, double friction) {
-  auto& contact = ps.contact[i];
-  if (!ps.resting[i]) contact.count = 0;
-  ps.resting[i] = 1;
-  int slot = 0;
-  while (slot < contact.count) {
-    const float* m = contact.normal[slot];
-    if (m[0] * n[0] + m[1] * n[1] + m[2] * n[2] > 0.9999) break;
-    ++slot;
+  const auto same = [&](const float* m) {
+    return m[0] * n[0] + m[1] * n[1] + m[2] * n[2] > 0.9999;
+  };
+  auto& first = ps.contact[i];
+  ParticleState::MoreContacts* more = ps.moreContacts.empty() ? nullptr : &ps.moreContacts[i];
+  if (more && ps.resting[i] && !same(first.normal)) {  // another surface in this step
+    int slot = 0;
+    while (slot < more->count && !same(more->normal[slot])) ++slot;
+    if (slot == ParticleState::MoreContacts::kMax) return;  // more surfaces than kept
+    if (slot == more->count) ++more->count;
+    for (int k = 0; k < 3; ++k) more->normal[slot][k] = static_cast<float>(n[k]);
+    more->friction[slot] = static_cast<float>(friction);
+    return;
   }
-  if (slot == ParticleState::Contact::kMax) return;  // more surfaces than kept: the first ones
-  if (slot == contact.count) ++contact.count;
-  for (int k = 0; k < 3; ++k) contact.normal[slot][k] = static_cast<float>(n[k]);
-  contact.friction[slot] = static_cast<float>(friction);
+  if (more && !ps.resting[i]) more->count = 0;
+  ps.resting[i] = 1;
+  for (int k = 0; k < 3; ++k) first.normal[k] = static_cast<float>(n[k]);
+  first.friction = static_cast<float>(friction);
 }
 
 }  // namespace

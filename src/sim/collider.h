@@ -63,6 +63,9 @@ class Collider {
   // contact, and tried on the cloth-on-ball scene that made the sliding cloth's energy jump
   // by up to two thirds within ten steps (see README, "The physics").
   virtual bool planar() const { return false; }
+  // Whether a particle touches at most one surface of it at a time (a plane, a sphere); a
+  // box's faces meet at edges and corners, where a particle rests on several at once.
+  virtual bool oneSurface() const { return true; }
 
   double seconds = 0.0;
   long long contacts = 0;  // collision responses applied

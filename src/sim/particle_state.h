@@ -25,21 +25,31 @@ struct ParticleState {
   std::vector<std::int16_t> colorMap;  // index into World::colorMaps, -1: its own colour
 
   // Resting contact, set by the colliders after each step (sim/collider.h) and read by the
-  // contact forces of the next (ParticleSystem::applyContactForces). A particle may rest on
-  // several surfaces at once (a floor and two walls: a box's corner), each with its normal
-  // and friction coefficient; the first kMax distinct normals of the step are kept.
+  // contact forces of the next (ParticleSystem::applyContactForces).
   struct Contact {
-    static constexpr int kMax = 3;
+    float normal[3] = {0, 0, 0};
+    float friction = 0.0f;
+  };
+  // A particle may rest on several surfaces at once (a floor and two walls: a box's corner):
+  // the surfaces after the first of the step, up to kMax of them (the first distinct ones).
+  struct MoreContacts {
+    static constexpr int kMax = 2;
     float normal[kMax][3] = {};
     float friction[kMax] = {};
-    std::uint8_t count = 0;  // normals held: normal[0 .. count)
+    std::uint8_t count = 0;  // surfaces held: normal[0 .. count)
   };
+  static constexpr int kMaxSurfaces = 1 + MoreContacts::kMax;
   std::vector<std::uint8_t> resting;   // 1 = resting on a collider this step
   std::vector<std::uint8_t> sticking;  // 1 = static friction held at the last evaluation
-  std::vector<Contact> contact;        // valid where resting
-  // Bit k set = resting and pushed into surface k (contact.normal[k]) at the last force
-  // evaluation (its contact force was needed): implicit methods keep the velocity change
-  // along that normal at 0 (their filter). Non-zero = pressed into some surface.
+  std::vector<Contact> contact;        // valid where resting: its first surface
+  // Valid where resting, one per particle, only in scenes whose colliders can touch a particle
+  // more than once (several colliders, or a box); empty otherwise (ParticleSystem::
+  // severalContacts).
+  std::vector<MoreContacts> moreContacts;
+  // Bit 0 set = resting and pushed into its first surface at the last force evaluation (the
+  // contact force was needed), bit k into surface moreContacts.normal[k - 1]: implicit
+  // methods keep the velocity change along those normals at 0 (their filter). Non-zero =
+  // pressed into some surface.
   std::vector<std::uint8_t> pressed;
 
   std::size_t count() const { return mass.size(); }

@@ -26,6 +26,7 @@ void ParticleSystem::reserve(std::size_t n) {
   resting.reserve(n);
   sticking.reserve(n);
   contact.reserve(n);
+  if (severalContacts) moreContacts.reserve(n);
   pressed.reserve(n);
 }
 
@@ -51,6 +52,7 @@ std::size_t ParticleSystem::add(const ParticleInit& p) {
   resting.push_back(0);
   sticking.push_back(0);
   contact.emplace_back();
+  if (severalContacts) moreContacts.emplace_back();
   pressed.push_back(0);
   return i;
 }
@@ -85,6 +87,10 @@ void ParticleSystem::removeIf(const std::vector<std::uint8_t>& dead) {
   compact(resting, dead, 1);
   compact(sticking, dead, 1);
   compact(contact, dead, 1);
+  if (moreContacts.size() == dead.size())
+    compact(moreContacts, dead, 1);
+  else
+    moreContacts.clear();  // not in use (the World sizes it again before the next collision)
   compact(pressed, dead, 1);
 }
 
@@ -158,11 +164,11 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
     if (!next) break;
     i = static_cast<std::size_t>(static_cast<const std::uint8_t*>(next) - r);
     double* fi = &fBlock[3 * (i - begin)];
-    if (contact[i].count > 1) {
+    if (!moreContacts.empty() && moreContacts[i].count > 0) {
       applyCornerContact(i, fi, drag);
       continue;
     }
-    const float* nrm = contact[i].normal[0];
+    const float* nrm = contact[i].normal;
     const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
     pressed[i] = fn < 0.0;
     if (fn >= 0.0) {  // pulled off the surface: no contact force
@@ -170,12 +176,12 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
       continue;
     }
     for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];  // the contact force cancels f_n
-    if (contact[i].friction[0] > 0.0f) {
+    if (contact[i].friction > 0.0f) {
       const double* vi = &v[3 * i];
       const double vn = vi[0] * nrm[0] + vi[1] * nrm[1] + vi[2] * nrm[2];
       double vt[3];
       for (int k = 0; k < 3; ++k) vt[k] = vi[k] - vn * nrm[k];
-      applyFriction(i, fi, contact[i].friction[0] * -fn, vt, drag);
+      applyFriction(i, fi, contact[i].friction * -fn, vt, drag);
     }
   }
 }
@@ -185,13 +191,15 @@ void ParticleSystem::applyCornerContact(std::size_t i, double* fi, double* drag)
   // it, in turn. For surfaces at right angles (a box) one sweep is exact; at other angles
   // (a wedge) a cancellation can push into a surface already passed, so the sweeps repeat
   // (they converge geometrically; what little is left, the collision pass corrects).
-  const Contact& c = contact[i];
-  double normalForce[Contact::kMax] = {};
+  const MoreContacts& more = moreContacts[i];
+  const int surfaces = 1 + more.count;
+  const auto normalOf = [&](int s) { return s == 0 ? contact[i].normal : more.normal[s - 1]; };
+  double normalForce[kMaxSurfaces] = {};
   std::uint8_t mask = 0;
   for (int sweep = 0; sweep < 4; ++sweep) {
     bool cancelled = false;
-    for (int s = 0; s < c.count; ++s) {
-      const float* nrm = c.normal[s];
+    for (int s = 0; s < surfaces; ++s) {
+      const float* nrm = normalOf(s);
       const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
       if (!(fn < 0.0)) continue;
       for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];
@@ -208,11 +216,11 @@ void ParticleSystem::applyCornerContact(std::size_t i, double* fi, double* drag)
   }
   // Coulomb friction against the sum of the normal forces, each with its surface's
   // coefficient, in the directions all the pressed surfaces leave free.
-  double limit = 0.0;
-  for (int s = 0; s < c.count; ++s) limit += c.friction[s] * normalForce[s];
+  double limit = contact[i].friction * normalForce[0];
+  for (int s = 1; s < surfaces; ++s) limit += more.friction[s - 1] * normalForce[s];
   if (!(limit > 0.0)) return;
-  double q[Contact::kMax][3];
-  const int m = contactBasis(c, mask, q);
+  double q[kMaxSurfaces][3];
+  const int m = contactBasis(contact[i], &more, mask, q);
   double vt[3] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
   projectOut(q, m, vt);
   applyFriction(i, fi, limit, vt, drag);
@@ -299,8 +307,8 @@ void ParticleSystem::jacobianProducts(const double* dx, const double* dv, double
 
 void ParticleSystem::addFrictionDrag(const double* d, double scale, double* out) const {
   for (std::size_t i : frictionList_) {
-    double q[Contact::kMax][3];
-    const int m = contactBasis(contact[i], pressed[i], q);
+    double q[kMaxSurfaces][3];
+    const int m = contactBasis(contact[i], moreContactsOf(i), pressed[i], q);
     double dt[3] = {d[3 * i], d[3 * i + 1], d[3 * i + 2]};
     projectOut(q, m, dt);  // P_t d, the tangential part
     const double c = scale * frictionDrag_[i];
@@ -316,8 +324,8 @@ void ParticleSystem::filter(double* a) const {
       if (invMass[i] == 0.0) {
         ai[0] = ai[1] = ai[2] = 0.0;
       } else if (contactsEnabled && resting[i] && pressed[i]) {
-        double q[Contact::kMax][3];
-        projectOut(q, contactBasis(contact[i], pressed[i], q), ai);
+        double q[kMaxSurfaces][3];
+        projectOut(q, contactBasis(contact[i], moreContactsOf(i), pressed[i], q), ai);
       }
     }
   });

@@ -36,6 +36,9 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   // has colliders; without them no contact code runs.
   double stickSpeed = 1e-3;      // tangential speed (m/s) below which a resting particle may stick
   bool contactsEnabled = false;  // the scene has colliders
+  // The scene's colliders can touch a particle more than once (several colliders, or a box):
+  // moreContacts is kept, one per particle (World::prepareContacts).
+  bool severalContacts = false;
 
   // Replaces the state (World::restore); the accumulators follow its particle count.
   void setParticleState(const ParticleState& s) {
@@ -43,6 +46,10 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
     f.resize(x.size());
   }
   const ParticleState& particleState() const { return *this; }
+  // Particle i's surfaces after its first this step, or null where the scene keeps none.
+  const MoreContacts* moreContactsOf(std::size_t i) const {
+    return moreContacts.empty() ? nullptr : &moreContacts[i];
+  }
 
   // Appends a particle with a fresh id; returns its index.
   std::size_t add(const ParticleInit& p);

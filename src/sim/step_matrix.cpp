@@ -92,10 +92,12 @@ void filterBlock(double* b, const double* nn) {
 // in `list` (blocks: xx, yy, zz, xy, xz, yz).
 void addFrictionBlocks(const std::vector<std::size_t>& list, const std::vector<double>& drag,
                        const std::vector<ParticleState::Contact>& contact,
+                       const std::vector<ParticleState::MoreContacts>& moreContacts,
                        const std::vector<std::uint8_t>& pressed, double h, double* blocks) {
   for (std::size_t i : list) {
-    double u[ParticleState::Contact::kMax][3];
-    const int m = contactBasis(contact[i], pressed[i], u);
+    double u[ParticleState::kMaxSurfaces][3];
+    const ParticleState::MoreContacts* more = moreContacts.empty() ? nullptr : &moreContacts[i];
+    const int m = contactBasis(contact[i], more, pressed[i], u);
     double diag[3] = {1.0, 1.0, 1.0};  // P_t = I - sum u uᵀ
     for (int j = 0; j < m; ++j)
       for (int k = 0; k < 3; ++k) diag[k] -= u[j][k] * u[j][k];
@@ -119,12 +121,13 @@ bool ParticleSystem::systemDiagonal(double* blocks) {
   }
   for (std::size_t k = 0; k < forces_.size(); ++k)
     if (forces_[k]->hasJacobians()) stepMatrix_[k]->addDiagonalBlocks(blocks);
-  addFrictionBlocks(frictionList_, frictionDrag_, contact, pressed, systemStep_, blocks);
+  addFrictionBlocks(frictionList_, frictionDrag_, contact, moreContacts, pressed, systemStep_,
+                    blocks);
   if (contactsEnabled)
     for (std::size_t i = 0; i < n; ++i) {
       if (!(resting[i] && pressed[i]) || invMass[i] == 0.0) continue;
-      double q[ParticleState::Contact::kMax][3];
-      const int m = contactBasis(contact[i], pressed[i], q);
+      double q[kMaxSurfaces][3];
+      const int m = contactBasis(contact[i], moreContactsOf(i), pressed[i], q);
       for (int j = 0; j < m; ++j) filterBlock(&blocks[6 * i], q[j]);  // S B S, q orthonormal
     }
   for (const Constraint& k : constraints_) filterBlock(&blocks[6 * k.i], k.n);
@@ -145,7 +148,8 @@ bool ParticleSystem::systemGraph(std::vector<SystemEdge>& edges, double* node) {
     if (!part.blockDiagonalSystem()) return false;
     part.addDiagonalBlocks(node);
   }
-  addFrictionBlocks(frictionList_, frictionDrag_, contact, pressed, systemStep_, node);
+  addFrictionBlocks(frictionList_, frictionDrag_, contact, moreContacts, pressed, systemStep_,
+                    node);
   return true;
 }
 

@@ -20,15 +20,18 @@ inline void unitNormal(const float* f, double* n) {
 }
 
 // An orthonormal basis q[0 .. m) of the span of the contact normals whose bit is set in
-// `mask` (Gram-Schmidt in double precision: the first is unitNormal() of its normal, a later
-// one within about 0.06° of the span already found adds nothing); returns m. I - sum q qᵀ is
-// then the projector onto the directions all those surfaces leave free.
-inline int contactBasis(const ParticleState::Contact& c, unsigned mask, double q[][3]) {
+// `mask` (bit 0: the first surface, `first`; bit k: more->normal[k - 1]; more may be null),
+// by Gram-Schmidt in double precision: the first is unitNormal() of its normal, a later one
+// within about 0.06° of the span already found adds nothing; returns m. I - sum q qᵀ is then
+// the projector onto the directions all those surfaces leave free.
+inline int contactBasis(const ParticleState::Contact& first,
+                        const ParticleState::MoreContacts* more, unsigned mask, double q[][3]) {
   int m = 0;
-  for (int s = 0; s < c.count; ++s) {
+  const int surfaces = 1 + (more ? more->count : 0);
+  for (int s = 0; s < surfaces; ++s) {
     if (!(mask & (1u << s))) continue;
     double n[3];
-    unitNormal(c.normal[s], n);
+    unitNormal(s == 0 ? first.normal : more->normal[s - 1], n);
     for (int j = 0; j < m; ++j) {
       const double d = n[0] * q[j][0] + n[1] * q[j][1] + n[2] * q[j][2];
       for (int k = 0; k < 3; ++k) n[k] -= d * q[j][k];

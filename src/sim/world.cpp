@@ -78,8 +78,7 @@ double World::integrate(double hMax) {
 void World::collide() {
   if (colliders.empty()) return;
   std::fill(particles.resting.begin(), particles.resting.end(), std::uint8_t{0});
-  particles.stickSpeed = restSpeed;
-  particles.contactsEnabled = true;
+  prepareContacts();
   const double* prev = xPrev_.size() == particles.x.size() ? xPrev_.data() : nullptr;
   // Corners: pushing a particle out of one collider can push it into another (a wedge of
   // two planes), so repeat until no collider had to move anyone (a box of six axis-aligned
@@ -96,6 +95,15 @@ void World::collide() {
     if (moved == 0) return;
   }
   if (colliders.size() > 1 && prev != nullptr) restoreLegalPositions(prev);
+}
+
+void World::prepareContacts() {
+  ParticleSystem& ps = particles;
+  ps.stickSpeed = restSpeed;
+  ps.contactsEnabled = true;
+  ps.severalContacts = colliders.size() > 1 || !colliders.front()->oneSurface();
+  if (ps.severalContacts && ps.moreContacts.size() != ps.count())
+    ps.moreContacts.resize(ps.count());
 }
 
 void World::restoreLegalPositions(const double* prev) {

@@ -111,6 +111,9 @@ class World {
   void collide();
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);
   void restoreLegalPositions(const double* prev);
+  // The contact settings of a step with colliders: the sticking speed, contacts on, and room
+  // for several surfaces per particle where the colliders can give them (severalContacts).
+  void prepareContacts();
   void ageAndRemove(double h);
   void emit(double t0, double h);
   // The cloth meshes; removes from the sphere list the particles of cloths drawn as a

@@ -54,10 +54,7 @@ void World::integrateAndCollideBlocks(double h) {
   Collider* collider = colliders.empty() ? nullptr : colliders.front().get();
   const bool keepPrev = collider && collider->needsPrevious();
   if (keepPrev) xPrev_.resize(ps.x.size());
-  if (collider) {
-    ps.stickSpeed = restSpeed;
-    ps.contactsEnabled = true;
-  }
+  if (collider) prepareContacts();
   if (!blockWorkers_ || blockWorkers_->method != integrator->name()) {
     blockWorkers_ = std::make_shared<BlockWorkers>();
     blockWorkers_->method = std::string(integrator->name());
