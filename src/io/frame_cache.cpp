@@ -356,6 +356,21 @@ void encodeFrame(const Frame& f, const TraceRows& r, std::uint64_t key, std::str
     w.scalar<float>(s.radius);
     w.fixed(s.color);
   }
+  w.scalar<std::uint32_t>(static_cast<std::uint32_t>(f.boxes.size()));
+  for (const BoxDraw& b : f.boxes) {
+    w.fixed(b.min);
+    w.fixed(b.max);
+    w.fixed(b.color);
+    w.scalar<float>(b.opacity);
+  }
+  w.scalar<std::uint32_t>(static_cast<std::uint32_t>(f.planes.size()));
+  for (const PlaneDraw& p : f.planes) {
+    w.fixed(p.center);
+    w.fixed(p.u);
+    w.fixed(p.v);
+    w.fixed(p.color);
+    w.scalar<float>(p.opacity);
+  }
   w.scalar<double>(r.t);
   w.array(r.ids);
   w.array(r.x);
@@ -439,6 +454,21 @@ void decodeFrame(const std::string& bytes, const std::string& name, Frame& f, Tr
     s.radius = in.scalar<float>();
     in.fixed(s.color);
   }
+  f.boxes.resize(in.count(10 * 4));
+  for (BoxDraw& b : f.boxes) {
+    in.fixed(b.min);
+    in.fixed(b.max);
+    in.fixed(b.color);
+    b.opacity = in.scalar<float>();
+  }
+  f.planes.resize(in.count(13 * 4));
+  for (PlaneDraw& p : f.planes) {
+    in.fixed(p.center);
+    in.fixed(p.u);
+    in.fixed(p.v);
+    in.fixed(p.color);
+    p.opacity = in.scalar<float>();
+  }
   r.t = in.scalar<double>();
   in.array(r.ids);
   in.array(r.x);
@@ -470,6 +500,9 @@ std::string manifestText(const CacheManifest& m) {
     << "seed " << m.seed << '\n'
     << "frames " << m.frames << '\n'
     << "size " << m.width << 'x' << m.height << '\n'
+    << "camera " << m.camera << '\n'
+    << "video_crf " << m.videoCrf << '\n'
+    << "video_preset " << m.videoPreset << '\n'
     << "key " << hex64(m.key) << '\n'
     << "bytes " << m.bytes << '\n';
   std::string text = s.str();
@@ -527,6 +560,12 @@ CacheManifest parseManifest(const std::string& text, const std::string& name) {
       m.frames = std::atoi(v.c_str());
     else if (k == "size")
       std::sscanf(v.c_str(), "%dx%d", &m.width, &m.height);
+    else if (k == "camera")
+      m.camera = v;
+    else if (k == "video_crf")
+      m.videoCrf = std::atoi(v.c_str());
+    else if (k == "video_preset")
+      m.videoPreset = v;
     else if (k == "key")
       m.key = std::strtoull(v.c_str(), nullptr, 16);
     else if (k == "bytes")
@@ -629,13 +668,12 @@ void FrameCacheWriter::finish() {
 
 // ---- reader ---------------------------------------------------------------------------
 
-FrameCacheReader::FrameCacheReader(std::string dir) : dir_(withoutTrailingSlash(dir).string()) {
+FrameCacheReader::FrameCacheReader(std::string dir, const std::string& flag)
+    : dir_(withoutTrailingSlash(dir).string()) {
   std::error_code ec;
   if (!fs::is_directory(dir_, ec))
-    throw InputError("--from-cache " + dir_ +
-                     ": no such folder (make it with partsim simulate "
-                     "SCENE --cache " +
-                     dir_ + ")");
+    throw InputError(flag + " " + dir_ +
+                     ": no such folder (make it with partsim simulate SCENE --cache " + dir_ + ")");
   const std::string name = (fs::path(dir_) / "manifest").string();
   manifest_ = parseManifest(readAll(name, ""), name);
 }

@@ -96,6 +96,8 @@ class ParticleContacts {
     double lambdaN, lambdaT[3];  // the contact pass's accumulated impulses
     std::uint64_t keyA, keyB;    // ParticleState::ContactImpulse key
     std::uint8_t frozen;         // in the shock propagation: 1 = i does not move, 2 = j does not
+    std::uint8_t surface;        // a collider's: which of its surfaces (SurfacePoint::id)
+    double plane;                // a collider's: its surface's tangent plane is n·x = plane
   };
   struct Range {  // contacts_[projOrder_[begin .. end)] of the level schedule; parallel or not
     std::size_t begin, end;

@@ -36,6 +36,9 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   // has colliders; without them no contact code runs.
   double stickSpeed = 1e-3;      // tangential speed (m/s) below which a resting particle may stick
   bool contactsEnabled = false;  // the scene has colliders
+  // The scene's colliders can touch a particle more than once (several colliders, or a box):
+  // moreContacts is kept, one per particle (World::prepareContacts).
+  bool severalContacts = false;
 
   // Replaces the state (World::restore); the accumulators follow its particle count.
   void setParticleState(const ParticleState& s) {
@@ -43,6 +46,10 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
     f.resize(x.size());
   }
   const ParticleState& particleState() const { return *this; }
+  // Particle i's surfaces after its first this step, or null where the scene keeps none.
+  const MoreContacts* moreContactsOf(std::size_t i) const {
+    return moreContacts.empty() ? nullptr : &moreContacts[i];
+  }
 
   // Appends a particle with a fresh id; returns its index.
   std::size_t add(const ParticleInit& p);
@@ -112,8 +119,15 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
  private:
   void applyForces();                         // step 2 of derivEval: every force object, timed
   void gatherAccelerations(double* a) const;  // a = f/m, 3 per particle
-  // Coulomb friction on resting particle i with accumulator fi, pressed with normal force N.
-  void applyFriction(std::size_t i, double* fi, double normalForce, double* drag);
+  // The contact forces of resting particle i on several surfaces at once (a corner), its
+  // accumulator fi: each surface's normal force, and friction against their sum.
+  void applyCornerContact(std::size_t i, double* fi, double* drag);
+  // Coulomb friction on resting particle i with accumulator fi (its normal forces already
+  // cancelled), limit = mu·N (summed over its surfaces), vt its tangential velocity.
+  // Inlined into its callers (applyContactForces, applyCornerContact; per resting particle
+  // and evaluation): as a call it cost 5 % of a scene at rest (docs/bench-history.md).
+  [[gnu::always_inline]] inline void applyFriction(std::size_t i, double* fi, double limit,
+                                                   const double* vt, double* drag);
   // out += scale · c P_t d for the sliding particles (frictionList_): the friction drag's
   // product, -∂f/∂v scaled (jacobianProducts: -1; systemProduct: h).
   void addFrictionDrag(const double* d, double scale, double* out) const;

@@ -40,6 +40,8 @@ class World {
   // (empty: no mesh work at all). Cloth particles are permanent (see `permanent`).
   std::vector<ClothMesh> cloths;
   std::vector<SphereDraw> shownSpheres;  // sphere colliders with `show = true`, drawn as is
+  std::vector<BoxDraw> shownBoxes;       // box colliders with `show = true`
+  std::vector<PlaneDraw> shownPlanes;    // plane colliders with `show = true` (finite patches)
   // Particles [0, permanent) are the scene's fixed ones ([[particle]], [[particles]],
   // [[cloth]], built before any emitted particle): they never die, so removal (stable
   // compaction of the dead emitted particles after them) never shifts their indices, and
@@ -117,6 +119,9 @@ class World {
   void collide(double h);
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);
   void restoreLegalPositions(const double* prev);
+  // The contact settings of a step with colliders: the sticking speed, contacts on, and room
+  // for several surfaces per particle where the colliders can give them (severalContacts).
+  void prepareContacts();
   void ageAndRemove(double h);
   void emit(double t0, double h);
   // The cloth meshes; removes from the sphere list the particles of cloths drawn as a
