@@ -107,24 +107,26 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
   dSlow_ = 0.25 * rMax_;
   grid_.build(x0, n, std::max(2.0 * rMax_, 1e-12));
   bodies_.resize(n);
+  motion_.resize(n);
   parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const std::uint32_t p = grid_.point(k);
       Body& B = bodies_[k];
+      Motion& M = motion_[k];
       for (int d = 0; d < 3; ++d) {
         B.x[d] = x0[3 * p + d];
-        B.v[d] = ps.v[3 * p + d];
+        M.v[d] = ps.v[3 * p + d];
         B.shift[d] = 0.0;
       }
       B.tau = 0.0;
-      B.invMass = ps.invMass[p];
+      M.invMass = ps.invMass[p];
       B.radius = ps.radius[p];
       // A partner j can come near this body i in the step only if |x0_j − x0_i| <=
       // (r_i + r_j)(1 + margin) + h|v_i| + h|v_j|, with r_j <= rMax. A slow body (h|v| <=
       // dSlow) looks for slow partners only, as far as two slow ones can reach: each of a
       // slow pair finds the other. A fast one looks as far as the fastest can reach, and
       // finds every partner (the slow ones do not look for it).
-      const double d = h * std::sqrt(dot(B.v, B.v));
+      const double d = h * std::sqrt(dot(M.v, M.v));
       B.fast = d > dSlow_;
       B.reach = (1.0 + 2.0 * kMargin) * (B.radius + rMax_) + (B.fast ? d + dMax_ : 2.0 * dSlow_);
       B.particle = p;
@@ -166,8 +168,9 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& 
     if (other == k || (bodies_[other].fast && (!self.fast || other < k))) return;
     const std::size_t ka = std::min(k, other), kb = std::max(k, other);
     const Body &A = bodies_[ka], &B = bodies_[kb];
-    if (A.invMass == 0.0 && B.invMass == 0.0) return;  // two pinned particles
-    if (A.group != 0 && A.group == B.group) return;    // the same cloth
+    const Motion &MA = motion_[ka], &MB = motion_[kb];
+    if (MA.invMass == 0.0 && MB.invMass == 0.0) return;  // two pinned particles
+    if (A.group != 0 && A.group == B.group) return;      // the same cloth
     // Swept test: d(s) = d0 + s·dv, the centres' offset along the step; the first s in
     // [0, 1] with |d(s)| <= R + margin (a contact), and with |d(s)| <= R + slop (an impact),
     // from |d(s)|² = (R + ·)².
@@ -175,7 +178,7 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& 
     double d0[3], dv[3];
     for (int d = 0; d < 3; ++d) {
       d0[d] = B.x[d] - A.x[d];
-      dv[d] = h * (B.v[d] - A.v[d]);
+      dv[d] = h * (MB.v[d] - MA.v[d]);
     }
     const auto firstWithin = [&](double distance) {  // 2: never within it in the step
       const double c = dot(d0, d0) - distance * distance;
@@ -201,7 +204,7 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& 
     for (int d = 0; d < 3; ++d) ct.n[d] = len > 0.0 ? p[d] / len : (d == 1 ? 1.0 : 0.0);
     ct.gap = dot(ct.n, d0) - R;
     ct.toi = touch;
-    ct.massN = 1.0 / (A.invMass + B.invMass);
+    ct.massN = 1.0 / (MA.invMass + MB.invMass);
     ct.e = params_.restitution;
     ct.mu = params_.friction;
     const std::uint64_t ia = ids_[A.particle], ib = ids_[B.particle];
@@ -214,11 +217,12 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& 
 void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
                                   std::vector<Contact>& out) const {
   const Body& B = bodies_[k];
-  if (B.invMass == 0.0) return;
+  const Motion& M = motion_[k];
+  if (M.invMass == 0.0) return;
   const Collider& col = *statics_[s].collider;
   const double slop = kSlop * 2.0 * B.radius, margin = kMargin * 2.0 * B.radius;
   const double d0 = col.distance(B.x) - B.radius;
-  const double step[3] = {h * B.v[0], h * B.v[1], h * B.v[2]};
+  const double step[3] = {h * M.v[0], h * M.v[1], h * M.v[2]};
   const double L = std::sqrt(dot(step, step));
   if (d0 - L > margin) return;  // too far to come near it in the step
   // Conservative advancement (the distance is 1-Lipschitz): step along the path by the
@@ -248,7 +252,7 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
     ct.toi = ct.gap <= slop                        ? 0.0
              : rate < 0.0 && ct.gap + rate <= slop ? (slop - ct.gap) / rate
                                                    : 2.0;
-    ct.massN = 1.0 / B.invMass;
+    ct.massN = 1.0 / M.invMass;
     ct.e = statics_[s].surface.restitution;
     ct.mu = statics_[s].surface.friction;
     ct.keyA = ids_[B.particle];
@@ -358,17 +362,17 @@ long long ParticleContacts::eachColour(Fn&& fn) {
 }
 
 void ParticleContacts::applyImpulse(const Contact& c, const double* p) {
-  Body& J = bodies_[c.j];
+  Motion& J = motion_[c.j];
   for (int d = 0; d < 3; ++d) J.v[d] += J.invMass * p[d];
   if (c.i == kStatic) return;
-  Body& I = bodies_[c.i];
+  Motion& I = motion_[c.i];
   for (int d = 0; d < 3; ++d) I.v[d] -= I.invMass * p[d];
 }
 
 // The relative velocity v_j − v_i of a contact (the surface does not move).
 namespace {
-template <class B>
-void relativeVelocity(const B* I, const B& J, double* u) {
+template <class M>
+void relativeVelocity(const M* I, const M& J, double* u) {
   for (int d = 0; d < 3; ++d) u[d] = J.v[d] - (I ? I->v[d] : 0.0);
 }
 }  // namespace
@@ -376,10 +380,9 @@ void relativeVelocity(const B* I, const B& J, double* u) {
 // --- 2. collision pass: restitution -------------------------------------------------------
 
 bool ParticleContacts::collide(Contact& c, double h, double restSpeed) {
-  const Body* I = c.i == kStatic ? nullptr : &bodies_[c.i];
-  Body& J = bodies_[c.j];
+  const Motion* MI = c.i == kStatic ? nullptr : &motion_[c.i];
   double u[3];
-  relativeVelocity(I, J, u);
+  relativeVelocity(MI, motion_[c.j], u);
   const double un = dot(u, c.n);
   // Not touching in the step, separating, or too slow to bounce.
   if (c.toi > 1.0 || un >= 0.0 || -c.e * un < restSpeed) return false;
@@ -396,13 +399,14 @@ bool ParticleContacts::collide(Contact& c, double h, double restSpeed) {
   // The impulse acts from the time of impact on: x = x0 + h v + shift, shift = −t·h·Δv. Its
   // time t is the contact's time of impact, or later: the time the velocity that made it
   // arrived (a row of touching balls passes an impulse on at the moment it was struck).
+  Body& J = bodies_[c.j];
+  Body* I = MI ? &bodies_[c.i] : nullptr;
   const double t = std::max({c.toi, J.tau, I ? I->tau : 0.0});
-  for (int d = 0; d < 3; ++d) J.shift[d] -= t * h * J.invMass * p[d];
+  for (int d = 0; d < 3; ++d) J.shift[d] -= t * h * motion_[c.j].invMass * p[d];
   J.tau = t;
   if (I) {
-    Body& Iw = bodies_[c.i];
-    for (int d = 0; d < 3; ++d) Iw.shift[d] += t * h * Iw.invMass * p[d];
-    Iw.tau = t;
+    for (int d = 0; d < 3; ++d) I->shift[d] += t * h * MI->invMass * p[d];
+    I->tau = t;
   }
   return true;
 }
@@ -415,9 +419,9 @@ void ParticleContacts::collisionPass(double h, double restSpeed) {
 // --- 3. contact pass: e = 0, warm-started sequential impulses ------------------------------
 
 void ParticleContacts::solveContact(Contact& c, double h) {
-  const Body* I = c.i == kStatic ? nullptr : &bodies_[c.i];
+  const Motion* I = c.i == kStatic ? nullptr : &motion_[c.i];
   double u[3];
-  relativeVelocity(I, bodies_[c.j], u);
+  relativeVelocity(I, motion_[c.j], u);
   // Normal: u_n >= −max(gap, 0)/h (it may close its gap in the step, no more), λ_n >= 0.
   const double target = -std::max(c.gap, 0.0) / h;
   const double un = dot(u, c.n);
@@ -474,14 +478,14 @@ void ParticleContacts::contactPass(double h) {
 // start) are left as the iterations found them.
 bool ParticleContacts::shock(Contact& c, double h) {
   if (c.i != kStatic && c.frozen == 0) return false;  // a pair of one level: done already
-  Body& J = bodies_[c.j];
-  Body* I = c.i == kStatic ? nullptr : &bodies_[c.i];
+  Motion& J = motion_[c.j];
+  Motion* I = c.i == kStatic ? nullptr : &motion_[c.i];
   double u[3];
   relativeVelocity(I, J, u);
   const double deficit = -std::max(c.gap, 0.0) / h - dot(u, c.n);
   if (!(deficit > 0.0)) return false;
   const bool jMoves = !I || c.frozen == 1;
-  Body& upper = jMoves ? J : *I;
+  Motion& upper = jMoves ? J : *I;
   for (int d = 0; d < 3; ++d) upper.v[d] += (jMoves ? deficit : -deficit) * c.n[d];
   return true;
 }
@@ -605,8 +609,8 @@ bool ParticleContacts::project(Contact& c) {
   }
   const double move = -C * c.massN;
   for (int a = 0; a < 3; ++a) {
-    J.x[a] += move * J.invMass * dir[a];
-    I.x[a] -= move * I.invMass * dir[a];
+    J.x[a] += move * motion_[c.j].invMass * dir[a];
+    I.x[a] -= move * motion_[c.i].invMass * dir[a];
   }
   return true;
 }
@@ -636,7 +640,7 @@ void ParticleContacts::positionPass(double h) {
     for (std::size_t k = b; k < e; ++k) {
       if (!inContact_[k]) continue;
       Body& B = bodies_[k];
-      for (int d = 0; d < 3; ++d) B.x[d] += h * B.v[d] + B.shift[d];
+      for (int d = 0; d < 3; ++d) B.x[d] += h * motion_[k].v[d] + B.shift[d];
     }
   });
   projectAll();
@@ -649,7 +653,7 @@ void ParticleContacts::scatter(ParticleSystem& ps) const {
       const Body& B = bodies_[k];
       for (int d = 0; d < 3; ++d) {
         ps.x[3 * B.particle + d] = B.x[d];
-        ps.v[3 * B.particle + d] = B.v[d];
+        ps.v[3 * B.particle + d] = motion_[k].v[d];
       }
     }
   });

@@ -73,17 +73,19 @@ class ParticleContacts {
  private:
   static constexpr std::uint32_t kStatic = ~std::uint32_t{0};
 
-  struct Body {       // one particle, in grid order
-    double x[3];      // x0; after the solve, the end position
-    double v[3];      // the integrator's velocity, then corrected
-    double shift[3];  // position correction of the impacts (impulses act from their time on)
+  struct Motion {  // what the velocity passes read and write of a body (parallel to bodies_)
+    double v[3];   // the integrator's velocity, then corrected
     double invMass;
+  };
+  struct Body {       // the rest of a particle, in grid order
+    double x[3];      // x0; after the solve, the end position
+    double shift[3];  // position correction of the impacts (impulses act from their time on)
     double radius;
     double reach;  // how far (m) from x0 it looks for contact partners' x0
-    bool fast;     // it moves more than dSlow_ in the step
     double tau;    // the fraction of the step from which its velocity holds (impacts)
     std::uint32_t particle;
     std::uint32_t group;  // 0: none; g: in addGroup's g-th range
+    bool fast;            // it moves more than dSlow_ in the step
   };
   struct Contact {
     std::uint32_t i, j;      // bodies; i = kStatic for a collider (j is the particle)
@@ -146,6 +148,7 @@ class ParticleContacts {
   double rMax_ = 0.0, dMax_ = 0.0;  // largest radius, largest step displacement h|v|
   double dSlow_ = 0.0;              // displacements up to this are slow (a quarter of rMax)
   std::vector<Body> bodies_;
+  std::vector<Motion> motion_;  // parallel to bodies_
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Contact>> chunkContacts_;
   std::vector<Contact> contacts_;          // in colour order
