@@ -18,10 +18,11 @@ WALL = 0.006      # divider thickness, m
 HALF_W = (ROWS + 1) / 2 * D   # the board's half width: the outer bins' walls
 HALF_Z = BALL_R * 1.1         # the board's half depth: one layer of balls between the glass
 BALLS = 100
-RATE = 12.0
+RATE = 14.0
 PEG_E = 0.3      # restitution of the pegs: balls bounce a little (0 lets them slide on around
              # the peg and keep going one way; 0.6 sends them over several pegs)
-GLASS_MU = 0.3   # friction of the glass and the floor
+GLASS_MU = 0.0   # the glass and the floor are frictionless: with friction 0.3, two balls
+                 # pressed against opposite panes by their contact stayed wedged on a peg
 
 def vec(v):
     return "[" + ", ".join(f"{c:.4f}".rstrip("0").rstrip(".") if c != 0 else "0.0" for c in v) + "]"
@@ -36,7 +37,7 @@ w(f"""# galton.toml — a Galton board: {BALLS} balls fall one after another ont
 
 [scene]
 name = "galton"
-duration = 13.0
+duration = 10.0
 fps = 30
 seed = 7
 

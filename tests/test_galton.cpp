@@ -45,9 +45,9 @@ TEST(Galton, BinCountsFollowTheBinomialDistribution) {
     ++counts[static_cast<std::size_t>(k)];
     ++inBins;
   }
-  // Nearly every ball has landed (a ball balanced on a peg may stay there).
+  // Every ball has landed (allowing for two still on their way down).
   ASSERT_GE(ps.count(), 100u);
-  EXPECT_GE(inBins, 95) << "balls left above the bins";
+  EXPECT_GE(inBins, 98) << "balls left above the bins";
 
   // Chi-square with the outer bins pooled so that every category expects at least 5 balls:
   // {0, 1, 2}, 3, 4, 5, {6, 7, 8}; 5 categories, 4 degrees of freedom, whose 1 % critical
