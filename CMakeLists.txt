@@ -7,7 +7,7 @@ project(partsim VERSION 0.1.0 LANGUAGES C CXX)
 #   partsim_core    Frame, Image, errors, core/version.h      (header-only) -> Threads
 #   partsim_solvers integrators behind the solver interface    -> core, Eigen, Threads
 #   partsim_sim     particles, forces, colliders, emitters      -> solvers
-#   partsim_scene   TOML -> SceneSpec -> World                  -> sim, toml++ (private)
+#   partsim_scene   TOML -> SceneSpec -> World                  -> sim, toml++ (headers, private)
 #   partsim_render  GL context (OSMesa or EGL, dlopened), shaders, passes -> core, GLM
 #   partsim_io      PNG, MP4, trace CSV, image diff             -> core, stb, libav* (private)
 #   partsim_lib     all of the above, what the CLI, the tests and the benchmarks link
@@ -87,7 +87,11 @@ target_compile_options(partsim_sim PRIVATE ${PARTSIM_FP_FLAGS})
 # ---- scene (TOML) ----------------------------------------------------------------
 file(GLOB_RECURSE PARTSIM_SCENE_SOURCES CONFIGURE_DEPENDS src/scene/*.cpp)
 add_library(partsim_scene STATIC ${PARTSIM_SCENE_SOURCES})
-target_link_libraries(partsim_scene PUBLIC partsim_sim PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(partsim_scene PUBLIC partsim_sim)
+# toml++ from its headers only: src/scene/toml_impl.cpp compiles the parser with partsim's own
+# internal checks (src/scene/toml.h says why); Debian's libtomlplusplus.so is not linked.
+get_target_property(PARTSIM_TOML_INCLUDE tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(partsim_scene SYSTEM PRIVATE ${PARTSIM_TOML_INCLUDE})
 
 # ---- render (GLM; OSMesa/EGL opened at run time; shaders embedded at build time) -----
 file(GLOB PARTSIM_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.glsl)
@@ -158,7 +162,7 @@ install(FILES ${PROJECT_BINARY_DIR}/partsimConfig.cmake
         ${PROJECT_BINARY_DIR}/partsimConfigVersion.cmake DESTINATION ${PARTSIM_CMAKE_DIR})
 
 # partsim.pc: the same dependencies as pkg-config modules (every one has a .pc on Debian 12).
-set(PARTSIM_PC_REQUIRES "eigen3 >= 3.3, glm, tomlplusplus >= 3, zlib")
+set(PARTSIM_PC_REQUIRES "eigen3 >= 3.3, glm, zlib")
 foreach(spec IN LISTS PARTSIM_PKG_EXPORT)
   string(REGEX REPLACE "^[^=]*=" "" mods "${spec}")
   string(REPLACE "," ", " mods "${mods}")

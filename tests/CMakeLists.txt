@@ -19,7 +19,7 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,
   # which CI also runs under ASan + UBSan.
-  if(name MATCHES "^test_(cli|gallery|diff_dirs|shards)$")
+  if(name MATCHES "^test_(cli|gallery|diff_dirs|shards|faults)$")
     set(label e2e)
   elseif(name MATCHES "^test_stability")
     set(label stability)

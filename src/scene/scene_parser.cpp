@@ -1,8 +1,6 @@
 // scene_parser.cpp — TOML (toml++) -> SceneSpec, validating every value as it is read
 // (table_reader.h). Each table has its read*() function; [[force]], [[collider]] and
 // [[field]] types are read by their registry entries (scene_types.h).
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -16,6 +14,8 @@
 #include "scene/scene_spec.h"
 #include "scene/scene_types.h"
 #include "scene/table_reader.h"
+#include "scene/toml.h"
+#include "scene/toml_guard.h"
 #include "sim/cloth.h"
 #include "solvers/integrator.h"
 
@@ -461,8 +461,10 @@ void readEmitter(TableReader& r, SceneSpec& s) {
   s.emitters.push_back(e);
 }
 
-// The parsed TOML document; a syntax error is an InputError naming file:line:column.
+// The parsed TOML document; a syntax error is an InputError naming file:line:column. The
+// guard (toml_guard.h) sees the text first: toml++ 3.3.0 crashes on some of what it refuses.
 toml::table parseToml(const std::string& text, const std::string& path) {
+  guardTomlText(text, path);
   try {
     return toml::parse(text, path);
   } catch (const toml::parse_error& e) {
@@ -470,6 +472,9 @@ toml::table parseToml(const std::string& text, const std::string& path) {
     s << path << ":" << e.source().begin.line << ":" << e.source().begin.column
       << ": TOML syntax error: " << e.description();
     throw InputError(s.str());
+  } catch (const TomlCheckFailed& e) {
+    throw InputError(path + ": the TOML parser failed on this file (" + e.what() +
+                     "); it is not valid TOML");
   }
 }
 
@@ -572,10 +577,15 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
 SceneSpec parseScene(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the scene file (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Not past the limit (a huge file, /dev/zero): the guard refuses it with the rest unread.
+  std::string text;
+  std::vector<char> chunk(std::size_t{1} << 16);
+  while (in && text.size() <= TomlLimits::kMaxFileBytes) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+  }
   if (in.bad()) throw InputError(path + ": cannot read the scene file");
-  return parseSceneText(ss.str(), path);
+  return parseSceneText(text, path);
 }
 
 void validateOverrides(const SceneSpec& s) {

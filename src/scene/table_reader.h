@@ -4,11 +4,11 @@
 // makes any key left unread an error with the nearest known name suggested.
 #pragma once
 
-#include <toml++/toml.h>
-
 #include <array>
 #include <string>
 #include <vector>
+
+#include "scene/toml.h"
 
 namespace partsim {
 

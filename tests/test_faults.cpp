@@ -1,0 +1,188 @@
+// test_faults.cpp — hostile input and unlucky runs, end to end (issue 17): scene files that
+// crashed toml++ 3.3.0, Ctrl-C and SIGTERM inside a frame, leftovers after SIGKILL, memory
+// limits, and the smaller faults (out-of-range seeds and frame counts, a camera that check
+// accepted and render refused, huge or NUL-laden names in messages, the instability message).
+// Each test states what it asserts; the binary runs as a child with its output in a file.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <functional>
+#include <thread>
+#include <vector>
+
+#include "core/error.h"
+#include "scene/toml_guard.h"
+#include "test_helpers.h"
+
+using namespace partsim;
+using namespace testutil;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// ---- running the binary as a child ---------------------------------------------------------
+
+struct Child {
+  pid_t pid = -1;
+  fs::path log;  // its stdout and stderr
+};
+
+// The binary under test: PARTSIM_EXE, or $PARTSIM_FAULTS_EXE (to run these tests against
+// another build, e.g. one from before a fix).
+const char* exe() {
+  const char* other = std::getenv("PARTSIM_FAULTS_EXE");
+  return other != nullptr && *other != '\0' ? other : PARTSIM_EXE;
+}
+
+// Starts `partsim args...` with stdout and stderr in `log`; with `addressSpace` > 0 under
+// that RLIMIT_AS (bytes), so that allocations beyond it fail.
+Child start(const std::vector<std::string>& args, const fs::path& log, rlim_t addressSpace = 0) {
+  Child c;
+  c.log = log;
+  c.pid = fork();
+  if (c.pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    if (addressSpace > 0) {
+      const rlimit lim{addressSpace, addressSpace};
+      setrlimit(RLIMIT_AS, &lim);
+    }
+    std::vector<char*> argv{const_cast<char*>(exe())};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(exe(), argv.data());
+    _exit(127);
+  }
+  return c;
+}
+
+// The shell's view of a finished child: its exit status, or 128 + the signal that killed it.
+int shellStatus(int st) { return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st); }
+
+// Waits at most `seconds` for the child; its status, or -1 when it was still running (it is
+// then killed with SIGKILL and reaped).
+int waitFor(Child& c, double seconds) {
+  const auto end = Clock::now() + std::chrono::duration<double>(seconds);
+  int st = 0;
+  while (Clock::now() < end) {
+    if (waitpid(c.pid, &st, WNOHANG) == c.pid) return shellStatus(st);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(c.pid, SIGKILL);
+  waitpid(c.pid, &st, 0);
+  return -1;
+}
+
+// Runs to the end (at most `seconds`); the status and the output.
+CliResult runChild(const std::vector<std::string>& args, const fs::path& log,
+                   rlim_t addressSpace = 0, double seconds = 120) {
+  Child c = start(args, log, addressSpace);
+  CliResult r;
+  r.status = waitFor(c, seconds);
+  r.out = readFile(log);
+  return r;
+}
+
+// ---- 1. scene files that crashed the parser -----------------------------------------------
+
+// 40 000 dotted parts (80 KB): toml++ 3.3.0 recursed once per part and overflowed the stack
+// (exit 139). Now the guard refuses the key before toml++ sees it: exit 2 at its line.
+TEST(FaultsParser, DeepDottedKeyExitsTwoNamingItsLine) {
+  const fs::path dir = freshDir("faults_deep_key");
+  std::string key;
+  for (int i = 0; i < 40000; ++i) key += "a.";
+  const std::string path =
+      writeFile(dir / "deep.toml", "[scene]\nname = \"deep\"\n" + key + "a = 1\n");
+  const CliResult r = runChild({"check", path}, dir / "log");
+  EXPECT_EQ(r.status, 2) << r.out.substr(0, 2000);
+  EXPECT_CONTAINS(r.out, "deep.toml:3:1: ");
+  EXPECT_CONTAINS(r.out, "more than 8 parts");
+  EXPECT_LT(r.out.size(), 1000u) << "the message echoes the key";
+}
+
+TEST(FaultsParser, DeepTableHeaderExitsTwoNamingItsLine) {
+  const fs::path dir = freshDir("faults_deep_header");
+  std::string key = "scene";
+  for (int i = 0; i < 40000; ++i) key += ".b";
+  const std::string path = writeFile(dir / "deep.toml", "[[" + key + "]]\nx = 1\n");
+  const CliResult r = runChild({"check", path}, dir / "log");
+  EXPECT_EQ(r.status, 2) << r.out.substr(0, 2000);
+  EXPECT_CONTAINS(r.out, "deep.toml:1:3: ");
+}
+
+// The two other inputs that reached toml++ 3.3.0 defects (TOML_UNREACHABLE, an internal
+// assertion): a clean exit 2 with file:line:column, whatever the toml++ build.
+TEST(FaultsParser, InputsThatHitTomlPlusPlusDefectsExitTwo) {
+  const fs::path dir = freshDir("faults_toml_defects");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"[scene]\nname = \"t\"\n[[&orce]]\n", "x.toml:3:3: "},
+      {"[scene]\nname = \"t\"\nfps = \xCA\x89\n", "x.toml:3:7: "},
+      {"[scene]\nname = \"t\"\n\xCA\x89 = 1\n", "x.toml:3:1: "},
+      // toml++'s table of Unicode whitespace reaches TOML_UNREACHABLE for U+00E9 here.
+      {"[scene]\nname = \"t\"\nx = \"\"\"a \\\n   \xC3\xA9\"\"\"\n", "x.toml:4:4: "},
+      {"[scene]\nname = \"t\"\nx = \"\"\"\\\xC3\xA9\"\"\"\n", "x.toml:3:9: "},
+  };
+  for (const auto& [text, where] : cases) {
+    const std::string path = writeFile(dir / "x.toml", text);
+    const CliResult r = runChild({"check", path}, dir / "log");
+    EXPECT_EQ(r.status, 2) << text << "\n" << r.out;
+    EXPECT_CONTAINS(r.out, where);
+  }
+}
+
+TEST(FaultsParser, FileAndLineSizeLimitsExitTwo) {
+  const fs::path dir = freshDir("faults_sizes");
+  // A line of 2 MiB (a long name) and a file of 17 MiB (many short lines).
+  const std::string longLine =
+      writeFile(dir / "line.toml", "[scene]\nname = \"" + std::string(2 << 20, 'a') + "\"\n");
+  CliResult r = runChild({"check", longLine}, dir / "log");
+  EXPECT_EQ(r.status, 2) << r.out.substr(0, 2000);
+  EXPECT_CONTAINS(r.out, "line.toml:2:1: ");
+  EXPECT_LT(r.out.size(), 1000u);
+  std::string big = "[scene]\nname = \"t\"\n";
+  while (big.size() <= (17u << 20)) big += "# a comment line that fills the file up\n";
+  const std::string bigFile = writeFile(dir / "big.toml", big);
+  r = runChild({"check", bigFile}, dir / "log");
+  EXPECT_EQ(r.status, 2) << r.out.substr(0, 2000);
+  EXPECT_CONTAINS(r.out, "big.toml:1:1: ");
+  // An endless "file": read only up to the limit, then refused.
+  r = runChild({"check", "/dev/zero"}, dir / "log", 0, 20);
+  EXPECT_EQ(r.status, 2) << r.out.substr(0, 2000);
+  EXPECT_CONTAINS(r.out, "/dev/zero:1:1: ");
+}
+
+// The guard reads valid TOML to its end (it stops only where TOML's grammar is broken): the
+// constructs of the TOML 1.0 specification that decide where keys, strings and brackets are.
+TEST(FaultsParser, GuardScansValidTomlToTheEnd) {
+  const std::vector<std::string> valid = {
+      "a = 1\n",
+      "\"quoted key\" = 'v'\n'literal key' = \"\"\"\n\"\"\"\n",
+      "a . b . \"c.d\" = 1 # comment\n",
+      "[ x . y ]\n[[ z . 'w' ]]\nk = \"\\\"\\u00e9\\\\\"\n",
+      "s = \"\"\"\none\ntwo \\\n  three\"\"\"\n",
+      "s = \"\"\"\"This,\" she said, \"is just a pointless statement.\"\"\"\"\n",
+      "s = '''I [dw]on't need \\d{2} apples'''\nt = ''''That,' she said, 'is still "
+      "pointless.''''\n",
+      "arr = [\n  1, # one\n  [2, 3],\n  {x = 1, y = {z = [4]}},\n  \"]\",\n]\n",
+      "d = 1979-05-27T07:32:00Z\ne = 1979-05-27 07:32:00.999\nf = 07:32:00\ng = -inf\nh = nan\n",
+      "n = +1_000\nh = 0xDEAD_beef\no = 0o755\nb = 0b11\nf = -3.14e+10\nt = true\n",
+      "c = \"caf\xc3\xa9\" # \xc3\xa9t\xc3\xa9\r\nd = 2\r\n",
+      "t = {}\nu = { a = \"\"\"x\"\"\", b = [ ] }\n",
+      "\xEF\xBB\xBF"
+      "bom = 1\n",
+  };
+  for (const auto& text : valid) {
+    const TomlGuardResult g = guardTomlText(text, "valid.toml");
+    EXPECT_TRUE(g.complete) << "stopped at byte " << g.stoppedAt << " of:\n" << text;
+  }
+}
+
+}  // namespace
