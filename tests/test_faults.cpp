@@ -17,7 +17,9 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/stop_flag.h"
 #include "scene/toml_guard.h"
+#include "scene/world_builder.h"
 #include "test_helpers.h"
 
 using namespace partsim;
@@ -81,6 +83,12 @@ int waitFor(Child& c, double seconds) {
   return -1;
 }
 
+// Sends `signal` and waits at most a second: the status, or -1 (still running; killed).
+int stopWith(Child& c, int signal) {
+  kill(c.pid, signal);
+  return waitFor(c, 1.0);
+}
+
 // Runs to the end (at most `seconds`); the status and the output.
 CliResult runChild(const std::vector<std::string>& args, const fs::path& log,
                    rlim_t addressSpace = 0, double seconds = 120) {
@@ -89,6 +97,24 @@ CliResult runChild(const std::vector<std::string>& args, const fs::path& log,
   r.status = waitFor(c, seconds);
   r.out = readFile(log);
   return r;
+}
+
+bool waitUntil(const std::function<bool()>& ready, double seconds) {
+  const auto end = Clock::now() + std::chrono::duration<double>(seconds);
+  while (Clock::now() < end) {
+    if (ready()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return ready();
+}
+
+// A small scene: one falling particle, 64x48, `extra` appended (more tables or keys).
+std::string smallScene(const std::string& name, const std::string& solver = "",
+                       const std::string& extra = "") {
+  return "[scene]\nname = \"" + name + "\"\nduration = 0.2\nfps = 10\n[solver]\n" + solver +
+         "\n[render]\nwidth = 64\nheight = 48\n[[particle]]\nposition = [0.0, 1.0, 0.0]\n"
+         "[[force]]\ntype = \"gravity\"\n" +
+         extra;
 }
 
 // ---- 1. scene files that crashed the parser -----------------------------------------------
@@ -182,6 +208,58 @@ TEST(FaultsParser, GuardScansValidTomlToTheEnd) {
   for (const auto& text : valid) {
     const TomlGuardResult g = guardTomlText(text, "valid.toml");
     EXPECT_TRUE(g.complete) << "stopped at byte " << g.stoppedAt << " of:\n" << text;
+  }
+}
+
+// ---- 2. Ctrl-C and SIGTERM inside a frame ----------------------------------------------
+
+// One frame of 1e9 steps (dt = 1e-9 s at 1 fps): before, the interrupt was seen only between
+// frames, so the run ignored Ctrl-C for minutes. Now: exit 130 within a second of SIGINT, and
+// the output folder, which the run created, is gone.
+TEST(FaultsInterrupt, SigintInsideABillionStepFrameExits130WithinASecond) {
+  const fs::path dir = freshDir("faults_sigint_frame");
+  const std::string scene =
+      writeFile(dir / "slow.toml", smallScene("slow", "integrator = \"euler\"\ndt = 1e-9"));
+  const fs::path out = dir / "out";
+  Child c = start({"render", scene, "-o", out.string(), "--fps", "1", "--duration", "2", "-q"},
+                  dir / "log");
+  ASSERT_TRUE(waitUntil([&] { return fs::exists(out); }, 20)) << readFile(dir / "log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // well inside frame 1's steps
+  const auto sent = Clock::now();
+  const int status = stopWith(c, SIGINT);
+  const double took = std::chrono::duration<double>(Clock::now() - sent).count();
+  EXPECT_EQ(status, 130) << "still running 1 s after SIGINT (-1) or another status; log:\n"
+                         << readFile(dir / "log");
+  EXPECT_LE(took, 1.0);
+  EXPECT_FALSE(fs::exists(out)) << "the interrupted render left its output folder";
+  EXPECT_CONTAINS(readFile(dir / "log"), "interrupted");
+}
+
+// Pairwise attraction between 100 000 particles: one force pass is 5e9 pairs (seconds), and
+// the start energy another 5e9. SIGTERM in the middle: exit 143 within a second, no trace.
+TEST(FaultsInterrupt, SigtermInsideAnAttractionPassExits143AndWritesNothing) {
+  const fs::path dir = freshDir("faults_sigterm_attraction");
+  const std::string scene =
+      writeFile(dir / "swarm.toml", smallScene("swarm", "",
+                                               "[[particles]]\ncount = 100000\n[[force]]\n"
+                                               "type = \"attraction\"\nk = 1e-9\n"));
+  Child c = start({"simulate", scene, "--trace", (dir / "t.csv").string(), "-q"}, dir / "log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  EXPECT_EQ(stopWith(c, SIGTERM), 143) << readFile(dir / "log");
+  EXPECT_EQ(listDir(dir), (std::set<std::string>{"log", "swarm.toml"}));
+}
+
+// The world build polls the stop flag: a request made before it throws InterruptedError
+// (exit 128 + the signal) instead of placing 10 million particles.
+TEST(FaultsInterrupt, WorldBuildStopsWhenAskedTo) {
+  const SceneSpec spec = parseSceneText(kHead + "[[particles]]\ncount = 10000000\n", "big.toml");
+  StopFlag stop;
+  stop.request(SIGINT);
+  try {
+    buildLanes(spec, &stop);
+    FAIL() << "the build ignored the stop request";
+  } catch (const InterruptedError& e) {
+    EXPECT_EQ(e.exitCode(), 130);
   }
 }
 

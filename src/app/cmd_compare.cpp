@@ -356,7 +356,7 @@ void CompareRun::buildTiles() {
   for (std::size_t i = 0; i < tiles_.size(); ++i) {
     Tile& t = tiles_[i];
     t.name = plan_.names[i];
-    t.world = buildWorld(plan_.tileSpecs[i]);
+    t.world = buildWorld(plan_.tileSpecs[i], &interruptFlag());
     t.e0 = t.world->energy();
     t.driftMeaningful = t.world->emitters.empty() && std::abs(t.e0) > 0.0;
     t.label.title = titleOf(t, plan_.spec, plan_.h);
@@ -367,7 +367,7 @@ void CompareRun::buildReference() {
   if (o_.referenceSubsteps <= 0) return;
   SceneSpec refSpec = plan_.refSpec;
   refSpec.dt = plan_.h / o_.referenceSubsteps;
-  ref_.world = buildWorld(refSpec);
+  ref_.world = buildWorld(refSpec, &interruptFlag());
   // The same resting-contact threshold as the tiles (it is derived from the step): the
   // reference differs from them in the integration only.
   ref_.world->restSpeed = tiles_.front().world->restSpeed;

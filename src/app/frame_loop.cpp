@@ -23,9 +23,13 @@ int stopInterrupted(const FrameLoop& loop, int k, Progress& progress) {
 int runFrameLoop(const FrameLoop& loop, Progress& progress, FrameStages& stages) {
   for (int k = loop.first; k <= loop.last; ++k) {
     if (interrupted()) return stopInterrupted(loop, k, progress);
-    stages.advance(k);
-    stages.draw(k);
-    stages.write(k);
+    try {
+      stages.advance(k);
+      stages.draw(k);
+      stages.write(k);
+    } catch (const InterruptedError&) {  // inside the frame: a World polls the same flag
+      return stopInterrupted(loop, k, progress);
+    }
     progress.update(k - loop.first + 1);
   }
   return kExitOk;

@@ -1,6 +1,7 @@
 // frame_loop.h — the one frame loop of `render`, `render --from-cache`, `compare` and
 // `assemble`: for each frame, stop if Ctrl-C/SIGTERM arrived (app/interrupt.h), then the
-// command's three stages in order, then the progress line.
+// command's three stages in order, then the progress line. A stage that sees the interrupt
+// itself (a World polls the flag after every step) throws InterruptedError: the same stop.
 //
 //   advance(k)  bring frame k's state: simulate to t = k/fps, or read it (cache, PNG)
 //   draw(k)     make its picture: renderer (frame k in flight), tiles and labels

@@ -4,15 +4,16 @@
 
 namespace partsim {
 namespace {
-volatile std::sig_atomic_t g_signal = 0;
-extern "C" void onSignal(int sig) { g_signal = sig; }
+StopFlag g_stop;
+extern "C" void onSignal(int sig) { g_stop.request(sig); }
 }  // namespace
 
 void installInterruptHandlers() {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
 }
-bool interrupted() { return g_signal != 0; }
-int interruptSignal() { return g_signal; }
+bool interrupted() { return g_stop.requested(); }
+int interruptSignal() { return g_stop.signal(); }
+const StopFlag& interruptFlag() { return g_stop; }
 
 }  // namespace partsim

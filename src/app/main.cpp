@@ -373,6 +373,9 @@ struct Commands {
 int runReportingErrors(Commands& commands) {
   try {
     return commands.run();
+  } catch (const InterruptedError& e) {  // Ctrl-C while a world was built (or stepped)
+    std::fprintf(stderr, "partsim: %s; partial output removed\n", e.what());
+    return e.exitCode();
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return e.exitCode();

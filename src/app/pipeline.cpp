@@ -59,7 +59,7 @@ SimulatedRun::SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int las
     : spec_(spec), opt_(opt), frames_(last + 1) {
   outputs_.openFiles(spec, opt);  // first: an unwritable folder fails before any work is done
   Stopwatch sw;
-  lanes_ = buildLanes(spec);
+  lanes_ = buildLanes(spec, &interruptFlag());  // Ctrl-C reaches into the build and the steps
   outputs_.openRenderer(spec, opt, opt.render);
   st_.build = sw.seconds();
   for (const auto& w : lanes_) {

@@ -14,8 +14,13 @@ constexpr std::uint64_t kBlockStream = 1000;
 constexpr std::uint64_t kEmitterStream = 2000;
 constexpr std::uint64_t kForceStream = 3000;  // + index of the [[force]] (wind turbulence)
 
+// Throws InterruptedError when `stop` asks (core/stop_flag.h).
+void pollStop(const StopFlag* stop) {
+  if (stop) stop->throwIfRequested("while building the scene");
+}
+
 void placeBlock(ParticleSystem& ps, const BlockSpec& b, int colorMap, std::uint64_t seed,
-                std::uint64_t stream) {
+                std::uint64_t stream, const StopFlag* stop) {
   Pcg32 rng(seed, stream);
   ParticleInit p;
   p.mass = b.mass;
@@ -23,6 +28,7 @@ void placeBlock(ParticleSystem& ps, const BlockSpec& b, int colorMap, std::uint6
   p.colorMap = static_cast<std::int16_t>(colorMap);
   std::copy(b.color.begin(), b.color.end(), p.color);
   for (long long i = 0; i < b.count; ++i) {
+    if (i % kStopPollParticles == 0) pollStop(stop);
     for (int k = 0; k < 3; ++k) p.x[k] = rng.uniform(b.min[k], b.max[k]);
     double j[3] = {0, 0, 0};
     if (b.velocityJitter > 0.0) {
@@ -53,7 +59,7 @@ int addColorMap(World& world, const ColoringSpec& c) {
 }
 
 // The explicit particles, then the blocks', then the cloths' (whose springs are returned).
-std::vector<ClothBuild> addParticles(World& world, const SceneSpec& spec) {
+std::vector<ClothBuild> addParticles(World& world, const SceneSpec& spec, const StopFlag* stop) {
   ParticleSystem& ps = world.particles;
   long long fixed = static_cast<long long>(spec.particles.size());
   for (const auto& b : spec.blocks) fixed += b.count;
@@ -62,11 +68,12 @@ std::vector<ClothBuild> addParticles(World& world, const SceneSpec& spec) {
   for (const auto& p : spec.particles) ps.add(p);
   for (std::size_t i = 0; i < spec.blocks.size(); ++i)
     placeBlock(ps, spec.blocks[i], addColorMap(world, spec.blocks[i].coloring), spec.seed,
-               kBlockStream + i);
+               kBlockStream + i, stop);
   // Cloth particles come after the explicit ones (so [[spring]] indices are unchanged) and,
   // like them, before any emitted particle: see World::permanent.
   std::vector<ClothBuild> cloths;
   for (const auto& c : spec.cloths) {
+    pollStop(stop);
     cloths.push_back(buildCloth(ps, c.params));
     ClothMesh m;
     m.first = cloths.back().first;
@@ -144,9 +151,12 @@ void setUpStepping(World& world, const SceneSpec& spec, double gravity) {
 
 }  // namespace
 
-std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
+std::unique_ptr<World> buildWorld(const SceneSpec& spec, const StopFlag* stop) {
+  pollStop(stop);
   auto world = std::make_unique<World>();
-  std::vector<ClothBuild> cloths = addParticles(*world, spec);
+  world->setStopFlag(stop);
+  std::vector<ClothBuild> cloths = addParticles(*world, spec, stop);
+  pollStop(stop);
   const double gravity = addForces(world->particles, spec, cloths);
   for (const auto& c : spec.colliders)
     typeNamed(colliderTypes(), c.type, "[[collider]]").build(c, *world);
@@ -166,16 +176,16 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec) {
   return world;
 }
 
-std::vector<std::unique_ptr<World>> buildLanes(const SceneSpec& spec) {
+std::vector<std::unique_ptr<World>> buildLanes(const SceneSpec& spec, const StopFlag* stop) {
   std::vector<std::unique_ptr<World>> lanes;
   if (spec.compareIntegrators.empty()) {
-    lanes.push_back(buildWorld(spec));
+    lanes.push_back(buildWorld(spec, stop));
     return lanes;
   }
   for (const auto& name : spec.compareIntegrators) {
     SceneSpec copy = spec;
     copy.integrator = name;
-    lanes.push_back(buildWorld(copy));
+    lanes.push_back(buildWorld(copy, stop));
   }
   return lanes;
 }

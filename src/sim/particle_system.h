@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/stop_flag.h"
 #include "sim/force.h"
 #include "sim/params.h"
 #include "sim/particle_state.h"
@@ -36,6 +37,11 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   // has colliders; without them no contact code runs.
   double stickSpeed = 1e-3;      // tangential speed (m/s) below which a resting particle may stick
   bool contactsEnabled = false;  // the scene has colliders
+  // Who may ask a run to stop (Ctrl-C; core/stop_flag.h), or null. Polled within a step by
+  // the loops that can take long (pairwise attraction, implicit Euler's CG) and by the World
+  // after every step.
+  const StopFlag* stop = nullptr;
+  bool stopRequested() const override { return isStopRequested(stop); }
 
   // Replaces the state (World::restore); the accumulators follow its particle count.
   void setParticleState(const ParticleState& s) {

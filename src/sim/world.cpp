@@ -22,6 +22,7 @@ double World::advanceTo(double target) {
       const double h = integrate(target - t0);
       if (target - particles.t < 1e-12 * std::max(1.0, std::abs(target))) particles.t = target;
       postStep(t0, h);
+      throwIfStopRequested();
       smallest = std::min(smallest, h);
     }
     particles.t = target;
@@ -29,9 +30,19 @@ double World::advanceTo(double target) {
   }
   const auto n = std::max<long long>(1, static_cast<long long>(std::ceil(interval / dt - 1e-9)));
   const double h = interval / static_cast<double>(n);
-  for (long long i = 0; i < n; ++i) step(h);
+  for (long long i = 0; i < n; ++i) {
+    step(h);
+    throwIfStopRequested();
+  }
   particles.t = target;  // exact frame time, free of the rounding of n additions of h
   return h;
+}
+
+void World::throwIfStopRequested() const {
+  if (!particles.stopRequested()) return;
+  std::ostringstream s;
+  s << "interrupted at step " << steps_ << " (t = " << particles.t << " s)";
+  throw InterruptedError(s.str(), particles.stop->signal());
 }
 
 void World::step(double h) {

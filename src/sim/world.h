@@ -58,8 +58,13 @@ class World {
   // shortened to the next one that does); returns the step size used.
   // Adaptive integrators (dopri5) instead take the accepted steps they choose, each
   // followed by collisions, ageing and emission, and land exactly on `target` too.
+  // Polls the stop flag (setStopFlag) after every step: a request ends the frame with
+  // InterruptedError (a frame of 1e9 steps, or one step of hours, stops within a step or,
+  // for pairwise attraction and CG, within a tile or an iteration).
   double advanceTo(double target);
   void step(double h);
+  // Who may ask this world to stop (Ctrl-C; core/stop_flag.h), or null (never asked).
+  void setStopFlag(const StopFlag* flag) { particles.stop = flag; }
 
   // Throws UnstableError (exit 3) on a NaN/Inf or runaway velocity; cheap: one pass
   // over x and v, called once per output frame.
@@ -107,6 +112,10 @@ class World {
   // collide (unless done block by block), age and remove, emit
   void postStep(double t0, double h, bool collided = false);
   void collide();
+  void throwIfStopRequested() const;  // InterruptedError naming the step and time
+  // checkStable's message for particle i: step or initial state, its x and v, its speed
+  // unless not finite, the effects acting on it and a hint.
+  std::string instabilityMessage(std::size_t i, bool finite) const;
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);
   void restoreLegalPositions(const double* prev);
   void ageAndRemove(double h);

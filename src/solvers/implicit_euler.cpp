@@ -248,7 +248,9 @@ int ImplicitEuler::iterate(ImplicitSystem& sys, double h, double goal, bool from
   double rz = dotChunked(r_.data(), z_.data());
   converged = fromGuess && std::sqrt(dotChunked(r_.data(), r_.data())) <= goal;
   int it = 0;
-  while (!converged && it < maxIterations_) {
+  // A stop request (Ctrl-C) ends the solve: up to cg_max_iterations on a large cloth can take
+  // minutes; the World stops the run after the step.
+  while (!converged && it < maxIterations_ && !sys.stopRequested()) {
     applyMatrix(sys, h, p_.data(), q_.data());  // q = S A p
     ++it;
     const double pq = dotChunked(p_.data(), q_.data());

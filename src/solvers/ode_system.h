@@ -27,6 +27,10 @@ class OdeSystem {
   virtual double* velocities() { return nullptr; }
   virtual void accelEval(double* /*out*/) {}  // out[dim()/2] = f/m
   virtual void setTime(double /*t*/) {}
+
+  // Whether the run asked to stop (Ctrl-C; core/stop_flag.h): a method that iterates within
+  // a step (implicit-euler's CG) polls it and ends the step early; the World then stops.
+  virtual bool stopRequested() const { return false; }
 };
 
 }  // namespace partsim

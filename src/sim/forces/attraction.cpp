@@ -34,8 +34,10 @@ void Attraction::apply(ParticleSystem& ps) {
     }
   };
   const std::size_t blocks = (n + kTile - 1) / kTile;
+  // O(n²): at 20 M particles one pass takes hours, so a stop request (Ctrl-C) ends it early
+  // (polled per row and per tile); the World then stops the run (core/stop_flag.h).
   if (parallel::parts(blocks, 2) <= 1) {
-    for (std::size_t p = 0; p < n; ++p)
+    for (std::size_t p = 0; p < n && !ps.stopRequested(); ++p)
       for (std::size_t q = p + 1; q < n; ++q) pair(p, q);
     return;
   }
@@ -48,6 +50,7 @@ void Attraction::apply(ParticleSystem& ps) {
   // anti-diagonals one after another keeps every sum in its order. The tiles of one
   // anti-diagonal touch disjoint blocks (I1 < I2 <= J2 < J1), so they run in parallel.
   const auto tile = [&](std::size_t bi, std::size_t bj) {
+    if (ps.stopRequested()) return;
     const std::size_t p0 = bi * kTile, p1 = std::min(n, p0 + kTile);
     const std::size_t q0 = bj * kTile, q1 = std::min(n, q0 + kTile);
     for (std::size_t p = p0; p < p1; ++p)
@@ -66,7 +69,7 @@ double Attraction::potentialEnergy(const ParticleSystem& ps) const {
   // Rows in fixed chunks, summed in chunk order (parallel.h): thread-count independent.
   return parallel::sum(n, kEnergyRows, [&](std::size_t b, std::size_t end) {
     double e = 0.0;
-    for (std::size_t p = b; p < end; ++p)
+    for (std::size_t p = b; p < end && !ps.stopRequested(); ++p)  // O(n²): see apply()
       for (std::size_t q = p + 1; q < n; ++q) {
         double r2 = soft2_;
         for (int k = 0; k < 3; ++k) {
