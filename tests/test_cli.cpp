@@ -350,8 +350,8 @@ TEST(CliErrors, CtrlCRemovesPartialOutput) {
   waitpid(pid, &st, 0);
   ASSERT_TRUE(WIFEXITED(st));
   EXPECT_EQ(WEXITSTATUS(st), 128 + SIGINT);
-  ASSERT_TRUE(fs::exists(out));
-  EXPECT_TRUE(fs::is_empty(out)) << "interrupted render left files in " << out;
+  // The run created the folder, so nothing of it is left.
+  EXPECT_FALSE(fs::exists(out)) << "interrupted render left " << out;
 }
 
 TEST(CliDiff, MetricsLineThresholdsAndExitStatus) {

@@ -108,6 +108,17 @@ bool waitUntil(const std::function<bool()>& ready, double seconds) {
   return ready();
 }
 
+// The staging folders (".partsim-staging-...") in `dir`, recursively.
+std::vector<std::string> stagingIn(const fs::path& dir) {
+  std::vector<std::string> found;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec))
+    if (it->path().filename().string().find(".partsim-staging-") != std::string::npos)
+      found.push_back(it->path().string());
+  return found;
+}
+
 // A small scene: one falling particle, 64x48, `extra` appended (more tables or keys).
 std::string smallScene(const std::string& name, const std::string& solver = "",
                        const std::string& extra = "") {
@@ -261,6 +272,73 @@ TEST(FaultsInterrupt, WorldBuildStopsWhenAskedTo) {
   } catch (const InterruptedError& e) {
     EXPECT_EQ(e.exitCode(), 130);
   }
+}
+
+// ---- 3. leftovers ----------------------------------------------------------------------------
+
+// A render killed with SIGKILL leaves its staging folder; the next run into the folder
+// removes it (its process is gone), says so on stderr, and leaves no staging behind.
+TEST(FaultsLeftovers, StagingOfAKilledRenderIsRemovedByTheNextRun) {
+  const fs::path dir = freshDir("faults_sigkill");
+  const std::string slow = writeFile(dir / "slow.toml", smallScene("k"));
+  const fs::path out = dir / "out";
+  Child c = start({"render", slow, "-o", out.string(), "--duration", "600", "-q"}, dir / "log1");
+  // Wait for a frame inside the staging folder, then kill.
+  ASSERT_TRUE(waitUntil(
+      [&] {
+        for (const auto& s : stagingIn(out))
+          if (fs::exists(fs::path(s) / "frame_00003.png")) return true;
+        return false;
+      },
+      30))
+      << readFile(dir / "log1");
+  kill(c.pid, SIGKILL);
+  EXPECT_EQ(waitFor(c, 10), 128 + SIGKILL);
+  ASSERT_EQ(stagingIn(out).size(), 1u) << "SIGKILL should have left the staging folder";
+
+  const std::string quick = writeFile(dir / "quick.toml", smallScene("k"));
+  const CliResult r = runChild({"render", quick, "-o", out.string(), "-q"}, dir / "log2");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_TRUE(stagingIn(out).empty()) << "a staging folder is left in " << out;
+  EXPECT_CONTAINS(r.out, "removed the staging folder");
+  EXPECT_CONTAINS(r.out, std::to_string(c.pid));
+  EXPECT_TRUE(fs::exists(out / "frame_00002.png"));
+}
+
+// The same for the frame cache's staging folder beside the cache.
+TEST(FaultsLeftovers, CacheStagingOfAKilledSimulateIsRemovedByTheNextRun) {
+  const fs::path dir = freshDir("faults_sigkill_cache");
+  const std::string scene = writeFile(dir / "s.toml", smallScene("c"));
+  const fs::path cache = dir / "cache";
+  Child c = start({"simulate", scene, "--cache", cache.string(), "--duration", "3000", "-q"},
+                  dir / "log1");
+  ASSERT_TRUE(waitUntil([&] { return !stagingIn(dir).empty(); }, 30)) << readFile(dir / "log1");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  kill(c.pid, SIGKILL);
+  waitFor(c, 10);
+  ASSERT_EQ(stagingIn(dir).size(), 1u);
+  const CliResult r = runChild({"simulate", scene, "--cache", cache.string(), "-q"}, dir / "log2");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_TRUE(stagingIn(dir).empty());
+  EXPECT_CONTAINS(r.out, "removed the staging folder");
+}
+
+// A render that fails (here: unstable) into a folder that did not exist removes the folder,
+// and the parents it created; an existing folder stays.
+TEST(FaultsLeftovers, AFailedRenderIntoANewFolderRemovesIt) {
+  const fs::path dir = freshDir("faults_new_folder");
+  const std::string unstable =
+      writeFile(dir / "u.toml", smallScene("u", "integrator = \"euler\"\ndt = 0.01",
+                                           "[[particle]]\nposition = [0.5, 1.0, 0.0]\nmass = 0.01\n"
+                                           "[[spring]]\na = 0\nb = 1\nks = 1e7\nrest = 0.1\n"));
+  const fs::path out = dir / "new" / "deeper" / "out";
+  CliResult r = runChild({"render", unstable, "-o", out.string(), "-q"}, dir / "log");
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "new")) << "the failed render left the folders it created";
+  fs::create_directories(dir / "kept");
+  r = runChild({"render", unstable, "-o", (dir / "kept").string(), "-q"}, dir / "log");
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_TRUE(fs::is_directory(dir / "kept"));
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "io/atomic_file.h"
+#include "io/staging_dir.h"
 
 namespace fs = std::filesystem;
 
@@ -277,15 +278,6 @@ std::string readAll(const std::string& path, const std::string& missingHint) {
   std::string out;
   readAll(path, missingHint, out);
   return out;
-}
-
-std::string hostName() {
-  char h[256] = {};
-  if (::gethostname(h, sizeof h - 1) != 0) return "host";
-  std::string s(h);
-  for (char& c : s)
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-') c = '_';
-  return s.empty() ? "host" : s;
 }
 
 fs::path withoutTrailingSlash(const std::string& dir) {
@@ -560,10 +552,12 @@ FrameCacheWriter::FrameCacheWriter(std::string dir, CacheManifest manifest)
   }
   const fs::path parent = d.has_parent_path() ? d.parent_path() : fs::path(".");
   fs::create_directories(parent, ec);
-  std::string leaf(1, '.');  // (built step by step: GCC 12 warns falsely on "." + string)
-  leaf += d.filename().string();
-  leaf += ".partsim-staging-";
-  leaf += hostName();
+  std::string prefix(1, '.');  // (built step by step: GCC 12 warns falsely on "." + string)
+  prefix += d.filename().string();
+  prefix += ".partsim-staging-";
+  removeStaleStaging(parent.string(), prefix);  // left by a killed run (staging_dir.h)
+  std::string leaf = prefix;
+  leaf += stagingHostTag();
   leaf += '-';
   leaf += std::to_string(::getpid());
   staging_ = (parent / leaf).string();
