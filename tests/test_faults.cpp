@@ -341,4 +341,70 @@ TEST(FaultsLeftovers, AFailedRenderIntoANewFolderRemovesIt) {
   EXPECT_TRUE(fs::is_directory(dir / "kept"));
 }
 
+// ---- 4. memory ---------------------------------------------------------------------------
+
+// 4 million particles with 1000 frames of trails need hundreds of GB: refused with exit 2 and
+// the estimate, under an address-space limit of 4 GiB (so on every machine), by check, render
+// and simulate --cache (which records the trails), before anything is written.
+TEST(FaultsMemory, ARunBeyondTheAvailableMemoryIsRefusedWithTheEstimate) {
+  const fs::path dir = freshDir("faults_memory_refusal");
+  const std::string scene =
+      writeFile(dir / "trails.toml",
+                "[scene]\nname = \"trails\"\nduration = 40\n[render]\ntrails = 1000\n"
+                "[[particles]]\ncount = 4000000\n");
+  const std::string out = (dir / "out").string();
+  const std::vector<std::vector<std::string>> commands = {
+      {"check", scene},
+      {"render", scene, "-o", out, "-q"},
+      {"simulate", scene, "--cache", (dir / "cache").string(), "-q"}};  // trails are cached
+  for (const auto& args : commands) {
+    const CliResult r = runChild(args, dir / "log", rlim_t{4} << 30);
+    EXPECT_EQ(r.status, 2) << args[0] << ": " << r.out;
+    EXPECT_CONTAINS(r.out, "trails.toml: the run needs about ");
+    EXPECT_CONTAINS(r.out, "trails ");
+    EXPECT_CONTAINS(r.out, "--force");
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  EXPECT_FALSE(fs::exists(dir / "cache"));
+}
+
+// check prints the estimate of a scene that fits.
+TEST(FaultsMemory, CheckPrintsTheEstimate) {
+  const fs::path dir = freshDir("faults_memory_check");
+  const std::string scene = writeFile(dir / "s.toml", smallScene("s"));
+  const CliResult r = runChild({"check", scene}, dir / "log");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_CONTAINS(r.out, "memory     about ");
+}
+
+// --force runs it anyway; where an allocation then fails, the run ends with exit 1 and a
+// message, and leaves no staging folder and no output folder (it created it).
+TEST(FaultsMemory, AForcedRunThatRunsOutOfMemoryFailsCleanly) {
+  const fs::path dir = freshDir("faults_memory_force");
+  const std::string scene = writeFile(dir / "big.toml",
+                                      "[scene]\nname = \"big\"\n[render]\nwidth = 64\nheight = 48\n"
+                                      "[[particles]]\ncount = 20000000\n");
+  const fs::path out = dir / "out";
+  const CliResult r = runChild({"render", scene, "-o", out.string(), "--force", "-q"}, dir / "log",
+                               rlim_t{2} << 30);
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_CONTAINS(r.out, "out of memory");
+  EXPECT_FALSE(fs::exists(out));
+  const CliResult s =
+      runChild({"simulate", scene, "--trace", (dir / "t.csv").string(), "--force", "-q"},
+               dir / "log2", rlim_t{2} << 30);
+  EXPECT_EQ(s.status, 1) << s.out;
+  EXPECT_FALSE(fs::exists(dir / "t.csv"));
+}
+
+// [compare] lanes are copies of the scene: 8 lanes of 3 million particles are 24 million,
+// more than the limit of 20 million (before, each lane was checked alone).
+TEST(FaultsMemory, CompareLanesCountAgainstTheParticleLimit) {
+  const std::string lanes =
+      "[compare]\nintegrators = [\"euler\", \"midpoint\", \"rk4\", \"verlet\", "
+      "\"symplectic-euler\", \"implicit-euler\", \"euler\", \"rk4\"]\n";
+  EXPECT_CONTAINS(errorOf(kHead + lanes + "[[particles]]\ncount = 3000000\n"), "8 [compare] lanes");
+  EXPECT_NO_THROW(parseSceneText(kHead + lanes + "[[particles]]\ncount = 2000000\n", "ok.toml"));
+}
+
 }  // namespace

@@ -3,12 +3,16 @@
 #include <cstdio>
 
 #include "app/commands.h"
+#include "app/memory_estimate.h"
 #include "scene/world_builder.h"
 
 namespace partsim {
 
-int cmdCheck(const std::string& scenePath, const Overrides& o) {
+int cmdCheck(const std::string& scenePath, const Overrides& o, bool force) {
   const SceneSpec s = loadScene(scenePath, o);
+  // What `render` of this scene would need (PNG frames and the MP4): refused as render would.
+  const MemoryEstimate memory = estimateMemory(s, {.render = true, .png = true, .video = true});
+  checkMemory(s, memory, force);
   const double frameStep = 1.0 / s.fps;
   const double steps = std::ceil(frameStep / s.dt - 1e-9);
   std::printf("%s: valid scene \"%s\"\n", scenePath.c_str(), s.name.c_str());
@@ -44,6 +48,10 @@ int cmdCheck(const std::string& scenePath, const Overrides& o) {
   std::printf("\n  render     %dx%d, %dx MSAA, ground %s; video H.264 %s CRF %d\n", s.render.width,
               s.render.height, s.render.msaa, s.render.ground ? "on" : "off",
               s.video.preset.c_str(), s.video.crf);
+  std::string limit;
+  const double available = availableMemory(&limit);
+  std::printf("  memory     %s to render; %s available (%s)\n", memory.describe().c_str(),
+              formatBytes(available).c_str(), limit.c_str());
   return 0;
 }
 

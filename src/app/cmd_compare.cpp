@@ -265,6 +265,18 @@ void planReference(const CompareOptions& o, ComparePlan& p) {
   if (o.referenceSubsteps > 0) validateAs(p.refSpec, "--reference");
 }
 
+// Each tile and the reference is a world of the whole scene: together they count against the
+// particle limit (SceneLimits::kMaxParticles).
+void checkCompareParticles(const ComparePlan& p, const CompareOptions& o) {
+  const auto worlds = static_cast<long long>(p.names.size()) + (o.referenceSubsteps > 0 ? 1 : 0);
+  const long long each = p.spec.maxParticleEstimate();
+  if (each * worlds > SceneLimits::kMaxParticles)
+    throw InputError("--integrators: " + std::to_string(worlds) +
+                     " worlds (the tiles and the reference) of up to " + std::to_string(each) +
+                     " particles each hold " + std::to_string(each * worlds) +
+                     ", more than the limit of " + std::to_string(SceneLimits::kMaxParticles));
+}
+
 ComparePlan planCompare(const CompareOptions& o) {
   ComparePlan p;
   double sceneAspect = 1.0;
@@ -275,6 +287,7 @@ ComparePlan planCompare(const CompareOptions& o) {
   p.grid = layoutGrid(p.spec, p.names.size(), sceneAspect);
   planTiles(p);
   planReference(o, p);
+  checkCompareParticles(p, o);
   p.outDir =
       o.outDir.empty() ? (fs::path("output") / (p.spec.name + "-compare")).string() : o.outDir;
   p.videoName = p.spec.name + "-compare.mp4";

@@ -7,7 +7,8 @@
 
 namespace partsim {
 
-int cmdCheck(const std::string& scenePath, const Overrides& o);
+// `force`: print the memory estimate but do not refuse the scene for it (--force).
+int cmdCheck(const std::string& scenePath, const Overrides& o, bool force);
 
 struct DiffOptions {
   std::string a, b, diffOut;

@@ -76,6 +76,11 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   return o;
 }
 
+void addForceFlag(CLI::App* cmd, bool& force) {
+  cmd->add_flag("--force", force,
+                "Run even when the memory estimate exceeds the memory available (see check)");
+}
+
 const char* const kSubstepHelp =
     "When the blow-up guard fires, retry the frame from its start at dt/2, dt/4, ... (up to "
     "dt/256); the summary lists the retried frames";
@@ -106,6 +111,7 @@ struct RenderCommand {
                     "folder stay (shards)");
     cmd->add_flag("--substep-on-instability", opt.substepOnInstability, kSubstepHelp);
     addThreadsOption(cmd, flags);
+    addForceFlag(cmd, opt.force);
   }
 
   int run() {
@@ -136,6 +142,7 @@ struct SimulateCommand {
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
     cmd->add_flag("--substep-on-instability", opt.substepOnInstability, kSubstepHelp);
     addThreadsOption(cmd, flags);
+    addForceFlag(cmd, opt.force);
   }
 
   int run() {
@@ -149,13 +156,15 @@ struct SimulateCommand {
 struct CheckCommand {
   CLI::App* cmd = nullptr;
   CommonFlags flags;
+  bool force = false;
 
   void add(CLI::App& app) {
     cmd = app.add_subcommand("check", "Validate a scene and print what it would simulate");
     addSceneOverrides(cmd, flags, true);
+    addForceFlag(cmd, force);
   }
 
-  int run() { return cmdCheck(flags.scene, toOverrides(cmd, flags)); }
+  int run() { return cmdCheck(flags.scene, toOverrides(cmd, flags), force); }
 };
 
 // "--max-differing": a count ("10") or a percentage ("0.5%") into o.maxDiffering, o.percent.
@@ -379,8 +388,10 @@ int runReportingErrors(Commands& commands) {
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return e.exitCode();
-  } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "partsim: error: out of memory\n");
+  } catch (const std::bad_alloc&) {  // the run has unwound: its partial output is removed
+    std::fprintf(stderr,
+                 "partsim: error: out of memory (an allocation failed; `partsim check` gives the "
+                 "run's memory estimate); partial output removed\n");
     return kExitFailed;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());

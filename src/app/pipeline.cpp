@@ -9,6 +9,7 @@
 #include "app/cache_commands.h"
 #include "app/frame_loop.h"
 #include "app/interrupt.h"
+#include "app/memory_estimate.h"
 #include "app/progress.h"
 #include "app/run_outputs.h"
 #include "app/substep_report.h"
@@ -180,6 +181,7 @@ void SimulatedRun::printSummary(double wall) const {
 int runPipeline(const SceneSpec& spec, const RunOptions& opt) {
   if (!opt.fromCache.empty()) return renderFromCache(spec, opt);
   const int last = checkFrameRange(spec.frameCount(), opt, "the scene");
+  checkMemory(spec, estimateMemory(spec, runShape(opt)), opt.force);  // before anything exists
   Stopwatch wall;
   installInterruptHandlers();
   keepFreedMemory();  // frame buffers are reused, not re-faulted every frame

@@ -29,6 +29,8 @@ struct RunOptions {
   // --substep-on-instability: a frame where the blow-up guard fires is retried from its
   // start at dt/2, dt/4, … (up to kMaxSubstepHalvings halvings, then exit 3).
   bool substepOnInstability = false;
+  // --force: run even when the memory estimate exceeds what is available (memory_estimate.h).
+  bool force = false;
 };
 inline constexpr int kMaxSubstepHalvings = 8;  // down to dt/256
 

@@ -537,17 +537,30 @@ void checkTopLevel(const toml::table& root, const TableReader& top) {
   }
 }
 
+// The particle limit counts every [compare] lane: each is a copy of the scene. Empty: within.
+std::string particleLimitProblem(const SceneSpec& s) {
+  const long long each = s.maxParticleEstimate();  // <= 1e18, so 8 lanes do not overflow
+  const auto lanes = static_cast<long long>(std::max<std::size_t>(1, s.compareIntegrators.size()));
+  if (each * lanes <= SceneLimits::kMaxParticles) return {};
+  const std::string limit = "more than the limit of " + std::to_string(SceneLimits::kMaxParticles) +
+                            " (check [[particles]] count and [[emitter]] rate × lifetime)";
+  if (lanes == 1)
+    return "the scene would hold up to " + std::to_string(each) + " particles at once, " + limit;
+  return "the scene's " + std::to_string(lanes) + " [compare] lanes would hold up to " +
+         std::to_string(each) + " particles each, " + std::to_string(each * lanes) + " together, " +
+         limit;
+}
+
 void checkParticleLimit(const SceneSpec& s, const std::string& path) {
-  if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
-    throw InputError(
-        path + ":1:1: the scene would hold up to " + std::to_string(s.maxParticleEstimate()) +
-        " particles at once, more than the limit of " + std::to_string(SceneLimits::kMaxParticles) +
-        " (check [[particles]] count and [[emitter]] rate × lifetime)");
+  if (const std::string problem = particleLimitProblem(s); !problem.empty())
+    throw InputError(path + ":1:1: " + problem);
 }
 
 }  // namespace
 
-int SceneSpec::frameCount() const { return static_cast<int>(std::llround(duration * fps)) + 1; }
+long long frameCountFor(double duration, int fps) { return std::llround(duration * fps) + 1; }
+
+int SceneSpec::frameCount() const { return static_cast<int>(frameCountFor(duration, fps)); }
 
 long long SceneSpec::maxParticleEstimate() const {
   double n = static_cast<double>(particles.size());
@@ -605,9 +618,7 @@ void validateOverrides(const SceneSpec& s) {
         joinNames(integratorNames()) + ")");
   if (!s.fields.empty() && !worksOnFlow(s.integrator))
     bad("--integrator: " + flowIntegratorMessage(s.integrator));
-  if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
-    bad("the scene would hold more than " + std::to_string(SceneLimits::kMaxParticles) +
-        " particles at once");
+  if (const std::string problem = particleLimitProblem(s); !problem.empty()) bad(problem);
 }
 
 }  // namespace partsim
