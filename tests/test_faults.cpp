@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <functional>
+#include <regex>
 #include <thread>
 #include <vector>
 
@@ -405,6 +406,124 @@ TEST(FaultsMemory, CompareLanesCountAgainstTheParticleLimit) {
       "\"symplectic-euler\", \"implicit-euler\", \"euler\", \"rk4\"]\n";
   EXPECT_CONTAINS(errorOf(kHead + lanes + "[[particles]]\ncount = 3000000\n"), "8 [compare] lanes");
   EXPECT_NO_THROW(parseSceneText(kHead + lanes + "[[particles]]\ncount = 2000000\n", "ok.toml"));
+}
+
+// ---- 5. the smaller ones -----------------------------------------------------------------
+
+TEST(FaultsCli, SeedsOutsideZeroTo2To64MinusOneAreRefused) {
+  const fs::path dir = freshDir("faults_seed");
+  const std::string scene = writeFile(dir / "s.toml", smallScene("s"));
+  for (const char* seed :
+       {"-1", "18446744073709551616", "99999999999999999999999", "1e3", "0x10"}) {
+    const CliResult r = runChild({"check", scene, "--seed", seed}, dir / "log");
+    EXPECT_EQ(r.status, 2) << seed << ": " << r.out;
+    EXPECT_CONTAINS(r.out, "--seed");
+  }
+  EXPECT_EQ(runChild({"check", scene, "--seed", "18446744073709551615"}, dir / "log").status, 0);
+  EXPECT_EQ(runChild({"check", scene, "--seed", "0"}, dir / "log").status, 0);
+}
+
+// 1000 s at 1000 fps is round(D·F) + 1 = 1 000 001 frames, one more than the documented
+// maximum: refused in the scene and from the flags; 999.999 s is 1 000 000 frames, accepted.
+TEST(FaultsCli, MoreThanAMillionFramesIsRefused) {
+  EXPECT_CONTAINS(errorOf("[scene]\nname = \"t\"\nduration = 1000\nfps = 1000\n"),
+                  "1000001 frames");
+  EXPECT_NO_THROW(
+      parseSceneText("[scene]\nname = \"t\"\nduration = 999.999\nfps = 1000\n", "ok.toml"));
+  const fs::path dir = freshDir("faults_frames");
+  const std::string scene = writeFile(dir / "s.toml", smallScene("s"));
+  const CliResult r =
+      runChild({"check", scene, "--duration", "1000", "--fps", "1000"}, dir / "log");
+  EXPECT_EQ(r.status, 2) << r.out;
+}
+
+// eye = [1.797e308, 2, 6] is a finite double but no float: check said "valid" and render
+// failed without a position. Both now refuse it at the key, with file:line:column; and a
+// camera the renderer finds degenerate in float is refused by check too.
+TEST(FaultsCli, CheckAndRenderAgreeOnTheCamera) {
+  const fs::path dir = freshDir("faults_camera");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"eye = [1.797e308, 2.0, 6.0]",
+       "c.toml:4:7: [camera] eye: expected coordinates within ±1e15 m, got 1.797e+308"},
+      {"eye = [0.0, 1.0, 1e-7]\ntarget = [0.0, 1.0, 0.0]",  // 1e-7 m apart: none in float
+       "c.toml:3:1: [camera]: degenerate camera: eye and target are the same point"},
+  };
+  for (const auto& [camera, message] : cases) {
+    const std::string scene =
+        writeFile(dir / "c.toml", "[scene]\nname = \"c\"\n[camera]\n" + camera +
+                                      "\n[render]\nwidth = 64\n"
+                                      "height = 48\n");
+    const CliResult check = runChild({"check", scene}, dir / "log");
+    const CliResult render =
+        runChild({"render", scene, "-o", (dir / "out").string(), "-q"}, dir / "log");
+    EXPECT_EQ(check.status, 2) << camera << "\n" << check.out;
+    EXPECT_EQ(render.status, 2) << camera << "\n" << render.out;
+    EXPECT_CONTAINS(check.out, message);
+    EXPECT_CONTAINS(render.out, message);
+  }
+}
+
+// A name of 500 000 characters with NUL bytes: the message shows at most 80 bytes of it,
+// escaped, and says how long it was.
+TEST(FaultsCli, LongAndNulNamesAreTruncatedAndEscapedInMessages) {
+  const fs::path dir = freshDir("faults_names");
+  std::string name;
+  for (int i = 0; i < 100000; ++i) name += "ab\\u0000c";
+  const std::string scene = writeFile(dir / "n.toml", "[scene]\nname = \"" + name + "\"\n");
+  const CliResult r = runChild({"check", scene}, dir / "log");
+  EXPECT_EQ(r.status, 2) << r.out.substr(0, 2000);
+  EXPECT_LT(r.out.size(), 1000u);
+  EXPECT_EQ(r.out.find('\0'), std::string::npos) << "a raw NUL reached the terminal";
+  EXPECT_CONTAINS(r.out, "ab\\x00cab\\x00c");
+  EXPECT_CONTAINS(r.out, "(400000 bytes)");
+}
+
+// The ~180 B per frame that render grows by is libavformat's MP4 index (a 64-byte entry per
+// frame until the end: docs/notes-app.md): the estimate counts it, so at 999 001 frames the
+// encoder part is at least 999 001 × 64 B, and it grows with the frame count.
+TEST(FaultsCli, TheEstimateCountsTheMp4IndexOfEveryFrame) {
+  const fs::path dir = freshDir("faults_mp4_index");
+  const std::string scene = writeFile(dir / "s.toml", smallScene("s"));
+  const auto encoderBytes = [&](const std::string& duration) {
+    const CliResult r =
+        runChild({"check", scene, "--duration", duration, "--fps", "1000"}, dir / "log");
+    EXPECT_EQ(r.status, 0) << r.out;
+    std::smatch m;
+    EXPECT_TRUE(std::regex_search(r.out, m, std::regex(R"(encoder ([0-9.]+) (KB|MB|GB))")))
+        << r.out;
+    const double unit = m[2] == "KB" ? 1e3 : m[2] == "MB" ? 1e6 : 1e9;
+    return std::stod(m[1]) * unit;
+  };
+  const double many = encoderBytes("999"), few = encoderBytes("1");
+  EXPECT_GE(many - few, 999000 * 64.0);
+}
+
+// The blow-up guard's message for the world a scene text builds ("" when it is stable).
+std::string instabilityOf(const std::string& text) {
+  try {
+    worldOf(text)->checkStable();
+  } catch (const UnstableError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no instability in:\n" << text;
+  return {};
+}
+
+// A finite but huge velocity (1e200 m/s: its square overflows) is reported with its speed,
+// not as "(not finite)".
+TEST(FaultsSim, InstabilityMessageGivesTheSpeedOfAFiniteRunaway) {
+  const std::string m = instabilityOf(kHead + "[[particle]]\nvelocity = [1e200, 0.0, 0.0]\n");
+  EXPECT_EQ(m.find("not finite"), std::string::npos) << m;
+  EXPECT_CONTAINS(m, "speed 1e+200 m/s > max_speed");
+}
+
+// Unstable before any step (the scene's own initial state): the message says so, instead of
+// "by step 0 … with a step of 0 s".
+TEST(FaultsSim, InstabilityOfTheInitialStateSaysSo) {
+  const std::string m = instabilityOf(kHead + "[[particle]]\nvelocity = [2e4, 0.0, 0.0]\n");
+  EXPECT_EQ(m.find("step 0"), std::string::npos) << m;
+  EXPECT_EQ(m.find("a step of 0 s"), std::string::npos) << m;
+  EXPECT_CONTAINS(m, "initial state");
 }
 
 }  // namespace

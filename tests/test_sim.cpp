@@ -247,6 +247,7 @@ TEST(Collision, RestingParticleNeitherSinksNorJitters) {
 TEST(Guard, NonFiniteStateStopsWithExitThreeNamingParticleAndHint) {
   double x0[3] = {0, 1, 0}, v0[3] = {0, 0, 0};
   auto w = oneParticleWorld("euler", x0, v0, 1.0, 0.0);
+  w->step(1e-3);  // a blow-up during the run (before any step it is the scene's initial state)
   w->particles.v[1] = std::nan("");
   try {
     w->checkStable();

@@ -3,8 +3,12 @@
 // Exit status (CONTRACT.md): 0 ok, 1 failed run or comparison, 2 bad input or usage,
 // 3 unstable simulation.
 #include <CLI/CLI.hpp>
+#include <cctype>
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <string>
+#include <system_error>
 
 #include "app/cache_commands.h"
 #include "app/commands.h"
@@ -25,7 +29,7 @@ struct CommonFlags {
   std::string scene, size, integrator;
   int fps = 0;
   double duration = 0, dt = 0;
-  unsigned long long seed = 0;
+  std::string seed;  // --seed, parsed by parseSeed (CLI11 would wrap -1 to 2^64 - 1)
   GLBackend gl = GLBackend::OSMesa;  // --gl (addGLOption)
   int threads = 0;                   // --threads; 0: not given
 };
@@ -47,7 +51,21 @@ void addSceneOverrides(CLI::App* cmd, CommonFlags& f, bool withRenderFlags) {
   cmd->add_option("--integrator", f.integrator,
                   "euler | midpoint | rk4 | symplectic-euler | verlet | implicit-euler | dopri5");
   cmd->add_option("--dt", f.dt, "Time step in seconds (overrides [solver] dt)");
-  cmd->add_option("--seed", f.seed, "Random seed (overrides [scene] seed)");
+  cmd->add_option("--seed", f.seed,
+                  "Random seed, 0 to 18446744073709551615 (overrides [scene] seed)");
+}
+
+// "--seed N": N is digits only and at most 2^64 - 1 (a minus sign, a larger number, hex or an
+// exponent is an InputError, exit 2, not a silently different seed).
+std::uint64_t parseSeed(const std::string& text) {
+  std::uint64_t v = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+  if (text.empty() || !std::isdigit(static_cast<unsigned char>(text[0])) || ec != std::errc() ||
+      ptr != end)
+    throw InputError("--seed: expected an integer 0 to 18446744073709551615, got " +
+                     quoteForMessage(text));
+  return v;
 }
 
 Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
@@ -71,7 +89,7 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   if (given("--duration")) o.duration = f.duration;
   if (given("--dt")) o.dt = f.dt;
   if (given("--integrator")) o.integrator = f.integrator;
-  if (given("--seed")) o.seed = f.seed;
+  if (given("--seed")) o.seed = parseSeed(f.seed);
   if (given("--gl")) o.gl = f.gl;
   return o;
 }

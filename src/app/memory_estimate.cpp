@@ -32,6 +32,10 @@ constexpr double kSampleBytes = 8;              // colour + depth per MSAA sampl
 constexpr double kResolvePixelBytes = 8;        // the resolve target and the read-back image
 constexpr double kEncoderPixelBytes = 28;       // libx264 (veryfast): frames, lookahead
 constexpr double kEncoderBase = 25e6;
+// libavformat's MP4 muxer keeps a 64-byte sample entry (MOVIentry) per frame until it writes
+// the index at the end (a non-fragmented MP4, +faststart), in an array grown by realloc: the
+// ~115 to 180 bytes of RSS per frame that `render` grows by (docs/notes-app.md).
+constexpr double kEncoderFrameBytes = 200;
 constexpr double kBaseSimulate = 35e6;  // the process, its threads, no GL
 constexpr double kBaseRender = 120e6;   // with a GL context (llvmpipe, LLVM's JIT)
 
@@ -153,7 +157,9 @@ MemoryEstimate estimateMemory(const SceneSpec& spec, const RunShape& shape) {
     e.render = pixels * (kSampleBytes * spec.render.msaa + kResolvePixelBytes) +
                drawn * kDrawnParticleBytes + (shape.png ? pixels * 4.0 * (3.0 * workers) : 0.0);
   }
-  if (shape.video) e.encoder = kEncoderBase + pixels * kEncoderPixelBytes;
+  if (shape.video)
+    e.encoder = kEncoderBase + pixels * kEncoderPixelBytes +
+                static_cast<double>(spec.frameCount()) * kEncoderFrameBytes;
   e.base = shape.render ? kBaseRender : kBaseSimulate;
   return e;
 }

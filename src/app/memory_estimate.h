@@ -29,7 +29,7 @@ struct MemoryEstimate {
   double simulation = 0.0;  // particles, forces and springs, the integrator's vectors, frames
   double trails = 0.0;      // the trail history and its drawing
   double render = 0.0;      // framebuffers, llvmpipe's binned geometry, PNG workers
-  double encoder = 0.0;     // libx264's frames and lookahead
+  double encoder = 0.0;     // libx264's frames and lookahead, the MP4 muxer's index
   double base = 0.0;        // the process itself: libraries, threads, a GL context
   double total() const { return simulation + trails + render + encoder + base; }
   // "about 14.2 GB (simulation 1.1 GB, trails 12.0 GB, render 0.2 GB, encoder 0.1 GB)"

@@ -357,7 +357,7 @@ void setDuration(const StudyOptions& o, Study& st) {
   if (std::lround(spec.duration * spec.fps) < 1)
     throw InputError("--duration: shorter than one frame (1/fps = " + studyNum(1.0 / spec.fps) +
                      " s)");
-  if (spec.duration * spec.fps > static_cast<double>(SceneLimits::kMaxFrames))
+  if (frameCountFor(spec.duration, spec.fps) > SceneLimits::kMaxFrames)
     throw InputError("--duration: more than " + std::to_string(SceneLimits::kMaxFrames) +
                      " frames");
   st.frames = spec.frameCount();

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <array>
+#include <cmath>
+#include <initializer_list>
 
 namespace partsim {
 
@@ -16,6 +18,51 @@ struct CameraSpec {
   float nearPlane = 0.05f;
   float farPlane = 200.0f;
 };
+
+// Camera coordinates (eye, target) are within ±kMaxCameraCoordinate metres: then every float
+// of the view matrix is finite (1e15² · 3 < FLT_MAX).
+inline constexpr double kMaxCameraCoordinate = 1e15;
+
+// Why the renderer cannot look through a camera. cameraProblem() decides it in float, as the
+// renderer computes the view (render/camera.cpp calls it), so that `partsim check` (the scene
+// parser calls it too) and `partsim render` always agree.
+enum class CameraProblem {
+  kNone,
+  kOutOfRange,  // a coordinate of eye or target not finite, or beyond kMaxCameraCoordinate
+  kSamePoint,   // |target - eye| <= 1e-6 m: no view direction
+  kUpParallel,  // up is zero or within 1e-4 rad of the view direction
+};
+inline CameraProblem cameraProblem(const CameraSpec& c) {
+  const auto norm = [](float x, float y, float z) { return std::sqrt(x * x + y * y + z * z); };
+  for (const Vec3f* p : {&c.eye, &c.target})
+    for (float v : *p)
+      if (!(std::abs(v) <= static_cast<float>(kMaxCameraCoordinate)))
+        return CameraProblem::kOutOfRange;
+  for (float v : c.up)
+    if (!std::isfinite(v)) return CameraProblem::kUpParallel;
+  const float f[3] = {c.target[0] - c.eye[0], c.target[1] - c.eye[1], c.target[2] - c.eye[2]};
+  const float fl = norm(f[0], f[1], f[2]), ul = norm(c.up[0], c.up[1], c.up[2]);
+  if (!(fl > 1e-6f)) return CameraProblem::kSamePoint;
+  if (!(ul > 1e-6f)) return CameraProblem::kUpParallel;
+  const float n[3] = {f[0] / fl, f[1] / fl, f[2] / fl};
+  const float u[3] = {c.up[0] / ul, c.up[1] / ul, c.up[2] / ul};
+  const float sinAngle =
+      norm(n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0]);
+  return sinAngle > 1e-4f ? CameraProblem::kNone : CameraProblem::kUpParallel;
+}
+inline const char* cameraProblemText(CameraProblem p) {
+  switch (p) {
+    case CameraProblem::kOutOfRange:
+      return "eye and target must be finite, within ±1e15 m";
+    case CameraProblem::kSamePoint:
+      return "degenerate camera: eye and target are the same point";
+    case CameraProblem::kUpParallel:
+      return "degenerate camera: 'up' is parallel to the view direction (eye -> target)";
+    case CameraProblem::kNone:
+      break;
+  }
+  return "";
+}
 
 // Which OpenGL context backend draws (render/gl_context.h; the command line's --gl). Not a scene
 // key: on llvmpipe every backend gives the same pixels.

@@ -12,10 +12,6 @@ namespace {
 
 glm::vec3 toGlm(const Vec3f& v) { return {v[0], v[1], v[2]}; }
 
-bool finite(const glm::vec3& v) {
-  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-}
-
 }  // namespace
 
 Camera makeCamera(const CameraSpec& spec, int width, int height) {
@@ -23,18 +19,8 @@ Camera makeCamera(const CameraSpec& spec, int width, int height) {
   cam.eye = toGlm(spec.eye);
   cam.target = toGlm(spec.target);
   const glm::vec3 up = toGlm(spec.up);
-  if (!finite(cam.eye) || !finite(cam.target) || !finite(up)) {
-    throw InputError("camera: eye, target and up must be finite numbers");
-  }
-  const glm::vec3 forward = cam.target - cam.eye;
-  if (glm::length(forward) <= 1e-6f) {
-    throw InputError("camera: eye and target are the same point; the view direction is undefined");
-  }
-  if (glm::length(up) <= 1e-6f ||
-      glm::length(glm::cross(glm::normalize(forward), glm::normalize(up))) <= 1e-4f) {
-    throw InputError(
-        "camera: up must be non-zero and not parallel to the view direction (eye -> target)");
-  }
+  if (const CameraProblem p = cameraProblem(spec); p != CameraProblem::kNone)
+    throw InputError(std::string("camera: ") + cameraProblemText(p));
   if (!(spec.fovDeg > 0.0f && spec.fovDeg < 180.0f)) {
     throw InputError("camera: fov must be between 0 and 180 degrees, got " +
                      std::to_string(spec.fovDeg));

@@ -79,16 +79,17 @@ void readScene(TableReader& r, SceneSpec& s) {
       });
   if (!ok)
     r.fail(nameNode->source(), "name",
-           "expected a plain name of letters, digits, '-', '_' or '.' (it names the output "
-           "folder and must not leave it), got \"" +
-               s.name + "\"");
+           "expected a plain name of at most 100 letters, digits, '-', '_' or '.' (it names "
+           "the output folder and must not leave it), got " +
+               quoteForMessage(s.name));
   s.duration = r.real("duration", s.duration, 0.0, 1e6, "a duration in seconds, > 0", true);
   s.fps = static_cast<int>(r.integer("fps", s.fps, 1, 1000, "frames per second, 1 to 1000"));
   s.seed = static_cast<std::uint64_t>(
       r.integer("seed", 1, 0, std::numeric_limits<long long>::max(), "a non-negative integer"));
-  if (s.duration * s.fps > static_cast<double>(SceneLimits::kMaxFrames))
-    r.failTable("duration × fps gives more than " + std::to_string(SceneLimits::kMaxFrames) +
-                " frames");
+  if (const long long frames = frameCountFor(s.duration, s.fps); frames > SceneLimits::kMaxFrames)
+    r.failTable("duration × fps gives " + std::to_string(frames) +
+                " frames (round(duration × fps) + 1), more than " +
+                std::to_string(SceneLimits::kMaxFrames) + " frames");
 }
 
 void readSolver(TableReader& r, SceneSpec& s) {
@@ -105,26 +106,33 @@ void readSolver(TableReader& r, SceneSpec& s) {
   s.restSpeed = r.real("rest_speed", s.restSpeed, 0.0, 1e6, "a speed in m/s, > 0", true);
 }
 
+// [camera]: eye and target within ±kMaxCameraCoordinate, then the renderer's own test of the
+// view in float (core/view.h cameraProblem), so check and render agree on every camera.
 void readCamera(TableReader& r, SceneSpec& s) {
   auto f3 = [](std::array<double, 3> d) {
     return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
   };
   auto d3 = [](Vec3f f) { return std::array<double, 3>{f[0], f[1], f[2]}; };
+  for (const char* key : {"eye", "target"}) {
+    const toml::node* n = r.table().get(key);
+    if (!n) continue;
+    for (double v : r.vec3(*n, key, "an array of 3 numbers"))
+      if (!(std::abs(v) <= kMaxCameraCoordinate)) {
+        std::ostringstream m;
+        m << "expected coordinates within ±1e15 m, got " << v;
+        r.fail(n->source(), key, m.str());
+      }
+  }
   const auto eye = r.vec3("eye", d3(s.camera.eye));
   const auto target = r.vec3("target", d3(s.camera.target));
   const auto up = r.direction("up", d3(s.camera.up));
   s.camera.fovDeg = static_cast<float>(
       r.real("fov", s.camera.fovDeg, 1.0, 179.0, "a vertical field of view in degrees, 1 to 179"));
-  const double view[3] = {target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
-  const double vlen = std::sqrt(view[0] * view[0] + view[1] * view[1] + view[2] * view[2]);
-  if (vlen < 1e-9) r.failTable("degenerate camera: eye and target are the same point");
-  const double cross[3] = {view[1] * up[2] - view[2] * up[1], view[2] * up[0] - view[0] * up[2],
-                           view[0] * up[1] - view[1] * up[0]};
-  if (std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]) < 1e-6 * vlen)
-    r.failTable("degenerate camera: 'up' is parallel to the view direction (eye -> target)");
   s.camera.eye = f3(eye);
   s.camera.target = f3(target);
   s.camera.up = f3(up);
+  if (const CameraProblem p = cameraProblem(s.camera); p != CameraProblem::kNone)
+    r.failTable(cameraProblemText(p));
 }
 
 void readRender(TableReader& r, SceneSpec& s) {
@@ -532,7 +540,7 @@ void checkTopLevel(const toml::table& root, const TableReader& top) {
     if (std::find(kTopLevel.begin(), kTopLevel.end(), key) != kTopLevel.end()) continue;
     const std::string near = nearest(key, kTopLevel);
     top.fail(
-        k.source(), key,
+        k.source(), keyForMessage(key),
         "unknown table or key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
   }
 }
@@ -608,8 +616,9 @@ void validateOverrides(const SceneSpec& s) {
   if (!(s.duration > 0.0 && s.duration <= 1e6 && std::isfinite(s.duration)))
     bad("--duration: expected a duration in seconds, > 0");
   if (s.fps < 1 || s.fps > 1000) bad("--fps: expected frames per second, 1 to 1000");
-  if (s.duration * s.fps > static_cast<double>(SceneLimits::kMaxFrames))
-    bad("--duration/--fps: more than " + std::to_string(SceneLimits::kMaxFrames) + " frames");
+  if (const long long frames = frameCountFor(s.duration, s.fps); frames > SceneLimits::kMaxFrames)
+    bad("--duration/--fps: " + std::to_string(frames) + " frames, more than " +
+        std::to_string(SceneLimits::kMaxFrames) + " frames");
   if (s.render.width < 2 || s.render.height < 2 || s.render.width > SceneLimits::kMaxImageSide ||
       s.render.height > SceneLimits::kMaxImageSide)
     bad("--size: expected WxH with each side 2 to 8192");

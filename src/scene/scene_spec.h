@@ -131,7 +131,7 @@ struct SceneSpec {
   std::vector<EmitterSpec> emitters;
   std::vector<ClothSpec> cloths;
 
-  int frameCount() const;                 // round(duration * fps) + 1
+  int frameCount() const;                 // frameCountFor(duration, fps)
   long long maxParticleEstimate() const;  // explicit + blocks + cloth + emitters' rate × lifetime
 };
 
@@ -142,6 +142,9 @@ struct SceneLimits {
   static constexpr int kMaxImageSide = 8192;
   static constexpr long long kMaxFrames = 1'000'000;
 };
+
+// The frames of `duration` seconds at `fps`: round(duration × fps) + 1 (frame 0 is t = 0).
+long long frameCountFor(double duration, int fps);
 
 // Reads and validates a scene file. Throws InputError "file:line:column: key: message".
 SceneSpec parseScene(const std::string& path);

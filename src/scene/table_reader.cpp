@@ -1,6 +1,7 @@
 #include "scene/table_reader.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -26,6 +27,7 @@ std::size_t editDistance(const std::string& a, const std::string& b) {
 }  // namespace
 
 std::string nearest(const std::string& key, const std::vector<std::string>& known) {
+  if (key.size() > 64) return {};  // no typo of a known name (and no edit distance of a 1 MB key)
   std::string best;
   std::size_t bestD = std::numeric_limits<std::size_t>::max();
   for (const auto& k : known) {
@@ -36,11 +38,19 @@ std::string nearest(const std::string& key, const std::vector<std::string>& know
   return bestD <= std::max<std::size_t>(2, key.size() / 3) ? best : std::string();
 }
 
+std::string keyForMessage(const std::string& key) {
+  const bool plain =
+      !key.empty() && key.size() <= 64 && std::all_of(key.begin(), key.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+      });
+  return plain ? key : quoteForMessage(key);
+}
+
 std::string describe(const toml::node& n) {
   std::ostringstream s;
   switch (n.type()) {
     case toml::node_type::string:
-      s << "the string \"" << n.as_string()->get() << "\"";
+      s << "the string " << quoteForMessage(n.as_string()->get());
       break;
     case toml::node_type::integer:
       s << "the integer " << n.as_integer()->get();
@@ -73,7 +83,7 @@ std::string joinNames(const std::vector<std::string>& names, const std::string& 
 std::string expectedOneOf(const std::vector<std::string>& choices, const std::string& got,
                           const std::string& alternatives) {
   const std::string near = nearest(got, choices);
-  return "expected one of " + joinNames(choices) + alternatives + ", got \"" + got + "\"" +
+  return "expected one of " + joinNames(choices) + alternatives + ", got " + quoteForMessage(got) +
          (near.empty() ? "" : " (did you mean \"" + near + "\"?)");
 }
 
@@ -213,7 +223,7 @@ void TableReader::finish() const {
     const std::string key(k.str());
     if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
     const std::string near = nearest(key, known_);
-    fail(k.source(), key,
+    fail(k.source(), keyForMessage(key),
          "unknown key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
   }
 }

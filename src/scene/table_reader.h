@@ -14,6 +14,9 @@ namespace partsim {
 
 // The nearest of `known` to `key` when it is a plausible typo; empty otherwise.
 std::string nearest(const std::string& key, const std::vector<std::string>& known);
+// A key as a message shows it: as it is when it is a plain bare key of at most 64 bytes,
+// else quoted and escaped (quoteForMessage).
+std::string keyForMessage(const std::string& key);
 // "the string \"x\"", "the integer 3", "an array of 2", ...: what a value is, for messages.
 std::string describe(const toml::node& n);
 // The names with `sep` between them: "a | b | c".

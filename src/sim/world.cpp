@@ -153,49 +153,60 @@ void World::checkStable() const {
   const ParticleSystem& ps = particles;
   const std::size_t n = ps.count();
   const double max2 = maxSpeed * maxSpeed;
-  const auto speed2 = [&](std::size_t i) {
+  const auto speed2 = [&](std::size_t i) {  // may overflow to +inf: then above max_speed too
     const double* v = &ps.v[3 * i];
     return v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
   };
-  const auto isFinite = [&](std::size_t i) {
+  const auto isFinite = [&](std::size_t i) {  // no NaN or Inf in x or v
     const double* x = &ps.x[3 * i];
-    return std::isfinite(x[0] + x[1] + x[2]) && std::isfinite(speed2(i));
+    const double* v = &ps.v[3 * i];
+    return std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]) &&
+           std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
   };
   // The first offending particle, as a scan in index order finds it (parallel.h).
   const std::size_t i = parallel::findFirst(n, parallel::kGrainParticles, [&](std::size_t j) {
     return !(isFinite(j) && speed2(j) <= max2);
   });
-  if (i < n) {
-    const double* x = &ps.x[3 * i];
-    const double* v = &ps.v[3 * i];
-    const double s2 = speed2(i);
-    const bool finite = isFinite(i);
+  if (i < n) throw UnstableError(instabilityMessage(i, isFinite(i)));
+}
 
-    std::ostringstream msg;
-    msg.precision(6);
-    msg << "simulation became unstable by step " << steps_ << " (t = " << ps.t << " s): particle "
-        << ps.id[i] << " has position (" << x[0] << ", " << x[1] << ", " << x[2]
-        << ") and velocity (" << v[0] << ", " << v[1] << ", " << v[2] << ")";
-    if (!finite)
-      msg << " (not finite)";
-    else
-      msg << ", speed " << std::sqrt(s2) << " m/s > max_speed " << maxSpeed << " m/s";
-    msg << ". Effects acting on it: ";
-    bool first = true;
-    for (const auto& force : ps.forces()) {
-      const std::string why = force->involvement(ps, i, lastStep_);
-      if (why.empty()) continue;
-      msg << (first ? "" : ", ") << why;
-      first = false;
-    }
-    if (flow)
-      for (std::size_t k = 0; k < flow->fields().size(); ++k)
-        msg << (k || !first ? ", " : "") << "field " << flow->fields()[k]->name();
-    if (first && !flow) msg << "none";
+std::string World::instabilityMessage(std::size_t i, bool finite) const {
+  const ParticleSystem& ps = particles;
+  const double* x = &ps.x[3 * i];
+  const double* v = &ps.v[3 * i];
+  const bool initial = steps_ == 0;  // the scene's own state: no step has been taken
+  std::ostringstream msg;
+  msg.precision(6);
+  if (initial)
+    msg << "the initial state is unstable (t = " << ps.t << " s, before any step): particle ";
+  else
+    msg << "simulation became unstable by step " << steps_ << " (t = " << ps.t << " s): particle ";
+  msg << ps.id[i] << " has position (" << x[0] << ", " << x[1] << ", " << x[2] << ") and velocity ("
+      << v[0] << ", " << v[1] << ", " << v[2] << ")";
+  if (!finite)
+    msg << " (not finite)";
+  else  // hypot: the speed of a finite velocity, also where its square overflows
+    msg << ", speed " << std::hypot(v[0], v[1], v[2]) << " m/s > max_speed " << maxSpeed << " m/s";
+  msg << ". Effects acting on it: ";
+  bool first = true;
+  for (const auto& force : ps.forces()) {
+    const std::string why = force->involvement(ps, i, lastStep_);
+    if (why.empty()) continue;
+    msg << (first ? "" : ", ") << why;
+    first = false;
+  }
+  if (flow)
+    for (std::size_t k = 0; k < flow->fields().size(); ++k)
+      msg << (k || !first ? ", " : "") << "field " << flow->fields()[k]->name();
+  if (first && !flow) msg << "none";
+  if (initial) {
+    msg << ". Hint: the scene gives it this state; check its position and velocity, or raise "
+           "[solver] max_speed.";
+  } else {
     msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
         << " s. Hint: use a smaller dt, or integrator = \"implicit-euler\" for stiff springs.";
-    throw UnstableError(msg.str());
   }
+  return msg.str();
 }
 
 std::array<float, 3> World::particleColor(std::size_t i) const {
