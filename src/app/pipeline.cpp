@@ -9,6 +9,7 @@
 #include "app/cache_commands.h"
 #include "app/frame_loop.h"
 #include "app/interrupt.h"
+#include "app/memory_estimate.h"
 #include "app/progress.h"
 #include "app/run_outputs.h"
 #include "app/shard.h"
@@ -60,7 +61,7 @@ SimulatedRun::SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int las
     : spec_(spec), opt_(opt), frames_(last + 1) {
   outputs_.openFiles(spec, opt);  // first: an unwritable folder fails before any work is done
   Stopwatch sw;
-  lanes_ = buildLanes(spec);
+  lanes_ = buildLanes(spec, &interruptFlag());  // Ctrl-C reaches into the build and the steps
   outputs_.openRenderer(spec, opt, opt.render);
   st_.build = sw.seconds();
   for (const auto& w : lanes_) {
@@ -187,6 +188,7 @@ int runPipeline(const SceneSpec& spec, const RunOptions& options) {
   }
   if (!opt.fromCache.empty()) return renderFromCache(spec, opt);
   const int last = checkFrameRange(spec.frameCount(), opt, "the scene");
+  checkMemory(spec, estimateMemory(spec, runShape(opt)), opt.force);  // before anything exists
   Stopwatch wall;
   installInterruptHandlers();
   keepFreedMemory();  // frame buffers are reused, not re-faulted every frame

@@ -1,8 +1,6 @@
 // scene_parser.cpp — TOML (toml++) -> SceneSpec, validating every value as it is read
 // (table_reader.h). Each table has its read*() function; [[force]], [[collider]] and
 // [[field]] types are read by their registry entries (scene_types.h).
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -16,6 +14,8 @@
 #include "scene/scene_spec.h"
 #include "scene/scene_types.h"
 #include "scene/table_reader.h"
+#include "scene/toml.h"
+#include "scene/toml_guard.h"
 #include "sim/cloth.h"
 #include "solvers/integrator.h"
 
@@ -79,16 +79,17 @@ void readScene(TableReader& r, SceneSpec& s) {
       });
   if (!ok)
     r.fail(nameNode->source(), "name",
-           "expected a plain name of letters, digits, '-', '_' or '.' (it names the output "
-           "folder and must not leave it), got \"" +
-               s.name + "\"");
+           "expected a plain name of at most 100 letters, digits, '-', '_' or '.' (it names "
+           "the output folder and must not leave it), got " +
+               quoteForMessage(s.name));
   s.duration = r.real("duration", s.duration, 0.0, 1e6, "a duration in seconds, > 0", true);
   s.fps = static_cast<int>(r.integer("fps", s.fps, 1, 1000, "frames per second, 1 to 1000"));
   s.seed = static_cast<std::uint64_t>(
       r.integer("seed", 1, 0, std::numeric_limits<long long>::max(), "a non-negative integer"));
-  if (s.duration * s.fps > static_cast<double>(SceneLimits::kMaxFrames))
-    r.failTable("duration × fps gives more than " + std::to_string(SceneLimits::kMaxFrames) +
-                " frames");
+  if (const long long frames = frameCountFor(s.duration, s.fps); frames > SceneLimits::kMaxFrames)
+    r.failTable("duration × fps gives " + std::to_string(frames) +
+                " frames (round(duration × fps) + 1), more than " +
+                std::to_string(SceneLimits::kMaxFrames) + " frames");
 }
 
 void readSolver(TableReader& r, SceneSpec& s) {
@@ -105,26 +106,33 @@ void readSolver(TableReader& r, SceneSpec& s) {
   s.restSpeed = r.real("rest_speed", s.restSpeed, 0.0, 1e6, "a speed in m/s, > 0", true);
 }
 
+// [camera]: eye and target within ±kMaxCameraCoordinate, then the renderer's own test of the
+// view in float (core/view.h cameraProblem), so check and render agree on every camera.
 void readCamera(TableReader& r, SceneSpec& s) {
   auto f3 = [](std::array<double, 3> d) {
     return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
   };
   auto d3 = [](Vec3f f) { return std::array<double, 3>{f[0], f[1], f[2]}; };
+  for (const char* key : {"eye", "target"}) {
+    const toml::node* n = r.table().get(key);
+    if (!n) continue;
+    for (double v : r.vec3(*n, key, "an array of 3 numbers"))
+      if (!(std::abs(v) <= kMaxCameraCoordinate)) {
+        std::ostringstream m;
+        m << "expected coordinates within ±1e15 m, got " << v;
+        r.fail(n->source(), key, m.str());
+      }
+  }
   const auto eye = r.vec3("eye", d3(s.camera.eye));
   const auto target = r.vec3("target", d3(s.camera.target));
   const auto up = r.direction("up", d3(s.camera.up));
   s.camera.fovDeg = static_cast<float>(
       r.real("fov", s.camera.fovDeg, 1.0, 179.0, "a vertical field of view in degrees, 1 to 179"));
-  const double view[3] = {target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
-  const double vlen = std::sqrt(view[0] * view[0] + view[1] * view[1] + view[2] * view[2]);
-  if (vlen < 1e-9) r.failTable("degenerate camera: eye and target are the same point");
-  const double cross[3] = {view[1] * up[2] - view[2] * up[1], view[2] * up[0] - view[0] * up[2],
-                           view[0] * up[1] - view[1] * up[0]};
-  if (std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]) < 1e-6 * vlen)
-    r.failTable("degenerate camera: 'up' is parallel to the view direction (eye -> target)");
   s.camera.eye = f3(eye);
   s.camera.target = f3(target);
   s.camera.up = f3(up);
+  if (const CameraProblem p = cameraProblem(s.camera); p != CameraProblem::kNone)
+    r.failTable(cameraProblemText(p));
 }
 
 void readRender(TableReader& r, SceneSpec& s) {
@@ -480,8 +488,10 @@ void readEmitter(TableReader& r, SceneSpec& s) {
   s.emitters.push_back(e);
 }
 
-// The parsed TOML document; a syntax error is an InputError naming file:line:column.
+// The parsed TOML document; a syntax error is an InputError naming file:line:column. The
+// guard (toml_guard.h) sees the text first: toml++ 3.3.0 crashes on some of what it refuses.
 toml::table parseToml(const std::string& text, const std::string& path) {
+  guardTomlText(text, path);
   try {
     return toml::parse(text, path);
   } catch (const toml::parse_error& e) {
@@ -489,6 +499,9 @@ toml::table parseToml(const std::string& text, const std::string& path) {
     s << path << ":" << e.source().begin.line << ":" << e.source().begin.column
       << ": TOML syntax error: " << e.description();
     throw InputError(s.str());
+  } catch (const TomlCheckFailed& e) {
+    throw InputError(path + ": the TOML parser failed on this file (" + e.what() +
+                     "); it is not valid TOML");
   }
 }
 
@@ -547,22 +560,35 @@ void checkTopLevel(const toml::table& root, const TableReader& top) {
     if (std::find(kTopLevel.begin(), kTopLevel.end(), key) != kTopLevel.end()) continue;
     const std::string near = nearest(key, kTopLevel);
     top.fail(
-        k.source(), key,
+        k.source(), keyForMessage(key),
         "unknown table or key" + (near.empty() ? std::string() : "; did you mean '" + near + "'?"));
   }
 }
 
+// The particle limit counts every [compare] lane: each is a copy of the scene. Empty: within.
+std::string particleLimitProblem(const SceneSpec& s) {
+  const long long each = s.maxParticleEstimate();  // <= 1e18, so 8 lanes do not overflow
+  const auto lanes = static_cast<long long>(std::max<std::size_t>(1, s.compareIntegrators.size()));
+  if (each * lanes <= SceneLimits::kMaxParticles) return {};
+  const std::string limit = "more than the limit of " + std::to_string(SceneLimits::kMaxParticles) +
+                            " (check [[particles]] count and [[emitter]] rate × lifetime)";
+  if (lanes == 1)
+    return "the scene would hold up to " + std::to_string(each) + " particles at once, " + limit;
+  return "the scene's " + std::to_string(lanes) + " [compare] lanes would hold up to " +
+         std::to_string(each) + " particles each, " + std::to_string(each * lanes) + " together, " +
+         limit;
+}
+
 void checkParticleLimit(const SceneSpec& s, const std::string& path) {
-  if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
-    throw InputError(
-        path + ":1:1: the scene would hold up to " + std::to_string(s.maxParticleEstimate()) +
-        " particles at once, more than the limit of " + std::to_string(SceneLimits::kMaxParticles) +
-        " (check [[particles]] count and [[emitter]] rate × lifetime)");
+  if (const std::string problem = particleLimitProblem(s); !problem.empty())
+    throw InputError(path + ":1:1: " + problem);
 }
 
 }  // namespace
 
-int SceneSpec::frameCount() const { return static_cast<int>(std::llround(duration * fps)) + 1; }
+long long frameCountFor(double duration, int fps) { return std::llround(duration * fps) + 1; }
+
+int SceneSpec::frameCount() const { return static_cast<int>(frameCountFor(duration, fps)); }
 
 long long SceneSpec::maxParticleEstimate() const {
   double n = static_cast<double>(particles.size());
@@ -592,10 +618,15 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
 SceneSpec parseScene(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the scene file (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Not past the limit (a huge file, /dev/zero): the guard refuses it with the rest unread.
+  std::string text;
+  std::vector<char> chunk(std::size_t{1} << 16);
+  while (in && text.size() <= TomlLimits::kMaxFileBytes) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
+  }
   if (in.bad()) throw InputError(path + ": cannot read the scene file");
-  return parseSceneText(ss.str(), path);
+  return parseSceneText(text, path);
 }
 
 void validateOverrides(const SceneSpec& s) {
@@ -605,8 +636,9 @@ void validateOverrides(const SceneSpec& s) {
   if (!(s.duration > 0.0 && s.duration <= 1e6 && std::isfinite(s.duration)))
     bad("--duration: expected a duration in seconds, > 0");
   if (s.fps < 1 || s.fps > 1000) bad("--fps: expected frames per second, 1 to 1000");
-  if (s.duration * s.fps > static_cast<double>(SceneLimits::kMaxFrames))
-    bad("--duration/--fps: more than " + std::to_string(SceneLimits::kMaxFrames) + " frames");
+  if (const long long frames = frameCountFor(s.duration, s.fps); frames > SceneLimits::kMaxFrames)
+    bad("--duration/--fps: " + std::to_string(frames) + " frames, more than " +
+        std::to_string(SceneLimits::kMaxFrames) + " frames");
   if (s.render.width < 2 || s.render.height < 2 || s.render.width > SceneLimits::kMaxImageSide ||
       s.render.height > SceneLimits::kMaxImageSide)
     bad("--size: expected WxH with each side 2 to 8192");
@@ -615,9 +647,7 @@ void validateOverrides(const SceneSpec& s) {
         joinNames(integratorNames()) + ")");
   if (!s.fields.empty() && !worksOnFlow(s.integrator))
     bad("--integrator: " + flowIntegratorMessage(s.integrator));
-  if (s.maxParticleEstimate() > SceneLimits::kMaxParticles)
-    bad("the scene would hold more than " + std::to_string(SceneLimits::kMaxParticles) +
-        " particles at once");
+  if (const std::string problem = particleLimitProblem(s); !problem.empty()) bad(problem);
 }
 
 }  // namespace partsim
