@@ -278,6 +278,30 @@ TEST(ParticleContacts, ARandomBlockStartsWithoutOverlap) {
       before = std::max(before, 0.06 - dist(pos(*points, i), pos(*points, j)));
     }
   }
-  EXPECT_GT(before, 0.01);  // the block did overlap
+  EXPECT_GT(before, 0.01);        // the block did overlap
   EXPECT_LE(worst, 1e-4 * 0.06);  // what the projection leaves: 1e-4 of r_i + r_j
+}
+
+// A ball in a box container under gravity tilted into a corner comes to rest touching the
+// floor and both walls (one contact per face it touches, Collider::surfacesNear), its centre
+// r from each.
+TEST(ParticleContacts, ABallRestsInTheCornerOfABox) {
+  const double r = 0.1;
+  auto w = worldOf(kHead + solver("symplectic-euler", 1e-3) + collisions(0.5, 0.3) +
+                   "[[force]]\ntype = \"gravity\"\ng = [-4, -9.81, -4]\n"
+                   "[[collider]]\ntype = \"box\"\nmin = [-1, 0, -1]\nmax = [1, 2, 1]\n"
+                   "restitution = 0.2\nfriction = 0.1\n" +
+                   ball({-0.5, 0.5, -0.5}, {0, 0, 0}, 1.0, r));
+  for (int f = 1; f <= 90; ++f) {
+    w->advanceTo(f / 30.0);
+    const V3 x = pos(*w, 0);
+    ASSERT_GE(x[0], -1 + r * (1 - 1e-3)) << "t " << f / 30.0;
+    ASSERT_GE(x[1], r * (1 - 1e-3)) << "t " << f / 30.0;
+    ASSERT_GE(x[2], -1 + r * (1 - 1e-3)) << "t " << f / 30.0;
+  }
+  const V3 x = pos(*w, 0);
+  EXPECT_NEAR(x[0], -1 + r, 1e-3 * r);
+  EXPECT_NEAR(x[1], r, 1e-3 * r);
+  EXPECT_NEAR(x[2], -1 + r, 1e-3 * r);
+  EXPECT_LT(norm(vel(*w, 0)), 1e-3);
 }

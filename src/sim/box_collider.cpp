@@ -61,6 +61,22 @@ void BoxCollider::normalAt(const double* p, double* n) const {
     for (int k = 0; k < 3; ++k) n[k] = -n[k];
 }
 
+int BoxCollider::surfacesNear(const double* p, double within, SurfacePoint* out) const {
+  if (!inside_) return Collider::surfacesNear(p, within, out);
+  int count = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double below = p[k] - lo_[k], above = hi_[k] - p[k];  // distances to the two faces
+    const bool minFace = below <= above;
+    const double d = minFace ? below : above;
+    if (!(d <= within)) continue;
+    SurfacePoint& s = out[count++];
+    s.distance = d;
+    for (int a = 0; a < 3; ++a) s.normal[a] = a == k ? (minFace ? 1.0 : -1.0) : 0.0;
+    s.id = 2 * k + (minFace ? 0 : 1);
+  }
+  return count;
+}
+
 CollideCounts BoxCollider::collideRange(ParticleSystem& ps, const double* xPrev, double restSpeed,
                                         std::size_t begin, std::size_t end) const {
   CollideCounts c;

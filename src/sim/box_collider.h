@@ -34,6 +34,9 @@ class BoxCollider final : public Collider {
   bool oneSurface() const override { return false; }
   double distance(const double* p) const override;
   void normalAt(const double* p, double* n) const override;
+  // A container: each face within `within` (the nearer of each axis' two; id 2·axis for the
+  // min face, 2·axis + 1 for the max face). A solid box: the nearest surface point (default).
+  int surfacesNear(const double* p, double within, SurfacePoint* out) const override;
 
  private:
   // The box's own signed distance: > 0 outside it, < 0 inside (whatever side is legal).

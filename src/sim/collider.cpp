@@ -88,6 +88,14 @@ double PlaneCollider::distance(const double* q) const {
   return (q[0] - p_[0]) * n_[0] + (q[1] - p_[1]) * n_[1] + (q[2] - p_[2]) * n_[2];
 }
 
+int Collider::surfacesNear(const double* p, double within, SurfacePoint* out) const {
+  out[0].distance = distance(p);
+  if (!(out[0].distance <= within)) return 0;
+  normalAt(p, out[0].normal);
+  out[0].id = 0;
+  return 1;
+}
+
 std::size_t Collider::collide(ParticleSystem& ps, const double* xPrev, double restSpeed) {
   // Each particle independently (parallel.h): only the counts are summed.
   const CollideCounts c = parallel::sumCounts<CollideCounts>(

@@ -39,8 +39,19 @@ struct CollideCounts {
   }
 };
 
+// A surface of a collider near a point (Collider::surfacesNear): its signed distance (>= 0
+// on the legal side), its unit normal towards the legal side, and which of the collider's
+// surfaces it is.
+struct SurfacePoint {
+  double distance = 0.0;
+  double normal[3] = {0, 0, 0};
+  int id = 0;  // 0 .. kMaxSurfaceIds - 1
+};
+
 class Collider {
  public:
+  static constexpr int kMaxSurfaces = 3;    // a point is near at most 3 surfaces (a corner)
+  static constexpr int kMaxSurfaceIds = 8;  // ids of a collider's surfaces
   virtual ~Collider() = default;
   virtual std::string name() const = 0;
   // xPrev: positions at the start of the step (nullptr when not kept, see needsPrevious).
@@ -66,6 +77,13 @@ class Collider {
   // Whether a particle touches at most one surface of it at a time (a plane, a sphere); a
   // box's faces meet at edges and corners, where a particle rests on several at once.
   virtual bool oneSurface() const { return true; }
+  // The surfaces of the collider within `within` of p (distance <= within), at most
+  // kMaxSurfaces, into out; returns how many. The default is the nearest surface
+  // (distance, normalAt; id 0): right for a plane, a sphere and any convex solid, which a
+  // sphere touches at one point. A container's faces meet at concave edges and corners,
+  // where a ball touches two or three at once: it lists each (the particle contacts,
+  // sim/particle_contacts.h, make one contact per surface).
+  virtual int surfacesNear(const double* p, double within, SurfacePoint* out) const;
 
   double seconds = 0.0;
   long long contacts = 0;  // collision responses applied

@@ -222,34 +222,41 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
   const double L = std::sqrt(dot(step, step));
   if (d0 - L > margin) return;  // too far to come near it in the step
   // Conservative advancement (the distance is 1-Lipschitz): step along the path by the
-  // distance to the surface, from t, until within `limit` of it; false if not in the step.
-  const auto advance = [&](double& t, double& dist, double* p, double limit) {
-    for (int it = 0; it < 64 && dist > limit; ++it) {
-      if (!(L > 0.0)) return false;
-      t += (dist - 0.5 * limit) / L;
-      if (t > 1.0) return false;
-      for (int d = 0; d < 3; ++d) p[d] = B.x[d] + t * step[d];
-      dist = col.distance(p) - B.radius;
-    }
-    return dist <= limit;
-  };
+  // distance to the surface until within the margin of it; none if not in the step.
   double t = 0.0, dist = d0, p[3] = {B.x[0], B.x[1], B.x[2]};
-  if (!advance(t, dist, p, margin)) return;  // a contact: near the surface in the step
-  double touch = t, touchDist = dist, q[3] = {p[0], p[1], p[2]};
-  const bool impact = advance(touch, touchDist, q, slop);  // and touching it
-  Contact ct{};
-  ct.i = kStatic;
-  ct.j = static_cast<std::uint32_t>(k);
-  ct.collider = static_cast<std::uint32_t>(s);
-  col.normalAt(impact ? q : p, ct.n);
-  ct.gap = d0;
-  ct.toi = impact ? touch : 2.0;
-  ct.massN = 1.0 / B.invMass;
-  ct.e = statics_[s].surface.restitution;
-  ct.mu = statics_[s].surface.friction;
-  ct.keyA = ids_[B.particle];
-  ct.keyB = ParticleState::kColliderKey - s;
-  out.push_back(ct);
+  for (int it = 0; it < 64 && dist > margin; ++it) {
+    t += (dist - 0.5 * margin) / L;
+    if (t > 1.0) return;
+    for (int d = 0; d < 3; ++d) p[d] = B.x[d] + t * step[d];
+    dist = col.distance(p) - B.radius;
+  }
+  if (dist > margin) return;
+  // One contact per surface near there (a container's corner has three), each on the
+  // surface's tangent plane n·x = plane: gap(t') = gap0 + t'·(n·step) along the step.
+  SurfacePoint near[Collider::kMaxSurfaces];
+  const int count = col.surfacesNear(p, B.radius + margin, near);
+  for (int q = 0; q < count; ++q) {
+    Contact ct{};
+    ct.i = kStatic;
+    ct.j = static_cast<std::uint32_t>(k);
+    ct.collider = static_cast<std::uint32_t>(s);
+    ct.surface = static_cast<std::uint8_t>(near[q].id);
+    for (int d = 0; d < 3; ++d) ct.n[d] = near[q].normal[d];
+    const double rate = dot(step, ct.n);
+    ct.gap = near[q].distance - B.radius - t * rate;
+    ct.plane = dot(ct.n, p) - near[q].distance;
+    ct.toi = ct.gap <= slop                        ? 0.0
+             : rate < 0.0 && ct.gap + rate <= slop ? (slop - ct.gap) / rate
+                                                   : 2.0;
+    ct.massN = 1.0 / B.invMass;
+    ct.e = statics_[s].surface.restitution;
+    ct.mu = statics_[s].surface.friction;
+    ct.keyA = ids_[B.particle];
+    ct.keyB =
+        ParticleState::kColliderKey - (Collider::kMaxSurfaceIds * static_cast<std::uint64_t>(s) +
+                                       static_cast<std::uint64_t>(near[q].id));
+    out.push_back(ct);
+  }
 }
 
 // Last step's impulses for this step's contacts: the stored list is sorted by (a, b) and the
@@ -576,13 +583,10 @@ void ParticleContacts::scheduleLevels() {
 
 bool ParticleContacts::project(Contact& c) {
   Body& J = bodies_[c.j];
-  if (c.i == kStatic) {
-    const Collider& col = *statics_[c.collider].collider;
-    const double C = col.distance(J.x) - J.radius;
+  if (c.i == kStatic) {  // off the surface's tangent plane n·x = plane
+    const double C = dot(c.n, J.x) - c.plane - J.radius;
     if (C >= -kOverlap * 2.0 * J.radius) return false;
-    double n[3];
-    col.normalAt(J.x, n);
-    for (int d = 0; d < 3; ++d) J.x[d] -= C * n[d];
+    for (int d = 0; d < 3; ++d) J.x[d] -= C * c.n[d];
     return true;
   }
   // Two spheres: move them apart along the line of centres, in inverse proportion to their

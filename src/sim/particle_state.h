@@ -53,9 +53,10 @@ struct ParticleState {
   std::vector<std::uint8_t> pressed;
 
   // Particle contacts ([collisions], sim/particle_contacts.h): the impulses the contact pass
-  // ended the last step with, keyed by the ids of the two particles (a < b; a collider k is
-  // b = kColliderKey - k), sorted by (a, b). They warm-start the next step's pass. Keyed by
-  // ids, not indices: removing dead emitted particles shifts indices but never ids.
+  // ended the last step with, keyed by the ids of the two particles (a < b; surface q of
+  // collider k is b = kColliderKey - (8 k + q)), sorted by (a, b). They warm-start the next
+  // step's pass. Keyed by ids, not indices: removing dead emitted particles shifts indices
+  // but never ids.
   struct ContactImpulse {
     std::uint64_t a = 0, b = 0;
     double normal = 0.0;     // accumulated normal impulse, N·s (>= 0)
