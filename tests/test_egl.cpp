@@ -1,13 +1,13 @@
 // test_egl.cpp — the EGL context backend (--gl egl*) against the OSMesa one. On llvmpipe both
 // run the same Mesa rasterizer, and the renderer draws only into its own FBOs, so every frame
 // must be byte-identical: shipped scenes (MSAA, contact shadows, cloth meshes, sphere
-// colliders, opaque and translucent box colliders, trails; and without MSAA) through the Renderer API, and through the CLI (PNG
-// files). Two contexts of different backends current in turn on one thread keep their own
-// state. That the EGL backend was
-// really used is checked independently of partsim, by asking libEGL for its current context,
-// and in the run summary. Also: a bad --gl value is a usage error (exit 2); an EGL without
-// any vendor library fails with exit 1 and a message that names --gl osmesa.
-// LIBGL_ALWAYS_SOFTWARE=1 keeps Mesa's EGL on llvmpipe where the machine has a GPU render node.
+// colliders, opaque and translucent box colliders, trails; and without MSAA) through the Renderer
+// API, and through the CLI (PNG files). Two contexts of different backends current in turn on one
+// thread keep their own state. That the EGL backend was really used is checked independently of
+// partsim, by asking libEGL for its current context, and in the run summary. Also: a bad --gl value
+// is a usage error (exit 2); an EGL without any vendor library fails with exit 1 and a message that
+// names --gl osmesa. LIBGL_ALWAYS_SOFTWARE=1 keeps Mesa's EGL on llvmpipe where the machine has a
+// GPU render node.
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
