@@ -265,6 +265,18 @@ void planReference(const CompareOptions& o, ComparePlan& p) {
   if (o.referenceSubsteps > 0) validateAs(p.refSpec, "--reference");
 }
 
+// Each tile and the reference is a world of the whole scene: together they count against the
+// particle limit (SceneLimits::kMaxParticles).
+void checkCompareParticles(const ComparePlan& p, const CompareOptions& o) {
+  const auto worlds = static_cast<long long>(p.names.size()) + (o.referenceSubsteps > 0 ? 1 : 0);
+  const long long each = p.spec.maxParticleEstimate();
+  if (each * worlds > SceneLimits::kMaxParticles)
+    throw InputError("--integrators: " + std::to_string(worlds) +
+                     " worlds (the tiles and the reference) of up to " + std::to_string(each) +
+                     " particles each hold " + std::to_string(each * worlds) +
+                     ", more than the limit of " + std::to_string(SceneLimits::kMaxParticles));
+}
+
 ComparePlan planCompare(const CompareOptions& o) {
   ComparePlan p;
   double sceneAspect = 1.0;
@@ -275,6 +287,7 @@ ComparePlan planCompare(const CompareOptions& o) {
   p.grid = layoutGrid(p.spec, p.names.size(), sceneAspect);
   planTiles(p);
   planReference(o, p);
+  checkCompareParticles(p, o);
   p.outDir =
       o.outDir.empty() ? (fs::path("output") / (p.spec.name + "-compare")).string() : o.outDir;
   p.videoName = p.spec.name + "-compare.mp4";
@@ -356,7 +369,7 @@ void CompareRun::buildTiles() {
   for (std::size_t i = 0; i < tiles_.size(); ++i) {
     Tile& t = tiles_[i];
     t.name = plan_.names[i];
-    t.world = buildWorld(plan_.tileSpecs[i]);
+    t.world = buildWorld(plan_.tileSpecs[i], &interruptFlag());
     t.e0 = t.world->energy();
     t.driftMeaningful = t.world->emitters.empty() && std::abs(t.e0) > 0.0;
     t.label.title = titleOf(t, plan_.spec, plan_.h);
@@ -367,7 +380,7 @@ void CompareRun::buildReference() {
   if (o_.referenceSubsteps <= 0) return;
   SceneSpec refSpec = plan_.refSpec;
   refSpec.dt = plan_.h / o_.referenceSubsteps;
-  ref_.world = buildWorld(refSpec);
+  ref_.world = buildWorld(refSpec, &interruptFlag());
   // The same resting-contact threshold as the tiles (it is derived from the step): the
   // reference differs from them in the integration only.
   ref_.world->restSpeed = tiles_.front().world->restSpeed;

@@ -3,8 +3,12 @@
 // Exit status (CONTRACT.md): 0 ok, 1 failed run or comparison, 2 bad input or usage,
 // 3 unstable simulation.
 #include <CLI/CLI.hpp>
+#include <cctype>
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <string>
+#include <system_error>
 
 #include "app/cache_commands.h"
 #include "app/commands.h"
@@ -26,7 +30,7 @@ struct CommonFlags {
   std::string scene, size, integrator;
   int fps = 0;
   double duration = 0, dt = 0;
-  unsigned long long seed = 0;
+  std::string seed;  // --seed, parsed by parseSeed (CLI11 would wrap -1 to 2^64 - 1)
   GLBackend gl = GLBackend::OSMesa;  // --gl (addGLOption)
   int threads = 0;                   // --threads; 0: not given
 };
@@ -51,7 +55,21 @@ void addSceneOverrides(CLI::App* cmd, CommonFlags& f, bool withRenderFlags,
   cmd->add_option("--integrator", f.integrator,
                   "euler | midpoint | rk4 | symplectic-euler | verlet | implicit-euler | dopri5");
   cmd->add_option("--dt", f.dt, "Time step in seconds (overrides [solver] dt)");
-  cmd->add_option("--seed", f.seed, "Random seed (overrides [scene] seed)");
+  cmd->add_option("--seed", f.seed,
+                  "Random seed, 0 to 18446744073709551615 (overrides [scene] seed)");
+}
+
+// "--seed N": N is digits only and at most 2^64 - 1 (a minus sign, a larger number, hex or an
+// exponent is an InputError, exit 2, not a silently different seed).
+std::uint64_t parseSeed(const std::string& text) {
+  std::uint64_t v = 0;
+  const char* end = text.data() + text.size();
+  const auto [ptr, ec] = std::from_chars(text.data(), end, v);
+  if (text.empty() || !std::isdigit(static_cast<unsigned char>(text[0])) || ec != std::errc() ||
+      ptr != end)
+    throw InputError("--seed: expected an integer 0 to 18446744073709551615, got " +
+                     quoteForMessage(text));
+  return v;
 }
 
 Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
@@ -75,9 +93,14 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   if (given("--duration")) o.duration = f.duration;
   if (given("--dt")) o.dt = f.dt;
   if (given("--integrator")) o.integrator = f.integrator;
-  if (given("--seed")) o.seed = f.seed;
+  if (given("--seed")) o.seed = parseSeed(f.seed);
   if (given("--gl")) o.gl = f.gl;
   return o;
+}
+
+void addForceFlag(CLI::App* cmd, bool& force) {
+  cmd->add_flag("--force", force,
+                "Run even when the memory estimate exceeds the memory available (see check)");
 }
 
 const char* const kSubstepHelp =
@@ -117,6 +140,7 @@ struct RenderCommand {
         ->excludes("--frames");
     cmd->add_flag("--substep-on-instability", opt.substepOnInstability, kSubstepHelp);
     addThreadsOption(cmd, flags);
+    addForceFlag(cmd, opt.force);
   }
 
   int run() {
@@ -152,6 +176,7 @@ struct SimulateCommand {
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
     cmd->add_flag("--substep-on-instability", opt.substepOnInstability, kSubstepHelp);
     addThreadsOption(cmd, flags);
+    addForceFlag(cmd, opt.force);
   }
 
   int run() {
@@ -165,13 +190,15 @@ struct SimulateCommand {
 struct CheckCommand {
   CLI::App* cmd = nullptr;
   CommonFlags flags;
+  bool force = false;
 
   void add(CLI::App& app) {
     cmd = app.add_subcommand("check", "Validate a scene and print what it would simulate");
     addSceneOverrides(cmd, flags, true);
+    addForceFlag(cmd, force);
   }
 
-  int run() { return cmdCheck(flags.scene, toOverrides(cmd, flags)); }
+  int run() { return cmdCheck(flags.scene, toOverrides(cmd, flags), force); }
 };
 
 // "--max-differing": a count ("10") or a percentage ("0.5%") into o.maxDiffering, o.percent.
@@ -398,11 +425,16 @@ struct Commands {
 int runReportingErrors(Commands& commands) {
   try {
     return commands.run();
+  } catch (const InterruptedError& e) {  // Ctrl-C while a world was built (or stepped)
+    std::fprintf(stderr, "partsim: %s; partial output removed\n", e.what());
+    return e.exitCode();
   } catch (const Error& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());
     return e.exitCode();
-  } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "partsim: error: out of memory\n");
+  } catch (const std::bad_alloc&) {  // the run has unwound: its partial output is removed
+    std::fprintf(stderr,
+                 "partsim: error: out of memory (an allocation failed; `partsim check` gives the "
+                 "run's memory estimate); partial output removed\n");
     return kExitFailed;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "partsim: error: %s\n", e.what());

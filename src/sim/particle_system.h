@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/stop_flag.h"
 #include "sim/force.h"
 #include "sim/params.h"
 #include "sim/particle_state.h"
@@ -39,6 +40,11 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   // The scene's colliders can touch a particle more than once (several colliders, or a box):
   // moreContacts is kept, one per particle (World::prepareContacts).
   bool severalContacts = false;
+  // Who may ask a run to stop (Ctrl-C; core/stop_flag.h), or null. Polled within a step by
+  // the loops that can take long (pairwise attraction, implicit Euler's CG) and by the World
+  // after every step.
+  const StopFlag* stop = nullptr;
+  bool stopRequested() const override { return isStopRequested(stop); }
 
   // Replaces the state (World::restore); the accumulators follow its particle count.
   void setParticleState(const ParticleState& s) {
