@@ -111,7 +111,10 @@ TEST(SceneParse, ShippedScenesAreValidAndNamedAfterTheirFile) {
     if (e.path().extension() != ".toml") continue;
     const SceneSpec s = parseScene(e.path().string());
     EXPECT_EQ(s.name, e.path().stem().string());
-    EXPECT_EQ(s.frameCount(), 301) << s.name << ": shipped scenes are 10 s at 30 fps";
+    // Shipped scenes are 10 s at 30 fps (301 frames); a short one (stairs) at least 5 s.
+    EXPECT_EQ(s.fps, 30) << s.name;
+    EXPECT_GE(s.frameCount(), 151) << s.name;
+    EXPECT_LE(s.frameCount(), 301) << s.name;
     EXPECT_EQ(s.render.width, 1280) << s.name;
     EXPECT_EQ(s.render.height, 720) << s.name;
     ++n;
@@ -190,6 +193,18 @@ TEST(SceneErrors, OutOfRangeValues) {
                   "[render] background: expected colour components in [0, 1]");
   EXPECT_CONTAINS(errorOf(kHead + "[[spring]]\na = 0\nb = 1\n"),
                   "[[spring]] a: expected an index of a [[particle]]");
+}
+
+TEST(SceneErrors, ABoxNeedsMaxAboveMinOnEveryAxis) {
+  EXPECT_CONTAINS(
+      errorOf(kHead + "[[collider]]\ntype = \"box\"\nmin = [0, 0, 0]\nmax = [1, 0, 1]\n"),
+      "bad.toml:6:7: [[collider]] max: expected max > min on every axis, but on y min is 0 and "
+      "max is 0");
+  // Only min given: its value is at fault (the default max is [1, 2, 1]).
+  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"box\"\nmin = [0, 0, 3]\n"),
+                  "bad.toml:5:7: [[collider]] min: expected max > min on every axis, but on z");
+  EXPECT_CONTAINS(errorOf(kHead + "[[collider]]\ntype = \"box\"\ninside = 1\n"),
+                  "bad.toml:5:10: [[collider]] inside:");
 }
 
 TEST(SceneErrors, DegenerateCamera) {

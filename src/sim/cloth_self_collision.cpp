@@ -116,6 +116,7 @@ void ClothSelfCollision::markContacts(ParticleSystem& ps, bool collidersCleared)
     ps.resting[g] = 1;
     for (int k = 0; k < 3; ++k) ps.contact[g].normal[k] = static_cast<float>(n[k] / len);
     ps.contact[g].friction = static_cast<float>(kFriction);
+    if (!ps.moreContacts.empty()) ps.moreContacts[g].count = 0;  // this one surface only
     marked_.push_back(l);
     onCloth_[l] = 1;
   }

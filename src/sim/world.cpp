@@ -22,6 +22,7 @@ double World::advanceTo(double target) {
       const double h = integrate(target - t0);
       if (target - particles.t < 1e-12 * std::max(1.0, std::abs(target))) particles.t = target;
       postStep(t0, h);
+      throwIfStopRequested();
       smallest = std::min(smallest, h);
     }
     particles.t = target;
@@ -29,16 +30,26 @@ double World::advanceTo(double target) {
   }
   const auto n = std::max<long long>(1, static_cast<long long>(std::ceil(interval / dt - 1e-9)));
   const double h = interval / static_cast<double>(n);
-  for (long long i = 0; i < n; ++i) step(h);
+  for (long long i = 0; i < n; ++i) {
+    step(h);
+    throwIfStopRequested();
+  }
   particles.t = target;  // exact frame time, free of the rounding of n additions of h
   return h;
+}
+
+void World::throwIfStopRequested() const {
+  if (!particles.stopRequested()) return;
+  std::ostringstream s;
+  s << "interrupted at step " << steps_ << " (t = " << particles.t << " s)";
+  throw InterruptedError(s.str(), particles.stop->signal());
 }
 
 void World::step(double h) {
   const double t0 = particles.t;
   if (fast::enabled() && steppedInBlocks()) {  // the fast layer: sim/fast/world_blocks.cpp
     integrateAndCollideBlocks(h);
-    postStep(t0, h, /*collided=*/true);
+    postStep(t0, h, /*collided=*/!particleContacts);  // the contact stage runs after the blocks
   } else {
     postStep(t0, integrate(h));  // an adaptive integrator may take less than h
   }
@@ -47,7 +58,7 @@ void World::step(double h) {
 void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
   if (selfCollision) selfCollision->apply(particles);  // before the colliders: they end legal
-  if (!collided) collide();
+  if (!collided) collide(h);
   if (selfCollision) selfCollision->markRestingContacts(particles, !colliders.empty());
   ageAndRemove(h);
   emit(t0, h);
@@ -60,29 +71,33 @@ double World::integrate(double hMax) {
     particles.t += hMax;
     return hMax;
   }
-  // The swept path (spheres) and the corner fallback (several colliders) need the positions
-  // at the start of the step.
-  const bool keepPrev =
-      colliders.size() > 1 || std::any_of(colliders.begin(), colliders.end(),
-                                          [](const auto& c) { return c->needsPrevious(); });
+  // The swept path (spheres, particle contacts) and the corner fallback (several colliders)
+  // need the positions at the start of the step.
+  const bool keepPrev = particleContacts || colliders.size() > 1 ||
+                        std::any_of(colliders.begin(), colliders.end(),
+                                    [](const auto& c) { return c->needsPrevious(); });
   if (keepPrev) {
     xPrev_.resize(particles.x.size());
     parallel::copy(particles.x.data(), particles.x.size(), xPrev_.data());
   }
   if (selfCollision) selfCollision->beginStep(particles);  // x0 of the step's paths
   Stopwatch sw;
-  particles.setColliders(&colliders);  // an implicit step lands particles on them
+  // An implicit step lands particles on the colliders, unless the contact stage owns them.
+  particles.setColliders(particleContacts ? nullptr : &colliders);
   OdeSystem& sys = flow ? static_cast<OdeSystem&>(*flow) : particles;
   const double h = integrator->advance(sys, hMax);  // = hMax unless adaptive
   integrateSeconds_ += sw.seconds();
   return h;
 }
 
-void World::collide() {
+void World::collide(double h) {
+  if (particleContacts) {  // spheres against spheres and colliders (sim/particle_contacts.h)
+    particleContacts->step(particles, xPrev_.data(), h, restSpeed);
+    return;
+  }
   if (colliders.empty()) return;
   std::fill(particles.resting.begin(), particles.resting.end(), std::uint8_t{0});
-  particles.stickSpeed = restSpeed;
-  particles.contactsEnabled = true;
+  prepareContacts();
   const double* prev = xPrev_.size() == particles.x.size() ? xPrev_.data() : nullptr;
   // Corners: pushing a particle out of one collider can push it into another (a wedge of
   // two planes), so repeat until no collider had to move anyone (a box of six axis-aligned
@@ -101,16 +116,27 @@ void World::collide() {
   if (colliders.size() > 1 && prev != nullptr) restoreLegalPositions(prev);
 }
 
+void World::prepareContacts() {
+  ParticleSystem& ps = particles;
+  ps.stickSpeed = restSpeed;
+  ps.contactsEnabled = true;
+  ps.severalContacts = colliders.size() > 1 || !colliders.front()->oneSurface();
+  if (ps.severalContacts && ps.moreContacts.size() != ps.count())
+    ps.moreContacts.resize(ps.count());
+}
+
 void World::restoreLegalPositions(const double* prev) {
   // A very sharp corner did not settle in the passes: a particle still on the wrong side
-  // of some collider goes back to where it was at the start of the step (on the legal side
-  // of all of them) and stops there; the next step's contacts start from a legal state.
+  // of some collider (by more than kSurfaceEpsilon) goes back to where it was at the start of the
+  // step (on the legal side of all of them) and stops there; the next step's contacts start from a
+  // legal state.
   ParticleSystem& ps = particles;
   parallel::forRange(ps.count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       double* x = &ps.x[3 * i];
-      const bool illegal = std::any_of(colliders.begin(), colliders.end(),
-                                       [&](const auto& c) { return c->distance(x) < 0.0; });
+      const bool illegal = std::any_of(colliders.begin(), colliders.end(), [&](const auto& c) {
+        return c->distance(x) < -kSurfaceEpsilon;  // closer is on the surface (collider.h)
+      });
       if (!illegal) continue;
       std::copy_n(prev + 3 * i, 3, x);
       std::fill_n(&ps.v[3 * i], 3, 0.0);
@@ -145,49 +171,60 @@ void World::checkStable() const {
   const ParticleSystem& ps = particles;
   const std::size_t n = ps.count();
   const double max2 = maxSpeed * maxSpeed;
-  const auto speed2 = [&](std::size_t i) {
+  const auto speed2 = [&](std::size_t i) {  // may overflow to +inf: then above max_speed too
     const double* v = &ps.v[3 * i];
     return v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
   };
-  const auto isFinite = [&](std::size_t i) {
+  const auto isFinite = [&](std::size_t i) {  // no NaN or Inf in x or v
     const double* x = &ps.x[3 * i];
-    return std::isfinite(x[0] + x[1] + x[2]) && std::isfinite(speed2(i));
+    const double* v = &ps.v[3 * i];
+    return std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]) &&
+           std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
   };
   // The first offending particle, as a scan in index order finds it (parallel.h).
   const std::size_t i = parallel::findFirst(n, parallel::kGrainParticles, [&](std::size_t j) {
     return !(isFinite(j) && speed2(j) <= max2);
   });
-  if (i < n) {
-    const double* x = &ps.x[3 * i];
-    const double* v = &ps.v[3 * i];
-    const double s2 = speed2(i);
-    const bool finite = isFinite(i);
+  if (i < n) throw UnstableError(instabilityMessage(i, isFinite(i)));
+}
 
-    std::ostringstream msg;
-    msg.precision(6);
-    msg << "simulation became unstable by step " << steps_ << " (t = " << ps.t << " s): particle "
-        << ps.id[i] << " has position (" << x[0] << ", " << x[1] << ", " << x[2]
-        << ") and velocity (" << v[0] << ", " << v[1] << ", " << v[2] << ")";
-    if (!finite)
-      msg << " (not finite)";
-    else
-      msg << ", speed " << std::sqrt(s2) << " m/s > max_speed " << maxSpeed << " m/s";
-    msg << ". Effects acting on it: ";
-    bool first = true;
-    for (const auto& force : ps.forces()) {
-      const std::string why = force->involvement(ps, i, lastStep_);
-      if (why.empty()) continue;
-      msg << (first ? "" : ", ") << why;
-      first = false;
-    }
-    if (flow)
-      for (std::size_t k = 0; k < flow->fields().size(); ++k)
-        msg << (k || !first ? ", " : "") << "field " << flow->fields()[k]->name();
-    if (first && !flow) msg << "none";
+std::string World::instabilityMessage(std::size_t i, bool finite) const {
+  const ParticleSystem& ps = particles;
+  const double* x = &ps.x[3 * i];
+  const double* v = &ps.v[3 * i];
+  const bool initial = steps_ == 0;  // the scene's own state: no step has been taken
+  std::ostringstream msg;
+  msg.precision(6);
+  if (initial)
+    msg << "the initial state is unstable (t = " << ps.t << " s, before any step): particle ";
+  else
+    msg << "simulation became unstable by step " << steps_ << " (t = " << ps.t << " s): particle ";
+  msg << ps.id[i] << " has position (" << x[0] << ", " << x[1] << ", " << x[2] << ") and velocity ("
+      << v[0] << ", " << v[1] << ", " << v[2] << ")";
+  if (!finite)
+    msg << " (not finite)";
+  else  // hypot: the speed of a finite velocity, also where its square overflows
+    msg << ", speed " << std::hypot(v[0], v[1], v[2]) << " m/s > max_speed " << maxSpeed << " m/s";
+  msg << ". Effects acting on it: ";
+  bool first = true;
+  for (const auto& force : ps.forces()) {
+    const std::string why = force->involvement(ps, i, lastStep_);
+    if (why.empty()) continue;
+    msg << (first ? "" : ", ") << why;
+    first = false;
+  }
+  if (flow)
+    for (std::size_t k = 0; k < flow->fields().size(); ++k)
+      msg << (k || !first ? ", " : "") << "field " << flow->fields()[k]->name();
+  if (first && !flow) msg << "none";
+  if (initial) {
+    msg << ". Hint: the scene gives it this state; check its position and velocity, or raise "
+           "[solver] max_speed.";
+  } else {
     msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
         << " s. Hint: use a smaller dt, or integrator = \"implicit-euler\" for stiff springs.";
-    throw UnstableError(msg.str());
   }
+  return msg.str();
 }
 
 std::array<float, 3> World::particleColor(std::size_t i) const {
@@ -238,6 +275,8 @@ void World::fillFrame(Frame& frame) {
     frame.trails.back().width = trailWidth;
   }
   frame.spheres.assign(shownSpheres.begin(), shownSpheres.end());
+  frame.boxes.assign(shownBoxes.begin(), shownBoxes.end());
+  frame.planes.assign(shownPlanes.begin(), shownPlanes.end());
   if (cloths.empty())
     frame.meshes.clear();  // no cloth, no mesh work
   else
@@ -294,6 +333,9 @@ std::vector<EffectTiming> World::effectTimings() const {
     out.push_back({"force", f->name(), f->seconds, f->calls});
   if (flow)
     for (const auto& g : flow->fields()) out.push_back({"field", g->name(), g->seconds, g->calls});
+  if (particleContacts)
+    out.push_back(
+        {"contacts", "particle contacts", particleContacts->seconds, particleContacts->contacts});
   for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
   if (selfCollision)
     out.push_back(

@@ -15,7 +15,8 @@
 namespace partsim {
 
 bool World::steppedInBlocks() const {
-  return !flow && !selfCollision && particles.count() > 0 && colliders.size() <= 1 &&
+  return !flow && !selfCollision && particles.count() > 0 &&
+         (colliders.size() <= 1 || particleContacts) &&
          integrator->stepsBlockwise() && particles.separable();
 }
 
@@ -51,13 +52,11 @@ void World::integrateAndCollideBlocks(double h) {
   ParticleSystem& ps = particles;
   const double t0 = ps.t;
   const std::size_t n = ps.count(), blocks = (n + kBlock - 1) / kBlock;
-  Collider* collider = colliders.empty() ? nullptr : colliders.front().get();
-  const bool keepPrev = collider && collider->needsPrevious();
+  // With particle contacts the blocks only integrate (keeping x0): the contact stage follows.
+  Collider* collider = colliders.empty() || particleContacts ? nullptr : colliders.front().get();
+  const bool keepPrev = particleContacts || (collider && collider->needsPrevious());
   if (keepPrev) xPrev_.resize(ps.x.size());
-  if (collider) {
-    ps.stickSpeed = restSpeed;
-    ps.contactsEnabled = true;
-  }
+  if (collider) prepareContacts();
   if (!blockWorkers_ || blockWorkers_->method != integrator->name()) {
     blockWorkers_ = std::make_shared<BlockWorkers>();
     blockWorkers_->method = std::string(integrator->name());
