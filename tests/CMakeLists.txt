@@ -15,6 +15,10 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     PARTSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PARTSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${name} partsim)
+  if(name STREQUAL "test_fuzz_corpus")  # the fuzz target's own function (tests/fuzz/)
+    target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_scene.cpp)
+    target_include_directories(${name} SYSTEM PRIVATE ${PARTSIM_TOML_INCLUDE})
+  endif()
   # Tests that drive the whole binary (render, gallery, folder diffs, shards) are end-to-end ("e2e");
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,

@@ -162,6 +162,12 @@ TEST(FaultsParser, InputsThatHitTomlPlusPlusDefectsExitTwo) {
   const fs::path dir = freshDir("faults_toml_defects");
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"[scene]\nname = \"t\"\n[[&orce]]\n", "x.toml:3:3: "},
+      {"[scene]\nname = \"t\"\n[[[particle]]\n", "x.toml:3:3: "},        // found by the fuzzer
+      {"[scene]\nname = \"t\"\nfps = [1, }]\n", "x.toml:3:11: "},        // found by the fuzzer
+      {"[scene]\nname =6\"sphere\"\xCA\x89\n", "x.toml:2:8: "},          // found by the fuzzer
+      {"[scene]\nname = \"t\"\nx = [1979-05-27 0 ]\n", "x.toml:3:6: "},  // found by the fuzzer
+      {"[scene]\nname = \"t\"\nx = [1979-05-27T\"s\"07:32:00Z]\n", "x.toml:3:17: "},
+      {"[scene]\nname = \"t\"\n\"\"\"a \\\n\xC3\xA9\"\"\" = 1\n", "x.toml:4:1: "},
       {"[scene]\nname = \"t\"\nfps = \xCA\x89\n", "x.toml:3:7: "},
       {"[scene]\nname = \"t\"\n\xCA\x89 = 1\n", "x.toml:3:1: "},
       // toml++'s table of Unicode whitespace reaches TOML_UNREACHABLE for U+00E9 here.
@@ -216,6 +222,11 @@ TEST(FaultsParser, GuardScansValidTomlToTheEnd) {
       "t = {}\nu = { a = \"\"\"x\"\"\", b = [ ] }\n",
       "\xEF\xBB\xBF"
       "bom = 1\n",
+      // every number, boolean, date and time of the specification's examples
+      "x = [0, -0, +17, 1_000, 3.14, -0.01, 5e+22, 1e06, -2E-2, 6.626e-34, 224_617.445_991, "
+      "inf, +inf, -nan, 0xDEADBEEF, 0xdead_beef, 0o01234567, 0o755, 0b11010110, true, false, "
+      "1979-05-27T00:32:00.999999-07:00, 1979-05-27t07:32:00z, 1979-05-27 07:32:00, "
+      "1979-05-27, 00:32:00.999999]\n",
   };
   for (const auto& text : valid) {
     const TomlGuardResult g = guardTomlText(text, "valid.toml");

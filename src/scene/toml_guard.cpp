@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/utf8.h"
+#include "scene/toml_scalar.h"
 
 namespace partsim {
 namespace {
@@ -19,6 +20,12 @@ bool isBareKeyChar(char c) {  // TOML 1.0: A-Z a-z 0-9 _ -
 // What a number, boolean, date or time is made of (and the space inside "1979-05-27 07:32").
 bool isScalarChar(char c) {
   return isBareKeyChar(c) || c == '+' || c == '.' || c == ':' || c == ' ';
+}
+
+// toml++'s is_value_terminator for ASCII: what ends a number, date or boolean.
+bool endsAValue(char c) {
+  return c == ' ' || c == '\t' || (c >= '\n' && c <= '\r') || c == ',' || c == ']' || c == '}' ||
+         c == '#';
 }
 
 std::string mib(std::size_t bytes) { return std::to_string(bytes >> 20) + " MiB"; }
@@ -51,7 +58,21 @@ class Scanner {
     throw InputError(path_ + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " +
                      msg);
   }
-  void stop() { stopped_ = true; }
+  // The scan ends at i_; toml++ reports the error here. But where a value may start, toml++
+  // first reads on to the end of the token (to a blank, newline, ',', ']', '}' or '#'),
+  // asking is_whitespace() of every character: a non-ASCII one there reaches the defect of
+  // multiLineEscape(). Refused instead (a fuzzer finding: `name =6"sphere"` + U+0289).
+  void stop() {
+    for (std::size_t k = i_; k < s_.size(); ++k) {
+      const char c = s_[k];
+      if (static_cast<unsigned char>(c) >= 0x80)
+        reject(k,
+               "a non-ASCII character outside a string or comment (TOML allows them only inside "
+               "quotes and after #)");
+      if (endsAValue(c)) break;
+    }
+    stopped_ = true;
+  }
   // The text breaks TOML's grammar at i_: refused here when toml++ would not say so cleanly
   // (a non-ASCII byte; anything where a key must start), else left to toml++.
   void unexpected(bool keyHere) {
@@ -133,7 +154,9 @@ class Scanner {
     const bool arrayOfTables = peek() == '[';
     if (arrayOfTables) ++i_;
     skipBlanks();
-    if (peek() == '[' || peek() == ']') return stop();  // "[ [" or "[]": toml++ says why
+    // "[]" and "[ [x]]": toml++ says why. "[[[x]]" goes to key(), which refuses it (toml++
+    // 3.3.0 would call parse_key at the third '[' and fail its assertion: a fuzzer finding).
+    if (peek() == ']' || (peek() == '[' && !arrayOfTables)) return stop();
     key();
     if (stopped_) return;
     skipBlanks();
@@ -163,7 +186,12 @@ class Scanner {
                           " parts (a scene's keys have at most 2: [table] key, or table.key)");
       const char c = peek();
       if (c == '"' || c == '\'') {
-        if (peek(1) == c && peek(2) == c) return stop();  // a multi-line string as a key
+        // A multi-line string as a key: toml++ reads the whole string before it says that
+        // keys cannot be multi-line, so string() checks it first (a fuzzer finding).
+        if (peek(1) == c && peek(2) == c) {
+          if (string(c)) stop();
+          return;
+        }
         if (!string(c)) return;
       } else if (isBareKeyChar(c)) {
         while (isBareKeyChar(peek())) ++i_;
@@ -189,9 +217,28 @@ class Scanner {
                        std::to_string(TomlLimits::kMaxNesting) + " deep");
       return c == '[' ? array(depth + 1) : inlineTable(depth + 1);
     }
+    scalar();
+  }
+
+  // A number, boolean, date or time: it must follow TOML's grammar (toml_scalar.h) and end
+  // where a value ends. toml++ 3.3.0 reads a malformed one up to the next value terminator
+  // and some of those into its internal assertions (fuzzer findings: "1979-05-27 0 }",
+  // "1979-05-27T\"speed\"07:32:00Z"), so they are refused here; its range checks stay its own.
+  void scalar() {
     const std::size_t start = i_;
-    while (isScalarChar(peek())) ++i_;  // toml++ checks what the characters say
-    if (i_ == start) unexpected(false);
+    while (isScalarChar(peek())) ++i_;
+    if (i_ == start) return unexpected(false);
+    std::size_t end = i_;
+    while (end > start && s_[end - 1] == ' ') --end;  // the blanks after it
+    if (!eof() && !endsAValue(peek())) {
+      if (static_cast<unsigned char>(peek()) >= 0x80) return unexpected(false);
+      reject(i_, "expected the end of the value " +
+                     quoteForMessage(s_.substr(start, end - start), 40) + ", got " +
+                     quoteForMessage(s_.substr(i_, 1)));
+    }
+    if (!isTomlScalar(s_.substr(start, end - start)))
+      reject(start, "not a TOML number, boolean, date or time: " +
+                        quoteForMessage(s_.substr(start, end - start), 40));
   }
 
   // After an element of an array or inline table: ',' (true: another element follows) or
@@ -213,6 +260,9 @@ class Scanner {
     do {
       skipArraySpace();
       if (at(']')) return;  // empty, or after a trailing comma
+      // toml++ 3.3.0 calls parse_value at a '}' here and fails its assertion that a value
+      // does not start with a terminator (a fuzzer finding: "[1, 0, }  0]").
+      if (peek() == '}') reject(i_, "expected a value or ']' in the array, got '}'");
       value(depth);
       if (stopped_) return;
       skipArraySpace();

@@ -12,11 +12,17 @@
 //   - a key or table name of more than kMaxKeyParts dotted parts, arrays and inline tables
 //     nested more than kMaxNesting deep (so the table tree toml++ builds is at most
 //     2 kMaxKeyParts + kMaxNesting levels deep);
-//   - a key position that holds no key (a bare key character or a quote), and a non-ASCII
-//     character outside strings and comments: both are invalid TOML that toml++ 3.3.0 does
-//     not report cleanly.
+//   - invalid TOML that toml++ 3.3.0 reads into its internal assertions or unreachable code
+//     instead of reporting it: a key position that holds no key (a bare key character or a
+//     quote; "[[&orce]]", "[[[x]]"), a non-ASCII character outside strings and comments, a
+//     '}' where an array expects a value, a number, boolean, date or time that breaks TOML's
+//     grammar (toml_scalar.h) or does not end where a value ends, an escaped non-ASCII
+//     character in a multi-line string;
+//   - and one valid construct it cannot read: some non-ASCII characters right after a
+//     line-ending backslash in a multi-line string (Scanner::multiLineEscape).
 // At the first other place where the text breaks TOML's grammar the scan stops and returns:
 // toml++ stops at that place too, with its own message (tests/fuzz/ checks that it does).
+// Most of these were found by fuzzing (tests/fuzz/regressions/).
 #pragma once
 
 #include <cstddef>
