@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -60,15 +59,28 @@ TEST(FuzzCorpus, TheDictionaryNamesEveryDocumentedKey) {
   const std::string doc =
       testutil::readFile(fs::path(PARTSIM_SOURCE_DIR) / "docs" / "scene-format.md");
   const std::string dict = testutil::readFile(kFuzzDir / "scene.dict");
+  // The first-column names of the table rows ("| `key` |", "| `a`, `b` |", "| `\"type\"` |")
+  // and the headings ("## `[table]`").
+  const auto backticked = [](const std::string& line, std::size_t at) {
+    const std::size_t end = line.find('`', at + 1);
+    return end == std::string::npos ? std::string() : line.substr(at + 1, end - at - 1);
+  };
+  const auto plainName = [](const std::string& w) {
+    return !w.empty() && std::all_of(w.begin(), w.end(), [](char c) {
+      return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '"';
+    });
+  };
   std::set<std::string> words;
-  const std::regex heading(R"(^## `(\[\[?[a-z]+\]?\])`)"), row(R"(^\| `([a-z_]+|"[a-z0-9-]+")`)"),
-      second(R"(^\| `[a-z_]+`, `([a-z_]+)`)");
   std::istringstream in(doc);
   std::string line;
-  std::smatch m;
   while (std::getline(in, line)) {
-    for (const auto* re : {&heading, &row, &second})
-      if (std::regex_search(line, m, *re)) words.insert(m[1]);
+    if (line.rfind("## `[", 0) == 0) words.insert(backticked(line, 3));
+    if (line.rfind("| `", 0) != 0) continue;
+    const std::string first = backticked(line, 2);
+    if (!plainName(first)) continue;
+    words.insert(first);
+    const std::size_t after = 2 + first.size() + 2;  // past "`first`"
+    if (line.compare(after, 3, ", `") == 0) words.insert(backticked(line, after + 2));
   }
   ASSERT_GE(words.size(), 60u);
   for (const auto& w : words) {
