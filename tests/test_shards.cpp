@@ -2,9 +2,12 @@
 // one frame cache into one output folder give the PNG bytes of one unsplit `partsim render`,
 // and `partsim assemble` of them gives its MP4 bytes; `render --frames A:B` without a cache
 // (trails need the history before A) matches too; scripts/render-sharded.sh and the Slurm
-// array script (run with the array variables set) reproduce the render; assemble names the
-// first missing frame.
+// array script (run with the array variables of a stepped array set) reproduce the render, and
+// --shard I/N alone draws only its frames; the MP4 does not depend on the CPUs the process
+// sees; assemble names every missing range.
 #include <gtest/gtest.h>
+
+#include <thread>
 
 #include "io/png.h"
 #include "io/png_sink.h"
@@ -133,7 +136,9 @@ TEST(Shards, FramesWithoutACacheMatchTheUnsplitRender) {
 }
 
 // scripts/render-sharded.sh (background jobs, and GNU parallel where it is installed) and
-// docs/slurm-render.sbatch run as three array tasks reproduce the unsplit render.
+// docs/slurm-render.sbatch run as the tasks of a stepped array (--array=0-6:2: ids 0, 2, 4, 6)
+// reproduce the unsplit render, each frame drawn by exactly one shard; one shard run again
+// alone with --shard I/N draws its frames only.
 TEST(Shards, ShardedScriptAndSlurmArrayScriptReproduceTheRender) {
   const fs::path dir = freshDir("shards_scripts");
   const std::string s = scenePath("springs");
@@ -152,60 +157,120 @@ TEST(Shards, ShardedScriptAndSlurmArrayScriptReproduceTheRender) {
                               "/scripts/render-sharded.sh " + s + " -j 3 -o " + out.string() +
                               " --cache " + (dir / ("cache_" + runner)).string() + flags);
     ASSERT_EQ(r.status, 0) << r.out;
-    EXPECT_CONTAINS(r.out, "31 frames in 3 shards: 0:9 10:19 20:30");
+    EXPECT_CONTAINS(r.out, "shard      1 of 3: frames 10..19 of 31");
     expectSameFrames(full, out);
     EXPECT_TRUE(readFile(out / "springs.mp4") == mp4);
   }
   if (runners.size() == 1) std::printf("GNU parallel not installed: its runner was not tested\n");
 
-  // The Slurm array: simulate, 4 tasks (ids 1-4, as --array=1-4 numbers them), assemble.
+  // The Slurm array --array=0-6:2: simulate, 4 tasks, assemble.
   const fs::path cache = dir / "slurm_cache", out = dir / "slurm_out";
   ASSERT_EQ(run("simulate " + s + kFlags + " --cache " + cache.string()).status, 0);
   std::string tasks;
-  for (int id = 1; id <= 4; ++id)
-    tasks +=
-        "SLURM_ARRAY_TASK_ID=" + std::to_string(id) +
-        " SLURM_ARRAY_TASK_MIN=1 SLURM_ARRAY_TASK_MAX=4 SLURM_ARRAY_TASK_COUNT=4 PARTSIM=" + kExe +
-        " bash " + src + "/docs/slurm-render.sbatch " + s + " " + cache.string() + " " +
-        out.string() + " --size 160x90 --duration 1 & ";
+  for (int id = 0; id <= 6; id += 2)
+    tasks += "SLURM_ARRAY_TASK_ID=" + std::to_string(id) +
+             " SLURM_ARRAY_TASK_MIN=0 SLURM_ARRAY_TASK_MAX=6 SLURM_ARRAY_TASK_STEP=2 "
+             "SLURM_ARRAY_TASK_COUNT=4 PARTSIM=" +
+             kExe + " bash " + src + "/docs/slurm-render.sbatch " + s + " " + cache.string() + " " +
+             out.string() + " --size 160x90 --duration 1 & ";
   const CliResult r = shell(tasks + "wait");
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_CONTAINS(r.out, "task 3 of 4: frames 23:30 of 31");
+  for (const char* line : {"0 of 4: frames 0..6 of 31", "1 of 4: frames 7..14 of 31",
+                           "2 of 4: frames 15..22 of 31", "3 of 4: frames 23..30 of 31"})
+    EXPECT_CONTAINS(r.out, std::string("shard      ") + line);
   ASSERT_EQ(run("assemble " + out.string() + " --scene " + s + " --duration 1 --quiet").status, 0);
   expectSameFrames(full, out);
   EXPECT_TRUE(readFile(out / "springs.mp4") == mp4);
+
+  // A wrong cache path is reported by partsim, naming the flag and the folder.
+  const CliResult wrong = shell(
+      "SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_MIN=0 "
+      "SLURM_ARRAY_TASK_MAX=0 PARTSIM=" +
+      kExe + " bash " + src + "/docs/slurm-render.sbatch " + s + " " + (dir / "no_cache").string() +
+      " " + out.string());
+  EXPECT_EQ(wrong.status, 2);
+  EXPECT_CONTAINS(wrong.out, "partsim: error: --from-cache " + (dir / "no_cache").string() +
+                                 ": no such folder");
+
+  // Shard 2 of 4 alone, into an empty folder: frames 15..22 only, the unsplit render's bytes.
+  const fs::path again = dir / "again";
+  const CliResult one = run("render " + s + kFlags + " --from-cache " + cache.string() +
+                            " --shard 2/4 -o " + again.string());
+  ASSERT_EQ(one.status, 0) << one.out;
+  std::set<std::string> want;
+  for (int k = 15; k <= 22; ++k) want.insert(PngSink::frameName(k));
+  EXPECT_EQ(pngsIn(again), want);
+  for (const auto& n : want) EXPECT_TRUE(readFile(full / n) == readFile(again / n)) << n;
+}
+
+// x264 left to itself takes its thread count from the CPUs it may use (1.5 x cores) and
+// encodes differently for each count; the sink fixes the count, so a render pinned to one CPU,
+// a render on all of them and an assemble on one CPU write the same MP4 bytes. The settings
+// are in the summary and in the options x264 writes into the stream.
+TEST(Shards, Mp4BytesDoNotDependOnTheCpusTheProcessSees) {
+  if (shell("command -v taskset").status != 0) GTEST_SKIP() << "taskset (util-linux) missing";
+  const fs::path dir = freshDir("shards_cpus");
+  const std::string s = scenePath("springs");
+  const fs::path all = dir / "all", one = dir / "one";
+  const CliResult r = run("render " + s + kFlags + " -o " + all.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string settings = "threads=3 lookahead_threads=1 sliced_threads=0";
+  EXPECT_CONTAINS(r.out, "libx264 veryfast CRF 20, " + settings);
+  const CliResult pinned =
+      shell("taskset -c 0 " + kExe + " render " + s + kFlags + " -o " + one.string());
+  ASSERT_EQ(pinned.status, 0) << pinned.out;
+  const std::string mp4 = readFile(all / "springs.mp4");
+  EXPECT_NE(mp4.find(settings), std::string::npos) << "x264's options SEI";
+  EXPECT_TRUE(readFile(one / "springs.mp4") == mp4) << "the MP4 pinned to CPU 0 differs";
+  const fs::path assembled = dir / "assembled.mp4";
+  const CliResult a = shell("taskset -c 0 " + kExe + " assemble " + all.string() + " --scene " + s +
+                            " --duration 1 --quiet -o " + assembled.string());
+  ASSERT_EQ(a.status, 0) << a.out;
+  EXPECT_CONTAINS(a.out, settings);
+  EXPECT_TRUE(readFile(assembled) == mp4) << "the MP4 assembled on CPU 0 differs";
+  if (std::thread::hardware_concurrency() < 2)
+    std::printf("one CPU only: the pinned and unpinned runs saw the same CPUs\n");
 }
 
 // Assemble needs frame_00000.png onwards without gaps (and, given --scene, up to its last
-// frame); otherwise exit 2 naming the first missing frame, and no MP4.
-TEST(Shards, AssembleNamesTheFirstMissingFrame) {
+// frame); otherwise exit 2 naming every missing range (with --shards N also the shards they
+// fall in), and no MP4.
+TEST(Shards, AssembleNamesEveryMissingRange) {
   const fs::path dir = freshDir("shards_assemble");
   Image img(32, 18);
   for (auto& b : img.rgba) b = 200;
-  for (int k : {0, 1, 3, 4}) writePng((dir / PngSink::frameName(k)).string(), img);
+  for (int k : {0, 1, 3, 4, 8, 10, 11}) writePng((dir / PngSink::frameName(k)).string(), img);
   CliResult r = run("assemble " + dir.string() + " --quiet");
   EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_CONTAINS(r.out, (dir / "frame_00002.png").string() + ": missing");
+  EXPECT_CONTAINS(r.out, dir.string() + ": 5 of the 12 frames missing: frame_00002.png, " +
+                             "frame_00005.png..frame_00007.png, frame_00009.png (");
   EXPECT_FALSE(fs::exists(dir / (dir.filename().string() + ".mp4")));
 
-  writePng((dir / "frame_00002.png").string(), img);
-  // A scene of 0.2 s at 30 fps has 7 frames: frame_00005.png is the first missing one.
-  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") + " --duration 0.2");
+  // At 10 fps, 1.4 s of the scene is 15 frames: 12..14 are missing too. Six shards of 15
+  // frames: 0..1 (complete), 2..4, 5..6, 7..9, 10..11 (complete), 12..14.
+  const std::string scene = " --scene " + scenePath("bounce") + " --fps 10 --duration 1.4";
+  r = run("assemble " + dir.string() + scene + " --shards 6");
   EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_CONTAINS(r.out, (dir / "frame_00005.png").string() + ": missing");
+  EXPECT_CONTAINS(r.out, "8 of the 15 frames missing: frame_00002.png, frame_00005.png.." +
+                             std::string("frame_00007.png, frame_00009.png, frame_00012.png..") +
+                             "frame_00014.png");
+  EXPECT_CONTAINS(r.out, "shards with missing frames (of 6): 1,2,3,5 (");
+  // --check: the same verdict, and exit 0 once complete, without an MP4.
+  EXPECT_EQ(run("assemble " + dir.string() + scene + " --check").status, 2);
+  for (int k : {2, 5, 6, 7, 9, 12, 13}) writePng((dir / PngSink::frameName(k)).string(), img);
 
   // A frame of another size is named too.
-  writePng((dir / "frame_00005.png").string(), Image(30, 18));
-  writePng((dir / "frame_00006.png").string(), img);
-  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") + " --duration 0.2");
+  writePng((dir / "frame_00014.png").string(), Image(30, 18));
+  EXPECT_EQ(run("assemble " + dir.string() + scene + " --check").status, 0);
+  EXPECT_FALSE(fs::exists(dir / "bounce.mp4"));
+  r = run("assemble " + dir.string() + scene);
   EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_CONTAINS(r.out, (dir / "frame_00005.png").string() + ": 30x18, the first frame is 32x18");
+  EXPECT_CONTAINS(r.out, (dir / "frame_00014.png").string() + ": 30x18, the first frame is 32x18");
   EXPECT_FALSE(fs::exists(dir / "bounce.mp4"));
 
-  writePng((dir / "frame_00005.png").string(), img);
-  r = run("assemble " + dir.string() + " --scene " + scenePath("bounce") +
-          " --duration 0.2 --quiet -o " + (dir / "b.mp4").string());
+  writePng((dir / "frame_00014.png").string(), img);
+  r = run("assemble " + dir.string() + scene + " --quiet -o " + (dir / "b.mp4").string());
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_EQ(probeVideo((dir / "b.mp4").string()).frames, 7);
+  EXPECT_EQ(probeVideo((dir / "b.mp4").string()).frames, 15);
   EXPECT_EQ(run("assemble " + (dir / "nothing").string()).status, 2);
 }

@@ -49,7 +49,7 @@ void World::step(double h) {
   const double t0 = particles.t;
   if (fast::enabled() && steppedInBlocks()) {  // the fast layer: sim/fast/world_blocks.cpp
     integrateAndCollideBlocks(h);
-    postStep(t0, h, /*collided=*/true);
+    postStep(t0, h, /*collided=*/!particleContacts);  // the contact stage runs after the blocks
   } else {
     postStep(t0, integrate(h));  // an adaptive integrator may take less than h
   }
@@ -57,7 +57,7 @@ void World::step(double h) {
 
 void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
-  if (!collided) collide();
+  if (!collided) collide(h);
   ageAndRemove(h);
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
@@ -69,28 +69,32 @@ double World::integrate(double hMax) {
     particles.t += hMax;
     return hMax;
   }
-  // The swept path (spheres) and the corner fallback (several colliders) need the positions
-  // at the start of the step.
-  const bool keepPrev =
-      colliders.size() > 1 || std::any_of(colliders.begin(), colliders.end(),
-                                          [](const auto& c) { return c->needsPrevious(); });
+  // The swept path (spheres, particle contacts) and the corner fallback (several colliders)
+  // need the positions at the start of the step.
+  const bool keepPrev = particleContacts || colliders.size() > 1 ||
+                        std::any_of(colliders.begin(), colliders.end(),
+                                    [](const auto& c) { return c->needsPrevious(); });
   if (keepPrev) {
     xPrev_.resize(particles.x.size());
     parallel::copy(particles.x.data(), particles.x.size(), xPrev_.data());
   }
   Stopwatch sw;
-  particles.setColliders(&colliders);  // an implicit step lands particles on them
+  // An implicit step lands particles on the colliders, unless the contact stage owns them.
+  particles.setColliders(particleContacts ? nullptr : &colliders);
   OdeSystem& sys = flow ? static_cast<OdeSystem&>(*flow) : particles;
   const double h = integrator->advance(sys, hMax);  // = hMax unless adaptive
   integrateSeconds_ += sw.seconds();
   return h;
 }
 
-void World::collide() {
+void World::collide(double h) {
+  if (particleContacts) {  // spheres against spheres and colliders (sim/particle_contacts.h)
+    particleContacts->step(particles, xPrev_.data(), h, restSpeed);
+    return;
+  }
   if (colliders.empty()) return;
   std::fill(particles.resting.begin(), particles.resting.end(), std::uint8_t{0});
-  particles.stickSpeed = restSpeed;
-  particles.contactsEnabled = true;
+  prepareContacts();
   const double* prev = xPrev_.size() == particles.x.size() ? xPrev_.data() : nullptr;
   // Corners: pushing a particle out of one collider can push it into another (a wedge of
   // two planes), so repeat until no collider had to move anyone (a box of six axis-aligned
@@ -109,16 +113,27 @@ void World::collide() {
   if (colliders.size() > 1 && prev != nullptr) restoreLegalPositions(prev);
 }
 
+void World::prepareContacts() {
+  ParticleSystem& ps = particles;
+  ps.stickSpeed = restSpeed;
+  ps.contactsEnabled = true;
+  ps.severalContacts = colliders.size() > 1 || !colliders.front()->oneSurface();
+  if (ps.severalContacts && ps.moreContacts.size() != ps.count())
+    ps.moreContacts.resize(ps.count());
+}
+
 void World::restoreLegalPositions(const double* prev) {
   // A very sharp corner did not settle in the passes: a particle still on the wrong side
-  // of some collider goes back to where it was at the start of the step (on the legal side
-  // of all of them) and stops there; the next step's contacts start from a legal state.
+  // of some collider (by more than kSurfaceEpsilon) goes back to where it was at the start of the
+  // step (on the legal side of all of them) and stops there; the next step's contacts start from a
+  // legal state.
   ParticleSystem& ps = particles;
   parallel::forRange(ps.count(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       double* x = &ps.x[3 * i];
-      const bool illegal = std::any_of(colliders.begin(), colliders.end(),
-                                       [&](const auto& c) { return c->distance(x) < 0.0; });
+      const bool illegal = std::any_of(colliders.begin(), colliders.end(), [&](const auto& c) {
+        return c->distance(x) < -kSurfaceEpsilon;  // closer is on the surface (collider.h)
+      });
       if (!illegal) continue;
       std::copy_n(prev + 3 * i, 3, x);
       std::fill_n(&ps.v[3 * i], 3, 0.0);
@@ -257,6 +272,8 @@ void World::fillFrame(Frame& frame) {
     frame.trails.back().width = trailWidth;
   }
   frame.spheres.assign(shownSpheres.begin(), shownSpheres.end());
+  frame.boxes.assign(shownBoxes.begin(), shownBoxes.end());
+  frame.planes.assign(shownPlanes.begin(), shownPlanes.end());
   if (cloths.empty())
     frame.meshes.clear();  // no cloth, no mesh work
   else
@@ -313,6 +330,9 @@ std::vector<EffectTiming> World::effectTimings() const {
     out.push_back({"force", f->name(), f->seconds, f->calls});
   if (flow)
     for (const auto& g : flow->fields()) out.push_back({"field", g->name(), g->seconds, g->calls});
+  if (particleContacts)
+    out.push_back(
+        {"contacts", "particle contacts", particleContacts->seconds, particleContacts->contacts});
   for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
   for (const auto& e : emitters) out.push_back({"emitter", "emitter", e->seconds, e->emitted});
   return out;

@@ -1,6 +1,8 @@
 // world.h — a built scene in motion: the particle system with its force objects, the
 // colliders, emitters and colour maps the scene declared (nothing else), and the
 // integrator. One step = integrate, collide, age and remove, emit (stage functions below).
+// With [collisions] particles = true, "collide" is the particle contact stage
+// (sim/particle_contacts.h), which then also owns the particles' contacts with the colliders.
 // advanceFrame() covers one output-frame interval in equal steps; fillFrame() exports the
 // plain arrays the renderer draws. checkStable() is the blow-up guard (exit 3).
 #pragma once
@@ -14,6 +16,7 @@
 #include "sim/collider.h"
 #include "sim/emitter.h"
 #include "sim/flow_system.h"
+#include "sim/particle_contacts.h"
 #include "sim/particle_system.h"
 #include "sim/trails.h"
 #include "solvers/integrator.h"
@@ -37,6 +40,8 @@ class World {
   // (empty: no mesh work at all). Cloth particles are permanent (see `permanent`).
   std::vector<ClothMesh> cloths;
   std::vector<SphereDraw> shownSpheres;  // sphere colliders with `show = true`, drawn as is
+  std::vector<BoxDraw> shownBoxes;       // box colliders with `show = true`
+  std::vector<PlaneDraw> shownPlanes;    // plane colliders with `show = true` (finite patches)
   // Particles [0, permanent) are the scene's fixed ones ([[particle]], [[particles]],
   // [[cloth]], built before any emitted particle): they never die, so removal (stable
   // compaction of the dead emitted particles after them) never shifts their indices, and
@@ -45,6 +50,10 @@ class World {
   std::unique_ptr<TrailHistory> trails;  // only when the scene asks for trails
   float trailWidth = 2.0f;
   std::unique_ptr<Integrator> integrator;
+  // Set when the scene declares [collisions] particles = true: every particle is a solid
+  // sphere of its radius, and this stage replaces the colliders' point collisions and
+  // resting-contact forces (null: no contact code runs, nothing is allocated).
+  std::unique_ptr<ParticleContacts> particleContacts;
   // Set when the scene declares velocity fields: the integrator then advances this
   // first-order system (ẋ = Σ g(x, t), positions only) instead of `particles`, and after
   // each step v = g(x, t). Forces play no part then (validation forbids them).
@@ -99,7 +108,8 @@ class World {
   static constexpr std::size_t kTimedEvery = 8;
   // Whether step() goes block by block: every force per-particle (ParticleSystem::
   // separable), a fixed-step explicit integrator (Integrator::stepsBlockwise), at most one
-  // collider (corners need all colliders over all particles), no velocity fields.
+  // collider (corners need all colliders over all particles; with particle contacts the
+  // colliders are the contact stage's, after the blocks), no velocity fields.
   bool steppedInBlocks() const;
 
  private:
@@ -111,13 +121,16 @@ class World {
   void integrateAndCollideBlocks(double h);
   // collide (unless done block by block), age and remove, emit
   void postStep(double t0, double h, bool collided = false);
-  void collide();
+  void collide(double h);
   void throwIfStopRequested() const;  // InterruptedError naming the step and time
   // checkStable's message for particle i: step or initial state, its x and v, its speed
   // unless not finite, the effects acting on it and a hint.
   std::string instabilityMessage(std::size_t i, bool finite) const;
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);
   void restoreLegalPositions(const double* prev);
+  // The contact settings of a step with colliders: the sticking speed, contacts on, and room
+  // for several surfaces per particle where the colliders can give them (severalContacts).
+  void prepareContacts();
   void ageAndRemove(double h);
   void emit(double t0, double h);
   // The cloth meshes; removes from the sphere list the particles of cloths drawn as a
