@@ -272,6 +272,20 @@ TEST(FaultsInterrupt, SigtermInsideAnAttractionPassExits143AndWritesNothing) {
   EXPECT_EQ(listDir(dir), (std::set<std::string>{"log", "swarm.toml"}));
 }
 
+// Solid particles ([collisions]): one step's contact detection between 200 000 spread-out
+// spheres took about 90 s. SIGINT in it: exit 130 within a second.
+TEST(FaultsInterrupt, SigintInsideAParticleContactStepExits130WithinASecond) {
+  const fs::path dir = freshDir("faults_sigint_contacts");
+  const std::string scene =
+      writeFile(dir / "solid.toml",
+                smallScene("solid", "dt = 0.1",
+                           "[collisions]\nparticles = true\n[[particles]]\ncount = 200000\n"
+                           "min = [-20.0, 0.0, -20.0]\nmax = [20.0, 20.0, 20.0]\nradius = 0.01\n"));
+  Child c = start({"simulate", scene, "-q"}, dir / "log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+  EXPECT_EQ(stopWith(c, SIGINT), 130) << readFile(dir / "log");
+}
+
 // The world build polls the stop flag: a request made before it throws InterruptedError
 // (exit 128 + the signal) instead of placing 10 million particles.
 TEST(FaultsInterrupt, WorldBuildStopsWhenAskedTo) {

@@ -22,6 +22,7 @@ namespace {
 
 constexpr double kParticleBytes = 150;  // state, accumulators, frame arrays, removal scratch
 constexpr double kTraceBytes = 64;      // trace rows (ids, x, v) per particle
+constexpr double kContactBytes = 260;   // [collisions] particles: bodies, grid, contact lists
 constexpr double kSpringBytes = 90;     // a spring; implicit-euler: kImplicitSpringBytes
 constexpr double kImplicitSpringBytes = 240;
 constexpr double kClothSpringsPerParticle = 6;  // structural, shear, bend: about 2 each
@@ -73,7 +74,8 @@ double simulationBytes(const SceneSpec& spec, const RunShape& shape) {
   const std::vector<std::string> one{spec.integrator};
   for (const std::string& name : spec.compareIntegrators.empty() ? one : spec.compareIntegrators) {
     const double perSpring = name == "implicit-euler" ? kImplicitSpringBytes : kSpringBytes;
-    total += n * (kParticleBytes + integratorBytes(name) + (shape.trace ? kTraceBytes : 0.0)) +
+    total += n * (kParticleBytes + integratorBytes(name) + (shape.trace ? kTraceBytes : 0.0) +
+                  (spec.collisions.particles ? kContactBytes : 0.0)) +
              growth + springs * perSpring;
   }
   return total;

@@ -46,6 +46,7 @@ void ParticleContacts::step(ParticleSystem& ps, const double* x0, double h, doub
     return;
   }
   ids_ = ps.id.data();
+  stop_ = ps.stop;
   gatherBodies(ps, x0, h);
   findContacts(h);
   warmStart(ps);
@@ -147,6 +148,7 @@ void ParticleContacts::findContacts(double h) {
     for (std::size_t c = cb; c < ce; ++c) {
       std::vector<Contact>& out = chunkContacts_[c];
       out.clear();
+      if (isStopRequested(stop_)) continue;  // a long detection (many bodies): Ctrl-C
       for (std::size_t k = c * kChunkBodies; k < std::min(n, (c + 1) * kChunkBodies); ++k) {
         findPairs(k, h, out);
         for (std::size_t s = 0; s < statics_.size(); ++s) findStatic(k, s, h, out);

@@ -38,6 +38,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/stop_flag.h"
 #include "sim/collider.h"
 #include "sim/contact_grid.h"
 #include "sim/params.h"
@@ -140,7 +141,10 @@ class ParticleContacts {
 
   ParticleContactParams params_;
   std::vector<Static> statics_;
-  const std::uint64_t* ids_ = nullptr;                       // the particles' ids, during step()
+  const std::uint64_t* ids_ = nullptr;  // the particles' ids, during step()
+  // Ctrl-C (core/stop_flag.h), during step(): detection skips its remaining chunks, and the
+  // World stops the run after the step.
+  const StopFlag* stop_ = nullptr;
   std::vector<std::pair<std::size_t, std::size_t>> groups_;  // [first, end) particle ranges
 
   // Scratch of one step (not state: step() rebuilds all of it).
@@ -148,7 +152,7 @@ class ParticleContacts {
   double rMax_ = 0.0, dMax_ = 0.0;  // largest radius, largest step displacement h|v|
   double dSlow_ = 0.0;              // displacements up to this are slow (a quarter of rMax)
   std::vector<Body> bodies_;
-  std::vector<Motion> motion_;  // parallel to bodies_
+  std::vector<Motion> motion_;           // parallel to bodies_
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Contact>> chunkContacts_;
   std::vector<Contact> contacts_;          // in colour order
