@@ -148,7 +148,7 @@ class ParticleContacts {
   double rMax_ = 0.0, dMax_ = 0.0;  // largest radius, largest step displacement h|v|
   double dSlow_ = 0.0;              // displacements up to this are slow (a quarter of rMax)
   std::vector<Body> bodies_;
-  std::vector<Motion> motion_;  // parallel to bodies_
+  std::vector<Motion> motion_;           // parallel to bodies_
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Contact>> chunkContacts_;
   std::vector<Contact> contacts_;          // in colour order
