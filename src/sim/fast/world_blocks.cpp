@@ -16,8 +16,8 @@ namespace partsim {
 
 bool World::steppedInBlocks() const {
   return !flow && !selfCollision && particles.count() > 0 &&
-         (colliders.size() <= 1 || particleContacts) &&
-         integrator->stepsBlockwise() && particles.separable();
+         (colliders.size() <= 1 || particleContacts) && integrator->stepsBlockwise() &&
+         particles.separable();
 }
 
 struct World::BlockWorkers {
