@@ -88,10 +88,10 @@ if(NOT STB_FOUND)
   partsim_missing("stb (stb_image_write.h)" "libstb-dev")
 endif()
 
-partsim_pkg_check(LIBAV libavformat libavcodec libavutil libswscale)
+partsim_pkg_check(LIBAV libavformat libavcodec libavutil libswscale libavfilter)
 if(NOT LIBAV_FOUND)
-  partsim_missing("FFmpeg libraries (libavformat, libavcodec, libavutil, libswscale)"
-                  "libavformat-dev libavcodec-dev libavutil-dev libswscale-dev")
+  partsim_missing("FFmpeg libraries (libavformat, libavcodec, libavutil, libswscale, libavfilter)"
+                  "libavformat-dev libavcodec-dev libavutil-dev libswscale-dev libavfilter-dev")
 endif()
 
 if(PARTSIM_TESTS)

@@ -17,6 +17,7 @@ PACKAGES=(
   libglm-dev             # render/: camera matrices
   libstb-dev             # io/: stb_image (PNG read for diff/tests), stb_easy_font (labels)
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # io/: H.264 MP4 in-process
+  libavfilter-dev        # io/: the GIF's palette (palettegen, paletteuse: render --gif)
   libx264-dev            # pulls the x264 encoder that libavcodec uses
   libtomlplusplus-dev    # scene/: TOML with line:column source regions
   libcli11-dev           # app/: command line

@@ -60,3 +60,7 @@ endif()
 # test_shard.cpp tests the app's --shard parsing (src/app/shard.cpp, part of the partsim
 # executable, not of partsim_lib): compiled into the test.
 target_sources(test_shard PRIVATE ${PROJECT_SOURCE_DIR}/src/app/shard.cpp)
+
+# test_video_delivery.cpp checks that the memory estimate (src/app/memory_estimate.cpp, part of
+# the executable) counts the GIF's kept frames: compiled into the test.
+target_sources(test_video_delivery PRIVATE ${PROJECT_SOURCE_DIR}/src/app/memory_estimate.cpp)

@@ -60,8 +60,9 @@ struct AssembleOptions {
   double duration = 0;  // > 0: overrides the scene's (for its frame count)
   int crf = -1;         // < 0: the scene's [video] crf, else 20
   std::string preset;   // "": the scene's, else veryfast
-  int shards = 0;       // > 0: missing frames are also named by their shard of this many
-  bool check = false;   // only check that the frames are complete; no MP4
+  std::uint64_t maxBytes = 0;  // > 0: the MP4 at most this size (else the scene's max_size)
+  int shards = 0;              // > 0: missing frames are also named by their shard of this many
+  bool check = false;          // only check that the frames are complete; no MP4
   bool quiet = false;
 };
 int cmdAssemble(const AssembleOptions& o);

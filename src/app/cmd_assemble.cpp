@@ -14,7 +14,9 @@
 #include "app/frame_loop.h"
 #include "app/interrupt.h"
 #include "app/progress.h"
+#include "app/run_outputs.h"
 #include "app/shard.h"
+#include "app/video_fit.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "io/png.h"
@@ -48,6 +50,7 @@ struct AssemblePlan {
   int fps = 30, expected = -1;
   int width = 0, height = 0;
   VideoOptions video;
+  std::uint64_t maxBytes = 0;  // [video] max_size / --max-size (0: none)
 };
 
 // --cache: everything from the manifest; --fps, --duration and --scene must agree with it.
@@ -71,7 +74,10 @@ void planFromCache(const AssembleOptions& o, AssemblePlan& p) {
                      "partsim simulate --cache, or give --scene instead of --cache");
   p.name = m.scene;
   p.fps = m.fps;
-  p.video = VideoOptions{m.videoCrf, m.videoPreset};
+  p.video.crf = m.videoCrf;
+  p.video.preset = m.videoPreset;
+  p.video.chroma444 = m.videoChroma444;
+  p.maxBytes = m.videoMaxBytes;
   p.expected = m.frames;
   p.width = m.width;
   p.height = m.height;
@@ -92,13 +98,15 @@ AssemblePlan planAssemble(const AssembleOptions& o) {
     const SceneSpec spec = loadScene(o.scene, ov);
     p.name = spec.name;
     p.fps = spec.fps;
-    p.video = VideoOptions{spec.video.crf, spec.video.preset};
+    p.video = videoOptionsOf(spec);
+    p.maxBytes = spec.video.maxBytes;
     p.expected = spec.frameCount();
     p.from = o.scene;
   }
   if (o.fps > 0) p.fps = o.fps;
   if (o.crf >= 0) p.video.crf = o.crf;
   if (!o.preset.empty()) p.video.preset = o.preset;
+  if (o.maxBytes > 0) p.maxBytes = o.maxBytes;
   p.out = o.out.empty() ? (fs::path(o.dir) / (p.name + ".mp4")).string() : o.out;
   return p;
 }
@@ -213,6 +221,21 @@ class PngFrames final : public FrameStages {
   VideoSink sink_;
 };
 
+// With a size limit: the MP4 as encoded if it fits, else encoded again at the lowest CRF that
+// fits (app/video_fit.h).
+SizeReport fitAssembled(const AssembleOptions& o, const AssemblePlan& plan, int frames) {
+  if (plan.maxBytes == 0) return {};
+  return fitIfLarger({.framesDir = o.dir,
+                      .frames = frames,
+                      .fps = plan.fps,
+                      .path = plan.out,
+                      .shownPath = plan.out,
+                      .video = plan.video,
+                      .maxBytes = plan.maxBytes,
+                      .firstBytes = 0,
+                      .quiet = o.quiet});
+}
+
 }  // namespace
 
 int cmdAssemble(const AssembleOptions& o) {
@@ -238,6 +261,7 @@ int cmdAssemble(const AssembleOptions& o) {
   if (rc != kExitOk) return rc;
   run.finish();
   progress.finish();
+  const SizeReport size = fitAssembled(o, plan, frames);
 
   const double w = wall.seconds();
   std::printf("partsim assemble: %s, %d frames at %dx%d, %d fps in %.2f s (%.1f frames/s)\n",
@@ -246,6 +270,7 @@ int cmdAssemble(const AssembleOptions& o) {
   std::printf("  %-10s %8.3f s   PNG read on the main thread\n", "decode", run.decodeSeconds);
   std::printf("  %-10s %8.3f s   %s, on its own thread, overlapped\n", "encode",
               run.encodeSeconds(), videoSettingsText(run.videoOptions()).c_str());
+  printSizeLine(stdout, size);
   std::printf("  wrote      %s\n", plan.out.c_str());
   return kExitOk;
 }

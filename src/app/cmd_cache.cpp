@@ -86,6 +86,8 @@ CacheManifest cacheManifestFor(const SceneSpec& spec) {
   m.camera = cameraText(spec.camera);
   m.videoCrf = spec.video.crf;
   m.videoPreset = spec.video.preset;
+  m.videoChroma444 = spec.video.chroma444;
+  m.videoMaxBytes = spec.video.maxBytes;
   // Everything the simulated states depend on: the whole scene file (conservative: a change
   // of a render-only key also asks for a new cache) and the overridable settings. --size is
   // not in it: frames do not depend on the picture size.
@@ -159,7 +161,10 @@ SceneSpec loadCachedScene(const std::string& cacheDir, const std::string& sceneP
                     .dt = m.dt,
                     .integrator = m.integrator,
                     .seed = m.seed,
-                    .gl = given.gl};
+                    .gl = given.gl,  // and the encoder flags (render --crf ...)
+                    .crf = given.crf,
+                    .preset = given.preset,
+                    .maxBytes = given.maxBytes};
   std::error_code ec;
   if (scenePath.empty() && !fs::is_regular_file(m.sceneFile, ec))
     throw InputError((fs::path(cache.dir()) / "manifest").string() + ": the scene file " +

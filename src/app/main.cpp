@@ -19,6 +19,7 @@
 #include "app/shard.h"
 #include "app/study.h"
 #include "app/threads.h"
+#include "core/byte_size.h"
 #include "core/error.h"
 #include "core/version.h"
 
@@ -33,7 +34,23 @@ struct CommonFlags {
   std::string seed;  // --seed, parsed by parseSeed (CLI11 would wrap -1 to 2^64 - 1)
   GLBackend gl = GLBackend::OSMesa;  // --gl (addGLOption)
   int threads = 0;                   // --threads; 0: not given
+  int crf = -1;                      // render --crf
+  std::string preset, maxSize;       // render --preset, --max-size
 };
+
+const std::vector<std::string> kPresets = {"ultrafast", "superfast", "veryfast", "faster",  "fast",
+                                           "medium",    "slow",      "slower",   "veryslow"};
+
+// render's encoder flags (as [video] crf, preset, max_size).
+void addVideoFlags(CLI::App* cmd, CommonFlags& f) {
+  cmd->add_option("--crf", f.crf, "x264 CRF, 0 (best) to 51 (overrides [video] crf)")
+      ->check(CLI::Range(0, 51));
+  cmd->add_option("--preset", f.preset, "x264 preset, ultrafast .. veryslow (overrides [video])")
+      ->check(CLI::IsMember(kPresets));
+  cmd->add_option("--max-size", f.maxSize,
+                  "The MP4 at most this size, e.g. 5MB (B, kB, MB, GB; decimal), at the best "
+                  "quality that fits (overrides [video] max_size)");
+}
 
 void addThreadsOption(CLI::App* cmd, CommonFlags& f) {
   cmd->add_option("--threads", f.threads,
@@ -95,6 +112,14 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   if (given("--integrator")) o.integrator = f.integrator;
   if (given("--seed")) o.seed = parseSeed(f.seed);
   if (given("--gl")) o.gl = f.gl;
+  if (given("--crf")) o.crf = f.crf;
+  if (given("--preset")) o.preset = f.preset;
+  if (given("--max-size")) {
+    o.maxBytes = parseByteSize(f.maxSize);
+    if (!o.maxBytes)
+      throw InputError("--max-size: expected a size such as 5MB (units B, kB, MB, GB), got " +
+                       quoteForMessage(f.maxSize));
+  }
   return o;
 }
 
@@ -125,6 +150,9 @@ struct RenderCommand {
     cmd->add_option("-o,--output", opt.outDir, "Output folder (default: output/<scene name>)");
     cmd->add_flag("--no-png", noPng, "Do not write PNG frames");
     cmd->add_flag("--no-video", noVideo, "Do not write the MP4");
+    addVideoFlags(cmd, flags);
+    cmd->add_flag("--gif", opt.gif,
+                  "Also write DIR/<name>.gif: 480 px wide, at most 15 fps, one palette, dithered");
     cmd->add_option("--trace", opt.tracePath, "Also write the trace CSV");
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
     addGLOption(cmd, flags.gl);
@@ -152,7 +180,7 @@ struct RenderCommand {
     if (!frameRange.empty()) parseFrameRange(frameRange, opt);
     if (!shard.empty()) parseShard(shard, opt);
     // a range is part of a video: `partsim assemble` makes the MP4
-    if (!frameRange.empty() || !shard.empty()) opt.video = false;
+    if (!frameRange.empty() || !shard.empty()) opt.video = opt.gif = false;
     const Overrides given = toOverrides(cmd, flags);
     if (!opt.fromCache.empty())
       return runPipeline(loadCachedScene(opt.fromCache, flags.scene, given), opt);
@@ -351,6 +379,7 @@ struct CompareCommand {
 struct AssembleCommand {
   CLI::App* cmd = nullptr;
   AssembleOptions opt;
+  std::string maxSize;
 
   void add(CLI::App& app) {
     cmd = app.add_subcommand("assemble",
@@ -368,7 +397,11 @@ struct AssembleCommand {
                     "With --scene: the simulated seconds the frames cover (as given to render)");
     cmd->add_option("--crf", opt.crf, "x264 CRF (default: the scene's, else 20)")
         ->check(CLI::Range(0, 51));
-    cmd->add_option("--preset", opt.preset, "x264 preset (default: the scene's, else veryfast)");
+    cmd->add_option("--preset", opt.preset, "x264 preset (default: the scene's, else veryfast)")
+        ->check(CLI::IsMember(kPresets));
+    cmd->add_option("--max-size", maxSize,
+                    "The MP4 at most this size, e.g. 5MB, at the best quality that fits "
+                    "(default: the scene's [video] max_size, else no limit)");
     cmd->add_option("--shards", opt.shards,
                     "Also name the shards (render --shard I/N) of N whose frames are missing")
         ->check(CLI::Range(1, 1000000));
@@ -378,7 +411,16 @@ struct AssembleCommand {
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
   }
 
-  int run() { return cmdAssemble(opt); }
+  int run() {
+    if (!maxSize.empty()) {
+      const auto bytes = parseByteSize(maxSize);
+      if (!bytes)
+        throw InputError("--max-size: expected a size such as 5MB (units B, kB, MB, GB), got " +
+                         quoteForMessage(maxSize));
+      opt.maxBytes = *bytes;
+    }
+    return cmdAssemble(opt);
+  }
 };
 
 // Every subcommand, in the order of --help. Not copyable: CLI11 holds pointers into it.

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "io/gif_sink.h"
 
 namespace partsim {
 namespace {
@@ -122,6 +123,7 @@ RunShape runShape(const RunOptions& opt) {
   return {.render = opt.render,
           .png = opt.render && opt.png,
           .video = opt.render && opt.video && !opt.partial,
+          .gif = opt.render && opt.gif && !opt.partial,
           .trace = !opt.tracePath.empty() || !opt.cacheDir.empty(),
           .cache = !opt.cacheDir.empty()};
 }
@@ -162,6 +164,11 @@ MemoryEstimate estimateMemory(const SceneSpec& spec, const RunShape& shape) {
   if (shape.video)
     e.encoder = kEncoderBase + pixels * kEncoderPixelBytes +
                 static_cast<double>(spec.frameCount()) * kEncoderFrameBytes;
+  if (shape.gif) {
+    const GifShape g = gifShape(spec.render.width, spec.render.height, spec.fps, GifOptions{});
+    const double kept = std::ceil(static_cast<double>(spec.frameCount()) / g.step);
+    e.encoder += kept * g.width * g.height * 4.0;
+  }
   e.base = shape.render ? kBaseRender : kBaseSimulate;
   return e;
 }

@@ -17,6 +17,7 @@ struct RunShape {
   bool render = false;  // a renderer (GL context, framebuffers, llvmpipe's scene)
   bool png = false;     // PNG workers and their queue
   bool video = false;   // the H.264 encoder
+  bool gif = false;     // the GIF's kept frames (io/gif_sink.h)
   bool trace = false;   // trace rows (--trace, --cache)
   bool cache = false;   // frames stored in a frame cache (--cache)
 };
@@ -29,7 +30,8 @@ struct MemoryEstimate {
   double simulation = 0.0;  // particles, forces and springs, the integrator's vectors, frames
   double trails = 0.0;      // the trail history and its drawing
   double render = 0.0;      // framebuffers, llvmpipe's binned geometry, PNG workers
-  double encoder = 0.0;     // libx264's frames and lookahead, the MP4 muxer's index
+  double encoder = 0.0;     // libx264's frames and lookahead, the MP4 muxer's index; the GIF's
+                            // frames, all kept until its palette is made
   double base = 0.0;        // the process itself: libraries, threads, a GL context
   double total() const { return simulation + trails + render + encoder + base; }
   // "about 14.2 GB (simulation 1.1 GB, trails 12.0 GB, render 0.2 GB, encoder 0.1 GB)"

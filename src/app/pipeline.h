@@ -16,6 +16,7 @@ struct RunOptions {
   bool render = false;  // create a renderer and draw frames
   std::string outDir;   // render: where frames and the video go ("" = output/<name>)
   bool png = true, video = true;
+  bool gif = false;       // render --gif: also DIR/<name>.gif (io/gif_sink.h)
   std::string tracePath;  // "" = no trace
   bool quiet = false;
   std::string command = "render";   // for the summary

@@ -7,8 +7,10 @@
 #include <thread>
 
 #include "app/cache_commands.h"
+#include "app/video_fit.h"
 #include "core/stopwatch.h"
 #include "io/frame_cache.h"
+#include "io/gif_sink.h"
 #include "io/png_sink.h"
 #include "io/staging_dir.h"
 #include "io/trace.h"
@@ -24,8 +26,8 @@ bool renderOverlap() {
   return env == nullptr || std::strcmp(env, "0") != 0;
 }
 
-FramesInFlight::FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png)
-    : renderer_(renderer), video_(video), png_(png), overlap_(renderOverlap()) {}
+FramesInFlight::FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png, GifSink* gif)
+    : renderer_(renderer), video_(video), png_(png), gif_(gif), overlap_(renderOverlap()) {}
 
 void FramesInFlight::readSubmitted() {
   Stopwatch sw;
@@ -41,6 +43,7 @@ void FramesInFlight::readSubmitted() {
 void FramesInFlight::pushImage() {
   Stopwatch sw;
   if (video_) video_->push(image_);
+  if (gif_) gif_->push(image_);
   if (png_) png_->push(imageIndex_, std::move(image_));
   sinkWait += sw.seconds();
   imageIndex_ = -1;
@@ -68,10 +71,17 @@ std::unique_ptr<PngSink> openPngSink(const std::string& dir) {
   return std::make_unique<PngSink>(dir, workers, 2 * workers);
 }
 
+VideoOptions videoOptionsOf(const SceneSpec& spec) {
+  VideoOptions o;
+  o.crf = spec.video.crf;
+  o.preset = spec.video.preset;
+  o.chroma444 = spec.video.chroma444;
+  return o;
+}
+
 std::unique_ptr<VideoSink> openVideoSink(const std::string& path, int width, int height,
                                          const SceneSpec& spec) {
-  return std::make_unique<VideoSink>(path, width, height, spec.fps,
-                                     VideoOptions{spec.video.crf, spec.video.preset});
+  return std::make_unique<VideoSink>(path, width, height, spec.fps, videoOptionsOf(spec));
 }
 
 // ---- the outputs of a run -----------------------------------------------------------------
@@ -95,7 +105,18 @@ void RunOutputs::openRenderer(const SceneSpec& spec, const RunOptions& opt, bool
   if (staging_ && opt.video)
     video_ = openVideoSink(staging_->path() + "/" + spec.name + ".mp4", spec.render.width,
                            spec.render.height, spec);
-  if (renderer_) inFlight_.emplace(*renderer_, video_.get(), png_.get());
+  if (video_ && spec.video.maxBytes > 0 && !png_) {  // the fit re-encodes from PNG frames
+    fitFramesDir_ = staging_->path() + "/fit-frames";
+    std::filesystem::create_directory(fitFramesDir_);
+    png_ = openPngSink(fitFramesDir_);
+  }
+  if (staging_ && opt.gif) {
+    gifFps_ = static_cast<double>(spec.fps) /
+              gifShape(spec.render.width, spec.render.height, spec.fps, {}).step;
+    gif_ = std::make_unique<GifSink>(staging_->path() + "/" + spec.name + ".gif", spec.render.width,
+                                     spec.render.height, spec.fps);
+  }
+  if (renderer_) inFlight_.emplace(*renderer_, video_.get(), png_.get(), gif_.get());
 }
 
 void RunOutputs::submit(const Frame& frame, int index) {
@@ -117,6 +138,8 @@ std::string RunOutputs::finish(const SceneSpec& spec, const RunOptions& opt, int
   Stopwatch sw;
   if (png_) png_->finish();
   if (video_) video_->finish();
+  if (gif_) gif_->finish();
+  if (video_ && spec.video.maxBytes > 0) fitVideo(spec, frames);
   if (trace_) {
     st.trace = trace_->seconds();
     trace_->finish();
@@ -131,11 +154,28 @@ std::string RunOutputs::finish(const SceneSpec& spec, const RunOptions& opt, int
     staging_->publish(opt.partial ? StagingDir::Publish::kKeepOthers
                                   : StagingDir::Publish::kReplaceFrames);
     wrote += (wrote.empty() ? "" : ", ") + outDir_ + "/";
-    if (png_) wrote += " (" + framesWritten(opt, frames) + ")";
+    if (png_ && fitFramesDir_.empty()) wrote += " (" + framesWritten(opt, frames) + ")";
     if (video_) wrote += " " + spec.name + ".mp4";
+    if (gif_) wrote += " " + spec.name + ".gif";
   }
   if (!opt.tracePath.empty()) wrote += (wrote.empty() ? "" : ", ") + opt.tracePath;
   return wrote;
+}
+
+// [video] max_size: the MP4 as encoded if it fits, else encoded again from the PNG frames at
+// the lowest CRF that fits (app/video_fit.h); the staged frames of a run without PNG output
+// are removed.
+void RunOutputs::fitVideo(const SceneSpec& spec, int frames) {
+  size_ = fitIfLarger({.framesDir = fitFramesDir_.empty() ? staging_->path() : fitFramesDir_,
+                       .frames = frames,
+                       .fps = spec.fps,
+                       .path = staging_->path() + "/" + spec.name + ".mp4",
+                       .shownPath = outDir_ + "/" + spec.name + ".mp4",
+                       .video = videoOptionsOf(spec),
+                       .maxBytes = spec.video.maxBytes,
+                       .firstBytes = 0,
+                       .quiet = false});
+  if (!fitFramesDir_.empty()) std::filesystem::remove_all(fitFramesDir_);
 }
 
 // ---- summary lines --------------------------------------------------------------------------
@@ -153,6 +193,17 @@ void printSinkLines(std::FILE* out, const PngSink* png, const VideoSink* video, 
                sinkWait);
 }
 
+// "size  4.87 MB <= 5.00 MB at CRF 27 (asked 20; 3 encodes, 21.4 s)".
+void printSizeLine(std::FILE* out, const SizeReport& r) {
+  if (r.limit == 0) return;
+  std::fprintf(out, "  %-10s %s <= %s at CRF %d", "size", decimalBytes(r.bytes).c_str(),
+               decimalBytes(r.limit).c_str(), r.crf);
+  if (r.encodes > 0)
+    std::fprintf(out, " (CRF %d did not fit; %d more encodes, %.1f s)", r.askedCrf, r.encodes,
+                 r.seconds);
+  std::fprintf(out, "\n");
+}
+
 void RunOutputs::printOutputLines(std::FILE* out, const StageTimes& st) const {
   if (renderer_) {
     std::fprintf(out, "  %-10s %8.3f s   %s\n", "render", st.render,
@@ -164,7 +215,12 @@ void RunOutputs::printOutputLines(std::FILE* out, const StageTimes& st) const {
     for (const auto& p : renderer_->passStats())
       if (p.frames > 0) std::fprintf(out, " %s %.3f s (%lld)", p.name.c_str(), p.seconds, p.frames);
     std::fprintf(out, "\n");
-    printSinkLines(out, png_.get(), video_.get(), st.sinkWait);
+    printSinkLines(out, fitFramesDir_.empty() ? png_.get() : nullptr, video_.get(), st.sinkWait);
+    if (gif_)
+      std::fprintf(out, "  %-10s %8.3f s   %d frames at %dx%d, %g fps, one palette (libavfilter)\n",
+                   "gif", gif_->seconds(), gif_->framesKept(), gif_->shape().width,
+                   gif_->shape().height, gifFps_);
+    printSizeLine(out, size_);
   }
   if (trace_) std::fprintf(out, "  %-10s %8.3f s\n", "trace", st.trace);
 }

@@ -5,24 +5,27 @@
 // of `compare`, and the summary lines these runs share.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "app/pipeline.h"
+#include "app/video_fit.h"
 #include "core/frame_state.h"
 #include "core/image.h"
+#include "io/video_sink.h"
 
 namespace partsim {
 
 struct Frame;
 class FrameCacheWriter;
+class GifSink;
 class PngSink;
 class Renderer;
 class StagingDir;
 class TraceWriter;
-class VideoSink;
 
 // Whether render loops overlap frame k's rasterisation with handing frame k-1 to the sinks
 // (Renderer::submit); PARTSIM_RENDER_OVERLAP=0 turns it off (the serial order, for A/B runs).
@@ -34,7 +37,7 @@ bool renderOverlap();
 // the submit) when renderOverlap() is false.
 class FramesInFlight {
  public:
-  FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png);
+  FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png, GifSink* gif = nullptr);
   void submit(const Frame& frame, int index);
   void finish();  // reads back the last frame and hands it to the sinks
   double render = 0.0, readback = 0.0, sinkWait = 0.0;  // seconds spent in each
@@ -45,6 +48,7 @@ class FramesInFlight {
   Renderer& renderer_;
   VideoSink* video_;
   PngSink* png_;
+  GifSink* gif_;
   const bool overlap_;
   Image image_;
   int submitted_ = -1;   // submitted and not read back yet, or -1
@@ -53,6 +57,8 @@ class FramesInFlight {
 
 // The PNG sink of every render: one worker per hardware thread, twice as many queued.
 std::unique_ptr<PngSink> openPngSink(const std::string& dir);
+// The encoder settings of the scene's [video] table.
+VideoOptions videoOptionsOf(const SceneSpec& spec);
 // The MP4 sink: width x height at the scene's fps and [video] settings.
 std::unique_ptr<VideoSink> openVideoSink(const std::string& path, int width, int height,
                                          const SceneSpec& spec);
@@ -100,8 +106,18 @@ class RunOutputs {
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<PngSink> png_;
   std::unique_ptr<VideoSink> video_;
+  std::unique_ptr<GifSink> gif_;
   std::optional<FramesInFlight> inFlight_;
+  // [video] max_size without PNG output: the frames are staged here for a re-encode, then
+  // removed ("" when not needed).
+  std::string fitFramesDir_;
+  SizeReport size_;
+  double gifFps_ = 0.0;
+  void fitVideo(const SceneSpec& spec, int frames);
 };
+
+// The summary's "size" line of a run with a size limit (nothing without one).
+void printSizeLine(std::FILE* out, const SizeReport& r);
 
 // Where a run's closing summary goes: opt.summaryOut, else stdout.
 std::FILE* summaryFile(const RunOptions& opt);

@@ -495,6 +495,8 @@ std::string manifestText(const CacheManifest& m) {
     << "camera " << m.camera << '\n'
     << "video_crf " << m.videoCrf << '\n'
     << "video_preset " << m.videoPreset << '\n'
+    << "video_chroma " << (m.videoChroma444 ? "444" : "420") << '\n'
+    << "video_max_size " << m.videoMaxBytes << '\n'
     << "key " << hex64(m.key) << '\n'
     << "bytes " << m.bytes << '\n';
   std::string text = s.str();
@@ -558,6 +560,10 @@ CacheManifest parseManifest(const std::string& text, const std::string& name) {
       m.videoCrf = std::atoi(v.c_str());
     else if (k == "video_preset")
       m.videoPreset = v;
+    else if (k == "video_chroma")
+      m.videoChroma444 = v == "444";
+    else if (k == "video_max_size")
+      m.videoMaxBytes = std::strtoull(v.c_str(), nullptr, 10);
     else if (k == "key")
       m.key = std::strtoull(v.c_str(), nullptr, 16);
     else if (k == "bytes")

@@ -46,14 +46,16 @@ struct CacheManifest {
   std::string integrator;
   std::uint64_t seed = 0;
   int frames = 0;
-  int width = 0, height = 0;  // the picture size given to simulate (scene or --size); frames
-                              // are drawn at it (the states do not depend on it)
-  std::string camera;         // "eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=F" (for the reader: the
-                              // scene file, hashed, fixes it)
-  int videoCrf = -1;          // the scene's [video] crf and preset, for `assemble --cache`;
-  std::string videoPreset;    // -1 and "" in a manifest that does not record them
-  std::uint64_t key = 0;      // hash of everything above that the simulation depends on
-  std::uint64_t bytes = 0;    // total size of the frame files (informational)
+  int width = 0, height = 0;        // the picture size given to simulate (scene or --size); frames
+                                    // are drawn at it (the states do not depend on it)
+  std::string camera;               // "eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=F" (for the reader: the
+                                    // scene file, hashed, fixes it)
+  int videoCrf = -1;                // the scene's [video] crf and preset, for `assemble --cache`;
+  std::string videoPreset;          // -1 and "" in a manifest that does not record them
+  bool videoChroma444 = false;      // [video] chroma = "444"
+  std::uint64_t videoMaxBytes = 0;  // [video] max_size (0: none)
+  std::uint64_t key = 0;            // hash of everything above that the simulation depends on
+  std::uint64_t bytes = 0;          // total size of the frame files (informational)
 };
 
 // FNV-1a, 64-bit (continue a hash by passing the previous value as `h`).

@@ -26,6 +26,7 @@ extern "C" {
 
 #include "core/error.h"
 #include "io/atomic_file.h"
+#include "io/libav_util.h"
 
 namespace partsim {
 
@@ -33,26 +34,10 @@ namespace {
 
 constexpr std::size_t kMaxQueuedFrames = 4;
 
-// Process-wide: keep x264's and the muxer's info lines off stderr; errors still show.
-void quietLibavLogs() {
-  static std::once_flag once;
-  std::call_once(once, [] { av_log_set_level(AV_LOG_ERROR); });
-}
-
-// av_err2str is a C compound literal; this is the same text.
-std::string avErr(int rc) {
-  char buf[AV_ERROR_MAX_STRING_SIZE] = {};
-  av_strerror(rc, buf, sizeof buf);
-  return buf;
-}
-
-// libav treats "name:" prefixes as protocols; "file:" keeps any path a plain file.
-std::string fileUrl(const std::string& path) { return "file:" + path; }
-
 }  // namespace
 
 std::string videoSettingsText(const VideoOptions& o) {
-  return "libx264 " + o.preset + " CRF " + std::to_string(o.crf) +
+  return "libx264 " + o.preset + " CRF " + std::to_string(o.crf) + (o.chroma444 ? " yuv444p" : "") +
          ", threads=" + std::to_string(o.threads) +
          " lookahead_threads=" + std::to_string(o.lookaheadThreads) + " sliced_threads=0";
 }
@@ -139,7 +124,7 @@ struct VideoSink::Impl {
     enc->time_base = AVRational{1, fps};
     enc->framerate = AVRational{fps, 1};
     enc->sample_aspect_ratio = AVRational{1, 1};
-    enc->pix_fmt = AV_PIX_FMT_YUV420P;
+    enc->pix_fmt = options.chroma444 ? AV_PIX_FMT_YUV444P : AV_PIX_FMT_YUV420P;
     enc->color_range = AVCOL_RANGE_MPEG;
     enc->colorspace = AVCOL_SPC_BT709;
     enc->color_primaries = AVCOL_PRI_BT709;
@@ -182,8 +167,8 @@ struct VideoSink::Impl {
     frame->color_trc = enc->color_trc;
     check(av_frame_get_buffer(frame, 0), "av_frame_get_buffer");
 
-    // RGBA (full range) -> yuv420p BT.709 limited range, no scaling.
-    sws = sws_getContext(encW, encH, AV_PIX_FMT_RGBA, encW, encH, AV_PIX_FMT_YUV420P,
+    // RGBA (full range) -> yuv420p (yuv444p) BT.709 limited range, no scaling.
+    sws = sws_getContext(encW, encH, AV_PIX_FMT_RGBA, encW, encH, enc->pix_fmt,
                          SWS_BICUBIC | SWS_ACCURATE_RND | SWS_FULL_CHR_H_INP, nullptr, nullptr,
                          nullptr);
     if (sws == nullptr) fail("sws_getContext", AVERROR(EINVAL));
@@ -206,15 +191,8 @@ struct VideoSink::Impl {
   }
 
   void sendAndDrain(const AVFrame* f) {
-    check(avcodec_send_frame(enc, f), "avcodec_send_frame");
-    for (;;) {
-      const int rc = avcodec_receive_packet(enc, pkt);
-      if (rc == AVERROR(EAGAIN) || rc == AVERROR_EOF) return;
-      check(rc, "avcodec_receive_packet");
-      av_packet_rescale_ts(pkt, enc->time_base, stream->time_base);
-      pkt->stream_index = stream->index;
-      check(av_interleaved_write_frame(fmt, pkt), "av_interleaved_write_frame");
-    }
+    const char* call = "";
+    check(encodeAndMux(enc, fmt, stream, pkt, f, &call), call);
   }
 
   void encode(const Image& img) {

@@ -5,7 +5,8 @@
 // Odd widths/heights are padded by one pixel (edge repeated): yuv420p needs even sizes.
 //
 // Details:
-// - Encoder: libx264 (falls back to any H.264 encoder, without CRF/preset), yuv420p,
+// - Encoder: libx264 (falls back to any H.264 encoder, without CRF/preset), yuv420p (or
+//   yuv444p with VideoOptions::chroma444),
 //   time base 1/fps, tagged BT.709 (primaries, transfer, matrix) with limited ("tv")
 //   range; the RGB->YUV conversion uses the same BT.709 limited-range matrix.
 // - Threads: x264 left to itself picks its thread count from the CPUs the process may run
@@ -36,14 +37,18 @@ namespace partsim {
 struct VideoOptions {
   int crf = 20;                     // x264 constant rate factor (lower = better)
   std::string preset = "veryfast";  // x264 preset
+  // yuv444p instead of yuv420p: colour at full resolution (thin coloured lines in small frames
+  // keep their colour), x264's High 4:4:4 profile, which browsers and phones often cannot play.
+  bool chroma444 = false;
   // Fixed, whatever the CPU count (see "Threads" above). 3 frame threads is what x264 chose by
   // itself on 2 cores, so MP4s made before the count was fixed, there, keep their bytes.
   int threads = 3;           // x264 frame threads (threads=)
   int lookaheadThreads = 1;  // x264 lookahead threads (lookahead_threads=)
 };
 
-// "libx264 veryfast CRF 20, threads=3 lookahead_threads=1 sliced_threads=0": the settings of
-// the summaries, named as x264 writes them into the stream's options SEI.
+// "libx264 veryfast CRF 20 (yuv444p when chroma444), threads=3 lookahead_threads=1
+// sliced_threads=0": the settings of the summaries, named as x264 writes them into the stream's
+// options SEI.
 std::string videoSettingsText(const VideoOptions& options);
 
 class VideoSink {

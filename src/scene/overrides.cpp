@@ -12,6 +12,9 @@ SceneSpec loadScene(const std::string& path, const Overrides& o) {
   if (o.integrator) s.integrator = *o.integrator;
   if (o.seed) s.seed = *o.seed;
   if (o.gl) s.render.gl = *o.gl;
+  if (o.crf) s.video.crf = *o.crf;
+  if (o.preset) s.video.preset = *o.preset;
+  if (o.maxBytes) s.video.maxBytes = *o.maxBytes;
   validateOverrides(s);
   return s;
 }

@@ -2,6 +2,7 @@
 // scene with them applied and validated.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -15,6 +16,10 @@ struct Overrides {  // command-line values, which win over the scene's
   std::optional<std::string> integrator;
   std::optional<unsigned long long> seed;
   std::optional<GLBackend> gl;  // --gl: RenderSpec::gl
+  // render --crf, --preset, --max-size: [video] crf, preset, max_size
+  std::optional<int> crf;
+  std::optional<std::string> preset;
+  std::optional<std::uint64_t> maxBytes;
 };
 
 // Parses the scene, applies and validates the overrides (InputError naming the flag).

@@ -10,6 +10,7 @@
 #include <limits>
 #include <sstream>
 
+#include "core/byte_size.h"
 #include "core/error.h"
 #include "scene/scene_spec.h"
 #include "scene/scene_types.h"
@@ -169,6 +170,15 @@ void readVideo(TableReader& r, SceneSpec& s) {
   s.video.preset = r.string("preset", s.video.preset,
                             {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium",
                              "slow", "slower", "veryslow"});
+  if (const toml::node* n = r.node("max_size")) {
+    const auto* text = n->as_string();
+    const auto bytes = text ? parseByteSize(text->get()) : std::nullopt;
+    if (!bytes)
+      r.fail(n->source(), "max_size",
+             "expected a size such as \"5MB\" (units B, kB, MB, GB; decimal), got " + describe(*n));
+    s.video.maxBytes = *bytes;
+  }
+  s.video.chroma444 = r.string("chroma", "420", {"420", "444"}) == "444";
 }
 
 constexpr double kMaxMass = 1e12;

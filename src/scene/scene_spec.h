@@ -102,6 +102,8 @@ struct CollisionsSpec {    // [collisions] (sim/particle_contacts.h)
 struct VideoSpec {  // [video]
   int crf = 20;
   std::string preset = "veryfast";
+  std::uint64_t maxBytes = 0;  // max_size: the MP4 at most this many bytes (0: no limit)
+  bool chroma444 = false;      // chroma = "444": yuv444p (full-resolution colour) for small frames
 };
 
 struct SceneSpec {
