@@ -19,7 +19,7 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,
   # which CI also runs under ASan + UBSan.
-  if(name MATCHES "^test_(cli|gallery|diff_dirs|shards|faults)$")
+  if(name MATCHES "^test_(cli|gallery|diff_dirs|diff_ci|shards|faults)$")
     set(label e2e)
   elseif(name MATCHES "^test_stability")
     set(label stability)
@@ -56,3 +56,5 @@ endif()
 # test_shard.cpp tests the app's --shard parsing (src/app/shard.cpp, part of the partsim
 # executable, not of partsim_lib): compiled into the test.
 target_sources(test_shard PRIVATE ${PROJECT_SOURCE_DIR}/src/app/shard.cpp)
+# test_diff_ci.cpp tests the JSON and XML escaping of `diff` (src/app/diff_report.cpp).
+target_sources(test_diff_ci PRIVATE ${PROJECT_SOURCE_DIR}/src/app/diff_report.cpp)

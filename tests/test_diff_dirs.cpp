@@ -6,37 +6,19 @@
 
 #include <sstream>
 
+#include "diff_test_frames.h"
 #include "io/contact_sheet.h"
 #include "io/png.h"
 #include "test_helpers.h"
 
 using namespace partsim;
 using namespace testutil;
+using namespace difftest;
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kW = 40, kH = 30, kFrames = 5;
-
-// A smooth picture that differs from frame to frame.
-Image frameImage(int k) {
-  Image img(kW, kH);
-  for (int y = 0; y < kH; ++y)
-    for (int x = 0; x < kW; ++x) {
-      std::uint8_t* p = img.pixel(x, y);
-      p[0] = static_cast<std::uint8_t>(x * 6);
-      p[1] = static_cast<std::uint8_t>(y * 8);
-      p[2] = static_cast<std::uint8_t>(40 * k);
-      p[3] = 255;
-    }
-  return img;
-}
-
-std::string frameName(int k) {
-  char n[32];
-  std::snprintf(n, sizeof n, "frame_%05d.png", k);
-  return n;
-}
+constexpr int kFrames = 5;
 
 // dir/a and dir/b with the same kFrames frames.
 void makeFolders(const fs::path& dir) {
@@ -213,11 +195,12 @@ TEST(DiffDirs, SheetHasOneRowOfThreeCellsPerWorstFrameWorstFirst) {
   EXPECT_FALSE(fs::exists(dir / "sheet.png"));
 }
 
-TEST(DiffDirs, DefaultSheetIsWrittenInTheCurrentFolderAndPrinted) {
+TEST(DiffDirs, DefaultSheetIsWrittenInTheCurrentFolderWhenAFrameFailsAndPrinted) {
   const fs::path dir = freshDir("diffdirs_default_sheet");
   makeFolders(dir);
+  changeFrame(dir, 3);
   const CliResult r = runIn(dir, "diff a b");
-  ASSERT_EQ(r.status, 0) << r.out;
+  ASSERT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("sheet: diff_sheet.png"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(dir / "diff_sheet.png"));
 }
@@ -254,14 +237,15 @@ TEST(DiffDirs, TwoImageFormStillPrintsItsSingleMetricsLine) {
   const std::string b = (dir / "b" / frameName(3)).string();
   CliResult r = run("diff " + a + " " + b);
   EXPECT_EQ(r.status, 1);
-  // One line: "psnr=<dB> rmse=<x> max=<n> differing=50 pixels=1200 threshold=2 result=fail".
+  // One line: "psnr=<dB> rmse=<x> max=<n> differing=50 pixels=1200 threshold=2 result=fail
+  // reason=differing".
   double psnr = 0, rmse = 0;
   int max = 0, consumed = 0;
   ASSERT_EQ(
       std::sscanf(r.out.c_str(), "psnr=%lf rmse=%lf max=%d %n", &psnr, &rmse, &max, &consumed), 3)
       << r.out;
   EXPECT_EQ(r.out.substr(static_cast<std::size_t>(consumed)),
-            "differing=50 pixels=1200 threshold=2 result=fail\n");
+            "differing=50 pixels=1200 threshold=2 result=fail reason=differing\n");
   EXPECT_GT(psnr, 0.0);
   EXPECT_GT(rmse, 0.0);
   EXPECT_GT(max, 0);

@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/diff_report.h"
 #include "app/review_commands.h"
 #include "core/error.h"
 #include "io/contact_sheet.h"
@@ -24,15 +25,6 @@ namespace partsim {
 namespace fs = std::filesystem;
 
 namespace {
-
-struct FrameResult {
-  std::string name;
-  bool inA = false, inB = false;
-  bool compared = false;  // both read and of the same size: `m` is valid
-  DiffMetrics m;
-  bool pass = false;
-  std::string note;  // why it failed without metrics
-};
 
 bool isFrameName(const std::string& n) {
   return n.size() > 10 && n.rfind("frame_", 0) == 0 && n.compare(n.size() - 4, 4, ".png") == 0;
@@ -52,23 +44,19 @@ std::vector<std::string> listFrames(const std::string& dir) {
 
 void compareOne(FrameResult& r, const DiffOptions& o) {
   if (!r.inA || !r.inB) {
-    r.note = std::string("missing from ") + (r.inA ? "B (" + o.b + ")" : "A (" + o.a + ")");
+    r.failures.push_back({"missing", std::string("missing from ") +
+                                         (r.inA ? "B (" + o.b + ")" : "A (" + o.a + ")")});
     return;
   }
+  Image a, b;
   try {
-    const Image a = readPng((fs::path(o.a) / r.name).string());
-    const Image b = readPng((fs::path(o.b) / r.name).string());
-    if (a.width != b.width || a.height != b.height) {
-      r.note = "sizes differ: A is " + std::to_string(a.width) + "x" + std::to_string(a.height) +
-               ", B is " + std::to_string(b.width) + "x" + std::to_string(b.height);
-      return;
-    }
-    r.m = compareImages(a, b, o.threshold);
-    r.compared = true;
-    r.pass = withinThresholds(r.m, o);
+    a = readPng((fs::path(o.a) / r.name).string());
+    b = readPng((fs::path(o.b) / r.name).string());
   } catch (const std::exception& e) {
-    r.note = e.what();
+    r.failures.push_back({"unreadable", e.what()});
+    return;
   }
+  evaluatePair(r, a, b, o);
 }
 
 void compareAll(std::vector<FrameResult>& results, const DiffOptions& o) {
@@ -102,19 +90,30 @@ bool worse(const FrameResult& x, const FrameResult& y) {
   return x.name < y.name;
 }
 
-void printTable(const std::vector<FrameResult>& results) {
+// One row per frame (failing frames only with --failures-only); an ssim column (the low
+// percentile) when --min-ssim is given; after the result, why a frame failed.
+void printTable(const std::vector<FrameResult>& results, const DiffOptions& o) {
   int w = static_cast<int>(std::string("frame").size());
   for (const auto& r : results) w = std::max(w, static_cast<int>(r.name.size()));
-  std::printf("%-*s  %8s  %9s  %4s  %10s  %s\n", w, "frame", "psnr", "rmse", "max", "differing",
-              "result");
+  const bool ssim = o.minSsim.has_value();
+  std::printf("%-*s  %8s  %9s  %4s  %10s  %s%s\n", w, "frame", "psnr", "rmse", "max", "differing",
+              ssim ? "ssim_low  " : "", "result");
   for (const auto& r : results) {
+    if (o.failuresOnly && r.pass()) continue;
+    std::printf("%-*s  ", w, r.name.c_str());
     if (r.compared)
-      std::printf("%-*s  %8s  %9.3f  %4d  %10zu  %s\n", w, r.name.c_str(),
-                  psnrText(r.m.psnr).c_str(), r.m.rmse, r.m.maxDiff, r.m.differing,
-                  r.pass ? "pass" : "FAIL");
+      std::printf("%8s  %9.3f  %4d  %10zu  ", psnrText(r.m.psnr).c_str(), r.m.rmse, r.m.maxDiff,
+                  r.m.differing);
     else
-      std::printf("%-*s  %8s  %9s  %4s  %10s  %s  %s\n", w, r.name.c_str(), "-", "-", "-", "-",
-                  "FAIL", r.note.c_str());
+      std::printf("%8s  %9s  %4s  %10s  ", "-", "-", "-", "-");
+    if (ssim && r.ssim)
+      std::printf("%8.4f  ", r.ssim->low);
+    else if (ssim)
+      std::printf("%8s  ", "-");
+    if (r.pass())
+      std::printf("pass\n");
+    else
+      std::printf("FAIL  %s\n", r.reasonText().c_str());
   }
 }
 
@@ -132,11 +131,11 @@ int writeSheet(const std::string& path, const std::vector<const FrameResult*>& w
     Image a = readPng((fs::path(o.a) / r->name).string());
     Image b = readPng((fs::path(o.b) / r->name).string());
     if (cells.empty()) cellWidth = std::min(cellWidth, a.width);  // never enlarge
-    Image d = diffImage(a, b, o.threshold);
+    Image d = diffImage(a, b, DiffRule{o.threshold, o.aaTolerant});
     cells.push_back(std::move(a));
     cells.push_back(std::move(b));
     cells.push_back(std::move(d));
-    labels.push_back(r->name + "  A " + (r->pass ? "pass" : "FAIL"));
+    labels.push_back(r->name + "  A " + (r->pass() ? "pass" : "FAIL"));
     labels.push_back("B");
     labels.push_back("diff psnr=" + psnrText(r->m.psnr) +
                      " differing=" + std::to_string(r->m.differing));
@@ -167,8 +166,13 @@ std::vector<FrameResult> frameUnion(const DiffOptions& o) {
   if (inA.empty()) throw InputError("diff: no frame_*.png in folder '" + o.a + "'");
   if (inB.empty()) throw InputError("diff: no frame_*.png in folder '" + o.b + "'");
   std::map<std::string, FrameResult> byName;
-  for (const auto& n : inA) byName[n].inA = true;
-  for (const auto& n : inB) byName[n].inB = true;
+  auto entry = [&](const std::string& n) -> FrameResult& {
+    auto [it, added] = byName.try_emplace(n);
+    if (added) it->second.inA = it->second.inB = false;
+    return it->second;
+  };
+  for (const auto& n : inA) entry(n).inA = true;
+  for (const auto& n : inB) entry(n).inB = true;
   std::vector<FrameResult> results;
   for (auto& [name, r] : byName) {
     r.name = name;
@@ -177,66 +181,73 @@ std::vector<FrameResult> frameUnion(const DiffOptions& o) {
   return results;
 }
 
-// The summary line and the failed frames; returns how many failed.
-int printSummary(const std::vector<FrameResult>& results,
-                 const std::vector<const FrameResult*>& compared, const DiffOptions& o) {
-  int failed = 0, missing = 0;
-  for (const auto& r : results) {
-    if (!r.pass) ++failed;
-    if (!r.inA || !r.inB) ++missing;
-  }
-  std::printf("summary: frames=%zu compared=%zu failed=%d missing=%d", results.size(),
-              compared.size(), failed, missing);
-  if (!compared.empty())
-    std::printf(" worst=%s %s", compared.front()->name.c_str(),
-                formatMetrics(compared.front()->m).c_str());
+// The summary line and the failed frames.
+void printSummary(const DiffRun& run, const DiffOptions& o) {
+  std::printf("summary: frames=%zu compared=%zu failed=%zu missing=%zu", run.frames.size(),
+              run.compared(), run.failed(), run.missing());
+  if (run.worst)
+    std::printf(" worst=%s %s", run.worst->name.c_str(), formatMetrics(run.worst->m).c_str());
   else
     std::printf(" worst=none");
-  std::printf(" threshold=%d result=%s\n", o.threshold, failed == 0 ? "pass" : "fail");
-  if (failed > 0) {
+  std::printf(" threshold=%d result=%s\n", o.threshold, run.failed() == 0 ? "pass" : "fail");
+  if (run.failed() > 0) {
     std::printf("failed:");
-    for (const auto& r : results)
-      if (!r.pass) std::printf(" %s", r.name.c_str());
+    for (const auto& r : run.frames)
+      if (!r.pass()) std::printf(" %s", r.name.c_str());
     std::printf("\n");
   }
-  return failed;
 }
 
-// The contact sheet of the sheet.rows worst frames (`compared` is worst first).
-void writeWorstSheet(const std::string& sheetPath, const DiffSheetOptions& sheet,
-                     const std::vector<const FrameResult*>& compared, const DiffOptions& o) {
-  if (sheet.rows <= 0) return;
+// The contact sheet of the sheet.rows worst frames (`compared` is worst first), written when
+// it was asked for (--sheet or --sheet-rows) or when a frame failed. Returns its path, or ""
+// when none was written; `note` says why not (or where it went).
+std::string writeWorstSheet(const std::string& sheetPath, const DiffSheetOptions& sheet,
+                            const std::vector<const FrameResult*>& compared, bool anyFailed,
+                            const DiffOptions& o, std::string& note) {
+  const bool asked = !sheet.path.empty() || sheet.rowsGiven;
+  if (sheet.rows <= 0 || (!asked && !anyFailed)) return "";
   if (compared.empty()) {
-    std::printf("sheet: not written (no pair of frames could be compared)\n");
-    return;
+    note = "sheet: not written (no pair of frames could be compared)";
+    return "";
   }
   const std::vector<const FrameResult*> worst(
       compared.begin(),
       compared.begin() +
           std::min<std::ptrdiff_t>(sheet.rows, static_cast<std::ptrdiff_t>(compared.size())));
-  std::fflush(stdout);
   const int rows = writeSheet(sheetPath, worst, o);
-  std::printf("sheet: %s (%d worst frame%s: A | B | diff)\n", sheetPath.c_str(), rows,
-              rows == 1 ? "" : "s");
+  note = "sheet: " + sheetPath + " (" + std::to_string(rows) + " worst frame" +
+         (rows == 1 ? "" : "s") + ": A | B | diff)";
+  return sheetPath;
 }
 
 // Stages: check the options -> list both folders -> compare every frame (in parallel) ->
-// table -> summary -> sheet of the worst frames.
+// sheet of the worst frames -> table and summary (or JSON) -> JUnit.
 int diffDirs(const DiffOptions& o, const DiffSheetOptions& sheet) {
   const std::string sheetPath = checkSheetOptions(o, sheet);
-  std::vector<FrameResult> results = frameUnion(o);
-  compareAll(results, o);
-  printTable(results);
+  checkJunitPath(o);
+  DiffRun run;
+  run.mode = "folders";
+  run.frames = frameUnion(o);
+  compareAll(run.frames, o);
 
   std::vector<const FrameResult*> compared;
-  for (const auto& r : results)
+  for (const auto& r : run.frames)
     if (r.compared) compared.push_back(&r);
   std::sort(compared.begin(), compared.end(),
             [](const FrameResult* x, const FrameResult* y) { return worse(*x, *y); });
-  const int failed = printSummary(results, compared, o);
-  writeWorstSheet(sheetPath, sheet, compared, o);
+  if (!compared.empty()) run.worst = compared.front();
+  std::string note;
+  run.sheet = writeWorstSheet(sheetPath, sheet, compared, run.failed() > 0, o, note);
+  if (o.json) {
+    std::printf("%s", diffJson(run, o).c_str());
+  } else {
+    printTable(run.frames, o);
+    printSummary(run, o);
+    if (!note.empty()) std::printf("%s\n", note.c_str());
+  }
   std::fflush(stdout);
-  return failed == 0 ? kExitOk : kExitFailed;
+  writeJunitFile(run, o);
+  return run.failed() == 0 ? kExitOk : kExitFailed;
 }
 
 }  // namespace

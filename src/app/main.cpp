@@ -219,10 +219,11 @@ struct DiffCommand {
   DiffOptions opt;
   DiffSheetOptions sheet;
   std::string maxDiffering = "0";
-  CLI::Option* sheetRows = nullptr;
+  CLI::Option *sheetRows = nullptr, *maxDifferingOpt = nullptr, *minSsim = nullptr;
+  double minSsimValue = 0.0;
 
   void add(CLI::App& app) {
-    cmd = app.add_subcommand("diff", "Compare two PNG images");
+    cmd = app.add_subcommand("diff", "Compare two PNG images (or two folders of frames)");
     cmd->add_option("a", opt.a, "First image (or folder of frame_*.png)")->required();
     cmd->add_option("b", opt.b, "Second image (or folder of frame_*.png)")->required();
     cmd->add_option("--diff", opt.diffOut, "Write a picture of where they differ");
@@ -237,15 +238,35 @@ struct DiffCommand {
                     "Channel difference (0-255) above which a pixel counts as differing")
         ->capture_default_str()
         ->check(CLI::Range(0, 255));
-    cmd->add_option("--max-differing", maxDiffering,
-                    "Differing pixels allowed: a count (e.g. 10) or a percentage (e.g. 0.5%)")
-        ->capture_default_str();
+    maxDifferingOpt =
+        cmd->add_option("--max-differing", maxDiffering,
+                        "Differing pixels allowed: a count (e.g. 10) or a percentage (e.g. 0.5%); "
+                        "with --min-ssim checked only when given")
+            ->capture_default_str();
     cmd->add_option("--min-psnr", opt.minPsnr, "Fail below this PSNR in dB (0: not checked)")
         ->capture_default_str();
+    cmd->add_flag("--aa", opt.aaTolerant,
+                  "Anti-aliasing tolerant: a pixel differs only if the other image has no "
+                  "match (or blend of colours) within one pixel");
+    minSsim = cmd->add_option("--min-ssim", minSsimValue,
+                              "Fail when the SSIM at --ssim-percentile is below this (-1 to 1)")
+                  ->check(CLI::Range(-1.0, 1.0));
+    cmd->add_option("--ssim-percentile", opt.ssimPercentile,
+                    "Percentile of the SSIM map that --min-ssim checks (0: the minimum)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 100.0));
+    cmd->add_flag("--json", opt.json,
+                  "Print one JSON document (limits, one object per frame, summary) instead of "
+                  "text; keys in docs/diff-output.md");
+    cmd->add_flag("--failures-only", opt.failuresOnly,
+                  "List failing frames only (table or JSON; the summary counts all)");
+    cmd->add_option("--junit", opt.junit, "Also write JUnit XML here: one testcase per frame");
   }
 
   int run() {
     parseMaxDiffering(maxDiffering, opt);
+    opt.maxDifferingGiven = maxDifferingOpt->count() > 0;
+    if (minSsim->count() > 0) opt.minSsim = minSsimValue;
     sheet.rowsGiven = sheetRows->count() > 0;
     return cmdDiffPaths(opt, sheet);
   }

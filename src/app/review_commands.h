@@ -11,13 +11,9 @@
 
 namespace partsim {
 
-// The pass/fail rule of `diff`, shared by the two-image and the folder forms: differing
-// pixels within --max-differing (a count or a percentage of the pixels) and PSNR at least
-// --min-psnr.
-bool withinThresholds(const DiffMetrics& m, const DiffOptions& o);
-
 struct DiffSheetOptions {
-  std::string path;        // "" = kDefaultDiffSheet in the current folder
+  std::string path;        // "" = kDefaultDiffSheet in the current folder (written only when
+                           // a frame failed, unless --sheet or --sheet-rows asks for it)
   int rows = 6;            // worst frames shown; 0 = no sheet
   bool rowsGiven = false;  // --sheet-rows was on the command line
 };

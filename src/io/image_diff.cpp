@@ -33,9 +33,37 @@ int maxChannelDiff(const std::uint8_t* p, const std::uint8_t* q) {
   return std::max(dr, std::max(dg, db));
 }
 
+// Whether channel c of `v` lies in [min - t, max + t] of that channel over the 3x3
+// neighbourhood of (x, y) in `img` (clipped at the borders).
+bool explainedByNeighbourhood(const std::uint8_t* v, const Image& img, int x, int y, int t) {
+  for (int c = 0; c < 3; ++c) {
+    int lo = 255, hi = 0;
+    for (int yy = std::max(0, y - 1); yy <= std::min(img.height - 1, y + 1); ++yy)
+      for (int xx = std::max(0, x - 1); xx <= std::min(img.width - 1, x + 1); ++xx) {
+        const int n = img.rgba[(static_cast<std::size_t>(yy) * img.width + xx) * 4 + c];
+        lo = std::min(lo, n);
+        hi = std::max(hi, n);
+      }
+    if (int{v[c]} < lo - t || int{v[c]} > hi + t) return false;
+  }
+  return true;
+}
+
+// Whether pixel i = (x, y) differs under the rule (DiffRule in image_diff.h).
+bool pixelDiffers(const Image& a, const Image& b, std::size_t i, const DiffRule& rule) {
+  const std::uint8_t* p = a.rgba.data() + i * 4;
+  const std::uint8_t* q = b.rgba.data() + i * 4;
+  if (maxChannelDiff(p, q) <= rule.threshold) return false;
+  if (!rule.aaTolerant) return true;
+  const int x = static_cast<int>(i % static_cast<std::size_t>(a.width));
+  const int y = static_cast<int>(i / static_cast<std::size_t>(a.width));
+  return !(explainedByNeighbourhood(p, b, x, y, rule.threshold) &&
+           explainedByNeighbourhood(q, a, x, y, rule.threshold));
+}
+
 }  // namespace
 
-DiffMetrics compareImages(const Image& a, const Image& b, int threshold) {
+DiffMetrics compareImages(const Image& a, const Image& b, const DiffRule& rule) {
   checkSameSize(a, b);
   DiffMetrics m;
   m.pixels = static_cast<std::size_t>(a.width) * a.height;
@@ -50,7 +78,7 @@ DiffMetrics compareImages(const Image& a, const Image& b, int threshold) {
       pixelMax = std::max(pixelMax, d);
     }
     m.maxDiff = std::max(m.maxDiff, pixelMax);
-    if (pixelMax > threshold) ++m.differing;
+    if (pixelMax > rule.threshold && pixelDiffers(a, b, i, rule)) ++m.differing;
   }
   if (sumSq == 0) {
     m.psnr = std::numeric_limits<double>::infinity();
@@ -63,7 +91,7 @@ DiffMetrics compareImages(const Image& a, const Image& b, int threshold) {
   return m;
 }
 
-Image diffImage(const Image& a, const Image& b, int threshold) {
+Image diffImage(const Image& a, const Image& b, const DiffRule& rule) {
   checkSameSize(a, b);
   Image out(a.width, a.height);
   const std::size_t n = static_cast<std::size_t>(a.width) * a.height;
@@ -72,7 +100,7 @@ Image diffImage(const Image& a, const Image& b, int threshold) {
   std::uint8_t* o = out.rgba.data();
   for (std::size_t i = 0; i < n; ++i, p += 4, q += 4, o += 4) {
     const int d = maxChannelDiff(p, q);
-    if (d > threshold) {
+    if (d > rule.threshold && pixelDiffers(a, b, i, rule)) {
       // 128 .. 255, growing with the difference.
       o[0] = static_cast<std::uint8_t>(128 + (127 * d + 127) / 255);
       o[1] = 0;
