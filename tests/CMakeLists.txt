@@ -19,7 +19,7 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,
   # which CI also runs under ASan + UBSan.
-  if(name MATCHES "^test_(cli|gallery|diff_dirs|diff_ci|shards|faults)$")
+  if(name MATCHES "^test_(cli|cli_errors|gallery|diff_dirs|diff_ci|shards|faults)$")
     set(label e2e)
   elseif(name MATCHES "^test_stability")
     set(label stability)

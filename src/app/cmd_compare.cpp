@@ -416,8 +416,8 @@ void CompareRun::stopTile(Tile& t, int k, double target, const std::string& kind
   if (!t.image.empty()) greyOut(t.image, {0, 0, t.image.width, t.image.height});
   updateLabel(t);  // the cost with the failed frame; error and drift as last measured
   progress_->finish();
-  std::fprintf(stderr, "partsim compare: %s: %s (its tile stays on frame %d)\n", t.name.c_str(),
-               msg.c_str(), std::max(0, k - 1));
+  std::fprintf(stderr, "partsim: warning: compare: %s: %s (its tile stays on frame %d)\n",
+               t.name.c_str(), msg.c_str(), std::max(0, k - 1));
 }
 
 // A failed reference leaves the errors n/a from this frame on.
@@ -431,7 +431,7 @@ void CompareRun::advanceReference(double target) {
                  "--reference implicit-euler for stiff springs)";
   progress_->finish();
   std::fprintf(stderr,
-               "partsim compare: the reference (%s at dt/%d): %s (errors n/a from "
+               "partsim: warning: compare: the reference (%s at dt/%d): %s (errors n/a from "
                "here on)\n",
                plan_.refName.c_str(), o_.referenceSubsteps, message.c_str());
 }

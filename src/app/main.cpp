@@ -463,19 +463,40 @@ int runReportingErrors(Commands& commands) {
   }
 }
 
+// The exit statuses of CONTRACT.md, at the end of every --help (subcommands inherit it).
+const char* const kExitStatusHelp =
+    "\nExit status:\n"
+    "  0      success (diff: every image or frame within the limits)\n"
+    "  1      a run or comparison failed (diff: a frame over a limit, missing or of another "
+    "size)\n"
+    "  2      bad input or usage; the message, \"partsim: error: ...\", names what is wrong\n"
+    "  3      the simulation became unstable (NaN/Inf or blow-up; the message names step, time,\n"
+    "         particle and effect)\n"
+    "  128+N  stopped by signal N (130: Ctrl-C, 143: SIGTERM); partial output removed\n";
+
+// A command-line error from CLI11 (unknown flag, missing argument, bad number) in the same
+// form as every other error: "partsim: error: ..." on stderr, exit 2. --help and --version
+// (CLI11 reports them as "errors" with status 0) print as CLI11 does.
+int reportParseError(const CLI::App& app, const CLI::ParseError& e) {
+  if (e.get_exit_code() == 0) return app.exit(e);
+  std::fprintf(stderr, "partsim: error: %s (see partsim --help, or partsim COMMAND --help)\n",
+               e.what());
+  return kExitBadInput;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"partsim — physically based particle animations, rendered headlessly"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "partsim " PARTSIM_VERSION);
+  app.footer(kExitStatusHelp);
   Commands commands;
   commands.add(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitBadInput;
+    return reportParseError(app, e);
   }
   return runReportingErrors(commands);
 }

@@ -136,7 +136,8 @@ bool drawWorkPrecisionPlot(const WorkPrecisionPlot& p, const fs::path& png) {
   }
   removeQuietly(dataTmp);
   if (!ok) {
-    std::fprintf(stderr, "partsim study: gnuplot failed to draw %s\n", png.string().c_str());
+    std::fprintf(stderr, "partsim: warning: study: gnuplot failed to draw %s\n",
+                 png.string().c_str());
     return false;
   }
   publishFile(pngTmp, png.string());
