@@ -58,3 +58,6 @@ endif()
 target_sources(test_shard PRIVATE ${PROJECT_SOURCE_DIR}/src/app/shard.cpp)
 # test_diff_ci.cpp tests the JSON and XML escaping of `diff` (src/app/diff_report.cpp).
 target_sources(test_diff_ci PRIVATE ${PROJECT_SOURCE_DIR}/src/app/diff_report.cpp)
+# test_check_warnings.cpp tests `check`'s warnings (src/app/check_warnings.cpp).
+target_sources(test_check_warnings PRIVATE ${PROJECT_SOURCE_DIR}/src/app/check_warnings.cpp
+                                           ${PROJECT_SOURCE_DIR}/src/app/memory_estimate.cpp)

@@ -1,12 +1,30 @@
-// cmd_check.cpp — `partsim check SCENE`: validate, then print what would be simulated.
+// cmd_check.cpp — `partsim check SCENE`: validate, then print what would be simulated, the
+// run's size and the warnings of check_warnings.h (a valid scene exits 0 with warnings too).
 #include <cmath>
 #include <cstdio>
 
+#include "app/check_warnings.h"
 #include "app/commands.h"
 #include "app/memory_estimate.h"
 #include "scene/world_builder.h"
 
 namespace partsim {
+
+namespace {
+
+// "40 s", "12 min", "3.2 h" (the time estimate is an order of magnitude).
+std::string formatDuration(double seconds) {
+  char buf[32];
+  if (seconds < 90)
+    std::snprintf(buf, sizeof buf, "%.2g s", seconds);
+  else if (seconds < 5400)
+    std::snprintf(buf, sizeof buf, "%.2g min", seconds / 60);
+  else
+    std::snprintf(buf, sizeof buf, "%.2g h", seconds / 3600);
+  return buf;
+}
+
+}  // namespace
 
 int cmdCheck(const std::string& scenePath, const Overrides& o, bool force) {
   const SceneSpec s = loadScene(scenePath, o);
@@ -52,6 +70,18 @@ int cmdCheck(const std::string& scenePath, const Overrides& o, bool force) {
   const double available = availableMemory(&limit);
   std::printf("  memory     %s to render; %s available (%s)\n", memory.describe().c_str(),
               formatBytes(available).c_str(), limit.c_str());
+  RunSize size = estimateRunSize(s);
+  size.memoryBytes = memory.total();
+  size.availableBytes = available;
+  std::printf(
+      "  run        %lld frames, %.4g steps, %.3g particle-steps; writes about %s; "
+      "takes about %s\n",
+      size.frames, size.steps, size.particleSteps, formatBytes(size.outputBytes).c_str(),
+      formatDuration(size.seconds).c_str());
+  const std::vector<CheckWarning> warnings = checkWarnings(s, size);
+  for (const CheckWarning& w : warnings)
+    std::printf("  warning    %s: %s\n", w.kind.c_str(), w.message.c_str());
+  if (warnings.empty()) std::printf("  warnings   none\n");
   return 0;
 }
 

@@ -204,11 +204,13 @@ std::string World::instabilityMessage(std::size_t i, bool finite) const {
     msg << ", speed " << std::hypot(v[0], v[1], v[2]) << " m/s > max_speed " << maxSpeed << " m/s";
   msg << ". Effects acting on it: ";
   bool first = true;
+  std::vector<const Force*> involved;
   for (const auto& force : ps.forces()) {
     const std::string why = force->involvement(ps, i, lastStep_);
     if (why.empty()) continue;
     msg << (first ? "" : ", ") << why;
     first = false;
+    involved.push_back(force.get());
   }
   if (flow)
     for (std::size_t k = 0; k < flow->fields().size(); ++k)
@@ -219,9 +221,31 @@ std::string World::instabilityMessage(std::size_t i, bool finite) const {
            "[solver] max_speed.";
   } else {
     msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
-        << " s. Hint: use a smaller dt, or integrator = \"implicit-euler\" for stiff springs.";
+        << " s. Hint: " << instabilityHint(std::string(integrator->name()), involved);
   }
   return msg.str();
+}
+
+// What to change, given the integrator and the forces on the particle: implicit Euler is
+// suggested only where it would help (it is not in use and a force on the particle has
+// Jacobians, so it would treat it implicitly); under implicit Euler, the forces it treats
+// explicitly (no Jacobians) are named as what limits the step.
+std::string World::instabilityHint(const std::string& integratorName,
+                                   const std::vector<const Force*>& involved) {
+  std::string implicitOnes, explicitOnes;
+  for (const Force* f : involved) {
+    if (f->name() == "gravity") continue;  // constant: never the cause
+    std::string& list = f->hasJacobians() ? implicitOnes : explicitOnes;
+    list += (list.empty() ? "" : ", ") + f->name();
+  }
+  if (integratorName == "implicit-euler") {
+    if (explicitOnes.empty()) return "use a smaller dt (implicit-euler is already in use).";
+    return "use a smaller dt: implicit-euler is in use but treats " + explicitOnes +
+           " explicitly (no Jacobians), so that limits the step.";
+  }
+  if (implicitOnes.empty()) return "use a smaller dt.";
+  return "use a smaller dt, or integrator = \"implicit-euler\" (it treats " + implicitOnes +
+         " implicitly).";
 }
 
 std::array<float, 3> World::particleColor(std::size_t i) const {

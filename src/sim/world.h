@@ -126,6 +126,8 @@ class World {
   // checkStable's message for particle i: step or initial state, its x and v, its speed
   // unless not finite, the effects acting on it and a hint.
   std::string instabilityMessage(std::size_t i, bool finite) const;
+  static std::string instabilityHint(const std::string& integratorName,
+                                     const std::vector<const Force*>& involved);
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);
   void restoreLegalPositions(const double* prev);
   // The contact settings of a step with colliders: the sticking speed, contacts on, and room
