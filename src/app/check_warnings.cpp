@@ -216,11 +216,23 @@ std::vector<Source> sources(const SceneSpec& s) {
   std::vector<Source> out;
   for (const auto& p : s.particles)
     if (!p.pinned) out.push_back({{p.x[0], p.x[1], p.x[2]}, std::hypot(p.v[0], p.v[1], p.v[2])});
-  for (const auto& b : s.blocks)
-    for (int c = 0; c < 8; ++c)
-      out.push_back(
-          {{c & 1 ? b.max[0] : b.min[0], c & 2 ? b.max[1] : b.min[1], c & 4 ? b.max[2] : b.min[2]},
-           norm(b.velocity) + b.velocityJitter});
+  for (const auto& b : s.blocks) {
+    // the corners of the box that holds the block's shape, at the block's fastest speed
+    Vec3d lo = b.min, hi = b.max;
+    if (b.shape != "box")
+      for (int k = 0; k < 3; ++k)
+        lo[k] = b.center[k] - b.outerRadius, hi[k] = b.center[k] + b.outerRadius;
+    const Vec3d rc = b.rotationCenter();
+    std::vector<Vec3d> corners;
+    double reach = 0;  // the farthest corner from the rotation centre
+    for (int c = 0; c < 8; ++c) {
+      corners.push_back({c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]});
+      const Vec3d& x = corners.back();
+      reach = std::max(reach, norm({x[0] - rc[0], x[1] - rc[1], x[2] - rc[2]}));
+    }
+    const double speed = norm(b.velocity) + b.velocityJitter + norm(b.angularVelocity) * reach;
+    for (const Vec3d& x : corners) out.push_back({x, speed});
+  }
   for (const auto& e : s.emitters)
     out.push_back({e.params.position, e.params.speed + e.params.speedJitter});
   return out;
@@ -378,6 +390,14 @@ double secondsPerParticleStep(const std::string& integ) {
   if (integ == "midpoint") return 1.6e-7;
   return 8e-8;
 }
+// Force evaluations per step (pairwise attraction costs per evaluation).
+double evaluationsPerStep(const std::string& integ) {
+  if (integ == "rk4") return 4;
+  if (integ == "dopri5") return 6;
+  if (integ == "midpoint" || integ == "verlet") return 2;
+  return 1;
+}
+constexpr double kPairSeconds = 1.2e-8;         // [[force]] attraction, per pair and evaluation
 constexpr double kContactSeconds = 1.4e-6;      // per particle and step with [collisions]
 constexpr double kPixelSeconds = 5e-8;          // drawing and PNG, per pixel and frame
 constexpr double kDrawnParticleSeconds = 2e-6;  // per particle and frame
@@ -416,6 +436,10 @@ RunSize estimateRunSize(const SceneSpec& s) {
     r.particleSteps += steps * particles;
     r.seconds += steps * particles *
                  (secondsPerParticleStep(integ) + (s.collisions.particles ? kContactSeconds : 0));
+    for (const auto& f : s.forces)  // all pairs: n (n - 1) / 2 per evaluation
+      if (f.type == "attraction")
+        r.seconds +=
+            steps * evaluationsPerStep(integ) * particles * (particles - 1) / 2 * kPairSeconds;
   }
   const double frames = static_cast<double>(r.frames);
   r.seconds += frames * (pixels * kPixelSeconds + particles * kDrawnParticleSeconds);

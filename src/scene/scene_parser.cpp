@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <initializer_list>
 #include <limits>
 #include <sstream>
 
@@ -202,15 +203,44 @@ void readColoring(TableReader& r, ColoringSpec& c, const std::vector<std::string
     c.colors = {{0.2f, 0.5f, 1.0f}, {0.6f, 0.9f, 1.0f}, {1.0f, 1.0f, 1.0f}};
 }
 
+// A key of another shape is an error naming the shape (not "unknown key").
+void rejectKeys(TableReader& r, const BlockSpec& b, std::initializer_list<const char*> keys) {
+  for (const char* key : keys)
+    if (const toml::node* n = r.node(key))
+      r.fail(n->source(), key, "does not apply to shape = \"" + b.shape + "\"");
+}
+
+// shape = "box": min, max; "sphere": center, outer_radius, inner_radius; "disc", "ring": also
+// normal and thickness.
+void readBlockShape(TableReader& r, BlockSpec& b) {
+  b.shape = r.string("shape", b.shape, {"box", "sphere", "disc", "ring"});
+  if (b.shape == "box") {
+    rejectKeys(r, b, {"center", "outer_radius", "inner_radius", "normal", "thickness"});
+    b.min = r.vec3("min", b.min);
+    b.max = r.vec3("max", b.max);
+    for (int k = 0; k < 3; ++k)
+      if (b.min[k] > b.max[k]) r.failTable("'min' must not exceed 'max' in any coordinate");
+    return;
+  }
+  rejectKeys(r, b, {"min", "max"});
+  if (b.shape == "sphere") rejectKeys(r, b, {"normal", "thickness"});
+  b.center = r.vec3("center", b.center);
+  b.outerRadius = r.real("outer_radius", b.outerRadius, 0.0, 1e6, "a radius in metres, > 0", true);
+  const double innerDefault = b.shape == "ring" ? b.outerRadius : 0.0;
+  b.innerRadius = r.real("inner_radius", innerDefault, 0.0, 1e6, "a radius in metres, >= 0");
+  if (b.innerRadius > b.outerRadius) r.failTable("'inner_radius' must not exceed 'outer_radius'");
+  if (b.shape == "sphere") return;
+  b.normal = r.direction("normal", b.normal);
+  b.thickness = r.real("thickness", b.thickness, 0.0, 1e6, "a thickness in metres, >= 0");
+}
+
 void readBlock(TableReader& r, SceneSpec& s) {
   BlockSpec b;
   b.count =
       r.integer("count", -1, 0, SceneLimits::kMaxParticles, "a particle count, 0 to 20000000");
   if (b.count < 0) r.failTable("missing required key 'count'");
-  b.min = r.vec3("min", b.min);
-  b.max = r.vec3("max", b.max);
-  for (int k = 0; k < 3; ++k)
-    if (b.min[k] > b.max[k]) r.failTable("'min' must not exceed 'max' in any coordinate");
+  readBlockShape(r, b);
+  b.angularVelocity = r.vec3("angular_velocity", b.angularVelocity, "[wx, wy, wz] in rad/s");
   b.velocity = r.vec3("velocity", b.velocity);
   b.velocityJitter = r.real("velocity_jitter", 0.0, 0.0, 1e6, "a speed in m/s, >= 0");
   b.mass = r.real("mass", b.mass, 0.0, kMaxMass, "a mass in kg, > 0", true);

@@ -23,7 +23,18 @@ struct ColoringSpec {       // color_by, colors, speed_range of [[emitter]] and 
 
 struct BlockSpec {  // [[particles]]
   long long count = 0;
-  Vec3d min{-1, 0, -1}, max{1, 2, 1};
+  std::string shape = "box";           // box | sphere | disc | ring
+  Vec3d min{-1, 0, -1}, max{1, 2, 1};  // box: corners
+  Vec3d center{0, 1, 0};               // sphere, disc, ring
+  double outerRadius = 1.0;            // sphere, disc, ring: m
+  double innerRadius = 0.0;            // sphere, disc: default 0; ring: default outerRadius
+  Vec3d normal{0, 1, 0};               // disc, ring: the plane's normal (unit)
+  double thickness = 0.0;              // disc, ring: spread along the normal, m
+  Vec3d angularVelocity{0, 0, 0};      // rad/s, a rigid rotation about rotationCenter()
+  Vec3d rotationCenter() const {       // box: its centre; the others: center
+    if (shape != "box") return center;
+    return {(min[0] + max[0]) / 2, (min[1] + max[1]) / 2, (min[2] + max[2]) / 2};
+  }
   Vec3d velocity{0, 0, 0};
   double velocityJitter = 0.0;
   double mass = 0.01;

@@ -1,6 +1,7 @@
 #include "scene/world_builder.h"
 
 #include <cmath>
+#include <numbers>
 
 #include "scene/scene_types.h"
 #include "sim/forces/spring.h"
@@ -19,9 +20,52 @@ void pollStop(const StopFlag* stop) {
   if (stop) stop->throwIfRequested("while building the scene");
 }
 
+// Two unit vectors that make (e1, e2, n) an orthonormal basis.
+void planeBasis(const Vec3d& n, Vec3d& e1, Vec3d& e2) {
+  const Vec3d helper = std::abs(n[0]) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
+  e1 = {n[1] * helper[2] - n[2] * helper[1], n[2] * helper[0] - n[0] * helper[2],
+        n[0] * helper[1] - n[1] * helper[0]};
+  const double len = std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+  for (double& c : e1) c /= len;
+  e2 = {n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2], n[0] * e1[1] - n[1] * e1[0]};
+}
+
+// A position uniform in the block's shape: in the box; in the spherical shell between
+// inner_radius and outer_radius (radius by inverting the volume fraction, r = cbrt(ri³ +
+// u (ro³ - ri³)), direction from a point uniform in the unit ball); in the annulus of a disc
+// or ring (r = sqrt(ri² + u (ro² - ri²)), angle uniform) plus a uniform offset of up to
+// thickness/2 along the normal.
+void samplePosition(const BlockSpec& b, Pcg32& rng, double* x) {
+  if (b.shape == "box") {
+    for (int k = 0; k < 3; ++k) x[k] = rng.uniform(b.min[k], b.max[k]);
+    return;
+  }
+  const double ri = b.innerRadius, ro = b.outerRadius;
+  if (b.shape == "sphere") {
+    double d[3], r2;
+    do {
+      for (double& c : d) c = rng.symmetric();
+      r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    } while (r2 > 1.0 || r2 < 1e-12);
+    const double r = std::cbrt(ri * ri * ri + rng.uniform() * (ro * ro * ro - ri * ri * ri));
+    for (int k = 0; k < 3; ++k) x[k] = b.center[k] + r * d[k] / std::sqrt(r2);
+    return;
+  }
+  Vec3d e1, e2;
+  planeBasis(b.normal, e1, e2);
+  const double r = std::sqrt(ri * ri + rng.uniform() * (ro * ro - ri * ri));
+  const double angle = 2.0 * std::numbers::pi * rng.uniform();
+  const double h = b.thickness * (rng.uniform() - 0.5);
+  for (int k = 0; k < 3; ++k)
+    x[k] = b.center[k] + r * (std::cos(angle) * e1[k] + std::sin(angle) * e2[k]) + h * b.normal[k];
+}
+
 void placeBlock(ParticleSystem& ps, const BlockSpec& b, int colorMap, std::uint64_t seed,
                 std::uint64_t stream, const StopFlag* stop) {
   Pcg32 rng(seed, stream);
+  const Vec3d& w = b.angularVelocity;
+  const bool rotating = w[0] != 0.0 || w[1] != 0.0 || w[2] != 0.0;
+  const Vec3d centre = b.rotationCenter();
   ParticleInit p;
   p.mass = b.mass;
   p.radius = b.radius;
@@ -29,7 +73,7 @@ void placeBlock(ParticleSystem& ps, const BlockSpec& b, int colorMap, std::uint6
   std::copy(b.color.begin(), b.color.end(), p.color);
   for (long long i = 0; i < b.count; ++i) {
     if (i % kStopPollParticles == 0) pollStop(stop);
-    for (int k = 0; k < 3; ++k) p.x[k] = rng.uniform(b.min[k], b.max[k]);
+    samplePosition(b, rng, p.x);
     double j[3] = {0, 0, 0};
     if (b.velocityJitter > 0.0) {
       // Uniform in the ball of radius velocity_jitter (rejection sampling).
@@ -40,6 +84,12 @@ void placeBlock(ParticleSystem& ps, const BlockSpec& b, int colorMap, std::uint6
       } while (r2 > 1.0);
     }
     for (int k = 0; k < 3; ++k) p.v[k] = b.velocity[k] + b.velocityJitter * j[k];
+    if (rotating) {  // v += w x (x - c): a rigid rotation about c
+      const double r[3] = {p.x[0] - centre[0], p.x[1] - centre[1], p.x[2] - centre[2]};
+      p.v[0] += w[1] * r[2] - w[2] * r[1];
+      p.v[1] += w[2] * r[0] - w[0] * r[2];
+      p.v[2] += w[0] * r[1] - w[1] * r[0];
+    }
     ps.add(p);
   }
 }
