@@ -38,6 +38,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/stop_flag.h"
 #include "sim/collider.h"
 #include "sim/contact_grid.h"
 #include "sim/params.h"
@@ -140,7 +141,10 @@ class ParticleContacts {
 
   ParticleContactParams params_;
   std::vector<Static> statics_;
-  const std::uint64_t* ids_ = nullptr;                       // the particles' ids, during step()
+  const std::uint64_t* ids_ = nullptr;  // the particles' ids, during step()
+  // Ctrl-C (core/stop_flag.h), during step(): detection skips its remaining chunks, and the
+  // World stops the run after the step.
+  const StopFlag* stop_ = nullptr;
   std::vector<std::pair<std::size_t, std::size_t>> groups_;  // [first, end) particle ranges
 
   // Scratch of one step (not state: step() rebuilds all of it).

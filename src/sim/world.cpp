@@ -57,7 +57,9 @@ void World::step(double h) {
 
 void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
+  if (selfCollision) selfCollision->apply(particles);  // before the colliders: they end legal
   if (!collided) collide(h);
+  if (selfCollision) selfCollision->markRestingContacts(particles, !colliders.empty());
   ageAndRemove(h);
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
@@ -78,6 +80,7 @@ double World::integrate(double hMax) {
     xPrev_.resize(particles.x.size());
     parallel::copy(particles.x.data(), particles.x.size(), xPrev_.data());
   }
+  if (selfCollision) selfCollision->beginStep(particles);  // x0 of the step's paths
   Stopwatch sw;
   // An implicit step lands particles on the colliders, unless the contact stage owns them.
   particles.setColliders(particleContacts ? nullptr : &colliders);
@@ -358,6 +361,9 @@ std::vector<EffectTiming> World::effectTimings() const {
     out.push_back(
         {"contacts", "particle contacts", particleContacts->seconds, particleContacts->contacts});
   for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
+  if (selfCollision)
+    out.push_back(
+        {"collider", selfCollision->name(), selfCollision->seconds, selfCollision->contacts});
   for (const auto& e : emitters) out.push_back({"emitter", "emitter", e->seconds, e->emitted});
   return out;
 }

@@ -13,6 +13,7 @@
 
 #include "core/frame.h"
 #include "sim/cloth.h"
+#include "sim/cloth_self_collision.h"
 #include "sim/collider.h"
 #include "sim/emitter.h"
 #include "sim/flow_system.h"
@@ -39,6 +40,9 @@ class World {
   // One per [[cloth]]: its particle range and triangles, exported as a MeshDraw each frame
   // (empty: no mesh work at all). Cloth particles are permanent (see `permanent`).
   std::vector<ClothMesh> cloths;
+  // Only when a [[cloth]] has self_collision = true: a stage before the colliders (pushes
+  // and impulses) and after them (resting contacts on the cloth).
+  std::unique_ptr<ClothSelfCollision> selfCollision;
   std::vector<SphereDraw> shownSpheres;  // sphere colliders with `show = true`, drawn as is
   std::vector<BoxDraw> shownBoxes;       // box colliders with `show = true`
   std::vector<PlaneDraw> shownPlanes;    // plane colliders with `show = true` (finite patches)
@@ -109,7 +113,8 @@ class World {
   // Whether step() goes block by block: every force per-particle (ParticleSystem::
   // separable), a fixed-step explicit integrator (Integrator::stepsBlockwise), at most one
   // collider (corners need all colliders over all particles; with particle contacts the
-  // colliders are the contact stage's, after the blocks), no velocity fields.
+  // colliders are the contact stage's, after the blocks), no velocity fields, no cloth
+  // self-collision.
   bool steppedInBlocks() const;
 
  private:
@@ -119,7 +124,8 @@ class World {
   // Runs of consecutive blocks go to the thread pool (parallel.h): blocks are independent
   // and each has fixed bounds, so the result does not depend on the thread count.
   void integrateAndCollideBlocks(double h);
-  // collide (unless done block by block), age and remove, emit
+  // cloth self-collision, collide (unless done block by block), the cloth's resting
+  // contacts, age and remove, emit
   void postStep(double t0, double h, bool collided = false);
   void collide(double h);
   void throwIfStopRequested() const;  // InterruptedError naming the step and time
