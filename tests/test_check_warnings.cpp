@@ -198,6 +198,27 @@ TEST(CheckColliders, ADrawnSphereMuchLargerThanWhereParticlesStopIsFlagged) {
   EXPECT_CONTAINS(f[0].message, "float 0.18 m off it");
 }
 
+TEST(CheckColliders, ADrawnBoxWhoseMarginDisagreesWithTheParticleRadiusIsFlagged) {
+  // A container of 0.05 m particles, point contacts: drawn 0.05 m larger it fits; drawn
+  // 0.3 m larger the particles float 0.25 m off its faces.
+  const std::string ball =
+      "[[particle]]\nposition = [0.0, 1.0, 0.0]\nradius = 0.05\n" + std::string(kGravity);
+  auto box = [](double margin) {
+    return "[[collider]]\ntype = \"box\"\nshow = true\ndraw_margin = " + std::to_string(margin) +
+           "\n";
+  };
+  const auto w = ofKind(warningsOf(sceneOf(ball + box(0.3))), "collider-radius");
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_CONTAINS(w[0].message, "[[collider]] 0 (box)");
+  EXPECT_CONTAINS(w[0].message, "float 0.25 m off its drawn faces; draw_margin = 0.05 fits");
+  EXPECT_TRUE(ofKind(warningsOf(sceneOf(ball + box(0.05))), "collider-radius").empty());
+  // With [collisions] particles they stop at their radius: a margin of 0.3 is 0.3 too much.
+  const auto c = ofKind(warningsOf(sceneOf(ball + box(0.3) + "[collisions]\nparticles = true\n")),
+                        "collider-radius");
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_CONTAINS(c[0].message, "float 0.3 m off");
+}
+
 TEST(CheckSpeed, AParticleMovingMoreThanItsRadiusPerStepWithContactsIsFlagged) {
   auto scene = [](double v) {
     return "[[particle]]\nposition = [0.0, 1.0, 0.0]\nvelocity = [" + std::to_string(v) +

@@ -343,6 +343,27 @@ void colliderWarnings(const SceneSpec& s, std::vector<CheckWarning>& out) {
   }
 }
 
+// A drawn box whose draw_margin disagrees with where particles stop: the drawn faces lie
+// draw_margin beyond the collision surface, a resting particle's surface r beyond it for
+// point contacts and on it with [collisions] particles.
+void boxMarginWarnings(const SceneSpec& s, std::vector<CheckWarning>& out) {
+  const float rMax = largestRadius(s);
+  const double expected = s.collisions.particles ? 0.0 : rMax;
+  for (std::size_t k = 0; k < s.colliders.size(); ++k) {
+    const ColliderSpec& c = s.colliders[k];
+    if (c.type != "box" || !c.show) continue;
+    const double off = c.drawMargin - expected;  // > 0: the drawn face is beyond the particles
+    if (std::abs(off) > std::max(1e-3, static_cast<double>(rMax)))
+      out.push_back(
+          {"collider-radius",
+           "[[collider]] " + std::to_string(k) + " (box) is drawn " + fmt("%g", c.drawMargin) +
+               " m beyond its surface but particles of radius " + fmt("%g", rMax) + " m stop " +
+               fmt("%.3g", expected) + " m beyond it: they " + (off > 0 ? "float " : "sink ") +
+               fmt("%.3g", std::abs(off)) + " m " + (off > 0 ? "off" : "into") +
+               " its drawn faces; draw_margin = " + fmt("%.3g", expected) + " fits"});
+  }
+}
+
 // Fast particles against small colliders: a particle that moves more than a particle radius
 // ([collisions]) or half a sphere collider's radius per step can pass through.
 void speedWarnings(const SceneSpec& s, std::vector<CheckWarning>& out) {
@@ -455,6 +476,7 @@ std::vector<CheckWarning> checkWarnings(const SceneSpec& s, const RunSize& size,
     speedWarnings(s, out);
   }
   colliderWarnings(s, out);
+  boxMarginWarnings(s, out);
   runWarnings(size, limits, out);
   return out;
 }
