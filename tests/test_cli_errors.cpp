@@ -16,9 +16,10 @@ const char* const kScene =
     "[scene]\nname = \"clierr\"\nduration = 0.1\nfps = 10\n"
     "[[particle]]\nposition = [0.0, 1.0, 0.0]\n";
 
-// stderr only (stdout dropped), and the exit status.
-CliResult runStderr(const std::string& args) {
-  const std::string err = (fs::path(PARTSIM_TEST_TMP) / "clierr_stderr.txt").string();
+// stderr only (stdout dropped), and the exit status; `dir` holds the captured stderr (each
+// test its own: ctest runs them in parallel).
+CliResult runStderr(const fs::path& dir, const std::string& args) {
+  const std::string err = (dir / "stderr.txt").string();
   return run(args + " 2>" + err + " >/dev/null; s=$?; cat " + err + "; exit $s");
 }
 
@@ -48,13 +49,13 @@ TEST(CliErrorForm, EveryUsageAndInputErrorStartsWithPartsimErrorAndExitsTwo) {
       "check " + ok + " --seed ''",
   };
   for (const std::string& args : bad) {
-    const CliResult r = runStderr(args);
+    const CliResult r = runStderr(dir, args);
     EXPECT_EQ(r.status, 2) << "partsim " << args << "\n" << r.out;
     EXPECT_EQ(r.out.rfind("partsim: error: ", 0), 0u) << "partsim " << args << "\n" << r.out;
     EXPECT_EQ(r.out.find("Run with --help"), std::string::npos) << r.out;  // CLI11's own form
   }
   // The seed's message says what is allowed.
-  EXPECT_NE(runStderr("check " + ok + " --seed -3").out.find("0 to 18446744073709551615"),
+  EXPECT_NE(runStderr(dir, "check " + ok + " --seed -3").out.find("0 to 18446744073709551615"),
             std::string::npos);
 }
 
