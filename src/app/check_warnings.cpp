@@ -172,7 +172,9 @@ std::vector<std::string> integratorsOf(const SceneSpec& s) {
 }
 
 void stiffnessWarnings(const SceneSpec& s, std::vector<CheckWarning>& out) {
-  const double h = s.dt;
+  // the step in use: each frame is ceil((1/fps)/dt) equal steps (docs/scene-format.md)
+  const double frameStep = 1.0 / s.fps;
+  const double h = frameStep / std::ceil(frameStep / s.dt - 1e-9);
   std::vector<Mode> modes;
   springModes(s, h, modes);
   clothModes(s, h, modes);
