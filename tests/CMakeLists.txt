@@ -23,7 +23,7 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,
   # which CI also runs under ASan + UBSan.
-  if(name MATCHES "^test_(cli|gallery|diff_dirs|shards|faults)$")
+  if(name MATCHES "^test_(cli|cli_errors|gallery|diff_dirs|diff_ci|shards|faults)$")
     set(label e2e)
   elseif(name MATCHES "^test_stability")
     set(label stability)
@@ -64,3 +64,8 @@ target_sources(test_shard PRIVATE ${PROJECT_SOURCE_DIR}/src/app/shard.cpp)
 # test_video_delivery.cpp checks that the memory estimate (src/app/memory_estimate.cpp, part of
 # the executable) counts the GIF's kept frames: compiled into the test.
 target_sources(test_video_delivery PRIVATE ${PROJECT_SOURCE_DIR}/src/app/memory_estimate.cpp)
+# test_diff_ci.cpp tests the JSON and XML escaping of `diff` (src/app/diff_report.cpp).
+target_sources(test_diff_ci PRIVATE ${PROJECT_SOURCE_DIR}/src/app/diff_report.cpp)
+# test_check_warnings.cpp tests `check`'s warnings (src/app/check_warnings.cpp).
+target_sources(test_check_warnings PRIVATE ${PROJECT_SOURCE_DIR}/src/app/check_warnings.cpp
+                                           ${PROJECT_SOURCE_DIR}/src/app/memory_estimate.cpp)
