@@ -216,7 +216,9 @@ TEST(DiffJson, TwoImagesOfDifferentSizesFailWithExit1AndReasonSize) {
   writePng((dir / "small.png").string(), Image(20, 10));
   CliResult r = run("diff " + pair(dir, "a.png", "small.png"));
   EXPECT_EQ(r.status, 1) << r.out;
-  EXPECT_EQ(r.out, "size_a=40x30 size_b=20x10 threshold=2 result=fail reason=size\n");
+  EXPECT_EQ(r.out,
+            "psnr=nan rmse=nan max=nan differing=nan size_a=40x30 size_b=20x10 threshold=2 "
+            "result=fail reason=size\n");
   r = runStdout("diff " + pair(dir, "a.png", "small.png") + " --json");
   EXPECT_EQ(r.status, 1);
   const Json doc = parseJson(r.out);

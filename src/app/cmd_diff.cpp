@@ -15,13 +15,16 @@ namespace partsim {
 namespace {
 
 // "psnr=… rmse=… max=… differing=… pixels=… [ssim=… ssim_low=…] threshold=… result=…
-// [reason=…]", or for two sizes "size_a=WxH size_b=WxH threshold=… result=fail reason=size".
+// [reason=…]", or for two sizes "psnr=nan rmse=nan max=nan differing=nan size_a=WxH size_b=WxH
+// threshold=… result=fail reason=size" (the metric keys are always there, as CONTRACT.md says;
+// nan: not comparable).
 void printLine(const FrameResult& r, const Image& a, const Image& b, const DiffOptions& o) {
   if (r.compared) {
     std::printf("%s", formatMetrics(r.m).c_str());
     if (r.ssim) std::printf(" ssim=%.4f ssim_low=%.4f", r.ssim->mean, r.ssim->low);
   } else {
-    std::printf("size_a=%dx%d size_b=%dx%d", a.width, a.height, b.width, b.height);
+    std::printf("psnr=nan rmse=nan max=nan differing=nan size_a=%dx%d size_b=%dx%d", a.width,
+                a.height, b.width, b.height);
   }
   std::printf(" threshold=%d result=%s", o.threshold, r.pass() ? "pass" : "fail");
   if (!r.pass()) std::printf(" reason=%s", r.limitList().c_str());
