@@ -116,7 +116,7 @@ add_library(partsim_render STATIC ${PARTSIM_RENDER_SOURCES} ${PARTSIM_SHADERS_CP
 target_link_libraries(partsim_render PUBLIC partsim_core glm::glm
                       PRIVATE $<BUILD_INTERFACE:partsim_gl_headers> ${CMAKE_DL_LIBS})
 
-# ---- io (stb_image, libdeflate, FFmpeg libraries) ---------------------------------
+# ---- io (stb_image_write, stb_image, libdeflate, FFmpeg libraries) ---------------------
 file(GLOB_RECURSE PARTSIM_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
 add_library(partsim_io STATIC ${PARTSIM_IO_SOURCES})
 target_link_libraries(partsim_io PUBLIC partsim_core Threads::Threads

@@ -6,7 +6,7 @@ target_link_libraries(bench_effects PRIVATE partsim_lib benchmark::benchmark)
 # Rendering, PNG and pipeline rows (scripts/bench-render.sh runs them).
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE partsim_lib benchmark::benchmark)
-add_executable(bench_png bench_png.cpp stb_defaults.cpp)
+add_executable(bench_png bench_png.cpp stb_defaults.cpp png_handwritten.cpp)
 target_link_libraries(bench_png PRIVATE partsim_lib benchmark::benchmark)
 # The minimal OSMesa program the renderer is compared with: no partsim code at all. It links
 # libOSMesa directly (partsim itself opens it at run time), so it needs libosmesa6-dev
@@ -21,7 +21,7 @@ else()
   message(STATUS "bench: osmesa_floor not built (needs libosmesa6-dev: scripts/install-deps.sh --bench)")
 endif()
 target_compile_definitions(bench_png PRIVATE PARTSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_link_libraries(bench_png PRIVATE PkgConfig::STB)
+target_link_libraries(bench_png PRIVATE PkgConfig::STB PkgConfig::LIBDEFLATE)
 # One output stage alone (PNG or video) on frames already rendered: the pipeline row's sum.
 add_executable(bench_stages bench_stages.cpp)
 target_link_libraries(bench_stages PRIVATE partsim_lib)

@@ -15,13 +15,13 @@ PACKAGES=(
   libosmesa6             # render/: --gl osmesa (default), offscreen OpenGL on llvmpipe
   libegl1 libegl-mesa0 libgbm1 libgl1-mesa-dri  # render/: --gl egl (Mesa EGL, llvmpipe)
   libglm-dev             # render/: camera matrices
-  libstb-dev             # io/: stb_image (PNG read for diff/tests), stb_easy_font (labels)
+  libstb-dev             # io/: stb_image_write (PNG frames), stb_image (PNG read for diff/tests), stb_easy_font (labels)
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev  # io/: H.264 MP4 in-process
   libx264-dev            # pulls the x264 encoder that libavcodec uses
   libtomlplusplus-dev    # scene/: TOML with line:column source regions
   libcli11-dev           # app/: command line
   zlib1g-dev             # tests: inflate PNG data independently of the writer
-  libdeflate-dev         # io/: fast deflate for PNG
+  libdeflate-dev         # io/: fast deflate and CRC, plugged into stb_image_write
   libgtest-dev           # tests
   libbenchmark-dev       # bench/ (Google Benchmark)
   clang-format           # formatting check

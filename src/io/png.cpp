@@ -1,17 +1,20 @@
-// png.cpp — PNG writing: our own encoder (RGBA -> filtered RGB scanlines in one pass, deflate
-// by libdeflate, IHDR/IDAT/IEND chunks); PNG reading through stb_image.
+// png.cpp — PNG files through stb: writing by stb_image_write with libdeflate as its
+// compressor (STBIW_ZLIB_COMPRESS) and CRC (STBIW_CRC32) and the row filter forced
+// (stbi_write_force_png_filter); reading by stb_image.
 //
-// stb_image is compiled here, and only here, as `static` functions (STB_IMAGE_STATIC): no stb
-// symbol leaves this file, so nothing can clash with the copy in Debian's libstb.
+// stb_image and stb_image_write are compiled here, and only here, as `static` functions
+// (STB_*_STATIC): no stb symbol leaves this file, so nothing can clash with the copy in
+// Debian's libstb.
 //
 // Default settings (PngEncoding in png.h): no row filter, libdeflate level 1 — the fastest
-// setting tried on rendered frames, for files about as small as the SUB filter's. The
-// scanline pass converts RGBA to (filtered) RGB in one pass; the rest is deflate. The pixels
-// are lossless whatever the settings (tests/test_png.cpp round-trips them).
+// setting tried on rendered frames, for files about as small as the SUB filter's. RGBA is
+// copied to RGB first (stb writes the channels it is given); stb copies the rows behind their
+// filter bytes, libdeflate compresses them into one IDAT chunk. The pixels are lossless
+// whatever the settings (tests/test_png.cpp round-trips them), and the files are byte for
+// byte those of the hand-written encoder this replaced (bench/png_handwritten.cpp).
+// Limits: stb's filter setting is one global, so a call with a non-default filter runs alone.
 // (measurements: docs/notes-render-io.md#pngcpp)
 #include "io/png.h"
-
-#include <libdeflate.h>
 
 #include <cerrno>
 #include <climits>
@@ -19,22 +22,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <mutex>
+#include <shared_mutex>
+#include <vector>
 
 #include "core/error.h"
 #include "io/atomic_file.h"
-
-#define STB_IMAGE_STATIC
-#define STB_IMAGE_IMPLEMENTATION
-#define STBI_ONLY_PNG
-#define STBI_NO_STDIO
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#include <stb/stb_image.h>
-#pragma GCC diagnostic pop
+#include "io/deflate_compressor.h"
 
 namespace partsim {
 
@@ -54,89 +48,103 @@ void checkImage(const Image& img) {
   }
 }
 
-}  // namespace
+// The libdeflate level of this thread's encodePng call (stb passes its own global level to
+// the compressor; this one is per thread, so concurrent calls may use different levels).
+thread_local int tlsLevel = 1;
 
+// stb's STBIW_ZLIB_COMPRESS: zlib stream of data[len] by libdeflate, in a buffer that stb
+// frees with STBIW_FREE (free); nullptr on failure.
+unsigned char* deflateForStb(unsigned char* data, int len, int* outLen, int /*stbQuality*/) {
+  libdeflate_compressor* z = deflateCompressorFor(tlsLevel);
+  if (z == nullptr) return nullptr;
+  const std::size_t bound = libdeflate_zlib_compress_bound(z, static_cast<std::size_t>(len));
+  auto* out = static_cast<unsigned char*>(std::malloc(bound));
+  if (out == nullptr) return nullptr;
+  const std::size_t packed =
+      libdeflate_zlib_compress(z, data, static_cast<std::size_t>(len), out, bound);
+  if (packed == 0 || packed > static_cast<std::size_t>(INT_MAX / 2)) {
+    std::free(out);
+    return nullptr;
+  }
+  *outLen = static_cast<int>(packed);
+  return out;
+}
+
+unsigned int crcForStb(const unsigned char* data, int len) {
+  return libdeflate_crc32(0, data, static_cast<std::size_t>(len));
+}
+
+}  // namespace
+}  // namespace partsim
+
+#define STB_IMAGE_STATIC
+#define STB_IMAGE_IMPLEMENTATION
+#define STBI_ONLY_PNG
+#define STBI_NO_STDIO
+#define STB_IMAGE_WRITE_STATIC
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#define STBI_WRITE_NO_STDIO
+#define STBIW_ZLIB_COMPRESS partsim::deflateForStb
+#define STBIW_CRC32 partsim::crcForStb
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wconversion"
+#pragma GCC diagnostic ignored "-Wsign-conversion"
+#pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#include <stb/stb_image.h>
+#include <stb/stb_image_write.h>
+#pragma GCC diagnostic pop
+
+namespace partsim {
 namespace {
 
-// One compressor per thread and level (libdeflate compressors are not thread-safe, and
-// allocating one costs more than a small frame's compression).
-libdeflate_compressor* compressorFor(int level) {
-  struct Slot {
-    int level = -1;
-    libdeflate_compressor* c = nullptr;
-    ~Slot() { libdeflate_free_compressor(c); }
-  };
-  thread_local Slot slot;
-  if (slot.c == nullptr || slot.level != level) {
-    libdeflate_free_compressor(slot.c);
-    slot.c = libdeflate_alloc_compressor(level);
-    slot.level = slot.c ? level : -1;
+// stb's filter setting is one global (stbi_write_force_png_filter) read at the start of each
+// write: calls with the default filter share it, a call with another one holds it alone.
+std::shared_mutex& filterSetting() {
+  static std::shared_mutex m;
+  return m;
+}
+constexpr int kDefaultFilter = PngEncoding{}.filter;
+const bool kDefaultFilterSet = (stbi_write_force_png_filter = kDefaultFilter, true);
+
+// stb's filter value for ours: 0..4 the same, 5 (per row) is stb's -1.
+int stbFilter(int filter) { return filter == 5 ? -1 : filter; }
+
+// RGBA -> RGB into a buffer kept per thread (a fresh 2.7 MB one per 720p frame would be
+// fresh pages, faulted in on every frame).
+const std::uint8_t* rgbOf(const Image& img) {
+  thread_local std::vector<std::uint8_t> rgb;
+  const std::size_t n = static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height);
+  rgb.resize(3 * n);
+  const std::uint8_t* s = img.rgba.data();
+  std::uint8_t* o = rgb.data();
+  for (std::size_t i = 0; i < n; ++i, s += 4, o += 3) {
+    o[0] = s[0];
+    o[1] = s[1];
+    o[2] = s[2];
   }
-  return slot.c;
+  return rgb.data();
 }
 
-inline std::uint8_t paeth(int a, int b, int c) {
-  const int p = a + b - c;
-  const int pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
-  return static_cast<std::uint8_t>(pa <= pb && pa <= pc ? a : pb <= pc ? b : c);
-}
-
-// Filters one RGB row `cur` (with `prev` the row above, all zero for the first row) into
-// `out` with filter type `f` (PNG filter types 0..4); bytes per pixel 3.
-void filterRow(int f, const std::uint8_t* cur, const std::uint8_t* prev, std::size_t n,
-               std::uint8_t* out) {
-  switch (f) {
-    case 0:
-      std::memcpy(out, cur, n);
-      break;
-    case 1:
-      for (std::size_t i = 0; i < 3 && i < n; ++i) out[i] = cur[i];
-      for (std::size_t i = 3; i < n; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - cur[i - 3]);
-      break;
-    case 2:
-      for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - prev[i]);
-      break;
-    case 3:
-      for (std::size_t i = 0; i < 3 && i < n; ++i)
-        out[i] = static_cast<std::uint8_t>(cur[i] - (prev[i] >> 1));
-      for (std::size_t i = 3; i < n; ++i)
-        out[i] = static_cast<std::uint8_t>(cur[i] - ((cur[i - 3] + prev[i]) >> 1));
-      break;
-    default:
-      for (std::size_t i = 0; i < 3 && i < n; ++i)
-        out[i] = static_cast<std::uint8_t>(cur[i] - prev[i]);
-      for (std::size_t i = 3; i < n; ++i)
-        out[i] = static_cast<std::uint8_t>(cur[i] - paeth(cur[i - 3], prev[i], prev[i - 3]));
-      break;
+std::vector<std::uint8_t> stbEncode(const Image& img, const PngEncoding& how) {
+  const std::uint8_t* rgb = rgbOf(img);
+  tlsLevel = how.level;
+  int len = 0;
+  unsigned char* png = nullptr;
+  if (how.filter == kDefaultFilter) {
+    std::shared_lock<std::shared_mutex> shared(filterSetting());
+    png = stbi_write_png_to_mem(rgb, img.width * 3, img.width, img.height, 3, &len);
+  } else {
+    std::unique_lock<std::shared_mutex> alone(filterSetting());
+    stbi_write_force_png_filter = stbFilter(how.filter);
+    png = stbi_write_png_to_mem(rgb, img.width * 3, img.width, img.height, 3, &len);
+    stbi_write_force_png_filter = kDefaultFilter;
   }
-}
-
-// Sum of the filtered bytes as signed values: libpng's heuristic for picking a row's filter.
-unsigned long rowCost(const std::uint8_t* row, std::size_t n) {
-  unsigned long s = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    s += static_cast<unsigned long>(std::abs(static_cast<std::int8_t>(row[i])));
-  return s;
-}
-
-void append(std::vector<std::uint8_t>& out, const std::uint8_t* data, std::size_t n) {
-  const std::size_t at = out.size();
-  out.resize(at + n);
-  std::memcpy(out.data() + at, data, n);
-}
-
-void put32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  const std::uint8_t b[4] = {static_cast<std::uint8_t>(v >> 24), static_cast<std::uint8_t>(v >> 16),
-                             static_cast<std::uint8_t>(v >> 8), static_cast<std::uint8_t>(v)};
-  append(out, b, 4);
-}
-
-// Appends a chunk whose data is already at out[at + 8 ...] (length and type get written).
-void closeChunk(std::vector<std::uint8_t>& out, std::size_t at, const char* type) {
-  const std::size_t len = out.size() - at - 8;
-  for (int k = 0; k < 4; ++k) out[at + k] = static_cast<std::uint8_t>(len >> (24 - 8 * k));
-  std::memcpy(&out[at + 4], type, 4);
-  put32(out, libdeflate_crc32(0, &out[at + 4], len + 4));
+  if (png == nullptr) throw RunError("cannot encode PNG: out of memory or deflate failed");
+  std::vector<std::uint8_t> out(png, png + len);
+  STBIW_FREE(png);
+  return out;
 }
 
 }  // namespace
@@ -149,96 +157,8 @@ std::vector<std::uint8_t> encodePng(const Image& img, const PngEncoding& how) {
     throw RunError("cannot encode PNG: filter " + std::to_string(how.filter) + " / level " +
                    std::to_string(how.level) + " out of range");
   }
-  const std::size_t w = static_cast<std::size_t>(img.width);
-  const std::size_t h = static_cast<std::size_t>(img.height);
-  const std::size_t rowBytes = 3 * w;
-  const std::size_t stride = rowBytes + 1;
-
-  // Scanlines: filter byte + filtered RGB, rows top to bottom. The big buffers are kept per
-  // thread: fresh ones would be fresh pages (mmap'ed by glibc), faulted in on every frame.
-  thread_local std::vector<std::uint8_t> raw, rows, trial, packedBuf;
-  raw.resize(stride * h);
-  rows.assign(2 * rowBytes, 0);  // current and previous RGB row
-  trial.resize(how.filter == 5 ? 5 * rowBytes : 0);
-  for (std::size_t y = 0; y < h; ++y) {
-    std::uint8_t* cur = rows.data() + (y & 1) * rowBytes;
-    const std::uint8_t* prev = rows.data() + ((y + 1) & 1) * rowBytes;
-    if (y == 0) std::memset(rows.data() + rowBytes, 0, rowBytes);
-    const std::uint8_t* src = img.rgba.data() + y * w * 4;
-    std::uint8_t* line = raw.data() + y * stride;
-    if (how.filter == 0) {  // the default: RGBA -> RGB straight into the scanline
-      line[0] = 0;
-      std::uint8_t* o = line + 1;
-      for (std::size_t x = 0; x < w; ++x, src += 4, o += 3) {
-        o[0] = src[0];
-        o[1] = src[1];
-        o[2] = src[2];
-      }
-      continue;
-    }
-    if (how.filter == 1) {  // RGBA -> SUB-filtered RGB in one pass
-      line[0] = 1;
-      std::uint8_t* o = line + 1;
-      std::uint8_t pr = 0, pg = 0, pb = 0;
-      for (std::size_t x = 0; x < w; ++x, src += 4, o += 3) {
-        o[0] = static_cast<std::uint8_t>(src[0] - pr);
-        o[1] = static_cast<std::uint8_t>(src[1] - pg);
-        o[2] = static_cast<std::uint8_t>(src[2] - pb);
-        pr = src[0];
-        pg = src[1];
-        pb = src[2];
-      }
-      continue;
-    }
-    for (std::size_t x = 0; x < w; ++x) {
-      cur[3 * x] = src[4 * x];
-      cur[3 * x + 1] = src[4 * x + 1];
-      cur[3 * x + 2] = src[4 * x + 2];
-    }
-    if (how.filter < 5) {
-      line[0] = static_cast<std::uint8_t>(how.filter);
-      filterRow(how.filter, cur, prev, rowBytes, line + 1);
-    } else {  // per row, the filter whose output has the smallest sum of |signed byte|
-      int best = 0;
-      unsigned long bestCost = ~0ul;
-      for (int f = 0; f < 5; ++f) {
-        std::uint8_t* t = trial.data() + static_cast<std::size_t>(f) * rowBytes;
-        filterRow(f, cur, prev, rowBytes, t);
-        const unsigned long c = rowCost(t, rowBytes);
-        if (c < bestCost) bestCost = c, best = f;
-      }
-      line[0] = static_cast<std::uint8_t>(best);
-      std::memcpy(line + 1, trial.data() + static_cast<std::size_t>(best) * rowBytes, rowBytes);
-    }
-  }
-
-  libdeflate_compressor* z = compressorFor(how.level);
-  if (z == nullptr) throw RunError("cannot encode PNG: out of memory (deflate compressor)");
-  packedBuf.resize(libdeflate_zlib_compress_bound(z, raw.size()));
-  const std::size_t packed =
-      libdeflate_zlib_compress(z, raw.data(), raw.size(), packedBuf.data(), packedBuf.size());
-  if (packed == 0 || packed > 0x7fffffffu) throw RunError("cannot encode PNG: deflate failed");
-
-  std::vector<std::uint8_t> out;
-  out.reserve(8 + 25 + 12 + packed + 12);
-  const std::uint8_t signature[8] = {137, 80, 78, 71, 13, 10, 26, 10};
-  append(out, signature, 8);
-  std::size_t at = out.size();
-  out.resize(at + 8);
-  put32(out, static_cast<std::uint32_t>(w));
-  put32(out, static_cast<std::uint32_t>(h));
-  const std::uint8_t ihdr[5] = {8, 2, 0, 0,
-                                0};  // 8 bits, RGB, deflate, adaptive filters, no interlace
-  append(out, ihdr, 5);
-  closeChunk(out, at, "IHDR");
-  at = out.size();
-  out.resize(at + 8);
-  append(out, packedBuf.data(), packed);
-  closeChunk(out, at, "IDAT");
-  at = out.size();
-  out.resize(at + 8);
-  closeChunk(out, at, "IEND");
-  return out;
+  (void)kDefaultFilterSet;
+  return stbEncode(img, how);
 }
 
 void writePng(const std::string& path, const Image& img) {

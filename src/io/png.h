@@ -1,4 +1,4 @@
-// png.h — PNG files: write with partsim's own encoder (filtered RGB scanlines deflated by
+// png.h — PNG files: write with stb_image_write (filtered RGB scanlines deflated by
 // libdeflate), read with stb_image (for diff and tests). Writes go to a temporary name and
 // are renamed when complete, so a reader never sees half a file.
 //
