@@ -22,6 +22,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "solvers/eigen_view.h"
 #include "solvers/registry.h"
 
 namespace partsim {
@@ -48,29 +49,12 @@ constexpr double kMinFactor = 0.2;
 constexpr double kMaxFactor = 5.0;
 constexpr double kUnderflow = 1e-14;  // h < kUnderflow max(1, |t|) is below round-off of t
 
-// The integrator's buffers as Eigen vectors, without copies.
-Eigen::Map<Eigen::VectorXd> view(std::vector<double>& a) {
-  return {a.data(), static_cast<Eigen::Index>(a.size())};
-}
-Eigen::Map<const Eigen::VectorXd> view(const std::vector<double>& a) {
-  return {a.data(), static_cast<Eigen::Index>(a.size())};
-}
+using eig::assignParallel;
+using eig::view;
 
 bool allFinite(const std::vector<double>& a) {
   return parallel::findFirst(a.size(), parallel::kGrainDoubles,
                              [&](std::size_t i) { return !std::isfinite(a[i]); }) == a.size();
-}
-
-// dst = expr, element by element over ranges in parallel (core/parallel.h): the same
-// operations on every element as the whole-vector assignment.
-template <typename Dst, typename Expr>
-void assignParallel(Dst&& dst, const Expr& expr) {
-  parallel::forRange(static_cast<std::size_t>(dst.size()), parallel::kGrainDoubles,
-                     [&](std::size_t b, std::size_t e) {
-                       const auto i = static_cast<Eigen::Index>(b);
-                       const auto len = static_cast<Eigen::Index>(e - b);
-                       dst.segment(i, len) = expr.segment(i, len);
-                     });
 }
 
 }  // namespace

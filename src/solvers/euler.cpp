@@ -1,6 +1,6 @@
 // euler.cpp — explicit (forward) Euler: x(t+h) = x(t) + h f(x, t). First order; one derivEval
 // per step. Written over getState/setState/derivEval only.
-#include "core/parallel.h"
+#include "solvers/eigen_view.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -16,9 +16,7 @@ class Euler final : public Integrator {
     dx_.resize(n);
     sys.getState(x_.data());
     eval(sys, dx_.data());
-    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) x_[i] += h * dx_[i];
-    });
+    eig::assignParallel(eig::view(x_), eig::view(x_) + h * eig::view(dx_));
     sys.setState(x_.data(), sys.time() + h);
   }
 

@@ -38,6 +38,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "solvers/cg_reductions.h"
+#include "solvers/eigen_view.h"
 #include "solvers/registry.h"
 
 namespace partsim {
@@ -75,12 +76,9 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
     dvPrev_ = dv_;
   }
   // v1 = v0 + Δv, x1 = x0 + h v1 (over the start state in s_).
-  double* x = s_.data();
-  double* v = s_.data() + n3_;
-  for (std::size_t i = 0; i < n3_; ++i) {
-    v[i] = v0[i] + dv_[i];
-    x[i] = x0[i] + h * v[i];
-  }
+  auto x = eig::view(s_.data(), n3_), v = eig::view(s_.data() + n3_, n3_);
+  v += eig::view(dv_);
+  x += h * v;
   sys.setState(s_.data(), sys.time() + h);
 }
 
@@ -111,7 +109,8 @@ void ImplicitEuler::rightHandSide(ImplicitSystem& sys, double h, const double* v
   ++derivEvals_;
   linearised_ = sys.prepareSystem(h, bRaw_.data());
   if (!linearised_) sys.jacobianProducts(v0, nullptr, bRaw_.data());
-  for (std::size_t i = 0; i < n3_; ++i) bRaw_[i] = h * (f0_[i] + h * bRaw_[i]);
+  auto b = eig::view(bRaw_);
+  b = h * (eig::view(f0_) + h * b);
   b_ = bRaw_;
   sys.filter(b_.data());
 }
@@ -135,8 +134,7 @@ bool ImplicitEuler::startsWarm(ImplicitSystem& sys) {
     return false;
   }
   dv_ = dvPrev_;
-  if (dvPrev2_.size() == n3_)
-    for (std::size_t i = 0; i < n3_; ++i) dv_[i] += dvPrev_[i] - dvPrev2_[i];
+  if (dvPrev2_.size() == n3_) eig::view(dv_) += eig::view(dvPrev_) - eig::view(dvPrev2_);
   sys.filter(dv_.data());  // the constraints may have changed (contacts)
   return true;
 }
@@ -147,7 +145,7 @@ void ImplicitEuler::solveCrossings(ImplicitSystem& sys, double h, const double* 
   // cross too; whatever still crosses after them is put back by the collision pass.
   constexpr int kConstraintRounds = 4;
   for (int round = 0; round < kConstraintRounds; ++round) {
-    for (std::size_t i = 0; i < n3_; ++i) x1_[i] = x0[i] + h * (v0[i] + dv_[i]);
+    eig::view(x1_) = eig::view(x0, n3_) + h * (eig::view(v0, n3_) + eig::view(dv_));
     const std::size_t added = sys.constrainCrossings(x1_.data(), h, dv_.data());
     if (added == 0) break;
     constrained_ += static_cast<long long>(added);
@@ -170,18 +168,20 @@ void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, 
     sys.filter(out);
     return;
   }
-  for (std::size_t i = 0; i < n3_; ++i) {
-    hp_[i] = h * p[i];
-    h2p_[i] = h * h * p[i];
-  }
+  const std::size_t n = n3_ / 3;
+  const auto pv = eig::view(p, n3_);
+  eig::view(hp_) = h * pv;
+  eig::view(h2p_) = h * h * pv;
   sys.jacobianProducts(h2p_.data(), hp_.data(), out);  // out = h² ∂f/∂x p + h ∂f/∂v p
-  for (std::size_t i = 0; i < n3_; ++i) out[i] = mass_[i / 3] * p[i] - out[i];
+  auto a = eig::perParticle(out, n);
+  a = eig::perParticle(p, n) * eig::view(mass_, n).asDiagonal() - a;  // M p - out
   sys.filter(out);
 }
 
 void ImplicitEuler::precondition(const ImplicitSystem& sys, const double* r, double* z) const {
   if (!useBlockJacobi_) {
-    for (std::size_t i = 0; i < n3_; ++i) z[i] = r[i] * invMass_[i / 3];  // M⁻¹ r, filtered
+    const std::size_t n = n3_ / 3;  // M⁻¹ r, filtered
+    eig::perParticle(z, n) = eig::perParticle(r, n) * eig::view(invMass_, n).asDiagonal();
     return;
   }
   blockJacobi_.apply(r, z);  // z = B⁻¹ r
@@ -207,7 +207,9 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
   int it = 0;
   if (!std::isfinite(bNorm)) {
     // NaN/Inf forces: pass them into the state so the blow-up guard names the particle.
-    for (std::size_t i = 0; i < n3_; ++i) dv_[i] = b_[i] * invMass_[i / 3];
+    const std::size_t n = n3_ / 3;
+    eig::perParticle(dv_.data(), n) =
+        eig::perParticle(b_.data(), n) * eig::view(invMass_, n).asDiagonal();
   } else if (bNorm > 0.0 || fromGuess) {
     if (fromGuess) {
       fromGuess = residualOfGuess(sys, h, guess, bNorm);
@@ -226,9 +228,7 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
 bool ImplicitEuler::residualOfGuess(ImplicitSystem& sys, double h, Guess guess, double bNorm) {
   r_ = b_;  // r = S (b - A Δv0)
   applyMatrix(sys, h, dv_.data(), q_.data());
-  parallel::forRange(n3_, cg::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) r_[i] -= q_[i];
-  });
+  eig::assignParallel(eig::view(r_), eig::view(r_) - eig::view(q_), cg::kGrainDoubles);
   // A warm start worse than zero (|r0| >= |b|: the motion reversed, or b fell by orders of
   // magnitude as a stiff mode died out) is dropped: else r0 = b - A Δv0 cancels, and its
   // rounding error, ~ε |A Δv0|, can lie above the goal tolerance·|b|, which CG then never
@@ -269,9 +269,7 @@ int ImplicitEuler::iterate(ImplicitSystem& sys, double h, double goal, bool from
     const double rzNew = dotChunked(r_.data(), z_.data());
     const double beta = rzNew / rz;
     rz = rzNew;
-    parallel::forRange(n3_, cg::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) p_[i] = z_[i] + beta * p_[i];
-    });
+    eig::assignParallel(eig::view(p_), eig::view(z_) + beta * eig::view(p_), cg::kGrainDoubles);
   }
   return it;
 }

@@ -1,7 +1,7 @@
 // midpoint.cpp — the midpoint method (second-order Runge-Kutta):
 //   k1 = f(x, t),   x(t+h) = x + h f(x + h/2 k1, t + h/2).
 // Second order; two derivEvals per step. Written over getState/setState/derivEval only.
-#include "core/parallel.h"
+#include "solvers/eigen_view.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -19,14 +19,12 @@ class Midpoint final : public Integrator {
     tmp_.resize(n);
     sys.getState(x0_.data());
     eval(sys, k_.data());
-    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) tmp_[i] = x0_[i] + 0.5 * h * k_[i];
-    });
+    const auto x0 = eig::view(x0_), k = eig::view(k_);
+    auto tmp = eig::view(tmp_);
+    eig::assignParallel(tmp, x0 + 0.5 * h * k);
     sys.setState(tmp_.data(), t0 + 0.5 * h);
     eval(sys, k_.data());
-    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) tmp_[i] = x0_[i] + h * k_[i];
-    });
+    eig::assignParallel(tmp, x0 + h * k);
     sys.setState(tmp_.data(), t0 + h);
   }
 

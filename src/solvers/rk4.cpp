@@ -4,7 +4,7 @@
 //   x1 = x0 + h/6 (k1 + 2 k2 + 2 k3 + k4),
 // the sum formed as ((k1 + 2 k2) + 2 k3) + k4. Fourth order; four derivEvals per step.
 // Fast path: fast/in_place.h (the same bits, written into x and v).
-#include "core/parallel.h"
+#include "solvers/eigen_view.h"
 #include "solvers/fast/in_place.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
@@ -34,34 +34,30 @@ class RungeKutta4 final : public Integrator {
     tmp_.resize(n);
     sys.getState(x0_.data());
 
+    const auto x0 = eig::view(x0_), k = eig::view(k_);
+    auto acc = eig::view(acc_), tmp = eig::view(tmp_);
+    // One stage's updates over a range: acc = first ? k : acc + 2 k, tmp = x0 + c k.
+    const auto stage = [&](bool first, double c) {
+      eig::forSegments(n, parallel::kGrainDoubles, [&](Eigen::Index i, Eigen::Index len) {
+        if (first)
+          acc.segment(i, len) = k.segment(i, len);
+        else
+          acc.segment(i, len) += 2.0 * k.segment(i, len);
+        tmp.segment(i, len) = x0.segment(i, len) + c * k.segment(i, len);
+      });
+    };
+
     eval(sys, k_.data());  // k1
-    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        acc_[i] = k_[i];
-        tmp_[i] = x0_[i] + 0.5 * h * k_[i];
-      }
-    });
+    stage(true, 0.5 * h);
     sys.setState(tmp_.data(), t0 + 0.5 * h);
     eval(sys, k_.data());  // k2
-    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        acc_[i] += 2.0 * k_[i];
-        tmp_[i] = x0_[i] + 0.5 * h * k_[i];
-      }
-    });
+    stage(false, 0.5 * h);
     sys.setState(tmp_.data(), t0 + 0.5 * h);
     eval(sys, k_.data());  // k3
-    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        acc_[i] += 2.0 * k_[i];
-        tmp_[i] = x0_[i] + h * k_[i];
-      }
-    });
+    stage(false, h);
     sys.setState(tmp_.data(), t0 + h);
     eval(sys, k_.data());  // k4
-    parallel::forRange(n, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) tmp_[i] = x0_[i] + (h / 6.0) * (acc_[i] + k_[i]);
-    });
+    eig::assignParallel(tmp, x0 + (h / 6.0) * (acc + k));
     sys.setState(tmp_.data(), t0 + h);
   }
 

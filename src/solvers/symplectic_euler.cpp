@@ -5,7 +5,7 @@
 // First order, but energy stays bounded on conservative problems (no spiral-out). Limits:
 // needs that [x | v] layout (a first-order system such as a velocity field has none).
 // Fast path: fast/in_place.h (the same bits, written into x and v).
-#include "core/parallel.h"
+#include "solvers/eigen_view.h"
 #include "solvers/fast/in_place.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
@@ -32,14 +32,11 @@ class SymplecticEuler final : public Integrator {
     ds_.resize(n);
     sys.getState(s_.data());
     eval(sys, ds_.data());
-    double* x = s_.data();
-    double* v = s_.data() + half;
-    const double* a = ds_.data() + half;
-    parallel::forRange(half, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        v[i] += h * a[i];
-        x[i] += h * v[i];
-      }
+    auto x = eig::view(s_.data(), half), v = eig::view(s_.data() + half, half);
+    const auto a = eig::view(ds_.data() + half, half);
+    eig::forSegments(half, parallel::kGrainDoubles, [&](Eigen::Index i, Eigen::Index len) {
+      v.segment(i, len) += h * a.segment(i, len);
+      x.segment(i, len) += h * v.segment(i, len);
     });
     sys.setState(s_.data(), sys.time() + h);
   }

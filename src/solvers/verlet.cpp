@@ -5,7 +5,7 @@
 // predictor v* = v0 + h a0 instead, a1 = a(x1, v*, t0 + h), which keeps the method second
 // order (the predictor's O(h²) error enters v1 multiplied by h/2). Two derivEvals per step.
 // Limits: needs that [x | v] layout. Written over getState/setState/derivEval only.
-#include "core/parallel.h"
+#include "solvers/eigen_view.h"
 #include "solvers/integrator.h"
 #include "solvers/registry.h"
 
@@ -24,21 +24,17 @@ class VelocityVerlet final : public Integrator {
     d1_.resize(n);
     sys.getState(s0_.data());
     eval(sys, d0_.data());
-    const double* x0 = s0_.data();
-    const double* v0 = s0_.data() + half;
-    const double* a0 = d0_.data() + half;
-    parallel::forRange(half, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        s1_[i] = x0[i] + h * v0[i] + 0.5 * h * h * a0[i];  // x'
-        s1_[half + i] = v0[i] + h * a0[i];                 // predictor v*
-      }
+    const auto x0 = eig::view(s0_.data(), half), v0 = eig::view(s0_.data() + half, half);
+    const auto a0 = eig::view(d0_.data() + half, half), a1 = eig::view(d1_.data() + half, half);
+    auto x1 = eig::view(s1_.data(), half), v1 = eig::view(s1_.data() + half, half);
+    eig::forSegments(half, parallel::kGrainDoubles, [&](Eigen::Index i, Eigen::Index len) {
+      x1.segment(i, len) =
+          x0.segment(i, len) + h * v0.segment(i, len) + 0.5 * h * h * a0.segment(i, len);  // x'
+      v1.segment(i, len) = v0.segment(i, len) + h * a0.segment(i, len);  // predictor v*
     });
     sys.setState(s1_.data(), t0 + h);
     eval(sys, d1_.data());
-    const double* a1 = d1_.data() + half;
-    parallel::forRange(half, parallel::kGrainDoubles, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) s1_[half + i] = v0[i] + 0.5 * h * (a0[i] + a1[i]);
-    });
+    eig::assignParallel(v1, v0 + 0.5 * h * (a0 + a1));
     sys.setState(s1_.data(), t0 + h);
   }
 
