@@ -34,6 +34,9 @@ target_link_libraries(floor_simulate PRIVATE partsim_scene)
 # iterations against grid size.
 add_executable(bench_scaling bench_scaling.cpp)
 target_link_libraries(bench_scaling PRIVATE partsim_lib)
+# The implicit step's solve: Eigen's ConjugateGradient against partsim's hand-written CG.
+add_executable(bench_eigen_cg bench_eigen_cg.cpp)
+target_link_libraries(bench_eigen_cg PRIVATE partsim_lib)
 
 # Comparisons with other libraries, built only when their Debian packages are there
 # (scripts/install-deps.sh --bench installs them).

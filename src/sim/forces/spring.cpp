@@ -1,5 +1,6 @@
 #include "sim/forces/spring.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -21,64 +22,73 @@ constexpr std::size_t kGrainSprings = 2048;
 constexpr std::size_t kBlockedProductSprings = 16384;
 constexpr std::size_t kProductBlocks = 8;
 
+using Vec3 = Eigen::Vector3d;
+
+// Particle i's 3-vector in an array of 3n doubles (x, v, f, a product), without a copy.
+inline Eigen::Map<const Vec3> at(const double* a, std::size_t i) {
+  return Eigen::Map<const Vec3>(a + 3 * i);
+}
+inline Eigen::Map<Vec3> at(double* a, std::size_t i) { return Eigen::Map<Vec3>(a + 3 * i); }
+
 // f_a of spring s (f_b = -f_a); false when it exerts no force (|l| < 1e-12).
 inline bool springForce(const SpringDef& s, const double* x, const double* v, double* fa) {
-  double l[3], ldot[3];
-  for (int k = 0; k < 3; ++k) {
-    l[k] = x[3 * s.a + k] - x[3 * s.b + k];
-    ldot[k] = v[3 * s.a + k] - v[3 * s.b + k];
-  }
-  const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+  const Vec3 l = at(x, s.a) - at(x, s.b);
+  const Vec3 ldot = at(v, s.a) - at(v, s.b);
+  const double len = l.norm();
   // As |l| -> 0 the direction l/|l| is undefined; the spring then exerts no force
   // (by symmetry there is no preferred direction), instead of dividing by zero.
   if (len < 1e-12) return false;
-  const double ldotl = ldot[0] * l[0] + ldot[1] * l[1] + ldot[2] * l[2];
-  const double mag = s.ks * (len - s.rest) + s.kd * ldotl / len;
-  for (int k = 0; k < 3; ++k) fa[k] = -mag * l[k] / len;
+  const double mag = s.ks * (len - s.rest) + s.kd * ldot.dot(l) / len;
+  at(fa, 0) = -mag * l / len;
   return true;
 }
 
 // The symmetric part of K dl + D dl̇ for a spring of direction u: df = -ks (u uᵀ dl +
 // transverse P dl) - kd (u·dl̇) u, P = I - u uᵀ. Returns u·dl.
-inline double springSymmetricTerm(const SpringDef& s, const double* u, const double* dl,
-                                  double udldot, double transverse, double* df) {
-  const double udl = u[0] * dl[0] + u[1] * dl[1] + u[2] * dl[2];
-  for (int k = 0; k < 3; ++k) {
-    const double pdl = dl[k] - udl * u[k];  // P dl
-    df[k] = -s.ks * (udl * u[k] + transverse * pdl) - s.kd * udldot * u[k];
-  }
+inline double springSymmetricTerm(const SpringDef& s, const Vec3& u, const Vec3& dl, double udldot,
+                                  double transverse, double* df) {
+  const double udl = u.dot(dl);
+  const Vec3 pdl = dl - udl * u;  // P dl
+  at(df, 0) = -s.ks * (udl * u + transverse * pdl) - s.kd * udldot * u;
   return udl;
 }
 
 // K dl + D dl̇ of spring s, the change of f_a (f_b changes by -df); false when zero.
 inline bool springJacobianProduct(const SpringDef& s, const double* x, const double* v,
                                   const double* dx, const double* dv, bool exact, double* df) {
-  double l[3], ldot[3], dl[3] = {0, 0, 0}, dldot[3] = {0, 0, 0};
-  for (int k = 0; k < 3; ++k) {
-    l[k] = x[3 * s.a + k] - x[3 * s.b + k];
-    ldot[k] = v[3 * s.a + k] - v[3 * s.b + k];
-    if (dx) dl[k] = dx[3 * s.a + k] - dx[3 * s.b + k];
-    if (dv) dldot[k] = dv[3 * s.a + k] - dv[3 * s.b + k];
-  }
-  const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+  const Vec3 l = at(x, s.a) - at(x, s.b);
+  const Vec3 ldot = at(v, s.a) - at(v, s.b);
+  const Vec3 dl = dx ? Vec3(at(dx, s.a) - at(dx, s.b)) : Vec3::Zero();
+  const Vec3 dldot = dv ? Vec3(at(dv, s.a) - at(dv, s.b)) : Vec3::Zero();
+  const double len = l.norm();
   if (len < 1e-12) return false;  // no force there (apply), so no Jacobian
-  double u[3];
-  for (int k = 0; k < 3; ++k) u[k] = l[k] / len;
-  const double udldot = u[0] * dldot[0] + u[1] * dldot[1] + u[2] * dldot[2];
+  const Vec3 u = l / len;
   const double stretch = 1.0 - s.rest / len;  // transverse stiffness factor
   const double transverse = exact ? stretch : std::max(0.0, stretch);
-  const double udl = springSymmetricTerm(s, u, dl, udldot, transverse, df);
+  const double udl = springSymmetricTerm(s, u, dl, u.dot(dldot), transverse, df);
   if (exact && s.kd != 0.0) {
     // Position derivative of the damping force: -kd [u (P l̇)·dl + (l̇·u) P dl] / |l|.
-    const double uldot = u[0] * ldot[0] + u[1] * ldot[1] + u[2] * ldot[2];
-    double pldotDl = 0.0;
-    for (int k = 0; k < 3; ++k) pldotDl += (ldot[k] - uldot * u[k]) * dl[k];
-    for (int k = 0; k < 3; ++k) {
-      const double pdl = dl[k] - udl * u[k];
-      df[k] -= s.kd * (u[k] * pldotDl + uldot * pdl) / len;
-    }
+    const double uldot = u.dot(ldot);
+    // 0.0 + …: the signed zero of a sum started at 0 (the form the Jacobian tests check).
+    const double pldotDl = 0.0 + (ldot - uldot * u).dot(dl);
+    at(df, 0) -= s.kd * (u * pldotDl + uldot * (dl - udl * u)) / len;
   }
   return true;
+}
+
+// The block C = α u uᵀ + β I of a linearised spring (its part of A: sim/forces/spring.h).
+template <typename Lin>
+Eigen::Matrix3d springBlock(const Lin& L) {
+  const Eigen::Map<const Vec3> u(L.u);
+  Eigen::Matrix3d c = L.alpha * u * u.transpose();
+  c.diagonal().array() += L.beta;
+  return c;
+}
+
+// A symmetric block in the packed form of SystemEdge and systemDiagonal (xx yy zz xy xz yz).
+inline Eigen::Matrix<double, 6, 1> packed(const Eigen::Matrix3d& c) {
+  return (Eigen::Matrix<double, 6, 1>() << c(0, 0), c(1, 1), c(2, 2), c(0, 1), c(0, 2), c(1, 2))
+      .finished();
 }
 
 }  // namespace
@@ -101,10 +111,8 @@ void DampedSprings::apply(ParticleSystem& ps) {
   for (const SpringDef& s : springs_) {
     double fa[3];
     if (!springForce(s, x, v, fa)) continue;
-    for (int k = 0; k < 3; ++k) {
-      f[3 * s.a + k] += fa[k];
-      f[3 * s.b + k] -= fa[k];
-    }
+    at(f, s.a) += at(fa, 0);
+    at(f, s.b) -= at(fa, 0);
   }
 }
 
@@ -129,15 +137,14 @@ void DampedSprings::gather(double* out) const {
   const std::size_t touched = incStart_.size() - 1;
   parallel::forRange(touched, kGrainSprings / 2, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
-      double* o = &out[3 * i];
+      auto o = at(out, i);
       for (std::uint32_t k = incStart_[i]; k < incStart_[i + 1]; ++k) {
         const std::uint32_t entry = incEntry_[k], j = entry >> 1;
         if (!acts_[j]) continue;
-        const double* fs = &perSpring_[3 * j];
         if (entry & 1u)
-          for (int c = 0; c < 3; ++c) o[c] -= fs[c];
+          o -= at(perSpring_.data(), j);
         else
-          for (int c = 0; c < 3; ++c) o[c] += fs[c];
+          o += at(perSpring_.data(), j);
       }
     }
   });
@@ -162,12 +169,7 @@ double DampedSprings::potentialEnergy(const ParticleSystem& ps) const {
     double e = 0.0;
     for (std::size_t j = b; j < end; ++j) {
       const SpringDef& s = springs_[j];
-      double l2 = 0.0;
-      for (int k = 0; k < 3; ++k) {
-        const double d = ps.x[3 * s.a + k] - ps.x[3 * s.b + k];
-        l2 += d * d;
-      }
-      const double stretch = std::sqrt(l2) - s.rest;
+      const double stretch = (at(ps.x.data(), s.a) - at(ps.x.data(), s.b)).norm() - s.rest;
       e += 0.5 * s.ks * stretch * stretch;
     }
     return e;
@@ -191,10 +193,8 @@ void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* 
   for (const SpringDef& s : springs_) {
     double df[3];
     if (!springJacobianProduct(s, x, v, dx, dv, exact, df)) continue;
-    for (int k = 0; k < 3; ++k) {
-      out[3 * s.a + k] += df[k];
-      out[3 * s.b + k] -= df[k];
-    }
+    at(out, s.a) += at(df, 0);
+    at(out, s.b) -= at(df, 0);
   }
 }
 
@@ -213,9 +213,8 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h, double* 
     for (std::size_t k = b; k < e; ++k) {
       const SpringDef& s = springs_[k];
       Linearised& L = lin_[slot_[k]];
-      double l[3];
-      for (int c = 0; c < 3; ++c) l[c] = x[3 * s.a + c] - x[3 * s.b + c];
-      const double len = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+      const Vec3 l = at(x, s.a) - at(x, s.b);
+      const double len = l.norm();
       if (len < 1e-12) {  // no force there (apply), so no Jacobian
         L = Linearised{
             {0, 0, 0}, 0.0, 0.0, static_cast<std::uint32_t>(s.a), static_cast<std::uint32_t>(s.b)};
@@ -223,24 +222,22 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h, double* 
         continue;
       }
       L.a = static_cast<std::uint32_t>(s.a), L.b = static_cast<std::uint32_t>(s.b);
-      for (int c = 0; c < 3; ++c) L.u[c] = l[c] / len;
+      Eigen::Map<Vec3> u(L.u);
+      u = l / len;
       const double transverse = std::max(0.0, 1.0 - s.rest / len);
       L.alpha = h * h * s.ks * (1.0 - transverse) + h * s.kd;
       L.beta = h * h * s.ks * transverse;
       if (!kv) continue;
-      double dl[3], dfLocal[3];
-      for (int c = 0; c < 3; ++c) dl[c] = v[3 * s.a + c] - v[3 * s.b + c];
+      double dfLocal[3];
       // u·dl̇ with dl̇ = 0, computed as springJacobianProduct does (the same signed zeros).
-      const double udldot = L.u[0] * 0.0 + L.u[1] * 0.0 + L.u[2] * 0.0;
+      const double udldot = u.dot(Vec3::Zero());
       double* df = split ? &perSpring_[3 * k] : dfLocal;
-      springSymmetricTerm(s, L.u, dl, udldot, transverse, df);
+      springSymmetricTerm(s, u, at(v, s.a) - at(v, s.b), udldot, transverse, df);
       if (split) {
         acts_[k] = 1;
       } else {
-        for (int c = 0; c < 3; ++c) {
-          kv[3 * s.a + c] += df[c];
-          kv[3 * s.b + c] -= df[c];
-        }
+        at(kv, s.a) += at(df, 0);
+        at(kv, s.b) -= at(df, 0);
       }
     }
   });
@@ -251,10 +248,9 @@ namespace {
 // C (p_a - p_b) of one linearised spring.
 template <typename Lin>
 inline void systemTerm(const Lin& L, std::size_t a, std::size_t b, const double* p, double* q) {
-  const double d[3] = {p[3 * a] - p[3 * b], p[3 * a + 1] - p[3 * b + 1],
-                       p[3 * a + 2] - p[3 * b + 2]};
-  const double s = L.alpha * (L.u[0] * d[0] + L.u[1] * d[1] + L.u[2] * d[2]);
-  for (int c = 0; c < 3; ++c) q[c] = s * L.u[c] + L.beta * d[c];
+  const Eigen::Map<const Vec3> u(L.u);
+  const Vec3 d = at(p, a) - at(p, b);
+  at(q, 0) = L.alpha * u.dot(d) * u + L.beta * d;  // (α u uᵀ + β I) d
 }
 // out_a += C (p_a - p_b), out_b -= C (p_a - p_b), spring after spring. Two springs at a time:
 // both terms are computed before either is added, so the arithmetic of the second overlaps
@@ -271,23 +267,17 @@ void scatterSystemProduct(const Lin* lin, std::size_t count, const double* __res
     double q0[3], q1[3];
     systemTerm(L0, L0.a, L0.b, p, q0);
     systemTerm(L1, L1.a, L1.b, p, q1);
-    for (int c = 0; c < 3; ++c) {
-      out[3 * std::size_t{L0.a} + c] += q0[c];
-      out[3 * std::size_t{L0.b} + c] -= q0[c];
-    }
-    for (int c = 0; c < 3; ++c) {
-      out[3 * std::size_t{L1.a} + c] += q1[c];
-      out[3 * std::size_t{L1.b} + c] -= q1[c];
-    }
+    at(out, L0.a) += at(q0, 0);
+    at(out, L0.b) -= at(q0, 0);
+    at(out, L1.a) += at(q1, 0);
+    at(out, L1.b) -= at(q1, 0);
   }
   for (; k < count; ++k) {
     const Lin& L = lin[k];
     double q[3];
     systemTerm(L, L.a, L.b, p, q);
-    for (int c = 0; c < 3; ++c) {
-      out[3 * std::size_t{L.a} + c] += q[c];
-      out[3 * std::size_t{L.b} + c] -= q[c];
-    }
+    at(out, L.a) += at(q, 0);
+    at(out, L.b) -= at(q, 0);
   }
 }
 }  // namespace
@@ -346,25 +336,18 @@ void DampedSprings::addSystemProductPadded(const double* p4, double* out4) const
 
 void DampedSprings::addDiagonalBlocks(double* blocks) const {
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    const Linearised& L = lin_[slot_[k]];
-    const double c[6] = {L.alpha * L.u[0] * L.u[0] + L.beta, L.alpha * L.u[1] * L.u[1] + L.beta,
-                         L.alpha * L.u[2] * L.u[2] + L.beta, L.alpha * L.u[0] * L.u[1],
-                         L.alpha * L.u[0] * L.u[2],          L.alpha * L.u[1] * L.u[2]};
+    const Eigen::Matrix<double, 6, 1> c = packed(springBlock(lin_[slot_[k]]));
     for (const std::size_t i : {springs_[k].a, springs_[k].b})
-      for (int e = 0; e < 6; ++e) blocks[6 * i + e] += c[e];
+      Eigen::Map<Eigen::Matrix<double, 6, 1>>(&blocks[6 * i]) += c;
   }
 }
 
 bool DampedSprings::addSystemEdges(std::vector<SystemEdge>& edges) const {
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    const Linearised& L = lin_[slot_[k]];
     SystemEdge e;
     e.a = static_cast<std::uint32_t>(springs_[k].a);
     e.b = static_cast<std::uint32_t>(springs_[k].b);
-    const double c[6] = {L.alpha * L.u[0] * L.u[0] + L.beta, L.alpha * L.u[1] * L.u[1] + L.beta,
-                         L.alpha * L.u[2] * L.u[2] + L.beta, L.alpha * L.u[0] * L.u[1],
-                         L.alpha * L.u[0] * L.u[2],          L.alpha * L.u[1] * L.u[2]};
-    for (int i = 0; i < 6; ++i) e.c[i] = c[i];
+    Eigen::Map<Eigen::Matrix<double, 6, 1>>(e.c) = packed(springBlock(lin_[slot_[k]]));
     edges.push_back(e);
   }
   return true;
