@@ -257,6 +257,25 @@ TEST(Png, EncodingIsDeterministicAcrossThreads) {
   EXPECT_EQ(b, ref);
 }
 
+TEST(Png, ConcurrentCallsWithOtherFiltersKeepTheirOwn) {
+  // stb_image_write's filter setting is one global (io/png.cpp): a thread writing with the
+  // default filter must never pick up the filter another thread asked for at the same time.
+  const Image frame = renderedLooking(96, 54, 30);
+  std::vector<std::vector<int>> seen[2];
+  std::thread defaults([&] {
+    for (int i = 0; i < 200; ++i) seen[0].push_back(rowFilters(encodePng(frame), 96, 54));
+  });
+  std::thread others([&] {
+    for (int i = 0; i < 200; ++i)
+      seen[1].push_back(rowFilters(encodePng(frame, PngEncoding{2 + i % 3, 1}), 96, 54));
+  });
+  defaults.join();
+  others.join();
+  for (const auto& filters : seen[0]) EXPECT_EQ(filters, std::vector<int>(54, 0));
+  for (std::size_t i = 0; i < seen[1].size(); ++i)
+    EXPECT_EQ(seen[1][i], std::vector<int>(54, static_cast<int>(2 + i % 3)));
+}
+
 TEST(Png, SettingsOutOfRangeAreRunErrors) {
   const Image img = noiseImage(4, 4, 1);
   EXPECT_THROW(encodePng(img, PngEncoding{6, 1}), RunError);

@@ -3,10 +3,12 @@
 // product, its 3×3 diagonal blocks and its graph, with the contact filter S and the friction
 // drag of resting particles. The matrix-free form (ParticleSystem::jacobianProducts) is the
 // reference; this one saves each spring's geometry per conjugate-gradient iteration.
+#include <Eigen/Core>
 #include <algorithm>
 
 #include "core/parallel.h"
 #include "core/stopwatch.h"
+#include "sim/block3.h"
 #include "sim/particle_system.h"
 #include "sim/unit_normal.h"
 
@@ -77,15 +79,13 @@ namespace {
 // n nᵀ / s. After the filter the preconditioner applies (S B S)⁺, the exact inverse of the
 // block of the filtered matrix S A S (Baraff & Witkin 1998, section 5.3).
 void filterBlock(double* b, const double* nn) {
-  const double w[3] = {b[0] * nn[0] + b[3] * nn[1] + b[4] * nn[2],
-                       b[3] * nn[0] + b[1] * nn[1] + b[5] * nn[2],
-                       b[4] * nn[0] + b[5] * nn[1] + b[2] * nn[2]};  // B n
-  const double s = nn[0] * w[0] + nn[1] * w[1] + nn[2] * w[2];
-  static constexpr int kRow[6] = {0, 1, 2, 0, 0, 1}, kCol[6] = {0, 1, 2, 1, 2, 2};
-  for (int e = 0; e < 6; ++e) {
-    const int r = kRow[e], c = kCol[e];
-    b[e] += -nn[r] * w[c] - w[r] * nn[c] + 2.0 * s * nn[r] * nn[c];
-  }
+  const Eigen::Map<const Eigen::Vector3d> n(nn);
+  Eigen::Matrix3d block = block3::unpacked(b);
+  const Eigen::Vector3d w = block * n;  // B n
+  const double s = n.dot(w);
+  // S B S + s n nᵀ = B - n wᵀ - w nᵀ + 2 s n nᵀ (B symmetric, |n| = 1).
+  block += -n * w.transpose() - w * n.transpose() + 2.0 * s * n * n.transpose();
+  block3::at(b) = block3::packed(block);
 }
 
 // The friction drag's h c P_t (applyContactForces) on the diagonal blocks of the particles

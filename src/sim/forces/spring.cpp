@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "core/parallel.h"
+#include "sim/block3.h"
 #include "sim/fast/spring_padded_product.h"
 #include "sim/particle_system.h"
 
@@ -83,12 +84,6 @@ Eigen::Matrix3d springBlock(const Lin& L) {
   Eigen::Matrix3d c = L.alpha * u * u.transpose();
   c.diagonal().array() += L.beta;
   return c;
-}
-
-// A symmetric block in the packed form of SystemEdge and systemDiagonal (xx yy zz xy xz yz).
-inline Eigen::Matrix<double, 6, 1> packed(const Eigen::Matrix3d& c) {
-  return (Eigen::Matrix<double, 6, 1>() << c(0, 0), c(1, 1), c(2, 2), c(0, 1), c(0, 2), c(1, 2))
-      .finished();
 }
 
 }  // namespace
@@ -336,9 +331,8 @@ void DampedSprings::addSystemProductPadded(const double* p4, double* out4) const
 
 void DampedSprings::addDiagonalBlocks(double* blocks) const {
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    const Eigen::Matrix<double, 6, 1> c = packed(springBlock(lin_[slot_[k]]));
-    for (const std::size_t i : {springs_[k].a, springs_[k].b})
-      Eigen::Map<Eigen::Matrix<double, 6, 1>>(&blocks[6 * i]) += c;
+    const block3::Packed c = block3::packed(springBlock(lin_[slot_[k]]));
+    for (const std::size_t i : {springs_[k].a, springs_[k].b}) block3::at(&blocks[6 * i]) += c;
   }
 }
 
@@ -347,7 +341,7 @@ bool DampedSprings::addSystemEdges(std::vector<SystemEdge>& edges) const {
     SystemEdge e;
     e.a = static_cast<std::uint32_t>(springs_[k].a);
     e.b = static_cast<std::uint32_t>(springs_[k].b);
-    Eigen::Map<Eigen::Matrix<double, 6, 1>>(e.c) = packed(springBlock(lin_[slot_[k]]));
+    block3::at(e.c) = block3::packed(springBlock(lin_[slot_[k]]));
     edges.push_back(e);
   }
   return true;
