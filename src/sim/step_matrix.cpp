@@ -81,7 +81,9 @@ namespace {
 void filterBlock(double* b, const double* nn) {
   const Eigen::Map<const Eigen::Vector3d> n(nn);
   Eigen::Matrix3d block = block3::unpacked(b);
-  const Eigen::Vector3d w = block * n;  // B n
+  // B n, as the sum of B's columns in order: Eigen's own `block * n` associates the three
+  // products of a row in another order (other bits).
+  const Eigen::Vector3d w = block.col(0) * n(0) + block.col(1) * n(1) + block.col(2) * n(2);
   const double s = n.dot(w);
   // S B S + s n nᵀ = B - n wᵀ - w nᵀ + 2 s n nᵀ (B symmetric, |n| = 1).
   block += -n * w.transpose() - w * n.transpose() + 2.0 * s * n * n.transpose();
