@@ -35,6 +35,7 @@
 #include "io/png_sink.h"
 #include "io/staging_dir.h"
 #include "io/video_sink.h"
+#include "render/camera.h"
 #include "render/renderer.h"
 #include "scene/world_builder.h"
 #include "sim/position_error.h"
@@ -465,6 +466,7 @@ void CompareRun::renderTiles(int k) {
     sw.restart();
     t.world->fillFrame(frame_);
     frame_.index = k;
+    if (plan_.spec.camera.moves()) renderer_->setCamera(cameraAt(plan_.spec.camera, frame_.time));
     renderer_->render(frame_);
     times_.render += sw.seconds();
     sw.restart();

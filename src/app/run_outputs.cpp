@@ -15,6 +15,7 @@
 #include "io/staging_dir.h"
 #include "io/trace.h"
 #include "io/video_sink.h"
+#include "render/camera.h"
 #include "render/renderer.h"
 
 namespace partsim {
@@ -101,6 +102,7 @@ void RunOutputs::openFiles(const SceneSpec& spec, const RunOptions& opt) {
 
 void RunOutputs::openRenderer(const SceneSpec& spec, const RunOptions& opt, bool withRenderer) {
   if (withRenderer) renderer_ = std::make_unique<Renderer>(spec.render, spec.camera);
+  if (withRenderer && spec.camera.moves()) movingCamera_ = &spec.camera;
   if (staging_ && opt.png) png_ = openPngSink(staging_->path());
   if (staging_ && opt.video)
     video_ = openVideoSink(staging_->path() + "/" + spec.name + ".mp4", spec.render.width,
@@ -120,7 +122,9 @@ void RunOutputs::openRenderer(const SceneSpec& spec, const RunOptions& opt, bool
 }
 
 void RunOutputs::submit(const Frame& frame, int index) {
-  if (inFlight_) inFlight_->submit(frame, index);
+  if (!inFlight_) return;
+  if (movingCamera_) renderer_->setCamera(cameraAt(*movingCamera_, frame.time));
+  inFlight_->submit(frame, index);
 }
 
 void RunOutputs::writeTrace(const TraceRows& rows) {

@@ -108,6 +108,7 @@ class RunOutputs {
   std::unique_ptr<VideoSink> video_;
   std::unique_ptr<GifSink> gif_;
   std::optional<FramesInFlight> inFlight_;
+  const CameraSpec* movingCamera_ = nullptr;  // the scene's camera when it moves
   // [video] max_size without PNG output: the frames are staged here for a re-encode, then
   // removed ("" when not needed).
   std::string fitFramesDir_;

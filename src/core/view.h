@@ -5,10 +5,19 @@
 #include <array>
 #include <cmath>
 #include <initializer_list>
+#include <vector>
 
 namespace partsim {
 
 using Vec3f = std::array<float, 3>;
+
+// A camera keyframe ([[camera.key]]): where the camera is at time t.
+struct CameraKey {
+  double t = 0.0;  // seconds of simulated time
+  Vec3f eye{0.0f, 2.0f, 6.0f};
+  Vec3f target{0.0f, 1.0f, 0.0f};
+  float fovDeg = 45.0f;
+};
 
 struct CameraSpec {
   Vec3f eye{0.0f, 2.0f, 6.0f};
@@ -17,6 +26,11 @@ struct CameraSpec {
   float fovDeg = 45.0f;  // vertical field of view
   float nearPlane = 0.05f;
   float farPlane = 200.0f;
+  // A moving camera (render/camera.h cameraAt): keyframes, in increasing t (empty: eye,
+  // target and fov above, still), then an orbit of the eye about the target around `up`.
+  std::vector<CameraKey> keys;
+  float orbitDegPerSec = 0.0f;  // degrees per second, counter-clockwise seen from above
+  bool moves() const { return !keys.empty() || orbitDegPerSec != 0.0f; }
 };
 
 // Camera coordinates (eye, target) are within ±kMaxCameraCoordinate metres: then every float

@@ -45,3 +45,71 @@ Camera makeCamera(const CameraSpec& spec, int width, int height) {
 }
 
 }  // namespace partsim
+
+namespace partsim {
+
+namespace {
+
+// The cubic Hermite basis on [0, 1]: p(s) = h00 p0 + h10 Δt m0 + h01 p1 + h11 Δt m1.
+struct Hermite {
+  double h00, h10, h01, h11;
+  explicit Hermite(double s)
+      : h00(2 * s * s * s - 3 * s * s + 1),
+        h10(s * s * s - 2 * s * s + s),
+        h01(-2 * s * s * s + 3 * s * s),
+        h11(s * s * s - s * s) {}
+};
+
+// Component `c` of a key's eye (0-2), target (3-5) or fov (6).
+double part(const CameraKey& k, int c) {
+  return c < 3 ? k.eye[c] : c < 6 ? k.target[c - 3] : k.fovDeg;
+}
+
+// The Catmull–Rom tangent of component c at key i (zero at the ends).
+double tangent(const std::vector<CameraKey>& keys, std::size_t i, int c) {
+  if (i == 0 || i + 1 >= keys.size()) return 0.0;
+  return (part(keys[i + 1], c) - part(keys[i - 1], c)) / (keys[i + 1].t - keys[i - 1].t);
+}
+
+void interpolateKeys(const std::vector<CameraKey>& keys, double t, CameraSpec& out) {
+  std::size_t i = 0;  // the segment [keys[i], keys[i + 1]] holding t
+  while (i + 2 < keys.size() && t > keys[i + 1].t) ++i;
+  double v[7];
+  if (keys.size() == 1 || t <= keys.front().t || t >= keys.back().t) {
+    const CameraKey& k = t >= keys.back().t ? keys.back() : keys.front();
+    for (int c = 0; c < 7; ++c) v[c] = part(k, c);
+  } else {
+    const CameraKey &a = keys[i], &b = keys[i + 1];
+    const double dt = b.t - a.t;
+    const Hermite h((t - a.t) / dt);
+    for (int c = 0; c < 7; ++c)
+      v[c] = h.h00 * part(a, c) + h.h10 * dt * tangent(keys, i, c) + h.h01 * part(b, c) +
+             h.h11 * dt * tangent(keys, i + 1, c);
+  }
+  for (int c = 0; c < 3; ++c) {
+    out.eye[c] = static_cast<float>(v[c]);
+    out.target[c] = static_cast<float>(v[c + 3]);
+  }
+  out.fovDeg = static_cast<float>(v[6]);
+}
+
+// Rodrigues' rotation of eye − target by `angle` (radians) about the unit axis `up`.
+void orbit(CameraSpec& c, double angle) {
+  const glm::dvec3 axis = glm::normalize(glm::dvec3(c.up[0], c.up[1], c.up[2]));
+  const glm::dvec3 r(c.eye[0] - c.target[0], c.eye[1] - c.target[1], c.eye[2] - c.target[2]);
+  const glm::dvec3 turned = r * std::cos(angle) + glm::cross(axis, r) * std::sin(angle) +
+                            axis * glm::dot(axis, r) * (1.0 - std::cos(angle));
+  for (int k = 0; k < 3; ++k) c.eye[k] = static_cast<float>(c.target[k] + turned[k]);
+}
+
+}  // namespace
+
+CameraSpec cameraAt(const CameraSpec& spec, double t) {
+  CameraSpec c = spec;
+  if (!spec.keys.empty()) interpolateKeys(spec.keys, t, c);
+  if (spec.orbitDegPerSec != 0.0f)
+    orbit(c, static_cast<double>(spec.orbitDegPerSec) * t * M_PI / 180.0);
+  return c;
+}
+
+}  // namespace partsim

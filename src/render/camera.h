@@ -23,6 +23,18 @@ struct Camera {
   glm::vec3 toEyeDirection(const glm::vec3& world) const { return glm::mat3(view) * world; }
 };
 
+// The still camera of a moving CameraSpec at simulated time t (a still one: itself).
+// 1. Keyframes: eye, target and fov follow a cubic Hermite curve through the keys, with
+//    Catmull–Rom tangents for unevenly spaced keys, m_i = (p_{i+1} − p_{i−1}) / (t_{i+1} −
+//    t_{i−1}), and zero tangents at the first and last key (the camera eases in and out);
+//    before the first key it stays at the first, after the last at the last. C¹: no jumps in
+//    position or speed at a key. A single key is a still camera.
+// 2. Orbit: the eye is then turned about the target, around `up`, by orbitDegPerSec · t.
+// Limits: the curve can overshoot between keys that turn sharply (a cubic, not a spline
+// under tension); eye and target are interpolated on their own, so the view direction is
+// whatever their difference gives.
+CameraSpec cameraAt(const CameraSpec& spec, double t);
+
 // Throws InputError if the camera cannot be built (eye == target, up parallel to the view
 // direction, fov outside (0, 180), near <= 0 or far <= near, or a non-positive image size).
 Camera makeCamera(const CameraSpec& spec, int width, int height);

@@ -148,6 +148,10 @@ Renderer::Renderer(const RenderSpec& spec, const CameraSpec& camera)
 
 Renderer::~Renderer() = default;
 
+void Renderer::setCamera(const CameraSpec& camera) {
+  impl_->camera = makeCamera(camera, impl_->spec.width, impl_->spec.height);
+}
+
 void Renderer::render(const Frame& frame) {
   submit(frame);
   waitSubmitted();

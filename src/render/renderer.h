@@ -39,6 +39,10 @@ class Renderer {
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
+  // Looks through `camera` from the next submit() on (a moving camera: cameraAt() per frame).
+  // InputError if it is degenerate (render/camera.h makeCamera).
+  void setCamera(const CameraSpec& camera);
+
   // Draws the frame into the offscreen target (and waits for the GPU to finish). Throws
   // RunError, before drawing anything, if one of the frame's arrays is malformed.
   void render(const Frame& frame);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -110,6 +111,48 @@ void readSolver(TableReader& r, SceneSpec& s) {
 
 // [camera]: eye and target within ±kMaxCameraCoordinate, then the renderer's own test of the
 // view in float (core/view.h cameraProblem), so check and render agree on every camera.
+// The shortest text that reads back as d ("1.5", "0.1").
+std::string shortest(double d) {
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, d).ptr;
+  return std::string(buf, end);
+}
+
+// [[camera.key]]: t (increasing), eye and target (required), fov (default: [camera] fov).
+void readCameraKeys(TableReader& camera, SceneSpec& s) {
+  const toml::node* n = camera.node("key");
+  if (!n) return;
+  const toml::array* a = n->as_array();
+  if (!a || !a->is_array_of_tables())
+    camera.fail(n->source(), "key",
+                "expected an array of tables [[camera.key]], got " + describe(*n));
+  auto f3 = [](std::array<double, 3> d) {
+    return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
+  };
+  for (const auto& e : *a) {
+    TableReader r(*e.as_table(), camera.file(), "[[camera.key]]");
+    for (const char* key : {"t", "eye", "target"})
+      if (!r.has(key)) r.failTable(std::string("missing required key '") + key + "'");
+    CameraKey k;
+    const toml::node* tNode = r.table().get("t");
+    k.t = r.real("t", 0.0, 0.0, 1e6, "a time in seconds, 0 to 1e6");
+    if (!s.camera.keys.empty() && !(k.t > s.camera.keys.back().t))
+      r.fail(tNode->source(), "t",
+             "expected a time after the previous key's t = " + shortest(s.camera.keys.back().t));
+    k.eye = f3(r.vec3("eye", {}, "an array of 3 numbers"));
+    k.target = f3(r.vec3("target", {}, "an array of 3 numbers"));
+    k.fovDeg = static_cast<float>(r.real("fov", s.camera.fovDeg, 1.0, 179.0,
+                                         "a vertical field of view in degrees, 1 to 179"));
+    CameraSpec at = s.camera;
+    at.eye = k.eye;
+    at.target = k.target;
+    if (const CameraProblem p = cameraProblem(at); p != CameraProblem::kNone)
+      r.failTable(cameraProblemText(p));
+    r.finish();
+    s.camera.keys.push_back(k);
+  }
+}
+
 void readCamera(TableReader& r, SceneSpec& s) {
   auto f3 = [](std::array<double, 3> d) {
     return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
@@ -135,6 +178,9 @@ void readCamera(TableReader& r, SceneSpec& s) {
   s.camera.up = f3(up);
   if (const CameraProblem p = cameraProblem(s.camera); p != CameraProblem::kNone)
     r.failTable(cameraProblemText(p));
+  s.camera.orbitDegPerSec = static_cast<float>(r.real(
+      "orbit_speed", 0.0, -3600.0, 3600.0, "an angular speed in degrees per second, |w| <= 3600"));
+  readCameraKeys(r, s);
 }
 
 void readRender(TableReader& r, SceneSpec& s) {
