@@ -70,6 +70,50 @@ TEST(CameraPath, OrbitTurnsTheEyeAboutTheTargetAroundUp) {
   EXPECT_TRUE(c.moves());
 }
 
+TEST(CameraPath, FollowMovesTheCameraWithTheParticle) {
+  CameraSpec c;  // eye (0, 2, 6), target (0, 1, 0)
+  c.follow = 0;
+  const float p[3] = {3.0f, 0.5f, -2.0f};
+  const CameraSpec at = cameraAt(c, 1.0, p);
+  expectNear(at.target, {3.0f, 0.5f, -2.0f}, 0.0);
+  expectNear(at.eye, {3.0f, 1.5f, 4.0f}, 1e-6);  // the offset (0, 1, 6) kept
+  expectNear(cameraAt(c, 1.0).eye, c.eye, 0.0);  // no position: not followed
+}
+
+// A lone particle flying at constant speed, no ground: followed, every frame is the same
+// picture; not followed, it moves across the frame.
+TEST(CameraPath, AFollowedParticleStaysPutInThePicture) {
+  const fs::path d = testutil::freshDir("camera_follow");
+  const std::string scene = R"([scene]
+name = "fly"
+duration = 1.0
+fps = 30
+[render]
+width = 96
+height = 64
+ground = false
+[[particle]]
+position = [-1.0, 1.0, 0.0]
+velocity = [2.0, 0.5, -1.0]
+radius = 0.3
+)";
+  auto frames = [&](const std::string& name, const std::string& camera) {
+    const std::string file = testutil::writeFile(d / (name + ".toml"), scene + camera);
+    const auto r = testutil::run("render " + file + " --no-video -q -o " + (d / name).string());
+    EXPECT_EQ(r.status, 0) << r.out;
+    return std::make_pair(testutil::readFile(d / name / "frame_00000.png"),
+                          testutil::readFile(d / name / "frame_00030.png"));
+  };
+  const auto followed = frames("followed", "[camera]\nfollow = 0\n");
+  EXPECT_EQ(followed.first, followed.second);
+  const auto still = frames("still", "");
+  EXPECT_NE(still.first, still.second);
+  const std::string bad = testutil::errorOf(
+      testutil::kHead + "[camera]\nfollow = 2\n[[particle]]\nposition = [0, 1, 0]\n");
+  EXPECT_NE(bad.find(":4:"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("0 to 0, got 2"), std::string::npos) << bad;
+}
+
 const std::string kScene = R"([scene]
 name = "cam"
 duration = 1.0

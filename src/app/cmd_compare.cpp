@@ -466,7 +466,7 @@ void CompareRun::renderTiles(int k) {
     sw.restart();
     t.world->fillFrame(frame_);
     frame_.index = k;
-    if (plan_.spec.camera.moves()) renderer_->setCamera(cameraAt(plan_.spec.camera, frame_.time));
+    if (plan_.spec.camera.moves()) renderer_->setCamera(cameraFor(plan_.spec.camera, frame_));
     renderer_->render(frame_);
     times_.render += sw.seconds();
     sw.restart();

@@ -123,7 +123,7 @@ void RunOutputs::openRenderer(const SceneSpec& spec, const RunOptions& opt, bool
 
 void RunOutputs::submit(const Frame& frame, int index) {
   if (!inFlight_) return;
-  if (movingCamera_) renderer_->setCamera(cameraAt(*movingCamera_, frame.time));
+  if (movingCamera_) renderer_->setCamera(cameraFor(*movingCamera_, frame));
   inFlight_->submit(frame, index);
 }
 

@@ -30,7 +30,8 @@ struct CameraSpec {
   // target and fov above, still), then an orbit of the eye about the target around `up`.
   std::vector<CameraKey> keys;
   float orbitDegPerSec = 0.0f;  // degrees per second, counter-clockwise seen from above
-  bool moves() const { return !keys.empty() || orbitDegPerSec != 0.0f; }
+  int follow = -1;  // >= 0: the target is this [[particle]] entry, the eye keeps its offset
+  bool moves() const { return !keys.empty() || orbitDegPerSec != 0.0f || follow >= 0; }
 };
 
 // Camera coordinates (eye, target) are within ±kMaxCameraCoordinate metres: then every float

@@ -44,9 +44,6 @@ Camera makeCamera(const CameraSpec& spec, int width, int height) {
   return cam;
 }
 
-}  // namespace partsim
-
-namespace partsim {
 
 namespace {
 
@@ -104,12 +101,23 @@ void orbit(CameraSpec& c, double angle) {
 
 }  // namespace
 
-CameraSpec cameraAt(const CameraSpec& spec, double t) {
+CameraSpec cameraAt(const CameraSpec& spec, double t, const float* followed) {
   CameraSpec c = spec;
   if (!spec.keys.empty()) interpolateKeys(spec.keys, t, c);
   if (spec.orbitDegPerSec != 0.0f)
     orbit(c, static_cast<double>(spec.orbitDegPerSec) * t * M_PI / 180.0);
+  if (spec.follow >= 0 && followed != nullptr)
+    for (int k = 0; k < 3; ++k) {
+      c.eye[k] += followed[k] - c.target[k];
+      c.target[k] = followed[k];
+    }
   return c;
+}
+
+CameraSpec cameraFor(const CameraSpec& spec, const Frame& frame) {
+  const auto i = static_cast<std::size_t>(spec.follow);
+  const bool has = spec.follow >= 0 && 3 * i + 2 < frame.positions.size();
+  return cameraAt(spec, frame.time, has ? &frame.positions[3 * i] : nullptr);
 }
 
 }  // namespace partsim

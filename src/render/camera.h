@@ -5,6 +5,7 @@
 
 #include <glm/glm.hpp>
 
+#include "core/frame.h"
 #include "core/view.h"
 
 namespace partsim {
@@ -30,10 +31,16 @@ struct Camera {
 //    before the first key it stays at the first, after the last at the last. C¹: no jumps in
 //    position or speed at a key. A single key is a still camera.
 // 2. Orbit: the eye is then turned about the target, around `up`, by orbitDegPerSec · t.
+// 3. Follow: with spec.follow >= 0 and `followed` (that particle's position in the frame),
+//    the camera is moved by followed − target: the target is the particle, the eye keeps its
+//    offset from it (the view direction of steps 1–2).
 // Limits: the curve can overshoot between keys that turn sharply (a cubic, not a spline
 // under tension); eye and target are interpolated on their own, so the view direction is
 // whatever their difference gives.
-CameraSpec cameraAt(const CameraSpec& spec, double t);
+CameraSpec cameraAt(const CameraSpec& spec, double t, const float* followed = nullptr);
+// cameraAt(spec, frame.time) with the followed particle taken from the frame's positions
+// (the [[particle]] entries come first there; a particle the frame lacks is not followed).
+CameraSpec cameraFor(const CameraSpec& spec, const Frame& frame);
 
 // Throws InputError if the camera cannot be built (eye == target, up parallel to the view
 // direction, fov outside (0, 180), near <= 0 or far <= near, or a non-positive image size).

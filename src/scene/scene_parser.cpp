@@ -180,6 +180,8 @@ void readCamera(TableReader& r, SceneSpec& s) {
     r.failTable(cameraProblemText(p));
   s.camera.orbitDegPerSec = static_cast<float>(r.real(
       "orbit_speed", 0.0, -3600.0, 3600.0, "an angular speed in degrees per second, |w| <= 3600"));
+  s.camera.follow = static_cast<int>(
+      r.integer("follow", -1, 0, SceneLimits::kMaxParticles, "a [[particle]] index, 0-based"));
   readCameraKeys(r, s);
 }
 
@@ -601,6 +603,18 @@ toml::table parseToml(const std::string& text, const std::string& path) {
   }
 }
 
+// [camera] follow names a [[particle]] entry (read after the camera, so checked here).
+void checkFollowed(TableReader& top, const std::string& path, const SceneSpec& s) {
+  if (s.camera.follow < 0 || static_cast<std::size_t>(s.camera.follow) < s.particles.size()) return;
+  const toml::table& camera = *top.table().get("camera")->as_table();
+  TableReader(camera, path, "[camera]")
+      .fail(camera.get("follow")->source(), "follow",
+            "expected the index of a [[particle]] entry, 0 to " +
+                std::to_string(static_cast<long long>(s.particles.size()) - 1) + ", got " +
+                std::to_string(s.camera.follow) +
+                (s.particles.empty() ? " (the scene has no [[particle]] entries)" : ""));
+}
+
 // Every table of the file, each with its read*() function and then checked for unknown keys.
 void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
   const toml::table* scene = subTable(top, "scene");
@@ -636,6 +650,7 @@ void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
   for (const auto* t : tableArray(top, "field"))
     each(t, "[[field]]", [&](TableReader& r) { readField(r, s); });
   each(subTable(top, "collisions"), "[collisions]", [&](TableReader& r) { readCollisions(r, s); });
+  checkFollowed(top, path, s);
 }
 
 // [compare] lanes of a flow scene need integrators that work on a first-order state.
