@@ -154,6 +154,9 @@ void SimulatedRun::printLane(std::FILE* out, std::size_t lane) const {
     std::fprintf(out, "\n    %-10s %-18s %8.3f s  %lld %s", e.kind.c_str(), e.name.c_str(),
                  e.seconds, e.count, unit);
   }
+  if (const Constraints* c = world.particles.constraints())
+    for (const std::string& line : c->summaryLines())
+      std::fprintf(out, "\n  constraints %s", line.c_str());
   const double e0 = e0_[lane], e1 = world.energy();
   std::fprintf(out, "\n  energy     %.6g J -> %.6g J", e0, e1);
   if (world.emitters.empty() && std::abs(e0) > 0)

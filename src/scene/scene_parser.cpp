@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "scene/constraint_reader.h"
 #include "scene/scene_spec.h"
 #include "scene/scene_types.h"
 #include "scene/table_reader.h"
@@ -44,8 +45,9 @@ void readCompare(TableReader& r, SceneSpec& s) {
 }
 
 const std::vector<std::string> kTopLevel = {
-    "compare", "scene", "solver",   "camera",  "render", "video", "particle",  "particles",
-    "spring",  "force", "collider", "emitter", "field",  "cloth", "collisions"};
+    "compare",  "scene",     "solver",     "camera",     "render",      "video",
+    "particle", "particles", "spring",     "force",      "collider",    "emitter",
+    "field",    "cloth",     "collisions", "constraint", "constraints", "rope"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(TableReader& top, const std::string& key) {
@@ -302,7 +304,7 @@ void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec&
                   " cannot have particle contacts: dx/dt = g(x, t) sets every velocity, so "
                   "contact impulses would have no effect; remove the key or the [[field]] tables");
   }
-  for (const char* key : {"force", "spring", "cloth"})
+  for (const char* key : {"force", "spring", "cloth", "constraint", "rope"})
     if (const toml::table* t = firstTable(key))
       TableReader(*t, path, std::string("[[") + key + "]]")
           .failTable(std::string("a scene with velocity fields") + fieldAt +
@@ -528,6 +530,13 @@ void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
     each(t, "[[particles]]", [&](TableReader& r) { readBlock(r, s); });
   for (const auto* t : tableArray(top, "spring"))
     each(t, "[[spring]]", [&](TableReader& r) { readSpring(r, s, s.particles.size()); });
+  const std::size_t declared = s.particles.size();  // [[constraint]] indices refer to these
+  for (const auto* t : tableArray(top, "constraint"))
+    each(t, "[[constraint]]", [&](TableReader& r) { readConstraint(r, s, declared); });
+  each(subTable(top, "constraints"), "[constraints]",
+       [&](TableReader& r) { readConstraintSettings(r, s); });
+  for (const auto* t : tableArray(top, "rope"))
+    each(t, "[[rope]]", [&](TableReader& r) { readRope(r, s); });
   for (const auto* t : tableArray(top, "force"))
     each(t, "[[force]]", [&](TableReader& r) { readForce(r, s); });
   for (const auto* t : tableArray(top, "collider"))
@@ -610,6 +619,7 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
   readTables(top, path, s);
   checkFlowScene(root, path, s);
   checkCompareOnFlow(root, path, s);
+  checkConstraintIntegrators(root, path, s);
   checkTopLevel(root, top);
   checkParticleLimit(s, path);
   return s;
@@ -648,6 +658,8 @@ void validateOverrides(const SceneSpec& s) {
   if (!s.fields.empty() && !worksOnFlow(s.integrator))
     bad("--integrator: " + flowIntegratorMessage(s.integrator));
   if (const std::string problem = particleLimitProblem(s); !problem.empty()) bad(problem);
+  if (const std::string problem = constraintIntegratorProblem(s, s.integrator); !problem.empty())
+    bad("--integrator: " + problem);
 }
 
 }  // namespace partsim

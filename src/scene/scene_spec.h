@@ -99,6 +99,15 @@ struct CollisionsSpec {    // [collisions] (sim/particle_contacts.h)
   ParticleContactParams params;
 };
 
+// [[constraint]], [[rope]] and [constraints] (sim/constraints.h). Ropes are expanded by the
+// parser: their particles are appended to `particles` after the [[particle]] entries, their
+// links to `defs` (rods) or `springs`.
+struct ConstraintsSpec {
+  ConstraintParams params;
+  std::vector<ConstraintDef> defs;  // lengths resolved (a default is the initial distance)
+  int firstLine = 0;                // the first [[constraint]] or rod [[rope]] (for messages)
+};
+
 struct VideoSpec {  // [video]
   int crf = 20;
   std::string preset = "veryfast";
@@ -141,6 +150,7 @@ struct SceneSpec {
   std::vector<EmitterSpec> emitters;
   std::vector<ClothSpec> cloths;
   CollisionsSpec collisions;
+  ConstraintsSpec constraints;
 
   int frameCount() const;                 // frameCountFor(duration, fps)
   long long maxParticleEstimate() const;  // explicit + blocks + cloth + emitters' rate × lifetime

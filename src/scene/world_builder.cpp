@@ -174,6 +174,11 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec, const StopFlag* stop) {
     typeNamed(colliderTypes(), c.type, "[[collider]]").build(c, *world);
     surfaces.resize(world->colliders.size(), c.contact);  // a type may build several
   }
+  if (!spec.constraints.defs.empty()) {  // only scenes that declare constraints have them
+    auto c = std::make_unique<Constraints>(spec.constraints.defs, spec.constraints.params);
+    c->settle(world->particles);  // frame 0 on the constraints, its velocities along them
+    world->particles.setConstraints(std::move(c));
+  }
   if (spec.collisions.particles) addParticleContacts(*world, spec.collisions, surfaces);
   for (std::size_t i = 0; i < spec.emitters.size(); ++i) {
     const EmitterSpec& e = spec.emitters[i];

@@ -70,4 +70,26 @@ struct ClothParams {
   std::vector<GridCoord> pins;  // distinct grid coordinates of pinned particles
 };
 
+// Constraints (sim/constraints.h): [[constraint]], [[rope]] and [constraints].
+enum class ConstraintType : std::uint8_t { Rod, Pivot, Wire };
+inline constexpr int kConstraintTypes = 3;
+
+enum class ConstraintMethod : std::uint8_t { Lagrange, Projection };
+
+struct ConstraintDef {
+  ConstraintType type = ConstraintType::Rod;
+  std::size_t a = 0, b = 0;               // particles; b: rods only
+  std::array<double, 3> point{0, 0, 0};   // pivot: the fixed point; wire: the circle's centre
+  std::array<double, 3> normal{0, 0, 1};  // wire: unit normal of the circle's plane
+  double length = 1.0;                    // rod, pivot: the distance; wire: the radius (> 0)
+};
+
+struct ConstraintParams {
+  ConstraintMethod method = ConstraintMethod::Lagrange;
+  double ks = 100.0;         // lagrange feedback: C̈ = ... − ks C (1/s²)
+  double kd = 20.0;          // lagrange feedback: ... − kd Ċ (1/s); 2√ks is critical
+  double tolerance = 1e-10;  // lagrange: CG relative residual; projection: |C| and |Ċ| left, m, m/s
+  int maxIterations = 1000;  // CG iterations per solve, or projection sweeps per pass
+};
+
 }  // namespace partsim

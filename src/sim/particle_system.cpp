@@ -130,11 +130,12 @@ void ParticleSystem::computeForces() {
     parallel::forRange(count(), parallel::kGrainParticles,
                        [&](std::size_t b, std::size_t e) { applyContactForces(b, e, fs + 3 * b); });
   }
+  if (constraintSet_) constraintSet_->applyForces(*this);  // 4. constraint forces (lagrange)
 }
 
 void ParticleSystem::derivEval(double* out) {
   computeForces();
-  // 4. gather [v, f/m]
+  // 5. gather [v, f/m]
   const std::size_t n3 = v.size();
   parallel::copy(v.data(), n3, out);
   gatherAccelerations(out + n3);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/stop_flag.h"
+#include "sim/constraints.h"
 #include "sim/force.h"
 #include "sim/params.h"
 #include "sim/particle_state.h"
@@ -69,7 +70,13 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   // Every force is per-particle (force.h: gravity, drag, fields; no springs, no attraction):
   // each particle's derivative depends on its own state alone, so the system can be stepped
   // in independent blocks of particles (sim/fast/particle_block.h).
-  bool separable() const { return separable_; }
+  // Constraints make the particles they join depend on each other: not separable.
+  bool separable() const { return separable_ && !constraintSet_; }
+
+  // --- constraints (model; sim/constraints.h): null unless the scene declares some ---
+  void setConstraints(std::unique_ptr<Constraints> c) { constraintSet_ = std::move(c); }
+  Constraints* constraints() { return constraintSet_.get(); }
+  const Constraints* constraints() const { return constraintSet_.get(); }
 
   // --- solver interface (solvers/ode_system.h): the state is [x | v] ---
   std::size_t dim() const override { return 6 * count(); }
@@ -84,7 +91,8 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   void setTime(double time) override { t = time; }
 
   // Steps 1-3 of derivEval: clear the force accumulators f, every force object adds its
-  // part, then the contact forces of resting particles (only with contacts enabled).
+  // part, then the contact forces of resting particles (only with contacts enabled), then,
+  // with lagrange constraints, the constraint forces Jᵀλ against all of those.
   void computeForces();
   // The resting-contact forces (Witkin & Baraff's contact force and Coulomb friction, see
   // the settings above) of particles [begin, end), whose accumulators are fBlock
@@ -139,8 +147,9 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   void addFrictionDrag(const double* d, double scale, double* out) const;
 
   std::vector<std::unique_ptr<Force>> forces_;
-  std::vector<StepMatrixForce*> stepMatrix_;  // forces_[k] as a StepMatrixForce, or null
-  bool separable_ = true;                     // every force is a PerParticleForce
+  std::vector<StepMatrixForce*> stepMatrix_;    // forces_[k] as a StepMatrixForce, or null
+  bool separable_ = true;                       // every force is a PerParticleForce
+  std::unique_ptr<Constraints> constraintSet_;  // null: no constraint code runs
 
   // One implicit step's crossing constraints (scratch, empty between steps: not state).
   struct Constraint {

@@ -57,6 +57,8 @@ void World::step(double h) {
 
 void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
+  // Projection puts the particles back on their constraints; both methods measure |C|, |Ċ|.
+  if (Constraints* c = particles.constraints()) c->afterStep(particles);
   if (!collided) collide(h);
   ageAndRemove(h);
   emit(t0, h);
@@ -330,6 +332,10 @@ std::vector<EffectTiming> World::effectTimings() const {
     out.push_back({"force", f->name(), f->seconds, f->calls});
   if (flow)
     for (const auto& g : flow->fields()) out.push_back({"field", g->name(), g->seconds, g->calls});
+  if (const Constraints* c = particles.constraints())
+    out.push_back({"constraint",
+                   c->method() == ConstraintMethod::Lagrange ? "lagrange" : "projection",
+                   c->seconds, c->solves()});
   if (particleContacts)
     out.push_back(
         {"contacts", "particle contacts", particleContacts->seconds, particleContacts->contacts});
