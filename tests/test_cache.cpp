@@ -54,6 +54,7 @@ void expectSameFrame(const Frame& a, const Frame& b, const TraceRows& ra, const 
     EXPECT_TRUE(sameBits(a.trails[i].colors, b.trails[i].colors, "trail colors"));
     EXPECT_TRUE(sameBits(a.trails[i].offsets, b.trails[i].offsets, "trail offsets"));
     EXPECT_EQ(a.trails[i].width, b.trails[i].width);
+    EXPECT_EQ(a.trails[i].fade, b.trails[i].fade);
   }
   ASSERT_EQ(a.spheres.size(), b.spheres.size());
   for (std::size_t i = 0; i < a.spheres.size(); ++i) {
@@ -106,7 +107,9 @@ void handMadeFrame(Frame& f, TraceRows& r) {
   t.colors = {0.f, 0.5f, 1.f, 1.f, 0.5f, 0.f};
   t.offsets = {0, 2};
   t.width = 3.5f;
-  f.trails = {t};
+  TrailDraw lines = t;
+  lines.fade = false;  // constraint lines
+  f.trails = {t, lines};
   f.spheres = {SphereDraw{{1.f, 2.f, 3.f}, 0.75f, {0.9f, 0.8f, 0.7f}}};
   f.boxes = {BoxDraw{{-1.f, 0.f, -2.f}, {1.f, 0.5f, 3.f}, {0.2f, 0.3f, 0.4f}, 0.25f}, BoxDraw{}};
   f.planes = {
@@ -326,21 +329,21 @@ TEST_F(CacheDamage, TruncatedAndMissingFramesAreNamed) {
 
 TEST_F(CacheDamage, OtherFormatVersionsAreRejectedByVersion) {
   const fs::path c = copyCache("version");
-  // A frame file of version 3 with a consistent header checksum.
+  // A frame file of version 4 with a consistent header checksum.
   const fs::path f = c / "frame_00003.state";
   std::string b = readFile(f);
-  b[8] = 3;
+  b[8] = 4;
   const auto sum =
       static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(b.data()), 56));
   std::memcpy(&b[56], &sum, 4);
   std::ofstream(f, std::ios::binary | std::ios::trunc) << b;
-  expectRejected(c, f.string() + ": frame-cache format version 3, this partsim reads version 2");
-  // A manifest of version 3.
+  expectRejected(c, f.string() + ": frame-cache format version 4, this partsim reads version 3");
+  // A manifest of version 4.
   const fs::path c2 = copyCache("version_manifest");
   std::string m = readFile(c2 / "manifest");
-  m.replace(0, std::string("partsim-frame-cache 2").size(), "partsim-frame-cache 3");
+  m.replace(0, std::string("partsim-frame-cache 3").size(), "partsim-frame-cache 4");
   writeFile(c2 / "manifest", m);
-  expectRejected(c2, (c2 / "manifest").string() + ": frame-cache format version 3");
+  expectRejected(c2, (c2 / "manifest").string() + ": frame-cache format version 4");
 }
 
 TEST_F(CacheDamage, AnotherSceneOrSettingOrCacheIsAMismatch) {

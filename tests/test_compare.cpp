@@ -591,9 +591,13 @@ TEST(CompareCli, EveryShippedSceneComparesWithItsDefaultIntegrators) {
     ASSERT_EQ(r.status, 0) << name << "\n" << r.out;
     const auto rows = readCsv(out / "compare.csv");
     EXPECT_EQ(probeVideo((out / (name + "-compare.mp4")).string()).frames, 2) << name;
-    // Velocity-field scenes get the four first-order methods, others six, orbit-compare its
-    // [compare] lanes' three.
-    const std::size_t tiles = name == "flowfield" ? 4 : name == "orbit-compare" ? 3 : 6;
+    // Velocity-field scenes get the four first-order methods, others six (five with lagrange
+    // constraints: not implicit-euler), orbit-compare its [compare] lanes' three.
+    const bool lagrange = !parseScene(e.path().string()).constraints.defs.empty();
+    const std::size_t tiles = name == "flowfield"       ? 4
+                              : name == "orbit-compare" ? 3
+                              : lagrange                ? 5
+                                                        : 6;
     EXPECT_EQ(rows.size(), 2 * tiles) << name;
   }
   EXPECT_GE(scenes, 7);

@@ -361,3 +361,38 @@ TEST(Constraints, PinnedRopeOfRodsHangsStraightDown) {
   EXPECT_NEAR(end[1], 1.0, 1e-3);
   EXPECT_LT(w->particles.constraints()->violation(w->particles), 1e-6);
 }
+
+// The frame draws each constraint as an opaque line: a rod between its particles, a pivot from
+// its point, a wire as a closed circle of its radius in its plane; show = false draws none.
+TEST(Constraints, ConstraintsAreDrawnAsOpaqueLines) {
+  const std::string scene = kHead +
+                            "[[particle]]\nposition = [1.0, 2.0, 0.0]\n"
+                            "[[particle]]\nposition = [2.0, 2.0, 0.0]\n"
+                            "[[particle]]\nposition = [0.0, 0.5, 0.0]\n"
+                            "[[constraint]]\ntype = \"pivot\"\na = 0\npoint = [0.0, 2.0, 0.0]\n"
+                            "[[constraint]]\ntype = \"rod\"\na = 0\nb = 1\n"
+                            "[[constraint]]\ntype = \"wire\"\na = 2\ncenter = [0.0, 1.0, 0.0]\n"
+                            "normal = [0.0, 1.0, 0.0]\n";
+  auto w = worldOf(scene);
+  Frame f;
+  w->fillFrame(f);
+  ASSERT_EQ(f.trails.size(), 1u);
+  const TrailDraw& t = f.trails[0];
+  EXPECT_FALSE(t.fade);
+  ASSERT_EQ(t.offsets.size(), 4u);
+  EXPECT_EQ(t.offsets[1], 2u);  // pivot: point, then particle 0
+  EXPECT_EQ(t.offsets[2], 4u);  // rod: particle 1, then particle 0
+  EXPECT_FLOAT_EQ(t.points[0], 0.0f);
+  EXPECT_FLOAT_EQ(t.points[3], 1.0f);
+  EXPECT_FLOAT_EQ(t.points[6], 2.0f);
+  for (std::uint32_t i = t.offsets[2]; i < t.offsets[3]; ++i) {  // the wire: radius 0.5 at y = 1
+    const float* p = &t.points[3 * i];
+    EXPECT_NEAR(std::hypot(p[0], p[2]), 0.5f, 1e-6f);
+    EXPECT_NEAR(p[1], 1.0f, 1e-6f);
+  }
+  for (std::uint32_t k = 0; k < 3; ++k)  // closed
+    EXPECT_NEAR(t.points[3 * t.offsets[2] + k], t.points[3 * (t.offsets[3] - 1) + k], 1e-6f);
+  auto hidden = worldOf(scene + "[constraints]\nshow = false\n");
+  hidden->fillFrame(f);
+  EXPECT_TRUE(f.trails.empty());
+}

@@ -229,8 +229,13 @@ SceneSpec loadCompareScene(const CompareOptions& o, double& sceneAspect) {
 std::vector<std::string> tileIntegrators(const CompareOptions& o, const SceneSpec& spec) {
   if (!o.integrators.empty()) return parseIntegrators(o.integrators);
   if (!spec.compareIntegrators.empty()) return spec.compareIntegrators;
-  // Velocity-field scenes are first order: only the generic methods apply.
-  return spec.fields.empty() ? defaultIntegrators() : firstOrderIntegratorNames();
+  // Velocity-field scenes are first order: only the generic methods apply. Lagrange
+  // constraints leave out the methods that cannot keep them (implicit-euler).
+  if (!spec.fields.empty()) return firstOrderIntegratorNames();
+  std::vector<std::string> names;
+  for (const std::string& n : defaultIntegrators())
+    if (constraintIntegratorProblem(spec, n).empty()) names.push_back(n);
+  return names;
 }
 
 TileGrid layoutGrid(const SceneSpec& spec, std::size_t tiles, double sceneAspect) {

@@ -27,6 +27,7 @@ struct TrailDraw {
   std::vector<float> colors;           // rgb per point
   std::vector<std::uint32_t> offsets;  // trails + 1 entries, offsets[0] = 0
   float width = 2.0f;                  // pixels at 720 rows (scaled with the image height)
+  bool fade = true;                    // false: opaque along the whole line (rods, wires)
 };
 
 struct SphereDraw {

@@ -341,6 +341,7 @@ void encodeFrame(const Frame& f, const TraceRows& r, std::uint64_t key, std::str
     w.array(t.colors);
     w.array(t.offsets);
     w.scalar<float>(t.width);
+    w.scalar<std::uint8_t>(t.fade ? 1 : 0);
   }
   w.scalar<std::uint32_t>(static_cast<std::uint32_t>(f.spheres.size()));
   for (const SphereDraw& s : f.spheres) {
@@ -433,12 +434,13 @@ void decodeFrame(const std::string& bytes, const std::string& name, Frame& f, Tr
     in.fixed(m.frontColor);
     in.fixed(m.backColor);
   }
-  f.trails.resize(in.count(8 * 3 + 4));
+  f.trails.resize(in.count(8 * 3 + 4 + 1));
   for (TrailDraw& t : f.trails) {
     in.array(t.points);
     in.array(t.colors);
     in.array(t.offsets);
     t.width = in.scalar<float>();
+    t.fade = in.scalar<std::uint8_t>() != 0;
   }
   f.spheres.resize(in.count(7 * 4));
   for (SphereDraw& s : f.spheres) {

@@ -33,7 +33,8 @@
 namespace partsim {
 
 // 2: the frame's shown boxes and planes (Frame::boxes, Frame::planes) after its spheres.
-inline constexpr int kFrameCacheFormat = 2;
+// 3: each trail layer's `fade` flag after its width (constraint lines are opaque).
+inline constexpr int kFrameCacheFormat = 3;
 
 struct CacheManifest {
   int format = kFrameCacheFormat;

@@ -87,7 +87,8 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
         c[0] = t.colors[3 * i];
         c[1] = t.colors[3 * i + 1];
         c[2] = t.colors[3 * i + 2];
-        c[3] = static_cast<float>(i - a) / last;  // 0 at the oldest point, 1 at the newest
+        // 0 at the oldest point, 1 at the newest; lines that are not paths stay opaque
+        c[3] = t.fade ? static_cast<float>(i - a) / last : 1.0f;
       }
       if (b < a + 2) continue;  // a single point has no segment
       const auto first = static_cast<std::uint32_t>(base + a);

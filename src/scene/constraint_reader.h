@@ -24,7 +24,5 @@ void readRope(TableReader& r, SceneSpec& s);
 // (not implicit-euler), in [solver] and in every [compare] lane.
 void checkConstraintIntegrators(const toml::table& root, const std::string& path,
                                 const SceneSpec& s);
-// The problem with integrator `name` for the scene's constraints, or "" (validateOverrides).
-std::string constraintIntegratorProblem(const SceneSpec& s, const std::string& name);
 
 }  // namespace partsim

@@ -106,6 +106,7 @@ struct ConstraintsSpec {
   ConstraintParams params;
   std::vector<ConstraintDef> defs;  // lengths resolved (a default is the initial distance)
   int firstLine = 0;                // the first [[constraint]] or rod [[rope]] (for messages)
+  bool show = true;                 // draw them as lines
 };
 
 struct VideoSpec {  // [video]
@@ -171,6 +172,10 @@ long long frameCountFor(double duration, int fps);
 SceneSpec parseScene(const std::string& path);
 // Same, from text (the path is used in messages only).
 SceneSpec parseSceneText(const std::string& text, const std::string& path);
+
+// Why integrator `name` cannot run the scene's constraints (lagrange under implicit-euler), or
+// "" when it can.
+std::string constraintIntegratorProblem(const SceneSpec& spec, const std::string& name);
 
 // Re-checks what command-line overrides can change; throws InputError naming `origin`.
 void validateOverrides(const SceneSpec& spec);

@@ -178,6 +178,7 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec, const StopFlag* stop) {
     auto c = std::make_unique<Constraints>(spec.constraints.defs, spec.constraints.params);
     c->settle(world->particles);  // frame 0 on the constraints, its velocities along them
     world->particles.setConstraints(std::move(c));
+    world->showConstraints = spec.constraints.show;
   }
   if (spec.collisions.particles) addParticleContacts(*world, spec.collisions, surfaces);
   for (std::size_t i = 0; i < spec.emitters.size(); ++i) {

@@ -273,6 +273,7 @@ void World::fillFrame(Frame& frame) {
     trails->fill(ps, frame.colors, frame.trails.back());
     frame.trails.back().width = trailWidth;
   }
+  if (showConstraints && particles.constraints()) exportConstraints(frame);
   frame.spheres.assign(shownSpheres.begin(), shownSpheres.end());
   frame.boxes.assign(shownBoxes.begin(), shownBoxes.end());
   frame.planes.assign(shownPlanes.begin(), shownPlanes.end());
@@ -320,6 +321,49 @@ void World::exportCloth(Frame& frame) const {
   frame.positions.resize(3 * out);
   frame.colors.resize(3 * out);
   frame.radii.resize(out);
+}
+
+void World::exportConstraints(Frame& frame) const {
+  TrailDraw lines;
+  lines.fade = false;
+  lines.width = 2.5f;
+  lines.offsets.push_back(0);
+  const auto point = [&](const double* p, std::array<float, 3> rgb) {
+    for (int k = 0; k < 3; ++k) lines.points.push_back(static_cast<float>(p[k]));
+    lines.colors.insert(lines.colors.end(), rgb.begin(), rgb.end());
+  };
+  const auto close = [&] {
+    lines.offsets.push_back(static_cast<std::uint32_t>(lines.points.size() / 3));
+  };
+  const std::array<float, 3> rod{0.85f, 0.85f, 0.9f}, wire{0.55f, 0.75f, 1.0f};
+  const double* x = particles.x.data();
+  for (const ConstraintDef& c : particles.constraints()->defs()) {
+    if (c.type == ConstraintType::Wire) {
+      // e1, e2: an orthonormal basis of the circle's plane (n × a non-parallel axis).
+      const auto& n = c.normal;
+      const std::array<double, 3> axis =
+          std::abs(n[0]) < 0.9 ? std::array<double, 3>{1, 0, 0} : std::array<double, 3>{0, 1, 0};
+      std::array<double, 3> e1{n[1] * axis[2] - n[2] * axis[1], n[2] * axis[0] - n[0] * axis[2],
+                               n[0] * axis[1] - n[1] * axis[0]};
+      const double len = std::hypot(e1[0], e1[1], e1[2]);
+      for (double& e : e1) e /= len;
+      const std::array<double, 3> e2{n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2],
+                                     n[0] * e1[1] - n[1] * e1[0]};
+      constexpr int kSegments = 64;
+      for (int s = 0; s <= kSegments; ++s) {
+        const double a = 2.0 * 3.141592653589793 * s / kSegments;
+        double p[3];
+        for (int k = 0; k < 3; ++k)
+          p[k] = c.point[k] + c.length * (std::cos(a) * e1[k] + std::sin(a) * e2[k]);
+        point(p, wire);
+      }
+    } else {
+      point(c.type == ConstraintType::Rod ? &x[3 * c.b] : c.point.data(), rod);
+      point(&x[3 * c.a], rod);
+    }
+    close();
+  }
+  frame.trails.push_back(std::move(lines));
 }
 
 std::vector<EffectTiming> World::effectTimings() const {

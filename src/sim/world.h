@@ -48,6 +48,9 @@ class World {
   // springs and cloth meshes may refer to them by index.
   std::size_t permanent = 0;
   std::unique_ptr<TrailHistory> trails;  // only when the scene asks for trails
+  // Draw the constraints (rods, pivots' strings, wires) as opaque lines, a trail layer of
+  // their own (only in scenes with constraints; [constraints] show).
+  bool showConstraints = true;
   float trailWidth = 2.0f;
   std::unique_ptr<Integrator> integrator;
   // Set when the scene declares [collisions] particles = true: every particle is a solid
@@ -136,6 +139,8 @@ class World {
   // The cloth meshes; removes from the sphere list the particles of cloths drawn as a
   // mesh only (the other particles keep their order).
   void exportCloth(Frame& frame) const;
+  // The constraints as lines: rods x_a–x_b, pivots point–x_a, wires as circles of 64 segments.
+  void exportConstraints(Frame& frame) const;
 
   long long steps_ = 0;
   double lastStep_ = 0.0;  // the step last taken, for the guard's message
