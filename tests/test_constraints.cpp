@@ -190,7 +190,8 @@ TEST(Constraints, BeadOnAVerticalWireStaysOnItAndKeepsItsEnergy) {
 
 // Drift: under symplectic Euler the pendulum's |C| grows without feedback (ks = kd = 0): the
 // step leaves it off by about h² v² / (2L) each time, and nothing brings it back. With the
-// default feedback it stays near the balance of that push and the ks C pull, v² / (2 L ks).
+// default feedback (ks = 100, kd = 20) it stays near the balance of that drift, a rate of
+// h v² / (2L), and the feedback: ks C = kd h v² / (2L).
 TEST(Constraints, WithoutFeedbackTheDriftGrowsWithItItStaysBounded) {
   const double h = 1e-3;
   auto loose = worldOf(pendulumScene("symplectic-euler", h, "[constraints]\nks = 0\nkd = 0\n"));
@@ -212,7 +213,7 @@ TEST(Constraints, WithoutFeedbackTheDriftGrowsWithItItStaysBounded) {
   EXPECT_GT(l[2], l[1]);
   EXPECT_LT(k[3], 1.5 * k[0]);  // bounded
   EXPECT_LT(k[3], 0.02 * l[3]);
-  EXPECT_LT(k[3], 2.0 * 2.0 * kG / (2.0 * 100.0));  // v² / (2 L ks), v² <= 2 g L, twice over
+  EXPECT_LT(k[3], 2.0 * 20.0 * h * 2.0 * kG / (2.0 * 100.0));  // twice that, v² <= 2 g L
 }
 
 // Projection under symplectic Euler: positions and velocities back on the constraints after

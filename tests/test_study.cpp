@@ -19,8 +19,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kProblems = {"oscillator", "damped-spring", "drag",
-                                            "orbit",      "stiff-chain",   "cloth-drape"};
+const std::vector<std::string> kProblems = {"oscillator",
+                                            "damped-spring",
+                                            "drag",
+                                            "orbit",
+                                            "stiff-chain",
+                                            "cloth-drape",
+                                            "pendulum-lagrange",
+                                            "pendulum-projection",
+                                            "pendulum-spring-1e4",
+                                            "pendulum-spring-1e6",
+                                            "bead-lagrange",
+                                            "bead-projection",
+                                            "double-pendulum"};
 
 struct Row {
   std::string problem, integrator;

@@ -148,6 +148,37 @@ std::shared_ptr<Positions> fineReference(const std::function<void(World&)>& buil
   return ref;
 }
 
+// The constrained problems (sim/constraints.h), info[6 ..]: the pendulum from 90° against its
+// closed form under each method and as a stiff spring (the penalty alternative), the bead's
+// distance off its wire, the double pendulum's energy.
+void addConstraintProblems(std::vector<Problem>& p, const std::vector<StudyProblemInfo>& info) {
+  using reference::buildBead;
+  using reference::buildDoublePendulum;
+  using reference::buildPendulum;
+  const auto pendulum = [](const World& w, long long) {
+    return Sample{reference::pendulumError(w.particles), -1.0};
+  };
+  const auto offWire = [](const World& w, long long) {
+    return Sample{reference::beadOffWire(w.particles), -1.0};
+  };
+  constexpr auto kLagrange = ConstraintMethod::Lagrange, kProjection = ConstraintMethod::Projection;
+  std::size_t i = 6;
+  p.push_back(
+      {info[i++], 2.4, 1.2, 0.04, [=](World& w) { buildPendulum(w, kLagrange); }, pendulum});
+  p.push_back(
+      {info[i++], 2.4, 1.2, 0.04, [=](World& w) { buildPendulum(w, kProjection); }, pendulum});
+  for (double ks : {1e4, 1e6})
+    p.push_back(
+        {info[i++], 2.4, 1.2, 0.04, [=](World& w) { buildPendulum(w, kLagrange, ks); }, pendulum});
+  for (ConstraintMethod m : {kLagrange, kProjection})
+    p.push_back({info[i++], 10.0, 2.0, 0.04, [=](World& w) { buildBead(w, m); }, offWire, true});
+  p.push_back({info[i++], 10.0, 2.0, 0.04, [=](World& w) { buildDoublePendulum(w, kLagrange); },
+               [](const World& w, long long) {  // the rods' largest |C|; the energy drift too
+                 return Sample{w.particles.constraints()->violation(w.particles), -1.0};
+               },
+               true});
+}
+
 std::vector<Problem> makeProblems(bool quick) {
   std::vector<Problem> p;
   const auto& info = studyProblems();
@@ -179,6 +210,7 @@ std::vector<Problem> makeProblems(bool quick) {
        }});
   p.back().reference = clothInfo;
   p.back().tolerances = {1e-1, 1e-3, 1e-5, 1e-7, 1e-9};
+  addConstraintProblems(p, info);
   for (std::size_t i = 0; i < p.size(); ++i) p[i].reference.problem = info[i].name;
   return p;
 }
@@ -286,6 +318,27 @@ const std::vector<StudyProblemInfo>& studyProblems() {
        "2 N/m) held by two corners, falling and swinging under gravity with air drag",
        "max over the run of the RMS over the nodes of |x - x_ref| (m; the Markdown also gives "
        "the largest node distance); reference: rk4 at h = 1.25e-5 s"},
+      {"pendulum-lagrange",
+       "pendulum (m = 1, L = 1, g = 9.81) released from 90°, a pivot constraint kept by Lagrange "
+       "multipliers (ks = 100, kd = 20); period 2.367842 s",
+       "max over the run of |x - x(t)| vs the closed form θ = 2 arcsin(k sn(K - ωt | k)) (m)"},
+      {"pendulum-projection", "the pendulum, its constraint kept by projection after each step",
+       "max over the run of |x - x(t)| vs the closed form (m)"},
+      {"pendulum-spring-1e4",
+       "the pendulum on a stiff spring ks = 1e4 N/m instead of a constraint (the penalty method)",
+       "max over the run of |x - x(t)| vs the closed form (m)"},
+      {"pendulum-spring-1e6", "the pendulum on a spring ks = 1e6 N/m",
+       "max over the run of |x - x(t)| vs the closed form (m)"},
+      {"bead-lagrange",
+       "bead (m = 0.1) on a vertical circular wire of radius 0.8 released from 90°, Lagrange "
+       "multipliers (E0 = m g R above the wire's lowest point)",
+       "max over the run of the distance off the wire (m); energy drift = max |E - E0| / |E0|"},
+      {"bead-projection", "the bead on its wire, kept by projection",
+       "max over the run of the distance off the wire (m); energy drift = max |E - E0| / |E0|"},
+      {"double-pendulum",
+       "double pendulum (two m = 1 on rods of 1 m) released from the horizontal (chaotic), "
+       "Lagrange multipliers (E0 = 39.24 J above the hanging rest state)",
+       "max over the run of the rods' |C| (m); energy drift = max |E - E0| / |E0|"},
   };
   return p;
 }

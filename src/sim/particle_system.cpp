@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/error.h"
 #include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "sim/collider.h"
@@ -274,6 +275,12 @@ inline void ParticleSystem::applyFriction(std::size_t i, double* fi, double limi
 }
 
 void ParticleSystem::forceEval(double* out) {
+  // The scene parser refuses lagrange constraints under implicit-euler; a World built by hand
+  // must not run them silently without their forces either.
+  if (constraintSet_ && constraintSet_->method() == ConstraintMethod::Lagrange)
+    throw InputError(
+        "implicit-euler cannot keep lagrange constraints (they are solved in "
+        "derivEval); use method projection or an explicit integrator");
   // computeForces(), with the friction drags of the sliding and sticking particles recorded
   // for the implicit solve (the only user of them).
   parallel::fill(f.data(), f.size(), 0.0);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sim/constraints.h"
 #include "sim/forces/attraction.h"
 #include "sim/forces/spring.h"
 #include "sim/forces/unary.h"
@@ -72,6 +73,105 @@ void buildOrbit(World& w) {
 
 double orbitRadiusError(const ParticleSystem& ps) {
   return std::abs(std::hypot(ps.x[3], ps.x[4], ps.x[5]) - 1.0);
+}
+
+namespace {
+constexpr double kPendulumG = 9.81, kPendulumLength = 1.0, kBeadRadius = 0.8;
+
+ParticleInit at(double x, double y, double mass) {
+  ParticleInit p;
+  p.x[0] = x;
+  p.x[1] = y;
+  p.mass = mass;
+  return p;
+}
+
+void addConstraints(World& w, std::vector<ConstraintDef> defs, ConstraintMethod method) {
+  ConstraintParams params;
+  params.method = method;
+  w.particles.setConstraints(std::make_unique<Constraints>(std::move(defs), params));
+}
+
+ConstraintDef pivotAtOrigin(std::size_t a, double length, ConstraintType type) {
+  ConstraintDef c;
+  c.type = type;
+  c.a = a;
+  c.length = length;
+  return c;
+}
+}  // namespace
+
+double jacobiSn(double u, double k) {
+  double a[16], c[16];
+  a[0] = 1.0;
+  double b = std::sqrt(1.0 - k * k);
+  c[0] = k;
+  int n = 0;
+  while (n < 15 && std::abs(c[n]) > 1e-16) {
+    a[n + 1] = 0.5 * (a[n] + b);
+    c[n + 1] = 0.5 * (a[n] - b);
+    b = std::sqrt(a[n] * b);
+    ++n;
+  }
+  double phi = std::ldexp(1.0, n) * a[n] * u;
+  for (int i = n; i > 0; --i) phi = 0.5 * (phi + std::asin(c[i] / a[i] * std::sin(phi)));
+  return std::sin(phi);
+}
+
+void buildPendulum(World& w, ConstraintMethod method, double ks) {
+  w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -kPendulumG, 0}));
+  if (ks > 0.0) {
+    ParticleInit pivot;
+    pivot.pinned = true;
+    w.particles.add(at(kPendulumLength, 0.0, 1.0));
+    w.particles.add(pivot);
+    w.particles.addForce(
+        std::make_unique<DampedSprings>(std::vector<SpringDef>{{0, 1, ks, 0.0, kPendulumLength}}));
+    return;
+  }
+  w.particles.add(at(kPendulumLength, 0.0, 1.0));
+  addConstraints(w, {pivotAtOrigin(0, kPendulumLength, ConstraintType::Pivot)}, method);
+}
+
+double pendulumError(const ParticleSystem& ps) {
+  const double k = std::sin(0.25 * 3.141592653589793);
+  const double omega = std::sqrt(kPendulumG / kPendulumLength);
+  double a = 1.0, b = std::sqrt(1.0 - k * k);  // K(k) = π / (2 AGM(1, √(1 − k²)))
+  for (int i = 0; i < 8; ++i) {
+    const double mean = 0.5 * (a + b);
+    b = std::sqrt(a * b);
+    a = mean;
+  }
+  const double quarter = 3.141592653589793 / (2.0 * a);
+  const double theta = 2.0 * std::asin(k * jacobiSn(quarter - omega * ps.t, k));
+  const double* x = ps.x.data();
+  return std::hypot(x[0] - kPendulumLength * std::sin(theta),
+                    x[1] + kPendulumLength * std::cos(theta), x[2]);
+}
+
+void buildBead(World& w, ConstraintMethod method) {
+  w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -kPendulumG, 0}));
+  w.particles.add(at(kBeadRadius, kBeadRadius, 0.1));
+  ConstraintDef wire = pivotAtOrigin(0, kBeadRadius, ConstraintType::Wire);  // normal z
+  wire.point[1] = kBeadRadius;
+  addConstraints(w, {wire}, method);
+}
+
+double beadOffWire(const ParticleSystem& ps) {
+  const double* x = ps.x.data();
+  return std::max(std::abs(std::hypot(x[0], x[1] - kBeadRadius, x[2]) - kBeadRadius),
+                  std::abs(x[2]));
+}
+
+void buildDoublePendulum(World& w, ConstraintMethod method) {
+  w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -kPendulumG, 0}));
+  w.particles.add(at(1.0, 2.0, 1.0));
+  w.particles.add(at(2.0, 2.0, 1.0));
+  ConstraintDef pivot = pivotAtOrigin(0, 1.0, ConstraintType::Pivot);
+  pivot.point[1] = 2.0;
+  ConstraintDef rod = pivotAtOrigin(0, 1.0, ConstraintType::Rod);
+  rod.b = 1;
+  addConstraints(w, {pivot, rod}, method);
 }
 
 }  // namespace partsim::reference

@@ -27,4 +27,24 @@ constexpr double kOrbitK = 39.47841760435743, kOrbitPeriod = 1.0;
 void buildOrbit(World& w);
 double orbitRadiusError(const ParticleSystem& ps);  // | |x_planet| − 1 |
 
+// Pendulum released at rest from 90°: a particle (m = 1) held at distance L = 1 from the pivot
+// (0, 0, 0) under g = 9.81, starting at (L, 0, 0). Held by a "pivot" constraint (`method`), or,
+// with ks > 0, by a stiff spring of rest length L instead (the penalty alternative). Closed
+// form (Jacobi's sn): θ(t) = 2 arcsin(k sn(K − ω t | k)), k = sin 45°, ω = √(g/L); period
+// 4 K / ω = 2.367842 s.
+void buildPendulum(World& w, ConstraintMethod method, double ks = 0.0);
+double pendulumError(const ParticleSystem& ps);  // |x − x(t)| (m)
+// Jacobi's elliptic sine sn(u | k) (descending Landen / AGM, Abramowitz & Stegun 16.4).
+double jacobiSn(double u, double k);
+
+// Bead (m = 0.1) on a vertical circular wire of radius R = 0.8 about (0, R, 0), normal z (its
+// lowest point at y = 0, so E = m g R is the swing's energy), released at rest from 90°: max
+// off the wire (|C| of its two rows, m).
+void buildBead(World& w, ConstraintMethod method);
+double beadOffWire(const ParticleSystem& ps);
+
+// Double pendulum: two particles (m = 1) on rods of 1 m from the pivot (0, 2, 0) (hanging, the
+// lower one at y = 0), both horizontal at rest at the start (chaotic): energy is the invariant.
+void buildDoublePendulum(World& w, ConstraintMethod method);
+
 }  // namespace partsim::reference
