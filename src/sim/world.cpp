@@ -212,6 +212,16 @@ std::string World::instabilityMessage(std::size_t i, bool finite) const {
     msg << (first ? "" : ", ") << why;
     first = false;
   }
+  const Constraints* held = ps.constraints();
+  if (held && std::none_of(held->defs().begin(), held->defs().end(), [&](const ConstraintDef& d) {
+        return d.a == i || (d.type == ConstraintType::Rod && d.b == i);
+      }))
+    held = nullptr;  // not on any constraint
+  if (const Constraints* c = held) {
+    msg << (first ? "" : ", ") << "constraints ("
+        << (c->method() == ConstraintMethod::Lagrange ? "lagrange" : "projection") << ")";
+    first = false;
+  }
   if (flow)
     for (std::size_t k = 0; k < flow->fields().size(); ++k)
       msg << (k || !first ? ", " : "") << "field " << flow->fields()[k]->name();
@@ -219,6 +229,10 @@ std::string World::instabilityMessage(std::size_t i, bool finite) const {
   if (initial) {
     msg << ". Hint: the scene gives it this state; check its position and velocity, or raise "
            "[solver] max_speed.";
+  } else if (ps.constraints() && ps.constraints()->method() == ConstraintMethod::Lagrange) {
+    msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
+        << " s. Hint: use a smaller dt (fast, light particles between taut rods need one), or "
+           "[constraints] method = \"projection\".";
   } else {
     msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
         << " s. Hint: use a smaller dt, or integrator = \"implicit-euler\" for stiff springs.";
