@@ -397,3 +397,33 @@ TEST(Constraints, ConstraintsAreDrawnAsOpaqueLines) {
   hidden->fillFrame(f);
   EXPECT_TRUE(f.trails.empty());
 }
+
+// The run summary: per declared type its count and the largest |C| and |Ċ| over the run (as
+// Constraints::stats records them after every step), then the solver's iterations.
+TEST(Constraints, RunSummaryListsEachTypesLargestViolationAndTheIterations) {
+  auto w = worldOf(doublePendulumScene("rk4", 1e-3));
+  double worstRod = 0.0;
+  for (int i = 0; i < 500; ++i) {
+    w->step(1e-3);
+    worstRod = std::max(worstRod, w->particles.constraints()->violation(w->particles, 0));
+  }
+  const Constraints& c = *w->particles.constraints();
+  EXPECT_EQ(c.stats()[0].count, 1u);  // rod
+  EXPECT_EQ(c.stats()[1].count, 1u);  // pivot
+  EXPECT_EQ(c.stats()[2].count, 0u);  // wire
+  EXPECT_EQ(c.stats()[0].maxC, worstRod);
+  EXPECT_GT(c.stats()[0].maxCdot, 0.0);
+  EXPECT_EQ(c.solves(), 4 * 500);    // rk4: four derivEvals per step, one solve each
+  EXPECT_LE(c.mostIterations(), 2);  // two rows: CG is exact in two iterations
+  const auto lines = c.summaryLines();
+  ASSERT_EQ(lines.size(), 3u);  // rod, pivot (no wire), then the solver
+  EXPECT_EQ(lines[0].rfind("rod x1: max |C| ", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[1].rfind("pivot x1: max |C| ", 0), 0u) << lines[1];
+  EXPECT_EQ(lines[2].rfind("lagrange (CG): 2000 solves, ", 0), 0u) << lines[2];
+  const testutil::CliResult r =
+      testutil::run("simulate -q --duration 0.5 " + testutil::scenePath("pendulum"));
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_CONTAINS(r.out, "constraints rod x1: max |C| ");
+  EXPECT_CONTAINS(r.out, "constraints pivot x2: max |C| ");
+  EXPECT_CONTAINS(r.out, "constraints lagrange (CG): ");
+}
