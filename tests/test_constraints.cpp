@@ -16,6 +16,7 @@
 #include "test_helpers.h"
 
 using namespace partsim;
+using testutil::docSection;
 using testutil::errorOf;
 using testutil::kHead;
 using testutil::worldOf;
@@ -426,4 +427,41 @@ TEST(Constraints, RunSummaryListsEachTypesLargestViolationAndTheIterations) {
   EXPECT_CONTAINS(r.out, "constraints rod x1: max |C| ");
   EXPECT_CONTAINS(r.out, "constraints pivot x2: max |C| ");
   EXPECT_CONTAINS(r.out, "constraints lagrange (CG): ");
+}
+
+// Every key the three tables read is documented in their sections, and a table giving all of
+// them parses (none is refused as unknown).
+TEST(ConstraintScene, EveryKeyIsDocumentedAndAccepted) {
+  const std::string constraint = docSection("## `[[constraint]]`");
+  const std::string settings = docSection("## `[constraints]`");
+  const std::string rope = docSection("## `[[rope]]`");
+  for (const char* key : {"a", "b", "length", "point", "center", "normal", "radius"})
+    EXPECT_CONTAINS(constraint, std::string("`") + key);
+  for (const char* key : {"method", "ks", "kd", "tolerance", "max_iterations", "show"})
+    EXPECT_CONTAINS(settings, std::string("| `") + key + "`");
+  for (const char* key : {"start", "end", "count", "mass", "end_mass", "radius", "color", "link",
+                          "ks", "kd", "pin_start", "pin_end"})
+    EXPECT_CONTAINS(rope, std::string("`") + key + "`");
+  for (const char* type : {"rod", "pivot", "wire"})
+    EXPECT_CONTAINS(constraint, std::string("| `\"") + type + "\"` |");
+  const SceneSpec s = parseSceneText(
+      kHead +
+          "[[particle]]\nposition = [1.0, 0.0, 0.0]\n[[particle]]\n"
+          "[[constraint]]\ntype = \"rod\"\na = 0\nb = 1\nlength = 2.0\n"
+          "[[constraint]]\ntype = \"pivot\"\na = 1\npoint = [0.0, 1.0, 0.0]\nlength = 0.5\n"
+          "[[constraint]]\ntype = \"wire\"\na = 0\ncenter = [0.0, 0.0, 0.0]\n"
+          "normal = [0.0, 1.0, 0.0]\nradius = 1.0\n"
+          "[constraints]\nmethod = \"projection\"\nks = 1.0\nkd = 2.0\ntolerance = 1e-8\n"
+          "max_iterations = 50\nshow = false\n"
+          "[[rope]]\nstart = [0.0, 0.0, 0.0]\nend = [1.0, 0.0, 0.0]\ncount = 3\nmass = 1.0\n"
+          "end_mass = 2.0\nradius = 0.1\ncolor = [1.0, 1.0, 1.0]\nlink = \"spring\"\nks = 5.0\n"
+          "kd = 0.1\npin_start = true\npin_end = false\n",
+      "ok.toml");
+  EXPECT_EQ(s.constraints.defs.size(), 3u);
+  EXPECT_EQ(s.constraints.params.method, ConstraintMethod::Projection);
+  EXPECT_EQ(s.constraints.params.maxIterations, 50);
+  EXPECT_DOUBLE_EQ(s.constraints.params.tolerance, 1e-8);
+  EXPECT_FALSE(s.constraints.show);
+  EXPECT_DOUBLE_EQ(s.constraints.defs[0].length, 2.0);
+  EXPECT_DOUBLE_EQ(s.constraints.defs[1].length, 0.5);
 }

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <memory>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "core/error.h"
@@ -67,6 +68,21 @@ inline std::string scenePath(const std::string& name) {
 inline std::string readFile(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The part of docs/scene-format.md from the line `heading` to the next "## " heading.
+inline std::string docSection(const std::string& heading) {
+  std::istringstream in(readFile(std::string(PARTSIM_SOURCE_DIR) + "/docs/scene-format.md"));
+  std::string line, section;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("## ", 0) == 0) {
+      if (inside) break;
+      inside = line.rfind(heading, 0) == 0;
+    }
+    if (inside) section += line + "\n";
+  }
+  return section;
 }
 
 inline std::set<std::string> listDir(const std::filesystem::path& dir) {

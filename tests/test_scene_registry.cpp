@@ -14,6 +14,7 @@
 #include "test_helpers.h"
 
 using namespace partsim;
+using testutil::docSection;
 using testutil::errorOf;
 using testutil::kHead;
 using testutil::worldOf;
@@ -24,22 +25,6 @@ std::string joined(const std::vector<std::string>& names) {
   std::string s;
   for (const auto& n : names) s += (s.empty() ? "" : " | ") + n;
   return s;
-}
-
-// The part of docs/scene-format.md from the line `heading` to the next "## " heading.
-std::string docSection(const std::string& heading) {
-  std::istringstream in(
-      testutil::readFile(std::string(PARTSIM_SOURCE_DIR) + "/docs/scene-format.md"));
-  std::string line, section;
-  bool inside = false;
-  while (std::getline(in, line)) {
-    if (line.rfind("## ", 0) == 0) {
-      if (inside) break;
-      inside = line.rfind(heading, 0) == 0;
-    }
-    if (inside) section += line + "\n";
-  }
-  return section;
 }
 
 // The row of the section's type table for `name`: the line that starts | `"name"` |.
