@@ -420,13 +420,17 @@ TEST(Constraints, RunSummaryListsEachTypesLargestViolationAndTheIterations) {
   ASSERT_EQ(lines.size(), 3u);  // rod, pivot (no wire), then the solver
   EXPECT_EQ(lines[0].rfind("rod x1: max |C| ", 0), 0u) << lines[0];
   EXPECT_EQ(lines[1].rfind("pivot x1: max |C| ", 0), 0u) << lines[1];
-  EXPECT_EQ(lines[2].rfind("lagrange (CG): 2000 solves, ", 0), 0u) << lines[2];
+  EXPECT_EQ(lines[2], "lagrange (direct): 2000 solves, linear time (a forest)");
   const testutil::CliResult r =
       testutil::run("simulate -q --duration 0.5 " + testutil::scenePath("pendulum"));
   EXPECT_EQ(r.status, 0) << r.out;
   EXPECT_CONTAINS(r.out, "constraints rod x1: max |C| ");
   EXPECT_CONTAINS(r.out, "constraints pivot x2: max |C| ");
-  EXPECT_CONTAINS(r.out, "constraints lagrange (CG): ");
+  EXPECT_CONTAINS(r.out, "constraints lagrange (direct): ");
+  auto cg = worldOf(doublePendulumScene("rk4", 1e-3, "[constraints]\nsolver = \"cg\"\n"));
+  for (int i = 0; i < 10; ++i) cg->step(1e-3);
+  EXPECT_EQ(cg->particles.constraints()->summaryLines()[2].rfind("lagrange (CG): 40 solves, ", 0),
+            0u);
 }
 
 // Every key the three tables read is documented in their sections, and a table giving all of
@@ -437,7 +441,7 @@ TEST(ConstraintScene, EveryKeyIsDocumentedAndAccepted) {
   const std::string rope = docSection("## `[[rope]]`");
   for (const char* key : {"a", "b", "length", "point", "center", "normal", "radius"})
     EXPECT_CONTAINS(constraint, std::string("`") + key);
-  for (const char* key : {"method", "ks", "kd", "tolerance", "max_iterations", "show"})
+  for (const char* key : {"method", "ks", "kd", "tolerance", "max_iterations", "show", "solver"})
     EXPECT_CONTAINS(settings, std::string("| `") + key + "`");
   for (const char* key : {"start", "end", "count", "mass", "end_mass", "radius", "color", "link",
                           "ks", "kd", "pin_start", "pin_end"})
@@ -452,7 +456,7 @@ TEST(ConstraintScene, EveryKeyIsDocumentedAndAccepted) {
           "[[constraint]]\ntype = \"wire\"\na = 0\ncenter = [0.0, 0.0, 0.0]\n"
           "normal = [0.0, 1.0, 0.0]\nradius = 1.0\n"
           "[constraints]\nmethod = \"projection\"\nks = 1.0\nkd = 2.0\ntolerance = 1e-8\n"
-          "max_iterations = 50\nshow = false\n"
+          "max_iterations = 50\nshow = false\nsolver = \"cg\"\n"
           "[[rope]]\nstart = [0.0, 0.0, 0.0]\nend = [1.0, 0.0, 0.0]\ncount = 3\nmass = 1.0\n"
           "end_mass = 2.0\nradius = 0.1\ncolor = [1.0, 1.0, 1.0]\nlink = \"spring\"\nks = 5.0\n"
           "kd = 0.1\npin_start = true\npin_end = false\n",
@@ -462,6 +466,48 @@ TEST(ConstraintScene, EveryKeyIsDocumentedAndAccepted) {
   EXPECT_EQ(s.constraints.params.maxIterations, 50);
   EXPECT_DOUBLE_EQ(s.constraints.params.tolerance, 1e-8);
   EXPECT_FALSE(s.constraints.show);
+  EXPECT_FALSE(s.constraints.params.direct);
   EXPECT_DOUBLE_EQ(s.constraints.defs[0].length, 2.0);
   EXPECT_DOUBLE_EQ(s.constraints.defs[1].length, 0.5);
+}
+
+// The direct solve (Baraff 1996, sim/constraint_tree.h) gives CG's multipliers on a tree: a
+// chain of rods hanging from a pivot, a branch of two rods at its second bead, a bead on a wire
+// on its end, all moving; a loop of rods has no tree and is solved by CG.
+TEST(Constraints, DirectSolveOnATreeGivesTheMultipliersOfCG) {
+  const std::string tree =
+      kHead + kGravity +
+      "[[particle]]\nposition = [0.3, 1.6, 0.1]\nvelocity = [1.0, 0.5, 0.0]\n"
+      "[[particle]]\nposition = [0.7, 1.3, 0.0]\nmass = 0.5\n"
+      "[[particle]]\nposition = [1.2, 1.4, -0.2]\nvelocity = [0.0, -2.0, 1.0]\n"
+      "[[particle]]\nposition = [0.6, 0.8, 0.3]\nmass = 3.0\n"
+      "[[particle]]\nposition = [1.6, 1.0, 0.0]\nvelocity = [0.3, 0.0, 0.0]\n"
+      "[[constraint]]\ntype = \"pivot\"\na = 0\npoint = [0.0, 2.0, 0.0]\n"
+      "[[constraint]]\ntype = \"rod\"\na = 0\nb = 1\n"
+      "[[constraint]]\ntype = \"rod\"\na = 1\nb = 2\n"
+      "[[constraint]]\ntype = \"rod\"\na = 3\nb = 1\n"
+      "[[constraint]]\ntype = \"rod\"\na = 2\nb = 4\n"
+      "[[constraint]]\ntype = \"wire\"\na = 4\ncenter = [1.6, 1.5, 0.0]\n"
+      "normal = [1.0, 0.0, 0.0]\n";
+  auto direct = worldOf(tree);
+  auto cg = worldOf(tree + "[constraints]\nsolver = \"cg\"\ntolerance = 1e-14\n");
+  ASSERT_TRUE(direct->particles.constraints()->direct());
+  ASSERT_FALSE(cg->particles.constraints()->direct());
+  std::vector<double> d(direct->particles.dim());
+  direct->particles.derivEval(d.data());
+  cg->particles.derivEval(d.data());
+  const auto& a = direct->particles.constraints()->multipliers();
+  const auto& b = cg->particles.constraints()->multipliers();
+  ASSERT_EQ(a.size(), 7u);  // five one-row constraints and a wire's two
+  for (std::size_t i = 0; i < a.size(); ++i)
+    EXPECT_NEAR(a[i], b[i], 1e-9 * (1.0 + std::abs(b[i]))) << "row " << i;
+  EXPECT_GT(std::abs(a[0]), 1.0);  // the pivot carries the weight
+  // A triangle of rods closes a loop: CG.
+  auto loop = worldOf(kHead +
+                      "[[particle]]\n[[particle]]\nposition = [1.0, 0.0, 0.0]\n"
+                      "[[particle]]\nposition = [0.0, 1.0, 0.0]\n"
+                      "[[constraint]]\ntype = \"rod\"\na = 0\nb = 1\n"
+                      "[[constraint]]\ntype = \"rod\"\na = 1\nb = 2\n"
+                      "[[constraint]]\ntype = \"rod\"\na = 2\nb = 0\n");
+  EXPECT_FALSE(loop->particles.constraints()->direct());
 }

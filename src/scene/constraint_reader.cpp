@@ -89,6 +89,7 @@ void readConstraintSettings(TableReader& r, SceneSpec& s) {
   p.kd = r.real("kd", p.kd, 0.0, 1e12, "a feedback damping in 1/s, >= 0");
   p.tolerance = r.real("tolerance", p.tolerance, 0.0, 1.0, "a tolerance in (0, 1]", true);
   s.constraints.show = r.boolean("show", s.constraints.show);
+  p.direct = r.string("solver", "auto", {"auto", "cg"}) == "auto";
   p.maxIterations = static_cast<int>(
       r.integer("max_iterations", p.maxIterations, 1, 1000000, "an iteration cap, 1 to 1000000"));
 }

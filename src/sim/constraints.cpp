@@ -48,7 +48,17 @@ Constraints::Constraints(std::vector<ConstraintDef> defs, ConstraintParams param
     }
   }
   const std::size_t m = rows_.size();
-  for (auto* v : {&rhs_, &lambda_, &diag_, &r_, &z_, &p_, &ap_}) v->assign(m, 0.0);
+  for (auto* v : {&rhs_, &lambda_, &diag_, &r_, &z_, &p_, &ap_, &accel_}) v->assign(m, 0.0);
+  if (params_.method == ConstraintMethod::Lagrange && params_.direct) {
+    std::vector<ConstraintTree::Link> links;
+    std::size_t row = 0;
+    for (const ConstraintDef& c : defs_) {
+      const int rows = c.type == ConstraintType::Wire ? 2 : 1;
+      links.push_back({c.a, c.b, c.type == ConstraintType::Rod, row, rows});
+      row += static_cast<std::size_t>(rows);
+    }
+    tree_ = ConstraintTree::build(links);  // null for a loop of rods
+  }
   jac_.assign(3 * m, 0.0);
 }
 
@@ -193,11 +203,13 @@ void Constraints::applyForces(ParticleSystem& ps) {
     }
     double jwq = wa * dot3(g, &ps.f[3 * r.a]);
     if (r.kind == RowKind::Distance) jwq -= wb * dot3(g, &ps.f[3 * r.b]);
-    rhs_[i] = -jdotxdot - jwq - params_.ks * c - params_.kd * cdot;
+    accel_[i] = -jdotxdot - params_.ks * c - params_.kd * cdot;
+    rhs_[i] = accel_[i] - jwq;
     const double dg = (wa + wb) * dot3(g, g);
     diag_[i] = dg > 0.0 ? dg : 1.0;
   }
-  const int it = solve(ps);
+  const int it = tree_ ? 1 : solve(ps);
+  if (tree_) tree_->solve(ps.mass.data(), ps.f.data(), jac_.data(), accel_.data(), lambda_.data());
   ++solves_;
   iterations_ += it;
   mostIterations_ = std::max(mostIterations_, it);
@@ -309,6 +321,12 @@ std::vector<std::string> Constraints::summaryLines() const {
     std::snprintf(buf, sizeof buf, "%s x%zu: max |C| %.3g m, max |C'| %.3g m/s",
                   constraintTypeName(static_cast<ConstraintType>(k)), s.count, s.maxC, s.maxCdot);
     lines.emplace_back(buf);
+  }
+  if (tree_) {
+    std::snprintf(buf, sizeof buf, "lagrange (direct): %lld solves, linear time (a forest)",
+                  solves_);
+    lines.emplace_back(buf);
+    return lines;
   }
   const bool lagrange = params_.method == ConstraintMethod::Lagrange;
   std::snprintf(buf, sizeof buf, "%s: %lld %s, %.3g %s each on average, at most %d",

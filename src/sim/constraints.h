@@ -12,10 +12,11 @@
 // Two methods keep them:
 //   lagrange    inside every force evaluation (ParticleSystem::computeForces, after every
 //               other force, so Q = the accumulators), the multipliers from the notes' eq. (11)
-//               with feedback (§8): J W Jᵀ λ = −J̇ẋ − J W Q − ks C − kd Ċ, solved by
-//               Jacobi-preconditioned conjugate gradients on the matrix-free product
-//               J (W (Jᵀ p)); the force Jᵀλ is added to the accumulators. Every explicit
-//               integrator then works unchanged.
+//               with feedback (§8): J W Jᵀ λ = −J̇ẋ − J W Q − ks C − kd Ċ, solved directly in
+//               linear time where the constraints form a forest (sim/constraint_tree.h,
+//               Baraff 1996), else by Jacobi-preconditioned conjugate gradients on the
+//               matrix-free product J (W (Jᵀ p)); the force Jᵀλ is added to the accumulators.
+//               Every explicit integrator then works unchanged.
 //   projection  after each step (World::postStep), positions then velocities are projected
 //               back (SHAKE/RATTLE-style, by Gauss–Seidel sweeps over the rows): each distance
 //               row moves its particles along d, mass-weighted, to |d| = L, each plane row moves
@@ -28,9 +29,11 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "sim/constraint_tree.h"
 #include "sim/params.h"
 
 namespace partsim {
@@ -76,6 +79,7 @@ class Constraints {
   // The run summary's lines: per declared type its count and largest |C| and |Ċ| over the run,
   // then the solver's iterations.
   std::vector<std::string> summaryLines() const;
+  bool direct() const { return tree_ != nullptr; }        // lagrange solved directly, not by CG
   long long solves() const { return solves_; }            // CG solves or projection passes
   long long iterations() const { return iterations_; }    // CG iterations or sweeps, in total
   int mostIterations() const { return mostIterations_; }  // in one solve or pass
@@ -114,6 +118,9 @@ class Constraints {
   int mostIterations_ = 0;
   // Scratch of one solve (not state: every solve starts from λ = 0).
   std::vector<double> jac_, rhs_, lambda_, diag_, r_, z_, p_, ap_, force_;
+  std::vector<double> accel_;  // per row: c = −J̇ẋ − ks C − kd Ċ (the direct solve's)
+  // The direct solve, where the constraints form a forest and params.direct (null: CG).
+  std::unique_ptr<ConstraintTree> tree_;
 };
 
 }  // namespace partsim

@@ -90,6 +90,9 @@ struct ConstraintParams {
   double kd = 20.0;          // lagrange feedback: ... − kd Ċ (1/s); 2√ks is critical
   double tolerance = 1e-10;  // lagrange: CG relative residual; projection: |C| and |Ċ| left, m, m/s
   int maxIterations = 1000;  // CG iterations per solve, or projection sweeps per pass
+  // lagrange: the direct linear-time solve where the constraints form a forest (no loop of
+  // rods; sim/constraint_tree.h), CG elsewhere; false: CG always.
+  bool direct = true;
 };
 
 }  // namespace partsim
