@@ -8,7 +8,8 @@
 // a particle. A particle's node also holds the rows of its pivots and wires (constraints on it
 // alone): the block [m I, J_aᵀ; J_a, 0], invertible when those rows are independent. With every
 // rod between two particle nodes no constraint is a leaf, so eliminating the nodes leaves first
-// (block LDLᵀ) never meets a zero pivot block, and for a forest it creates no fill-in: each node's
+// (block LDLᵀ) never meets a zero pivot block (unless a particle's own constraints leave it no
+// motion along one of its rods), and for a forest it creates no fill-in: each node's
 // block is updated once by each child, so factor and solve take time linear in the number of
 // constraints.
 #pragma once
