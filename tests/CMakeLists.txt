@@ -15,11 +15,15 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     PARTSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PARTSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${name} partsim)
+  if(name STREQUAL "test_fuzz_corpus")  # the fuzz target's own function (tests/fuzz/)
+    target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_scene.cpp)
+    target_include_directories(${name} SYSTEM PRIVATE ${PARTSIM_TOML_INCLUDE})
+  endif()
   # Tests that drive the whole binary (render, gallery, folder diffs, shards) are end-to-end ("e2e");
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,
   # which CI also runs under ASan + UBSan.
-  if(name MATCHES "^test_(cli|gallery|diff_dirs|shards|faults)$")
+  if(name MATCHES "^test_(cli|cli_errors|gallery|diff_dirs|diff_ci|shards|faults)$")
     set(label e2e)
   elseif(name MATCHES "^test_stability")
     set(label stability)
@@ -56,3 +60,12 @@ endif()
 # test_shard.cpp tests the app's --shard parsing (src/app/shard.cpp, part of the partsim
 # executable, not of partsim_lib): compiled into the test.
 target_sources(test_shard PRIVATE ${PROJECT_SOURCE_DIR}/src/app/shard.cpp)
+
+# test_video_delivery.cpp checks that the memory estimate (src/app/memory_estimate.cpp, part of
+# the executable) counts the GIF's kept frames: compiled into the test.
+target_sources(test_video_delivery PRIVATE ${PROJECT_SOURCE_DIR}/src/app/memory_estimate.cpp)
+# test_diff_ci.cpp tests the JSON and XML escaping of `diff` (src/app/diff_report.cpp).
+target_sources(test_diff_ci PRIVATE ${PROJECT_SOURCE_DIR}/src/app/diff_report.cpp)
+# test_check_warnings.cpp tests `check`'s warnings (src/app/check_warnings.cpp).
+target_sources(test_check_warnings PRIVATE ${PROJECT_SOURCE_DIR}/src/app/check_warnings.cpp
+                                           ${PROJECT_SOURCE_DIR}/src/app/memory_estimate.cpp)

@@ -1,12 +1,30 @@
-// cmd_check.cpp — `partsim check SCENE`: validate, then print what would be simulated.
+// cmd_check.cpp — `partsim check SCENE`: validate, then print what would be simulated, the
+// run's size and the warnings of check_warnings.h (a valid scene exits 0 with warnings too).
 #include <cmath>
 #include <cstdio>
 
+#include "app/check_warnings.h"
 #include "app/commands.h"
 #include "app/memory_estimate.h"
 #include "scene/world_builder.h"
 
 namespace partsim {
+
+namespace {
+
+// "40 s", "12 min", "3.2 h" (the time estimate is an order of magnitude).
+std::string formatDuration(double seconds) {
+  char buf[32];
+  if (seconds < 90)
+    std::snprintf(buf, sizeof buf, "%.2g s", seconds);
+  else if (seconds < 5400)
+    std::snprintf(buf, sizeof buf, "%.2g min", seconds / 60);
+  else
+    std::snprintf(buf, sizeof buf, "%.2g h", seconds / 3600);
+  return buf;
+}
+
+}  // namespace
 
 int cmdCheck(const std::string& scenePath, const Overrides& o, bool force) {
   const SceneSpec s = loadScene(scenePath, o);
@@ -39,9 +57,23 @@ int cmdCheck(const std::string& scenePath, const Overrides& o, bool force) {
     for (const auto& g : s.fields) std::printf(" %s", g.type.c_str());
     std::printf(" (first order: dx/dt = g(x, t))");
   }
-  for (const auto& c : s.cloths)
-    std::printf("\n  cloth      %dx%d particles, %.3g kg, %zu pinned", c.params.nu, c.params.nv,
-                c.params.mass, c.params.pins.size());
+  for (const auto& c : s.cloths) {
+    const ClothParams& p = c.params;
+    std::printf("\n  cloth      %dx%d particles, %.3g kg, %zu pinned", p.nu, p.nv, p.mass,
+                p.pins.size());
+    if (!p.selfCollision) continue;
+    // A particle crossing the middle of a grid cell passes its corners at half the cell's
+    // diagonal: a thinner cloth can slip through itself there (docs/scene-format.md).
+    const double su = std::hypot(p.u[0], p.u[1], p.u[2]) / (p.nu - 1);
+    const double sv = std::hypot(p.v[0], p.v[1], p.v[2]) / (p.nv - 1);
+    const double halfDiagonal = 0.5 * std::hypot(su, sv);
+    std::printf(", self-collision at %.3g m", p.thickness);
+    if (p.thickness <= halfDiagonal)
+      std::printf(
+          " (warning: not above half a grid cell's diagonal, %.3g m: layers can slip "
+          "through between particles)",
+          halfDiagonal);
+  }
   std::printf("\n  colliders ");
   for (const auto& c : s.colliders) std::printf(" %s", c.type.c_str());
   if (s.colliders.empty()) std::printf(" none");
@@ -52,6 +84,18 @@ int cmdCheck(const std::string& scenePath, const Overrides& o, bool force) {
   const double available = availableMemory(&limit);
   std::printf("  memory     %s to render; %s available (%s)\n", memory.describe().c_str(),
               formatBytes(available).c_str(), limit.c_str());
+  RunSize size = estimateRunSize(s);
+  size.memoryBytes = memory.total();
+  size.availableBytes = available;
+  std::printf(
+      "  run        %lld frames, %.4g steps, %.3g particle-steps; writes about %s; "
+      "takes about %s\n",
+      size.frames, size.steps, size.particleSteps, formatBytes(size.outputBytes).c_str(),
+      formatDuration(size.seconds).c_str());
+  const std::vector<CheckWarning> warnings = checkWarnings(s, size);
+  for (const CheckWarning& w : warnings)
+    std::printf("  warning    %s: %s\n", w.kind.c_str(), w.message.c_str());
+  if (warnings.empty()) std::printf("  warnings   none\n");
   return 0;
 }
 

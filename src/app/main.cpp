@@ -19,6 +19,7 @@
 #include "app/shard.h"
 #include "app/study.h"
 #include "app/threads.h"
+#include "core/byte_size.h"
 #include "core/error.h"
 #include "core/version.h"
 
@@ -33,7 +34,23 @@ struct CommonFlags {
   std::string seed;  // --seed, parsed by parseSeed (CLI11 would wrap -1 to 2^64 - 1)
   GLBackend gl = GLBackend::OSMesa;  // --gl (addGLOption)
   int threads = 0;                   // --threads; 0: not given
+  int crf = -1;                      // render --crf
+  std::string preset, maxSize;       // render --preset, --max-size
 };
+
+const std::vector<std::string> kPresets = {"ultrafast", "superfast", "veryfast", "faster",  "fast",
+                                           "medium",    "slow",      "slower",   "veryslow"};
+
+// render's encoder flags (as [video] crf, preset, max_size).
+void addVideoFlags(CLI::App* cmd, CommonFlags& f) {
+  cmd->add_option("--crf", f.crf, "x264 CRF, 0 (best) to 51 (overrides [video] crf)")
+      ->check(CLI::Range(0, 51));
+  cmd->add_option("--preset", f.preset, "x264 preset, ultrafast .. veryslow (overrides [video])")
+      ->check(CLI::IsMember(kPresets));
+  cmd->add_option("--max-size", f.maxSize,
+                  "The MP4 at most this size, e.g. 5MB (B, kB, MB, GB; decimal), at the best "
+                  "quality that fits (overrides [video] max_size)");
+}
 
 void addThreadsOption(CLI::App* cmd, CommonFlags& f) {
   cmd->add_option("--threads", f.threads,
@@ -95,6 +112,14 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   if (given("--integrator")) o.integrator = f.integrator;
   if (given("--seed")) o.seed = parseSeed(f.seed);
   if (given("--gl")) o.gl = f.gl;
+  if (given("--crf")) o.crf = f.crf;
+  if (given("--preset")) o.preset = f.preset;
+  if (given("--max-size")) {
+    o.maxBytes = parseByteSize(f.maxSize);
+    if (!o.maxBytes)
+      throw InputError("--max-size: expected a size such as 5MB (units B, kB, MB, GB), got " +
+                       quoteForMessage(f.maxSize));
+  }
   return o;
 }
 
@@ -125,6 +150,9 @@ struct RenderCommand {
     cmd->add_option("-o,--output", opt.outDir, "Output folder (default: output/<scene name>)");
     cmd->add_flag("--no-png", noPng, "Do not write PNG frames");
     cmd->add_flag("--no-video", noVideo, "Do not write the MP4");
+    addVideoFlags(cmd, flags);
+    cmd->add_flag("--gif", opt.gif,
+                  "Also write DIR/<name>.gif: 480 px wide, at most 15 fps, one palette, dithered");
     cmd->add_option("--trace", opt.tracePath, "Also write the trace CSV");
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
     addGLOption(cmd, flags.gl);
@@ -152,7 +180,7 @@ struct RenderCommand {
     if (!frameRange.empty()) parseFrameRange(frameRange, opt);
     if (!shard.empty()) parseShard(shard, opt);
     // a range is part of a video: `partsim assemble` makes the MP4
-    if (!frameRange.empty() || !shard.empty()) opt.video = false;
+    if (!frameRange.empty() || !shard.empty()) opt.video = opt.gif = false;
     const Overrides given = toOverrides(cmd, flags);
     if (!opt.fromCache.empty())
       return runPipeline(loadCachedScene(opt.fromCache, flags.scene, given), opt);
@@ -219,10 +247,11 @@ struct DiffCommand {
   DiffOptions opt;
   DiffSheetOptions sheet;
   std::string maxDiffering = "0";
-  CLI::Option* sheetRows = nullptr;
+  CLI::Option *sheetRows = nullptr, *maxDifferingOpt = nullptr, *minSsim = nullptr;
+  double minSsimValue = 0.0;
 
   void add(CLI::App& app) {
-    cmd = app.add_subcommand("diff", "Compare two PNG images");
+    cmd = app.add_subcommand("diff", "Compare two PNG images (or two folders of frames)");
     cmd->add_option("a", opt.a, "First image (or folder of frame_*.png)")->required();
     cmd->add_option("b", opt.b, "Second image (or folder of frame_*.png)")->required();
     cmd->add_option("--diff", opt.diffOut, "Write a picture of where they differ");
@@ -237,15 +266,35 @@ struct DiffCommand {
                     "Channel difference (0-255) above which a pixel counts as differing")
         ->capture_default_str()
         ->check(CLI::Range(0, 255));
-    cmd->add_option("--max-differing", maxDiffering,
-                    "Differing pixels allowed: a count (e.g. 10) or a percentage (e.g. 0.5%)")
-        ->capture_default_str();
+    maxDifferingOpt =
+        cmd->add_option("--max-differing", maxDiffering,
+                        "Differing pixels allowed: a count (e.g. 10) or a percentage (e.g. 0.5%); "
+                        "with --min-ssim checked only when given")
+            ->capture_default_str();
     cmd->add_option("--min-psnr", opt.minPsnr, "Fail below this PSNR in dB (0: not checked)")
         ->capture_default_str();
+    cmd->add_flag("--aa", opt.aaTolerant,
+                  "Anti-aliasing tolerant: a pixel differs only if the other image has no "
+                  "match (or blend of colours) within one pixel");
+    minSsim = cmd->add_option("--min-ssim", minSsimValue,
+                              "Fail when the SSIM at --ssim-percentile is below this (-1 to 1)")
+                  ->check(CLI::Range(-1.0, 1.0));
+    cmd->add_option("--ssim-percentile", opt.ssimPercentile,
+                    "Percentile of the SSIM map that --min-ssim checks (0: the minimum)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 100.0));
+    cmd->add_flag("--json", opt.json,
+                  "Print one JSON document (limits, one object per frame, summary) instead of "
+                  "text; keys in docs/diff-output.md");
+    cmd->add_flag("--failures-only", opt.failuresOnly,
+                  "List failing frames only (table or JSON; the summary counts all)");
+    cmd->add_option("--junit", opt.junit, "Also write JUnit XML here: one testcase per frame");
   }
 
   int run() {
     parseMaxDiffering(maxDiffering, opt);
+    opt.maxDifferingGiven = maxDifferingOpt->count() > 0;
+    if (minSsim->count() > 0) opt.minSsim = minSsimValue;
     sheet.rowsGiven = sheetRows->count() > 0;
     return cmdDiffPaths(opt, sheet);
   }
@@ -351,6 +400,7 @@ struct CompareCommand {
 struct AssembleCommand {
   CLI::App* cmd = nullptr;
   AssembleOptions opt;
+  std::string maxSize;
 
   void add(CLI::App& app) {
     cmd = app.add_subcommand("assemble",
@@ -368,7 +418,11 @@ struct AssembleCommand {
                     "With --scene: the simulated seconds the frames cover (as given to render)");
     cmd->add_option("--crf", opt.crf, "x264 CRF (default: the scene's, else 20)")
         ->check(CLI::Range(0, 51));
-    cmd->add_option("--preset", opt.preset, "x264 preset (default: the scene's, else veryfast)");
+    cmd->add_option("--preset", opt.preset, "x264 preset (default: the scene's, else veryfast)")
+        ->check(CLI::IsMember(kPresets));
+    cmd->add_option("--max-size", maxSize,
+                    "The MP4 at most this size, e.g. 5MB, at the best quality that fits "
+                    "(default: the scene's [video] max_size, else no limit)");
     cmd->add_option("--shards", opt.shards,
                     "Also name the shards (render --shard I/N) of N whose frames are missing")
         ->check(CLI::Range(1, 1000000));
@@ -378,7 +432,16 @@ struct AssembleCommand {
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
   }
 
-  int run() { return cmdAssemble(opt); }
+  int run() {
+    if (!maxSize.empty()) {
+      const auto bytes = parseByteSize(maxSize);
+      if (!bytes)
+        throw InputError("--max-size: expected a size such as 5MB (units B, kB, MB, GB), got " +
+                         quoteForMessage(maxSize));
+      opt.maxBytes = *bytes;
+    }
+    return cmdAssemble(opt);
+  }
 };
 
 // Every subcommand, in the order of --help. Not copyable: CLI11 holds pointers into it.
@@ -442,19 +505,40 @@ int runReportingErrors(Commands& commands) {
   }
 }
 
+// The exit statuses of CONTRACT.md, at the end of every --help (subcommands inherit it).
+const char* const kExitStatusHelp =
+    "\nExit status:\n"
+    "  0      success (diff: every image or frame within the limits)\n"
+    "  1      a run or comparison failed (diff: a frame over a limit, missing or of another "
+    "size)\n"
+    "  2      bad input or usage; the message, \"partsim: error: ...\", names what is wrong\n"
+    "  3      the simulation became unstable (NaN/Inf or blow-up; the message names step, time,\n"
+    "         particle and effect)\n"
+    "  128+N  stopped by signal N (130: Ctrl-C, 143: SIGTERM); partial output removed\n";
+
+// A command-line error from CLI11 (unknown flag, missing argument, bad number) in the same
+// form as every other error: "partsim: error: ..." on stderr, exit 2. --help and --version
+// (CLI11 reports them as "errors" with status 0) print as CLI11 does.
+int reportParseError(const CLI::App& app, const CLI::ParseError& e) {
+  if (e.get_exit_code() == 0) return app.exit(e);
+  std::fprintf(stderr, "partsim: error: %s (see partsim --help, or partsim COMMAND --help)\n",
+               e.what());
+  return kExitBadInput;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"partsim — physically based particle animations, rendered headlessly"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "partsim " PARTSIM_VERSION);
+  app.footer(kExitStatusHelp);
   Commands commands;
   commands.add(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitBadInput;
+    return reportParseError(app, e);
   }
   return runReportingErrors(commands);
 }

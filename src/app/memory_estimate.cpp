@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "io/gif_sink.h"
 
 namespace partsim {
 namespace {
@@ -22,6 +23,7 @@ namespace {
 
 constexpr double kParticleBytes = 150;  // state, accumulators, frame arrays, removal scratch
 constexpr double kTraceBytes = 64;      // trace rows (ids, x, v) per particle
+constexpr double kContactBytes = 260;   // [collisions] particles: bodies, grid, contact lists
 constexpr double kSpringBytes = 90;     // a spring; implicit-euler: kImplicitSpringBytes
 constexpr double kImplicitSpringBytes = 240;
 constexpr double kClothSpringsPerParticle = 6;  // structural, shear, bend: about 2 each
@@ -73,7 +75,8 @@ double simulationBytes(const SceneSpec& spec, const RunShape& shape) {
   const std::vector<std::string> one{spec.integrator};
   for (const std::string& name : spec.compareIntegrators.empty() ? one : spec.compareIntegrators) {
     const double perSpring = name == "implicit-euler" ? kImplicitSpringBytes : kSpringBytes;
-    total += n * (kParticleBytes + integratorBytes(name) + (shape.trace ? kTraceBytes : 0.0)) +
+    total += n * (kParticleBytes + integratorBytes(name) + (shape.trace ? kTraceBytes : 0.0) +
+                  (spec.collisions.particles ? kContactBytes : 0.0)) +
              growth + springs * perSpring;
   }
   return total;
@@ -120,6 +123,7 @@ RunShape runShape(const RunOptions& opt) {
   return {.render = opt.render,
           .png = opt.render && opt.png,
           .video = opt.render && opt.video && !opt.partial,
+          .gif = opt.render && opt.gif && !opt.partial,
           .trace = !opt.tracePath.empty() || !opt.cacheDir.empty(),
           .cache = !opt.cacheDir.empty()};
 }
@@ -160,6 +164,11 @@ MemoryEstimate estimateMemory(const SceneSpec& spec, const RunShape& shape) {
   if (shape.video)
     e.encoder = kEncoderBase + pixels * kEncoderPixelBytes +
                 static_cast<double>(spec.frameCount()) * kEncoderFrameBytes;
+  if (shape.gif) {
+    const GifShape g = gifShape(spec.render.width, spec.render.height, spec.fps, GifOptions{});
+    const double kept = std::ceil(static_cast<double>(spec.frameCount()) / g.step);
+    e.encoder += kept * g.width * g.height * 4.0;
+  }
   e.base = shape.render ? kBaseRender : kBaseSimulate;
   return e;
 }

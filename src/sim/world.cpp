@@ -59,7 +59,9 @@ void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
   // Projection puts the particles back on their constraints; both methods measure |C|, |Ċ|.
   if (Constraints* c = particles.constraints()) c->afterStep(particles);
+  if (selfCollision) selfCollision->apply(particles);  // before the colliders: they end legal
   if (!collided) collide(h);
+  if (selfCollision) selfCollision->markRestingContacts(particles, !colliders.empty());
   ageAndRemove(h);
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
@@ -80,6 +82,7 @@ double World::integrate(double hMax) {
     xPrev_.resize(particles.x.size());
     parallel::copy(particles.x.data(), particles.x.size(), xPrev_.data());
   }
+  if (selfCollision) selfCollision->beginStep(particles);  // x0 of the step's paths
   Stopwatch sw;
   // An implicit step lands particles on the colliders, unless the contact stage owns them.
   particles.setColliders(particleContacts ? nullptr : &colliders);
@@ -206,11 +209,13 @@ std::string World::instabilityMessage(std::size_t i, bool finite) const {
     msg << ", speed " << std::hypot(v[0], v[1], v[2]) << " m/s > max_speed " << maxSpeed << " m/s";
   msg << ". Effects acting on it: ";
   bool first = true;
+  std::vector<const Force*> involved;
   for (const auto& force : ps.forces()) {
     const std::string why = force->involvement(ps, i, lastStep_);
     if (why.empty()) continue;
     msg << (first ? "" : ", ") << why;
     first = false;
+    involved.push_back(force.get());
   }
   const Constraints* held = ps.constraints();
   if (held && std::none_of(held->defs().begin(), held->defs().end(), [&](const ConstraintDef& d) {
@@ -235,9 +240,31 @@ std::string World::instabilityMessage(std::size_t i, bool finite) const {
            "[constraints] method = \"projection\".";
   } else {
     msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
-        << " s. Hint: use a smaller dt, or integrator = \"implicit-euler\" for stiff springs.";
+        << " s. Hint: " << instabilityHint(std::string(integrator->name()), involved);
   }
   return msg.str();
+}
+
+// What to change, given the integrator and the forces on the particle: implicit Euler is
+// suggested only where it would help (it is not in use and a force on the particle has
+// Jacobians, so it would treat it implicitly); under implicit Euler, the forces it treats
+// explicitly (no Jacobians) are named as what limits the step.
+std::string World::instabilityHint(const std::string& integratorName,
+                                   const std::vector<const Force*>& involved) {
+  std::string implicitOnes, explicitOnes;
+  for (const Force* f : involved) {
+    if (f->name() == "gravity") continue;  // constant: never the cause
+    std::string& list = f->hasJacobians() ? implicitOnes : explicitOnes;
+    list += (list.empty() ? "" : ", ") + f->name();
+  }
+  if (integratorName == "implicit-euler") {
+    if (explicitOnes.empty()) return "use a smaller dt (implicit-euler is already in use).";
+    return "use a smaller dt: implicit-euler is in use but treats " + explicitOnes +
+           " explicitly (no Jacobians), so that limits the step.";
+  }
+  if (implicitOnes.empty()) return "use a smaller dt.";
+  return "use a smaller dt, or integrator = \"implicit-euler\" (it treats " + implicitOnes +
+         " implicitly).";
 }
 
 std::array<float, 3> World::particleColor(std::size_t i) const {
@@ -398,6 +425,9 @@ std::vector<EffectTiming> World::effectTimings() const {
     out.push_back(
         {"contacts", "particle contacts", particleContacts->seconds, particleContacts->contacts});
   for (const auto& c : colliders) out.push_back({"collider", c->name(), c->seconds, c->contacts});
+  if (selfCollision)
+    out.push_back(
+        {"collider", selfCollision->name(), selfCollision->seconds, selfCollision->contacts});
   for (const auto& e : emitters) out.push_back({"emitter", "emitter", e->seconds, e->emitted});
   return out;
 }
