@@ -110,6 +110,16 @@ struct CollisionsSpec {    // [collisions] (sim/particle_contacts.h)
   ParticleContactParams params;
 };
 
+// [[constraint]], [[rope]] and [constraints] (sim/constraints.h). Ropes are expanded by the
+// parser: their particles are appended to `particles` after the [[particle]] entries, their
+// links to `defs` (rods) or `springs`.
+struct ConstraintsSpec {
+  ConstraintParams params;
+  std::vector<ConstraintDef> defs;  // lengths resolved (a default is the initial distance)
+  int firstLine = 0;                // the first [[constraint]] or rod [[rope]] (for messages)
+  bool show = true;                 // draw them as lines
+};
+
 struct VideoSpec {  // [video]
   int crf = 20;
   std::string preset = "veryfast";
@@ -154,6 +164,7 @@ struct SceneSpec {
   std::vector<EmitterSpec> emitters;
   std::vector<ClothSpec> cloths;
   CollisionsSpec collisions;
+  ConstraintsSpec constraints;
 
   int frameCount() const;                 // frameCountFor(duration, fps)
   long long maxParticleEstimate() const;  // explicit + blocks + cloth + emitters' rate × lifetime
@@ -174,6 +185,10 @@ long long frameCountFor(double duration, int fps);
 SceneSpec parseScene(const std::string& path);
 // Same, from text (the path is used in messages only).
 SceneSpec parseSceneText(const std::string& text, const std::string& path);
+
+// Why integrator `name` cannot run the scene's constraints (lagrange under implicit-euler), or
+// "" when it can.
+std::string constraintIntegratorProblem(const SceneSpec& spec, const std::string& name);
 
 // Re-checks what command-line overrides can change; throws InputError naming `origin`.
 void validateOverrides(const SceneSpec& spec);
