@@ -44,7 +44,6 @@ Camera makeCamera(const CameraSpec& spec, int width, int height) {
   return cam;
 }
 
-
 namespace {
 
 // The cubic Hermite basis on [0, 1]: p(s) = h00 p0 + h10 Δt m0 + h01 p1 + h11 Δt m1.
