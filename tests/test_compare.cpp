@@ -271,7 +271,8 @@ TEST(CompareOverlay, LabelDrawsEachLineInsideItsBoxAndNothingOutside) {
   for (std::size_t i = 0; i < plain.rgba.size(); ++i)
     plain.rgba[i] = static_cast<std::uint8_t>(i % 4 == 3 ? 255 : 100);
   const Rect at{0, 0, 200, 120};
-  TileLabel label{"euler  dt 10 ms", "cost 1.00 ms/frame", "err 1.00e-03 m rms", "drift 2.00e-02"};
+  TileLabel label{"euler  dt 10 ms", "cost 1.00 ms/frame", "err 1.00e-03 m rms",
+                  "balance 2.00e-02"};
   Image a = plain, b = plain;
   drawTileLabel(a, at, label);
   label.error = "err 9.99e-01 m rms";
@@ -497,7 +498,7 @@ TEST(CompareCli, OrbitErrorsAreDistancesToTheFineRk4RunAndRk4IsFarBelowEuler) {
   EXPECT_GT(eEuler, 0.01);
   EXPECT_LT(eRk4, 1e-4 * eEuler);
   // Energy: Euler gains energy on an orbit; rk4 hardly changes it.
-  EXPECT_GT(std::stod(rows[20].at("drift")), 100 * std::stod(rows[21].at("drift")));
+  EXPECT_GT(std::stod(rows[20].at("balance")), 100 * std::stod(rows[21].at("balance")));
 }
 
 TEST(CompareCli, BadIntegratorListsExitTwoNamingTheValidOnesAndWriteNothing) {

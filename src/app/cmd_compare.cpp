@@ -99,6 +99,12 @@ std::string format(const char* fmt, double v) {
   return buf;
 }
 
+// |E - E0 - W_nc| / |E0| (World::EnergyBalance; no balance tracked: W_nc = 0).
+double energyBalance(const World& w, double e0) {
+  const World::EnergyBalance* b = w.energyBalance();
+  return std::abs(w.energy() - e0 - (b ? b->work() : 0.0)) / std::abs(e0);
+}
+
 std::string stepText(double h) {
   return h >= 0.1 ? format("%.4g s", h) : format("%.4g ms", 1e3 * h);
 }
@@ -108,7 +114,7 @@ struct Tile {
   std::string name;
   std::unique_ptr<World> world;
   double e0 = 0.0;
-  bool driftMeaningful = false;
+  bool balanceMeaningful = false;
   double simSeconds = 0.0;
   int framesAdvanced = 0;
   bool stopped = false;  // unstable or failed: frozen on its last good frame
@@ -120,7 +126,7 @@ struct Tile {
   Image image;  // the last rendered (good) frame; greyed once stopped
   PositionError error;
   bool errorKnown = false;
-  double drift = 0.0;
+  double balance = 0.0;  // |E - E0 - W_nc| / |E0| (World::EnergyBalance)
   TileLabel label;
 };
 
@@ -141,7 +147,7 @@ void updateLabel(Tile& t) {
                      ? "cost " + format("%.3g", 1e3 * t.simSeconds / t.framesAdvanced) + " ms/frame"
                      : std::string("cost - ms/frame");
   t.label.error = t.errorKnown ? "err " + format("%.2e", t.error.rms) + " m rms" : "err n/a";
-  t.label.drift = t.driftMeaningful ? "drift " + format("%.2e", t.drift) : "drift n/a";
+  t.label.balance = t.balanceMeaningful ? "balance " + format("%.2e", t.balance) : "balance n/a";
 }
 
 void csvRow(std::ostringstream& csv, int k, double time, const Tile& t) {
@@ -157,8 +163,8 @@ void csvRow(std::ostringstream& csv, int k, double time, const Tile& t) {
   } else {
     csv << ",,0,";
   }
-  if (t.driftMeaningful) {
-    std::snprintf(buf, sizeof buf, "%.17g", t.drift);
+  if (t.balanceMeaningful) {
+    std::snprintf(buf, sizeof buf, "%.17g", t.balance);
     csv << buf;
   }
   csv << "\n";
@@ -306,7 +312,7 @@ struct CompareTimes {
 class CompareRun final : public FrameStages {
  public:
   CompareRun(const ComparePlan& plan, const CompareOptions& o);
-  void advance(int k) override;  // every live tile, then the reference; errors, drift, labels
+  void advance(int k) override;  // every live tile, then the reference; errors, balance, labels
   void draw(int k) override;     // each live tile through the one renderer; the grid composed
   void write(int k) override;    // CSV rows, the composite to the MP4 and PNG sinks
   void finish();                 // drain the sinks, write compare.csv, publish the folder
@@ -354,12 +360,13 @@ CompareRun::CompareRun(const ComparePlan& plan, const CompareOptions& o)
   times_.build = sw.seconds();
 
   csv_ << "frame,t,integrator,status,steps,sim_seconds,ms_per_frame,error_rms,error_max,matched,"
-          "drift\n";
+          "balance\n";
   legend_ = {"err: RMS distance of the free particles",
              o.referenceSubsteps > 0 ? "  to " + plan.refName + " at dt/" +
                                            std::to_string(o.referenceSubsteps) + ", metres"
                                      : std::string("  (no reference run)"),
-             "drift: |E - E0| / |E0|", "cost: simulation wall time per frame"};
+             "balance: |E - E0 - W_nc| / |E0|, W_nc: drag, wind, damping, contacts",
+             "cost: simulation wall time per frame"};
   composite_ = Image(width, height);
   progress_.emplace(plan.frames, o.quiet);
 }
@@ -371,7 +378,8 @@ void CompareRun::buildTiles() {
     t.name = plan_.names[i];
     t.world = buildWorld(plan_.tileSpecs[i], &interruptFlag());
     t.e0 = t.world->energy();
-    t.driftMeaningful = t.world->emitters.empty() && std::abs(t.e0) > 0.0;
+    t.balanceMeaningful = t.world->energyBalanceMeaningful() && std::abs(t.e0) > 0.0;
+    if (t.balanceMeaningful) t.world->trackEnergyBalance();
     t.label.title = titleOf(t, plan_.spec, plan_.h);
   }
 }
@@ -414,7 +422,7 @@ void CompareRun::stopTile(Tile& t, int k, double target, const std::string& kind
   t.stopStep = t.world->steps();
   t.lastGoodFrame = k - 1;
   if (!t.image.empty()) greyOut(t.image, {0, 0, t.image.width, t.image.height});
-  updateLabel(t);  // the cost with the failed frame; error and drift as last measured
+  updateLabel(t);  // the cost with the failed frame; error and balance as last measured
   progress_->finish();
   std::fprintf(stderr, "partsim: warning: compare: %s: %s (its tile stays on frame %d)\n",
                t.name.c_str(), msg.c_str(), std::max(0, k - 1));
@@ -436,7 +444,7 @@ void CompareRun::advanceReference(double target) {
                plan_.refName.c_str(), o_.referenceSubsteps, message.c_str());
 }
 
-// Error against the reference, energy drift (frozen tiles keep their values).
+// Error against the reference, energy balance (frozen tiles keep their values).
 void CompareRun::measure() {
   for (Tile& t : tiles_) {
     if (t.stopped) continue;
@@ -446,7 +454,7 @@ void CompareRun::measure() {
     } else {
       t.errorKnown = false;
     }
-    if (t.driftMeaningful) t.drift = std::abs(t.world->energy() - t.e0) / std::abs(t.e0);
+    if (t.balanceMeaningful) t.balance = energyBalance(*t.world, t.e0);
     updateLabel(t);
   }
 }
@@ -521,7 +529,7 @@ void CompareRun::finish() {
 void CompareRun::printTileRow(const Tile& t) const {
   const std::string step = t.world->integrator->adaptive() ? "adaptive" : format("%.4g s", plan_.h);
   const std::string err = t.errorKnown ? format("%.3e", t.error.rms) : std::string("n/a");
-  const std::string drift = t.driftMeaningful ? format("%.3e", t.drift) : std::string("n/a");
+  const std::string balance = t.balanceMeaningful ? format("%.3e", t.balance) : std::string("n/a");
   std::string result = "stable";
   if (t.stopped)
     result = (t.stopKind == "UNSTABLE" ? "UNSTABLE by step " : "FAILED by step ") +
@@ -530,7 +538,7 @@ void CompareRun::printTileRow(const Tile& t) const {
   std::printf("  %-17s %-11s %9lld %9.3f %10.4f %12s %12s  %s\n", t.name.c_str(), step.c_str(),
               t.world->steps(), t.simSeconds,
               t.framesAdvanced > 0 ? 1e3 * t.simSeconds / t.framesAdvanced : 0.0, err.c_str(),
-              drift.c_str(), result.c_str());
+              balance.c_str(), result.c_str());
 }
 
 void CompareRun::printReferenceLines() const {
@@ -542,7 +550,9 @@ void CompareRun::printReferenceLines() const {
     std::printf("  reference  none (--reference-substeps 0): errors n/a\n");
   std::printf(
       "  err = RMS over the free particles (matched by id) of the distance to the "
-      "reference at the same frame; drift = |E - E0| / |E0| (n/a with emitters or E0 = 0)\n");
+      "reference at the same frame; balance = |E - E0 - W_nc| / |E0|, W_nc the work of drag, "
+      "wind, vortex, damping, contacts and collisions (n/a with emitters, velocity fields or "
+      "E0 = 0)\n");
   const bool anyStopped =
       std::any_of(tiles_.begin(), tiles_.end(), [](const Tile& t) { return t.stopped; });
   if (anyStopped) {
@@ -572,7 +582,7 @@ void CompareRun::printSummary(double wall) const {
   if (plan_.hadLanes)
     std::printf("  the scene's [compare] lanes are not drawn: each tile shows the base scene\n");
   std::printf("  %-17s %-11s %9s %9s %10s %12s %12s  %s\n", "integrator", "step", "steps", "sim s",
-              "ms/frame", "err rms (m)", "drift", "result");
+              "ms/frame", "err rms (m)", "balance", "result");
   for (const Tile& t : tiles_) printTileRow(t);
   printReferenceLines();
   printTimes();

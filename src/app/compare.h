@@ -1,6 +1,6 @@
 // compare.h — `partsim compare SCENE.toml --integrators a,b,c`: the scene once per integrator,
 // each in its own World, drawn as tiles of one video (grid, labels with dt, measured cost per
-// frame, position error against a fine-step reference and energy drift, updated every
+// frame, position error against a fine-step reference and energy balance, updated every
 // frame). An integrator that blows up freezes on its last good frame, marked UNSTABLE, and
 // the others go on; exit 0 when the video was written. See README "compare".
 #pragma once

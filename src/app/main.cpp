@@ -368,7 +368,8 @@ struct CompareCommand {
 
   void add(CLI::App& app) {
     cmd = app.add_subcommand(
-        "compare", "One video with a tile per integrator: cost per frame, error and energy drift");
+        "compare",
+        "One video with a tile per integrator: cost per frame, error and energy balance");
     cmd->add_option("scene", opt.scene, "Scene file (TOML)")->required();
     cmd->add_option("--integrators", opt.integrators,
                     "Comma-separated, e.g. euler,rk4,verlet,implicit-euler (default: euler, "

@@ -65,6 +65,7 @@ SimulatedRun::SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int las
   outputs_.openRenderer(spec, opt, opt.render);
   st_.build = sw.seconds();
   for (const auto& w : lanes_) {
+    w->trackEnergyBalance();  // for the summary's balance line
     peak_ += w->particles.count();
     e0_.push_back(w->energy());
   }
@@ -156,10 +157,21 @@ void SimulatedRun::printLane(std::FILE* out, std::size_t lane) const {
   }
   const double e0 = e0_[lane], e1 = world.energy();
   std::fprintf(out, "\n  energy     %.6g J -> %.6g J", e0, e1);
-  if (world.emitters.empty() && std::abs(e0) > 0)
-    std::fprintf(out, " (drift %+.3g %%)", 100.0 * (e1 - e0) / std::abs(e0));
-  else if (!world.emitters.empty())
-    std::fprintf(out, " (emitters add and remove particles: drift not meaningful)");
+  if (!world.energyBalanceMeaningful()) {
+    std::fprintf(out, world.flow ? " (velocity fields set v: balance not meaningful)"
+                                 : " (emitters add and remove particles: balance not meaningful)");
+    std::fprintf(out, "\n");
+    return;
+  }
+  const World::EnergyBalance* b = world.energyBalance();  // null: W_nc = 0 by construction
+  const double work = b ? b->work() : 0.0, balance = e1 - e0 - work;
+  std::fprintf(out, "\n  balance    E - E0 - W_nc = %+.3g J", balance);
+  if (std::abs(e0) > 0) std::fprintf(out, " (%+.3g %% of |E0|)", 100.0 * balance / std::abs(e0));
+  if (b)
+    std::fprintf(out, ", W_nc = %.6g J (forces %.6g J, collisions %.6g J)", work, b->forceWork,
+                 b->collisionWork);
+  else
+    std::fprintf(out, ", W_nc = 0 (conservative forces only)");
   std::fprintf(out, "\n");
 }
 

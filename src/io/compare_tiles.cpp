@@ -11,14 +11,14 @@ namespace {
 constexpr std::array<std::uint8_t, 3> kTitleColor{245, 245, 245};
 constexpr std::array<std::uint8_t, 3> kCostColor{200, 200, 205};
 constexpr std::array<std::uint8_t, 3> kErrorColor{255, 214, 96};
-constexpr std::array<std::uint8_t, 3> kDriftColor{128, 204, 255};
+constexpr std::array<std::uint8_t, 3> kBalanceColor{128, 204, 255};
 constexpr std::array<std::uint8_t, 3> kBannerColor{255, 96, 80};
 constexpr std::array<std::uint8_t, 3> kLegendColor{190, 190, 196};
 
 // The widest texts the value lines can hold (the box is sized for them, whatever is shown).
 constexpr const char* kCostTemplate = "cost 8888.88 ms/frame";
 constexpr const char* kErrorTemplate = "err 8.88e-888 m rms";
-constexpr const char* kDriftTemplate = "drift 8.88e-888";
+constexpr const char* kBalanceTemplate = "balance 8.88e-888";
 
 // p = p/4 + 4: a dark, still faintly see-through backing for text.
 void darken(Image& img, const Rect& r0) {
@@ -78,7 +78,7 @@ Rect LabelLayout::line(int i) const {
 
 LabelLayout labelLayout(int tileW, int tileH, const std::string& title) {
   const int units = std::max({textWidth(title), textWidth(kCostTemplate), textWidth(kErrorTemplate),
-                              textWidth(kDriftTemplate)});
+                              textWidth(kBalanceTemplate)});
   LabelLayout l;
   // About 1/160 of the tile height per font unit (caps are 7 units): scale 2 in a 1280x720
   // frame of 2x2 or 3x2 tiles; smaller if the box would not fit the tile's width.
@@ -108,9 +108,9 @@ void drawTileLabel(Image& frame, const Rect& at, const TileLabel& label) {
   const LabelLayout l = labelLayout(at.w, at.h, label.title);
   const Rect box{at.x + l.box.x, at.y + l.box.y, l.box.w, l.box.h};
   darken(frame, box);
-  const std::string* lines[kLabelLines] = {&label.title, &label.cost, &label.error, &label.drift};
+  const std::string* lines[kLabelLines] = {&label.title, &label.cost, &label.error, &label.balance};
   const std::array<std::uint8_t, 3>* colors[kLabelLines] = {&kTitleColor, &kCostColor, &kErrorColor,
-                                                            &kDriftColor};
+                                                            &kBalanceColor};
   const Rect inner{box.x + l.pad, box.y, std::max(0, box.w - 2 * l.pad), box.h};
   for (int i = 0; i < kLabelLines; ++i)
     drawText(frame, box.x + l.pad, box.y + l.pad + i * l.lineHeight, *lines[i], *colors[i], l.scale,

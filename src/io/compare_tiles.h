@@ -1,6 +1,6 @@
 // compare_tiles.h — the picture of `partsim compare`: a grid of equal tiles (one per
 // integrator) inside one video frame, and the text drawn on them — a label box in each tile's
-// top-left corner (name and dt, cost per frame, error, energy drift), an "UNSTABLE" banner and
+// top-left corner (name and dt, cost per frame, error, energy balance), an "UNSTABLE" banner and
 // greying for a tile that blew up, and a legend in a spare cell.
 // Text is stb_easy_font rasterised on the CPU into the Image (after read-back): deterministic,
 // independent of the GL driver, and it leaves every pixel outside the boxes as rendered.
@@ -46,16 +46,16 @@ struct LabelLayout {
   Rect box;
   Rect line(int i) const;  // the strip of line i, the full width of the box
 };
-inline constexpr int kLabelLines = 4;  // title, cost, error, drift
+inline constexpr int kLabelLines = 4;  // title, cost, error, balance
 inline constexpr int kCostLine = 1;    // the only line whose text is not deterministic
 LabelLayout labelLayout(int tileW, int tileH, const std::string& title);
 
 // What a tile's label says (already formatted, one string per line).
 struct TileLabel {
-  std::string title;  // e.g. "rk4  dt 16.67 ms"
-  std::string cost;   // e.g. "cost 0.412 ms/frame"
-  std::string error;  // e.g. "err 1.23e-03 m rms"
-  std::string drift;  // e.g. "drift 4.56e-02"
+  std::string title;    // e.g. "rk4  dt 16.67 ms"
+  std::string cost;     // e.g. "cost 0.412 ms/frame"
+  std::string error;    // e.g. "err 1.23e-03 m rms"
+  std::string balance;  // e.g. "balance 4.56e-02" (|E - E0 - W_nc| / |E0|)
 };
 
 inline constexpr std::array<std::uint8_t, 3> kCompareBackground{12, 12, 16};

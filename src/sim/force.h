@@ -24,6 +24,13 @@ class Force {
   virtual void apply(ParticleSystem& ps) = 0;  // f += this force's contribution
   virtual bool hasPotential() const { return false; }
   virtual double potentialEnergy(const ParticleSystem&) const { return 0.0; }
+  // The energy balance (World::EnergyBalance): the power P = Σ_i f_nc,i · v_i of this
+  // force's non-conservative part at the current state, and whether it has one. A force
+  // with a potential is conservative, f = -∇U (the default: P = 0); a force without one is
+  // non-conservative as a whole (PerParticleForce computes its P); a force with both
+  // (damped springs: the damping) overrides both.
+  virtual bool conservative() const { return hasPotential(); }
+  virtual double nonConservativePower(const ParticleSystem&) const { return 0.0; }
 
   // Jacobians for implicit integrators (Baraff & Witkin 1998), matrix-free: a force with
   // hasJacobians() adds out += (∂f/∂x)·dx + (∂f/∂v)·dv at the current state (3 per
@@ -58,6 +65,8 @@ class PerParticleForce : public Force {
   virtual void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double t,
                           double* f) const = 0;
   virtual std::size_t grain() const;  // parallel::kGrainParticles unless overridden
+  // Σ_i f_i · v_i over all particles when the force has no potential, else 0 (force.h).
+  double nonConservativePower(const ParticleSystem& ps) const override;
 };
 
 }  // namespace partsim

@@ -378,6 +378,38 @@ void ParticleSystem::clearConstraints() {
   constraints_.clear();
 }
 
+bool ParticleSystem::conservative() const {
+  return !contactsEnabled && std::all_of(forces_.begin(), forces_.end(),
+                                         [](const auto& force) { return force->conservative(); });
+}
+
+double ParticleSystem::nonConservativePower() {
+  double power = 0.0;
+  for (const auto& force : forces_) power += force->nonConservativePower(*this);
+  return contactsEnabled ? power + contactPower() : power;
+}
+
+double ParticleSystem::contactPower() {
+  // The contact force depends on all the others (it cancels their inward normal part):
+  // f_contact = (computeForces with contacts) - (without). The flags an evaluation sets
+  // (pressed, sticking) and the accumulators are put back.
+  const std::vector<double> savedF = f;
+  const std::vector<std::uint8_t> savedPressed = pressed, savedSticking = sticking;
+  std::fill(f.begin(), f.end(), 0.0);
+  for (auto& force : forces_) force->apply(*this);  // untimed: not a step's evaluation
+  const std::vector<double> withoutContacts = f;
+  applyContactForces(0, count(), f.data());
+  double power = 0.0;
+  for (std::size_t i = 0; i < count(); ++i) {
+    if (invMass[i] == 0.0) continue;
+    for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) power += (f[k] - withoutContacts[k]) * v[k];
+  }
+  f = savedF;
+  pressed = savedPressed;
+  sticking = savedSticking;
+  return power;
+}
+
 double ParticleSystem::kineticEnergy() const {
   // Fixed chunks summed in order (parallel.h): the same bits for every thread count.
   return parallel::sum(count(), parallel::kChunk, [&](std::size_t b, std::size_t end) {

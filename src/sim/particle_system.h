@@ -121,9 +121,16 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
 
   double kineticEnergy() const;
   double potentialEnergy() const;  // sum over forces that have one
+  // The energy balance (World::EnergyBalance): every force conservative (force.h) and no
+  // contact forces; else the power Σ f_nc · v of the forces' non-conservative parts and of
+  // the resting-contact forces (normal force and friction) at the current state. Leaves the
+  // state, the accumulators and the forces' timers as they were.
+  bool conservative() const;
+  double nonConservativePower();
 
  private:
-  void applyForces();                         // step 2 of derivEval: every force object, timed
+  void applyForces();     // step 2 of derivEval: every force object, timed
+  double contactPower();  // Σ f_contact · v of the resting-contact forces (scratch: f)
   void gatherAccelerations(double* a) const;  // a = f/m, 3 per particle
   // The contact forces of resting particle i on several surfaces at once (a corner), its
   // accumulator fi: each surface's normal force, and friction against their sum.

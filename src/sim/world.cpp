@@ -19,9 +19,9 @@ double World::advanceTo(double target) {
     double smallest = interval;
     while (particles.t < target) {
       const double t0 = particles.t;
-      const double h = integrate(target - t0);
+      const double h = integrateTracked(target - t0);
       if (target - particles.t < 1e-12 * std::max(1.0, std::abs(target))) particles.t = target;
-      postStep(t0, h);
+      postStepTracked(t0, h);
       throwIfStopRequested();
       smallest = std::min(smallest, h);
     }
@@ -47,7 +47,9 @@ void World::throwIfStopRequested() const {
 
 void World::step(double h) {
   const double t0 = particles.t;
-  if (fast::enabled() && steppedInBlocks()) {  // the fast layer: sim/fast/world_blocks.cpp
+  if (balance_) {  // the same arithmetic as the blocks (world.h), with the power between stages
+    postStepTracked(t0, integrateTracked(h));
+  } else if (fast::enabled() && steppedInBlocks()) {  // the fast layer: sim/fast/world_blocks.cpp
     integrateAndCollideBlocks(h);
     postStep(t0, h, /*collided=*/!particleContacts);  // the contact stage runs after the blocks
   } else {
@@ -64,6 +66,32 @@ void World::postStep(double t0, double h, bool collided) {
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
   ++steps_;
+}
+
+void World::trackEnergyBalance() {
+  if (!energyBalanceMeaningful() || (particles.conservative() && !hasCollisionStage())) return;
+  balance_ = std::make_unique<EnergyBalance>();
+}
+
+double World::integrateTracked(double hMax) {
+  if (!balance_) return integrate(hMax);
+  EnergyBalance& b = *balance_;
+  const double p0 = b.powerValid ? b.power : particles.nonConservativePower();
+  const double h = integrate(hMax);
+  b.power = particles.nonConservativePower();
+  b.forceWork += 0.5 * h * (p0 + b.power);  // trapezoidal rule
+  b.powerValid = !hasCollisionStage();      // only collisions change the state after this
+  return h;
+}
+
+void World::postStepTracked(double t0, double h) {
+  if (!balance_ || !hasCollisionStage()) {
+    postStep(t0, h);
+    return;
+  }
+  const double before = energy();
+  postStep(t0, h);
+  balance_->collisionWork += energy() - before;
 }
 
 double World::integrate(double hMax) {

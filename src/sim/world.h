@@ -91,6 +91,27 @@ class World {
   long long steps() const { return steps_; }
   double energy() const { return particles.kineticEnergy() + particles.potentialEnergy(); }
 
+  // The energy balance (docs/notes-sim.md#energy-balance): the exact motion keeps
+  // E(t) - E(0) - W_nc(t) = 0, where W_nc is the work of the non-conservative forces (drag,
+  // wind, vortex, spring damping, resting contacts and friction) plus the energy the
+  // collision stage changed, so what the balance shows is the numerical error. The force
+  // work is the trapezoidal rule over each step, h/2 (P(start) + P(end before collisions)),
+  // P = Σ f_nc·v (second order); the collisions' part is the energy change across the stage.
+  struct EnergyBalance {
+    double forceWork = 0.0;      // ∫ Σ f_nc·v dt
+    double collisionWork = 0.0;  // Σ over steps of E(after collisions) - E(before)
+    double power = 0.0;          // P at the current state, when powerValid
+    bool powerValid = false;
+    double work() const { return forceWork + collisionWork; }
+  };
+  // Starts tracking the balance; a no-op (nothing allocated, nothing runs) where W_nc is
+  // zero by construction (conservative forces, no collision stage) or where the energy is
+  // not conserved by the model (emitters add and remove particles, velocity fields set v).
+  void trackEnergyBalance();
+  const EnergyBalance* energyBalance() const { return balance_.get(); }
+  // Whether E(t) - E(0) - W_nc(t) is a numerical error here: no emitters, no velocity fields.
+  bool energyBalanceMeaningful() const { return emitters.empty() && !flow; }
+
   // --substep-on-instability (sim/world_substep.cpp): advanceTo(target) and checkStable();
   // when the guard fires, the frame is retried from the state at its start with the step
   // halved, up to maxHalvings times (then the last UnstableError is thrown). Returns the
@@ -119,6 +140,10 @@ class World {
 
  private:
   double integrate(double hMax);  // returns the step taken (adaptive: may be < hMax)
+  // integrate() and postStep() adding the step's work to balance_ (when tracked).
+  double integrateTracked(double hMax);
+  void postStepTracked(double t0, double h);
+  bool hasCollisionStage() const { return particleContacts || selfCollision || !colliders.empty(); }
   // One step of a separable system, block by block: integrate a block, collide it, next.
   // The same arithmetic per particle as integrate() + collide(), in one pass over memory.
   // Runs of consecutive blocks go to the thread pool (parallel.h): blocks are independent
@@ -154,6 +179,7 @@ class World {
   // the fixed-step explicit methods keep nothing between steps).
   struct BlockWorkers;
   std::shared_ptr<BlockWorkers> blockWorkers_;
+  std::unique_ptr<EnergyBalance> balance_;  // trackEnergyBalance(); null: not tracked
 };
 
 }  // namespace partsim

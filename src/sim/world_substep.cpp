@@ -20,6 +20,7 @@ struct World::Snapshot {
   double dt = 0.0;
   long long steps = 0;
   double lastStep = 0.0;
+  EnergyBalance balance;  // when tracked
 };
 
 std::shared_ptr<const World::Snapshot> World::snapshot() const {
@@ -30,6 +31,7 @@ std::shared_ptr<const World::Snapshot> World::snapshot() const {
   s->dt = dt;
   s->steps = steps_;
   s->lastStep = lastStep_;
+  if (balance_) s->balance = *balance_;
   return s;
 }
 
@@ -45,6 +47,7 @@ void World::restore(const Snapshot& s) {
   dt = s.dt;
   steps_ = s.steps;
   lastStep_ = s.lastStep;
+  if (balance_) *balance_ = s.balance;
 }
 
 int World::advanceToRetrying(double target, int maxHalvings) {

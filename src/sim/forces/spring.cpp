@@ -111,6 +111,23 @@ void DampedSprings::apply(ParticleSystem& ps) {
   }
 }
 
+bool DampedSprings::conservative() const {
+  return std::all_of(springs_.begin(), springs_.end(),
+                     [](const SpringDef& s) { return s.kd == 0; });
+}
+
+double DampedSprings::nonConservativePower(const ParticleSystem& ps) const {
+  double power = 0.0;
+  for (const SpringDef& s : springs_) {
+    const Vec3 l = at(ps.x.data(), s.a) - at(ps.x.data(), s.b);
+    const double len = l.norm();
+    if (len < 1e-12) continue;  // no force there (apply)
+    const double rate = (at(ps.v.data(), s.a) - at(ps.v.data(), s.b)).dot(l) / len;  // l̇·u
+    power -= s.kd * rate * rate;
+  }
+  return power;
+}
+
 void DampedSprings::buildIncidence() const {
   std::size_t touched = 0;
   for (const SpringDef& s : springs_) touched = std::max({touched, s.a + 1, s.b + 1});

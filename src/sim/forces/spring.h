@@ -41,6 +41,10 @@ class DampedSprings final : public Force, public StepMatrixForce {
   void apply(ParticleSystem& ps) override;
   bool hasPotential() const override { return true; }
   double potentialEnergy(const ParticleSystem& ps) const override;  // sum ks/2 (|l|-r)²
+  // The damping is the non-conservative part: its power f_a·v_a + f_b·v_b = f_a·l̇ is
+  // -kd (l̇·u)² per spring (u = l/|l|), never positive.
+  bool conservative() const override;  // every kd = 0
+  double nonConservativePower(const ParticleSystem& ps) const override;
   // The stiffest spring on particle i and its ks·h²/m (explicit methods need it ≪ 1).
   std::string involvement(const ParticleSystem& ps, std::size_t i, double h) const override;
   bool hasJacobians() const override { return true; }

@@ -1,5 +1,7 @@
 #include "sim/forces/unary.h"
 
+#include <algorithm>
+
 #include "core/parallel.h"
 #include "sim/particle_system.h"
 
@@ -14,6 +16,24 @@ void PerParticleForce::apply(ParticleSystem& ps) {
 }
 
 std::size_t PerParticleForce::grain() const { return parallel::kGrainParticles; }
+
+double PerParticleForce::nonConservativePower(const ParticleSystem& ps) const {
+  if (conservative()) return 0.0;
+  // One block of particles at a time into a small buffer: no allocation of 3n doubles.
+  constexpr std::size_t kChunk = 256;
+  double f[3 * kChunk];
+  double power = 0.0;
+  for (std::size_t b = 0; b < ps.count(); b += kChunk) {
+    const std::size_t e = std::min(ps.count(), b + kChunk);
+    std::fill(f, f + 3 * (e - b), 0.0);
+    applyRange(ps, b, e, ps.t, f);
+    for (std::size_t i = b; i < e; ++i) {
+      if (ps.invMass[i] == 0.0) continue;  // pinned: no work, as no kinetic energy
+      for (std::size_t k = 3 * i; k < 3 * i + 3; ++k) power += f[k - 3 * b] * ps.v[k];
+    }
+  }
+  return power;
+}
 
 void Gravity::applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double,
                          double* f) const {
