@@ -20,7 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::vector<std::string> kProblems = {"oscillator", "damped-spring", "drag",
-                                            "orbit",      "stiff-chain",   "cloth-drape"};
+                                            "orbit",      "stiff-chain",   "cloth-drape",
+                                            "arenstorf",  "kepler-e0.9"};
 
 struct Row {
   std::string problem, integrator;

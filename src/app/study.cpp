@@ -1,7 +1,8 @@
 // study.cpp — the reference problems of `partsim study` and the runs over them. The physics
 // is that of tests/test_integrators.cpp (oscillator, drag, orbit), plus a damped spring
-// (closed form), a stiff hanging chain (reference: rk4 at a step 1000x below the largest)
-// and a cloth drape (reference: rk4 at a step 800x below the largest). Each fine-step
+// (closed form), a stiff hanging chain (reference: rk4 at a step 1000x below the largest),
+// a cloth drape (reference: rk4 at a step 800x below the largest), the Arenstorf orbit
+// (closed form: periodic) and the Kepler problem with e = 0.9 (closed-form energy). Each fine-step
 // reference is checked by the same run at twice its step (StudyReference).
 #include "app/study.h"
 
@@ -50,6 +51,8 @@ using reference::buildDrag;
 using reference::buildOrbit;
 using reference::buildSpring;
 using reference::dragError;
+using reference::kArenstorfPeriod;
+using reference::kKeplerPeriod;
 using reference::orbitRadiusError;
 using reference::springError;
 
@@ -179,6 +182,17 @@ std::vector<Problem> makeProblems(bool quick) {
        }});
   p.back().reference = clothInfo;
   p.back().tolerances = {1e-1, 1e-3, 1e-5, 1e-7, 1e-9};
+  // Arenstorf: one period (also --quick: the closed form is the return to the start at T);
+  // the error is measured at t = T only. Equal steps of T/4000 … T/64000.
+  p.push_back({info[6], kArenstorfPeriod, kArenstorfPeriod, kArenstorfPeriod / 4000,
+               reference::buildArenstorf, [=](const World& w, long long) {
+                 const bool atT = std::abs(w.particles.t - kArenstorfPeriod) < 1e-9;
+                 return closed(atT ? reference::arenstorfReturnError(w.particles) : 0.0);
+               }});
+  // Kepler e = 0.9: the energy error against -GMm/(2a), max over 10 periods (quick: 2).
+  p.push_back({info[7], 10 * kKeplerPeriod, 2 * kKeplerPeriod, kKeplerPeriod / 1000,
+               reference::buildKepler,
+               [=](const World& w, long long) { return closed(reference::keplerEnergyError(w)); }});
   for (std::size_t i = 0; i < p.size(); ++i) p[i].reference.problem = info[i].name;
   return p;
 }
@@ -286,6 +300,16 @@ const std::vector<StudyProblemInfo>& studyProblems() {
        "2 N/m) held by two corners, falling and swinging under gravity with air drag",
        "max over the run of the RMS over the nodes of |x - x_ref| (m; the Markdown also gives "
        "the largest node distance); reference: rk4 at h = 1.25e-5 s"},
+      {"arenstorf",
+       "Arenstorf orbit: the restricted three-body problem (Earth-Moon, mu = 0.012277471) in the "
+       "rotating frame, periodic with T = 17.0652165601579625588917206249, passing 0.006 from "
+       "the Moon",
+       "max(|x(T) - x0|, |v(T) - v0|) after one period (closed form: 0)"},
+      {"kepler-e0.9",
+       "Kepler orbit of eccentricity 0.9 (GM = 1, a = 1, period 2π) from the periapsis r = 0.1, "
+       "10 periods",
+       "max over the run of |E - E_exact| / |E_exact|, E_exact = -GMm/(2a) = -0.5 (long-time "
+       "energy error)"},
   };
   return p;
 }

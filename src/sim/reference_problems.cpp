@@ -11,6 +11,50 @@ namespace partsim::reference {
 namespace {
 constexpr double kDragMass = 0.5, kDragK = 0.8;
 constexpr double kV0[3] = {3, 12, -1}, kG[3] = {0, -9.81, 0};
+
+// The rotating frame's forces of the Arenstorf problem (reference_problems.h), times m:
+// centrifugal, Coriolis and the two attractions. Its potential m U, U = −½(x² + y²) −
+// μ'/r1 − μ/r2, makes E the Jacobi integral.
+class ArenstorfForce final : public PerParticleForce {
+ public:
+  std::string name() const override { return "arenstorf"; }
+  void applyRange(const ParticleSystem& ps, std::size_t begin, std::size_t end, double,
+                  double* f) const override {
+    constexpr double mu = kArenstorfMu, mu1 = 1.0 - mu;
+    for (std::size_t i = begin; i < end; ++i) {
+      const double x = ps.x[3 * i], y = ps.x[3 * i + 1], m = ps.mass[i];
+      const double vx = ps.v[3 * i], vy = ps.v[3 * i + 1];
+      const double d1 = std::pow((x + mu) * (x + mu) + y * y, 1.5);
+      const double d2 = std::pow((x - mu1) * (x - mu1) + y * y, 1.5);
+      double* fi = f + 3 * (i - begin);
+      fi[0] += m * (x + 2 * vy - mu1 * (x + mu) / d1 - mu * (x - mu1) / d2);
+      fi[1] += m * (y - 2 * vx - mu1 * y / d1 - mu * y / d2);
+    }
+  }
+  bool hasPotential() const override { return true; }
+  double potentialEnergy(const ParticleSystem& ps) const override {
+    constexpr double mu = kArenstorfMu, mu1 = 1.0 - mu;
+    double u = 0.0;
+    for (std::size_t i = 0; i < ps.count(); ++i) {
+      const double x = ps.x[3 * i], y = ps.x[3 * i + 1];
+      u += ps.mass[i] *
+           (-0.5 * (x * x + y * y) - mu1 / std::hypot(x + mu, y) - mu / std::hypot(x - mu1, y));
+    }
+    return u;
+  }
+};
+
+// max over the components of |x − x0| and |v − v0| of particle `i`.
+double returnError(const ParticleSystem& ps, std::size_t i, const double* x0, const double* v0) {
+  double e = 0.0;
+  for (int k = 0; k < 3; ++k)
+    e = std::max({e, std::abs(ps.x[3 * i + k] - x0[k]), std::abs(ps.v[3 * i + k] - v0[k])});
+  return e;
+}
+
+const double kKeplerX0[3] = {1.0 - kKeplerEccentricity, 0, 0};
+const double kKeplerV0[3] = {0, std::sqrt((1 + kKeplerEccentricity) / (1 - kKeplerEccentricity)),
+                             0};
 }  // namespace
 
 void buildSpring(World& w, double kd) {
@@ -72,6 +116,41 @@ void buildOrbit(World& w) {
 
 double orbitRadiusError(const ParticleSystem& ps) {
   return std::abs(std::hypot(ps.x[3], ps.x[4], ps.x[5]) - 1.0);
+}
+
+void buildArenstorf(World& w) {
+  ParticleInit p;
+  p.x[0] = kArenstorfX0;
+  p.v[1] = kArenstorfVy0;
+  p.mass = 1.0;
+  w.particles.add(p);
+  w.particles.addForce(std::make_unique<ArenstorfForce>());
+}
+
+double arenstorfReturnError(const ParticleSystem& ps) {
+  const double x0[3] = {kArenstorfX0, 0, 0}, v0[3] = {0, kArenstorfVy0, 0};
+  return returnError(ps, 0, x0, v0);
+}
+
+void buildKepler(World& w) {
+  ParticleInit sun;
+  sun.mass = 1.0;
+  sun.pinned = true;
+  w.particles.add(sun);
+  ParticleInit planet;
+  planet.mass = 1.0;
+  std::copy(kKeplerX0, kKeplerX0 + 3, planet.x);
+  std::copy(kKeplerV0, kKeplerV0 + 3, planet.v);
+  w.particles.add(planet);
+  w.particles.addForce(std::make_unique<Attraction>(1.0, 0.0));
+}
+
+double keplerEnergyError(const World& w) {
+  return std::abs(w.energy() - kKeplerEnergy) / std::abs(kKeplerEnergy);
+}
+
+double keplerReturnError(const ParticleSystem& ps) {
+  return returnError(ps, 1, kKeplerX0, kKeplerV0);
 }
 
 }  // namespace partsim::reference

@@ -27,4 +27,29 @@ constexpr double kOrbitK = 39.47841760435743, kOrbitPeriod = 1.0;
 void buildOrbit(World& w);
 double orbitRadiusError(const ParticleSystem& ps);  // | |x_planet| − 1 |
 
+// Arenstorf orbit (Arenstorf 1963; Hairer, Nørsett & Wanner, Solving ODEs I, §II.0): the
+// restricted three-body problem in the frame rotating with the Earth (mass 1 − μ at −μ) and
+// the Moon (μ at 1 − μ), μ = 0.012277471, for a particle of mass 1 in the plane z = 0:
+//   ẍ = x + 2ẏ − μ'(x + μ)/D1 − μ(x − μ')/D2,   ÿ = y − 2ẋ − μ' y/D1 − μ y/D2,
+//   D1 = ((x + μ)² + y²)^{3/2},  D2 = ((x − μ')² + y²)^{3/2},  μ' = 1 − μ,
+// from x = 0.994, y = 0, ẋ = 0, ẏ = −2.00158510637908252240537862224: a periodic orbit of
+// period T below that passes close to the Moon twice. Energy: the Jacobi integral
+// ½|v|² − ½(x² + y²) − μ'/r1 − μ/r2 (the Coriolis force does no work).
+constexpr double kArenstorfMu = 0.012277471, kArenstorfPeriod = 17.0652165601579625588917206249;
+constexpr double kArenstorfX0 = 0.994, kArenstorfVy0 = -2.00158510637908252240537862224;
+void buildArenstorf(World& w);
+// Distance in phase space from the start: max(|x − x0|, |v − v0|) (closed form: 0 at t = T).
+double arenstorfReturnError(const ParticleSystem& ps);
+
+// Kepler problem with eccentricity e = 0.9: a particle (m = 1) around a pinned M = 1 under
+// Attraction k = 1 (GM = 1), semi-major axis a = 1, from the periapsis r = a(1 − e) = 0.1 at
+// speed sqrt(GM (1 + e) / (a (1 − e))) = sqrt(19): period 2π, energy −GMm/(2a) = −1/2 for
+// ever (the speed at periapsis is 19× that at apoapsis, which explicit steps find hard).
+constexpr double kKeplerEccentricity = 0.9, kKeplerPeriod = 6.283185307179586;
+constexpr double kKeplerEnergy = -0.5;
+void buildKepler(World& w);
+double keplerEnergyError(const World& w);  // |E − E_exact| / |E_exact|
+// max(|x − x_p|, |v − v_p|) from the periapsis state (closed form: 0 at every t = nT).
+double keplerReturnError(const ParticleSystem& ps);
+
 }  // namespace partsim::reference
