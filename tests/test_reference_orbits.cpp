@@ -22,20 +22,24 @@ void useRk4(World& w, double dt) {
   w.dt = dt;
 }
 
-double arenstorfErrorAfter(int steps, double periods = 1.0) {
+// The return error after `periods` periods of rk4 at step period/steps.
+double errorAfter(void (*build)(World&), double (*error)(const ParticleSystem&), double period,
+                  int steps, double periods) {
   World w;
-  reference::buildArenstorf(w);
-  useRk4(w, reference::kArenstorfPeriod / steps);
-  w.advanceTo(periods * reference::kArenstorfPeriod);
-  return reference::arenstorfReturnError(w.particles);
+  build(w);
+  useRk4(w, period / steps);
+  w.advanceTo(periods * period);
+  return error(w.particles);
 }
 
-double keplerErrorAfter(int steps, double periods = 1.0) {
-  World w;
-  reference::buildKepler(w);
-  useRk4(w, reference::kKeplerPeriod / steps);
-  w.advanceTo(periods * reference::kKeplerPeriod);
-  return reference::keplerReturnError(w.particles);
+double arenstorfErrorAfter(int steps, double periods = 1.0) {
+  return errorAfter(reference::buildArenstorf, reference::arenstorfReturnError,
+                    reference::kArenstorfPeriod, steps, periods);
+}
+
+double keplerErrorAfter(int steps) {
+  return errorAfter(reference::buildKepler, reference::keplerReturnError, reference::kKeplerPeriod,
+                    steps, 1.0);
 }
 
 }  // namespace

@@ -52,6 +52,20 @@ double returnError(const ParticleSystem& ps, std::size_t i, const double* x0, co
   return e;
 }
 
+// A planet of mass m at x, v around a pinned sun of mass 1 at the origin, Attraction k.
+void buildTwoBody(World& w, double k, double m, const double* x, const double* v) {
+  ParticleInit sun;
+  sun.mass = 1.0;
+  sun.pinned = true;
+  w.particles.add(sun);
+  ParticleInit planet;
+  planet.mass = m;
+  std::copy(x, x + 3, planet.x);
+  std::copy(v, v + 3, planet.v);
+  w.particles.add(planet);
+  w.particles.addForce(std::make_unique<Attraction>(k, 0.0));
+}
+
 const double kKeplerX0[3] = {1.0 - kKeplerEccentricity, 0, 0};
 const double kKeplerV0[3] = {0, std::sqrt((1 + kKeplerEccentricity) / (1 - kKeplerEccentricity)),
                              0};
@@ -102,16 +116,8 @@ double dragError(const ParticleSystem& ps) {
 }
 
 void buildOrbit(World& w) {
-  ParticleInit sun;
-  sun.mass = 1.0;
-  sun.pinned = true;
-  w.particles.add(sun);
-  ParticleInit planet;
-  planet.mass = 1e-3;
-  planet.x[0] = 1.0;
-  planet.v[1] = std::sqrt(kOrbitK * sun.mass / 1.0);
-  w.particles.add(planet);
-  w.particles.addForce(std::make_unique<Attraction>(kOrbitK, 0.0));
+  const double x[3] = {1.0, 0, 0}, v[3] = {0, std::sqrt(kOrbitK * 1.0 / 1.0), 0};
+  buildTwoBody(w, kOrbitK, 1e-3, x, v);
 }
 
 double orbitRadiusError(const ParticleSystem& ps) {
@@ -132,18 +138,7 @@ double arenstorfReturnError(const ParticleSystem& ps) {
   return returnError(ps, 0, x0, v0);
 }
 
-void buildKepler(World& w) {
-  ParticleInit sun;
-  sun.mass = 1.0;
-  sun.pinned = true;
-  w.particles.add(sun);
-  ParticleInit planet;
-  planet.mass = 1.0;
-  std::copy(kKeplerX0, kKeplerX0 + 3, planet.x);
-  std::copy(kKeplerV0, kKeplerV0 + 3, planet.v);
-  w.particles.add(planet);
-  w.particles.addForce(std::make_unique<Attraction>(1.0, 0.0));
-}
+void buildKepler(World& w) { buildTwoBody(w, 1.0, 1.0, kKeplerX0, kKeplerV0); }
 
 double keplerEnergyError(const World& w) {
   return std::abs(w.energy() - kKeplerEnergy) / std::abs(kKeplerEnergy);
