@@ -501,6 +501,48 @@ TEST(CompareCli, OrbitErrorsAreDistancesToTheFineRk4RunAndRk4IsFarBelowEuler) {
   EXPECT_GT(std::stod(rows[20].at("balance")), 100 * std::stod(rows[21].at("balance")));
 }
 
+// The words of the summary row of tile `name` ("  euler  0.01 s  ..."), split at blanks.
+std::vector<std::string> summaryRow(const std::string& out, const std::string& name) {
+  std::istringstream in(out);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::vector<std::string> w;
+    for (std::string x; words >> x;) w.push_back(x);
+    if (w.size() > 9 && w[0] == name && w[2] == "s") return w;
+  }
+  return {};
+}
+
+TEST(CompareCli, TheHorizonIsTheFirstFrameWhoseErrorPassesTheThreshold) {
+  const fs::path dir = freshDir("compare_horizon");
+  const std::string scene = writeFile(dir / "orbit.toml", kOrbit);
+  const std::string base = "compare " + scene + " --integrators euler,rk4 --no-png -q -o ";
+  ASSERT_EQ(run(base + (dir / "a").string()).status, 0);
+  const auto rows = readCsv(dir / "a" / "compare.csv");  // frame k: rows 2k (euler), 2k + 1
+  ASSERT_EQ(rows.size(), 22u);
+  // Euler spirals out: its error grows frame by frame. A threshold between frames 5 and 6
+  // puts the horizon at frame 6, t = 0.6 s; rk4 (1e-4 of euler's error) never passes it.
+  for (int k = 2; k <= 10; ++k)
+    ASSERT_GT(std::stod(rows[2 * k].at("error_rms")), std::stod(rows[2 * k - 2].at("error_rms")));
+  const double threshold =
+      std::sqrt(std::stod(rows[10].at("error_rms")) * std::stod(rows[12].at("error_rms")));
+  const CliResult r =
+      run(base + (dir / "b").string() + " --horizon-error " + std::to_string(threshold));
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto euler = summaryRow(r.out, "euler"), rk4 = summaryRow(r.out, "rk4");
+  ASSERT_FALSE(euler.empty()) << r.out;
+  ASSERT_FALSE(rk4.empty()) << r.out;
+  EXPECT_EQ(euler[8], "0.6") << r.out;
+  EXPECT_EQ(rk4[8] + " " + rk4[9], "> 1") << r.out;
+  EXPECT_CONTAINS(r.out, "ranking    by horizon: rk4, euler; by final err: rk4, euler\n");
+  for (const char* bad : {"0", "-1", "nan"}) {
+    const CliResult b = run(base + (dir / "c").string() + " --horizon-error " + bad);
+    EXPECT_EQ(b.status, 2) << bad;
+    EXPECT_CONTAINS(b.out, "--horizon-error");
+  }
+}
+
 TEST(CompareCli, BadIntegratorListsExitTwoNamingTheValidOnesAndWriteNothing) {
   const fs::path dir = freshDir("compare_bad");
   const std::string scene = writeFile(dir / "cmp.toml", kScene);

@@ -20,9 +20,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "app/compare.h"
 #include "app/frame_loop.h"
@@ -126,7 +128,8 @@ struct Tile {
   Image image;  // the last rendered (good) frame; greyed once stopped
   PositionError error;
   bool errorKnown = false;
-  double balance = 0.0;  // |E - E0 - W_nc| / |E0| (World::EnergyBalance)
+  double balance = 0.0;   // |E - E0 - W_nc| / |E0| (World::EnergyBalance)
+  double horizon = -1.0;  // first frame time with RMS error > --horizon-error (-1: not yet)
   TileLabel label;
 };
 
@@ -262,6 +265,8 @@ void planTiles(ComparePlan& p) {
 
 void planReference(const CompareOptions& o, ComparePlan& p) {
   if (o.referenceSubsteps < 0) throw InputError("--reference-substeps: expected 0 or more");
+  if (!(o.horizonError > 0) || !std::isfinite(o.horizonError))
+    throw InputError("--horizon-error: expected a length > 0 (m)");
   // Explicit references blow up on the stiff springs an implicit-euler scene was made for.
   p.refName = !o.reference.empty()
                   ? o.reference
@@ -325,10 +330,11 @@ class CompareRun final : public FrameStages {
   void advanceTile(Tile& t, int k, double target);
   void stopTile(Tile& t, int k, double target, const std::string& kind, const std::string& msg);
   void advanceReference(double target);
-  void measure();
+  void measure(double time);
   void renderTiles(int k);
   void compose();
   void printTileRow(const Tile& t) const;
+  void printRankings() const;  // by horizon and by final error, and whether they differ
   void printReferenceLines() const;
   void printTimes() const;
 
@@ -402,7 +408,7 @@ void CompareRun::advance(int k) {
   for (Tile& t : tiles_)
     if (!t.stopped) advanceTile(t, k, target);  // k = 0: the guard on the initial state
   if (ref_.alive) advanceReference(target);
-  measure();
+  measure(target);
 }
 
 void CompareRun::advanceTile(Tile& t, int k, double target) {
@@ -445,12 +451,16 @@ void CompareRun::advanceReference(double target) {
 }
 
 // Error against the reference, energy balance (frozen tiles keep their values).
-void CompareRun::measure() {
+void CompareRun::measure(double time) {
   for (Tile& t : tiles_) {
-    if (t.stopped) continue;
+    if (t.stopped) {
+      if (t.horizon < 0) t.horizon = t.stopTime;  // blown up: no prediction after this
+      continue;
+    }
     if (ref_.alive) {
       t.error = positionError(t.world->particles, ref_.world->particles);
       t.errorKnown = t.error.matched > 0;
+      if (t.errorKnown && t.horizon < 0 && t.error.rms > o_.horizonError) t.horizon = time;
     } else {
       t.errorKnown = false;
     }
@@ -535,10 +545,50 @@ void CompareRun::printTileRow(const Tile& t) const {
     result = (t.stopKind == "UNSTABLE" ? "UNSTABLE by step " : "FAILED by step ") +
              std::to_string(t.stopStep) + " (t <= " + format("%.4g", t.stopTime) +
              " s), frozen on frame " + std::to_string(std::max(0, t.lastGoodFrame));
-  std::printf("  %-17s %-11s %9lld %9.3f %10.4f %12s %12s  %s\n", t.name.c_str(), step.c_str(),
+  const std::string horizon = t.horizon >= 0 ? format("%.4g", t.horizon)
+                              : ref_.world   ? "> " + format("%.4g", plan_.spec.duration)
+                                             : std::string("n/a");
+  std::printf("  %-17s %-11s %9lld %9.3f %10.4f %12s %12s %11s  %s\n", t.name.c_str(), step.c_str(),
               t.world->steps(), t.simSeconds,
               t.framesAdvanced > 0 ? 1e3 * t.simSeconds / t.framesAdvanced : 0.0, err.c_str(),
-              balance.c_str(), result.c_str());
+              balance.c_str(), horizon.c_str(), result.c_str());
+}
+
+// The tiles' names ordered by `better` (a stable sort: ties keep the --integrators order).
+template <class Better>
+std::vector<std::string> ranking(const std::vector<Tile>& tiles, Better better) {
+  std::vector<const Tile*> order;
+  for (const Tile& t : tiles) order.push_back(&t);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](const Tile* a, const Tile* b) { return better(*a, *b); });
+  std::vector<std::string> names;
+  for (const Tile* t : order) names.push_back(t->name);
+  return names;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+void CompareRun::printRankings() const {
+  if (!ref_.world || tiles_.size() < 2) return;
+  const auto horizonOf = [](const Tile& t) {  // never passed: longest
+    return t.horizon >= 0 ? t.horizon : std::numeric_limits<double>::infinity();
+  };
+  const auto errorOf = [](const Tile& t) {  // unknown or blown up: worst
+    return t.errorKnown && !t.stopped ? t.error.rms : std::numeric_limits<double>::infinity();
+  };
+  const auto byHorizon =
+      ranking(tiles_, [&](const Tile& a, const Tile& b) { return horizonOf(a) > horizonOf(b); });
+  const auto byError =
+      ranking(tiles_, [&](const Tile& a, const Tile& b) { return errorOf(a) < errorOf(b); });
+  std::printf("  ranking    by horizon: %s; by final err: %s%s\n", joined(byHorizon).c_str(),
+              joined(byError).c_str(),
+              byHorizon == byError ? ""
+                                   : " (they differ: past the horizon the final error ranks "
+                                     "chance, not accuracy)");
 }
 
 void CompareRun::printReferenceLines() const {
@@ -553,6 +603,11 @@ void CompareRun::printReferenceLines() const {
       "reference at the same frame; balance = |E - E0 - W_nc| / |E0|, W_nc the work of drag, "
       "wind, vortex, damping, contacts and collisions (n/a with emitters, velocity fields or "
       "E0 = 0)\n");
+  if (ref_.world)
+    std::printf(
+        "  horizon = the first frame time at which err passes %g m (--horizon-error): how "
+        "long the tile's answer can be trusted in a chaotic scene\n",
+        o_.horizonError);
   const bool anyStopped =
       std::any_of(tiles_.begin(), tiles_.end(), [](const Tile& t) { return t.stopped; });
   if (anyStopped) {
@@ -581,10 +636,11 @@ void CompareRun::printSummary(double wall) const {
       grid.cols, grid.rows, grid.tileW, grid.tileH, wall);
   if (plan_.hadLanes)
     std::printf("  the scene's [compare] lanes are not drawn: each tile shows the base scene\n");
-  std::printf("  %-17s %-11s %9s %9s %10s %12s %12s  %s\n", "integrator", "step", "steps", "sim s",
-              "ms/frame", "err rms (m)", "balance", "result");
+  std::printf("  %-17s %-11s %9s %9s %10s %12s %12s %11s  %s\n", "integrator", "step", "steps",
+              "sim s", "ms/frame", "err rms (m)", "balance", "horizon (s)", "result");
   for (const Tile& t : tiles_) printTileRow(t);
   printReferenceLines();
+  printRankings();
   printTimes();
   std::printf("  wrote      %s/%s %s compare.csv\n", plan_.outDir.c_str(),
               png_ ? (" (" + std::to_string(plan_.frames) + " PNG frames)").c_str() : "",

@@ -22,6 +22,10 @@ struct CompareOptions {
   // "" = rk4, or implicit-euler when the scene's own integrator is (stiff springs).
   std::string reference;
   int referenceSubsteps = 16;
+  // The predictability horizon: the first frame time at which a tile's RMS error against the
+  // reference exceeds this (m). In a chaotic scene the final error says little; the horizon
+  // is how long each integrator's answer can be trusted.
+  double horizonError = 0.01;
 };
 
 int cmdCompare(const CompareOptions& o);

@@ -386,6 +386,9 @@ struct CompareCommand {
     cmd->add_option("--reference-substeps", opt.referenceSubsteps,
                     "Error reference: the tiles' step divided by this (0: no reference)")
         ->capture_default_str();
+    cmd->add_option("--horizon-error", opt.horizonError,
+                    "Predictability horizon: the time until a tile's RMS error passes this (m)")
+        ->capture_default_str();
     cmd->add_flag(
         "--no-png", [this](std::int64_t) { opt.png = false; }, "Do not write PNG frames");
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
