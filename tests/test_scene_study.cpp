@@ -108,6 +108,13 @@ double eulerErrorClosedForm(double h, double duration) {
   return worst;
 }
 
+// The first frame time at which that error passes `tolerance` (-1: never), independently.
+double eulerHorizonClosedForm(double h, double duration, double tolerance) {
+  for (int k = 1; k <= static_cast<int>(std::lround(duration * 10)); ++k)
+    if (eulerErrorClosedForm(h, 0.1 * k) > tolerance) return 0.1 * k;  // worst so far
+  return -1.0;
+}
+
 class SceneStudy : public ::testing::Test {
  protected:
   static fs::path tmp(const std::string& name) {
@@ -146,6 +153,32 @@ TEST_F(SceneStudy, ErrorMatchesAClosedFormAndShrinksAtEachIntegratorsOrder) {
   EXPECT_EQ(ref[0].at("reference"), "rk4");
   EXPECT_NEAR(num(ref[0], "dt"), 0.005 / 8, 1e-15);
   EXPECT_LT(num(ref[0], "check_error_rms"), 1e-2 * num(*find(rows, "rk4", 0.005), "error_rms"));
+}
+
+TEST_F(SceneStudy, TheHorizonIsTheFirstFrameWhoseErrorPassesTheTolerance) {
+  const fs::path dir = tmp("horizon");
+  const std::string scene = testutil::writeFile(dir / "osc.toml", kOscillator);
+  const auto out = dir / "out";
+  // A tolerance a hair below Euler's error at t = 0.5 s, a new worst frame: the horizon is
+  // then that frame, no earlier and no later.
+  ASSERT_GT(eulerErrorClosedForm(0.01, 0.5), 1.01 * eulerErrorClosedForm(0.01, 0.4));
+  const double tol = (1 - 1e-6) * eulerErrorClosedForm(0.01, 0.5);
+  const double want = eulerHorizonClosedForm(0.01, 1.0, tol);
+  ASSERT_NEAR(want, 0.5, 1e-12);
+  char tolText[64];
+  std::snprintf(tolText, sizeof tolText, "%.17g", tol);
+  const auto r = testutil::run("study '" + scene + "' -o '" + out.string() +
+                               "' --quiet --duration 1 --integrators euler,rk4 --dts 0.01 "
+                               "--tolerance " +
+                               tolText);
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto rows = readCsv(out / "study.csv");
+  const Row* e = find(rows, "euler", 0.01);
+  const Row* k = find(rows, "rk4", 0.01);
+  ASSERT_TRUE(e && k) << r.out;
+  EXPECT_NEAR(num(*e, "horizon"), want, 1e-9);
+  EXPECT_EQ(k->at("horizon"), "") << "rk4 stays within the tolerance: no horizon";
+  EXPECT_CONTAINS(r.out, "; horizon ");  // the summary's euler line
 }
 
 TEST_F(SceneStudy, RecommendsTheCheapestStableRunWithinTheToleranceAndPrintsItsSolverLines) {

@@ -121,6 +121,9 @@ struct SceneRun {
   Setting setting;
   double dtUsed = 0.0;  // fixed: the step taken (divides the frame interval); dopri5: mean
   double errRms = 0.0, errMax = 0.0, matched = 1.0;
+  // The predictability horizon: the first frame time whose RMS error passes --tolerance
+  // (unstable: when it blew up; -1: never within the run).
+  double horizon = -1.0;
   double perSimSecond = 0.0;  // wall time of the stepping per simulated second (median)
   double simulated = 0.0;
   long long evals = 0, cg = 0, steps = 0;
@@ -136,6 +139,7 @@ struct Study {
   std::vector<Setting> settings;
   double interval = 0.0;  // the frame interval, 1/fps
   int frames = 0;
+  double tolerance = 0.0;  // --tolerance: the horizon's threshold too
   std::vector<std::string> notes;
 };
 
@@ -169,8 +173,8 @@ struct MatchCount {
 
 // One frame's positions against the reference's: the run's worst RMS and largest distance;
 // an UnstableError when they diverged (non-finite, or beyond kHuge).
-void scoreFrame(const FrameState& now, const FrameState& ref, double t, SceneRun& r,
-                MatchCount& count) {
+void scoreFrame(const FrameState& now, const FrameState& ref, double t, double tolerance,
+                SceneRun& r, MatchCount& count) {
   const FrameError e = compare(now, ref);
   if (!std::isfinite(e.rms) || !(e.max <= kHuge)) {
     std::ostringstream m;
@@ -179,6 +183,7 @@ void scoreFrame(const FrameState& now, const FrameState& ref, double t, SceneRun
   }
   r.errRms = std::max(r.errRms, e.rms);
   r.errMax = std::max(r.errMax, e.max);
+  if (r.horizon < 0 && e.rms > tolerance) r.horizon = t;
   count.matched += e.matched;
   count.total += e.reference;
 }
@@ -194,6 +199,7 @@ std::string overBudgetNote(const Study& st, const Setting& set, double seconds, 
 // What the run's World counted, and the per-run figures derived from it.
 void finishRun(const World& w, double seconds, const MatchCount& count, SceneRun& r) {
   if (!r.stable()) r.errRms = r.errMax = std::numeric_limits<double>::infinity();
+  if ((r.status == "unstable" || r.status == "failed") && r.horizon < 0) r.horizon = w.particles.t;
   r.matched =
       count.total > 0 ? static_cast<double>(count.matched) / static_cast<double>(count.total) : 1.0;
   r.perSimSecond = r.simulated > 0 ? seconds / r.simulated : 0.0;
@@ -225,7 +231,9 @@ SceneRun runScene(const Study& st, const Setting& set, const Trajectory* ref, Tr
       if (!set.adaptive) r.dtUsed = h;
       w->checkStable();
       if (ref || record) snapshot(w->particles, now);
-      if (ref) scoreFrame(now, (*ref)[static_cast<std::size_t>(k - 1)], w->particles.t, r, count);
+      if (ref)
+        scoreFrame(now, (*ref)[static_cast<std::size_t>(k - 1)], w->particles.t, st.tolerance, r,
+                   count);
       if (record) record->push_back(now);
       if (budget > 0 && k + 1 < st.frames && cpuSeconds() - cpu0 > budget) throw OverBudget{};
     }
@@ -456,6 +464,7 @@ Study prepare(const StudyOptions& o, std::vector<std::string>& integrators) {
   integrators = studiedIntegrators(o, st);
   if (!(o.tolerance > 0.0 && std::isfinite(o.tolerance)))
     throw InputError("--tolerance: expected an RMS position error in metres, > 0");
+  st.tolerance = o.tolerance;
   setDuration(o, st);
   addSettings(o, integrators, sweptSteps(o, st), st);
   addSceneNotes(st);
@@ -476,7 +485,7 @@ std::string settingText(const SceneRun& r) {
 std::string csvText(const std::vector<SceneRun>& runs) {
   std::ostringstream s;
   s << "integrator,dt,dt_used,tolerance,error_rms,error_max,matched,seconds_per_sim_second,"
-       "runs,deriv_evals,cg_iterations,steps,stable,status,meets_tolerance,recommended\n";
+       "runs,deriv_evals,cg_iterations,steps,stable,status,meets_tolerance,recommended,horizon\n";
   for (const auto& r : runs)
     s << r.setting.integrator << ',' << (r.setting.adaptive ? "" : exactNum(r.setting.dt)) << ','
       << studyNum(r.dtUsed) << ','
@@ -484,7 +493,8 @@ std::string csvText(const std::vector<SceneRun>& runs) {
       << studyNum(r.errRms) << ',' << studyNum(r.errMax) << ',' << studyNum(r.matched) << ','
       << studyNum(r.perSimSecond) << ',' << r.repeats << ',' << r.evals << ',' << r.cg << ','
       << r.steps << ',' << (r.stable() ? 1 : 0) << ',' << r.status << ',' << (r.meets ? 1 : 0)
-      << ',' << (r.recommended ? 1 : 0) << '\n';
+      << ',' << (r.recommended ? 1 : 0) << ',' << (r.horizon >= 0 ? studyNum(r.horizon) : "")
+      << '\n';
   return s.str();
 }
 
@@ -884,6 +894,7 @@ void printHeadline(const Study& st, const std::vector<SceneRun>& runs, const Ref
 struct IntegratorTally {
   const SceneRun* cheapest = nullptr;
   const SceneRun* accurate = nullptr;
+  const SceneRun* longest = nullptr;  // the run with the longest horizon (never passed: longest)
   int bad = 0, slow = 0, count = 0;
 };
 
@@ -896,6 +907,10 @@ IntegratorTally tally(const std::vector<SceneRun>& runs, const std::string& name
     if (r.status == "too slow" || r.status == "skipped") ++t.slow;
     if (r.meets && (!t.cheapest || r.perSimSecond < t.cheapest->perSimSecond)) t.cheapest = &r;
     if (r.stable() && (!t.accurate || r.errRms < t.accurate->errRms)) t.accurate = &r;
+    const auto longer = [](const SceneRun& a, const SceneRun* b) {  // -1 (never) is longest
+      return !b || (b->horizon >= 0 && (a.horizon < 0 || a.horizon > b->horizon));
+    };
+    if (r.status != "too slow" && r.status != "skipped" && longer(r, t.longest)) t.longest = &r;
   }
   return t;
 }
@@ -919,6 +934,12 @@ void printIntegratorLine(const std::vector<SceneRun>& runs, const std::string& n
   if (t.slow > 0)
     std::printf(" (%d of %d runs too slow or skipped: over %s s)", t.slow, t.count,
                 studyNum(kRunBudget).c_str());
+  if (t.longest && t.longest->horizon >= 0)
+    std::printf("; horizon %s s at best (%s)", studyNum(t.longest->horizon).c_str(),
+                settingText(*t.longest).c_str());
+  else if (t.longest)
+    std::printf("; within %s m over the whole run at %s", studyNum(tolerance).c_str(),
+                settingText(*t.longest).c_str());
   std::printf("\n");
 }
 
