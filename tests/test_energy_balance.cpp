@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "scene/world_builder.h"
@@ -16,6 +18,7 @@
 using namespace partsim;
 using testutil::kHead;
 using testutil::worldOf;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -173,4 +176,44 @@ TEST(EnergyBalance, FrictionTakesTheSlidingParticlesKineticEnergy) {
   const World::EnergyBalance& b = *w->energyBalance();
   EXPECT_NEAR(b.work(), -1.0, 0.02);
   EXPECT_LT(std::abs(balanceOf(*w, e0)), 0.02);
+}
+
+TEST(EnergyBalance, EmittersAndVelocityFieldsMakeItNotMeaningful) {
+  auto emitting = worldOf(kHead +
+                          "[[force]]\ntype = \"drag\"\nk = 0.1\n"
+                          "[[emitter]]\nposition = [0.0, 0.0, 0.0]\nrate = 100.0\n");
+  EXPECT_FALSE(emitting->energyBalanceMeaningful());
+  emitting->trackEnergyBalance();
+  EXPECT_EQ(emitting->energyBalance(), nullptr);  // nothing allocated, nothing runs
+  auto withDrag = worldOf(kHead +
+                          "[[particle]]\nposition = [0.0, 1.0, 0.0]\n"
+                          "[[force]]\ntype = \"drag\"\nk = 0.1\n");
+  EXPECT_TRUE(withDrag->energyBalanceMeaningful());
+  withDrag->trackEnergyBalance();
+  EXPECT_NE(withDrag->energyBalance(), nullptr);
+}
+
+TEST(EnergyBalance, TheRunSummaryPrintsTheBalanceNotTheDrift) {
+  // reference::buildDrag's projectile as a scene: drag takes most of its energy in 3 s, so
+  // E - E0 is large while the balance is rk4's and the trapezoidal rule's error.
+  const fs::path dir = testutil::freshDir("energy_balance_summary");
+  const std::string scene = testutil::writeFile(
+      dir / "drag.toml", kHead +
+                             "duration = 3.0\nfps = 10\n[solver]\nintegrator = \"rk4\"\n"
+                             "dt = 0.001\n[[particle]]\nposition = [0.0, 0.0, 0.0]\n"
+                             "velocity = [3.0, 12.0, -1.0]\nmass = 0.5\n"
+                             "[[force]]\ntype = \"gravity\"\ng = [0.0, -9.81, 0.0]\n"
+                             "[[force]]\ntype = \"drag\"\nk = 0.8\n");
+  const testutil::CliResult r = testutil::run("simulate " + scene + " --quiet");
+  ASSERT_EQ(r.status, 0) << r.out;
+  double e0 = 0, e1 = 0, balance = 1;
+  const auto at = r.out.find("energy     ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  ASSERT_EQ(std::sscanf(r.out.c_str() + at, "energy %lf J -> %lf J", &e0, &e1), 2) << r.out;
+  const auto b = r.out.find("E - E0 - W_nc = ");
+  ASSERT_NE(b, std::string::npos) << r.out;
+  ASSERT_EQ(std::sscanf(r.out.c_str() + b, "E - E0 - W_nc = %lf J", &balance), 1) << r.out;
+  EXPECT_GT(std::abs(e1 - e0), 0.3 * std::abs(e0)) << r.out;  // the drift is large
+  EXPECT_LT(std::abs(balance), 1e-6 * std::abs(e1 - e0)) << r.out;
+  EXPECT_EQ(r.out.find("drift"), std::string::npos) << r.out;
 }
