@@ -19,9 +19,21 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kProblems = {"oscillator", "damped-spring", "drag",
-                                            "orbit",      "stiff-chain",   "cloth-drape",
-                                            "arenstorf",  "kepler-e0.9"};
+const std::vector<std::string> kProblems = {"oscillator",
+                                            "damped-spring",
+                                            "drag",
+                                            "orbit",
+                                            "stiff-chain",
+                                            "cloth-drape",
+                                            "pendulum-lagrange",
+                                            "pendulum-projection",
+                                            "pendulum-spring-1e4",
+                                            "pendulum-spring-1e6",
+                                            "bead-lagrange",
+                                            "bead-projection",
+                                            "double-pendulum",
+                                            "arenstorf",
+                                            "kepler-e0.9"};
 
 struct Row {
   std::string problem, integrator;

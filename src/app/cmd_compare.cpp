@@ -37,6 +37,7 @@
 #include "io/png_sink.h"
 #include "io/staging_dir.h"
 #include "io/video_sink.h"
+#include "render/camera.h"
 #include "render/renderer.h"
 #include "scene/world_builder.h"
 #include "sim/position_error.h"
@@ -238,8 +239,13 @@ SceneSpec loadCompareScene(const CompareOptions& o, double& sceneAspect) {
 std::vector<std::string> tileIntegrators(const CompareOptions& o, const SceneSpec& spec) {
   if (!o.integrators.empty()) return parseIntegrators(o.integrators);
   if (!spec.compareIntegrators.empty()) return spec.compareIntegrators;
-  // Velocity-field scenes are first order: only the generic methods apply.
-  return spec.fields.empty() ? defaultIntegrators() : firstOrderIntegratorNames();
+  // Velocity-field scenes are first order: only the generic methods apply. Lagrange
+  // constraints leave out the methods that cannot keep them (implicit-euler).
+  if (!spec.fields.empty()) return firstOrderIntegratorNames();
+  std::vector<std::string> names;
+  for (const std::string& n : defaultIntegrators())
+    if (constraintIntegratorProblem(spec, n).empty()) names.push_back(n);
+  return names;
 }
 
 TileGrid layoutGrid(const SceneSpec& spec, std::size_t tiles, double sceneAspect) {
@@ -483,6 +489,7 @@ void CompareRun::renderTiles(int k) {
     sw.restart();
     t.world->fillFrame(frame_);
     frame_.index = k;
+    if (plan_.spec.camera.moves()) renderer_->setCamera(cameraFor(plan_.spec.camera, frame_));
     renderer_->render(frame_);
     times_.render += sw.seconds();
     sw.restart();

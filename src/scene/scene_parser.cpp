@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -13,6 +14,7 @@
 
 #include "core/byte_size.h"
 #include "core/error.h"
+#include "scene/constraint_reader.h"
 #include "scene/scene_spec.h"
 #include "scene/scene_types.h"
 #include "scene/table_reader.h"
@@ -46,8 +48,9 @@ void readCompare(TableReader& r, SceneSpec& s) {
 }
 
 const std::vector<std::string> kTopLevel = {
-    "compare", "scene", "solver",   "camera",  "render", "video", "particle",  "particles",
-    "spring",  "force", "collider", "emitter", "field",  "cloth", "collisions"};
+    "compare",  "scene",     "solver",     "camera",     "render",      "video",
+    "particle", "particles", "spring",     "force",      "collider",    "emitter",
+    "field",    "cloth",     "collisions", "constraint", "constraints", "rope"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(TableReader& top, const std::string& key) {
@@ -110,6 +113,48 @@ void readSolver(TableReader& r, SceneSpec& s) {
 
 // [camera]: eye and target within ±kMaxCameraCoordinate, then the renderer's own test of the
 // view in float (core/view.h cameraProblem), so check and render agree on every camera.
+// The shortest text that reads back as d ("1.5", "0.1").
+std::string shortest(double d) {
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, d).ptr;
+  return std::string(buf, end);
+}
+
+// [[camera.key]]: t (increasing), eye and target (required), fov (default: [camera] fov).
+void readCameraKeys(TableReader& camera, SceneSpec& s) {
+  const toml::node* n = camera.node("key");
+  if (!n) return;
+  const toml::array* a = n->as_array();
+  if (!a || !a->is_array_of_tables())
+    camera.fail(n->source(), "key",
+                "expected an array of tables [[camera.key]], got " + describe(*n));
+  auto f3 = [](std::array<double, 3> d) {
+    return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
+  };
+  for (const auto& e : *a) {
+    TableReader r(*e.as_table(), camera.file(), "[[camera.key]]");
+    for (const char* key : {"t", "eye", "target"})
+      if (!r.has(key)) r.failTable(std::string("missing required key '") + key + "'");
+    CameraKey k;
+    const toml::node* tNode = r.table().get("t");
+    k.t = r.real("t", 0.0, 0.0, 1e6, "a time in seconds, 0 to 1e6");
+    if (!s.camera.keys.empty() && !(k.t > s.camera.keys.back().t))
+      r.fail(tNode->source(), "t",
+             "expected a time after the previous key's t = " + shortest(s.camera.keys.back().t));
+    k.eye = f3(r.vec3("eye", {}, "an array of 3 numbers"));
+    k.target = f3(r.vec3("target", {}, "an array of 3 numbers"));
+    k.fovDeg = static_cast<float>(r.real("fov", s.camera.fovDeg, 1.0, 179.0,
+                                         "a vertical field of view in degrees, 1 to 179"));
+    CameraSpec at = s.camera;
+    at.eye = k.eye;
+    at.target = k.target;
+    if (const CameraProblem p = cameraProblem(at); p != CameraProblem::kNone)
+      r.failTable(cameraProblemText(p));
+    r.finish();
+    s.camera.keys.push_back(k);
+  }
+}
+
 void readCamera(TableReader& r, SceneSpec& s) {
   auto f3 = [](std::array<double, 3> d) {
     return Vec3f{static_cast<float>(d[0]), static_cast<float>(d[1]), static_cast<float>(d[2])};
@@ -135,6 +180,11 @@ void readCamera(TableReader& r, SceneSpec& s) {
   s.camera.up = f3(up);
   if (const CameraProblem p = cameraProblem(s.camera); p != CameraProblem::kNone)
     r.failTable(cameraProblemText(p));
+  s.camera.orbitDegPerSec = static_cast<float>(r.real(
+      "orbit_speed", 0.0, -3600.0, 3600.0, "an angular speed in degrees per second, |w| <= 3600"));
+  s.camera.follow = static_cast<int>(
+      r.integer("follow", -1, 0, SceneLimits::kMaxParticles, "a [[particle]] index, 0-based"));
+  readCameraKeys(r, s);
 }
 
 void readRender(TableReader& r, SceneSpec& s) {
@@ -342,7 +392,7 @@ void checkFlowScene(const toml::table& root, const std::string& path, SceneSpec&
                   " cannot have particle contacts: dx/dt = g(x, t) sets every velocity, so "
                   "contact impulses would have no effect; remove the key or the [[field]] tables");
   }
-  for (const char* key : {"force", "spring", "cloth"})
+  for (const char* key : {"force", "spring", "cloth", "constraint", "rope"})
     if (const toml::table* t = firstTable(key))
       TableReader(*t, path, std::string("[[") + key + "]]")
           .failTable(std::string("a scene with velocity fields") + fieldAt +
@@ -555,6 +605,18 @@ toml::table parseToml(const std::string& text, const std::string& path) {
   }
 }
 
+// [camera] follow names a [[particle]] entry (read after the camera, so checked here).
+void checkFollowed(TableReader& top, const std::string& path, const SceneSpec& s) {
+  if (s.camera.follow < 0 || static_cast<std::size_t>(s.camera.follow) < s.particles.size()) return;
+  const toml::table& camera = *top.table().get("camera")->as_table();
+  TableReader(camera, path, "[camera]")
+      .fail(camera.get("follow")->source(), "follow",
+            "expected the index of a [[particle]] entry, 0 to " +
+                std::to_string(static_cast<long long>(s.particles.size()) - 1) + ", got " +
+                std::to_string(s.camera.follow) +
+                (s.particles.empty() ? " (the scene has no [[particle]] entries)" : ""));
+}
+
 // Every table of the file, each with its read*() function and then checked for unknown keys.
 void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
   const toml::table* scene = subTable(top, "scene");
@@ -578,6 +640,13 @@ void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
     each(t, "[[particles]]", [&](TableReader& r) { readBlock(r, s); });
   for (const auto* t : tableArray(top, "spring"))
     each(t, "[[spring]]", [&](TableReader& r) { readSpring(r, s, s.particles.size()); });
+  const std::size_t declared = s.particles.size();  // [[constraint]] indices refer to these
+  for (const auto* t : tableArray(top, "constraint"))
+    each(t, "[[constraint]]", [&](TableReader& r) { readConstraint(r, s, declared); });
+  each(subTable(top, "constraints"), "[constraints]",
+       [&](TableReader& r) { readConstraintSettings(r, s); });
+  for (const auto* t : tableArray(top, "rope"))
+    each(t, "[[rope]]", [&](TableReader& r) { readRope(r, s); });
   for (const auto* t : tableArray(top, "force"))
     each(t, "[[force]]", [&](TableReader& r) { readForce(r, s); });
   for (const auto* t : tableArray(top, "collider"))
@@ -590,6 +659,7 @@ void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
   for (const auto* t : tableArray(top, "field"))
     each(t, "[[field]]", [&](TableReader& r) { readField(r, s); });
   each(subTable(top, "collisions"), "[collisions]", [&](TableReader& r) { readCollisions(r, s); });
+  checkFollowed(top, path, s);
 }
 
 // [compare] lanes of a flow scene need integrators that work on a first-order state.
@@ -660,6 +730,7 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
   readTables(top, path, s);
   checkFlowScene(root, path, s);
   checkCompareOnFlow(root, path, s);
+  checkConstraintIntegrators(root, path, s);
   checkTopLevel(root, top);
   checkParticleLimit(s, path);
   return s;
@@ -698,6 +769,8 @@ void validateOverrides(const SceneSpec& s) {
   if (!s.fields.empty() && !worksOnFlow(s.integrator))
     bad("--integrator: " + flowIntegratorMessage(s.integrator));
   if (const std::string problem = particleLimitProblem(s); !problem.empty()) bad(problem);
+  if (const std::string problem = constraintIntegratorProblem(s, s.integrator); !problem.empty())
+    bad("--integrator: " + problem);
 }
 
 }  // namespace partsim

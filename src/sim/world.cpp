@@ -59,6 +59,8 @@ void World::step(double h) {
 
 void World::postStep(double t0, double h, bool collided) {
   lastStep_ = h;
+  // Projection puts the particles back on their constraints; both methods measure |C|, |Ċ|.
+  if (Constraints* c = particles.constraints()) c->afterStep(particles);
   if (selfCollision) selfCollision->apply(particles);  // before the colliders: they end legal
   if (!collided) collide(h);
   if (selfCollision) selfCollision->markRestingContacts(particles, !colliders.empty());
@@ -66,6 +68,12 @@ void World::postStep(double t0, double h, bool collided) {
   emit(t0, h);
   if (flow) flow->syncVelocities();  // v = g(x, t), emitted particles included
   ++steps_;
+}
+
+bool World::hasCollisionStage() const {
+  const Constraints* c = particles.constraints();
+  return particleContacts || selfCollision || !colliders.empty() ||
+         (c && c->method() == ConstraintMethod::Projection);
 }
 
 void World::trackEnergyBalance() {
@@ -243,6 +251,16 @@ std::string World::instabilityMessage(std::size_t i, bool finite) const {
     first = false;
     involved.push_back(force.get());
   }
+  const Constraints* held = ps.constraints();
+  if (held && std::none_of(held->defs().begin(), held->defs().end(), [&](const ConstraintDef& d) {
+        return d.a == i || (d.type == ConstraintType::Rod && d.b == i);
+      }))
+    held = nullptr;  // not on any constraint
+  if (const Constraints* c = held) {
+    msg << (first ? "" : ", ") << "constraints ("
+        << (c->method() == ConstraintMethod::Lagrange ? "lagrange" : "projection") << ")";
+    first = false;
+  }
   if (flow)
     for (std::size_t k = 0; k < flow->fields().size(); ++k)
       msg << (k || !first ? ", " : "") << "field " << flow->fields()[k]->name();
@@ -250,6 +268,10 @@ std::string World::instabilityMessage(std::size_t i, bool finite) const {
   if (initial) {
     msg << ". Hint: the scene gives it this state; check its position and velocity, or raise "
            "[solver] max_speed.";
+  } else if (ps.constraints() && ps.constraints()->method() == ConstraintMethod::Lagrange) {
+    msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
+        << " s. Hint: use a smaller dt (fast, light particles between taut rods need one), or "
+           "[constraints] method = \"projection\".";
   } else {
     msg << "; integrator " << integrator->name() << " with a step of " << lastStep_
         << " s. Hint: " << instabilityHint(std::string(integrator->name()), involved);
@@ -326,6 +348,7 @@ void World::fillFrame(Frame& frame) {
     trails->fill(ps, frame.colors, frame.trails.back());
     frame.trails.back().width = trailWidth;
   }
+  if (showConstraints && particles.constraints()) exportConstraints(frame);
   frame.spheres.assign(shownSpheres.begin(), shownSpheres.end());
   frame.boxes.assign(shownBoxes.begin(), shownBoxes.end());
   frame.planes.assign(shownPlanes.begin(), shownPlanes.end());
@@ -375,6 +398,49 @@ void World::exportCloth(Frame& frame) const {
   frame.radii.resize(out);
 }
 
+void World::exportConstraints(Frame& frame) const {
+  TrailDraw lines;
+  lines.fade = false;
+  lines.width = 2.5f;
+  lines.offsets.push_back(0);
+  const auto point = [&](const double* p, std::array<float, 3> rgb) {
+    for (int k = 0; k < 3; ++k) lines.points.push_back(static_cast<float>(p[k]));
+    lines.colors.insert(lines.colors.end(), rgb.begin(), rgb.end());
+  };
+  const auto close = [&] {
+    lines.offsets.push_back(static_cast<std::uint32_t>(lines.points.size() / 3));
+  };
+  const std::array<float, 3> rod{0.85f, 0.85f, 0.9f}, wire{0.55f, 0.75f, 1.0f};
+  const double* x = particles.x.data();
+  for (const ConstraintDef& c : particles.constraints()->defs()) {
+    if (c.type == ConstraintType::Wire) {
+      // e1, e2: an orthonormal basis of the circle's plane (n × a non-parallel axis).
+      const auto& n = c.normal;
+      const std::array<double, 3> axis =
+          std::abs(n[0]) < 0.9 ? std::array<double, 3>{1, 0, 0} : std::array<double, 3>{0, 1, 0};
+      std::array<double, 3> e1{n[1] * axis[2] - n[2] * axis[1], n[2] * axis[0] - n[0] * axis[2],
+                               n[0] * axis[1] - n[1] * axis[0]};
+      const double len = std::hypot(e1[0], e1[1], e1[2]);
+      for (double& e : e1) e /= len;
+      const std::array<double, 3> e2{n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2],
+                                     n[0] * e1[1] - n[1] * e1[0]};
+      constexpr int kSegments = 64;
+      for (int s = 0; s <= kSegments; ++s) {
+        const double a = 2.0 * 3.141592653589793 * s / kSegments;
+        double p[3];
+        for (int k = 0; k < 3; ++k)
+          p[k] = c.point[k] + c.length * (std::cos(a) * e1[k] + std::sin(a) * e2[k]);
+        point(p, wire);
+      }
+    } else {
+      point(c.type == ConstraintType::Rod ? &x[3 * c.b] : c.point.data(), rod);
+      point(&x[3 * c.a], rod);
+    }
+    close();
+  }
+  frame.trails.push_back(std::move(lines));
+}
+
 std::vector<EffectTiming> World::effectTimings() const {
   std::vector<EffectTiming> out;
   std::string method(integrator->name());
@@ -385,6 +451,10 @@ std::vector<EffectTiming> World::effectTimings() const {
     out.push_back({"force", f->name(), f->seconds, f->calls});
   if (flow)
     for (const auto& g : flow->fields()) out.push_back({"field", g->name(), g->seconds, g->calls});
+  if (const Constraints* c = particles.constraints())
+    out.push_back({"constraint",
+                   c->method() == ConstraintMethod::Lagrange ? "lagrange" : "projection",
+                   c->seconds, c->solves()});
   if (particleContacts)
     out.push_back(
         {"contacts", "particle contacts", particleContacts->seconds, particleContacts->contacts});

@@ -52,6 +52,9 @@ class World {
   // springs and cloth meshes may refer to them by index.
   std::size_t permanent = 0;
   std::unique_ptr<TrailHistory> trails;  // only when the scene asks for trails
+  // Draw the constraints (rods, pivots' strings, wires) as opaque lines, a trail layer of
+  // their own (only in scenes with constraints; [constraints] show).
+  bool showConstraints = true;
   float trailWidth = 2.0f;
   std::unique_ptr<Integrator> integrator;
   // Set when the scene declares [collisions] particles = true: every particle is a solid
@@ -143,7 +146,9 @@ class World {
   // integrate() and postStep() adding the step's work to balance_ (when tracked).
   double integrateTracked(double hMax);
   void postStepTracked(double t0, double h);
-  bool hasCollisionStage() const { return particleContacts || selfCollision || !colliders.empty(); }
+  // The stages after the integration that change x or v: collisions, contacts, and the
+  // projection onto constraints (Lagrange constraint forces do no work on the exact motion).
+  bool hasCollisionStage() const;
   // One step of a separable system, block by block: integrate a block, collide it, next.
   // The same arithmetic per particle as integrate() + collide(), in one pass over memory.
   // Runs of consecutive blocks go to the thread pool (parallel.h): blocks are independent
@@ -169,6 +174,8 @@ class World {
   // The cloth meshes; removes from the sphere list the particles of cloths drawn as a
   // mesh only (the other particles keep their order).
   void exportCloth(Frame& frame) const;
+  // The constraints as lines: rods x_a–x_b, pivots point–x_a, wires as circles of 64 segments.
+  void exportConstraints(Frame& frame) const;
 
   long long steps_ = 0;
   double lastStep_ = 0.0;  // the step last taken, for the guard's message
