@@ -521,14 +521,16 @@ TEST(CompareCli, TheHorizonIsTheFirstFrameWhoseErrorPassesTheThreshold) {
   ASSERT_EQ(run(base + (dir / "a").string()).status, 0);
   const auto rows = readCsv(dir / "a" / "compare.csv");  // frame k: rows 2k (euler), 2k + 1
   ASSERT_EQ(rows.size(), 22u);
-  // Euler spirals out: its error grows frame by frame. A threshold between frames 5 and 6
-  // puts the horizon at frame 6, t = 0.6 s; rk4 (1e-4 of euler's error) never passes it.
+  // Euler spirals out: its error grows frame by frame. A threshold a hair below its error at
+  // frame 6 puts the horizon there, t = 0.6 s (not at 0.5: the error is over 1 % smaller);
+  // rk4 (1e-4 of euler's error) never passes it.
   for (int k = 2; k <= 10; ++k)
     ASSERT_GT(std::stod(rows[2 * k].at("error_rms")), std::stod(rows[2 * k - 2].at("error_rms")));
-  const double threshold =
-      std::sqrt(std::stod(rows[10].at("error_rms")) * std::stod(rows[12].at("error_rms")));
-  const CliResult r =
-      run(base + (dir / "b").string() + " --horizon-error " + std::to_string(threshold));
+  ASSERT_GT(std::stod(rows[12].at("error_rms")), 1.01 * std::stod(rows[10].at("error_rms")));
+  char threshold[64];
+  std::snprintf(threshold, sizeof threshold, "%.17g",
+                (1 - 1e-6) * std::stod(rows[12].at("error_rms")));
+  const CliResult r = run(base + (dir / "b").string() + " --horizon-error " + threshold);
   ASSERT_EQ(r.status, 0) << r.out;
   const auto euler = summaryRow(r.out, "euler"), rk4 = summaryRow(r.out, "rk4");
   ASSERT_FALSE(euler.empty()) << r.out;
