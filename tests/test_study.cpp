@@ -31,7 +31,9 @@ const std::vector<std::string> kProblems = {"oscillator",
                                             "pendulum-spring-1e6",
                                             "bead-lagrange",
                                             "bead-projection",
-                                            "double-pendulum"};
+                                            "double-pendulum",
+                                            "arenstorf",
+                                            "kepler-e0.9"};
 
 struct Row {
   std::string problem, integrator;

@@ -20,9 +20,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "app/compare.h"
 #include "app/frame_loop.h"
@@ -100,6 +102,12 @@ std::string format(const char* fmt, double v) {
   return buf;
 }
 
+// |E - E0 - W_nc| / |E0| (World::EnergyBalance; no balance tracked: W_nc = 0).
+double energyBalance(const World& w, double e0) {
+  const World::EnergyBalance* b = w.energyBalance();
+  return std::abs(w.energy() - e0 - (b ? b->work() : 0.0)) / std::abs(e0);
+}
+
 std::string stepText(double h) {
   return h >= 0.1 ? format("%.4g s", h) : format("%.4g ms", 1e3 * h);
 }
@@ -109,7 +117,7 @@ struct Tile {
   std::string name;
   std::unique_ptr<World> world;
   double e0 = 0.0;
-  bool driftMeaningful = false;
+  bool balanceMeaningful = false;
   double simSeconds = 0.0;
   int framesAdvanced = 0;
   bool stopped = false;  // unstable or failed: frozen on its last good frame
@@ -121,7 +129,8 @@ struct Tile {
   Image image;  // the last rendered (good) frame; greyed once stopped
   PositionError error;
   bool errorKnown = false;
-  double drift = 0.0;
+  double balance = 0.0;   // |E - E0 - W_nc| / |E0| (World::EnergyBalance)
+  double horizon = -1.0;  // first frame time with RMS error > --horizon-error (-1: not yet)
   TileLabel label;
 };
 
@@ -142,7 +151,7 @@ void updateLabel(Tile& t) {
                      ? "cost " + format("%.3g", 1e3 * t.simSeconds / t.framesAdvanced) + " ms/frame"
                      : std::string("cost - ms/frame");
   t.label.error = t.errorKnown ? "err " + format("%.2e", t.error.rms) + " m rms" : "err n/a";
-  t.label.drift = t.driftMeaningful ? "drift " + format("%.2e", t.drift) : "drift n/a";
+  t.label.balance = t.balanceMeaningful ? "balance " + format("%.2e", t.balance) : "balance n/a";
 }
 
 void csvRow(std::ostringstream& csv, int k, double time, const Tile& t) {
@@ -158,8 +167,8 @@ void csvRow(std::ostringstream& csv, int k, double time, const Tile& t) {
   } else {
     csv << ",,0,";
   }
-  if (t.driftMeaningful) {
-    std::snprintf(buf, sizeof buf, "%.17g", t.drift);
+  if (t.balanceMeaningful) {
+    std::snprintf(buf, sizeof buf, "%.17g", t.balance);
     csv << buf;
   }
   csv << "\n";
@@ -262,6 +271,8 @@ void planTiles(ComparePlan& p) {
 
 void planReference(const CompareOptions& o, ComparePlan& p) {
   if (o.referenceSubsteps < 0) throw InputError("--reference-substeps: expected 0 or more");
+  if (!(o.horizonError > 0) || !std::isfinite(o.horizonError))
+    throw InputError("--horizon-error: expected a length > 0 (m)");
   // Explicit references blow up on the stiff springs an implicit-euler scene was made for.
   p.refName = !o.reference.empty()
                   ? o.reference
@@ -312,7 +323,7 @@ struct CompareTimes {
 class CompareRun final : public FrameStages {
  public:
   CompareRun(const ComparePlan& plan, const CompareOptions& o);
-  void advance(int k) override;  // every live tile, then the reference; errors, drift, labels
+  void advance(int k) override;  // every live tile, then the reference; errors, balance, labels
   void draw(int k) override;     // each live tile through the one renderer; the grid composed
   void write(int k) override;    // CSV rows, the composite to the MP4 and PNG sinks
   void finish();                 // drain the sinks, write compare.csv, publish the folder
@@ -325,10 +336,11 @@ class CompareRun final : public FrameStages {
   void advanceTile(Tile& t, int k, double target);
   void stopTile(Tile& t, int k, double target, const std::string& kind, const std::string& msg);
   void advanceReference(double target);
-  void measure();
+  void measure(double time);
   void renderTiles(int k);
   void compose();
   void printTileRow(const Tile& t) const;
+  void printRankings() const;  // by horizon and by final error, and whether they differ
   void printReferenceLines() const;
   void printTimes() const;
 
@@ -360,12 +372,13 @@ CompareRun::CompareRun(const ComparePlan& plan, const CompareOptions& o)
   times_.build = sw.seconds();
 
   csv_ << "frame,t,integrator,status,steps,sim_seconds,ms_per_frame,error_rms,error_max,matched,"
-          "drift\n";
+          "balance\n";
   legend_ = {"err: RMS distance of the free particles",
              o.referenceSubsteps > 0 ? "  to " + plan.refName + " at dt/" +
                                            std::to_string(o.referenceSubsteps) + ", metres"
                                      : std::string("  (no reference run)"),
-             "drift: |E - E0| / |E0|", "cost: simulation wall time per frame"};
+             "balance: |E - E0 - W_nc| / |E0|, W_nc: drag, wind, damping, contacts",
+             "cost: simulation wall time per frame"};
   composite_ = Image(width, height);
   progress_.emplace(plan.frames, o.quiet);
 }
@@ -377,7 +390,8 @@ void CompareRun::buildTiles() {
     t.name = plan_.names[i];
     t.world = buildWorld(plan_.tileSpecs[i], &interruptFlag());
     t.e0 = t.world->energy();
-    t.driftMeaningful = t.world->emitters.empty() && std::abs(t.e0) > 0.0;
+    t.balanceMeaningful = t.world->energyBalanceMeaningful() && std::abs(t.e0) > 0.0;
+    if (t.balanceMeaningful) t.world->trackEnergyBalance();
     t.label.title = titleOf(t, plan_.spec, plan_.h);
   }
 }
@@ -400,7 +414,7 @@ void CompareRun::advance(int k) {
   for (Tile& t : tiles_)
     if (!t.stopped) advanceTile(t, k, target);  // k = 0: the guard on the initial state
   if (ref_.alive) advanceReference(target);
-  measure();
+  measure(target);
 }
 
 void CompareRun::advanceTile(Tile& t, int k, double target) {
@@ -420,7 +434,7 @@ void CompareRun::stopTile(Tile& t, int k, double target, const std::string& kind
   t.stopStep = t.world->steps();
   t.lastGoodFrame = k - 1;
   if (!t.image.empty()) greyOut(t.image, {0, 0, t.image.width, t.image.height});
-  updateLabel(t);  // the cost with the failed frame; error and drift as last measured
+  updateLabel(t);  // the cost with the failed frame; error and balance as last measured
   progress_->finish();
   std::fprintf(stderr, "partsim: warning: compare: %s: %s (its tile stays on frame %d)\n",
                t.name.c_str(), msg.c_str(), std::max(0, k - 1));
@@ -442,17 +456,21 @@ void CompareRun::advanceReference(double target) {
                plan_.refName.c_str(), o_.referenceSubsteps, message.c_str());
 }
 
-// Error against the reference, energy drift (frozen tiles keep their values).
-void CompareRun::measure() {
+// Error against the reference, energy balance (frozen tiles keep their values).
+void CompareRun::measure(double time) {
   for (Tile& t : tiles_) {
-    if (t.stopped) continue;
+    if (t.stopped) {
+      if (t.horizon < 0) t.horizon = t.stopTime;  // blown up: no prediction after this
+      continue;
+    }
     if (ref_.alive) {
       t.error = positionError(t.world->particles, ref_.world->particles);
       t.errorKnown = t.error.matched > 0;
+      if (t.errorKnown && t.horizon < 0 && t.error.rms > o_.horizonError) t.horizon = time;
     } else {
       t.errorKnown = false;
     }
-    if (t.driftMeaningful) t.drift = std::abs(t.world->energy() - t.e0) / std::abs(t.e0);
+    if (t.balanceMeaningful) t.balance = energyBalance(*t.world, t.e0);
     updateLabel(t);
   }
 }
@@ -528,16 +546,56 @@ void CompareRun::finish() {
 void CompareRun::printTileRow(const Tile& t) const {
   const std::string step = t.world->integrator->adaptive() ? "adaptive" : format("%.4g s", plan_.h);
   const std::string err = t.errorKnown ? format("%.3e", t.error.rms) : std::string("n/a");
-  const std::string drift = t.driftMeaningful ? format("%.3e", t.drift) : std::string("n/a");
+  const std::string balance = t.balanceMeaningful ? format("%.3e", t.balance) : std::string("n/a");
   std::string result = "stable";
   if (t.stopped)
     result = (t.stopKind == "UNSTABLE" ? "UNSTABLE by step " : "FAILED by step ") +
              std::to_string(t.stopStep) + " (t <= " + format("%.4g", t.stopTime) +
              " s), frozen on frame " + std::to_string(std::max(0, t.lastGoodFrame));
-  std::printf("  %-17s %-11s %9lld %9.3f %10.4f %12s %12s  %s\n", t.name.c_str(), step.c_str(),
+  const std::string horizon = t.horizon >= 0 ? format("%.4g", t.horizon)
+                              : ref_.world   ? "> " + format("%.4g", plan_.spec.duration)
+                                             : std::string("n/a");
+  std::printf("  %-17s %-11s %9lld %9.3f %10.4f %12s %12s %11s  %s\n", t.name.c_str(), step.c_str(),
               t.world->steps(), t.simSeconds,
               t.framesAdvanced > 0 ? 1e3 * t.simSeconds / t.framesAdvanced : 0.0, err.c_str(),
-              drift.c_str(), result.c_str());
+              balance.c_str(), horizon.c_str(), result.c_str());
+}
+
+// The tiles' names ordered by `better` (a stable sort: ties keep the --integrators order).
+template <class Better>
+std::vector<std::string> ranking(const std::vector<Tile>& tiles, Better better) {
+  std::vector<const Tile*> order;
+  for (const Tile& t : tiles) order.push_back(&t);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](const Tile* a, const Tile* b) { return better(*a, *b); });
+  std::vector<std::string> names;
+  for (const Tile* t : order) names.push_back(t->name);
+  return names;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+void CompareRun::printRankings() const {
+  if (!ref_.world || tiles_.size() < 2) return;
+  const auto horizonOf = [](const Tile& t) {  // never passed: longest
+    return t.horizon >= 0 ? t.horizon : std::numeric_limits<double>::infinity();
+  };
+  const auto errorOf = [](const Tile& t) {  // unknown or blown up: worst
+    return t.errorKnown && !t.stopped ? t.error.rms : std::numeric_limits<double>::infinity();
+  };
+  const auto byHorizon =
+      ranking(tiles_, [&](const Tile& a, const Tile& b) { return horizonOf(a) > horizonOf(b); });
+  const auto byError =
+      ranking(tiles_, [&](const Tile& a, const Tile& b) { return errorOf(a) < errorOf(b); });
+  std::printf("  ranking    by horizon: %s; by final err: %s%s\n", joined(byHorizon).c_str(),
+              joined(byError).c_str(),
+              byHorizon == byError ? ""
+                                   : " (they differ: past the horizon the final error ranks "
+                                     "chance, not accuracy)");
 }
 
 void CompareRun::printReferenceLines() const {
@@ -549,7 +607,14 @@ void CompareRun::printReferenceLines() const {
     std::printf("  reference  none (--reference-substeps 0): errors n/a\n");
   std::printf(
       "  err = RMS over the free particles (matched by id) of the distance to the "
-      "reference at the same frame; drift = |E - E0| / |E0| (n/a with emitters or E0 = 0)\n");
+      "reference at the same frame; balance = |E - E0 - W_nc| / |E0|, W_nc the work of drag, "
+      "wind, vortex, damping, contacts and collisions (n/a with emitters, velocity fields or "
+      "E0 = 0)\n");
+  if (ref_.world)
+    std::printf(
+        "  horizon = the first frame time at which err passes %g m (--horizon-error): how "
+        "long the tile's answer can be trusted in a chaotic scene\n",
+        o_.horizonError);
   const bool anyStopped =
       std::any_of(tiles_.begin(), tiles_.end(), [](const Tile& t) { return t.stopped; });
   if (anyStopped) {
@@ -578,10 +643,11 @@ void CompareRun::printSummary(double wall) const {
       grid.cols, grid.rows, grid.tileW, grid.tileH, wall);
   if (plan_.hadLanes)
     std::printf("  the scene's [compare] lanes are not drawn: each tile shows the base scene\n");
-  std::printf("  %-17s %-11s %9s %9s %10s %12s %12s  %s\n", "integrator", "step", "steps", "sim s",
-              "ms/frame", "err rms (m)", "drift", "result");
+  std::printf("  %-17s %-11s %9s %9s %10s %12s %12s %11s  %s\n", "integrator", "step", "steps",
+              "sim s", "ms/frame", "err rms (m)", "balance", "horizon (s)", "result");
   for (const Tile& t : tiles_) printTileRow(t);
   printReferenceLines();
+  printRankings();
   printTimes();
   std::printf("  wrote      %s/%s %s compare.csv\n", plan_.outDir.c_str(),
               png_ ? (" (" + std::to_string(plan_.frames) + " PNG frames)").c_str() : "",

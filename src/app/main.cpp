@@ -368,7 +368,8 @@ struct CompareCommand {
 
   void add(CLI::App& app) {
     cmd = app.add_subcommand(
-        "compare", "One video with a tile per integrator: cost per frame, error and energy drift");
+        "compare",
+        "One video with a tile per integrator: cost per frame, error and energy balance");
     cmd->add_option("scene", opt.scene, "Scene file (TOML)")->required();
     cmd->add_option("--integrators", opt.integrators,
                     "Comma-separated, e.g. euler,rk4,verlet,implicit-euler (default: euler, "
@@ -384,6 +385,9 @@ struct CompareCommand {
                     "scene's own integrator is implicit-euler)");
     cmd->add_option("--reference-substeps", opt.referenceSubsteps,
                     "Error reference: the tiles' step divided by this (0: no reference)")
+        ->capture_default_str();
+    cmd->add_option("--horizon-error", opt.horizonError,
+                    "Predictability horizon: the time until a tile's RMS error passes this (m)")
         ->capture_default_str();
     cmd->add_flag(
         "--no-png", [this](std::int64_t) { opt.png = false; }, "Do not write PNG frames");
