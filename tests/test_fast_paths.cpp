@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
@@ -31,11 +32,21 @@ SceneRun runScene(const std::string& path, const std::string& method, bool fastP
   SceneSpec spec = parseScene(path);
   spec.integrator = method;
   auto world = buildWorld(spec);
-  world->advanceTo(duration);
+  // Frame by frame, stopping after the first frame the blow-up guard rejects (an explicit
+  // method on a stiff cloth or chain runs away, as the CLI would stop it with exit 3):
+  // stepping a runaway cloth on through self-collision costs minutes and compares nothing.
+  for (int k = 1; k <= static_cast<int>(std::lround(duration * spec.fps)); ++k) {
+    world->advanceTo(static_cast<double>(k) / spec.fps);
+    try {
+      world->checkStable();
+    } catch (const std::exception&) {
+      break;
+    }
+  }
   fast::setEnabled(true);
   const auto& f = world->particles.f;
   return {world->particles.particleState(),
-          std::any_of(f.begin(), f.end(), [](double x) { return x != 0.0; })};
+          std::any_of(f.begin(), f.end(), [](double fi) { return fi != 0.0; })};
 }
 
 template <typename T>
