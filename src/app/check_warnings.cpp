@@ -404,8 +404,8 @@ void speedWarnings(const SceneSpec& s, std::vector<CheckWarning>& out) {
 
 // ---- run size -----------------------------------------------------------------------------
 
-// Seconds per particle and step by integrator (measured on shipped scenes, two cores:
-// docs/notes-app.md#check-warnings; an order of magnitude, not a promise).
+// Seconds per particle and step by integrator, calibrated on the shipped scenes
+// (docs/notes-app.md#check-warnings): an order of magnitude, not a promise.
 double secondsPerParticleStep(const std::string& integ) {
   if (integ == "implicit-euler") return 8e-6;  // CG solves
   if (integ == "rk4") return 3e-7;

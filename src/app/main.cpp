@@ -38,15 +38,12 @@ struct CommonFlags {
   std::string preset, maxSize;       // render --preset, --max-size
 };
 
-const std::vector<std::string> kPresets = {"ultrafast", "superfast", "veryfast", "faster",  "fast",
-                                           "medium",    "slow",      "slower",   "veryslow"};
-
 // render's encoder flags (as [video] crf, preset, max_size).
 void addVideoFlags(CLI::App* cmd, CommonFlags& f) {
   cmd->add_option("--crf", f.crf, "x264 CRF, 0 (best) to 51 (overrides [video] crf)")
       ->check(CLI::Range(0, 51));
   cmd->add_option("--preset", f.preset, "x264 preset, ultrafast .. veryslow (overrides [video])")
-      ->check(CLI::IsMember(kPresets));
+      ->check(CLI::IsMember(kX264Presets));
   cmd->add_option("--max-size", f.maxSize,
                   "The MP4 at most this size, e.g. 5MB (B, kB, MB, GB; decimal), at the best "
                   "quality that fits (overrides [video] max_size)");
@@ -89,6 +86,15 @@ std::uint64_t parseSeed(const std::string& text) {
   return v;
 }
 
+// "--max-size 5MB": the bytes (core/byte_size.h), or an InputError (exit 2) naming the text.
+std::uint64_t parseMaxSize(const std::string& text) {
+  const auto bytes = parseByteSize(text);
+  if (!bytes)
+    throw InputError("--max-size: expected a size such as 5MB (units B, kB, MB, GB), got " +
+                     quoteForMessage(text));
+  return *bytes;
+}
+
 Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   Overrides o;
   auto given = [&](const char* name) {
@@ -114,12 +120,7 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   if (given("--gl")) o.gl = f.gl;
   if (given("--crf")) o.crf = f.crf;
   if (given("--preset")) o.preset = f.preset;
-  if (given("--max-size")) {
-    o.maxBytes = parseByteSize(f.maxSize);
-    if (!o.maxBytes)
-      throw InputError("--max-size: expected a size such as 5MB (units B, kB, MB, GB), got " +
-                       quoteForMessage(f.maxSize));
-  }
+  if (given("--max-size")) o.maxBytes = parseMaxSize(f.maxSize);
   return o;
 }
 
@@ -423,7 +424,7 @@ struct AssembleCommand {
     cmd->add_option("--crf", opt.crf, "x264 CRF (default: the scene's, else 20)")
         ->check(CLI::Range(0, 51));
     cmd->add_option("--preset", opt.preset, "x264 preset (default: the scene's, else veryfast)")
-        ->check(CLI::IsMember(kPresets));
+        ->check(CLI::IsMember(kX264Presets));
     cmd->add_option("--max-size", maxSize,
                     "The MP4 at most this size, e.g. 5MB, at the best quality that fits "
                     "(default: the scene's [video] max_size, else no limit)");
@@ -437,13 +438,7 @@ struct AssembleCommand {
   }
 
   int run() {
-    if (!maxSize.empty()) {
-      const auto bytes = parseByteSize(maxSize);
-      if (!bytes)
-        throw InputError("--max-size: expected a size such as 5MB (units B, kB, MB, GB), got " +
-                         quoteForMessage(maxSize));
-      opt.maxBytes = *bytes;
-    }
+    if (!maxSize.empty()) opt.maxBytes = parseMaxSize(maxSize);
     return cmdAssemble(opt);
   }
 };

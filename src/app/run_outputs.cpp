@@ -112,12 +112,9 @@ void RunOutputs::openRenderer(const SceneSpec& spec, const RunOptions& opt, bool
     std::filesystem::create_directory(fitFramesDir_);
     png_ = openPngSink(fitFramesDir_);
   }
-  if (staging_ && opt.gif) {
-    gifFps_ = static_cast<double>(spec.fps) /
-              gifShape(spec.render.width, spec.render.height, spec.fps, {}).step;
+  if (staging_ && opt.gif)
     gif_ = std::make_unique<GifSink>(staging_->path() + "/" + spec.name + ".gif", spec.render.width,
                                      spec.render.height, spec.fps);
-  }
   if (renderer_) inFlight_.emplace(*renderer_, video_.get(), png_.get(), gif_.get());
 }
 
@@ -223,7 +220,7 @@ void RunOutputs::printOutputLines(std::FILE* out, const StageTimes& st) const {
     if (gif_)
       std::fprintf(out, "  %-10s %8.3f s   %d frames at %dx%d, %g fps, one palette (libavfilter)\n",
                    "gif", gif_->seconds(), gif_->framesKept(), gif_->shape().width,
-                   gif_->shape().height, gifFps_);
+                   gif_->shape().height, gif_->fps());
     printSizeLine(out, size_);
   }
   if (trace_) std::fprintf(out, "  %-10s %8.3f s\n", "trace", st.trace);

@@ -113,7 +113,6 @@ class RunOutputs {
   // removed ("" when not needed).
   std::string fitFramesDir_;
   SizeReport size_;
-  double gifFps_ = 0.0;
   void fitVideo(const SceneSpec& spec, int frames);
 };
 

@@ -215,6 +215,7 @@ void GifSink::finish() {
 }
 
 const GifShape& GifSink::shape() const { return impl_->shape; }
+double GifSink::fps() const { return static_cast<double>(impl_->fps) / impl_->shape.step; }
 int GifSink::framesKept() const { return static_cast<int>(impl_->kept); }
 double GifSink::seconds() const { return impl_->seconds; }
 

@@ -44,6 +44,7 @@ class GifSink {
   void push(const Image& frame);  // frame k of the render (every step-th is kept)
   void finish();                  // palette, encode, mux, rename; RunError if no frame came
   const GifShape& shape() const;
+  double fps() const;  // the GIF's rate: the frames' fps / shape().step
   int framesKept() const;
   double seconds() const;  // time spent in push() and finish()
 

@@ -218,9 +218,7 @@ void readRender(TableReader& r, SceneSpec& s) {
 
 void readVideo(TableReader& r, SceneSpec& s) {
   s.video.crf = static_cast<int>(r.integer("crf", s.video.crf, 0, 51, "an x264 CRF, 0 to 51"));
-  s.video.preset = r.string("preset", s.video.preset,
-                            {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium",
-                             "slow", "slower", "veryslow"});
+  s.video.preset = r.string("preset", s.video.preset, kX264Presets);
   if (const toml::node* n = r.node("max_size")) {
     const auto* text = n->as_string();
     const auto bytes = text ? parseByteSize(text->get()) : std::nullopt;

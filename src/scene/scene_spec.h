@@ -120,6 +120,10 @@ struct ConstraintsSpec {
   bool show = true;                 // draw them as lines
 };
 
+// x264's presets, fastest first: [video] preset and the --preset flags.
+inline const std::vector<std::string> kX264Presets = {
+    "ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower", "veryslow"};
+
 struct VideoSpec {  // [video]
   int crf = 20;
   std::string preset = "veryfast";
