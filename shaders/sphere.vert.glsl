@@ -8,6 +8,10 @@
 // Default: GL_POINTS with gl_PointSize = the box's larger side (at most GL_POINT_SIZE_RANGE's
 // max; bigger ones are culled here and drawn by the SPHERE_QUADS variant: instanced
 // 4-vertex strips, one per particle, emitting the box's corners).
+// Minimum splat (u_minSplat > 0): a sphere whose silhouette would be smaller is drawn with
+// the radius that makes it u_minSplat pixels in radius at its distance (the ray-cast in
+// sphere.frag.glsl then sees that sphere), so a far particle always covers a pixel instead of
+// flickering between none and one as it moves across pixel centres.
 
 layout(location = 0) in vec3 a_position;  // world, metres
 layout(location = 1) in vec3 a_color;     // rgb 0..1
@@ -19,6 +23,7 @@ uniform vec2 u_viewport;   // width, height in pixels
 uniform vec2 u_clipRange;  // near, far (positive distances)
 uniform float u_maxPointSize;
 uniform float u_aaWidth;  // pixels of soft edge outside the silhouette (0 without MSAA)
+uniform float u_minSplat;  // least silhouette radius in pixels (0: the true size)
 
 flat out vec3 v_center;  // eye space
 flat out float v_radius;
@@ -36,8 +41,10 @@ vec2 tangentSlopes(float lateral, float depth, float r) {
 
 void main() {
   vec3 c = (u_view * vec4(a_position, 1.0)).xyz;
-  float r = a_radius;
   float depth = -c.z;
+  // Metres per pixel at the centre's distance along its ray, as sphere.frag.glsl measures it.
+  float pixelMetres = length(c) * 2.0 / (u_projScale.y * u_viewport.y);
+  float r = a_radius > 0.0 ? max(a_radius, u_minSplat * pixelMetres) : a_radius;
   v_center = c;
   v_radius = r;
   v_color = a_color;

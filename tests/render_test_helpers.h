@@ -23,6 +23,27 @@ inline Image renderOnce(const RenderSpec& spec, const CameraSpec& cam, const Fra
   return img;
 }
 
+// A w x h spec with the defaults otherwise.
+inline RenderSpec smallSpec(int w = 160, int h = 120) {
+  RenderSpec spec;
+  spec.width = w;
+  spec.height = h;
+  return spec;
+}
+
+inline CameraSpec camera(glm::vec3 eye, glm::vec3 target) {
+  CameraSpec cam;
+  cam.eye = {eye.x, eye.y, eye.z};
+  cam.target = {target.x, target.y, target.z};
+  return cam;
+}
+
+inline void addParticle(Frame& f, glm::vec3 p, glm::vec3 color, float radius) {
+  f.positions.insert(f.positions.end(), {p.x, p.y, p.z});
+  f.colors.insert(f.colors.end(), {color.x, color.y, color.z});
+  f.radii.push_back(radius);
+}
+
 inline const glm::vec3 kRed{1.0f, 0.05f, 0.05f};
 inline const glm::vec3 kBlue{0.05f, 0.1f, 1.0f};
 inline const glm::vec3 kGreen{0.1f, 1.0f, 0.1f};

@@ -166,6 +166,7 @@ TEST(FrameCacheFormat, ManifestRoundTripsAndRejectsEdits) {
   m.width = 161;
   m.height = 91;
   m.camera = "eye=0,2,6 target=0,1,0 up=0,1,0 fov=45";
+  m.look = "drop_shadows=1 drop_lines=1 drop_line_min_height=0.5 min_splat=0";
   m.videoCrf = 23;
   m.videoPreset = "medium";
   m.key = 0xfedcba9876543210ull;
@@ -179,6 +180,7 @@ TEST(FrameCacheFormat, ManifestRoundTripsAndRejectsEdits) {
   EXPECT_EQ(back.width, 161);
   EXPECT_EQ(back.frames, 9);
   EXPECT_EQ(back.camera, m.camera);
+  EXPECT_EQ(back.look, m.look);
   EXPECT_EQ(back.videoCrf, 23);
   EXPECT_EQ(back.videoPreset, "medium");
   std::string edited = text;

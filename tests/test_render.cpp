@@ -25,24 +25,11 @@
 namespace partsim {
 namespace {
 
-RenderSpec smallSpec(int w = 160, int h = 120) {
-  RenderSpec spec;
-  spec.width = w;
-  spec.height = h;
-  return spec;
-}
-
 CameraSpec frontCamera() {  // looks at the origin along -z from 5 m
   CameraSpec cam;
   cam.eye = {0.0f, 0.0f, 5.0f};
   cam.target = {0.0f, 0.0f, 0.0f};
   return cam;
-}
-
-void addParticle(Frame& f, glm::vec3 p, glm::vec3 color, float radius) {
-  f.positions.insert(f.positions.end(), {p.x, p.y, p.z});
-  f.colors.insert(f.colors.end(), {color.x, color.y, color.z});
-  f.radii.push_back(radius);
 }
 
 bool isGrey(const std::uint8_t* p) {  // the default ground colours, lit

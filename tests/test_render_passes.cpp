@@ -28,27 +28,7 @@
 namespace partsim {
 namespace {
 
-RenderSpec smallSpec(int w = 160, int h = 120) {
-  RenderSpec spec;
-  spec.width = w;
-  spec.height = h;
-  return spec;
-}
-
-CameraSpec camera(glm::vec3 eye, glm::vec3 target) {
-  CameraSpec cam;
-  cam.eye = {eye.x, eye.y, eye.z};
-  cam.target = {target.x, target.y, target.z};
-  return cam;
-}
-
 CameraSpec frontCamera() { return camera({0.0f, 0.0f, 5.0f}, {0.0f, 0.0f, 0.0f}); }
-
-void addParticle(Frame& f, glm::vec3 p, glm::vec3 color, float radius) {
-  f.positions.insert(f.positions.end(), {p.x, p.y, p.z});
-  f.colors.insert(f.colors.end(), {color.x, color.y, color.z});
-  f.radii.push_back(radius);
-}
 
 void addCollider(Frame& f, glm::vec3 c, glm::vec3 color, float radius) {
   SphereDraw s;
@@ -419,9 +399,17 @@ TEST(SphereColliders, DiscAtTheProjectedCentreWithTheProjectedRadius) {
 
 // ---- contact shadows ----------------------------------------------------------------------
 
+// Contact shadows alone: drop shadows (which keep a faint disc at any height) are tested in
+// test_look.cpp.
+RenderSpec contactShadowsOnly() {
+  RenderSpec spec = smallSpec();
+  spec.dropShadows = false;
+  return spec;
+}
+
 struct ShadowScene {
   CameraSpec cam = camera({0.0f, 2.0f, 4.0f}, {0.0f, 0.0f, 0.0f});
-  RenderSpec spec = smallSpec();
+  RenderSpec spec = contactShadowsOnly();
 };
 
 // Sum over the image of how much darker `shadowed` is than `plain`, and the farthest pixel
@@ -750,7 +738,8 @@ TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   std::vector<std::string> names;
   for (const PassStats& s : stats) names.push_back(s.name);
   EXPECT_EQ(names, (std::vector<std::string>{"ground", "shadows", "meshes", "surfaces", "spheres",
-                                             "particles", "trails", "translucent", "finish"}));
+                                             "particles", "drop lines", "trails", "translucent",
+                                             "finish"}));
   for (const PassStats& s : stats) {
     const bool needed =
         s.name == "ground" || s.name == "shadows" || s.name == "particles" || s.name == "finish";
@@ -769,7 +758,10 @@ TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   EXPECT_EQ(stat(r, "shadows").frames, 2);
   EXPECT_EQ(stat(r, "particles").frames, 2);
   r.render(everyLayer());
-  for (const PassStats& s : r.passStats()) EXPECT_GE(s.frames, 1) << s.name;
+  for (const PassStats& s : r.passStats())  // drop lines are off by default (test_look.cpp)
+    if (s.name != "drop lines") {
+      EXPECT_GE(s.frames, 1) << s.name;
+    }
   EXPECT_EQ(stat(r, "meshes").frames, 1);
   EXPECT_EQ(stat(r, "spheres").frames, 1);
   EXPECT_EQ(stat(r, "trails").frames, 1);

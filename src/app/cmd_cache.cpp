@@ -50,6 +50,14 @@ std::string cameraText(const CameraSpec& c) {
          " fov=" + num(c.fovDeg);
 }
 
+// The [render] keys of the look (core/view.h RenderSpec) as the manifest records them.
+std::string lookText(const RenderSpec& r) {
+  return std::string("drop_shadows=") + (r.dropShadows ? "1" : "0") +
+         " drop_lines=" + (r.dropLines ? "1" : "0") +
+         " drop_line_min_height=" + num(r.dropLineMinHeight) +
+         " min_splat=" + (r.minSplat ? "1" : "0");
+}
+
 std::string sizeText(int width, int height) {
   return std::to_string(width) + "x" + std::to_string(height);
 }
@@ -84,6 +92,7 @@ CacheManifest cacheManifestFor(const SceneSpec& spec) {
   m.width = spec.render.width;
   m.height = spec.render.height;
   m.camera = cameraText(spec.camera);
+  m.look = lookText(spec.render);
   m.videoCrf = spec.video.crf;
   m.videoPreset = spec.video.preset;
   m.videoChroma444 = spec.video.chroma444;

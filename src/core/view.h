@@ -108,6 +108,17 @@ struct RenderSpec {
   // Contact shadows: soft dark blobs on the ground under each particle (and sphere),
   // darker and smaller the closer the object is to the ground.
   bool shadows = true;
+  // Drop shadows: with shadows on, a particle too high for its contact shadow still casts a
+  // faint disc straight below it, at any height (render/shadow_pass.h), so a cloud in the air
+  // does not read as lying on the ground.
+  bool dropShadows = true;
+  // Drop lines: a thin line from each particle whose centre is more than dropLineMinHeight
+  // metres above the ground straight down to the ground (render/drop_lines.h).
+  bool dropLines = false;
+  float dropLineMinHeight = 0.25f;
+  // Minimum splat: no particle is drawn with a silhouette smaller than about one pixel
+  // (shaders/sphere.vert.glsl), so far particles do not flicker between 0 and 1 pixel.
+  bool minSplat = true;
 
   GLBackend gl = GLBackend::OSMesa;  // set from the command line (--gl), never from the scene
 };

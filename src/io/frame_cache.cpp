@@ -495,6 +495,7 @@ std::string manifestText(const CacheManifest& m) {
     << "frames " << m.frames << '\n'
     << "size " << m.width << 'x' << m.height << '\n'
     << "camera " << m.camera << '\n'
+    << "look " << m.look << '\n'
     << "video_crf " << m.videoCrf << '\n'
     << "video_preset " << m.videoPreset << '\n'
     << "video_chroma " << (m.videoChroma444 ? "444" : "420") << '\n'
@@ -558,6 +559,8 @@ CacheManifest parseManifest(const std::string& text, const std::string& name) {
       std::sscanf(v.c_str(), "%dx%d", &m.width, &m.height);
     else if (k == "camera")
       m.camera = v;
+    else if (k == "look")
+      m.look = v;
     else if (k == "video_crf")
       m.videoCrf = std::atoi(v.c_str());
     else if (k == "video_preset")

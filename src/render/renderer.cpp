@@ -1,7 +1,7 @@
 // renderer.cpp — the frame: validate, clear to the background, then the passes the frame
 // needs in a fixed order (ground, shadows, meshes, opaque box and plane colliders, sphere
-// colliders, particles, trails, translucent boxes and planes: opaque first, the blended trails
-// and translucent surfaces last), glFlush (submit) and glFinish (render, or the readback
+// colliders, particles, drop lines, trails, translucent boxes and planes: opaque first, the blended
+// trails and translucent surfaces last), glFlush (submit) and glFinish (render, or the readback
 // after a submit); readback resolves and copies. Each pass is made
 // on first use and sets all the GL state it needs.
 #include "render/renderer.h"
@@ -14,6 +14,7 @@
 
 #include "core/error.h"
 #include "render/camera.h"
+#include "render/drop_lines.h"
 #include "render/gl_api.h"
 #include "render/gl_context.h"
 #include "render/gl_program.h"
@@ -97,11 +98,13 @@ struct Renderer::Impl {
   LazyPass<SurfacePass> surfaces{"surfaces"};  // opaque box and plane colliders
   LazyPass<SpherePass> spheres{"spheres"};     // sphere colliders
   LazyPass<SpherePass> particles{"particles"};
+  LazyPass<TrailPass> dropLines{"drop lines"};  // depth cues (RenderSpec::dropLines)
   LazyPass<TrailPass> trails{"trails"};
   LazyPass<SurfacePass> translucent{"translucent"};  // translucent box and plane colliders
   PassStats finish;
   bool submitted = false;              // a frame was submitted and not waited for yet
   std::vector<float> sphereArrays[3];  // the colliders as positions, colours, radii
+  Frame dropLineFrame;                 // its one trail set: the drop lines (drop_lines.h)
 
   Impl(const RenderSpec& s, const CameraSpec& c)
       : context(createGLContext(s.gl)), spec(s), camera(makeCamera(c, s.width, s.height)) {
@@ -115,6 +118,7 @@ struct Renderer::Impl {
     context->makeCurrent();  // GL objects belong to this context, whichever thread we are on
     translucent.pass.reset();
     trails.pass.reset();
+    dropLines.pass.reset();
     particles.pass.reset();
     spheres.pass.reset();
     surfaces.pass.reset();
@@ -129,6 +133,14 @@ struct Renderer::Impl {
 
   bool groundShown() const {
     return spec.ground && spec.groundExtent > 0.0f && spec.groundTile > 0.0f;
+  }
+
+  // The drop lines of the frame's particles; the pass runs only when there is one.
+  void drawDropLines(const Frame& frame) {
+    dropLineFrame.trails.resize(1);
+    partsim::dropLines(frame, spec, dropLineFrame.trails[0]);
+    if (dropLineFrame.trails[0].offsets.size() < 2) return;
+    dropLines.run([&](TrailPass& p) { p.draw(dropLineFrame, camera, spec); });
   }
 
   void drawColliders(SpherePass& pass, const Frame& frame) {
@@ -192,6 +204,7 @@ void Renderer::submit(const Frame& frame) {
   if (frame.particleCount() > 0) {
     m.particles.run([&](SpherePass& p) { p.draw(frame, cam, spec); }, samples);
   }
+  if (spec.dropLines && m.groundShown() && frame.particleCount() > 0) m.drawDropLines(frame);
   if (anySegments(frame)) m.trails.run([&](TrailPass& p) { p.draw(frame, cam, spec); });
   if (anySurfaces(frame, true))
     m.translucent.run([&](SurfacePass& p) { p.draw(frame, cam, spec); }, true);
@@ -222,9 +235,9 @@ void Renderer::readback(Image& out) {
 
 std::vector<PassStats> Renderer::passStats() const {
   const Impl& m = *impl_;
-  return {m.ground.stats,   m.shadows.stats,     m.meshes.stats,
-          m.surfaces.stats, m.spheres.stats,     m.particles.stats,
-          m.trails.stats,   m.translucent.stats, m.finish};
+  return {m.ground.stats,      m.shadows.stats,   m.meshes.stats,    m.surfaces.stats,
+          m.spheres.stats,     m.particles.stats, m.dropLines.stats, m.trails.stats,
+          m.translucent.stats, m.finish};
 }
 
 std::string Renderer::description() const { return impl_->context->description(); }

@@ -1,12 +1,12 @@
 // renderer.h — draws a Frame offscreen through the scene's camera into a multisampled FBO and
 // reads it back as an upright RGBA Image: ground, contact shadows, meshes (cloth), opaque box
-// and plane colliders, sphere colliders, particles (lit sphere impostors), trails, translucent
-// box and plane colliders. Knows nothing of forces: it consumes
-// core/frame.h only. Only the passes a frame needs run, and each pass's GL objects (shader
-// programs, buffers) are made the first time it runs; passStats() says which ran and for how long.
-// Usage: Renderer r(renderSpec, cameraSpec); r.render(frame); r.readback(image);
-// or r.submit(frame); ...other work...; r.readback(image);
-// One Renderer per thread; its GL context is created in the constructor (gl_context.h).
+// and plane colliders, sphere colliders, particles (lit sphere impostors), drop lines, trails,
+// translucent box and plane colliders. Knows nothing of forces: it consumes core/frame.h only. Only
+// the passes a frame needs run, and each pass's GL objects (shader programs, buffers) are made the
+// first time it runs; passStats() says which ran and for how long. Usage: Renderer r(renderSpec,
+// cameraSpec); r.render(frame); r.readback(image); or r.submit(frame); ...other work...;
+// r.readback(image); One Renderer per thread; its GL context is created in the constructor
+// (gl_context.h).
 #pragma once
 
 #include <memory>
@@ -25,7 +25,7 @@ namespace partsim {
 // the end of each frame). Making the pass's GL objects is `setupSeconds`, not `seconds`.
 struct PassStats {
   std::string name;      // "ground", "shadows", "meshes", "surfaces", "spheres", "particles",
-                         // "trails", "translucent", "finish"
+                         // "drop lines", "trails", "translucent", "finish"
   long long frames = 0;  // frames in which the pass ran
   double seconds = 0.0;
   double setupSeconds = 0.0;

@@ -22,6 +22,9 @@ constexpr int kBoxCells = 12;
 constexpr float kBoxDarkness = 0.35f;
 // Discs fainter than this change no pixel by more than about one level: not drawn.
 constexpr float kInvisible = 1.0f / 255.0f;
+// Drop shadows (RenderSpec::dropShadows): a particle's disc never gets fainter than this, at
+// any height (its size stops growing at the fade height: kSphereSpread * 1.5 radii).
+constexpr float kDropDarkness = 0.18f;
 
 }  // namespace
 
@@ -40,11 +43,13 @@ ShadowPass::ShadowPass() : program_(GLProgram::fromFiles("shadow.vert.glsl", "sh
 ShadowPass::~ShadowPass() { glDeleteVertexArrays(1, &vao_); }
 
 void ShadowPass::addDisc(float x, float gap, float z, float size, float spread, float strength,
-                         const RenderSpec& spec, const Camera& camera) {
+                         float floor, const RenderSpec& spec, const Camera& camera) {
   // Written so that NaN input casts nothing.
-  if (!(size > 0.0f) || !(gap < kFadeRadii * size)) return;   // no size, or too high
-  const float t = std::max(gap, 0.0f) / (kFadeRadii * size);  // 0 on the ground, 1 faded out
-  const float darkness = strength * (1.0f - t) * (1.0f - t);
+  if (!(size > 0.0f) || std::isnan(gap)) return;
+  const float fade = kFadeRadii * size;
+  if (!(gap < fade) && !(floor > 0.0f)) return;  // too high for a contact shadow, no drop shadow
+  const float t = std::min(std::max(gap, 0.0f) / fade, 1.0f);  // 0 on the ground, 1 faded out
+  const float darkness = std::max(strength * (1.0f - t) * (1.0f - t), floor);
   if (!(darkness > kInvisible)) return;
   const float radius = size * spread * (1.0f + 0.5f * t);  // spreads as it rises
   // Beyond the ground's edge (it fades into the background there) nothing shows.
@@ -53,10 +58,10 @@ void ShadowPass::addDisc(float x, float gap, float z, float size, float spread, 
   discs_.insert(discs_.end(), {x, z, radius, darkness});
 }
 
-void ShadowPass::addSphere(float x, float y, float z, float r, const RenderSpec& spec,
+void ShadowPass::addSphere(float x, float y, float z, float r, float floor, const RenderSpec& spec,
                            const Camera& camera) {
   if (!(y + r > spec.groundHeight)) return;  // wholly under the ground (or NaN)
-  addDisc(x, y - r - spec.groundHeight, z, r, kSphereSpread, kSphereDarkness, spec, camera);
+  addDisc(x, y - r - spec.groundHeight, z, r, kSphereSpread, kSphereDarkness, floor, spec, camera);
 }
 
 void ShadowPass::addBox(const BoxDraw& b, const RenderSpec& spec, const Camera& camera) {
@@ -73,7 +78,7 @@ void ShadowPass::addBox(const BoxDraw& b, const RenderSpec& spec, const Camera& 
     for (int k = 0; k < nz; ++k) {
       const float x = b.min[0] + (static_cast<float>(i) + 0.5f) * wx / static_cast<float>(nx);
       const float z = b.min[2] + (static_cast<float>(k) + 0.5f) * wz / static_cast<float>(nz);
-      addDisc(x, gap, z, cell, kMeshSpread, kBoxDarkness, spec, camera);
+      addDisc(x, gap, z, cell, kMeshSpread, kBoxDarkness, 0.0f, spec, camera);
     }
 }
 
@@ -81,12 +86,13 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   discs_.clear();
   if (camera.eye.y <= spec.groundHeight) return;  // the ground is seen from below
   const std::size_t n = frame.particleCount();
+  const float dropFloor = spec.dropShadows ? kDropDarkness : 0.0f;  // particles only
   for (std::size_t i = 0; i < n; ++i) {
     const float* x = &frame.positions[3 * i];
-    addSphere(x[0], x[1], x[2], frame.radii[i], spec, camera);
+    addSphere(x[0], x[1], x[2], frame.radii[i], dropFloor, spec, camera);
   }
   for (const SphereDraw& s : frame.spheres) {
-    addSphere(s.center[0], s.center[1], s.center[2], s.radius, spec, camera);
+    addSphere(s.center[0], s.center[1], s.center[2], s.radius, 0.0f, spec, camera);
   }
   for (const BoxDraw& b : frame.boxes)
     if (!(b.opacity < 1.0f)) addBox(b, spec, camera);
@@ -110,7 +116,7 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
       // A vertex is a point on a thin sheet: its gap is its height above the ground.
       if (!(p[3 * v + 1] > spec.groundHeight)) continue;  // under the ground (or NaN)
       addDisc(p[3 * v], p[3 * v + 1] - spec.groundHeight, p[3 * v + 2], r, kMeshSpread,
-              kMeshDarkness, spec, camera);
+              kMeshDarkness, 0.0f, spec, camera);
     }
   }
   const std::size_t count = discs_.size() / 4;

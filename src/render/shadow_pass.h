@@ -4,6 +4,10 @@
 // radii above). Each disc is a real quad in the plane y = groundHeight (so perspective makes it the
 // right ellipse), drawn instanced after the ground and before everything else, multiplying the
 // ground's colour (no depth test needed: only the ground is there yet; no depth written).
+// Drop shadows (RenderSpec::dropShadows): a particle's disc fades only down to a floor
+// darkness and then stays, at any height, straight below it (the light of a vertical sun):
+// the contact shadow alone is gone at kFadeRadii radii, e.g. 0.6 m for a ball of 6 cm, so a
+// cloud at 1.2 m would cast nothing.
 // Usage: ShadowPass pass; pass.draw(frame, camera, spec);  // right after GroundPass
 #pragma once
 
@@ -33,17 +37,20 @@ class ShadowPass {
   void draw(const Frame& frame, const Camera& camera, const RenderSpec& spec);
 
   // How many discs the last draw() drew (objects too high, under the ground or beyond its
-  // edge cast none).
+  // edge cast none; with drop shadows, particles are never too high).
   std::size_t lastDiscCount() const { return discs_.size() / 4; }
 
  private:
-  // Appends the disc under a sphere of radius r centred at (x, y, z), if it casts one.
-  void addSphere(float x, float y, float z, float r, const RenderSpec& spec, const Camera& camera);
+  // Appends the disc under a sphere of radius r centred at (x, y, z), if it casts one; `floor`:
+  // the least darkness at any height (0: none beyond the fade height).
+  void addSphere(float x, float y, float z, float r, float floor, const RenderSpec& spec,
+                 const Camera& camera);
   // Appends the discs under an opaque box (a grid over its footprint).
   void addBox(const BoxDraw& b, const RenderSpec& spec, const Camera& camera);
   // Appends the disc at (x, z) under an object of size `size` whose underside is `gap` above
-  // the ground, if it casts one: radius size * spread when touching, darkness `strength` then.
-  void addDisc(float x, float gap, float z, float size, float spread, float strength,
+  // the ground, if it casts one: radius size * spread when touching, darkness `strength` then,
+  // fading as (1 - t)^2 with t = gap / (kFadeRadii size), but to no less than `floor`.
+  void addDisc(float x, float gap, float z, float size, float spread, float strength, float floor,
                const RenderSpec& spec, const Camera& camera);
 
   GLProgram program_;

@@ -30,6 +30,13 @@ void tangentSlopes(double lateral, double depth, double r, double& lo, double& h
 
 }  // namespace
 
+float minSplatPixels(int samples) {
+  // With MSAA a sphere of radius 0.5 px covers, wherever its centre falls, coverage summing to
+  // about one pixel (alpha-to-coverage over the soft edge). Without it a pixel is drawn only if
+  // its centre is inside the silhouette: the nearest centre is at most sqrt(2)/2 px away.
+  return samples > 1 ? 0.5f : 0.75f;
+}
+
 SpherePass::SpherePass(int samples, std::string defines)
     : samples_(samples),
       defines_(std::move(defines)),
@@ -95,6 +102,7 @@ void SpherePass::setUniforms(const GLProgram& program, const Camera& camera,
   glUniform3f(program.uniform("u_lightEye"), light.x, light.y, light.z);
   glUniform3f(program.uniform("u_upEye"), up.x, up.y, up.z);
   glUniform1f(program.uniform("u_aaWidth"), samples_ > 1 ? 0.5f : 0.0f);
+  glUniform1f(program.uniform("u_minSplat"), spec.minSplat ? minSplatPixels(samples_) : 0.0f);
 }
 
 void SpherePass::selectLargeSpheres(const float* positions, const float* colors, const float* radii,

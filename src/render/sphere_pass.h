@@ -20,6 +20,10 @@
 
 namespace partsim {
 
+// The least silhouette radius, in pixels, of a sphere drawn with RenderSpec::minSplat at
+// `samples` samples per pixel (shaders/sphere.vert.glsl).
+float minSplatPixels(int samples);
+
 class SpherePass {
  public:
   // Shader defines of a less glossy material (sphere colliders), for the constructor.

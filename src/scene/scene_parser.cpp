@@ -208,6 +208,11 @@ void readRender(TableReader& r, SceneSpec& s) {
     rs.groundColorB = gc[1];
   }
   rs.shadows = r.boolean("shadows", rs.shadows);
+  rs.dropShadows = r.boolean("drop_shadows", rs.dropShadows);
+  rs.dropLines = r.boolean("drop_lines", rs.dropLines);
+  rs.dropLineMinHeight = static_cast<float>(
+      r.real("drop_line_min_height", rs.dropLineMinHeight, 0.0, 1e5, "a height in metres, >= 0"));
+  rs.minSplat = r.boolean("min_splat", rs.minSplat);
   s.trails =
       static_cast<int>(r.integer("trails", 0, 0, 1000, "a trail length in frames, 0 to 1000"));
   s.trailWidth = static_cast<float>(

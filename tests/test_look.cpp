@@ -1,0 +1,341 @@
+// test_look.cpp — the depth cues and the look of particles (issue 15): drop shadows under
+// particles high above the ground, drop lines from them to the ground, and the minimum splat
+// (no particle drawn smaller than a pixel). Each cue is proven to be in the picture by
+// rendering with and without it; a golden image fixes the depth cues' look.
+//
+// Re-bless the golden after an intended change:  PARTSIM_BLESS=1 build/tests/test_look
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <vector>
+
+#include "io/image_diff.h"
+#include "io/png.h"
+#include "render/drop_lines.h"
+#include "render/sphere_pass.h"
+#include "render_test_helpers.h"
+#include "scene/scene_spec.h"
+#include "test_helpers.h"
+
+namespace partsim {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kW = 160, kH = 120;
+
+int brightness(const std::uint8_t* p) { return p[0] + p[1] + p[2]; }
+
+// A pixel of a that differs from b by more than `threshold` in some channel.
+bool differs(const Image& a, const Image& b, int x, int y, int threshold = 8) {
+  const std::uint8_t* p = a.pixel(x, y);
+  const std::uint8_t* q = b.pixel(x, y);
+  for (int c = 0; c < 3; ++c)
+    if (std::abs(p[c] - q[c]) > threshold) return true;
+  return false;
+}
+
+int countDiffering(const Image& a, const Image& b, int threshold = 8) {
+  int n = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) n += differs(a, b, x, y, threshold);
+  return n;
+}
+
+// Distance from p to the segment ab (pixels).
+float toSegment(glm::vec2 p, glm::vec2 a, glm::vec2 b) {
+  const glm::vec2 ab = b - a;
+  const float t = std::clamp(glm::dot(p - a, ab) / glm::dot(ab, ab), 0.0f, 1.0f);
+  return glm::length(p - (a + t * ab));
+}
+
+glm::vec2 centreOf(int x, int y) { return {float(x) + 0.5f, float(y) + 0.5f}; }
+
+// ---- drop shadows -------------------------------------------------------------------------
+
+// A ball of bounce's size (6 cm) at bounce's cloud height (1.2 m): its contact shadow has long
+// faded (10 radii), the drop shadow darkens the ground straight below it.
+TEST(DropShadows, AHighParticleDarkensTheGroundStraightBelowIt) {
+  const CameraSpec cam = camera({0.0f, 2.1f, 3.3f}, {0.0f, 0.35f, 0.0f});
+  RenderSpec on = smallSpec(kW, kH), off = smallSpec(kW, kH);
+  off.dropShadows = false;
+  RenderSpec none = smallSpec(kW, kH);
+  none.shadows = false;
+  Frame f;
+  const glm::vec3 ball{0.3f, 1.2f, 0.2f};
+  addParticle(f, ball, kRed, 0.06f);
+  const Image withDrop = renderOnce(on, cam, f), contactOnly = renderOnce(off, cam, f);
+  const Image noShadows = renderOnce(none, cam, f);
+  EXPECT_EQ(contactOnly.rgba, noShadows.rgba) << "too high for a contact shadow";
+
+  // Where the drop shadow darkened the ground: centred on the point below the ball.
+  const glm::vec2 below = projectToImage(cam, kW, kH, {ball.x, 0.0f, ball.z});
+  const glm::vec2 ballAt = projectToImage(cam, kW, kH, ball);
+  long long darkening = 0;
+  glm::vec2 weighted{0.0f};
+  int brighter = 0;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const int d = brightness(contactOnly.pixel(x, y)) - brightness(withDrop.pixel(x, y));
+      brighter += d < 0;
+      if (d <= 0) continue;
+      darkening += d;
+      weighted += float(d) * centreOf(x, y);
+    }
+  ASSERT_GT(darkening, 200);
+  EXPECT_EQ(brighter, 0);
+  const glm::vec2 centroid = weighted / float(darkening);
+  EXPECT_LT(glm::length(centroid - below), 1.5f) << "the shadow is straight below the ball";
+  EXPECT_GT(glm::length(below - ballAt), 20.0f) << "(the test's ball is well above its shadow)";
+}
+
+TEST(DropShadows, NearTheGroundTheContactShadowIsUnchanged) {
+  const CameraSpec cam = camera({0.0f, 3.0f, 2.5f}, {0.0f, 0.0f, 0.0f});
+  RenderSpec on = smallSpec(kW, kH), off = smallSpec(kW, kH);
+  off.dropShadows = false;
+  for (const float gap : {0.0f, 0.1f, 0.3f}) {  // up to 2 of the 10 radii of fade
+    Frame f;
+    addParticle(f, {0.0f, 0.15f + gap, 0.0f}, kRed, 0.15f);
+    EXPECT_EQ(renderOnce(on, cam, f).rgba, renderOnce(off, cam, f).rgba) << "gap " << gap;
+  }
+}
+
+// ---- drop lines ---------------------------------------------------------------------------
+
+struct LineScene {
+  CameraSpec cam = camera({0.0f, 1.2f, 3.0f}, {0.0f, 0.6f, 0.0f});
+  RenderSpec on = [] {
+    RenderSpec s = smallSpec(kW, kH);
+    s.shadows = false;  // the line alone changes the picture
+    s.dropLines = true;
+    s.dropLineMinHeight = 0.25f;
+    return s;
+  }();
+  RenderSpec off = [this] {
+    RenderSpec s = on;
+    s.dropLines = false;
+    return s;
+  }();
+};
+
+TEST(DropLines, TheLineRunsFromTheParticleDownToItsGroundPoint) {
+  LineScene s;
+  Frame f;
+  const glm::vec3 p{0.4f, 1.0f, 0.0f};
+  addParticle(f, p, kGreen, 0.04f);
+  const Image with = renderOnce(s.on, s.cam, f), without = renderOnce(s.off, s.cam, f);
+  const glm::vec2 top = projectToImage(s.cam, kW, kH, p);
+  const glm::vec2 bottom = projectToImage(s.cam, kW, kH, {p.x, 0.0f, p.z});
+  int n = 0, off = 0;
+  float nearBottom = 1e9f;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      if (!differs(with, without, x, y)) continue;
+      ++n;
+      off += toSegment(centreOf(x, y), top, bottom) > 1.5f;
+      nearBottom = std::min(nearBottom, glm::length(centreOf(x, y) - bottom));
+    }
+  const float length = glm::length(top - bottom);
+  ASSERT_GT(length, 40.0f);
+  EXPECT_EQ(off, 0) << "every pixel of the line lies on the segment centre -> ground point";
+  EXPECT_GT(n, int(0.8f * length)) << "the line is continuous, " << length << " px long";
+  EXPECT_LT(nearBottom, 1.5f) << "it reaches the ground";
+}
+
+TEST(DropLines, BelowTheThresholdThereIsNoLine) {
+  LineScene s;
+  Frame f;
+  addParticle(f, {0.4f, 0.2f, 0.0f}, kGreen, 0.04f);  // 0.2 m < 0.25 m
+  const Image without = renderOnce(s.off, s.cam, f);
+  EXPECT_EQ(renderOnce(s.on, s.cam, f).rgba, without.rgba);
+  RenderSpec lower = s.on;
+  lower.dropLineMinHeight = 0.15f;  // now it is above the threshold: the line shows
+  EXPECT_GT(countDiffering(renderOnce(lower, s.cam, f), without), 5);
+
+  TrailDraw lines;
+  Frame two = f;
+  addParticle(two, {0.0f, 0.26f, 0.0f}, kRed, 0.01f);
+  dropLines(two, s.on, lines);
+  ASSERT_EQ(lines.offsets, (std::vector<std::uint32_t>{0, 2}));
+  EXPECT_EQ(lines.points, (std::vector<float>{0.0f, 0.26f, 0.0f, 0.0f, 0.0f, 0.0f}));
+  EXPECT_FLOAT_EQ(lines.colors[0], kDropLineShade * kRed.x);
+  EXPECT_FALSE(lines.fade);
+}
+
+// ---- minimum splat ------------------------------------------------------------------------
+
+// Metres per pixel at distance d on the view axis (vertical fov of the default camera).
+float pixelMetres(const CameraSpec& cam, float d) {
+  return 2.0f * d * std::tan(glm::radians(cam.fovDeg) * 0.5f) / float(kH);
+}
+
+// A particle of 1 cm whose silhouette radius is 0.2 px, centred at sub-pixel offsets across a
+// pixel (its centre, edges and corner): pixels it changes, from each render.
+std::vector<int> subPixelCoverage(const RenderSpec& spec) {
+  const CameraSpec cam = camera({0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, -1.0f});
+  const float r = 0.01f;
+  const float d = r / (0.2f * pixelMetres(cam, 1.0f));  // 0.2 px of radius at distance d
+  const float px = pixelMetres(cam, d);
+  Image empty = renderOnce(spec, cam, Frame{});
+  std::vector<int> covered;
+  for (const float ox : {0.0f, 0.25f, 0.5f})
+    for (const float oy : {0.0f, 0.25f, 0.5f}) {
+      Frame f;  // (0, 0) is the corner of four pixels at the image centre (even sizes)
+      addParticle(f, {ox * px, oy * px, -d}, {1.0f, 1.0f, 1.0f}, r);
+      covered.push_back(countDiffering(renderOnce(spec, cam, f), empty, 4));
+    }
+  return covered;
+}
+
+// Particles against the background only, at `msaa` samples; `exact`: the true size.
+RenderSpec againstTheSky(int msaa, bool exact = false) {
+  RenderSpec spec = smallSpec(kW, kH);
+  spec.ground = false;
+  spec.msaa = msaa;
+  spec.minSplat = !exact;
+  return spec;
+}
+
+TEST(MinSplat, AParticleOfAFifthOfAPixelStillCoversAPixel) {
+  for (const int msaa : {4, 1}) {
+    const RenderSpec spec = againstTheSky(msaa);
+    for (const int n : subPixelCoverage(spec)) EXPECT_GE(n, 1) << "msaa " << msaa;
+    // The mutation: at its true size it misses every pixel centre at some offsets.
+    const std::vector<int> lost = subPixelCoverage(againstTheSky(msaa, true));
+    EXPECT_EQ(*std::min_element(lost.begin(), lost.end()), 0) << "msaa " << msaa;
+  }
+  EXPECT_EQ(minSplatPixels(4), 0.5f);
+  EXPECT_EQ(minSplatPixels(1), 0.75f);
+}
+
+// Sparkle: a far cloud drifting by a fraction of a pixel per frame. Counts the pixels that
+// switch between background and particle from one frame to the next, and the spread of the
+// cloud's total brightness over the frames (a steady cloud keeps it).
+struct Sparkle {
+  double toggledPerFrame = 0.0;
+  double brightnessSpread = 0.0;  // (max - min) / mean of the summed brightness
+};
+Sparkle sparkle(const RenderSpec& spec) {
+  const CameraSpec cam = camera({0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, -1.0f});
+  const float d = 40.0f, r = 0.01f;  // about 0.04 px of radius
+  const float px = pixelMetres(cam, d);
+  Frame f;
+  std::uint32_t seed = 12345;
+  auto uniform = [&] {
+    seed = seed * 1664525u + 1013904223u;
+    return float(seed >> 8) / float(1u << 24);
+  };
+  for (int i = 0; i < 300; ++i)
+    addParticle(f, {(uniform() - 0.5f) * 100.0f * px, (uniform() - 0.5f) * 80.0f * px, -d},
+                {0.9f, 0.9f, 1.0f}, r);
+  Renderer renderer(spec, cam);
+  Image prev, img;
+  Sparkle s;
+  std::vector<long long> sums;
+  const int bgLevel = brightness(renderOnce(spec, cam, Frame{}).pixel(0, 0));
+  for (int k = 0; k < 16; ++k) {
+    Frame moved = f;
+    for (std::size_t i = 0; i < moved.particleCount(); ++i)
+      moved.positions[3 * i] += 0.137f * float(k) * px;  // 0.137 px per frame
+    renderer.render(moved);
+    renderer.readback(img);
+    long long sum = 0;
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x) sum += std::max(brightness(img.pixel(x, y)) - bgLevel, 0);
+    sums.push_back(sum);
+    if (k > 0)
+      for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+          const bool a = brightness(img.pixel(x, y)) > bgLevel + 12;
+          const bool b = brightness(prev.pixel(x, y)) > bgLevel + 12;
+          s.toggledPerFrame += a != b;
+        }
+    prev = img;
+  }
+  s.toggledPerFrame /= 15.0;
+  const auto [lo, hi] = std::minmax_element(sums.begin(), sums.end());
+  double mean = 0.0;
+  for (long long v : sums) mean += double(v) / double(sums.size());
+  s.brightnessSpread = mean > 0.0 ? double(*hi - *lo) / mean : 1.0;
+  return s;
+}
+
+TEST(MinSplat, AFarCloudDriftingSlowlyDoesNotSparkle) {
+  for (const int msaa : {4, 1}) {
+    const Sparkle with = sparkle(againstTheSky(msaa)), without = sparkle(againstTheSky(msaa, true));
+    std::printf(
+        "msaa %d: toggled pixels per frame %.1f (min_splat) vs %.1f (true size); "
+        "brightness spread %.3f vs %.3f\n",
+        msaa, with.toggledPerFrame, without.toggledPerFrame, with.brightnessSpread,
+        without.brightnessSpread);
+    EXPECT_LT(with.brightnessSpread, 0.1) << "msaa " << msaa;
+    EXPECT_LT(with.brightnessSpread, 0.5 * without.brightnessSpread) << "msaa " << msaa;
+  }
+}
+
+// ---- scene keys ---------------------------------------------------------------------------
+
+TEST(LookKeys, AreReadAndBadValuesNameFileLineAndColumn) {
+  const SceneSpec s = parseSceneText(testutil::kHead +
+                                         "[render]\ndrop_shadows = false\ndrop_lines = true\n"
+                                         "drop_line_min_height = 0.5\nmin_splat = false\n",
+                                     "t.toml");
+  EXPECT_FALSE(s.render.dropShadows);
+  EXPECT_TRUE(s.render.dropLines);
+  EXPECT_EQ(s.render.dropLineMinHeight, 0.5f);
+  EXPECT_FALSE(s.render.minSplat);
+  const SceneSpec defaults = parseSceneText(testutil::kHead, "t.toml");
+  EXPECT_TRUE(defaults.render.dropShadows);
+  EXPECT_FALSE(defaults.render.dropLines);
+  EXPECT_TRUE(defaults.render.minSplat);
+
+  const std::string bad =
+      testutil::errorOf(testutil::kHead + "[render]\ndrop_line_min_height = -1.0\n");
+  EXPECT_CONTAINS(bad, "bad.toml:4:");
+  EXPECT_CONTAINS(bad, "drop_line_min_height");
+  EXPECT_CONTAINS(testutil::errorOf(testutil::kHead + "[render]\nmin_splat = 1\n"),
+                  "bad.toml:4:13");
+  EXPECT_CONTAINS(testutil::errorOf(testutil::kHead + "[render]\ndrop_line = true\n"),
+                  "drop_lines");  // the nearest name
+}
+
+// ---- golden -------------------------------------------------------------------------------
+
+// Three balls over the ground at 0.1, 0.6 and 1.2 m, with drop shadows and drop lines.
+Image depthCuesPicture() {
+  RenderSpec spec = smallSpec(kW, kH);
+  spec.width = 256;
+  spec.height = 192;
+  spec.dropLines = true;
+  Frame f;
+  addParticle(f, {-0.8f, 0.16f, 0.0f}, kRed, 0.06f);
+  addParticle(f, {0.0f, 0.6f, -0.3f}, kGreen, 0.06f);
+  addParticle(f, {0.7f, 1.2f, 0.2f}, kBlue, 0.06f);
+  return renderOnce(spec, camera({0.0f, 1.8f, 3.2f}, {0.0f, 0.5f, 0.0f}), f);
+}
+
+TEST(LookGolden, DepthCuesMatchTheGoldenImage) {
+  const fs::path golden =
+      fs::path(PARTSIM_SOURCE_DIR) / "tests" / "golden" / "look" / "depth_cues.png";
+  const Image actual = depthCuesPicture();
+  if (std::getenv("PARTSIM_BLESS")) {
+    fs::create_directories(golden.parent_path());
+    writePng(golden.string(), actual);
+    GTEST_SKIP() << "blessed " << golden;
+  }
+  ASSERT_TRUE(fs::exists(golden)) << golden << " is missing: run PARTSIM_BLESS=1 test_look";
+  const DiffMetrics m = compareImages(readPng(golden.string()), actual, 8);
+  if (m.differing > 2) {
+    const fs::path a = testutil::freshDir("look_golden") / "depth_cues_actual.png";
+    writePng(a.string(), actual);
+    FAIL() << "differs from " << golden << ": " << formatMetrics(m) << "\n  actual: " << a;
+  }
+}
+
+}  // namespace
+}  // namespace partsim
