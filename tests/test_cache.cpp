@@ -166,7 +166,7 @@ TEST(FrameCacheFormat, ManifestRoundTripsAndRejectsEdits) {
   m.width = 161;
   m.height = 91;
   m.camera = "eye=0,2,6 target=0,1,0 up=0,1,0 fov=45";
-  m.look = "drop_shadows=1 drop_lines=1 drop_line_min_height=0.5 min_splat=0";
+  m.look = "drop_shadows=1 drop_lines=1 drop_line_min_height=0.5 min_splat=0 motion_blur=4";
   m.videoCrf = 23;
   m.videoPreset = "medium";
   m.key = 0xfedcba9876543210ull;

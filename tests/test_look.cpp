@@ -14,9 +14,11 @@
 #include <filesystem>
 #include <vector>
 
+#include "core/error.h"
 #include "io/image_diff.h"
 #include "io/png.h"
 #include "render/drop_lines.h"
+#include "render/image_average.h"
 #include "render/sphere_pass.h"
 #include "render_test_helpers.h"
 #include "scene/scene_spec.h"
@@ -276,6 +278,123 @@ TEST(MinSplat, AFarCloudDriftingSlowlyDoesNotSparkle) {
     EXPECT_LT(with.brightnessSpread, 0.1) << "msaa " << msaa;
     EXPECT_LT(with.brightnessSpread, 0.5 * without.brightnessSpread) << "msaa " << msaa;
   }
+}
+
+// ---- motion blur --------------------------------------------------------------------------
+
+TEST(ImageAverage, TheMeanOfCopiesIsTheImageAndOfTwoTheRoundedMidpoint) {
+  Image a(2, 1), b(2, 1);
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+    a.rgba[i] = static_cast<std::uint8_t>(37 * i + 11);
+    b.rgba[i] = static_cast<std::uint8_t>(a.rgba[i] + 3);  // midpoints end in .5: round up
+  }
+  ImageAverage avg;
+  for (int k = 0; k < 7; ++k) avg.add(a);
+  Image out;
+  avg.result(out);
+  EXPECT_EQ(out.rgba, a.rgba);
+  avg.clear();
+  avg.add(a);
+  avg.add(b);
+  avg.result(out);
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) EXPECT_EQ(out.rgba[i], a.rgba[i] + 2);
+  EXPECT_THROW(avg.add(Image(3, 1)), RunError);
+}
+
+// One ball at 6 m/s along x, no forces (symplectic Euler keeps v exactly), seen from 4 m:
+// 0.6 m, about 22 px, per frame interval at 10 fps. `blur`: the [render] motion_blur line.
+std::string movingBall(const std::string& blur) {
+  return "[scene]\nname = \"blur\"\nduration = 0.2\nfps = 10\n"
+         "[solver]\nintegrator = \"symplectic-euler\"\ndt = 0.0125\n"
+         "[camera]\neye = [0.0, 0.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 45.0\n"
+         "[render]\nwidth = 160\nheight = 120\nground = false\nbackground = [0.0, 0.0, 0.0]\n" +
+         blur +
+         "\n[[particle]]\nposition = [-0.6, 0.0, 0.0]\nvelocity = [6.0, 0.0, 0.0]\n"
+         "radius = 0.05\ncolor = [1.0, 1.0, 1.0]\n";
+}
+
+struct BlurRun {
+  Image last;         // frame 2 (t = 0.2 s)
+  std::string trace;  // the trace CSV
+  std::vector<std::string> pngs;
+};
+BlurRun renderBall(const std::string& name, const std::string& blur) {
+  const fs::path dir = testutil::freshDir("look_blur_" + name);
+  const std::string scene = testutil::writeFile(dir / "blur.toml", movingBall(blur));
+  const testutil::CliResult r =
+      testutil::run("render " + scene + " --no-video -q -o " + (dir / "out").string() +
+                    " --trace " + (dir / "trace.csv").string());
+  EXPECT_EQ(r.status, 0) << r.out;
+  BlurRun b;
+  b.last = readPng((dir / "out" / "frame_00002.png").string());
+  b.trace = testutil::readFile(dir / "trace.csv");
+  for (int k = 0; k <= 2; ++k) {
+    char n[32];
+    std::snprintf(n, sizeof n, "frame_%05d.png", k);
+    b.pngs.push_back(testutil::readFile(dir / "out" / n));
+  }
+  return b;
+}
+
+// Column sums of brightness (the ball moves along a row).
+std::vector<long long> columnSums(const Image& img) {
+  std::vector<long long> c(static_cast<std::size_t>(img.width), 0);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      c[static_cast<std::size_t>(x)] += brightness(img.pixel(x, y));
+  return c;
+}
+
+TEST(MotionBlur, AMovingBallIsSpreadOverItsPathWithItsIntensityKept) {
+  const BlurRun sharp = renderBall("none", ""), one = renderBall("one", "motion_blur = 1");
+  const BlurRun blurred = renderBall("eight", "motion_blur = 8");
+  EXPECT_EQ(one.pngs, sharp.pngs) << "motion_blur = 1 is no blur, bit for bit";
+  EXPECT_EQ(blurred.trace, sharp.trace) << "the simulation is the same with motion blur";
+  EXPECT_EQ(blurred.pngs[0], sharp.pngs[0]) << "frame 0 has no interval before it";
+
+  // Frame 2: sub-frames at x = 0.075 .. 0.6 m (j/8 of the interval from x = 0).
+  const CameraSpec cam = camera({0.0f, 0.0f, 4.0f}, {0.0f, 0.0f, 0.0f});
+  const float start = projectToImage(cam, kW, kH, {0.075f, 0.0f, 0.0f}).x;
+  const float end = projectToImage(cam, kW, kH, {0.6f, 0.0f, 0.0f}).x;
+  const float rpx = 0.05f / pixelMetres(cam, 4.0f);
+  const std::vector<long long> b = columnSums(blurred.last), s = columnSums(sharp.last);
+  long long sumBlurred = 0, sumSharp = 0;
+  int sharpColumns = 0;
+  for (int x = 0; x < kW; ++x) {
+    const auto i = static_cast<std::size_t>(x);
+    sumBlurred += b[i];
+    sumSharp += s[i];
+    sharpColumns += s[i] > 0;
+    const float c = float(x) + 0.5f;
+    if (c > start && c < end) {
+      EXPECT_GT(b[i], 0) << "column " << x << ": the streak is whole";
+    }
+    if (c < start - rpx - 1.5f || c > end + rpx + 1.5f) {
+      EXPECT_EQ(b[i], 0) << "column " << x;
+    }
+  }
+  EXPECT_LT(sharpColumns, int(2.0f * rpx + 4.0f)) << "without blur: the ball only";
+  EXPECT_NEAR(double(sumBlurred) / double(sumSharp), 1.0, 0.08) << "intensity is conserved";
+}
+
+TEST(MotionBlur, BadValuesCompareLanesAndTheFrameCacheAreRefused) {
+  EXPECT_CONTAINS(testutil::errorOf(testutil::kHead + "[render]\nmotion_blur = 0\n"),
+                  "bad.toml:4:15");
+  EXPECT_CONTAINS(testutil::errorOf(testutil::kHead + "[render]\nmotion_blur = 17\n"),
+                  "motion_blur");
+  EXPECT_CONTAINS(
+      testutil::errorOf(testutil::kHead + "[render]\nmotion_blur = 4\n[compare]\nintegrators = "
+                                          "[\"euler\", \"rk4\"]\n"),
+      "not supported with [compare]");
+  const fs::path dir = testutil::freshDir("look_blur_cache");
+  const std::string scene = testutil::writeFile(dir / "blur.toml", movingBall("motion_blur = 4"));
+  const std::string cache = (dir / "cache").string();
+  ASSERT_EQ(testutil::run("simulate " + scene + " -q --cache " + cache).status, 0);
+  const testutil::CliResult r = testutil::run("render " + scene + " -q --no-video --from-cache " +
+                                              cache + " -o " + (dir / "out").string());
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_CONTAINS(r.out, "motion_blur = 4 needs the simulation between frames");
+  EXPECT_CONTAINS(testutil::readFile(fs::path(cache) / "manifest"), "motion_blur=4");
 }
 
 // ---- scene keys ---------------------------------------------------------------------------

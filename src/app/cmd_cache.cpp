@@ -55,7 +55,7 @@ std::string lookText(const RenderSpec& r) {
   return std::string("drop_shadows=") + (r.dropShadows ? "1" : "0") +
          " drop_lines=" + (r.dropLines ? "1" : "0") +
          " drop_line_min_height=" + num(r.dropLineMinHeight) +
-         " min_splat=" + (r.minSplat ? "1" : "0");
+         " min_splat=" + (r.minSplat ? "1" : "0") + " motion_blur=" + std::to_string(r.motionBlur);
 }
 
 std::string sizeText(int width, int height) {

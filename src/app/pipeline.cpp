@@ -39,6 +39,8 @@ class SimulatedRun final : public FrameStages {
 
  private:
   void advanceLanes(int k);
+  bool blurs(int k) const;
+  void simulateSubFrames(int k);
   void printSimulateLine(std::FILE* out) const;
   void printLane(std::FILE* out, std::size_t lane) const;
 
@@ -49,6 +51,7 @@ class SimulatedRun final : public FrameStages {
   Lanes lanes_;
   StageTimes st_;
   Frame frame_, laneFrame_;
+  std::vector<Frame> subFrames_;  // motion blur: frame k's sub-frames, until it is drawn
   TraceRows rows_;
   double stepUsed_ = 0.0;  // the smallest step taken (fixed steps: all equal)
   std::size_t peak_ = 0;   // the most particles alive at once, over all lanes
@@ -85,8 +88,35 @@ void SimulatedRun::advanceLanes(int k) {
   }
 }
 
+// [render] motion_blur = N: frame k (k > 0, drawn) is the mean of N pictures at the times
+// (k - 1 + j/N) / fps, j = 1 .. N; the last is the frame itself.
+bool SimulatedRun::blurs(int k) const {
+  return spec_.render.motionBlur > 1 && k > 0 && k >= opt_.firstFrame && outputs_.rendering();
+}
+
+// The sub-frames j = 1 .. N-1 of frame k: simulated from the state of frame k-1, which is
+// then restored, so that the frame itself (and the trace) is stepped exactly as without
+// motion blur. Each is frame k-1's Frame (trails, constraint lines, colliders) with the
+// particles and cloth at the sub-frame's time. [compare] is refused with motion blur: one
+// world.
+void SimulatedRun::simulateSubFrames(int k) {
+  World& w = *lanes_.front();
+  const auto start = w.snapshot();
+  const int n = spec_.render.motionBlur;
+  subFrames_.resize(static_cast<std::size_t>(n - 1));
+  for (int j = 1; j < n; ++j) {
+    w.advanceTo(static_cast<double>((k - 1) * n + j) / (static_cast<double>(n) * spec_.fps));
+    Frame& f = subFrames_[static_cast<std::size_t>(j - 1)];
+    f = frame_;
+    w.fillMoving(f);
+    f.index = k;
+  }
+  w.restore(*start);
+}
+
 void SimulatedRun::advance(int k) {
   Stopwatch sw;
+  if (blurs(k)) simulateSubFrames(k);
   if (k > 0) advanceLanes(k);
   std::size_t alive = 0;
   for (auto& w : lanes_) {
@@ -103,7 +133,13 @@ void SimulatedRun::draw(int k) {
   fillLanesFrame(spec_, lanes_, frame_, laneFrame_);  // every frame: trails keep their history
   frame_.index = k;
   st_.render += sw.seconds();
-  if (k >= opt_.firstFrame) outputs_.submit(frame_, k);  // --frames A:B: before A only simulated
+  if (k < opt_.firstFrame) return;  // --frames A:B: before A only simulated
+  if (subFrames_.empty()) {
+    outputs_.submit(frame_, k);
+    return;
+  }
+  outputs_.submitAveraged(subFrames_, frame_, k);
+  subFrames_.clear();
 }
 
 void SimulatedRun::write(int k) {

@@ -99,6 +99,11 @@ void CachedRun::printSummary(double wall) const {
 }  // namespace
 
 int renderFromCache(const SceneSpec& spec, const RunOptions& opt) {
+  if (spec.render.motionBlur > 1)  // the cache holds the frames, not the times between them
+    throw InputError(spec.path +
+                     ": [render] motion_blur = " + std::to_string(spec.render.motionBlur) +
+                     " needs the simulation between frames, which a frame cache does not hold; "
+                     "render the scene without --from-cache");
   Stopwatch wall;
   installInterruptHandlers();
   CachedRun run(spec, opt);

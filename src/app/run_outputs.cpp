@@ -60,6 +60,28 @@ void FramesInFlight::submit(const Frame& frame, int index) {
   if (imageIndex_ >= 0) pushImage();  // while frame k is rasterised
 }
 
+void FramesInFlight::submitAveraged(const std::vector<Frame>& subFrames, const Frame& frame,
+                                    int index, const std::function<void(const Frame&)>& setCamera) {
+  if (submitted_ >= 0) readSubmitted();  // frame k-1 first: the renderer draws only these now
+  if (imageIndex_ >= 0) pushImage();
+  average_.clear();
+  auto add = [&](const Frame& f) {
+    Stopwatch sw;
+    setCamera(f);
+    renderer_.render(f);
+    render += sw.seconds();
+    sw.restart();
+    renderer_.readback(subImage_);
+    readback += sw.seconds();
+    average_.add(subImage_);
+  };
+  for (const Frame& f : subFrames) add(f);
+  add(frame);
+  average_.result(image_);
+  imageIndex_ = index;
+  pushImage();
+}
+
 void FramesInFlight::finish() {
   if (submitted_ >= 0) readSubmitted();
   if (imageIndex_ >= 0) pushImage();
@@ -122,6 +144,13 @@ void RunOutputs::submit(const Frame& frame, int index) {
   if (!inFlight_) return;
   if (movingCamera_) renderer_->setCamera(cameraFor(*movingCamera_, frame));
   inFlight_->submit(frame, index);
+}
+
+void RunOutputs::submitAveraged(const std::vector<Frame>& subFrames, const Frame& frame,
+                                int index) {
+  inFlight_->submitAveraged(subFrames, frame, index, [this](const Frame& f) {
+    if (movingCamera_) renderer_->setCamera(cameraFor(*movingCamera_, f));
+  });
 }
 
 void RunOutputs::writeTrace(const TraceRows& rows) {

@@ -7,15 +7,18 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "app/pipeline.h"
 #include "app/video_fit.h"
 #include "core/frame_state.h"
 #include "core/image.h"
 #include "io/video_sink.h"
+#include "render/image_average.h"
 
 namespace partsim {
 
@@ -39,6 +42,11 @@ class FramesInFlight {
  public:
   FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png, GifSink* gif = nullptr);
   void submit(const Frame& frame, int index);
+  // Motion blur: renders `subFrames` and then `frame` one after the other (no overlap), each
+  // after setCamera(frame) (a moving camera: its place at the sub-frame's time), and hands
+  // their mean (render/image_average.h) to the sinks as frame `index`.
+  void submitAveraged(const std::vector<Frame>& subFrames, const Frame& frame, int index,
+                      const std::function<void(const Frame&)>& setCamera);
   void finish();  // reads back the last frame and hands it to the sinks
   double render = 0.0, readback = 0.0, sinkWait = 0.0;  // seconds spent in each
 
@@ -51,8 +59,10 @@ class FramesInFlight {
   GifSink* gif_;
   const bool overlap_;
   Image image_;
-  int submitted_ = -1;   // submitted and not read back yet, or -1
-  int imageIndex_ = -1;  // the frame in image_, not yet handed to the sinks, or -1
+  Image subImage_;        // motion blur: the sub-frame just read back
+  ImageAverage average_;  // motion blur: the sub-frames of one output frame
+  int submitted_ = -1;    // submitted and not read back yet, or -1
+  int imageIndex_ = -1;   // the frame in image_, not yet handed to the sinks, or -1
 };
 
 // The PNG sink of every render: one worker per hardware thread, twice as many queued.
@@ -89,6 +99,8 @@ class RunOutputs {
   bool tracing() const { return trace_ != nullptr; }
   FrameCacheWriter* cache() { return cache_.get(); }
   void submit(const Frame& frame, int index);  // to the renderer: frame `index` in flight
+  // Motion blur: frame `index` as the mean of the sub-frames and the frame (FramesInFlight).
+  void submitAveraged(const std::vector<Frame>& subFrames, const Frame& frame, int index);
   void writeTrace(const TraceRows& rows);
 
   // Drains the frame in flight and the sinks, publishes the output folder; adds the stage

@@ -89,6 +89,8 @@ enum class GLBackend {
   EGLSurfaceless,  // "egl-surfaceless": EGL_MESA_platform_surfaceless only
 };
 
+inline constexpr int kMaxMotionBlur = 16;  // sub-frames per output frame, at most
+
 struct RenderSpec {
   int width = 1280;
   int height = 720;
@@ -119,6 +121,10 @@ struct RenderSpec {
   // Minimum splat: no particle is drawn with a silhouette smaller than about one pixel
   // (shaders/sphere.vert.glsl), so far particles do not flicker between 0 and 1 pixel.
   bool minSplat = true;
+  // Motion blur: each output frame is the mean of this many pictures at equally spaced times
+  // over the frame interval before it, the last at the frame's own time (app/pipeline.cpp
+  // simulates the sub-frames, render/image_average.h averages them). 1: none.
+  int motionBlur = 1;
 
   GLBackend gl = GLBackend::OSMesa;  // set from the command line (--gl), never from the scene
 };

@@ -51,9 +51,10 @@ struct CacheManifest {
                                     // are drawn at it (the states do not depend on it)
   std::string camera;               // "eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=F" (for the reader: the
                                     // scene file, hashed, fixes it)
-  std::string look;                 // the [render] depth cue and splat keys, "drop_shadows=1
-                                    // drop_lines=0 drop_line_min_height=0.25 min_splat=1"
-                                    // (informational: the hashed scene file fixes them)
+  std::string look;                 // the [render] keys of the look, "drop_shadows=1
+                                    // drop_lines=0 drop_line_min_height=0.25 min_splat=1
+                                    // motion_blur=1" (informational: the hashed scene file
+                                    // fixes them)
   int videoCrf = -1;                // the scene's [video] crf and preset, for `assemble --cache`;
   std::string videoPreset;          // -1 and "" in a manifest that does not record them
   bool videoChroma444 = false;      // [video] chroma = "444"

@@ -44,6 +44,8 @@ void readCompare(TableReader& r, SceneSpec& s) {
       r.fail(e.source(), "integrators", expectedOneOf(integratorNames(), name));
     s.compareIntegrators.push_back(name);
   }
+  if (s.render.motionBlur > 1)
+    r.failTable("[render] motion_blur needs a single world: it is not supported with [compare]");
   s.compareOffset = r.vec3("offset", s.compareOffset, "a shift [x, y, z] in metres between copies");
 }
 
@@ -213,6 +215,8 @@ void readRender(TableReader& r, SceneSpec& s) {
   rs.dropLineMinHeight = static_cast<float>(
       r.real("drop_line_min_height", rs.dropLineMinHeight, 0.0, 1e5, "a height in metres, >= 0"));
   rs.minSplat = r.boolean("min_splat", rs.minSplat);
+  rs.motionBlur = static_cast<int>(r.integer("motion_blur", rs.motionBlur, 1, kMaxMotionBlur,
+                                             "a number of sub-frames, 1 (none) to 16"));
   s.trails =
       static_cast<int>(r.integer("trails", 0, 0, 1000, "a trail length in frames, 0 to 1000"));
   s.trailWidth = static_cast<float>(

@@ -323,7 +323,7 @@ std::array<float, 3> World::particleColor(std::size_t i) const {
   return map.at(s);
 }
 
-void World::fillFrame(Frame& frame) {
+void World::fillParticles(Frame& frame) const {
   const ParticleSystem& ps = particles;
   const std::size_t n = ps.count();
   frame.time = ps.t;
@@ -337,6 +337,16 @@ void World::fillFrame(Frame& frame) {
       std::copy_n(c.data(), 3, &frame.colors[3 * i]);
     }
   });
+}
+
+void World::fillMoving(Frame& frame) const {
+  fillParticles(frame);
+  if (!cloths.empty()) exportCloth(frame);
+}
+
+void World::fillFrame(Frame& frame) {
+  const ParticleSystem& ps = particles;
+  fillParticles(frame);
   frame.trails.clear();
   if (trails) {  // only scenes that ask for trails keep a history
     std::vector<std::pair<std::size_t, std::size_t>> hidden;

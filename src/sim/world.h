@@ -89,6 +89,10 @@ class World {
   // Exports this moment's particles (and mesh, trail layers) for drawing; records the
   // trail history when the scene has trails.
   void fillFrame(Frame& frame);
+  // The moving part of a frame only: time, positions, colours, radii and cloth meshes;
+  // trails, constraint lines and shown colliders stay as they are, and no trail history is
+  // recorded (the sub-frames of motion blur, app/pipeline.cpp).
+  void fillMoving(Frame& frame) const;
   std::array<float, 3> particleColor(std::size_t i) const;  // its colour map applied
   std::vector<EffectTiming> effectTimings() const;
   long long steps() const { return steps_; }
@@ -174,6 +178,7 @@ class World {
   // The cloth meshes; removes from the sphere list the particles of cloths drawn as a
   // mesh only (the other particles keep their order).
   void exportCloth(Frame& frame) const;
+  void fillParticles(Frame& frame) const;  // time, positions, colours, radii
   // The constraints as lines: rods x_a–x_b, pivots point–x_a, wires as circles of 64 segments.
   void exportConstraints(Frame& frame) const;
 
