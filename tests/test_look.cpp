@@ -280,6 +280,40 @@ TEST(MinSplat, AFarCloudDriftingSlowlyDoesNotSparkle) {
   }
 }
 
+// ---- golden -------------------------------------------------------------------------------
+
+// `actual` against tests/golden/look/NAME.png (a channel may differ by 8/255 on at most 2
+// pixels, as in test_golden.cpp); PARTSIM_BLESS=1 writes it instead.
+void expectGolden(const std::string& name, const Image& actual) {
+  const fs::path golden =
+      fs::path(PARTSIM_SOURCE_DIR) / "tests" / "golden" / "look" / (name + ".png");
+  if (std::getenv("PARTSIM_BLESS")) {
+    fs::create_directories(golden.parent_path());
+    writePng(golden.string(), actual);
+    GTEST_SKIP() << "blessed " << golden;
+  }
+  ASSERT_TRUE(fs::exists(golden)) << golden << " is missing: run PARTSIM_BLESS=1 test_look";
+  const DiffMetrics m = compareImages(readPng(golden.string()), actual, 8);
+  if (m.differing > 2) {
+    const fs::path a = testutil::freshDir("look_golden_" + name) / (name + "_actual.png");
+    writePng(a.string(), actual);
+    FAIL() << "differs from " << golden << ": " << formatMetrics(m) << "\n  actual: " << a;
+  }
+}
+
+// Three balls over the ground at 0.1, 0.6 and 1.2 m, with drop shadows and drop lines.
+Image depthCuesPicture() {
+  RenderSpec spec = smallSpec(kW, kH);
+  spec.width = 256;
+  spec.height = 192;
+  spec.dropLines = true;
+  Frame f;
+  addParticle(f, {-0.8f, 0.16f, 0.0f}, kRed, 0.06f);
+  addParticle(f, {0.0f, 0.6f, -0.3f}, kGreen, 0.06f);
+  addParticle(f, {0.7f, 1.2f, 0.2f}, kBlue, 0.06f);
+  return renderOnce(spec, camera({0.0f, 1.8f, 3.2f}, {0.0f, 0.5f, 0.0f}), f);
+}
+
 // ---- motion blur --------------------------------------------------------------------------
 
 TEST(ImageAverage, TheMeanOfCopiesIsTheImageAndOfTwoTheRoundedMidpoint) {
@@ -375,6 +409,7 @@ TEST(MotionBlur, AMovingBallIsSpreadOverItsPathWithItsIntensityKept) {
   }
   EXPECT_LT(sharpColumns, int(2.0f * rpx + 4.0f)) << "without blur: the ball only";
   EXPECT_NEAR(double(sumBlurred) / double(sumSharp), 1.0, 0.08) << "intensity is conserved";
+  expectGolden("motion_blur", blurred.last);
 }
 
 TEST(MotionBlur, BadValuesCompareLanesAndTheFrameCacheAreRefused) {
@@ -423,38 +458,7 @@ TEST(LookKeys, AreReadAndBadValuesNameFileLineAndColumn) {
                   "drop_lines");  // the nearest name
 }
 
-// ---- golden -------------------------------------------------------------------------------
-
-// Three balls over the ground at 0.1, 0.6 and 1.2 m, with drop shadows and drop lines.
-Image depthCuesPicture() {
-  RenderSpec spec = smallSpec(kW, kH);
-  spec.width = 256;
-  spec.height = 192;
-  spec.dropLines = true;
-  Frame f;
-  addParticle(f, {-0.8f, 0.16f, 0.0f}, kRed, 0.06f);
-  addParticle(f, {0.0f, 0.6f, -0.3f}, kGreen, 0.06f);
-  addParticle(f, {0.7f, 1.2f, 0.2f}, kBlue, 0.06f);
-  return renderOnce(spec, camera({0.0f, 1.8f, 3.2f}, {0.0f, 0.5f, 0.0f}), f);
-}
-
-TEST(LookGolden, DepthCuesMatchTheGoldenImage) {
-  const fs::path golden =
-      fs::path(PARTSIM_SOURCE_DIR) / "tests" / "golden" / "look" / "depth_cues.png";
-  const Image actual = depthCuesPicture();
-  if (std::getenv("PARTSIM_BLESS")) {
-    fs::create_directories(golden.parent_path());
-    writePng(golden.string(), actual);
-    GTEST_SKIP() << "blessed " << golden;
-  }
-  ASSERT_TRUE(fs::exists(golden)) << golden << " is missing: run PARTSIM_BLESS=1 test_look";
-  const DiffMetrics m = compareImages(readPng(golden.string()), actual, 8);
-  if (m.differing > 2) {
-    const fs::path a = testutil::freshDir("look_golden") / "depth_cues_actual.png";
-    writePng(a.string(), actual);
-    FAIL() << "differs from " << golden << ": " << formatMetrics(m) << "\n  actual: " << a;
-  }
-}
+TEST(LookGolden, DepthCuesMatchTheGoldenImage) { expectGolden("depth_cues", depthCuesPicture()); }
 
 }  // namespace
 }  // namespace partsim
