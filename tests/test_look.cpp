@@ -206,9 +206,15 @@ RenderSpec againstTheSky(int msaa, bool exact = false) {
 TEST(MinSplat, AParticleOfAFifthOfAPixelStillCoversAPixel) {
   for (const int msaa : {4, 1}) {
     const RenderSpec spec = againstTheSky(msaa);
-    for (const int n : subPixelCoverage(spec)) EXPECT_GE(n, 1) << "msaa " << msaa;
+    const std::vector<int> covered = subPixelCoverage(spec);
+    for (const int n : covered) EXPECT_GE(n, 1) << "msaa " << msaa;
     // The mutation: at its true size it misses every pixel centre at some offsets.
     const std::vector<int> lost = subPixelCoverage(againstTheSky(msaa, true));
+    std::printf(
+        "msaa %d: of 9 sub-pixel offsets a 0.2 px particle covers no pixel at %d "
+        "(true size), %d (min_splat)\n",
+        msaa, int(std::count(lost.begin(), lost.end(), 0)),
+        int(std::count(covered.begin(), covered.end(), 0)));
     EXPECT_EQ(*std::min_element(lost.begin(), lost.end()), 0) << "msaa " << msaa;
   }
   EXPECT_EQ(minSplatPixels(4), 0.5f);

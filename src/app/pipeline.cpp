@@ -96,9 +96,10 @@ bool SimulatedRun::blurs(int k) const {
 
 // The sub-frames j = 1 .. N-1 of frame k: simulated from the state of frame k-1, which is
 // then restored, so that the frame itself (and the trace) is stepped exactly as without
-// motion blur. Each is frame k-1's Frame (trails, constraint lines, colliders) with the
-// particles and cloth at the sub-frame's time. [compare] is refused with motion blur: one
-// world.
+// motion blur (except that an adaptive integrator's proposed step is not in the snapshot:
+// with dopri5 the frame is deterministic but not bit-identical to no blur). Each is frame
+// k-1's Frame (trails, constraint lines, colliders) with the particles and cloth at the
+// sub-frame's time. [compare] is refused with motion blur: one world.
 void SimulatedRun::simulateSubFrames(int k) {
   World& w = *lanes_.front();
   const auto start = w.snapshot();
