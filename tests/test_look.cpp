@@ -100,7 +100,7 @@ TEST(DropShadows, NearTheGroundTheContactShadowIsUnchanged) {
   const CameraSpec cam = camera({0.0f, 3.0f, 2.5f}, {0.0f, 0.0f, 0.0f});
   RenderSpec on = smallSpec(kW, kH), off = smallSpec(kW, kH);
   off.dropShadows = false;
-  for (const float gap : {0.0f, 0.1f, 0.3f}) {  // up to 2 of the 10 radii of fade
+  for (const float gap : {0.0f, 0.1f, 0.2f}) {  // up to 1.33 of the 10 radii of fade
     Frame f;
     addParticle(f, {0.0f, 0.15f + gap, 0.0f}, kRed, 0.15f);
     EXPECT_EQ(renderOnce(on, cam, f).rgba, renderOnce(off, cam, f).rgba) << "gap " << gap;

@@ -22,13 +22,18 @@ constexpr int kBoxCells = 12;
 constexpr float kBoxDarkness = 0.35f;
 // Discs fainter than this change no pixel by more than about one level: not drawn.
 constexpr float kInvisible = 1.0f / 255.0f;
-// Drop shadows (RenderSpec::dropShadows): a particle's disc never gets fainter than this, at
+// Drop shadows (RenderSpec::dropShadows): a particle's shadow is never fainter than this, at
 // any height (its size stops growing at the fade height: kSphereSpread * 1.5 radii).
-constexpr float kDropDarkness = 0.18f;
+constexpr float kDropDarkness = 0.5f;
 
 }  // namespace
 
-ShadowPass::ShadowPass() : program_(GLProgram::fromFiles("shadow.vert.glsl", "shadow.frag.glsl")) {
+ShadowPass::ShadowPass()
+    : program_(GLProgram::fromFiles("shadow.vert.glsl", "shadow.frag.glsl")),
+      dropProgram_(GLProgram::fromFiles("shadow.vert.glsl", "shadow.frag.glsl", "DROP_SHADOW")),
+      applyProgram_(
+          GLProgram::fromFiles("drop_shadow_apply.vert.glsl", "drop_shadow_apply.frag.glsl")) {
+  glGenVertexArrays(1, &emptyVao_);
   glGenVertexArrays(1, &vao_);
   glBindVertexArray(vao_);
   glBindBuffer(GL_ARRAY_BUFFER, instances_.id());
@@ -40,22 +45,27 @@ ShadowPass::ShadowPass() : program_(GLProgram::fromFiles("shadow.vert.glsl", "sh
   checkGLError("setting up the shadow pass");
 }
 
-ShadowPass::~ShadowPass() { glDeleteVertexArrays(1, &vao_); }
+ShadowPass::~ShadowPass() {
+  glDeleteVertexArrays(1, &vao_);
+  glDeleteVertexArrays(1, &emptyVao_);
+}
 
 void ShadowPass::addDisc(float x, float gap, float z, float size, float spread, float strength,
                          float floor, const RenderSpec& spec, const Camera& camera) {
   // Written so that NaN input casts nothing.
   if (!(size > 0.0f) || std::isnan(gap)) return;
   const float fade = kFadeRadii * size;
-  if (!(gap < fade) && !(floor > 0.0f)) return;  // too high for a contact shadow, no drop shadow
-  const float t = std::min(std::max(gap, 0.0f) / fade, 1.0f);  // 0 on the ground, 1 faded out
-  const float darkness = std::max(strength * (1.0f - t) * (1.0f - t), floor);
-  if (!(darkness > kInvisible)) return;
+  const bool contact = gap < fade;
+  if (!contact && !(floor > 0.0f)) return;  // too high for a contact shadow, no drop shadow
+  const float t = contact ? std::max(gap, 0.0f) / fade : 1.0f;  // 0 on the ground, 1 faded
+  const float darkness = contact ? strength * (1.0f - t) * (1.0f - t) : 0.0f;
   const float radius = size * spread * (1.0f + 0.5f * t);  // spreads as it rises
   // Beyond the ground's edge (it fades into the background there) nothing shows.
   const float dx = x - camera.target.x, dz = z - camera.target.z;
   if (!(std::sqrt(dx * dx + dz * dz) - radius < spec.groundExtent)) return;
-  discs_.insert(discs_.end(), {x, z, radius, darkness});
+  if (darkness > kInvisible) discs_.insert(discs_.end(), {x, z, radius, darkness});
+  // The drop shadow makes up what the contact shadow lacks of `floor` (none near the ground).
+  if (floor - darkness > kInvisible) drops_.insert(drops_.end(), {x, z, radius, floor - darkness});
 }
 
 void ShadowPass::addSphere(float x, float y, float z, float r, float floor, const RenderSpec& spec,
@@ -84,6 +94,7 @@ void ShadowPass::addBox(const BoxDraw& b, const RenderSpec& spec, const Camera& 
 
 void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
   discs_.clear();
+  drops_.clear();
   if (camera.eye.y <= spec.groundHeight) return;  // the ground is seen from below
   const std::size_t n = frame.particleCount();
   const float dropFloor = spec.dropShadows ? kDropDarkness : 0.0f;  // particles only
@@ -119,12 +130,26 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
               kMeshDarkness, 0.0f, spec, camera);
     }
   }
+  drawContactDiscs(camera, spec);
+  if (!drops_.empty()) drawDropShadows(camera, spec);
+}
+
+void ShadowPass::setDiscUniforms(const GLProgram& program, const Camera& camera,
+                                 const RenderSpec& spec) const {
+  const glm::mat4 viewProjection = camera.projection * camera.view;
+  glUseProgram(program.id());
+  glUniformMatrix4fv(program.uniform("u_viewProjection"), 1, GL_FALSE, &viewProjection[0][0]);
+  glUniform1f(program.uniform("u_height"), spec.groundHeight);
+  glUniform2f(program.uniform("u_center"), camera.target.x, camera.target.z);
+  glUniform1f(program.uniform("u_extent"), spec.groundExtent);
+}
+
+void ShadowPass::drawContactDiscs(const Camera& camera, const RenderSpec& spec) {
   const std::size_t count = discs_.size() / 4;
   if (count == 0) return;
 
   glBindVertexArray(vao_);
   instances_.upload(GL_ARRAY_BUFFER, discs_.data(), discs_.size() * sizeof(float));
-  const glm::mat4 viewProjection = camera.projection * camera.view;
   glDisable(GL_DEPTH_TEST);
   glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
@@ -132,11 +157,7 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   // only add rasterisation work. (measurements: docs/notes-render-io.md#shadow_passcpp)
   glDisable(GL_MULTISAMPLE);
   glBlendFunc(GL_ZERO, GL_SRC_COLOR);  // destination *= (1 - darkness)
-  glUseProgram(program_.id());
-  glUniformMatrix4fv(program_.uniform("u_viewProjection"), 1, GL_FALSE, &viewProjection[0][0]);
-  glUniform1f(program_.uniform("u_height"), spec.groundHeight);
-  glUniform2f(program_.uniform("u_center"), camera.target.x, camera.target.z);
-  glUniform1f(program_.uniform("u_extent"), spec.groundExtent);
+  setDiscUniforms(program_, camera, spec);
   glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(count));
   glBindVertexArray(0);
   glUseProgram(0);
@@ -146,6 +167,42 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
   glDepthMask(GL_TRUE);
   glEnable(GL_DEPTH_TEST);
   checkGLError("the shadow pass");
+}
+
+void ShadowPass::drawDropShadows(const Camera& camera, const RenderSpec& spec) {
+  // 1. Alpha, which no other pass writes (the renderer keeps it 1), is cleared to 0: it holds
+  //    the drop shadows' darkness. 2. Each disc writes its darkness to alpha, blended by
+  //    GL_MAX: where discs overlap the darkest wins (a cloud's shadow is one shadow, not the
+  //    product of hundreds). 3. One full-screen triangle: colour *= (1 - alpha), alpha = 1.
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  glDisable(GL_MULTISAMPLE);  // soft discs, and every sample of a pixel gets the same
+  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
+  glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  glEnable(GL_BLEND);
+  glBlendEquation(GL_MAX);
+  glBindVertexArray(vao_);
+  instances_.upload(GL_ARRAY_BUFFER, drops_.data(), drops_.size() * sizeof(float));
+  setDiscUniforms(dropProgram_, camera, spec);
+  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(drops_.size() / 4));
+
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  glBlendEquation(GL_FUNC_ADD);
+  glBlendFuncSeparate(GL_ZERO, GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ZERO);
+  glUseProgram(applyProgram_.id());
+  glBindVertexArray(emptyVao_);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+
+  glBindVertexArray(0);
+  glUseProgram(0);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);  // the renderer's mask: alpha stays 1
+  glDisable(GL_BLEND);
+  glEnable(GL_MULTISAMPLE);
+  glDepthMask(GL_TRUE);
+  glEnable(GL_DEPTH_TEST);
+  checkGLError("the shadow pass (drop shadows)");
 }
 
 }  // namespace partsim

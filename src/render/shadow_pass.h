@@ -4,10 +4,12 @@
 // radii above). Each disc is a real quad in the plane y = groundHeight (so perspective makes it the
 // right ellipse), drawn instanced after the ground and before everything else, multiplying the
 // ground's colour (no depth test needed: only the ground is there yet; no depth written).
-// Drop shadows (RenderSpec::dropShadows): a particle's disc fades only down to a floor
-// darkness and then stays, at any height, straight below it (the light of a vertical sun):
-// the contact shadow alone is gone at kFadeRadii radii, e.g. 0.6 m for a ball of 6 cm, so a
-// cloud at 1.2 m would cast nothing.
+// Drop shadows (RenderSpec::dropShadows): under each particle a second disc, straight below
+// it at any height (the light of a vertical sun), darkest where the contact shadow has faded
+// (it makes up the difference to a floor darkness): the contact shadow alone is gone at
+// kFadeRadii radii, e.g. 0.6 m for a ball of 6 cm, so a cloud at 1.2 m would cast nothing.
+// Drop discs overlap by their maximum, not their product (drawn into alpha, then applied
+// once), so a dense cloud casts one even shadow instead of black blotches.
 // Usage: ShadowPass pass; pass.draw(frame, camera, spec);  // right after GroundPass
 #pragma once
 
@@ -36,9 +38,10 @@ class ShadowPass {
 
   void draw(const Frame& frame, const Camera& camera, const RenderSpec& spec);
 
-  // How many discs the last draw() drew (objects too high, under the ground or beyond its
-  // edge cast none; with drop shadows, particles are never too high).
+  // How many contact discs the last draw() drew (objects too high, under the ground or beyond
+  // its edge cast none), and how many drop-shadow discs.
   std::size_t lastDiscCount() const { return discs_.size() / 4; }
+  std::size_t lastDropCount() const { return drops_.size() / 4; }
 
  private:
   // Appends the disc under a sphere of radius r centred at (x, y, z), if it casts one; `floor`:
@@ -49,14 +52,24 @@ class ShadowPass {
   void addBox(const BoxDraw& b, const RenderSpec& spec, const Camera& camera);
   // Appends the disc at (x, z) under an object of size `size` whose underside is `gap` above
   // the ground, if it casts one: radius size * spread when touching, darkness `strength` then,
-  // fading as (1 - t)^2 with t = gap / (kFadeRadii size), but to no less than `floor`.
+  // fading as (1 - t)^2 with t = gap / (kFadeRadii size); and a drop disc of the darkness
+  // the contact disc lacks of `floor`, if any.
   void addDisc(float x, float gap, float z, float size, float spread, float strength, float floor,
                const RenderSpec& spec, const Camera& camera);
 
+  void setDiscUniforms(const GLProgram& program, const Camera& camera,
+                       const RenderSpec& spec) const;
+  void drawContactDiscs(const Camera& camera, const RenderSpec& spec);
+  void drawDropShadows(const Camera& camera, const RenderSpec& spec);
+
   GLProgram program_;
+  GLProgram dropProgram_;   // shadow.*.glsl with DROP_SHADOW: darkness into alpha
+  GLProgram applyProgram_;  // drop_shadow_apply.*.glsl: colour *= 1 - alpha
   GLuint vao_ = 0;
+  GLuint emptyVao_ = 0;  // the full-screen triangle has no attributes
   StreamBuffer instances_;
-  std::vector<float> discs_;  // x, z, disc radius, darkness per disc
+  std::vector<float> discs_;  // x, z, disc radius, darkness per contact disc
+  std::vector<float> drops_;  // the same per drop-shadow disc
 };
 
 }  // namespace partsim
