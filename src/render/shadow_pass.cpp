@@ -4,6 +4,7 @@
 #include "render/shadow_pass.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace partsim {
@@ -169,7 +170,41 @@ void ShadowPass::drawContactDiscs(const Camera& camera, const RenderSpec& spec) 
   checkGLError("the shadow pass");
 }
 
+// The pixel rectangle (x, y, width, height; GL's origin, bottom left) that holds every drop
+// disc's square, with a margin of 2 px; the whole viewport if a corner is near or behind the
+// eye. The drop layer's clear and full-screen pass are confined to it.
+std::array<GLint, 4> ShadowPass::dropRectangle(const Camera& camera, const RenderSpec& spec) const {
+  const std::array<GLint, 4> all{0, 0, camera.width, camera.height};
+  const glm::mat4 viewProjection = camera.projection * camera.view;
+  float lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
+  for (std::size_t d = 0; d < drops_.size(); d += 4) {
+    const float x = drops_[d], z = drops_[d + 1], r = drops_[d + 2];
+    for (const float sx : {-r, r})
+      for (const float sz : {-r, r}) {
+        const glm::vec4 c = viewProjection * glm::vec4(x + sx, spec.groundHeight, z + sz, 1.0f);
+        if (!(c.w > camera.nearPlane)) return all;
+        const float px[2] = {(c.x / c.w * 0.5f + 0.5f) * static_cast<float>(camera.width),
+                             (c.y / c.w * 0.5f + 0.5f) * static_cast<float>(camera.height)};
+        for (int k = 0; k < 2; ++k) {
+          lo[k] = std::min(lo[k], px[k]);
+          hi[k] = std::max(hi[k], px[k]);
+        }
+      }
+  }
+  const float size[2] = {static_cast<float>(camera.width), static_cast<float>(camera.height)};
+  GLint a[2], b[2];
+  for (int k = 0; k < 2; ++k) {
+    a[k] = static_cast<GLint>(std::clamp(std::floor(lo[k]) - 2.0f, 0.0f, size[k]));
+    b[k] = static_cast<GLint>(std::clamp(std::ceil(hi[k]) + 2.0f, 0.0f, size[k]));
+  }
+  return {a[0], a[1], b[0] - a[0], b[1] - a[1]};
+}
+
 void ShadowPass::drawDropShadows(const Camera& camera, const RenderSpec& spec) {
+  const std::array<GLint, 4> rect = dropRectangle(camera, spec);
+  if (rect[2] <= 0 || rect[3] <= 0) return;  // all off-screen
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(rect[0], rect[1], rect[2], rect[3]);
   // 1. Alpha, which no other pass writes (the renderer keeps it 1), is cleared to 0: it holds
   //    the drop shadows' darkness. 2. Each disc writes its darkness to alpha, blended by
   //    GL_MAX: where discs overlap the darkest wins (a cloud's shadow is one shadow, not the
@@ -198,6 +233,7 @@ void ShadowPass::drawDropShadows(const Camera& camera, const RenderSpec& spec) {
   glUseProgram(0);
   glBindBuffer(GL_ARRAY_BUFFER, 0);
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);  // the renderer's mask: alpha stays 1
+  glDisable(GL_SCISSOR_TEST);
   glDisable(GL_BLEND);
   glEnable(GL_MULTISAMPLE);
   glDepthMask(GL_TRUE);

@@ -13,6 +13,7 @@
 // Usage: ShadowPass pass; pass.draw(frame, camera, spec);  // right after GroundPass
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <vector>
 
@@ -61,6 +62,7 @@ class ShadowPass {
                        const RenderSpec& spec) const;
   void drawContactDiscs(const Camera& camera, const RenderSpec& spec);
   void drawDropShadows(const Camera& camera, const RenderSpec& spec);
+  std::array<GLint, 4> dropRectangle(const Camera& camera, const RenderSpec& spec) const;
 
   GLProgram program_;
   GLProgram dropProgram_;   // shadow.*.glsl with DROP_SHADOW: darkness into alpha
