@@ -69,3 +69,7 @@ target_sources(test_diff_ci PRIVATE ${PROJECT_SOURCE_DIR}/src/app/diff_report.cp
 # test_check_warnings.cpp tests `check`'s warnings (src/app/check_warnings.cpp).
 target_sources(test_check_warnings PRIVATE ${PROJECT_SOURCE_DIR}/src/app/check_warnings.cpp
                                            ${PROJECT_SOURCE_DIR}/src/app/memory_estimate.cpp)
+# test_study_plot.cpp draws work-precision plots and checks their pixels
+# (src/app/study_plot.cpp, src/app/timing_stats.cpp).
+target_sources(test_study_plot PRIVATE ${PROJECT_SOURCE_DIR}/src/app/study_plot.cpp
+                                       ${PROJECT_SOURCE_DIR}/src/app/timing_stats.cpp)

@@ -39,6 +39,8 @@ struct Row {
   std::string problem, integrator;
   double dt = 0, tolerance = 0, error = 0;
   bool stable = false;
+  double seconds = 0, median = 0, min = 0, max = 0;  // wall time per simulated second
+  int timedRuns = 0;
 };
 
 double field(const std::string& s) { return s.empty() ? 0.0 : std::stod(s); }
@@ -60,8 +62,9 @@ class Study : public ::testing::Test {
       std::stringstream ls(line);
       std::string c;
       while (std::getline(ls, c, ',')) f.push_back(c);
-      if (f.size() != 9) continue;
-      rows_->push_back({f[0], f[1], field(f[2]), field(f[3]), field(f[4]), f[8] == "1"});
+      if (f.size() != 13) continue;
+      rows_->push_back({f[0], f[1], field(f[2]), field(f[3]), field(f[4]), f[8] == "1", field(f[5]),
+                        field(f[9]), field(f[10]), field(f[11]), static_cast<int>(field(f[12]))});
     }
   }
   static const Row* find(const std::string& p, const std::string& m, double dt) {
@@ -87,9 +90,11 @@ std::vector<Row>* Study::rows_ = nullptr;
 
 TEST_F(Study, ExitsZeroAndWritesARowForEveryIntegratorProblemAndStep) {
   ASSERT_EQ(result_->status, 0) << result_->out;
+  // The original nine columns first (scripts that read them by position keep working).
   EXPECT_EQ(*header_,
             "problem,integrator,dt,tolerance,error,seconds_per_sim_second,deriv_evals,"
-            "cg_iterations,stable");
+            "cg_iterations,stable,seconds_per_sim_second_median,seconds_per_sim_second_min,"
+            "seconds_per_sim_second_max,timed_runs");
   for (const auto& p : kProblems)
     for (const auto& m : partsim::integratorNames()) {
       std::set<double> steps;
@@ -98,6 +103,21 @@ TEST_F(Study, ExitsZeroAndWritesARowForEveryIntegratorProblemAndStep) {
       EXPECT_EQ(steps.size(), 3u) << p << " " << m;  // --quick: 3 steps (dopri5: tolerances)
     }
   EXPECT_EQ(rows_->size(), kProblems.size() * partsim::integratorNames().size() * 3);
+}
+
+// Every run, also under --quick, is timed 5 times: the median is the cost column, between the
+// fastest and the slowest run.
+TEST_F(Study, EveryTimingIsTheMedianOfFiveRunsBetweenTheirMinAndMax) {
+  ASSERT_FALSE(rows_->empty());
+  for (const auto& r : *rows_) {
+    EXPECT_EQ(r.timedRuns, 5) << r.problem << " " << r.integrator;
+    EXPECT_EQ(r.seconds, r.median);
+    EXPECT_LE(r.min, r.median);
+    EXPECT_LE(r.median, r.max);
+    if (r.stable) {
+      EXPECT_GT(r.min, 0.0) << r.problem << " " << r.integrator;
+    }
+  }
 }
 
 TEST_F(Study, Rk4BeatsEulerByOrdersOfMagnitudeAndEulerIsFirstOrder) {

@@ -378,7 +378,8 @@ CompareRun::CompareRun(const ComparePlan& plan, const CompareOptions& o)
                                            std::to_string(o.referenceSubsteps) + ", metres"
                                      : std::string("  (no reference run)"),
              "balance: |E - E0 - W_nc| / |E0|, W_nc: drag, wind, damping, contacts",
-             "cost: simulation wall time per frame"};
+             "cost: simulation wall time per frame",
+             "marker after a name: its colour and marker in partsim study's plots"};
   composite_ = Image(width, height);
   progress_.emplace(plan.frames, o.quiet);
 }
@@ -393,6 +394,7 @@ void CompareRun::buildTiles() {
     t.balanceMeaningful = t.world->energyBalanceMeaningful() && std::abs(t.e0) > 0.0;
     if (t.balanceMeaningful) t.world->trackEnergyBalance();
     t.label.title = titleOf(t, plan_.spec, plan_.h);
+    t.label.integrator = t.name;
   }
 }
 

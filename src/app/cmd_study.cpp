@@ -19,9 +19,11 @@
 #include "app/scene_study.h"
 #include "app/study.h"
 #include "app/study_plot.h"
+#include "app/timing_stats.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "io/atomic_file.h"
+#include "solvers/integrator.h"
 
 namespace partsim {
 
@@ -34,12 +36,14 @@ std::string num(double v) { return studyNum(v); }
 std::string csvText(const std::vector<StudyRow>& rows) {
   std::ostringstream s;
   s << "problem,integrator,dt,tolerance,error,seconds_per_sim_second,deriv_evals,cg_iterations,"
-       "stable\n";
+       "stable,seconds_per_sim_second_median,seconds_per_sim_second_min,"
+       "seconds_per_sim_second_max,timed_runs\n";
   for (const auto& r : rows)
     s << r.problem << ',' << r.integrator << ',' << (r.dt > 0 ? num(r.dt) : "") << ','
       << (r.tolerance > 0 ? num(r.tolerance) : "") << ',' << num(r.error) << ','
       << num(r.secondsPerSimSecond) << ',' << r.derivEvals << ',' << r.cgIterations << ','
-      << (r.stable ? 1 : 0) << '\n';
+      << (r.stable ? 1 : 0) << ',' << num(r.secondsPerSimSecond) << ',' << num(r.secondsMin) << ','
+      << num(r.secondsMax) << ',' << r.timedRuns << '\n';
   return s.str();
 }
 
@@ -73,7 +77,8 @@ void mdReference(std::ostream& s, const StudyReference& ref, const std::vector<S
 void mdTable(std::ostream& s, const std::vector<StudyRow>& pr) {
   const bool drift = std::any_of(pr.begin(), pr.end(), [](auto& r) { return r.energyDrift >= 0; });
   const bool maxCol = std::any_of(pr.begin(), pr.end(), [](auto& r) { return r.maxError >= 0; });
-  s << "\n| integrator | dt (s) | tolerance | error | s per sim s | deriv evals | CG iterations "
+  s << "\n| integrator | dt (s) | tolerance | error | s per sim s (min–max) | deriv evals | CG "
+       "iterations "
        "| stable |"
     << (maxCol ? " max node error |" : "") << (drift ? " energy drift |" : "") << "\n";
   s << "|---|---|---|---|---|---|---|---|" << (maxCol ? "---|" : "") << (drift ? "---|" : "")
@@ -81,8 +86,9 @@ void mdTable(std::ostream& s, const std::vector<StudyRow>& pr) {
   for (const auto& r : pr) {
     s << "| " << r.integrator << " | " << (r.dt > 0 ? num(r.dt) : "-") << " | "
       << (r.tolerance > 0 ? num(r.tolerance) : "-") << " | " << (r.stable ? num(r.error) : "-")
-      << " | " << num(r.secondsPerSimSecond) << " | " << r.derivEvals << " | " << r.cgIterations
-      << " | " << (r.stable ? "yes" : "**no**") << " |";
+      << " | " << num(r.secondsPerSimSecond) << " (" << num(r.secondsMin) << "–"
+      << num(r.secondsMax) << ") | " << r.derivEvals << " | " << r.cgIterations << " | "
+      << (r.stable ? "yes" : "**no**") << " |";
     if (maxCol) s << ' ' << (r.maxError >= 0 ? num(r.maxError) : "-") << " |";
     if (drift) s << ' ' << (r.energyDrift >= 0 ? num(r.energyDrift) : "-") << " |";
     s << "\n";
@@ -94,7 +100,7 @@ std::string mdText(const StudyResult& result, bool quick) {
   s << "# partsim study" << (quick ? " (--quick)" : "") << "\n\n"
     << "Every integrator on reference problems with known answers. error: the largest error "
        "over the run; time: wall time of the stepping per simulated second ("
-    << (quick ? "one run" : "median of 3")
+    << "median of " << kMinTimedRuns << " runs; the CSV also gives the min and max"
     << "); unstable: the run blew up (checkStable, or a non-finite/huge error).\n";
   const auto& problems = studyProblems();
   for (std::size_t i = 0; i < problems.size(); ++i) {
@@ -118,21 +124,33 @@ std::string referenceCsv(const std::vector<StudyReference>& refs) {
   return s.str();
 }
 
+// A run as a point of the work-precision plot: its costs per simulated second, labelled
+// with its dt (dopri5: its tolerance).
+WorkPrecisionPoint plotPoint(const StudyRow& r) {
+  return workPrecisionPoint({r.secondsPerSimSecond, r.secondsMin, r.secondsMax}, r.derivEvals,
+                            r.simulated, r.error, r.stable,
+                            r.dt > 0 ? num(r.dt) : "tol " + num(r.tolerance));
+}
+
 // Draws DIR/<problem>.png for each problem; returns the plots written.
-int drawPlots(const std::vector<StudyRow>& rows, const fs::path& dir) {
+int drawPlots(const StudyResult& result, const fs::path& dir, bool quick) {
   int drawn = 0;
-  for (const auto& p : studyProblems()) {
-    const auto pr = sortedFor(rows, p.name);
+  const auto& problems = studyProblems();
+  for (std::size_t i = 0; i < problems.size(); ++i) {
+    const auto& p = problems[i];
+    const auto pr = sortedFor(result.rows, p.name);
+    const double duration = i < result.durations.size() ? result.durations[i] : 0.0;
     WorkPrecisionPlot plot;
-    plot.title = "work-precision: " + p.name;
-    if (p.name == "cloth-drape") plot.ylabel = "max over the run of the RMS node error (m)";
-    for (const auto& r : pr) {
-      if (plot.series.empty() || plot.series.back().name != r.integrator)
-        plot.series.push_back({r.integrator, {}});
-      if (r.stable)
-        plot.series.back().points.emplace_back(r.secondsPerSimSecond, r.error);
-      else
-        plot.unstable.push_back(r.secondsPerSimSecond);
+    plot.title = "work-precision: " + p.name + " (" + num(duration) + " s" +
+                 (quick ? ", --quick" : "") + ")";
+    plot.ylabel = p.axisLabel;
+    plot.timeLabel = "wall time per simulated second (s): median of " +
+                     std::to_string(kMinTimedRuns) + " runs, bars min–max";
+    for (const auto& name : integratorNames()) {
+      WorkPrecisionSeries series{name, {}};
+      for (const auto& r : pr)
+        if (r.integrator == name) series.points.push_back(plotPoint(r));
+      if (!series.points.empty()) plot.series.push_back(std::move(series));
     }
     if (drawWorkPrecisionPlot(plot, dir / (p.name + ".png"))) ++drawn;
   }
@@ -199,7 +217,7 @@ int cmdStudy(const StudyOptions& o) {
   writeStudyText(dir / "study.md", mdText(result, o.quick));
   writeStudyText(dir / "reference.csv", referenceCsv(result.references));
   const bool haveGnuplot = findGnuplot();
-  const int plots = haveGnuplot ? drawPlots(result.rows, dir) : 0;
+  const int plots = haveGnuplot ? drawPlots(result, dir, o.quick) : 0;
   printSummary(result.rows, dir, haveGnuplot, plots, total.seconds());
   return kExitOk;
 }

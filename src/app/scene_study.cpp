@@ -28,6 +28,7 @@
 
 #include "app/interrupt.h"
 #include "app/study_plot.h"
+#include "app/timing_stats.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "scene/overrides.h"
@@ -125,6 +126,7 @@ struct SceneRun {
   // (unstable: when it blew up; -1: never within the run).
   double horizon = -1.0;
   double perSimSecond = 0.0;  // wall time of the stepping per simulated second (median)
+  double perSimMin = 0.0, perSimMax = 0.0;  // the fastest and the slowest timed run
   double simulated = 0.0;
   long long evals = 0, cg = 0, steps = 0;
   int repeats = 1;
@@ -485,7 +487,8 @@ std::string settingText(const SceneRun& r) {
 std::string csvText(const std::vector<SceneRun>& runs) {
   std::ostringstream s;
   s << "integrator,dt,dt_used,tolerance,error_rms,error_max,matched,seconds_per_sim_second,"
-       "runs,deriv_evals,cg_iterations,steps,stable,status,meets_tolerance,recommended,horizon\n";
+       "runs,deriv_evals,cg_iterations,steps,stable,status,meets_tolerance,recommended,horizon,"
+       "seconds_per_sim_second_median,seconds_per_sim_second_min,seconds_per_sim_second_max\n";
   for (const auto& r : runs)
     s << r.setting.integrator << ',' << (r.setting.adaptive ? "" : exactNum(r.setting.dt)) << ','
       << studyNum(r.dtUsed) << ','
@@ -493,7 +496,8 @@ std::string csvText(const std::vector<SceneRun>& runs) {
       << studyNum(r.errRms) << ',' << studyNum(r.errMax) << ',' << studyNum(r.matched) << ','
       << studyNum(r.perSimSecond) << ',' << r.repeats << ',' << r.evals << ',' << r.cg << ','
       << r.steps << ',' << (r.stable() ? 1 : 0) << ',' << r.status << ',' << (r.meets ? 1 : 0)
-      << ',' << (r.recommended ? 1 : 0) << ',' << (r.horizon >= 0 ? studyNum(r.horizon) : "")
+      << ',' << (r.recommended ? 1 : 0) << ',' << (r.horizon >= 0 ? studyNum(r.horizon) : "") << ','
+      << studyNum(r.perSimSecond) << ',' << studyNum(r.perSimMin) << ',' << studyNum(r.perSimMax)
       << '\n';
   return s.str();
 }
@@ -534,9 +538,10 @@ void mdIntro(std::ostream& s, const Study& st, const Reference& ref, double tole
     << studyNum(tolerance)
     << " m, bounds), `error_max` the largest single distance. **Cost**: wall time of the stepping "
        "per simulated second (a run whose stepping takes under "
-    << studyNum(kRepeatBelow) << " s is repeated, 3 to " << kMaxRepeats << " runs in all for about "
-    << studyNum(kRepeatTotal)
-    << " s, and the median kept; column runs), derivative evaluations, "
+    << studyNum(kRepeatBelow) << " s is repeated up to " << kMaxRepeats << " runs in all for about "
+    << studyNum(kRepeatTotal) << " s; every stable run is timed at least " << kMinTimedRuns
+    << " times; the median kept, the CSV adds the min and max; column runs), derivative "
+       "evaluations, "
        "CG iterations (implicit-euler).\n\n"
     << "A run that takes more than " << studyNum(kRunBudget)
     << " s of CPU is stopped (**too slow**), and the costlier settings of its integrator after it "
@@ -608,24 +613,32 @@ std::string referenceCsv(const Reference& ref) {
   return s.str();
 }
 
+// A run as a point of the plot: its costs per simulated second, labelled with its dt
+// (dopri5: its tolerance).
+WorkPrecisionPoint plotPoint(const SceneRun& r) {
+  return workPrecisionPoint(
+      {r.perSimSecond, r.perSimMin, r.perSimMax}, r.evals, r.simulated, r.errRms, r.stable(),
+      r.setting.adaptive ? "tol " + studyNum(r.setting.tolerance) : studyNum(r.setting.dt));
+}
+
 bool drawPlot(const Study& st, const std::vector<SceneRun>& runs, const SceneRun* best,
               double tolerance, const fs::path& png) {
   WorkPrecisionPlot plot;
   plot.title = "work-precision: " + st.spec.name + " (" + studyNum(st.spec.duration) + " s)";
-  plot.ylabel = "worst frame's RMS position error (m)";
+  plot.ylabel = "worst frame's RMS over the particles of |x − x_ref| (m)";
+  plot.timeLabel = "wall time per simulated second (s): median of ≥ " +
+                   std::to_string(kMinTimedRuns) + " runs, bars min–max";
   for (const auto& r : runs) {
     if (plot.series.empty() || plot.series.back().name != r.setting.integrator)
       plot.series.push_back({r.setting.integrator, {}});
-    if (r.stable())
-      plot.series.back().points.emplace_back(r.perSimSecond, r.errRms);
-    else if (r.status == "unstable" || r.status == "failed")
-      plot.unstable.push_back(r.perSimSecond);
+    if (r.stable() || r.status == "unstable" || r.status == "failed")
+      plot.series.back().points.push_back(plotPoint(r));
   }
   plot.tolerance = tolerance;
   plot.toleranceLabel = "tolerance " + studyNum(tolerance) + " m";
   if (best) {
     plot.highlight = true;
-    plot.highlighted = {best->perSimSecond, best->errRms};
+    plot.highlighted = plotPoint(*best);
     plot.highlightLabel = "recommended: " + best->setting.integrator + ", " + settingText(*best);
   }
   return drawWorkPrecisionPlot(plot, png);
@@ -801,20 +814,30 @@ SceneRun skippedRun(const Setting& set) {
   return skipped;
 }
 
-// A cheap run (under kRepeatBelow s of stepping) is timed again, to about kRepeatTotal s of
-// stepping (3 to kMaxRepeats runs), and the median kept: a few-millisecond run's time varies
-// with other load (docs/notes-app.md).
+// A stable run is timed kMinTimedRuns times in all (timing_stats.h); a cheap one (under
+// kRepeatBelow s of stepping) more, to about kRepeatTotal s of stepping (at most kMaxRepeats
+// runs): a few-millisecond run's time varies with other load (docs/notes-app.md). The
+// median, min and max are kept.
 void retime(const Study& st, const Setting& set, SceneRun& r) {
   const double first = r.perSimSecond * r.simulated;  // s of stepping
-  if (first >= kRepeatBelow) return;
-  const int count = static_cast<int>(std::clamp(std::ceil(kRepeatTotal / std::max(first, 1e-6)),
-                                                3.0, static_cast<double>(kMaxRepeats)));
-  std::vector<double> t = {r.perSimSecond};
-  while (static_cast<int>(t.size()) < count)
-    t.push_back(runScene(st, set, nullptr, nullptr).perSimSecond);
-  std::sort(t.begin(), t.end());
-  r.perSimSecond = t[t.size() / 2];
-  r.repeats = count;
+  const int count =
+      first >= kRepeatBelow
+          ? kMinTimedRuns
+          : static_cast<int>(std::clamp(std::ceil(kRepeatTotal / std::max(first, 1e-6)),
+                                        static_cast<double>(kMinTimedRuns),
+                                        static_cast<double>(kMaxRepeats)));
+  bool firstTaken = false;
+  const TimingStats t = timeRepeated(count, [&] {
+    if (!firstTaken) {
+      firstTaken = true;
+      return r.perSimSecond;
+    }
+    return runScene(st, set, nullptr, nullptr).perSimSecond;
+  });
+  r.perSimSecond = t.median;
+  r.perSimMin = t.min;
+  r.perSimMax = t.max;
+  r.repeats = t.runs;
 }
 
 // Every setting, scored against the reference; after a run over kRunBudget, the costlier
@@ -833,7 +856,8 @@ std::vector<SceneRun> sweep(const Study& st, const StudyOptions& o, const Trajec
                                                  : " dt = " + studyNum(set.dt)));
     SceneRun r = runScene(st, set, &refTraj, nullptr, kRunBudget);
     if (r.status == "too slow") overBudget.push_back(set.integrator);
-    if (r.stable() && !o.quick) retime(st, set, r);
+    r.perSimMin = r.perSimMax = r.perSimSecond;
+    if (r.stable()) retime(st, set, r);
     r.meets = r.stable() && r.errRms <= o.tolerance;
     runs.push_back(std::move(r));
   }

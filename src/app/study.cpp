@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 
+#include "app/timing_stats.h"
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "sim/cloth.h"
@@ -278,26 +279,30 @@ Run runOnce(const Problem& pb, const std::string& name, double dt, double tol, d
   return r;
 }
 
-// One row of the table: the run timed `repeats` times (the median kept; --quick, the tests:
-// once), the error and counts of the first.
+// One row of the table: the run timed kMinTimedRuns times (the median, min and max kept),
+// the error and counts of the first.
 StudyRow studyRow(const Problem& pb, const std::string& name, double dt, double tol,
-                  double duration, bool quick) {
-  std::vector<double> perSim;
+                  double duration) {
   Run first;
-  const int repeats = quick ? 1 : 3;
-  for (int rep = 0; rep < repeats; ++rep) {
+  bool haveFirst = false;
+  const TimingStats t = timeRepeated(kMinTimedRuns, [&] {
     Run r = runOnce(pb, name, dt, tol, duration);
-    perSim.push_back(r.simulated > 0 ? r.seconds / r.simulated : 0.0);
-    if (rep == 0) first = std::move(r);
-  }
-  std::sort(perSim.begin(), perSim.end());
+    const double perSim = r.simulated > 0 ? r.seconds / r.simulated : 0.0;
+    if (!haveFirst) first = std::move(r);
+    haveFirst = true;
+    return perSim;
+  });
   StudyRow row;
   row.problem = pb.info.name;
   row.integrator = name;
   row.dt = dt;
   row.tolerance = tol;
   row.error = first.error;
-  row.secondsPerSimSecond = perSim[perSim.size() / 2];
+  row.secondsPerSimSecond = t.median;
+  row.secondsMin = t.min;
+  row.secondsMax = t.max;
+  row.timedRuns = t.runs;
+  row.simulated = first.simulated;
   row.derivEvals = first.evals;
   row.cgIterations = first.cg;
   row.stable = first.stable;
@@ -314,55 +319,70 @@ const std::vector<StudyProblemInfo>& studyProblems() {
       {"oscillator",
        "harmonic oscillator: m = 1 on a spring ks = 4π² (period 1 s) to a pinned particle, "
        "amplitude 0.5",
-       "max over the run of |x - x(t)| and |v - v(t)|/ω vs the closed form (m)"},
+       "max over the run of |x - x(t)| and |v - v(t)|/ω vs the closed form (m)",
+       "max over the run of |x − x(t)|, |v − v(t)|/ω (m)"},
       {"damped-spring", "the oscillator with spring damping kd = 1 (γ = 0.5 /s)",
-       "max over the run of |x - x(t)| and |v - v(t)|/ω vs the closed form (m)"},
+       "max over the run of |x - x(t)| and |v - v(t)|/ω vs the closed form (m)",
+       "max over the run of |x − x(t)|, |v − v(t)|/ω (m)"},
       {"drag", "projectile (m = 0.5) with gravity and linear drag k = 0.8",
-       "max over the run of |x - x(t)| and |v - v(t)| vs the closed form"},
+       "max over the run of |x - x(t)| and |v - v(t)| vs the closed form",
+       "max over the run of |x − x(t)| (m), |v − v(t)| (m/s)"},
       {"orbit",
        "circular orbit: m = 1e-3 at r0 = 1 around a pinned M = 1, attraction k = 4π² (period "
        "1 s)",
-       "max over the run of |r - r0| / r0; energy drift = max |E - E0| / |E0|"},
+       "max over the run of |r - r0| / r0; energy drift = max |E - E0| / |E0|",
+       "max |r − r₀| / r₀ over the run (relative)"},
       {"stiff-chain",
        "10 particles (m = 0.1) hanging from a pinned one, springs ks = 1e4, kd = 0.5, under "
        "gravity (ks h²/m = 10 at h = 0.01)",
-       "max over the run and the particles of |x - x_ref| (m); reference: rk4 at h = 1e-5 s"},
+       "max over the run and the particles of |x - x_ref| (m); reference: rk4 at h = 1e-5 s",
+       "max over the run and the particles of |x − x_ref| (m)"},
       {"cloth-drape",
        "a 12x12 cloth (1 m square, 0.25 kg; structural, shear and bend springs, ks = 40, 10, "
        "2 N/m) held by two corners, falling and swinging under gravity with air drag",
        "max over the run of the RMS over the nodes of |x - x_ref| (m; the Markdown also gives "
-       "the largest node distance); reference: rk4 at h = 1.25e-5 s"},
+       "the largest node distance); reference: rk4 at h = 1.25e-5 s",
+       "max over the run of the RMS over the nodes of |x − x_ref| (m)"},
       {"pendulum-lagrange",
        "pendulum (m = 1, L = 1, g = 9.81) released from 90°, a pivot constraint kept by Lagrange "
        "multipliers (ks = 100, kd = 20); period 2.367842 s",
-       "max over the run of |x - x(t)| vs the closed form θ = 2 arcsin(k sn(K - ωt | k)) (m)"},
+       "max over the run of |x - x(t)| vs the closed form θ = 2 arcsin(k sn(K - ωt | k)) (m)",
+       "max over the run of |x − x(t)| (m)"},
       {"pendulum-projection", "the pendulum, its constraint kept by projection after each step",
-       "max over the run of |x - x(t)| vs the closed form (m)"},
+       "max over the run of |x - x(t)| vs the closed form (m)",
+       "max over the run of |x − x(t)| (m)"},
       {"pendulum-spring-1e4",
        "the pendulum on a stiff spring ks = 1e4 N/m instead of a constraint (the penalty method)",
-       "max over the run of |x - x(t)| vs the closed form (m)"},
+       "max over the run of |x - x(t)| vs the closed form (m)",
+       "max over the run of |x − x(t)| (m)"},
       {"pendulum-spring-1e6", "the pendulum on a spring ks = 1e6 N/m",
-       "max over the run of |x - x(t)| vs the closed form (m)"},
+       "max over the run of |x - x(t)| vs the closed form (m)",
+       "max over the run of |x − x(t)| (m)"},
       {"bead-lagrange",
        "bead (m = 0.1) on a vertical circular wire of radius 0.8 released from 90°, Lagrange "
        "multipliers (E0 = m g R above the wire's lowest point)",
-       "max over the run of the distance off the wire (m); energy drift = max |E - E0| / |E0|"},
+       "max over the run of the distance off the wire (m); energy drift = max |E - E0| / |E0|",
+       "max over the run of the distance off the wire (m)"},
       {"bead-projection", "the bead on its wire, kept by projection",
-       "max over the run of the distance off the wire (m); energy drift = max |E - E0| / |E0|"},
+       "max over the run of the distance off the wire (m); energy drift = max |E - E0| / |E0|",
+       "max over the run of the distance off the wire (m)"},
       {"double-pendulum",
        "double pendulum (two m = 1 on rods of 1 m) released from the horizontal (chaotic), "
        "Lagrange multipliers (E0 = 39.24 J above the hanging rest state)",
-       "max over the run of the rods' |C| (m); energy drift = max |E - E0| / |E0|"},
+       "max over the run of the rods' |C| (m); energy drift = max |E - E0| / |E0|",
+       "max over the run of the rods' |C| (m)"},
       {"arenstorf",
        "Arenstorf orbit: the restricted three-body problem (Earth-Moon, mu = 0.012277471) in the "
        "rotating frame, periodic with T = 17.0652165601579625588917206249, passing 0.006 from "
        "the Moon",
-       "max(|x(T) - x0|, |v(T) - v0|) after one period (closed form: 0)"},
+       "max(|x(T) - x0|, |v(T) - v0|) after one period (closed form: 0)",
+       "max(|x(T) − x₀|, |v(T) − v₀|) after one period (length units)"},
       {"kepler-e0.9",
        "Kepler orbit of eccentricity 0.9 (GM = 1, a = 1, period 2π) from the periapsis r = 0.1, "
        "10 periods",
        "max over the run of |E - E_exact| / |E_exact|, E_exact = -GMm/(2a) = -0.5 (long-time "
-       "energy error)"},
+       "energy error)",
+       "max |E − E_exact| / |E_exact| over the run (relative)"},
   };
   return p;
 }
@@ -381,6 +401,7 @@ StudyResult runStudy(bool quick,
   for (const Problem& pb : problems) {
     if (progress) progress(++k, static_cast<int>(problems.size()), pb.info.name);
     const double duration = quick ? pb.quickDuration : pb.duration;
+    result.durations.push_back(duration);
     const std::vector<double>& own = quick ? pb.quickTolerances : pb.tolerances;
     const std::vector<double>& tolerances = own.empty() ? commonTolerances : own;
     for (const std::string& name : integratorNames()) {
@@ -389,7 +410,7 @@ StudyResult runStudy(bool quick,
       for (std::size_t i = 0; i < count; ++i) {
         const double dt = adaptive ? 0.0 : pb.sample / std::ldexp(1.0, halvings[i]);
         const double tol = adaptive ? tolerances[i] : 0.0;
-        result.rows.push_back(studyRow(pb, name, dt, tol, duration, quick));
+        result.rows.push_back(studyRow(pb, name, dt, tol, duration));
       }
     }
   }

@@ -30,7 +30,10 @@ struct StudyRow {
   double dt = 0.0;                   // 0 for dopri5 (adaptive)
   double tolerance = 0.0;            // dopri5 only, else 0
   double error = 0.0;                // max over the run vs the reference (inf when unstable)
-  double secondsPerSimSecond = 0.0;  // wall time of the stepping, median of 3 repeats
+  double secondsPerSimSecond = 0.0;  // wall time of the stepping, median of the timed runs
+  double secondsMin = 0.0, secondsMax = 0.0;  // the fastest and the slowest of them
+  int timedRuns = 0;                          // kMinTimedRuns (timing_stats.h)
+  double simulated = 0.0;  // simulated seconds reached (less than the duration when unstable)
   long long derivEvals = 0;
   long long cgIterations = 0;  // implicit-euler only
   bool stable = true;
@@ -41,6 +44,7 @@ struct StudyRow {
 
 struct StudyProblemInfo {
   std::string name, description, errorMeasure;
+  std::string axisLabel;  // the error's definition and unit, short enough for a plot's axis
 };
 
 // How a problem's reference was obtained and checked: a closed form, or a fine-step run
@@ -57,6 +61,7 @@ const std::vector<StudyProblemInfo>& studyProblems();
 struct StudyResult {
   std::vector<StudyRow> rows;
   std::vector<StudyReference> references;  // one per problem, in studyProblems() order
+  std::vector<double> durations;           // simulated seconds of each problem's runs
 };
 
 // Runs the whole study; progress(k, n, problem) is called before each problem.

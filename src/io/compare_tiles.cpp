@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "io/integrator_style.h"
+
 namespace partsim {
 
 namespace {
@@ -77,8 +79,8 @@ Rect LabelLayout::line(int i) const {
 }
 
 LabelLayout labelLayout(int tileW, int tileH, const std::string& title) {
-  const int units = std::max({textWidth(title), textWidth(kCostTemplate), textWidth(kErrorTemplate),
-                              textWidth(kBalanceTemplate)});
+  const int units = std::max({textWidth(title) + kMarkerUnits, textWidth(kCostTemplate),
+                              textWidth(kErrorTemplate), textWidth(kBalanceTemplate)});
   LabelLayout l;
   // About 1/160 of the tile height per font unit (caps are 7 units): scale 2 in a 1280x720
   // frame of 2x2 or 3x2 tiles; smaller if the box would not fit the tile's width.
@@ -92,6 +94,10 @@ LabelLayout labelLayout(int tileW, int tileH, const std::string& title) {
       margin, margin, std::min(units * s + 2 * l.pad, std::max(0, tileW - 2 * margin)),
       std::min(kLabelLines * l.lineHeight + 2 * l.pad - 2 * s, std::max(0, tileH - 2 * margin))};
   return l;
+}
+
+int LabelLayout::markerX(const std::string& title) const {
+  return box.x + pad + (textWidth(title) + kMarkerUnits / 2) * scale;
 }
 
 void fillBackground(Image& img) { fillRect(img, imageRect(img), kCompareBackground); }
@@ -115,6 +121,11 @@ void drawTileLabel(Image& frame, const Rect& at, const TileLabel& label) {
   for (int i = 0; i < kLabelLines; ++i)
     drawText(frame, box.x + l.pad, box.y + l.pad + i * l.lineHeight, *lines[i], *colors[i], l.scale,
              inner);
+  // The marker only where the (possibly clipped) box holds it whole.
+  if (label.integrator.empty() || l.markerX(label.title) + l.markerR() >= l.box.x + l.box.w) return;
+  const IntegratorStyle style = integratorStyle(label.integrator);
+  drawMarker(frame, at.x + l.markerX(label.title), at.y + l.markerY(), l.markerR(), style.marker,
+             style.rgb);
 }
 
 void greyOut(Image& frame, const Rect& at) {

@@ -38,13 +38,18 @@ inline constexpr int kTileGap = 2;
 TileGrid layoutTiles(int width, int height, int tiles, double aspect);
 
 // The label box of a tile, relative to the tile's top-left corner: kLabelLines lines of text
-// at `scale` pixels per font unit. Its size depends on the tile size and the title only.
+// at `scale` pixels per font unit, room for a marker after the title. Its size depends on the
+// tile size and the title only.
 struct LabelLayout {
   int scale = 1;
   int pad = 3;
   int lineHeight = 10;
   Rect box;
   Rect line(int i) const;  // the strip of line i, the full width of the box
+  // The marker after `title` in line 0: centre and circumradius, relative to the tile.
+  int markerX(const std::string& title) const;
+  int markerY() const { return box.y + pad + 3 * scale; }
+  int markerR() const { return 4 * scale; }
 };
 inline constexpr int kLabelLines = 4;  // title, cost, error, balance
 inline constexpr int kCostLine = 1;    // the only line whose text is not deterministic
@@ -52,11 +57,14 @@ LabelLayout labelLayout(int tileW, int tileH, const std::string& title);
 
 // What a tile's label says (already formatted, one string per line).
 struct TileLabel {
-  std::string title;    // e.g. "rk4  dt 16.67 ms"
-  std::string cost;     // e.g. "cost 0.412 ms/frame"
-  std::string error;    // e.g. "err 1.23e-03 m rms"
-  std::string balance;  // e.g. "balance 4.56e-02" (|E - E0 - W_nc| / |E0|)
+  std::string title;            // e.g. "rk4  dt 16.67 ms"
+  std::string cost;             // e.g. "cost 0.412 ms/frame"
+  std::string error;            // e.g. "err 1.23e-03 m rms"
+  std::string balance;          // e.g. "balance 4.56e-02" (|E - E0 - W_nc| / |E0|)
+  std::string integrator = {};  // its marker (integrator_style.h) follows the title; "" none
 };
+// Font units kept after the title for the integrator's marker.
+inline constexpr int kMarkerUnits = 12;
 
 inline constexpr std::array<std::uint8_t, 3> kCompareBackground{12, 12, 16};
 
@@ -64,7 +72,8 @@ inline constexpr std::array<std::uint8_t, 3> kCompareBackground{12, 12, 16};
 void fillBackground(Image& img);
 // Copies `tile` (tileW x tileH) into `frame` at `at`.
 void blitTile(Image& frame, const Image& tile, const Rect& at);
-// Draws the label box of the tile at `at`: darkens the box (to a quarter) and draws the lines.
+// Draws the label box of the tile at `at`: darkens the box (to a quarter) and draws the lines,
+// the integrator's marker in its colour after the title.
 void drawTileLabel(Image& frame, const Rect& at, const TileLabel& label);
 // Greys the rectangle (luminance, darkened): a tile frozen on its last good frame.
 void greyOut(Image& frame, const Rect& at);
