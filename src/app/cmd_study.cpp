@@ -129,7 +129,7 @@ std::string referenceCsv(const std::vector<StudyReference>& refs) {
 WorkPrecisionPoint plotPoint(const StudyRow& r) {
   return workPrecisionPoint({r.secondsPerSimSecond, r.secondsMin, r.secondsMax}, r.derivEvals,
                             r.simulated, r.error, r.stable,
-                            r.dt > 0 ? num(r.dt) : "tol " + num(r.tolerance));
+                            pointLabel(r.dt <= 0, r.dt, r.tolerance));
 }
 
 // Draws DIR/<problem>.png for each problem; returns the plots written.

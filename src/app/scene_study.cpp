@@ -616,9 +616,9 @@ std::string referenceCsv(const Reference& ref) {
 // A run as a point of the plot: its costs per simulated second, labelled with its dt
 // (dopri5: its tolerance).
 WorkPrecisionPoint plotPoint(const SceneRun& r) {
-  return workPrecisionPoint(
-      {r.perSimSecond, r.perSimMin, r.perSimMax}, r.evals, r.simulated, r.errRms, r.stable(),
-      r.setting.adaptive ? "tol " + studyNum(r.setting.tolerance) : studyNum(r.setting.dt));
+  return workPrecisionPoint({r.perSimSecond, r.perSimMin, r.perSimMax}, r.evals, r.simulated,
+                            r.errRms, r.stable(),
+                            pointLabel(r.setting.adaptive, r.setting.dt, r.setting.tolerance));
 }
 
 bool drawPlot(const Study& st, const std::vector<SceneRun>& runs, const SceneRun* best,

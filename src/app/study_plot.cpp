@@ -103,6 +103,12 @@ std::vector<SlopeGuide> guidesFor(const PlotPanel& p, double xa, double ya) {
 
 }  // namespace
 
+std::string pointLabel(bool adaptive, double dt, double tolerance) {
+  char b[40];
+  std::snprintf(b, sizeof b, adaptive ? "tol %.3g" : "%.3g", adaptive ? tolerance : dt);
+  return b;
+}
+
 WorkPrecisionPoint workPrecisionPoint(const double (&seconds)[3], long long evals, double simulated,
                                       double error, bool stable, std::string label) {
   WorkPrecisionPoint pt;
@@ -234,10 +240,12 @@ std::string panelPlot(const WorkPrecisionPlot& p, const std::string& data, bool 
     if (hasUnstable)
       clause(unstable + " using " + x + ":2 with points pt 2 ps 1.8 lw 2.5 " + color + " notitle");
     if (!p.pointLabels) continue;
-    const std::string labels = " with labels left offset 0.5,0.55 font ',8' tc rgb " +
-                               quoted(hexColor(st.rgb)) + " noenhanced notitle";
-    clause(stable + " using " + x + ":2:6" + labels);
-    if (hasUnstable) clause(unstable + " using " + x + ":2:6" + labels);
+    const std::string font =
+        " font ',8' tc rgb " + quoted(hexColor(st.rgb)) + " noenhanced notitle";
+    clause(stable + " using " + x + ":2:6 with labels left offset 0.5,0.55" + font);
+    // Crosses crowd along the top: their labels run downwards, one column each.
+    if (hasUnstable)
+      clause(unstable + " using " + x + ":2:6 with labels rotate by -90 left offset 0,-0.9" + font);
   }
   const std::string grey = "lc rgb " + quoted(hexColor(kSlopeGuideColor));
   if (!timePanel && anyUnstable)

@@ -36,6 +36,9 @@ struct WorkPrecisionPoint {
   std::string label;  // written beside the point: its dt, or dopri5's tolerance
 };
 
+// The label beside a point: "tol 1e-06" for an adaptive run, else its dt in 3 digits.
+std::string pointLabel(bool adaptive, double dt, double tolerance);
+
 // A point from a run's timing (median, min, max of the wall time per simulated second), its
 // derivative evaluations over the `simulated` seconds it reached, its error and its label.
 WorkPrecisionPoint workPrecisionPoint(const double (&seconds)[3], long long evals, double simulated,
