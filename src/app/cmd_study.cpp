@@ -1,8 +1,8 @@
 // cmd_study.cpp — `partsim study [-o DIR] [--quick] [--quiet]`: runs the study (study.cpp)
 // and writes DIR/study.csv, DIR/study.md, DIR/reference.csv (how each reference was
 // obtained and checked) and, when gnuplot is installed, one work-precision plot per problem
-// (DIR/<problem>.png: error vs wall time, log-log, one line per integrator, unstable runs
-// as crosses along the top). Every file is written to a temporary name and renamed.
+// (DIR/<problem>.png: error against wall time and against derivative evaluations, log-log,
+// study_plot.h). Every file is written to a temporary name and renamed.
 // With a SCENE it hands over to the scene study (scene_study.cpp).
 #include <unistd.h>
 
