@@ -45,6 +45,9 @@ struct Problem {
   // dopri5's tolerances (full, quick) where the common sweep goes below what the problem's
   // fine-step reference resolves (docs/notes-app.md, study.cpp).
   std::vector<double> tolerances{}, quickTolerances{};
+  // --quick's halvings of `sample` where the common {2, 3, 4} would be slow (a large problem:
+  // each run is timed 5 times).
+  std::vector<int> quickHalvings{};
 };
 
 // The oscillator, damped spring, drag projectile and orbit are sim/reference_problems.h.
@@ -214,6 +217,7 @@ std::vector<Problem> makeProblems(bool quick) {
        }});
   p.back().reference = clothInfo;
   p.back().tolerances = {1e-1, 1e-3, 1e-5, 1e-7, 1e-9};
+  p.back().quickHalvings = {1, 2, 3};  // 0.005 … 0.00125 s: half the cost of 0.0025 … 0.000625
   addConstraintProblems(p, info);
   // Arenstorf: one period (also --quick: the closed form is the return to the start at T);
   // the error is measured at t = T only. Equal steps of T/4000 … T/64000.
@@ -222,10 +226,12 @@ std::vector<Problem> makeProblems(bool quick) {
                  const bool atT = std::abs(w.particles.t - kArenstorfPeriod) < 1e-9;
                  return closed(atT ? reference::arenstorfReturnError(w.particles) : 0.0);
                }});
+  p.back().quickHalvings = {0, 1, 2};  // T/4000 … T/16000
   // Kepler e = 0.9: the energy error against -GMm/(2a), max over 10 periods (quick: 2).
   p.push_back({info[14], 10 * kKeplerPeriod, 2 * kKeplerPeriod, kKeplerPeriod / 1000,
                reference::buildKepler,
                [=](const World& w, long long) { return closed(reference::keplerEnergyError(w)); }});
+  p.back().quickHalvings = {0, 1, 2};  // T/1000 … T/4000
   for (std::size_t i = 0; i < p.size(); ++i) p[i].reference.problem = info[i].name;
   return p;
 }
@@ -392,7 +398,7 @@ StudyResult runStudy(bool quick,
   const std::vector<Problem> problems = makeProblems(quick);
   StudyResult result;
   for (const Problem& pb : problems) result.references.push_back(pb.reference);
-  const std::vector<int> halvings =
+  const std::vector<int> commonHalvings =
       quick ? std::vector<int>{2, 3, 4} : std::vector<int>{0, 1, 2, 3, 4};
   const std::vector<double> commonTolerances =
       quick ? std::vector<double>{1e-3, 1e-6, 1e-9}
@@ -404,6 +410,8 @@ StudyResult runStudy(bool quick,
     result.durations.push_back(duration);
     const std::vector<double>& own = quick ? pb.quickTolerances : pb.tolerances;
     const std::vector<double>& tolerances = own.empty() ? commonTolerances : own;
+    const std::vector<int>& halvings =
+        quick && !pb.quickHalvings.empty() ? pb.quickHalvings : commonHalvings;
     for (const std::string& name : integratorNames()) {
       const bool adaptive = makeIntegrator(name)->adaptive();
       const std::size_t count = adaptive ? tolerances.size() : halvings.size();
