@@ -378,8 +378,7 @@ CompareRun::CompareRun(const ComparePlan& plan, const CompareOptions& o)
                                            std::to_string(o.referenceSubsteps) + ", metres"
                                      : std::string("  (no reference run)"),
              "balance: |E - E0 - W_nc| / |E0|, W_nc: drag, wind, damping, contacts",
-             "cost: simulation wall time per frame",
-             "marker: as in partsim study's plots"};
+             "cost: simulation wall time per frame", "marker: as in partsim study's plots"};
   composite_ = Image(width, height);
   progress_.emplace(plan.frames, o.quiet);
 }
