@@ -49,10 +49,12 @@ SceneSpec smallSpec(const std::string& name) {
   return loadScene(scenePath(name), o);
 }
 
-// Renders frame kFrame of a scene with the CLI, as a user would.
+// Renders frame kFrame of a scene with the CLI, as a user would, without the text overlay
+// (lane labels, colour bars, titles): these goldens are the renderer's picture, which the
+// in-process renders below reproduce; the overlay has its own goldens (test_overlay.cpp).
 Image renderWithCli(const std::string& name, const fs::path& dir, const std::string& env = "") {
   const CliResult r = run("render " + scenePath(name) + " --size 256x192 --duration 1.5 " +
-                              "--no-video -q -o " + dir.string(),
+                              "--no-video --no-overlay -q -o " + dir.string(),
                           env);
   EXPECT_EQ(r.status, 0) << r.out;
   return readPng((dir / "frame_00045.png").string());

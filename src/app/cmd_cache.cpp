@@ -88,6 +88,7 @@ CacheManifest cacheManifestFor(const SceneSpec& spec) {
   m.videoPreset = spec.video.preset;
   m.videoChroma444 = spec.video.chroma444;
   m.videoMaxBytes = spec.video.maxBytes;
+  m.overlayFlags = spec.overlayFlags.toPairs();
   // Everything the simulated states depend on: the whole scene file (conservative: a change
   // of a render-only key also asks for a new cache) and the overridable settings. --size is
   // not in it: frames do not depend on the picture size.
@@ -154,17 +155,20 @@ SceneSpec loadCachedScene(const std::string& cacheDir, const std::string& sceneP
   if (given.integrator) agrees("--integrator", *given.integrator, m.integrator);
   if (given.seed) agrees("--seed", std::to_string(*given.seed), std::to_string(m.seed));
 
-  const Overrides o{.width = m.width,  // everything the cache records; --gl is the command line's
-                    .height = m.height,
-                    .fps = m.fps,
-                    .duration = m.duration,
-                    .dt = m.dt,
-                    .integrator = m.integrator,
-                    .seed = m.seed,
-                    .gl = given.gl,  // and the encoder flags (render --crf ...)
-                    .crf = given.crf,
-                    .preset = given.preset,
-                    .maxBytes = given.maxBytes};
+  const Overrides o{
+      .width = m.width,  // everything the cache records; --gl is the command line's
+      .height = m.height,
+      .fps = m.fps,
+      .duration = m.duration,
+      .dt = m.dt,
+      .integrator = m.integrator,
+      .seed = m.seed,
+      .gl = given.gl,  // and the encoder flags (render --crf ...)
+      .crf = given.crf,
+      .preset = given.preset,
+      .maxBytes = given.maxBytes,
+      // the overlay the cache records, unless render names one of its own
+      .overlay = given.overlay.any() ? given.overlay : OverlayFlags::fromPairs(m.overlayFlags)};
   std::error_code ec;
   if (scenePath.empty() && !fs::is_regular_file(m.sceneFile, ec))
     throw InputError((fs::path(cache.dir()) / "manifest").string() + ": the scene file " +

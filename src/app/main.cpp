@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include "app/cache_commands.h"
 #include "app/commands.h"
@@ -36,7 +37,31 @@ struct CommonFlags {
   int threads = 0;                   // --threads; 0: not given
   int crf = -1;                      // render --crf
   std::string preset, maxSize;       // render --preset, --max-size
+  // render, simulate: --title, --caption (repeatable), --overlay-corner, --overlay, --no-overlay
+  std::string title, corner;
+  std::vector<std::string> captions;
+  bool overlay = false, noOverlay = false;
 };
+
+// The overlay flags of render and simulate (scene/overlay_spec.h; simulate records them in
+// the frame cache for `render --from-cache`).
+void addOverlayFlags(CLI::App* cmd, CommonFlags& f) {
+  cmd->add_option("--title", f.title,
+                  "Draw a title in the overlay's corner box, with the time and integrator "
+                  "(overrides [overlay] title)");
+  cmd->add_option("--caption", f.captions,
+                  "A caption line under the title (repeat for more lines; replaces [overlay] "
+                  "captions)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--overlay-corner", f.corner,
+                  "Where the corner box goes: top-left (default), top-right, bottom-left, "
+                  "bottom-right");
+  cmd->add_flag("--overlay", f.overlay,
+                "Draw the corner box (time, integrator and dt) even without [overlay] or --title");
+  cmd->add_flag("--no-overlay", f.noOverlay,
+                "Draw no overlay at all: no corner box, lane labels or colour bar");
+}
 
 // render's encoder flags (as [video] crf, preset, max_size).
 void addVideoFlags(CLI::App* cmd, CommonFlags& f) {
@@ -121,6 +146,11 @@ Overrides toOverrides(CLI::App* cmd, const CommonFlags& f) {
   if (given("--crf")) o.crf = f.crf;
   if (given("--preset")) o.preset = f.preset;
   if (given("--max-size")) o.maxBytes = parseMaxSize(f.maxSize);
+  if (given("--title")) o.overlay.title = f.title;
+  if (given("--caption")) o.overlay.captions = f.captions;
+  if (given("--overlay-corner")) o.overlay.corner = f.corner;
+  o.overlay.on = f.overlay;
+  o.overlay.off = f.noOverlay;
   return o;
 }
 
@@ -152,6 +182,7 @@ struct RenderCommand {
     cmd->add_flag("--no-png", noPng, "Do not write PNG frames");
     cmd->add_flag("--no-video", noVideo, "Do not write the MP4");
     addVideoFlags(cmd, flags);
+    addOverlayFlags(cmd, flags);
     cmd->add_flag("--gif", opt.gif,
                   "Also write DIR/<name>.gif: 480 px wide, at most 15 fps, one palette, dithered");
     cmd->add_option("--trace", opt.tracePath, "Also write the trace CSV");
@@ -202,6 +233,7 @@ struct SimulateCommand {
     cmd->add_option("--trace", opt.tracePath, "Write the trace CSV (t,id,x,y,z,vx,vy,vz)");
     cmd->add_option("--cache", opt.cacheDir,
                     "Store every frame's state in this folder for `render --from-cache`");
+    addOverlayFlags(cmd, flags);
     cmd->add_flag("-q,--quiet", opt.quiet, "No progress line on stderr");
     cmd->add_flag("--substep-on-instability", opt.substepOnInstability, kSubstepHelp);
     addThreadsOption(cmd, flags);

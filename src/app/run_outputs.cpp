@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "app/cache_commands.h"
+#include "app/overlay.h"
 #include "app/video_fit.h"
 #include "core/stopwatch.h"
 #include "io/frame_cache.h"
@@ -27,8 +28,14 @@ bool renderOverlap() {
   return env == nullptr || std::strcmp(env, "0") != 0;
 }
 
-FramesInFlight::FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png, GifSink* gif)
-    : renderer_(renderer), video_(video), png_(png), gif_(gif), overlap_(renderOverlap()) {}
+FramesInFlight::FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png, GifSink* gif,
+                               const FrameOverlay* overlay)
+    : renderer_(renderer),
+      video_(video),
+      png_(png),
+      gif_(gif),
+      overlay_(overlay),
+      overlap_(renderOverlap()) {}
 
 void FramesInFlight::readSubmitted() {
   Stopwatch sw;
@@ -42,6 +49,11 @@ void FramesInFlight::readSubmitted() {
 }
 
 void FramesInFlight::pushImage() {
+  if (overlay_) {
+    Stopwatch ow;
+    overlay_->draw(image_, imageIndex_);
+    readback += ow.seconds();  // the summary counts it with the read-back
+  }
   Stopwatch sw;
   if (video_) video_->push(image_);
   if (gif_) gif_->push(image_);
@@ -115,12 +127,18 @@ void RunOutputs::openRenderer(const SceneSpec& spec, const RunOptions& opt, bool
   if (staging_ && opt.gif)
     gif_ = std::make_unique<GifSink>(staging_->path() + "/" + spec.name + ".gif", spec.render.width,
                                      spec.render.height, spec.fps);
-  if (renderer_) inFlight_.emplace(*renderer_, video_.get(), png_.get(), gif_.get());
+  if (renderer_) overlay_ = FrameOverlay::make(spec);
+  if (renderer_)
+    inFlight_.emplace(*renderer_, video_.get(), png_.get(), gif_.get(), overlay_.get());
 }
 
 void RunOutputs::submit(const Frame& frame, int index) {
   if (!inFlight_) return;
-  if (movingCamera_) renderer_->setCamera(cameraFor(*movingCamera_, frame));
+  if (movingCamera_) {
+    const CameraSpec camera = cameraFor(*movingCamera_, frame);
+    renderer_->setCamera(camera);
+    if (overlay_) overlay_->noteCamera(index, camera);
+  }
   inFlight_->submit(frame, index);
 }
 

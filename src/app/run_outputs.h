@@ -21,6 +21,7 @@ namespace partsim {
 
 struct Frame;
 class FrameCacheWriter;
+class FrameOverlay;
 class GifSink;
 class PngSink;
 class Renderer;
@@ -34,10 +35,12 @@ bool renderOverlap();
 // The render loops' one frame in flight: frame k is submitted and rasterised on llvmpipe's
 // threads while the caller hands frame k-1's image to the sinks and prepares frame k+1;
 // frame k is read back just before frame k+1 is submitted. Serial (read back right after
-// the submit) when renderOverlap() is false.
+// the submit) when renderOverlap() is false. With an `overlay` (app/overlay.h), it is drawn on
+// each image after its read-back, before the sinks.
 class FramesInFlight {
  public:
-  FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png, GifSink* gif = nullptr);
+  FramesInFlight(Renderer& renderer, VideoSink* video, PngSink* png, GifSink* gif = nullptr,
+                 const FrameOverlay* overlay = nullptr);
   void submit(const Frame& frame, int index);
   void finish();  // reads back the last frame and hands it to the sinks
   double render = 0.0, readback = 0.0, sinkWait = 0.0;  // seconds spent in each
@@ -49,6 +52,7 @@ class FramesInFlight {
   VideoSink* video_;
   PngSink* png_;
   GifSink* gif_;
+  const FrameOverlay* overlay_;
   const bool overlap_;
   Image image_;
   int submitted_ = -1;   // submitted and not read back yet, or -1
@@ -107,6 +111,7 @@ class RunOutputs {
   std::unique_ptr<PngSink> png_;
   std::unique_ptr<VideoSink> video_;
   std::unique_ptr<GifSink> gif_;
+  std::unique_ptr<FrameOverlay> overlay_;  // null unless the scene or flags ask for one
   std::optional<FramesInFlight> inFlight_;
   const CameraSpec* movingCamera_ = nullptr;  // the scene's camera when it moves
   // [video] max_size without PNG output: the frames are staged here for a re-encode, then

@@ -498,9 +498,10 @@ std::string manifestText(const CacheManifest& m) {
     << "video_crf " << m.videoCrf << '\n'
     << "video_preset " << m.videoPreset << '\n'
     << "video_chroma " << (m.videoChroma444 ? "444" : "420") << '\n'
-    << "video_max_size " << m.videoMaxBytes << '\n'
-    << "key " << hex64(m.key) << '\n'
-    << "bytes " << m.bytes << '\n';
+    << "video_max_size " << m.videoMaxBytes << '\n';
+  for (const auto& [flag, value] : m.overlayFlags)
+    s << "overlay_flag " << flag << (value.empty() ? "" : " ") << value << '\n';
+  s << "key " << hex64(m.key) << '\n' << "bytes " << m.bytes << '\n';
   std::string text = s.str();
   char c[32];
   std::snprintf(c, sizeof c, "crc32 %08x\n", crc(text.data(), text.size()));
@@ -566,7 +567,11 @@ CacheManifest parseManifest(const std::string& text, const std::string& name) {
       m.videoChroma444 = v == "444";
     else if (k == "video_max_size")
       m.videoMaxBytes = std::strtoull(v.c_str(), nullptr, 10);
-    else if (k == "key")
+    else if (k == "overlay_flag") {
+      const auto space = v.find(' ');
+      m.overlayFlags.emplace_back(v.substr(0, space),
+                                  space == std::string::npos ? "" : v.substr(space + 1));
+    } else if (k == "key")
       m.key = std::strtoull(v.c_str(), nullptr, 16);
     else if (k == "bytes")
       m.bytes = std::strtoull(v.c_str(), nullptr, 10);

@@ -26,6 +26,8 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/frame.h"
 #include "core/frame_state.h"
@@ -55,8 +57,12 @@ struct CacheManifest {
   std::string videoPreset;          // -1 and "" in a manifest that does not record them
   bool videoChroma444 = false;      // [video] chroma = "444"
   std::uint64_t videoMaxBytes = 0;  // [video] max_size (0: none)
-  std::uint64_t key = 0;            // hash of everything above that the simulation depends on
-  std::uint64_t bytes = 0;          // total size of the frame files (informational)
+  // The overlay flags given to simulate (scene/overlay_spec.h), as (flag, value) pairs: one
+  // "overlay_flag --title TEXT" line each; render --from-cache draws them unless it is given
+  // overlay flags of its own. Not in the key: the overlay is drawn on the finished pictures.
+  std::vector<std::pair<std::string, std::string>> overlayFlags;
+  std::uint64_t key = 0;    // hash of everything above that the simulation depends on
+  std::uint64_t bytes = 0;  // total size of the frame files (informational)
 };
 
 // FNV-1a, 64-bit (continue a hash by passing the previous value as `h`).

@@ -15,6 +15,8 @@ SceneSpec loadScene(const std::string& path, const Overrides& o) {
   if (o.crf) s.video.crf = *o.crf;
   if (o.preset) s.video.preset = *o.preset;
   if (o.maxBytes) s.video.maxBytes = *o.maxBytes;
+  applyOverlayFlags(s.overlay, o.overlay);
+  s.overlayFlags = o.overlay;
   validateOverrides(s);
   return s;
 }

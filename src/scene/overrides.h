@@ -20,6 +20,7 @@ struct Overrides {  // command-line values, which win over the scene's
   std::optional<int> crf;
   std::optional<std::string> preset;
   std::optional<std::uint64_t> maxBytes;
+  OverlayFlags overlay;  // --title, --caption, --overlay-corner, --overlay, --no-overlay
 };
 
 // Parses the scene, applies and validates the overrides (InputError naming the flag).

@@ -15,6 +15,7 @@
 #include "core/byte_size.h"
 #include "core/error.h"
 #include "scene/constraint_reader.h"
+#include "scene/overlay_reader.h"
 #include "scene/scene_spec.h"
 #include "scene/scene_types.h"
 #include "scene/table_reader.h"
@@ -48,9 +49,9 @@ void readCompare(TableReader& r, SceneSpec& s) {
 }
 
 const std::vector<std::string> kTopLevel = {
-    "compare",  "scene",     "solver",     "camera",     "render",      "video",
-    "particle", "particles", "spring",     "force",      "collider",    "emitter",
-    "field",    "cloth",     "collisions", "constraint", "constraints", "rope"};
+    "compare",    "scene",      "solver",      "camera",   "render",  "video", "particle",
+    "particles",  "spring",     "force",       "collider", "emitter", "field", "cloth",
+    "collisions", "constraint", "constraints", "rope",     "overlay"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(TableReader& top, const std::string& key) {
@@ -632,6 +633,7 @@ void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
   each(subTable(top, "render"), "[render]", [&](TableReader& r) { readRender(r, s); });
   each(subTable(top, "video"), "[video]", [&](TableReader& r) { readVideo(r, s); });
   each(subTable(top, "compare"), "[compare]", [&](TableReader& r) { readCompare(r, s); });
+  each(subTable(top, "overlay"), "[overlay]", [&](TableReader& r) { readOverlay(r, s); });
   for (const auto* t : tableArray(top, "particle"))
     each(t, "[[particle]]", [&](TableReader& r) { readParticle(r, s); });
   for (const auto* t : tableArray(top, "particles"))

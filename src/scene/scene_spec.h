@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/view.h"
+#include "scene/overlay_spec.h"
 #include "sim/params.h"
 
 namespace partsim {
@@ -158,6 +159,10 @@ struct SceneSpec {
   int trails = 0;           // [render] trails: frames of history per particle, 0 = none
   float trailWidth = 2.0f;  // [render] trail_width, pixels at 720 rows
   VideoSpec video;
+  // [overlay] with the command-line flags applied (scene/overlay_spec.h); the flags as given,
+  // for the frame cache's manifest
+  OverlaySpec overlay;
+  OverlayFlags overlayFlags;
   // effects
   std::vector<ParticleInit> particles;
   std::vector<BlockSpec> blocks;
