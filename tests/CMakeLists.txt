@@ -19,6 +19,9 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_scene.cpp)
     target_include_directories(${name} SYSTEM PRIVATE ${PARTSIM_TOML_INCLUDE})
   endif()
+  if(name STREQUAL "test_overlay")  # the overlay's layout is the executable's (src/app/)
+    target_sources(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src/app/overlay.cpp)
+  endif()
   # Tests that drive the whole binary (render, gallery, folder diffs, shards) are end-to-end ("e2e");
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,

@@ -91,9 +91,9 @@ void laneAnchor(const SceneSpec& s, Vec3& lo, Vec3& hi) {
   for (const auto& p : s.particles) grow(lo, hi, {p.x[0], p.x[1], p.x[2]}, p.radius);
   for (const auto& b : s.blocks) {
     if (b.shape == "box") {
-      grow(lo, hi, b.min), grow(lo, hi, b.max);
+      grow(lo, hi, b.min, b.radius), grow(lo, hi, b.max, b.radius);
     } else {
-      grow(lo, hi, b.center, b.outerRadius + b.thickness);
+      grow(lo, hi, b.center, b.outerRadius + b.thickness + b.radius);
     }
   }
   for (const auto& c : s.cloths) {
