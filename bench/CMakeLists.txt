@@ -72,3 +72,7 @@ else()
   message(STATUS "bench_cloth_bullet, bench_contacts not built: Bullet not found "
                  "(install libbullet-dev: scripts/install-deps.sh --bench)")
 endif()
+
+# The text overlay on one frame (its layout is the executable's, src/app/overlay.cpp).
+add_executable(bench_overlay bench_overlay.cpp ${PROJECT_SOURCE_DIR}/src/app/overlay.cpp)
+target_link_libraries(bench_overlay PRIVATE partsim_lib benchmark::benchmark)
