@@ -397,7 +397,11 @@ TEST(OverlayErrors, BadFlagsExitTwo) {
   const CliResult text =
       run("render " + scene + " --caption \"$(printf 'tab\\there')\" --frames 0" + out);
   EXPECT_EQ(text.status, 2);
-  EXPECT_NE(text.out.find("--caption: expected printable ASCII"), std::string::npos) << text.out;
+  EXPECT_CONTAINS(text.out, "--caption: expected printable ASCII");
+  // --caption takes one line each time: the scene after it stays the positional argument.
+  const CliResult two =
+      run("render --caption one --caption two " + scene + " --size 64x36 --frames 0" + out);
+  EXPECT_EQ(two.status, 0) << two.out;
 }
 
 // ---- the frame cache --------------------------------------------------------------------------

@@ -53,6 +53,7 @@ void addOverlayFlags(CLI::App* cmd, CommonFlags& f) {
                   "A caption line under the title (repeat for more lines; replaces [overlay] "
                   "captions)")
       ->expected(1)
+      ->allow_extra_args(false)  // one line per --caption: the scene after it stays positional
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cmd->add_option("--overlay-corner", f.corner,
                   "Where the corner box goes: top-left (default), top-right, bottom-left, "
