@@ -287,6 +287,14 @@ TEST(Overlay, EachLaneLabelLiesUnderItsLane) {
                                            OverlayMetrics::forHeight(192))
                                    .w);
   EXPECT_NE(placed.lanes[0].w, placed.lanes[1].w);
+  // Lanes beside the frame get no label (not one pushed to the frame's edge).
+  SceneSpec wide = lanesSpec();
+  wide.compareOffset = {50.0, 0.0, 0.0};
+  FrameOverlay::Placed p;
+  withOverlay(wide, img, 0, &p);
+  EXPECT_EQ(p.lanes[0].w, 0);
+  EXPECT_GT(p.lanes[1].w, 0);
+  EXPECT_EQ(p.lanes[2].w, 0);
   // lane_labels = false: no labels (and with the box and bar off too, no overlay at all).
   SceneSpec off = lanesSpec();
   off.overlay.laneLabels = off.overlay.box = off.overlay.colorBar = false;

@@ -171,10 +171,10 @@ void FrameOverlay::drawLaneLabels(Image& img, const CameraSpec& cameraSpec) cons
       seen = true;
       x0 = std::min(x0, x), x1 = std::max(x1, x), yBottom = std::max(yBottom, y);
     }
-    if (!seen) continue;  // behind the camera
+    const double cx = 0.5 * (x0 + x1), top = yBottom + m.pad;
+    if (!seen || cx < 0.0 || cx >= img.width) continue;  // behind the camera or beside the frame
     const std::vector<OverlayLine> line{{laneNames_[k], m.titleScale, kWhite}};
     Rect r = textBoxSize(line, m);
-    const double cx = 0.5 * (x0 + x1), top = yBottom + m.pad;
     r.x = std::clamp(static_cast<int>(std::lround(cx)) - r.w / 2, m.margin,
                      std::max(m.margin, img.width - m.margin - r.w));
     r.y = std::clamp(static_cast<int>(std::lround(top)), m.margin,

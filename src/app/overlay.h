@@ -5,7 +5,8 @@
 //   corner box   title, "t = 1.50 s", "rk4, dt = 0.001 s", captions, at overlay.corner
 //   lane labels  each [compare] lane's integrator, centred under the lane: the lane's anchor
 //                (lane_label_at, else the bottom of the scene's initial extent) shifted by the
-//                lane's offset and projected through the frame's camera
+//                lane's offset and projected through the frame's camera (none for a lane
+//                whose centre is behind the camera or beside the frame); kept inside the frame
 //   colour bar   the first color_by = "speed" | "age" ramp of the scene, with its range, in the
 //                bottom-right corner (bottom-left when the corner box is there)
 #pragma once
