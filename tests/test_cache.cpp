@@ -329,21 +329,21 @@ TEST_F(CacheDamage, TruncatedAndMissingFramesAreNamed) {
 
 TEST_F(CacheDamage, OtherFormatVersionsAreRejectedByVersion) {
   const fs::path c = copyCache("version");
-  // A frame file of version 4 with a consistent header checksum.
+  // A frame file of version 5 with a consistent header checksum.
   const fs::path f = c / "frame_00003.state";
   std::string b = readFile(f);
-  b[8] = 4;
+  b[8] = 5;
   const auto sum =
       static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(b.data()), 56));
   std::memcpy(&b[56], &sum, 4);
   std::ofstream(f, std::ios::binary | std::ios::trunc) << b;
-  expectRejected(c, f.string() + ": frame-cache format version 4, this partsim reads version 3");
-  // A manifest of version 4.
+  expectRejected(c, f.string() + ": frame-cache format version 5, this partsim reads version 4");
+  // A manifest of version 5.
   const fs::path c2 = copyCache("version_manifest");
   std::string m = readFile(c2 / "manifest");
-  m.replace(0, std::string("partsim-frame-cache 3").size(), "partsim-frame-cache 4");
+  m.replace(0, std::string("partsim-frame-cache 4").size(), "partsim-frame-cache 5");
   writeFile(c2 / "manifest", m);
-  expectRejected(c2, (c2 / "manifest").string() + ": frame-cache format version 4");
+  expectRejected(c2, (c2 / "manifest").string() + ": frame-cache format version 5");
 }
 
 TEST_F(CacheDamage, AnotherSceneOrSettingOrCacheIsAMismatch) {

@@ -732,6 +732,11 @@ Frame everyLayer() {
   wall.u = {1.5f, 0.0f, 0.0f};
   wall.v = {0.0f, 0.8f, 0.0f};
   f.planes.push_back(wall);
+  ArrowDraw arrow;
+  arrow.tail = {-0.5f, 1.2f, 0.5f};
+  arrow.tip = {0.5f, 1.6f, 0.5f};
+  arrow.width = 3.0f;
+  f.arrows.push_back(arrow);
   return f;
 }
 
@@ -749,8 +754,9 @@ TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   const std::vector<PassStats> stats = r.passStats();
   std::vector<std::string> names;
   for (const PassStats& s : stats) names.push_back(s.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"ground", "shadows", "meshes", "surfaces", "spheres",
-                                             "particles", "trails", "translucent", "finish"}));
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"ground", "shadows", "meshes", "surfaces", "spheres",
+                                      "particles", "trails", "arrows", "translucent", "finish"}));
   for (const PassStats& s : stats) {
     const bool needed =
         s.name == "ground" || s.name == "shadows" || s.name == "particles" || s.name == "finish";
@@ -773,6 +779,7 @@ TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   EXPECT_EQ(stat(r, "meshes").frames, 1);
   EXPECT_EQ(stat(r, "spheres").frames, 1);
   EXPECT_EQ(stat(r, "trails").frames, 1);
+  EXPECT_EQ(stat(r, "arrows").frames, 1);
   EXPECT_EQ(stat(r, "surfaces").frames, 1);
   EXPECT_EQ(stat(r, "translucent").frames, 1);
   EXPECT_EQ(stat(r, "finish").frames, 4);
@@ -805,9 +812,9 @@ TEST(Determinism, EveryLayerGivesIdenticalPixelsOnReRender) {
   r.readback(b);
   EXPECT_EQ(a.rgba, b.rgba);
   EXPECT_EQ(renderOnce(spec, cam, f).rgba, a.rgba) << "a second renderer differs";
-  // Every layer shows: meshes, colliders (spheres, boxes, planes), particles and trails all
-  // change the picture.
-  for (int layer = 0; layer < 7; ++layer) {
+  // Every layer shows: meshes, colliders (spheres, boxes, planes), particles, trails and
+  // arrows all change the picture.
+  for (int layer = 0; layer < 8; ++layer) {
     Frame g = f;
     if (layer == 0) g.meshes.clear();
     if (layer == 1) g.spheres.clear();
@@ -816,6 +823,7 @@ TEST(Determinism, EveryLayerGivesIdenticalPixelsOnReRender) {
     if (layer == 4) g.boxes.erase(g.boxes.begin());  // the opaque one
     if (layer == 5) g.boxes.pop_back();              // the translucent one
     if (layer == 6) g.planes.clear();
+    if (layer == 7) g.arrows.clear();
     r.render(g);
     r.readback(c);
     EXPECT_NE(c.rgba, a.rgba) << "layer " << layer << " made no difference";

@@ -151,8 +151,12 @@ MemoryEstimate estimateMemory(const SceneSpec& spec, const RunShape& shape) {
   const double drawn = static_cast<double>(spec.maxParticleEstimate()) * lanes;
   e.simulation = simulationBytes(spec, shape);
   // Trails are recorded when frames are made: to draw them, or to store them in a cache.
+  // With trail_particles, only the chosen particles (in every lane) have a history.
+  const double traced = spec.draw.trailParticles.empty()
+                            ? drawn
+                            : static_cast<double>(spec.draw.trailParticles.size()) * lanes;
   if (spec.trails > 0 && (shape.render || shape.cache))
-    e.trails = drawn * spec.trails * (shape.render ? kTrailPointBytes : kCachedTrailPointBytes);
+    e.trails = traced * spec.trails * (shape.render ? kTrailPointBytes : kCachedTrailPointBytes);
   const double pixels = static_cast<double>(spec.render.width) * spec.render.height;
   if (shape.render) {
     const double workers = std::max(1u, std::thread::hardware_concurrency());

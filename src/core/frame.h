@@ -30,6 +30,14 @@ struct TrailDraw {
   bool fade = true;                    // false: opaque along the whole line (rods, wires)
 };
 
+// A vector drawn as an arrow (a particle's velocity or force): a line from `tail` to `tip` and
+// a head at the tip. The renderer builds the head facing the camera, so it reads from any view.
+struct ArrowDraw {
+  std::array<float, 3> tail{0, 0, 0}, tip{0, 0, 0};  // metres
+  std::array<float, 3> color{1.0f, 0.85f, 0.2f};
+  float width = 2.0f;  // pixels at 720 rows, as a trail's
+};
+
 struct SphereDraw {
   std::array<float, 3> center{0, 0, 0};
   float radius = 1.0f;
@@ -69,6 +77,7 @@ struct Frame {
   std::vector<SphereDraw> spheres;  // sphere colliders the scene asks to show
   std::vector<BoxDraw> boxes;       // box colliders the scene asks to show
   std::vector<PlaneDraw> planes;    // plane colliders the scene asks to show (finite patches)
+  std::vector<ArrowDraw> arrows;    // velocity or force arrows the scene asks for ([render] arrows)
 
   std::size_t particleCount() const { return radii.size(); }
 
@@ -99,6 +108,10 @@ struct Frame {
       for (int k = 0; k < 3; ++k) p.center[k] += shift[k];
       planes.push_back(p);
     }
+    for (ArrowDraw a : src.arrows) {
+      for (int k = 0; k < 3; ++k) a.tail[k] += shift[k], a.tip[k] += shift[k];
+      arrows.push_back(a);
+    }
   }
   void clear() {
     positions.clear();
@@ -109,6 +122,7 @@ struct Frame {
     spheres.clear();
     boxes.clear();
     planes.clear();
+    arrows.clear();
   }
 };
 

@@ -364,6 +364,13 @@ void encodeFrame(const Frame& f, const TraceRows& r, std::uint64_t key, std::str
     w.fixed(p.color);
     w.scalar<float>(p.opacity);
   }
+  w.scalar<std::uint32_t>(static_cast<std::uint32_t>(f.arrows.size()));
+  for (const ArrowDraw& a : f.arrows) {
+    w.fixed(a.tail);
+    w.fixed(a.tip);
+    w.fixed(a.color);
+    w.scalar<float>(a.width);
+  }
   w.scalar<double>(r.t);
   w.array(r.ids);
   w.array(r.x);
@@ -462,6 +469,13 @@ void decodeFrame(const std::string& bytes, const std::string& name, Frame& f, Tr
     in.fixed(p.v);
     in.fixed(p.color);
     p.opacity = in.scalar<float>();
+  }
+  f.arrows.resize(in.count(10 * 4));
+  for (ArrowDraw& a : f.arrows) {
+    in.fixed(a.tail);
+    in.fixed(a.tip);
+    in.fixed(a.color);
+    a.width = in.scalar<float>();
   }
   r.t = in.scalar<double>();
   in.array(r.ids);

@@ -34,7 +34,8 @@ namespace partsim {
 
 // 2: the frame's shown boxes and planes (Frame::boxes, Frame::planes) after its spheres.
 // 3: each trail layer's `fade` flag after its width (constraint lines are opaque).
-inline constexpr int kFrameCacheFormat = 3;
+// 4: the frame's arrows (Frame::arrows: tail, tip, colour, width) after its planes.
+inline constexpr int kFrameCacheFormat = 4;
 
 struct CacheManifest {
   int format = kFrameCacheFormat;

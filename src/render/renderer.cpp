@@ -1,7 +1,7 @@
 // renderer.cpp — the frame: validate, clear to the background, then the passes the frame
 // needs in a fixed order (ground, shadows, meshes, opaque box and plane colliders, sphere
-// colliders, particles, trails, translucent boxes and planes: opaque first, the blended trails
-// and translucent surfaces last), glFlush (submit) and glFinish (render, or the readback
+// colliders, particles, trails, arrows, translucent boxes and planes: opaque first, the blended
+// trails and translucent surfaces last), glFlush (submit) and glFinish (render, or the readback
 // after a submit); readback resolves and copies. Each pass is made
 // on first use and sets all the GL state it needs.
 #include "render/renderer.h"
@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "render/arrow_lines.h"
 #include "render/camera.h"
 #include "render/gl_api.h"
 #include "render/gl_context.h"
@@ -81,6 +82,11 @@ void validateFrame(const Frame& frame) {
   }
   validateMeshes(frame);
   validateTrails(frame);
+  for (const ArrowDraw& a : frame.arrows)
+    if (!(a.width >= 0.0f && a.width < 1e4f))
+      throw RunError("render: frame " + std::to_string(frame.index) +
+                     ": an arrow's width must be a number of pixels >= 0, got " +
+                     std::to_string(a.width));
 }
 
 }  // namespace
@@ -98,10 +104,12 @@ struct Renderer::Impl {
   LazyPass<SpherePass> spheres{"spheres"};     // sphere colliders
   LazyPass<SpherePass> particles{"particles"};
   LazyPass<TrailPass> trails{"trails"};
+  LazyPass<TrailPass> arrows{"arrows"};              // velocity and force arrows, as trail lines
   LazyPass<SurfacePass> translucent{"translucent"};  // translucent box and plane colliders
   PassStats finish;
   bool submitted = false;              // a frame was submitted and not waited for yet
   std::vector<float> sphereArrays[3];  // the colliders as positions, colours, radii
+  std::vector<TrailDraw> arrowSets;    // the frame's arrows as lines (render/arrow_lines.h)
 
   Impl(const RenderSpec& s, const CameraSpec& c)
       : context(createGLContext(s.gl)), spec(s), camera(makeCamera(c, s.width, s.height)) {
@@ -114,6 +122,7 @@ struct Renderer::Impl {
   ~Impl() {
     context->makeCurrent();  // GL objects belong to this context, whichever thread we are on
     translucent.pass.reset();
+    arrows.pass.reset();
     trails.pass.reset();
     particles.pass.reset();
     spheres.pass.reset();
@@ -193,6 +202,11 @@ void Renderer::submit(const Frame& frame) {
     m.particles.run([&](SpherePass& p) { p.draw(frame, cam, spec); }, samples);
   }
   if (anySegments(frame)) m.trails.run([&](TrailPass& p) { p.draw(frame, cam, spec); });
+  if (!frame.arrows.empty()) {
+    arrowLines(frame.arrows, cam.eye, m.arrowSets);
+    if (!m.arrowSets.empty())
+      m.arrows.run([&](TrailPass& p) { p.drawSets(m.arrowSets, cam, spec); });
+  }
   if (anySurfaces(frame, true))
     m.translucent.run([&](SurfacePass& p) { p.draw(frame, cam, spec); }, true);
 
@@ -222,9 +236,8 @@ void Renderer::readback(Image& out) {
 
 std::vector<PassStats> Renderer::passStats() const {
   const Impl& m = *impl_;
-  return {m.ground.stats,   m.shadows.stats,     m.meshes.stats,
-          m.surfaces.stats, m.spheres.stats,     m.particles.stats,
-          m.trails.stats,   m.translucent.stats, m.finish};
+  return {m.ground.stats,    m.shadows.stats, m.meshes.stats, m.surfaces.stats,    m.spheres.stats,
+          m.particles.stats, m.trails.stats,  m.arrows.stats, m.translucent.stats, m.finish};
 }
 
 std::string Renderer::description() const { return impl_->context->description(); }

@@ -68,16 +68,17 @@ TrailPass::TrailPass()
 
 TrailPass::~TrailPass() { glDeleteVertexArrays(1, &vao_); }
 
-void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
+void TrailPass::drawSets(const std::vector<TrailDraw>& sets, const Camera& camera,
+                         const RenderSpec& spec) {
   // Colours with alpha and the strips' indices, every trail set into the same buffers.
   std::size_t pointCount = 0;
-  for (const TrailDraw& t : frame.trails) pointCount += t.points.size() / 3;
+  for (const TrailDraw& t : sets) pointCount += t.points.size() / 3;
   if (pointCount == 0) return;
   rgba_.resize(4 * pointCount);
   strip_.clear();
   firstIndex_.clear();
   std::size_t base = 0;
-  for (const TrailDraw& t : frame.trails) {
+  for (const TrailDraw& t : sets) {
     firstIndex_.push_back(strip_.size());
     for (std::size_t k = 0; k + 1 < t.offsets.size(); ++k) {
       const std::uint32_t a = t.offsets[k], b = t.offsets[k + 1];
@@ -106,7 +107,7 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
   glBindVertexArray(vao_);
   points_.reserve(GL_ARRAY_BUFFER, 3 * pointCount * sizeof(float));
   std::size_t at = 0;
-  for (const TrailDraw& t : frame.trails) {
+  for (const TrailDraw& t : sets) {
     const std::size_t bytes = t.points.size() * sizeof(float);
     if (bytes > 0)
       glBufferSubData(GL_ARRAY_BUFFER, static_cast<GLintptr>(at), static_cast<GLsizeiptr>(bytes),
@@ -133,13 +134,13 @@ void TrailPass::draw(const Frame& frame, const Camera& camera, const RenderSpec&
               static_cast<float>(camera.height));
   const GLint halfWidth = program_.uniform("u_halfWidth");
   const GLint alphaScale = program_.uniform("u_alphaScale");
-  for (std::size_t k = 0; k < frame.trails.size(); ++k) {
+  for (std::size_t k = 0; k < sets.size(); ++k) {
     const std::size_t count = firstIndex_[k + 1] - firstIndex_[k];
     if (count == 0) continue;
     // Width in pixels at 720 rows, scaled with the image. Thinner than a pixel, a ribbon is
     // drawn one pixel wide and proportionally fainter (a solid sub-pixel sliver would break up
     // into dots under MSAA).
-    const float width = frame.trails[k].width * static_cast<float>(spec.height) / 720.0f;
+    const float width = sets[k].width * static_cast<float>(spec.height) / 720.0f;
     const float drawn = std::max(width, 1.0f);
     glUniform1f(halfWidth, 0.5f * drawn);
     glUniform1f(alphaScale, width / drawn);

@@ -30,7 +30,11 @@ class TrailPass {
   TrailPass(const TrailPass&) = delete;
   TrailPass& operator=(const TrailPass&) = delete;
 
-  void draw(const Frame& frame, const Camera& camera, const RenderSpec& spec);
+  void draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
+    drawSets(frame.trails, camera, spec);
+  }
+  // Any trail sets (the arrows' lines: render/arrow_lines.h), drawn as the frame's are.
+  void drawSets(const std::vector<TrailDraw>& sets, const Camera& camera, const RenderSpec& spec);
 
  private:
   GLProgram program_;

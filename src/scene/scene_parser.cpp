@@ -15,6 +15,7 @@
 #include "core/byte_size.h"
 #include "core/error.h"
 #include "scene/constraint_reader.h"
+#include "scene/draw_reader.h"
 #include "scene/scene_spec.h"
 #include "scene/scene_types.h"
 #include "scene/table_reader.h"
@@ -212,6 +213,7 @@ void readRender(TableReader& r, SceneSpec& s) {
       static_cast<int>(r.integer("trails", 0, 0, 1000, "a trail length in frames, 0 to 1000"));
   s.trailWidth = static_cast<float>(
       r.real("trail_width", s.trailWidth, 0.0, 64.0, "a width in pixels (at 720 rows), > 0", true));
+  readModelDraw(r, s);
   const auto l = r.direction("light_dir", {rs.lightDir[0], rs.lightDir[1], rs.lightDir[2]});
   rs.lightDir = {static_cast<float>(l[0]), static_cast<float>(l[1]), static_cast<float>(l[2])};
 }
@@ -325,6 +327,7 @@ void readSpring(TableReader& r, SceneSpec& s, std::size_t particleCount) {
   sp.ks = r.real("ks", sp.ks, 0.0, 1e12, "a stiffness in N/m, >= 0");
   sp.kd = r.real("kd", sp.kd, 0.0, 1e12, "a damping in N·s/m, >= 0");
   sp.rest = r.real("rest", -1.0, 0.0, 1e6, "a rest length in metres, >= 0");
+  sp.show = r.boolean("show", sp.show);
   s.springs.push_back(sp);
 }
 
@@ -729,6 +732,7 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
   checkFlowScene(root, path, s);
   checkCompareOnFlow(root, path, s);
   checkConstraintIntegrators(root, path, s);
+  checkModelDraw(root, path, s);
   checkTopLevel(root, top);
   checkParticleLimit(s, path);
   return s;

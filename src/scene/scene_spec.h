@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/view.h"
+#include "sim/model_draw.h"
 #include "sim/params.h"
 
 namespace partsim {
@@ -47,6 +48,17 @@ struct SpringSpec {  // [[spring]]
   std::size_t a = 0, b = 0;
   double ks = 100.0, kd = 0.5;
   double rest = -1.0;  // < 0: the initial distance
+  bool show = true;    // drawn when [render] springs = "lines"
+};
+
+// [render] springs, arrows and trail_particles (scene/draw_reader.cpp, sim/model_draw.h):
+// the model drawn. Off by default: nothing of it is built.
+struct ModelDrawSpec {
+  bool springs = false;  // springs = "lines"
+  SpringLineParams springLines;
+  bool arrows = false;  // arrows = "velocity" or "force"
+  ArrowParams arrowParams;
+  std::vector<std::size_t> trailParticles;  // sorted, no repeats; empty: every particle
 };
 
 // [[force]], [[field]], [[collider]]: `type` names a registry entry (scene_types.h), which
@@ -157,6 +169,7 @@ struct SceneSpec {
   Vec3d compareOffset{2.5, 0.0, 0.0};
   int trails = 0;           // [render] trails: frames of history per particle, 0 = none
   float trailWidth = 2.0f;  // [render] trail_width, pixels at 720 rows
+  ModelDrawSpec draw;       // [render] springs, arrows, trail_particles
   VideoSpec video;
   // effects
   std::vector<ParticleInit> particles;

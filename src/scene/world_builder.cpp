@@ -154,6 +154,38 @@ void addSelfCollision(World& world, const SceneSpec& spec, const std::vector<Clo
     world.selfCollision = std::make_unique<ClothSelfCollision>(world.particles, colliding);
 }
 
+// The [[spring]]s (and spring [[rope]]s) with their rest lengths resolved: a rest left out
+// is the initial distance. `shownOnly`: just those drawn ([[spring]] show).
+std::vector<SpringDef> springDefs(const ParticleSystem& ps, const SceneSpec& spec,
+                                  bool shownOnly = false) {
+  std::vector<SpringDef> defs;
+  for (const auto& s : spec.springs) {
+    if (shownOnly && !s.show) continue;
+    SpringDef d{s.a, s.b, s.ks, s.kd, s.rest};
+    if (s.rest < 0.0) {
+      double l2 = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const double dx = ps.x[3 * s.a + k] - ps.x[3 * s.b + k];
+        l2 += dx * dx;
+      }
+      d.rest = std::sqrt(l2);
+    }
+    defs.push_back(d);
+  }
+  return defs;
+}
+
+// [render] springs, arrows: the drawing objects of the model, only where the scene asks
+// (sim/model_draw.h). Called before anything moves the particles (the rest lengths).
+void addModelDraw(World& world, const SceneSpec& spec) {
+  if (spec.draw.springs) {
+    std::vector<SpringDef> shown = springDefs(world.particles, spec, true);
+    if (!shown.empty())
+      world.springLines = std::make_unique<SpringLines>(std::move(shown), spec.draw.springLines);
+  }
+  if (spec.draw.arrows) world.arrows = std::make_unique<ParticleArrows>(spec.draw.arrowParams);
+}
+
 // The [[force]] objects (registry), the [[spring]]s, then the cloths' springs. Returns the
 // largest |g| of the gravity forces.
 double addForces(ParticleSystem& ps, const SceneSpec& spec, std::vector<ClothBuild>& cloths) {
@@ -162,22 +194,7 @@ double addForces(ParticleSystem& ps, const SceneSpec& spec, std::vector<ClothBui
     forces.stream = kForceStream + i;
     typeNamed(forceTypes(), spec.forces[i].type, "[[force]]").build(spec.forces[i], forces);
   }
-  if (!spec.springs.empty()) {
-    std::vector<SpringDef> defs;
-    for (const auto& s : spec.springs) {
-      SpringDef d{s.a, s.b, s.ks, s.kd, s.rest};
-      if (s.rest < 0.0) {
-        double l2 = 0.0;
-        for (int k = 0; k < 3; ++k) {
-          const double dx = ps.x[3 * s.a + k] - ps.x[3 * s.b + k];
-          l2 += dx * dx;
-        }
-        d.rest = std::sqrt(l2);
-      }
-      defs.push_back(d);
-    }
-    ps.addForce(std::make_unique<DampedSprings>(std::move(defs)));
-  }
+  if (!spec.springs.empty()) ps.addForce(std::make_unique<DampedSprings>(springDefs(ps, spec)));
   // One force object per spring kind per cloth: "cloth structural springs x4032".
   for (std::size_t i = 0; i < cloths.size(); ++i) {
     const std::string label =
@@ -202,7 +219,7 @@ void setUpStepping(World& world, const SceneSpec& spec, double gravity) {
   io.cgPreconditioner = spec.cgPreconditioner;
   io.cgWarmStart = spec.cgWarmStart;
   if (spec.trails > 0) {
-    world.trails = std::make_unique<TrailHistory>(spec.trails);
+    world.trails = std::make_unique<TrailHistory>(spec.trails, spec.draw.trailParticles);
     world.trailWidth = spec.trailWidth;
   }
   world.integrator = makeIntegrator(spec.integrator, io);
@@ -235,6 +252,7 @@ std::unique_ptr<World> buildWorld(const SceneSpec& spec, const StopFlag* stop) {
   std::vector<ClothBuild> cloths = addParticles(*world, spec, stop);
   addSelfCollision(*world, spec, cloths);
   pollStop(stop);
+  addModelDraw(*world, spec);
   const double gravity = addForces(world->particles, spec, cloths);
   std::vector<ContactParams> surfaces;  // per built collider, its [[collider]]'s keys
   for (const auto& c : spec.colliders) {

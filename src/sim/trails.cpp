@@ -8,8 +8,7 @@ void TrailHistory::record(const ParticleSystem& ps) {
   ++stamp_;
   const std::size_t n = ps.count();
   std::size_t recorded = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (isHidden(i)) continue;
+  forEachTraced(n, [&](std::size_t i) {
     ++recorded;
     Ring& r = rings_[ps.id[i]];
     if (r.xyz.empty()) r.xyz.resize(static_cast<std::size_t>(length_) * 3);
@@ -18,7 +17,7 @@ void TrailHistory::record(const ParticleSystem& ps) {
     r.next = (r.next + 1) % length_;
     if (r.size < length_) ++r.size;
     r.stamp = stamp_;
-  }
+  });
   if (rings_.size() > recorded)  // some particles died: drop their rings
     std::erase_if(rings_, [&](const auto& kv) { return kv.second.stamp != stamp_; });
 }
@@ -29,10 +28,9 @@ void TrailHistory::fill(const ParticleSystem& ps, const std::vector<float>& colo
   out.colors.clear();
   out.offsets.assign(1, 0);
   const std::size_t n = ps.count();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (isHidden(i)) continue;
+  forEachTraced(n, [&](std::size_t i) {
     const auto it = rings_.find(ps.id[i]);
-    if (it == rings_.end() || it->second.size < 2) continue;
+    if (it == rings_.end() || it->second.size < 2) return;
     const Ring& r = it->second;
     const int first = (r.next - r.size + length_) % length_;
     for (int j = 0; j < r.size; ++j) {
@@ -43,7 +41,7 @@ void TrailHistory::fill(const ParticleSystem& ps, const std::vector<float>& colo
                         colors.begin() + static_cast<std::ptrdiff_t>(3 * i + 3));
     }
     out.offsets.push_back(static_cast<std::uint32_t>(out.points.size() / 3));
-  }
+  });
 }
 
 }  // namespace partsim

@@ -349,6 +349,14 @@ void World::fillFrame(Frame& frame) {
     frame.trails.back().width = trailWidth;
   }
   if (showConstraints && particles.constraints()) exportConstraints(frame);
+  if (springLines) {
+    frame.trails.emplace_back();
+    springLines->fill(ps, frame.trails.back());
+  }
+  if (arrows)
+    arrows->fill(particles, frame.arrows);
+  else
+    frame.arrows.clear();
   frame.spheres.assign(shownSpheres.begin(), shownSpheres.end());
   frame.boxes.assign(shownBoxes.begin(), shownBoxes.end());
   frame.planes.assign(shownPlanes.begin(), shownPlanes.end());

@@ -17,6 +17,7 @@
 #include "sim/collider.h"
 #include "sim/emitter.h"
 #include "sim/flow_system.h"
+#include "sim/model_draw.h"
 #include "sim/particle_contacts.h"
 #include "sim/particle_system.h"
 #include "sim/trails.h"
@@ -56,6 +57,9 @@ class World {
   // their own (only in scenes with constraints; [constraints] show).
   bool showConstraints = true;
   float trailWidth = 2.0f;
+  // The model drawn ([render] springs, arrows; sim/model_draw.h): null unless the scene asks.
+  std::unique_ptr<SpringLines> springLines;
+  std::unique_ptr<ParticleArrows> arrows;
   std::unique_ptr<Integrator> integrator;
   // Set when the scene declares [collisions] particles = true: every particle is a solid
   // sphere of its radius, and this stage replaces the colliders' point collisions and
@@ -86,8 +90,8 @@ class World {
   // over x and v, called once per output frame.
   void checkStable() const;
 
-  // Exports this moment's particles (and mesh, trail layers) for drawing; records the
-  // trail history when the scene has trails.
+  // Exports this moment's particles (and mesh, trail, spring and arrow layers) for drawing;
+  // records the trail history when the scene has trails.
   void fillFrame(Frame& frame);
   std::array<float, 3> particleColor(std::size_t i) const;  // its colour map applied
   std::vector<EffectTiming> effectTimings() const;
