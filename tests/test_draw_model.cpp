@@ -229,6 +229,21 @@ TEST(Arrows, ForceArrowsShowTheForceAtTheFramesStateAndLeaveTheRunUnchanged) {
   EXPECT_EQ(f.positions, g.positions);
 }
 
+TEST(Arrows, EachCompareLaneDrawsItsOwnArrowsShiftedWithTheLane) {
+  const std::string text =
+      sceneText("arrows = \"velocity\"\narrow_particles = [0]",
+                particle("[0.0, 0.0, 0.0]", "velocity = [0.0, 1.0, 0.0]") +
+                    "[compare]\nintegrators = [\"euler\", \"rk4\"]\noffset = [1.0, 0.0, 0.0]\n");
+  const SceneSpec spec = parseSceneText(text, "lanes.toml");
+  auto lanes = buildLanes(spec);
+  Frame f, scratch;
+  fillLanesFrame(spec, lanes, f, scratch);
+  ASSERT_EQ(f.arrows.size(), 2u);
+  EXPECT_EQ(f.arrows[0].tail[0], -0.5f);
+  EXPECT_EQ(f.arrows[1].tail[0], 0.5f);
+  for (const ArrowDraw& a : f.arrows) EXPECT_FLOAT_EQ(a.tip[1], 0.1f);  // default scale 0.1
+}
+
 // ---- selective trails ---------------------------------------------------------------------
 
 TEST(SelectiveTrails, OnlyTheChosenParticlesPathIsDrawnAndRemembered) {
