@@ -349,6 +349,58 @@ TEST(DrawModelCache, ArrowsAndSpringLinesRoundTripBitForBit) {
   EXPECT_FALSE(back.trails[0].fade);
 }
 
+// `render --from-cache` draws the cached arrows, spring lines and selective trails: the same
+// pixels as rendering the scene directly.
+TEST(DrawModelCache, RenderFromCacheDrawsTheSamePicture) {
+  const fs::path dir = testutil::freshDir("draw_model_cache");
+  const std::string scene = testutil::writeFile(
+      dir / "s.toml",
+      sceneText("springs = \"lines\"\nspring_color = \"strain\"\narrows = \"velocity\"\n"
+                "arrow_particles = [1]\ntrails = 10\ntrail_particles = [1]",
+                particle("[-0.5, 0.0, 0.0]", "pinned = true") +
+                    particle("[0.3, 0.0, 0.0]", "velocity = [0.0, 1.0, 0.0]") +
+                    "[[spring]]\na = 0\nb = 1\nks = 5\n"));
+  const std::string flags = " --duration 0.3 --no-video --quiet ";
+  ASSERT_EQ(testutil::run("render " + scene + flags + "-o " + (dir / "direct").string()).status, 0);
+  ASSERT_EQ(
+      testutil::run("simulate " + scene + " --duration 0.3 --quiet --cache " + (dir / "c").string())
+          .status,
+      0);
+  ASSERT_EQ(testutil::run("render " + scene + flags + "--from-cache " + (dir / "c").string() +
+                          " -o " + (dir / "cached").string())
+                .status,
+            0);
+  const Image a = readPng((dir / "direct" / "frame_00009.png").string());
+  const Image b = readPng((dir / "cached" / "frame_00009.png").string());
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a.rgba, b.rgba);
+}
+
+// `check` estimates the trail memory of the chosen particles only: 1 of 10 is a tenth.
+TEST(SelectiveTrails, CheckEstimatesTheHistoryOfTheChosenParticlesOnly) {
+  const fs::path dir = testutil::freshDir("draw_model_memory");
+  std::string body;
+  for (int i = 0; i < 10; ++i) {
+    std::string at = "[0.0, 0.0, 0.0]";
+    at[1] = static_cast<char>('0' + i);  // x = 0 ... 9 m
+    body += particle(at);
+  }
+  const auto trailBytes = [&](const std::string& render) {
+    const std::string scene = testutil::writeFile(dir / "m.toml", sceneText(render, body));
+    const testutil::CliResult r = testutil::run("check " + scene);
+    EXPECT_EQ(r.status, 0) << r.out;
+    const std::size_t at = r.out.find("trails ");
+    if (at == std::string::npos) return -1.0;
+    const double value = std::stod(r.out.substr(at + 7));
+    const std::string unit = r.out.substr(r.out.find(' ', at + 7) + 1, 2);
+    return value * (unit == "KB" ? 1e3 : unit == "MB" ? 1e6 : 1.0);
+  };
+  const double all = trailBytes("trails = 100"),
+               one = trailBytes("trails = 100\ntrail_particles = [4]");
+  ASSERT_GT(all, 0.0);
+  EXPECT_NEAR(one, all / 10.0, all * 1e-3);
+}
+
 // ---- golden images ------------------------------------------------------------------------
 
 namespace {
