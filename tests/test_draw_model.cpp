@@ -272,6 +272,22 @@ TEST(SelectiveTrails, OnlyTheChosenParticlesPathIsDrawnAndRemembered) {
   EXPECT_EQ(all->trails->ringCount(), 2u);
 }
 
+TEST(SelectiveTrails, ParticleAndRopeTrailKeysChooseTheirParticles) {
+  const std::string body =
+      particle("[0, 0, 0]") + particle("[1, 0, 0]", "trail = true") +
+      "[[rope]]\nstart = [0, 1, 0]\nend = [1, 1, 0]\ncount = 4\ntrail = \"end\"\n" +
+      "[[rope]]\nstart = [0, 2, 0]\nend = [1, 2, 0]\ncount = 2\ntrail = \"all\"\n" +
+      "[[rope]]\nstart = [0, 3, 0]\nend = [1, 3, 0]\ncount = 2\ntrail = \"none\"\n";
+  // particles: 0, 1, rope 2-5 (end 5), rope 6-7, rope 8-9; with trail_particles = [9, 0].
+  const SceneSpec spec =
+      parseSceneText(sceneText("trails = 4\ntrail_particles = [9, 0]", body), "e.toml");
+  EXPECT_EQ(spec.draw.trailParticles, (std::vector<std::size_t>{0, 1, 5, 6, 7, 9}));
+  EXPECT_CONTAINS(errorOf(sceneText("", particle("[0, 0, 0]", "trail = true"))),
+                  "[[particle]] trail: has no effect without [render] trails = N");
+  EXPECT_CONTAINS(errorOf(sceneText("trails = 4", "[[rope]]\ntrail = \"middle\"\n")),
+                  "[[rope]] trail: expected one of");
+}
+
 TEST(SelectiveTrails, RepeatedIndicesCountOnce) {
   const std::string body = particle("[0, 0, 0]") + particle("[1, 0, 0]");
   const SceneSpec one =

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "scene/draw_reader.h"
 #include "scene/table_reader.h"
 
 namespace partsim {
@@ -115,6 +116,7 @@ void readRope(TableReader& r, SceneSpec& s) {
   if (pinStart && pinEnd && count == 2 && link == "rod")
     r.failTable("a rope of 2 particles pinned at both ends has nothing left to move");
   const std::size_t first = s.particles.size();
+  readEntityTrail(r, s, first, count, true);
   for (std::size_t k = 0; k < count; ++k) {
     const double t = static_cast<double>(k) / static_cast<double>(count - 1);
     for (int c = 0; c < 3; ++c)

@@ -103,7 +103,27 @@ void readModelDraw(TableReader& r, SceneSpec& s) {
   requireWith(r, "trail_particles", s.trails > 0, "trails = N (the trail length in frames)");
 }
 
-void checkModelDraw(const toml::table& root, const std::string& path, const SceneSpec& s) {
+void readEntityTrail(TableReader& r, SceneSpec& s, std::size_t first, std::size_t count,
+                     bool rope) {
+  if (!r.has("trail")) return;
+  std::size_t from = first, to = first;  // the chosen particles: [from, to)
+  if (rope) {
+    const std::string which = r.string("trail", "none", {"none", "end", "all"});
+    if (which == "end") from = first + count - 1;
+    if (which != "none") to = first + count;
+  } else if (r.boolean("trail", false)) {
+    to = first + count;
+  }
+  if (s.trails == 0 && to > from)
+    r.fail(r.node("trail")->source(), "trail",
+           "has no effect without [render] trails = N (the trail length in frames)");
+  for (std::size_t i = from; i < to; ++i) s.draw.trailParticles.push_back(i);
+}
+
+void checkModelDraw(const toml::table& root, const std::string& path, SceneSpec& s) {
+  std::vector<std::size_t>& chosen = s.draw.trailParticles;
+  std::sort(chosen.begin(), chosen.end());
+  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
   const toml::node* render = root.get("render");
   if (!render || !render->is_table()) return;
   TableReader r(*render->as_table(), path, "[render]");

@@ -245,6 +245,7 @@ void readParticle(TableReader& r, SceneSpec& s) {
   const auto c = r.color("color", {1.0f, 0.6f, 0.2f});
   std::copy(c.begin(), c.end(), p.color);
   p.pinned = r.boolean("pinned", false);
+  readEntityTrail(r, s, s.particles.size(), 1, false);
   s.particles.push_back(p);
 }
 
