@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/view.h"
+#include "scene/overlay_spec.h"
 #include "sim/model_draw.h"
 #include "sim/params.h"
 
@@ -171,6 +172,10 @@ struct SceneSpec {
   float trailWidth = 2.0f;  // [render] trail_width, pixels at 720 rows
   ModelDrawSpec draw;       // [render] springs, arrows, trail_particles
   VideoSpec video;
+  // [overlay] with the command-line flags applied (scene/overlay_spec.h); the flags as given,
+  // for the frame cache's manifest
+  OverlaySpec overlay;
+  OverlayFlags overlayFlags;
   // effects
   std::vector<ParticleInit> particles;
   std::vector<BlockSpec> blocks;
