@@ -19,6 +19,9 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_scene.cpp)
     target_include_directories(${name} SYSTEM PRIVATE ${PARTSIM_TOML_INCLUDE})
   endif()
+  if(name STREQUAL "test_overlay")  # the overlay's layout is the executable's (src/app/)
+    target_sources(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src/app/overlay.cpp)
+  endif()
   # Tests that drive the whole binary (render, gallery, folder diffs, shards) are end-to-end ("e2e");
   # tests named test_stability_* are the stability suite (hard cases: stiff springs, large
   # steps, fast particles, resting contact; label "stability"); the rest are unit tests,
@@ -69,3 +72,7 @@ target_sources(test_diff_ci PRIVATE ${PROJECT_SOURCE_DIR}/src/app/diff_report.cp
 # test_check_warnings.cpp tests `check`'s warnings (src/app/check_warnings.cpp).
 target_sources(test_check_warnings PRIVATE ${PROJECT_SOURCE_DIR}/src/app/check_warnings.cpp
                                            ${PROJECT_SOURCE_DIR}/src/app/memory_estimate.cpp)
+# test_study_plot.cpp draws work-precision plots and checks their pixels
+# (src/app/study_plot.cpp, src/app/timing_stats.cpp).
+target_sources(test_study_plot PRIVATE ${PROJECT_SOURCE_DIR}/src/app/study_plot.cpp
+                                       ${PROJECT_SOURCE_DIR}/src/app/timing_stats.cpp)

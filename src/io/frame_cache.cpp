@@ -364,6 +364,13 @@ void encodeFrame(const Frame& f, const TraceRows& r, std::uint64_t key, std::str
     w.fixed(p.color);
     w.scalar<float>(p.opacity);
   }
+  w.scalar<std::uint32_t>(static_cast<std::uint32_t>(f.arrows.size()));
+  for (const ArrowDraw& a : f.arrows) {
+    w.fixed(a.tail);
+    w.fixed(a.tip);
+    w.fixed(a.color);
+    w.scalar<float>(a.width);
+  }
   w.scalar<double>(r.t);
   w.array(r.ids);
   w.array(r.x);
@@ -463,6 +470,13 @@ void decodeFrame(const std::string& bytes, const std::string& name, Frame& f, Tr
     in.fixed(p.color);
     p.opacity = in.scalar<float>();
   }
+  f.arrows.resize(in.count(10 * 4));
+  for (ArrowDraw& a : f.arrows) {
+    in.fixed(a.tail);
+    in.fixed(a.tip);
+    in.fixed(a.color);
+    a.width = in.scalar<float>();
+  }
   r.t = in.scalar<double>();
   in.array(r.ids);
   in.array(r.x);
@@ -499,9 +513,10 @@ std::string manifestText(const CacheManifest& m) {
     << "video_crf " << m.videoCrf << '\n'
     << "video_preset " << m.videoPreset << '\n'
     << "video_chroma " << (m.videoChroma444 ? "444" : "420") << '\n'
-    << "video_max_size " << m.videoMaxBytes << '\n'
-    << "key " << hex64(m.key) << '\n'
-    << "bytes " << m.bytes << '\n';
+    << "video_max_size " << m.videoMaxBytes << '\n';
+  for (const auto& [flag, value] : m.overlayFlags)
+    s << "overlay_flag " << flag << (value.empty() ? "" : " ") << value << '\n';
+  s << "key " << hex64(m.key) << '\n' << "bytes " << m.bytes << '\n';
   std::string text = s.str();
   char c[32];
   std::snprintf(c, sizeof c, "crc32 %08x\n", crc(text.data(), text.size()));
@@ -569,7 +584,11 @@ CacheManifest parseManifest(const std::string& text, const std::string& name) {
       m.videoChroma444 = v == "444";
     else if (k == "video_max_size")
       m.videoMaxBytes = std::strtoull(v.c_str(), nullptr, 10);
-    else if (k == "key")
+    else if (k == "overlay_flag") {
+      const auto space = v.find(' ');
+      m.overlayFlags.emplace_back(v.substr(0, space),
+                                  space == std::string::npos ? "" : v.substr(space + 1));
+    } else if (k == "key")
       m.key = std::strtoull(v.c_str(), nullptr, 16);
     else if (k == "bytes")
       m.bytes = std::strtoull(v.c_str(), nullptr, 10);

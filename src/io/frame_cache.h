@@ -26,6 +26,8 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/frame.h"
 #include "core/frame_state.h"
@@ -34,7 +36,8 @@ namespace partsim {
 
 // 2: the frame's shown boxes and planes (Frame::boxes, Frame::planes) after its spheres.
 // 3: each trail layer's `fade` flag after its width (constraint lines are opaque).
-inline constexpr int kFrameCacheFormat = 3;
+// 4: the frame's arrows (Frame::arrows: tail, tip, colour, width) after its planes.
+inline constexpr int kFrameCacheFormat = 4;
 
 struct CacheManifest {
   int format = kFrameCacheFormat;
@@ -59,8 +62,12 @@ struct CacheManifest {
   std::string videoPreset;          // -1 and "" in a manifest that does not record them
   bool videoChroma444 = false;      // [video] chroma = "444"
   std::uint64_t videoMaxBytes = 0;  // [video] max_size (0: none)
-  std::uint64_t key = 0;            // hash of everything above that the simulation depends on
-  std::uint64_t bytes = 0;          // total size of the frame files (informational)
+  // The overlay flags given to simulate (scene/overlay_spec.h), as (flag, value) pairs: one
+  // "overlay_flag --title TEXT" line each; render --from-cache draws them unless it is given
+  // overlay flags of its own. Not in the key: the overlay is drawn on the finished pictures.
+  std::vector<std::pair<std::string, std::string>> overlayFlags;
+  std::uint64_t key = 0;    // hash of everything above that the simulation depends on
+  std::uint64_t bytes = 0;  // total size of the frame files (informational)
 };
 
 // FNV-1a, 64-bit (continue a hash by passing the previous value as `h`).

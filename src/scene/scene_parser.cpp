@@ -15,6 +15,8 @@
 #include "core/byte_size.h"
 #include "core/error.h"
 #include "scene/constraint_reader.h"
+#include "scene/draw_reader.h"
+#include "scene/overlay_reader.h"
 #include "scene/scene_spec.h"
 #include "scene/scene_types.h"
 #include "scene/table_reader.h"
@@ -50,9 +52,9 @@ void readCompare(TableReader& r, SceneSpec& s) {
 }
 
 const std::vector<std::string> kTopLevel = {
-    "compare",  "scene",     "solver",     "camera",     "render",      "video",
-    "particle", "particles", "spring",     "force",      "collider",    "emitter",
-    "field",    "cloth",     "collisions", "constraint", "constraints", "rope"};
+    "compare",    "scene",      "solver",      "camera",   "render",  "video", "particle",
+    "particles",  "spring",     "force",       "collider", "emitter", "field", "cloth",
+    "collisions", "constraint", "constraints", "rope",     "overlay"};
 
 // The table (or array of tables) named `key`, with its kind checked.
 const toml::table* subTable(TableReader& top, const std::string& key) {
@@ -221,6 +223,7 @@ void readRender(TableReader& r, SceneSpec& s) {
       static_cast<int>(r.integer("trails", 0, 0, 1000, "a trail length in frames, 0 to 1000"));
   s.trailWidth = static_cast<float>(
       r.real("trail_width", s.trailWidth, 0.0, 64.0, "a width in pixels (at 720 rows), > 0", true));
+  readModelDraw(r, s);
   const auto l = r.direction("light_dir", {rs.lightDir[0], rs.lightDir[1], rs.lightDir[2]});
   rs.lightDir = {static_cast<float>(l[0]), static_cast<float>(l[1]), static_cast<float>(l[2])};
 }
@@ -252,6 +255,7 @@ void readParticle(TableReader& r, SceneSpec& s) {
   const auto c = r.color("color", {1.0f, 0.6f, 0.2f});
   std::copy(c.begin(), c.end(), p.color);
   p.pinned = r.boolean("pinned", false);
+  readEntityTrail(r, s, s.particles.size(), 1, false);
   s.particles.push_back(p);
 }
 
@@ -334,6 +338,7 @@ void readSpring(TableReader& r, SceneSpec& s, std::size_t particleCount) {
   sp.ks = r.real("ks", sp.ks, 0.0, 1e12, "a stiffness in N/m, >= 0");
   sp.kd = r.real("kd", sp.kd, 0.0, 1e12, "a damping in N·s/m, >= 0");
   sp.rest = r.real("rest", -1.0, 0.0, 1e6, "a rest length in metres, >= 0");
+  sp.show = r.boolean("show", sp.show);
   s.springs.push_back(sp);
 }
 
@@ -641,6 +646,7 @@ void readTables(TableReader& top, const std::string& path, SceneSpec& s) {
   each(subTable(top, "render"), "[render]", [&](TableReader& r) { readRender(r, s); });
   each(subTable(top, "video"), "[video]", [&](TableReader& r) { readVideo(r, s); });
   each(subTable(top, "compare"), "[compare]", [&](TableReader& r) { readCompare(r, s); });
+  each(subTable(top, "overlay"), "[overlay]", [&](TableReader& r) { readOverlay(r, s); });
   for (const auto* t : tableArray(top, "particle"))
     each(t, "[[particle]]", [&](TableReader& r) { readParticle(r, s); });
   for (const auto* t : tableArray(top, "particles"))
@@ -738,6 +744,7 @@ SceneSpec parseSceneText(const std::string& text, const std::string& path) {
   checkFlowScene(root, path, s);
   checkCompareOnFlow(root, path, s);
   checkConstraintIntegrators(root, path, s);
+  checkModelDraw(root, path, s);
   checkTopLevel(root, top);
   checkParticleLimit(s, path);
   return s;
