@@ -166,8 +166,11 @@ void RunOutputs::submit(const Frame& frame, int index) {
 
 void RunOutputs::submitAveraged(const std::vector<Frame>& subFrames, const Frame& frame,
                                 int index) {
-  inFlight_->submitAveraged(subFrames, frame, index, [this](const Frame& f) {
-    if (movingCamera_) renderer_->setCamera(cameraFor(*movingCamera_, f));
+  inFlight_->submitAveraged(subFrames, frame, index, [this, &frame, index](const Frame& f) {
+    if (!movingCamera_) return;
+    const CameraSpec camera = cameraFor(*movingCamera_, f);
+    renderer_->setCamera(camera);
+    if (overlay_ && &f == &frame) overlay_->noteCamera(index, camera);  // the frame's own view
   });
 }
 
