@@ -36,7 +36,7 @@ target_include_directories(fuzz_scene SYSTEM PRIVATE ${PARTSIM_TOML_INCLUDE})
 # PARTSIM_FUZZING: a failed toml++ internal check aborts (a finding) instead of throwing.
 target_compile_definitions(fuzz_scene PRIVATE PARTSIM_FUZZING)
 set(PARTSIM_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
-    -fno-omit-frame-pointer -g -O1 -ffp-contract=off)
+    -fno-omit-frame-pointer -gline-tables-only -O1 -ffp-contract=off)
 target_compile_options(fuzz_scene PRIVATE ${PARTSIM_FUZZ_FLAGS})
 target_link_options(fuzz_scene PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(fuzz_scene PRIVATE Eigen3::Eigen Threads::Threads)
