@@ -214,9 +214,12 @@ TEST(FrameCacheCli, CacheHoldsTheSimulatedFramesBitForBit) {
     EXPECT_EQ(reader.manifest().scene, spec.name);
     Frame want, scratch, got;
     TraceRows wantRows, gotRows;
-    for (int k = 0; k < spec.frameCount(); ++k) {
-      if (k > 0) lanes.front()->advanceTo(static_cast<double>(k) / spec.fps);
+    // From the first frame of a [scene] preroll (the fountain's), simulated but not cached.
+    const int first = -spec.prerollFrames();
+    for (int k = first; k < spec.frameCount(); ++k) {
+      if (k > first) lanes.front()->advanceTo(spec.frameTime(k));
       fillLanesFrame(spec, lanes, want, scratch);
+      if (k < 0) continue;
       want.index = k;
       const ParticleSystem& ps = lanes.front()->particles;
       wantRows.t = ps.t;

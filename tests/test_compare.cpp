@@ -142,12 +142,6 @@ rest = 0.3
 type = "gravity"
 )";
 
-std::string frameName(int k) {
-  char name[32];
-  std::snprintf(name, sizeof name, "frame_%05d.png", k);
-  return name;
-}
-
 Image frameAt(const fs::path& dir, int k) { return readPng((dir / frameName(k)).string()); }
 
 int countFrames(const fs::path& dir) {

@@ -139,6 +139,13 @@ TEST(Gallery, PageHasEverySceneWithTitleDescriptionVideoSheetAndSummary) {
     EXPECT_EQ(info.frames, 11);  // round(0.5 × 20) + 1
   }
 
+  // The posters: the middle frame (frame 5 of 0..10), where the scene is under way, not
+  // frame 0, its set-up; each is a frame that was written.
+  const auto posters = between(html, " poster=\"", "\"");
+  ASSERT_EQ(posters, (std::vector<std::string>{"alpha/frame_00005.png", "beta/frame_00005.png"}))
+      << html;
+  for (const auto& p : posters) EXPECT_TRUE(fs::exists(out / p)) << p;
+
   // The sheets: 4x3 cells at the frame width (11 frames: 3 rows), labelled.
   const auto imgs = between(html, "<img src=\"", "\"");
   ASSERT_EQ(imgs, (std::vector<std::string>{"alpha/sheet.png", "beta/sheet.png"}));

@@ -5,6 +5,10 @@
 // pixel-identical across processes and thread counts, tested below — and is proven tight by
 // mutation: moving one particle by ~3 pixels, changing the colours or dropping a pass fails it.
 //
+// Scenes with a keyframed camera ([[camera.key]]) whose frame 45 lies between two keys are
+// the golden of the interpolated camera: moving a key, or replacing the curve between the keys
+// by a straight line or by the previous key's still camera, fails them (GoldenCamera below).
+//
 // Re-bless after an intended change:  PARTSIM_BLESS=1 ctest --test-dir build -R Golden
 // On failure the actual and diff images are written next to the test's scratch folder and
 // the message names them.
@@ -12,10 +16,12 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <vector>
 
 #include "io/image_diff.h"
 #include "io/png.h"
+#include "render/camera.h"
 #include "render/renderer.h"
 #include "scene/overrides.h"
 #include "scene/world_builder.h"
@@ -58,16 +64,23 @@ Image renderWithCli(const std::string& name, const fs::path& dir, const std::str
   return readPng((dir / "frame_00045.png").string());
 }
 
-// The same frame rendered in this process, with a hook to mutate it before drawing.
-Image renderInProcess(const SceneSpec& spec, const std::function<void(Frame&)>& mutate = {}) {
+// The same frame rendered in this process, with a hook to mutate it before drawing, and the
+// camera the pipeline gives it (a moving one at the frame's time) unless `still` replaces it.
+Image renderInProcess(const SceneSpec& spec, const std::function<void(Frame&)>& mutate = {},
+                      const std::optional<CameraSpec>& still = std::nullopt) {
   auto lanes = buildLanes(spec);
   Frame frame, scratch;
-  for (int k = 0; k <= kFrame; ++k) {  // every frame, as the pipeline does (trail history)
-    for (auto& w : lanes) w->advanceTo(static_cast<double>(k) / spec.fps);
+  // Every frame, as the pipeline does (trail history), from the first of a [scene] preroll.
+  for (int k = -spec.prerollFrames(); k <= kFrame; ++k) {
+    for (auto& w : lanes) w->advanceTo(spec.frameTime(k));
     fillLanesFrame(spec, lanes, frame, scratch);
   }
   if (mutate) mutate(frame);
   Renderer renderer(spec.render, spec.camera);
+  if (still)
+    renderer.setCamera(*still);
+  else if (spec.camera.moves())
+    renderer.setCamera(cameraFor(spec.camera, frame));
   renderer.render(frame);
   Image img;
   renderer.readback(img);
@@ -153,7 +166,7 @@ TEST_P(GoldenMutation, ToleranceCatchesAMovedParticleAChangedColourAndAMissingPa
 
   // One particle moved by about 3 pixels (sideways on screen, at its depth).
   const Image moved =
-      renderInProcess(spec, [&](Frame& f) { moveOneParticle(f, spec.camera, 192); });
+      renderInProcess(spec, [&](Frame& f) { moveOneParticle(f, cameraFor(spec.camera, f), 192); });
   EXPECT_FALSE(withinTolerance(want, moved)) << name << ": a particle moved 3 px went unnoticed";
 
   // A changed colour: every particle and mesh a little redder (+0.1).
@@ -222,3 +235,86 @@ TEST(Determinism, OverlappedPipelineAndPackInvertGiveTheSameFrames) {
     EXPECT_EQ(overlapped[k].rgba, flipped[k].rgba) << "frame " << k << ": pack_invert vs flip";
   }
 }
+
+// ---- a keyframed camera ----------------------------------------------------------------------
+
+namespace {
+
+// The keys i and i + 1 of a scene's camera that frame kFrame lies strictly between, if any.
+std::optional<std::size_t> keyBefore(const SceneSpec& spec) {
+  const double t = spec.frameTime(kFrame);
+  const auto& keys = spec.camera.keys;
+  for (std::size_t i = 0; i + 1 < keys.size(); ++i)
+    if (keys[i].t < t && t < keys[i + 1].t) return i;
+  return std::nullopt;
+}
+
+std::vector<std::string> keyframedScenes() {
+  std::vector<std::string> names;
+  for (const std::string& n : sceneNames())
+    if (keyBefore(smallSpec(n))) names.push_back(n);
+  return names;
+}
+
+// Keys i and i + 1 joined by a straight line at constant speed (what the Hermite curve is not).
+CameraSpec linearBetweenKeys(const SceneSpec& spec, std::size_t i) {
+  const CameraKey &a = spec.camera.keys[i], &b = spec.camera.keys[i + 1];
+  const float s = static_cast<float>((spec.frameTime(kFrame) - a.t) / (b.t - a.t));
+  CameraSpec c = spec.camera;
+  c.keys.clear();
+  for (int k = 0; k < 3; ++k) {
+    c.eye[k] = a.eye[k] + s * (b.eye[k] - a.eye[k]);
+    c.target[k] = a.target[k] + s * (b.target[k] - a.target[k]);
+  }
+  c.fovDeg = a.fovDeg + s * (b.fovDeg - a.fovDeg);
+  return c;
+}
+
+}  // namespace
+
+// At least one shipped scene keeps a golden of the interpolated camera.
+TEST(GoldenCamera, AShippedSceneHasItsGoldenFrameBetweenTwoCameraKeys) {
+  EXPECT_FALSE(keyframedScenes().empty());
+}
+
+class GoldenCamera : public ::testing::TestWithParam<std::string> {};
+
+// The golden frame is the camera on its curve between two keys: moving the key that weighs
+// most there by 10 cm sideways (eye and target), stopping at the previous key, or a straight
+// line between the keys each fails it. (At s = 1/2 between two end keys the eased curve is the
+// line's midpoint, so the line is only tried where the two differ by more than 2 cm.)
+TEST_P(GoldenCamera, AMovedKeyOrAnotherPathBetweenTheKeysFailsTheGolden) {
+  const std::string name = GetParam();
+  const fs::path golden = kGoldenDir / (name + ".png");
+  if (!fs::exists(golden)) GTEST_SKIP() << "no golden yet";
+  const Image want = readPng(golden.string());
+  const SceneSpec spec = smallSpec(name);
+  const std::size_t i = *keyBefore(spec);
+  ASSERT_TRUE(withinTolerance(want, renderInProcess(spec))) << "in-process render differs";
+
+  const double t = spec.frameTime(kFrame);
+  const auto& keys = spec.camera.keys;
+  const std::size_t heavier = t - keys[i].t < keys[i + 1].t - t ? i : i + 1;
+  SceneSpec moved = spec;
+  moved.camera.keys[heavier].eye[0] += 0.1f;
+  moved.camera.keys[heavier].target[0] += 0.1f;
+  EXPECT_FALSE(withinTolerance(want, renderInProcess(moved)))
+      << name << ": key " << heavier << " moved by 10 cm went unnoticed";
+
+  CameraSpec previous = spec.camera;
+  previous.keys.clear();
+  previous.eye = keys[i].eye, previous.target = keys[i].target, previous.fovDeg = keys[i].fovDeg;
+  EXPECT_FALSE(withinTolerance(want, renderInProcess(spec, {}, previous)))
+      << name << ": the camera held at key " << i << " went unnoticed";
+
+  const CameraSpec line = linearBetweenKeys(spec, i), curve = cameraAt(spec.camera, t);
+  double apart = 0.0;
+  for (int k = 0; k < 3; ++k)
+    apart = std::max(apart, std::abs(static_cast<double>(line.eye[k] - curve.eye[k])));
+  if (apart > 0.02) {
+    EXPECT_FALSE(withinTolerance(want, renderInProcess(spec, {}, line)))
+        << name << ": a straight path between the keys (" << apart << " m off) went unnoticed";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, GoldenCamera, ::testing::ValuesIn(keyframedScenes()), testName);

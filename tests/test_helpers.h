@@ -65,6 +65,13 @@ inline std::string scenePath(const std::string& name) {
   return (std::filesystem::path(PARTSIM_SOURCE_DIR) / "scenes" / (name + ".toml")).string();
 }
 
+// The name `render` gives frame k: frame_00042.png.
+inline std::string frameName(int k) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame_%05d.png", k);
+  return name;
+}
+
 inline std::string readFile(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});

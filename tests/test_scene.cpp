@@ -111,9 +111,10 @@ TEST(SceneParse, ShippedScenesAreValidAndNamedAfterTheirFile) {
     if (e.path().extension() != ".toml") continue;
     const SceneSpec s = parseScene(e.path().string());
     EXPECT_EQ(s.name, e.path().stem().string());
-    // Shipped scenes are 10 s at 30 fps (301 frames); a short one (stairs) at least 5 s.
+    // Shipped scenes are at most 10 s at 30 fps (301 frames); one that comes to rest ends soon
+    // after it does (README "Scenes"), but none is shorter than 3 s.
     EXPECT_EQ(s.fps, 30) << s.name;
-    EXPECT_GE(s.frameCount(), 151) << s.name;
+    EXPECT_GE(s.frameCount(), 91) << s.name;
     EXPECT_LE(s.frameCount(), 301) << s.name;
     EXPECT_EQ(s.render.width, 1280) << s.name;
     EXPECT_EQ(s.render.height, 720) << s.name;

@@ -90,15 +90,17 @@ TEST(RenderDelivery, CrfAndPresetFlagsOverrideTheScene) {
       2);
 }
 
-// The limit is 60 % of the unlimited MP4's size: the MP4 must shrink to fit, at a higher CRF,
-// decode with every frame, and still look like the frames (PSNR of the middle one).
+// The limit is 70 % of the unlimited MP4's size: the MP4 must shrink to fit, at a higher CRF,
+// decode with every frame, and still look like the frames (PSNR of the middle one above 30 dB;
+// the fountain's jet, up from frame 0 since its preroll, fills more of each frame than it did,
+// and at 60 % it falls to 29.9 dB).
 TEST(RenderDelivery, MaxSizeFitsTheMp4AtTheLowestCrfThatFits) {
   const fs::path d = freshDir("delivery_fit");
   const auto free =
       run("render " + scenePath("fountain") + kSmall + " -o " + (d / "free").string());
   ASSERT_EQ(free.status, 0) << free.out;
   const std::uint64_t unlimited = sizeOf(d / "free" / "fountain.mp4");
-  const std::uint64_t limit = unlimited * 6 / 10;
+  const std::uint64_t limit = unlimited * 7 / 10;
   const auto fit = run("render " + scenePath("fountain") + kSmall + " -o " + (d / "fit").string() +
                        " --max-size " + std::to_string(limit) + "B");
   ASSERT_EQ(fit.status, 0) << fit.out;

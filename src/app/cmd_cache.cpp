@@ -81,6 +81,7 @@ CacheManifest cacheManifestFor(const SceneSpec& spec) {
   m.integrator = spec.integrator;
   m.seed = spec.seed;
   m.frames = spec.frameCount();
+  m.prerollFrames = spec.prerollFrames();  // fixed by the scene file and fps, both in the key
   m.width = spec.render.width;
   m.height = spec.render.height;
   m.camera = cameraText(spec.camera);
@@ -124,6 +125,7 @@ void checkCacheMatches(const FrameCacheReader& cache, const SceneSpec& spec) {
   differs("--dt", num(have.dt), num(want.dt));
   differs("--integrator", have.integrator, want.integrator);
   differs("--seed", std::to_string(have.seed), std::to_string(want.seed));
+  differs("preroll_frames", std::to_string(have.prerollFrames), std::to_string(want.prerollFrames));
   if (have.key != want.key || have.frames != want.frames)
     throw InputError(where + "the cache key " + hex64(have.key) + " does not match this run's " +
                      hex64(want.key) + redo);

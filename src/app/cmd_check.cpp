@@ -34,7 +34,11 @@ int cmdCheck(const std::string& scenePath, const Overrides& o, bool force) {
   const double frameStep = 1.0 / s.fps;
   const double steps = std::ceil(frameStep / s.dt - 1e-9);
   std::printf("%s: valid scene \"%s\"\n", scenePath.c_str(), s.name.c_str());
-  std::printf("  time       %g s at %d fps = %d frames\n", s.duration, s.fps, s.frameCount());
+  std::printf("  time       %g s at %d fps = %d frames", s.duration, s.fps, s.frameCount());
+  if (s.prerollFrames() > 0)
+    std::printf(", after a preroll of %d frames (frame 0 at t = %g s)", s.prerollFrames(),
+                s.frameTime(0));
+  std::printf("\n");
   std::printf("  solver     %s, dt %g s (%g steps of %.6g s per frame)\n", s.integrator.c_str(),
               s.dt, steps, frameStep / steps);
   if (s.integrator == "implicit-euler")

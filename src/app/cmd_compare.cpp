@@ -409,12 +409,17 @@ void CompareRun::buildReference() {
 
 // ---- advance: simulate and measure ----
 
+// Frame k's time as `render` computes it (SceneSpec::frameTime); frame 0 after a [scene]
+// preroll of m frames is reached as render reaches it, through frames -m .. 0 one by one.
 void CompareRun::advance(int k) {
-  const double target = static_cast<double>(k) / plan_.spec.fps;  // as `render` computes it
-  for (Tile& t : tiles_)
-    if (!t.stopped) advanceTile(t, k, target);  // k = 0: the guard on the initial state
-  if (ref_.alive) advanceReference(target);
-  measure(target);
+  const int from = k == 0 ? -plan_.spec.prerollFrames() : k;
+  for (int j = from; j <= k; ++j) {
+    const double target = plan_.spec.frameTime(j);
+    for (Tile& t : tiles_)
+      if (!t.stopped) advanceTile(t, k, target);  // j = from = 0 or -m: the initial state's guard
+    if (ref_.alive) advanceReference(target);
+  }
+  measure(plan_.spec.frameTime(k));
 }
 
 void CompareRun::advanceTile(Tile& t, int k, double target) {
@@ -519,7 +524,7 @@ void CompareRun::compose() {
 
 void CompareRun::write(int k) {
   Stopwatch sw;
-  const double time = static_cast<double>(k) / plan_.spec.fps;
+  const double time = plan_.spec.frameTime(k);
   for (const Tile& t : tiles_) csvRow(csv_, k, time, t);
   times_.compose += sw.seconds();
   sw.restart();

@@ -122,13 +122,18 @@ std::vector<int> sheetFrames(int frames) {
   return idx;
 }
 
+// The video's poster (what the page shows before it plays): the middle frame, where the
+// scene is under way; frame 0 is often its set-up (a jet not yet emitted, a cloth not yet
+// fallen).
+int posterFrame(int frames) { return (frames - 1) / 2; }
+
 void writeSceneSheet(const SceneSpec& spec, const fs::path& dir) {
   std::vector<Image> images;
   std::vector<std::string> labels;
   for (int k : sheetFrames(spec.frameCount())) {
     char name[32], label[64];
     std::snprintf(name, sizeof name, "frame_%05d.png", k);
-    std::snprintf(label, sizeof label, "frame %d  t=%.2f s", k, static_cast<double>(k) / spec.fps);
+    std::snprintf(label, sizeof label, "frame %d  t=%.2f s", k, spec.frameTime(k));
     images.push_back(readPng((dir / name).string()));
     labels.emplace_back(label);
   }
@@ -201,7 +206,9 @@ void fillRendered(Item& it, const SceneSpec& spec, const fs::path& dir, int rc,
   writeSceneSheet(spec, dir);
   it.section.ok = true;
   it.section.video = spec.name + "/" + spec.name + ".mp4";
-  it.section.poster = spec.name + "/frame_00000.png";
+  char poster[48];
+  std::snprintf(poster, sizeof poster, "/frame_%05d.png", posterFrame(spec.frameCount()));
+  it.section.poster = spec.name + poster;
   it.section.sheet = spec.name + "/sheet.png";
   it.section.width = spec.render.width;
   it.section.height = spec.render.height;

@@ -31,7 +31,7 @@ using Lanes = std::vector<std::unique_ptr<World>>;
 class SimulatedRun final : public FrameStages {
  public:
   SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int last);
-  void advance(int k) override;  // every lane to t = k/fps, the blow-up guard
+  void advance(int k) override;  // every lane to spec.frameTime(k), the blow-up guard
   void draw(int k) override;     // the Frame (trails need every frame), frame k in flight
   void write(int k) override;    // trace rows, frame cache
   void finish();                 // drain and publish the outputs
@@ -39,6 +39,7 @@ class SimulatedRun final : public FrameStages {
 
  private:
   void advanceLanes(int k);
+  void preroll();  // [scene] preroll: the frames before frame 0, simulated and not output
   void printSimulateLine(std::FILE* out) const;
   void printLane(std::FILE* out, std::size_t lane) const;
 
@@ -71,8 +72,10 @@ SimulatedRun::SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int las
   }
 }
 
+// Frame k's time; after a preroll of m frames the steps are those of frame k + m of the same
+// scene without it (spec.frameTime), so the video is that run's frames from m on.
 void SimulatedRun::advanceLanes(int k) {
-  const double target = static_cast<double>(k) / spec_.fps;
+  const double target = spec_.frameTime(k);
   for (std::size_t lane = 0; lane < lanes_.size(); ++lane) {
     World& w = *lanes_[lane];
     if (opt_.substepOnInstability) {  // retried frames: see retries_ (summary)
@@ -85,8 +88,23 @@ void SimulatedRun::advanceLanes(int k) {
   }
 }
 
+// [scene] preroll of m frames: frames -m .. -1 are simulated as every frame is (the steps, the
+// guard, the Frame filled so that trails keep their history) but not drawn, traced or cached;
+// then the lanes go on to frame 0's time.
+void SimulatedRun::preroll() {
+  const int m = spec_.prerollFrames();
+  const bool fill = outputs_.rendering() || outputs_.cache();
+  for (int k = -m; k < 0; ++k) {
+    if (k > -m) advanceLanes(k);
+    for (auto& w : lanes_) w->checkStable();
+    if (fill) fillLanesFrame(spec_, lanes_, frame_, laneFrame_);
+  }
+  advanceLanes(0);
+}
+
 void SimulatedRun::advance(int k) {
   Stopwatch sw;
+  if (k == 0 && spec_.prerollFrames() > 0) preroll();  // ends at frame 0's time
   if (k > 0) advanceLanes(k);
   std::size_t alive = 0;
   for (auto& w : lanes_) {

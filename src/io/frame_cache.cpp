@@ -493,6 +493,7 @@ std::string manifestText(const CacheManifest& m) {
     << "integrator " << m.integrator << '\n'
     << "seed " << m.seed << '\n'
     << "frames " << m.frames << '\n'
+    << "preroll_frames " << m.prerollFrames << '\n'
     << "size " << m.width << 'x' << m.height << '\n'
     << "camera " << m.camera << '\n'
     << "video_crf " << m.videoCrf << '\n'
@@ -554,6 +555,8 @@ CacheManifest parseManifest(const std::string& text, const std::string& name) {
       m.seed = std::strtoull(v.c_str(), nullptr, 10);
     else if (k == "frames")
       m.frames = std::atoi(v.c_str());
+    else if (k == "preroll_frames")
+      m.prerollFrames = std::atoi(v.c_str());
     else if (k == "size")
       std::sscanf(v.c_str(), "%dx%d", &m.width, &m.height);
     else if (k == "camera")

@@ -47,6 +47,8 @@ struct CacheManifest {
   std::string integrator;
   std::uint64_t seed = 0;
   int frames = 0;
+  int prerollFrames = 0;            // [scene] preroll: frames simulated before frame 0 (0 in a
+                                    // manifest that does not record it)
   int width = 0, height = 0;        // the picture size given to simulate (scene or --size); frames
                                     // are drawn at it (the states do not depend on it)
   std::string camera;               // "eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=F" (for the reader: the

@@ -95,6 +95,10 @@ void readScene(TableReader& r, SceneSpec& s) {
     r.failTable("duration × fps gives " + std::to_string(frames) +
                 " frames (round(duration × fps) + 1), more than " +
                 std::to_string(SceneLimits::kMaxFrames) + " frames");
+  s.preroll = r.real("preroll", s.preroll, 0.0, 1e6, "a time in seconds, >= 0", false);
+  if (const long long frames = std::llround(s.preroll * s.fps); frames > SceneLimits::kMaxFrames)
+    r.failTable("preroll × fps gives " + std::to_string(frames) + " frames, more than " +
+                std::to_string(SceneLimits::kMaxFrames) + " frames");
 }
 
 void readSolver(TableReader& r, SceneSpec& s) {
@@ -707,6 +711,11 @@ void checkParticleLimit(const SceneSpec& s, const std::string& path) {
 long long frameCountFor(double duration, int fps) { return std::llround(duration * fps) + 1; }
 
 int SceneSpec::frameCount() const { return static_cast<int>(frameCountFor(duration, fps)); }
+
+int SceneSpec::prerollFrames() const { return static_cast<int>(std::llround(preroll * fps)); }
+
+// With no preroll exactly k / fps, the time every frame had before the key existed.
+double SceneSpec::frameTime(int k) const { return static_cast<double>(k + prerollFrames()) / fps; }
 
 long long SceneSpec::maxParticleEstimate() const {
   double n = static_cast<double>(particles.size());

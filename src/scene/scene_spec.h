@@ -138,6 +138,7 @@ struct SceneSpec {
   double duration = 10.0;
   int fps = 30;
   std::uint64_t seed = 1;
+  double preroll = 0.0;  // seconds simulated before frame 0, rounded to whole frames
   // [solver]
   std::string integrator = "symplectic-euler";
   double dt = 1e-3;
@@ -171,6 +172,8 @@ struct SceneSpec {
   ConstraintsSpec constraints;
 
   int frameCount() const;                 // frameCountFor(duration, fps)
+  int prerollFrames() const;              // round(preroll × fps): frames simulated, not shown
+  double frameTime(int k) const;          // simulated time of frame k: (k + prerollFrames()) / fps
   long long maxParticleEstimate() const;  // explicit + blocks + cloth + emitters' rate × lifetime
 };
 
@@ -182,7 +185,8 @@ struct SceneLimits {
   static constexpr long long kMaxFrames = 1'000'000;
 };
 
-// The frames of `duration` seconds at `fps`: round(duration × fps) + 1 (frame 0 is t = 0).
+// The frames of `duration` seconds at `fps`: round(duration × fps) + 1 (frame 0 is t = 0, or
+// t = frameTime(0) after a preroll).
 long long frameCountFor(double duration, int fps);
 
 // Reads and validates a scene file. Throws InputError "file:line:column: key: message".
