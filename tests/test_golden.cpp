@@ -1,6 +1,6 @@
-// test_golden.cpp — image-diff regression tests: frame 45 (t = 1.5 s) of every shipped
-// scene, rendered at 256×192 by the CLI, against a golden PNG in tests/golden/, compared with
-// the code of `partsim diff`. The tolerance (a channel may differ by 8/255; at most 2 pixels
+// test_golden.cpp — image-diff regression tests: frame 45 (t = 1.5 s after any preroll) of every
+// shipped scene, rendered at 256×192 by the CLI, against a golden PNG in tests/golden/, compared
+// with the code of `partsim diff`. The tolerance (a channel may differ by 8/255; at most 2 pixels
 // may exceed that) absorbs llvmpipe rounding — which in practice is none: renders are
 // pixel-identical across processes and thread counts, tested below — and is proven tight by
 // mutation: moving one particle by ~3 pixels, changing the colours or dropping a pass fails it.
@@ -33,7 +33,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kFrame = 45;  // t = 1.5 s at 30 fps
+constexpr int kFrame = 45;  // 1.5 s at 30 fps (after a [scene] preroll: SceneSpec::frameTime)
 constexpr int kThreshold = 8;
 constexpr std::size_t kMaxDiffering = 2;
 
