@@ -91,6 +91,23 @@ TEST(Preroll, FrameKIsFrameKPlusMOfTheSceneWithoutIt) {
   EXPECT_EQ(pre.rfind("0.20000000000000001,", 0), 0u) << pre.substr(0, 80);  // t of frame 0
 }
 
+// The overlay's time line is the simulated time too: with it (--title turns the box on),
+// frame 0 after the preroll is still frame 4 of the plain run, "t = 0.20 s" and all.
+TEST(Preroll, TheOverlaysTimeIsTheSimulatedTime) {
+  const fs::path d = freshDir("preroll_overlay");
+  auto frame = [&](const std::string& name, double duration, const std::string& preroll, int k) {
+    fs::create_directories(d / name);
+    const std::string file = writeFile(d / name / "s.toml", scene(duration, preroll));
+    const CliResult r = run("render " + file + " --title T --no-video -q --frames " +
+                            std::to_string(k) + " -o " + (d / name / "out").string());
+    EXPECT_EQ(r.status, 0) << r.out;
+    return readFile(d / name / "out" / frameName(k));
+  };
+  const std::string pre = frame("pre", 0.3, "preroll = 0.2", 0);
+  ASSERT_FALSE(pre.empty());
+  EXPECT_EQ(pre, frame("plain", 0.5, "", 4));
+}
+
 TEST(Preroll, IsValidatedWithFileLineColumn) {
   const std::string negative = errorOf(kHead + "preroll = -1\n");
   EXPECT_NE(negative.find("bad.toml:3:"), std::string::npos) << negative;
