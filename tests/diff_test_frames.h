@@ -26,10 +26,4 @@ inline partsim::Image frameImage(int k) {
   return img;
 }
 
-inline std::string frameName(int k) {
-  char n[32];
-  std::snprintf(n, sizeof n, "frame_%05d.png", k);
-  return n;
-}
-
 }  // namespace difftest

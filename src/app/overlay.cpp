@@ -118,7 +118,11 @@ std::unique_ptr<FrameOverlay> FrameOverlay::make(const SceneSpec& spec) {
 }
 
 FrameOverlay::FrameOverlay(const SceneSpec& spec)
-    : spec_(spec.overlay), camera_(spec.camera), fps_(spec.fps), duration_(spec.duration) {
+    : spec_(spec.overlay),
+      camera_(spec.camera),
+      fps_(spec.fps),
+      prerollFrames_(spec.prerollFrames()),
+      duration_(spec.duration) {
   const std::size_t n = spec.compareIntegrators.size();
   if (spec_.laneLabels && n > 1) {
     laneNames_ = spec.compareIntegrators;
@@ -150,7 +154,8 @@ const CameraSpec& FrameOverlay::cameraOf(int index) const {
 std::vector<OverlayLine> FrameOverlay::boxLines(int index, const OverlayMetrics& m) const {
   std::vector<OverlayLine> lines;
   if (!spec_.title.empty()) lines.push_back({spec_.title, m.titleScale, kWhite});
-  if (spec_.time) lines.push_back({timeText(static_cast<double>(index) / fps_), m.scale, kGrey});
+  if (spec_.time)  // the simulated time, as SceneSpec::frameTime gives it
+    lines.push_back({timeText(static_cast<double>(index + prerollFrames_) / fps_), m.scale, kGrey});
   if (spec_.solver) lines.push_back({solverLine_, m.scale, kGrey});
   for (const auto& c : spec_.captions) lines.push_back({c, m.scale, kWhite});
   return lines;
@@ -200,7 +205,8 @@ void FrameOverlay::draw(Image& img, int index) const {
   const std::vector<OverlayLine> lines = boxLines(index, m);
   if (lines.empty()) return;
   // The width of the longest time text, so that the box does not change size as t grows.
-  const int timeWidth = spec_.time ? textWidth(timeText(duration_)) * m.scale : 0;
+  const double last = duration_ + static_cast<double>(prerollFrames_) / fps_;
+  const int timeWidth = spec_.time ? textWidth(timeText(last)) * m.scale : 0;
   placed_.box =
       atCorner(textBoxSize(lines, m, timeWidth), spec_.corner, img.width, img.height, m.margin);
   drawTextBox(img, placed_.box, lines, m);

@@ -51,6 +51,7 @@ class FrameOverlay {
   OverlaySpec spec_;
   CameraSpec camera_;  // the scene's (still) camera
   int fps_ = 30;
+  int prerollFrames_ = 0;  // [scene] preroll: frame k shows t = (k + prerollFrames_) / fps
   double duration_ = 0.0;
   std::string solverLine_;
   std::vector<std::string> laneNames_;                  // empty: no lane labels

@@ -31,7 +31,7 @@ using Lanes = std::vector<std::unique_ptr<World>>;
 class SimulatedRun final : public FrameStages {
  public:
   SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int last);
-  void advance(int k) override;  // every lane to t = k/fps, the blow-up guard
+  void advance(int k) override;  // every lane to spec.frameTime(k), the blow-up guard
   void draw(int k) override;     // the Frame (trails need every frame), frame k in flight
   void write(int k) override;    // trace rows, frame cache
   void finish();                 // drain and publish the outputs
@@ -41,6 +41,7 @@ class SimulatedRun final : public FrameStages {
   void advanceLanes(int k);
   bool blurs(int k) const;
   void simulateSubFrames(int k);
+  void preroll();  // [scene] preroll: the frames before frame 0, simulated and not output
   void printSimulateLine(std::FILE* out) const;
   void printLane(std::FILE* out, std::size_t lane) const;
 
@@ -74,8 +75,10 @@ SimulatedRun::SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int las
   }
 }
 
+// Frame k's time; after a preroll of m frames the steps are those of frame k + m of the same
+// scene without it (spec.frameTime), so the video is that run's frames from m on.
 void SimulatedRun::advanceLanes(int k) {
-  const double target = static_cast<double>(k) / spec_.fps;
+  const double target = spec_.frameTime(k);
   for (std::size_t lane = 0; lane < lanes_.size(); ++lane) {
     World& w = *lanes_[lane];
     if (opt_.substepOnInstability) {  // retried frames: see retries_ (summary)
@@ -89,7 +92,7 @@ void SimulatedRun::advanceLanes(int k) {
 }
 
 // [render] motion_blur = N: frame k (k > 0, drawn) is the mean of N pictures at the times
-// (k - 1 + j/N) / fps, j = 1 .. N; the last is the frame itself.
+// frameTime(k - 1) + j / (N fps), j = 1 .. N; the last is the frame itself.
 bool SimulatedRun::blurs(int k) const {
   return spec_.render.motionBlur > 1 && k > 0 && k >= opt_.firstFrame && outputs_.rendering();
 }
@@ -104,9 +107,10 @@ void SimulatedRun::simulateSubFrames(int k) {
   World& w = *lanes_.front();
   const auto start = w.snapshot();
   const int n = spec_.render.motionBlur;
+  const int m = spec_.prerollFrames();  // frame k's time is (k + m) / fps
   subFrames_.resize(static_cast<std::size_t>(n - 1));
   for (int j = 1; j < n; ++j) {
-    w.advanceTo(static_cast<double>((k - 1) * n + j) / (static_cast<double>(n) * spec_.fps));
+    w.advanceTo(static_cast<double>((k - 1 + m) * n + j) / (static_cast<double>(n) * spec_.fps));
     Frame& f = subFrames_[static_cast<std::size_t>(j - 1)];
     f = frame_;
     w.fillMoving(f);
@@ -115,8 +119,23 @@ void SimulatedRun::simulateSubFrames(int k) {
   w.restore(*start);
 }
 
+// [scene] preroll of m frames: frames -m .. -1 are simulated as every frame is (the steps, the
+// guard, the Frame filled so that trails keep their history) but not drawn, traced or cached;
+// then the lanes go on to frame 0's time.
+void SimulatedRun::preroll() {
+  const int m = spec_.prerollFrames();
+  const bool fill = outputs_.rendering() || outputs_.cache();
+  for (int k = -m; k < 0; ++k) {
+    if (k > -m) advanceLanes(k);
+    for (auto& w : lanes_) w->checkStable();
+    if (fill) fillLanesFrame(spec_, lanes_, frame_, laneFrame_);
+  }
+  advanceLanes(0);
+}
+
 void SimulatedRun::advance(int k) {
   Stopwatch sw;
+  if (k == 0 && spec_.prerollFrames() > 0) preroll();  // ends at frame 0's time
   if (blurs(k)) simulateSubFrames(k);
   if (k > 0) advanceLanes(k);
   std::size_t alive = 0;
