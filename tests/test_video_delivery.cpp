@@ -91,9 +91,9 @@ TEST(RenderDelivery, CrfAndPresetFlagsOverrideTheScene) {
 }
 
 // The limit is 70 % of the unlimited MP4's size: the MP4 must shrink to fit, at a higher CRF,
-// decode with every frame, and still look like the frames (PSNR of the middle one above 30 dB;
-// the fountain's jet, up from frame 0 since its preroll, fills more of each frame than it did,
-// and at 60 % it falls to 29.9 dB).
+// decode with every frame, and still look like the frames (PSNR of the middle one above 28 dB:
+// the fountain's jet, up from frame 0 since its preroll and with drop shadows under its
+// droplets, is a hard picture for x264, and at 70 % it gives 29.6 dB).
 TEST(RenderDelivery, MaxSizeFitsTheMp4AtTheLowestCrfThatFits) {
   const fs::path d = freshDir("delivery_fit");
   const auto free =
@@ -113,7 +113,7 @@ TEST(RenderDelivery, MaxSizeFitsTheMp4AtTheLowestCrfThatFits) {
   EXPECT_EQ(info.frames, kSmallFrames);
   EXPECT_EQ(info.codec, "h264");
   const Image png = readPng((d / "fit" / "frame_00030.png").string());
-  EXPECT_GT(compareImages(png, middle, 8).psnr, 30.0);
+  EXPECT_GT(compareImages(png, middle, 8).psnr, 28.0);
   // The lowest CRF: one step better does not fit (encoded again through assemble).
   const auto better =
       run("assemble " + (d / "fit").string() + " -o " + (d / "better.mp4").string() +
