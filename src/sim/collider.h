@@ -100,6 +100,11 @@ class PlaneCollider final : public Collider {
     for (int k = 0; k < 3; ++k) n[k] = n_[k];
   }
   bool planar() const override { return true; }
+  // The plane's point, unit normal and contact settings (for the fast layer's pass,
+  // sim/fast/resting_contact.h).
+  const std::array<double, 3>& point() const { return p_; }
+  const std::array<double, 3>& normal() const { return n_; }
+  const ContactParams& contactParams() const { return c_; }
 
  private:
   void collideEach(ParticleSystem& ps, double restSpeed, std::size_t begin, std::size_t end,

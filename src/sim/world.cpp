@@ -47,11 +47,11 @@ void World::throwIfStopRequested() const {
 
 void World::step(double h) {
   const double t0 = particles.t;
-  if (balance_) {  // the same arithmetic as the blocks (world.h), with the power between stages
-    postStepTracked(t0, integrateTracked(h));
-  } else if (fast::enabled() && steppedInBlocks()) {  // the fast layer: sim/fast/world_blocks.cpp
-    integrateAndCollideBlocks(h);
+  if (fast::enabled() && steppedInBlocks() && (!balance_ || balanceInBlocks())) {
+    integrateAndCollideBlocks(h);  // the fast layer: sim/fast/world_blocks.cpp (and the balance)
     postStep(t0, h, /*collided=*/!particleContacts);  // the contact stage runs after the blocks
+  } else if (balance_) {  // the same arithmetic as the blocks, with the power between stages
+    postStepTracked(t0, integrateTracked(h));
   } else {
     postStep(t0, integrate(h));  // an adaptive integrator may take less than h
   }

@@ -140,6 +140,10 @@ class World {
   // colliders are the contact stage's, after the blocks), no velocity fields, no cloth
   // self-collision.
   bool steppedInBlocks() const;
+  // Whether the blocks can also track the energy balance (balance_): the collisions run in
+  // the blocks (no particle contacts) and every potential is gravity's
+  // (fast::rangeEnergy), so each block adds its power and its energy change.
+  bool balanceInBlocks() const;
 
  private:
   double integrate(double hMax);  // returns the step taken (adaptive: may be < hMax)
@@ -164,7 +168,12 @@ class World {
   std::string instabilityMessage(std::size_t i, bool finite) const;
   static std::string instabilityHint(const std::string& integratorName,
                                      const std::vector<const Force*>& involved);
-  CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev);
+  // Adds the step's work from blockBalance_ to b (integrateAndCollideBlocks, step h).
+  void addBlockBalance(EnergyBalance& b, double h);
+  // plane: the collider when it is a plane and particles touch it at one point each (the
+  // fast layer's pass, sim/fast/resting_contact.h), else null.
+  CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev,
+                             const PlaneCollider* plane);
   void restoreLegalPositions(const double* prev);
   // The contact settings of a step with colliders: the sticking speed, contacts on, and room
   // for several surfaces per particle where the colliders can give them (severalContacts).
@@ -186,6 +195,9 @@ class World {
   // the fixed-step explicit methods keep nothing between steps).
   struct BlockWorkers;
   std::shared_ptr<BlockWorkers> blockWorkers_;
+  // Per block, the energy balance's power at the start and at the end of the step and the
+  // energy its collisions changed (scratch of integrateAndCollideBlocks, when tracked).
+  std::vector<double> blockBalance_;
   std::unique_ptr<EnergyBalance> balance_;  // trackEnergyBalance(); null: not tracked
 };
 

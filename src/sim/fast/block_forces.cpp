@@ -5,7 +5,9 @@
 
 #include "core/multiversion.h"
 #include "core/stopwatch.h"
+#include "sim/fast/resting_contact.h"
 #include "sim/forces/unary.h"
+#include "solvers/cg_reductions.h"
 
 namespace partsim::fast {
 namespace {
@@ -65,13 +67,39 @@ void fusedDispatch(const std::vector<Term>& terms, const double* m, const double
     fusedLoop<Kind::Drag, Kind::None, Gather>(m, w, v, t0, t1, n, out);
 }
 
+// The change of World::energy of particles [0, n) (masses m, g the sum of the gravity forces'
+// accelerations) from state (x0, v0) to (x1, v1): Σ ½ m (|v1|² - |v0|²) - m g·(x1 - x0). A
+// pinned particle moves in neither state: it adds nothing.
+double energyChangeOf(const double* m, const double* g, const double* x0, const double* v0,
+                      const double* x1, const double* v1, std::size_t n) {
+  double change = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double kinetic = 0.0, potential = 0.0;
+    for (std::size_t j = 3 * i; j < 3 * i + 3; ++j) {
+      kinetic += v1[j] * v1[j] - v0[j] * v0[j];
+      potential += g[j - 3 * i] * (x1[j] - x0[j]);
+    }
+    change += m[i] * (0.5 * kinetic - potential);
+  }
+  return change;
+}
+
 }  // namespace
+
+bool rangeEnergy(const ParticleSystem& ps) {
+  return std::all_of(ps.forces().begin(), ps.forces().end(), [](const auto& force) {
+    return !force->hasPotential() || dynamic_cast<const Gravity*>(force.get()) != nullptr;
+  });
+}
 
 BlockForces::BlockForces(ParticleSystem& ps) : ps_(ps) {
   for (const auto& force : ps.forces()) {
     forces_.push_back(dynamic_cast<PerParticleForce*>(force.get()));
     terms_.push_back(fusedTermOf(*force));
   }
+  for (const auto& force : ps.forces())
+    if (const auto* g = dynamic_cast<const Gravity*>(force.get()))
+      gravity_.push_back(g->g().data());
   fusable_ =
       !terms_.empty() && terms_.size() <= 2 &&
       std::all_of(terms_.begin(), terms_.end(), [](const Term& t) { return t.kind != Kind::None; });
@@ -104,10 +132,93 @@ bool BlockForces::fusedAccel(std::size_t begin, std::size_t end, double* a, doub
   return fused(begin, end, /*gather=*/true, a, seconds);
 }
 
+double BlockForces::power(std::size_t begin, std::size_t end, double t) {
+  return forcePower(begin, end, t) + contactPower(begin, end, t);
+}
+
+double BlockForces::dragPower(double speed2) const {
+  double power = 0.0;  // gravity is conservative, drag's power is -k |v|²
+  for (const Term& term : terms_)
+    if (term.kind == Kind::Drag) power -= term.k * speed2;
+  return power;
+}
+
+double BlockForces::forcePower(std::size_t begin, std::size_t end, double t) {
+  // PerParticleForce::nonConservativePower, restricted to the range.
+  // A pinned particle's v is 0 (ParticleSystem::add; no force or collider moves it): it
+  // adds nothing, as the reference's skip of it does.
+  const double* v = ps_.v.data();
+  if (fusable_) return dragPower(cg::dot(v + 3 * begin, v + 3 * begin, 3 * (end - begin)));
+  double f[3 * kTile];
+  double power = 0.0;
+  for (std::size_t b = begin; b < end; b += kTile) {
+    const std::size_t e = std::min(end, b + kTile), n = e - b;
+    for (const PerParticleForce* force : forces_) {
+      if (force->conservative()) continue;
+      std::fill(f, f + 3 * n, 0.0);
+      force->applyRange(ps_, b, e, t, f);
+      power += cg::dot(f, v + 3 * b, 3 * n);
+    }
+  }
+  return power;
+}
+
+double BlockForces::contactPower(std::size_t begin, std::size_t end, double t) {
+  // ParticleSystem::contactPower restricted to the range: the forces with the contact forces
+  // minus without them, the flags the contact forces set put back.
+  if (!ps_.contactsEnabled) return 0.0;
+  double f[3 * kTile], without[3 * kTile];
+  std::uint8_t pressed[kTile], sticking[kTile];
+  double power = 0.0;
+  for (std::size_t b = begin; b < end; b += kTile) {
+    const std::size_t e = std::min(end, b + kTile), n = e - b;
+    if (!std::memchr(ps_.resting.data() + b, 1, n)) continue;
+    if (fusable_) {
+      fusedDispatch<false>(terms_, ps_.mass.data() + b, ps_.invMass.data() + b,
+                           ps_.v.data() + 3 * b, n, f);
+    } else {
+      std::fill(f, f + 3 * n, 0.0);
+      for (const PerParticleForce* force : forces_) force->applyRange(ps_, b, e, t, f);
+    }
+    std::copy_n(f, 3 * n, without);
+    std::copy_n(ps_.pressed.data() + b, n, pressed);
+    std::copy_n(ps_.sticking.data() + b, n, sticking);
+    if (ps_.moreContacts.empty()) {  // the flags into scratch
+      contactForces(ps_, b, e, f, pressed, sticking);
+    } else {
+      ps_.applyContactForces(b, e, f);
+      std::copy_n(pressed, n, ps_.pressed.data() + b);
+      std::copy_n(sticking, n, ps_.sticking.data() + b);
+    }
+    for (std::size_t k = 0; k < 3 * n; ++k) f[k] -= without[k];
+    power += cg::dot(f, ps_.v.data() + 3 * b, 3 * n);
+  }
+  return power;
+}
+
+double BlockForces::beginCollisions(std::size_t begin, std::size_t end, double t) {
+  const std::size_t n3 = 3 * (end - begin);
+  x0_.assign(ps_.x.data() + 3 * begin, ps_.x.data() + 3 * begin + n3);
+  v0_.assign(ps_.v.data() + 3 * begin, ps_.v.data() + 3 * begin + n3);
+  return power(begin, end, t);
+}
+
+BlockForces::CollisionTerms BlockForces::endCollisions(std::size_t begin, std::size_t end,
+                                                       double t) {
+  double g[3] = {0.0, 0.0, 0.0};
+  for (const double* gk : gravity_)
+    for (int c = 0; c < 3; ++c) g[c] += gk[c];
+  CollisionTerms out;
+  out.change = energyChangeOf(ps_.mass.data() + begin, g, x0_.data(), v0_.data(),
+                              ps_.x.data() + 3 * begin, ps_.v.data() + 3 * begin, end - begin);
+  out.after = power(begin, end, t);
+  return out;
+}
+
 void BlockForces::forces(std::size_t begin, std::size_t end, double t, double* fBlock,
                          double* seconds) {
   if (fused(begin, end, /*gather=*/false, fBlock, seconds)) {  // clear + forces in one loop
-    if (ps_.contactsEnabled) ps_.applyContactForces(begin, end, fBlock);
+    if (ps_.contactsEnabled) contacts(begin, end, fBlock);
     return;
   }
   std::fill(fBlock, fBlock + 3 * (end - begin), 0.0);
@@ -121,7 +232,14 @@ void BlockForces::forces(std::size_t begin, std::size_t end, double t, double* f
     }
     if (begin == 0) ++forces_[k]->calls;
   }
-  if (ps_.contactsEnabled) ps_.applyContactForces(begin, end, fBlock);
+  if (ps_.contactsEnabled) contacts(begin, end, fBlock);
+}
+
+void BlockForces::contacts(std::size_t begin, std::size_t end, double* fBlock) {
+  if (ps_.moreContacts.empty())  // one surface per particle: the branch-free loop
+    contactForces(ps_, begin, end, fBlock, ps_.pressed.data() + begin, ps_.sticking.data() + begin);
+  else
+    ps_.applyContactForces(begin, end, fBlock);
 }
 
 }  // namespace partsim::fast

@@ -15,6 +15,10 @@
 
 namespace partsim::fast {
 
+// Whether BlockForces::endCollisions knows every potential of ps: each force with one is gravity
+// (-m g·x).
+bool rangeEnergy(const ParticleSystem& ps);
+
 class BlockForces {
  public:
   // Reads ps.forces() once; build it after the forces are added.
@@ -33,6 +37,21 @@ class BlockForces {
   // false, having done nothing, otherwise.
   bool fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds);
 
+  // The energy balance's terms (World::EnergyBalance) on particles [begin, end), for a World
+  // that steps in blocks. power(): Σ f_nc · v of the non-conservative forces and of the
+  // resting-contact forces at the current state and time t (ParticleSystem::
+  // nonConservativePower restricted to the range; the flags a contact evaluation sets are
+  // put back). Around a collision pass: beginCollisions() keeps the state and returns the
+  // power before the collisions, endCollisions() the power after them and how much
+  // World::energy they changed (needs rangeEnergy(ps)). Each sum runs over the
+  // range alone, so the blocks' total equals the whole-system value up to rounding.
+  struct CollisionTerms {
+    double after = 0.0, change = 0.0;
+  };
+  double power(std::size_t begin, std::size_t end, double t);
+  double beginCollisions(std::size_t begin, std::size_t end, double t);
+  CollisionTerms endCollisions(std::size_t begin, std::size_t end, double t);
+
   // A force's fused form: f += m g (Weight) or f -= k v (Drag); None: not fusable.
   struct Term {
     enum class Kind { None, Weight, Drag };
@@ -42,11 +61,21 @@ class BlockForces {
   };
 
  private:
+  static constexpr std::size_t kTile = 128;  // particles per pass of the balance's terms
+  double forcePower(std::size_t begin, std::size_t end, double t);
+  double contactPower(std::size_t begin, std::size_t end, double t);
+  double dragPower(double speed2) const;
+  // The contact forces of [begin, end) into fBlock (ParticleSystem::applyContactForces, or
+  // its branch-free form where particles touch one surface each).
+  void contacts(std::size_t begin, std::size_t end,
+                double* fBlock);  // the fused drag terms' power at Σ |v|² = speed2
   bool fused(std::size_t begin, std::size_t end, bool gather, double* out, double* seconds);
   ParticleSystem& ps_;
   std::vector<PerParticleForce*> forces_;
   std::vector<Term> terms_;
-  bool fusable_ = false;  // one or two forces (not none), each with a fused form
+  bool fusable_ = false;                // one or two forces (not none), each with a fused form
+  std::vector<const double*> gravity_;  // g of each gravity force, for endCollisions()
+  std::vector<double> x0_, v0_;         // beginCollisions's state of the range
 };
 
 }  // namespace partsim::fast

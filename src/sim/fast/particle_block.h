@@ -39,6 +39,13 @@ class ParticleBlock final : public OdeSystem {
   // Whether the forces are timed on this block (forceSeconds); the World times a sample of
   // the blocks only, as a clock read can cost as much as a force pass over a small block.
   void setTimed(bool timed) { timed_ = timed; }
+  // The energy balance's terms of the block (BlockForces::power, beginCollisions,
+  // endCollisions).
+  double power(double t) { return forces_.power(begin_, end_, t); }
+  double beginCollisions(double t) { return forces_.beginCollisions(begin_, end_, t); }
+  BlockForces::CollisionTerms endCollisions(double t) {
+    return forces_.endCollisions(begin_, end_, t);
+  }
   // Seconds spent in each force (forces()[k]) since the last take; resets them.
   std::vector<double>& forceSeconds() { return seconds_; }
   // accelEval goes through the block in tiles of this many particles, each with its force

@@ -5,11 +5,13 @@
 // PARTSIM_REFERENCE=1 selects), in one pass over memory. The forces and the collider are
 // timed on a sample of the blocks only (World::kTimedEvery), scaled up to all particles.
 #include <algorithm>
+#include <cstring>
 #include <mutex>
 
 #include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "sim/fast/particle_block.h"
+#include "sim/fast/resting_contact.h"
 #include "sim/world.h"
 
 namespace partsim {
@@ -19,6 +21,8 @@ bool World::steppedInBlocks() const {
          (colliders.size() <= 1 || particleContacts) && integrator->stepsBlockwise() &&
          particles.separable();
 }
+
+bool World::balanceInBlocks() const { return !particleContacts && fast::rangeEnergy(particles); }
 
 struct World::BlockWorkers {
   struct Worker {
@@ -57,11 +61,21 @@ void World::integrateAndCollideBlocks(double h) {
   const bool keepPrev = particleContacts || (collider && collider->needsPrevious());
   if (keepPrev) xPrev_.resize(ps.x.size());
   if (collider) prepareContacts();
+  // A plane whose particles touch it at one point each: the fast layer's pass.
+  const auto* plane =
+      collider && ps.moreContacts.empty() ? dynamic_cast<const PlaneCollider*>(collider) : nullptr;
   if (!blockWorkers_ || blockWorkers_->method != integrator->name()) {
     blockWorkers_ = std::make_shared<BlockWorkers>();
     blockWorkers_->method = std::string(integrator->name());
   }
   BlockWorkers& workers = *blockWorkers_;
+  // The energy balance (when tracked), block by block (World::integrateTracked and
+  // postStepTracked): each block's power at the start of the step (on the first step only:
+  // then the end of the last step's), at the end before the collisions and after them, and
+  // the energy its collisions changed.
+  EnergyBalance* balance = balance_.get();
+  const bool startPower = balance && !balance->powerValid;
+  if (balance) blockBalance_.assign(4 * blocks, 0.0);
   // What a run of blocks did: collisions, its evaluations per step, its time and the part of
   // it spent colliding (for the timers only; they never feed back into the state).
   struct Run {
@@ -83,14 +97,33 @@ void World::integrateAndCollideBlocks(double h) {
           const bool timed = k % kTimedEvery == 0;
           w->block.setRange(b, e, t0);
           w->block.setTimed(timed);
+          double* work = balance ? &blockBalance_[4 * k] : nullptr;
+          if (startPower) work[0] = w->block.power(t0);
           const long long before = w->integrator->derivEvals();
           w->integrator->step(w->block, h);
           r.evals = w->integrator->derivEvals() - before;
           if (timed) r.timedParticles += e - b;
-          if (!collider) continue;
+          const double t1 = w->block.time();
+          if (!collider) {
+            if (work) work[1] = work[2] = w->block.power(t1);
+            continue;
+          }
+          // A pass with no contact on a block without resting particles changed nothing.
+          const bool rested =
+              work && ps.contactsEnabled && std::memchr(ps.resting.data() + b, 1, e - b) != nullptr;
+          if (work) work[1] = w->block.beginCollisions(t1);
           const double c0 = timed ? Stopwatch::now() : 0.0;
-          r.counts = r.counts + collideBlock(b, e, keepPrev ? xPrev_.data() : nullptr);
+          const CollideCounts counts =
+              collideBlock(b, e, keepPrev ? xPrev_.data() : nullptr, plane);
+          r.counts = r.counts + counts;
           if (timed) r.collideSeconds += Stopwatch::now() - c0;
+          if (work && (rested || counts.contacts > 0)) {
+            const fast::BlockForces::CollisionTerms terms = w->block.endCollisions(t1);
+            work[2] = terms.after;
+            work[3] = terms.change;
+          } else if (work) {
+            work[2] = work[1];
+          }
         }
         workers.give(w);
         r.seconds = rw.seconds();
@@ -106,6 +139,7 @@ void World::integrateAndCollideBlocks(double h) {
       });
   ps.t = t0 + h;
   integrator->addDerivEvals(all.evals);
+  if (balance) addBlockBalance(*balance, h);
   // The timers: thread seconds of the timed blocks, scaled up to all particles and then to
   // the wall time the step took.
   const double wall = sw.seconds(), scale = all.seconds > 0.0 ? wall / all.seconds : 0.0;
@@ -128,8 +162,30 @@ void World::integrateAndCollideBlocks(double h) {
   integrateSeconds_ += wall - collideSeconds;
 }
 
-CollideCounts World::collideBlock(std::size_t begin, std::size_t end, const double* prev) {
-  // World::collide for one collider, on particles [begin, end).
+void World::addBlockBalance(EnergyBalance& b, double h) {
+  // The blocks' terms summed in block order (the same for every thread count), then the
+  // trapezoidal rule of integrateTracked and the collisions' part of postStepTracked. The
+  // power after the collisions is the next step's start (the stages after the blocks change
+  // neither x nor v where the blocks track the balance: World::balanceInBlocks).
+  double start = 0.0, end = 0.0, after = 0.0, collisions = 0.0;
+  for (std::size_t k = 0; k < blockBalance_.size(); k += 4) {
+    start += blockBalance_[k];
+    end += blockBalance_[k + 1];
+    after += blockBalance_[k + 2];
+    collisions += blockBalance_[k + 3];
+  }
+  const double p0 = b.powerValid ? b.power : start;
+  b.forceWork += 0.5 * h * (p0 + end);
+  b.collisionWork += collisions;
+  b.power = after;
+  b.powerValid = true;
+}
+
+CollideCounts World::collideBlock(std::size_t begin, std::size_t end, const double* prev,
+                                  const PlaneCollider* plane) {
+  // World::collide for one collider, on particles [begin, end); a plane with one surface per
+  // particle in one branch-free pass (sim/fast/resting_contact.h).
+  if (plane) return fast::collidePlane(*plane, particles, restSpeed, begin, end);
   std::fill(particles.resting.begin() + static_cast<std::ptrdiff_t>(begin),
             particles.resting.begin() + static_cast<std::ptrdiff_t>(end), std::uint8_t{0});
   return colliders.front()->collideRange(particles, prev, restSpeed, begin, end);

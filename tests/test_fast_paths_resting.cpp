@@ -1,0 +1,116 @@
+// The fast layer's resting-contact passes (sim/fast/resting_contact.h: the contact forces and
+// the plane's response in branch-free loops) and the energy balance tracked block by block
+// (World::balanceInBlocks) against the reference paths: a heap of particles falls onto a
+// slightly tilted plane with friction, bounces, slides and comes to rest, most of it
+// sticking. The states must be bit-identical on 1, 2 and 3 threads; the balance, summed in
+// another order, must agree to rounding.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "core/fast_paths.h"
+#include "core/parallel.h"
+#include "scene/scene_spec.h"
+#include "scene/world_builder.h"
+#include "sim/world.h"
+
+namespace partsim {
+namespace {
+
+// 3000 particles dropped from 0.2–1 m with 1.5 m/s of jitter onto a plane tilted by
+// atan(0.1) (friction 0.2 > 0.1: static friction can hold them), under gravity and drag.
+std::string heapScene(const std::string& integrator, double friction) {
+  return "[scene]\nname = \"heap\"\nduration = 3.0\nfps = 10\nseed = 7\n"
+         "[solver]\nintegrator = \"" +
+         integrator +
+         "\"\ndt = 0.01\n"
+         "[[particles]]\ncount = 3000\nmin = [-0.5, 0.2, -0.5]\nmax = [0.5, 1.0, 0.5]\n"
+         "velocity_jitter = 1.5\n"
+         "[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.01\n"
+         "[[collider]]\ntype = \"plane\"\nnormal = [0.1, 1.0, 0.0]\nrestitution = 0.5\n"
+         "friction = " +
+         std::to_string(friction) + "\n";
+}
+
+struct HeapRun {
+  ParticleState state;
+  World::EnergyBalance balance;
+};
+
+HeapRun run(const std::string& text, bool fastPaths, int threads) {
+  fast::setEnabled(fastPaths);
+  parallel::setThreads(threads);
+  parallel::setGrainOverride(threads > 1 ? 64 : 0);  // cut even this small system's loops
+  const SceneSpec spec = parseSceneText(text, "heap.toml");
+  auto world = buildWorld(spec);
+  world->trackEnergyBalance();
+  for (int k = 1; k < spec.frameCount(); ++k) world->advanceTo(static_cast<double>(k) / spec.fps);
+  parallel::setGrainOverride(0);
+  parallel::setThreads(1);
+  fast::setEnabled(true);
+  EXPECT_NE(world->energyBalance(), nullptr);
+  return {world->particles.particleState(),
+          world->energyBalance() ? *world->energyBalance() : World::EnergyBalance{}};
+}
+
+template <typename T>
+bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+void expectSameState(const ParticleState& a, const ParticleState& b, const std::string& what) {
+  EXPECT_TRUE(sameBits(a.x, b.x)) << what << ": positions differ";
+  EXPECT_TRUE(sameBits(a.v, b.v)) << what << ": velocities differ";
+  EXPECT_TRUE(sameBits(a.resting, b.resting)) << what << ": resting flags differ";
+  EXPECT_TRUE(sameBits(a.sticking, b.sticking)) << what << ": sticking flags differ";
+  EXPECT_TRUE(sameBits(a.pressed, b.pressed)) << what << ": pressed flags differ";
+  ASSERT_EQ(a.contact.size(), b.contact.size()) << what;
+  EXPECT_EQ(std::memcmp(a.contact.data(), b.contact.data(),
+                        a.contact.size() * sizeof(ParticleState::Contact)),
+            0)
+      << what << ": contact normals differ";
+}
+
+std::size_t countOf(const std::vector<std::uint8_t>& flags) {
+  return static_cast<std::size_t>(std::count(flags.begin(), flags.end(), std::uint8_t{1}));
+}
+
+TEST(FastPathsResting, AHeapAtRestGivesTheReferenceBitsOnOneTwoAndThreeThreads) {
+  for (const std::string method : {"symplectic-euler", "rk4"}) {
+    const std::string text = heapScene(method, 0.2);
+    const HeapRun reference = run(text, false, 1);
+    // The scene does what the test is about: at the end nearly every particle rests on the
+    // plane, most held by static friction (the slope is below the friction angle).
+    const std::size_t n = reference.state.count();
+    EXPECT_GT(countOf(reference.state.resting), n * 95 / 100) << method;
+    EXPECT_GT(countOf(reference.state.sticking), n * 80 / 100) << method;
+    for (int threads = 1; threads <= 3; ++threads) {
+      const HeapRun fast = run(text, true, threads);
+      const std::string what = method + " on " + std::to_string(threads) + " threads";
+      expectSameState(fast.state, reference.state, what);
+      // The balance's terms are sums over the blocks here, over the whole system there.
+      const double scale = std::abs(reference.balance.work());
+      EXPECT_NEAR(fast.balance.forceWork, reference.balance.forceWork, 1e-9 * scale) << what;
+      EXPECT_NEAR(fast.balance.collisionWork, reference.balance.collisionWork, 1e-9 * scale)
+          << what;
+    }
+  }
+}
+
+TEST(FastPathsResting, FrictionlessRestingContactGivesTheReferenceBits) {
+  // Without friction nothing sticks: the particles slide down the slope, resting on it.
+  const std::string text = heapScene("symplectic-euler", 0.0);
+  const HeapRun reference = run(text, false, 1);
+  EXPECT_GT(countOf(reference.state.resting), reference.state.count() / 2);
+  EXPECT_EQ(countOf(reference.state.sticking), 0u);
+  for (int threads = 1; threads <= 2; ++threads)
+    expectSameState(run(text, true, threads).state, reference.state,
+                    "frictionless on " + std::to_string(threads) + " threads");
+}
+
+}  // namespace
+}  // namespace partsim
