@@ -8,13 +8,15 @@
 // particles away from the plane (contact test as an arithmetic select), then a scalar pass
 // for the few at it. Prints the same energy as partsim's summary (bit-identical arithmetic).
 // Only scenes of that shape: one block, forces gravity and drag, one plane collider.
-// Usage: floor_simulate SCENE.toml
+// Usage: floor_simulate SCENE.toml [--state FILE]   (--state: the final x and v, one particle a
+// line "i,x,y,z,vx,vy,vz" with 17 digits, to compare with the last frame of partsim's --trace)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <string>
 #include <vector>
 
 #include "core/multiversion.h"
@@ -157,8 +159,9 @@ struct Floor {
 }  // namespace
 
 int main(int argc, char** argv) try {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: floor_simulate SCENE.toml\n");
+  const bool dumpState = argc == 4 && std::string(argv[2]) == "--state";
+  if (argc != 2 && !dumpState) {
+    std::fprintf(stderr, "usage: floor_simulate SCENE.toml [--state FILE]\n");
     return 2;
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -241,6 +244,20 @@ int main(int argc, char** argv) try {
       "floor_simulate: %zu particles, %lld steps\n  build      %.3f s\n  simulate   %.3f s"
       "\n  energy     %g J -> %g J (%.17g)\n",
       count, steps, secs(t0, t1), secs(t1, t2), e0, e1, e1);
+  if (dumpState) {
+    std::FILE* out = std::fopen(argv[3], "w");
+    if (!out) {
+      std::fprintf(stderr, "floor_simulate: cannot write %s\n", argv[3]);
+      return 2;
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      const double* xi = &fl.x[3 * i];
+      const double* vi = &fl.v[3 * i];
+      std::fprintf(out, "%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", i, xi[0], xi[1], xi[2], vi[0],
+                   vi[1], vi[2]);
+    }
+    std::fclose(out);
+  }
   return 0;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "floor_simulate: %s\n", e.what());

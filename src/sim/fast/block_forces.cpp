@@ -180,16 +180,16 @@ double BlockForces::contactPower(std::size_t begin, std::size_t end, double t) {
       std::fill(f, f + 3 * n, 0.0);
       for (const PerParticleForce* force : forces_) force->applyRange(ps_, b, e, t, f);
     }
+    if (ps_.moreContacts.empty()) {  // one surface per particle: f is left as it is
+      power += fast::contactPower(ps_, b, e, f);
+      continue;
+    }
     std::copy_n(f, 3 * n, without);
     std::copy_n(ps_.pressed.data() + b, n, pressed);
     std::copy_n(ps_.sticking.data() + b, n, sticking);
-    if (ps_.moreContacts.empty()) {  // the flags into scratch
-      contactForces(ps_, b, e, f, pressed, sticking);
-    } else {
-      ps_.applyContactForces(b, e, f);
-      std::copy_n(pressed, n, ps_.pressed.data() + b);
-      std::copy_n(sticking, n, ps_.sticking.data() + b);
-    }
+    ps_.applyContactForces(b, e, f);
+    std::copy_n(pressed, n, ps_.pressed.data() + b);
+    std::copy_n(sticking, n, ps_.sticking.data() + b);
     for (std::size_t k = 0; k < 3 * n; ++k) f[k] -= without[k];
     power += cg::dot(f, ps_.v.data() + 3 * b, 3 * n);
   }

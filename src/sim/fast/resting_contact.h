@@ -10,8 +10,8 @@
 //   a settled heap takes the same way every time.
 // - collidePlane: PlaneCollider::collideRange and respond (sim/collider.cpp): a particle at or
 //   below the plane is put back on it, bounces (v' = (1 - friction) v_T - k_r v_N) or comes
-//   to rest, and a resting particle that stuck stops. A loop with no branch per particle:
-//   every candidate result is computed and the reference's choice selected.
+//   to rest, and a resting particle that stuck stops. The groups of 32 near the plane go
+//   through one inlined loop (the reference calls respond() per particle).
 // The same operations in the same order per particle as the reference: the same bits
 // (tests/test_fast_paths_resting.cpp runs both on a heap at rest with friction and sticking).
 #pragma once
@@ -31,10 +31,15 @@ namespace partsim::fast {
 void contactForces(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f,
                    std::uint8_t* pressed, std::uint8_t* sticking);
 
+// The power Σ f_contact · v of the contact forces the resting particles of [begin, end) would
+// get on accumulators f (indexed as above), which are left as they are, as are the flags
+// (ParticleSystem::contactPower on the range; a pinned particle never rests). Needs
+// ps.moreContacts empty.
+double contactPower(const ParticleSystem& ps, std::size_t begin, std::size_t end, const double* f);
+
 // plane.collideRange(ps, nullptr, restSpeed, begin, end) after the World cleared the range's
 // resting flags (World::collideBlock): clears them itself. Groups of 32 particles clear of
-// the plane are skipped as there; the others take the branch-free loop. Needs
-// ps.moreContacts empty.
+// the plane are skipped as there. Needs ps.moreContacts empty.
 CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, double restSpeed,
                            std::size_t begin, std::size_t end);
 
