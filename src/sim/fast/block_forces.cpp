@@ -72,14 +72,21 @@ void fusedDispatch(const std::vector<Term>& terms, const double* m, const double
 // pinned particle moves in neither state: it adds nothing.
 double energyChangeOf(const double* m, const double* g, const double* x0, const double* v0,
                       const double* x1, const double* v1, std::size_t n) {
+  constexpr std::size_t kGroup = 16;  // groups the pass left as they were add nothing
   double change = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    double kinetic = 0.0, potential = 0.0;
-    for (std::size_t j = 3 * i; j < 3 * i + 3; ++j) {
-      kinetic += v1[j] * v1[j] - v0[j] * v0[j];
-      potential += g[j - 3 * i] * (x1[j] - x0[j]);
+  for (std::size_t b = 0; b < n; b += kGroup) {
+    const std::size_t e = std::min(n, b + kGroup), bytes = 3 * (e - b) * sizeof(double);
+    if (std::memcmp(x0 + 3 * b, x1 + 3 * b, bytes) == 0 &&
+        std::memcmp(v0 + 3 * b, v1 + 3 * b, bytes) == 0)
+      continue;
+    for (std::size_t i = b; i < e; ++i) {
+      double kinetic = 0.0, potential = 0.0;
+      for (std::size_t j = 3 * i; j < 3 * i + 3; ++j) {
+        kinetic += v1[j] * v1[j] - v0[j] * v0[j];
+        potential += g[j - 3 * i] * (x1[j] - x0[j]);
+      }
+      change += m[i] * (0.5 * kinetic - potential);
     }
-    change += m[i] * (0.5 * kinetic - potential);
   }
   return change;
 }
@@ -172,7 +179,9 @@ double BlockForces::contactPower(std::size_t begin, std::size_t end, double t) {
   double power = 0.0;
   for (std::size_t b = begin; b < end; b += kTile) {
     const std::size_t e = std::min(end, b + kTile), n = e - b;
-    if (!std::memchr(ps_.resting.data() + b, 1, n)) continue;
+    // A particle at rest (v = 0) gets no power from its contact force: only tiles with a
+    // resting particle in motion are evaluated.
+    if (!restingInMotion(b, e)) continue;
     if (fusable_) {
       fusedDispatch<false>(terms_, ps_.mass.data() + b, ps_.invMass.data() + b,
                            ps_.v.data() + 3 * b, n, f);
@@ -194,6 +203,15 @@ double BlockForces::contactPower(std::size_t begin, std::size_t end, double t) {
     power += cg::dot(f, ps_.v.data() + 3 * b, 3 * n);
   }
   return power;
+}
+
+bool BlockForces::restingInMotion(std::size_t begin, std::size_t end) const {
+  const std::uint8_t* r = ps_.resting.data();
+  const double* v = ps_.v.data();
+  bool moving = false;
+  for (std::size_t i = begin; i < end; ++i)
+    moving |= r[i] != 0 && (v[3 * i] != 0.0 || v[3 * i + 1] != 0.0 || v[3 * i + 2] != 0.0);
+  return moving;
 }
 
 double BlockForces::beginCollisions(std::size_t begin, std::size_t end, double t) {

@@ -64,6 +64,7 @@ class BlockForces {
   static constexpr std::size_t kTile = 128;  // particles per pass of the balance's terms
   double forcePower(std::size_t begin, std::size_t end, double t);
   double contactPower(std::size_t begin, std::size_t end, double t);
+  bool restingInMotion(std::size_t begin, std::size_t end) const;  // a resting particle has v != 0
   double dragPower(double speed2) const;
   // The contact forces of [begin, end) into fBlock (ParticleSystem::applyContactForces, or
   // its branch-free form where particles touch one surface each).
