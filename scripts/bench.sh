@@ -53,6 +53,37 @@ EF=$(grep -o 'energy.*' "$WORK/floor.out"); EP=$(grep -o 'energy.*' "$WORK/parts
 ROW1=$(awk -v fw="$FW" -v pw="$PW" -v fu="$FU" -v pu="$PU" -v s="$STEPS" 'BEGIN {
   r = pw / fw; printf "| 1M particles, gravity + drag + ground plane, symplectic-euler, doubles, whole `partsim simulate` process (parse, place with `[[particles]]`, %d steps) | hand-written SoA floor (`floor_simulate`, same parse, placement and arithmetic) | %.2f s (user %.2f s) | %.2f s (user %.2f s) | %.2f× (user %.2f×) | ≤ 1.5× | %s |", s, pw, pu, fw, fu, r, pu / fu, (r <= 1.5 ? "met" : "not met") }')
 
+# --- 1M particles at rest: the same process on a heap that falls and comes to rest ----------
+# bench/scenes/rest-1m.toml (1000 steps of 10 ms; every particle rests on the plane from about
+# 2 s on, most of them sticking) against the floor doing the same resting-contact physics.
+# The cost per particle-step at rest and in flight, from user CPU time differences: the rest
+# scene's last 800 steps (10 s run minus a 2 s run) and the flight scene's last 4/5 of its
+# steps (1000 minus 200), which leaves out parsing, placement and loading.
+REST="$ROOT/bench/scenes/rest-1m.toml"
+RSTEPS=1000
+if [ $QUICK = 1 ]; then
+  sed 's/^duration = .*/duration = 3.0/' "$REST" > "$WORK/rest.toml"
+  REST="$WORK/rest.toml"
+  RSTEPS=300
+fi
+FSTEPS=$((STEPS >= 1000 ? 200 : 100))  # the flight scene's short run (whole frames of 0.1 s)
+scene $N "$(awk "BEGIN{print $FSTEPS/1000}")" > "$WORK/p1m-short.toml"
+echo "bench: 1M particles at rest, partsim simulate vs floor ($REPS interleaved runs each)"
+for r in $(seq $REPS); do
+  timed rfloor $B/floor_simulate "$REST"
+  timed rpartsim build-bench/partsim simulate "$REST" --quiet
+  timed rpartsim2s build-bench/partsim simulate "$REST" --duration 2 --quiet
+  timed partsimshort build-bench/partsim simulate "$WORK/p1m-short.toml" --quiet
+done
+RFW=$(med rfloor 2); RPW=$(med rpartsim 2); RFU=$(med rfloor 3); RPU=$(med rpartsim 3)
+REF=$(grep -o 'energy.*' "$WORK/rfloor.out"); REP=$(grep -o 'energy.*' "$WORK/rpartsim.out")
+NS_REST=$(awk -v a="$RPU" -v b="$(med rpartsim2s 3)" -v s="$RSTEPS" -v n=$N \
+  'BEGIN { printf "%.1f", (a - b) / ((s - 200) * n) * 1e9 }')
+NS_FLIGHT=$(awk -v a="$PU" -v b="$(med partsimshort 3)" -v s="$STEPS" -v f=$FSTEPS -v n=$N \
+  'BEGIN { printf "%.1f", (a - b) / ((s - f) * n) * 1e9 }')
+ROW1R=$(awk -v fw="$RFW" -v pw="$RPW" -v fu="$RFU" -v pu="$RPU" -v s="$RSTEPS" 'BEGIN {
+  r = pw / fw; printf "| 1M particles falling to rest on a plane (`bench/scenes/rest-1m.toml`: gravity + drag, restitution 0.5, friction 0.2, symplectic-euler, %d steps of 10 ms; all at rest from ~2 s on), whole `partsim simulate` process | `floor_simulate`: the same resting-contact physics (cancelled normal force, Coulomb friction, sticking), hand-written SoA | %.2f s (user %.2f s) | %.2f s (user %.2f s) | %.2f× (user %.2f×) | ≤ 1.5× | %s |", s, pw, pu, fw, fu, r, pu / fu, (r <= 1.5 ? "met" : "not met") }')
+
 # --- peak memory against particle count (whole process, 100 steps) --------------------------
 echo "bench: peak RSS against particle count"
 RSS_ROWS=""
@@ -97,10 +128,13 @@ EFFECTS_ROWS=$(awk '/_median/ {printf "| `%s` | %s %s |\n", $1, $2, $3}' "$WORK/
   echo "| workload | compared with | partsim | comparison | ratio | goal | goal met |"
   echo "|---|---|---|---|---|---|---|"
   echo "$ROW1"
+  echo "$ROW1R"
   echo "$ROW2"
   echo "$ROW3"
   echo
   echo "Energy at the end of the 1M run — partsim: \`$EP\`; floor: \`$EF\` (the same arithmetic gives the same energy)."
+  echo "Energy at the end of the 1M run at rest — partsim: \`$REP\`; floor: \`$REF\`."
+  echo "partsim's cost per particle-step (user CPU; the rest scene's last $((RSTEPS - 200)) steps, the flight scene's last $((STEPS - FSTEPS))): at rest $NS_REST ns, in flight $NS_FLIGHT ns."
   echo "Peak RSS of the 1M run: partsim $(awk -v k="$PR" 'BEGIN{printf "%.0f", k/1024}') MB, floor $(awk -v k="$FR" 'BEGIN{printf "%.0f", k/1024}') MB."
   echo
   echo "## Cost growth"
