@@ -171,9 +171,10 @@ class World {
   // Adds the step's work from blockBalance_ to b (integrateAndCollideBlocks, step h).
   void addBlockBalance(EnergyBalance& b, double h);
   // plane: the collider when it is a plane and particles touch it at one point each (the
-  // fast layer's pass, sim/fast/resting_contact.h), else null.
+  // fast layer's pass, sim/fast/resting_contact.h, which with gravity, the sum of the gravity
+  // forces' accelerations, also puts the energy change it made into *change), else null.
   CollideCounts collideBlock(std::size_t begin, std::size_t end, const double* prev,
-                             const PlaneCollider* plane);
+                             const PlaneCollider* plane, const double* gravity, double* change);
   void restoreLegalPositions(const double* prev);
   // The contact settings of a step with colliders: the sticking speed, contacts on, and room
   // for several surfaces per particle where the colliders can give them (severalContacts).

@@ -179,6 +179,10 @@ double BlockForces::contactPower(std::size_t begin, std::size_t end, double t) {
   double power = 0.0;
   for (std::size_t b = begin; b < end; b += kTile) {
     const std::size_t e = std::min(end, b + kTile), n = e - b;
+    if (fusable_ && ps_.moreContacts.empty()) {  // each resting particle's force on its own
+      power += contactPowerWith(ps_, b, e, [&](std::size_t i, double* fi) { fusedForce(i, fi); });
+      continue;
+    }
     // A particle at rest (v = 0) gets no power from its contact force: only tiles with a
     // resting particle in motion are evaluated.
     if (!restingInMotion(b, e)) continue;
@@ -205,6 +209,17 @@ double BlockForces::contactPower(std::size_t begin, std::size_t end, double t) {
   return power;
 }
 
+void BlockForces::fusedForce(std::size_t i, double* fi) const {
+  // The fused loop's operations for one particle (fusedLoop without the gather).
+  const double m = ps_.mass[i];
+  for (std::size_t c = 0; c < 3; ++c) {
+    double f = 0.0;
+    for (const Term& term : terms_)
+      f = term.kind == Kind::Weight ? f + m * term.g[c] : f - term.k * ps_.v[3 * i + c];
+    fi[c] = f;
+  }
+}
+
 bool BlockForces::restingInMotion(std::size_t begin, std::size_t end) const {
   const std::uint8_t* r = ps_.resting.data();
   const double* v = ps_.v.data();
@@ -214,23 +229,32 @@ bool BlockForces::restingInMotion(std::size_t begin, std::size_t end) const {
   return moving;
 }
 
-double BlockForces::beginCollisions(std::size_t begin, std::size_t end, double t) {
-  const std::size_t n3 = 3 * (end - begin);
-  x0_.assign(ps_.x.data() + 3 * begin, ps_.x.data() + 3 * begin + n3);
-  v0_.assign(ps_.v.data() + 3 * begin, ps_.v.data() + 3 * begin + n3);
+double BlockForces::beginCollisions(std::size_t begin, std::size_t end, double t, bool keep) {
+  if (keep) {
+    const std::size_t n3 = 3 * (end - begin);
+    x0_.assign(ps_.x.data() + 3 * begin, ps_.x.data() + 3 * begin + n3);
+    v0_.assign(ps_.v.data() + 3 * begin, ps_.v.data() + 3 * begin + n3);
+  }
   return power(begin, end, t);
 }
 
-BlockForces::CollisionTerms BlockForces::endCollisions(std::size_t begin, std::size_t end,
-                                                       double t) {
-  double g[3] = {0.0, 0.0, 0.0};
-  for (const double* gk : gravity_)
-    for (int c = 0; c < 3; ++c) g[c] += gk[c];
+BlockForces::CollisionTerms BlockForces::endCollisions(std::size_t begin, std::size_t end, double t,
+                                                       bool kept) {
   CollisionTerms out;
-  out.change = energyChangeOf(ps_.mass.data() + begin, g, x0_.data(), v0_.data(),
-                              ps_.x.data() + 3 * begin, ps_.v.data() + 3 * begin, end - begin);
+  if (kept) {
+    double g[3];
+    gravity(g);
+    out.change = energyChangeOf(ps_.mass.data() + begin, g, x0_.data(), v0_.data(),
+                                ps_.x.data() + 3 * begin, ps_.v.data() + 3 * begin, end - begin);
+  }
   out.after = power(begin, end, t);
   return out;
+}
+
+void BlockForces::gravity(double* g) const {
+  g[0] = g[1] = g[2] = 0.0;
+  for (const double* gk : gravity_)
+    for (int c = 0; c < 3; ++c) g[c] += gk[c];
 }
 
 void BlockForces::forces(std::size_t begin, std::size_t end, double t, double* fBlock,

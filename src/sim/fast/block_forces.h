@@ -41,16 +41,19 @@ class BlockForces {
   // that steps in blocks. power(): Σ f_nc · v of the non-conservative forces and of the
   // resting-contact forces at the current state and time t (ParticleSystem::
   // nonConservativePower restricted to the range; the flags a contact evaluation sets are
-  // put back). Around a collision pass: beginCollisions() keeps the state and returns the
-  // power before the collisions, endCollisions() the power after them and how much
-  // World::energy they changed (needs rangeEnergy(ps)). Each sum runs over the
-  // range alone, so the blocks' total equals the whole-system value up to rounding.
+  // put back). Around a collision pass: beginCollisions() returns the power before the
+  // collisions (and with keep, keeps the state), endCollisions() the power after them and,
+  // where the state was kept, how much World::energy they changed (needs rangeEnergy(ps)).
+  // Each sum runs over the range alone, so the blocks' total equals the whole-system value
+  // up to rounding.
   struct CollisionTerms {
     double after = 0.0, change = 0.0;
   };
   double power(std::size_t begin, std::size_t end, double t);
-  double beginCollisions(std::size_t begin, std::size_t end, double t);
-  CollisionTerms endCollisions(std::size_t begin, std::size_t end, double t);
+  double beginCollisions(std::size_t begin, std::size_t end, double t, bool keep);
+  CollisionTerms endCollisions(std::size_t begin, std::size_t end, double t, bool kept);
+  // The sum of the gravity forces' accelerations into g (3 values).
+  void gravity(double* g) const;
 
   // A force's fused form: f += m g (Weight) or f -= k v (Drag); None: not fusable.
   struct Term {
@@ -64,6 +67,7 @@ class BlockForces {
   static constexpr std::size_t kTile = 128;  // particles per pass of the balance's terms
   double forcePower(std::size_t begin, std::size_t end, double t);
   double contactPower(std::size_t begin, std::size_t end, double t);
+  void fusedForce(std::size_t i, double* fi) const;  // particle i's force, fusable_ only
   bool restingInMotion(std::size_t begin, std::size_t end) const;  // a resting particle has v != 0
   double dragPower(double speed2) const;
   // The contact forces of [begin, end) into fBlock (ParticleSystem::applyContactForces, or

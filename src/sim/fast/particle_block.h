@@ -42,10 +42,13 @@ class ParticleBlock final : public OdeSystem {
   // The energy balance's terms of the block (BlockForces::power, beginCollisions,
   // endCollisions).
   double power(double t) { return forces_.power(begin_, end_, t); }
-  double beginCollisions(double t) { return forces_.beginCollisions(begin_, end_, t); }
-  BlockForces::CollisionTerms endCollisions(double t) {
-    return forces_.endCollisions(begin_, end_, t);
+  double beginCollisions(double t, bool keep) {
+    return forces_.beginCollisions(begin_, end_, t, keep);
   }
+  BlockForces::CollisionTerms endCollisions(double t, bool kept) {
+    return forces_.endCollisions(begin_, end_, t, kept);
+  }
+  void gravity(double* g) const { forces_.gravity(g); }
   // Seconds spent in each force (forces()[k]) since the last take; resets them.
   std::vector<double>& forceSeconds() { return seconds_; }
   // accelEval goes through the block in tiles of this many particles, each with its force

@@ -11,50 +11,7 @@ namespace partsim::fast {
 namespace {
 
 using Contact = ParticleState::Contact;
-
-// The contact force of one resting particle (contact k, velocity vi) on its accumulator fi,
-// and the flags applyContactForces sets (pressed, sticking).
-[[gnu::always_inline]] inline void contactForce(const Contact& k, const double* vi, double stick2,
-                                                double* fi, std::uint8_t& pressed,
-                                                std::uint8_t& sticking) {
-  const double n0 = k.normal[0], n1 = k.normal[1], n2 = k.normal[2];
-  const double fn = fi[0] * n0 + fi[1] * n1 + fi[2] * n2;
-  pressed = fn < 0.0;
-  if (fn >= 0.0) {  // pulled off the surface: no contact force
-    sticking = 0;
-    return;
-  }
-  fi[0] -= fn * n0;  // the contact force cancels f_n
-  fi[1] -= fn * n1;
-  fi[2] -= fn * n2;
-  if (!(k.friction > 0.0f)) return;
-  // Coulomb friction (applyFriction), limit = mu N with N = -f_n.
-  const double limit = k.friction * -fn;
-  const double vn = vi[0] * n0 + vi[1] * n1 + vi[2] * n2;
-  const double t0 = vi[0] - vn * n0, t1 = vi[1] - vn * n1, t2 = vi[2] - vn * n2;
-  const double vt2 = t0 * t0 + t1 * t1 + t2 * t2;
-  const double ft2 = fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2];
-  if (vt2 < stick2 && ft2 <= limit * limit) {  // static friction holds
-    fi[0] = fi[1] = fi[2] = 0.0;
-    sticking = 1;
-    return;
-  }
-  sticking = 0;
-  if (vt2 > 0.0) {  // kinetic: mu N against the sliding
-    const double s = limit / std::sqrt(vt2);
-    fi[0] -= s * t0;
-    fi[1] -= s * t1;
-    fi[2] -= s * t2;
-    return;
-  }
-  const double len = std::sqrt(ft2);  // not moving: mu N against f_t
-  if (len > 0.0) {
-    const double s = limit / len;
-    fi[0] -= s * fi[0];
-    fi[1] -= s * fi[1];
-    fi[2] -= s * fi[2];
-  }
-}
+using detail::contactForce;
 
 struct PlaneLoop {
   double p[3], n[3];
@@ -62,50 +19,70 @@ struct PlaneLoop {
   float normalF[3], frictionF;
 };
 
+// respond() for one particle on the plane (velocity vi; its sticking flag, resting flag and
+// contact to set), one surface per particle.
+[[gnu::always_inline]] inline void respondOnPlane(const PlaneLoop& c, double* vi,
+                                                  std::uint8_t sticking, std::uint8_t& resting,
+                                                  Contact& contact) {
+  const double n0 = c.n[0], n1 = c.n[1], n2 = c.n[2], rs = c.restSpeed;
+  const double vn = vi[0] * n0 + vi[1] * n1 + vi[2] * n2;
+  double t0 = vi[0] - vn * n0, t1 = vi[1] - vn * n1, t2 = vi[2] - vn * n2;
+  bool rest;
+  if (vn > -rs) {  // not an impact: rests if vn < restSpeed, v = v_T if heading in
+    rest = vn < rs;
+    if (vn < 0.0) vi[0] = t0, vi[1] = t1, vi[2] = t2;
+  } else {  // an impact: v' = (1 - friction) v_T + (rest ? 0 : k_r |v_N|) n
+    const double outgoing = -c.restitution * vn;
+    rest = outgoing < rs;
+    const double keep = 1.0 - c.friction, bounce = rest ? 0.0 : outgoing;
+    vi[0] = keep * t0 + bounce * n0;
+    vi[1] = keep * t1 + bounce * n1;
+    vi[2] = keep * t2 + bounce * n2;
+    t0 *= keep, t1 *= keep, t2 *= keep;
+  }
+  if (!rest) return;
+  // addRestingContact (one surface per particle).
+  resting = 1;
+  contact.normal[0] = c.normalF[0], contact.normal[1] = c.normalF[1];
+  contact.normal[2] = c.normalF[2];
+  contact.friction = c.frictionF;
+  // Stuck at the last evaluation: the tangential drift stops, v = max(0, vn) n.
+  if (sticking && t0 * t0 + t1 * t1 + t2 * t2 < c.stick2) {
+    const double up = std::max(0.0, vn);
+    vi[0] = up * n0, vi[1] = up * n1, vi[2] = up * n2;
+  }
+}
+
+// collideEach over count particles; with g, also the change of World::energy it makes
+// (kinetic energy and gravity's potential, g the sum of the gravity forces' accelerations,
+// masses m) added to change.
 void planeLoop(const PlaneLoop& c, std::size_t count, double* x, double* v, const double* w,
                const std::uint8_t* sticking, std::uint8_t* resting, Contact* contact,
-               long long& contacts, std::size_t& moved) {
-  const double n0 = c.n[0], n1 = c.n[1], n2 = c.n[2], rs = c.restSpeed;
+               const double* m, const double* g, double& change, long long& contacts,
+               std::size_t& moved) {
+  const double n0 = c.n[0], n1 = c.n[1], n2 = c.n[2];
   for (std::size_t i = 0; i < count; ++i) {
     resting[i] = 0;
     double* xi = x + 3 * i;
+    double* vi = v + 3 * i;
     const double d = (xi[0] - c.p[0]) * n0 + (xi[1] - c.p[1]) * n1 + (xi[2] - c.p[2]) * n2;
     if (d >= kSurfaceEpsilon || w[i] == 0.0) continue;  // clear of the plane, or pinned
-    if (d < 0.0) {                                      // crossed: back onto the surface
+    const double x0[3] = {xi[0], xi[1], xi[2]}, v0[3] = {vi[0], vi[1], vi[2]};
+    if (d < 0.0) {  // crossed: back onto the surface
       xi[0] -= d * n0;
       xi[1] -= d * n1;
       xi[2] -= d * n2;
       moved += d < -kSurfaceEpsilon;
     }
     ++contacts;
-    // respond: v_n and v_T.
-    double* vi = v + 3 * i;
-    const double vn = vi[0] * n0 + vi[1] * n1 + vi[2] * n2;
-    double t0 = vi[0] - vn * n0, t1 = vi[1] - vn * n1, t2 = vi[2] - vn * n2;
-    bool rest;
-    if (vn > -rs) {  // not an impact: rests if vn < restSpeed, v = v_T if heading in
-      rest = vn < rs;
-      if (vn < 0.0) vi[0] = t0, vi[1] = t1, vi[2] = t2;
-    } else {  // an impact: v' = (1 - friction) v_T + (rest ? 0 : k_r |v_N|) n
-      const double outgoing = -c.restitution * vn;
-      rest = outgoing < rs;
-      const double keep = 1.0 - c.friction, bounce = rest ? 0.0 : outgoing;
-      vi[0] = keep * t0 + bounce * n0;
-      vi[1] = keep * t1 + bounce * n1;
-      vi[2] = keep * t2 + bounce * n2;
-      t0 *= keep, t1 *= keep, t2 *= keep;
+    respondOnPlane(c, vi, sticking[i], resting[i], contact[i]);
+    if (!g) continue;
+    double kinetic = 0.0, potential = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      kinetic += vi[k] * vi[k] - v0[k] * v0[k];
+      potential += g[k] * (xi[k] - x0[k]);
     }
-    if (!rest) continue;
-    // addRestingContact (one surface per particle).
-    resting[i] = 1;
-    Contact& k = contact[i];
-    k.normal[0] = c.normalF[0], k.normal[1] = c.normalF[1], k.normal[2] = c.normalF[2];
-    k.friction = c.frictionF;
-    // Stuck at the last evaluation: the tangential drift stops, v = max(0, vn) n.
-    if (sticking[i] && t0 * t0 + t1 * t1 + t2 * t2 < c.stick2) {
-      const double up = std::max(0.0, vn);
-      vi[0] = up * n0, vi[1] = up * n1, vi[2] = up * n2;
-    }
+    change += m[i] * (0.5 * kinetic - potential);
   }
 }
 
@@ -122,25 +99,14 @@ void contactForces(const ParticleSystem& ps, std::size_t begin, std::size_t end,
 }
 
 double contactPower(const ParticleSystem& ps, std::size_t begin, std::size_t end, const double* f) {
-  const std::uint8_t* resting = ps.resting.data() + begin;
-  const Contact* contact = ps.contact.data() + begin;
-  const double* v = ps.v.data() + 3 * begin;
-  const double stick2 = ps.stickSpeed * ps.stickSpeed;
-  double power = 0.0;
-  for (std::size_t i = 0; i < end - begin; ++i) {
-    if (!resting[i]) continue;
-    const double* fi = f + 3 * i;
-    const double* vi = v + 3 * i;
-    double g[3] = {fi[0], fi[1], fi[2]};
-    std::uint8_t pressed = 0, sticking = 0;  // as contactPower puts the flags back
-    contactForce(contact[i], vi, stick2, g, pressed, sticking);
-    power += (g[0] - fi[0]) * vi[0] + (g[1] - fi[1]) * vi[1] + (g[2] - fi[2]) * vi[2];
-  }
-  return power;
+  return contactPowerWith(ps, begin, end, [&](std::size_t i, double* fi) {
+    for (std::size_t k = 0; k < 3; ++k) fi[k] = f[3 * (i - begin) + k];
+  });
 }
 
 CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, double restSpeed,
-                           std::size_t begin, std::size_t end) {
+                           std::size_t begin, std::size_t end, const double* gravity,
+                           double* change) {
   PlaneLoop c{};
   for (int k = 0; k < 3; ++k) {
     c.p[k] = plane.point()[static_cast<std::size_t>(k)];
@@ -153,6 +119,7 @@ CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, doubl
   c.restSpeed = restSpeed;
   c.stick2 = ps.stickSpeed * ps.stickSpeed;
   CollideCounts out;
+  double energy = 0.0;
   // As PlaneCollider::collideRange: groups whose distances are all clearly on the legal side
   // are skipped (their resting flags cleared); the others go through the loop whole.
   constexpr std::size_t kGroup = 32;
@@ -170,9 +137,10 @@ CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, doubl
       continue;
     }
     planeLoop(c, m, ps.x.data() + 3 * g, ps.v.data() + 3 * g, ps.invMass.data() + g,
-              ps.sticking.data() + g, ps.resting.data() + g, ps.contact.data() + g, out.contacts,
-              out.moved);
+              ps.sticking.data() + g, ps.resting.data() + g, ps.contact.data() + g,
+              ps.mass.data() + g, gravity, energy, out.contacts, out.moved);
   }
+  if (change) *change = energy;
   return out;
 }
 

@@ -111,16 +111,20 @@ void World::integrateAndCollideBlocks(double h) {
           // A pass with no contact on a block without resting particles changed nothing.
           const bool rested =
               work && ps.contactsEnabled && std::memchr(ps.resting.data() + b, 1, e - b) != nullptr;
-          if (work) work[1] = w->block.beginCollisions(t1);
+          // The plane's pass measures its energy change itself; another keeps the state.
+          if (work) work[1] = w->block.beginCollisions(t1, /*keep=*/!plane);
+          double g[3], planeChange = 0.0;
+          if (work && plane) w->block.gravity(g);
           const double c0 = timed ? Stopwatch::now() : 0.0;
-          const CollideCounts counts =
-              collideBlock(b, e, keepPrev ? xPrev_.data() : nullptr, plane);
+          const CollideCounts counts = collideBlock(b, e, keepPrev ? xPrev_.data() : nullptr, plane,
+                                                    work && plane ? g : nullptr, &planeChange);
           r.counts = r.counts + counts;
           if (timed) r.collideSeconds += Stopwatch::now() - c0;
           if (work && (rested || counts.contacts > 0)) {
-            const fast::BlockForces::CollisionTerms terms = w->block.endCollisions(t1);
+            const fast::BlockForces::CollisionTerms terms =
+                w->block.endCollisions(t1, /*kept=*/!plane);
             work[2] = terms.after;
-            work[3] = terms.change;
+            work[3] = plane ? planeChange : terms.change;
           } else if (work) {
             work[2] = work[1];
           }
@@ -182,10 +186,11 @@ void World::addBlockBalance(EnergyBalance& b, double h) {
 }
 
 CollideCounts World::collideBlock(std::size_t begin, std::size_t end, const double* prev,
-                                  const PlaneCollider* plane) {
+                                  const PlaneCollider* plane, const double* gravity,
+                                  double* change) {
   // World::collide for one collider, on particles [begin, end); a plane with one surface per
   // particle in one branch-free pass (sim/fast/resting_contact.h).
-  if (plane) return fast::collidePlane(*plane, particles, restSpeed, begin, end);
+  if (plane) return fast::collidePlane(*plane, particles, restSpeed, begin, end, gravity, change);
   std::fill(particles.resting.begin() + static_cast<std::ptrdiff_t>(begin),
             particles.resting.begin() + static_cast<std::ptrdiff_t>(end), std::uint8_t{0});
   return colliders.front()->collideRange(particles, prev, restSpeed, begin, end);
