@@ -23,14 +23,16 @@ namespace {
 
 // 3000 particles dropped from 0.2–1 m with 1.5 m/s of jitter onto a plane tilted by
 // atan(0.1) (friction 0.2 > 0.1: static friction can hold them), under gravity and drag.
-std::string heapScene(const std::string& integrator, double friction) {
+std::string heapScene(const std::string& integrator, double friction,
+                      const std::string& extraForce = "") {
   return "[scene]\nname = \"heap\"\nduration = 3.0\nfps = 10\nseed = 7\n"
          "[solver]\nintegrator = \"" +
          integrator +
          "\"\ndt = 0.01\n"
          "[[particles]]\ncount = 3000\nmin = [-0.5, 0.2, -0.5]\nmax = [0.5, 1.0, 0.5]\n"
          "velocity_jitter = 1.5\n"
-         "[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.01\n"
+         "[[force]]\ntype = \"gravity\"\n[[force]]\ntype = \"drag\"\nk = 0.01\n" +
+         extraForce +
          "[[collider]]\ntype = \"plane\"\nnormal = [0.1, 1.0, 0.0]\nrestitution = 0.5\n"
          "friction = " +
          std::to_string(friction) + "\n";
@@ -110,6 +112,23 @@ TEST(FastPathsResting, FrictionlessRestingContactGivesTheReferenceBits) {
   for (int threads = 1; threads <= 2; ++threads)
     expectSameState(run(text, true, threads).state, reference.state,
                     "frictionless on " + std::to_string(threads) + " threads");
+}
+
+TEST(FastPathsResting, ABalanceOverForcesWithoutAFusedFormMatchesTheReference) {
+  // A weak vortex beside gravity and drag: the blocks evaluate the forces and their power
+  // through each force's applyRange (no fused loop), the heap still settles and slides.
+  const std::string text =
+      heapScene("symplectic-euler", 0.2, "[[force]]\ntype = \"vortex\"\nstrength = 0.05\n");
+  const HeapRun reference = run(text, false, 1);
+  EXPECT_GT(countOf(reference.state.resting), reference.state.count() / 2);
+  for (int threads = 1; threads <= 2; ++threads) {
+    const HeapRun fast = run(text, true, threads);
+    const std::string what = "vortex on " + std::to_string(threads) + " threads";
+    expectSameState(fast.state, reference.state, what);
+    const double scale = std::abs(reference.balance.work());
+    EXPECT_NEAR(fast.balance.forceWork, reference.balance.forceWork, 1e-9 * scale) << what;
+    EXPECT_NEAR(fast.balance.collisionWork, reference.balance.collisionWork, 1e-9 * scale) << what;
+  }
 }
 
 }  // namespace
