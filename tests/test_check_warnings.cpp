@@ -254,6 +254,20 @@ TEST(CheckRunSize, FramesStepsAndOutputFollowTheSceneAndBigRunsAreFlagged) {
   EXPECT_EQ(ofKind(w, "output-size").size(), 1u) << dump(w);
   ASSERT_EQ(ofKind(w, "memory").size(), 1u) << dump(w);
   EXPECT_CONTAINS(ofKind(w, "memory")[0].message, "75% of the 8 GB available");
+  // A preroll of 1 s adds its 10 frames of 10 steps; motion_blur = 4 re-simulates 3/4 of every
+  // shown interval and draws each frame 4 times.
+  const std::string particle = "[[particle]]\nposition = [0.0, 1.0, 0.0]\n";
+  const RunSize pre =
+      estimateRunSize(sceneOf(particle,
+                              "[scene]\nname = \"t\"\nduration = 2.0\nfps = 10\n"
+                              "preroll = 1.0\n[solver]\nintegrator = \"symplectic-euler\"\n"
+                              "dt = 0.01\n"));
+  EXPECT_EQ(pre.frames, 21);
+  EXPECT_DOUBLE_EQ(pre.steps, 300);
+  const RunSize blurred = estimateRunSize(
+      sceneOf(particle + "[render]\nmotion_blur = 4\n", head("symplectic-euler", 0.01, 2.0)));
+  EXPECT_DOUBLE_EQ(blurred.steps, 350);         // 200 + 20 intervals x 10 steps x 3/4
+  EXPECT_GT(blurred.seconds, 3.5 * r.seconds);  // the drawing dominates this one-particle run
   // A scene that is big by itself: a million particles for an hour at 60 fps.
   const SceneSpec huge = sceneOf("[[particles]]\ncount = 1000000\n",
                                  "[scene]\nname = \"t\"\nduration = 3600\nfps = 60\n");

@@ -73,6 +73,20 @@ TEST(GifShape, TheMemoryEstimateCountsTheKeptFrames) {
                    151.0 * 480 * 270 * 4);
 }
 
+// motion_blur = 4 keeps 3 sub-frames of the drawn particles (7 floats each) and a float sum of
+// the pictures (4 floats per pixel) besides the render's own memory.
+TEST(MotionBlurMemory, TheEstimateCountsTheSubFramesAndTheSum) {
+  SceneSpec spec = parseScene(scenePath("fountain"));
+  const RunShape shape{
+      .render = true, .png = false, .video = true, .gif = false, .trace = false, .cache = false};
+  const double sharp = estimateMemory(spec, shape).render;
+  spec.render.motionBlur = 4;
+  const double drawn = static_cast<double>(spec.maxParticleEstimate());
+  const double pixels = static_cast<double>(spec.render.width) * spec.render.height;
+  EXPECT_DOUBLE_EQ(estimateMemory(spec, shape).render - sharp,
+                   3.0 * drawn * 7 * 4 + pixels * 4 * 4);
+}
+
 TEST(RenderDelivery, CrfAndPresetFlagsOverrideTheScene) {
   const fs::path d = freshDir("delivery_crf");
   const auto a = run("render " + scenePath("fountain") + kSmall + " --no-png -o " +

@@ -453,8 +453,14 @@ RunSize estimateRunSize(const SceneSpec& s) {
   const double stepsPerFrame = std::ceil(frameStep / s.dt - 1e-9);
   const double particles = static_cast<double>(s.maxParticleEstimate());
   const double pixels = static_cast<double>(s.render.width) * s.render.height;
+  // Frame intervals simulated: the shown ones, the preroll's m frames before frame 0, and with
+  // motion_blur = N the sub-frames of every shown interval (re-simulated up to (N-1)/N of it).
+  const double shownIntervals = static_cast<double>(std::max<long long>(0, r.frames - 1));
+  const int blur = std::max(1, s.render.motionBlur);
+  const double intervals =
+      shownIntervals + s.prerollFrames() + shownIntervals * static_cast<double>(blur - 1) / blur;
   for (const std::string& integ : integratorsOf(s)) {
-    const double steps = stepsPerFrame * static_cast<double>(std::max<long long>(0, r.frames - 1));
+    const double steps = stepsPerFrame * intervals;
     r.steps += steps;
     r.particleSteps += steps * particles;
     r.seconds += steps * particles *
@@ -465,7 +471,7 @@ RunSize estimateRunSize(const SceneSpec& s) {
             steps * evaluationsPerStep(integ) * particles * (particles - 1) / 2 * kPairSeconds;
   }
   const double frames = static_cast<double>(r.frames);
-  r.seconds += frames * (pixels * kPixelSeconds + particles * kDrawnParticleSeconds);
+  r.seconds += frames * blur * (pixels * kPixelSeconds + particles * kDrawnParticleSeconds);
   r.outputBytes = frames * pixels * (kPngBytesPerPixel + kMp4BytesPerPixel);
   return r;
 }

@@ -164,6 +164,11 @@ MemoryEstimate estimateMemory(const SceneSpec& spec, const RunShape& shape) {
     // frames, an image per worker and two per worker in the queue.
     e.render = pixels * (kSampleBytes * spec.render.msaa + kResolvePixelBytes) +
                drawn * kDrawnParticleBytes + (shape.png ? pixels * 4.0 * (3.0 * workers) : 0.0);
+    // motion_blur = N: the N - 1 sub-frames' particle arrays (xyz, rgb, radius: 7 floats) and
+    // the float sum of the N pictures (4 floats per pixel, render/image_average.h).
+    if (spec.render.motionBlur > 1)
+      e.render +=
+          (spec.render.motionBlur - 1) * drawn * 7.0 * sizeof(float) + pixels * 4.0 * sizeof(float);
   }
   if (shape.video)
     e.encoder = kEncoderBase + pixels * kEncoderPixelBytes +
