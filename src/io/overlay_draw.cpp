@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/color_ramp.h"
+
 namespace partsim {
 
 namespace {
@@ -55,14 +57,7 @@ void drawTextBox(Image& img, const Rect& box, const std::vector<OverlayLine>& li
 // ---- colour bar ---------------------------------------------------------------------------
 
 Rgb8 rampColor(const std::vector<std::array<float, 3>>& stops, double u) {
-  u = std::clamp(u, 0.0, 1.0);
-  std::array<float, 3> c = stops.front();
-  if (stops.size() > 1) {  // ColorMap::at's interpolation
-    const double pos = u * static_cast<double>(stops.size() - 1);
-    const auto i = std::min(static_cast<std::size_t>(pos), stops.size() - 2);
-    const auto t = static_cast<float>(pos - static_cast<double>(i));
-    for (int k = 0; k < 3; ++k) c[k] = (1.0f - t) * stops[i][k] + t * stops[i + 1][k];
-  }
+  const std::array<float, 3> c = rampAt(stops, u);
   Rgb8 out{};
   for (int k = 0; k < 3; ++k)
     out[k] = static_cast<std::uint8_t>(std::lround(std::clamp(c[k], 0.0f, 1.0f) * 255.0f));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/color_ramp.h"
 #include "core/stopwatch.h"
 #include "sim/particle_system.h"
 
@@ -70,15 +71,6 @@ void Emitter::emit(ParticleSystem& ps, double t0, double h) {
   seconds += sw.seconds();
 }
 
-std::array<float, 3> ColorMap::at(double s) const {
-  s = std::clamp(s, 0.0, 1.0);
-  if (stops.size() == 1) return stops[0];
-  const double pos = s * static_cast<double>(stops.size() - 1);
-  const auto i = std::min(static_cast<std::size_t>(pos), stops.size() - 2);
-  const auto u = static_cast<float>(pos - static_cast<double>(i));
-  std::array<float, 3> c{};
-  for (int k = 0; k < 3; ++k) c[k] = (1.0f - u) * stops[i][k] + u * stops[i + 1][k];
-  return c;
-}
+std::array<float, 3> ColorMap::at(double s) const { return rampAt(stops, s); }
 
 }  // namespace partsim
