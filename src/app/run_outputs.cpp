@@ -156,21 +156,21 @@ void RunOutputs::openRenderer(const SceneSpec& spec, const RunOptions& opt, bool
 
 void RunOutputs::submit(const Frame& frame, int index) {
   if (!inFlight_) return;
-  if (movingCamera_) {
-    const CameraSpec camera = cameraFor(*movingCamera_, frame);
-    renderer_->setCamera(camera);
-    if (overlay_) overlay_->noteCamera(index, camera);
-  }
+  aimCamera(frame, index, true);
   inFlight_->submit(frame, index);
+}
+
+void RunOutputs::aimCamera(const Frame& f, int index, bool own) {
+  if (!movingCamera_) return;
+  const CameraSpec camera = cameraFor(*movingCamera_, f);
+  renderer_->setCamera(camera);
+  if (overlay_ && own) overlay_->noteCamera(index, camera);
 }
 
 void RunOutputs::submitAveraged(const std::vector<Frame>& subFrames, const Frame& frame,
                                 int index) {
   inFlight_->submitAveraged(subFrames, frame, index, [this, &frame, index](const Frame& f) {
-    if (!movingCamera_) return;
-    const CameraSpec camera = cameraFor(*movingCamera_, f);
-    renderer_->setCamera(camera);
-    if (overlay_ && &f == &frame) overlay_->noteCamera(index, camera);  // the frame's own view
+    aimCamera(f, index, &f == &frame);
   });
 }
 

@@ -115,6 +115,10 @@ class RunOutputs {
   void printOutputLines(std::FILE* out, const StageTimes& st) const;
 
  private:
+  // A moving camera aimed at its place at f's time; `own`: f is frame `index` itself, whose
+  // view the overlay's lane labels follow (not one of its motion-blur sub-frames).
+  void aimCamera(const Frame& f, int index, bool own);
+
   std::string outDir_;
   std::unique_ptr<StagingDir> staging_;
   std::unique_ptr<TraceWriter> trace_;
