@@ -51,9 +51,7 @@ void readSprings(TableReader& r, ModelDrawSpec& d) {
                          "a strain (extension / rest length), > 0 and <= 10", true);
   for (const char* key : {"spring_color", "spring_width", "strain_range"})
     requireWith(r, key, d.springs, "springs = \"lines\"");
-  if (r.has("strain_range") && !p.byStrain)
-    r.fail(r.node("strain_range")->source(), "strain_range",
-           "has no effect without spring_color = \"strain\"");
+  requireWith(r, "strain_range", p.byStrain, "spring_color = \"strain\"");
 }
 
 void readArrows(TableReader& r, ModelDrawSpec& d) {

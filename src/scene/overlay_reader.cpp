@@ -1,6 +1,7 @@
 #include "scene/overlay_reader.h"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "core/error.h"
 #include "scene/overlay_spec.h"
@@ -34,13 +35,13 @@ void readCaptions(TableReader& r, OverlaySpec& o) {
 
 std::string overlayTextProblem(const std::string& text) {
   for (const char c : text)
-    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126)
+    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) {
+      char byte[8];
+      std::snprintf(byte, sizeof byte, "0x%02x", static_cast<unsigned char>(c));
       return "expected printable ASCII text (the overlay font has no other characters), got "
-             "the byte 0x" +
-             [](unsigned v) {
-               const char* hex = "0123456789abcdef";
-               return std::string{hex[v >> 4], hex[v & 15]};
-             }(static_cast<unsigned char>(c));
+             "the byte " +
+             std::string(byte);
+    }
   if (text.size() > kMaxOverlayText)
     return "expected at most " + std::to_string(kMaxOverlayText) + " characters, got " +
            std::to_string(text.size());
