@@ -103,10 +103,9 @@ BlockForces::BlockForces(ParticleSystem& ps) : ps_(ps) {
   for (const auto& force : ps.forces()) {
     forces_.push_back(dynamic_cast<PerParticleForce*>(force.get()));
     terms_.push_back(fusedTermOf(*force));
-  }
-  for (const auto& force : ps.forces())
     if (const auto* g = dynamic_cast<const Gravity*>(force.get()))
       gravity_.push_back(g->g().data());
+  }
   fusable_ =
       !terms_.empty() && terms_.size() <= 2 &&
       std::all_of(terms_.begin(), terms_.end(), [](const Term& t) { return t.kind != Kind::None; });
