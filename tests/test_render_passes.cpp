@@ -728,6 +728,40 @@ Frame everyLayer() {
   return f;
 }
 
+// The background (the clear and the ground) is kept from the second frame with a still camera
+// on and copied in after that; a frame drawn on the copy has the bits of the same frame drawn
+// by a fresh renderer, and a moved camera draws the ground again.
+TEST(PassStats, AKeptBackgroundGivesTheBitsOfADrawnOneAndAMovedCameraDrawsItAgain) {
+  Frame a, b;
+  addParticle(a, {0.0f, 0.3f, 0.0f}, kRed, 0.2f);
+  addParticle(b, {0.4f, 0.05f, 0.2f}, kGreen, 0.1f);
+  addParticle(b, {-0.5f, 1.5f, 0.1f}, kBlue, 0.15f);  // high: a drop shadow
+  const CameraSpec still = camera({0.5f, 2.0f, 4.0f}, {0.0f, 0.2f, 0.0f});
+  Renderer fresh(smallSpec(), still), kept(smallSpec(), still);
+  Image want, got;
+  fresh.render(b);
+  fresh.readback(want);
+  for (const Frame* f : {&a, &a, &b}) kept.render(*f);
+  kept.readback(got);
+  EXPECT_EQ(stat(kept, "ground").frames, 2);
+  EXPECT_EQ(stat(kept, "background").frames, 1);
+  ASSERT_EQ(got.rgba.size(), want.rgba.size());
+  EXPECT_TRUE(got.rgba == want.rgba) << "a frame on the kept background differs";
+  const std::vector<std::uint8_t> stillPixels = got.rgba;
+
+  const CameraSpec moved = camera({-0.5f, 2.0f, 4.0f}, {0.0f, 0.2f, 0.0f});
+  kept.setCamera(moved);
+  kept.render(b);
+  kept.readback(got);
+  EXPECT_EQ(stat(kept, "ground").frames, 3);
+  EXPECT_EQ(stat(kept, "background").frames, 1);
+  Renderer movedFresh(smallSpec(), moved);
+  movedFresh.render(b);
+  movedFresh.readback(want);
+  EXPECT_TRUE(got.rgba == want.rgba) << "after the camera moved the old ground was kept";
+  EXPECT_FALSE(got.rgba == stillPixels) << "the two cameras see the same: the test proves nothing";
+}
+
 TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   Frame f;
   addParticle(f, {0.0f, 0.3f, 0.0f}, kRed, 0.2f);
@@ -742,9 +776,9 @@ TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   const std::vector<PassStats> stats = r.passStats();
   std::vector<std::string> names;
   for (const PassStats& s : stats) names.push_back(s.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"ground", "shadows", "meshes", "surfaces", "spheres",
-                                             "particles", "drop lines", "trails", "arrows",
-                                             "translucent", "finish"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"background", "ground", "shadows", "meshes",
+                                             "surfaces", "spheres", "particles", "drop lines",
+                                             "trails", "arrows", "translucent", "finish"}));
   for (const PassStats& s : stats) {
     const bool needed =
         s.name == "ground" || s.name == "shadows" || s.name == "particles" || s.name == "finish";
@@ -757,9 +791,11 @@ TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {
   }
   EXPECT_GT(stat(r, "particles").seconds, 0.0);
 
-  // An empty frame runs just the ground; a frame of every layer runs every pass.
+  // An empty frame needs just the ground: the camera stood still for the two frames above, so
+  // the second kept it and the third copies it in. A frame of every layer runs every pass.
   r.render(Frame{});
-  EXPECT_EQ(stat(r, "ground").frames, 3);
+  EXPECT_EQ(stat(r, "ground").frames, 2);
+  EXPECT_EQ(stat(r, "background").frames, 1);
   EXPECT_EQ(stat(r, "shadows").frames, 2);
   EXPECT_EQ(stat(r, "particles").frames, 2);
   r.render(everyLayer());

@@ -94,15 +94,48 @@ RenderTarget::RenderTarget(int width, int height, int samples)
 }
 
 RenderTarget::~RenderTarget() {
-  const GLuint fbos[] = {msaaFbo_, resolveFbo_};
-  const GLuint rbs[] = {msaaColor_, msaaDepth_, resolveColor_, resolveDepth_};
-  glDeleteFramebuffers(2, fbos);  // zero names are ignored
-  glDeleteRenderbuffers(4, rbs);
+  const GLuint fbos[] = {msaaFbo_, resolveFbo_, backgroundFbo_};
+  const GLuint rbs[] = {msaaColor_,    msaaDepth_,       resolveColor_,
+                        resolveDepth_, backgroundColor_, backgroundDepth_};
+  glDeleteFramebuffers(3, fbos);  // zero names are ignored
+  glDeleteRenderbuffers(6, rbs);
 }
 
 void RenderTarget::bindForDrawing() const {
-  glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? msaaFbo_ : resolveFbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, drawFbo());
   glViewport(0, 0, width_, height_);
+}
+
+// Colour and depth, every sample: with equal sizes, formats and sample counts a blit is a copy
+// (no filtering, no resolve). The scissor test would clip it: off.
+void RenderTarget::copyAll(GLuint from, GLuint to) const {
+  glDisable(GL_SCISSOR_TEST);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, from);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, to);
+  glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_,
+                    GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  checkGLError("copying the background (glBlitFramebuffer)");
+}
+
+void RenderTarget::saveBackground() {
+  if (backgroundFbo_ == 0) {
+    glGenFramebuffers(1, &backgroundFbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, backgroundFbo_);
+    backgroundColor_ = makeRenderbuffer(GL_RGBA8, samples_, width_, height_);
+    backgroundDepth_ = makeRenderbuffer(GL_DEPTH_COMPONENT24, samples_, width_, height_);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                              backgroundColor_);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                              backgroundDepth_);
+    checkComplete("background", width_, height_, samples_);
+  }
+  copyAll(drawFbo(), backgroundFbo_);
+  bindForDrawing();
+}
+
+void RenderTarget::restoreBackground() {
+  copyAll(backgroundFbo_, drawFbo());
+  bindForDrawing();
 }
 
 void RenderTarget::readback(Image& out) {

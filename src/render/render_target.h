@@ -23,6 +23,13 @@ class RenderTarget {
   void bindForDrawing() const;  // binds the draw FBO and sets the viewport
   void readback(Image& out);    // resolves (if multisampled) and reads RGBA, row 0 = top
 
+  // The background: saveBackground() keeps a copy of the draw target's colour and depth, every
+  // sample (a second FBO of the same size and samples, made on first use);
+  // restoreBackground() puts it back into the draw target and leaves that bound for drawing.
+  // Both are same-size, same-format, same-samples blits, which copy the samples exactly.
+  void saveBackground();
+  void restoreBackground();
+
   int width() const { return width_; }
   int height() const { return height_; }
   int samples() const { return samples_; }
@@ -30,6 +37,9 @@ class RenderTarget {
   bool packInvert() const { return packInvert_; }
 
  private:
+  GLuint drawFbo() const { return samples_ > 1 ? msaaFbo_ : resolveFbo_; }
+  void copyAll(GLuint from, GLuint to) const;
+
   int width_;
   int height_;
   int samples_;
@@ -39,7 +49,10 @@ class RenderTarget {
   GLuint msaaDepth_ = 0;
   GLuint resolveFbo_ = 0;
   GLuint resolveColor_ = 0;
-  GLuint resolveDepth_ = 0;         // only when it is also the draw target (samples_ == 1)
+  GLuint resolveDepth_ = 0;   // only when it is also the draw target (samples_ == 1)
+  GLuint backgroundFbo_ = 0;  // saveBackground's copy, 0 until the first save
+  GLuint backgroundColor_ = 0;
+  GLuint backgroundDepth_ = 0;
   std::vector<unsigned char> row_;  // one row, for flipping in place (without pack_invert)
 };
 

@@ -58,6 +58,14 @@ struct LazyPass {
     stats.seconds += since(start);
     ++stats.frames;
   }
+
+  // A second step of the same frame's pass (after run()): timed, not counted again.
+  template <class Draw>
+  void runMore(Draw&& draw) {
+    const auto start = Clock::now();
+    draw(*pass);
+    stats.seconds += since(start);
+  }
 };
 
 bool anyTriangles(const Frame& frame) {
@@ -71,6 +79,13 @@ bool anySegments(const Frame& frame) {
     for (std::size_t k = 0; k + 1 < t.offsets.size(); ++k)
       if (t.offsets[k + 1] >= t.offsets[k] + 2) return true;
   return false;
+}
+
+// Every field a pass reads from the camera is the same (the ground uses the target too).
+bool sameCamera(const Camera& a, const Camera& b) {
+  return a.view == b.view && a.projection == b.projection && a.eye == b.eye &&
+         a.target == b.target && a.nearPlane == b.nearPlane && a.farPlane == b.farPlane &&
+         a.width == b.width && a.height == b.height;
 }
 
 void validateFrame(const Frame& frame) {
@@ -109,7 +124,10 @@ struct Renderer::Impl {
   LazyPass<TrailPass> arrows{"arrows"};              // velocity and force arrows, as trail lines
   LazyPass<SurfacePass> translucent{"translucent"};  // translucent box and plane colliders
   PassStats finish;
+  PassStats background;                // copies of the kept background (drawBackground)
   bool submitted = false;              // a frame was submitted and not waited for yet
+  std::optional<Camera> lastCamera;    // the previous frame's
+  std::optional<Camera> keptCamera;    // the camera of the kept background, if one is kept
   std::vector<float> sphereArrays[3];  // the colliders as positions, colours, radii
   Frame dropLineFrame;                 // its one trail set: the drop lines (drop_lines.h)
   std::vector<TrailDraw> arrowSets;    // the frame's arrows as lines (render/arrow_lines.h)
@@ -119,6 +137,7 @@ struct Renderer::Impl {
     target = std::make_unique<RenderTarget>(s.width, s.height, s.msaa);
     finish.name = "finish";
     finish.created = true;
+    background.name = "background";
     checkGLError("creating the renderer");
   }
 
@@ -142,6 +161,40 @@ struct Renderer::Impl {
 
   bool groundShown() const {
     return spec.ground && spec.groundExtent > 0.0f && spec.groundTile > 0.0f;
+  }
+
+  // The clear to the background colour and the ground: what every frame starts from. While the
+  // camera stands still it is the same picture, so from the second frame with an unchanged
+  // camera on it is kept (every sample of colour and depth) and copied in instead of drawn: on
+  // llvmpipe the ground's multisampled fill costs several times the copy, and the samples are
+  // the same bits.
+  void drawBackground() {
+    if (keptCamera && sameCamera(*keptCamera, camera)) {
+      const auto start = Clock::now();
+      target->restoreBackground();
+      background.seconds += since(start);
+      ++background.frames;
+      background.created = true;
+      glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
+      lastCamera = camera;
+      return;
+    }
+    keptCamera.reset();
+    // Alpha stays 1 everywhere: the clear writes it, the passes never do (alpha-to-coverage
+    // would otherwise leave partial alpha on antialiased sphere edges).
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glDepthMask(GL_TRUE);
+    glClearColor(spec.background[0], spec.background[1], spec.background[2], 1.0f);
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    checkGLError("clearing the frame");
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
+    if (groundShown()) ground.run([&](GroundPass& p) { p.draw(camera, spec); });
+    if (lastCamera && sameCamera(*lastCamera, camera)) {
+      target->saveBackground();
+      keptCamera = camera;
+    }
+    lastCamera = camera;
   }
 
   // The drop lines of the frame's particles; the pass runs only when there is one.
@@ -182,28 +235,17 @@ void Renderer::submit(const Frame& frame) {
   Impl& m = *impl_;
   validateFrame(frame);
   m.context->makeCurrent();
-  m.target->bindForDrawing();
-  // Alpha stays 1 everywhere: the clear writes it, the passes never do (alpha-to-coverage
-  // would otherwise leave partial alpha on antialiased sphere edges).
-  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  glDepthMask(GL_TRUE);
-  glClearColor(m.spec.background[0], m.spec.background[1], m.spec.background[2], 1.0f);
-  glClearDepth(1.0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  checkGLError("clearing the frame");
-  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
-
   const Camera& cam = m.camera;
   const RenderSpec& spec = m.spec;
   const int samples = m.target->samples();
-  if (m.groundShown()) {
-    m.ground.run([&](GroundPass& p) { p.draw(cam, spec); });
-    const bool casters = frame.particleCount() > 0 || !frame.spheres.empty() ||
-                         anyTriangles(frame) || anySurfaces(frame, false);
-    if (spec.shadows && casters && cam.eye.y > spec.groundHeight) {
-      m.shadows.run([&](ShadowPass& p) { p.draw(frame, cam, spec); });
-    }
-  }
+  const bool casters = frame.particleCount() > 0 || !frame.spheres.empty() || anyTriangles(frame) ||
+                       anySurfaces(frame, false);
+  const bool shadows = m.groundShown() && spec.shadows && casters && cam.eye.y > spec.groundHeight;
+  // The shadows' own layer first (ShadowPass::prepare), then the target's frame.
+  if (shadows) m.shadows.run([&](ShadowPass& p) { p.prepare(frame, cam, spec); });
+  m.target->bindForDrawing();
+  m.drawBackground();
+  if (shadows) m.shadows.runMore([&](ShadowPass& p) { p.draw(cam, spec); });
   if (anyTriangles(frame)) m.meshes.run([&](MeshPass& p) { p.draw(frame, cam, spec); });
   if (anySurfaces(frame, false))
     m.surfaces.run([&](SurfacePass& p) { p.draw(frame, cam, spec); }, false);
@@ -249,9 +291,9 @@ void Renderer::readback(Image& out) {
 
 std::vector<PassStats> Renderer::passStats() const {
   const Impl& m = *impl_;
-  return {m.ground.stats,  m.shadows.stats,     m.meshes.stats,    m.surfaces.stats,
-          m.spheres.stats, m.particles.stats,   m.dropLines.stats, m.trails.stats,
-          m.arrows.stats,  m.translucent.stats, m.finish};
+  return {m.background,     m.ground.stats,  m.shadows.stats,     m.meshes.stats,
+          m.surfaces.stats, m.spheres.stats, m.particles.stats,   m.dropLines.stats,
+          m.trails.stats,   m.arrows.stats,  m.translucent.stats, m.finish};
 }
 
 std::string Renderer::description() const { return impl_->context->description(); }

@@ -7,6 +7,8 @@
 #include <array>
 #include <cmath>
 
+#include "core/error.h"
+
 namespace partsim {
 namespace {
 
@@ -47,6 +49,8 @@ ShadowPass::ShadowPass()
 }
 
 ShadowPass::~ShadowPass() {
+  glDeleteFramebuffers(1, &layerFbo_);  // zero names are ignored
+  glDeleteTextures(1, &layerTexture_);
   glDeleteVertexArrays(1, &vao_);
   glDeleteVertexArrays(1, &emptyVao_);
 }
@@ -93,9 +97,10 @@ void ShadowPass::addBox(const BoxDraw& b, const RenderSpec& spec, const Camera& 
     }
 }
 
-void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
+void ShadowPass::prepare(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
   discs_.clear();
   drops_.clear();
+  layerDrawn_ = false;
   if (camera.eye.y <= spec.groundHeight) return;  // the ground is seen from below
   const std::size_t n = frame.particleCount();
   const float dropFloor = spec.dropShadows ? kDropDarkness : 0.0f;  // particles only
@@ -131,8 +136,12 @@ void ShadowPass::draw(const Frame& frame, const Camera& camera, const RenderSpec
               kMeshDarkness, 0.0f, spec, camera);
     }
   }
+  if (!drops_.empty()) drawDropLayer(camera, spec);
+}
+
+void ShadowPass::draw(const Camera& camera, const RenderSpec& spec) {
   drawContactDiscs(camera, spec);
-  if (!drops_.empty()) drawDropShadows(camera, spec);
+  if (layerDrawn_) applyDropLayer();
 }
 
 void ShadowPass::setDiscUniforms(const GLProgram& program, const Camera& camera,
@@ -200,19 +209,45 @@ std::array<GLint, 4> ShadowPass::dropRectangle(const Camera& camera, const Rende
   return {a[0], a[1], b[0] - a[0], b[1] - a[1]};
 }
 
-void ShadowPass::drawDropShadows(const Camera& camera, const RenderSpec& spec) {
-  const std::array<GLint, 4> rect = dropRectangle(camera, spec);
-  if (rect[2] <= 0 || rect[3] <= 0) return;  // all off-screen
+// The drop layer: one R8 texture of the viewport's size, single-sampled (every sample of a pixel
+// gets the same darkness: the discs are drawn without multisampling), made on first use.
+void ShadowPass::ensureLayer(int width, int height) {
+  if (layerFbo_ != 0 && layerWidth_ == width && layerHeight_ == height) return;
+  if (layerTexture_ == 0) glGenTextures(1, &layerTexture_);
+  if (layerFbo_ == 0) glGenFramebuffers(1, &layerFbo_);
+  glBindTexture(GL_TEXTURE_2D, layerTexture_);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, width, height, 0, GL_RED, GL_UNSIGNED_BYTE, nullptr);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);  // no mipmaps: complete
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glBindTexture(GL_TEXTURE_2D, 0);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, layerFbo_);
+  glFramebufferTexture2D(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, layerTexture_,
+                         0);
+  if (glCheckFramebufferStatus(GL_DRAW_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw RunError("shadow pass: the drop-shadow layer's framebuffer is incomplete");
+  layerWidth_ = width;
+  layerHeight_ = height;
+  checkGLError("making the drop-shadow layer");
+}
+
+// 1. The layer is cleared to 0 (no darkness) inside the drop rectangle. 2. Each disc writes
+// its darkness to it, blended by GL_MAX: where discs overlap the darkest wins (a cloud's
+// shadow is one shadow, not the product of hundreds). The layer has one sample a pixel, as
+// many as a disc drawn without multisampling sets, so applying it gives the target the
+// values it would get if the darkness were kept in its own samples, at a quarter of the
+// writes with 4x MSAA.
+void ShadowPass::drawDropLayer(const Camera& camera, const RenderSpec& spec) {
+  dropRect_ = dropRectangle(camera, spec);
+  if (dropRect_[2] <= 0 || dropRect_[3] <= 0) return;  // all off-screen
+  ensureLayer(camera.width, camera.height);
+  glBindFramebuffer(GL_FRAMEBUFFER, layerFbo_);
+  glViewport(0, 0, camera.width, camera.height);
   glEnable(GL_SCISSOR_TEST);
-  glScissor(rect[0], rect[1], rect[2], rect[3]);
-  // 1. Alpha, which no other pass writes (the renderer keeps it 1), is cleared to 0: it holds
-  //    the drop shadows' darkness. 2. Each disc writes its darkness to alpha, blended by
-  //    GL_MAX: where discs overlap the darkest wins (a cloud's shadow is one shadow, not the
-  //    product of hundreds). 3. One full-screen triangle: colour *= (1 - alpha), alpha = 1.
+  glScissor(dropRect_[0], dropRect_[1], dropRect_[2], dropRect_[3]);
   glDisable(GL_DEPTH_TEST);
   glDepthMask(GL_FALSE);
-  glDisable(GL_MULTISAMPLE);  // soft discs, and every sample of a pixel gets the same
-  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
+  glDisable(GL_MULTISAMPLE);
+  glColorMask(GL_TRUE, GL_FALSE, GL_FALSE, GL_FALSE);
   glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
   glClear(GL_COLOR_BUFFER_BIT);
   glEnable(GL_BLEND);
@@ -221,24 +256,48 @@ void ShadowPass::drawDropShadows(const Camera& camera, const RenderSpec& spec) {
   instances_.upload(GL_ARRAY_BUFFER, drops_.data(), drops_.size() * sizeof(float));
   setDiscUniforms(dropProgram_, camera, spec);
   glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(drops_.size() / 4));
-
-  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   glBlendEquation(GL_FUNC_ADD);
-  glBlendFuncSeparate(GL_ZERO, GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ZERO);
-  glUseProgram(applyProgram_.id());
-  glBindVertexArray(emptyVao_);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
-
   glBindVertexArray(0);
   glUseProgram(0);
   glBindBuffer(GL_ARRAY_BUFFER, 0);
-  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);  // the renderer's mask: alpha stays 1
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  glDisable(GL_SCISSOR_TEST);
+  glDisable(GL_BLEND);
+  glEnable(GL_MULTISAMPLE);
+  glDepthMask(GL_TRUE);
+  glEnable(GL_DEPTH_TEST);
+  checkGLError("the shadow pass (drop-shadow layer)");
+  layerDrawn_ = true;
+}
+
+// One full-screen triangle, confined to the drop rectangle: colour *= (1 - the layer's
+// darkness); alpha is not written (it stays 1).
+void ShadowPass::applyDropLayer() {
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(dropRect_[0], dropRect_[1], dropRect_[2], dropRect_[3]);
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  glDisable(GL_MULTISAMPLE);  // every sample of a pixel gets its one darkness
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_ZERO, GL_ONE_MINUS_SRC_ALPHA);
+  glUseProgram(applyProgram_.id());
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, layerTexture_);
+  glUniform1i(applyProgram_.uniform("u_layer"), 0);
+  glBindVertexArray(emptyVao_);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glBindTexture(GL_TEXTURE_2D, 0);
+  glBindVertexArray(0);
+  glUseProgram(0);
   glDisable(GL_SCISSOR_TEST);
   glDisable(GL_BLEND);
   glEnable(GL_MULTISAMPLE);
   glDepthMask(GL_TRUE);
   glEnable(GL_DEPTH_TEST);
   checkGLError("the shadow pass (drop shadows)");
+  layerDrawn_ = false;
 }
 
 }  // namespace partsim

@@ -8,8 +8,8 @@
 // it at any height (the light of a vertical sun), darkest where the contact shadow has faded
 // (it makes up the difference to a floor darkness): the contact shadow alone is gone at
 // kFadeRadii radii, e.g. 0.6 m for a ball of 6 cm, so a cloud at 1.2 m would cast nothing.
-// Drop discs overlap by their maximum, not their product (drawn into alpha, then applied
-// once), so a dense cloud casts one even shadow instead of black blotches.
+// Drop discs overlap by their maximum, not their product (drawn into a single-sample layer,
+// then applied once), so a dense cloud casts one even shadow instead of black blotches.
 // Usage: ShadowPass pass; pass.draw(frame, camera, spec);  // right after GroundPass
 #pragma once
 
@@ -37,7 +37,13 @@ class ShadowPass {
   ShadowPass(const ShadowPass&) = delete;
   ShadowPass& operator=(const ShadowPass&) = delete;
 
-  void draw(const Frame& frame, const Camera& camera, const RenderSpec& spec);
+  // Two steps: prepare() chooses the frame's discs and draws the drop shadows into their own
+  // layer (it binds that layer's framebuffer, and leaves framebuffer 0 bound); then, with the
+  // target bound and its ground drawn, draw() draws the contact discs and applies the layer.
+  // prepare() comes before the target's frame is begun: on llvmpipe a draw that samples a
+  // texture drawn earlier in the same frame's scene waits for the scene to be rasterised.
+  void prepare(const Frame& frame, const Camera& camera, const RenderSpec& spec);
+  void draw(const Camera& camera, const RenderSpec& spec);
 
   // How many contact discs the last draw() drew (objects too high, under the ground or beyond
   // its edge cast none), and how many drop-shadow discs.
@@ -61,17 +67,25 @@ class ShadowPass {
   void setDiscUniforms(const GLProgram& program, const Camera& camera,
                        const RenderSpec& spec) const;
   void drawContactDiscs(const Camera& camera, const RenderSpec& spec);
-  void drawDropShadows(const Camera& camera, const RenderSpec& spec);
+  void drawDropLayer(const Camera& camera, const RenderSpec& spec);
+  void applyDropLayer();
   std::array<GLint, 4> dropRectangle(const Camera& camera, const RenderSpec& spec) const;
+  void ensureLayer(int width, int height);
 
   GLProgram program_;
-  GLProgram dropProgram_;   // shadow.*.glsl with DROP_SHADOW: darkness into alpha
-  GLProgram applyProgram_;  // drop_shadow_apply.*.glsl: colour *= 1 - alpha
+  GLProgram dropProgram_;   // shadow.*.glsl with DROP_SHADOW: darkness into the layer
+  GLProgram applyProgram_;  // drop_shadow_apply.*.glsl: colour *= 1 - the layer's darkness
+  GLuint layerFbo_ = 0;     // the drop layer (ensureLayer): an R8 texture, one sample a pixel
+  GLuint layerTexture_ = 0;
+  int layerWidth_ = 0;
+  int layerHeight_ = 0;
   GLuint vao_ = 0;
   GLuint emptyVao_ = 0;  // the full-screen triangle has no attributes
   StreamBuffer instances_;
-  std::vector<float> discs_;  // x, z, disc radius, darkness per contact disc
-  std::vector<float> drops_;  // the same per drop-shadow disc
+  std::vector<float> discs_;         // x, z, disc radius, darkness per contact disc
+  std::vector<float> drops_;         // the same per drop-shadow disc
+  std::array<GLint, 4> dropRect_{};  // the drop discs' pixel rectangle (dropRectangle)
+  bool layerDrawn_ = false;          // prepare() drew the layer, draw() applies it
 };
 
 }  // namespace partsim
