@@ -22,9 +22,11 @@
 #     (simulation, rendering and read-back, serial on the main thread: each frame read back
 #     right after it is submitted), (b) bench_stages png: the same 301 frames (read into
 #     memory first, untimed) through PngSink as the pipeline configures it (2 workers), (c)
-#     bench_stages video: the same frames through VideoSink (libx264 veryfast CRF 20). Goal:
-#     full <= 0.6 x (a + b + c). Also (a) with the overlap (simulating frame k+1 while llvmpipe
-#     rasterises frame k), and the full run's CPU use (user + system over wall, of all cores).
+#     bench_stages video: the same frames through VideoSink (libx264 veryfast CRF 20). Also (a)
+#     with the overlap (simulating frame k+1 while llvmpipe rasterises frame k), the full run's
+#     CPU use (user + system over wall, of all cores), and `render --no-png` (MP4 only).
+#     Goals (issue 18; the earlier full <= 0.6 x (a + b + c) is retired): the full run under
+#     10 s, faster than its video plays, and the MP4-only run under 5 s.
 #  4. x264 presets: bench_stages video at ultrafast / veryfast / medium, CRF 20, 1280x720.
 set -euo pipefail
 
@@ -144,7 +146,7 @@ timed_run() {
   t=$({ time "$@" >"$TMP/run.txt" 2>"$TMP/run.err"; } 2>&1)
   awk '{ printf "%s %s\n", $1, $2 + $3 }' <<<"$t"
 }
-FULL=(); SERIAL=(); OVL=(); PNGS=(); VIDS=(); RATIOS=(); CFULL=(); CSER=(); COVL=(); CPNG=(); CVID=()
+MP4=(); CMP4=(); FULL=(); SERIAL=(); OVL=(); PNGS=(); VIDS=(); RATIOS=(); CFULL=(); CSER=(); COVL=(); CPNG=(); CVID=()
 declare -A PRESET_FPS PRESET_KIB PRESET_PSNR
 PRESETS=(ultrafast veryfast medium)
 for p in "${PRESETS[@]}"; do PRESET_FPS[$p]=""; PRESET_KIB[$p]=""; PRESET_PSNR[$p]=""; done
@@ -157,11 +159,14 @@ for ((r = 0; r < REPS; ++r)); do
     scenes/fountain.toml "${DURATION_ARGS[@]}" --no-png --no-video -q)
   read -r ovl covl < <(timed_run "$PARTSIM" render scenes/fountain.toml "${DURATION_ARGS[@]}" \
     --no-png --no-video -q)
+  rm -rf "$TMP/mp4"
+  read -r mp4 cmp4 < <(timed_run "$PARTSIM" render scenes/fountain.toml "${DURATION_ARGS[@]}" \
+    -o "$TMP/mp4" --no-png -q)
   out=$("$BIN/bench_stages" png "$TMP/full" 2)
   png=$(field seconds <<<"$out"); cpng=$(field cpu <<<"$out")
   out=$("$BIN/bench_stages" video "$TMP/full" veryfast 20)
   vid=$(field seconds <<<"$out"); cvid=$(field cpu <<<"$out")
-  FULL+=("$full"); SERIAL+=("$ser"); OVL+=("$ovl"); PNGS+=("$png"); VIDS+=("$vid")
+  MP4+=("$mp4"); CMP4+=("$cmp4"); FULL+=("$full"); SERIAL+=("$ser"); OVL+=("$ovl"); PNGS+=("$png"); VIDS+=("$vid")
   CFULL+=("$cfull"); CSER+=("$cser"); COVL+=("$covl"); CPNG+=("$cpng"); CVID+=("$cvid")
   RATIOS+=("$(awk -v f="$full" -v s="$ser" -v p="$png" -v v="$vid" 'BEGIN { print f/(s+p+v) }')")
   for p in "${PRESETS[@]}"; do
@@ -174,6 +179,7 @@ frames=$(find "$TMP/full" -name 'frame_*.png' | wc -l)
 mf=$(median "${FULL[@]}"); ms=$(median "${SERIAL[@]}"); mpng=$(median "${PNGS[@]}")
 mv=$(median "${VIDS[@]}"); mr=$(median "${RATIOS[@]}")
 mo=$(median "${OVL[@]}"); co=$(median "${COVL[@]}")
+mm=$(median "${MP4[@]}"); cm=$(median "${CMP4[@]}")
 cf=$(median "${CFULL[@]}"); cs=$(median "${CSER[@]}"); cp=$(median "${CPNG[@]}")
 cv=$(median "${CVID[@]}")
 sum=$(awk -v s="$ms" -v p="$mpng" -v v="$mv" 'BEGIN { print s + p + v }')
@@ -192,9 +198,13 @@ echo "| sum of stages (a + b + c) | $(fmt "$sum" 2) | $(fmt "$csum" 2) |"
 echo "| full run (\`partsim render\`, PNG + MP4, overlapped) | $(fmt "$mf" 2) | $(fmt "$cf" 2) |"
 echo "| (a) with the overlap (simulation of frame k+1 while frame k is rasterised) |" \
      "$(fmt "$mo" 2) | $(fmt "$co" 2) |"
+echo "| MP4 only (\`partsim render --no-png\`) | $(fmt "$mm" 2) | $(fmt "$cm" 2) |"
 echo
-echo "full / sum: $(ratio "$mf" "$sum") (median of per-round ratios $(fmt "$mr" 2));" \
-     "goal <= 0.6: $(goal "$(ratio "$mf" "$sum")" 0.6)."
+if [ $QUICK = 0 ]; then  # issue 18: faster than the 10 s video plays
+  echo "Real time (issue 18): full run $(fmt "$mf" 2) s, goal < 10 s: $(goal "$mf" 9.999);" \
+       "MP4 only $(fmt "$mm" 2) s, goal < 5 s: $(goal "$mm" 4.999)."
+fi
+echo "full / sum: $(ratio "$mf" "$sum") (median of per-round ratios $(fmt "$mr" 2))."
 echo "No overlap can beat the main thread's chain: (a) / sum = $(ratio "$ms" "$sum") serial," \
      "$(ratio "$mo" "$sum") with the overlap." \
      "CPU: the full run used $(fmt "$cf" 2) s against $(fmt "$csum" 2) s for the stages alone," \

@@ -1,9 +1,10 @@
-// renderer.cpp — the frame: validate, clear to the background, then the passes the frame
-// needs in a fixed order (ground, shadows, meshes, opaque box and plane colliders, sphere
-// colliders, particles, drop lines, trails, arrows, translucent boxes and planes: opaque first,
-// the blended lines and translucent surfaces last), glFlush (submit) and glFinish (render, or
-// the readback after a submit); readback resolves and copies. Each pass is made on first use
-// and sets all the GL state it needs.
+// renderer.cpp — the frame: validate, the shadows' own layer (ShadowPass::prepare), the
+// background (cleared and the ground drawn, or, while the camera stands still, copied in from
+// a kept copy), then the passes the frame needs in a fixed order (shadows, meshes, opaque box
+// and plane colliders, sphere colliders, particles, drop lines, trails, arrows, translucent
+// boxes and planes: opaque first, the blended lines and translucent surfaces last), glFlush
+// (submit) and glFinish (render, or the readback after a submit); readback resolves and
+// copies. Each pass is made on first use and sets all the GL state it needs.
 #include "render/renderer.h"
 
 #include <chrono>
@@ -165,9 +166,9 @@ struct Renderer::Impl {
 
   // The clear to the background colour and the ground: what every frame starts from. While the
   // camera stands still it is the same picture, so from the second frame with an unchanged
-  // camera on it is kept (every sample of colour and depth) and copied in instead of drawn: on
-  // llvmpipe the ground's multisampled fill costs several times the copy, and the samples are
-  // the same bits.
+  // camera on it is kept (every sample of colour and depth) and copied in instead of drawn:
+  // the same bits, at less cost than the ground's multisampled fill on llvmpipe (measurements:
+  // docs/notes-render-io.md#renderercpp-render_targetcpp).
   void drawBackground() {
     if (keptCamera && sameCamera(*keptCamera, camera)) {
       const auto start = Clock::now();

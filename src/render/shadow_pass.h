@@ -41,7 +41,8 @@ class ShadowPass {
   // layer (it binds that layer's framebuffer, and leaves framebuffer 0 bound); then, with the
   // target bound and its ground drawn, draw() draws the contact discs and applies the layer.
   // prepare() comes before the target's frame is begun: on llvmpipe a draw that samples a
-  // texture drawn earlier in the same frame's scene waits for the scene to be rasterised.
+  // texture drawn earlier in the same frame waits for the frame so far to be rasterised
+  // (measurements: docs/notes-render-io.md#depth-cues-drop-shadows-and-drop-lines-issue-15).
   void prepare(const Frame& frame, const Camera& camera, const RenderSpec& spec);
   void draw(const Camera& camera, const RenderSpec& spec);
 
