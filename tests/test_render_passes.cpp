@@ -730,7 +730,8 @@ Frame everyLayer() {
 
 // The background (the clear and the ground) is kept from the second frame with a still camera
 // on and copied in after that; a frame drawn on the copy has the bits of the same frame drawn
-// by a fresh renderer, and a moved camera draws the ground again.
+// by a fresh renderer, and a moved camera draws the ground again. Without a ground nothing is
+// kept (the clear is cheaper than the copy).
 TEST(PassStats, AKeptBackgroundGivesTheBitsOfADrawnOneAndAMovedCameraDrawsItAgain) {
   Frame a, b;
   addParticle(a, {0.0f, 0.3f, 0.0f}, kRed, 0.2f);
@@ -760,6 +761,12 @@ TEST(PassStats, AKeptBackgroundGivesTheBitsOfADrawnOneAndAMovedCameraDrawsItAgai
   movedFresh.readback(want);
   EXPECT_TRUE(got.rgba == want.rgba) << "after the camera moved the old ground was kept";
   EXPECT_FALSE(got.rgba == stillPixels) << "the two cameras see the same: the test proves nothing";
+
+  RenderSpec bare = smallSpec();  // without the ground only the clear is left: nothing is kept
+  bare.ground = false;
+  Renderer noGround(bare, still);
+  for (const Frame* f : {&a, &a, &b}) noGround.render(*f);
+  EXPECT_EQ(stat(noGround, "background").frames, 0);
 }
 
 TEST(PassStats, ParticlesOnlyFrameRunsOnlyGroundShadowsAndParticles) {

@@ -160,10 +160,11 @@ MemoryEstimate estimateMemory(const SceneSpec& spec, const RunShape& shape) {
   const double pixels = static_cast<double>(spec.render.width) * spec.render.height;
   if (shape.render) {
     const double workers = std::max(1u, std::thread::hardware_concurrency());
-    // The MSAA samples and the kept background's copy of them (a still camera), the resolve
-    // target and read-back image, the drop-shadow layer (1 byte), the drawn particles; with PNG
-    // frames, an image per worker and two per worker in the queue.
-    e.render = pixels * (2.0 * kSampleBytes * spec.render.msaa + kResolvePixelBytes + 1.0) +
+    // The MSAA samples and the kept background's copy of them (a still camera, a ground), the
+    // resolve target and read-back image, the drop-shadow layer (1 byte), the drawn particles; with
+    // PNG frames, an image per worker and two per worker in the queue.
+    const double kept = spec.render.ground ? 2.0 : 1.0;  // the kept background: with the ground
+    e.render = pixels * (kept * kSampleBytes * spec.render.msaa + kResolvePixelBytes + 1.0) +
                drawn * kDrawnParticleBytes + (shape.png ? pixels * 4.0 * (3.0 * workers) : 0.0);
     // motion_blur = N: the N - 1 sub-frames' particle arrays (xyz, rgb, radius: 7 floats) and
     // the float sum of the N pictures (4 floats per pixel, render/image_average.h).

@@ -191,7 +191,8 @@ struct Renderer::Impl {
     checkGLError("clearing the frame");
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
     if (groundShown()) ground.run([&](GroundPass& p) { p.draw(camera, spec); });
-    if (lastCamera && sameCamera(*lastCamera, camera)) {
+    // Without the ground the clear alone is left, which llvmpipe does faster than a copy.
+    if (groundShown() && lastCamera && sameCamera(*lastCamera, camera)) {
       target->saveBackground();
       keptCamera = camera;
     }
