@@ -1,13 +1,15 @@
 // bench_cloth_bullet.cpp — partsim's implicit-Euler cloth against Bullet's soft-body cloth:
 // a 64 × 64 grid, 1 m × 1 m, 0.5 kg, the four corners pinned, gravity, dt = 1/60 s, from flat
 // and at rest for STEPS steps. partsim: structural + shear + bend springs, implicit Euler
-// (B&W 1998), its defaults (multilevel preconditioner, warm start) at CG relative residuals
-// 3e-2, 1e-2, 1e-3 and 1e-4, and at 1e-4 also block Jacobi and the mass diagonal. Bullet:
-// btSoftBodyHelpers::CreatePatch (structural + diagonal links), 10 position iterations (its
-// default 1 explodes). Both single-threaded unless THREADS says otherwise (partsim only).
+// (B&W 1998) with the warm start, preconditioned by the additive multilevel and the hybrid (the
+// default) at CG relative residuals 3e-2, 1e-2 and 1e-4, the v-cycle at 1e-2, and block Jacobi
+// at 1e-4.
+// Bullet: btSoftBodyHelpers::CreatePatch (structural + diagonal links), 10 position iterations
+// (its default 1 explodes). Both single-threaded unless THREADS says otherwise (partsim only).
 //
 // Also Bullet with 40, 160 and 640 position iterations (one run each: what its strain costs to
-// bring down), and partsim's defaults on 2 threads.
+// bring down), partsim's defaults on 2 threads, and the stiff cloth of issue 18 (2 m, 1 kg, two
+// corners pinned, ks 2000/500/50; 2.5 × STEPS steps) against Bullet's patch of the same size.
 // Prints the median time per step over interleaved repetitions, the ratio to Bullet, the CG
 // iterations, each cloth's mean strain |l/r - 1| over its grid links at the end, and, from
 // untimed runs, what each CG tolerance costs in accuracy: the largest distance of any node at
@@ -32,13 +34,16 @@ namespace {
 constexpr int kN = 64;
 constexpr double kDt = 1.0 / 60;
 using Pre = ImplicitEuler::Preconditioner;
+constexpr Pre kDefault = Pre::Hybrid;  // IntegratorOptions' cg_preconditioner
 
 struct Run {
   double seconds = 0.0, strain = 0.0;
   double cgPerSolve = 0.0;
 };
 
-Run runBullet(int steps, int iterations = 10) {
+// Bullet's cloth: the 1 m, 0.5 kg patch with its four corners pinned, or (stiff) the 2 m, 1 kg
+// patch with two corners pinned (those of one edge), as bench::stiffClothWorld.
+Run runBullet(int steps, int iterations = 10, bool stiff = false) {
   btSoftBodyRigidBodyCollisionConfiguration config;
   btCollisionDispatcher dispatcher(&config);
   btDbvtBroadphase broadphase;
@@ -48,17 +53,18 @@ Run runBullet(int steps, int iterations = 10) {
   btSoftBodyWorldInfo& info = world.getWorldInfo();
   info.m_gravity = btVector3(0, -9.81f, 0);
   info.m_sparsesdf.Initialize();
+  const btScalar half = stiff ? 1.0f : 0.5f;
   btSoftBody* cloth = btSoftBodyHelpers::CreatePatch(
-      info, btVector3(-0.5f, 1, 0.5f), btVector3(0.5f, 1, 0.5f), btVector3(-0.5f, 1, -0.5f),
-      btVector3(0.5f, 1, -0.5f), kN, kN, 1 + 2 + 4 + 8, true);
+      info, btVector3(-half, 1, half), btVector3(half, 1, half), btVector3(-half, 1, -half),
+      btVector3(half, 1, -half), kN, kN, stiff ? 1 + 2 : 1 + 2 + 4 + 8, true);
   cloth->m_cfg.piterations = iterations;
-  cloth->setTotalMass(0.5f);
+  cloth->setTotalMass(stiff ? 1.0f : 0.5f);
   world.addSoftBody(cloth);
   const double t0 = bench::now();
   for (int k = 0; k < steps; ++k) world.stepSimulation(static_cast<btScalar>(kDt), 0);
   Run r;
   r.seconds = (bench::now() - t0) / steps;
-  const double spacing = 1.0 / (kN - 1);
+  const double spacing = 2.0 * static_cast<double>(half) / (kN - 1);
   double sum = 0.0;
   int n = 0;
   for (int i = 0; i < cloth->m_links.size(); ++i) {
@@ -73,14 +79,14 @@ Run runBullet(int steps, int iterations = 10) {
   return r;
 }
 
-std::unique_ptr<World> partsimCloth(double cgTol, Pre pre) {
-  auto world = bench::clothWorld(kN, cgTol);
+std::unique_ptr<World> partsimCloth(double cgTol, Pre pre, bool stiff = false) {
+  auto world = stiff ? bench::stiffClothWorld(kN, cgTol) : bench::clothWorld(kN, cgTol);
   dynamic_cast<ImplicitEuler&>(*world->integrator).setPreconditioner(pre);
   return world;
 }
 
-Run runPartsim(int steps, double cgTol, Pre pre) {
-  auto world = partsimCloth(cgTol, pre);
+Run runPartsim(int steps, double cgTol, Pre pre, bool stiff = false) {
+  auto world = partsimCloth(cgTol, pre, stiff);
   const double t0 = bench::now();
   for (int k = 0; k < steps; ++k) world->step(kDt);
   Run r;
@@ -109,6 +115,38 @@ struct Config {
   int threads;  // partsim's simulation threads (0: THREADS, the command line's)
 };
 
+// The stiff cloth (bench::stiffClothWorld; Bullet's patch of the same size, mass and pins),
+// STEPS steps, interleaved REPS times: Bullet at 10 position iterations, partsim at CG 1e-2
+// with the multilevel, hybrid and v-cycle preconditioners.
+void stiffCloth(int steps, int reps) {
+  const Pre pres[] = {Pre::Multilevel, Pre::Hybrid, Pre::VCycle};
+  const char* names[] = {"multilevel", "hybrid, the default", "v-cycle"};
+  std::vector<double> tb, tp[3];
+  Run b, p[3];
+  for (int r = 0; r < reps; ++r) {
+    b = runBullet(steps, 10, true);
+    tb.push_back(b.seconds);
+    for (int k = 0; k < 3; ++k) {
+      p[k] = runPartsim(steps, 1e-2, pres[k], true);
+      tp[k].push_back(p[k].seconds);
+    }
+  }
+  const double mb = bench::median(tb);
+  std::printf("stiff cloth 64 x 64, 2 m, 1 kg, two corners pinned, ks 2000/500/50, %d steps:\n",
+              steps);
+  for (int k = 0; k < 3; ++k) {
+    const double m = bench::median(tp[k]);
+    std::printf(
+        "| stiff 64×64 cloth (2 m, 1 kg, ks 2000/500/50 N/m, two corners pinned), gravity, dt = "
+        "1/60, implicit-euler (%s, warm start), CG rel. residual 1e-02, %d steps, 1 thread; mean "
+        "strain %.2f %%, %.1f CG it/step | Bullet btSoftBody, the same patch, 10 position "
+        "iterations; mean strain %.1f %% | %.3f ms/step | %.3f ms/step | %.2f× | ≤ 1.0×, strain "
+        "≤ 1 %% | %s |\n",
+        names[k], steps, 100 * p[k].strain, p[k].cgPerSolve, 100 * b.strain, 1e3 * m, 1e3 * mb,
+        m / mb, (m <= mb && p[k].strain <= 0.01) ? "met" : "not met");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,14 +155,15 @@ int main(int argc, char** argv) {
   // Simulation threads for partsim (default 1, like the library; results are the same).
   const int threads = argc > 3 ? std::atoi(argv[3]) : 1;
   const Config configs[] = {
-      {"multilevel + warm start (the defaults)", 3e-2, Pre::Multilevel, 0},
-      {"multilevel + warm start (the defaults)", 1e-2, Pre::Multilevel, 0},
-      {"multilevel + warm start (the defaults)", 1e-3, Pre::Multilevel, 0},
-      {"multilevel + warm start (the defaults)", 1e-4, Pre::Multilevel, 0},
+      {"multilevel + warm start", 3e-2, Pre::Multilevel, 0},
+      {"multilevel + warm start", 1e-2, Pre::Multilevel, 0},
+      {"multilevel + warm start", 1e-4, Pre::Multilevel, 0},
+      {"hybrid + warm start (the defaults)", 3e-2, Pre::Hybrid, 0},
+      {"hybrid + warm start (the defaults)", 1e-2, Pre::Hybrid, 0},
+      {"hybrid + warm start (the defaults)", 1e-4, Pre::Hybrid, 0},
+      {"v-cycle + warm start", 1e-2, Pre::VCycle, 0},
       {"block Jacobi + warm start", 1e-4, Pre::BlockJacobi, 0},
-      {"mass diagonal + warm start", 1e-4, Pre::Mass, 0},
-      {"the defaults, 2 threads", 3e-2, Pre::Multilevel, 2},
-      {"the defaults, 2 threads", 1e-2, Pre::Multilevel, 2},
+      {"the defaults, 2 threads", 1e-2, kDefault, 2},
   };
   const auto setThreadsFor = [&](const Config& c) {
     partsim::parallel::setThreads(c.threads ? c.threads : threads);
@@ -199,29 +238,33 @@ int main(int argc, char** argv) {
         configs[c].tol, configs[c].label, 1e3 * m[c], m[c] / mb, p[c].cgPerSolve, 100 * p[c].strain,
         1e3 * solverError[c], 100 * solverError[c] / methodError);
   }
-  // The table rows (scripts/bench.sh collects lines starting "| "): the defaults at 1e-2,
-  // whose solver error is far below the method's, at 1e-4, and at 1e-2 on 2 threads.
-  for (std::size_t c : {std::size_t{1}, std::size_t{3}, std::size_t{7}}) {
+  // The table rows (scripts/bench.sh collects lines starting "| "): the multilevel, hybrid and
+  // v-cycle preconditioners at 1e-2, whose solver error is far below the method's, the defaults
+  // at 1e-4, and at 1e-2 on 2 threads.
+  for (std::size_t c :
+       {std::size_t{1}, std::size_t{4}, std::size_t{5}, std::size_t{6}, std::size_t{8}}) {
     std::printf(
         "| 64×64 cloth (structural + shear + bend), pinned corners, gravity, dt = 1/60, "
-        "implicit-euler (multilevel, warm start), CG rel. residual %.0e, %d steps, %d "
+        "implicit-euler (%s), CG rel. residual %.0e, %d steps, %d "
         "thread(s); mean strain "
         "%.2f %%, %.1f CG it/step, largest node distance from the CG 1e-10 solve %.2f mm (the "
         "method's own error at this dt: %.0f mm) | Bullet btSoftBody 64×64 patch, 10 position "
         "iterations; mean strain %.1f %% | %.3f ms/step | %.3f ms/step | %.2f× | ≤ 1.0×, "
-        "strain ≤ 2 %% | %s |\n",
-        configs[c].tol, steps, configs[c].threads ? configs[c].threads : threads, 100 * p[c].strain,
-        p[c].cgPerSolve, 1e3 * solverError[c], 1e3 * methodError, 100 * b.strain, 1e3 * m[c],
-        1e3 * mb, m[c] / mb, (m[c] <= mb && p[c].strain <= 0.02) ? "met" : "not met");
+        "strain ≤ 1 %% | %s |\n",
+        configs[c].label, configs[c].tol, steps, configs[c].threads ? configs[c].threads : threads,
+        100 * p[c].strain, p[c].cgPerSolve, 1e3 * solverError[c], 1e3 * methodError, 100 * b.strain,
+        1e3 * m[c], 1e3 * mb, m[c] / mb, (m[c] <= mb && p[c].strain <= 0.01) ? "met" : "not met");
   }
   // At equal accuracy: Bullet with the position iterations that bring its strain to 2 % or
   // less (the last of the sweep), against the defaults at 1e-2.
   std::printf(
-      "| the same cloth at equal accuracy: partsim's defaults, CG rel. residual 1e-02, mean "
+      "| the same cloth at equal accuracy: partsim's defaults (hybrid), CG rel. residual 1e-02, "
+      "mean "
       "strain %.2f %% | Bullet btSoftBody, %d position iterations (one run); mean strain %.2f "
       "%% | %.3f ms/step | %.3f ms/step | %.3f× | (not a goal: shows the strain Bullet's time "
       "buys) | — |\n",
-      100 * p[1].strain, sweep[2], 100 * bs[2].strain, 1e3 * m[1], 1e3 * bs[2].seconds,
-      m[1] / bs[2].seconds);
+      100 * p[4].strain, sweep[2], 100 * bs[2].strain, 1e3 * m[4], 1e3 * bs[2].seconds,
+      m[4] / bs[2].seconds);
+  stiffCloth(5 * steps / 2, reps);
   return 0;
 }

@@ -51,7 +51,8 @@ int main(int argc, char** argv) {
     for (const int nu : {16, 32, 64, 128})
       for (const auto pre :
            {ImplicitEuler::Preconditioner::Mass, ImplicitEuler::Preconditioner::BlockJacobi,
-            ImplicitEuler::Preconditioner::Multilevel}) {
+            ImplicitEuler::Preconditioner::Multilevel, ImplicitEuler::Preconditioner::Hybrid,
+            ImplicitEuler::Preconditioner::VCycle}) {
         const int steps = nu <= 64 ? 120 : 60;
         auto w = bench::clothWorld(nu, 1e-4);
         dynamic_cast<ImplicitEuler&>(*w->integrator).setPreconditioner(pre);  // + warm start
@@ -63,14 +64,16 @@ int main(int argc, char** argv) {
         for (int k = 0; k < steps; ++k) w->step(1.0 / 60);
         const double per = (bench::now() - t0) / steps;
         const auto* ie = dynamic_cast<const ImplicitEuler*>(w->integrator.get());
-        std::printf("| %d×%d | %zu | %s | %d | %.3f | %.1f | %.2f %% |\n", nu, nu, springs,
-                    pre == ImplicitEuler::Preconditioner::Mass ? "mass diagonal + warm start"
-                    : pre == ImplicitEuler::Preconditioner::BlockJacobi
-                        ? "block Jacobi + warm start"
-                        : "multilevel + warm start (the defaults)",
-                    steps, 1e3 * per,
-                    static_cast<double>(ie->cgIterations()) / static_cast<double>(ie->cgSolves()),
-                    100 * bench::structuralStrain(*w));
+        std::printf(
+            "| %d×%d | %zu | %s | %d | %.3f | %.1f | %.2f %% |\n", nu, nu, springs,
+            pre == ImplicitEuler::Preconditioner::Mass          ? "mass diagonal + warm start"
+            : pre == ImplicitEuler::Preconditioner::BlockJacobi ? "block Jacobi + warm start"
+            : pre == ImplicitEuler::Preconditioner::Multilevel  ? "multilevel + warm start"
+            : pre == ImplicitEuler::Preconditioner::Hybrid ? "hybrid + warm start (the defaults)"
+                                                           : "v-cycle + warm start",
+            steps, 1e3 * per,
+            static_cast<double>(ie->cgIterations()) / static_cast<double>(ie->cgSolves()),
+            100 * bench::structuralStrain(*w));
         std::fflush(stdout);
       }
   }

@@ -59,17 +59,39 @@ inline std::string clothMaterial(int nu) {
          "\nkd_bend = " + num(0.005 * scale) + "\n";
 }
 
+// A World of one [[cloth]] (its keys in `cloth`) under gravity, implicit Euler at dt = 1/60
+// with CG tolerance `cgTol` and up to 1000 iterations.
+inline std::unique_ptr<World> implicitClothWorld(const std::string& cloth, double cgTol) {
+  const std::string text =
+      "[scene]\nname = \"cloth\"\n[solver]\nintegrator = \"implicit-euler\"\ndt = " +
+      num(1.0 / 60) + "\ncg_tolerance = " + num(cgTol) + "\ncg_max_iterations = 1000\n[[cloth]]\n" +
+      cloth + "[[force]]\ntype = \"gravity\"\n";
+  return buildWorld(parseSceneText(text, "cloth.toml"));
+}
+
 // The cloth of the cloth rows: 1 m × 1 m, horizontal at y = 1, nu × nu particles, 0.5 kg,
 // structural + shear + bend springs (clothMaterial), the four corners pinned, gravity,
 // implicit Euler at dt = 1/60 with CG tolerance `cgTol`.
 inline std::unique_ptr<World> clothWorld(int nu, double cgTol) {
-  const std::string text =
-      "[scene]\nname = \"cloth\"\n[solver]\nintegrator = \"implicit-euler\"\ndt = " +
-      num(1.0 / 60) + "\ncg_tolerance = " + num(cgTol) +
-      "\ncg_max_iterations = 1000\n[[cloth]]\norigin = [-0.5, 1.0, 0.5]\nu = [1.0, 0.0, 0.0]\n"
-      "v = [0.0, 0.0, -1.0]\n" +
-      clothMaterial(nu) + "pins = [\"corners\"]\n[[force]]\ntype = \"gravity\"\n";
-  return buildWorld(parseSceneText(text, "cloth.toml"));
+  return implicitClothWorld(
+      "origin = [-0.5, 1.0, 0.5]\nu = [1.0, 0.0, 0.0]\nv = [0.0, 0.0, -1.0]\n" + clothMaterial(nu) +
+          "pins = [\"corners\"]\n",
+      cgTol);
+}
+
+// The stiff cloth of issue 18's rows: 2 m × 2 m, horizontal at y = 1, nu × nu particles, 1 kg,
+// ks 2000/500/50 N/m per spring (structural/shear/bend; kd 0.05/0.02/0.005 N·s/m), two corners
+// pinned (the top ones, [0, nu−1] and [nu−1, nu−1]), gravity, implicit Euler at dt = 1/60 with
+// CG tolerance `cgTol`.
+inline std::unique_ptr<World> stiffClothWorld(int nu, double cgTol) {
+  return implicitClothWorld(
+      "origin = [-1.0, 1.0, 1.0]\nu = [2.0, 0.0, 0.0]\nv = [0.0, 0.0, -2.0]\n"
+      "resolution = [" +
+          std::to_string(nu) + ", " + std::to_string(nu) +
+          "]\nmass = 1.0\nks_structural = 2000.0\nkd_structural = 0.05\n"
+          "ks_shear = 500.0\nkd_shear = 0.02\nks_bend = 50.0\nkd_bend = "
+          "0.005\npins = [\"top-corners\"]\n",
+      cgTol);
 }
 
 // The cloth of the self-collision rows: the cloth of clothWorld (1 m square, nu × nu, the same

@@ -249,7 +249,7 @@ TEST(CliCheck, AnImplicitSceneShowsItsCgSettings) {
   const CliResult r = run("check " + std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
   EXPECT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("cg         to 0.0001 relative residual (at most 400 iterations), "
-                       "multilevel preconditioner, warm start"),
+                       "hybrid preconditioner, warm start"),
             std::string::npos)
       << r.out;
 }

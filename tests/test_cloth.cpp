@@ -366,12 +366,15 @@ TEST(ClothDynamics, ClothOnSphereNeverPenetratesNorGainsEnergy) {
 TEST(ClothDynamics, ClothOnSphereLandsWithoutSpikesForAnyCgTolerance) {
   using Pre = ImplicitEuler::Preconditioner;
   const std::pair<double, Pre> cases[] = {
-      {1e-4, Pre::Mass}, {1.1e-4, Pre::Mass},      {9e-5, Pre::Mass},      {1e-5, Pre::Mass},
-      {1e-6, Pre::Mass}, {1e-4, Pre::BlockJacobi}, {1e-4, Pre::Multilevel}};
+      {1e-4, Pre::Mass},       {1.1e-4, Pre::Mass}, {9e-5, Pre::Mass},
+      {1e-5, Pre::Mass},       {1e-6, Pre::Mass},   {1e-4, Pre::BlockJacobi},
+      {1e-4, Pre::Multilevel}, {1e-4, Pre::Hybrid}, {1e-4, Pre::VCycle}};
   for (const auto& [tolerance, preconditioner] : cases) {
     const char* preName = preconditioner == Pre::Mass          ? "mass"
                           : preconditioner == Pre::BlockJacobi ? "block Jacobi"
-                                                               : "multilevel";
+                          : preconditioner == Pre::Multilevel  ? "multilevel"
+                          : preconditioner == Pre::Hybrid      ? "hybrid"
+                                                               : "v-cycle";
     SCOPED_TRACE("cg_tolerance " + std::to_string(tolerance) + ", " + preName);
     SceneSpec spec = parseScene(std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth.toml");
     spec.cgTolerance = tolerance;

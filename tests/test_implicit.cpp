@@ -476,7 +476,7 @@ rest = 1.0
   EXPECT_EQ(d.cgMaxIterations, IntegratorOptions{}.cgMaxIterations);
   auto dw = buildWorld(parseSceneText(
       "[scene]\nname = \"d\"\n[solver]\nintegrator = \"implicit-euler\"\n", "d.toml"));
-  EXPECT_EQ(implicitOf(*dw).preconditioner(), ImplicitEuler::Preconditioner::Multilevel);
+  EXPECT_EQ(implicitOf(*dw).preconditioner(), ImplicitEuler::Preconditioner::Hybrid);
   EXPECT_TRUE(implicitOf(*dw).warmStart());
   for (const char* bad :
        {"cg_tolerance = 0", "cg_tolerance = 2.0", "cg_max_iterations = 0",

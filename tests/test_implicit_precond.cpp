@@ -5,9 +5,13 @@
 // and, for particles pressed against a collider, against the filtered S A S), and at a tight
 // tolerance every preconditioner (block Jacobi, multilevel) and the warm start give the same
 // trajectory as the mass diagonal — pinned, free and on the ground, while contacts come and go;
-// at the scenes' CG 1e-4 the multilevel one needs fewer iterations than block Jacobi.
+// at the scenes' CG 1e-4 the multilevel one needs fewer iterations than block Jacobi. The
+// hybrid and v-cycle preconditioners (multilevel_preconditioner.h) are symmetric positive
+// definite on the free directions, with pins and contacts; CG with them solves a step's system
+// to a dense Eigen solve's answer, in fewer iterations than the additive multilevel one.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -16,7 +20,9 @@
 
 #include "sim/particle_system.h"
 #include "sim/world.h"
+#include "solvers/block_jacobi.h"
 #include "solvers/implicit_euler.h"
+#include "solvers/multilevel_preconditioner.h"
 #include "test_helpers.h"
 
 using namespace partsim;
@@ -244,4 +250,202 @@ TEST(WarmStart, ConvergesToTheSameStepsAsAColdStart) {
       EXPECT_LT(worst, 1e-9) << "y " << y;
       EXPECT_EQ(implicitOf(*b).cgUnconverged(), 0) << y;
     }
+}
+
+namespace {
+
+// A cloth world after `steps` steps, its system linearised for one more (the step matrix of
+// the next step, its filter with that step's pins and contacts): pinned at its corners (y < 0),
+// or standing tilted on the ground (y >= 0), its lower edge on it, so that it lands on it
+// from that edge on.
+std::unique_ptr<World> linearisedCloth(double y, int nu, int steps) {
+  std::string text = clothScene(1e-6, y, nu);
+  if (y >= 0) {
+    const auto at = text.find("origin = [-0.5, ");
+    text.replace(at, text.find('\n', at) - at, "origin = [-0.5, 0.0, 0.5]");
+    text.replace(text.find("v = [0.0, 0.0, -1.0]"), 20, "v = [0.0, 0.6, -0.8]");
+  }
+  auto w = worldOf(text);
+  for (int k = 0; k < steps; ++k) w->step(1.0 / 60);
+  EXPECT_TRUE(w->particles.prepareSystem(1.0 / 60));
+  return w;
+}
+
+// z = the preconditioner as implicit-euler applies it, S P S r (hybrid: block Jacobi plus the
+// coarse V-cycle; v-cycle: the whole V-cycle).
+struct Applied {
+  ParticleSystem& ps;
+  Pre pre;
+  BlockJacobi jacobi;
+  MultilevelPreconditioner levels;
+  Applied(ParticleSystem& p, Pre which) : ps(p), pre(which) {
+    levels.setCycle(pre == Pre::Hybrid ? MultilevelPreconditioner::Cycle::Hybrid
+                                       : MultilevelPreconditioner::Cycle::VCycle);
+    EXPECT_TRUE(jacobi.prepare(ps));
+    EXPECT_TRUE(levels.prepare(ps));
+  }
+  std::vector<double> operator()(std::vector<double> r) const {
+    ps.filter(r.data());
+    std::vector<double> z(r.size(), 0.0);
+    if (pre == Pre::Hybrid) {
+      jacobi.apply(r.data(), z.data());
+      levels.addCorrection(r.data(), z.data());
+    } else {
+      levels.applyVCycle(r.data(), z.data());
+    }
+    ps.filter(z.data());
+    return z;
+  }
+};
+
+double dotOf(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+  return s;
+}
+
+std::vector<double> randomVector(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> v(n);
+  for (double& x : v) x = u(rng);
+  return v;
+}
+
+// How many particles the filter changes beyond the pins (pressed against the ground).
+std::size_t pressedCount(const ParticleSystem& ps) {
+  std::vector<double> ones(3 * ps.count(), 1.0);
+  ps.filter(ones.data());
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < ps.count(); ++i)
+    n += ps.invMass[i] != 0.0 &&
+         (ones[3 * i] != 1.0 || ones[3 * i + 1] != 1.0 || ones[3 * i + 2] != 1.0);
+  return n;
+}
+
+}  // namespace
+
+TEST(VCycle, HybridAndVCycleAreSymmetricPositiveDefinite) {
+  // xᵀ P y = yᵀ P x and xᵀ P x > 0 on random vectors of the free directions, for a pinned
+  // swinging cloth and for one lying partly on the ground (pressed particles filtered: the
+  // v-cycle leaves them out of its coarse levels). A Gauss–Seidel sweep whose backward half
+  // were not the adjoint of the forward one (e.g. both forward) would fail the symmetry by
+  // far more than rounding.
+  for (const double y : {-1.0, 0.0}) {
+    auto w = linearisedCloth(y, 24, y < 0 ? 10 : 12);
+    if (y >= 0) {
+      ASSERT_GT(pressedCount(w->particles), 20u);
+    }
+    for (const Pre pre : {Pre::Hybrid, Pre::VCycle}) {
+      const Applied apply(w->particles, pre);
+      for (unsigned k = 0; k < 5; ++k) {
+        std::vector<double> x = randomVector(3 * w->particles.count(), 2 * k + 1);
+        std::vector<double> yv = randomVector(3 * w->particles.count(), 2 * k + 2);
+        w->particles.filter(x.data());
+        w->particles.filter(yv.data());
+        const std::vector<double> px = apply(x), py = apply(yv);
+        const double xpy = dotOf(x, py), ypx = dotOf(yv, px);
+        EXPECT_NEAR(xpy, ypx, 1e-12 * std::sqrt(dotOf(x, px) * dotOf(yv, py)))
+            << "y " << y << " pre " << static_cast<int>(pre);
+        EXPECT_GT(dotOf(x, px), 0.0) << "y " << y << " pre " << static_cast<int>(pre);
+      }
+    }
+  }
+}
+
+TEST(VCycle, CgSolvesTheStepSystemToTheDenseSolution) {
+  // A Δv = S b on a 12 × 12 cloth lying partly on the ground: A = S A S + (I - S) assembled
+  // densely from the system product, solved by Eigen's LDLT; preconditioned CG (B&W 1998,
+  // section 5.3) with either preconditioner reaches 1e-12 and the same Δv.
+  auto w = linearisedCloth(0.0, 12, 12);
+  ParticleSystem& ps = w->particles;
+  ASSERT_GT(pressedCount(ps), 5u);
+  const std::size_t n3 = 3 * ps.count();
+  const auto product = [&](std::vector<double> p) {
+    ps.filter(p.data());
+    std::vector<double> out(n3);
+    ps.systemProduct(p.data(), out.data());
+    ps.filter(out.data());
+    return out;
+  };
+  Eigen::MatrixXd dense(n3, n3);
+  for (std::size_t k = 0; k < n3; ++k) {
+    std::vector<double> e(n3, 0.0), f(n3, 0.0);
+    e[k] = 1.0;
+    f[k] = 1.0;
+    ps.filter(f.data());
+    const std::vector<double> col = product(e);
+    for (std::size_t i = 0; i < n3; ++i)
+      dense(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) =
+          col[i] + (i == k ? 1.0 - f[k] : 0.0);
+  }
+  std::vector<double> b = randomVector(n3, 7);
+  ps.filter(b.data());
+  const Eigen::VectorXd exact = dense.ldlt().solve(
+      Eigen::Map<const Eigen::VectorXd>(b.data(), static_cast<Eigen::Index>(n3)));
+  for (const Pre pre : {Pre::Hybrid, Pre::VCycle}) {
+    const Applied apply(ps, pre);
+    std::vector<double> x(n3, 0.0), r = b, z = apply(r), p = z;
+    double rz = dotOf(r, z);
+    int it = 0;
+    while (std::sqrt(dotOf(r, r)) > 1e-12 * std::sqrt(dotOf(b, b)) && it < 500) {
+      const std::vector<double> q = product(p);
+      const double alpha = rz / dotOf(p, q);
+      for (std::size_t i = 0; i < n3; ++i) x[i] += alpha * p[i], r[i] -= alpha * q[i];
+      z = apply(r);
+      const double rzNew = dotOf(r, z);
+      for (std::size_t i = 0; i < n3; ++i) p[i] = z[i] + rzNew / rz * p[i];
+      rz = rzNew;
+      ++it;
+    }
+    EXPECT_LT(it, 500) << static_cast<int>(pre);
+    double worst = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < n3; ++i) {
+      worst = std::max(worst, std::abs(x[i] - exact(static_cast<Eigen::Index>(i))));
+      scale = std::max(scale, std::abs(exact(static_cast<Eigen::Index>(i))));
+    }
+    EXPECT_LT(worst, 1e-9 * scale) << static_cast<int>(pre) << " after " << it << " iterations";
+  }
+}
+
+TEST(VCycle, ConvergesToTheSameStepsAsTheMassDiagonal) {
+  // The trajectories of Multilevel's test, pinned and swinging or dropped onto the ground, with
+  // contacts coming and going (the v-cycle's coarse levels are rebuilt as they change).
+  for (const double y : {-1.0, 0.05})
+    for (const Pre pre : {Pre::Hybrid, Pre::VCycle}) {
+      auto a = worldOf(clothScene(1e-13, y, 32));
+      auto b = worldOf(clothScene(1e-13, y, 32));
+      implicitOf(*a).setPreconditioner(Pre::Mass);
+      implicitOf(*b).setPreconditioner(pre);
+      double worst = 0.0;
+      for (int k = 0; k < 30; ++k) worst = std::max(worst, stepBoth(*a, *b));
+      EXPECT_LT(worst, 1e-9) << "y " << y;
+      EXPECT_EQ(implicitOf(*b).cgUnconverged(), 0) << y;
+      // (On the ground every particle ends up pressed: the v-cycle then has no coarse level
+      // and the step falls back to block Jacobi.)
+      if (y < 0 || pre == Pre::Hybrid) {
+        EXPECT_EQ(implicitOf(*b).levelSizes().size(), 2u) << y;
+      }
+    }
+}
+
+TEST(VCycle, NeedFewerIterationsThanTheAdditiveLevelsAndBlockJacobi) {
+  // On the 64 × 64 cloth at CG 1e-4: the V-cycle over the coarse levels (hybrid) needs fewer
+  // iterations than the same levels added (multilevel), and the V-cycle from the particles
+  // (v-cycle) fewer than half of block Jacobi's.
+  int iterations[4] = {};
+  const Pre pres[4] = {Pre::BlockJacobi, Pre::Multilevel, Pre::Hybrid, Pre::VCycle};
+  for (int k = 0; k < 4; ++k) {
+    auto w = worldOf(clothScene(1e-4, -1.0, 64));
+    implicitOf(*w).setPreconditioner(pres[k]);
+    for (int s = 0; s < 30; ++s) w->step(1.0 / 60);
+    iterations[k] = static_cast<int>(implicitOf(*w).cgIterations());
+    EXPECT_EQ(implicitOf(*w).cgUnconverged(), 0) << k;
+  }
+  std::printf(
+      "    CG iterations in 30 steps: block Jacobi %d, multilevel %d, hybrid %d, v-cycle %d\n",
+      iterations[0], iterations[1], iterations[2], iterations[3]);
+  EXPECT_LT(1.2 * iterations[2], iterations[1]);
+  EXPECT_LT(2 * iterations[3], iterations[0]);
+  EXPECT_LT(iterations[3], iterations[2]);
 }

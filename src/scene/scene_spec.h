@@ -158,8 +158,8 @@ struct SceneSpec {
   double tolerance = 1e-6;
   double cgTolerance = 1e-10;  // implicit-euler: CG relative residual (IntegratorOptions)
   int cgMaxIterations = 200;   // implicit-euler: CG iteration cap
-  std::string cgPreconditioner = "multilevel";  // implicit-euler: a cgPreconditionerNames() name
-  bool cgWarmStart = true;                      // implicit-euler: CG from the last step's Δv
+  std::string cgPreconditioner = "hybrid";  // implicit-euler: a cgPreconditionerNames() name
+  bool cgWarmStart = true;                  // implicit-euler: CG from the last step's Δv
   double maxSpeed = 1e4;
   double restSpeed = -1.0;  // < 0: derived from gravity and the step
   // [camera], [render], [video]

@@ -17,8 +17,9 @@
 //   (ImplicitSystem::prepareSystem, systemProduct), else from jacobianProducts. Nothing is
 //   assembled, nothing rebuilt when emitters add or remove particles.
 // - Preconditioner P, applied as S P S ([solver] cg_preconditioner): the mass diagonal M⁻¹,
-//   block Jacobi (block_jacobi.h) or multilevel (multilevel_preconditioner.h); the last two
-//   need the cached linearisation, else M⁻¹. All three converge to the same Δv.
+//   block Jacobi (block_jacobi.h), or multilevel, hybrid or v-cycle (multilevel_preconditioner.h:
+//   aggregation levels added, V-cycled below the particles, or V-cycled from the particles); all
+//   but the first need the cached linearisation, else M⁻¹. All converge to the same Δv.
 // - First guess (section 5.3; [solver] cg_warm_start): the last step's Δv, or from the second
 //   step on 2 Δv(n-1) - Δv(n-2), filtered; dropped for zero where it is worse than zero.
 // - Collisions inside the solve (section 6): particles that Δv carries into a collider get
@@ -48,14 +49,23 @@ ImplicitEuler::Preconditioner ImplicitEuler::preconditionerFromName(const std::s
   for (std::size_t i = 0; i < names.size(); ++i)
     if (names[i] == name) return static_cast<Preconditioner>(i);
   throw InputError("implicit-euler: unknown CG preconditioner \"" + name +
-                   "\" (mass, block-jacobi or multilevel)");
+                   "\" (mass, block-jacobi, multilevel, hybrid or v-cycle)");
+}
+
+void ImplicitEuler::setPreconditioner(Preconditioner p) {
+  preconditioner_ = p;
+  using Cycle = MultilevelPreconditioner::Cycle;
+  multilevel_.setCycle(p == Preconditioner::VCycle   ? Cycle::VCycle
+                       : p == Preconditioner::Hybrid ? Cycle::Hybrid
+                                                     : Cycle::Additive);
 }
 
 ImplicitEuler::ImplicitEuler(const IntegratorOptions& options)
     : tolerance_(options.cgTolerance),
       maxIterations_(std::max(1, options.cgMaxIterations)),
-      preconditioner_(preconditionerFromName(options.cgPreconditioner)),
-      warmStart_(options.cgWarmStart) {}
+      warmStart_(options.cgWarmStart) {
+  setPreconditioner(preconditionerFromName(options.cgPreconditioner));
+}
 
 // ---- the step: eq. (6), then x1 = x0 + h v1 ------------------------------------------------
 
@@ -116,13 +126,26 @@ void ImplicitEuler::rightHandSide(ImplicitSystem& sys, double h, const double* v
 }
 
 void ImplicitEuler::preparePreconditioner(ImplicitSystem& sys) {
-  // What the scene asked for, as far as the system provides it: multilevel needs block Jacobi,
-  // which needs the cached linearisation; else the masses.
-  useBlockJacobi_ =
+  // What the scene asked for, as far as the system provides it: multilevel and hybrid need
+  // block Jacobi, which needs the cached linearisation; v-cycle needs the linearisation and the
+  // graph of A (else it is block Jacobi); else the masses.
+  useBlockJacobi_ = preparedBlockJacobi(sys);
+  blockJacobiSolves_ += useBlockJacobi_ || useVCycle_;
+}
+
+bool ImplicitEuler::preparedBlockJacobi(ImplicitSystem& sys) {
+  useVCycle_ = preconditioner_ == Preconditioner::VCycle && linearised_ && multilevel_.prepare(sys);
+  if (useVCycle_) {
+    useMultilevel_ = false;
+    return false;
+  }
+  const bool blocks =
       preconditioner_ != Preconditioner::Mass && linearised_ && blockJacobi_.prepare(sys);
-  useMultilevel_ =
-      useBlockJacobi_ && preconditioner_ == Preconditioner::Multilevel && multilevel_.prepare(sys);
-  blockJacobiSolves_ += useBlockJacobi_;
+  useMultilevel_ = blocks &&
+                   (preconditioner_ == Preconditioner::Multilevel ||
+                    preconditioner_ == Preconditioner::Hybrid) &&
+                   multilevel_.prepare(sys);
+  return blocks;
 }
 
 bool ImplicitEuler::startsWarm(ImplicitSystem& sys) {
@@ -152,10 +175,8 @@ void ImplicitEuler::solveCrossings(ImplicitSystem& sys, double h, const double* 
     ++constrainedSolves_;
     b_ = bRaw_;
     sys.filter(b_.data());
-    if (useBlockJacobi_) {  // the constrained particles' blocks are now filtered
-      useBlockJacobi_ = blockJacobi_.prepare(sys);
-      useMultilevel_ = useBlockJacobi_ && useMultilevel_ && multilevel_.prepare(sys);
-    }
+    if (useBlockJacobi_ || useVCycle_)  // the constrained particles' blocks are now filtered
+      useBlockJacobi_ = preparedBlockJacobi(sys);
     solve(sys, h, Guess::Constrained);
   }
 }
@@ -179,6 +200,11 @@ void ImplicitEuler::applyMatrix(ImplicitSystem& sys, double h, const double* p, 
 }
 
 void ImplicitEuler::precondition(const ImplicitSystem& sys, const double* r, double* z) const {
+  if (useVCycle_) {
+    multilevel_.applyVCycle(r, z);
+    sys.filter(z);
+    return;
+  }
   if (!useBlockJacobi_) {
     const std::size_t n = n3_ / 3;  // M⁻¹ r, filtered
     eig::perParticle(z, n) = eig::perParticle(r, n) * eig::view(invMass_, n).asDiagonal();

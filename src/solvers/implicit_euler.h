@@ -40,14 +40,17 @@ class ImplicitEuler final : public Integrator {
   // One line for the run summary, e.g. "CG 1200 it in 400 solves (max 4)".
   std::string statistics() const override;
 
-  // The CG preconditioner ([solver] cg_preconditioner; default multilevel): the mass diagonal
-  // M⁻¹, block Jacobi (the inverses of A's 3×3 diagonal blocks; used only where the system
-  // provides them, else the masses), or multilevel (block Jacobi plus aggregation levels).
-  enum class Preconditioner { Mass, BlockJacobi, Multilevel };
+  // The CG preconditioner ([solver] cg_preconditioner): the mass diagonal M⁻¹, block Jacobi
+  // (the inverses of A's 3×3 diagonal blocks; used only where the system provides them, else
+  // the masses), multilevel (block Jacobi plus aggregation levels, added), hybrid (the default:
+  // block Jacobi plus a V-cycle over the same coarse levels), or v-cycle (a V-cycle whose
+  // finest level is the particles; where the system has no graph of A, block Jacobi). See
+  // multilevel_preconditioner.h.
+  enum class Preconditioner { Mass, BlockJacobi, Multilevel, Hybrid, VCycle };
   // By its scene name (cgPreconditionerNames(), in the enum's order: mass, block-jacobi,
-  // multilevel); throws InputError for any other.
+  // multilevel, hybrid, v-cycle); throws InputError for any other.
   static Preconditioner preconditionerFromName(const std::string& name);
-  void setPreconditioner(Preconditioner p) { preconditioner_ = p; }
+  void setPreconditioner(Preconditioner p);
   Preconditioner preconditioner() const { return preconditioner_; }
   // Warm start (B&W 1998 section 5.3; [solver] cg_warm_start, default on): CG starts from the
   // last step's Δv, or once there are two, from their extrapolation 2 Δv(n-1) - Δv(n-2),
@@ -56,7 +59,7 @@ class ImplicitEuler final : public Integrator {
   bool warmStart() const { return warmStart_; }
   // The multilevel preconditioner's coarse level sizes (nodes) at the last step; empty if unused.
   std::vector<std::size_t> levelSizes() const {
-    return useMultilevel_ ? multilevel_.levelSizes() : std::vector<std::size_t>{};
+    return useMultilevel_ || useVCycle_ ? multilevel_.levelSizes() : std::vector<std::size_t>{};
   }
 
  private:
@@ -65,6 +68,7 @@ class ImplicitEuler final : public Integrator {
   void resize(ImplicitSystem& sys);
   void rightHandSide(ImplicitSystem& sys, double h, const double* v0);  // bRaw_, b_
   void preparePreconditioner(ImplicitSystem& sys);                      // useBlockJacobi_, ...
+  bool preparedBlockJacobi(ImplicitSystem& sys);                        // ... and the levels
   bool startsWarm(ImplicitSystem& sys);                                 // dv_: the first guess
   void solveCrossings(ImplicitSystem& sys, double h, const double* x0, const double* v0);
 
@@ -100,6 +104,7 @@ class ImplicitEuler final : public Integrator {
   bool linearised_ = false;      // this step uses the system's cached linearisation
   bool useBlockJacobi_ = false;  // this step preconditions by blockJacobi_ (else M⁻¹)
   bool useMultilevel_ = false;   // ... plus multilevel_'s coarse levels
+  bool useVCycle_ = false;       // this step preconditions by multilevel_'s V-cycle alone
   BlockJacobi blockJacobi_;
   MultilevelPreconditioner multilevel_;
   std::vector<double> dvPrev_, dvPrev2_;  // the last two steps' Δv: the next solve's first guess

@@ -18,7 +18,7 @@ struct IntegratorOptions {
   double cgTolerance = 1e-10;  // implicit-euler: relative residual of the CG solve
   int cgMaxIterations = 200;   // implicit-euler: CG iteration cap
   // implicit-euler: one of cgPreconditionerNames()
-  std::string cgPreconditioner = "multilevel";
+  std::string cgPreconditioner = "hybrid";
   bool cgWarmStart = true;  // implicit-euler: CG starts from the last step's Δv
 };
 

@@ -2,6 +2,7 @@
 // the coarsest level's Cholesky factor, and the correction applied per CG iteration.
 #include "solvers/multilevel_preconditioner.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
@@ -65,14 +66,67 @@ std::vector<std::size_t> MultilevelPreconditioner::levelSizes() const {
 
 bool MultilevelPreconditioner::prepare(ImplicitSystem& sys) {
   const std::size_t n = sys.particleCount();
-  const double* invMass = sys.inverseMasses();
   node_.resize(6 * n);
   if (!sys.systemGraph(edges_, node_.data())) return false;
-  std::vector<std::uint8_t> excluded(n);
-  for (std::size_t i = 0; i < n; ++i) excluded[i] = invMass[i] == 0.0;
+  const std::vector<std::uint8_t> excluded = excludedParticles(sys);
   if (!sameGraph(excluded) && !buildHierarchy(n, excluded)) return false;
   sumGalerkinLevels();
+  if (cycle_ == Cycle::VCycle) fineInverseBlocks();
   return factorCoarsest();
+}
+
+std::vector<std::uint8_t> MultilevelPreconditioner::excludedParticles(const ImplicitSystem& sys) {
+  const std::size_t n = sys.particleCount();
+  std::vector<std::uint8_t> excluded(n);
+  if (cycle_ != Cycle::VCycle) {
+    const double* invMass = sys.inverseMasses();
+    for (std::size_t i = 0; i < n; ++i) excluded[i] = invMass[i] == 0.0;
+    return excluded;
+  }
+  // The filter is block-diagonal: its block S_i has the filtered e_x, e_y, e_z at i as columns.
+  for (std::size_t c = 0; c < 3; ++c) {
+    probe_[c].assign(3 * n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) probe_[c][3 * i + c] = 1.0;
+    sys.filter(probe_[c].data());
+  }
+  filter_.resize(9 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    bool identity = true;
+    for (std::size_t row = 0; row < 3; ++row)
+      for (std::size_t c = 0; c < 3; ++c) {
+        const double s = probe_[c][3 * i + row];
+        filter_[9 * i + 3 * row + c] = s;
+        identity = identity && s == (row == c ? 1.0 : 0.0);
+      }
+    excluded[i] = !identity;
+  }
+  return excluded;
+}
+
+void MultilevelPreconditioner::fineInverseBlocks() {
+  // A_ii = node_i + the blocks of its edges; a filtered particle's D_i⁻¹ = (S A_ii S)⁺, as
+  // S (S A_ii S + I − S)⁻¹ S (S a projector: the added I − S only fills its null space).
+  const std::size_t n = topoExcluded_.size();
+  fineInv_ = node_;
+  for (const SystemEdge& e : edges_)
+    if (e.a != e.b)
+      addBlock(&fineInv_[6 * std::size_t{e.a}], e.c),
+          addBlock(&fineInv_[6 * std::size_t{e.b}], e.c);
+  for (std::size_t i = 0; i < n; ++i) {
+    double* b = &fineInv_[6 * i];
+    if (!topoExcluded_[i]) {
+      invertBlocks(b, 1);
+      continue;
+    }
+    const Eigen::Matrix3d S =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&filter_[9 * i]);
+    Eigen::Matrix3d B;
+    B << b[0], b[3], b[4], b[3], b[1], b[5], b[4], b[5], b[2];
+    const Eigen::Matrix3d F = S * B * S + (Eigen::Matrix3d::Identity() - S);
+    Eigen::Matrix3d G = S * F.inverse() * S;
+    G = 0.5 * (G + G.transpose());
+    b[0] = G(0, 0), b[1] = G(1, 1), b[2] = G(2, 2), b[3] = G(0, 1), b[4] = G(0, 2), b[5] = G(1, 2);
+  }
 }
 
 bool MultilevelPreconditioner::sameGraph(const std::vector<std::uint8_t>& excluded) const {
@@ -117,11 +171,19 @@ bool MultilevelPreconditioner::buildHierarchy(std::size_t n,
     }
     L.r.assign(3 * L.n, 0.0);
     L.z.assign(3 * L.n, 0.0);
+    if (cycle_ != Cycle::Additive) {
+      L.rows.build(L.n, L.ea, L.eb);
+      L.t.assign(3 * L.n, 0.0);
+    }
     cur = L.n;
     ea = L.ea;
     eb = L.eb;
     skip.assign(cur, 0);
     levels_.push_back(std::move(L));
+  }
+  if (cycle_ == Cycle::VCycle) {
+    fineRows_.build(n, topoA_, topoB_);
+    fineT_.assign(3 * n, 0.0);
   }
   return !levels_.empty();
 }
@@ -194,16 +256,29 @@ bool MultilevelPreconditioner::factorCoarsest() {
   return true;
 }
 
+void MultilevelPreconditioner::restrictTo(const Level& C, const double* fine) {
+  // C.r = Pᵀ fine: each aggregate sums its members' values.
+  std::fill(C.r.begin(), C.r.end(), 0.0);
+  for (std::size_t i = 0; i < C.agg.size(); ++i) {
+    const std::int32_t A = C.agg[i];
+    if (A < 0) continue;
+    for (int c = 0; c < 3; ++c) C.r[3 * static_cast<std::size_t>(A) + c] += fine[3 * i + c];
+  }
+}
+
+void MultilevelPreconditioner::prolongFrom(const Level& C, double* fine) {
+  // fine += P C.z: each member gets its aggregate's value.
+  for (std::size_t i = 0; i < C.agg.size(); ++i)
+    if (C.agg[i] >= 0)
+      for (int c = 0; c < 3; ++c)
+        fine[3 * i + c] += C.z[3 * static_cast<std::size_t>(C.agg[i]) + c];
+}
+
 void MultilevelPreconditioner::restrictToLevels(const double* r) const {
-  // r(k+1) = P(k+1)ᵀ r(k): each aggregate sums its members' residuals.
+  // r(k+1) = P(k+1)ᵀ r(k).
   const double* fine = r;
   for (const Level& L : levels_) {
-    std::fill(L.r.begin(), L.r.end(), 0.0);
-    for (std::size_t i = 0; i < L.agg.size(); ++i) {
-      const std::int32_t A = L.agg[i];
-      if (A < 0) continue;
-      for (int c = 0; c < 3; ++c) L.r[3 * static_cast<std::size_t>(A) + c] += fine[3 * i + c];
-    }
+    restrictTo(L, fine);
     fine = L.r.data();
   }
 }
@@ -226,25 +301,53 @@ void MultilevelPreconditioner::prolongAndSmooth() const {
   for (std::size_t l = levels_.size() - 1; l-- > 0;) {
     const Level& L = levels_[l];
     for (std::size_t i = 0; i < L.n; ++i) applyBlock(&L.inv[6 * i], &L.r[3 * i], &L.z[3 * i]);
-    const Level& C = levels_[l + 1];
-    for (std::size_t i = 0; i < C.agg.size(); ++i)
-      if (C.agg[i] >= 0)
-        for (int c = 0; c < 3; ++c)
-          L.z[3 * i + c] += C.z[3 * static_cast<std::size_t>(C.agg[i]) + c];
+    prolongFrom(levels_[l + 1], L.z.data());
   }
 }
 
 void MultilevelPreconditioner::addCorrection(const double* r, double* z) const {
-  restrictToLevels(r);
-  solveCoarsest();
-  prolongAndSmooth();
   const Level& L0 = levels_.front();
+  if (cycle_ == Cycle::Hybrid) {
+    restrictTo(L0, r);
+    coarseCycle(0);
+  } else {
+    restrictToLevels(r);
+    solveCoarsest();
+    prolongAndSmooth();
+  }
   parallel::forRange(L0.agg.size(), cg::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i)
       if (L0.agg[i] >= 0)
         for (int c = 0; c < 3; ++c)
           z[3 * i + c] += L0.z[3 * static_cast<std::size_t>(L0.agg[i]) + c];
   });
+}
+
+void MultilevelPreconditioner::coarseCycle(std::size_t l) const {
+  // levels_[l].z = the V-cycle from level l down applied to levels_[l].r: a forward sweep
+  // from 0, its residual restricted to the next level and cycled there, that correction
+  // prolonged, a backward sweep; the coarsest level solved exactly.
+  if (l + 1 == levels_.size()) {
+    solveCoarsest();
+    return;
+  }
+  const Level& L = levels_[l];
+  const auto block = [&](std::uint32_t e) { return &L.edge[6 * std::size_t{e}]; };
+  forwardSweepFromZero(L.rows, L.inv.data(), block, L.r.data(), L.z.data(), L.t.data());
+  restrictTo(levels_[l + 1], L.t.data());
+  coarseCycle(l + 1);
+  prolongFrom(levels_[l + 1], L.z.data());
+  backwardSweep(L.rows, L.inv.data(), block, L.r.data(), L.z.data());
+}
+
+void MultilevelPreconditioner::applyVCycle(const double* r, double* z) const {
+  // The same cycle with the particles as its finest level (their matrix S A S).
+  const auto fineBlock = [&](std::uint32_t e) { return edges_[e].c; };
+  forwardSweepFromZero(fineRows_, fineInv_.data(), fineBlock, r, z, fineT_.data());
+  restrictTo(levels_.front(), fineT_.data());
+  coarseCycle(0);
+  prolongFrom(levels_.front(), z);
+  backwardSweep(fineRows_, fineInv_.data(), fineBlock, r, z);
 }
 
 }  // namespace partsim

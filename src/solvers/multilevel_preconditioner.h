@@ -19,12 +19,21 @@
 #include <cstdint>
 #include <vector>
 
+#include "solvers/block_gauss_seidel.h"
 #include "solvers/implicit_system.h"
 
 namespace partsim {
 
 class MultilevelPreconditioner {
  public:
+  // How the levels are applied. Additive: addCorrection as above (the "multilevel"
+  // preconditioner). Hybrid ("hybrid", the default): addCorrection's coarse part is a V-cycle
+  // over the coarse levels (as applyVCycle, from level 1: block Gauss–Seidel on each level,
+  // the coarsest solved exactly), added to block Jacobi at the particles; a sum of symmetric
+  // positive (semi-)definite terms, with no product A·p added per CG iteration. VCycle
+  // ("v-cycle"): applyVCycle, the particles too are smoothed multiplicatively.
+  enum class Cycle { Additive, Hybrid, VCycle };
+  void setCycle(Cycle c) { cycle_ = c; }
   // This step's levels at the system's current linearisation (after prepareSystem), its pins
   // (inverse mass 0) excluded. The aggregates depend only on A's graph and the pins and are
   // kept while those stay the same; each call sums the new values along them. false: not
@@ -34,6 +43,19 @@ class MultilevelPreconditioner {
   // z += the coarse levels' part, P1 (D1⁻¹ r1 + P2 (... + PL AL⁻¹ rL)) with r(k+1) = P(k+1)ᵀ r(k),
   // for a residual r of 3 per particle (after a successful prepare).
   void addCorrection(const double* r, double* z) const;
+  // The V-cycle (Cycle::VCycle, after a successful prepare): z = B r for a residual r of 3 per
+  // particle, B the symmetric multiplicative multigrid preconditioner (Trottenberg, Oosterlee &
+  // Schüller, Multigrid, 2001, section 2.4; as a CG preconditioner, Tatebe 1993): on each level
+  // from the finest, a forward block Gauss–Seidel sweep from 0 (block_gauss_seidel.h), its
+  // residual restricted, r(k+1) = P(k+1)ᵀ (r(k) − A(k) z(k)), to the next level; the coarsest
+  // solved by its Cholesky factor; then back up, z(k) += P(k+1) z(k+1) and a backward sweep.
+  // The finest level's matrix is the filtered S A S: the particles with a filtered component
+  // (pinned, pressed against a collider, constrained) are left out of the coarse levels and
+  // smoothed with the pseudo-inverse of their filtered block, so P = S P and the coarse levels
+  // are exactly Pᵀ (S A S) P. Symmetric (the backward sweep is the adjoint of the forward
+  // one) and positive definite (Gauss–Seidel converges on an SPD matrix, the coarsest solve is
+  // exact): CG stays valid. Costs about two products A·p per application.
+  void applyVCycle(const double* r, double* z) const;
   // The coarse levels' sizes (nodes), finest first.
   std::vector<std::size_t> levelSizes() const;
 
@@ -48,17 +70,27 @@ class MultilevelPreconditioner {
     std::vector<std::uint32_t> ea, eb;  // this level's edges (merged): their two nodes
     std::vector<double> node, edge;     // this step's blocks: 6 per node, 6 per edge
     std::vector<double> inv;            // 6 per node: inverse of the diagonal block
-    mutable std::vector<double> r, z;
+    BlockGraph rows;                    // V-cycle: the rows of this level's matrix
+    mutable std::vector<double> r, z, t;
   };
   bool sameGraph(const std::vector<std::uint8_t>& excluded) const;
   // The levels' structure from A's graph (edges_) and the pins.
   bool buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded);
   void sumGalerkinLevels();  // each level's node and edge blocks, and its inverse blocks
   bool factorCoarsest();     // coarseFactor_ of the coarsest level; false: not positive definite
+  static void restrictTo(const Level& coarse, const double* fine);  // coarse.r = Pᵀ fine
+  static void prolongFrom(const Level& coarse, double* fine);       // fine += P coarse.z
+  void coarseCycle(std::size_t l) const;         // levels_[l].z from levels_[l].r (V-cycle)
   void restrictToLevels(const double* r) const;  // every level's r
   void solveCoarsest() const;                    // the coarsest level's z = AL⁻¹ r
   void prolongAndSmooth() const;                 // the finer levels' z, coarsest to finest
 
+  // The particles a coarse level leaves out: pinned ones (Additive), every particle the
+  // system's filter changes (VCycle), with, for the V-cycle, the finest level's D⁻¹.
+  std::vector<std::uint8_t> excludedParticles(const ImplicitSystem& sys);
+  void fineInverseBlocks();  // fineInv_ from the graph and the filter blocks filter_
+
+  Cycle cycle_ = Cycle::Additive;
   std::vector<SystemEdge> edges_;             // A's graph this step (systemGraph)
   std::vector<double> node_;                  // and its node blocks, 6 per particle
   std::vector<std::uint32_t> topoA_, topoB_;  // the graph the structure was built from
@@ -66,6 +98,12 @@ class MultilevelPreconditioner {
   std::vector<Level> levels_;
   std::vector<double> coarseFactor_;   // Cholesky factor L of the coarsest level (dense, 3n × 3n)
   std::vector<double> coarseFactorT_;  // and its transpose, for the back substitution
+  // The V-cycle's finest level: the rows of A's graph, each particle's filter S_i (9 per
+  // particle, row-major) and D_i⁻¹ = (S_i A_ii S_i)⁺ (6 per particle), the sweep's residual.
+  BlockGraph fineRows_;
+  std::vector<double> filter_, fineInv_;
+  std::vector<double> probe_[3];
+  mutable std::vector<double> fineT_;
 };
 
 }  // namespace partsim

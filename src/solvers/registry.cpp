@@ -46,7 +46,8 @@ const std::vector<std::string>& firstOrderIntegratorNames() {
 }
 
 const std::vector<std::string>& cgPreconditionerNames() {
-  static const std::vector<std::string> names = {"mass", "block-jacobi", "multilevel"};
+  static const std::vector<std::string> names = {"mass", "block-jacobi", "multilevel", "hybrid",
+                                                 "v-cycle"};
   return names;
 }
 
