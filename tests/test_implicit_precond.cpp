@@ -20,7 +20,6 @@
 
 #include "sim/particle_system.h"
 #include "sim/world.h"
-#include "solvers/block_jacobi.h"
 #include "solvers/implicit_euler.h"
 #include "solvers/multilevel_preconditioner.h"
 #include "test_helpers.h"
@@ -271,24 +270,22 @@ std::unique_ptr<World> linearisedCloth(double y, int nu, int steps) {
   return w;
 }
 
-// z = the preconditioner as implicit-euler applies it, S P S r (hybrid: block Jacobi plus the
-// coarse V-cycle; v-cycle: the whole V-cycle).
+// z = the preconditioner as implicit-euler applies it, S P S r (hybrid: the levels' block
+// Jacobi plus the coarse V-cycle; v-cycle: the whole V-cycle).
 struct Applied {
   ParticleSystem& ps;
   Pre pre;
-  BlockJacobi jacobi;
   MultilevelPreconditioner levels;
   Applied(ParticleSystem& p, Pre which) : ps(p), pre(which) {
     levels.setCycle(pre == Pre::Hybrid ? MultilevelPreconditioner::Cycle::Hybrid
                                        : MultilevelPreconditioner::Cycle::VCycle);
-    EXPECT_TRUE(jacobi.prepare(ps));
     EXPECT_TRUE(levels.prepare(ps));
   }
   std::vector<double> operator()(std::vector<double> r) const {
     ps.filter(r.data());
     std::vector<double> z(r.size(), 0.0);
     if (pre == Pre::Hybrid) {
-      jacobi.apply(r.data(), z.data());
+      levels.applyBlockJacobi(r.data(), z.data());
       levels.addCorrection(r.data(), z.data());
     } else {
       levels.applyVCycle(r.data(), z.data());

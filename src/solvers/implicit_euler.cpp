@@ -134,17 +134,20 @@ void ImplicitEuler::preparePreconditioner(ImplicitSystem& sys) {
 }
 
 bool ImplicitEuler::preparedBlockJacobi(ImplicitSystem& sys) {
-  useVCycle_ = preconditioner_ == Preconditioner::VCycle && linearised_ && multilevel_.prepare(sys);
-  if (useVCycle_) {
-    useMultilevel_ = false;
-    return false;
+  // hybrid and v-cycle take the particles' blocks from the graph of A, with their levels.
+  const bool levels =
+      (preconditioner_ == Preconditioner::Hybrid || preconditioner_ == Preconditioner::VCycle) &&
+      linearised_ && multilevel_.prepare(sys);
+  useVCycle_ = levels && preconditioner_ == Preconditioner::VCycle;
+  levelBlocks_ = levels && preconditioner_ == Preconditioner::Hybrid;
+  if (levels) {
+    useMultilevel_ = levelBlocks_;
+    return levelBlocks_;
   }
   const bool blocks =
       preconditioner_ != Preconditioner::Mass && linearised_ && blockJacobi_.prepare(sys);
-  useMultilevel_ = blocks &&
-                   (preconditioner_ == Preconditioner::Multilevel ||
-                    preconditioner_ == Preconditioner::Hybrid) &&
-                   multilevel_.prepare(sys);
+  useMultilevel_ =
+      blocks && preconditioner_ == Preconditioner::Multilevel && multilevel_.prepare(sys);
   return blocks;
 }
 
@@ -210,7 +213,10 @@ void ImplicitEuler::precondition(const ImplicitSystem& sys, const double* r, dou
     eig::perParticle(z, n) = eig::perParticle(r, n) * eig::view(invMass_, n).asDiagonal();
     return;
   }
-  blockJacobi_.apply(r, z);  // z = B⁻¹ r
+  if (levelBlocks_)  // z = B⁻¹ r
+    multilevel_.applyBlockJacobi(r, z);
+  else
+    blockJacobi_.apply(r, z);
   if (useMultilevel_) multilevel_.addCorrection(r, z);
   sys.filter(z);
 }

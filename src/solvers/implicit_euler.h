@@ -105,6 +105,7 @@ class ImplicitEuler final : public Integrator {
   bool useBlockJacobi_ = false;  // this step preconditions by blockJacobi_ (else M⁻¹)
   bool useMultilevel_ = false;   // ... plus multilevel_'s coarse levels
   bool useVCycle_ = false;       // this step preconditions by multilevel_'s V-cycle alone
+  bool levelBlocks_ = false;     // ... by multilevel_'s block Jacobi (hybrid), not blockJacobi_
   BlockJacobi blockJacobi_;
   MultilevelPreconditioner multilevel_;
   std::vector<double> dvPrev_, dvPrev2_;  // the last two steps' Δv: the next solve's first guess

@@ -71,18 +71,16 @@ bool MultilevelPreconditioner::prepare(ImplicitSystem& sys) {
   const std::vector<std::uint8_t> excluded = excludedParticles(sys);
   if (!sameGraph(excluded) && !buildHierarchy(n, excluded)) return false;
   sumGalerkinLevels();
-  if (cycle_ == Cycle::VCycle) fineInverseBlocks();
+  if (cycle_ != Cycle::Additive) fineInverseBlocks();
   return factorCoarsest();
 }
 
 std::vector<std::uint8_t> MultilevelPreconditioner::excludedParticles(const ImplicitSystem& sys) {
   const std::size_t n = sys.particleCount();
   std::vector<std::uint8_t> excluded(n);
-  if (cycle_ != Cycle::VCycle) {
-    const double* invMass = sys.inverseMasses();
-    for (std::size_t i = 0; i < n; ++i) excluded[i] = invMass[i] == 0.0;
-    return excluded;
-  }
+  const double* invMass = sys.inverseMasses();
+  for (std::size_t i = 0; i < n; ++i) excluded[i] = invMass[i] == 0.0;
+  if (cycle_ == Cycle::Additive) return excluded;
   // The filter is block-diagonal: its block S_i has the filtered e_x, e_y, e_z at i as columns.
   for (std::size_t c = 0; c < 3; ++c) {
     probe_[c].assign(3 * n, 0.0);
@@ -90,6 +88,7 @@ std::vector<std::uint8_t> MultilevelPreconditioner::excludedParticles(const Impl
     sys.filter(probe_[c].data());
   }
   filter_.resize(9 * n);
+  filtered_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     bool identity = true;
     for (std::size_t row = 0; row < 3; ++row)
@@ -98,15 +97,15 @@ std::vector<std::uint8_t> MultilevelPreconditioner::excludedParticles(const Impl
         filter_[9 * i + 3 * row + c] = s;
         identity = identity && s == (row == c ? 1.0 : 0.0);
       }
-    excluded[i] = !identity;
+    filtered_[i] = !identity;
   }
-  return excluded;
+  return cycle_ == Cycle::VCycle ? filtered_ : excluded;
 }
 
 void MultilevelPreconditioner::fineInverseBlocks() {
   // A_ii = node_i + the blocks of its edges; a filtered particle's D_i⁻¹ = (S A_ii S)⁺, as
   // S (S A_ii S + I − S)⁻¹ S (S a projector: the added I − S only fills its null space).
-  const std::size_t n = topoExcluded_.size();
+  const std::size_t n = filtered_.size();
   fineInv_ = node_;
   for (const SystemEdge& e : edges_)
     if (e.a != e.b)
@@ -114,7 +113,7 @@ void MultilevelPreconditioner::fineInverseBlocks() {
           addBlock(&fineInv_[6 * std::size_t{e.b}], e.c);
   for (std::size_t i = 0; i < n; ++i) {
     double* b = &fineInv_[6 * i];
-    if (!topoExcluded_[i]) {
+    if (!filtered_[i]) {
       invertBlocks(b, 1);
       continue;
     }
@@ -320,6 +319,12 @@ void MultilevelPreconditioner::addCorrection(const double* r, double* z) const {
       if (L0.agg[i] >= 0)
         for (int c = 0; c < 3; ++c)
           z[3 * i + c] += L0.z[3 * static_cast<std::size_t>(L0.agg[i]) + c];
+  });
+}
+
+void MultilevelPreconditioner::applyBlockJacobi(const double* r, double* z) const {
+  parallel::forRange(fineInv_.size() / 6, cg::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) applyBlock(&fineInv_[6 * i], &r[3 * i], &z[3 * i]);
   });
 }
 

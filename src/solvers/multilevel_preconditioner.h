@@ -56,6 +56,9 @@ class MultilevelPreconditioner {
   // one) and positive definite (Gauss–Seidel converges on an SPD matrix, the coarsest solve is
   // exact): CG stays valid. Costs about two products A·p per application.
   void applyVCycle(const double* r, double* z) const;
+  // Hybrid and VCycle: z = D⁻¹ r, the particles' block Jacobi from A's graph (D_i⁻¹ =
+  // (S_i A_ii S_i)⁺, as block_jacobi.h gives it, without a pass of its own over the forces).
+  void applyBlockJacobi(const double* r, double* z) const;
   // The coarse levels' sizes (nodes), finest first.
   std::vector<std::size_t> levelSizes() const;
 
@@ -85,8 +88,8 @@ class MultilevelPreconditioner {
   void solveCoarsest() const;                    // the coarsest level's z = AL⁻¹ r
   void prolongAndSmooth() const;                 // the finer levels' z, coarsest to finest
 
-  // The particles a coarse level leaves out: pinned ones (Additive), every particle the
-  // system's filter changes (VCycle), with, for the V-cycle, the finest level's D⁻¹.
+  // The particles a coarse level leaves out: pinned ones (Additive, Hybrid), every particle
+  // the system's filter changes (VCycle); for Hybrid and VCycle also the filter's blocks.
   std::vector<std::uint8_t> excludedParticles(const ImplicitSystem& sys);
   void fineInverseBlocks();  // fineInv_ from the graph and the filter blocks filter_
 
@@ -98,10 +101,11 @@ class MultilevelPreconditioner {
   std::vector<Level> levels_;
   std::vector<double> coarseFactor_;   // Cholesky factor L of the coarsest level (dense, 3n × 3n)
   std::vector<double> coarseFactorT_;  // and its transpose, for the back substitution
-  // The V-cycle's finest level: the rows of A's graph, each particle's filter S_i (9 per
+  // The finest level: the rows of A's graph (VCycle), each particle's filter S_i (9 per
   // particle, row-major) and D_i⁻¹ = (S_i A_ii S_i)⁺ (6 per particle), the sweep's residual.
   BlockGraph fineRows_;
   std::vector<double> filter_, fineInv_;
+  std::vector<std::uint8_t> filtered_;  // per particle: S_i is not the identity
   std::vector<double> probe_[3];
   mutable std::vector<double> fineT_;
 };
