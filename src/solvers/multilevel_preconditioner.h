@@ -1,7 +1,7 @@
-// multilevel_preconditioner.h — the coarse levels of the implicit step's "multilevel" CG
-// preconditioner ([solver] cg_preconditioner, the default): additive aggregation on the graph
-// of the step matrix A (ImplicitSystem::systemGraph). With block Jacobi B⁻¹ (block_jacobi.h)
-// as the finest level,
+// multilevel_preconditioner.h — the coarse levels of the implicit step's "multilevel", "hybrid"
+// (the default) and "v-cycle" CG preconditioners ([solver] cg_preconditioner): aggregation on
+// the graph of the step matrix A (ImplicitSystem::systemGraph). Multilevel adds the levels: With
+// block Jacobi B⁻¹ (block_jacobi.h) as the finest level,
 //   z = S (B⁻¹ + P1 (D1⁻¹ + P2 (D2⁻¹ + ... + PL AL⁻¹ PLᵀ) ... P2ᵀ) P1ᵀ) S r,
 // P(k) piecewise-constant prolongation from aggregates (a node and its neighbours), A(k) =
 // P(k)ᵀ A(k-1) P(k) the Galerkin operators (again a node block per aggregate plus edges
@@ -35,10 +35,10 @@ class MultilevelPreconditioner {
   enum class Cycle { Additive, Hybrid, VCycle };
   void setCycle(Cycle c) { cycle_ = c; }
   // This step's levels at the system's current linearisation (after prepareSystem), its pins
-  // (inverse mass 0) excluded. The aggregates depend only on A's graph and the pins and are
-  // kept while those stay the same; each call sums the new values along them. false: not
-  // available this step (no graph, aggregation does not coarsen, or the coarsest level is not
-  // positive definite).
+  // (inverse mass 0) excluded (VCycle: every particle the filter changes). The aggregates depend
+  // only on A's graph and the pins and are kept while those stay the same; each call sums the new
+  // values along them. false: not available this step (no graph, aggregation does not coarsen, or
+  // the coarsest level is not positive definite).
   bool prepare(ImplicitSystem& sys);
   // z += the coarse levels' part, P1 (D1⁻¹ r1 + P2 (... + PL AL⁻¹ rL)) with r(k+1) = P(k+1)ᵀ r(k),
   // for a residual r of 3 per particle (after a successful prepare).
@@ -54,7 +54,8 @@ class MultilevelPreconditioner {
   // smoothed with the pseudo-inverse of their filtered block, so P = S P and the coarse levels
   // are exactly Pᵀ (S A S) P. Symmetric (the backward sweep is the adjoint of the forward
   // one) and positive definite (Gauss–Seidel converges on an SPD matrix, the coarsest solve is
-  // exact): CG stays valid. Costs about two products A·p per application.
+  // exact): CG stays valid. Costs more than two products A·p per application (four 3×3 block
+  // products per edge of A, against the product's one spring update).
   void applyVCycle(const double* r, double* z) const;
   // Hybrid and VCycle: z = D⁻¹ r, the particles' block Jacobi from A's graph (D_i⁻¹ =
   // (S_i A_ii S_i)⁺, as block_jacobi.h gives it, without a pass of its own over the forces).
