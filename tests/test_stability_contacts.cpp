@@ -2,7 +2,8 @@
 // (sim/particle_contacts.h): a stack of 10 balls stays stacked and still, 2000 balls poured into
 // a box settle without overlap, an elastic gas keeps its momentum and never gains kinetic
 // energy, and runs with emitters (removal shifts indices), a cloth and a block are bit-identical
-// on 1, 2 and 3 threads and after a snapshot/restore.
+// on 1, 2 and 3 threads and after a snapshot/restore; so are 20 000 balls, whose contact
+// sweeps run in several tiles.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,7 +12,9 @@
 
 #include "contact_scene_text.h"
 #include "core/parallel.h"
+#include "sim/forces/unary.h"
 #include "sim/random.h"
+#include "sim/world.h"
 #include "test_helpers.h"
 
 using namespace partsim;
@@ -171,6 +174,48 @@ TEST(StabilityContacts, RunsAreBitIdenticalOnOneTwoAndThreeThreads) {
   EXPECT_GT(states[0].contactImpulses.size(), 100u);
   EXPECT_TRUE(sameBits(states[0], states[1])) << "2 threads differ";
   EXPECT_TRUE(sameBits(states[0], states[2])) << "3 threads differ";
+}
+
+// 20 000 balls in a lattice with random velocities over a ground plane: enough bodies for the
+// sweeps to run in at least three tiles, so the even tiles run in parallel, then the odd ones.
+// Five steps of 1/60 s on 1, 2 and 3 threads give the same bits.
+TEST(StabilityContacts, ManyTilesAreBitIdenticalOnOneTwoAndThreeThreads) {
+  const auto run = [](int threads) {
+    parallel::setThreads(threads);
+    World w;
+    Pcg32 rng(3);
+    const double r = 0.05, s = 2.2 * r;
+    for (int i = 0; i < 20000; ++i) {
+      ParticleInit p;
+      const int a = i % 40, b = (i / 40) % 40, c = i / 1600;
+      const double x[3] = {s * a, r + s * c, s * b};
+      for (int d = 0; d < 3; ++d) {
+        p.x[d] = x[d];
+        p.v[d] = rng.symmetric();
+      }
+      p.mass = 1.0;
+      p.radius = static_cast<float>(r);
+      w.particles.add(p);
+    }
+    w.permanent = w.particles.count();
+    w.particles.addForce(std::make_unique<Gravity>(std::array<double, 3>{0, -9.81, 0}));
+    w.integrator = makeIntegrator("symplectic-euler");
+    w.dt = 1.0 / 60;
+    w.restSpeed = 2 * 9.81 / 60;
+    w.particleContacts = std::make_unique<ParticleContacts>(ParticleContactParams{0.3, 0.5, 10});
+    const std::array<double, 3> origin{0, 0, 0}, up{0, 1, 0};
+    w.colliders.push_back(std::make_unique<PlaneCollider>(origin, up, ContactParams{0.3, 0.5}));
+    w.particleContacts->addCollider(*w.colliders.back(), ContactParams{0.3, 0.5});
+    for (int k = 0; k < 5; ++k) w.step(w.dt);
+    EXPECT_GE(w.particleContacts->lastTiles, 3u);
+    EXPECT_GT(w.particleContacts->lastContacts, 20000);
+    return w.particles.particleState();
+  };
+  const ParticleState one = run(1), two = run(2), three = run(3);
+  parallel::setThreads(1);
+  EXPECT_GT(one.contactImpulses.size(), 10000u);
+  EXPECT_TRUE(sameBits(one, two)) << "2 threads differ";
+  EXPECT_TRUE(sameBits(one, three)) << "3 threads differ";
 }
 
 // The warm-start impulses are state: a run restored from a snapshot continues bit for bit.

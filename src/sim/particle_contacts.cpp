@@ -25,6 +25,7 @@ constexpr double kMargin = 0.05;
 constexpr double kOverlap = 1e-4;
 constexpr std::size_t kChunkBodies = 1024;  // fixed detection chunks (parallel.h)
 constexpr std::size_t kGrainContacts = 2048;
+constexpr std::size_t kTileChunks = 8;  // detection chunks per tile of the sweeps, at least
 constexpr int kColours = 64;  // colours kept in a body's mask; more go to one sequential colour
 
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -60,6 +61,7 @@ void ParticleContacts::step(ParticleSystem& ps, const double* x0, double h, doub
   for (std::size_t s = 0; s < statics_.size(); ++s)
     statics_[s].collider->contacts += staticCounts_[s];
   lastContacts = static_cast<long long>(contacts_.size());
+  lastTiles = tileStart_.size() - 1;
   contacts += lastContacts;
   seconds += sw.seconds();
 }
@@ -109,19 +111,21 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
   grid_.build(x0, n, std::max(2.0 * rMax_, 1e-12));
   bodies_.resize(n);
   motion_.resize(n);
+  shape_.resize(n);
   parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const std::uint32_t p = grid_.point(k);
       Body& B = bodies_[k];
       Motion& M = motion_[k];
+      Shape& S = shape_[k];
       for (int d = 0; d < 3; ++d) {
-        B.x[d] = x0[3 * p + d];
+        S.x[d] = x0[3 * p + d];
         M.v[d] = ps.v[3 * p + d];
         B.shift[d] = 0.0;
       }
       B.tau = 0.0;
       M.invMass = ps.invMass[p];
-      B.radius = ps.radius[p];
+      S.radius = ps.radius[p];
       // A partner j can come near this body i in the step only if |x0_j − x0_i| <=
       // (r_i + r_j)(1 + margin) + h|v_i| + h|v_j|, with r_j <= rMax. A slow body (h|v| <=
       // dSlow) looks for slow partners only, as far as two slow ones can reach: each of a
@@ -129,7 +133,7 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
       // finds every partner (the slow ones do not look for it).
       const double d = h * std::sqrt(dot(M.v, M.v));
       B.fast = d > dSlow_;
-      B.reach = (1.0 + 2.0 * kMargin) * (B.radius + rMax_) + (B.fast ? d + dMax_ : 2.0 * dSlow_);
+      B.reach = (1.0 + 2.0 * kMargin) * (S.radius + rMax_) + (B.fast ? d + dMax_ : 2.0 * dSlow_);
       B.particle = p;
       B.group = 0;
       for (std::size_t g = 0; g < groups_.size(); ++g)
@@ -159,27 +163,35 @@ void ParticleContacts::findContacts(double h) {
 
 void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& out) const {
   const Body& self = bodies_[k];
+  const Shape& at = shape_[k];
   double lo[3], hi[3];
   for (int d = 0; d < 3; ++d) {
-    lo[d] = self.x[d] - self.reach;
-    hi[d] = self.x[d] + self.reach;
+    lo[d] = at.x[d] - self.reach;
+    hi[d] = at.x[d] + self.reach;
   }
+  const double reach2 = self.reach * self.reach;
   // Slow: the slow partners after it (each slow pair once). Fast: the slow ones anywhere and
   // the fast ones after it.
   grid_.forEachFrom(self.fast ? 0 : k + 1, lo, hi, [&](std::size_t other) {
+    // Beyond the reach: no contact (the cheap test first, on the packed positions).
+    const Shape& o = shape_[other];
+    double r2 = 0.0;
+    for (int d = 0; d < 3; ++d) r2 += (o.x[d] - at.x[d]) * (o.x[d] - at.x[d]);
+    if (r2 > reach2) return;
     if (other == k || (bodies_[other].fast && (!self.fast || other < k))) return;
     const std::size_t ka = std::min(k, other), kb = std::max(k, other);
     const Body &A = bodies_[ka], &B = bodies_[kb];
+    const Shape &SA = shape_[ka], &SB = shape_[kb];
     const Motion &MA = motion_[ka], &MB = motion_[kb];
     if (MA.invMass == 0.0 && MB.invMass == 0.0) return;  // two pinned particles
     if (A.group != 0 && A.group == B.group) return;      // the same cloth
     // Swept test: d(s) = d0 + s·dv, the centres' offset along the step; the first s in
     // [0, 1] with |d(s)| <= R + margin (a contact), and with |d(s)| <= R + slop (an impact),
     // from |d(s)|² = (R + ·)².
-    const double R = A.radius + B.radius;
+    const double R = SA.radius + SB.radius;
     double d0[3], dv[3];
     for (int d = 0; d < 3; ++d) {
-      d0[d] = B.x[d] - A.x[d];
+      d0[d] = SB.x[d] - SA.x[d];
       dv[d] = h * (MB.v[d] - MA.v[d]);
     }
     const auto firstWithin = [&](double distance) {  // 2: never within it in the step
@@ -219,28 +231,29 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& 
 void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
                                   std::vector<Contact>& out) const {
   const Body& B = bodies_[k];
+  const Shape& S = shape_[k];
   const Motion& M = motion_[k];
   if (M.invMass == 0.0) return;
   const Collider& col = *statics_[s].collider;
-  const double slop = kSlop * 2.0 * B.radius, margin = kMargin * 2.0 * B.radius;
-  const double d0 = col.distance(B.x) - B.radius;
+  const double slop = kSlop * 2.0 * S.radius, margin = kMargin * 2.0 * S.radius;
+  const double d0 = col.distance(S.x) - S.radius;
   const double step[3] = {h * M.v[0], h * M.v[1], h * M.v[2]};
   const double L = std::sqrt(dot(step, step));
   if (d0 - L > margin) return;  // too far to come near it in the step
   // Conservative advancement (the distance is 1-Lipschitz): step along the path by the
   // distance to the surface until within the margin of it; none if not in the step.
-  double t = 0.0, dist = d0, p[3] = {B.x[0], B.x[1], B.x[2]};
+  double t = 0.0, dist = d0, p[3] = {S.x[0], S.x[1], S.x[2]};
   for (int it = 0; it < 64 && dist > margin; ++it) {
     t += (dist - 0.5 * margin) / L;
     if (t > 1.0) return;
-    for (int d = 0; d < 3; ++d) p[d] = B.x[d] + t * step[d];
-    dist = col.distance(p) - B.radius;
+    for (int d = 0; d < 3; ++d) p[d] = S.x[d] + t * step[d];
+    dist = col.distance(p) - S.radius;
   }
   if (dist > margin) return;
   // One contact per surface near there (a container's corner has three), each on the
   // surface's tangent plane n·x = plane: gap(t') = gap0 + t'·(n·step) along the step.
   SurfacePoint near[Collider::kMaxSurfaces];
-  const int count = col.surfacesNear(p, B.radius + margin, near);
+  const int count = col.surfacesNear(p, S.radius + margin, near);
   for (int q = 0; q < count; ++q) {
     Contact ct{};
     ct.i = kStatic;
@@ -249,7 +262,7 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
     ct.surface = static_cast<std::uint8_t>(near[q].id);
     for (int d = 0; d < 3; ++d) ct.n[d] = near[q].normal[d];
     const double rate = dot(step, ct.n);
-    ct.gap = near[q].distance - B.radius - t * rate;
+    ct.gap = near[q].distance - S.radius - t * rate;
     ct.plane = dot(ct.n, p) - near[q].distance;
     ct.toi = ct.gap <= slop                        ? 0.0
              : rate < 0.0 && ct.gap + rate <= slop ? (slop - ct.gap) / rate
@@ -310,7 +323,10 @@ void ParticleContacts::warmStart(const ParticleSystem& ps) {
 }
 
 // Greedy colouring in detection order (each contact gets the lowest colour none of its
-// particles' contacts has yet), then the contacts in colour order.
+// particles' contacts has yet). Then the sweeps' order: tiles of consecutive detection chunks
+// (bodies near in the grid order, so a tile's bodies stay in cache while the sweep is in it),
+// each tile's contacts in colour order. Two tiles of one parity share no body, so the even
+// tiles run in parallel, then the odd ones: the same bits on any thread count.
 void ParticleContacts::colour() {
   std::size_t m = 0;
   for (const auto& chunk : chunkContacts_) m += chunk.size();
@@ -318,7 +334,6 @@ void ParticleContacts::colour() {
   inContact_.assign(bodies_.size(), 0);
   staticCounts_.assign(statics_.size(), 0);
   colours_.resize(m);
-  std::size_t counts[kColours + 1] = {};
   std::size_t c = 0;
   for (const auto& chunk : chunkContacts_)
     for (const Contact& ct : chunk) {
@@ -330,36 +345,75 @@ void ParticleContacts::colour() {
         colourMask_[ct.j] |= bit;
       }
       colours_[c++] = static_cast<std::uint8_t>(k);
-      ++counts[k];
       inContact_[ct.j] = 1;
       if (ct.i != kStatic)
         inContact_[ct.i] = 1;
       else
         ++staticCounts_[ct.collider];
     }
-  colourStart_.assign(kColours + 2, 0);
-  for (int k = 0; k <= kColours; ++k) colourStart_[k + 1] = colourStart_[k] + counts[k];
-  std::size_t next[kColours + 1];
-  std::copy(colourStart_.begin(), colourStart_.end() - 1, next);
+  const std::size_t tileChunks = chooseTiles();
+  const std::size_t tiles = (chunkContacts_.size() + tileChunks - 1) / tileChunks;
+  constexpr std::size_t kKeys = kColours + 1;
+  std::vector<std::size_t>& start = keyStart_;  // the counting sort by (tile, colour)
+  start.assign(tiles * kKeys + 1, 0);
+  c = 0;
+  for (std::size_t chunk = 0; chunk < chunkContacts_.size(); ++chunk)
+    for (std::size_t q = 0; q < chunkContacts_[chunk].size(); ++q)
+      ++start[(chunk / tileChunks) * kKeys + colours_[c++] + 1];
+  for (std::size_t k = 0; k + 1 < start.size(); ++k) start[k + 1] += start[k];
+  tileStart_.resize(tiles + 1);
+  for (std::size_t t = 0; t <= tiles; ++t) tileStart_[t] = start[t * kKeys];
   contacts_.resize(m);
   c = 0;
-  for (const auto& chunk : chunkContacts_)
-    for (const Contact& ct : chunk) contacts_[next[colours_[c++]]++] = ct;
+  for (std::size_t chunk = 0; chunk < chunkContacts_.size(); ++chunk)
+    for (const Contact& ct : chunkContacts_[chunk])
+      contacts_[start[(chunk / tileChunks) * kKeys + colours_[c++]]++] = ct;
+}
+
+// The fewest detection chunks per tile (kTileChunks, doubled as needed) for which tiles t and
+// t + 2 share no body: each tile's bodies span [lo_t, hi_t], and hi_t < lo_(t+2) for every t
+// makes all tiles of one parity disjoint (lo_t <= hi_t). At worst one tile: all in order.
+std::size_t ParticleContacts::chooseTiles() {
+  const std::size_t chunks = chunkContacts_.size();
+  // Per chunk, the lowest and highest body its contacts touch.
+  chunkLo_.assign(chunks, ~std::uint32_t{0});
+  chunkHi_.assign(chunks, 0);
+  for (std::size_t chunk = 0; chunk < chunks; ++chunk)
+    for (const Contact& ct : chunkContacts_[chunk]) {
+      const std::uint32_t lo = ct.i == kStatic ? ct.j : std::min(ct.i, ct.j);
+      chunkLo_[chunk] = std::min(chunkLo_[chunk], lo);
+      chunkHi_[chunk] = std::max(chunkHi_[chunk], std::max(ct.i == kStatic ? 0 : ct.i, ct.j));
+    }
+  std::size_t size = kTileChunks;
+  for (; size < chunks; size *= 2) {
+    const std::size_t tiles = (chunks + size - 1) / size;
+    const auto span = [&](std::size_t t, bool high) {  // the tile's highest or lowest body
+      std::uint32_t r = high ? 0 : ~std::uint32_t{0};
+      for (std::size_t chunk = t * size; chunk < std::min(chunks, (t + 1) * size); ++chunk)
+        r = high ? std::max(r, chunkHi_[chunk]) : std::min(r, chunkLo_[chunk]);
+      return r;
+    };
+    bool disjoint = true;
+    for (std::size_t t = 0; t + 2 < tiles && disjoint; ++t)
+      disjoint = span(t, true) < span(t + 2, false);
+    if (disjoint) break;
+  }
+  return std::max<std::size_t>(1, std::min(size, chunks));
 }
 
 template <class Fn>
 long long ParticleContacts::eachColour(Fn&& fn) {
   long long changed = 0;
-  for (int k = 0; k <= kColours; ++k) {
-    const std::size_t b = colourStart_[k], e = colourStart_[k + 1];
-    // The overflow colour shares particles: in order, on this thread.
-    const std::size_t grain = k == kColours ? e - b + 1 : kGrainContacts;
-    changed += parallel::sumCounts<long long>(e - b, grain, [&](std::size_t rb, std::size_t re) {
-      long long count = 0;
-      for (std::size_t c = b + rb; c < b + re; ++c) count += fn(contacts_[c]);
-      return count;
-    });
-  }
+  const std::size_t tiles = tileStart_.size() - 1;
+  for (std::size_t parity = 0; parity < 2; ++parity)
+    changed += parallel::sumCounts<long long>(
+        (tiles + 1 - parity) / 2, 1, [&](std::size_t tb, std::size_t te) {
+          long long count = 0;
+          for (std::size_t t = 2 * tb + parity; t < 2 * te + parity; t += 2)
+            for (std::size_t q = tileStart_[t]; q < tileStart_[t + 1]; ++q)
+              count += fn(contacts_[q]);
+          return count;
+        });
   return changed;
 }
 
@@ -427,6 +481,9 @@ void ParticleContacts::solveContact(Contact& c, double h) {
   // Normal: u_n >= −max(gap, 0)/h (it may close its gap in the step, no more), λ_n >= 0.
   const double target = -std::max(c.gap, 0.0) / h;
   const double un = dot(u, c.n);
+  // No impulse yet and not closing faster than allowed: it stays at none (λ_n = 0 leaves no
+  // friction either), as the full update below would find.
+  if (c.lambdaN == 0.0 && un >= target) return;
   const double lambda = std::max(0.0, c.lambdaN + c.massN * (target - un));
   const double dn = lambda - c.lambdaN;
   c.lambdaN = lambda;
@@ -588,7 +645,7 @@ void ParticleContacts::scheduleLevels() {
 }
 
 bool ParticleContacts::project(Contact& c) {
-  Body& J = bodies_[c.j];
+  Shape& J = shape_[c.j];
   if (c.i == kStatic) {  // off the surface's tangent plane n·x = plane
     const double C = dot(c.n, J.x) - c.plane - J.radius;
     if (C >= -kOverlap * 2.0 * J.radius) return false;
@@ -597,7 +654,7 @@ bool ParticleContacts::project(Contact& c) {
   }
   // Two spheres: move them apart along the line of centres, in inverse proportion to their
   // masses, until they touch (C = |x_j − x_i| − R = 0; position-based, Müller et al. 2007).
-  Body& I = bodies_[c.i];
+  Shape& I = shape_[c.i];
   double d[3];
   for (int a = 0; a < 3; ++a) d[a] = J.x[a] - I.x[a];
   const double R = I.radius + J.radius, len2 = dot(d, d), least = (1.0 - kOverlap) * R;
@@ -641,8 +698,8 @@ void ParticleContacts::positionPass(double h) {
   parallel::forRange(bodies_.size(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       if (!inContact_[k]) continue;
-      Body& B = bodies_[k];
-      for (int d = 0; d < 3; ++d) B.x[d] += h * motion_[k].v[d] + B.shift[d];
+      const Body& B = bodies_[k];
+      for (int d = 0; d < 3; ++d) shape_[k].x[d] += h * motion_[k].v[d] + B.shift[d];
     }
   });
   projectAll();
@@ -652,10 +709,10 @@ void ParticleContacts::scatter(ParticleSystem& ps) const {
   parallel::forRange(bodies_.size(), parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       if (!inContact_[k]) continue;  // no contact: the integrator's step stands
-      const Body& B = bodies_[k];
+      const std::uint32_t p = bodies_[k].particle;
       for (int d = 0; d < 3; ++d) {
-        ps.x[3 * B.particle + d] = B.x[d];
-        ps.v[3 * B.particle + d] = motion_[k].v[d];
+        ps.x[3 * p + d] = shape_[k].x[d];
+        ps.v[3 * p + d] = motion_[k].v[d];
       }
     }
   });

@@ -70,37 +70,44 @@ class ParticleContacts {
   double seconds = 0.0;
   long long contacts = 0;      // contacts found, summed over the steps
   long long lastContacts = 0;  // in the last step
+  std::size_t lastTiles = 0;   // tiles of the last step's sweeps (colour())
 
  private:
   static constexpr std::uint32_t kStatic = ~std::uint32_t{0};
 
-  struct Motion {  // what the velocity passes read and write of a body (parallel to bodies_)
+  // A body's hot data in three arrays parallel to one another, in grid order (bodies that
+  // are near in space are near in memory): what the velocity sweeps read and write (Motion),
+  // what the detection and the projection read (Shape), and the rest (Body).
+  struct Motion {  // 32 bytes
     double v[3];   // the integrator's velocity, then corrected
     double invMass;
   };
-  struct Body {       // the rest of a particle, in grid order
-    double x[3];      // x0; after the solve, the end position
-    double shift[3];  // position correction of the impacts (impulses act from their time on)
+  struct Shape {  // 32 bytes
+    double x[3];  // x0; after the solve, the end position
     double radius;
-    double reach;  // how far (m) from x0 it looks for contact partners' x0
-    double tau;    // the fraction of the step from which its velocity holds (impacts)
+  };
+  struct Body {
+    double shift[3];  // position correction of the impacts (impulses act from their time on)
+    double reach;     // how far (m) from x0 it looks for contact partners' x0
+    double tau;       // the fraction of the step from which its velocity holds (impacts)
     std::uint32_t particle;
     std::uint32_t group;  // 0: none; g: in addGroup's g-th range
     bool fast;            // it moves more than dSlow_ in the step
   };
-  struct Contact {
-    std::uint32_t i, j;      // bodies; i = kStatic for a collider (j is the particle)
-    std::uint32_t collider;  // the collider's index (i = kStatic)
-    double n[3];             // unit normal from i to j (from the surface to the particle)
+  struct Contact {       // the fields the sweeps read first, then the rest
+    std::uint32_t i, j;  // bodies; i = kStatic for a collider (j is the particle)
+    double n[3];         // unit normal from i to j (from the surface to the particle)
     double gap;    // n·(x0_j − x0_i) − (r_i + r_j) (surface: distance − r); < 0 overlap
-    double toi;    // the fraction of the step at which they first touch
     double massN;  // 1 / (w_i + w_j), the effective mass along any direction
-    double e, mu;  // restitution, friction
+    double mu;     // friction
     double lambdaN, lambdaT[3];  // the contact pass's accumulated impulses
+    double toi;                  // the fraction of the step at which they first touch
+    double e;                    // restitution
+    double plane;                // a collider's: its surface's tangent plane is n·x = plane
     std::uint64_t keyA, keyB;    // ParticleState::ContactImpulse key
+    std::uint32_t collider;      // the collider's index (i = kStatic)
     std::uint8_t frozen;         // in the shock propagation: 1 = i does not move, 2 = j does not
     std::uint8_t surface;        // a collider's: which of its surfaces (SurfacePoint::id)
-    double plane;                // a collider's: its surface's tangent plane is n·x = plane
   };
   struct Range {  // contacts_[projOrder_[begin .. end)] of the level schedule; parallel or not
     std::size_t begin, end;
@@ -117,6 +124,7 @@ class ParticleContacts {
   void findStatic(std::size_t k, std::size_t s, double h, std::vector<Contact>& out) const;
   void warmStart(const ParticleSystem& ps);
   void colour();
+  std::size_t chooseTiles();  // detection chunks per tile of the sweeps
   void collisionPass(double h, double restSpeed);
   void contactPass(double h);
   void scheduleLevels();
@@ -129,8 +137,8 @@ class ParticleContacts {
   void solveContact(Contact& c, double h);               // one sequential impulse
   bool project(Contact& c);  // one position projection; true if it moved a particle
   void applyImpulse(const Contact& c, const double* p);  // v_i −= w_i p, v_j += w_j p
-  // fn(contact) (true: it changed something) over every contact, colour by colour, each
-  // colour in parallel; returns how many changed.
+  // fn(contact) (true: it changed something) over every contact, tile by tile (colour()),
+  // the even tiles in parallel, then the odd ones; returns how many changed.
   template <class Fn>
   long long eachColour(Fn&& fn);
   // fn(contact) (true: it changed something) over every contact level by level (the level
@@ -153,12 +161,15 @@ class ParticleContacts {
   double dSlow_ = 0.0;              // displacements up to this are slow (a quarter of rMax)
   std::vector<Body> bodies_;
   std::vector<Motion> motion_;           // parallel to bodies_
+  std::vector<Shape> shape_;             // parallel to bodies_
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Contact>> chunkContacts_;
-  std::vector<Contact> contacts_;          // in colour order
-  std::vector<std::uint8_t> colours_;      // per contact in detection order
-  std::vector<std::size_t> colourStart_;   // contacts_ of colour c: [colourStart_[c], [c + 1])
-  std::vector<std::uint64_t> colourMask_;  // per body: the colours of its contacts so far
+  std::vector<Contact> contacts_;                 // by tile, then by colour
+  std::vector<std::uint8_t> colours_;             // per contact in detection order
+  std::vector<std::size_t> tileStart_;            // contacts_ of tile t: [tileStart_[t], [t + 1])
+  std::vector<std::size_t> keyStart_;             // colour()'s counting sort by (tile, colour)
+  std::vector<std::uint32_t> chunkLo_, chunkHi_;  // per detection chunk: the bodies it spans
+  std::vector<std::uint64_t> colourMask_;         // per body: the colours of its contacts so far
   std::vector<std::uint32_t> runStart_, runEnd_;  // per particle: its stored impulses
   // The level schedule (scheduleLevels): per body its level, the contact graph's
   // adjacency, the breadth-first queue; the contacts in schedule order and its ranges.
