@@ -24,8 +24,11 @@
 //      passed on through touching particles from the time it arrived), then a projection
 //      removes the overlap left (Gauss–Seidel over the contacts), moving positions only: it
 //      changes no velocity, so it adds no kinetic energy.
-// Passes 2–4 go colour by colour (a greedy colouring of the contacts: no two contacts of one
-// colour share a particle), each colour in parallel: the same bits on any thread count.
+// Passes 2–4 sweep the contacts tile by tile: a tile is a run of consecutive detection
+// chunks (bodies near in the grid, so a tile's bodies stay in cache during its sweep), its
+// contacts in colour order (a greedy colouring: no two contacts of one colour share a
+// particle). Tiles t and t + 2 share no body, so the even tiles run in parallel, then the odd
+// ones: the same bits on any thread count.
 // Pairwise impulses are equal and opposite (momentum is conserved to rounding), and no pass
 // raises the kinetic energy for restitution <= 1 — except the shock propagation, which acts
 // only on particles connected through contacts to a collider (which takes up momentum
