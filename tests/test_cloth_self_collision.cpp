@@ -82,9 +82,9 @@ TEST(ClothSelfCollision, AFoldingClothNeverBringsUnjoinedParticlesWithinHalfTheT
     highest = std::max(highest, fastest(*w));
   }
   std::printf(
-      "    closest unjoined pair %.4f m (thickness 0.04), %lld contacts, %lld list builds, "
+      "    closest unjoined pair %.4f m (thickness 0.04), %lld contacts, %lld broadphase pairs, "
       "fastest %.2f m/s\n",
-      closest, w->selfCollision->contacts, w->selfCollision->listBuilds, highest);
+      closest, w->selfCollision->contacts, w->selfCollision->candidates, highest);
   EXPECT_GE(closest, 0.02);
   EXPECT_GT(w->selfCollision->contacts, 100);  // the halves did meet
   EXPECT_LE(highest, 1.5 * std::sqrt(2 * 9.81 * 0.28));

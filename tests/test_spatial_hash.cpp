@@ -1,8 +1,10 @@
 // test_spatial_hash.cpp — the broadphase of cloth self-collision (sim/spatial_hash.h).
-// Invariant: findPairs lists exactly the pairs of points closer than the radius that a
-// brute-force test of every pair finds, each once with a < b, the same twice — for
-// random points of several densities, for points on a grid at exactly the radius (not
-// closer: left out), far from the origin beyond the clamped cells and at negative coordinates.
+// Invariant: findOverlaps lists exactly the pairs of overlapping spheres that a brute-force
+// test of every pair finds, each once with a < b, the same twice — for spheres of one radius
+// (points closer than twice it) at several densities, for points on a grid at exactly the
+// distance (not closer: left out), far from the origin beyond the clamped cells, at negative
+// coordinates and spread too far for the dense grid (hashed cells); for radii that differ
+// (small and large spheres, one larger than the whole cloud).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,33 +19,45 @@ namespace {
 
 using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
 
-Pairs bruteForce(const std::vector<double>& p, double radius) {
+Pairs bruteForce(const std::vector<double>& p, const std::vector<double>& r) {
   Pairs out;
   const auto n = static_cast<std::uint32_t>(p.size() / 3);
   for (std::uint32_t a = 0; a < n; ++a)
     for (std::uint32_t b = a + 1; b < n; ++b) {
       const double d[3] = {p[3 * b] - p[3 * a], p[3 * b + 1] - p[3 * a + 1],
                            p[3 * b + 2] - p[3 * a + 2]};
-      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < radius * radius) out.emplace_back(a, b);
+      const double reach = r[a] + r[b];
+      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) out.emplace_back(a, b);
     }
   return out;
 }
 
+// Every point's radius half the distance: points closer than `distance` overlap.
+std::vector<double> halves(const std::vector<double>& p, double distance) {
+  return std::vector<double>(p.size() / 3, 0.5 * distance);
+}
+Pairs bruteForce(const std::vector<double>& p, double distance) {
+  return bruteForce(p, halves(p, distance));
+}
+
 // The hash's pairs, sorted (after checking a < b, none twice, and the same on a second call).
-Pairs hashed(SpatialHash& hash, const std::vector<double>& p, double radius) {
+Pairs hashed(SpatialHash& hash, const std::vector<double>& p, const std::vector<double>& r) {
   std::vector<SpatialHash::Pair> found;
-  hash.findPairs(p.data(), p.size() / 3, radius, found);
+  hash.findOverlaps(p.data(), r.data(), p.size() / 3, found);
   Pairs out, again;
   for (const auto& q : found) {
     EXPECT_LT(q.a, q.b);
     out.emplace_back(q.a, q.b);
   }
-  hash.findPairs(p.data(), p.size() / 3, radius, found);
+  hash.findOverlaps(p.data(), r.data(), p.size() / 3, found);
   for (const auto& q : found) again.emplace_back(q.a, q.b);
   EXPECT_EQ(again, out);  // the same order every time
   std::sort(out.begin(), out.end());
   EXPECT_EQ(std::adjacent_find(out.begin(), out.end()), out.end()) << "a pair found twice";
   return out;
+}
+Pairs hashed(SpatialHash& hash, const std::vector<double>& p, double distance) {
+  return hashed(hash, p, halves(p, distance));
 }
 
 }  // namespace
@@ -72,4 +86,43 @@ TEST(SpatialHash, GridPointsAtTheRadiusAreApartAndFarPointsAreFound) {
     for (const double c : {x, 3e9, -2e9}) p.push_back(c);
   EXPECT_EQ(hashed(hash, p, 1.0), (Pairs{{6, 7}}));
   EXPECT_EQ(hashed(hash, p, 1.0001), bruteForce(p, 1.0001));
+}
+
+TEST(SpatialHash, SpheresOfDifferentRadiiAreFoundOnceEach) {
+  Pcg32 rng(11);
+  SpatialHash hash;
+  for (const double spread : {0.0, 0.5, 3.0}) {  // radii 0.02 .. 0.02 (1 + spread), skewed
+    std::vector<double> p, r;
+    for (int i = 0; i < 1000; ++i) {
+      for (int k = 0; k < 3; ++k) p.push_back(rng.uniform(-0.5, 0.5));
+      const double u = rng.uniform(0.0, 1.0);
+      r.push_back(0.02 * (1.0 + spread * u * u * u));
+    }
+    const Pairs expected = bruteForce(p, r);
+    EXPECT_GT(expected.size(), 100u) << spread;
+    EXPECT_EQ(hashed(hash, p, r), expected) << spread;
+  }
+  // One sphere larger than the cloud (tested against every other one) and ties in radius.
+  std::vector<double> p, r;
+  for (int i = 0; i < 300; ++i) {
+    for (int k = 0; k < 3; ++k) p.push_back(rng.uniform(-0.2, 0.2));
+    r.push_back(i % 7 == 0 ? 0.05 : 0.01);
+  }
+  r[17] = 10.0;
+  EXPECT_EQ(hashed(hash, p, r), bruteForce(p, r));
+}
+
+TEST(SpatialHash, PointsSpreadFarApartUseHashedCells) {
+  // 400 points in small clusters 1000 cells apart: the bounding box holds far more cells
+  // than kDenseCells per point, so the cells are hashed; the pairs are the same.
+  Pcg32 rng(5);
+  std::vector<double> p;
+  for (int c = 0; c < 40; ++c)
+    for (int i = 0; i < 10; ++i)
+      for (const double centre : {100.0 * c, -50.0 * (c % 3), 30.0 * (c % 5)})
+        p.push_back(centre + rng.uniform(-0.1, 0.1));
+  const Pairs expected = bruteForce(p, 0.05);
+  EXPECT_FALSE(expected.empty());
+  SpatialHash hash;
+  EXPECT_EQ(hashed(hash, p, 0.05), expected);
 }

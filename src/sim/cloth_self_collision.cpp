@@ -15,9 +15,8 @@ double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] 
 // Pairs are kept when they come within this multiple of their minimum distance during the
 // step: the margin catches the pairs that the pushes of other pairs move closer.
 constexpr double kReach = 1.5;
-// The pair list's skin, in thicknesses: the list holds the pairs within reach plus the skin
-// and is rebuilt when a particle has moved half of it (relative to the mean).
-constexpr double kSkin = 2.0;
+// The broadphase's relative margin over the radii it needs, for rounding.
+constexpr double kBroadMargin = 1e-6;
 // A pair at most this many minimum distances apart is in contact (resting on each other);
 // one whose particles rested on the cloth in the last step stays so up to kContactKeep.
 constexpr double kContact = 1.01;
@@ -52,7 +51,10 @@ ClothSelfCollision::ClothSelfCollision(const ParticleSystem& ps, const std::vect
     }
   for (std::size_t l = 0; l < n; ++l)
     std::sort(adj_.begin() + adjStart_[l], adj_.begin() + adjStart_[l + 1]);
-  for (auto* v : {&x0_, &d_, &xb_, &y_, &push_, &dv_, &restNormal_}) v->resize(3 * n);
+  buildJoinedMasks();
+  for (auto* v : {&x0_, &d_, &mid_, &y_, &push_, &dv_, &restNormal_}) v->resize(3 * n);
+  radius_.assign(n, 0.0);
+  if (!thickness_.empty()) tMax_ = *std::max_element(thickness_.begin(), thickness_.end());
   involved_.assign(n, 0);
   touches_.assign(n, 0);
   moved_.assign(n, 0.0);
@@ -129,8 +131,32 @@ void ClothSelfCollision::setRestingMarks(const std::vector<std::uint32_t>& marks
   for (const std::uint32_t l : marked_) onCloth_[l] = 1;
 }
 
+void ClothSelfCollision::buildJoinedMasks() {
+  // The distinct offsets b - a > 0 of the joined pairs; a grid cloth's stencil has few.
+  std::vector<std::uint32_t> offsets;
+  const std::size_t n = global_.size();
+  for (std::uint32_t a = 0; a < n; ++a)
+    for (std::uint32_t e = adjStart_[a]; e < adjStart_[a + 1]; ++e)
+      if (adj_[e] > a) offsets.push_back(adj_[e] - a);
+  std::sort(offsets.begin(), offsets.end());
+  offsets.erase(std::unique(offsets.begin(), offsets.end()), offsets.end());
+  if (offsets.size() > 64) return;  // then joined() searches adj_
+  offsetSlot_.assign(offsets.empty() ? 0 : offsets.back() + 1, -1);
+  for (std::size_t k = 0; k < offsets.size(); ++k)
+    offsetSlot_[offsets[k]] = static_cast<std::int8_t>(k);
+  joinedMask_.assign(n, 0);
+  for (std::uint32_t a = 0; a < n; ++a)
+    for (std::uint32_t e = adjStart_[a]; e < adjStart_[a + 1]; ++e)
+      if (adj_[e] > a) joinedMask_[a] |= std::uint64_t{1} << offsetSlot_[adj_[e] - a];
+}
+
 bool ClothSelfCollision::joined(std::uint32_t a, std::uint32_t b) const {
-  return std::binary_search(adj_.begin() + adjStart_[a], adj_.begin() + adjStart_[a + 1], b);
+  if (a > b) std::swap(a, b);
+  if (joinedMask_.empty())
+    return std::binary_search(adj_.begin() + adjStart_[a], adj_.begin() + adjStart_[a + 1], b);
+  const std::uint32_t offset = b - a;
+  if (offset >= offsetSlot_.size() || offsetSlot_[offset] < 0) return false;
+  return (joinedMask_[a] >> offsetSlot_[offset]) & 1u;
 }
 
 double ClothSelfCollision::minDistance(std::uint32_t a, std::uint32_t b) const {
@@ -144,8 +170,8 @@ double ClothSelfCollision::minDistance(std::uint32_t a, std::uint32_t b) const {
 }
 
 void ClothSelfCollision::findPairs(const ParticleSystem& ps) {
-  // The mean positions at the start and the end of the step: a cloth falling as a whole
-  // moves no particle relative to them, so it keeps its pair list.
+  // The mean positions at the start and the end of the step: relative motion is the same
+  // seen from the mean, and a cloth falling as a whole moves little relative to it.
   double mean0[3] = {0, 0, 0}, mean1[3] = {0, 0, 0};
   const std::size_t n = global_.size();
   for (std::size_t l = 0; l < n; ++l)
@@ -155,109 +181,68 @@ void ClothSelfCollision::findPairs(const ParticleSystem& ps) {
     }
   for (int k = 0; k < 3; ++k)
     mean0[k] /= static_cast<double>(n), mean1[k] /= static_cast<double>(n);
-  for (std::size_t l = 0; l < n; ++l)  // each particle's motion over the step
-    for (int k = 0; k < 3; ++k) d_[3 * l + k] = ps.x[3 * global_[l] + k] - x0_[3 * l + k];
-  for (std::size_t l = 0; l < n; ++l) {  // and how far that is from the mean motion
+  const double mean[3] = {mean1[0] - mean0[0], mean1[1] - mean0[1], mean1[2] - mean0[2]};
+  // Each particle's motion over the step, how far that is from the mean motion, and its
+  // broadphase sphere: a pair whose relative path p0 + s r (s in [0, 1]) comes within
+  // kReach × its minimum distance md is at s = 1/2 less than kReach md + |r| / 2 apart, and
+  // |r| <= moved_a + moved_b, so the spheres about the halfway points (relative to the mean)
+  // of radius (kReach tMax + moved) / 2 overlap (md <= tMax; the margin covers rounding).
+  for (std::size_t l = 0; l < n; ++l) {
     double d[3];
-    for (int k = 0; k < 3; ++k) d[k] = d_[3 * l + k] - (mean1[k] - mean0[k]);
+    for (int k = 0; k < 3; ++k) {
+      d_[3 * l + k] = ps.x[3 * global_[l] + k] - x0_[3 * l + k];
+      d[k] = d_[3 * l + k] - mean[k];
+      mid_[3 * l + k] = x0_[3 * l + k] + 0.5 * d[k];
+    }
     moved_[l] = std::sqrt(dot(d, d));
+    radius_[l] = 0.5 * (kReach * tMax_ + moved_[l]) * (1.0 + kBroadMargin);
   }
+  hash_.findOverlaps(mid_.data(), radius_.data(), n, hashPairs_);
+  candidates += static_cast<long long>(hashPairs_.size());
   pairs_.clear();
   mostRelative_ = 0.0;
-  if (listCovers(ps, mean0, mean1)) {
-    addContacts();
-    sortPairs();
-    return;
-  }
-  // A step that moves particles farther (relative to the mean) than the list allows is cut
-  // into m intervals that each move them at most 0.4 × the skin, and a list is built at the
-  // start of each (the last one is kept for the next steps); the contacts of the step are
-  // those of all of them. m is at most kMaxSubsteps (then the skin grows instead).
-  const double tMax = *std::max_element(thickness_.begin(), thickness_.end());
-  const double most = *std::max_element(moved_.begin(), moved_.end());
-  const double intervals =
-      std::clamp(std::ceil(2.5 * most / (kSkin * tMax)), 1.0, static_cast<double>(kMaxSubsteps));
-  skin_ = std::max(kSkin * tMax, 2.5 * most / intervals);
-  const int m = static_cast<int>(intervals);
-  for (int i = 0; i < m; ++i) {
-    const double s = static_cast<double>(i) / m;
-    for (std::size_t l = 0; l < n; ++l)
-      for (int k = 0; k < 3; ++k) xb_[3 * l + k] = x0_[3 * l + k] + s * d_[3 * l + k];
-    for (int k = 0; k < 3; ++k) meanb_[k] = mean0[k] + s * (mean1[k] - mean0[k]);
-    buildList(ps, tMax);
-    addContacts();
-  }
+  for (const SpatialHash::Pair& hp : hashPairs_) addIfNear(ps, hp.a, hp.b);
   sortPairs();
 }
 
-void ClothSelfCollision::sortPairs() {
-  // In (a, b) order, whatever the list's order and history (the pushes are Gauss–Seidel: the
-  // order matters), and the same pair from several lists once.
-  const auto before = [](const Pair& p, const Pair& q) {
-    return p.a != q.a ? p.a < q.a : p.b < q.b;
-  };
-  const auto same = [](const Pair& p, const Pair& q) { return p.a == q.a && p.b == q.b; };
-  std::sort(pairs_.begin(), pairs_.end(), before);
-  pairs_.erase(std::unique(pairs_.begin(), pairs_.end(), same), pairs_.end());
-}
-
-void ClothSelfCollision::addContacts() {
+void ClothSelfCollision::addIfNear(const ParticleSystem& ps, std::uint32_t a, std::uint32_t b) {
+  // Not tested: a pair joined by a spring, two pinned particles, one coincident at rest.
+  if (joined(a, b)) return;
+  if (ps.invMass[global_[a]] == 0.0 && ps.invMass[global_[b]] == 0.0) return;
+  const double md = minDistance(a, b);
+  if (!(md > 0.0)) return;
   // Narrowphase: the closest approach of the linear relative motion p(s) = p0 + s r,
-  // s in [0, 1], of each listed pair; kept when within kReach × its minimum distance.
-  for (const Listed& q : list_) {
-    double p0[3];
-    for (int k = 0; k < 3; ++k) p0[k] = x0_[3 * q.b + k] - x0_[3 * q.a + k];
-    // |p0 + s r| >= |p0| - |r| and |r| <= |d_a - mean| + |d_b - mean|: most pairs of a
-    // quiet step are out of reach on that bound alone.
-    const double bound = kReach * q.minDistance + moved_[q.a] + moved_[q.b];
-    if (dot(p0, p0) >= bound * bound) continue;
-    double r[3];
-    for (int k = 0; k < 3; ++k) r[k] = d_[3 * q.b + k] - d_[3 * q.a + k];
-    const double rr = dot(r, r);
-    const double s = rr > 0.0 ? std::clamp(-dot(p0, r) / rr, 0.0, 1.0) : 0.0;
-    const double c[3] = {p0[0] + s * r[0], p0[1] + s * r[1], p0[2] + s * r[2]};
-    if (dot(c, c) >= kReach * kReach * q.minDistance * q.minDistance) continue;
-    pairs_.push_back({q.a, q.b, q.minDistance, false});
-    mostRelative_ = std::max(mostRelative_, std::sqrt(rr) / q.minDistance);
-  }
+  // s in [0, 1], from the step-start positions; kept when within kReach × md.
+  // |p0 + s r| >= |p0| - |r| and |r| <= |d_a - mean| + |d_b - mean|: many pairs are out of
+  // reach on that bound alone.
+  double p0[3];
+  for (int k = 0; k < 3; ++k) p0[k] = x0_[3 * b + k] - x0_[3 * a + k];
+  const double bound = kReach * md + moved_[a] + moved_[b];
+  if (dot(p0, p0) >= bound * bound) return;
+  double r[3];
+  for (int k = 0; k < 3; ++k) r[k] = d_[3 * b + k] - d_[3 * a + k];
+  const double rr = dot(r, r);
+  const double s = rr > 0.0 ? std::clamp(-dot(p0, r) / rr, 0.0, 1.0) : 0.0;
+  const double c[3] = {p0[0] + s * r[0], p0[1] + s * r[1], p0[2] + s * r[2]};
+  if (dot(c, c) >= kReach * kReach * md * md) return;
+  pairs_.push_back({a, b, md, false});
+  mostRelative_ = std::max(mostRelative_, std::sqrt(rr) / md);
 }
 
-bool ClothSelfCollision::listCovers(const ParticleSystem& ps, const double* mean0,
-                                    const double* mean1) const {
-  // Verlet's neighbour list: valid while every particle stays within half the skin of where
-  // it was at the build (relative to the mean), at both ends of the step, so along the whole
-  // straight path between them too.
-  if (!built_) return false;
-  const double limit2 = 0.25 * skin_ * skin_;
-  for (std::size_t l = 0; l < global_.size(); ++l) {
-    double d0[3], d1[3];
-    for (int k = 0; k < 3; ++k) {
-      d0[k] = (x0_[3 * l + k] - xb_[3 * l + k]) - (mean0[k] - meanb_[k]);
-      d1[k] = (ps.x[3 * global_[l] + k] - xb_[3 * l + k]) - (mean1[k] - meanb_[k]);
-    }
-    if (dot(d0, d0) >= limit2 || dot(d1, d1) >= limit2) return false;
-  }
-  return true;
-}
-
-void ClothSelfCollision::buildList(const ParticleSystem& ps, double tMax) {
+void ClothSelfCollision::sortPairs() {
+  // In (a, b) order, whatever order the broadphase found them in (the pushes are
+  // Gauss–Seidel: the order matters): a radix sort, by b and then (stable) by a, each pass a
+  // counting sort.
   const std::size_t n = global_.size();
-  // Every pair that can come within kReach × its minimum distance while the list is valid:
-  // closer now than that plus the skin, not joined by a spring, not both pinned.
-  hash_.findPairs(xb_.data(), n, kReach * tMax + skin_, hashPairs_);
-  list_.clear();
-  for (const SpatialHash::Pair& hp : hashPairs_) {
-    if (ps.invMass[global_[hp.a]] == 0.0 && ps.invMass[global_[hp.b]] == 0.0) continue;
-    if (joined(hp.a, hp.b)) continue;
-    const double md = minDistance(hp.a, hp.b);
-    const double* xa = &xb_[3 * hp.a];
-    const double* xbb = &xb_[3 * hp.b];
-    const double reach = kReach * md + skin_;
-    const double d[3] = {xbb[0] - xa[0], xbb[1] - xa[1], xbb[2] - xa[2]};
-    if (md > 0.0 && dot(d, d) < reach * reach) list_.push_back({hp.a, hp.b, md});
-  }
-  built_ = true;
-  ++listBuilds;
+  const auto pass = [&](auto key, std::vector<Pair>& from, std::vector<Pair>& to) {
+    pairStart_.assign(n + 1, 0);
+    for (const Pair& p : from) ++pairStart_[key(p) + 1];
+    for (std::size_t l = 0; l < n; ++l) pairStart_[l + 1] += pairStart_[l];
+    to.resize(from.size());
+    for (const Pair& p : from) to[pairStart_[key(p)]++] = p;
+  };
+  pass([](const Pair& p) { return p.b; }, pairs_, sorted_);
+  pass([](const Pair& p) { return p.a; }, sorted_, pairs_);
 }
 
 int ClothSelfCollision::substeps() const {
@@ -274,7 +259,7 @@ bool ClothSelfCollision::held(const ParticleSystem& ps, std::size_t g, const dou
   return dot(dir, nc) < 0.0;
 }
 
-void ClothSelfCollision::push(const ParticleSystem& ps, Pair& p) {
+bool ClothSelfCollision::push(const ParticleSystem& ps, Pair& p) {
   // Müller's position correction: a pair closer than its minimum distance d is moved apart
   // along the line between them to exactly d, each particle by its share w_i / (w_a + w_b);
   // a particle held by its collider against the push takes none (w_i = 0).
@@ -282,12 +267,12 @@ void ClothSelfCollision::push(const ParticleSystem& ps, Pair& p) {
   double* yb = &y_[3 * p.b];
   double e[3] = {yb[0] - ya[0], yb[1] - ya[1], yb[2] - ya[2]};
   const double d2 = dot(e, e);
-  if (d2 >= p.minDistance * p.minDistance) return;
+  if (d2 >= p.minDistance * p.minDistance) return false;
   double d = std::sqrt(d2);
   if (d < 1e-9 * p.minDistance) {  // coincident: apart along their separation at the start
     for (int k = 0; k < 3; ++k) e[k] = x0_[3 * p.b + k] - x0_[3 * p.a + k];
     d = std::sqrt(dot(e, e));
-    if (d == 0.0) return;
+    if (d == 0.0) return false;
     for (double& c : e) c *= 1e-9 * p.minDistance / d;  // as if 1e-9 d apart
     d = 1e-9 * p.minDistance;
   }
@@ -296,7 +281,7 @@ void ClothSelfCollision::push(const ParticleSystem& ps, Pair& p) {
   const std::size_t ga = global_[p.a], gb = global_[p.b];
   const double wa = held(ps, ga, minusE) ? 0.0 : ps.invMass[ga];
   const double wb = held(ps, gb, e) ? 0.0 : ps.invMass[gb];
-  if (wa + wb == 0.0) return;
+  if (wa + wb == 0.0) return false;
   const double gap = p.minDistance - d;
   for (int k = 0; k < 3; ++k) {
     const double da = -wa / (wa + wb) * gap * e[k], db = wb / (wa + wb) * gap * e[k];
@@ -306,6 +291,7 @@ void ClothSelfCollision::push(const ParticleSystem& ps, Pair& p) {
     push_[3 * p.b + k] += db;
   }
   p.touched = true;
+  return true;
 }
 
 void ClothSelfCollision::separate(ParticleSystem& ps, int substeps) {
@@ -327,8 +313,13 @@ void ClothSelfCollision::separate(ParticleSystem& ps, int substeps) {
         const double x1 = ps.x[3 * global_[l] + c], x0 = x0_[3 * l + c];
         y_[3 * l + c] = (k == substeps ? x1 : x0 + s * (x1 - x0)) + push_[3 * l + c];
       }
-    for (int it = 0; it < kIterations; ++it)
-      for (Pair& p : pairs_) push(ps, p);
+    // Up to kIterations sweeps; a sweep that pushes nothing leaves the positions as they
+    // were, so every later one would too.
+    for (int it = 0; it < kIterations; ++it) {
+      bool pushed = false;
+      for (Pair& p : pairs_) pushed |= push(ps, p);
+      if (!pushed) break;
+    }
   }
   // The pushed particles take their new positions.
   for (const std::uint32_t l : involvedList_) {
@@ -349,17 +340,22 @@ void ClothSelfCollision::dampApproach(ParticleSystem& ps) {
   // resting on four others below it ends at rest, not drifting off to one side.
   for (const Pair& p : pairs_)
     if (p.touched) ++touches_[p.a], ++touches_[p.b];
+  // An iteration in which no pair approaches changes no velocity (it adds zeros), so every
+  // later one would be the same: the iterations stop after it.
   for (int it = 0; it < kVelocityIterations; ++it) {
     for (const std::uint32_t l : involvedList_) std::fill_n(&dv_[3 * l], 3, 0.0);
+    bool approaching = false;
     for (const Pair& p : pairs_) {
       if (!p.touched) continue;
       double da[3], db[3];
       if (!pairImpulse(ps, p, da, db)) continue;
+      approaching = true;
       const double w = 1.0 / std::max(touches_[p.a], touches_[p.b]);
       for (int k = 0; k < 3; ++k) dv_[3 * p.a + k] += w * da[k], dv_[3 * p.b + k] += w * db[k];
     }
     for (const std::uint32_t l : involvedList_)
       for (int k = 0; k < 3; ++k) ps.v[3 * global_[l] + k] += dv_[3 * l + k];
+    if (!approaching) break;
   }
   for (const std::uint32_t l : involvedList_) touches_[l] = 0;
 }

@@ -4,11 +4,12 @@
 // not pass through each other). Why this method: docs/notes-sim.md#cloth-self-collision.
 //   1. pairs   the pairs that come within 1.5 × their minimum distance along the step's
 //              straight path x0 -> x1 (continuous detection: a step longer than the
-//              thickness cannot skip a contact). Candidates come from a Verlet list of the
-//              pairs near each other, built with a spatial hash (sim/spatial_hash.h) and kept
-//              while no particle has moved far relative to the cloth's mean. Pairs joined by
-//              a spring are the spring's business; a pair closer at rest than the thickness
-//              keeps its rest distance as its minimum (Müller, Ten Minute Physics 15).
+//              thickness cannot skip a contact). Candidates come, at every step, from the
+//              spheres about each particle's halfway point (relative to the cloths' mean
+//              motion) whose radius holds its motion (sim/spatial_hash.h): a pair that comes
+//              near in the step has overlapping spheres. Pairs joined by a spring are the
+//              spring's business; a pair closer at rest than the thickness keeps its rest
+//              distance as its minimum (Müller, Ten Minute Physics 15).
 //   2. push    the step's motion is replayed in K substeps, K such that no pair moves more
 //              than half its minimum distance relative to each other per substep; after
 //              each, pairs closer than their minimum are pushed apart to it along the line
@@ -30,8 +31,9 @@
 // where the thickness is below ~0.71 × the grid spacing (scene-format.md); above 64 substeps
 // (a relative speed over 32 thicknesses per step) a pair may still cross; a settled pile
 // creeps by a few cm/s (docs/notes-sim.md). Single-threaded
-// in a fixed order: the same bits on any thread count. Cost O(n + listed pairs) per step, and
-// O(n + pairs within reach and skin) for a step that rebuilds the list.
+// in a fixed order: the same bits on any thread count. Cost O(n + candidate pairs) per step,
+// the candidates within 1.5 thicknesses plus the pair's motion of each other; position
+// sweeps and velocity iterations stop early once one changes nothing.
 #pragma once
 
 #include <cstddef>
@@ -79,12 +81,13 @@ class ClothSelfCollision {
   double seconds = 0.0;
   long long contacts = 0;    // pairs pushed apart, summed over the steps
   int lastSubsteps = 0;      // K of the last step (0: no pair came near)
-  long long listBuilds = 0;  // how often the pair list was built
+  long long candidates = 0;  // pairs the broadphase found (step 1), summed over the steps
 
   // Cloth-on-cloth Coulomb friction coefficient of step 3.
   static constexpr double kFriction = 0.3;
   // Gauss–Seidel sweeps over the pairs per substep (positions), Jacobi iterations per step
-  // (velocities), and the most substeps per step.
+  // (velocities), at most (a sweep or an iteration that changes nothing ends them), and the
+  // most substeps per step.
   static constexpr int kIterations = 4;
   static constexpr int kVelocityIterations = 8;
   static constexpr int kMaxSubsteps = 64;
@@ -96,17 +99,15 @@ class ClothSelfCollision {
     bool touched;  // pushed apart at some substep of this step
   };
   void findPairs(const ParticleSystem& ps);  // step 1
-  // Whether the pair list still holds every pair that can come near in this step; builds it
-  // from the positions xb_ with the skin skin_; adds its pairs that come near to pairs_.
-  bool listCovers(const ParticleSystem& ps, const double* mean0, const double* mean1) const;
-  void buildList(const ParticleSystem& ps, double tMax);
-  void addContacts();
+  // Adds pair (a, b), a < b, to pairs_ if it is tested at all and comes within reach.
+  void addIfNear(const ParticleSystem& ps, std::uint32_t a, std::uint32_t b);
   void sortPairs();
   int substeps() const;  // K, from the largest relative motion of a pair
   // Whether a collider holds particle g against a correction along dir: resting on it and
   // pressed into it.
   static bool held(const ParticleSystem& ps, std::size_t g, const double* dir);
-  void push(const ParticleSystem& ps, Pair& p);  // one position correction on y_
+  // One position correction on y_; false if the pair was not too close (nothing moved).
+  bool push(const ParticleSystem& ps, Pair& p);
 
   void separate(ParticleSystem& ps, int substeps);               // step 2
   void dampApproach(ParticleSystem& ps);                         // step 3
@@ -114,6 +115,7 @@ class ClothSelfCollision {
   // One pair's inelastic impulse with friction from the current velocities: the changes of
   // a's and b's velocity; false if the pair is not approaching.
   bool pairImpulse(const ParticleSystem& ps, const Pair& p, double* dva, double* dvb) const;
+  void buildJoinedMasks();  // joinedMask_ and offsetSlot_, from adj_
   bool joined(std::uint32_t a, std::uint32_t b) const;
   double minDistance(std::uint32_t a, std::uint32_t b) const;
 
@@ -136,18 +138,19 @@ class ClothSelfCollision {
   std::vector<std::uint32_t> marked_, lastMarked_;
   std::vector<std::uint8_t> onCloth_;
   std::vector<double> restNormal_;  // 3 per l: the sum of its contacts' directions
-  // The pair list (Verlet 1967): the unjoined pairs near each other at its build, from the
-  // positions xb_ (mean meanb_), valid while no particle has moved half the skin from them.
-  struct Listed {
-    std::uint32_t a, b;
-    double minDistance;
-  };
-  std::vector<Listed> list_;
-  std::vector<double> xb_;
-  double meanb_[3] = {0, 0, 0};
-  double skin_ = 0.0;
-  bool built_ = false;
+  // The broadphase's spheres: per l the point halfway along its step relative to the mean
+  // motion (3 each) and the radius that holds every pair it can meet in the step.
+  std::vector<double> mid_, radius_;
+  double tMax_ = 0.0;  // the largest thickness
   std::vector<SpatialHash::Pair> hashPairs_;
+  std::vector<std::uint32_t> pairStart_;  // sortPairs' counting sort
+  std::vector<Pair> sorted_;
+  // Which pairs a spring joins, as a mask per particle over the distinct index offsets of
+  // the joined pairs (a grid cloth has six: 1, 2 and 2 rows, a row and its neighbours):
+  // (a, a + offsets[k]) is joined iff bit k of joinedMask_[a]; offsetSlot_[o] = k, or -1.
+  // Empty (then adj_ is searched) where there are more than 64 offsets.
+  std::vector<std::uint64_t> joinedMask_;
+  std::vector<std::int8_t> offsetSlot_;
   std::vector<Pair> pairs_;    // this step's: those of the list that come within reach
   double mostRelative_ = 0.0;  // the largest |relative motion| / minimum distance of a pair
   SpatialHash hash_;

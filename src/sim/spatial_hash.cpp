@@ -16,9 +16,28 @@ std::int32_t cellOf(double x, double inverseCell) {
   return static_cast<std::int32_t>(std::min(c, kCellLimit));
 }
 
+bool sameCell(const std::int32_t* a, const std::int32_t* b) {
+  return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+}
+
+bool cellBefore(const std::int32_t* a, const std::int32_t* b) {
+  if (a[2] != b[2]) return a[2] < b[2];
+  return a[1] != b[1] ? a[1] < b[1] : a[0] < b[0];
+}
+
+// The 13 cells ahead of a cell: the half of its 26 neighbours with dz > 0, or dz = 0 and
+// dy > 0, or dz = dy = 0 and dx > 0. Of two neighbouring cells exactly one is ahead of the
+// other, so a pair in neighbouring cells is found once, from the cell behind.
+constexpr std::int32_t kAhead[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0}, {-1, -1, 1},
+                                        {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1}, {1, 0, 1},
+                                        {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+
 }  // namespace
 
 std::uint32_t SpatialHash::bucket(const std::int32_t* c) const {
+  if (dense_)
+    return static_cast<std::uint32_t>((c[0] - lo_[0]) +
+                                      dims_[0] * ((c[1] - lo_[1]) + dims_[1] * (c[2] - lo_[2])));
   // Teschner et al. 2003, section 4.1: (x p1 xor y p2 xor z p3) mod table size.
   const std::uint32_t h = (static_cast<std::uint32_t>(c[0]) * 73856093u) ^
                           (static_cast<std::uint32_t>(c[1]) * 19349663u) ^
@@ -26,57 +45,170 @@ std::uint32_t SpatialHash::bucket(const std::int32_t* c) const {
   return h & mask_;
 }
 
-void SpatialHash::findPairs(const double* points, std::size_t count, double radius,
-                            std::vector<Pair>& out) {
-  out.clear();
-  // 1. Each point's cell; counting sort of the points into the buckets of their cells:
-  // count, prefix sums, fill (walking backwards, so each bucket lists its points ascending).
-  const double inverse = 1.0 / radius;
-  cells_.resize(3 * count);
-  for (std::size_t i = 0; i < 3 * count; ++i) cells_[i] = cellOf(points[i], inverse);
+std::size_t SpatialHash::chooseBuckets(std::size_t count) {
+  std::int32_t hi[3];
+  for (int k = 0; k < 3; ++k) lo_[k] = hi[k] = count ? cells_[k] : 0;
+  for (std::size_t i = 0; i < count; ++i)
+    for (int k = 0; k < 3; ++k) {
+      lo_[k] = std::min(lo_[k], cells_[3 * i + k]);
+      hi[k] = std::max(hi[k], cells_[3 * i + k]);
+    }
+  double cells = 1.0;
+  for (int k = 0; k < 3; ++k)
+    cells *= static_cast<double>(hi[k]) - static_cast<double>(lo_[k]) + 1.0;
+  dense_ = cells <= static_cast<double>(kDenseCells * std::max<std::size_t>(count, 64));
+  if (dense_) {
+    for (int k = 0; k < 3; ++k) dims_[k] = hi[k] - lo_[k] + 1;
+    return static_cast<std::size_t>(cells);
+  }
   std::size_t size = 16;
   while (size < 2 * count) size *= 2;
   mask_ = static_cast<std::uint32_t>(size - 1);
+  return size;
+}
+
+void SpatialHash::fill(const double* points, const double* radii, std::size_t count, double edge,
+                       double small) {
+  // Each point's cell; counting sort of the points into the buckets of their cells: count,
+  // prefix sums, fill (walking backwards, so each bucket lists its points ascending).
+  inverseEdge_ = 1.0 / edge;
+  cells_.resize(3 * count);
+  for (std::size_t i = 0; i < 3 * count; ++i) cells_[i] = cellOf(points[i], inverseEdge_);
+  const std::size_t size = chooseBuckets(count);
   start_.assign(size + 1, 0);
   for (std::size_t k = 0; k < count; ++k) ++start_[bucket(&cells_[3 * k])];
   for (std::size_t h = 1; h <= size; ++h) start_[h] += start_[h - 1];
+  order_.resize(count);
+  for (std::size_t k = count; k-- > 0;)
+    order_[--start_[bucket(&cells_[3 * k])]] = static_cast<std::uint32_t>(k);
+  // A hashed bucket may hold several cells: a stable sort by cell, and in each cell the
+  // small spheres first, makes each cell's points a run.
+  const auto before = [&](std::uint32_t a, std::uint32_t b) {
+    const std::int32_t *ca = &cells_[3 * a], *cb = &cells_[3 * b];
+    if (!sameCell(ca, cb)) return cellBefore(ca, cb);
+    return radii[a] <= small && !(radii[b] <= small);
+  };
+  runs_.clear();
+  runStart_.resize(size + 1);
   entries_.resize(count);
-  for (std::size_t k = count; k-- > 0;) {
-    const std::int32_t* c = &cells_[3 * k];
-    entries_[--start_[bucket(c)]] = {static_cast<std::uint32_t>(k),
-                                     {c[0], c[1], c[2]},
-                                     {points[3 * k], points[3 * k + 1], points[3 * k + 2]}};
-  }
-
-  // 2. Each point against the points of its own cell with a larger index and of the 13 cells
-  // of the half of its 26 neighbours that lie "ahead" (dz > 0, or dz = 0 and dy > 0, or
-  // dz = dy = 0 and dx > 0): a point within the radius is at most one cell away on each
-  // axis, and of two neighbouring cells exactly one is ahead of the other, so each pair is
-  // found once. A bucket mixes cells: only the points of the cell asked for count.
-  static constexpr std::int32_t kAhead[13][3] = {
-      {1, 0, 0},  {-1, 1, 0}, {0, 1, 0}, {1, 1, 0},  {-1, -1, 1}, {0, -1, 1}, {1, -1, 1},
-      {-1, 0, 1}, {0, 0, 1},  {1, 0, 1}, {-1, 1, 1}, {0, 1, 1},   {1, 1, 1}};
-  const double r2 = radius * radius;
-  const auto scan = [&](std::uint32_t a, const std::int32_t* c, bool sameCell) {
-    const double* pa = &points[3 * a];
-    const std::uint32_t h = bucket(c);
+  for (std::size_t h = 0; h < size; ++h) {
+    runStart_[h] = static_cast<std::uint32_t>(runs_.size());
+    const auto first = order_.begin() + start_[h], last = order_.begin() + start_[h + 1];
+    if (last - first > 32) {
+      std::stable_sort(first, last, before);
+    } else {
+      for (auto i = first + 1; i < last; ++i)  // insertion sort, stable
+        for (auto j = i; j > first && before(*j, *(j - 1)); --j) std::iter_swap(j, j - 1);
+    }
     for (std::uint32_t e = start_[h]; e < start_[h + 1]; ++e) {
-      const Entry& x = entries_[e];
-      if ((sameCell && x.point <= a) || x.cell[0] != c[0] || x.cell[1] != c[1] || x.cell[2] != c[2])
-        continue;
-      const double d[3] = {x.p[0] - pa[0], x.p[1] - pa[1], x.p[2] - pa[2]};
-      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r2)
-        out.push_back({std::min(a, x.point), std::max(a, x.point)});
+      const std::uint32_t k = order_[e];
+      const std::int32_t* c = &cells_[3 * k];
+      if (e == start_[h] || !sameCell(c, runs_.back().cell))
+        runs_.push_back({{c[0], c[1], c[2]}, e, e, e});
+      Run& run = runs_.back();
+      run.end = e + 1;
+      if (radii[k] <= small) run.smallEnd = e + 1;
+      entries_[e] = {{points[3 * k], points[3 * k + 1], points[3 * k + 2]}, radii[k], k};
+    }
+  }
+  runStart_[size] = static_cast<std::uint32_t>(runs_.size());
+}
+
+const SpatialHash::Run* SpatialHash::find(const std::int32_t* cell) const {
+  if (dense_) {
+    for (int k = 0; k < 3; ++k)
+      if (cell[k] < lo_[k] || std::int64_t{cell[k]} - lo_[k] >= dims_[k]) return nullptr;
+    const std::uint32_t h = bucket(cell);
+    return runStart_[h] < runStart_[h + 1] ? &runs_[runStart_[h]] : nullptr;
+  }
+  const std::uint32_t h = bucket(cell);
+  for (std::uint32_t i = runStart_[h]; i < runStart_[h + 1]; ++i)
+    if (sameCell(runs_[i].cell, cell)) return &runs_[i];
+  return nullptr;
+}
+
+void SpatialHash::findOverlaps(const double* points, const double* radii, std::size_t count,
+                               std::vector<Pair>& out) {
+  out.clear();
+  if (count == 0) return;
+  // The small spheres' radius: the kSmallQuantile quantile, or kSpread × the smallest (NaN
+  // ranks last), and the largest radius up to it.
+  sortedRadii_.assign(radii, radii + count);
+  for (double& r : sortedRadii_)
+    if (std::isnan(r)) r = INFINITY;
+  const auto q = sortedRadii_.begin() +
+                 static_cast<std::ptrdiff_t>(kSmallQuantile * static_cast<double>(count - 1));
+  std::nth_element(sortedRadii_.begin(), q, sortedRadii_.end());
+  const double limit =
+      std::max(*q, kSpread * *std::min_element(sortedRadii_.begin(), sortedRadii_.end()));
+  double small = 0.0;
+  for (std::size_t k = 0; k < count; ++k)
+    if (radii[k] <= limit) small = std::max(small, radii[k]);
+  fill(points, radii, count, 2.0 * small, small);
+
+  // Two small spheres that overlap are less than 2 r_s, one cell edge, apart: in the same
+  // cell or in one cell and one of the 13 ahead of it. Each test writes its pair and keeps it
+  // (found + 1) only if the spheres overlap, without a branch on the outcome.
+  std::size_t found = 0;
+  const auto block = [&](std::uint32_t i, std::uint32_t j0, std::uint32_t j1) {
+    if (out.size() < found + (j1 - j0)) out.resize(2 * (found + (j1 - j0)));
+    const Entry& a = entries_[i];
+    for (std::uint32_t j = j0; j < j1; ++j) {
+      const Entry& b = entries_[j];
+      const double d[3] = {b.p[0] - a.p[0], b.p[1] - a.p[1], b.p[2] - a.p[2]};
+      const double reach = a.r + b.r;
+      out[found] = {std::min(a.point, b.point), std::max(a.point, b.point)};
+      found += d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach;
     }
   };
-  for (std::uint32_t a = 0; a < count; ++a) {
-    const std::int32_t* ca = &cells_[3 * a];
-    scan(a, ca, true);
-    for (const auto& d : kAhead) {
-      const std::int32_t c[3] = {ca[0] + d[0], ca[1] + d[1], ca[2] + d[2]};
-      scan(a, c, false);
+  for (const Run& run : runs_) {
+    if (run.smallEnd == run.begin) continue;
+    for (std::uint32_t i = run.begin; i < run.smallEnd; ++i) block(i, i + 1, run.smallEnd);
+    for (const auto& dc : kAhead) {
+      const std::int32_t c[3] = {run.cell[0] + dc[0], run.cell[1] + dc[1], run.cell[2] + dc[2]};
+      const Run* other = find(c);
+      if (!other) continue;
+      for (std::uint32_t i = run.begin; i < run.smallEnd; ++i)
+        block(i, other->begin, other->smallEnd);
     }
   }
+  out.resize(found);
+  for (std::uint32_t a = 0; a < count; ++a)
+    if (!(radii[a] <= small)) queryLarge(a, points, radii, out);
+}
+
+void SpatialHash::queryLarge(std::uint32_t a, const double* points, const double* radii,
+                             std::vector<Pair>& out) const {
+  // Sphere a finds the spheres that rank below it (r_b < r_a, or r_b = r_a and b < a): those
+  // that overlap it are less than r_a + r_b <= 2 r_a away, in the cells that the box
+  // p_a ± 2 r_a touches. Where that box holds more cells than there are spheres, every
+  // sphere is tested instead.
+  const double ra = radii[a];
+  const double* pa = &points[3 * a];
+  const auto test = [&](const Entry& x) {
+    if (!(x.r < ra || (x.r == ra && x.point < a))) return;
+    const double d[3] = {x.p[0] - pa[0], x.p[1] - pa[1], x.p[2] - pa[2]};
+    const double reach = ra + x.r;
+    if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach)
+      out.push_back({std::min(a, x.point), std::max(a, x.point)});
+  };
+  std::int32_t lo[3], hi[3];
+  double cells = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = cellOf(pa[k] - 2.0 * ra, inverseEdge_);
+    hi[k] = cellOf(pa[k] + 2.0 * ra, inverseEdge_);
+    cells *= static_cast<double>(hi[k]) - static_cast<double>(lo[k]) + 1.0;
+  }
+  if (!(cells <= static_cast<double>(entries_.size()))) {
+    for (const Entry& x : entries_) test(x);
+    return;
+  }
+  std::int32_t c[3];
+  for (c[2] = lo[2]; c[2] <= hi[2]; ++c[2])
+    for (c[1] = lo[1]; c[1] <= hi[1]; ++c[1])
+      for (c[0] = lo[0]; c[0] <= hi[0]; ++c[0])
+        if (const Run* run = find(c))
+          for (std::uint32_t e = run->begin; e < run->end; ++e) test(entries_[e]);
 }
 
 }  // namespace partsim

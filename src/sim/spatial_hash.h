@@ -1,11 +1,11 @@
-// spatial_hash.h — which of n points lie closer together than a radius r, in O(n + pairs)
-// for points that do not crowd into a few cells, never by testing all n² pairs. A uniform grid
-// of cells of edge r, hashed into a table of 2n buckets (Teschner et al. 2003, "Optimized
-// Spatial Hashing for Collision Detection of Deformable Objects", section 4.1), filled by
-// counting sort into two flat arrays, each point queried against the 27 cells around its own
-// (Müller, Ten Minute Physics 11, "spatial hashing"), each point querying its own cell and
-// the 13 neighbouring cells ahead of it. Pairs come out once each, in an order fixed by the
-// input alone (by the first point found, then by cell).
+// spatial_hash.h — which of n spheres of different radii overlap (for equal radii r/2: which
+// points lie closer together than r), in O(n + pairs) for spheres that do not crowd into a few
+// cells, never by testing all n² pairs. A uniform grid of cells, filled by counting sort into
+// flat arrays so that each cell's spheres lie together (Müller, Ten Minute Physics 11,
+// "spatial hashing"): the cells of the spheres' bounding box, one bucket each, where there are
+// at most kDenseCells per sphere, else the cells hashed into a table of 2n buckets (Teschner
+// et al. 2003, "Optimized Spatial Hashing for Collision Detection of Deformable Objects",
+// section 4.1). Pairs come out once each, in an order fixed by the input alone.
 #pragma once
 
 #include <cstddef>
@@ -19,24 +19,61 @@ class SpatialHash {
   struct Pair {
     std::uint32_t a, b;  // point indices, a < b
   };
-  // Every pair of points with |p_a - p_b| < radius into `out` (a < b), each once. Point k is
-  // points[3k .. 3k + 2]; radius > 0. Keeps its tables for the next call.
-  void findPairs(const double* points, std::size_t count, double radius, std::vector<Pair>& out);
+  // Every pair of spheres that overlap, |p_a - p_b| < r_a + r_b, into `out` (a < b), each
+  // once. Sphere k is centred at points[3k .. 3k + 2], radius radii[k] > 0. The spheres up to
+  // a radius r_s are "small" (r_s: the kSmallQuantile quantile of the radii, or kSpread times
+  // the smallest radius if that is more) and set the cells' edge, twice the largest small
+  // radius: two small spheres that overlap lie in the same or neighbouring cells, and each
+  // cell's small spheres are tested against each other and against those of the 13 cells
+  // ahead of it. A larger sphere is tested against the spheres that rank below it (smaller, or
+  // as large with a lower index) in every cell within 2 r_a of it, so each pair is found once,
+  // by the larger sphere. Cost O(n + pairs + the cells around the large spheres), at most O(n)
+  // per large sphere (then it is tested against every sphere).
+  void findOverlaps(const double* points, const double* radii, std::size_t count,
+                    std::vector<Pair>& out);
+
+  static constexpr double kSmallQuantile = 0.75;
+  static constexpr double kSpread = 1.25;
+  static constexpr std::size_t kDenseCells = 8;
 
  private:
-  std::uint32_t bucket(const std::int32_t* cell) const;
-
-  // A point in its bucket, with its cell and position at hand (the query reads them in the
-  // bucket's order, not scattered over the input).
+  // A sphere in its cell's run, with its position and radius at hand.
   struct Entry {
-    std::uint32_t point;
-    std::int32_t cell[3];
     double p[3];
+    double r;
+    std::uint32_t point;
   };
-  std::vector<std::int32_t> cells_;   // 3 per point: its cell
-  std::vector<std::uint32_t> start_;  // bucket h holds entries_[start_[h], start_[h + 1])
-  std::vector<Entry> entries_;        // by bucket, each bucket's points ascending
-  std::uint32_t mask_ = 0;            // table size - 1 (a power of two)
+  // The spheres of one cell: entries_[begin, end), the small ones first (up to smallEnd),
+  // each part ascending.
+  struct Run {
+    std::int32_t cell[3];
+    std::uint32_t begin, smallEnd, end;
+  };
+  std::uint32_t bucket(const std::int32_t* cell) const;
+  // Puts the spheres into the cells of edge `edge`, the cells into the buckets; the small
+  // ones are those up to `small`.
+  void fill(const double* points, const double* radii, std::size_t count, double edge,
+            double small);
+  // Chooses the buckets: dense over the cells' bounding box, or hashed; returns their number.
+  std::size_t chooseBuckets(std::size_t count);
+  const Run* find(const std::int32_t* cell) const;  // the run of a cell; null if empty
+  // The spheres of rank below a's within 2 r_a of it, tested against a.
+  void queryLarge(std::uint32_t a, const double* points, const double* radii,
+                  std::vector<Pair>& out) const;
+
+  double inverseEdge_ = 1.0;             // 1 / the cell edge
+  std::vector<std::int32_t> cells_;      // 3 per point: its cell
+  std::vector<std::uint32_t> order_;     // the points by bucket, then by cell, ascending
+  std::vector<std::uint32_t> start_;     // bucket h holds order_[start_[h], start_[h + 1])
+  std::vector<std::uint32_t> runStart_;  // and the runs runs_[runStart_[h], runStart_[h + 1])
+  std::vector<Run> runs_;
+  std::vector<Entry> entries_;       // in order_'s order
+  std::vector<double> sortedRadii_;  // findOverlaps' scratch, for the quantile
+  // Dense buckets: the cells lo_ .. lo_ + dims_ - 1, x fastest. Hashed: mask_ = table size - 1
+  // (a power of two).
+  bool dense_ = false;
+  std::int32_t lo_[3] = {0, 0, 0}, dims_[3] = {0, 0, 0};
+  std::uint32_t mask_ = 0;
 };
 
 }  // namespace partsim
