@@ -131,5 +131,74 @@ TEST(FastPathsResting, ABalanceOverForcesWithoutAFusedFormMatchesTheReference) {
   }
 }
 
+// The heap of heapScene on a level plane of normal (-0.0, 1, 0) (the stuck velocity 0.0 n
+// has a -0.0 component) with friction 0.5, run for 3 s, when every particle sticks at v = 0;
+// then particle 0 is kicked and particle 200 lifted 1 cm, and the run goes on for 1 s.
+// The state and balance at the kick and the state at the end, and how many block steps were
+// skipped before the kick and after it.
+struct KickedRun {
+  HeapRun atKick;
+  ParticleState end;
+  long long skippedBefore = 0, skippedAfter = 0;
+};
+
+KickedRun runKicked(bool fastPaths, int threads) {
+  std::string text = heapScene("symplectic-euler", 0.5);
+  text.replace(text.find("normal = [0.1"), 13, "normal = [-0.0");
+  text.replace(text.find("duration = 3.0"), 14, "duration = 4.0");
+  fast::setEnabled(fastPaths);
+  parallel::setThreads(threads);
+  parallel::setGrainOverride(threads > 1 ? 64 : 0);
+  const SceneSpec spec = parseSceneText(text, "heap.toml");
+  auto world = buildWorld(spec);
+  world->trackEnergyBalance();
+  KickedRun out;
+  for (int k = 1; k < spec.frameCount(); ++k) {
+    if (k == 31) {  // t = 3 s
+      out.atKick = {world->particles.particleState(), *world->energyBalance()};
+      out.skippedBefore = world->skippedBlocks();
+      world->particles.v[0] += 0.3;
+      world->particles.v[1] += 0.5;
+      world->particles.x[3 * 200 + 1] += 0.01;
+    }
+    world->advanceTo(static_cast<double>(k) / spec.fps);
+  }
+  out.skippedAfter = world->skippedBlocks() - out.skippedBefore;
+  parallel::setGrainOverride(0);
+  parallel::setThreads(1);
+  fast::setEnabled(true);
+  out.end = world->particles.particleState();
+  return out;
+}
+
+TEST(FastPathsResting, StuckBlocksAreSkippedAndAKickedOrLiftedParticleGivesTheReferenceBits) {
+  const KickedRun reference = runKicked(false, 1);
+  // The scene does what the test is about: at 3 s every particle sticks at v = 0.0 n,
+  // so the blocks holding particles 0 and 200 are stuck when they are disturbed.
+  const ParticleState& s = reference.atKick.state;
+  EXPECT_EQ(countOf(s.sticking), s.count());
+  EXPECT_EQ(countOf(s.resting), s.count());
+  EXPECT_EQ(reference.skippedBefore, 0);  // the reference path skips nothing
+  const double stuck[3] = {0.0 * -0.0, 0.0, 0.0};
+  EXPECT_TRUE(std::signbit(stuck[0]));
+  EXPECT_EQ(std::memcmp(&s.v[0], stuck, sizeof stuck), 0);
+  for (int threads = 1; threads <= 3; ++threads) {
+    const KickedRun fast = runKicked(true, threads);
+    const std::string what = "kicked on " + std::to_string(threads) + " threads";
+    expectSameState(fast.atKick.state, s, what + ", at the kick");
+    expectSameState(fast.end, reference.end, what + ", at the end");
+    // Skipped: most of the 24 blocks for most of the steps after the heap stuck.
+    EXPECT_GT(fast.skippedBefore, 24 * 20) << what;
+    EXPECT_GT(fast.skippedAfter, 24 * 50) << what;
+    const World::EnergyBalance& b = reference.atKick.balance;
+    const double scale = std::abs(b.work());
+    EXPECT_NEAR(fast.atKick.balance.forceWork, b.forceWork, 1e-9 * scale) << what;
+    EXPECT_NEAR(fast.atKick.balance.collisionWork, b.collisionWork, 1e-9 * scale) << what;
+  }
+  // The kick woke particle 0: it slid away from where it was stuck. (Particle 200 falls back
+  // onto the plane; a fast path that skipped its block would have left it 1 cm up.)
+  EXPECT_NE(reference.end.x[0], s.x[0]);
+}
+
 }  // namespace
 }  // namespace partsim

@@ -152,6 +152,8 @@ class World {
   // the blocks (no particle contacts) and every potential is gravity's
   // (fast::rangeEnergy), so each block adds its power and its energy change.
   bool balanceInBlocks() const;
+  // Block steps skipped so far as stuck on the plane (integrateAndCollideBlocks).
+  long long skippedBlocks() const { return skippedBlocks_; }
 
  private:
   double integrate(double hMax);  // returns the step taken (adaptive: may be < hMax)
@@ -208,6 +210,13 @@ class World {
   // Per block, the energy balance's power at the start and at the end of the step and the
   // energy its collisions changed (scratch of integrateAndCollideBlocks, when tracked).
   std::vector<double> blockBalance_;
+  // Per block, whether its last step ended stuck on the plane (fast::stuckOnPlane) and
+  // whether it also started so (integrateAndCollideBlocks skips it while it stays so), and
+  // the blocks skipped so far.
+  static constexpr std::uint8_t kEndedStuck = 1, kStartedStuck = 2;
+  std::vector<std::uint8_t> stuck_;
+  long long skippedBlocks_ = 0;
+  long long blockEvals_ = 0;  // evaluations per step of the last block step that ran one
   std::unique_ptr<EnergyBalance> balance_;  // trackEnergyBalance(); null: not tracked
 };
 

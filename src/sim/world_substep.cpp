@@ -48,6 +48,7 @@ void World::restore(const Snapshot& s) {
   steps_ = s.steps;
   lastStep_ = s.lastStep;
   if (balance_) *balance_ = s.balance;
+  stuck_.clear();  // the blocks' stuck steps speak of the state before
 }
 
 int World::advanceToRetrying(double target, int maxHalvings) {

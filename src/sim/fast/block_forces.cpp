@@ -99,6 +99,13 @@ bool rangeEnergy(const ParticleSystem& ps) {
   });
 }
 
+bool fusedForcesOnly(const ParticleSystem& ps) {
+  const auto& forces = ps.forces();
+  return !forces.empty() && forces.size() <= 2 &&
+         std::all_of(forces.begin(), forces.end(),
+                     [](const auto& force) { return fusedTermOf(*force).kind != Kind::None; });
+}
+
 BlockForces::BlockForces(ParticleSystem& ps) : ps_(ps) {
   for (const auto& force : ps.forces()) {
     forces_.push_back(dynamic_cast<PerParticleForce*>(force.get()));
@@ -106,9 +113,7 @@ BlockForces::BlockForces(ParticleSystem& ps) : ps_(ps) {
     if (const auto* g = dynamic_cast<const Gravity*>(force.get()))
       gravity_.push_back(g->g().data());
   }
-  fusable_ =
-      !terms_.empty() && terms_.size() <= 2 &&
-      std::all_of(terms_.begin(), terms_.end(), [](const Term& t) { return t.kind != Kind::None; });
+  fusable_ = fusedForcesOnly(ps);
 }
 
 bool BlockForces::fused(std::size_t begin, std::size_t end, bool gather, double* out,

@@ -18,6 +18,9 @@ namespace partsim::fast {
 // Whether BlockForces::endCollisions knows every potential of ps: each force with one is gravity
 // (-m g·x).
 bool rangeEnergy(const ParticleSystem& ps);
+// Whether the forces of ps run as BlockForces' fused loop: one or two, each gravity or drag
+// (functions of m and v alone).
+bool fusedForcesOnly(const ParticleSystem& ps);
 
 class BlockForces {
  public:

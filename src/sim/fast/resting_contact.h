@@ -54,6 +54,33 @@ CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, doubl
                            std::size_t begin, std::size_t end, const double* gravity = nullptr,
                            double* change = nullptr);
 
+// Whether every particle of [begin, end) is stuck on the plane (restSpeed > 0): resting on it
+// with its contact (the plane's normal and friction, friction > 0), pressed and sticking at
+// the last evaluation, at the velocity s = 0.0 n (componentwise: the one respond() leaves a
+// stuck particle), 0 <= d < kSurfaceEpsilon above the plane with no coordinate -0.0, and not
+// pinned. Needs ps.moreContacts empty.
+//
+// A block that starts a symplectic-Euler step stuck, under forces of a fused form only
+// (gravity, drag: functions of m and v, not of x or t), after a step that started stuck and
+// ended stuck, ends this step as it started, bit for bit (World::integrateAndCollideBlocks
+// then skips it):
+// 1. The forces see (m_i, v_i = s, the contact, resting) only, all as at that earlier step,
+//    whose evaluation left every particle pressed and sticking: it took contactForce's
+//    static branch, f_i = 0 (exactly +0.0). So does this one, and sets the same flags.
+// 2. a = f w = +0 (w > 0), v' = s + h a = s + 0: s_k, or +0 where s_k = -0 (n_k < 0).
+//    x' = x + h v' = x + (±0) = x, as no coordinate of x is -0.
+// 3. The plane: d as before, 0 <= d < ε: touched, not moved (d < 0 is false). respond():
+//    v_N = v'·n = ±0 > -restSpeed, not an impact; rest (±0 < restSpeed), v_N < 0 is false;
+//    the contact is written with the plane's normal and friction (as they were); sticking
+//    and |v_T|² = 0 < stickSpeed² (= restSpeed², World::prepareContacts): v = max(0, v_N) n
+//    = 0.0 n = s. So x, v, resting, sticking, pressed and the contact are unchanged, and the
+//    plane counts one contact per particle, none moved.
+// 4. The energy balance's terms of the block (BlockForces::power, the plane's energy change)
+//    depend on v' (the same at both steps), m and the flags, and x only through x' - x = 0:
+//    the same as at the earlier step.
+bool stuckOnPlane(const PlaneCollider& plane, const ParticleSystem& ps, double restSpeed,
+                  std::size_t begin, std::size_t end);
+
 namespace detail {
 // The contact force of one resting particle (contact k, velocity vi) on its accumulator fi,
 // and the flags applyContactForces sets (pressed, sticking).

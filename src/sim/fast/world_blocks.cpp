@@ -75,7 +75,17 @@ void World::integrateAndCollideBlocks(double h) {
   // the energy its collisions changed.
   EnergyBalance* balance = balance_.get();
   const bool startPower = balance && !balance->powerValid;
-  if (balance) blockBalance_.assign(4 * blocks, 0.0);
+  if (balance && blockBalance_.size() != 4 * blocks) blockBalance_.assign(4 * blocks, 0.0);
+  // Blocks stuck on the plane (fast::stuckOnPlane) whose last step started and ended stuck:
+  // under symplectic Euler and fused forces the step leaves them as they are, so it is
+  // skipped; their balance terms stay those of that last step (the same, see its proof).
+  // Not with emitters: stuck_[k] speaks of the particles block k held.
+  const bool skipStuck = plane && !keepPrev && emitters.empty() &&
+                         integrator->name() == "symplectic-euler" && fast::fusedForcesOnly(ps);
+  if (!skipStuck)
+    stuck_.clear();
+  else if (stuck_.size() != blocks)
+    stuck_.assign(blocks, 0);
   // What a run of blocks did: collisions, its evaluations per step, its time and the part of
   // it spent colliding (for the timers only; they never feed back into the state).
   struct Run {
@@ -83,6 +93,8 @@ void World::integrateAndCollideBlocks(double h) {
     long long evals = 0;
     double seconds = 0.0, collideSeconds = 0.0;
     std::size_t timedParticles = 0;  // in the blocks whose forces and collisions were timed
+    long long skipped = 0;           // blocks skipped as stuck
+    bool skippedFirst = false;       // block 0 among them: its force calls not counted
   };
   Stopwatch sw;
   const Run all = parallel::reduceExact(
@@ -93,19 +105,32 @@ void World::integrateAndCollideBlocks(double h) {
         BlockWorkers::Worker* w = workers.take(ps);
         for (std::size_t k = kb; k < ke; ++k) {
           const std::size_t b = k * kBlock, e = std::min(n, b + kBlock);
+          // Tested only where the last step ended stuck (an outside change since then can
+          // only make it not stuck: then no skip, and the step is not taken as a proof).
+          const std::uint8_t was = skipStuck ? stuck_[k] : 0;
+          const bool startStuck =
+              (was & kEndedStuck) && fast::stuckOnPlane(*plane, ps, restSpeed, b, e);
+          if (startStuck &&
+              (was & kStartedStuck)) {  // the step is the identity: one contact per particle
+            r.counts.contacts += static_cast<long long>(e - b);
+            r.skippedFirst |= k == 0;
+            ++r.skipped;
+            if (k % kTimedEvery == 0) r.timedParticles += e - b;  // timed at no cost
+            continue;
+          }
           if (keepPrev) std::copy_n(ps.x.data() + 3 * b, 3 * (e - b), xPrev_.data() + 3 * b);
           const bool timed = k % kTimedEvery == 0;
           w->block.setRange(b, e, t0);
           w->block.setTimed(timed);
           double* work = balance ? &blockBalance_[4 * k] : nullptr;
-          if (startPower) work[0] = w->block.power(t0);
+          if (work) work[0] = startPower ? w->block.power(t0) : 0.0;
           const long long before = w->integrator->derivEvals();
           w->integrator->step(w->block, h);
           r.evals = w->integrator->derivEvals() - before;
           if (timed) r.timedParticles += e - b;
           const double t1 = w->block.time();
           if (!collider) {
-            if (work) work[1] = work[2] = w->block.power(t1);
+            if (work) work[1] = work[2] = w->block.power(t1), work[3] = 0.0;
             continue;
           }
           // A pass with no contact on a block without resting particles changed nothing.
@@ -127,6 +152,14 @@ void World::integrateAndCollideBlocks(double h) {
             work[3] = plane ? planeChange : terms.change;
           } else if (work) {
             work[2] = work[1];
+            work[3] = 0.0;
+          }
+          if (skipStuck) {  // stuck at the end needs every particle on the plane
+            const bool endStuck = counts.contacts == static_cast<long long>(e - b) &&
+                                  fast::stuckOnPlane(*plane, ps, restSpeed, b, e);
+            stuck_[k] =
+                endStuck ? static_cast<std::uint8_t>(kEndedStuck | (startStuck ? kStartedStuck : 0))
+                         : std::uint8_t{0};
           }
         }
         workers.give(w);
@@ -139,10 +172,17 @@ void World::integrateAndCollideBlocks(double h) {
         a.seconds += b.seconds;
         a.collideSeconds += b.collideSeconds;
         a.timedParticles += b.timedParticles;
+        a.skipped += b.skipped;
+        a.skippedFirst |= b.skippedFirst;
         return a;
       });
   ps.t = t0 + h;
-  integrator->addDerivEvals(all.evals);
+  // A fixed-step method evaluates as often every step; with every block skipped, as before.
+  if (all.evals > 0) blockEvals_ = all.evals;
+  skippedBlocks_ += all.skipped;
+  integrator->addDerivEvals(blockEvals_);
+  if (all.skippedFirst)  // block 0 counts each force's calls (BlockForces::forces)
+    for (const auto& force : ps.forces()) force->calls += blockEvals_;
   if (balance) addBlockBalance(*balance, h);
   // The timers: thread seconds of the timed blocks, scaled up to all particles and then to
   // the wall time the step took.
@@ -158,7 +198,7 @@ void World::integrateAndCollideBlocks(double h) {
       sec[k] = 0.0;
     }
   }
-  const double collideSeconds = all.collideSeconds * sampled * scale;
+  const double collideSeconds = std::min(wall, all.collideSeconds * sampled * scale);
   if (collider) {
     collider->contacts += all.counts.contacts;
     collider->seconds += collideSeconds;
