@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/parallel.h"
+#include "sim/contact_kernels.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
@@ -47,33 +48,18 @@ void addRestingContact(ParticleSystem& ps, std::size_t i, const double* n, doubl
 // resting, so derivEval applies the contact force and Coulomb friction from then on.
 void respond(ParticleSystem& ps, std::size_t i, const double* n, const ContactParams& c,
              double restSpeed) {
+  // Not an impact (v_N > -restSpeed): leaving, or touching with a normal speed no larger
+  // than what the step's own rounding and gravity give. Resting contact: the normal velocity
+  // is zeroed (if inward) and tangential motion is left to Coulomb friction in derivEval;
+  // applying the per-impact friction loss here would brake a sliding particle every step.
+  // An impact: v' = (1 - friction) v_T - k_r v_N (contact_kernels.h).
   double* v = &ps.v[3 * i];
-  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-  double vt[3];
-  for (int k = 0; k < 3; ++k) vt[k] = v[k] - vn * n[k];
-  bool rest;
-  if (vn > -restSpeed) {
-    // Not an impact: leaving, or touching with a normal speed no larger than what the
-    // step's own rounding and gravity give. Resting contact: the normal velocity is zeroed
-    // (if inward) and tangential motion is left to Coulomb friction in derivEval; applying
-    // the per-impact friction loss here would brake a sliding particle every step.
-    rest = vn < restSpeed;
-    if (vn < 0.0)
-      for (int k = 0; k < 3; ++k) v[k] = vt[k];
-  } else {
-    const double outgoing = -c.restitution * vn;  // k_r |v_N|
-    rest = outgoing < restSpeed;
-    const double keep = 1.0 - c.friction;
-    for (int k = 0; k < 3; ++k) v[k] = keep * vt[k] + (rest ? 0.0 : outgoing) * n[k];
-    for (int k = 0; k < 3; ++k) vt[k] *= keep;
-  }
-  if (!rest) return;
+  double vn, vt[3];
+  if (!contact::responseVelocity(v, n, c, restSpeed, vn, vt)) return;
   addRestingContact(ps, i, n, c.friction);
   // Static friction held at the last force evaluation: the slow tangential drift left over
   // from the step is stopped too, so a particle at rest on a slope stays exactly put.
-  const double vt2 = vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2];
-  if (ps.sticking[i] && vt2 < ps.stickSpeed * ps.stickSpeed)
-    for (int k = 0; k < 3; ++k) v[k] = std::max(0.0, vn) * n[k];
+  contact::stopIfStuck(v, n, vn, vt, ps.sticking[i], ps.stickSpeed * ps.stickSpeed);
 }
 
 PlaneCollider::PlaneCollider(std::array<double, 3> point, std::array<double, 3> normal,

@@ -8,6 +8,7 @@
 #include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "sim/collider.h"
+#include "sim/contact_kernels.h"
 #include "sim/unit_normal.h"
 
 namespace partsim {
@@ -170,21 +171,11 @@ void ParticleSystem::applyContactForces(std::size_t begin, std::size_t end, doub
       applyCornerContact(i, fi, drag);
       continue;
     }
-    const float* nrm = contact[i].normal;
-    const double fn = fi[0] * nrm[0] + fi[1] * nrm[1] + fi[2] * nrm[2];
-    pressed[i] = fn < 0.0;
-    if (fn >= 0.0) {  // pulled off the surface: no contact force
-      sticking[i] = 0;
-      continue;
-    }
-    for (int k = 0; k < 3; ++k) fi[k] -= fn * nrm[k];  // the contact force cancels f_n
-    if (contact[i].friction > 0.0f) {
-      const double* vi = &v[3 * i];
-      const double vn = vi[0] * nrm[0] + vi[1] * nrm[1] + vi[2] * nrm[2];
-      double vt[3];
-      for (int k = 0; k < 3; ++k) vt[k] = vi[k] - vn * nrm[k];
-      applyFriction(i, fi, contact[i].friction * -fn, vt, drag);
-    }
+    // One surface: cancel f_n, then Coulomb friction against N = -f_n (contact_kernels.h).
+    const contact::OneSurface c =
+        contact::oneSurfaceContact(contact[i].normal, contact[i].friction, &v[3 * i],
+                                   stickSpeed * stickSpeed, fi, pressed[i], sticking[i]);
+    if (drag && c.friction) setFrictionDrag(i, c.limit, c.result, drag);
   }
 }
 
@@ -232,24 +223,23 @@ inline void ParticleSystem::applyFriction(std::size_t i, double* fi, double limi
                                           double* drag) {
   // Coulomb friction against the normal force N: static while |f_t| <= mu N and the particle
   // is (nearly) still, kinetic (mu N against the sliding direction) otherwise. limit = mu N.
-  double vtLen2 = 0.0, ftLen2 = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    vtLen2 += vt[k] * vt[k];
-    ftLen2 += fi[k] * fi[k];
-  }
-  if (vtLen2 < stickSpeed * stickSpeed && ftLen2 <= limit * limit) {
-    for (int k = 0; k < 3; ++k) fi[k] = 0.0;  // static friction holds
-    // It holds against the forces of the start of the step; an implicit step also
-    // moves the springs, and a cancelled f_t that they relax during the step would push
+  const contact::Friction r = contact::coulombFriction(fi, limit, vt, stickSpeed * stickSpeed);
+  sticking[i] = r.sticks;
+  if (drag) setFrictionDrag(i, limit, r, drag);
+}
+
+void ParticleSystem::setFrictionDrag(std::size_t i, double limit, const contact::Friction& r,
+                                     double* drag) const {
+  if (r.sticks) {
+    // Static friction holds against the forces of the start of the step; an implicit step
+    // also moves the springs, and a cancelled f_t that they relax during the step would push
     // the particle instead (up to mu·N: with N hundreds of times the weight, tens of m/s,
     // see below). So it also resists the tangential velocity the step produces, as a
     // drag that reaches mu·N at the sticking speed (c = mu·N / stickSpeed): a particle
     // that sticks leaves the step below about stickSpeed, and respond() stops it there.
-    if (drag) drag[i] = limit / stickSpeed;
-    sticking[i] = 1;
+    drag[i] = limit / stickSpeed;
     return;
   }
-  sticking[i] = 0;
   // Kinetic friction, mu·N against the sliding. Applied explicitly over a step h it is
   // an impulse mu·N·h, which can exceed the momentum of the sliding: it would not stop
   // the particle but send it back. Implicit steps therefore see it as what it is at
@@ -259,19 +249,9 @@ inline void ParticleSystem::applyFriction(std::size_t i, double* fi, double limi
   // with the cloth its springs tie it to, which an explicit cap at m|v_t|/h would not
   // know about (docs/notes-sim.md#friction-as-a-drag). (The drag's coefficient is at most that of
   // static friction, mu·N / stickSpeed: a particle barely moving, pushed on by more than mu·N, must
-  // not make the step's matrix arbitrarily stiff.)
-  if (vtLen2 > 0.0) {
-    const double len = std::sqrt(vtLen2);
-    for (int k = 0; k < 3; ++k) fi[k] -= limit / len * vt[k];
-    if (drag) drag[i] = limit / std::max(len, stickSpeed > 0.0 ? stickSpeed : len);
-    return;
-  }
-  // Not moving, tangential force above mu·N: mu·N against that force (less than it).
-  const double len = std::sqrt(ftLen2);
-  if (len > 0.0) {
-    const double s = limit / len;
-    for (int k = 0; k < 3; ++k) fi[k] -= s * fi[k];
-  }
+  // not make the step's matrix arbitrarily stiff.) Not moving: no drag.
+  const double len = r.slide;
+  if (len > 0.0) drag[i] = limit / std::max(len, stickSpeed > 0.0 ? stickSpeed : len);
 }
 
 void ParticleSystem::forceEval(double* out) {

@@ -21,6 +21,9 @@
 namespace partsim {
 
 class Collider;
+namespace contact {
+struct Friction;  // sim/contact_kernels.h
+}
 
 // A ParticleSystem is its state (ParticleState: x, v, t and the per-particle attributes,
 // plain data) together with the model that acts on it (the force objects and the contact
@@ -145,10 +148,13 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   void applyCornerContact(std::size_t i, double* fi, double* drag);
   // Coulomb friction on resting particle i with accumulator fi (its normal forces already
   // cancelled), limit = mu·N (summed over its surfaces), vt its tangential velocity.
-  // Inlined into its callers (applyContactForces, applyCornerContact; per resting particle
-  // and evaluation): as a call it cost 5 % of a scene at rest (docs/bench-history.md).
+  // Inlined into applyCornerContact (per resting particle and evaluation): as a call it cost
+  // 5 % of a scene at rest (docs/bench-history.md). One surface: contact::oneSurfaceContact.
   [[gnu::always_inline]] inline void applyFriction(std::size_t i, double* fi, double limit,
                                                    const double* vt, double* drag);
+  // An implicit step's friction drag coefficient of particle i (drag[i]) from what Coulomb
+  // friction with limit mu·N did (contact::coulombFriction).
+  void setFrictionDrag(std::size_t i, double limit, const contact::Friction& r, double* drag) const;
   // out += scale · c P_t d for the sliding particles (frictionList_): the friction drag's
   // product, -∂f/∂v scaled (jacobianProducts: -1; systemProduct: h).
   void addFrictionDrag(const double* d, double scale, double* out) const;

@@ -17,42 +17,24 @@ using detail::contactForce;
 
 struct PlaneLoop {
   double p[3], n[3];
-  double restitution, friction, restSpeed, stick2;
+  ContactParams params;
+  double restSpeed, stick2;
   float normalF[3], frictionF;
 };
 
 // respond() for one particle on the plane (velocity vi; its sticking flag, resting flag and
-// contact to set), one surface per particle.
+// contact to set), one surface per particle: the reference's kernels, with addRestingContact
+// for one surface inlined.
 [[gnu::always_inline]] inline void respondOnPlane(const PlaneLoop& c, double* vi,
                                                   std::uint8_t sticking, std::uint8_t& resting,
-                                                  Contact& contact) {
-  const double n0 = c.n[0], n1 = c.n[1], n2 = c.n[2], rs = c.restSpeed;
-  const double vn = vi[0] * n0 + vi[1] * n1 + vi[2] * n2;
-  double t0 = vi[0] - vn * n0, t1 = vi[1] - vn * n1, t2 = vi[2] - vn * n2;
-  bool rest;
-  if (vn > -rs) {  // not an impact: rests if vn < restSpeed, v = v_T if heading in
-    rest = vn < rs;
-    if (vn < 0.0) vi[0] = t0, vi[1] = t1, vi[2] = t2;
-  } else {  // an impact: v' = (1 - friction) v_T + (rest ? 0 : k_r |v_N|) n
-    const double outgoing = -c.restitution * vn;
-    rest = outgoing < rs;
-    const double keep = 1.0 - c.friction, bounce = rest ? 0.0 : outgoing;
-    vi[0] = keep * t0 + bounce * n0;
-    vi[1] = keep * t1 + bounce * n1;
-    vi[2] = keep * t2 + bounce * n2;
-    t0 *= keep, t1 *= keep, t2 *= keep;
-  }
-  if (!rest) return;
-  // addRestingContact (one surface per particle).
+                                                  Contact& out) {
+  double vn, vt[3];
+  if (!contact::responseVelocity(vi, c.n, c.params, c.restSpeed, vn, vt)) return;
   resting = 1;
-  contact.normal[0] = c.normalF[0], contact.normal[1] = c.normalF[1];
-  contact.normal[2] = c.normalF[2];
-  contact.friction = c.frictionF;
-  // Stuck at the last evaluation: the tangential drift stops, v = max(0, vn) n.
-  if (sticking && t0 * t0 + t1 * t1 + t2 * t2 < c.stick2) {
-    const double up = std::max(0.0, vn);
-    vi[0] = up * n0, vi[1] = up * n1, vi[2] = up * n2;
-  }
+  out.normal[0] = c.normalF[0], out.normal[1] = c.normalF[1];
+  out.normal[2] = c.normalF[2];
+  out.friction = c.frictionF;
+  contact::stopIfStuck(vi, c.n, vn, vt, sticking, c.stick2);
 }
 
 // collideEach over count particles; with g, also the change of World::energy it makes
@@ -189,9 +171,8 @@ CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, doubl
     c.n[k] = plane.normal()[static_cast<std::size_t>(k)];
     c.normalF[k] = static_cast<float>(c.n[k]);
   }
-  c.restitution = plane.contactParams().restitution;
-  c.friction = plane.contactParams().friction;
-  c.frictionF = static_cast<float>(c.friction);
+  c.params = plane.contactParams();
+  c.frictionF = static_cast<float>(c.params.friction);
   c.restSpeed = restSpeed;
   c.stick2 = ps.stickSpeed * ps.stickSpeed;
   CollideCounts out;

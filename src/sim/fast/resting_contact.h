@@ -21,6 +21,7 @@
 #include <cstdint>
 
 #include "sim/collider.h"
+#include "sim/contact_kernels.h"
 #include "sim/particle_system.h"
 
 namespace partsim::fast {
@@ -83,49 +84,12 @@ bool stuckOnPlane(const PlaneCollider& plane, const ParticleSystem& ps, double r
 
 namespace detail {
 // The contact force of one resting particle (contact k, velocity vi) on its accumulator fi,
-// and the flags applyContactForces sets (pressed, sticking).
+// and the flags applyContactForces sets (pressed, sticking): the reference's kernel.
 [[gnu::always_inline]] inline void contactForce(const ParticleState::Contact& k, const double* vi,
                                                 double stick2, double* fi, std::uint8_t& pressed,
                                                 std::uint8_t& sticking) {
-  const double n0 = k.normal[0], n1 = k.normal[1], n2 = k.normal[2];
-  const double fn = fi[0] * n0 + fi[1] * n1 + fi[2] * n2;
-  pressed = fn < 0.0;
-  if (fn >= 0.0) {  // pulled off the surface: no contact force
-    sticking = 0;
-    return;
-  }
-  fi[0] -= fn * n0;  // the contact force cancels f_n
-  fi[1] -= fn * n1;
-  fi[2] -= fn * n2;
-  if (!(k.friction > 0.0f)) return;
-  // Coulomb friction (applyFriction), limit = mu N with N = -f_n.
-  const double limit = k.friction * -fn;
-  const double vn = vi[0] * n0 + vi[1] * n1 + vi[2] * n2;
-  const double t0 = vi[0] - vn * n0, t1 = vi[1] - vn * n1, t2 = vi[2] - vn * n2;
-  const double vt2 = t0 * t0 + t1 * t1 + t2 * t2;
-  const double ft2 = fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2];
-  if (vt2 < stick2 && ft2 <= limit * limit) {  // static friction holds
-    fi[0] = fi[1] = fi[2] = 0.0;
-    sticking = 1;
-    return;
-  }
-  sticking = 0;
-  if (vt2 > 0.0) {  // kinetic: mu N against the sliding
-    const double s = limit / std::sqrt(vt2);
-    fi[0] -= s * t0;
-    fi[1] -= s * t1;
-    fi[2] -= s * t2;
-    return;
-  }
-  const double len = std::sqrt(ft2);  // not moving: mu N against f_t
-  if (len > 0.0) {
-    const double s = limit / len;
-    fi[0] -= s * fi[0];
-    fi[1] -= s * fi[1];
-    fi[2] -= s * fi[2];
-  }
+  contact::oneSurfaceContact(k.normal, k.friction, vi, stick2, fi, pressed, sticking);
 }
-
 }  // namespace detail
 
 template <typename ForceOf>
