@@ -90,44 +90,32 @@ double contactPower(const ParticleSystem& ps, std::size_t begin, std::size_t end
 
 namespace {
 
-// stuckOnPlane's test of count particles, each condition over the whole group at once (the
-// loops vectorise), the cheapest first: the flags, then v, then the contact and x.
+// stuckOnPlane's test of a group of up to kGroup particles, the cheapest first: the flags,
+// v and the contacts compared byte for byte with what a stuck group holds (memcmp), then x.
 struct StuckTest {
+  static constexpr std::size_t kGroup = 32;
   double p[3], n[3];
-  std::uint64_t s[3];            // the bits of s = 0.0 n
-  std::uint32_t contactBits[4];  // of the contact respond() writes: normal, friction
+  std::uint8_t ones[kGroup];
+  double s[3 * kGroup];     // s = 0.0 n for every particle
+  Contact contact[kGroup];  // what respond() writes: the plane's normal and friction
 
-  bool flags(const std::uint8_t* resting, const std::uint8_t* sticking, const std::uint8_t* pressed,
-             std::size_t count) const {
-    bool all = true;
-    for (std::size_t i = 0; i < count; ++i)
-      all &= (resting[i] == 1) & (sticking[i] == 1) & (pressed[i] == 1);
-    return all;
+  bool group(const ParticleSystem& ps, std::size_t g, std::size_t m) const {
+    return std::memcmp(ps.resting.data() + g, ones, m) == 0 &&
+           std::memcmp(ps.sticking.data() + g, ones, m) == 0 &&
+           std::memcmp(ps.pressed.data() + g, ones, m) == 0 &&
+           std::memcmp(ps.v.data() + 3 * g, s, 3 * m * sizeof(double)) == 0 &&
+           std::memcmp(ps.contact.data() + g, contact, m * sizeof(Contact)) == 0 &&
+           positions(ps.x.data() + 3 * g, ps.invMass.data() + g, m);
   }
-  bool velocities(const double* v, std::size_t count) const {
-    bool all = true;
-    for (std::size_t i = 0; i < count; ++i)
-      for (std::size_t k = 0; k < 3; ++k) all &= std::bit_cast<std::uint64_t>(v[3 * i + k]) == s[k];
-    return all;
-  }
-  bool contacts(const Contact* contact, std::size_t count) const {
-    bool all = true;
-    for (std::size_t i = 0; i < count; ++i) {
-      std::uint32_t c[4];
-      std::memcpy(c, &contact[i], sizeof c);
-      for (std::size_t k = 0; k < 4; ++k) all &= c[k] == contactBits[k];
-    }
-    return all;
-  }
-  bool positions(const double* x, const double* w, std::size_t count) const {
+  bool positions(const double* x, const double* w, std::size_t m) const {
     constexpr std::uint64_t kMinusZero = 0x8000000000000000u;
     bool all = true;
-    for (std::size_t i = 0; i < count; ++i) {
+    for (std::size_t j = 0; j < 3 * m; ++j) all &= std::bit_cast<std::uint64_t>(x[j]) != kMinusZero;
+    for (std::size_t i = 0; i < m; ++i) {
       const double* xi = x + 3 * i;
       // The distance as PlaneCollider::distance computes it.
       const double d = (xi[0] - p[0]) * n[0] + (xi[1] - p[1]) * n[1] + (xi[2] - p[2]) * n[2];
       all &= (d >= 0.0) & (d < kSurfaceEpsilon) & (w[i] != 0.0);
-      for (std::size_t k = 0; k < 3; ++k) all &= std::bit_cast<std::uint64_t>(xi[k]) != kMinusZero;
     }
     return all;
   }
@@ -139,26 +127,21 @@ bool stuckOnPlane(const PlaneCollider& plane, const ParticleSystem& ps, double r
                   std::size_t begin, std::size_t end) {
   const float frictionF = static_cast<float>(plane.contactParams().friction);
   if (!(restSpeed > 0.0) || !(frictionF > 0.0f)) return false;
-  StuckTest test{};
+  StuckTest test;
   Contact want{};
   for (std::size_t k = 0; k < 3; ++k) {
     test.n[k] = plane.normal()[k];
     test.p[k] = plane.point()[k];
-    test.s[k] = std::bit_cast<std::uint64_t>(0.0 * test.n[k]);
     want.normal[k] = static_cast<float>(test.n[k]);
   }
   want.friction = frictionF;
-  static_assert(sizeof(Contact) == sizeof test.contactBits);
-  std::memcpy(test.contactBits, &want, sizeof want);
+  std::fill_n(test.ones, StuckTest::kGroup, std::uint8_t{1});
+  std::fill_n(test.contact, StuckTest::kGroup, want);
+  for (std::size_t i = 0; i < StuckTest::kGroup; ++i)
+    for (std::size_t k = 0; k < 3; ++k) test.s[3 * i + k] = 0.0 * test.n[k];
   // In groups, so that a block in motion fails at its first group.
-  constexpr std::size_t kGroup = 16;
-  for (std::size_t g = begin; g < end; g += kGroup) {
-    const std::size_t m = std::min(end, g + kGroup) - g;
-    if (!test.flags(ps.resting.data() + g, ps.sticking.data() + g, ps.pressed.data() + g, m) ||
-        !test.velocities(ps.v.data() + 3 * g, m) || !test.contacts(ps.contact.data() + g, m) ||
-        !test.positions(ps.x.data() + 3 * g, ps.invMass.data() + g, m))
-      return false;
-  }
+  for (std::size_t g = begin; g < end; g += StuckTest::kGroup)
+    if (!test.group(ps, g, std::min(end, g + StuckTest::kGroup) - g)) return false;
   return true;
 }
 
