@@ -5,7 +5,9 @@
 #include "sim/fast/resting_contact.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
 
 namespace partsim::fast {
 namespace {
@@ -15,42 +17,24 @@ using detail::contactForce;
 
 struct PlaneLoop {
   double p[3], n[3];
-  double restitution, friction, restSpeed, stick2;
+  ContactParams params;
+  double restSpeed, stick2;
   float normalF[3], frictionF;
 };
 
 // respond() for one particle on the plane (velocity vi; its sticking flag, resting flag and
-// contact to set), one surface per particle.
+// contact to set), one surface per particle: the reference's kernels, with addRestingContact
+// for one surface inlined.
 [[gnu::always_inline]] inline void respondOnPlane(const PlaneLoop& c, double* vi,
                                                   std::uint8_t sticking, std::uint8_t& resting,
-                                                  Contact& contact) {
-  const double n0 = c.n[0], n1 = c.n[1], n2 = c.n[2], rs = c.restSpeed;
-  const double vn = vi[0] * n0 + vi[1] * n1 + vi[2] * n2;
-  double t0 = vi[0] - vn * n0, t1 = vi[1] - vn * n1, t2 = vi[2] - vn * n2;
-  bool rest;
-  if (vn > -rs) {  // not an impact: rests if vn < restSpeed, v = v_T if heading in
-    rest = vn < rs;
-    if (vn < 0.0) vi[0] = t0, vi[1] = t1, vi[2] = t2;
-  } else {  // an impact: v' = (1 - friction) v_T + (rest ? 0 : k_r |v_N|) n
-    const double outgoing = -c.restitution * vn;
-    rest = outgoing < rs;
-    const double keep = 1.0 - c.friction, bounce = rest ? 0.0 : outgoing;
-    vi[0] = keep * t0 + bounce * n0;
-    vi[1] = keep * t1 + bounce * n1;
-    vi[2] = keep * t2 + bounce * n2;
-    t0 *= keep, t1 *= keep, t2 *= keep;
-  }
-  if (!rest) return;
-  // addRestingContact (one surface per particle).
+                                                  Contact& out) {
+  double vn, vt[3];
+  if (!contact::responseVelocity(vi, c.n, c.params, c.restSpeed, vn, vt)) return;
   resting = 1;
-  contact.normal[0] = c.normalF[0], contact.normal[1] = c.normalF[1];
-  contact.normal[2] = c.normalF[2];
-  contact.friction = c.frictionF;
-  // Stuck at the last evaluation: the tangential drift stops, v = max(0, vn) n.
-  if (sticking && t0 * t0 + t1 * t1 + t2 * t2 < c.stick2) {
-    const double up = std::max(0.0, vn);
-    vi[0] = up * n0, vi[1] = up * n1, vi[2] = up * n2;
-  }
+  out.normal[0] = c.normalF[0], out.normal[1] = c.normalF[1];
+  out.normal[2] = c.normalF[2];
+  out.friction = c.frictionF;
+  contact::stopIfStuck(vi, c.n, vn, vt, sticking, c.stick2);
 }
 
 // collideEach over count particles; with g, also the change of World::energy it makes
@@ -104,6 +88,63 @@ double contactPower(const ParticleSystem& ps, std::size_t begin, std::size_t end
   });
 }
 
+namespace {
+
+// stuckOnPlane's test of a group of up to kGroup particles, the cheapest first: the flags,
+// v and the contacts compared byte for byte with what a stuck group holds (memcmp), then x.
+struct StuckTest {
+  static constexpr std::size_t kGroup = 32;
+  double p[3], n[3];
+  std::uint8_t ones[kGroup];
+  double s[3 * kGroup];     // s = 0.0 n for every particle
+  Contact contact[kGroup];  // what respond() writes: the plane's normal and friction
+
+  bool group(const ParticleSystem& ps, std::size_t g, std::size_t m) const {
+    return std::memcmp(ps.resting.data() + g, ones, m) == 0 &&
+           std::memcmp(ps.sticking.data() + g, ones, m) == 0 &&
+           std::memcmp(ps.pressed.data() + g, ones, m) == 0 &&
+           std::memcmp(ps.v.data() + 3 * g, s, 3 * m * sizeof(double)) == 0 &&
+           std::memcmp(ps.contact.data() + g, contact, m * sizeof(Contact)) == 0 &&
+           positions(ps.x.data() + 3 * g, ps.invMass.data() + g, m);
+  }
+  bool positions(const double* x, const double* w, std::size_t m) const {
+    constexpr std::uint64_t kMinusZero = 0x8000000000000000u;
+    bool all = true;
+    for (std::size_t j = 0; j < 3 * m; ++j) all &= std::bit_cast<std::uint64_t>(x[j]) != kMinusZero;
+    for (std::size_t i = 0; i < m; ++i) {
+      const double* xi = x + 3 * i;
+      // The distance as PlaneCollider::distance computes it.
+      const double d = (xi[0] - p[0]) * n[0] + (xi[1] - p[1]) * n[1] + (xi[2] - p[2]) * n[2];
+      all &= (d >= 0.0) & (d < kSurfaceEpsilon) & (w[i] != 0.0);
+    }
+    return all;
+  }
+};
+
+}  // namespace
+
+bool stuckOnPlane(const PlaneCollider& plane, const ParticleSystem& ps, double restSpeed,
+                  std::size_t begin, std::size_t end) {
+  const float frictionF = static_cast<float>(plane.contactParams().friction);
+  if (!(restSpeed > 0.0) || !(frictionF > 0.0f)) return false;
+  StuckTest test;
+  Contact want{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    test.n[k] = plane.normal()[k];
+    test.p[k] = plane.point()[k];
+    want.normal[k] = static_cast<float>(test.n[k]);
+  }
+  want.friction = frictionF;
+  std::fill_n(test.ones, StuckTest::kGroup, std::uint8_t{1});
+  std::fill_n(test.contact, StuckTest::kGroup, want);
+  for (std::size_t i = 0; i < StuckTest::kGroup; ++i)
+    for (std::size_t k = 0; k < 3; ++k) test.s[3 * i + k] = 0.0 * test.n[k];
+  // In groups, so that a block in motion fails at its first group.
+  for (std::size_t g = begin; g < end; g += StuckTest::kGroup)
+    if (!test.group(ps, g, std::min(end, g + StuckTest::kGroup) - g)) return false;
+  return true;
+}
+
 CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, double restSpeed,
                            std::size_t begin, std::size_t end, const double* gravity,
                            double* change) {
@@ -113,9 +154,8 @@ CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, doubl
     c.n[k] = plane.normal()[static_cast<std::size_t>(k)];
     c.normalF[k] = static_cast<float>(c.n[k]);
   }
-  c.restitution = plane.contactParams().restitution;
-  c.friction = plane.contactParams().friction;
-  c.frictionF = static_cast<float>(c.friction);
+  c.params = plane.contactParams();
+  c.frictionF = static_cast<float>(c.params.friction);
   c.restSpeed = restSpeed;
   c.stick2 = ps.stickSpeed * ps.stickSpeed;
   CollideCounts out;

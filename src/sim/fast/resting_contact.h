@@ -21,6 +21,7 @@
 #include <cstdint>
 
 #include "sim/collider.h"
+#include "sim/contact_kernels.h"
 #include "sim/particle_system.h"
 
 namespace partsim::fast {
@@ -54,51 +55,41 @@ CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, doubl
                            std::size_t begin, std::size_t end, const double* gravity = nullptr,
                            double* change = nullptr);
 
+// Whether every particle of [begin, end) is stuck on the plane (restSpeed > 0): resting on it
+// with its contact (the plane's normal and friction, friction > 0), pressed and sticking at
+// the last evaluation, at the velocity s = 0.0 n (componentwise: the one respond() leaves a
+// stuck particle), 0 <= d < kSurfaceEpsilon above the plane with no coordinate -0.0, and not
+// pinned. Needs ps.moreContacts empty.
+//
+// A block that starts a symplectic-Euler step stuck, under forces of a fused form only
+// (gravity, drag: functions of m and v, not of x or t), after a step that started stuck and
+// ended stuck, ends this step as it started, bit for bit (World::integrateAndCollideBlocks
+// then skips it):
+// 1. The forces see (m_i, v_i = s, the contact, resting) only, all as at that earlier step,
+//    whose evaluation left every particle pressed and sticking: it took contactForce's
+//    static branch, f_i = 0 (exactly +0.0). So does this one, and sets the same flags.
+// 2. a = f w = +0 (w > 0), v' = s + h a = s + 0: s_k, or +0 where s_k = -0 (n_k < 0).
+//    x' = x + h v' = x + (±0) = x, as no coordinate of x is -0.
+// 3. The plane: d as before, 0 <= d < ε: touched, not moved (d < 0 is false). respond():
+//    v_N = v'·n = ±0 > -restSpeed, not an impact; rest (±0 < restSpeed), v_N < 0 is false;
+//    the contact is written with the plane's normal and friction (as they were); sticking
+//    and |v_T|² = 0 < stickSpeed² (= restSpeed², World::prepareContacts): v = max(0, v_N) n
+//    = 0.0 n = s. So x, v, resting, sticking, pressed and the contact are unchanged, and the
+//    plane counts one contact per particle, none moved.
+// 4. The energy balance's terms of the block (BlockForces::power, the plane's energy change)
+//    depend on v' (the same at both steps), m and the flags, and x only through x' - x = 0:
+//    the same as at the earlier step.
+bool stuckOnPlane(const PlaneCollider& plane, const ParticleSystem& ps, double restSpeed,
+                  std::size_t begin, std::size_t end);
+
 namespace detail {
 // The contact force of one resting particle (contact k, velocity vi) on its accumulator fi,
-// and the flags applyContactForces sets (pressed, sticking).
+// and the flags applyContactForces sets (pressed, sticking): the reference's kernel.
 [[gnu::always_inline]] inline void contactForce(const ParticleState::Contact& k, const double* vi,
                                                 double stick2, double* fi, std::uint8_t& pressed,
                                                 std::uint8_t& sticking) {
-  const double n0 = k.normal[0], n1 = k.normal[1], n2 = k.normal[2];
-  const double fn = fi[0] * n0 + fi[1] * n1 + fi[2] * n2;
-  pressed = fn < 0.0;
-  if (fn >= 0.0) {  // pulled off the surface: no contact force
-    sticking = 0;
-    return;
-  }
-  fi[0] -= fn * n0;  // the contact force cancels f_n
-  fi[1] -= fn * n1;
-  fi[2] -= fn * n2;
-  if (!(k.friction > 0.0f)) return;
-  // Coulomb friction (applyFriction), limit = mu N with N = -f_n.
-  const double limit = k.friction * -fn;
-  const double vn = vi[0] * n0 + vi[1] * n1 + vi[2] * n2;
-  const double t0 = vi[0] - vn * n0, t1 = vi[1] - vn * n1, t2 = vi[2] - vn * n2;
-  const double vt2 = t0 * t0 + t1 * t1 + t2 * t2;
-  const double ft2 = fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2];
-  if (vt2 < stick2 && ft2 <= limit * limit) {  // static friction holds
-    fi[0] = fi[1] = fi[2] = 0.0;
-    sticking = 1;
-    return;
-  }
-  sticking = 0;
-  if (vt2 > 0.0) {  // kinetic: mu N against the sliding
-    const double s = limit / std::sqrt(vt2);
-    fi[0] -= s * t0;
-    fi[1] -= s * t1;
-    fi[2] -= s * t2;
-    return;
-  }
-  const double len = std::sqrt(ft2);  // not moving: mu N against f_t
-  if (len > 0.0) {
-    const double s = limit / len;
-    fi[0] -= s * fi[0];
-    fi[1] -= s * fi[1];
-    fi[2] -= s * fi[2];
-  }
+  contact::oneSurfaceContact(k.normal, k.friction, vi, stick2, fi, pressed, sticking);
 }
-
 }  // namespace detail
 
 template <typename ForceOf>
