@@ -4,8 +4,25 @@
 include(GoogleTest)
 file(GLOB PARTSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
-# `cmake --build B --target partsim_unit_tests` builds only the unit tests (CI's sanitizer stage).
+# `cmake --build B --target partsim_unit_tests` builds only the unit tests;
+# `--target partsim_sanitizer_tests` only those CI's sanitizer stage runs: the unit tests less
+# the render tests below.
 add_custom_target(partsim_unit_tests)
+add_custom_target(partsim_sanitizer_tests)
+# Render tests (label "unit_render", which `-L unit` still selects): unit tests whose code under
+# test is render/ drawing through OSMesa/EGL (llvmpipe, which is not instrumented), golden
+# images of it, or the camera. CI's sanitizer stage neither builds nor runs them; render/ itself
+# is instrumented there and runs in every CLI test that renders (cache, compare, faults, ...).
+set(PARTSIM_RENDER_TESTS test_render test_render_passes test_egl test_camera_path test_look
+    test_golden test_draw_model)
+# Release: the test files are compiled at -O0 (the libraries they call keep -O3). They are
+# mostly gtest's expanded macros; at -O0 they compile in about 0.6x the CPU time of -O3 and the
+# tests take as long (docs/notes-app.md "CI time"). Not -O1: there GCC 12's -Warray-bounds
+# gives false positives on a std::string concatenation, depending on inlining and the length of
+# PARTSIM_SOURCE_DIR. The sanitizer stage compiles the unit tests at -Og with every warning.
+# PARTSIM_TEST_PCH (the presets turn it on): tests/test_pch.h precompiled once, for all tests.
+option(PARTSIM_TEST_PCH "Precompile the test files' common headers (tests/test_pch.h)" OFF)
+set(PARTSIM_PCH_FROM "")
 foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -15,6 +32,13 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     PARTSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PARTSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${name} partsim)
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O0>)
+  if(PARTSIM_TEST_PCH AND PARTSIM_PCH_FROM)
+    target_precompile_headers(${name} REUSE_FROM ${PARTSIM_PCH_FROM})
+  elseif(PARTSIM_TEST_PCH)
+    target_precompile_headers(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/test_pch.h)
+    set(PARTSIM_PCH_FROM ${name})
+  endif()
   if(name STREQUAL "test_fuzz_corpus")  # the fuzz target's own function (tests/fuzz/)
     target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_scene.cpp)
     target_include_directories(${name} SYSTEM PRIVATE ${PARTSIM_TOML_INCLUDE})
@@ -30,9 +54,13 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     set(label e2e)
   elseif(name MATCHES "^test_stability")
     set(label stability)
+  elseif(name IN_LIST PARTSIM_RENDER_TESTS)
+    set(label unit_render)
+    add_dependencies(partsim_unit_tests ${name})
   else()
     set(label unit)
     add_dependencies(partsim_unit_tests ${name})
+    add_dependencies(partsim_sanitizer_tests ${name})
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endforeach()
