@@ -15,9 +15,10 @@ add_custom_target(partsim_sanitizer_tests)
 # is instrumented there and runs in every CLI test that renders (cache, compare, faults, ...).
 set(PARTSIM_RENDER_TESTS test_render test_render_passes test_egl test_camera_path test_look
     test_golden test_draw_model)
-# Release: the test files are compiled at -O0 (the libraries they call keep -O3). They are
-# mostly gtest's expanded macros; at -O0 they compile in about 0.6x the CPU time of -O3 (0.46x
-# with the PCH) and the tests take as long (docs/notes-app.md "CI time"). Not -O1: there GCC
+# Release: the test executables' own sources (the test file, and the few src/ files a test
+# compiles in itself) are compiled at -O0; the libraries they call keep -O3. A test file is
+# mostly gtest's expanded macros: at -O0 it compiles in about half the CPU time and the tests
+# run as fast (measured in docs/notes-app.md "CI time"). Not -O1: there GCC
 # 12's -Warray-bounds gives false positives on a std::string concatenation, depending on
 # inlining and the length of PARTSIM_SOURCE_DIR. The sanitizer stage compiles the unit tests it
 # runs at -Og, where the flow-based warnings run too.

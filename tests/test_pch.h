@@ -1,7 +1,7 @@
 // test_pch.h — the headers most test files include, precompiled once and used by every test
-// executable when PARTSIM_TEST_PCH is on (tests/CMakeLists.txt): parsing them was about a third
-// of a test file's compile time (docs/notes-app.md "CI time"). A test file still includes what it
-// uses itself; this list only makes that cheaper.
+// executable when PARTSIM_TEST_PCH is on (tests/CMakeLists.txt), so that they are parsed once
+// (docs/notes-app.md "CI time" has what that saves). A test file still includes what it uses
+// itself; this list only makes that cheaper.
 #pragma once
 
 #include <gtest/gtest.h>
