@@ -16,6 +16,7 @@
 #include "core/parallel.h"
 #include "scene/scene_spec.h"
 #include "scene/world_builder.h"
+#include "sim/fast/block_forces.h"
 #include "sim/world.h"
 
 namespace partsim {
@@ -43,14 +44,20 @@ struct HeapRun {
   World::EnergyBalance balance;
 };
 
-HeapRun run(const std::string& text, bool fastPaths, int threads) {
+// inPass: World::balanceInPass (where the blocks may, the balance's terms come from the loops
+// of the step; false: from passes of their own).
+HeapRun run(const std::string& text, bool fastPaths, int threads, bool inPass = true) {
   fast::setEnabled(fastPaths);
   parallel::setThreads(threads);
   parallel::setGrainOverride(threads > 1 ? 64 : 0);  // cut even this small system's loops
   const SceneSpec spec = parseSceneText(text, "heap.toml");
   auto world = buildWorld(spec);
   world->trackEnergyBalance();
+  world->balanceInPass = inPass;
   for (int k = 1; k < spec.frameCount(); ++k) world->advanceTo(static_cast<double>(k) / spec.fps);
+  EXPECT_EQ(world->balanceGatheredInPass(), fastPaths && inPass &&
+                                                spec.integrator == "symplectic-euler" &&
+                                                fast::fusedForcesOnly(world->particles));
   parallel::setGrainOverride(0);
   parallel::setThreads(1);
   fast::setEnabled(true);
@@ -142,7 +149,7 @@ struct KickedRun {
   long long skippedBefore = 0, skippedAfter = 0;
 };
 
-KickedRun runKicked(bool fastPaths, int threads) {
+KickedRun runKicked(bool fastPaths, int threads, bool inPass = true) {
   std::string text = heapScene("symplectic-euler", 0.5);
   text.replace(text.find("normal = [0.1"), 13, "normal = [-0.0");
   text.replace(text.find("duration = 3.0"), 14, "duration = 4.0");
@@ -152,6 +159,7 @@ KickedRun runKicked(bool fastPaths, int threads) {
   const SceneSpec spec = parseSceneText(text, "heap.toml");
   auto world = buildWorld(spec);
   world->trackEnergyBalance();
+  world->balanceInPass = inPass;
   KickedRun out;
   for (int k = 1; k < spec.frameCount(); ++k) {
     if (k == 31) {  // t = 3 s
@@ -198,6 +206,47 @@ TEST(FastPathsResting, StuckBlocksAreSkippedAndAKickedOrLiftedParticleGivesTheRe
   // The kick woke particle 0: it slid away from where it was stuck. (Particle 200 falls back
   // onto the plane; a fast path that skipped its block would have left it 1 cm up.)
   EXPECT_NE(reference.end.x[0], s.x[0]);
+}
+
+bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+void expectSameBalance(const World::EnergyBalance& a, const World::EnergyBalance& b,
+                       const std::string& what) {
+  EXPECT_TRUE(sameBits(a.forceWork, b.forceWork))
+      << what << ": force work " << a.forceWork << " against " << b.forceWork;
+  EXPECT_TRUE(sameBits(a.collisionWork, b.collisionWork))
+      << what << ": collision work " << a.collisionWork << " against " << b.collisionWork;
+}
+
+TEST(FastPathsResting, TheBalanceGatheredInTheStepsLoopsHasTheBitsOfItsOwnPasses) {
+  // The same sums in the same order, whether the plane's pass and the step's evaluation
+  // gather them or BlockForces::power's passes do: a heap that lands, bounces, slides and
+  // sticks (friction 0.2 on the tilted plane), and one without friction that slides.
+  for (const double friction : {0.2, 0.0}) {
+    const std::string text = heapScene("symplectic-euler", friction);
+    const HeapRun own = run(text, true, 1, /*inPass=*/false);
+    EXPECT_GT(countOf(own.state.resting), own.state.count() / 2);
+    for (int threads = 1; threads <= 3; ++threads) {
+      const HeapRun pass = run(text, true, threads);
+      const std::string what =
+          "friction " + std::to_string(friction) + " on " + std::to_string(threads) + " threads";
+      expectSameState(pass.state, own.state, what);
+      expectSameBalance(pass.balance, own.balance, what);
+    }
+  }
+  // A heap stuck for most of 3 s, its blocks skipped: the balance at the kick. (After the
+  // kick, an edit of v between two steps, the two read the first step's start power on
+  // either side of the edit: the pass takes its contact part from the step's evaluation,
+  // the passes of their own from the end of the step before; the balance does not count
+  // such an edit either way.)
+  const KickedRun own = runKicked(true, 1, /*inPass=*/false);
+  for (int threads = 1; threads <= 3; ++threads) {
+    const KickedRun pass = runKicked(true, threads);
+    const std::string what = "kicked on " + std::to_string(threads) + " threads";
+    expectSameState(pass.end, own.end, what);
+    expectSameBalance(pass.atKick.balance, own.atKick.balance, what + ", at the kick");
+    EXPECT_GT(pass.skippedBefore, 24 * 20) << what;  // stuck blocks skipped in the pass too
+  }
 }
 
 }  // namespace

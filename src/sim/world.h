@@ -72,6 +72,12 @@ class World {
   double dt = 1e-3;         // requested step; the step used divides the frame interval
   double maxSpeed = 1e4;    // blow-up guard: faster than this is a runaway (m/s)
   double restSpeed = 0.05;  // normal speed under which a contact comes to rest (m/s)
+  // Where the blocks may, they gather the energy balance's terms in the loops of the step
+  // (integrateAndCollideBlocks); false: in passes of their own (BlockForces::power), the
+  // same sums, which tests compare bit for bit.
+  bool balanceInPass = true;
+  // Whether the last step gathered the balance's terms in the loops of the step.
+  bool balanceGatheredInPass() const { return startFromPass_; }
 
   // Advances to time `target` in n = ceil((target - t)/dt) equal steps, so every output
   // frame lands exactly on its time (a dt that does not divide the frame interval is
@@ -178,8 +184,12 @@ class World {
   std::string instabilityMessage(std::size_t i, bool finite) const;
   static std::string instabilityHint(const std::string& integratorName,
                                      const std::vector<const Force*>& involved);
-  // Adds the step's work from blockBalance_ to b (integrateAndCollideBlocks, step h).
-  void addBlockBalance(EnergyBalance& b, double h);
+  // Adds the step's work from blockBalance_ to b (integrateAndCollideBlocks, step h; inPass:
+  // the terms were gathered in the plane's pass, each block's start power its own).
+  void addBlockBalance(EnergyBalance& b, double h, bool inPass);
+  // stuck_[k] after block k's step on particles [begin, end) (integrateAndCollideBlocks).
+  void markStuck(std::size_t k, const CollideCounts& counts, bool startStuck,
+                 const PlaneCollider& plane, std::size_t begin, std::size_t end);
   // plane: the collider when it is a plane and particles touch it at one point each (the
   // fast layer's pass, sim/fast/resting_contact.h, which with gravity, the sum of the gravity
   // forces' accelerations, also puts the energy change it made into *change), else null.
@@ -210,6 +220,10 @@ class World {
   // Per block, the energy balance's power at the start and at the end of the step and the
   // energy its collisions changed (scratch of integrateAndCollideBlocks, when tracked).
   std::vector<double> blockBalance_;
+  // Whether the last step gathered the terms in the plane's pass (integrateAndCollideBlocks):
+  // blockBalance_[4 k + 2] then holds block k's drag power after its collisions, which the
+  // next step's start power adds to its evaluation's contact power.
+  bool startFromPass_ = false;
   // Per block, whether its last step ended stuck on the plane (fast::stuckOnPlane) and
   // whether it also started so (integrateAndCollideBlocks skips it while it stays so), and
   // the blocks skipped so far.

@@ -48,7 +48,8 @@ void World::restore(const Snapshot& s) {
   steps_ = s.steps;
   lastStep_ = s.lastStep;
   if (balance_) *balance_ = s.balance;
-  stuck_.clear();  // the blocks' stuck steps speak of the state before
+  stuck_.clear();          // the blocks' stuck steps speak of the state before
+  startFromPass_ = false;  // and their balance terms too: the next step computes its start
 }
 
 int World::advanceToRetrying(double target, int maxHalvings) {

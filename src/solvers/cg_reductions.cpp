@@ -5,11 +5,6 @@
 #include "core/multiversion.h"
 
 namespace partsim::cg {
-namespace {
-double combineLanes(const double* s) {
-  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
-}
-}  // namespace
 
 PARTSIM_MULTIVERSION
 double dot(const double* a, const double* b, std::size_t n) {

@@ -28,6 +28,10 @@ constexpr std::size_t kGrainChunks = 3 * kGrainParticles / kCgChunk;
 
 // aᵀb over n elements, in kLanes partial sums.
 double dot(const double* a, const double* b, std::size_t n);
+// The kLanes partial sums s combined pairwise, as dot combines them.
+inline double combineLanes(const double* s) {
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
+}
 
 // dv += alpha p, r -= alpha q over n elements; returns |r|² summed as dot(r, r) sums it.
 double stepAndNorm(double alpha, const double* p, const double* q, double* dv, double* r,

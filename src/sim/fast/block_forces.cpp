@@ -282,10 +282,16 @@ void BlockForces::forces(std::size_t begin, std::size_t end, double t, double* f
 }
 
 void BlockForces::contacts(std::size_t begin, std::size_t end, double* fBlock) {
-  if (ps_.moreContacts.empty())  // one surface per particle: the branch-free loop
-    contactForces(ps_, begin, end, fBlock, ps_.pressed.data() + begin, ps_.sticking.data() + begin);
-  else
+  if (!ps_.moreContacts.empty()) {
     ps_.applyContactForces(begin, end, fBlock);
+    return;
+  }
+  // One surface per particle: the branch-free loop (with the power, one tile's sum of
+  // contactPower: added as contactPower adds its tiles).
+  double power = 0.0;
+  contactForces(ps_, begin, end, fBlock, ps_.pressed.data() + begin, ps_.sticking.data() + begin,
+                capturing_ && fusable_ ? &power : nullptr);
+  if (capturing_) captured_ += power;
 }
 
 }  // namespace partsim::fast

@@ -57,6 +57,18 @@ class BlockForces {
   CollisionTerms endCollisions(std::size_t begin, std::size_t end, double t, bool kept);
   // The sum of the gravity forces' accelerations into g (3 values).
   void gravity(double* g) const;
+  // Particle i's force, the fused loop's operations for one particle (fusedForcesOnly only).
+  void fusedForce(std::size_t i, double* fi) const;
+  // The power of the fused drag terms at Σ |v|² = speed2: P = Σ_drag -k Σ |v|² (gravity is
+  // conservative); what power() adds for the forces.
+  double dragPower(double speed2) const;
+  // While capturing (fusedForcesOnly and one surface per particle only), the contact forces
+  // of forces() also add their power P = Σ f_contact · v to captured(), as contactPower sums
+  // it (the power() of the state they are evaluated at, less the forces' part).
+  void startCapture() { capturing_ = true, captured_ = 0.0; }
+  void stopCapture() { capturing_ = false; }
+  double captured() const { return captured_; }
+  static constexpr std::size_t kTile = 128;  // particles per pass of the balance's terms
 
   // A force's fused form: f += m g (Weight) or f -= k v (Drag); None: not fusable.
   struct Term {
@@ -67,16 +79,12 @@ class BlockForces {
   };
 
  private:
-  static constexpr std::size_t kTile = 128;  // particles per pass of the balance's terms
   double forcePower(std::size_t begin, std::size_t end, double t);
   double contactPower(std::size_t begin, std::size_t end, double t);
-  void fusedForce(std::size_t i, double* fi) const;  // particle i's force, fusable_ only
   bool restingInMotion(std::size_t begin, std::size_t end) const;  // a resting particle has v != 0
-  double dragPower(double speed2) const;
   // The contact forces of [begin, end) into fBlock (ParticleSystem::applyContactForces, or
   // its branch-free form where particles touch one surface each).
-  void contacts(std::size_t begin, std::size_t end,
-                double* fBlock);  // the fused drag terms' power at Σ |v|² = speed2
+  void contacts(std::size_t begin, std::size_t end, double* fBlock);
   bool fused(std::size_t begin, std::size_t end, bool gather, double* out, double* seconds);
   ParticleSystem& ps_;
   std::vector<PerParticleForce*> forces_;
@@ -84,6 +92,8 @@ class BlockForces {
   bool fusable_ = false;                // one or two forces (not none), each with a fused form
   std::vector<const double*> gravity_;  // g of each gravity force, for endCollisions()
   std::vector<double> x0_, v0_;         // beginCollisions's state of the range
+  bool capturing_ = false;              // startCapture
+  double captured_ = 0.0;
 };
 
 }  // namespace partsim::fast

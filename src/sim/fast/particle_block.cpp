@@ -30,6 +30,7 @@ void ParticleBlock::accelEval(double* a) {
   double* seconds = timed_ ? seconds_.data() : nullptr;
   const double* w = ps_.invMass.data();
   double f[3 * kTile];
+  if (captureNext_) forces_.startCapture();
   for (std::size_t b = begin_; b < end_; b += kTile) {
     const std::size_t e = std::min(end_, b + kTile);
     double* ab = a + 3 * (b - begin_);
@@ -42,6 +43,7 @@ void ParticleBlock::accelEval(double* a) {
       ab[3 * i + 2] = f[3 * i + 2] * wi;
     }
   }
+  if (captureNext_) forces_.stopCapture(), captureNext_ = false;
 }
 
 }  // namespace partsim::fast

@@ -49,6 +49,12 @@ class ParticleBlock final : public OdeSystem {
     return forces_.endCollisions(begin_, end_, t, kept);
   }
   void gravity(double* g) const { forces_.gravity(g); }
+  const BlockForces& forces() const { return forces_; }
+  // The next evaluation's contact power (BlockForces::startCapture): called before an
+  // integrator's step whose first evaluation is at the step's start state (symplectic Euler),
+  // startContactPower() is then the contact part of power() at the start of the step.
+  void captureNextContactPower() { captureNext_ = true; }
+  double startContactPower() const { return forces_.captured(); }
   // Seconds spent in each force (forces()[k]) since the last take; resets them.
   std::vector<double>& forceSeconds() { return seconds_; }
   // accelEval goes through the block in tiles of this many particles, each with its force
@@ -62,6 +68,7 @@ class ParticleBlock final : public OdeSystem {
   std::size_t begin_ = 0, end_ = 0;
   double t_ = 0.0;
   bool timed_ = true;
+  bool captureNext_ = false;     // captureNextContactPower
   std::vector<double> seconds_;  // per force, see forceSeconds
 };
 

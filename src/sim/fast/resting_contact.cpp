@@ -9,6 +9,9 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/multiversion.h"
+#include "solvers/cg_reductions.h"
+
 namespace partsim::fast {
 namespace {
 
@@ -37,15 +40,70 @@ struct PlaneLoop {
   contact::stopIfStuck(vi, c.n, vn, vt, sticking, c.stick2);
 }
 
-// collideEach over count particles; with g, also the change of World::energy it makes
-// (kinetic energy and gravity's potential, g the sum of the gravity forces' accelerations,
-// masses m) added to change.
+// The lanes of a sum Σ |v|² as cg::dot forms them: element j of the block into lane j mod
+// kLanes, in order. Kept in the pass's own locals (no pointer to them escapes), so that they
+// stay in registers.
+using Lanes = double[cg::kLanes];
+
+// The next n velocity components into lanes (every call but the last adds a multiple of
+// kLanes elements).
+[[gnu::always_inline]] inline void addSquares(Lanes& lanes, const double* v, std::size_t n) {
+  std::size_t j = 0;
+  for (; j + cg::kLanes <= n; j += cg::kLanes)
+    for (std::size_t k = 0; k < cg::kLanes; ++k) lanes[k] += v[j + k] * v[j + k];
+  for (std::size_t k = 0; k < cg::kLanes; ++k)  // the rest, as dot's tail (constant indices)
+    if (j + k < n) lanes[k] += v[j + k] * v[j + k];
+}
+
+// A group the pass leaves as it is: its squares into both sums.
+[[gnu::always_inline]] inline void addSquaresBoth(Lanes& a, Lanes& b, const double* v,
+                                                  std::size_t n) {
+  std::size_t j = 0;
+  for (; j + cg::kLanes <= n; j += cg::kLanes)
+    for (std::size_t k = 0; k < cg::kLanes; ++k) {
+      const double sq = v[j + k] * v[j + k];
+      a[k] += sq;
+      b[k] += sq;
+    }
+  for (std::size_t k = 0; k < cg::kLanes; ++k) {
+    if (j + k >= n) continue;
+    const double sq = v[j + k] * v[j + k];
+    a[k] += sq;
+    b[k] += sq;
+  }
+}
+
+// The contact power collidePlaneBalanced gathers (PlaneBalance::contactBefore), particle by
+// particle in index order as contactPowerWith adds it.
+struct PassBalance {
+  const ParticleSystem& ps;
+  const BlockForces& forces;
+  double stick2;
+  double contactBefore = 0.0;
+  double speed2Before = 0.0, speed2After = 0.0;  // the lanes combined, at the end of the pass
+
+  // Particle i rests since the last pass: its contact force's power at its velocity now (none
+  // at v = 0), P = f_contact · v.
+  void addContactPower(std::size_t i) {
+    const double* vi = &ps.v[3 * i];
+    if (vi[0] == 0.0 && vi[1] == 0.0 && vi[2] == 0.0) return;
+    double f[3];
+    forces.fusedForce(i, f);
+    contactBefore += detail::contactPowerOf(ps.contact[i], vi, stick2, f);
+  }
+};
+
+// collideEach over count particles (the first one particle `first`); with g, also the change
+// of World::energy it makes (kinetic energy and gravity's potential, g the sum of the gravity
+// forces' accelerations, masses m) added to change; with bal, the contact power of the
+// particles resting since the last pass, before their response.
 void planeLoop(const PlaneLoop& c, std::size_t count, double* x, double* v, const double* w,
                const std::uint8_t* sticking, std::uint8_t* resting, Contact* contact,
                const double* m, const double* g, double& change, long long& contacts,
-               std::size_t& moved) {
+               std::size_t& moved, std::size_t first = 0, PassBalance* bal = nullptr) {
   const double n0 = c.n[0], n1 = c.n[1], n2 = c.n[2];
   for (std::size_t i = 0; i < count; ++i) {
+    if (bal && resting[i]) bal->addContactPower(first + i);
     resting[i] = 0;
     double* xi = x + 3 * i;
     double* vi = v + 3 * i;
@@ -73,13 +131,29 @@ void planeLoop(const PlaneLoop& c, std::size_t count, double* x, double* v, cons
 }  // namespace
 
 void contactForces(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f,
-                   std::uint8_t* pressed, std::uint8_t* sticking) {
+                   std::uint8_t* pressed, std::uint8_t* sticking, double* power) {
   const std::uint8_t* resting = ps.resting.data() + begin;
   const Contact* contact = ps.contact.data() + begin;
   const double* v = ps.v.data() + 3 * begin;
   const double stick2 = ps.stickSpeed * ps.stickSpeed;
-  for (std::size_t i = 0; i < end - begin; ++i)
-    if (resting[i]) contactForce(contact[i], v + 3 * i, stick2, f + 3 * i, pressed[i], sticking[i]);
+  if (!power) {
+    for (std::size_t i = 0; i < end - begin; ++i)
+      if (resting[i])
+        contactForce(contact[i], v + 3 * i, stick2, f + 3 * i, pressed[i], sticking[i]);
+    return;
+  }
+  double sum = 0.0;  // contactPowerWith's sum: f_contact = f after the kernel - f before
+  for (std::size_t i = 0; i < end - begin; ++i) {
+    if (!resting[i]) continue;
+    const double* vi = v + 3 * i;
+    double* fi = f + 3 * i;
+    const double without[3] = {fi[0], fi[1], fi[2]};
+    contactForce(contact[i], vi, stick2, fi, pressed[i], sticking[i]);
+    if (vi[0] == 0.0 && vi[1] == 0.0 && vi[2] == 0.0) continue;  // at rest: no power
+    sum +=
+        (fi[0] - without[0]) * vi[0] + (fi[1] - without[1]) * vi[1] + (fi[2] - without[2]) * vi[2];
+  }
+  *power = sum;
 }
 
 double contactPower(const ParticleSystem& ps, std::size_t begin, std::size_t end, const double* f) {
@@ -145,9 +219,13 @@ bool stuckOnPlane(const PlaneCollider& plane, const ParticleSystem& ps, double r
   return true;
 }
 
-CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, double restSpeed,
-                           std::size_t begin, std::size_t end, const double* gravity,
-                           double* change) {
+namespace {
+
+// collidePlane, and with bal the balance's terms (collidePlaneBalanced).
+PARTSIM_MULTIVERSION CollideCounts planePass(const PlaneCollider& plane, ParticleSystem& ps,
+                                             double restSpeed, std::size_t begin, std::size_t end,
+                                             const double* gravity, double* change,
+                                             PassBalance* bal) {
   PlaneLoop c{};
   for (int k = 0; k < 3; ++k) {
     c.p[k] = plane.point()[static_cast<std::size_t>(k)];
@@ -164,6 +242,7 @@ CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, doubl
   // are skipped (their resting flags cleared); the others go through the loop whole.
   constexpr std::size_t kGroup = 32;
   double d[kGroup];
+  Lanes before = {}, after = {};  // Σ |v|² before and after the pass, with bal
   for (std::size_t g = begin; g < end; g += kGroup) {
     const std::size_t m = std::min(end, g + kGroup) - g;
     const double* q = ps.x.data() + 3 * g;
@@ -172,16 +251,49 @@ CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, doubl
              (q[3 * i + 2] - c.p[2]) * c.n[2];
     bool near = false;
     for (std::size_t i = 0; i < m; ++i) near |= !(d[i] >= kSurfaceEpsilon);
+    std::uint8_t* resting = ps.resting.data() + g;
+    const double* vg = ps.v.data() + 3 * g;
     if (!near) {
-      std::fill_n(ps.resting.data() + g, m, std::uint8_t{0});
+      if (bal) {  // v stays; the particles that rested leave the plane
+        addSquaresBoth(before, after, vg, 3 * m);
+        std::uint8_t rested = 0;
+        for (std::size_t i = 0; i < m; ++i) rested |= resting[i];
+        for (std::size_t i = 0; rested && i < m; ++i)
+          if (resting[i]) bal->addContactPower(g + i);
+      }
+      std::fill_n(resting, m, std::uint8_t{0});
       continue;
     }
+    if (bal) addSquares(before, vg, 3 * m);
     planeLoop(c, m, ps.x.data() + 3 * g, ps.v.data() + 3 * g, ps.invMass.data() + g,
-              ps.sticking.data() + g, ps.resting.data() + g, ps.contact.data() + g,
-              ps.mass.data() + g, gravity, energy, out.contacts, out.moved);
+              ps.sticking.data() + g, resting, ps.contact.data() + g, ps.mass.data() + g, gravity,
+              energy, out.contacts, out.moved, g, bal);
+    if (bal) addSquares(after, vg, 3 * m);
   }
   if (change) *change = energy;
+  if (bal) bal->speed2Before = cg::combineLanes(before), bal->speed2After = cg::combineLanes(after);
   return out;
+}
+
+}  // namespace
+
+CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, double restSpeed,
+                           std::size_t begin, std::size_t end, const double* gravity,
+                           double* change) {
+  return planePass(plane, ps, restSpeed, begin, end, gravity, change, nullptr);
+}
+
+CollideCounts collidePlaneBalanced(const PlaneCollider& plane, ParticleSystem& ps, double restSpeed,
+                                   std::size_t begin, std::size_t end, const BlockForces& forces,
+                                   PlaneBalance& out) {
+  PassBalance bal{ps, forces, ps.stickSpeed * ps.stickSpeed};
+  double g[3];
+  forces.gravity(g);
+  const CollideCounts counts = planePass(plane, ps, restSpeed, begin, end, g, &out.change, &bal);
+  out.speed2Before = bal.speed2Before;
+  out.speed2After = bal.speed2After;
+  out.contactBefore = bal.contactBefore;
+  return counts;
 }
 
 }  // namespace partsim::fast

@@ -22,6 +22,7 @@
 
 #include "sim/collider.h"
 #include "sim/contact_kernels.h"
+#include "sim/fast/block_forces.h"
 #include "sim/particle_system.h"
 
 namespace partsim::fast {
@@ -29,9 +30,12 @@ namespace partsim::fast {
 // The contact forces of the resting particles of [begin, end) into their accumulators f
 // (f[3 (i - begin) + k] for particle i), as ps.applyContactForces(begin, end, f): pressed and
 // sticking (indexed from begin; ps.pressed.data() + begin, or scratch) get the flags it sets.
-// Needs ps.moreContacts empty.
+// Needs ps.moreContacts empty. With power (null: not wanted), *power gets the power of these
+// contact forces, P = Σ f_contact · v over the resting particles in motion, summed as
+// contactPower sums it (the same bits: the contact force is the accumulator after the
+// kernel minus before it, at the same v).
 void contactForces(const ParticleSystem& ps, std::size_t begin, std::size_t end, double* f,
-                   std::uint8_t* pressed, std::uint8_t* sticking);
+                   std::uint8_t* pressed, std::uint8_t* sticking, double* power = nullptr);
 
 // The power Σ f_contact · v of the contact forces the resting particles of [begin, end) would
 // get on accumulators f (indexed as above), which are left as they are, as are the flags
@@ -54,6 +58,27 @@ double contactPowerWith(const ParticleSystem& ps, std::size_t begin, std::size_t
 CollideCounts collidePlane(const PlaneCollider& plane, ParticleSystem& ps, double restSpeed,
                            std::size_t begin, std::size_t end, const double* gravity = nullptr,
                            double* change = nullptr);
+
+// The energy balance's terms of a block that one plane pass measures as it goes
+// (collidePlaneBalanced), each summed as BlockForces sums it, so with the same bits:
+// - change: how much the pass changed World::energy (as collidePlane's *change);
+// - speed2Before, speed2After: Σ |v|² over the block's 3 (end - begin) velocity components
+//   before and after the pass, in cg::dot's lanes (element j into lane j mod 8, in order);
+//   the drag power is P = -k Σ |v|² (BlockForces::dragPower);
+// - contactBefore: the power P = Σ f_contact · v of the contact forces before the pass, with
+//   the resting flags and contacts of the last pass (contactPowerWith over the block).
+struct PlaneBalance {
+  double change = 0.0, speed2Before = 0.0, speed2After = 0.0, contactBefore = 0.0;
+};
+
+// collidePlane with the energy balance's terms into out; forces gives each resting particle's
+// force (BlockForces::fusedForce: needs fusedForcesOnly(ps)). The terms come from the loops
+// that read the block for the pass (the distances, the response), not from passes of their
+// own. [begin, end) is at most one tile of BlockForces (kTile particles): contactPowerWith's
+// sum over the block is one tile's.
+CollideCounts collidePlaneBalanced(const PlaneCollider& plane, ParticleSystem& ps, double restSpeed,
+                                   std::size_t begin, std::size_t end, const BlockForces& forces,
+                                   PlaneBalance& out);
 
 // Whether every particle of [begin, end) is stuck on the plane (restSpeed > 0): resting on it
 // with its contact (the plane's normal and friction, friction > 0), pressed and sticking at
@@ -90,6 +115,17 @@ namespace detail {
                                                 std::uint8_t& sticking) {
   contact::oneSurfaceContact(k.normal, k.friction, vi, stick2, fi, pressed, sticking);
 }
+// The power P = f_contact · v of one resting particle's contact force at velocity vi, f its
+// accumulator without the contact force: the accumulator after the kernel minus f, dotted
+// with v (ParticleSystem::contactPower's "with minus without"). The flags are scratch.
+[[gnu::always_inline]] inline double contactPowerOf(const ParticleState::Contact& k,
+                                                    const double* vi, double stick2,
+                                                    const double* f) {
+  double g[3] = {f[0], f[1], f[2]};
+  std::uint8_t pressed = 0, sticking = 0;
+  contactForce(k, vi, stick2, g, pressed, sticking);
+  return (g[0] - f[0]) * vi[0] + (g[1] - f[1]) * vi[1] + (g[2] - f[2]) * vi[2];
+}
 }  // namespace detail
 
 template <typename ForceOf>
@@ -101,12 +137,9 @@ double contactPowerWith(const ParticleSystem& ps, std::size_t begin, std::size_t
     if (!ps.resting[i]) continue;
     const double* vi = &ps.v[3 * i];
     if (vi[0] == 0.0 && vi[1] == 0.0 && vi[2] == 0.0) continue;
-    double f[3], g[3];
+    double f[3];
     forceOf(i, f);
-    g[0] = f[0], g[1] = f[1], g[2] = f[2];
-    std::uint8_t pressed = 0, sticking = 0;  // as contactPower puts the flags back
-    detail::contactForce(ps.contact[i], vi, stick2, g, pressed, sticking);
-    power += (g[0] - f[0]) * vi[0] + (g[1] - f[1]) * vi[1] + (g[2] - f[2]) * vi[2];
+    power += detail::contactPowerOf(ps.contact[i], vi, stick2, f);
   }
   return power;
 }

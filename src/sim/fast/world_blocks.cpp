@@ -22,6 +22,11 @@ bool World::steppedInBlocks() const {
          particles.separable();
 }
 
+// A block is at most one tile of the balance's terms and of the evaluation: each sum over a
+// block is one tile's, however it is gathered (fast::collidePlaneBalanced, startCapture).
+static_assert(World::kBlock <= fast::BlockForces::kTile &&
+              fast::ParticleBlock::kTile == fast::BlockForces::kTile);
+
 bool World::balanceInBlocks() const { return !particleContacts && fast::rangeEnergy(particles); }
 
 struct World::BlockWorkers {
@@ -74,8 +79,19 @@ void World::integrateAndCollideBlocks(double h) {
   // then the end of the last step's), at the end before the collisions and after them, and
   // the energy its collisions changed.
   EnergyBalance* balance = balance_.get();
-  const bool startPower = balance && !balance->powerValid;
-  if (balance && blockBalance_.size() != 4 * blocks) blockBalance_.assign(4 * blocks, 0.0);
+  // Under symplectic Euler, fused forces and the plane's pass, the terms come from the loops
+  // the step runs anyway (balanceInPass): the power before the collisions and Σ |v|² after
+  // them from the plane's pass (fast::collidePlaneBalanced), the contact forces' power at the
+  // start of the step from its evaluation (BlockForces::startCapture), added to the drag
+  // power after the last step's collisions (the same state: see addBlockBalance).
+  const bool inPass = balance && balanceInPass && plane &&
+                      integrator->name() == "symplectic-euler" && fast::fusedForcesOnly(ps);
+  if (balance && blockBalance_.size() != 4 * blocks) {
+    blockBalance_.assign(4 * blocks, 0.0);
+    startFromPass_ = false;
+  }
+  const bool fromPass = inPass && startFromPass_;
+  const bool startPower = balance && !fromPass && !balance->powerValid;
   // Blocks stuck on the plane (fast::stuckOnPlane) whose last step started and ended stuck:
   // under symplectic Euler and fused forces the step leaves them as they are, so it is
   // skipped; their balance terms stay those of that last step (the same, see its proof).
@@ -123,12 +139,31 @@ void World::integrateAndCollideBlocks(double h) {
           w->block.setRange(b, e, t0);
           w->block.setTimed(timed);
           double* work = balance ? &blockBalance_[4 * k] : nullptr;
-          if (work) work[0] = startPower ? w->block.power(t0) : 0.0;
+          if (work && !fromPass) work[0] = startPower ? w->block.power(t0) : 0.0;
+          if (fromPass) w->block.captureNextContactPower();
           const long long before = w->integrator->derivEvals();
           w->integrator->step(w->block, h);
           r.evals = w->integrator->derivEvals() - before;
           if (timed) r.timedParticles += e - b;
           const double t1 = w->block.time();
+          if (inPass) {
+            // work[2] holds the drag power after the last step's collisions, P = -k Σ |v|²:
+            // with the contact power at the same state it is power() there, summed as
+            // power() sums it (the forces' part + the contact part).
+            if (fromPass) work[0] = work[2] + w->block.startContactPower();
+            fast::PlaneBalance terms;
+            const double c0 = timed ? Stopwatch::now() : 0.0;
+            const CollideCounts counts =
+                fast::collidePlaneBalanced(*plane, ps, restSpeed, b, e, w->block.forces(), terms);
+            r.counts = r.counts + counts;
+            if (timed) r.collideSeconds += Stopwatch::now() - c0;
+            const fast::BlockForces& forces = w->block.forces();
+            work[1] = forces.dragPower(terms.speed2Before) + terms.contactBefore;
+            work[2] = forces.dragPower(terms.speed2After);
+            work[3] = terms.change;
+            if (skipStuck) markStuck(k, counts, startStuck, *plane, b, e);
+            continue;
+          }
           if (!collider) {
             if (work) work[1] = work[2] = w->block.power(t1), work[3] = 0.0;
             continue;
@@ -154,13 +189,7 @@ void World::integrateAndCollideBlocks(double h) {
             work[2] = work[1];
             work[3] = 0.0;
           }
-          if (skipStuck) {  // stuck at the end needs every particle on the plane
-            const bool endStuck = counts.contacts == static_cast<long long>(e - b) &&
-                                  fast::stuckOnPlane(*plane, ps, restSpeed, b, e);
-            stuck_[k] =
-                endStuck ? static_cast<std::uint8_t>(kEndedStuck | (startStuck ? kStartedStuck : 0))
-                         : std::uint8_t{0};
-          }
+          if (skipStuck) markStuck(k, counts, startStuck, *plane, b, e);
         }
         workers.give(w);
         r.seconds = rw.seconds();
@@ -183,7 +212,8 @@ void World::integrateAndCollideBlocks(double h) {
   integrator->addDerivEvals(blockEvals_);
   if (all.skippedFirst)  // block 0 counts each force's calls (BlockForces::forces)
     for (const auto& force : ps.forces()) force->calls += blockEvals_;
-  if (balance) addBlockBalance(*balance, h);
+  if (balance) addBlockBalance(*balance, h, inPass);
+  startFromPass_ = inPass;
   // The timers: thread seconds of the timed blocks, scaled up to all particles and then to
   // the wall time the step took.
   const double wall = sw.seconds(), scale = all.seconds > 0.0 ? wall / all.seconds : 0.0;
@@ -206,11 +236,22 @@ void World::integrateAndCollideBlocks(double h) {
   integrateSeconds_ += wall - collideSeconds;
 }
 
-void World::addBlockBalance(EnergyBalance& b, double h) {
+void World::markStuck(std::size_t k, const CollideCounts& counts, bool startStuck,
+                      const PlaneCollider& plane, std::size_t begin, std::size_t end) {
+  // Stuck at the end needs every particle on the plane.
+  const bool endStuck = counts.contacts == static_cast<long long>(end - begin) &&
+                        fast::stuckOnPlane(plane, particles, restSpeed, begin, end);
+  stuck_[k] = endStuck ? static_cast<std::uint8_t>(kEndedStuck | (startStuck ? kStartedStuck : 0))
+                       : std::uint8_t{0};
+}
+
+void World::addBlockBalance(EnergyBalance& b, double h, bool inPass) {
   // The blocks' terms summed in block order (the same for every thread count), then the
   // trapezoidal rule of integrateTracked and the collisions' part of postStepTracked. The
   // power after the collisions is the next step's start (the stages after the blocks change
-  // neither x nor v where the blocks track the balance: World::balanceInBlocks).
+  // neither x nor v where the blocks track the balance: World::balanceInBlocks). In the pass
+  // (inPass) each block's start is its own (work[0]) and its after-term only the drag part:
+  // the next step completes it, so no power is valid between the steps.
   double start = 0.0, end = 0.0, after = 0.0, collisions = 0.0;
   for (std::size_t k = 0; k < blockBalance_.size(); k += 4) {
     start += blockBalance_[k];
@@ -221,8 +262,8 @@ void World::addBlockBalance(EnergyBalance& b, double h) {
   const double p0 = b.powerValid ? b.power : start;
   b.forceWork += 0.5 * h * (p0 + end);
   b.collisionWork += collisions;
-  b.power = after;
-  b.powerValid = true;
+  b.power = inPass ? 0.0 : after;
+  b.powerValid = !inPass;
 }
 
 CollideCounts World::collideBlock(std::size_t begin, std::size_t end, const double* prev,
