@@ -249,8 +249,10 @@ PARTSIM_MULTIVERSION CollideCounts planePass(const PlaneCollider& plane, Particl
     for (std::size_t i = 0; i < m; ++i)
       d[i] = (q[3 * i] - c.p[0]) * c.n[0] + (q[3 * i + 1] - c.p[1]) * c.n[1] +
              (q[3 * i + 2] - c.p[2]) * c.n[2];
-    bool near = false;
-    for (std::size_t i = 0; i < m; ++i) near |= !(d[i] >= kSurfaceEpsilon);
+    // Near: some !(d >= ε) (a NaN distance too), counted as an integer so that it vectorises.
+    std::size_t clear = 0;
+    for (std::size_t i = 0; i < m; ++i) clear += d[i] >= kSurfaceEpsilon;
+    const bool near = clear != m;
     std::uint8_t* resting = ps.resting.data() + g;
     const double* vg = ps.v.data() + 3 * g;
     if (!near) {
