@@ -328,6 +328,57 @@ rest = 0.2
   EXPECT_FALSE(leftovers(dir / "out"));
 }
 
+// A blow-up on the simulation thread (app/pipeline.cpp SimulationThread) at a known frame:
+// a particle falls from rest under g = 9.81, so its speed g t first exceeds max_speed = 4 at
+// frame ceil(4 · 30 / 9.81) = 13 (t = 13/30 s), while earlier frames are already rendered and
+// being written. The run exits 3 naming that time, with the same message as the serial loop
+// (PARTSIM_SIM_THREAD=0), and leaves no half-written output: neither the new output folder
+// nor the trace exists afterwards.
+TEST(CliErrors, ABlowUpOnTheSimulationThreadStopsAtItsFrameAndLeavesNoOutput) {
+  const fs::path dir = freshDir("cli_sim_thread_fault");
+  const std::string scene = writeFile(dir / "fall.toml", R"(
+[scene]
+name = "fall"
+duration = 2.0
+fps = 30
+[solver]
+integrator = "symplectic-euler"
+dt = 0.001
+max_speed = 4.0
+[render]
+width = 96
+height = 64
+[[particle]]
+position = [0.0, 50.0, 0.0]
+[[particle]]
+position = [-0.5, 1.0, 0.0]
+pinned = true
+[[particle]]
+position = [0.5, 1.0, 0.0]
+pinned = true
+[[force]]
+type = "gravity"
+g = [0.0, -9.81, 0.0]
+)");
+  std::string messages[2];
+  for (int serial = 0; serial < 2; ++serial) {
+    const fs::path out = dir / (serial ? "serial" : "threaded");
+    const fs::path trace = dir / (serial ? "serial.csv" : "threaded.csv");
+    const CliResult r =
+        run("render " + scene + " -q -o " + out.string() + " --trace " + trace.string(),
+            serial ? "PARTSIM_SIM_THREAD=0" : "");
+    EXPECT_EQ(r.status, 3) << r.out;
+    EXPECT_NE(r.out.find("unstable"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("t = 0.433333"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("particle 0"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(out)) << "a failed render left " << out;
+    EXPECT_FALSE(fs::exists(trace)) << "a failed render left " << trace;
+    EXPECT_FALSE(leftovers(dir));
+    messages[serial] = r.out;
+  }
+  EXPECT_EQ(messages[0], messages[1]);
+}
+
 TEST(CliErrors, CtrlCRemovesPartialOutput) {
   const fs::path dir = freshDir("cli_interrupt");
   const std::string scene =

@@ -238,6 +238,53 @@ TEST(Determinism, OverlappedPipelineAndPackInvertGiveTheSameFrames) {
   }
 }
 
+// The simulation on its own thread (app/pipeline.cpp SimulationThread), one frame ahead of the
+// renderer, changes no byte: every PNG, the MP4 and the trace equal those of the serial loop
+// (PARTSIM_SIM_THREAD=0 PARTSIM_RENDER_OVERLAP=0), on 1 and 3 simulation threads, and with
+// motion blur (its sub-frames are simulated on that thread too). The fountain has a preroll.
+TEST(Determinism, SimulationThreadGivesTheSameFramesVideoAndTraceAsTheSerialLoop) {
+  const fs::path dir = freshDir("golden_sim_thread");
+  std::string blurred = readFile(scenePath("fountain"));
+  const std::size_t at = blurred.find("[render]\n");
+  ASSERT_NE(at, std::string::npos);
+  blurred.insert(at + 9, "motion_blur = 3\n");
+  const std::string blurScene = writeFile(dir / "blurred.toml", blurred);
+  constexpr int kFrames = 10;  // --duration 0.3 at 30 fps
+  auto outputs = [&](const std::string& scene, const std::string& sub, const std::string& env) {
+    const fs::path out = dir / sub;
+    const CliResult r = run("render " + scene + " --size 192x108 --duration 0.3 -q -o " +
+                                out.string() + " --trace " + (dir / (sub + ".csv")).string(),
+                            env);
+    EXPECT_EQ(r.status, 0) << sub << "\n" << r.out;
+    std::vector<std::string> files;
+    for (int k = 0; k < kFrames; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%05d.png", k);
+      files.push_back(readFile(out / name));
+    }
+    EXPECT_FALSE(fs::exists(out / "frame_00010.png")) << sub;
+    files.push_back(readFile(out / "fountain.mp4"));
+    files.push_back(readFile(dir / (sub + ".csv")));
+    return files;
+  };
+  const std::string serialEnv = "PARTSIM_SIM_THREAD=0 PARTSIM_RENDER_OVERLAP=0";
+  for (const std::string& scene : {scenePath("fountain"), blurScene}) {
+    const std::vector<std::string> serial =
+        outputs(scene, "serial", serialEnv + " PARTSIM_THREADS=1");
+    const std::vector<std::string> one = outputs(scene, "one", "PARTSIM_THREADS=1");
+    const std::vector<std::string> three = outputs(scene, "three", "PARTSIM_THREADS=3");
+    ASSERT_EQ(serial.size(), kFrames + 2u);
+    for (std::size_t k = 0; k < serial.size(); ++k) {
+      const std::string what = k < kFrames    ? "frame " + std::to_string(k)
+                               : k == kFrames ? "mp4"
+                                              : "trace";
+      ASSERT_GT(serial[k].size(), 100u) << scene << " " << what;
+      EXPECT_TRUE(one[k] == serial[k]) << scene << " " << what << ": 1 thread vs serial";
+      EXPECT_TRUE(three[k] == serial[k]) << scene << " " << what << ": 3 threads vs serial";
+    }
+  }
+}
+
 // ---- a keyframed camera ----------------------------------------------------------------------
 
 namespace {

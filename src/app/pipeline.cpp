@@ -2,8 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <functional>
 #include <memory>
+#include <mutex>
+#include <thread>
 #include <vector>
 
 #include "app/cache_commands.h"
@@ -26,21 +33,112 @@ namespace {
 
 using Lanes = std::vector<std::unique_ptr<World>>;
 
+// Whether a render simulates on its own thread (SimulationThread);
+// PARTSIM_SIM_THREAD=0 turns it off (the frame loop simulates, for A/B runs and tests).
+bool simulationThreadWanted() {
+  const char* env = std::getenv("PARTSIM_SIM_THREAD");
+  return env == nullptr || std::strcmp(env, "0") != 0;
+}
+
+// What the simulation hands the picture side for one frame: the Frame (when rendering or
+// caching), motion blur's sub-frames, the trace rows (when tracing or caching). Frame is the
+// only thing the renderer sees.
+struct SimulatedFrame {
+  Frame frame;
+  std::vector<Frame> subFrames;
+  TraceRows rows;
+};
+
+// The simulation of frames first..last on a thread of its own, one frame ahead of the frame
+// loop: while the loop draws, reads back and writes frame k, this thread simulates frame k+1
+// (and k+2 once k+1 is handed over). `simulate(k, out)` is called for k = first..last in
+// order, only on this thread, so the World and its thread pool (core/parallel.h) are used by
+// one thread, as in the serial loop: the same steps, the same bits. Handoff: one slot; frame k
+// moves into it once the loop took frame k-1 (the buffers are swapped, not copied). An error
+// (InterruptedError, an instability, anything) ends the thread; take() of that frame rethrows
+// it on the loop's thread, after every earlier frame was taken, so the run stops where the
+// serial loop would have. The destructor stops the thread (after the frame it is simulating)
+// and joins it.
+class SimulationThread {
+ public:
+  using Simulate = std::function<void(int, SimulatedFrame&)>;
+  SimulationThread(int first, int last, Simulate simulate)
+      : simulate_(std::move(simulate)), thread_([this, first, last] { loop(first, last); }) {}
+  ~SimulationThread() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    thread_.join();
+  }
+  SimulationThread(const SimulationThread&) = delete;
+  SimulationThread& operator=(const SimulationThread&) = delete;
+
+  // Waits for the next frame and swaps it into `into`; rethrows the simulation's error.
+  void take(SimulatedFrame& into) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [this] { return full_ || error_; });
+    if (!full_) std::rethrow_exception(error_);
+    std::swap(into, slot_);
+    full_ = false;
+    lock.unlock();
+    changed_.notify_all();
+  }
+
+ private:
+  void loop(int first, int last) {
+    SimulatedFrame work;
+    for (int k = first; k <= last; ++k) {
+      try {
+        simulate_(k, work);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        error_ = std::current_exception();
+        changed_.notify_all();
+        return;
+      }
+      std::unique_lock<std::mutex> lock(mutex_);
+      changed_.wait(lock, [this] { return !full_ || stop_; });
+      if (stop_) return;
+      std::swap(work, slot_);
+      full_ = true;
+      lock.unlock();
+      changed_.notify_all();
+    }
+  }
+
+  Simulate simulate_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  SimulatedFrame slot_;
+  bool full_ = false;  // slot_ holds the next frame
+  bool stop_ = false;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: started once the members above exist
+};
+
 // A simulated run as the frame loop's stages: frames 0..last are simulated, frames from
-// opt.firstFrame on are drawn and traced (--frames A:B), every frame goes to the cache.
+// opt.firstFrame on are drawn and traced (--frames A:B), every frame goes to the cache. A
+// render simulates on a SimulationThread (advance(k) takes frame k from it); otherwise, or
+// with PARTSIM_SIM_THREAD=0, advance(k) simulates it.
 class SimulatedRun final : public FrameStages {
  public:
   SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int last);
-  void advance(int k) override;  // every lane to spec.frameTime(k), the blow-up guard
-  void draw(int k) override;     // the Frame (trails need every frame), frame k in flight
+  ~SimulatedRun() override;
+  SimulatedRun(const SimulatedRun&) = delete;
+  SimulatedRun& operator=(const SimulatedRun&) = delete;
+  void advance(int k) override;  // frame k's state into current_ (simulated or taken)
+  void draw(int k) override;     // frame k to the renderer: frame k in flight
   void write(int k) override;    // trace rows, frame cache
   void finish();                 // drain and publish the outputs
   void printSummary(double wall) const;
 
  private:
+  void simulate(int k, SimulatedFrame& out);  // lanes to frame k's time, its Frame and rows
   void advanceLanes(int k);
   bool blurs(int k) const;
-  void simulateSubFrames(int k);
+  void simulateSubFrames(int k, std::vector<Frame>& subFrames);
   void preroll();  // [scene] preroll: the frames before frame 0, simulated and not output
   void printSimulateLine(std::FILE* out) const;
   void printLane(std::FILE* out, std::size_t lane) const;
@@ -51,13 +149,16 @@ class SimulatedRun final : public FrameStages {
   RunOutputs outputs_;
   Lanes lanes_;
   StageTimes st_;
+  // The simulation's side (on the SimulationThread when there is one): frame_ keeps the
+  // previous frame's Frame (trails need every frame's history), laneFrame_ is scratch.
   Frame frame_, laneFrame_;
-  std::vector<Frame> subFrames_;  // motion blur: frame k's sub-frames, until it is drawn
-  TraceRows rows_;
   double stepUsed_ = 0.0;  // the smallest step taken (fixed steps: all equal)
   std::size_t peak_ = 0;   // the most particles alive at once, over all lanes
   std::vector<double> e0_;
   std::vector<FrameRetry> retries_;  // --substep-on-instability
+  // The frame loop's side: the frame being drawn and written.
+  SimulatedFrame current_;
+  std::unique_ptr<SimulationThread> simThread_;  // null: advance() simulates
   std::string wrote_;
 };
 
@@ -73,7 +174,12 @@ SimulatedRun::SimulatedRun(const SceneSpec& spec, const RunOptions& opt, int las
     peak_ += w->particles.count();
     e0_.push_back(w->energy());
   }
+  if (outputs_.rendering() && simulationThreadWanted())
+    simThread_ = std::make_unique<SimulationThread>(
+        0, last, [this](int k, SimulatedFrame& out) { simulate(k, out); });
 }
+
+SimulatedRun::~SimulatedRun() { simThread_.reset(); }  // before the lanes it steps
 
 // Frame k's time; after a preroll of m frames the steps are those of frame k + m of the same
 // scene without it (spec.frameTime), so the video is that run's frames from m on.
@@ -103,15 +209,15 @@ bool SimulatedRun::blurs(int k) const {
 // with dopri5 the frame is deterministic but not bit-identical to no blur). Each is frame
 // k-1's Frame (trails, constraint lines, colliders) with the particles and cloth at the
 // sub-frame's time. [compare] is refused with motion blur: one world.
-void SimulatedRun::simulateSubFrames(int k) {
+void SimulatedRun::simulateSubFrames(int k, std::vector<Frame>& subFrames) {
   World& w = *lanes_.front();
   const auto start = w.snapshot();
   const int n = spec_.render.motionBlur;
   const int m = spec_.prerollFrames();  // frame k's time is (k + m) / fps
-  subFrames_.resize(static_cast<std::size_t>(n - 1));
+  subFrames.resize(static_cast<std::size_t>(n - 1));
   for (int j = 1; j < n; ++j) {
     w.advanceTo(static_cast<double>((k - 1 + m) * n + j) / (static_cast<double>(n) * spec_.fps));
-    Frame& f = subFrames_[static_cast<std::size_t>(j - 1)];
+    Frame& f = subFrames[static_cast<std::size_t>(j - 1)];
     f = frame_;
     w.fillMoving(f);
     f.index = k;
@@ -133,10 +239,16 @@ void SimulatedRun::preroll() {
   advanceLanes(0);
 }
 
-void SimulatedRun::advance(int k) {
+// Frame k on the simulation's side: the steps and the guard, then (when rendering or caching)
+// its Frame, filled every frame because trails keep their history, and (when tracing or
+// caching) its trace rows.
+void SimulatedRun::simulate(int k, SimulatedFrame& out) {
   Stopwatch sw;
   if (k == 0 && spec_.prerollFrames() > 0) preroll();  // ends at frame 0's time
-  if (blurs(k)) simulateSubFrames(k);
+  if (blurs(k))
+    simulateSubFrames(k, out.subFrames);
+  else
+    out.subFrames.clear();
   if (k > 0) advanceLanes(k);
   std::size_t alive = 0;
   for (auto& w : lanes_) {
@@ -145,32 +257,40 @@ void SimulatedRun::advance(int k) {
   }
   peak_ = std::max(peak_, alive);
   st_.simulate += sw.seconds();
+  if (outputs_.rendering() || outputs_.cache()) {
+    sw.restart();
+    fillLanesFrame(spec_, lanes_, frame_, laneFrame_);
+    frame_.index = k;
+    out.frame = frame_;
+    st_.render += sw.seconds();
+  }
+  const bool traced = outputs_.tracing() && k >= opt_.firstFrame;
+  if (traced || outputs_.cache()) collectTraceRows(lanes_, out.rows);
+}
+
+void SimulatedRun::advance(int k) {
+  if (simThread_)
+    simThread_->take(current_);  // frame k: they come in order
+  else
+    simulate(k, current_);
 }
 
 void SimulatedRun::draw(int k) {
-  if (!outputs_.rendering() && !outputs_.cache()) return;
-  Stopwatch sw;
-  fillLanesFrame(spec_, lanes_, frame_, laneFrame_);  // every frame: trails keep their history
-  frame_.index = k;
-  st_.render += sw.seconds();
-  if (k < opt_.firstFrame) return;  // --frames A:B: before A only simulated
-  if (subFrames_.empty()) {
-    outputs_.submit(frame_, k);
-    return;
-  }
-  outputs_.submitAveraged(subFrames_, frame_, k);
-  subFrames_.clear();
+  if (!outputs_.rendering() || k < opt_.firstFrame)
+    return;  // --frames A:B: before A only simulated
+  if (current_.subFrames.empty())
+    outputs_.submit(current_.frame, k);
+  else
+    outputs_.submitAveraged(current_.subFrames, current_.frame, k);
 }
 
 void SimulatedRun::write(int k) {
-  const bool traced = outputs_.tracing() && k >= opt_.firstFrame;
-  if (!traced && !outputs_.cache()) return;
-  collectTraceRows(lanes_, rows_);
-  if (traced) outputs_.writeTrace(rows_);
-  if (outputs_.cache()) outputs_.cache()->write(frame_, rows_);
+  if (outputs_.tracing() && k >= opt_.firstFrame) outputs_.writeTrace(current_.rows);
+  if (outputs_.cache()) outputs_.cache()->write(current_.frame, current_.rows);
 }
 
 void SimulatedRun::finish() {
+  simThread_.reset();  // it has handed over the last frame: its counters are final
   wrote_ = outputs_.finish(spec_, opt_, frames_, st_);
   if (stepUsed_ == 0.0)  // no fixed step taken (retried frames, or frame 0 only)
     stepUsed_ = (1.0 / spec_.fps) / std::ceil((1.0 / spec_.fps) / spec_.dt - 1e-9);
