@@ -425,6 +425,43 @@ TEST(Render, ChangingParticleCountsMatchFreshRenders) {
   }
 }
 
+// With a still camera each frame copies back only the rectangle the previous frame drew over
+// (its particles' sprites and its shadows). Frames that move particles everywhere the
+// rectangle could be wrong: across the viewport's edges, nearer than the near plane, huge
+// (the quad path), tiny and far (the minimum splat), high above the ground (drop shadows only),
+// then none; each must equal a fresh renderer's picture of it (which draws its background),
+// with and without MSAA.
+TEST(Render, CopyingBackOnlyWhereTheLastFrameDrewMatchesFreshRenders) {
+  const CameraSpec cam = camera({0.0f, 1.5f, 5.0f}, {0.0f, 0.5f, 0.0f});
+  std::vector<Frame> frames(7);
+  for (int i = 0; i < 40; ++i) {  // a ring wider than the view, low: shadows past its edges
+    const float a = float(i) * 0.157f;
+    addParticle(frames[0], {std::cos(a) * 4.0f, 0.05f, std::sin(a) * 4.0f}, kRed, 0.08f);
+  }
+  addParticle(frames[1], {0.0f, 1.5f, 4.95f}, kGreen, 0.2f);  // around the eye
+  addParticle(frames[1], {1.0f, 0.3f, 0.5f}, kBlue, 0.05f);
+  addParticle(frames[2], {0.0f, 0.8f, 2.0f}, kGreen, 1.2f);  // fills the view: quads
+  for (int i = 0; i < 200; ++i)                              // far and tiny: minimum splat
+    addParticle(frames[3], {float(i % 20) - 10.0f, 0.2f * float(i / 20), -40.0f}, kBlue, 0.001f);
+  addParticle(frames[4], {-1.5f, 3.0f, 2.0f}, kRed, 0.05f);  // high: drop shadow only
+  addParticle(frames[4], {2.6f, 0.4f, 0.0f}, kGreen, 0.3f);  // at the right edge
+  // frames[5]: nothing; frames[6]: the ring again after nothing
+  frames[6] = frames[0];
+  for (int msaa : {4, 1}) {
+    RenderSpec spec = smallSpec(160, 120);
+    spec.msaa = msaa;
+    Renderer r(spec, cam);
+    for (int pass = 0; pass < 2; ++pass)  // the second time round every frame is restored
+      for (std::size_t k = 0; k < frames.size(); ++k) {
+        Image img;
+        r.render(frames[k]);
+        r.readback(img);
+        EXPECT_EQ(img.rgba, renderOnce(spec, cam, frames[k]).rgba)
+            << "msaa " << msaa << ", frame " << k << ", pass " << pass;
+      }
+  }
+}
+
 TEST(Render, OddSizeWithAndWithoutMultisampling) {
   for (int msaa : {4, 1}) {
     RenderSpec spec = smallSpec(161, 121);

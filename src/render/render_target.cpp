@@ -53,6 +53,14 @@ bool packInvertWanted() {
 
 }  // namespace
 
+PixelRect unite(const PixelRect& a, const PixelRect& b) {
+  if (a[2] <= 0 || a[3] <= 0) return b;
+  if (b[2] <= 0 || b[3] <= 0) return a;
+  const GLint x0 = std::min(a[0], b[0]), y0 = std::min(a[1], b[1]);
+  const GLint x1 = std::max(a[0] + a[2], b[0] + b[2]), y1 = std::max(a[1] + a[3], b[1] + b[3]);
+  return {x0, y0, x1 - x0, y1 - y0};
+}
+
 RenderTarget::RenderTarget(int width, int height, int samples)
     : width_(width), height_(height), samples_(1) {
   GLint maxSize = 0, maxSamples = 1;
@@ -106,14 +114,18 @@ void RenderTarget::bindForDrawing() const {
   glViewport(0, 0, width_, height_);
 }
 
-// Colour and depth, every sample: with equal sizes, formats and sample counts a blit is a copy
-// (no filtering, no resolve). The scissor test would clip it: off.
-void RenderTarget::copyAll(GLuint from, GLuint to) const {
+// Colour and depth, every sample, inside r: with equal sizes, formats and sample counts a blit
+// is a copy (no filtering, no resolve; on llvmpipe a memcpy of r's rows of every sample, on the
+// calling thread). The scissor test would clip it: off.
+void RenderTarget::copy(GLuint from, GLuint to, const PixelRect& r) const {
+  const GLint x0 = std::clamp(r[0], 0, width_), y0 = std::clamp(r[1], 0, height_);
+  const GLint x1 = std::clamp(r[0] + r[2], x0, width_), y1 = std::clamp(r[1] + r[3], y0, height_);
+  if (x1 == x0 || y1 == y0) return;
   glDisable(GL_SCISSOR_TEST);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, from);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, to);
-  glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_,
-                    GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  glBlitFramebuffer(x0, y0, x1, y1, x0, y0, x1, y1, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT,
+                    GL_NEAREST);
   checkGLError("copying the background (glBlitFramebuffer)");
 }
 
@@ -129,12 +141,12 @@ void RenderTarget::saveBackground() {
                               backgroundDepth_);
     checkComplete("background", width_, height_, samples_);
   }
-  copyAll(drawFbo(), backgroundFbo_);
+  copy(drawFbo(), backgroundFbo_, {0, 0, width_, height_});
   bindForDrawing();
 }
 
-void RenderTarget::restoreBackground() {
-  copyAll(backgroundFbo_, drawFbo());
+void RenderTarget::restoreBackground(const PixelRect& r) {
+  copy(backgroundFbo_, drawFbo(), r);
   bindForDrawing();
 }
 

@@ -4,12 +4,20 @@
 // Usage: RenderTarget t(w, h, 4); t.bindForDrawing(); ...draw...; t.readback(image);
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "core/image.h"
 #include "render/gl_api.h"
 
 namespace partsim {
+
+// A pixel rectangle: x, y, width, height, in GL's window coordinates (origin bottom left).
+// Empty when width or height is <= 0.
+using PixelRect = std::array<GLint, 4>;
+
+// The smallest rectangle that holds both (an empty one adds nothing).
+PixelRect unite(const PixelRect& a, const PixelRect& b);
 
 class RenderTarget {
  public:
@@ -25,10 +33,11 @@ class RenderTarget {
 
   // The background: saveBackground() keeps a copy of the draw target's colour and depth, every
   // sample (a second FBO of the same size and samples, made on first use);
-  // restoreBackground() puts it back into the draw target and leaves that bound for drawing.
-  // Both are same-size, same-format, same-samples blits, which copy the samples exactly.
+  // restoreBackground(r) puts it back into the draw target inside r (where the caller drew
+  // since: elsewhere the target still holds it) and leaves that bound for drawing. Both are
+  // same-size, same-format, same-samples blits, which copy the samples exactly.
   void saveBackground();
-  void restoreBackground();
+  void restoreBackground(const PixelRect& r);
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -38,7 +47,7 @@ class RenderTarget {
 
  private:
   GLuint drawFbo() const { return samples_ > 1 ? msaaFbo_ : resolveFbo_; }
-  void copyAll(GLuint from, GLuint to) const;
+  void copy(GLuint from, GLuint to, const PixelRect& r) const;
 
   int width_;
   int height_;

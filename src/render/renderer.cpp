@@ -8,6 +8,8 @@
 #include "render/renderer.h"
 
 #include <chrono>
+#include <cstdlib>
+#include <cstring>
 #include <optional>
 #include <string>
 #include <utility>
@@ -69,6 +71,13 @@ struct LazyPass {
   }
 };
 
+// PARTSIM_FULL_RESTORE=1: the kept background is copied back whole every frame (A/B runs,
+// the test that the rectangle changes no pixel).
+bool fullRestoreWanted() {
+  const char* env = std::getenv("PARTSIM_FULL_RESTORE");
+  return env != nullptr && std::strcmp(env, "1") == 0;
+}
+
 bool anyTriangles(const Frame& frame) {
   for (const MeshDraw& m : frame.meshes)
     if (!m.indices.empty()) return true;
@@ -125,8 +134,12 @@ struct Renderer::Impl {
   LazyPass<TrailPass> arrows{"arrows"};              // velocity and force arrows, as trail lines
   LazyPass<SurfacePass> translucent{"translucent"};  // translucent box and plane colliders
   PassStats finish;
-  PassStats background;                // copies of the kept background (drawBackground)
-  bool submitted = false;              // a frame was submitted and not waited for yet
+  PassStats background;    // copies of the kept background (drawBackground)
+  bool submitted = false;  // a frame was submitted and not waited for yet
+  // Where the last frame drew over its background (frameFootprint): the part of the target the
+  // next restore copies back. The whole viewport until a frame is drawn and says less.
+  PixelRect drawnOver;
+  const bool fullRestore = fullRestoreWanted();
   std::optional<Camera> lastCamera;    // the previous frame's
   std::optional<Camera> keptCamera;    // the camera of the kept background, if one is kept
   std::vector<float> sphereArrays[3];  // the colliders as positions, colours, radii
@@ -136,6 +149,7 @@ struct Renderer::Impl {
   Impl(const RenderSpec& s, const CameraSpec& c)
       : context(createGLContext(s.gl)), spec(s), camera(makeCamera(c, s.width, s.height)) {
     target = std::make_unique<RenderTarget>(s.width, s.height, s.msaa);
+    drawnOver = {0, 0, s.width, s.height};
     finish.name = "finish";
     finish.created = true;
     background.name = "background";
@@ -168,11 +182,12 @@ struct Renderer::Impl {
   // camera stands still it is the same picture, so from the second frame with an unchanged
   // camera on it is kept (every sample of colour and depth) and copied in instead of drawn:
   // the same bits, at less cost than the ground's multisampled fill on llvmpipe (measurements:
-  // docs/notes-render-io.md#renderercpp-render_targetcpp).
-  void drawBackground() {
+  // docs/notes-render-io.md#renderercpp-render_targetcpp). Only the rectangle the previous
+  // frame drew over (`lastDrawn`) is copied: outside it the target still holds the background.
+  void drawBackground(const PixelRect& lastDrawn) {
     if (keptCamera && sameCamera(*keptCamera, camera)) {
       const auto start = Clock::now();
-      target->restoreBackground();
+      target->restoreBackground(lastDrawn);
       background.seconds += since(start);
       ++background.frames;
       background.created = true;
@@ -197,6 +212,24 @@ struct Renderer::Impl {
       keptCamera = camera;
     }
     lastCamera = camera;
+  }
+
+  // A rectangle holding every pixel this frame's passes draw over the background: the particles'
+  // and the shadows' footprints when they are all it has; otherwise, or with
+  // PARTSIM_FULL_RESTORE=1, the viewport.
+  PixelRect frameFootprint(const Frame& frame, bool shadowsDrawn) const {
+    const PixelRect all{0, 0, camera.width, camera.height};
+    const bool onlyParticles = !anyTriangles(frame) && !anySurfaces(frame, false) &&
+                               !anySurfaces(frame, true) && frame.spheres.empty() &&
+                               !anySegments(frame) && frame.arrows.empty() &&
+                               !(spec.dropLines && groundShown() && frame.particleCount() > 0);
+    if (fullRestore || !onlyParticles) return all;
+    PixelRect r{0, 0, 0, 0};
+    if (shadowsDrawn) r = shadows.pass->footprint(camera, spec);
+    if (frame.particleCount() > 0)
+      r = unite(r, particles.pass->footprint(frame.positions.data(), frame.radii.data(),
+                                             frame.particleCount(), camera, spec));
+    return r;
   }
 
   // The drop lines of the frame's particles; the pass runs only when there is one.
@@ -245,8 +278,10 @@ void Renderer::submit(const Frame& frame) {
   const bool shadows = m.groundShown() && spec.shadows && casters && cam.eye.y > spec.groundHeight;
   // The shadows' own layer first (ShadowPass::prepare), then the target's frame.
   if (shadows) m.shadows.run([&](ShadowPass& p) { p.prepare(frame, cam, spec); });
+  const PixelRect before = m.drawnOver;
+  m.drawnOver = {0, 0, cam.width, cam.height};  // until this frame is drawn: it may not be
   m.target->bindForDrawing();
-  m.drawBackground();
+  m.drawBackground(before);
   if (shadows) m.shadows.runMore([&](ShadowPass& p) { p.draw(cam, spec); });
   if (anyTriangles(frame)) m.meshes.run([&](MeshPass& p) { p.draw(frame, cam, spec); });
   if (anySurfaces(frame, false))
@@ -266,6 +301,7 @@ void Renderer::submit(const Frame& frame) {
   }
   if (anySurfaces(frame, true))
     m.translucent.run([&](SurfacePass& p) { p.draw(frame, cam, spec); }, true);
+  m.drawnOver = m.frameFootprint(frame, shadows);
 
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   glFlush();  // llvmpipe starts rasterising now, on its own threads

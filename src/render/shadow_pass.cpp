@@ -29,6 +29,38 @@ constexpr float kInvisible = 1.0f / 255.0f;
 // any height (its size stops growing at the fade height: kSphereSpread * 1.5 radii).
 constexpr float kDropDarkness = 0.5f;
 
+// The pixel rectangle that holds every square of `squares` (x, z, half side, darkness each, in
+// the plane y = groundHeight), with a margin of 2 px; the whole viewport if a corner is near or
+// behind the eye; empty for none. The drop layer's clear and full-screen pass are confined to
+// the drop discs' one.
+PixelRect squaresRectangle(const std::vector<float>& squares, const Camera& camera,
+                           const RenderSpec& spec) {
+  const PixelRect all{0, 0, camera.width, camera.height};
+  const glm::mat4 viewProjection = camera.projection * camera.view;
+  float lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
+  for (std::size_t d = 0; d < squares.size(); d += 4) {
+    const float x = squares[d], z = squares[d + 1], r = squares[d + 2];
+    for (const float sx : {-r, r})
+      for (const float sz : {-r, r}) {
+        const glm::vec4 c = viewProjection * glm::vec4(x + sx, spec.groundHeight, z + sz, 1.0f);
+        if (!(c.w > camera.nearPlane)) return all;
+        const float px[2] = {(c.x / c.w * 0.5f + 0.5f) * static_cast<float>(camera.width),
+                             (c.y / c.w * 0.5f + 0.5f) * static_cast<float>(camera.height)};
+        for (int k = 0; k < 2; ++k) {
+          lo[k] = std::min(lo[k], px[k]);
+          hi[k] = std::max(hi[k], px[k]);
+        }
+      }
+  }
+  const float size[2] = {static_cast<float>(camera.width), static_cast<float>(camera.height)};
+  GLint a[2], b[2];
+  for (int k = 0; k < 2; ++k) {
+    a[k] = static_cast<GLint>(std::clamp(std::floor(lo[k]) - 2.0f, 0.0f, size[k]));
+    b[k] = static_cast<GLint>(std::clamp(std::ceil(hi[k]) + 2.0f, 0.0f, size[k]));
+  }
+  return {a[0], a[1], b[0] - a[0], b[1] - a[1]};
+}
+
 }  // namespace
 
 ShadowPass::ShadowPass()
@@ -139,6 +171,11 @@ void ShadowPass::prepare(const Frame& frame, const Camera& camera, const RenderS
   if (!drops_.empty()) drawDropLayer(camera, spec);
 }
 
+PixelRect ShadowPass::footprint(const Camera& camera, const RenderSpec& spec) const {
+  const PixelRect contact = squaresRectangle(discs_, camera, spec);
+  return drops_.empty() ? contact : unite(contact, dropRect_);  // dropRect_: this frame's
+}
+
 void ShadowPass::draw(const Camera& camera, const RenderSpec& spec) {
   drawContactDiscs(camera, spec);
   if (layerDrawn_) applyDropLayer();
@@ -179,36 +216,6 @@ void ShadowPass::drawContactDiscs(const Camera& camera, const RenderSpec& spec) 
   checkGLError("the shadow pass");
 }
 
-// The pixel rectangle (x, y, width, height; GL's origin, bottom left) that holds every drop
-// disc's square, with a margin of 2 px; the whole viewport if a corner is near or behind the
-// eye. The drop layer's clear and full-screen pass are confined to it.
-std::array<GLint, 4> ShadowPass::dropRectangle(const Camera& camera, const RenderSpec& spec) const {
-  const std::array<GLint, 4> all{0, 0, camera.width, camera.height};
-  const glm::mat4 viewProjection = camera.projection * camera.view;
-  float lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
-  for (std::size_t d = 0; d < drops_.size(); d += 4) {
-    const float x = drops_[d], z = drops_[d + 1], r = drops_[d + 2];
-    for (const float sx : {-r, r})
-      for (const float sz : {-r, r}) {
-        const glm::vec4 c = viewProjection * glm::vec4(x + sx, spec.groundHeight, z + sz, 1.0f);
-        if (!(c.w > camera.nearPlane)) return all;
-        const float px[2] = {(c.x / c.w * 0.5f + 0.5f) * static_cast<float>(camera.width),
-                             (c.y / c.w * 0.5f + 0.5f) * static_cast<float>(camera.height)};
-        for (int k = 0; k < 2; ++k) {
-          lo[k] = std::min(lo[k], px[k]);
-          hi[k] = std::max(hi[k], px[k]);
-        }
-      }
-  }
-  const float size[2] = {static_cast<float>(camera.width), static_cast<float>(camera.height)};
-  GLint a[2], b[2];
-  for (int k = 0; k < 2; ++k) {
-    a[k] = static_cast<GLint>(std::clamp(std::floor(lo[k]) - 2.0f, 0.0f, size[k]));
-    b[k] = static_cast<GLint>(std::clamp(std::ceil(hi[k]) + 2.0f, 0.0f, size[k]));
-  }
-  return {a[0], a[1], b[0] - a[0], b[1] - a[1]};
-}
-
 // The drop layer: one R8 texture of the viewport's size, single-sampled (every sample of a pixel
 // gets the same darkness: the discs are drawn without multisampling), made on first use.
 void ShadowPass::ensureLayer(int width, int height) {
@@ -237,7 +244,7 @@ void ShadowPass::ensureLayer(int width, int height) {
 // values it would get if the darkness were kept in its own samples, at a quarter of the
 // writes with 4x MSAA.
 void ShadowPass::drawDropLayer(const Camera& camera, const RenderSpec& spec) {
-  dropRect_ = dropRectangle(camera, spec);
+  dropRect_ = squaresRectangle(drops_, camera, spec);
   if (dropRect_[2] <= 0 || dropRect_[3] <= 0) return;  // all off-screen
   ensureLayer(camera.width, camera.height);
   glBindFramebuffer(GL_FRAMEBUFFER, layerFbo_);

@@ -23,6 +23,7 @@
 #include "render/gl_api.h"
 #include "render/gl_buffer.h"
 #include "render/gl_program.h"
+#include "render/render_target.h"
 
 namespace partsim {
 
@@ -45,6 +46,10 @@ class ShadowPass {
   // (measurements: docs/notes-render-io.md#depth-cues-drop-shadows-and-drop-lines-issue-15).
   void prepare(const Frame& frame, const Camera& camera, const RenderSpec& spec);
   void draw(const Camera& camera, const RenderSpec& spec);
+  // After prepare() (and after draw()): a rectangle holding every pixel of the target that draw() will touch (the
+  // contact discs' and the drop discs' squares, 2 px wider; the viewport if one is near or
+  // behind the eye).
+  PixelRect footprint(const Camera& camera, const RenderSpec& spec) const;
 
   // How many contact discs the last draw() drew (objects too high, under the ground or beyond
   // its edge cast none), and how many drop-shadow discs.
@@ -70,7 +75,6 @@ class ShadowPass {
   void drawContactDiscs(const Camera& camera, const RenderSpec& spec);
   void drawDropLayer(const Camera& camera, const RenderSpec& spec);
   void applyDropLayer();
-  std::array<GLint, 4> dropRectangle(const Camera& camera, const RenderSpec& spec) const;
   void ensureLayer(int width, int height);
 
   GLProgram program_;
@@ -83,10 +87,10 @@ class ShadowPass {
   GLuint vao_ = 0;
   GLuint emptyVao_ = 0;  // the full-screen triangle has no attributes
   StreamBuffer instances_;
-  std::vector<float> discs_;         // x, z, disc radius, darkness per contact disc
-  std::vector<float> drops_;         // the same per drop-shadow disc
-  std::array<GLint, 4> dropRect_{};  // the drop discs' pixel rectangle (dropRectangle)
-  bool layerDrawn_ = false;          // prepare() drew the layer, draw() applies it
+  std::vector<float> discs_;  // x, z, disc radius, darkness per contact disc
+  std::vector<float> drops_;  // the same per drop-shadow disc
+  PixelRect dropRect_{};      // the drop discs' pixel rectangle (squaresRectangle of drops_)
+  bool layerDrawn_ = false;   // prepare() drew the layer, draw() applies it
 };
 
 }  // namespace partsim

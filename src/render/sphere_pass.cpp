@@ -140,6 +140,50 @@ void SpherePass::selectLargeSpheres(const float* positions, const float* colors,
   }
 }
 
+PixelRect SpherePass::footprint(const float* positions, const float* radii, std::size_t count,
+                                const Camera& camera, const RenderSpec& spec) const {
+  const PixelRect all{0, 0, camera.width, camera.height};
+  const double size[2] = {static_cast<double>(camera.width), static_cast<double>(camera.height)};
+  const double scale[2] = {camera.projection[0][0], camera.projection[1][1]};
+  const double splat = spec.minSplat ? minSplatPixels(samples_) : 0.0;
+  const double margin = samples_ > 1 ? 1.0 : 0.5;  // sphere.vert.glsl: u_aaWidth + 0.5
+  const glm::mat4& v = camera.view;
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (std::size_t i = 0; i < count; ++i) {
+    const float* x = positions + 3 * i;
+    const double c[2] = {v[0][0] * x[0] + v[1][0] * x[1] + v[2][0] * x[2] + v[3][0],
+                         v[0][1] * x[0] + v[1][1] * x[1] + v[2][1] * x[2] + v[3][1]};
+    const double depth = -(v[0][2] * x[0] + v[1][2] * x[1] + v[2][2] * x[2] + v[3][2]);
+    if (!(std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(depth) &&
+          std::isfinite(radii[i])))
+      return all;
+    const double pixelMetres =
+        std::sqrt(c[0] * c[0] + c[1] * c[1] + depth * depth) * 2.0 / (scale[1] * size[1]);
+    const double r = radii[i] > 0.0f ? std::max<double>(radii[i], splat * pixelMetres) : 0.0;
+    if (!(r > 0.0 && depth + r > camera.nearPlane && depth - r < camera.farPlane)) continue;
+    if (!(depth - r > camera.nearPlane * 1.01)) return all;  // its box may be the viewport
+    double box[2][2];  // [axis][lo, hi], pixels, clipped to the viewport as the shader does
+    for (int k = 0; k < 2; ++k) {
+      double s0, s1;
+      tangentSlopes(c[k], depth, r, s0, s1);
+      box[k][0] = std::max((s0 * scale[k] * 0.5 + 0.5) * size[k] - margin, 0.0);
+      box[k][1] = std::min((s1 * scale[k] * 0.5 + 0.5) * size[k] + margin, size[k]);
+    }
+    const double half = 0.5 * std::max(box[0][1] - box[0][0], box[1][1] - box[1][0]) + 2.0;
+    for (int k = 0; k < 2; ++k) {  // the square sprite of that side about the box's centre
+      const double mid = 0.5 * (box[k][0] + box[k][1]);
+      lo[k] = std::min(lo[k], mid - half);
+      hi[k] = std::max(hi[k], mid + half);
+    }
+  }
+  GLint a[2], b[2];
+  for (int k = 0; k < 2; ++k) {
+    a[k] = static_cast<GLint>(std::clamp(std::floor(lo[k]), 0.0, size[k]));
+    b[k] = static_cast<GLint>(std::clamp(std::ceil(hi[k]), 0.0, size[k]));
+  }
+  return {a[0], a[1], b[0] - a[0], b[1] - a[1]};
+}
+
 void SpherePass::draw(const Frame& frame, const Camera& camera, const RenderSpec& spec) {
   const std::size_t n = frame.particleCount();
   if (frame.positions.size() != 3 * n || frame.colors.size() != 3 * n) {

@@ -17,6 +17,7 @@
 #include "render/camera.h"
 #include "render/gl_api.h"
 #include "render/gl_program.h"
+#include "render/render_target.h"
 
 namespace partsim {
 
@@ -41,6 +42,13 @@ class SpherePass {
   // `count` spheres: xyz, rgb and one radius each. Throws RunError on a GL error.
   void drawSpheres(const float* positions, const float* colors, const float* radii,
                    std::size_t count, const Camera& camera, const RenderSpec& spec);
+
+  // A rectangle that holds every pixel drawSpheres() of these spheres can touch: the vertex
+  // shader's box of each (silhouette, minimum splat, margin, the point sprite's square), in
+  // double, widened by 2 px for the GPU's float; the whole viewport when a sphere reaches
+  // near the near plane or a value is not finite.
+  PixelRect footprint(const float* positions, const float* radii, std::size_t count,
+                      const Camera& camera, const RenderSpec& spec) const;
 
   float maxPointSize() const { return maxPointSize_; }
   // How many spheres the last draw sent to the quad path (for tests and statistics).
