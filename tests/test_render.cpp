@@ -426,7 +426,8 @@ TEST(Render, ChangingParticleCountsMatchFreshRenders) {
 }
 
 // With a still camera each frame copies back only the rectangle the previous frame drew over
-// (its particles' sprites and its shadows). Frames that move particles everywhere the
+// (its particles' sprites and its shadows), and the read-back resolves only what changed since
+// the last resolve (that rectangle and the frame's own). Frames that move particles everywhere the
 // rectangle could be wrong: across the viewport's edges, nearer than the near plane, huge
 // (the quad path), tiny and far (the minimum splat), high above the ground (drop shadows only),
 // then none; each must equal a fresh renderer's picture of it (which draws its background),
@@ -459,6 +460,11 @@ TEST(Render, CopyingBackOnlyWhereTheLastFrameDrewMatchesFreshRenders) {
         EXPECT_EQ(img.rgba, renderOnce(spec, cam, frames[k]).rgba)
             << "msaa " << msaa << ", frame " << k << ", pass " << pass;
       }
+    Image skipped;  // a frame drawn and never read back: the next read resolves its part too
+    r.render(frames[0]);
+    r.render(frames[5]);
+    r.readback(skipped);
+    EXPECT_EQ(skipped.rgba, renderOnce(spec, cam, frames[5]).rgba) << "msaa " << msaa;
   }
 }
 

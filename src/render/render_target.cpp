@@ -117,9 +117,13 @@ void RenderTarget::bindForDrawing() const {
 // Colour and depth, every sample, inside r: with equal sizes, formats and sample counts a blit
 // is a copy (no filtering, no resolve; on llvmpipe a memcpy of r's rows of every sample, on the
 // calling thread). The scissor test would clip it: off.
-void RenderTarget::copy(GLuint from, GLuint to, const PixelRect& r) const {
+std::array<GLint, 4> RenderTarget::clamped(const PixelRect& r) const {
   const GLint x0 = std::clamp(r[0], 0, width_), y0 = std::clamp(r[1], 0, height_);
-  const GLint x1 = std::clamp(r[0] + r[2], x0, width_), y1 = std::clamp(r[1] + r[3], y0, height_);
+  return {x0, y0, std::clamp(r[0] + r[2], x0, width_), std::clamp(r[1] + r[3], y0, height_)};
+}
+
+void RenderTarget::copy(GLuint from, GLuint to, const PixelRect& r) const {
+  const auto [x0, y0, x1, y1] = clamped(r);
   if (x1 == x0 || y1 == y0) return;
   glDisable(GL_SCISSOR_TEST);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, from);
@@ -150,12 +154,16 @@ void RenderTarget::restoreBackground(const PixelRect& r) {
   bindForDrawing();
 }
 
-void RenderTarget::readback(Image& out) {
-  if (samples_ > 1) {
+// The resolve is a full-screen draw of Mesa's resolve shader (the mean of a pixel's samples)
+// confined to `resolve`: each pixel's result depends on its own samples only, so resolving a
+// part gives the bits a whole resolve gives there.
+void RenderTarget::readback(Image& out, const PixelRect& resolve) {
+  const auto [x0, y0, x1, y1] = clamped(resolve);
+  if (samples_ > 1 && x1 > x0 && y1 > y0) {
+    glDisable(GL_SCISSOR_TEST);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, msaaFbo_);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolveFbo_);
-    glBlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_COLOR_BUFFER_BIT,
-                      GL_NEAREST);
+    glBlitFramebuffer(x0, y0, x1, y1, x0, y0, x1, y1, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     checkGLError("resolving MSAA (glBlitFramebuffer)");
   }
   glBindFramebuffer(GL_READ_FRAMEBUFFER, resolveFbo_);

@@ -29,7 +29,10 @@ class RenderTarget {
   RenderTarget& operator=(const RenderTarget&) = delete;
 
   void bindForDrawing() const;  // binds the draw FBO and sets the viewport
-  void readback(Image& out);    // resolves (if multisampled) and reads RGBA, row 0 = top
+  // Resolves (if multisampled) inside `resolve` and reads all of it as RGBA, row 0 = top. The
+  // caller guarantees that outside `resolve` the samples are those of the last resolve.
+  void readback(Image& out, const PixelRect& resolve);
+  void readback(Image& out) { readback(out, {0, 0, width_, height_}); }
 
   // The background: saveBackground() keeps a copy of the draw target's colour and depth, every
   // sample (a second FBO of the same size and samples, made on first use);
@@ -48,6 +51,8 @@ class RenderTarget {
  private:
   GLuint drawFbo() const { return samples_ > 1 ? msaaFbo_ : resolveFbo_; }
   void copy(GLuint from, GLuint to, const PixelRect& r) const;
+  // r clamped to the target: x0, y0, x1, y1.
+  std::array<GLint, 4> clamped(const PixelRect& r) const;
 
   int width_;
   int height_;

@@ -139,6 +139,9 @@ struct Renderer::Impl {
   // Where the last frame drew over its background (frameFootprint): the part of the target the
   // next restore copies back. The whole viewport until a frame is drawn and says less.
   PixelRect drawnOver;
+  // What the next readback resolves: every part of the target that may differ from what the
+  // last resolve saw (the union of the restored frames' old and new rectangles since then).
+  PixelRect toResolve;
   const bool fullRestore = fullRestoreWanted();
   std::optional<Camera> lastCamera;    // the previous frame's
   std::optional<Camera> keptCamera;    // the camera of the kept background, if one is kept
@@ -150,6 +153,7 @@ struct Renderer::Impl {
       : context(createGLContext(s.gl)), spec(s), camera(makeCamera(c, s.width, s.height)) {
     target = std::make_unique<RenderTarget>(s.width, s.height, s.msaa);
     drawnOver = {0, 0, s.width, s.height};
+    toResolve = drawnOver;
     finish.name = "finish";
     finish.created = true;
     background.name = "background";
@@ -184,7 +188,9 @@ struct Renderer::Impl {
   // the same bits, at less cost than the ground's multisampled fill on llvmpipe (measurements:
   // docs/notes-render-io.md#renderercpp-render_targetcpp). Only the rectangle the previous
   // frame drew over (`lastDrawn`) is copied: outside it the target still holds the background.
-  void drawBackground(const PixelRect& lastDrawn) {
+  // Returns whether the background was copied back (then the target differs from the previous
+  // frame only inside `lastDrawn` and this frame's rectangle).
+  bool drawBackground(const PixelRect& lastDrawn) {
     if (keptCamera && sameCamera(*keptCamera, camera)) {
       const auto start = Clock::now();
       target->restoreBackground(lastDrawn);
@@ -193,7 +199,7 @@ struct Renderer::Impl {
       background.created = true;
       glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
       lastCamera = camera;
-      return;
+      return true;
     }
     keptCamera.reset();
     // Alpha stays 1 everywhere: the clear writes it, the passes never do (alpha-to-coverage
@@ -212,6 +218,7 @@ struct Renderer::Impl {
       keptCamera = camera;
     }
     lastCamera = camera;
+    return false;
   }
 
   // A rectangle holding every pixel this frame's passes draw over the background: the particles'
@@ -279,9 +286,10 @@ void Renderer::submit(const Frame& frame) {
   // The shadows' own layer first (ShadowPass::prepare), then the target's frame.
   if (shadows) m.shadows.run([&](ShadowPass& p) { p.prepare(frame, cam, spec); });
   const PixelRect before = m.drawnOver;
-  m.drawnOver = {0, 0, cam.width, cam.height};  // until this frame is drawn: it may not be
+  const PixelRect all{0, 0, cam.width, cam.height}, pending = m.toResolve;
+  m.drawnOver = m.toResolve = all;  // until this frame is drawn: it may not be
   m.target->bindForDrawing();
-  m.drawBackground(before);
+  const bool restored = m.drawBackground(before);
   if (shadows) m.shadows.runMore([&](ShadowPass& p) { p.draw(cam, spec); });
   if (anyTriangles(frame)) m.meshes.run([&](MeshPass& p) { p.draw(frame, cam, spec); });
   if (anySurfaces(frame, false))
@@ -302,6 +310,7 @@ void Renderer::submit(const Frame& frame) {
   if (anySurfaces(frame, true))
     m.translucent.run([&](SurfacePass& p) { p.draw(frame, cam, spec); }, true);
   m.drawnOver = m.frameFootprint(frame, shadows);
+  m.toResolve = restored ? unite(pending, unite(before, m.drawnOver)) : all;
 
   glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   glFlush();  // llvmpipe starts rasterising now, on its own threads
@@ -324,7 +333,8 @@ void Renderer::waitSubmitted() {
 void Renderer::readback(Image& out) {
   waitSubmitted();
   impl_->context->makeCurrent();
-  impl_->target->readback(out);
+  impl_->target->readback(out, impl_->toResolve);
+  impl_->toResolve = {0, 0, 0, 0};
 }
 
 std::vector<PassStats> Renderer::passStats() const {
