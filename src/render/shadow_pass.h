@@ -46,9 +46,9 @@ class ShadowPass {
   // (measurements: docs/notes-render-io.md#depth-cues-drop-shadows-and-drop-lines-issue-15).
   void prepare(const Frame& frame, const Camera& camera, const RenderSpec& spec);
   void draw(const Camera& camera, const RenderSpec& spec);
-  // After prepare() (and after draw()): a rectangle holding every pixel of the target that draw() will touch (the
-  // contact discs' and the drop discs' squares, 2 px wider; the viewport if one is near or
-  // behind the eye).
+  // After prepare() (and after draw()): a rectangle holding every pixel of the target that draw()
+  // will touch (the contact discs' and the drop discs' squares, 2 px wider; the viewport if one is
+  // near or behind the eye).
   PixelRect footprint(const Camera& camera, const RenderSpec& spec) const;
 
   // How many contact discs the last draw() drew (objects too high, under the ground or beyond
