@@ -4,12 +4,20 @@
 // Usage: RenderTarget t(w, h, 4); t.bindForDrawing(); ...draw...; t.readback(image);
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "core/image.h"
 #include "render/gl_api.h"
 
 namespace partsim {
+
+// A pixel rectangle: x, y, width, height, in GL's window coordinates (origin bottom left).
+// Empty when width or height is <= 0.
+using PixelRect = std::array<GLint, 4>;
+
+// The smallest rectangle that holds both (an empty one adds nothing).
+PixelRect unite(const PixelRect& a, const PixelRect& b);
 
 class RenderTarget {
  public:
@@ -21,14 +29,18 @@ class RenderTarget {
   RenderTarget& operator=(const RenderTarget&) = delete;
 
   void bindForDrawing() const;  // binds the draw FBO and sets the viewport
-  void readback(Image& out);    // resolves (if multisampled) and reads RGBA, row 0 = top
+  // Resolves (if multisampled) inside `resolve` and reads all of it as RGBA, row 0 = top. The
+  // caller guarantees that outside `resolve` the samples are those of the last resolve.
+  void readback(Image& out, const PixelRect& resolve);
+  void readback(Image& out) { readback(out, {0, 0, width_, height_}); }
 
   // The background: saveBackground() keeps a copy of the draw target's colour and depth, every
   // sample (a second FBO of the same size and samples, made on first use);
-  // restoreBackground() puts it back into the draw target and leaves that bound for drawing.
-  // Both are same-size, same-format, same-samples blits, which copy the samples exactly.
+  // restoreBackground(r) puts it back into the draw target inside r (where the caller drew
+  // since: elsewhere the target still holds it) and leaves that bound for drawing. Both are
+  // same-size, same-format, same-samples blits, which copy the samples exactly.
   void saveBackground();
-  void restoreBackground();
+  void restoreBackground(const PixelRect& r);
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -38,7 +50,9 @@ class RenderTarget {
 
  private:
   GLuint drawFbo() const { return samples_ > 1 ? msaaFbo_ : resolveFbo_; }
-  void copyAll(GLuint from, GLuint to) const;
+  void copy(GLuint from, GLuint to, const PixelRect& r) const;
+  // r clamped to the target: x0, y0, x1, y1.
+  std::array<GLint, 4> clamped(const PixelRect& r) const;
 
   int width_;
   int height_;
