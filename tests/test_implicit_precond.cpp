@@ -251,6 +251,59 @@ TEST(WarmStart, ConvergesToTheSameStepsAsAColdStart) {
     }
 }
 
+TEST(WarmStart, TheProjectedGuessConvergesToTheSameStepsAsAColdStart) {
+  // Where the preconditioner has coarse levels (a 16 × 16 cloth: 256 particles), the guess is
+  // the A-optimal combination of the last two Δv (implicit_euler.h), filtered: at a tight
+  // tolerance the trajectory is still the cold start's, pinned particles keep v = 0, and the
+  // particles on the ground do not sink into it.
+  for (const double y : {-1.0, 0.05})
+    for (const Pre pre : {Pre::Multilevel, Pre::Hybrid, Pre::VCycle}) {
+      auto a = worldOf(clothScene(1e-13, y, 16));
+      auto b = worldOf(clothScene(1e-13, y, 16));
+      implicitOf(*a).setPreconditioner(pre);
+      implicitOf(*b).setPreconditioner(pre);
+      implicitOf(*a).setWarmStart(false);
+      double worst = 0.0;
+      for (int k = 0; k < 60; ++k) {
+        worst = std::max(worst, stepBoth(*a, *b));
+        for (std::size_t i = 0; i < b->particles.count(); ++i) {
+          if (b->particles.invMass[i] == 0.0) {
+            for (int c = 0; c < 3; ++c)
+              ASSERT_EQ(b->particles.v[3 * i + static_cast<std::size_t>(c)], 0.0);
+          }
+          if (y >= 0) {
+            ASSERT_GT(b->particles.x[3 * i + 1], -1e-9) << "particle " << i;
+          }
+        }
+      }
+      if (y < 0) {  // (lying on the ground, every particle is filtered: v-cycle has no levels)
+        EXPECT_FALSE(implicitOf(*b).levelSizes().empty()) << static_cast<int>(pre);
+      }
+      EXPECT_LT(worst, 1e-9) << "y " << y << " preconditioner " << static_cast<int>(pre);
+      EXPECT_EQ(implicitOf(*b).cgUnconverged(), 0) << y;
+    }
+}
+
+TEST(WarmStart, TheProjectedGuessSavesMoreIterationsThanTheExtrapolation) {
+  // What it is for: at a loose tolerance (1e-2, the benchmark's) on a large cloth (64 × 64,
+  // hybrid), consecutive steps' Δv span most of the next one: CG from the projection needs
+  // less than 69 % of a cold start's iterations, counting the product the projection adds per
+  // step as one (the extrapolation 2 Δv(n-1) - Δv(n-2) alone needs 74 % here).
+  auto cold = worldOf(clothScene(1e-2, -1.0, 64));
+  auto warm = worldOf(clothScene(1e-2, -1.0, 64));
+  implicitOf(*cold).setWarmStart(false);
+  constexpr int kSteps = 60;
+  for (int k = 0; k < kSteps; ++k) {
+    cold->step(1.0 / 60);
+    warm->step(1.0 / 60);
+  }
+  const double c = static_cast<double>(implicitOf(*cold).cgIterations());
+  const double w = static_cast<double>(implicitOf(*warm).cgIterations()) + kSteps;
+  std::printf("    CG iterations in %d steps: cold %.0f, projected warm start %.0f (+1/step)\n",
+              kSteps, c, w);
+  EXPECT_LT(w, 0.69 * c);
+}
+
 namespace {
 
 // A cloth world after `steps` steps, its system linearised for one more (the step matrix of

@@ -21,7 +21,10 @@
 //   aggregation levels added, V-cycled below the particles, or V-cycled from the particles); all
 //   but the first need the cached linearisation, else M⁻¹. All converge to the same Δv.
 // - First guess (section 5.3; [solver] cg_warm_start): the last step's Δv, or from the second
-//   step on 2 Δv(n-1) - Δv(n-2), filtered; dropped for zero where it is worse than zero.
+//   step on 2 Δv(n-1) - Δv(n-2), filtered; where the preconditioner has coarse levels, the Δv of
+//   least A-norm error in the span of the last two (Fischer 1998, implicit_euler.h). Dropped
+//   for zero where its residual is larger than zero's. The tolerance stays relative to |S b|, not
+//   to the guess's residual, so a good guess stops CG sooner without loosening the goal.
 // - Collisions inside the solve (section 6): particles that Δv carries into a collider get
 //   their normal velocity prescribed (ImplicitSystem::constrainCrossings, the z of 5.3) and the
 //   system is solved again from that Δv, for a few rounds.
@@ -78,7 +81,7 @@ void ImplicitEuler::step(OdeSystem& base, double h) {
   const double* v0 = s_.data() + n3_;
   rightHandSide(sys, h, v0);
   preparePreconditioner(sys);
-  const bool finite = solve(sys, h, startsWarm(sys) ? Guess::Warm : Guess::Zero);
+  const bool finite = solve(sys, h, startingGuess(sys, h));
   if (finite) solveCrossings(sys, h, x0, v0);
   sys.clearConstraints();
   if (linearised_) {
@@ -107,7 +110,8 @@ ImplicitSystem& ImplicitEuler::implicitSystemOf(OdeSystem& base) {
 void ImplicitEuler::resize(ImplicitSystem& sys) {
   n3_ = 3 * sys.particleCount();
   s_.resize(2 * n3_);
-  for (auto* a : {&f0_, &bRaw_, &b_, &dv_, &r_, &z_, &p_, &q_, &hp_, &h2p_, &x1_}) a->resize(n3_);
+  for (auto* a : {&f0_, &bRaw_, &b_, &dv_, &r_, &z_, &p_, &q_, &hp_, &h2p_, &x1_, &d1_, &d2_, &q2_})
+    a->resize(n3_);
   mass_ = sys.masses();
   invMass_ = sys.inverseMasses();
 }
@@ -151,18 +155,74 @@ bool ImplicitEuler::preparedBlockJacobi(ImplicitSystem& sys) {
   return blocks;
 }
 
-bool ImplicitEuler::startsWarm(ImplicitSystem& sys) {
+ImplicitEuler::Guess ImplicitEuler::startingGuess(ImplicitSystem& sys, double h) {
   // From the last steps' Δv when the system is the same size (consecutive steps of a cloth
   // change Δv little), else from 0.
   const bool warm = warmStart_ && linearised_ && dvPrev_.size() == n3_;
   if (!warm) {
     std::fill(dv_.begin(), dv_.end(), 0.0);
-    return false;
+    return Guess::Zero;
   }
+  if (useMultilevel_ || useVCycle_) return projectedGuess(sys, h) ? Guess::Projected : Guess::Zero;
+  extrapolatedGuess(sys);
+  return Guess::Warm;
+}
+
+void ImplicitEuler::extrapolatedGuess(ImplicitSystem& sys) {
   dv_ = dvPrev_;
   if (dvPrev2_.size() == n3_) eig::view(dv_) += eig::view(dvPrev_) - eig::view(dvPrev2_);
   sys.filter(dv_.data());  // the constraints may have changed (contacts)
+}
+
+bool ImplicitEuler::projectedGuess(ImplicitSystem& sys, double h) {
+  // D = [d1 d2], the last two Δv filtered by this step's constraints (contacts may have
+  // changed); q_ = A d1, q2_ = A d2 (filtered), the Gram matrix Dᵀ A D and Dᵀ S b.
+  std::fill(dv_.begin(), dv_.end(), 0.0);
+  const int count = dvPrev2_.size() == n3_ ? 2 : 1;
+  d1_ = dvPrev_;
+  sys.filter(d1_.data());
+  applyMatrix(sys, h, d1_.data(), q_.data());
+  double g[3] = {dotChunked(d1_.data(), q_.data()), 0.0, 0.0};  // d1ᵀAd1, d1ᵀAd2, d2ᵀAd2
+  double db[2] = {dotChunked(d1_.data(), b_.data()), 0.0};
+  if (count == 2) {
+    d2_ = dvPrev2_;
+    sys.filter(d2_.data());
+    applyMatrix(sys, h, d2_.data(), q2_.data());
+    g[1] = dotChunked(d1_.data(), q2_.data());
+    g[2] = dotChunked(d2_.data(), q2_.data());
+    db[1] = dotChunked(d2_.data(), b_.data());
+  }
+  double c[2];
+  if (!projection(g, db, count, c)) return false;
+  // Δv0 = c1 d1 + c2 d2 and its residual r = S b - (c1 A d1 + c2 A d2), without another product.
+  const auto d1 = eig::view(d1_), q1 = eig::view(q_);
+  if (c[1] == 0.0) {
+    eig::assignParallel(eig::view(dv_), c[0] * d1, cg::kGrainDoubles);
+    eig::assignParallel(eig::view(r_), eig::view(b_) - c[0] * q1, cg::kGrainDoubles);
+  } else {
+    const auto d2 = eig::view(d2_), q2 = eig::view(q2_);
+    eig::assignParallel(eig::view(dv_), c[0] * d1 + c[1] * d2, cg::kGrainDoubles);
+    eig::assignParallel(eig::view(r_), eig::view(b_) - (c[0] * q1 + c[1] * q2), cg::kGrainDoubles);
+  }
   return true;
+}
+
+bool ImplicitEuler::projection(const double g[3], const double db[2], int count, double c[2]) {
+  // Solves the 2 × 2 system [g0 g1; g1 g2] c = db by Cramer's rule; where d2 adds (almost)
+  // nothing to d1 (the Gram determinant below 1e-8 of g0 g2: nearly parallel) or there is
+  // only d1, the best multiple of d1 alone. A is positive definite, so g0 > 0 unless d1 = 0.
+  c[0] = c[1] = 0.0;
+  if (count == 2) {
+    const double det = g[0] * g[2] - g[1] * g[1];
+    if (det > 1e-8 * g[0] * g[2]) {
+      c[0] = (db[0] * g[2] - db[1] * g[1]) / det;
+      c[1] = (g[0] * db[1] - g[1] * db[0]) / det;
+      return std::isfinite(c[0]) && std::isfinite(c[1]);
+    }
+  }
+  if (!(g[0] > 0.0)) return false;
+  c[0] = db[0] / g[0];
+  return std::isfinite(c[0]);
 }
 
 void ImplicitEuler::solveCrossings(ImplicitSystem& sys, double h, const double* x0,
@@ -230,7 +290,8 @@ double ImplicitEuler::dotChunked(const double* a, const double* b) {
 
 bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
   const double bNorm = std::sqrt(dotChunked(b_.data(), b_.data()));
-  if (guess == Guess::Warm && bNorm == 0.0) {  // then Δv = 0 exactly (A is positive definite)
+  if ((guess == Guess::Warm || guess == Guess::Projected) &&
+      bNorm == 0.0) {  // then Δv = 0 exactly (A is positive definite)
     std::fill(dv_.begin(), dv_.end(), 0.0);
     guess = Guess::Zero;
   }
@@ -258,14 +319,17 @@ bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
 }
 
 bool ImplicitEuler::residualOfGuess(ImplicitSystem& sys, double h, Guess guess, double bNorm) {
-  r_ = b_;  // r = S (b - A Δv0)
-  applyMatrix(sys, h, dv_.data(), q_.data());
-  eig::assignParallel(eig::view(r_), eig::view(r_) - eig::view(q_), cg::kGrainDoubles);
+  if (guess != Guess::Projected) {  // r = S (b - A Δv0); projectedGuess has it
+    r_ = b_;
+    applyMatrix(sys, h, dv_.data(), q_.data());
+    eig::assignParallel(eig::view(r_), eig::view(r_) - eig::view(q_), cg::kGrainDoubles);
+  }
   // A warm start worse than zero (|r0| >= |b|: the motion reversed, or b fell by orders of
   // magnitude as a stiff mode died out) is dropped: else r0 = b - A Δv0 cancels, and its
   // rounding error, ~ε |A Δv0|, can lie above the goal tolerance·|b|, which CG then never
   // reaches.
-  if (guess == Guess::Warm && !(dotChunked(r_.data(), r_.data()) < bNorm * bNorm)) {
+  const bool warm = guess == Guess::Warm || guess == Guess::Projected;
+  if (warm && !(dotChunked(r_.data(), r_.data()) < bNorm * bNorm)) {
     std::fill(dv_.begin(), dv_.end(), 0.0);
     r_ = b_;
     return false;

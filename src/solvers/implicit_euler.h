@@ -54,7 +54,16 @@ class ImplicitEuler final : public Integrator {
   Preconditioner preconditioner() const { return preconditioner_; }
   // Warm start (B&W 1998 section 5.3; [solver] cg_warm_start, default on): CG starts from the
   // last step's Δv, or once there are two, from their extrapolation 2 Δv(n-1) - Δv(n-2),
-  // filtered; dropped for zero in a step where it is the worse guess.
+  // filtered. Where the preconditioner has coarse levels this step (multilevel, hybrid, v-cycle
+  // on a large connected system such as a cloth, whose solves take many iterations), from the
+  // best guess in the span of the last two steps' Δv (filtered) instead: the least A-norm error,
+  // Δv0 = c1 Δv(n-1) + c2 Δv(n-2) with (Dᵀ A D) c = Dᵀ S b, D = [Δv(n-1) Δv(n-2)] (Fischer 1998,
+  // "Projection techniques for iterative solution of Ax = b with successive right-hand sides",
+  // CMAME 163: 193–204); with one step behind, the best multiple of Δv(n-1). It contains the
+  // extrapolation and is never worse than it in A-norm; costs two products A·p (their sum gives
+  // the first residual, so one more than the extrapolation: not worth it where CG needs only a
+  // few iterations). Either guess is dropped for zero in a step where its residual is larger
+  // than |S b|.
   void setWarmStart(bool on) { warmStart_ = on; }
   bool warmStart() const { return warmStart_; }
   // The multilevel preconditioner's coarse level sizes (nodes) at the last step; empty if unused.
@@ -69,7 +78,13 @@ class ImplicitEuler final : public Integrator {
   void rightHandSide(ImplicitSystem& sys, double h, const double* v0);  // bRaw_, b_
   void preparePreconditioner(ImplicitSystem& sys);                      // useBlockJacobi_, ...
   bool preparedBlockJacobi(ImplicitSystem& sys);                        // ... and the levels
-  bool startsWarm(ImplicitSystem& sys);                                 // dv_: the first guess
+  enum class Guess;
+  Guess startingGuess(ImplicitSystem& sys, double h);  // dv_ (and for Projected, r_)
+  void extrapolatedGuess(ImplicitSystem& sys);         // dv_ = 2 Δv(n-1) - Δv(n-2) or Δv(n-1)
+  bool projectedGuess(ImplicitSystem& sys, double h);  // dv_, r_; false: none (dv_ = 0)
+  // The coefficients c of the projected guess from the Gram matrix Dᵀ A D and Dᵀ S b of the
+  // last `count` (1 or 2) steps' Δv; false: no usable direction (then the guess is zero).
+  static bool projection(const double g[3], const double db[2], int count, double c[2]);
   void solveCrossings(ImplicitSystem& sys, double h, const double* x0, const double* v0);
 
   // A·p = M p - h ∂f/∂v p - h² ∂f/∂x p, filtered (ImplicitSystem::filter, B&W's S).
@@ -77,13 +92,14 @@ class ImplicitEuler final : public Integrator {
   // z = the preconditioner applied to r (block Jacobi, plus the coarse levels, when this step
   // has them, else M⁻¹), filtered.
   void precondition(const ImplicitSystem& sys, const double* r, double* z) const;
-  // Preconditioned CG on A Δv = S b from dv_: zero, the last step's Δv (Warm: dropped for
-  // zero when its residual is larger than b's), or a first guess whose constrained components
-  // are final (Constrained); false when b is not finite (then Δv carries the NaN on).
-  enum class Guess { Zero, Warm, Constrained };
+  // Preconditioned CG on A Δv = S b from dv_: zero, the extrapolated warm start (Warm) or the
+  // projected one (Projected: r_ already holds its residual), either dropped for zero when its
+  // residual is larger than b's, or a first guess whose constrained components are final
+  // (Constrained); false when b is not finite (then Δv carries the NaN on).
+  enum class Guess { Zero, Warm, Projected, Constrained };
   bool solve(ImplicitSystem& sys, double h, Guess guess);
-  // r_ = S (b - A dv_) for a first guess; false: a Warm guess was no better than zero, and
-  // dv_ = 0, r_ = b instead.
+  // r_ = S (b - A dv_) for a first guess (Projected: from projectedGuess); false: a Warm or
+  // Projected guess was no better than zero, and dv_ = 0, r_ = b instead.
   bool residualOfGuess(ImplicitSystem& sys, double h, Guess guess, double bNorm);
   // CG iterations from r_ and dv_ until |r| <= goal or the cap; returns how many, and in
   // converged whether it reached the goal.
@@ -109,6 +125,7 @@ class ImplicitEuler final : public Integrator {
   BlockJacobi blockJacobi_;
   MultilevelPreconditioner multilevel_;
   std::vector<double> dvPrev_, dvPrev2_;  // the last two steps' Δv: the next solve's first guess
+  std::vector<double> d1_, d2_, q2_;      // them filtered, and A·d2 (A·d1 in q_)
   std::vector<double> partial_;           // the chunk sums of a reduction (cg::chunkedSum)
 };
 
