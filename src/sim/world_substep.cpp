@@ -1,11 +1,12 @@
 // world_substep.cpp — snapshot/restore of a World's state and the retry of an unstable
 // frame at halved steps (--substep-on-instability). A snapshot is a copy of the state: the
 // particles' ParticleState (sim/particle_state.h), the emitters (their random streams and
-// emitted counts), cloth self-collision's resting marks and the step counter. What it leaves out is
-// the model (forces, colliders, settings: a step does not change them) and what is only measured,
-// never read by the simulation: effect timings and call counts, the integrators' scratch buffers
-// (fixed-step integrators keep no state between steps) and the trail history (recorded after a
-// frame is complete, so never by a retried attempt).
+// emitted counts), cloth self-collision's resting marks, the step counter and what the integrator
+// keeps between steps (Integrator::history: implicit-euler's last Δv, its warm start). What it
+// leaves out is the model (forces, colliders, settings: a step does not change them) and what is
+// only measured, never read by the simulation: effect timings and call counts, the integrators'
+// scratch buffers and the trail history (recorded after a frame is complete, so never by a
+// retried attempt).
 #include <cmath>
 
 #include "core/error.h"
@@ -20,7 +21,8 @@ struct World::Snapshot {
   double dt = 0.0;
   long long steps = 0;
   double lastStep = 0.0;
-  EnergyBalance balance;  // when tracked
+  EnergyBalance balance;                               // when tracked
+  std::vector<std::vector<double>> integratorHistory;  // Integrator::history (warm start)
 };
 
 std::shared_ptr<const World::Snapshot> World::snapshot() const {
@@ -32,6 +34,7 @@ std::shared_ptr<const World::Snapshot> World::snapshot() const {
   s->steps = steps_;
   s->lastStep = lastStep_;
   if (balance_) s->balance = *balance_;
+  s->integratorHistory = integrator->history();
   return s;
 }
 
@@ -48,6 +51,7 @@ void World::restore(const Snapshot& s) {
   steps_ = s.steps;
   lastStep_ = s.lastStep;
   if (balance_) *balance_ = s.balance;
+  integrator->restoreHistory(s.integratorHistory);
   stuck_.clear();  // the blocks' stuck steps speak of the state before
 }
 

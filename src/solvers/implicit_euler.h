@@ -64,6 +64,11 @@ class ImplicitEuler final : public Integrator {
   // the first residual, so one more than the extrapolation: not worth it where CG needs only a
   // few iterations). Either guess is dropped for zero in a step where its residual is larger
   // than |S b|.
+  std::vector<std::vector<double>> history() const override { return {dvPrev_, dvPrev2_}; }
+  void restoreHistory(const std::vector<std::vector<double>>& h) override {
+    dvPrev_ = h.size() > 0 ? h[0] : std::vector<double>{};
+    dvPrev2_ = h.size() > 1 ? h[1] : std::vector<double>{};
+  }
   void setWarmStart(bool on) { warmStart_ = on; }
   bool warmStart() const { return warmStart_; }
   // The multilevel preconditioner's coarse level sizes (nodes) at the last step; empty if unused.

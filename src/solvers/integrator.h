@@ -43,6 +43,11 @@ class Integrator {
   // A line for the run summary about the method's own work (implicit-euler: its CG
   // statistics); empty when there is nothing to say.
   virtual std::string statistics() const { return {}; }
+  // What the method keeps between steps and reads in the next one (implicit-euler: the last
+  // two steps' Δv, its CG's first guess), for a snapshot of the simulation; empty for methods
+  // that keep nothing. restoreHistory puts back what history() returned.
+  virtual std::vector<std::vector<double>> history() const { return {}; }
+  virtual void restoreHistory(const std::vector<std::vector<double>>& /*h*/) {}
 
   // Whether stepping each part of a separable system (one whose parts' derivatives depend on
   // their own state alone) gives exactly the step of the whole: true for the fixed-step
