@@ -150,7 +150,7 @@ void ParticleContacts::findContacts(double h) {
   chunkContacts_.resize(chunks);
   parallel::forRange(chunks, 1, [&](std::size_t cb, std::size_t ce) {
     for (std::size_t c = cb; c < ce; ++c) {
-      std::vector<Contact>& out = chunkContacts_[c];
+      std::vector<Found>& out = chunkContacts_[c];
       out.clear();
       if (isStopRequested(stop_)) continue;  // a long detection (many bodies): Ctrl-C
       for (std::size_t k = c * kChunkBodies; k < std::min(n, (c + 1) * kChunkBodies); ++k) {
@@ -161,7 +161,7 @@ void ParticleContacts::findContacts(double h) {
   });
 }
 
-void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& out) const {
+void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Found>& out) const {
   const Body& self = bodies_[k];
   const Shape& at = shape_[k];
   double lo[3], hi[3];
@@ -206,7 +206,8 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& 
     if (near > 1.0) return;
     const double touch = firstWithin((1.0 + kSlop) * R);
     const double s = touch <= 1.0 ? touch : near;  // the normal: where they touch, or near
-    Contact ct{};
+    Found& f = out.emplace_back();
+    Contact& ct = f.c;
     ct.i = static_cast<std::uint32_t>(ka);
     ct.j = static_cast<std::uint32_t>(kb);
     double p[3], len2 = 0.0;
@@ -217,19 +218,16 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Contact>& 
     const double len = std::sqrt(len2);
     for (int d = 0; d < 3; ++d) ct.n[d] = len > 0.0 ? p[d] / len : (d == 1 ? 1.0 : 0.0);
     ct.gap = dot(ct.n, d0) - R;
-    ct.toi = touch;
-    ct.massN = 1.0 / (MA.invMass + MB.invMass);
-    ct.e = params_.restitution;
-    ct.mu = params_.friction;
+    f.info.toi = touch;
+    f.info.e = params_.restitution;
     const std::uint64_t ia = ids_[A.particle], ib = ids_[B.particle];
-    ct.keyA = std::min(ia, ib);
-    ct.keyB = std::max(ia, ib);
-    out.push_back(ct);
+    f.info.keyA = std::min(ia, ib);
+    f.info.keyB = std::max(ia, ib);
   });
 }
 
 void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
-                                  std::vector<Contact>& out) const {
+                                  std::vector<Found>& out) const {
   const Body& B = bodies_[k];
   const Shape& S = shape_[k];
   const Motion& M = motion_[k];
@@ -255,26 +253,23 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
   SurfacePoint near[Collider::kMaxSurfaces];
   const int count = col.surfacesNear(p, S.radius + margin, near);
   for (int q = 0; q < count; ++q) {
-    Contact ct{};
-    ct.i = kStatic;
+    Found& f = out.emplace_back();
+    Contact& ct = f.c;
+    ct.i = kStatic + static_cast<std::uint32_t>(s);
     ct.j = static_cast<std::uint32_t>(k);
-    ct.collider = static_cast<std::uint32_t>(s);
-    ct.surface = static_cast<std::uint8_t>(near[q].id);
+    f.info.surface = static_cast<std::uint8_t>(near[q].id);
     for (int d = 0; d < 3; ++d) ct.n[d] = near[q].normal[d];
     const double rate = dot(step, ct.n);
     ct.gap = near[q].distance - S.radius - t * rate;
-    ct.plane = dot(ct.n, p) - near[q].distance;
-    ct.toi = ct.gap <= slop                        ? 0.0
-             : rate < 0.0 && ct.gap + rate <= slop ? (slop - ct.gap) / rate
-                                                   : 2.0;
-    ct.massN = 1.0 / M.invMass;
-    ct.e = statics_[s].surface.restitution;
-    ct.mu = statics_[s].surface.friction;
-    ct.keyA = ids_[B.particle];
-    ct.keyB =
+    f.info.plane = dot(ct.n, p) - near[q].distance;
+    f.info.toi = ct.gap <= slop                        ? 0.0
+                 : rate < 0.0 && ct.gap + rate <= slop ? (slop - ct.gap) / rate
+                                                       : 2.0;
+    f.info.e = statics_[s].surface.restitution;
+    f.info.keyA = ids_[B.particle];
+    f.info.keyB =
         ParticleState::kColliderKey - (Collider::kMaxSurfaceIds * static_cast<std::uint64_t>(s) +
                                        static_cast<std::uint64_t>(near[q].id));
-    out.push_back(ct);
   }
 }
 
@@ -294,14 +289,15 @@ void ParticleContacts::warmStart(const ParticleSystem& ps) {
   }
   parallel::forRange(chunkContacts_.size(), 1, [&](std::size_t b, std::size_t e) {
     for (std::size_t chunk = b; chunk < e; ++chunk)
-      for (Contact& ct : chunkContacts_[chunk]) {
+      for (Found& f : chunkContacts_[chunk]) {
+        Contact& ct = f.c;
         ct.lambdaN = 0.0;
         ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
         const Body& J = bodies_[ct.j];
         const std::uint32_t pa =
-            ct.i == kStatic || ids_[J.particle] == ct.keyA ? J.particle : bodies_[ct.i].particle;
+            isStatic(ct.i) || ids_[J.particle] == f.info.keyA ? J.particle : bodies_[ct.i].particle;
         for (std::uint32_t r = runStart_[pa]; r < runEnd_[pa]; ++r) {
-          if (stored[r].b != ct.keyB) continue;
+          if (stored[r].b != f.info.keyB) continue;
           // The old impulse on the new normal: its normal part, and its friction projected
           // onto the new tangent plane and kept in the friction cone.
           ct.lambdaN = stored[r].normal;
@@ -311,7 +307,7 @@ void ParticleContacts::warmStart(const ParticleSystem& ps) {
             ct.lambdaT[d] = stored[r].tangent[d] - tn * ct.n[d];
             t2 += ct.lambdaT[d] * ct.lambdaT[d];
           }
-          const double limit = ct.mu * ct.lambdaN;
+          const double limit = friction(ct) * ct.lambdaN;
           if (t2 > limit * limit) {
             const double scale = limit / std::sqrt(t2);
             for (double& l : ct.lambdaT) l *= scale;
@@ -336,20 +332,22 @@ void ParticleContacts::colour() {
   colours_.resize(m);
   std::size_t c = 0;
   for (const auto& chunk : chunkContacts_)
-    for (const Contact& ct : chunk) {
-      const std::uint64_t used = (ct.i == kStatic ? 0 : colourMask_[ct.i]) | colourMask_[ct.j];
+    for (const Found& f : chunk) {
+      const Contact& ct = f.c;
+      const bool pair = !isStatic(ct.i);
+      const std::uint64_t used = (pair ? colourMask_[ct.i] : 0) | colourMask_[ct.j];
       const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
       if (k < kColours) {
         const std::uint64_t bit = std::uint64_t{1} << k;
-        if (ct.i != kStatic) colourMask_[ct.i] |= bit;
+        if (pair) colourMask_[ct.i] |= bit;
         colourMask_[ct.j] |= bit;
       }
       colours_[c++] = static_cast<std::uint8_t>(k);
       inContact_[ct.j] = 1;
-      if (ct.i != kStatic)
+      if (pair)
         inContact_[ct.i] = 1;
       else
-        ++staticCounts_[ct.collider];
+        ++staticCounts_[ct.i - kStatic];
     }
   const std::size_t tileChunks = chooseTiles();
   const std::size_t tiles = (chunkContacts_.size() + tileChunks - 1) / tileChunks;
@@ -364,10 +362,14 @@ void ParticleContacts::colour() {
   tileStart_.resize(tiles + 1);
   for (std::size_t t = 0; t <= tiles; ++t) tileStart_[t] = start[t * kKeys];
   contacts_.resize(m);
+  info_.resize(m);
   c = 0;
   for (std::size_t chunk = 0; chunk < chunkContacts_.size(); ++chunk)
-    for (const Contact& ct : chunkContacts_[chunk])
-      contacts_[start[(chunk / tileChunks) * kKeys + colours_[c++]]++] = ct;
+    for (const Found& f : chunkContacts_[chunk]) {
+      const std::size_t q = start[(chunk / tileChunks) * kKeys + colours_[c++]]++;
+      contacts_[q] = f.c;
+      info_[q] = f.info;
+    }
 }
 
 // The fewest detection chunks per tile (kTileChunks, doubled as needed) for which tiles t and
@@ -379,10 +381,12 @@ std::size_t ParticleContacts::chooseTiles() {
   chunkLo_.assign(chunks, ~std::uint32_t{0});
   chunkHi_.assign(chunks, 0);
   for (std::size_t chunk = 0; chunk < chunks; ++chunk)
-    for (const Contact& ct : chunkContacts_[chunk]) {
-      const std::uint32_t lo = ct.i == kStatic ? ct.j : std::min(ct.i, ct.j);
+    for (const Found& f : chunkContacts_[chunk]) {
+      const Contact& ct = f.c;
+      const bool pair = !isStatic(ct.i);
+      const std::uint32_t lo = pair ? std::min(ct.i, ct.j) : ct.j;
       chunkLo_[chunk] = std::min(chunkLo_[chunk], lo);
-      chunkHi_[chunk] = std::max(chunkHi_[chunk], std::max(ct.i == kStatic ? 0 : ct.i, ct.j));
+      chunkHi_[chunk] = std::max(chunkHi_[chunk], std::max(pair ? ct.i : 0, ct.j));
     }
   std::size_t size = kTileChunks;
   for (; size < chunks; size *= 2) {
@@ -410,8 +414,7 @@ long long ParticleContacts::eachColour(Fn&& fn) {
         (tiles + 1 - parity) / 2, 1, [&](std::size_t tb, std::size_t te) {
           long long count = 0;
           for (std::size_t t = 2 * tb + parity; t < 2 * te + parity; t += 2)
-            for (std::size_t q = tileStart_[t]; q < tileStart_[t + 1]; ++q)
-              count += fn(contacts_[q]);
+            for (std::size_t q = tileStart_[t]; q < tileStart_[t + 1]; ++q) count += fn(q);
           return count;
         });
   return changed;
@@ -420,9 +423,18 @@ long long ParticleContacts::eachColour(Fn&& fn) {
 void ParticleContacts::applyImpulse(const Contact& c, const double* p) {
   Motion& J = motion_[c.j];
   for (int d = 0; d < 3; ++d) J.v[d] += J.invMass * p[d];
-  if (c.i == kStatic) return;
+  if (isStatic(c.i)) return;
   Motion& I = motion_[c.i];
   for (int d = 0; d < 3; ++d) I.v[d] -= I.invMass * p[d];
+}
+
+double ParticleContacts::massN(const Contact& c) const {
+  const double wj = motion_[c.j].invMass;
+  return 1.0 / (isStatic(c.i) ? wj : motion_[c.i].invMass + wj);
+}
+
+double ParticleContacts::friction(const Contact& c) const {
+  return isStatic(c.i) ? statics_[c.i - kStatic].surface.friction : params_.friction;
 }
 
 // The relative velocity v_j − v_i of a contact (the surface does not move).
@@ -435,20 +447,23 @@ void relativeVelocity(const M* I, const M& J, double* u) {
 
 // --- 2. collision pass: restitution -------------------------------------------------------
 
-bool ParticleContacts::collide(Contact& c, double h, double restSpeed) {
-  const Motion* MI = c.i == kStatic ? nullptr : &motion_[c.i];
+bool ParticleContacts::collide(std::size_t q, double h, double restSpeed) {
+  const Contact& c = contacts_[q];
+  const ContactInfo& info = info_[q];
+  const Motion* MI = isStatic(c.i) ? nullptr : &motion_[c.i];
   double u[3];
   relativeVelocity(MI, motion_[c.j], u);
   const double un = dot(u, c.n);
   // Not touching in the step, separating, or too slow to bounce.
-  if (c.toi > 1.0 || un >= 0.0 || -c.e * un < restSpeed) return false;
+  if (info.toi > 1.0 || un >= 0.0 || -info.e * un < restSpeed) return false;
   // Normal impulse P_n = −(1 + e) u_n m (m = 1/(w_i + w_j)); friction: the impulse that
   // stops the tangential sliding, within the Coulomb cone |P_t| <= μ P_n.
-  const double pn = -(1.0 + c.e) * un * c.massN;
+  const double m = massN(c);
+  const double pn = -(1.0 + info.e) * un * m;
   double ut[3];
   for (int d = 0; d < 3; ++d) ut[d] = u[d] - un * c.n[d];
   const double utLen = std::sqrt(dot(ut, ut));
-  const double stick = utLen * c.massN, pt = std::min(stick, c.mu * pn);
+  const double stick = utLen * m, pt = std::min(stick, friction(c) * pn);
   double p[3];
   for (int d = 0; d < 3; ++d) p[d] = pn * c.n[d] - (utLen > 0.0 ? pt / utLen : 0.0) * ut[d];
   applyImpulse(c, p);
@@ -457,7 +472,7 @@ bool ParticleContacts::collide(Contact& c, double h, double restSpeed) {
   // arrived (a row of touching balls passes an impulse on at the moment it was struck).
   Body& J = bodies_[c.j];
   Body* I = MI ? &bodies_[c.i] : nullptr;
-  const double t = std::max({c.toi, J.tau, I ? I->tau : 0.0});
+  const double t = std::max({info.toi, J.tau, I ? I->tau : 0.0});
   for (int d = 0; d < 3; ++d) J.shift[d] -= t * h * motion_[c.j].invMass * p[d];
   J.tau = t;
   if (I) {
@@ -469,13 +484,13 @@ bool ParticleContacts::collide(Contact& c, double h, double restSpeed) {
 
 void ParticleContacts::collisionPass(double h, double restSpeed) {
   for (int sweep = 0; sweep < params_.iterations; ++sweep)
-    if (eachColour([&](Contact& c) { return collide(c, h, restSpeed); }) == 0) return;
+    if (eachColour([&](std::size_t q) { return collide(q, h, restSpeed); }) == 0) return;
 }
 
 // --- 3. contact pass: e = 0, warm-started sequential impulses ------------------------------
 
 void ParticleContacts::solveContact(Contact& c, double h) {
-  const Motion* I = c.i == kStatic ? nullptr : &motion_[c.i];
+  const Motion* I = isStatic(c.i) ? nullptr : &motion_[c.i];
   double u[3];
   relativeVelocity(I, motion_[c.j], u);
   // Normal: u_n >= −max(gap, 0)/h (it may close its gap in the step, no more), λ_n >= 0.
@@ -484,22 +499,23 @@ void ParticleContacts::solveContact(Contact& c, double h) {
   // No impulse yet and not closing faster than allowed: it stays at none (λ_n = 0 leaves no
   // friction either), as the full update below would find.
   if (c.lambdaN == 0.0 && un >= target) return;
-  const double lambda = std::max(0.0, c.lambdaN + c.massN * (target - un));
+  const double m = massN(c);
+  const double lambda = std::max(0.0, c.lambdaN + m * (target - un));
   const double dn = lambda - c.lambdaN;
   c.lambdaN = lambda;
   double p[3];
   for (int d = 0; d < 3; ++d) {
     p[d] = dn * c.n[d];
-    u[d] += dn / c.massN * c.n[d];  // the relative velocity after it
+    u[d] += dn / m * c.n[d];  // the relative velocity after it
   }
   // Friction: stop the sliding, the accumulated impulse within |λ_t| <= μ λ_n.
   const double un2 = dot(u, c.n);
   double lt[3], lt2 = 0.0;
   for (int d = 0; d < 3; ++d) {
-    lt[d] = c.lambdaT[d] - c.massN * (u[d] - un2 * c.n[d]);
+    lt[d] = c.lambdaT[d] - m * (u[d] - un2 * c.n[d]);
     lt2 += lt[d] * lt[d];
   }
-  const double limit = c.mu * c.lambdaN;
+  const double limit = friction(c) * c.lambdaN;
   if (lt2 > limit * limit) {
     const double scale = limit / std::sqrt(lt2);
     for (double& l : lt) l *= scale;
@@ -513,8 +529,9 @@ void ParticleContacts::solveContact(Contact& c, double h) {
 
 void ParticleContacts::contactPass(double h) {
   // The gaps after the impacts' position corrections; then last step's impulses (warm start).
-  eachColour([&](Contact& c) {
-    const double* si = c.i == kStatic ? nullptr : bodies_[c.i].shift;
+  eachColour([&](std::size_t q) {
+    Contact& c = contacts_[q];
+    const double* si = isStatic(c.i) ? nullptr : bodies_[c.i].shift;
     const double* sj = bodies_[c.j].shift;
     for (int d = 0; d < 3; ++d) c.gap += c.n[d] * (sj[d] - (si ? si[d] : 0.0));
     double p[3];
@@ -523,11 +540,11 @@ void ParticleContacts::contactPass(double h) {
     return false;
   });
   for (int it = 0; it < params_.iterations; ++it)
-    eachColour([&](Contact& c) {
-      solveContact(c, h);
+    eachColour([&](std::size_t q) {
+      solveContact(contacts_[q], h);
       return false;
     });
-  eachLevel([&](Contact& c) { return shock(c, h); });
+  eachLevel([&](std::size_t q) { return shock(q, h); });
 }
 
 // Shock propagation (GBF §5.2): level by level up from the colliders, each contact still
@@ -535,15 +552,17 @@ void ParticleContacts::contactPass(double h) {
 // upper particle alone (the lower one as if of infinite mass). A stack the iterations left
 // not quite converged is then at rest at once. The accumulated impulses (the next step's warm
 // start) are left as the iterations found them.
-bool ParticleContacts::shock(Contact& c, double h) {
-  if (c.i != kStatic && c.frozen == 0) return false;  // a pair of one level: done already
+bool ParticleContacts::shock(std::size_t q, double h) {
+  const Contact& c = contacts_[q];
+  const std::uint8_t frozen = info_[q].frozen;
+  if (!isStatic(c.i) && frozen == 0) return false;  // a pair of one level: done already
   Motion& J = motion_[c.j];
-  Motion* I = c.i == kStatic ? nullptr : &motion_[c.i];
+  Motion* I = isStatic(c.i) ? nullptr : &motion_[c.i];
   double u[3];
   relativeVelocity(I, J, u);
   const double deficit = -std::max(c.gap, 0.0) / h - dot(u, c.n);
   if (!(deficit > 0.0)) return false;
-  const bool jMoves = !I || c.frozen == 1;
+  const bool jMoves = !I || frozen == 1;
   Motion& upper = jMoves ? J : *I;
   for (int d = 0; d < 3; ++d) upper.v[d] += (jMoves ? deficit : -deficit) * c.n[d];
   return true;
@@ -562,7 +581,7 @@ void ParticleContacts::scheduleLevels() {
   const std::size_t nb = bodies_.size(), m = contacts_.size();
   adjStart_.assign(nb + 1, 0);
   for (const Contact& c : contacts_)
-    if (c.i != kStatic) {
+    if (!isStatic(c.i)) {
       ++adjStart_[c.i + 1];
       ++adjStart_[c.j + 1];
     }
@@ -570,14 +589,14 @@ void ParticleContacts::scheduleLevels() {
   adj_.resize(adjStart_[nb]);
   queue_.assign(adjStart_.begin(), adjStart_.end() - 1);  // as the fill positions first
   for (const Contact& c : contacts_)
-    if (c.i != kStatic) {
+    if (!isStatic(c.i)) {
       adj_[queue_[c.i]++] = c.j;
       adj_[queue_[c.j]++] = c.i;
     }
   level_.assign(nb, kNone);
   queue_.clear();
   for (const Contact& c : contacts_)
-    if (c.i == kStatic && level_[c.j] == kNone) {
+    if (isStatic(c.i) && level_[c.j] == kNone) {
       level_[c.j] = 0;
       queue_.push_back(c.j);
     }
@@ -595,9 +614,10 @@ void ParticleContacts::scheduleLevels() {
   std::vector<std::size_t>& groupStart = groupStart_;
   groupStart.assign(static_cast<std::size_t>(levels) + 2, 0);
   for (std::size_t k = 0; k < m; ++k) {
-    Contact& c = contacts_[k];
-    const std::uint32_t lj = level_[c.j], li = c.i == kStatic ? lj : level_[c.i];
-    c.frozen = c.i != kStatic && li != lj ? (li < lj ? 1 : 2) : 0;
+    const Contact& c = contacts_[k];
+    const bool pair = !isStatic(c.i);
+    const std::uint32_t lj = level_[c.j], li = pair ? level_[c.i] : lj;
+    info_[k].frozen = pair && li != lj ? (li < lj ? 1 : 2) : 0;
     projGroup_[k] = lj == kNone ? levels : std::max(li, lj);
     ++groupStart[projGroup_[k] + 1];
   }
@@ -619,7 +639,7 @@ void ParticleContacts::scheduleLevels() {
     std::size_t counts[kColours + 1] = {};
     for (std::size_t q = b; q < e; ++q) {
       const Contact& c = contacts_[byGroup[q]];
-      const bool pair = c.i != kStatic;
+      const bool pair = !isStatic(c.i);
       const std::uint64_t used = (pair ? colourMask_[c.i] : 0) | colourMask_[c.j];
       const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
       if (k < kColours) {
@@ -639,15 +659,16 @@ void ParticleContacts::scheduleLevels() {
       const Contact& c = contacts_[byGroup[q]];
       projOrder_[next[colours_[q]]++] = byGroup[q];
       colourMask_[c.j] = 0;
-      if (c.i != kStatic) colourMask_[c.i] = 0;
+      if (!isStatic(c.i)) colourMask_[c.i] = 0;
     }
   }
 }
 
-bool ParticleContacts::project(Contact& c) {
+bool ParticleContacts::project(std::size_t q) {
+  const Contact& c = contacts_[q];
   Shape& J = shape_[c.j];
-  if (c.i == kStatic) {  // off the surface's tangent plane n·x = plane
-    const double C = dot(c.n, J.x) - c.plane - J.radius;
+  if (isStatic(c.i)) {  // off the surface's tangent plane n·x = plane
+    const double C = dot(c.n, J.x) - info_[q].plane - J.radius;
     if (C >= -kOverlap * 2.0 * J.radius) return false;
     for (int d = 0; d < 3; ++d) J.x[d] -= C * c.n[d];
     return true;
@@ -666,7 +687,7 @@ bool ParticleContacts::project(Contact& c) {
     for (int a = 0; a < 3; ++a) unit[a] = d[a] / len;
     dir = unit;
   }
-  const double move = -C * c.massN;
+  const double move = -C * massN(c);
   for (int a = 0; a < 3; ++a) {
     J.x[a] += move * motion_[c.j].invMass * dir[a];
     I.x[a] -= move * motion_[c.i].invMass * dir[a];
@@ -682,8 +703,7 @@ long long ParticleContacts::eachLevel(Fn&& fn) {
         r.end - r.begin, r.parallel ? kGrainContacts : r.end - r.begin + 1,
         [&](std::size_t b, std::size_t e) {
           long long count = 0;
-          for (std::size_t q = r.begin + b; q < r.begin + e; ++q)
-            count += fn(contacts_[projOrder_[q]]);
+          for (std::size_t q = r.begin + b; q < r.begin + e; ++q) count += fn(projOrder_[q]);
           return count;
         });
   return changed;
@@ -691,7 +711,7 @@ long long ParticleContacts::eachLevel(Fn&& fn) {
 
 void ParticleContacts::projectAll() {
   for (int it = 0; it < params_.iterations; ++it)
-    if (eachColour([&](Contact& c) { return project(c); }) == 0) return;
+    if (eachColour([&](std::size_t q) { return project(q); }) == 0) return;
 }
 
 void ParticleContacts::positionPass(double h) {
@@ -723,20 +743,22 @@ void ParticleContacts::scatter(ParticleSystem& ps) const {
 void ParticleContacts::storeImpulses(ParticleSystem& ps) {
   const std::size_t n = ps.count();
   storeCount_.assign(n + 1, 0);
-  const auto lowParticle = [&](const Contact& c) {
+  const auto lowParticle = [&](std::size_t q) {
+    const Contact& c = contacts_[q];
     const std::uint32_t pj = bodies_[c.j].particle;
-    return c.i == kStatic || ids_[pj] == c.keyA ? pj : bodies_[c.i].particle;
+    return isStatic(c.i) || ids_[pj] == info_[q].keyA ? pj : bodies_[c.i].particle;
   };
-  for (const Contact& c : contacts_)
-    if (c.lambdaN > 0.0) ++storeCount_[lowParticle(c) + 1];
+  for (std::size_t q = 0; q < contacts_.size(); ++q)
+    if (contacts_[q].lambdaN > 0.0) ++storeCount_[lowParticle(q) + 1];
   for (std::size_t i = 0; i < n; ++i) storeCount_[i + 1] += storeCount_[i];
   auto& out = ps.contactImpulses;
   out.resize(storeCount_[n]);
-  for (const Contact& c : contacts_) {
+  for (std::size_t q = 0; q < contacts_.size(); ++q) {
+    const Contact& c = contacts_[q];
     if (!(c.lambdaN > 0.0)) continue;
-    ParticleState::ContactImpulse& r = out[storeCount_[lowParticle(c)]++];
-    r.a = c.keyA;
-    r.b = c.keyB;
+    ParticleState::ContactImpulse& r = out[storeCount_[lowParticle(q)]++];
+    r.a = info_[q].keyA;
+    r.b = info_[q].keyB;
     r.normal = c.lambdaN;
     for (int d = 0; d < 3; ++d) r.tangent[d] = c.lambdaT[d];
   }

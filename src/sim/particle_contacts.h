@@ -76,7 +76,9 @@ class ParticleContacts {
   std::size_t lastTiles = 0;   // tiles of the last step's sweeps (colour())
 
  private:
-  static constexpr std::uint32_t kStatic = ~std::uint32_t{0};
+  // Contact::i from kStatic on names a collider (i − kStatic), below it a body.
+  static constexpr std::uint32_t kStatic = 0xFFFF0000u;
+  static bool isStatic(std::uint32_t i) { return i >= kStatic; }
 
   // A body's hot data in three arrays parallel to one another, in grid order (bodies that
   // are near in space are near in memory): what the velocity sweeps read and write (Motion),
@@ -97,20 +99,29 @@ class ParticleContacts {
     std::uint32_t group;  // 0: none; g: in addGroup's g-th range
     bool fast;            // it moves more than dSlow_ in the step
   };
-  struct Contact {       // the fields the sweeps read first, then the rest
-    std::uint32_t i, j;  // bodies; i = kStatic for a collider (j is the particle)
+  // A contact in two records: what every sweep reads and writes (Contact, 72 bytes: a sweep
+  // streams through all of them, so the fewer bytes the faster), and what only detection,
+  // the collision pass, the shock propagation and the impulse store read (ContactInfo),
+  // parallel to it. The effective mass 1 / (w_i + w_j) is recomputed from the bodies'
+  // inverse masses where needed (the same expression, so the same bits), and the friction
+  // coefficient found through i (friction()).
+  struct Contact {
+    std::uint32_t i, j;  // bodies; i = kStatic + s for collider s (j is the particle)
     double n[3];         // unit normal from i to j (from the surface to the particle)
-    double gap;    // n·(x0_j − x0_i) − (r_i + r_j) (surface: distance − r); < 0 overlap
-    double massN;  // 1 / (w_i + w_j), the effective mass along any direction
-    double mu;     // friction
+    double gap;  // n·(x0_j − x0_i) − (r_i + r_j) (surface: distance − r); < 0 overlap
     double lambdaN, lambdaT[3];  // the contact pass's accumulated impulses
-    double toi;                  // the fraction of the step at which they first touch
-    double e;                    // restitution
-    double plane;                // a collider's: its surface's tangent plane is n·x = plane
-    std::uint64_t keyA, keyB;    // ParticleState::ContactImpulse key
-    std::uint32_t collider;      // the collider's index (i = kStatic)
-    std::uint8_t frozen;         // in the shock propagation: 1 = i does not move, 2 = j does not
-    std::uint8_t surface;        // a collider's: which of its surfaces (SurfacePoint::id)
+  };
+  struct ContactInfo {
+    double toi;                // the fraction of the step at which they first touch
+    double e;                  // restitution
+    double plane;              // a collider's: its surface's tangent plane is n·x = plane
+    std::uint64_t keyA, keyB;  // ParticleState::ContactImpulse key
+    std::uint8_t frozen;       // in the shock propagation: 1 = i does not move, 2 = j does not
+    std::uint8_t surface;      // a collider's: which of its surfaces (SurfacePoint::id)
+  };
+  struct Found {  // detection's output, per detection chunk
+    Contact c;
+    ContactInfo info;
   };
   struct Range {  // contacts_[projOrder_[begin .. end)] of the level schedule; parallel or not
     std::size_t begin, end;
@@ -123,8 +134,8 @@ class ParticleContacts {
 
   void gatherBodies(const ParticleSystem& ps, const double* x0, double h);
   void findContacts(double h);
-  void findPairs(std::size_t k, double h, std::vector<Contact>& out) const;
-  void findStatic(std::size_t k, std::size_t s, double h, std::vector<Contact>& out) const;
+  void findPairs(std::size_t k, double h, std::vector<Found>& out) const;
+  void findStatic(std::size_t k, std::size_t s, double h, std::vector<Found>& out) const;
   void warmStart(const ParticleSystem& ps);
   void colour();
   std::size_t chooseTiles();  // detection chunks per tile of the sweeps
@@ -136,19 +147,23 @@ class ParticleContacts {
   void scatter(ParticleSystem& ps) const;
   void storeImpulses(ParticleSystem& ps);
 
-  bool collide(Contact& c, double h, double restSpeed);  // one impact; true if it applied one
-  void solveContact(Contact& c, double h);               // one sequential impulse
-  bool project(Contact& c);  // one position projection; true if it moved a particle
+  // The contact's effective mass 1 / (w_i + w_j) (a collider: w_i = 0) and friction.
+  double massN(const Contact& c) const;
+  double friction(const Contact& c) const;
+  // One impact at contacts_[q]; true if it applied one.
+  bool collide(std::size_t q, double h, double restSpeed);
+  void solveContact(Contact& c, double h);  // one sequential impulse
+  bool project(std::size_t q);              // one position projection; true if it moved a particle
   void applyImpulse(const Contact& c, const double* p);  // v_i −= w_i p, v_j += w_j p
-  // fn(contact) (true: it changed something) over every contact, tile by tile (colour()),
-  // the even tiles in parallel, then the odd ones; returns how many changed.
+  // fn(q) (true: it changed something) for every contact q, tile by tile (colour()), the
+  // even tiles in parallel, then the odd ones; returns how many changed.
   template <class Fn>
   long long eachColour(Fn&& fn);
-  // fn(contact) (true: it changed something) over every contact level by level (the level
+  // fn(q) (true: it changed something) for every contact q level by level (the level
   // schedule), each colour of a level in parallel; returns how many changed.
   template <class Fn>
   long long eachLevel(Fn&& fn);
-  bool shock(Contact& c, double h);  // shock propagation at one contact
+  bool shock(std::size_t q, double h);  // shock propagation at one contact
 
   ParticleContactParams params_;
   std::vector<Static> statics_;
@@ -166,8 +181,9 @@ class ParticleContacts {
   std::vector<Motion> motion_;           // parallel to bodies_
   std::vector<Shape> shape_;             // parallel to bodies_
   std::vector<std::uint8_t> inContact_;  // per body
-  std::vector<std::vector<Contact>> chunkContacts_;
+  std::vector<std::vector<Found>> chunkContacts_;
   std::vector<Contact> contacts_;                 // by tile, then by colour
+  std::vector<ContactInfo> info_;                 // parallel to contacts_
   std::vector<std::uint8_t> colours_;             // per contact in detection order
   std::vector<std::size_t> tileStart_;            // contacts_ of tile t: [tileStart_[t], [t + 1])
   std::vector<std::size_t> keyStart_;             // colour()'s counting sort by (tile, colour)
