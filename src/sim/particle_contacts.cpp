@@ -25,7 +25,7 @@ constexpr double kMargin = 0.05;
 constexpr double kOverlap = 1e-4;
 constexpr std::size_t kChunkBodies = 1024;  // fixed detection chunks (parallel.h)
 constexpr std::size_t kGrainContacts = 2048;
-constexpr std::size_t kTileChunks = 8;  // detection chunks per tile of the sweeps, at least
+constexpr std::size_t kTileChunks = 1;  // detection chunks per tile of the sweeps, at least
 constexpr int kColours = 64;  // colours kept in a body's mask; more go to one sequential colour
 
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
