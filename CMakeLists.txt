@@ -27,6 +27,7 @@ option(PARTSIM_WERROR "Treat compiler warnings as errors" OFF)
 option(PARTSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PARTSIM_TESTS "Build the test suite" ON)
 option(PARTSIM_BENCH "Build the benchmarks (Google Benchmark)" ON)
+option(PARTSIM_UNITY_BUILD "Compile the libraries and the app as a few combined sources each" OFF)
 
 include(cmake/Dependencies.cmake)
 
@@ -145,6 +146,13 @@ file(GLOB PARTSIM_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 add_executable(partsim ${PARTSIM_APP_SOURCES})
 target_link_libraries(partsim PRIVATE partsim_lib CLI11::CLI11)
 add_dependencies(partsim partsim_check_layers)
+
+# ---- unity build (PARTSIM_UNITY_BUILD, on in the presets: cmake/UnityBuild.cmake) --------------
+if(PARTSIM_UNITY_BUILD)
+  include(cmake/UnityBuild.cmake)
+  partsim_unity_build(${PROJECT_SOURCE_DIR} partsim_solvers partsim_sim partsim_scene
+                      partsim_render partsim_io partsim)
+endif()
 
 # ---- install: bin/partsim, the static libraries, headers, CMake package, pkg-config -------
 install(TARGETS partsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -40,3 +40,6 @@ set(PARTSIM_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover
 target_compile_options(fuzz_scene PRIVATE ${PARTSIM_FUZZ_FLAGS})
 target_link_options(fuzz_scene PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(fuzz_scene PRIVATE Eigen3::Eigen Threads::Threads)
+# Compiled as combined sources, as the main build's presets do (cmake/UnityBuild.cmake).
+include(${PARTSIM_ROOT}/cmake/UnityBuild.cmake)
+partsim_unity_build(${PARTSIM_ROOT} fuzz_scene)
