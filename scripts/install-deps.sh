@@ -24,6 +24,7 @@ PACKAGES=(
   zlib1g-dev             # tests: inflate PNG data independently of the writer
   libdeflate-dev         # io/: fast deflate and CRC, plugged into stb_image_write
   libgtest-dev           # tests
+  lld                    # tests: the test executables link with lld (tests/CMakeLists.txt)
   libbenchmark-dev       # bench/ (Google Benchmark)
   clang-format           # formatting check
   gnuplot-nox            # partsim study: work-precision plots (skipped without it)

@@ -24,6 +24,11 @@ set(PARTSIM_RENDER_TESTS test_render test_render_passes test_egl test_camera_pat
 # runs at -Og, where the flow-based warnings run too.
 # PARTSIM_TEST_PCH (the presets turn it on): tests/test_pch.h precompiled once, for all tests.
 option(PARTSIM_TEST_PCH "Precompile the test files' common headers (tests/test_pch.h)" OFF)
+# The test executables link with lld where the compiler can use it (scripts/install-deps.sh
+# installs it): a sanitizer-built test links in 0.5 CPU s instead of 1.4 with GNU ld
+# (docs/notes-app.md "CI time"). partsim and the benchmarks keep the default linker.
+include(CheckLinkerFlag)
+check_linker_flag(CXX -fuse-ld=lld PARTSIM_TEST_LLD)
 set(PARTSIM_PCH_FROM "")
 foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
@@ -34,6 +39,9 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
     PARTSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PARTSIM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${name} partsim)
+  if(PARTSIM_TEST_LLD)
+    target_link_options(${name} PRIVATE -fuse-ld=lld)
+  endif()
   target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O0>)
   if(PARTSIM_TEST_PCH AND PARTSIM_PCH_FROM)
     target_precompile_headers(${name} REUSE_FROM ${PARTSIM_PCH_FROM})
