@@ -6,11 +6,13 @@
 // strain of the grid links at the end. Single-threaded. Prints Markdown rows.
 // (3) cloth-self: the cloth of (2) dropped corner first to fold onto itself, as
 // scenes/cloth-fold.toml, at 32² and 64²: the self-collision stage's time per step, alone and
-// in the whole step (against the same cloth without it, stepped in turn).
+// in the whole step (against the same cloth without it, stepped in turn); the stage also in
+// thread-CPU time. `cloth-self 64`: the 64² cloth only.
 // (4) cloth-threads (not in all): the 64², 128² and 256² cloths at CG 1e-2 on 1 and 2 threads.
-// Usage: bench_scaling [particles|cloth|cloth-self|all|cloth-threads]
+// Usage: bench_scaling [particles|cloth|cloth-self [32|64]|all|cloth-threads]
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "bench_util.h"
@@ -78,33 +80,39 @@ int main(int argc, char** argv) {
       }
   }
   if (all || std::strcmp(what, "cloth-self") == 0) {
-    // Self-collision on the folding cloth: per step, the stage alone (its own timer) and the
-    // whole step, with and without it, medians over the 240 steps (4 s: the fall, the pile
-    // and the rest); the stage's mean and busiest step; pairs pushed per step.
+    // Self-collision on the folding cloth: per step, the stage alone (its own timers: wall
+    // clock, and the thread's CPU time, which other load on the machine does not stretch) and
+    // the whole step, with and without it, medians over the 240 steps (4 s: the fall, the pile
+    // and the rest); the stage's mean and busiest step; pairs pushed per step. A second
+    // argument picks one cloth size (e.g. 64).
     std::printf(
         "| cloth | steps | self-collision stage, ms per step: median | mean | slowest step | "
-        "whole step with it, median ms | without it | pushes per step "
-        "|\n|---|---|---|---|---|---|---|---|\n");
+        "thread CPU: median | mean | slowest | whole step with it, median ms | without it | "
+        "pushes per step |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const int nu : {32, 64}) {
+      if (argc > 2 && std::atoi(argv[2]) != nu) continue;
       constexpr int kSteps = 240;
-      std::vector<double> stage, with, without;
+      std::vector<double> stage, cpu, with, without;
       auto on = bench::clothFoldWorld(nu, true);
       auto off = bench::clothFoldWorld(nu, false);
+      const ClothSelfCollision& self = *on->selfCollision;
       for (int k = 0; k < kSteps; ++k) {  // interleaved: the same machine state for both
-        const double s0 = on->selfCollision->seconds, t0 = bench::now();
+        const double s0 = self.seconds, c0 = self.cpuSeconds, t0 = bench::now();
         on->step(1.0 / 60);
         const double t1 = bench::now();
         off->step(1.0 / 60);
         const double t2 = bench::now();
-        stage.push_back(on->selfCollision->seconds - s0);
+        stage.push_back(self.seconds - s0);
+        cpu.push_back(self.cpuSeconds - c0);
         with.push_back(t1 - t0);
         without.push_back(t2 - t1);
       }
-      std::printf("| %d×%d | %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n", nu, nu, kSteps,
-                  1e3 * bench::median(stage), 1e3 * on->selfCollision->seconds / kSteps,
-                  1e3 * *std::max_element(stage.begin(), stage.end()), 1e3 * bench::median(with),
-                  1e3 * bench::median(without),
-                  static_cast<double>(on->selfCollision->contacts) / kSteps);
+      std::printf("| %d×%d | %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n",
+                  nu, nu, kSteps, 1e3 * bench::median(stage), 1e3 * self.seconds / kSteps,
+                  1e3 * *std::max_element(stage.begin(), stage.end()), 1e3 * bench::median(cpu),
+                  1e3 * self.cpuSeconds / kSteps, 1e3 * *std::max_element(cpu.begin(), cpu.end()),
+                  1e3 * bench::median(with), 1e3 * bench::median(without),
+                  static_cast<double>(self.contacts) / kSteps);
       std::fflush(stdout);
     }
   }

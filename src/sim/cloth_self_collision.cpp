@@ -68,6 +68,7 @@ void ClothSelfCollision::beginStep(const ParticleSystem& ps) {
 
 void ClothSelfCollision::apply(ParticleSystem& ps) {
   Stopwatch sw;
+  const double cpu0 = threadCpuSeconds();
   findPairs(ps);
   lastSubsteps = pairs_.empty() ? 0 : substeps();
   if (lastSubsteps > 0) {
@@ -75,12 +76,15 @@ void ClothSelfCollision::apply(ParticleSystem& ps) {
     dampApproach(ps);
   }
   seconds += sw.seconds();
+  cpuSeconds += threadCpuSeconds() - cpu0;
 }
 
 void ClothSelfCollision::markRestingContacts(ParticleSystem& ps, bool collidersCleared) {
   Stopwatch sw;
+  const double cpu0 = threadCpuSeconds();
   markContacts(ps, collidersCleared);
   seconds += sw.seconds();  // the stage's time too
+  cpuSeconds += threadCpuSeconds() - cpu0;
 }
 
 void ClothSelfCollision::markContacts(ParticleSystem& ps, bool collidersCleared) {

@@ -78,7 +78,8 @@ class ClothSelfCollision {
   void setRestingMarks(const std::vector<std::uint32_t>& marks);
 
   std::string name() const { return "cloth self-collision"; }
-  double seconds = 0.0;
+  double seconds = 0.0;      // wall-clock time of the stage, summed over the steps
+  double cpuSeconds = 0.0;   // its thread-CPU time (threadCpuSeconds), summed
   long long contacts = 0;    // pairs pushed apart, summed over the steps
   int lastSubsteps = 0;      // K of the last step (0: no pair came near)
   long long candidates = 0;  // pairs the broadphase found (step 1), summed over the steps
