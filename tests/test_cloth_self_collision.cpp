@@ -12,11 +12,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "core/parallel.h"
+#include "scene/scene_spec.h"
+#include "scene/world_builder.h"
 #include "self_collision_checks.h"
 #include "sim/cloth_self_collision.h"
 #include "sim/world.h"
@@ -348,4 +351,31 @@ TEST(ClothSelfCollision, ASnapshotRestoresTheStageToo) {
   w->advanceTo(1.2);
   EXPECT_EQ(std::memcmp(w->particles.x.data(), x.data(), x.size() * sizeof(double)), 0);
   EXPECT_EQ(std::memcmp(w->particles.v.data(), v.data(), v.size() * sizeof(double)), 0);
+}
+
+// Step 2's sweeps skip the pairs found apart that no push has moved since: over every step of
+// the towel's fold and of scenes/cloth-fold.toml's crumple (its first 2 s), positions and
+// velocities are bit for bit those of testing every pair in every sweep, with fewer tests.
+TEST(ClothSelfCollision, SkippingPairsFoundApartGivesTheSamePushesBitForBit) {
+  const auto compare = [](const std::function<std::unique_ptr<World>()>& make, int frames,
+                          double fps) {
+    auto skip = make(), every = make();
+    every->selfCollision->skipApartPairs = false;
+    const std::size_t bytes = skip->particles.x.size() * sizeof(double);
+    for (int k = 1; k <= frames; ++k) {
+      skip->advanceTo(k / fps);
+      every->advanceTo(k / fps);
+      ASSERT_EQ(std::memcmp(skip->particles.x.data(), every->particles.x.data(), bytes), 0) << k;
+      ASSERT_EQ(std::memcmp(skip->particles.v.data(), every->particles.v.data(), bytes), 0) << k;
+    }
+    EXPECT_GT(skip->selfCollision->contacts, 100);  // the layers did meet and were pushed
+    EXPECT_EQ(skip->selfCollision->contacts, every->selfCollision->contacts);
+    EXPECT_LT(skip->selfCollision->pushTests, every->selfCollision->pushTests);
+  };
+  compare([] { return foldingCloth(kOn); }, 45, 30.0);  // 1.5 s: the swing and the fold
+  compare(
+      [] {
+        return buildWorld(parseScene(std::string(PARTSIM_SOURCE_DIR) + "/scenes/cloth-fold.toml"));
+      },
+      60, 30.0);
 }

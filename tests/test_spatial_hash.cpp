@@ -4,7 +4,7 @@
 // (points closer than twice it) at several densities, for points on a grid at exactly the
 // distance (not closer: left out), far from the origin beyond the clamped cells, at negative
 // coordinates and spread too far for the dense grid (hashed cells); for radii that differ
-// (small and large spheres, one larger than the whole cloud).
+// (small and large spheres, one larger than the whole cloud), in hashed and in dense cells.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -110,6 +110,26 @@ TEST(SpatialHash, SpheresOfDifferentRadiiAreFoundOnceEach) {
   }
   r[17] = 10.0;
   EXPECT_EQ(hashed(hash, p, r), bruteForce(p, r));
+}
+
+TEST(SpatialHash, SpheresOfDifferentRadiiOnAFoldedSheetUseDenseCells) {
+  // A sheet of 40 × 40 points 1 cm apart folded over onto itself 1.5 cm above (as a cloth's
+  // halfway points): its bounding box holds few cells per point, so the cells are a dense
+  // grid, walked in rows; radii from 0.75 cm up to 4× that, some sharing a radius.
+  Pcg32 rng(3);
+  std::vector<double> p, r;
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) {
+      const bool upper = j >= 20;
+      const double x = 0.01 * i, y = upper ? 0.015 : 0.0, z = 0.01 * (upper ? 39 - j : j);
+      for (const double c : {x, y, z}) p.push_back(c + rng.uniform(-0.002, 0.002));
+      const double u = rng.uniform(0.0, 1.0);
+      r.push_back(i % 9 == 0 ? 0.0075 : 0.0075 * (1.0 + 3.0 * u * u * u * u));
+    }
+  const Pairs expected = bruteForce(p, r);
+  EXPECT_GT(expected.size(), 4000u);
+  SpatialHash hash;
+  EXPECT_EQ(hashed(hash, p, r), expected);
 }
 
 TEST(SpatialHash, PointsSpreadFarApartUseHashedCells) {

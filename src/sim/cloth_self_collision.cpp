@@ -57,6 +57,7 @@ ClothSelfCollision::ClothSelfCollision(const ParticleSystem& ps, const std::vect
   if (!thickness_.empty()) tMax_ = *std::max_element(thickness_.begin(), thickness_.end());
   involved_.assign(n, 0);
   touches_.assign(n, 0);
+  movedAt_.assign(n, 0);
   moved_.assign(n, 0.0);
   onCloth_.assign(n, 0);
 }
@@ -145,22 +146,17 @@ void ClothSelfCollision::buildJoinedMasks() {
   std::sort(offsets.begin(), offsets.end());
   offsets.erase(std::unique(offsets.begin(), offsets.end()), offsets.end());
   if (offsets.size() > 64) return;  // then joined() searches adj_
-  offsetSlot_.assign(offsets.empty() ? 0 : offsets.back() + 1, -1);
-  for (std::size_t k = 0; k < offsets.size(); ++k)
-    offsetSlot_[offsets[k]] = static_cast<std::int8_t>(k);
+  // One entry per offset up to the largest, and a last one (0) for all offsets beyond.
+  offsetBit_.assign(offsets.empty() ? 1 : offsets.back() + 2, 0);
+  for (std::size_t k = 0; k < offsets.size(); ++k) offsetBit_[offsets[k]] = std::uint64_t{1} << k;
   joinedMask_.assign(n, 0);
   for (std::uint32_t a = 0; a < n; ++a)
     for (std::uint32_t e = adjStart_[a]; e < adjStart_[a + 1]; ++e)
-      if (adj_[e] > a) joinedMask_[a] |= std::uint64_t{1} << offsetSlot_[adj_[e] - a];
+      if (adj_[e] > a) joinedMask_[a] |= offsetBit_[adj_[e] - a];
 }
 
-bool ClothSelfCollision::joined(std::uint32_t a, std::uint32_t b) const {
-  if (a > b) std::swap(a, b);
-  if (joinedMask_.empty())
-    return std::binary_search(adj_.begin() + adjStart_[a], adj_.begin() + adjStart_[a + 1], b);
-  const std::uint32_t offset = b - a;
-  if (offset >= offsetSlot_.size() || offsetSlot_[offset] < 0) return false;
-  return (joinedMask_[a] >> offsetSlot_[offset]) & 1u;
+bool ClothSelfCollision::joinedInAdj(std::uint32_t a, std::uint32_t b) const {
+  return std::binary_search(adj_.begin() + adjStart_[a], adj_.begin() + adjStart_[a + 1], b);
 }
 
 double ClothSelfCollision::minDistance(std::uint32_t a, std::uint32_t b) const {
@@ -203,15 +199,32 @@ void ClothSelfCollision::findPairs(const ParticleSystem& ps) {
   }
   hash_.findOverlaps(mid_.data(), radius_.data(), n, hashPairs_);
   candidates += static_cast<long long>(hashPairs_.size());
+  dropJoinedAndFar();
   pairs_.clear();
   mostRelative_ = 0.0;
   for (const SpatialHash::Pair& hp : hashPairs_) addIfNear(ps, hp.a, hp.b);
   sortPairs();
 }
 
+void ClothSelfCollision::dropJoinedAndFar() {
+  // Most of the broadphase's pairs are spring neighbours: they, and the pairs out of reach on
+  // addIfNear's bound with md <= tMax (|p0| >= kReach tMax + moved_a + moved_b, so also
+  // >= kReach md + moved_a + moved_b), leave the list here, without a branch per pair.
+  std::size_t kept = 0;
+  for (const SpatialHash::Pair& hp : hashPairs_) {
+    const std::uint32_t a = hp.a, b = hp.b;
+    double p0[3];
+    for (int k = 0; k < 3; ++k) p0[k] = x0_[3 * b + k] - x0_[3 * a + k];
+    const double far = kReach * tMax_ + moved_[a] + moved_[b];
+    hashPairs_[kept] = hp;
+    kept += (dot(p0, p0) < far * far) & !joined(a, b);
+  }
+  hashPairs_.resize(kept);
+}
+
 void ClothSelfCollision::addIfNear(const ParticleSystem& ps, std::uint32_t a, std::uint32_t b) {
-  // Not tested: a pair joined by a spring, two pinned particles, one coincident at rest.
-  if (joined(a, b)) return;
+  // Not tested: a pair joined by a spring (dropJoinedAndFar dropped them), two pinned
+  // particles, one coincident at rest.
   if (ps.invMass[global_[a]] == 0.0 && ps.invMass[global_[b]] == 0.0) return;
   const double md = minDistance(a, b);
   if (!(md > 0.0)) return;
@@ -229,7 +242,7 @@ void ClothSelfCollision::addIfNear(const ParticleSystem& ps, std::uint32_t a, st
   const double s = rr > 0.0 ? std::clamp(-dot(p0, r) / rr, 0.0, 1.0) : 0.0;
   const double c[3] = {p0[0] + s * r[0], p0[1] + s * r[1], p0[2] + s * r[2]};
   if (dot(c, c) >= kReach * kReach * md * md) return;
-  pairs_.push_back({a, b, md, false});
+  pairs_.push_back({a, b, md, false, 0});
   mostRelative_ = std::max(mostRelative_, std::sqrt(rr) / md);
 }
 
@@ -318,10 +331,26 @@ void ClothSelfCollision::separate(ParticleSystem& ps, int substeps) {
         y_[3 * l + c] = (k == substeps ? x1 : x0 + s * (x1 - x0)) + push_[3 * l + c];
       }
     // Up to kIterations sweeps; a sweep that pushes nothing leaves the positions as they
-    // were, so every later one would too.
+    // were, so every later one would too. A pair found apart stays apart until a push moves
+    // one of its particles (push depends on their positions alone), so later sweeps skip it
+    // until then: pushes are counted, each particle keeps the count at its last push and
+    // each pair the count when it was last found apart.
+    for (const std::uint32_t l : involvedList_) movedAt_[l] = 0;
+    std::uint32_t pushes = 0;
     for (int it = 0; it < kIterations; ++it) {
       bool pushed = false;
-      for (Pair& p : pairs_) pushed |= push(ps, p);
+      for (Pair& p : pairs_) {
+        if (it > 0 && skipApartPairs && movedAt_[p.a] <= p.apartAt && movedAt_[p.b] <= p.apartAt)
+          continue;
+        ++pushTests;
+        if (push(ps, p)) {
+          pushed = true;
+          movedAt_[p.a] = movedAt_[p.b] = ++pushes;
+          p.apartAt = 0;  // not apart yet: the next sweep tests it again
+        } else {
+          p.apartAt = pushes;
+        }
+      }
       if (!pushed) break;
     }
   }

@@ -36,6 +36,7 @@
 // sweeps and velocity iterations stop early once one changes nothing.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -83,6 +84,11 @@ class ClothSelfCollision {
   long long contacts = 0;    // pairs pushed apart, summed over the steps
   int lastSubsteps = 0;      // K of the last step (0: no pair came near)
   long long candidates = 0;  // pairs the broadphase found (step 1), summed over the steps
+  long long pushTests = 0;   // pairs tested for a push (step 2), summed over the steps
+  // Step 2's sweeps after the first of a substep skip the pairs found apart whose particles
+  // no push has moved since (push would find them apart again): the same pushes, fewer
+  // tests. false: every sweep tests every pair (the reference the tests compare with).
+  bool skipApartPairs = true;
 
   // Cloth-on-cloth Coulomb friction coefficient of step 3.
   static constexpr double kFriction = 0.3;
@@ -97,7 +103,8 @@ class ClothSelfCollision {
   struct Pair {
     std::uint32_t a, b;  // local indices
     double minDistance;
-    bool touched;  // pushed apart at some substep of this step
+    bool touched;           // pushed apart at some substep of this step
+    std::uint32_t apartAt;  // separate(): the substep's push count when last found apart
   };
   void findPairs(const ParticleSystem& ps);  // step 1
   // Adds pair (a, b), a < b, to pairs_ if it is tested at all and comes within reach.
@@ -116,8 +123,14 @@ class ClothSelfCollision {
   // One pair's inelastic impulse with friction from the current velocities: the changes of
   // a's and b's velocity; false if the pair is not approaching.
   bool pairImpulse(const ParticleSystem& ps, const Pair& p, double* dva, double* dvb) const;
-  void buildJoinedMasks();  // joinedMask_ and offsetSlot_, from adj_
-  bool joined(std::uint32_t a, std::uint32_t b) const;
+  void buildJoinedMasks();  // joinedMask_ and offsetBit_, from adj_
+  void dropJoinedAndFar();  // from hashPairs_: the pairs a spring joins, and far ones
+  bool joined(std::uint32_t a, std::uint32_t b) const {  // a < b; no branch with the masks
+    if (joinedMask_.empty()) return joinedInAdj(a, b);
+    const std::size_t offset = std::min<std::size_t>(b - a, offsetBit_.size() - 1);
+    return (joinedMask_[a] & offsetBit_[offset]) != 0;
+  }
+  bool joinedInAdj(std::uint32_t a, std::uint32_t b) const;  // by a search of adj_
   double minDistance(std::uint32_t a, std::uint32_t b) const;
 
   // The model, by local index l (the cloths' particles, in order).
@@ -132,6 +145,7 @@ class ClothSelfCollision {
   std::vector<double> y_, push_;        // 3 per l: replayed position, accumulated push
   std::vector<double> dv_;              // 3 per l: a Jacobi iteration's velocity change
   std::vector<std::uint32_t> touches_;  // per l: touched pairs (only while damping)
+  std::vector<std::uint32_t> movedAt_;  // per l: separate()'s push count at its last push
   std::vector<std::uint8_t> involved_;
   std::vector<std::uint32_t> involvedList_;
   // The particles markRestingContacts set resting (local), in this and the last step, and
@@ -148,10 +162,11 @@ class ClothSelfCollision {
   std::vector<Pair> sorted_;
   // Which pairs a spring joins, as a mask per particle over the distinct index offsets of
   // the joined pairs (a grid cloth has six: 1, 2 and 2 rows, a row and its neighbours):
-  // (a, a + offsets[k]) is joined iff bit k of joinedMask_[a]; offsetSlot_[o] = k, or -1.
+  // (a, a + offsets[k]) is joined iff bit k of joinedMask_[a]; offsetBit_[o] = 1 << k for
+  // o = offsets[k], else 0 (the last entry, 0, stands for every larger offset).
   // Empty (then adj_ is searched) where there are more than 64 offsets.
   std::vector<std::uint64_t> joinedMask_;
-  std::vector<std::int8_t> offsetSlot_;
+  std::vector<std::uint64_t> offsetBit_;
   std::vector<Pair> pairs_;    // this step's: those of the list that come within reach
   double mostRelative_ = 0.0;  // the largest |relative motion| / minimum distance of a pair
   SpatialHash hash_;

@@ -53,13 +53,18 @@ std::size_t SpatialHash::chooseBuckets(std::size_t count) {
       lo_[k] = std::min(lo_[k], cells_[3 * i + k]);
       hi[k] = std::max(hi[k], cells_[3 * i + k]);
     }
-  double cells = 1.0;
+  // Dense: the box padded by one empty cell on every side, so that every neighbour of an
+  // occupied cell is in the grid (no bounds checks in findOverlaps).
+  double padded = 1.0;
   for (int k = 0; k < 3; ++k)
-    cells *= static_cast<double>(hi[k]) - static_cast<double>(lo_[k]) + 1.0;
-  dense_ = cells <= static_cast<double>(kDenseCells * std::max<std::size_t>(count, 64));
+    padded *= static_cast<double>(hi[k]) - static_cast<double>(lo_[k]) + 3.0;
+  dense_ = padded <= static_cast<double>(kDenseCells * std::max<std::size_t>(count, 64));
   if (dense_) {
-    for (int k = 0; k < 3; ++k) dims_[k] = hi[k] - lo_[k] + 1;
-    return static_cast<std::size_t>(cells);
+    for (int k = 0; k < 3; ++k) {
+      --lo_[k];
+      dims_[k] = hi[k] - lo_[k] + 2;
+    }
+    return static_cast<std::size_t>(padded);
   }
   std::size_t size = 16;
   while (size < 2 * count) size *= 2;
@@ -115,12 +120,6 @@ void SpatialHash::fill(const double* points, const double* radii, std::size_t co
 }
 
 const SpatialHash::Run* SpatialHash::find(const std::int32_t* cell) const {
-  if (dense_) {
-    for (int k = 0; k < 3; ++k)
-      if (cell[k] < lo_[k] || std::int64_t{cell[k]} - lo_[k] >= dims_[k]) return nullptr;
-    const std::uint32_t h = bucket(cell);
-    return runStart_[h] < runStart_[h + 1] ? &runs_[runStart_[h]] : nullptr;
-  }
   const std::uint32_t h = bucket(cell);
   for (std::uint32_t i = runStart_[h]; i < runStart_[h + 1]; ++i)
     if (sameCell(runs_[i].cell, cell)) return &runs_[i];
@@ -146,35 +145,67 @@ void SpatialHash::findOverlaps(const double* points, const double* radii, std::s
     if (radii[k] <= limit) small = std::max(small, radii[k]);
   fill(points, radii, count, 2.0 * small, small);
 
-  // Two small spheres that overlap are less than 2 r_s, one cell edge, apart: in the same
-  // cell or in one cell and one of the 13 ahead of it. Each test writes its pair and keeps it
-  // (found + 1) only if the spheres overlap, without a branch on the outcome.
+  if (dense_)
+    smallPairsDense(small, out);
+  else
+    smallPairsHashed(out);
+  for (std::uint32_t a = 0; a < count; ++a)
+    if (!(radii[a] <= small)) queryLarge(a, points, radii, out);
+}
+
+// Two small spheres that overlap are less than 2 r_s, one cell edge, apart: in the same cell or
+// in one cell and one of the 13 ahead of it. Each test writes its pair and keeps it (found + 1)
+// only if the spheres overlap (and, with smallOnly, the second is small), without a branch on
+// the outcome.
+inline void SpatialHash::testBlock(std::uint32_t i, std::uint32_t j0, std::uint32_t j1,
+                                   double small, std::vector<Pair>& out, std::size_t& found) const {
+  if (out.size() < found + (j1 - j0)) out.resize(2 * (found + (j1 - j0)));
+  const Entry& a = entries_[i];
+  for (std::uint32_t j = j0; j < j1; ++j) {
+    const Entry& b = entries_[j];
+    const double d[3] = {b.p[0] - a.p[0], b.p[1] - a.p[1], b.p[2] - a.p[2]};
+    const double reach = a.r + b.r;
+    out[found] = {std::min(a.point, b.point), std::max(a.point, b.point)};
+    found += (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) & (b.r <= small);
+  }
+}
+
+void SpatialHash::smallPairsHashed(std::vector<Pair>& out) const {
   std::size_t found = 0;
-  const auto block = [&](std::uint32_t i, std::uint32_t j0, std::uint32_t j1) {
-    if (out.size() < found + (j1 - j0)) out.resize(2 * (found + (j1 - j0)));
-    const Entry& a = entries_[i];
-    for (std::uint32_t j = j0; j < j1; ++j) {
-      const Entry& b = entries_[j];
-      const double d[3] = {b.p[0] - a.p[0], b.p[1] - a.p[1], b.p[2] - a.p[2]};
-      const double reach = a.r + b.r;
-      out[found] = {std::min(a.point, b.point), std::max(a.point, b.point)};
-      found += d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach;
-    }
-  };
   for (const Run& run : runs_) {
     if (run.smallEnd == run.begin) continue;
-    for (std::uint32_t i = run.begin; i < run.smallEnd; ++i) block(i, i + 1, run.smallEnd);
+    for (std::uint32_t i = run.begin; i < run.smallEnd; ++i)
+      testBlock(i, i + 1, run.smallEnd, INFINITY, out, found);
     for (const auto& dc : kAhead) {
       const std::int32_t c[3] = {run.cell[0] + dc[0], run.cell[1] + dc[1], run.cell[2] + dc[2]};
       const Run* other = find(c);
       if (!other) continue;
       for (std::uint32_t i = run.begin; i < run.smallEnd; ++i)
-        block(i, other->begin, other->smallEnd);
+        testBlock(i, other->begin, other->smallEnd, INFINITY, out, found);
     }
   }
   out.resize(found);
-  for (std::uint32_t a = 0; a < count; ++a)
-    if (!(radii[a] <= small)) queryLarge(a, points, radii, out);
+}
+
+void SpatialHash::smallPairsDense(double small, std::vector<Pair>& out) const {
+  // Dense cells are buckets in x-fastest order, so the 13 cells ahead are 5 runs of
+  // consecutive buckets, whose spheres lie together in entries_: the next cell in x, and the
+  // three cells x - 1 .. x + 1 of the rows (y + 1, z), (y - 1, z + 1), (y, z + 1) and
+  // (y + 1, z + 1). They hold large spheres too, which the test leaves out (small = r_s).
+  const auto row = static_cast<std::uint32_t>(dims_[0]);
+  const std::uint32_t slab = row * static_cast<std::uint32_t>(dims_[1]);
+  const std::uint32_t rows[4] = {row, slab - row, slab, slab + row};
+  std::size_t found = 0;
+  for (const Run& run : runs_) {
+    if (run.smallEnd == run.begin) continue;
+    const std::uint32_t h = bucket(run.cell);  // inside the padding: h - 1 .. h + slab + row + 1
+    for (std::uint32_t i = run.begin; i < run.smallEnd; ++i) {
+      testBlock(i, i + 1, start_[h + 2], small, out, found);  // its cell's rest and the next
+      for (const std::uint32_t r : rows)
+        testBlock(i, start_[h + r - 1], start_[h + r + 2], small, out, found);
+    }
+  }
+  out.resize(found);
 }
 
 void SpatialHash::queryLarge(std::uint32_t a, const double* points, const double* radii,
@@ -201,6 +232,20 @@ void SpatialHash::queryLarge(std::uint32_t a, const double* points, const double
   }
   if (!(cells <= static_cast<double>(entries_.size()))) {
     for (const Entry& x : entries_) test(x);
+    return;
+  }
+  if (dense_) {  // the box's rows of cells, clipped to the grid: runs of buckets
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::max(lo[k], lo_[k]);
+      hi[k] = std::min(hi[k], lo_[k] + dims_[k] - 1);
+      if (lo[k] > hi[k]) return;
+    }
+    for (std::int32_t z = lo[2]; z <= hi[2]; ++z)
+      for (std::int32_t y = lo[1]; y <= hi[1]; ++y) {
+        const std::int32_t first[3] = {lo[0], y, z}, last[3] = {hi[0], y, z};
+        for (std::uint32_t e = start_[bucket(first)]; e < start_[bucket(last) + 1]; ++e)
+          test(entries_[e]);
+      }
     return;
   }
   std::int32_t c[3];

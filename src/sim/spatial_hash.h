@@ -56,7 +56,14 @@ class SpatialHash {
             double small);
   // Chooses the buckets: dense over the cells' bounding box, or hashed; returns their number.
   std::size_t chooseBuckets(std::size_t count);
-  const Run* find(const std::int32_t* cell) const;  // the run of a cell; null if empty
+  const Run* find(const std::int32_t* cell) const;  // hashed: a cell's run; null if empty
+  // The overlapping pairs of small spheres (step 1 of findOverlaps), into out.
+  void smallPairsDense(double small, std::vector<Pair>& out) const;
+  void smallPairsHashed(std::vector<Pair>& out) const;
+  // Tests entries_[i] against entries_[j0, j1) whose radius is at most `small`; the pairs
+  // that overlap go to out[found ...] (resized ahead; found counts them).
+  void testBlock(std::uint32_t i, std::uint32_t j0, std::uint32_t j1, double small,
+                 std::vector<Pair>& out, std::size_t& found) const;
   // The spheres of rank below a's within 2 r_a of it, tested against a.
   void queryLarge(std::uint32_t a, const double* points, const double* radii,
                   std::vector<Pair>& out) const;
