@@ -155,19 +155,12 @@ void SpatialHash::findOverlaps(const double* points, const double* radii, std::s
 
 // Two small spheres that overlap are less than 2 r_s, one cell edge, apart: in the same cell or
 // in one cell and one of the 13 ahead of it. Each test writes its pair and keeps it (found + 1)
-// only if the spheres overlap (and, with smallOnly, the second is small), without a branch on
-// the outcome.
+// only if the spheres overlap, without a branch on the outcome.
 inline void SpatialHash::testBlock(std::uint32_t i, std::uint32_t j0, std::uint32_t j1,
-                                   double small, std::vector<Pair>& out, std::size_t& found) const {
+                                   std::vector<Pair>& out, std::size_t& found) const {
   if (out.size() < found + (j1 - j0)) out.resize(2 * (found + (j1 - j0)));
   const Entry& a = entries_[i];
-  for (std::uint32_t j = j0; j < j1; ++j) {
-    const Entry& b = entries_[j];
-    const double d[3] = {b.p[0] - a.p[0], b.p[1] - a.p[1], b.p[2] - a.p[2]};
-    const double reach = a.r + b.r;
-    out[found] = {std::min(a.point, b.point), std::max(a.point, b.point)};
-    found += (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) & (b.r <= small);
-  }
+  for (std::uint32_t j = j0; j < j1; ++j) found += overlapInto(a, entries_[j], out[found]);
 }
 
 void SpatialHash::smallPairsHashed(std::vector<Pair>& out) const {
@@ -175,34 +168,53 @@ void SpatialHash::smallPairsHashed(std::vector<Pair>& out) const {
   for (const Run& run : runs_) {
     if (run.smallEnd == run.begin) continue;
     for (std::uint32_t i = run.begin; i < run.smallEnd; ++i)
-      testBlock(i, i + 1, run.smallEnd, INFINITY, out, found);
+      testBlock(i, i + 1, run.smallEnd, out, found);
     for (const auto& dc : kAhead) {
       const std::int32_t c[3] = {run.cell[0] + dc[0], run.cell[1] + dc[1], run.cell[2] + dc[2]};
       const Run* other = find(c);
       if (!other) continue;
       for (std::uint32_t i = run.begin; i < run.smallEnd; ++i)
-        testBlock(i, other->begin, other->smallEnd, INFINITY, out, found);
+        testBlock(i, other->begin, other->smallEnd, out, found);
     }
   }
   out.resize(found);
 }
 
-void SpatialHash::smallPairsDense(double small, std::vector<Pair>& out) const {
+void SpatialHash::smallPairsDense(double small, std::vector<Pair>& out) {
   // Dense cells are buckets in x-fastest order, so the 13 cells ahead are 5 runs of
   // consecutive buckets, whose spheres lie together in entries_: the next cell in x, and the
   // three cells x - 1 .. x + 1 of the rows (y + 1, z), (y - 1, z + 1), (y, z + 1) and
-  // (y + 1, z + 1). They hold large spheres too, which the test leaves out (small = r_s).
+  // (y + 1, z + 1). Per cell, its small spheres and then the small ones of those runs are
+  // gathered into near_ (large ones left out), and the cell's t-th small sphere is tested
+  // against near_[t + 1 ...]: one loop per sphere.
   const auto row = static_cast<std::uint32_t>(dims_[0]);
   const std::uint32_t slab = row * static_cast<std::uint32_t>(dims_[1]);
-  const std::uint32_t rows[4] = {row, slab - row, slab, slab + row};
+  const std::uint32_t ranges[5][2] = {{1, 2},
+                                      {row - 1, row + 2},
+                                      {slab - row - 1, slab - row + 2},
+                                      {slab - 1, slab + 2},
+                                      {slab + row - 1, slab + row + 2}};
   std::size_t found = 0;
   for (const Run& run : runs_) {
     if (run.smallEnd == run.begin) continue;
     const std::uint32_t h = bucket(run.cell);  // inside the padding: h - 1 .. h + slab + row + 1
-    for (std::uint32_t i = run.begin; i < run.smallEnd; ++i) {
-      testBlock(i, i + 1, start_[h + 2], small, out, found);  // its cell's rest and the next
-      for (const std::uint32_t r : rows)
-        testBlock(i, start_[h + r - 1], start_[h + r + 2], small, out, found);
+    const std::uint32_t own = run.smallEnd - run.begin;
+    std::size_t most = own;  // near_ only grows: no zeroing per cell
+    for (const auto& [from, to] : ranges) most += start_[h + to] - start_[h + from];
+    if (near_.size() < most) near_.resize(2 * most);
+    std::copy(entries_.begin() + run.begin, entries_.begin() + run.smallEnd, near_.begin());
+    std::size_t count = own;
+    for (const auto& [from, to] : ranges) {
+      const std::uint32_t j0 = start_[h + from], j1 = start_[h + to];
+      for (std::uint32_t j = j0; j < j1; ++j) {
+        near_[count] = entries_[j];
+        count += entries_[j].r <= small;
+      }
+    }
+    if (out.size() < found + count * own) out.resize(2 * (found + count * own));
+    for (std::size_t t = 0; t < own; ++t) {
+      const Entry& a = near_[t];
+      for (std::size_t j = t + 1; j < count; ++j) found += overlapInto(a, near_[j], out[found]);
     }
   }
   out.resize(found);

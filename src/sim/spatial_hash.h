@@ -8,6 +8,7 @@
 // section 4.1). Pairs come out once each, in an order fixed by the input alone.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -58,12 +59,20 @@ class SpatialHash {
   std::size_t chooseBuckets(std::size_t count);
   const Run* find(const std::int32_t* cell) const;  // hashed: a cell's run; null if empty
   // The overlapping pairs of small spheres (step 1 of findOverlaps), into out.
-  void smallPairsDense(double small, std::vector<Pair>& out) const;
+  void smallPairsDense(double small, std::vector<Pair>& out);
   void smallPairsHashed(std::vector<Pair>& out) const;
-  // Tests entries_[i] against entries_[j0, j1) whose radius is at most `small`; the pairs
-  // that overlap go to out[found ...] (resized ahead; found counts them).
-  void testBlock(std::uint32_t i, std::uint32_t j0, std::uint32_t j1, double small,
-                 std::vector<Pair>& out, std::size_t& found) const;
+  // Tests entries_[i] against entries_[j0, j1); the pairs that overlap go to out[found ...]
+  // (resized ahead; found counts them).
+  void testBlock(std::uint32_t i, std::uint32_t j0, std::uint32_t j1, std::vector<Pair>& out,
+                 std::size_t& found) const;
+  // Writes the pair (a, b) to `slot` and returns whether they overlap (1) or not (0): the
+  // caller keeps the slot only then, without a branch.
+  static std::size_t overlapInto(const Entry& a, const Entry& b, Pair& slot) {
+    const double d[3] = {b.p[0] - a.p[0], b.p[1] - a.p[1], b.p[2] - a.p[2]};
+    const double reach = a.r + b.r;
+    slot = {std::min(a.point, b.point), std::max(a.point, b.point)};
+    return d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach;
+  }
   // The spheres of rank below a's within 2 r_a of it, tested against a.
   void queryLarge(std::uint32_t a, const double* points, const double* radii,
                   std::vector<Pair>& out) const;
@@ -76,6 +85,7 @@ class SpatialHash {
   std::vector<Run> runs_;
   std::vector<Entry> entries_;       // in order_'s order
   std::vector<double> sortedRadii_;  // findOverlaps' scratch, for the quantile
+  std::vector<Entry> near_;          // smallPairsDense's: a cell's spheres and its neighbours'
   // Dense buckets: the cells lo_ .. lo_ + dims_ - 1, x fastest. Hashed: mask_ = table size - 1
   // (a power of two).
   bool dense_ = false;
