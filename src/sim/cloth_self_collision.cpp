@@ -166,7 +166,10 @@ double ClothSelfCollision::minDistance(std::uint32_t a, std::uint32_t b) const {
   const double* ra = &rest_[3 * a];
   const double* rb = &rest_[3 * b];
   const double d[3] = {rb[0] - ra[0], rb[1] - ra[1], rb[2] - ra[2]};
-  return std::min(ta, std::sqrt(dot(d, d)));
+  // Farther than ta at rest: ta, without the root (in IEEE arithmetic sqrt(fl(ta²)) = ta, so
+  // d² >= fl(ta²) gives sqrt(d²) >= ta: the same value as the min).
+  const double d2 = dot(d, d);
+  return d2 >= ta * ta ? ta : std::min(ta, std::sqrt(d2));
 }
 
 void ClothSelfCollision::findPairs(const ParticleSystem& ps) {
