@@ -26,10 +26,11 @@ class SpatialHash {
   // the smallest radius if that is more) and set the cells' edge, twice the largest small
   // radius: two small spheres that overlap lie in the same or neighbouring cells, and each
   // cell's small spheres are tested against each other and against those of the 13 cells
-  // ahead of it. A larger sphere is tested against the spheres that rank below it (smaller, or
-  // as large with a lower index) in every cell within 2 r_a of it, so each pair is found once,
-  // by the larger sphere. Cost O(n + pairs + the cells around the large spheres), at most O(n)
-  // per large sphere (then it is tested against every sphere).
+  // ahead of it (in dense cells, padded by one empty cell per side, those are 5 runs of
+  // consecutive buckets, gathered once per cell). A larger sphere is tested against the spheres
+  // that rank below it (smaller, or as large with a lower index) in every cell within 2 r_a of it,
+  // so each pair is found once, by the larger sphere. Cost O(n + pairs + the cells around the large
+  // spheres), at most O(n) per large sphere (then it is tested against every sphere).
   void findOverlaps(const double* points, const double* radii, std::size_t count,
                     std::vector<Pair>& out);
 
