@@ -2,10 +2,10 @@
 // points lie closer together than r), in O(n + pairs) for spheres that do not crowd into a few
 // cells, never by testing all n² pairs. A uniform grid of cells, filled by counting sort into
 // flat arrays so that each cell's spheres lie together (Müller, Ten Minute Physics 11,
-// "spatial hashing"): the cells of the spheres' bounding box, one bucket each, where there are
-// at most kDenseCells per sphere, else the cells hashed into a table of 2n buckets (Teschner
-// et al. 2003, "Optimized Spatial Hashing for Collision Detection of Deformable Objects",
-// section 4.1). Pairs come out once each, in an order fixed by the input alone.
+// "spatial hashing"): the cells of the spheres' bounding box padded by one cell, one bucket
+// each, where there are at most kDenseCells per sphere, else the cells hashed into a table of 2n
+// buckets (Teschner et al. 2003, "Optimized Spatial Hashing for Collision Detection of Deformable
+// Objects", section 4.1). Pairs come out once each, in an order fixed by the input alone.
 #pragma once
 
 #include <algorithm>
