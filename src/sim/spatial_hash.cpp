@@ -145,12 +145,10 @@ void SpatialHash::findOverlaps(const double* points, const double* radii, std::s
     if (radii[k] <= limit) small = std::max(small, radii[k]);
   fill(points, radii, count, 2.0 * small, small);
 
-  if (dense_)
-    smallPairsDense(small, out);
-  else
-    smallPairsHashed(out);
+  std::size_t found = dense_ ? smallPairsDense(small, out) : smallPairsHashed(out);
   for (std::uint32_t a = 0; a < count; ++a)
-    if (!(radii[a] <= small)) queryLarge(a, points, radii, out);
+    if (!(radii[a] <= small)) queryLarge(a, points, radii, out, found);
+  out.resize(found);
 }
 
 // Two small spheres that overlap are less than 2 r_s, one cell edge, apart: in the same cell or
@@ -163,7 +161,7 @@ inline void SpatialHash::testBlock(std::uint32_t i, std::uint32_t j0, std::uint3
   for (std::uint32_t j = j0; j < j1; ++j) found += overlapInto(a, entries_[j], out[found]);
 }
 
-void SpatialHash::smallPairsHashed(std::vector<Pair>& out) const {
+std::size_t SpatialHash::smallPairsHashed(std::vector<Pair>& out) const {
   std::size_t found = 0;
   for (const Run& run : runs_) {
     if (run.smallEnd == run.begin) continue;
@@ -177,10 +175,10 @@ void SpatialHash::smallPairsHashed(std::vector<Pair>& out) const {
         testBlock(i, other->begin, other->smallEnd, out, found);
     }
   }
-  out.resize(found);
+  return found;
 }
 
-void SpatialHash::smallPairsDense(double small, std::vector<Pair>& out) {
+std::size_t SpatialHash::smallPairsDense(double small, std::vector<Pair>& out) {
   // Dense cells are buckets in x-fastest order, so the 13 cells ahead are 5 runs of
   // consecutive buckets, whose spheres lie together in entries_: the next cell in x, and the
   // three cells x - 1 .. x + 1 of the rows (y + 1, z), (y - 1, z + 1), (y, z + 1) and
@@ -217,23 +215,28 @@ void SpatialHash::smallPairsDense(double small, std::vector<Pair>& out) {
       for (std::size_t j = t + 1; j < count; ++j) found += overlapInto(a, near_[j], out[found]);
     }
   }
-  out.resize(found);
+  return found;
 }
 
 void SpatialHash::queryLarge(std::uint32_t a, const double* points, const double* radii,
-                             std::vector<Pair>& out) const {
+                             std::vector<Pair>& out, std::size_t& found) const {
   // Sphere a finds the spheres that rank below it (r_b < r_a, or r_b = r_a and b < a): those
   // that overlap it are less than r_a + r_b <= 2 r_a away, in the cells that the box
   // p_a ± 2 r_a touches. Where that box holds more cells than there are spheres, every
-  // sphere is tested instead.
+  // sphere is tested instead. As in testBlock, each test writes its pair and keeps it only
+  // if it ranks below and overlaps, without a branch on the outcome.
   const double ra = radii[a];
   const double* pa = &points[3 * a];
-  const auto test = [&](const Entry& x) {
-    if (!(x.r < ra || (x.r == ra && x.point < a))) return;
-    const double d[3] = {x.p[0] - pa[0], x.p[1] - pa[1], x.p[2] - pa[2]};
-    const double reach = ra + x.r;
-    if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach)
-      out.push_back({std::min(a, x.point), std::max(a, x.point)});
+  const auto scan = [&](std::uint32_t e0, std::uint32_t e1) {
+    if (out.size() < found + (e1 - e0)) out.resize(2 * (found + (e1 - e0)));
+    for (std::uint32_t e = e0; e < e1; ++e) {
+      const Entry& x = entries_[e];
+      const double d[3] = {x.p[0] - pa[0], x.p[1] - pa[1], x.p[2] - pa[2]};
+      const double reach = ra + x.r;
+      out[found] = {std::min(a, x.point), std::max(a, x.point)};
+      found += (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) &
+               ((x.r < ra) | ((x.r == ra) & (x.point < a)));
+    }
   };
   std::int32_t lo[3], hi[3];
   double cells = 1.0;
@@ -243,29 +246,26 @@ void SpatialHash::queryLarge(std::uint32_t a, const double* points, const double
     cells *= static_cast<double>(hi[k]) - static_cast<double>(lo[k]) + 1.0;
   }
   if (!(cells <= static_cast<double>(entries_.size()))) {
-    for (const Entry& x : entries_) test(x);
-    return;
-  }
-  if (dense_) {  // the box's rows of cells, clipped to the grid: runs of buckets
+    scan(0, static_cast<std::uint32_t>(entries_.size()));
+  } else if (dense_) {  // the box's rows of cells, clipped to the grid: runs of buckets
+    bool inside = true;
     for (int k = 0; k < 3; ++k) {
       lo[k] = std::max(lo[k], lo_[k]);
       hi[k] = std::min(hi[k], lo_[k] + dims_[k] - 1);
-      if (lo[k] > hi[k]) return;
+      inside = inside && lo[k] <= hi[k];
     }
-    for (std::int32_t z = lo[2]; z <= hi[2]; ++z)
+    for (std::int32_t z = lo[2]; inside && z <= hi[2]; ++z)
       for (std::int32_t y = lo[1]; y <= hi[1]; ++y) {
         const std::int32_t first[3] = {lo[0], y, z}, last[3] = {hi[0], y, z};
-        for (std::uint32_t e = start_[bucket(first)]; e < start_[bucket(last) + 1]; ++e)
-          test(entries_[e]);
+        scan(start_[bucket(first)], start_[bucket(last) + 1]);
       }
-    return;
+  } else {
+    std::int32_t c[3];
+    for (c[2] = lo[2]; c[2] <= hi[2]; ++c[2])
+      for (c[1] = lo[1]; c[1] <= hi[1]; ++c[1])
+        for (c[0] = lo[0]; c[0] <= hi[0]; ++c[0])
+          if (const Run* run = find(c)) scan(run->begin, run->end);
   }
-  std::int32_t c[3];
-  for (c[2] = lo[2]; c[2] <= hi[2]; ++c[2])
-    for (c[1] = lo[1]; c[1] <= hi[1]; ++c[1])
-      for (c[0] = lo[0]; c[0] <= hi[0]; ++c[0])
-        if (const Run* run = find(c))
-          for (std::uint32_t e = run->begin; e < run->end; ++e) test(entries_[e]);
 }
 
 }  // namespace partsim

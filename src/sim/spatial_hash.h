@@ -59,9 +59,10 @@ class SpatialHash {
   // Chooses the buckets: dense over the cells' bounding box, or hashed; returns their number.
   std::size_t chooseBuckets(std::size_t count);
   const Run* find(const std::int32_t* cell) const;  // hashed: a cell's run; null if empty
-  // The overlapping pairs of small spheres (step 1 of findOverlaps), into out.
-  void smallPairsDense(double small, std::vector<Pair>& out);
-  void smallPairsHashed(std::vector<Pair>& out) const;
+  // The overlapping pairs of small spheres (step 1 of findOverlaps), into out[0 ...] (out
+  // may be left longer); returns how many.
+  std::size_t smallPairsDense(double small, std::vector<Pair>& out);
+  std::size_t smallPairsHashed(std::vector<Pair>& out) const;
   // Tests entries_[i] against entries_[j0, j1); the pairs that overlap go to out[found ...]
   // (resized ahead; found counts them).
   void testBlock(std::uint32_t i, std::uint32_t j0, std::uint32_t j1, std::vector<Pair>& out,
@@ -74,9 +75,10 @@ class SpatialHash {
     slot = {std::min(a.point, b.point), std::max(a.point, b.point)};
     return d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach;
   }
-  // The spheres of rank below a's within 2 r_a of it, tested against a.
+  // The spheres of rank below a's within 2 r_a of it, tested against a; the pairs that
+  // overlap go to out[found ...] (resized ahead; found counts them).
   void queryLarge(std::uint32_t a, const double* points, const double* radii,
-                  std::vector<Pair>& out) const;
+                  std::vector<Pair>& out, std::size_t& found) const;
 
   double inverseEdge_ = 1.0;             // 1 / the cell edge
   std::vector<std::int32_t> cells_;      // 3 per point: its cell
