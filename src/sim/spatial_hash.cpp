@@ -53,13 +53,18 @@ std::size_t SpatialHash::chooseBuckets(std::size_t count) {
       lo_[k] = std::min(lo_[k], cells_[3 * i + k]);
       hi[k] = std::max(hi[k], cells_[3 * i + k]);
     }
-  double cells = 1.0;
+  // Dense: the box padded by one empty cell on every side, so that every neighbour of an
+  // occupied cell is in the grid (no bounds checks in findOverlaps).
+  double padded = 1.0;
   for (int k = 0; k < 3; ++k)
-    cells *= static_cast<double>(hi[k]) - static_cast<double>(lo_[k]) + 1.0;
-  dense_ = cells <= static_cast<double>(kDenseCells * std::max<std::size_t>(count, 64));
+    padded *= static_cast<double>(hi[k]) - static_cast<double>(lo_[k]) + 3.0;
+  dense_ = padded <= static_cast<double>(kDenseCells * std::max<std::size_t>(count, 64));
   if (dense_) {
-    for (int k = 0; k < 3; ++k) dims_[k] = hi[k] - lo_[k] + 1;
-    return static_cast<std::size_t>(cells);
+    for (int k = 0; k < 3; ++k) {
+      --lo_[k];
+      dims_[k] = hi[k] - lo_[k] + 2;
+    }
+    return static_cast<std::size_t>(padded);
   }
   std::size_t size = 16;
   while (size < 2 * count) size *= 2;
@@ -115,12 +120,6 @@ void SpatialHash::fill(const double* points, const double* radii, std::size_t co
 }
 
 const SpatialHash::Run* SpatialHash::find(const std::int32_t* cell) const {
-  if (dense_) {
-    for (int k = 0; k < 3; ++k)
-      if (cell[k] < lo_[k] || std::int64_t{cell[k]} - lo_[k] >= dims_[k]) return nullptr;
-    const std::uint32_t h = bucket(cell);
-    return runStart_[h] < runStart_[h + 1] ? &runs_[runStart_[h]] : nullptr;
-  }
   const std::uint32_t h = bucket(cell);
   for (std::uint32_t i = runStart_[h]; i < runStart_[h + 1]; ++i)
     if (sameCell(runs_[i].cell, cell)) return &runs_[i];
@@ -146,51 +145,98 @@ void SpatialHash::findOverlaps(const double* points, const double* radii, std::s
     if (radii[k] <= limit) small = std::max(small, radii[k]);
   fill(points, radii, count, 2.0 * small, small);
 
-  // Two small spheres that overlap are less than 2 r_s, one cell edge, apart: in the same
-  // cell or in one cell and one of the 13 ahead of it. Each test writes its pair and keeps it
-  // (found + 1) only if the spheres overlap, without a branch on the outcome.
+  std::size_t found = dense_ ? smallPairsDense(small, out) : smallPairsHashed(out);
+  for (std::uint32_t a = 0; a < count; ++a)
+    if (!(radii[a] <= small)) queryLarge(a, points, radii, out, found);
+  out.resize(found);
+}
+
+// Two small spheres that overlap are less than 2 r_s, one cell edge, apart: in the same cell or
+// in one cell and one of the 13 ahead of it. Each test writes its pair and keeps it (found + 1)
+// only if the spheres overlap, without a branch on the outcome.
+inline void SpatialHash::testBlock(std::uint32_t i, std::uint32_t j0, std::uint32_t j1,
+                                   std::vector<Pair>& out, std::size_t& found) const {
+  if (out.size() < found + (j1 - j0)) out.resize(2 * (found + (j1 - j0)));
+  const Entry& a = entries_[i];
+  for (std::uint32_t j = j0; j < j1; ++j) found += overlapInto(a, entries_[j], out[found]);
+}
+
+std::size_t SpatialHash::smallPairsHashed(std::vector<Pair>& out) const {
   std::size_t found = 0;
-  const auto block = [&](std::uint32_t i, std::uint32_t j0, std::uint32_t j1) {
-    if (out.size() < found + (j1 - j0)) out.resize(2 * (found + (j1 - j0)));
-    const Entry& a = entries_[i];
-    for (std::uint32_t j = j0; j < j1; ++j) {
-      const Entry& b = entries_[j];
-      const double d[3] = {b.p[0] - a.p[0], b.p[1] - a.p[1], b.p[2] - a.p[2]};
-      const double reach = a.r + b.r;
-      out[found] = {std::min(a.point, b.point), std::max(a.point, b.point)};
-      found += d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach;
-    }
-  };
   for (const Run& run : runs_) {
     if (run.smallEnd == run.begin) continue;
-    for (std::uint32_t i = run.begin; i < run.smallEnd; ++i) block(i, i + 1, run.smallEnd);
+    for (std::uint32_t i = run.begin; i < run.smallEnd; ++i)
+      testBlock(i, i + 1, run.smallEnd, out, found);
     for (const auto& dc : kAhead) {
       const std::int32_t c[3] = {run.cell[0] + dc[0], run.cell[1] + dc[1], run.cell[2] + dc[2]};
       const Run* other = find(c);
       if (!other) continue;
       for (std::uint32_t i = run.begin; i < run.smallEnd; ++i)
-        block(i, other->begin, other->smallEnd);
+        testBlock(i, other->begin, other->smallEnd, out, found);
     }
   }
-  out.resize(found);
-  for (std::uint32_t a = 0; a < count; ++a)
-    if (!(radii[a] <= small)) queryLarge(a, points, radii, out);
+  return found;
+}
+
+std::size_t SpatialHash::smallPairsDense(double small, std::vector<Pair>& out) {
+  // Dense cells are buckets in x-fastest order, so the 13 cells ahead are 5 runs of
+  // consecutive buckets, whose spheres lie together in entries_: the next cell in x, and the
+  // three cells x - 1 .. x + 1 of the rows (y + 1, z), (y - 1, z + 1), (y, z + 1) and
+  // (y + 1, z + 1). Per cell, its small spheres and then the small ones of those runs are
+  // gathered into near_ (large ones left out), and the cell's t-th small sphere is tested
+  // against near_[t + 1 ...]: one loop per sphere.
+  const auto row = static_cast<std::uint32_t>(dims_[0]);
+  const std::uint32_t slab = row * static_cast<std::uint32_t>(dims_[1]);
+  const std::uint32_t ranges[5][2] = {{1, 2},
+                                      {row - 1, row + 2},
+                                      {slab - row - 1, slab - row + 2},
+                                      {slab - 1, slab + 2},
+                                      {slab + row - 1, slab + row + 2}};
+  std::size_t found = 0;
+  for (const Run& run : runs_) {
+    if (run.smallEnd == run.begin) continue;
+    const std::uint32_t h = bucket(run.cell);  // inside the padding: h - 1 .. h + slab + row + 1
+    const std::uint32_t own = run.smallEnd - run.begin;
+    std::size_t most = own;  // near_ only grows: no zeroing per cell
+    for (const auto& [from, to] : ranges) most += start_[h + to] - start_[h + from];
+    if (near_.size() < most) near_.resize(2 * most);
+    std::copy(entries_.begin() + run.begin, entries_.begin() + run.smallEnd, near_.begin());
+    std::size_t count = own;
+    for (const auto& [from, to] : ranges) {
+      const std::uint32_t j0 = start_[h + from], j1 = start_[h + to];
+      for (std::uint32_t j = j0; j < j1; ++j) {
+        near_[count] = entries_[j];
+        count += entries_[j].r <= small;
+      }
+    }
+    if (out.size() < found + count * own) out.resize(2 * (found + count * own));
+    for (std::size_t t = 0; t < own; ++t) {
+      const Entry& a = near_[t];
+      for (std::size_t j = t + 1; j < count; ++j) found += overlapInto(a, near_[j], out[found]);
+    }
+  }
+  return found;
 }
 
 void SpatialHash::queryLarge(std::uint32_t a, const double* points, const double* radii,
-                             std::vector<Pair>& out) const {
+                             std::vector<Pair>& out, std::size_t& found) const {
   // Sphere a finds the spheres that rank below it (r_b < r_a, or r_b = r_a and b < a): those
   // that overlap it are less than r_a + r_b <= 2 r_a away, in the cells that the box
   // p_a ± 2 r_a touches. Where that box holds more cells than there are spheres, every
-  // sphere is tested instead.
+  // sphere is tested instead. As in testBlock, each test writes its pair and keeps it only
+  // if it ranks below and overlaps, without a branch on the outcome.
   const double ra = radii[a];
   const double* pa = &points[3 * a];
-  const auto test = [&](const Entry& x) {
-    if (!(x.r < ra || (x.r == ra && x.point < a))) return;
-    const double d[3] = {x.p[0] - pa[0], x.p[1] - pa[1], x.p[2] - pa[2]};
-    const double reach = ra + x.r;
-    if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach)
-      out.push_back({std::min(a, x.point), std::max(a, x.point)});
+  const auto scan = [&](std::uint32_t e0, std::uint32_t e1) {
+    if (out.size() < found + (e1 - e0)) out.resize(2 * (found + (e1 - e0)));
+    for (std::uint32_t e = e0; e < e1; ++e) {
+      const Entry& x = entries_[e];
+      const double d[3] = {x.p[0] - pa[0], x.p[1] - pa[1], x.p[2] - pa[2]};
+      const double reach = ra + x.r;
+      out[found] = {std::min(a, x.point), std::max(a, x.point)};
+      found += (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) &
+               ((x.r < ra) | ((x.r == ra) & (x.point < a)));
+    }
   };
   std::int32_t lo[3], hi[3];
   double cells = 1.0;
@@ -200,15 +246,26 @@ void SpatialHash::queryLarge(std::uint32_t a, const double* points, const double
     cells *= static_cast<double>(hi[k]) - static_cast<double>(lo[k]) + 1.0;
   }
   if (!(cells <= static_cast<double>(entries_.size()))) {
-    for (const Entry& x : entries_) test(x);
-    return;
+    scan(0, static_cast<std::uint32_t>(entries_.size()));
+  } else if (dense_) {  // the box's rows of cells, clipped to the grid: runs of buckets
+    bool inside = true;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::max(lo[k], lo_[k]);
+      hi[k] = std::min(hi[k], lo_[k] + dims_[k] - 1);
+      inside = inside && lo[k] <= hi[k];
+    }
+    for (std::int32_t z = lo[2]; inside && z <= hi[2]; ++z)
+      for (std::int32_t y = lo[1]; y <= hi[1]; ++y) {
+        const std::int32_t first[3] = {lo[0], y, z}, last[3] = {hi[0], y, z};
+        scan(start_[bucket(first)], start_[bucket(last) + 1]);
+      }
+  } else {
+    std::int32_t c[3];
+    for (c[2] = lo[2]; c[2] <= hi[2]; ++c[2])
+      for (c[1] = lo[1]; c[1] <= hi[1]; ++c[1])
+        for (c[0] = lo[0]; c[0] <= hi[0]; ++c[0])
+          if (const Run* run = find(c)) scan(run->begin, run->end);
   }
-  std::int32_t c[3];
-  for (c[2] = lo[2]; c[2] <= hi[2]; ++c[2])
-    for (c[1] = lo[1]; c[1] <= hi[1]; ++c[1])
-      for (c[0] = lo[0]; c[0] <= hi[0]; ++c[0])
-        if (const Run* run = find(c))
-          for (std::uint32_t e = run->begin; e < run->end; ++e) test(entries_[e]);
 }
 
 }  // namespace partsim
