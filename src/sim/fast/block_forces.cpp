@@ -30,41 +30,54 @@ inline double fusedTerm(double f, double m, double v, const Term& t, int c) {
   return f - t.k * v;                                      // ViscousDrag: f -= k v
 }
 
+// What the fused loop writes: the forces, the accelerations f · (1/m), or symplectic Euler's
+// update of x and v with those accelerations (v += h a; x += h v, as
+// solvers/fast/symplectic_euler_in_place.cpp does it, per component in that order).
+enum class Out { Forces, Accel, Step };
+
 // The fused loop for forces of kinds K0 (and K1 unless None): per component, the cleared
-// accumulator and each force's term in order; then, if Gather, the gather · (1/m) into out
-// (else out gets the forces).
-template <Kind K0, Kind K1, bool Gather>
-PARTSIM_MULTIVERSION void fusedLoop(const double* m, const double* w, const double* v,
-                                    const Term& t0, const Term& t1, std::size_t n, double* out) {
+// accumulator and each force's term in order; then what O asks for into out (Step: into v
+// and x, out unused). Each component's force reads only its own v, so the update may follow
+// it in the same iteration.
+template <Kind K0, Kind K1, Out O>
+PARTSIM_MULTIVERSION void fusedLoop(const double* m, const double* w, double* v, double* x,
+                                    double h, const Term& t0, const Term& t1, std::size_t n,
+                                    double* out) {
   for (std::size_t i = 0; i < n; ++i) {
     const double mi = m[i], wi = w[i];
     for (int c = 0; c < 3; ++c) {
       double f = 0.0;
       f = fusedTerm<K0>(f, mi, v[3 * i + c], t0, c);
       if constexpr (K1 != Kind::None) f = fusedTerm<K1>(f, mi, v[3 * i + c], t1, c);
-      out[3 * i + c] = Gather ? f * wi : f;
+      if constexpr (O == Out::Forces) out[3 * i + c] = f;
+      if constexpr (O == Out::Accel) out[3 * i + c] = f * wi;
+      if constexpr (O == Out::Step) {
+        const double a = f * wi;
+        v[3 * i + c] += h * a;
+        x[3 * i + c] += h * v[3 * i + c];
+      }
     }
   }
 }
 
-template <bool Gather>
-void fusedDispatch(const std::vector<Term>& terms, const double* m, const double* w,
-                   const double* v, std::size_t n, double* out) {
+template <Out O>
+void fusedDispatch(const std::vector<Term>& terms, const double* m, const double* w, double* v,
+                   double* x, double h, std::size_t n, double* out) {
   const Term& t0 = terms[0];
   const Term& t1 = terms.size() > 1 ? terms[1] : terms[0];
   const Kind k0 = t0.kind, k1 = terms.size() > 1 ? t1.kind : Kind::None;
   if (k0 == Kind::Weight && k1 == Kind::Drag)
-    fusedLoop<Kind::Weight, Kind::Drag, Gather>(m, w, v, t0, t1, n, out);
+    fusedLoop<Kind::Weight, Kind::Drag, O>(m, w, v, x, h, t0, t1, n, out);
   else if (k0 == Kind::Drag && k1 == Kind::Weight)
-    fusedLoop<Kind::Drag, Kind::Weight, Gather>(m, w, v, t0, t1, n, out);
+    fusedLoop<Kind::Drag, Kind::Weight, O>(m, w, v, x, h, t0, t1, n, out);
   else if (k0 == Kind::Weight && k1 == Kind::Weight)
-    fusedLoop<Kind::Weight, Kind::Weight, Gather>(m, w, v, t0, t1, n, out);
+    fusedLoop<Kind::Weight, Kind::Weight, O>(m, w, v, x, h, t0, t1, n, out);
   else if (k0 == Kind::Drag && k1 == Kind::Drag)
-    fusedLoop<Kind::Drag, Kind::Drag, Gather>(m, w, v, t0, t1, n, out);
+    fusedLoop<Kind::Drag, Kind::Drag, O>(m, w, v, x, h, t0, t1, n, out);
   else if (k0 == Kind::Weight)
-    fusedLoop<Kind::Weight, Kind::None, Gather>(m, w, v, t0, t1, n, out);
+    fusedLoop<Kind::Weight, Kind::None, O>(m, w, v, x, h, t0, t1, n, out);
   else
-    fusedLoop<Kind::Drag, Kind::None, Gather>(m, w, v, t0, t1, n, out);
+    fusedLoop<Kind::Drag, Kind::None, O>(m, w, v, x, h, t0, t1, n, out);
 }
 
 // The change of World::energy of particles [0, n) (masses m, g the sum of the gravity forces'
@@ -116,17 +129,21 @@ BlockForces::BlockForces(ParticleSystem& ps) : ps_(ps) {
   fusable_ = fusedForcesOnly(ps);
 }
 
-bool BlockForces::fused(std::size_t begin, std::size_t end, bool gather, double* out,
+bool BlockForces::fused(std::size_t begin, std::size_t end, FusedOut what, double h, double* out,
                         double* seconds) {
   if (!fusable_) return false;
   const double start = seconds ? Stopwatch::now() : 0.0;
   const double* m = ps_.mass.data() + begin;
   const double* w = ps_.invMass.data() + begin;
-  const double* vs = ps_.v.data() + 3 * begin;
-  if (gather)
-    fusedDispatch<true>(terms_, m, w, vs, end - begin, out);
+  double* vs = ps_.v.data() + 3 * begin;
+  double* xs = ps_.x.data() + 3 * begin;
+  const std::size_t n = end - begin;
+  if (what == FusedOut::Forces)
+    fusedDispatch<Out::Forces>(terms_, m, w, vs, xs, h, n, out);
+  else if (what == FusedOut::Accel)
+    fusedDispatch<Out::Accel>(terms_, m, w, vs, xs, h, n, out);
   else
-    fusedDispatch<false>(terms_, m, w, vs, end - begin, out);
+    fusedDispatch<Out::Step>(terms_, m, w, vs, xs, h, n, out);
   const std::size_t nf = forces_.size();
   if (seconds) {
     const double share = (Stopwatch::now() - start) / static_cast<double>(nf);
@@ -138,9 +155,17 @@ bool BlockForces::fused(std::size_t begin, std::size_t end, bool gather, double*
 }
 
 bool BlockForces::fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds) {
-  if (!fusable_) return false;
-  if (ps_.contactsEnabled && std::memchr(ps_.resting.data() + begin, 1, end - begin)) return false;
-  return fused(begin, end, /*gather=*/true, a, seconds);
+  if (!fusable_ || restingIn(begin, end)) return false;
+  return fused(begin, end, FusedOut::Accel, 0.0, a, seconds);
+}
+
+bool BlockForces::fusedStep(std::size_t begin, std::size_t end, double h, double* seconds) {
+  if (!fusable_ || restingIn(begin, end)) return false;
+  return fused(begin, end, FusedOut::Step, h, nullptr, seconds);
+}
+
+bool BlockForces::restingIn(std::size_t begin, std::size_t end) const {
+  return ps_.contactsEnabled && std::memchr(ps_.resting.data() + begin, 1, end - begin) != nullptr;
 }
 
 double BlockForces::power(std::size_t begin, std::size_t end, double t) {
@@ -191,8 +216,8 @@ double BlockForces::contactPower(std::size_t begin, std::size_t end, double t) {
     // resting particle in motion are evaluated.
     if (!restingInMotion(b, e)) continue;
     if (fusable_) {
-      fusedDispatch<false>(terms_, ps_.mass.data() + b, ps_.invMass.data() + b,
-                           ps_.v.data() + 3 * b, n, f);
+      fusedDispatch<Out::Forces>(terms_, ps_.mass.data() + b, ps_.invMass.data() + b,
+                                 ps_.v.data() + 3 * b, nullptr, 0.0, n, f);
     } else {
       std::fill(f, f + 3 * n, 0.0);
       for (const PerParticleForce* force : forces_) force->applyRange(ps_, b, e, t, f);
@@ -263,7 +288,7 @@ void BlockForces::gravity(double* g) const {
 
 void BlockForces::forces(std::size_t begin, std::size_t end, double t, double* fBlock,
                          double* seconds) {
-  if (fused(begin, end, /*gather=*/false, fBlock, seconds)) {  // clear + forces in one loop
+  if (fused(begin, end, FusedOut::Forces, 0.0, fBlock, seconds)) {  // clear + forces in one loop
     if (ps_.contactsEnabled) contacts(begin, end, fBlock);
     return;
   }

@@ -39,6 +39,11 @@ class BlockForces {
   // loop's time is shared equally among the forces in seconds (null: not timed). Returns
   // false, having done nothing, otherwise.
   bool fusedAccel(std::size_t begin, std::size_t end, double* a, double* seconds);
+  // Under the same conditions, symplectic Euler's step of [begin, end) in that loop: per
+  // component a = f (1/m), v += h a, x += h v (solvers/fast/symplectic_euler_in_place.cpp's
+  // operations, each particle's update needing only its own force). Returns false, having
+  // done nothing, otherwise.
+  bool fusedStep(std::size_t begin, std::size_t end, double h, double* seconds);
 
   // The energy balance's terms (World::EnergyBalance) on particles [begin, end), for a World
   // that steps in blocks. power(): Σ f_nc · v of the non-conservative forces and of the
@@ -85,7 +90,10 @@ class BlockForces {
   // The contact forces of [begin, end) into fBlock (ParticleSystem::applyContactForces, or
   // its branch-free form where particles touch one surface each).
   void contacts(std::size_t begin, std::size_t end, double* fBlock);
-  bool fused(std::size_t begin, std::size_t end, bool gather, double* out, double* seconds);
+  enum class FusedOut { Forces, Accel, Step };  // what fused() writes (fusedLoop's Out)
+  bool fused(std::size_t begin, std::size_t end, FusedOut what, double h, double* out,
+             double* seconds);
+  bool restingIn(std::size_t begin, std::size_t end) const;  // a particle of the range rests
   ParticleSystem& ps_;
   std::vector<PerParticleForce*> forces_;
   std::vector<Term> terms_;

@@ -26,24 +26,36 @@ void ParticleBlock::derivEval(double* out) {
 }
 
 void ParticleBlock::accelEval(double* a) {
-  seconds_.resize(forces_.forceCount());
-  double* seconds = timed_ ? seconds_.data() : nullptr;
-  const double* w = ps_.invMass.data();
-  double f[3 * kTile];
-  if (captureNext_) forces_.startCapture();
-  for (std::size_t b = begin_; b < end_; b += kTile) {
-    const std::size_t e = std::min(end_, b + kTile);
+  forEachTile([&](std::size_t b, std::size_t e, double* seconds) {
     double* ab = a + 3 * (b - begin_);
-    if (forces_.fusedAccel(b, e, ab, seconds)) continue;  // 1-4 in one loop
+    if (forces_.fusedAccel(b, e, ab, seconds)) return;  // 1-4 in one loop
+    double f[3 * kTile];
     forces_.forces(b, e, t_, f, seconds);  // 1-3: clear, the per-particle forces, contacts
+    const double* w = ps_.invMass.data() + b;
     for (std::size_t i = 0; i < e - b; ++i) {
-      const double wi = w[b + i];
-      ab[3 * i + 0] = f[3 * i + 0] * wi;
-      ab[3 * i + 1] = f[3 * i + 1] * wi;
-      ab[3 * i + 2] = f[3 * i + 2] * wi;
+      ab[3 * i + 0] = f[3 * i + 0] * w[i];
+      ab[3 * i + 1] = f[3 * i + 1] * w[i];
+      ab[3 * i + 2] = f[3 * i + 2] * w[i];
     }
-  }
-  if (captureNext_) forces_.stopCapture(), captureNext_ = false;
+  });
+}
+
+void ParticleBlock::stepSymplecticEuler(double h) {
+  forEachTile([&](std::size_t b, std::size_t e, double* seconds) {
+    if (forces_.fusedStep(b, e, h, seconds)) return;  // forces, f/m and the update in one loop
+    double f[3 * kTile];
+    forces_.forces(b, e, t_, f, seconds);
+    const double* w = ps_.invMass.data() + b;
+    double* x = ps_.x.data() + 3 * b;
+    double* v = ps_.v.data() + 3 * b;
+    for (std::size_t i = 0; i < e - b; ++i)
+      for (std::size_t c = 0; c < 3; ++c) {
+        const double a = f[3 * i + c] * w[i];
+        v[3 * i + c] += h * a;
+        x[3 * i + c] += h * v[3 * i + c];
+      }
+  });
+  t_ += h;
 }
 
 }  // namespace partsim::fast

@@ -10,6 +10,7 @@
 // force's seconds.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <vector>
 
@@ -36,6 +37,12 @@ class ParticleBlock final : public OdeSystem {
   double* velocities() override { return ps_.v.data() + 3 * begin_; }
   void accelEval(double* out) override;  // f/m of the block
   void setTime(double t) override { t_ = t; }
+  // One symplectic-Euler step of the block, h: what SymplecticEulerInPlace::step does to it
+  // (a = accelEval(); v += h a; x += h v; t += h), tile by tile, the update in the loop that
+  // evaluates the forces where BlockForces::fusedStep applies (else right after the tile's
+  // forces). Each particle's update needs only its own acceleration, so the per-element
+  // operations and their order are the in-place step's: the same bits. One evaluation.
+  void stepSymplecticEuler(double h);
   // Whether the forces are timed on this block (forceSeconds); the World times a sample of
   // the blocks only, as a clock read can cost as much as a force pass over a small block.
   void setTimed(bool timed) { timed_ = timed; }
@@ -63,6 +70,16 @@ class ParticleBlock final : public OdeSystem {
   static constexpr std::size_t kTile = 128;
 
  private:
+  // body(b, e, seconds) for each tile [b, e) of the block in order (seconds: the force
+  // timers, null when not timed), inside the contact-power capture when one was asked for.
+  template <typename Body>
+  void forEachTile(Body&& body) {
+    seconds_.resize(forces_.forceCount());
+    double* seconds = timed_ ? seconds_.data() : nullptr;
+    if (captureNext_) forces_.startCapture();
+    for (std::size_t b = begin_; b < end_; b += kTile) body(b, std::min(end_, b + kTile), seconds);
+    if (captureNext_) forces_.stopCapture(), captureNext_ = false;
+  }
   ParticleSystem& ps_;
   BlockForces forces_;
   std::size_t begin_ = 0, end_ = 0;

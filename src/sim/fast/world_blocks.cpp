@@ -102,6 +102,9 @@ void World::integrateAndCollideBlocks(double h) {
     stuck_.clear();
   else if (stuck_.size() != blocks)
     stuck_.assign(blocks, 0);
+  // Symplectic Euler's update in the blocks' force loop (ParticleBlock::stepSymplecticEuler:
+  // the in-place step's bits).
+  const bool fusedEuler = integrator->name() == "symplectic-euler";
   // What a run of blocks did: collisions, its evaluations per step, its time and the part of
   // it spent colliding (for the timers only; they never feed back into the state).
   struct Run {
@@ -141,9 +144,14 @@ void World::integrateAndCollideBlocks(double h) {
           double* work = balance ? &blockBalance_[4 * k] : nullptr;
           if (work && !fromPass) work[0] = startPower ? w->block.power(t0) : 0.0;
           if (fromPass) w->block.captureNextContactPower();
-          const long long before = w->integrator->derivEvals();
-          w->integrator->step(w->block, h);
-          r.evals = w->integrator->derivEvals() - before;
+          if (fusedEuler) {
+            w->block.stepSymplecticEuler(h);
+            r.evals = 1;
+          } else {
+            const long long before = w->integrator->derivEvals();
+            w->integrator->step(w->block, h);
+            r.evals = w->integrator->derivEvals() - before;
+          }
           if (timed) r.timedParticles += e - b;
           const double t1 = w->block.time();
           if (inPass) {
