@@ -40,9 +40,10 @@ enum class Out { Forces, Accel, Step };
 // and x, out unused). Each component's force reads only its own v, so the update may follow
 // it in the same iteration.
 template <Kind K0, Kind K1, Out O>
-PARTSIM_MULTIVERSION void fusedLoop(const double* m, const double* w, double* v, double* x,
-                                    double h, const Term& t0, const Term& t1, std::size_t n,
-                                    double* out) {
+PARTSIM_MULTIVERSION void fusedLoop(const double* __restrict m, const double* __restrict w,
+                                    double* __restrict v, double* __restrict x, double h,
+                                    const Term& t0, const Term& t1, std::size_t n,
+                                    double* __restrict out) {
   for (std::size_t i = 0; i < n; ++i) {
     const double mi = m[i], wi = w[i];
     for (int c = 0; c < 3; ++c) {
