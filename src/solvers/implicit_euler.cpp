@@ -290,8 +290,7 @@ double ImplicitEuler::dotChunked(const double* a, const double* b) {
 
 bool ImplicitEuler::solve(ImplicitSystem& sys, double h, Guess guess) {
   const double bNorm = std::sqrt(dotChunked(b_.data(), b_.data()));
-  if ((guess == Guess::Warm || guess == Guess::Projected) &&
-      bNorm == 0.0) {  // then Δv = 0 exactly (A is positive definite)
+  if (fromLastSteps(guess) && bNorm == 0.0) {  // then Δv = 0 exactly (A is positive definite)
     std::fill(dv_.begin(), dv_.end(), 0.0);
     guess = Guess::Zero;
   }
@@ -328,8 +327,7 @@ bool ImplicitEuler::residualOfGuess(ImplicitSystem& sys, double h, Guess guess, 
   // magnitude as a stiff mode died out) is dropped: else r0 = b - A Δv0 cancels, and its
   // rounding error, ~ε |A Δv0|, can lie above the goal tolerance·|b|, which CG then never
   // reaches.
-  const bool warm = guess == Guess::Warm || guess == Guess::Projected;
-  if (warm && !(dotChunked(r_.data(), r_.data()) < bNorm * bNorm)) {
+  if (fromLastSteps(guess) && !(dotChunked(r_.data(), r_.data()) < bNorm * bNorm)) {
     std::fill(dv_.begin(), dv_.end(), 0.0);
     r_ = b_;
     return false;

@@ -102,6 +102,8 @@ class ImplicitEuler final : public Integrator {
   // residual is larger than b's, or a first guess whose constrained components are final
   // (Constrained); false when b is not finite (then Δv carries the NaN on).
   enum class Guess { Zero, Warm, Projected, Constrained };
+  // A guess made from the last steps' Δv (extrapolated or projected), which may be worse than 0.
+  static bool fromLastSteps(Guess g) { return g == Guess::Warm || g == Guess::Projected; }
   bool solve(ImplicitSystem& sys, double h, Guess guess);
   // r_ = S (b - A dv_) for a first guess (Projected: from projectedGuess); false: a Warm or
   // Projected guess was no better than zero, and dv_ = 0, r_ = b instead.

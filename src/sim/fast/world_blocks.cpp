@@ -84,8 +84,10 @@ void World::integrateAndCollideBlocks(double h) {
   // them from the plane's pass (fast::collidePlaneBalanced), the contact forces' power at the
   // start of the step from its evaluation (BlockForces::startCapture), added to the drag
   // power after the last step's collisions (the same state: see addBlockBalance).
-  const bool inPass = balance && balanceInPass && plane &&
-                      integrator->name() == "symplectic-euler" && fast::fusedForcesOnly(ps);
+  // Symplectic Euler's update in the blocks' force loop (ParticleBlock::stepSymplecticEuler:
+  // the in-place step's bits).
+  const bool fusedEuler = integrator->name() == "symplectic-euler";
+  const bool inPass = balance && balanceInPass && plane && fusedEuler && fast::fusedForcesOnly(ps);
   if (balance && blockBalance_.size() != 4 * blocks) {
     blockBalance_.assign(4 * blocks, 0.0);
     startFromPass_ = false;
@@ -102,9 +104,6 @@ void World::integrateAndCollideBlocks(double h) {
     stuck_.clear();
   else if (stuck_.size() != blocks)
     stuck_.assign(blocks, 0);
-  // Symplectic Euler's update in the blocks' force loop (ParticleBlock::stepSymplecticEuler:
-  // the in-place step's bits).
-  const bool fusedEuler = integrator->name() == "symplectic-euler";
   // What a run of blocks did: collisions, its evaluations per step, its time and the part of
   // it spent colliding (for the timers only; they never feed back into the state).
   struct Run {
