@@ -255,16 +255,24 @@ void ParticleSystem::setFrictionDrag(std::size_t i, double limit, const contact:
 }
 
 void ParticleSystem::forceEval(double* out) {
+  // computeForces(), with the friction drags of the sliding and sticking particles recorded
+  // for the implicit solve (the only user of them).
+  startForceEval();
+  applyForces();
+  finishForceEval(out);
+}
+
+void ParticleSystem::startForceEval() {
   // The scene parser refuses lagrange constraints under implicit-euler; a World built by hand
   // must not run them silently without their forces either.
   if (constraintSet_ && constraintSet_->method() == ConstraintMethod::Lagrange)
     throw InputError(
         "implicit-euler cannot keep lagrange constraints (they are solved in "
         "derivEval); use method projection or an explicit integrator");
-  // computeForces(), with the friction drags of the sliding and sticking particles recorded
-  // for the implicit solve (the only user of them).
   parallel::fill(f.data(), f.size(), 0.0);
-  applyForces();
+}
+
+void ParticleSystem::finishForceEval(double* out) {
   if (contactsEnabled) {
     frictionDrag_.resize(count());
     parallel::fill(frictionDrag_.data(), frictionDrag_.size(), 0.0);

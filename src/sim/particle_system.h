@@ -125,6 +125,9 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   // --- the step matrix, through each force's cached linearisation (step_matrix.cpp) ---
   // Available when every force with Jacobians is a StepMatrixForce (step_matrix_force.h).
   bool prepareSystem(double h, double* stiffnessTimesVelocity = nullptr) override;
+  // forceEval, then prepareSystem; where fast paths are on (core/fast_paths.h) and a force is
+  // one that can (StepMatrixForce::fusedImplicit), its force and linearisation in one pass.
+  bool forceEvalAndPrepare(double h, double* out, double* stiffnessTimesVelocity) override;
   void systemProduct(const double* p, double* out) override;
   // A's diagonal blocks; those of pressed and constrained particles filtered (S B S).
   bool systemDiagonal(double* blocks) override;
@@ -140,8 +143,13 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   double nonConservativePower();
 
  private:
-  void applyForces();     // step 2 of derivEval: every force object, timed
-  double contactPower();  // Σ f_contact · v of the resting-contact forces (scratch: f)
+  void applyForces();  // step 2 of derivEval: every force object, timed
+  // forceEval's parts before and after the forces: no lagrange constraints (implicit steps
+  // cannot keep them), f cleared; then the contact forces with the friction drags, f to out.
+  void startForceEval();
+  void finishForceEval(double* out);
+  bool allStepMatrixForces() const;  // every force with Jacobians has a step-matrix part
+  double contactPower();             // Σ f_contact · v of the resting-contact forces (scratch: f)
   void gatherAccelerations(double* a) const;  // a = f/m, 3 per particle
   // The contact forces of resting particle i on several surfaces at once (a corner), its
   // accumulator fi: each surface's normal force, and friction against their sum.

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 
+#include "core/fast_paths.h"
 #include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "sim/block3.h"
@@ -14,9 +15,14 @@
 
 namespace partsim {
 
-bool ParticleSystem::prepareSystem(double h, double* stiffnessTimesVelocity) {
+bool ParticleSystem::allStepMatrixForces() const {
   for (std::size_t k = 0; k < forces_.size(); ++k)
     if (forces_[k]->hasJacobians() && !stepMatrix_[k]) return false;
+  return true;
+}
+
+bool ParticleSystem::prepareSystem(double h, double* stiffnessTimesVelocity) {
+  if (!allStepMatrixForces()) return false;
   if (stiffnessTimesVelocity) parallel::fill(stiffnessTimesVelocity, x.size(), 0.0);
   for (std::size_t k = 0; k < forces_.size(); ++k) {  // in jacobianProducts' order: same sums
     if (!forces_[k]->hasJacobians()) continue;
@@ -25,6 +31,34 @@ bool ParticleSystem::prepareSystem(double h, double* stiffnessTimesVelocity) {
     forces_[k]->seconds += sw.seconds();
   }
   systemStep_ = h;
+  return true;
+}
+
+bool ParticleSystem::forceEvalAndPrepare(double h, double* out, double* stiffnessTimesVelocity) {
+  if (!fast::enabled() || !allStepMatrixForces()) {  // the reference: two passes
+    forceEval(out);
+    return prepareSystem(h, stiffnessTimesVelocity);
+  }
+  // forceEval and prepareSystem with each force's two parts in one call: f and kv each get
+  // their terms in the forces' order, as from the two passes (the same sums).
+  startForceEval();
+  if (stiffnessTimesVelocity) parallel::fill(stiffnessTimesVelocity, x.size(), 0.0);
+  for (std::size_t k = 0; k < forces_.size(); ++k) {
+    Force& force = *forces_[k];
+    Stopwatch sw;
+    if (!force.hasJacobians()) {
+      force.apply(*this);
+    } else if (stepMatrix_[k]->fusedImplicit()) {
+      stepMatrix_[k]->applyAndPrepareImplicit(*this, h, stiffnessTimesVelocity);
+    } else {
+      force.apply(*this);
+      stepMatrix_[k]->prepareImplicit(*this, h, stiffnessTimesVelocity);
+    }
+    force.seconds += sw.seconds();
+    ++force.calls;
+  }
+  systemStep_ = h;
+  finishForceEval(out);
   return true;
 }
 

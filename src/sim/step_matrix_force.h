@@ -22,6 +22,10 @@ class StepMatrixForce {
   // Linearise at the current state for a step of h. kv (may be null): also out += (∂f/∂x)·v,
   // the same sums as Force::addJacobianProducts(ps, ps.v, nullptr, kv, Symmetric).
   virtual void prepareImplicit(const ParticleSystem& ps, double h, double* kv) = 0;
+  // Force::apply and prepareImplicit(ps, h, kv) in one pass, for a force with fusedImplicit():
+  // ps.f and kv get the same sums as from the two calls.
+  virtual bool fusedImplicit() const { return false; }
+  virtual void applyAndPrepareImplicit(ParticleSystem& /*ps*/, double /*h*/, double* /*kv*/) {}
   virtual void addSystemProduct(const double* /*p*/, double* /*out*/) const {}
   // The same product on vectors of 4 doubles per particle (x, y, z, then a 0 in p, scratch in
   // out), for a force with systemProductPadded(): a spring reads and writes a particle with one

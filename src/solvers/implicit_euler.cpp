@@ -119,9 +119,8 @@ void ImplicitEuler::resize(ImplicitSystem& sys) {
 void ImplicitEuler::rightHandSide(ImplicitSystem& sys, double h, const double* v0) {
   // b = h (f0 + h ∂f/∂x v0) at the start-of-step state; the linearisation, and ∂f/∂x v0 in the
   // same pass where the system can (else apart). bRaw_ keeps b unfiltered for solveCrossings.
-  sys.forceEval(f0_.data());
+  linearised_ = sys.forceEvalAndPrepare(h, f0_.data(), bRaw_.data());
   ++derivEvals_;
-  linearised_ = sys.prepareSystem(h, bRaw_.data());
   if (!linearised_) sys.jacobianProducts(v0, nullptr, bRaw_.data());
   auto b = eig::view(bRaw_);
   b = h * (eig::view(f0_) + h * b);

@@ -43,6 +43,12 @@ class ImplicitSystem : public OdeSystem {
   virtual bool prepareSystem(double /*h*/, double* /*stiffnessTimesVelocity*/ = nullptr) {
     return false;
   }
+  // forceEval(out), then prepareSystem(h, stiffnessTimesVelocity): a system may do both in
+  // fewer passes over its forces, with the same results.
+  virtual bool forceEvalAndPrepare(double h, double* out, double* stiffnessTimesVelocity) {
+    forceEval(out);
+    return prepareSystem(h, stiffnessTimesVelocity);
+  }
   virtual void systemProduct(const double* /*p*/, double* /*out*/) {}
   // false: not available at this state (then the masses precondition).
   virtual bool systemDiagonal(double* /*blocks*/) { return false; }

@@ -9,6 +9,7 @@
 #include "core/parallel.h"
 #include "sim/block3.h"
 #include "sim/fast/spring_padded_product.h"
+#include "sim/fast/spring_step_terms.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
@@ -100,7 +101,7 @@ void DampedSprings::apply(ParticleSystem& ps) {
       for (std::size_t j = b; j < e; ++j)
         acts_[j] = springForce(springs_[j], x, v, &perSpring_[3 * j]);
     });
-    gather(f);
+    gather(perSpring_.data(), 3, f);
     return;
   }
   for (const SpringDef& s : springs_) {
@@ -145,7 +146,7 @@ void DampedSprings::buildIncidence() const {
   acts_.resize(springs_.size());
 }
 
-void DampedSprings::gather(double* out) const {
+void DampedSprings::gather(const double* terms, std::size_t stride, double* out) const {
   const std::size_t touched = incStart_.size() - 1;
   parallel::forRange(touched, kGrainSprings / 2, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
@@ -153,10 +154,11 @@ void DampedSprings::gather(double* out) const {
       for (std::uint32_t k = incStart_[i]; k < incStart_[i + 1]; ++k) {
         const std::uint32_t entry = incEntry_[k], j = entry >> 1;
         if (!acts_[j]) continue;
+        const Eigen::Map<const Vec3> t(terms + stride * j);
         if (entry & 1u)
-          o -= at(perSpring_.data(), j);
+          o -= t;
         else
-          o += at(perSpring_.data(), j);
+          o += t;
       }
     }
   });
@@ -199,7 +201,7 @@ void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* 
       for (std::size_t j = b; j < e; ++j)
         acts_[j] = springJacobianProduct(springs_[j], x, v, dx, dv, exact, &perSpring_[3 * j]);
     });
-    gather(out);
+    gather(perSpring_.data(), 3, out);
     return;
   }
   for (const SpringDef& s : springs_) {
@@ -253,7 +255,43 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h, double* 
       }
     }
   });
-  if (split) gather(kv);
+  if (split) gather(perSpring_.data(), 3, kv);
+}
+
+void DampedSprings::applyAndPrepareImplicit(ParticleSystem& ps, double h, double* kv) {
+  // The terms of every spring (sim/fast/spring_step_terms.h), each spring independently, then
+  // f and kv summed as apply and prepareImplicit sum them: in spring order on one part, else
+  // gathered per particle.
+  const std::size_t n = springs_.size();
+  if (slot_.size() != n) buildProductOrder();
+  const bool split = parallel::parts(n, kGrainSprings) > 1;
+  if (split && incEntry_.size() != 2 * n) buildIncidence();
+  lin_.resize(n);
+  acts_.resize(n);
+  forceTerms_.resize(4 * n);
+  if (kv) stiffnessTerms_.resize(4 * n);
+  const fast::SpringStepTerms out{forceTerms_.data(), kv ? stiffnessTerms_.data() : nullptr,
+                                  acts_.data(), lin_.data(), slot_.data()};
+  const double* x = ps.x.data();
+  const double* v = ps.v.data();
+  parallel::forRange(n, kGrainSprings, [&](std::size_t b, std::size_t e) {
+    fast::springStepTerms(springs_.data(), b, e, x, v, h, out);
+  });
+  double* f = ps.f.data();
+  if (split) {
+    gather(forceTerms_.data(), 4, f);
+    if (kv) gather(stiffnessTerms_.data(), 4, kv);
+    return;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!acts_[k]) continue;
+    const SpringDef& s = springs_[k];
+    at(f, s.a) += at(&forceTerms_[4 * k], 0);
+    at(f, s.b) -= at(&forceTerms_[4 * k], 0);
+    if (!kv) continue;
+    at(kv, s.a) += at(&stiffnessTerms_[4 * k], 0);
+    at(kv, s.b) -= at(&stiffnessTerms_[4 * k], 0);
+  }
 }
 
 namespace {

@@ -54,6 +54,9 @@ class DampedSprings final : public Force, public StepMatrixForce {
   // Per spring, its part of A is the 3×3 block C = α u uᵀ + β I on the diagonal at a and b
   // and -C off it, with α = h² ks (1 - t) + h kd, β = h² ks t, t = max(0, 1 - r/|l|).
   void prepareImplicit(const ParticleSystem& ps, double h, double* kv) override;
+  // apply and prepareImplicit in one pass over the springs (sim/fast/spring_step_terms.h).
+  bool fusedImplicit() const override { return true; }
+  void applyAndPrepareImplicit(ParticleSystem& ps, double h, double* kv) override;
   void addSystemProduct(const double* p, double* out) const override;
   bool systemProductPadded() const override { return true; }
   void addSystemProductPadded(const double* p4, double* out4) const override;
@@ -66,7 +69,8 @@ class DampedSprings final : public Force, public StepMatrixForce {
  private:
   // The parallel path: per-spring results (3 per spring, and whether the spring acts), then
   // a gather over the particles through their incident springs.
-  void gather(double* out) const;
+  // terms: spring j's 3 values at terms[stride j].
+  void gather(const double* terms, std::size_t stride, double* out) const;
   void buildIncidence() const;
   // The system product's order: lin_[slot_[k]] is spring k's linearisation, grouped by the
   // block of particles that holds both its ends, lin_[blockStart_[b] .. blockStart_[b+1]), and
@@ -81,6 +85,8 @@ class DampedSprings final : public Force, public StepMatrixForce {
   // .. incStart_[i+1]), in spring order, each 2 s + (1 if i is the spring's b end).
   mutable std::vector<std::uint32_t> incStart_, incEntry_;
   mutable std::vector<double> perSpring_;
+  // applyAndPrepareImplicit's per-spring f_a and (∂f/∂x)·v terms, 4 per spring.
+  std::vector<double> forceTerms_, stiffnessTerms_;
   mutable std::vector<std::uint8_t> acts_;
   mutable std::vector<std::uint32_t> slot_;
   mutable std::vector<std::size_t> blockStart_;
