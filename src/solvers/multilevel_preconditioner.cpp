@@ -103,14 +103,10 @@ std::vector<std::uint8_t> MultilevelPreconditioner::excludedParticles(const Impl
 }
 
 void MultilevelPreconditioner::fineInverseBlocks() {
-  // A_ii = node_i + the blocks of its edges; a filtered particle's D_i⁻¹ = (S A_ii S)⁺, as
-  // S (S A_ii S + I − S)⁻¹ S (S a projector: the added I − S only fills its null space).
+  // fineInv_ holds A_ii = node_i + the blocks of its edges (sumGalerkinLevels); a filtered
+  // particle's D_i⁻¹ = (S A_ii S)⁺, as S (S A_ii S + I − S)⁻¹ S (S a projector: the added I − S
+  // only fills its null space).
   const std::size_t n = filtered_.size();
-  fineInv_ = node_;
-  for (const SystemEdge& e : edges_)
-    if (e.a != e.b)
-      addBlock(&fineInv_[6 * std::size_t{e.a}], e.c),
-          addBlock(&fineInv_[6 * std::size_t{e.b}], e.c);
   for (std::size_t i = 0; i < n; ++i) {
     double* b = &fineInv_[6 * i];
     if (!filtered_[i]) {
@@ -191,6 +187,10 @@ void MultilevelPreconditioner::sumGalerkinLevels() {
   // Pᵀ A P for piecewise-constant P: a node's block sums its members' blocks, an edge inside an
   // aggregate drops out, the edges between two aggregates become one edge between them (their
   // blocks summed), one to an excluded (pinned) node only adds to the other's block.
+  // Hybrid and VCycle: in level 1's pass over A's edges, also the particles' diagonal blocks
+  // A_ii = node_i + the blocks of its edges, in edge order (for fineInverseBlocks).
+  const bool fineBlocks = cycle_ != Cycle::Additive;
+  if (fineBlocks) fineInv_ = node_;
   const double* fineNode = node_.data();
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     Level& L = levels_[l];
@@ -201,9 +201,12 @@ void MultilevelPreconditioner::sumGalerkinLevels() {
         addBlock(&L.node[6 * static_cast<std::size_t>(L.agg[i])], &fineNode[6 * i]);
     const std::size_t fineEdges = l == 0 ? edges_.size() : levels_[l - 1].ea.size();
     for (std::size_t e = 0; e < fineEdges; ++e) {
+      const double* c = l == 0 ? edges_[e].c : &levels_[l - 1].edge[6 * e];
+      if (l == 0 && fineBlocks && edges_[e].a != edges_[e].b)
+        addBlock(&fineInv_[6 * std::size_t{edges_[e].a}], c),
+            addBlock(&fineInv_[6 * std::size_t{edges_[e].b}], c);
       const std::int32_t t = L.edgeTarget[e];
       if (t == -1) continue;  // inside one aggregate (or between two excluded nodes)
-      const double* c = l == 0 ? edges_[e].c : &levels_[l - 1].edge[6 * e];
       if (t >= 0)
         addBlock(&L.edge[6 * static_cast<std::size_t>(t)], c);
       else

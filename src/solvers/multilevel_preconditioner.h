@@ -80,8 +80,10 @@ class MultilevelPreconditioner {
   bool sameGraph(const std::vector<std::uint8_t>& excluded) const;
   // The levels' structure from A's graph (edges_) and the pins.
   bool buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded);
-  void sumGalerkinLevels();  // each level's node and edge blocks, and its inverse blocks
-  bool factorCoarsest();     // coarseFactor_ of the coarsest level; false: not positive definite
+  // Each level's node and edge blocks, and its inverse blocks; Hybrid and VCycle: also fineInv_'s
+  // blocks A_ii, to be inverted by fineInverseBlocks.
+  void sumGalerkinLevels();
+  bool factorCoarsest();  // coarseFactor_ of the coarsest level; false: not positive definite
   static void restrictTo(const Level& coarse, const double* fine);  // coarse.r = Pᵀ fine
   static void prolongFrom(const Level& coarse, double* fine);       // fine += P coarse.z
   void coarseCycle(std::size_t l) const;         // levels_[l].z from levels_[l].r (V-cycle)
@@ -92,7 +94,7 @@ class MultilevelPreconditioner {
   // The particles a coarse level leaves out: pinned ones (Additive, Hybrid), every particle
   // the system's filter changes (VCycle); for Hybrid and VCycle also the filter's blocks.
   std::vector<std::uint8_t> excludedParticles(const ImplicitSystem& sys);
-  void fineInverseBlocks();  // fineInv_ from the graph and the filter blocks filter_
+  void fineInverseBlocks();  // fineInv_'s blocks A_ii inverted, through the filter blocks filter_
 
   Cycle cycle_ = Cycle::Additive;
   std::vector<SystemEdge> edges_;             // A's graph this step (systemGraph)

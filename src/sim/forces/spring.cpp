@@ -7,7 +7,6 @@
 #include <cstdio>
 
 #include "core/parallel.h"
-#include "sim/block3.h"
 #include "sim/fast/spring_padded_product.h"
 #include "sim/fast/spring_step_terms.h"
 #include "sim/particle_system.h"
@@ -78,13 +77,13 @@ inline bool springJacobianProduct(const SpringDef& s, const double* x, const dou
   return true;
 }
 
-// The block C = α u uᵀ + β I of a linearised spring (its part of A: sim/forces/spring.h).
-template <typename Lin>
-Eigen::Matrix3d springBlock(const Lin& L) {
-  const Eigen::Map<const Vec3> u(L.u);
-  Eigen::Matrix3d c = L.alpha * u * u.transpose();
-  c.diagonal().array() += L.beta;
-  return c;
+// The block C = α u uᵀ + β I of a linearised spring (its part of A: sim/forces/spring.h), packed
+// (xx yy zz xy xz yz), entry (i, j) computed as (α u_i) u_j (+ β on the diagonal).
+inline void packedSpringBlock(const fast::SpringLinearisation& L, double* c) {
+  const double* u = L.u;
+  const double au[3] = {L.alpha * u[0], L.alpha * u[1], L.alpha * u[2]};
+  c[0] = au[0] * u[0] + L.beta, c[1] = au[1] * u[1] + L.beta, c[2] = au[2] * u[2] + L.beta;
+  c[3] = au[0] * u[1], c[4] = au[0] * u[2], c[5] = au[1] * u[2];
 }
 
 }  // namespace
@@ -386,18 +385,21 @@ void DampedSprings::addSystemProductPadded(const double* p4, double* out4) const
 
 void DampedSprings::addDiagonalBlocks(double* blocks) const {
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    const block3::Packed c = block3::packed(springBlock(lin_[slot_[k]]));
-    for (const std::size_t i : {springs_[k].a, springs_[k].b}) block3::at(&blocks[6 * i]) += c;
+    double c[6];
+    packedSpringBlock(lin_[slot_[k]], c);
+    for (const std::size_t i : {springs_[k].a, springs_[k].b})
+      for (int e = 0; e < 6; ++e) blocks[6 * i + static_cast<std::size_t>(e)] += c[e];
   }
 }
 
 bool DampedSprings::addSystemEdges(std::vector<SystemEdge>& edges) const {
+  const std::size_t first = edges.size();
+  edges.resize(first + springs_.size());
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    SystemEdge e;
+    SystemEdge& e = edges[first + k];
     e.a = static_cast<std::uint32_t>(springs_[k].a);
     e.b = static_cast<std::uint32_t>(springs_[k].b);
-    block3::at(e.c) = block3::packed(springBlock(lin_[slot_[k]]));
-    edges.push_back(e);
+    packedSpringBlock(lin_[slot_[k]], e.c);
   }
   return true;
 }
