@@ -20,6 +20,34 @@ void addBlock(double* to, const double* c) {
   for (int e = 0; e < 6; ++e) to[e] += c[e];
 }
 
+// Items [0, count) grouped by key(i) < groups (key < 0: in no group), each group in item order:
+// group g's items are out.item[out.start[g] .. out.start[g + 1]).
+template <typename Key>
+void groupBy(std::size_t groups, std::size_t count, Key key, GroupLists& out) {
+  out.start.assign(groups + 1, 0);
+  for (std::size_t i = 0; i < count; ++i)
+    if (const std::int64_t g = key(i); g >= 0) ++out.start[static_cast<std::size_t>(g) + 1];
+  for (std::size_t g = 0; g < groups; ++g) out.start[g + 1] += out.start[g];
+  out.item.resize(out.start[groups]);
+  std::vector<std::uint32_t> next(out.start.begin(), out.start.end() - 1);
+  for (std::size_t i = 0; i < count; ++i)
+    if (const std::int64_t g = key(i); g >= 0)
+      out.item[next[static_cast<std::size_t>(g)]++] = static_cast<std::uint32_t>(i);
+}
+
+// to = first + the blocks block(k) of group g's items k (item order), summed in registers.
+template <typename Block>
+void sumGroup(const GroupLists& lists, std::size_t g, const double* first, Block block,
+              double* to) {
+  double sum[6];
+  for (int e = 0; e < 6; ++e) sum[e] = first[e];
+  for (std::uint32_t k = lists.start[g]; k < lists.start[g + 1]; ++k) {
+    const double* c = block(lists.item[k]);
+    for (int e = 0; e < 6; ++e) sum[e] += c[e];
+  }
+  for (int e = 0; e < 6; ++e) to[e] = sum[e];
+}
+
 // Aggregates of a graph's nodes (excluded ones get -1): a node none of whose neighbours is
 // taken seeds an aggregate of itself and its neighbours; the rest join a neighbour's
 // aggregate (or make their own). Node order decides: the same graph, the same aggregates.
@@ -164,6 +192,19 @@ bool MultilevelPreconditioner::buildHierarchy(std::size_t n,
         L.edgeTarget[e] = it->second;
       }
     }
+    // What sumGalerkinLevels sums, per coarse node and edge, in the order of the finer level.
+    groupBy(
+        L.n, L.agg.size(), [&](std::size_t i) { return std::int64_t{L.agg[i]}; }, L.members);
+    groupBy(
+        L.n, ea.size(),
+        [&](std::size_t e) {
+          const std::int32_t t = L.edgeTarget[e];
+          return t < -1 ? std::int64_t{-2 - t} : std::int64_t{-1};
+        },
+        L.pinnedEdges);
+    groupBy(
+        L.ea.size(), ea.size(), [&](std::size_t e) { return std::int64_t{L.edgeTarget[e]}; },
+        L.sources);
     L.r.assign(3 * L.n, 0.0);
     L.z.assign(3 * L.n, 0.0);
     if (cycle_ != Cycle::Additive) {
@@ -176,6 +217,17 @@ bool MultilevelPreconditioner::buildHierarchy(std::size_t n,
     skip.assign(cur, 0);
     levels_.push_back(std::move(L));
   }
+  // Each particle's edges (both ends; none from a node to itself), in edge order.
+  std::vector<std::uint32_t> ends(2 * topoA_.size());
+  for (std::size_t e = 0; e < topoA_.size(); ++e)
+    ends[2 * e] = topoA_[e], ends[2 * e + 1] = topoB_[e];
+  groupBy(
+      n, ends.size(),
+      [&](std::size_t k) {
+        return topoA_[k / 2] == topoB_[k / 2] ? std::int64_t{-1} : std::int64_t{ends[k]};
+      },
+      fineEdges_);
+  for (std::uint32_t& k : fineEdges_.item) k /= 2;
   if (cycle_ == Cycle::VCycle) {
     fineRows_.build(n, topoA_, topoB_);
     fineT_.assign(3 * n, 0.0);
@@ -186,31 +238,32 @@ bool MultilevelPreconditioner::buildHierarchy(std::size_t n,
 void MultilevelPreconditioner::sumGalerkinLevels() {
   // Pᵀ A P for piecewise-constant P: a node's block sums its members' blocks, an edge inside an
   // aggregate drops out, the edges between two aggregates become one edge between them (their
-  // blocks summed), one to an excluded (pinned) node only adds to the other's block.
-  // Hybrid and VCycle: in level 1's pass over A's edges, also the particles' diagonal blocks
-  // A_ii = node_i + the blocks of its edges, in edge order (for fineInverseBlocks).
-  const bool fineBlocks = cycle_ != Cycle::Additive;
-  if (fineBlocks) fineInv_ = node_;
-  const double* fineNode = node_.data();
+  // blocks summed), one to an excluded (pinned) node only adds to the other's block. Each block
+  // gathers its terms (the lists of buildHierarchy) from 0 in the finer level's order: the
+  // members' blocks, then the edges to pinned nodes.
+  static constexpr double kZero[6] = {0, 0, 0, 0, 0, 0};
+  const auto particleEdge = [&](std::uint32_t e) { return edges_[e].c; };
   for (std::size_t l = 0; l < levels_.size(); ++l) {
     Level& L = levels_[l];
-    L.node.assign(6 * L.n, 0.0);
-    L.edge.assign(6 * L.ea.size(), 0.0);
-    for (std::size_t i = 0; i < L.agg.size(); ++i)
-      if (L.agg[i] >= 0)
-        addBlock(&L.node[6 * static_cast<std::size_t>(L.agg[i])], &fineNode[6 * i]);
-    const std::size_t fineEdges = l == 0 ? edges_.size() : levels_[l - 1].ea.size();
-    for (std::size_t e = 0; e < fineEdges; ++e) {
-      const double* c = l == 0 ? edges_[e].c : &levels_[l - 1].edge[6 * e];
-      if (l == 0 && fineBlocks && edges_[e].a != edges_[e].b)
-        addBlock(&fineInv_[6 * std::size_t{edges_[e].a}], c),
-            addBlock(&fineInv_[6 * std::size_t{edges_[e].b}], c);
-      const std::int32_t t = L.edgeTarget[e];
-      if (t == -1) continue;  // inside one aggregate (or between two excluded nodes)
-      if (t >= 0)
-        addBlock(&L.edge[6 * static_cast<std::size_t>(t)], c);
+    const double* fineNode = l == 0 ? node_.data() : levels_[l - 1].node.data();
+    const double* coarserEdges = l == 0 ? nullptr : levels_[l - 1].edge.data();
+    const auto levelEdge = [&](std::uint32_t e) { return &coarserEdges[6 * std::size_t{e}]; };
+    const auto node = [&](std::uint32_t i) { return &fineNode[6 * std::size_t{i}]; };
+    L.node.resize(6 * L.n);
+    L.edge.resize(6 * L.ea.size());
+    for (std::size_t A = 0; A < L.n; ++A) {
+      double* to = &L.node[6 * A];
+      sumGroup(L.members, A, kZero, node, to);
+      if (l == 0)
+        sumGroup(L.pinnedEdges, A, to, particleEdge, to);
       else
-        addBlock(&L.node[6 * static_cast<std::size_t>(-2 - t)], c);
+        sumGroup(L.pinnedEdges, A, to, levelEdge, to);
+    }
+    for (std::size_t t = 0; t < L.ea.size(); ++t) {
+      if (l == 0)
+        sumGroup(L.sources, t, kZero, particleEdge, &L.edge[6 * t]);
+      else
+        sumGroup(L.sources, t, kZero, levelEdge, &L.edge[6 * t]);
     }
     // The diagonal blocks: the node block plus each incident edge's.
     L.inv = L.node;
@@ -219,8 +272,13 @@ void MultilevelPreconditioner::sumGalerkinLevels() {
       addBlock(&L.inv[6 * L.eb[j]], &L.edge[6 * j]);
     }
     invertBlocks(L.inv.data(), L.n);
-    fineNode = L.node.data();
   }
+  // Hybrid and VCycle: the particles' diagonal blocks A_ii = node_i + the blocks of its edges, in
+  // edge order (for fineInverseBlocks).
+  if (cycle_ == Cycle::Additive) return;
+  fineInv_.resize(node_.size());
+  for (std::size_t i = 0; i < node_.size() / 6; ++i)
+    sumGroup(fineEdges_, i, &node_[6 * i], particleEdge, &fineInv_[6 * i]);
 }
 
 bool MultilevelPreconditioner::factorCoarsest() {

@@ -24,6 +24,11 @@
 
 namespace partsim {
 
+// Items grouped: group g's are item[start[g] .. start[g + 1]).
+struct GroupLists {
+  std::vector<std::uint32_t> start, item;
+};
+
 class MultilevelPreconditioner {
  public:
   // How the levels are applied. Additive: addCorrection as above (the "multilevel"
@@ -73,8 +78,11 @@ class MultilevelPreconditioner {
     std::vector<std::int32_t> edgeTarget;
     std::vector<std::uint32_t> ea, eb;  // this level's edges (merged): their two nodes
     std::vector<double> node, edge;     // this step's blocks: 6 per node, 6 per edge
-    std::vector<double> inv;            // 6 per node: inverse of the diagonal block
-    BlockGraph rows;                    // V-cycle: the rows of this level's matrix
+    // What each block sums: per node its members (finer nodes) and its finer edges to excluded
+    // nodes, per edge the finer edges it merges, each in the finer level's order.
+    GroupLists members, pinnedEdges, sources;
+    std::vector<double> inv;  // 6 per node: inverse of the diagonal block
+    BlockGraph rows;          // V-cycle: the rows of this level's matrix
     mutable std::vector<double> r, z, t;
   };
   bool sameGraph(const std::vector<std::uint8_t>& excluded) const;
@@ -98,6 +106,7 @@ class MultilevelPreconditioner {
 
   Cycle cycle_ = Cycle::Additive;
   std::vector<SystemEdge> edges_;             // A's graph this step (systemGraph)
+  GroupLists fineEdges_;                      // per particle, its edges (not to itself)
   std::vector<double> node_;                  // and its node blocks, 6 per particle
   std::vector<std::uint32_t> topoA_, topoB_;  // the graph the structure was built from
   std::vector<std::uint8_t> topoExcluded_;    // and its pins, one per particle
