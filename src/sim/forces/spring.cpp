@@ -393,13 +393,13 @@ void DampedSprings::addDiagonalBlocks(double* blocks) const {
 }
 
 bool DampedSprings::addSystemEdges(std::vector<SystemEdge>& edges) const {
-  const std::size_t first = edges.size();
-  edges.resize(first + springs_.size());
+  edges.reserve(edges.size() + springs_.size());
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    SystemEdge& e = edges[first + k];
-    e.a = static_cast<std::uint32_t>(springs_[k].a);
-    e.b = static_cast<std::uint32_t>(springs_[k].b);
-    packedSpringBlock(lin_[slot_[k]], e.c);
+    double c[6];
+    packedSpringBlock(lin_[slot_[k]], c);
+    edges.push_back({static_cast<std::uint32_t>(springs_[k].a),
+                     static_cast<std::uint32_t>(springs_[k].b),
+                     {c[0], c[1], c[2], c[3], c[4], c[5]}});
   }
   return true;
 }
