@@ -257,6 +257,24 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h, double* 
   if (split) gather(perSpring_.data(), 3, kv);
 }
 
+namespace {
+// f_a += fa, f_b -= fa and (kv non-null) kv_a += df, kv_b -= df, spring after spring, for the
+// springs that act (terms 4 per spring, as applyAndPrepareImplicit keeps them).
+void scatterStepTerms(const SpringDef* springs, std::size_t n, const std::uint8_t* acts,
+                      const double* fa4, const double* df4, double* __restrict f,
+                      double* __restrict kv) {
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!acts[k]) continue;
+    const SpringDef& s = springs[k];
+    at(f, s.a) += at(&fa4[4 * k], 0);
+    at(f, s.b) -= at(&fa4[4 * k], 0);
+    if (!kv) continue;
+    at(kv, s.a) += at(&df4[4 * k], 0);
+    at(kv, s.b) -= at(&df4[4 * k], 0);
+  }
+}
+}  // namespace
+
 void DampedSprings::applyAndPrepareImplicit(ParticleSystem& ps, double h, double* kv) {
   // The terms of every spring (sim/fast/spring_step_terms.h), each spring independently, then
   // f and kv summed as apply and prepareImplicit sum them: in spring order on one part, else
@@ -282,15 +300,8 @@ void DampedSprings::applyAndPrepareImplicit(ParticleSystem& ps, double h, double
     if (kv) gather(stiffnessTerms_.data(), 4, kv);
     return;
   }
-  for (std::size_t k = 0; k < n; ++k) {
-    if (!acts_[k]) continue;
-    const SpringDef& s = springs_[k];
-    at(f, s.a) += at(&forceTerms_[4 * k], 0);
-    at(f, s.b) -= at(&forceTerms_[4 * k], 0);
-    if (!kv) continue;
-    at(kv, s.a) += at(&stiffnessTerms_[4 * k], 0);
-    at(kv, s.b) -= at(&stiffnessTerms_[4 * k], 0);
-  }
+  scatterStepTerms(springs_.data(), n, acts_.data(), forceTerms_.data(), stiffnessTerms_.data(), f,
+                   kv);
 }
 
 namespace {
