@@ -24,6 +24,11 @@
 
 namespace partsim {
 
+// Items grouped: group g's are item[start[g] .. start[g + 1]).
+struct GroupLists {
+  std::vector<std::uint32_t> start, item;
+};
+
 class MultilevelPreconditioner {
  public:
   // How the levels are applied. Additive: addCorrection as above (the "multilevel"
@@ -73,15 +78,20 @@ class MultilevelPreconditioner {
     std::vector<std::int32_t> edgeTarget;
     std::vector<std::uint32_t> ea, eb;  // this level's edges (merged): their two nodes
     std::vector<double> node, edge;     // this step's blocks: 6 per node, 6 per edge
-    std::vector<double> inv;            // 6 per node: inverse of the diagonal block
-    BlockGraph rows;                    // V-cycle: the rows of this level's matrix
+    // What each block sums: per node its members (finer nodes) and its finer edges to excluded
+    // nodes, per edge the finer edges it merges, each in the finer level's order.
+    GroupLists members, pinnedEdges, sources;
+    std::vector<double> inv;  // 6 per node: inverse of the diagonal block
+    BlockGraph rows;          // V-cycle: the rows of this level's matrix
     mutable std::vector<double> r, z, t;
   };
   bool sameGraph(const std::vector<std::uint8_t>& excluded) const;
   // The levels' structure from A's graph (edges_) and the pins.
   bool buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded);
-  void sumGalerkinLevels();  // each level's node and edge blocks, and its inverse blocks
-  bool factorCoarsest();     // coarseFactor_ of the coarsest level; false: not positive definite
+  // Each level's node and edge blocks, and its inverse blocks; Hybrid and VCycle: also fineInv_'s
+  // blocks A_ii, to be inverted by fineInverseBlocks.
+  void sumGalerkinLevels();
+  bool factorCoarsest();  // coarseFactor_ of the coarsest level; false: not positive definite
   static void restrictTo(const Level& coarse, const double* fine);  // coarse.r = Pᵀ fine
   static void prolongFrom(const Level& coarse, double* fine);       // fine += P coarse.z
   void coarseCycle(std::size_t l) const;         // levels_[l].z from levels_[l].r (V-cycle)
@@ -92,10 +102,11 @@ class MultilevelPreconditioner {
   // The particles a coarse level leaves out: pinned ones (Additive, Hybrid), every particle
   // the system's filter changes (VCycle); for Hybrid and VCycle also the filter's blocks.
   std::vector<std::uint8_t> excludedParticles(const ImplicitSystem& sys);
-  void fineInverseBlocks();  // fineInv_ from the graph and the filter blocks filter_
+  void fineInverseBlocks();  // fineInv_'s blocks A_ii inverted, through the filter blocks filter_
 
   Cycle cycle_ = Cycle::Additive;
   std::vector<SystemEdge> edges_;             // A's graph this step (systemGraph)
+  GroupLists fineEdges_;                      // per particle, its edges (not to itself)
   std::vector<double> node_;                  // and its node blocks, 6 per particle
   std::vector<std::uint32_t> topoA_, topoB_;  // the graph the structure was built from
   std::vector<std::uint8_t> topoExcluded_;    // and its pins, one per particle

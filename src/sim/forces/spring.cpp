@@ -7,8 +7,8 @@
 #include <cstdio>
 
 #include "core/parallel.h"
-#include "sim/block3.h"
 #include "sim/fast/spring_padded_product.h"
+#include "sim/fast/spring_step_terms.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
@@ -77,13 +77,13 @@ inline bool springJacobianProduct(const SpringDef& s, const double* x, const dou
   return true;
 }
 
-// The block C = α u uᵀ + β I of a linearised spring (its part of A: sim/forces/spring.h).
-template <typename Lin>
-Eigen::Matrix3d springBlock(const Lin& L) {
-  const Eigen::Map<const Vec3> u(L.u);
-  Eigen::Matrix3d c = L.alpha * u * u.transpose();
-  c.diagonal().array() += L.beta;
-  return c;
+// The block C = α u uᵀ + β I of a linearised spring (its part of A: sim/forces/spring.h), packed
+// (xx yy zz xy xz yz), entry (i, j) computed as (α u_i) u_j (+ β on the diagonal).
+inline void packedSpringBlock(const fast::SpringLinearisation& L, double* c) {
+  const double* u = L.u;
+  const double au[3] = {L.alpha * u[0], L.alpha * u[1], L.alpha * u[2]};
+  c[0] = au[0] * u[0] + L.beta, c[1] = au[1] * u[1] + L.beta, c[2] = au[2] * u[2] + L.beta;
+  c[3] = au[0] * u[1], c[4] = au[0] * u[2], c[5] = au[1] * u[2];
 }
 
 }  // namespace
@@ -100,7 +100,7 @@ void DampedSprings::apply(ParticleSystem& ps) {
       for (std::size_t j = b; j < e; ++j)
         acts_[j] = springForce(springs_[j], x, v, &perSpring_[3 * j]);
     });
-    gather(f);
+    gather(perSpring_.data(), 3, f);
     return;
   }
   for (const SpringDef& s : springs_) {
@@ -145,7 +145,7 @@ void DampedSprings::buildIncidence() const {
   acts_.resize(springs_.size());
 }
 
-void DampedSprings::gather(double* out) const {
+void DampedSprings::gather(const double* terms, std::size_t stride, double* out) const {
   const std::size_t touched = incStart_.size() - 1;
   parallel::forRange(touched, kGrainSprings / 2, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
@@ -153,10 +153,11 @@ void DampedSprings::gather(double* out) const {
       for (std::uint32_t k = incStart_[i]; k < incStart_[i + 1]; ++k) {
         const std::uint32_t entry = incEntry_[k], j = entry >> 1;
         if (!acts_[j]) continue;
+        const Eigen::Map<const Vec3> t(terms + stride * j);
         if (entry & 1u)
-          o -= at(perSpring_.data(), j);
+          o -= t;
         else
-          o += at(perSpring_.data(), j);
+          o += t;
       }
     }
   });
@@ -199,7 +200,7 @@ void DampedSprings::addJacobianProducts(const ParticleSystem& ps, const double* 
       for (std::size_t j = b; j < e; ++j)
         acts_[j] = springJacobianProduct(springs_[j], x, v, dx, dv, exact, &perSpring_[3 * j]);
     });
-    gather(out);
+    gather(perSpring_.data(), 3, out);
     return;
   }
   for (const SpringDef& s : springs_) {
@@ -253,7 +254,54 @@ void DampedSprings::prepareImplicit(const ParticleSystem& ps, double h, double* 
       }
     }
   });
-  if (split) gather(kv);
+  if (split) gather(perSpring_.data(), 3, kv);
+}
+
+namespace {
+// f_a += fa, f_b -= fa and (kv non-null) kv_a += df, kv_b -= df, spring after spring, for the
+// springs that act (terms 4 per spring, as applyAndPrepareImplicit keeps them).
+void scatterStepTerms(const SpringDef* springs, std::size_t n, const std::uint8_t* acts,
+                      const double* fa4, const double* df4, double* __restrict f,
+                      double* __restrict kv) {
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!acts[k]) continue;
+    const SpringDef& s = springs[k];
+    at(f, s.a) += at(&fa4[4 * k], 0);
+    at(f, s.b) -= at(&fa4[4 * k], 0);
+    if (!kv) continue;
+    at(kv, s.a) += at(&df4[4 * k], 0);
+    at(kv, s.b) -= at(&df4[4 * k], 0);
+  }
+}
+}  // namespace
+
+void DampedSprings::applyAndPrepareImplicit(ParticleSystem& ps, double h, double* kv) {
+  // The terms of every spring (sim/fast/spring_step_terms.h), each spring independently, then
+  // f and kv summed as apply and prepareImplicit sum them: in spring order on one part, else
+  // gathered per particle.
+  const std::size_t n = springs_.size();
+  if (slot_.size() != n) buildProductOrder();
+  const bool split = parallel::parts(n, kGrainSprings) > 1;
+  if (split && incEntry_.size() != 2 * n) buildIncidence();
+  lin_.resize(n);
+  acts_.resize(n);
+  forceTerms_.resize(4 * n);
+  if (kv) stiffnessTerms_.resize(4 * n);
+  const fast::SpringStepTerms out{forceTerms_.data(), kv ? stiffnessTerms_.data() : nullptr,
+                                  acts_.data(), lin_.data(), slot_.data()};
+  const double* x = ps.x.data();
+  const double* v = ps.v.data();
+  parallel::forRange(n, kGrainSprings, [&](std::size_t b, std::size_t e) {
+    fast::springStepTerms(springs_.data(), b, e, x, v, h, out);
+  });
+  double* f = ps.f.data();
+  if (split) {
+    gather(forceTerms_.data(), 4, f);
+    if (kv) gather(stiffnessTerms_.data(), 4, kv);
+    return;
+  }
+  scatterStepTerms(springs_.data(), n, acts_.data(), forceTerms_.data(), stiffnessTerms_.data(), f,
+                   kv);
 }
 
 namespace {
@@ -348,18 +396,21 @@ void DampedSprings::addSystemProductPadded(const double* p4, double* out4) const
 
 void DampedSprings::addDiagonalBlocks(double* blocks) const {
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    const block3::Packed c = block3::packed(springBlock(lin_[slot_[k]]));
-    for (const std::size_t i : {springs_[k].a, springs_[k].b}) block3::at(&blocks[6 * i]) += c;
+    double c[6];
+    packedSpringBlock(lin_[slot_[k]], c);
+    for (const std::size_t i : {springs_[k].a, springs_[k].b})
+      for (int e = 0; e < 6; ++e) blocks[6 * i + static_cast<std::size_t>(e)] += c[e];
   }
 }
 
 bool DampedSprings::addSystemEdges(std::vector<SystemEdge>& edges) const {
+  edges.reserve(edges.size() + springs_.size());
   for (std::size_t k = 0; k < springs_.size(); ++k) {
-    SystemEdge e;
-    e.a = static_cast<std::uint32_t>(springs_[k].a);
-    e.b = static_cast<std::uint32_t>(springs_[k].b);
-    block3::at(e.c) = block3::packed(springBlock(lin_[slot_[k]]));
-    edges.push_back(e);
+    double c[6];
+    packedSpringBlock(lin_[slot_[k]], c);
+    edges.push_back({static_cast<std::uint32_t>(springs_[k].a),
+                     static_cast<std::uint32_t>(springs_[k].b),
+                     {c[0], c[1], c[2], c[3], c[4], c[5]}});
   }
   return true;
 }
