@@ -9,7 +9,7 @@
 namespace partsim::fast {
 
 namespace {
-std::atomic<bool> portableOnly{false};  // usePortableSpringStepTerms (tests)
+std::atomic<bool> portableStepTermsOnly{false};  // usePortableSpringStepTerms (tests)
 }
 
 void detail::springStepTermsPortable(const SpringDef* springs, std::size_t begin, std::size_t end,
@@ -51,13 +51,13 @@ void detail::springStepTermsPortable(const SpringDef* springs, std::size_t begin
   }
 }
 
-void usePortableSpringStepTerms(bool on) { portableOnly.store(on); }
+void usePortableSpringStepTerms(bool on) { portableStepTermsOnly.store(on); }
 
 void springStepTerms(const SpringDef* springs, std::size_t begin, std::size_t end, const double* x,
                      const double* v, double h, const SpringStepTerms& out) {
 #if defined(__x86_64__) && defined(__GNUC__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2 && !portableOnly.load(std::memory_order_relaxed)) {
+  if (avx2 && !portableStepTermsOnly.load(std::memory_order_relaxed)) {
     detail::springStepTermsAvx2(springs, begin, end, x, v, h, out);
     return;
   }
