@@ -242,13 +242,22 @@ TEST(Determinism, OverlappedPipelineAndPackInvertGiveTheSameFrames) {
 // renderer, changes no byte: every PNG, the MP4 and the trace equal those of the serial loop
 // (PARTSIM_SIM_THREAD=0 PARTSIM_RENDER_OVERLAP=0), on 1 and 3 simulation threads, and with
 // motion blur (its sub-frames are simulated on that thread too). The fountain has a preroll.
-TEST(Determinism, SimulationThreadGivesTheSameFramesVideoAndTraceAsTheSerialLoop) {
-  const fs::path dir = freshDir("golden_sim_thread");
+namespace {
+
+// The fountain with motion_blur = 3, written to dir/blurred.toml; returns its path.
+std::string blurredFountain(const fs::path& dir) {
   std::string blurred = readFile(scenePath("fountain"));
   const std::size_t at = blurred.find("[render]\n");
-  ASSERT_NE(at, std::string::npos);
-  blurred.insert(at + 9, "motion_blur = 3\n");
-  const std::string blurScene = writeFile(dir / "blurred.toml", blurred);
+  EXPECT_NE(at, std::string::npos);
+  if (at != std::string::npos) blurred.insert(at + 9, "motion_blur = 3\n");
+  return writeFile(dir / "blurred.toml", blurred);
+}
+
+}  // namespace
+
+TEST(Determinism, SimulationThreadGivesTheSameFramesVideoAndTraceAsTheSerialLoop) {
+  const fs::path dir = freshDir("golden_sim_thread");
+  const std::string blurScene = blurredFountain(dir);
   constexpr int kFrames = 10;  // --duration 0.3 at 30 fps
   auto outputs = [&](const std::string& scene, const std::string& sub, const std::string& env) {
     const fs::path out = dir / sub;
@@ -282,6 +291,27 @@ TEST(Determinism, SimulationThreadGivesTheSameFramesVideoAndTraceAsTheSerialLoop
       EXPECT_TRUE(one[k] == serial[k]) << scene << " " << what << ": 1 thread vs serial";
       EXPECT_TRUE(three[k] == serial[k]) << scene << " " << what << ": 3 threads vs serial";
     }
+  }
+}
+
+// With the video as the only sink (--no-png) the pipeline hands it each image by move and reads
+// the next frame back into the one the encoder is done with (VideoSink::push(Image&&),
+// takeSpare); with PNGs too the video gets copies. The MP4's bytes are the same either way, with
+// and without motion blur (whose frames are averaged into the image).
+TEST(Determinism, TheVideoAloneTakesTheFramesAndWritesTheBytesOfCopies) {
+  const fs::path dir = freshDir("golden_moved_frames");
+  for (const std::string& scene : {scenePath("fountain"), blurredFountain(dir)}) {
+    auto mp4 = [&](const std::string& sub, const std::string& flags) {
+      const fs::path out = dir / sub;
+      const CliResult r = run("render " + scene + " --size 192x108 --duration 0.5 -q " + flags +
+                              " -o " + out.string());
+      EXPECT_EQ(r.status, 0) << sub << "\n" << r.out;
+      return readFile(out / "fountain.mp4");
+    };
+    const std::string copied = mp4("copied", "");
+    const std::string moved = mp4("moved", "--no-png");
+    ASSERT_GT(copied.size(), 1000u) << scene;
+    EXPECT_TRUE(moved == copied) << scene << ": --no-png's MP4 differs from the one beside PNGs";
   }
 }
 

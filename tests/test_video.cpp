@@ -10,6 +10,7 @@
 #include <fstream>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/error.h"
@@ -22,6 +23,7 @@ namespace partsim {
 namespace {
 
 using testutil::listDir;
+using testutil::readFile;
 
 using Rgb = std::array<int, 3>;
 
@@ -111,6 +113,54 @@ TEST(Video, OtherFrameRateAndCrfAndPreset) {
   EXPECT_EQ(info.frames, 7);
   EXPECT_NEAR(info.fps, 30.0, 1e-6);
   EXPECT_TRUE(info.faststart);
+}
+
+// push(Image&&) takes the frame without a copy and hands it back through takeSpare() once
+// encoded; a frame written over such a spare (every pixel, as a read-back does) gives the MP4
+// the bytes of pushing copies.
+TEST(Video, PushByMoveAndSparesGiveTheBytesOfCopies) {
+  const std::string dir = freshDir("move");
+  constexpr int kFrames = 12;
+  {
+    VideoSink sink(dir + "/copied.mp4", 160, 120, 25);
+    for (int k = 0; k < kFrames; ++k) {
+      const Image frame = splitFrame(160, 120, k);
+      sink.push(frame);  // a const lvalue: copied
+    }
+    sink.finish();
+  }
+  int spares = 0;
+  {
+    VideoSink sink(dir + "/moved.mp4", 160, 120, 25);
+    Image image;
+    for (int k = 0; k < kFrames; ++k) {
+      const Image next = splitFrame(160, 120, k);
+      // Wait (at most 10 s) for the previous frame to come back, so the spares are used.
+      for (int tries = 0; k > 0 && tries < 1000 && !sink.takeSpare(image); ++tries)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (!image.empty()) {
+        ++spares;
+        ASSERT_EQ(image.width, 160);
+        ASSERT_EQ(image.rgba.size(), next.rgba.size());
+        EXPECT_NE(image.rgba, next.rgba) << "a spare holds an old frame";
+        std::copy(next.rgba.begin(), next.rgba.end(), image.rgba.begin());
+      } else {
+        image = next;
+      }
+      sink.push(std::move(image));
+      EXPECT_TRUE(image.empty()) << "the sink took the pixels";
+    }
+    sink.finish();
+  }
+  EXPECT_EQ(spares, kFrames - 1);
+  EXPECT_TRUE(readFile(dir + "/moved.mp4") == readFile(dir + "/copied.mp4"));
+  // A copied frame is never handed back: the caller still owns it.
+  VideoSink sink(dir + "/c.mp4", 64, 48, 25);
+  const Image frame = splitFrame(64, 48, 0);
+  sink.push(frame);
+  sink.finish();
+  Image none;
+  EXPECT_FALSE(sink.takeSpare(none));
 }
 
 TEST(Video, OddSizeIsPaddedByRepeatingTheEdge) {

@@ -55,9 +55,16 @@ void FramesInFlight::pushImage() {
     readback += ow.seconds();  // the summary counts it with the read-back
   }
   Stopwatch sw;
-  if (video_) video_->push(image_);
-  if (gif_) gif_->push(image_);
-  if (png_) png_->push(imageIndex_, std::move(image_));
+  if (video_ && !gif_ && !png_) {
+    // The video is the image's only sink: it takes the image, and the next frame is read back
+    // into the spare the encoder is done with (when it has one), not into a new image.
+    video_->push(std::move(image_));
+    video_->takeSpare(image_);
+  } else {
+    if (video_) video_->push(image_);
+    if (gif_) gif_->push(image_);
+    if (png_) png_->push(imageIndex_, std::move(image_));
+  }
   sinkWait += sw.seconds();
   imageIndex_ = -1;
 }

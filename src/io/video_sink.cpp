@@ -64,7 +64,12 @@ struct VideoSink::Impl {
   std::thread thread;
   std::mutex m;
   std::condition_variable notEmpty, notFull;
-  std::deque<Image> queue;
+  struct Queued {
+    Image image;
+    bool moved;  // pushed by move: kept as the spare once encoded
+  };
+  std::deque<Queued> queue;
+  Image spare;  // an encoded frame pushed by move, for takeSpare() (empty when none)
   bool closing = false, stopping = false;
   std::int64_t pushed = 0;
   std::exception_ptr error;
@@ -190,6 +195,36 @@ struct VideoSink::Impl {
     check(rc, "avformat_write_header");
   }
 
+  void keepSpare(Image&& img) {
+    std::lock_guard<std::mutex> lock(m);
+    if (spare.empty()) spare = std::move(img);
+  }
+
+  // Checks the frame's size and that the sink takes frames (rethrows the encoder's error).
+  void checkPush(const Image& img) {
+    if (img.width != width || img.height != height ||
+        img.rgba.size() != static_cast<std::size_t>(width) * height * 4) {
+      throw RunError("video '" + path + "': frame is " + std::to_string(img.width) + "x" +
+                     std::to_string(img.height) + ", expected " + std::to_string(width) + "x" +
+                     std::to_string(height));
+    }
+    std::lock_guard<std::mutex> lock(m);
+    if (error) std::rethrow_exception(error);
+    if (closing) throw RunError("video '" + path + "': push after finish()");
+  }
+
+  // Waits for room in the queue and appends the frame.
+  void enqueue(Image&& img, bool moved) {
+    std::unique_lock<std::mutex> lock(m);
+    notFull.wait(lock, [&] { return error || closing || queue.size() < kMaxQueuedFrames; });
+    if (error) std::rethrow_exception(error);
+    if (closing) throw RunError("video '" + path + "': push after finish()");
+    queue.push_back({std::move(img), moved});
+    ++pushed;
+    lock.unlock();
+    notEmpty.notify_one();
+  }
+
   void sendAndDrain(const AVFrame* f) {
     const char* call = "";
     check(encodeAndMux(enc, fmt, stream, pkt, f, &call), call);
@@ -230,12 +265,14 @@ struct VideoSink::Impl {
     try {
       for (;;) {
         Image img;
+        bool moved = false;
         {
           std::unique_lock<std::mutex> lock(m);
           notEmpty.wait(lock, [&] { return stopping || closing || !queue.empty(); });
           if (stopping) return;
           if (queue.empty()) break;  // closing and drained
-          img = std::move(queue.front());
+          img = std::move(queue.front().image);
+          moved = queue.front().moved;
           queue.pop_front();
         }
         notFull.notify_one();
@@ -244,6 +281,7 @@ struct VideoSink::Impl {
         encodeNs += std::chrono::duration_cast<std::chrono::nanoseconds>(
                         std::chrono::steady_clock::now() - t0)
                         .count();
+        if (moved) keepSpare(std::move(img));
       }
       const auto t0 = std::chrono::steady_clock::now();
       flush();
@@ -284,26 +322,24 @@ VideoSink::~VideoSink() = default;  // ~Impl: stops the thread, frees, removes t
 
 void VideoSink::push(const Image& frame) {
   Impl& s = *impl_;
-  if (frame.width != s.width || frame.height != s.height ||
-      frame.rgba.size() != static_cast<std::size_t>(s.width) * s.height * 4) {
-    throw RunError("video '" + s.path + "': frame is " + std::to_string(frame.width) + "x" +
-                   std::to_string(frame.height) + ", expected " + std::to_string(s.width) + "x" +
-                   std::to_string(s.height));
-  }
-  {
-    std::lock_guard<std::mutex> lock(s.m);
-    if (s.error) std::rethrow_exception(s.error);
-    if (s.closing) throw RunError("video '" + s.path + "': push after finish()");
-  }
-  Image copy = frame;  // outside the lock
-  std::unique_lock<std::mutex> lock(s.m);
-  s.notFull.wait(lock, [&] { return s.error || s.closing || s.queue.size() < kMaxQueuedFrames; });
-  if (s.error) std::rethrow_exception(s.error);
-  if (s.closing) throw RunError("video '" + s.path + "': push after finish()");
-  s.queue.push_back(std::move(copy));
-  ++s.pushed;
-  lock.unlock();
-  s.notEmpty.notify_one();
+  s.checkPush(frame);
+  s.enqueue(Image(frame), false);  // the copy outside the lock
+}
+
+void VideoSink::push(Image&& frame) {
+  Impl& s = *impl_;
+  s.checkPush(frame);
+  s.enqueue(std::move(frame), true);
+  frame = Image();  // empty, as documented, whatever a moved-from vector holds
+}
+
+bool VideoSink::takeSpare(Image& out) {
+  Impl& s = *impl_;
+  std::lock_guard<std::mutex> lock(s.m);
+  if (s.spare.empty()) return false;
+  out = std::move(s.spare);
+  s.spare = Image();
+  return true;
 }
 
 void VideoSink::finish() {

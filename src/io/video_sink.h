@@ -19,7 +19,10 @@
 // - Temporary file: "<path>.<pid>-<n>.tmp" in the same folder, muxed as "mp4" whatever
 //   the name; finish() renames it to `path`. The destructor without a successful
 //   finish() removes it (and never creates `path`).
-// - The queue holds at most 4 frames; push() blocks while it is full.
+// - The queue holds at most 4 frames; push() blocks while it is full. push(const Image&) copies
+//   the frame; push(Image&&) takes it and, once encoded, keeps it as the one spare that
+//   takeSpare() hands back, so a render loop reads its next frame into it instead of copying
+//   (3.7 MB a frame at 1280x720) or allocating.
 // - Errors: every libav failure is a RunError naming the file, the call that failed and
 //   libav's message. An error on the encoder thread is rethrown by the next push() and
 //   by finish(). Invalid width/height/fps are an InputError.
@@ -59,9 +62,16 @@ class VideoSink {
   VideoSink& operator=(const VideoSink&) = delete;
 
   void push(const Image& frame);  // copies; blocks while the queue is full. Must be width x height.
-  void finish();                  // flushes the encoder, writes the trailer, renames;
-                                  // RunError (and no file) if no frame was pushed
-  double encodeSeconds() const;   // time spent converting + encoding + muxing
+  // The same without the copy: the sink takes the image's pixels (`frame` is left empty).
+  // Once encoded, the image is kept as the sink's one spare for takeSpare().
+  void push(Image&& frame);
+  // Moves an image the encoder has finished with (one pushed by move, width x height, its
+  // pixels those of an old frame) into `out` and returns true; false when there is none, `out`
+  // untouched. A caller that overwrites every pixel (a read-back) saves allocating a frame.
+  bool takeSpare(Image& out);
+  void finish();                        // flushes the encoder, writes the trailer, renames;
+                                        // RunError (and no file) if no frame was pushed
+  double encodeSeconds() const;         // time spent converting + encoding + muxing
   const VideoOptions& options() const;  // the encoder settings it was opened with
 
  private:
