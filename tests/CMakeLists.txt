@@ -6,7 +6,7 @@ file(GLOB PARTSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tes
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 # `cmake --build B --target partsim_unit_tests` builds only the unit tests;
 # `--target partsim_sanitizer_tests` only those CI's sanitizer stage runs: the unit tests less
-# the render tests below.
+# the render tests and the study sweeps below.
 add_custom_target(partsim_unit_tests)
 add_custom_target(partsim_sanitizer_tests)
 # Render tests (label "unit_render", which `-L unit` still selects): unit tests whose code under
@@ -15,6 +15,10 @@ add_custom_target(partsim_sanitizer_tests)
 # is instrumented there and runs in every CLI test that renders (cache, compare, faults, ...).
 set(PARTSIM_RENDER_TESTS test_render test_render_passes test_egl test_camera_path test_look
     test_golden test_draw_model)
+# The study sweeps (test_study, label "unit_study"): `partsim study` re-running every integrator
+# over its problems and steps, through code the integrator and SceneStudy tests run too; CI's
+# sanitizer stage neither builds nor runs them (.ci/run says why).
+set(PARTSIM_STUDY_TESTS test_study)
 # Release: the test executables' own sources (the test file, and the few src/ files a test
 # compiles in itself) are compiled at -O0; the libraries they call keep -O3. A test file is
 # mostly gtest's expanded macros: at -O0 it compiles in about half the CPU time and the tests
@@ -27,6 +31,14 @@ option(PARTSIM_TEST_PCH "Precompile the test files' common headers (tests/test_p
 # The test executables link with lld where the compiler can use it (scripts/install-deps.sh
 # installs it): a sanitizer-built test links in 0.5 CPU s instead of 1.4 with GNU ld
 # (docs/notes-app.md "CI time"). partsim and the benchmarks keep the default linker.
+# PARTSIM_TEST_PER_FILE (on in the asan preset): one CTest test per test executable, running all
+# its gtest tests in one process, instead of one CTest test (one process) per gtest test. A
+# process under the sanitizers costs about 0.24 CPU s before and after its tests (the runtime,
+# static initialisation, LeakSanitizer's exit check), which one process per file pays once. A
+# failing gtest test fails its file's CTest test; gtest's output, printed on failure, names it
+# with "[  FAILED  ]" (.ci/run lists those lines at the end). Tests to leave out go in the
+# GTEST_FILTER environment variable (the asan test preset sets it), as gtest patterns.
+option(PARTSIM_TEST_PER_FILE "One CTest test per test executable instead of one per gtest test" OFF)
 include(CheckLinkerFlag)
 check_linker_flag(CXX -fuse-ld=lld PARTSIM_TEST_LLD)
 set(PARTSIM_PCH_FROM "")
@@ -67,12 +79,20 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   elseif(name IN_LIST PARTSIM_RENDER_TESTS)
     set(label unit_render)
     add_dependencies(partsim_unit_tests ${name})
+  elseif(name IN_LIST PARTSIM_STUDY_TESTS)
+    set(label unit_study)
+    add_dependencies(partsim_unit_tests ${name})
   else()
     set(label unit)
     add_dependencies(partsim_unit_tests ${name})
     add_dependencies(partsim_sanitizer_tests ${name})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
+  if(PARTSIM_TEST_PER_FILE)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS ${label})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
+  endif()
 endforeach()
 
 # The layering check (cmake/CheckLayers.cmake, also part of the default build) on the tree,
