@@ -115,7 +115,10 @@ if(NOT PARTSIM_SANITIZE)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh ${PROJECT_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION} ${CMAKE_INSTALL_LIBDIR}
                    ${CMAKE_CXX_COMPILER})
-  set_tests_properties(Install.Package PROPERTIES LABELS install TIMEOUT 300)
+  # COST: CTest at -j starts the tests in descending cost, and without cost data (a fresh clone)
+  # in the order they are defined, which put this one (about 9 s, the suite's longest) last,
+  # alone on one core at the end of the run. A cost makes it start first.
+  set_tests_properties(Install.Package PROPERTIES LABELS install TIMEOUT 300 COST 10)
 endif()
 
 # test_shard.cpp tests the app's --shard parsing (src/app/shard.cpp, part of the partsim
