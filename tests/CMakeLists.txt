@@ -54,6 +54,12 @@ foreach(src IN LISTS PARTSIM_TEST_SOURCES)
   if(PARTSIM_TEST_LLD)
     target_link_options(${name} PRIVATE -fuse-ld=lld)
   endif()
+  # --as-needed: a shared library is recorded only where the test uses it. Every test links the
+  # FFmpeg libraries (PkgConfig::LIBAV), which bring about 160 more at load time. Debian's GCC
+  # passes --as-needed itself, but not with -fsanitize (its specs: %{!fsanitize=*:--as-needed}),
+  # so under the sanitizers a test that never touches video loaded them all (docs/notes-app.md
+  # "CI time").
+  target_link_options(${name} PRIVATE LINKER:--as-needed)
   target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O0>)
   if(PARTSIM_TEST_PCH AND PARTSIM_PCH_FROM)
     target_precompile_headers(${name} REUSE_FROM ${PARTSIM_PCH_FROM})
