@@ -3,7 +3,8 @@
 // Coulomb friction (sliding and sticking), Newton's cradle, a ball resting at its radius on
 // the ground, fast balls that cannot pass through each other or a plane, a ball landing on a
 // ball under every integrator; and the scene keys (validated, absent = no stage), the block
-// fast path (same bits as the reference), and a cloth's own pairs skipped.
+// fast path (same bits as the reference), detection by runs of candidates (the same bits as
+// one at a time), and a cloth's own pairs skipped.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -231,6 +232,45 @@ TEST(ParticleContacts, BlockSteppingGivesTheReferenceBits) {
   EXPECT_EQ(std::memcmp(state[0].x.data(), state[1].x.data(), state[0].x.size() * 8), 0);
   EXPECT_EQ(std::memcmp(state[0].v.data(), state[1].v.data(), state[0].v.size() * 8), 0);
   ASSERT_EQ(state[0].contactImpulses.size(), state[1].contactImpulses.size());
+}
+
+// Detection tests a run of the grid's candidates at once (the reach test without a branch),
+// the reference one candidate at a time: the same contacts in the same order, so the same
+// bits. Blocks of several detection chunks, of two radii (a row of cells holds several
+// contacts of a ball), some balls fast; then the same with a block 30 m away (a sparse grid,
+// whose runs are single points).
+TEST(ParticleContacts, RunDetectionGivesTheReferenceBits) {
+  const auto block = [](int count, const std::string& min, const std::string& max, double r,
+                        double jitter) {
+    return "[[particles]]\ncount = " + std::to_string(count) + "\nmin = " + min + "\nmax = " + max +
+           "\nradius = " + num(r) + "\nvelocity_jitter = " + num(jitter) + "\n";
+  };
+  const std::string dense = kHead + solver("symplectic-euler", 1.0 / 60) + collisions(0.4, 0.3) +
+                            kGravity + ground(0.4, 0.3) +
+                            block(1200, "[-0.35, 0.04, -0.35]", "[0.35, 0.5, 0.35]", 0.03, 0.5) +
+                            block(1200, "[-0.35, 0.04, -0.35]", "[0.35, 0.5, 0.35]", 0.01, 0.5);
+  const std::string sparse =
+      dense + block(1100, "[30.0, 0.05, 0.0]", "[30.4, 0.6, 0.4]", 0.02, 3.0);
+  for (const std::string& text : {dense, sparse}) {
+    ParticleState state[2];
+    long long contacts[2] = {};
+    for (const bool reference : {true, false}) {
+      auto w = worldOf(text);
+      w->particleContacts->useReferenceDetection(reference);
+      w->advanceTo(0.5);
+      state[reference] = w->particles.particleState();
+      contacts[reference] = w->particleContacts->contacts;
+    }
+    EXPECT_GT(contacts[0], 50000);
+    EXPECT_EQ(contacts[0], contacts[1]);
+    EXPECT_EQ(std::memcmp(state[0].x.data(), state[1].x.data(), state[0].x.size() * 8), 0);
+    EXPECT_EQ(std::memcmp(state[0].v.data(), state[1].v.data(), state[0].v.size() * 8), 0);
+    ASSERT_EQ(state[0].contactImpulses.size(), state[1].contactImpulses.size());
+    for (std::size_t k = 0; k < state[0].contactImpulses.size(); ++k) {
+      const auto &p = state[0].contactImpulses[k], &q = state[1].contactImpulses[k];
+      EXPECT_TRUE(p.a == q.a && p.b == q.b && p.normal == q.normal) << k;
+    }
+  }
 }
 
 // A heavy ball dropped onto a cloth hanging by its corners rests on it: the cloth's particles

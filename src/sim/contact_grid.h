@@ -34,6 +34,15 @@ class ContactGrid {
   // box [lo, hi] (first = k + 1 for a point k: each pair seen once, from its lower position).
   template <class Fn>
   void forEachFrom(std::size_t first, const double* lo, const double* hi, Fn&& fn) const {
+    forEachRunFrom(first, lo, hi, [&](std::size_t b, std::size_t e) {
+      for (std::size_t q = b; q < e; ++q) fn(q);
+    });
+  }
+  // The same positions, in the same order, as runs: run(b, e) for consecutive sorted
+  // positions [b, e) (a dense grid: a row of cells at once; a sparse one: one point at a
+  // time), so that a caller can test a run's points in one branch-free loop.
+  template <class Run>
+  void forEachRunFrom(std::size_t first, const double* lo, const double* hi, Run&& run) const {
     Cell a, b;
     for (int d = 0; d < 3; ++d) {
       a[d] = std::max(cellOf(lo[d]), min_[d]);
@@ -43,15 +52,16 @@ class ContactGrid {
     for (std::int32_t k = a[2]; k <= b[2]; ++k)
       for (std::int32_t j = a[1]; j <= b[1]; ++j) {
         if (dense_) {  // the row's cells a[0] .. b[0] are consecutive buckets
+          const std::size_t begin = std::max(start_[bucket({a[0], j, k})], first);
           const std::size_t end = start_[bucket({b[0], j, k}) + 1];
-          for (std::size_t q = std::max(start_[bucket({a[0], j, k})], first); q < end; ++q) fn(q);
+          if (begin < end) run(begin, end);
           continue;
         }
         for (std::int32_t i = a[0]; i <= b[0]; ++i) {
           const Cell c{i, j, k};
           const std::size_t bk = bucket(c), end = start_[bk + 1];
           for (std::size_t q = std::max(start_[bk], first); q < end; ++q)
-            if (sortedCell_[q] == c) fn(q);
+            if (sortedCell_[q] == c) run(q, q + 1);
         }
       }
   }

@@ -171,59 +171,93 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Found>& ou
   }
   const double reach2 = self.reach * self.reach;
   // Slow: the slow partners after it (each slow pair once). Fast: the slow ones anywhere and
-  // the fast ones after it.
-  grid_.forEachFrom(self.fast ? 0 : k + 1, lo, hi, [&](std::size_t other) {
-    // Beyond the reach: no contact (the cheap test first, on the packed positions).
+  // the fast ones after it. Beyond the reach: no contact (the cheap test first, on the packed
+  // positions).
+  const auto beyond = [&](std::size_t other) {
     const Shape& o = shape_[other];
     double r2 = 0.0;
     for (int d = 0; d < 3; ++d) r2 += (o.x[d] - at.x[d]) * (o.x[d] - at.x[d]);
-    if (r2 > reach2) return;
-    if (other == k || (bodies_[other].fast && (!self.fast || other < k))) return;
-    const std::size_t ka = std::min(k, other), kb = std::max(k, other);
-    const Body &A = bodies_[ka], &B = bodies_[kb];
-    const Shape &SA = shape_[ka], &SB = shape_[kb];
-    const Motion &MA = motion_[ka], &MB = motion_[kb];
-    if (MA.invMass == 0.0 && MB.invMass == 0.0) return;  // two pinned particles
-    if (A.group != 0 && A.group == B.group) return;      // the same cloth
-    // Swept test: d(s) = d0 + s·dv, the centres' offset along the step; the first s in
-    // [0, 1] with |d(s)| <= R + margin (a contact), and with |d(s)| <= R + slop (an impact),
-    // from |d(s)|² = (R + ·)².
-    const double R = SA.radius + SB.radius;
-    double d0[3], dv[3];
-    for (int d = 0; d < 3; ++d) {
-      d0[d] = SB.x[d] - SA.x[d];
-      dv[d] = h * (MB.v[d] - MA.v[d]);
+    return r2 > reach2;
+  };
+  const std::size_t first = self.fast ? 0 : k + 1;
+  if (referenceDetection_) {  // one candidate at a time
+    grid_.forEachFrom(first, lo, hi, [&](std::size_t other) {
+      if (!beyond(other)) pairContact(k, other, h, out);
+    });
+    return;
+  }
+  // A run of candidates at a time: the reach test without a branch (it keeps the indices of
+  // those within reach), then the rest of the tests on those: the same candidates in the same
+  // order.
+  constexpr std::size_t kBlock = 64;
+  std::uint32_t near[kBlock];
+  grid_.forEachRunFrom(first, lo, hi, [&](std::size_t b, std::size_t e) {
+    for (std::size_t q0 = b; q0 < e; q0 += kBlock) {
+      const std::size_t q1 = std::min(e, q0 + kBlock);
+      std::size_t count = 0;
+      for (std::size_t q = q0; q < q1; ++q) {
+        near[count] = static_cast<std::uint32_t>(q);
+        count += !beyond(q);
+      }
+      for (std::size_t c = 0; c < count; ++c) pairContact(k, near[c], h, out);
     }
-    const auto firstWithin = [&](double distance) {  // 2: never within it in the step
-      const double c = dot(d0, d0) - distance * distance;
-      if (c <= 0.0) return 0.0;
-      const double a = dot(dv, dv), b = dot(d0, dv), disc = b * b - a * c;
-      if (!(a > 0.0) || b >= 0.0 || disc < 0.0) return 2.0;  // not closing in, or passing by
-      const double s = (-b - std::sqrt(disc)) / a;
-      return s <= 1.0 ? s : 2.0;
-    };
-    const double near = firstWithin((1.0 + kMargin) * R);
-    if (near > 1.0) return;
-    const double touch = firstWithin((1.0 + kSlop) * R);
-    const double s = touch <= 1.0 ? touch : near;  // the normal: where they touch, or near
-    Found& f = out.emplace_back();
-    Contact& ct = f.c;
-    ct.i = static_cast<std::uint32_t>(ka);
-    ct.j = static_cast<std::uint32_t>(kb);
-    double p[3], len2 = 0.0;
-    for (int d = 0; d < 3; ++d) {
-      p[d] = d0[d] + s * dv[d];
-      len2 += p[d] * p[d];
-    }
-    const double len = std::sqrt(len2);
-    for (int d = 0; d < 3; ++d) ct.n[d] = len > 0.0 ? p[d] / len : (d == 1 ? 1.0 : 0.0);
-    ct.gap = dot(ct.n, d0) - R;
-    f.info.toi = touch;
-    f.info.e = params_.restitution;
-    const std::uint64_t ia = ids_[A.particle], ib = ids_[B.particle];
-    f.info.keyA = std::min(ia, ib);
-    f.info.keyB = std::max(ia, ib);
   });
+}
+
+// The swept test of bodies k and other (within k's reach); a contact goes to out.
+void ParticleContacts::pairContact(std::size_t k, std::size_t other, double h,
+                                   std::vector<Found>& out) const {
+  const Body& self = bodies_[k];
+  if (other == k || (bodies_[other].fast && (!self.fast || other < k))) return;
+  const std::size_t ka = std::min(k, other), kb = std::max(k, other);
+  const Body &A = bodies_[ka], &B = bodies_[kb];
+  const Shape &SA = shape_[ka], &SB = shape_[kb];
+  const Motion &MA = motion_[ka], &MB = motion_[kb];
+  if (MA.invMass == 0.0 && MB.invMass == 0.0) return;  // two pinned particles
+  if (A.group != 0 && A.group == B.group) return;      // the same cloth
+  // Swept test: d(s) = d0 + s·dv, the centres' offset along the step; the first s in
+  // [0, 1] with |d(s)| <= R + margin (a contact), and with |d(s)| <= R + slop (an impact),
+  // from |d(s)|² = (R + ·)².
+  const double R = SA.radius + SB.radius;
+  double d0[3], dv[3];
+  for (int d = 0; d < 3; ++d) {
+    d0[d] = SB.x[d] - SA.x[d];
+    dv[d] = h * (MB.v[d] - MA.v[d]);
+  }
+  const auto firstWithin = [&](double distance) {  // 2: never within it in the step
+    const double c = dot(d0, d0) - distance * distance;
+    if (c <= 0.0) return 0.0;
+    const double a = dot(dv, dv), b = dot(d0, dv), disc = b * b - a * c;
+    if (!(a > 0.0) || b >= 0.0 || disc < 0.0) return 2.0;  // not closing in, or passing by
+    const double s = (-b - std::sqrt(disc)) / a;
+    return s <= 1.0 ? s : 2.0;
+  };
+  const double near = firstWithin((1.0 + kMargin) * R);
+  if (near > 1.0) return;
+  const double touch = firstWithin((1.0 + kSlop) * R);
+  const double s = touch <= 1.0 ? touch : near;  // the normal: where they touch, or near
+  Found f;  // every field set here (built on the stack, then copied: no zeroing first)
+  Contact& ct = f.c;
+  ct.lambdaN = ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
+  f.info.plane = 0.0;
+  f.info.frozen = f.info.surface = 0;
+  ct.i = static_cast<std::uint32_t>(ka);
+  ct.j = static_cast<std::uint32_t>(kb);
+  double p[3], len2 = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    p[d] = d0[d] + s * dv[d];
+    len2 += p[d] * p[d];
+  }
+  const double len = std::sqrt(len2);
+  for (int d = 0; d < 3; ++d) ct.n[d] = len > 0.0 ? p[d] / len : (d == 1 ? 1.0 : 0.0);
+  ct.gap = dot(ct.n, d0) - R;
+  f.info.toi = touch;
+  f.info.e = params_.restitution;
+  const std::uint64_t ia = ids_[A.particle], ib = ids_[B.particle];
+  f.info.keyA = std::min(ia, ib);
+  f.info.keyB = std::max(ia, ib);
+  f.info.low = ib <= ia ? B.particle : A.particle;
+  out.push_back(f);
 }
 
 void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
@@ -267,6 +301,7 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
                                                        : 2.0;
     f.info.e = statics_[s].surface.restitution;
     f.info.keyA = ids_[B.particle];
+    f.info.low = B.particle;
     f.info.keyB =
         ParticleState::kColliderKey - (Collider::kMaxSurfaceIds * static_cast<std::uint64_t>(s) +
                                        static_cast<std::uint64_t>(near[q].id));
@@ -293,9 +328,7 @@ void ParticleContacts::warmStart(const ParticleSystem& ps) {
         Contact& ct = f.c;
         ct.lambdaN = 0.0;
         ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
-        const Body& J = bodies_[ct.j];
-        const std::uint32_t pa =
-            isStatic(ct.i) || ids_[J.particle] == f.info.keyA ? J.particle : bodies_[ct.i].particle;
+        const std::uint32_t pa = f.info.low;
         for (std::uint32_t r = runStart_[pa]; r < runEnd_[pa]; ++r) {
           if (stored[r].b != f.info.keyB) continue;
           // The old impulse on the new normal: its normal part, and its friction projected
@@ -363,12 +396,14 @@ void ParticleContacts::colour() {
   for (std::size_t t = 0; t <= tiles; ++t) tileStart_[t] = start[t * kKeys];
   contacts_.resize(m);
   info_.resize(m);
+  ends_.resize(m);
   c = 0;
   for (std::size_t chunk = 0; chunk < chunkContacts_.size(); ++chunk)
     for (const Found& f : chunkContacts_[chunk]) {
       const std::size_t q = start[(chunk / tileChunks) * kKeys + colours_[c++]]++;
       contacts_[q] = f.c;
       info_[q] = f.info;
+      ends_[q] = {f.c.i, f.c.j};
     }
 }
 
@@ -575,30 +610,32 @@ bool ParticleContacts::shock(std::size_t q, double h) {
 // different levels has its lower particle `frozen` for the shock propagation. Groups in level
 // order — group L holds the contacts whose upper particle has level L — then the contacts of
 // particles not connected to any collider; within a group the contacts are coloured by their
-// particles, so each colour of a group runs in parallel.
+// particles, so each colour of a group runs in parallel. A pair of one level (or of none) is
+// coloured but left out of the order: shock() does nothing there. The passes read the
+// contacts' bodies from ends_ (8 bytes a contact), not from the 72-byte records.
 void ParticleContacts::scheduleLevels() {
   constexpr std::uint32_t kNone = ~std::uint32_t{0};
   const std::size_t nb = bodies_.size(), m = contacts_.size();
   adjStart_.assign(nb + 1, 0);
-  for (const Contact& c : contacts_)
-    if (!isStatic(c.i)) {
-      ++adjStart_[c.i + 1];
-      ++adjStart_[c.j + 1];
+  for (const auto& [i, j] : ends_)
+    if (!isStatic(i)) {
+      ++adjStart_[i + 1];
+      ++adjStart_[j + 1];
     }
   for (std::size_t k = 0; k < nb; ++k) adjStart_[k + 1] += adjStart_[k];
   adj_.resize(adjStart_[nb]);
   queue_.assign(adjStart_.begin(), adjStart_.end() - 1);  // as the fill positions first
-  for (const Contact& c : contacts_)
-    if (!isStatic(c.i)) {
-      adj_[queue_[c.i]++] = c.j;
-      adj_[queue_[c.j]++] = c.i;
+  for (const auto& [i, j] : ends_)
+    if (!isStatic(i)) {
+      adj_[queue_[i]++] = j;
+      adj_[queue_[j]++] = i;
     }
   level_.assign(nb, kNone);
   queue_.clear();
-  for (const Contact& c : contacts_)
-    if (isStatic(c.i) && level_[c.j] == kNone) {
-      level_[c.j] = 0;
-      queue_.push_back(c.j);
+  for (const auto& [i, j] : ends_)
+    if (isStatic(i) && level_[j] == kNone) {
+      level_[j] = 0;
+      queue_.push_back(j);
     }
   for (std::size_t q = 0; q < queue_.size(); ++q)
     for (std::uint32_t a = adjStart_[queue_[q]]; a < adjStart_[queue_[q] + 1]; ++a)
@@ -607,28 +644,28 @@ void ParticleContacts::scheduleLevels() {
         queue_.push_back(adj_[a]);
       }
   // Each contact's group (its upper particle's level; unconnected last) and frozen side.
-  std::uint32_t levels = 0;
-  for (const std::uint32_t l : level_)
-    if (l != kNone) levels = std::max(levels, l + 1);
+  // The breadth-first search gives levels in queue order: the last one is the highest.
+  const std::uint32_t levels = queue_.empty() ? 0 : level_[queue_.back()] + 1;
   projGroup_.resize(m);
   std::vector<std::size_t>& groupStart = groupStart_;
   groupStart.assign(static_cast<std::size_t>(levels) + 2, 0);
   for (std::size_t k = 0; k < m; ++k) {
-    const Contact& c = contacts_[k];
-    const bool pair = !isStatic(c.i);
-    const std::uint32_t lj = level_[c.j], li = pair ? level_[c.i] : lj;
-    info_[k].frozen = pair && li != lj ? (li < lj ? 1 : 2) : 0;
-    projGroup_[k] = lj == kNone ? levels : std::max(li, lj);
-    ++groupStart[projGroup_[k] + 1];
+    const auto [i, j] = ends_[k];
+    const bool pair = !isStatic(i);
+    const std::uint32_t lj = level_[j], li = pair ? level_[i] : lj;
+    const std::uint8_t frozen = pair && li != lj ? (li < lj ? 1 : 2) : 0;
+    info_[k].frozen = frozen;
+    // The shock acts at collider contacts and at pairs of two levels (kept: bit 31).
+    projGroup_[k] = (lj == kNone ? levels : std::max(li, lj)) |
+                    (!pair || frozen != 0 ? std::uint32_t{1} << 31 : 0);
+    ++groupStart[(projGroup_[k] & kGroupMask) + 1];
   }
   for (std::size_t g = 0; g + 1 < groupStart.size(); ++g) groupStart[g + 1] += groupStart[g];
   std::vector<std::uint32_t>& byGroup = byGroup_;
   byGroup.resize(m);
-  {
-    std::vector<std::size_t> next(groupStart.begin(), groupStart.end() - 1);
-    for (std::size_t k = 0; k < m; ++k)
-      byGroup[next[projGroup_[k]]++] = static_cast<std::uint32_t>(k);
-  }
+  nextGroup_.assign(groupStart.begin(), groupStart.end() - 1);
+  for (std::size_t k = 0; k < m; ++k)
+    byGroup[nextGroup_[projGroup_[k] & kGroupMask]++] = static_cast<std::uint32_t>(k);
   // Colour each group; its particles' masks are cleared after it.
   colourMask_.assign(nb, 0);
   projOrder_.resize(m);
@@ -638,16 +675,16 @@ void ParticleContacts::scheduleLevels() {
     const std::size_t b = groupStart[g], e = groupStart[g + 1];
     std::size_t counts[kColours + 1] = {};
     for (std::size_t q = b; q < e; ++q) {
-      const Contact& c = contacts_[byGroup[q]];
-      const bool pair = !isStatic(c.i);
-      const std::uint64_t used = (pair ? colourMask_[c.i] : 0) | colourMask_[c.j];
+      const auto [i, j] = ends_[byGroup[q]];
+      const bool pair = !isStatic(i);
+      const std::uint64_t used = (pair ? colourMask_[i] : 0) | colourMask_[j];
       const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
       if (k < kColours) {
-        if (pair) colourMask_[c.i] |= std::uint64_t{1} << k;
-        colourMask_[c.j] |= std::uint64_t{1} << k;
+        if (pair) colourMask_[i] |= std::uint64_t{1} << k;
+        colourMask_[j] |= std::uint64_t{1} << k;
       }
       colours_[q] = static_cast<std::uint8_t>(k);  // reused: indexed by schedule position
-      ++counts[k];
+      counts[k] += projGroup_[byGroup[q]] >> 31;
     }
     std::size_t next[kColours + 1];
     for (int k = 0; k <= kColours; ++k) {
@@ -656,12 +693,13 @@ void ParticleContacts::scheduleLevels() {
       out += counts[k];
     }
     for (std::size_t q = b; q < e; ++q) {
-      const Contact& c = contacts_[byGroup[q]];
-      projOrder_[next[colours_[q]]++] = byGroup[q];
-      colourMask_[c.j] = 0;
-      if (!isStatic(c.i)) colourMask_[c.i] = 0;
+      const auto [i, j] = ends_[byGroup[q]];
+      if (projGroup_[byGroup[q]] >> 31) projOrder_[next[colours_[q]]++] = byGroup[q];
+      colourMask_[j] = 0;
+      if (!isStatic(i)) colourMask_[i] = 0;
     }
   }
+  projOrder_.resize(out);
 }
 
 bool ParticleContacts::project(std::size_t q) {
@@ -743,20 +781,15 @@ void ParticleContacts::scatter(ParticleSystem& ps) const {
 void ParticleContacts::storeImpulses(ParticleSystem& ps) {
   const std::size_t n = ps.count();
   storeCount_.assign(n + 1, 0);
-  const auto lowParticle = [&](std::size_t q) {
-    const Contact& c = contacts_[q];
-    const std::uint32_t pj = bodies_[c.j].particle;
-    return isStatic(c.i) || ids_[pj] == info_[q].keyA ? pj : bodies_[c.i].particle;
-  };
   for (std::size_t q = 0; q < contacts_.size(); ++q)
-    if (contacts_[q].lambdaN > 0.0) ++storeCount_[lowParticle(q) + 1];
+    if (contacts_[q].lambdaN > 0.0) ++storeCount_[info_[q].low + 1];
   for (std::size_t i = 0; i < n; ++i) storeCount_[i + 1] += storeCount_[i];
   auto& out = ps.contactImpulses;
   out.resize(storeCount_[n]);
   for (std::size_t q = 0; q < contacts_.size(); ++q) {
     const Contact& c = contacts_[q];
     if (!(c.lambdaN > 0.0)) continue;
-    ParticleState::ContactImpulse& r = out[storeCount_[lowParticle(q)]++];
+    ParticleState::ContactImpulse& r = out[storeCount_[info_[q].low]++];
     r.a = info_[q].keyA;
     r.b = info_[q].keyB;
     r.normal = c.lambdaN;
@@ -765,9 +798,10 @@ void ParticleContacts::storeImpulses(ParticleSystem& ps) {
   // storeCount_[i] is now the end of particle i's run, which starts at storeCount_[i − 1].
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t b = i == 0 ? 0 : storeCount_[i - 1], e = storeCount_[i];
-    std::sort(out.begin() + static_cast<std::ptrdiff_t>(b),
-              out.begin() + static_cast<std::ptrdiff_t>(e),
-              [](const auto& x, const auto& y) { return x.b < y.b; });
+    if (e - b > 1)
+      std::sort(out.begin() + static_cast<std::ptrdiff_t>(b),
+                out.begin() + static_cast<std::ptrdiff_t>(e),
+                [](const auto& x, const auto& y) { return x.b < y.b; });
   }
 }
 

@@ -38,6 +38,7 @@
 // another contact's impulse is found, and separated, at the next step.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -70,6 +71,9 @@ class ParticleContacts {
   void separate(ParticleSystem& ps, int rounds = 50);
 
   const ParticleContactParams& params() const { return params_; }
+  // For tests: detection tests one candidate at a time (the reference) instead of a run of
+  // them at once; the same contacts in the same order either way.
+  void useReferenceDetection(bool on) { referenceDetection_ = on; }
   double seconds = 0.0;
   long long contacts = 0;      // contacts found, summed over the steps
   long long lastContacts = 0;  // in the last step
@@ -116,6 +120,7 @@ class ParticleContacts {
     double e;                  // restitution
     double plane;              // a collider's: its surface's tangent plane is n·x = plane
     std::uint64_t keyA, keyB;  // ParticleState::ContactImpulse key
+    std::uint32_t low;         // the particle of id keyA (its run in the impulse store)
     std::uint8_t frozen;       // in the shock propagation: 1 = i does not move, 2 = j does not
     std::uint8_t surface;      // a collider's: which of its surfaces (SurfacePoint::id)
   };
@@ -135,6 +140,7 @@ class ParticleContacts {
   void gatherBodies(const ParticleSystem& ps, const double* x0, double h);
   void findContacts(double h);
   void findPairs(std::size_t k, double h, std::vector<Found>& out) const;
+  void pairContact(std::size_t k, std::size_t other, double h, std::vector<Found>& out) const;
   void findStatic(std::size_t k, std::size_t s, double h, std::vector<Found>& out) const;
   void warmStart(const ParticleSystem& ps);
   void colour();
@@ -166,6 +172,7 @@ class ParticleContacts {
   bool shock(std::size_t q, double h);  // shock propagation at one contact
 
   ParticleContactParams params_;
+  bool referenceDetection_ = false;
   std::vector<Static> statics_;
   const std::uint64_t* ids_ = nullptr;  // the particles' ids, during step()
   // Ctrl-C (core/stop_flag.h), during step(): detection skips its remaining chunks, and the
@@ -194,7 +201,9 @@ class ParticleContacts {
   // adjacency, the breadth-first queue; the contacts in schedule order and its ranges.
   std::vector<std::uint32_t> level_, adjStart_, adj_, queue_, projOrder_, projGroup_;
   std::vector<Range> projRanges_;
-  std::vector<std::size_t> groupStart_;  // scheduleLevels' counting sort by level
+  std::vector<std::size_t> groupStart_, nextGroup_;  // scheduleLevels' counting sort by level
+  static constexpr std::uint32_t kGroupMask = (std::uint32_t{1} << 31) - 1;  // projGroup_'s level
+  std::vector<std::array<std::uint32_t, 2>> ends_;  // per contact (contacts_'s order): i, j
   std::vector<std::uint32_t> byGroup_;
   std::vector<std::uint32_t> storeCount_;
   std::vector<long long> staticCounts_;
