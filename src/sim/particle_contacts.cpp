@@ -6,6 +6,7 @@
 
 #include "core/parallel.h"
 #include "core/stopwatch.h"
+#include "sim/fast/reach_filter.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
@@ -49,8 +50,8 @@ void ParticleContacts::step(ParticleSystem& ps, const double* x0, double h, doub
   ids_ = ps.id.data();
   stop_ = ps.stop;
   gatherBodies(ps, x0, h);
-  findContacts(h);
-  warmStart(ps);
+  findRuns(ps);
+  findContacts(h, &ps.contactImpulses);  // each chunk's contacts warm-started as found
   colour();
   scheduleLevels();
   collisionPass(h, restSpeed);
@@ -71,7 +72,7 @@ void ParticleContacts::separate(ParticleSystem& ps, int rounds) {
   ids_ = ps.id.data();
   for (int round = 0; round < rounds; ++round) {
     gatherBodies(ps, ps.x.data(), 0.0);  // h = 0: only what touches now
-    findContacts(0.0);
+    findContacts(0.0, nullptr);
     colour();
     scheduleLevels();
     const double tolerance = kOverlap * 2.0 * rMax_;
@@ -112,6 +113,9 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
   bodies_.resize(n);
   motion_.resize(n);
   shape_.resize(n);
+  px_.resize(n);
+  py_.resize(n);
+  pz_.resize(n);
   parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const std::uint32_t p = grid_.point(k);
@@ -124,6 +128,9 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
         B.shift[d] = 0.0;
       }
       B.tau = 0.0;
+      px_[k] = S.x[0];
+      py_[k] = S.x[1];
+      pz_[k] = S.x[2];
       M.invMass = ps.invMass[p];
       S.radius = ps.radius[p];
       // A partner j can come near this body i in the step only if |x0_j − x0_i| <=
@@ -143,7 +150,8 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
   });
 }
 
-void ParticleContacts::findContacts(double h) {
+void ParticleContacts::findContacts(double h,
+                                    const std::vector<ParticleState::ContactImpulse>* stored) {
   // Fixed chunks of bodies, each with its own list, joined in chunk order: the same contacts
   // in the same order whatever the thread count.
   const std::size_t n = bodies_.size(), chunks = (n + kChunkBodies - 1) / kChunkBodies;
@@ -157,6 +165,7 @@ void ParticleContacts::findContacts(double h) {
         findPairs(k, h, out);
         for (std::size_t s = 0; s < statics_.size(); ++s) findStatic(k, s, h, out);
       }
+      if (stored) warmStart(*stored, out);
     }
   });
 }
@@ -186,19 +195,15 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Found>& ou
     });
     return;
   }
-  // A run of candidates at a time: the reach test without a branch (it keeps the indices of
-  // those within reach), then the rest of the tests on those: the same candidates in the same
-  // order.
+  // A run of candidates at a time: the reach test without a branch (sim/fast/reach_filter.h
+  // keeps the indices of those within reach), then the rest of the tests on those: the same
+  // candidates in the same order.
   constexpr std::size_t kBlock = 64;
   std::uint32_t near[kBlock];
   grid_.forEachRunFrom(first, lo, hi, [&](std::size_t b, std::size_t e) {
     for (std::size_t q0 = b; q0 < e; q0 += kBlock) {
-      const std::size_t q1 = std::min(e, q0 + kBlock);
-      std::size_t count = 0;
-      for (std::size_t q = q0; q < q1; ++q) {
-        near[count] = static_cast<std::uint32_t>(q);
-        count += !beyond(q);
-      }
+      const std::size_t count = fast::withinReach(px_.data(), py_.data(), pz_.data(), q0,
+                                                  std::min(e, q0 + kBlock), at.x, reach2, near);
       for (std::size_t c = 0; c < count; ++c) pairContact(k, near[c], h, out);
     }
   });
@@ -240,7 +245,7 @@ void ParticleContacts::pairContact(std::size_t k, std::size_t other, double h,
   Contact& ct = f.c;
   ct.lambdaN = ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
   f.info.plane = 0.0;
-  f.info.frozen = f.info.surface = 0;
+  f.info.surface = 0;
   ct.i = static_cast<std::uint32_t>(ka);
   ct.j = static_cast<std::uint32_t>(kb);
   double p[3], len2 = 0.0;
@@ -310,7 +315,7 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
 
 // Last step's impulses for this step's contacts: the stored list is sorted by (a, b) and the
 // particles by id, so one merge finds each particle's run of stored impulses.
-void ParticleContacts::warmStart(const ParticleSystem& ps) {
+void ParticleContacts::findRuns(const ParticleSystem& ps) {
   const auto& stored = ps.contactImpulses;
   const std::size_t n = ps.count();
   runStart_.resize(n);
@@ -322,33 +327,34 @@ void ParticleContacts::warmStart(const ParticleSystem& ps) {
     while (q < stored.size() && stored[q].a == ps.id[i]) ++q;
     runEnd_[i] = static_cast<std::uint32_t>(q);
   }
-  parallel::forRange(chunkContacts_.size(), 1, [&](std::size_t b, std::size_t e) {
-    for (std::size_t chunk = b; chunk < e; ++chunk)
-      for (Found& f : chunkContacts_[chunk]) {
-        Contact& ct = f.c;
-        ct.lambdaN = 0.0;
-        ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
-        const std::uint32_t pa = f.info.low;
-        for (std::uint32_t r = runStart_[pa]; r < runEnd_[pa]; ++r) {
-          if (stored[r].b != f.info.keyB) continue;
-          // The old impulse on the new normal: its normal part, and its friction projected
-          // onto the new tangent plane and kept in the friction cone.
-          ct.lambdaN = stored[r].normal;
-          const double tn = dot(stored[r].tangent, ct.n);
-          double t2 = 0.0;
-          for (int d = 0; d < 3; ++d) {
-            ct.lambdaT[d] = stored[r].tangent[d] - tn * ct.n[d];
-            t2 += ct.lambdaT[d] * ct.lambdaT[d];
-          }
-          const double limit = friction(ct) * ct.lambdaN;
-          if (t2 > limit * limit) {
-            const double scale = limit / std::sqrt(t2);
-            for (double& l : ct.lambdaT) l *= scale;
-          }
-          break;
-        }
+}
+
+void ParticleContacts::warmStart(const std::vector<ParticleState::ContactImpulse>& stored,
+                                 std::vector<Found>& found) const {
+  for (Found& f : found) {
+    Contact& ct = f.c;
+    ct.lambdaN = 0.0;
+    ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
+    const std::uint32_t pa = f.info.low;
+    for (std::uint32_t r = runStart_[pa]; r < runEnd_[pa]; ++r) {
+      if (stored[r].b != f.info.keyB) continue;
+      // The old impulse on the new normal: its normal part, and its friction projected onto
+      // the new tangent plane and kept in the friction cone.
+      ct.lambdaN = stored[r].normal;
+      const double tn = dot(stored[r].tangent, ct.n);
+      double t2 = 0.0;
+      for (int d = 0; d < 3; ++d) {
+        ct.lambdaT[d] = stored[r].tangent[d] - tn * ct.n[d];
+        t2 += ct.lambdaT[d] * ct.lambdaT[d];
       }
-  });
+      const double limit = friction(ct) * ct.lambdaN;
+      if (t2 > limit * limit) {
+        const double scale = limit / std::sqrt(t2);
+        for (double& l : ct.lambdaT) l *= scale;
+      }
+      break;
+    }
+  }
 }
 
 // Greedy colouring in detection order (each contact gets the lowest colour none of its
@@ -363,11 +369,17 @@ void ParticleContacts::colour() {
   inContact_.assign(bodies_.size(), 0);
   staticCounts_.assign(statics_.size(), 0);
   colours_.resize(m);
+  // Per chunk, the lowest and highest body its contacts touch (chooseTiles()).
+  const std::size_t chunks = chunkContacts_.size();
+  chunkLo_.assign(chunks, ~std::uint32_t{0});
+  chunkHi_.assign(chunks, 0);
   std::size_t c = 0;
-  for (const auto& chunk : chunkContacts_)
-    for (const Found& f : chunk) {
+  for (std::size_t chunk = 0; chunk < chunks; ++chunk)
+    for (const Found& f : chunkContacts_[chunk]) {
       const Contact& ct = f.c;
       const bool pair = !isStatic(ct.i);
+      chunkLo_[chunk] = std::min(chunkLo_[chunk], pair ? std::min(ct.i, ct.j) : ct.j);
+      chunkHi_[chunk] = std::max(chunkHi_[chunk], std::max(pair ? ct.i : 0, ct.j));
       const std::uint64_t used = (pair ? colourMask_[ct.i] : 0) | colourMask_[ct.j];
       const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
       if (k < kColours) {
@@ -410,19 +422,9 @@ void ParticleContacts::colour() {
 // The fewest detection chunks per tile (kTileChunks, doubled as needed) for which tiles t and
 // t + 2 share no body: each tile's bodies span [lo_t, hi_t], and hi_t < lo_(t+2) for every t
 // makes all tiles of one parity disjoint (lo_t <= hi_t). At worst one tile: all in order.
+// Each chunk's [lo, hi] (chunkLo_, chunkHi_) is found by colour()'s pass over the contacts.
 std::size_t ParticleContacts::chooseTiles() {
   const std::size_t chunks = chunkContacts_.size();
-  // Per chunk, the lowest and highest body its contacts touch.
-  chunkLo_.assign(chunks, ~std::uint32_t{0});
-  chunkHi_.assign(chunks, 0);
-  for (std::size_t chunk = 0; chunk < chunks; ++chunk)
-    for (const Found& f : chunkContacts_[chunk]) {
-      const Contact& ct = f.c;
-      const bool pair = !isStatic(ct.i);
-      const std::uint32_t lo = pair ? std::min(ct.i, ct.j) : ct.j;
-      chunkLo_[chunk] = std::min(chunkLo_[chunk], lo);
-      chunkHi_[chunk] = std::max(chunkHi_[chunk], std::max(pair ? ct.i : 0, ct.j));
-    }
   std::size_t size = kTileChunks;
   for (; size < chunks; size *= 2) {
     const std::size_t tiles = (chunks + size - 1) / size;
@@ -589,7 +591,7 @@ void ParticleContacts::contactPass(double h) {
 // start) are left as the iterations found them.
 bool ParticleContacts::shock(std::size_t q, double h) {
   const Contact& c = contacts_[q];
-  const std::uint8_t frozen = info_[q].frozen;
+  const std::uint8_t frozen = frozen_[q];
   if (!isStatic(c.i) && frozen == 0) return false;  // a pair of one level: done already
   Motion& J = motion_[c.j];
   Motion* I = isStatic(c.i) ? nullptr : &motion_[c.i];
@@ -647,6 +649,7 @@ void ParticleContacts::scheduleLevels() {
   // The breadth-first search gives levels in queue order: the last one is the highest.
   const std::uint32_t levels = queue_.empty() ? 0 : level_[queue_.back()] + 1;
   projGroup_.resize(m);
+  frozen_.resize(m);
   std::vector<std::size_t>& groupStart = groupStart_;
   groupStart.assign(static_cast<std::size_t>(levels) + 2, 0);
   for (std::size_t k = 0; k < m; ++k) {
@@ -654,18 +657,23 @@ void ParticleContacts::scheduleLevels() {
     const bool pair = !isStatic(i);
     const std::uint32_t lj = level_[j], li = pair ? level_[i] : lj;
     const std::uint8_t frozen = pair && li != lj ? (li < lj ? 1 : 2) : 0;
-    info_[k].frozen = frozen;
+    frozen_[k] = frozen;
     // The shock acts at collider contacts and at pairs of two levels (kept: bit 31).
     projGroup_[k] = (lj == kNone ? levels : std::max(li, lj)) |
                     (!pair || frozen != 0 ? std::uint32_t{1} << 31 : 0);
     ++groupStart[(projGroup_[k] & kGroupMask) + 1];
   }
   for (std::size_t g = 0; g + 1 < groupStart.size(); ++g) groupStart[g + 1] += groupStart[g];
+  // By group: the contact, and its bodies beside it (the colouring reads them in this order).
   std::vector<std::uint32_t>& byGroup = byGroup_;
   byGroup.resize(m);
+  groupEnds_.resize(m);
   nextGroup_.assign(groupStart.begin(), groupStart.end() - 1);
-  for (std::size_t k = 0; k < m; ++k)
-    byGroup[nextGroup_[projGroup_[k] & kGroupMask]++] = static_cast<std::uint32_t>(k);
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t at = nextGroup_[projGroup_[k] & kGroupMask]++;
+    byGroup[at] = static_cast<std::uint32_t>(k);
+    groupEnds_[at] = ends_[k];
+  }
   // Colour each group; its particles' masks are cleared after it.
   colourMask_.assign(nb, 0);
   projOrder_.resize(m);
@@ -675,7 +683,7 @@ void ParticleContacts::scheduleLevels() {
     const std::size_t b = groupStart[g], e = groupStart[g + 1];
     std::size_t counts[kColours + 1] = {};
     for (std::size_t q = b; q < e; ++q) {
-      const auto [i, j] = ends_[byGroup[q]];
+      const auto [i, j] = groupEnds_[q];
       const bool pair = !isStatic(i);
       const std::uint64_t used = (pair ? colourMask_[i] : 0) | colourMask_[j];
       const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
@@ -693,7 +701,7 @@ void ParticleContacts::scheduleLevels() {
       out += counts[k];
     }
     for (std::size_t q = b; q < e; ++q) {
-      const auto [i, j] = ends_[byGroup[q]];
+      const auto [i, j] = groupEnds_[q];
       if (projGroup_[byGroup[q]] >> 31) projOrder_[next[colours_[q]]++] = byGroup[q];
       colourMask_[j] = 0;
       if (!isStatic(i)) colourMask_[i] = 0;

@@ -46,6 +46,7 @@
 #include "sim/collider.h"
 #include "sim/contact_grid.h"
 #include "sim/params.h"
+#include "sim/particle_state.h"
 
 namespace partsim {
 
@@ -121,7 +122,6 @@ class ParticleContacts {
     double plane;              // a collider's: its surface's tangent plane is n·x = plane
     std::uint64_t keyA, keyB;  // ParticleState::ContactImpulse key
     std::uint32_t low;         // the particle of id keyA (its run in the impulse store)
-    std::uint8_t frozen;       // in the shock propagation: 1 = i does not move, 2 = j does not
     std::uint8_t surface;      // a collider's: which of its surfaces (SurfacePoint::id)
   };
   struct Found {  // detection's output, per detection chunk
@@ -138,11 +138,15 @@ class ParticleContacts {
   };
 
   void gatherBodies(const ParticleSystem& ps, const double* x0, double h);
-  void findContacts(double h);
+  // Detection chunk by chunk; with stored (last step's impulses, findRuns() done), each
+  // chunk's contacts are warm-started from them as soon as found.
+  void findContacts(double h, const std::vector<ParticleState::ContactImpulse>* stored);
   void findPairs(std::size_t k, double h, std::vector<Found>& out) const;
   void pairContact(std::size_t k, std::size_t other, double h, std::vector<Found>& out) const;
   void findStatic(std::size_t k, std::size_t s, double h, std::vector<Found>& out) const;
-  void warmStart(const ParticleSystem& ps);
+  void findRuns(const ParticleSystem& ps);  // each particle's run of stored impulses
+  void warmStart(const std::vector<ParticleState::ContactImpulse>& stored,
+                 std::vector<Found>& found) const;
   void colour();
   std::size_t chooseTiles();  // detection chunks per tile of the sweeps
   void collisionPass(double h, double restSpeed);
@@ -187,6 +191,7 @@ class ParticleContacts {
   std::vector<Body> bodies_;
   std::vector<Motion> motion_;           // parallel to bodies_
   std::vector<Shape> shape_;             // parallel to bodies_
+  std::vector<double> px_, py_, pz_;     // x0 by coordinate (detection's reach test)
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Found>> chunkContacts_;
   std::vector<Contact> contacts_;                 // by tile, then by colour
@@ -203,7 +208,10 @@ class ParticleContacts {
   std::vector<Range> projRanges_;
   std::vector<std::size_t> groupStart_, nextGroup_;  // scheduleLevels' counting sort by level
   static constexpr std::uint32_t kGroupMask = (std::uint32_t{1} << 31) - 1;  // projGroup_'s level
-  std::vector<std::array<std::uint32_t, 2>> ends_;  // per contact (contacts_'s order): i, j
+  std::vector<std::array<std::uint32_t, 2>> ends_;       // per contact (contacts_'s order): i, j
+  std::vector<std::array<std::uint32_t, 2>> groupEnds_;  // ends_ in byGroup_'s order
+  // Per contact, in the shock propagation: 1 = i does not move, 2 = j does not, 0 = neither.
+  std::vector<std::uint8_t> frozen_;
   std::vector<std::uint32_t> byGroup_;
   std::vector<std::uint32_t> storeCount_;
   std::vector<long long> staticCounts_;
