@@ -106,10 +106,10 @@ class ParticleContacts {
   };
   // A contact in two records: what every sweep reads and writes (Contact, 72 bytes: a sweep
   // streams through all of them, so the fewer bytes the faster), and what only detection,
-  // the collision pass, the shock propagation and the impulse store read (ContactInfo),
-  // parallel to it. The effective mass 1 / (w_i + w_j) is recomputed from the bodies'
-  // inverse masses where needed (the same expression, so the same bits), and the friction
-  // coefficient found through i (friction()).
+  // the warm start, the collision pass, the collider projection and the impulse store read
+  // (ContactInfo), parallel to it (the shock's frozen side is frozen_, one byte a contact). The
+  // effective mass 1 / (w_i + w_j) is recomputed from the bodies' inverse masses where needed (the
+  // same expression, so the same bits), and the friction coefficient found through i (friction()).
   struct Contact {
     std::uint32_t i, j;  // bodies; i = kStatic + s for collider s (j is the particle)
     double n[3];         // unit normal from i to j (from the surface to the particle)
