@@ -38,6 +38,7 @@
 // another contact's impulse is found, and separated, at the next step.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -45,6 +46,7 @@
 #include "sim/collider.h"
 #include "sim/contact_grid.h"
 #include "sim/params.h"
+#include "sim/particle_state.h"
 
 namespace partsim {
 
@@ -70,6 +72,9 @@ class ParticleContacts {
   void separate(ParticleSystem& ps, int rounds = 50);
 
   const ParticleContactParams& params() const { return params_; }
+  // For tests: detection tests one candidate at a time (the reference) instead of a run of
+  // them at once; the same contacts in the same order either way.
+  void useReferenceDetection(bool on) { referenceDetection_ = on; }
   double seconds = 0.0;
   long long contacts = 0;      // contacts found, summed over the steps
   long long lastContacts = 0;  // in the last step
@@ -101,10 +106,10 @@ class ParticleContacts {
   };
   // A contact in two records: what every sweep reads and writes (Contact, 72 bytes: a sweep
   // streams through all of them, so the fewer bytes the faster), and what only detection,
-  // the collision pass, the shock propagation and the impulse store read (ContactInfo),
-  // parallel to it. The effective mass 1 / (w_i + w_j) is recomputed from the bodies'
-  // inverse masses where needed (the same expression, so the same bits), and the friction
-  // coefficient found through i (friction()).
+  // the warm start, the collision pass, the collider projection and the impulse store read
+  // (ContactInfo), parallel to it (the shock's frozen side is frozen_, one byte a contact). The
+  // effective mass 1 / (w_i + w_j) is recomputed from the bodies' inverse masses where needed (the
+  // same expression, so the same bits), and the friction coefficient found through i (friction()).
   struct Contact {
     std::uint32_t i, j;  // bodies; i = kStatic + s for collider s (j is the particle)
     double n[3];         // unit normal from i to j (from the surface to the particle)
@@ -116,7 +121,7 @@ class ParticleContacts {
     double e;                  // restitution
     double plane;              // a collider's: its surface's tangent plane is n·x = plane
     std::uint64_t keyA, keyB;  // ParticleState::ContactImpulse key
-    std::uint8_t frozen;       // in the shock propagation: 1 = i does not move, 2 = j does not
+    std::uint32_t low;         // the particle of id keyA (its run in the impulse store)
     std::uint8_t surface;      // a collider's: which of its surfaces (SurfacePoint::id)
   };
   struct Found {  // detection's output, per detection chunk
@@ -133,10 +138,15 @@ class ParticleContacts {
   };
 
   void gatherBodies(const ParticleSystem& ps, const double* x0, double h);
-  void findContacts(double h);
+  // Detection chunk by chunk; with stored (last step's impulses, findRuns() done), each
+  // chunk's contacts are warm-started from them as soon as found.
+  void findContacts(double h, const std::vector<ParticleState::ContactImpulse>* stored);
   void findPairs(std::size_t k, double h, std::vector<Found>& out) const;
+  void pairContact(std::size_t k, std::size_t other, double h, std::vector<Found>& out) const;
   void findStatic(std::size_t k, std::size_t s, double h, std::vector<Found>& out) const;
-  void warmStart(const ParticleSystem& ps);
+  void findRuns(const ParticleSystem& ps);  // each particle's run of stored impulses
+  void warmStart(const std::vector<ParticleState::ContactImpulse>& stored,
+                 std::vector<Found>& found) const;
   void colour();
   std::size_t chooseTiles();  // detection chunks per tile of the sweeps
   void collisionPass(double h, double restSpeed);
@@ -166,6 +176,7 @@ class ParticleContacts {
   bool shock(std::size_t q, double h);  // shock propagation at one contact
 
   ParticleContactParams params_;
+  bool referenceDetection_ = false;
   std::vector<Static> statics_;
   const std::uint64_t* ids_ = nullptr;  // the particles' ids, during step()
   // Ctrl-C (core/stop_flag.h), during step(): detection skips its remaining chunks, and the
@@ -180,6 +191,7 @@ class ParticleContacts {
   std::vector<Body> bodies_;
   std::vector<Motion> motion_;           // parallel to bodies_
   std::vector<Shape> shape_;             // parallel to bodies_
+  std::vector<double> px_, py_, pz_;     // x0 by coordinate (detection's reach test)
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Found>> chunkContacts_;
   std::vector<Contact> contacts_;                 // by tile, then by colour
@@ -194,7 +206,12 @@ class ParticleContacts {
   // adjacency, the breadth-first queue; the contacts in schedule order and its ranges.
   std::vector<std::uint32_t> level_, adjStart_, adj_, queue_, projOrder_, projGroup_;
   std::vector<Range> projRanges_;
-  std::vector<std::size_t> groupStart_;  // scheduleLevels' counting sort by level
+  std::vector<std::size_t> groupStart_, nextGroup_;  // scheduleLevels' counting sort by level
+  static constexpr std::uint32_t kGroupMask = (std::uint32_t{1} << 31) - 1;  // projGroup_'s level
+  std::vector<std::array<std::uint32_t, 2>> ends_;       // per contact (contacts_'s order): i, j
+  std::vector<std::array<std::uint32_t, 2>> groupEnds_;  // ends_ in byGroup_'s order
+  // Per contact, in the shock propagation: 1 = i does not move, 2 = j does not, 0 = neither.
+  std::vector<std::uint8_t> frozen_;
   std::vector<std::uint32_t> byGroup_;
   std::vector<std::uint32_t> storeCount_;
   std::vector<long long> staticCounts_;
