@@ -17,6 +17,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "sim/fast/spring_padded_product.h"
 #include "sim/forces/attraction.h"
 #include "sim/forces/spring.h"
 #include "sim/particle_system.h"
@@ -336,6 +337,60 @@ TEST(Parallel, BlockedSystemProductIsTheJacobianOperatorOnEveryThreadCount) {
     else
       EXPECT_TRUE(sameBits(out, one)) << "threads " << threads;
   }
+}
+
+// fast::levelOrder: the padded product over the springs sorted by level gives the bits of the
+// same product in spring order (each particle's additions keep their order), and a particle
+// meets its springs in spring order. Springs in chains (k, k+1), fans from one particle and
+// repeated pairs, so that levels really reorder; the reversed order must differ (the test sees
+// a wrong order).
+TEST(Parallel, LevelOrderedSpringProductHasTheBitsOfSpringOrder) {
+  const std::size_t n = 400, count = 5000;
+  Pcg32 rng(5, 3);
+  std::vector<fast::SpringLinearisation> lin(count);
+  std::vector<std::uint32_t> a(count), b(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::size_t kind = k % 4;
+    a[k] = static_cast<std::uint32_t>(kind == 0 ? k % n : kind == 1 ? 7 : rng.next() % n);
+    b[k] = static_cast<std::uint32_t>(kind == 3 && k > 0 ? a[k - 1]
+                                                         : (a[k] + 1 + rng.next() % 60) % n);
+    if (b[k] == a[k]) b[k] = static_cast<std::uint32_t>((a[k] + 1) % n);
+    fast::SpringLinearisation& L = lin[k];
+    for (double& u : L.u) u = rng.uniform() - 0.5;
+    L.alpha = rng.uniform(), L.beta = 1e-3 * rng.uniform(), L.a = a[k], L.b = b[k];
+  }
+  std::vector<double> p4(4 * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) p4[4 * i + c] = rng.uniform() - 0.5;
+  const auto product = [&](const std::vector<fast::SpringLinearisation>& order) {
+    std::vector<double> out4(4 * n, 0.0);
+    fast::scatterSpringsPadded(order.data(), order.size(), p4.data(), out4.data());
+    return out4;
+  };
+  const std::vector<std::uint32_t> rank = fast::levelOrder(a, b, n);
+  std::vector<fast::SpringLinearisation> byLevel(count);
+  std::vector<std::size_t> original(count);
+  for (std::size_t k = 0; k < count; ++k) byLevel[rank[k]] = lin[k], original[rank[k]] = k;
+  std::vector<std::size_t> latest(n, 0);  // per particle: 1 + its latest spring so far
+  bool inSpringOrder = true, reordered = false;
+  for (std::size_t s = 0; s < count; ++s) {
+    const std::size_t k = original[s];
+    reordered = reordered || k != s;
+    for (const std::uint32_t i : {a[k], b[k]}) {
+      inSpringOrder = inSpringOrder && latest[i] < k + 1;
+      latest[i] = k + 1;
+    }
+  }
+  EXPECT_TRUE(reordered);
+  EXPECT_TRUE(inSpringOrder);
+  for (bool portable : {false, true}) {
+    DampedSprings::usePortableProduct(portable);
+    const std::vector<double> expected = product(lin);
+    EXPECT_TRUE(sameBits(product(byLevel), expected)) << "portable " << portable;
+    EXPECT_FALSE(sameBits(product({lin.rbegin(), lin.rend()}), expected))
+        << "portable " << portable;
+  }
+  DampedSprings::usePortableProduct(false);
 }
 
 // --- World states and traces --------------------------------------------------------------------

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/aligned_vector.h"
 #include "core/stop_flag.h"
 #include "sim/constraints.h"
 #include "sim/force.h"
@@ -180,7 +181,7 @@ class ParticleSystem final : public ImplicitSystem, public ParticleState {
   std::vector<std::size_t> frictionList_;
   double systemStep_ = 0.0;
   // systemProduct's p and the padded forces' sum, 4 doubles per particle (step_matrix_force.h).
-  std::vector<double> p4_, out4_;
+  AlignedVector<double> p4_, out4_;
 };
 
 }  // namespace partsim

@@ -1,5 +1,6 @@
 #include "sim/fast/spring_padded_product.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
 
@@ -29,6 +30,23 @@ void detail::scatterSpringsPaddedPortable(const SpringLinearisation* lin, std::s
     for (int c = 0; c < 4; ++c) out[4 * std::size_t{L.a} + c] += q[c];
     for (int c = 0; c < 4; ++c) out[4 * std::size_t{L.b} + c] -= q[c];
   }
+}
+
+std::vector<std::uint32_t> levelOrder(const std::vector<std::uint32_t>& a,
+                                      const std::vector<std::uint32_t>& b, std::size_t particles) {
+  const std::size_t count = a.size();
+  std::vector<std::uint32_t> last(particles, 0), level(count), rank(count);
+  std::uint32_t levels = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    level[k] = std::max(last[a[k]], last[b[k]]) + 1;
+    last[a[k]] = last[b[k]] = level[k];
+    levels = std::max(levels, level[k]);
+  }
+  std::vector<std::size_t> start(std::size_t{levels} + 2, 0);  // counting sort by level
+  for (const std::uint32_t l : level) ++start[l + 1];
+  for (std::size_t l = 1; l < start.size(); ++l) start[l] += start[l - 1];
+  for (std::size_t k = 0; k < count; ++k) rank[k] = static_cast<std::uint32_t>(start[level[k]]++);
+  return rank;
 }
 
 void usePortableSpringProduct(bool on) { portableOnly.store(on); }

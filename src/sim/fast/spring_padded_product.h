@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace partsim::fast {
 
@@ -20,6 +21,15 @@ struct SpringLinearisation {
   double u[3], alpha, beta;
   std::uint32_t a, b;
 };
+
+// An order of springs (ends a[k], b[k] < particles) for scatterSpringsPadded with the same bits
+// as spring order: rank[k], spring k's place. Spring k's level is one more than the highest
+// level of the earlier springs that share a particle with it; the springs go by level, ties in
+// spring order. Every particle then meets its springs in spring order (levels grow along
+// them), so each out_i gets the same additions in the same order, and the springs of one level
+// share no particle, so consecutive additions into out do not wait on each other's stores.
+std::vector<std::uint32_t> levelOrder(const std::vector<std::uint32_t>& a,
+                                      const std::vector<std::uint32_t>& b, std::size_t particles);
 
 // out4 += the springs' C (p_a - p_b) at a, -= at b, spring after spring.
 void scatterSpringsPadded(const SpringLinearisation* lin, std::size_t count, const double* p4,

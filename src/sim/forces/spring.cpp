@@ -297,7 +297,7 @@ void scatterSystemProduct(const Lin* lin, std::size_t count, const double* __res
 void DampedSprings::buildProductOrder() const {
   // Node blocks: [k·n/K, (k+1)·n/K) for the n particles the springs touch. lin_ holds first
   // every block's interior springs (both ends in it), block after block, then the springs
-  // between blocks; each group in spring order.
+  // between blocks; each group in fast::levelOrder (the same sums as spring order).
   std::size_t touched = 0;
   for (const SpringDef& sp : springs_) touched = std::max({touched, sp.a + 1, sp.b + 1});
   const std::size_t blocks = springs_.size() >= kBlockedProductSprings ? kProductBlocks : 1;
@@ -309,11 +309,23 @@ void DampedSprings::buildProductOrder() const {
   }
   blockStart_.assign(blocks + 1, 0);
   for (std::size_t k = 1; k <= blocks; ++k) blockStart_[k] = blockStart_[k - 1] + count[k - 1];
-  std::vector<std::size_t> next(blockStart_.begin(), blockStart_.end());
-  slot_.resize(springs_.size());
+  std::vector<std::vector<std::size_t>> group(blocks + 1);
+  for (std::size_t g = 0; g <= blocks; ++g) group[g].reserve(count[g]);
   for (std::size_t j = 0; j < springs_.size(); ++j) {
     const std::size_t ba = blockOf(springs_[j].a);
-    slot_[j] = static_cast<std::uint32_t>(next[ba == blockOf(springs_[j].b) ? ba : blocks]++);
+    group[ba == blockOf(springs_[j].b) ? ba : blocks].push_back(j);
+  }
+  slot_.resize(springs_.size());
+  std::vector<std::uint32_t> ea, eb;
+  for (std::size_t g = 0; g <= blocks; ++g) {
+    ea.clear(), eb.clear();
+    for (const std::size_t j : group[g]) {
+      ea.push_back(static_cast<std::uint32_t>(springs_[j].a));
+      eb.push_back(static_cast<std::uint32_t>(springs_[j].b));
+    }
+    const std::vector<std::uint32_t> rank = fast::levelOrder(ea, eb, touched);
+    for (std::size_t k = 0; k < group[g].size(); ++k)
+      slot_[group[g][k]] = static_cast<std::uint32_t>(blockStart_[g] + rank[k]);
   }
 }
 
