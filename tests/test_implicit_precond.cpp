@@ -12,14 +12,18 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <sstream>
 #include <vector>
 
 #include "sim/particle_system.h"
 #include "sim/world.h"
+#include "solvers/fast/block_apply.h"
+#include "solvers/fast/block_sweep.h"
 #include "solvers/implicit_euler.h"
 #include "solvers/multilevel_preconditioner.h"
 #include "test_helpers.h"
@@ -400,6 +404,49 @@ TEST(VCycle, HybridAndVCycleAreSymmetricPositiveDefinite) {
         EXPECT_GT(dotOf(x, px), 0.0) << "y " << y << " pre " << static_cast<int>(pre);
       }
     }
+  }
+}
+
+TEST(VCycle, FastApplyAndSweepsHaveTheBitsOfThePlainOnes) {
+  // applyHybrid (implicit-euler's hybrid: one pass over the particles, fast/block_apply.h)
+  // against the plain applyBlockJacobi then addCorrection, with the coarse sweeps in AVX2
+  // (fast/block_sweep.h) or plain, and the v-cycle with either sweeps; and the restriction P1ᵀ
+  // r (summed per aggregate over its members) against the scatter in particle order from 0:
+  // bit for bit, on a pinned swinging cloth and one partly on the ground.
+  const auto same = [](const std::vector<double>& a, const std::vector<double>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+  };
+  const auto plain = [](bool on) {
+    fast::usePortableBlockApply(on);
+    fast::usePortableBlockSweeps(on);
+  };
+  for (const double y : {-1.0, 0.0}) {
+    auto w = linearisedCloth(y, 24, y < 0 ? 10 : 12);
+    const Applied hybrid(w->particles, Pre::Hybrid), vcycle(w->particles, Pre::VCycle);
+    const std::vector<double> r = randomVector(3 * w->particles.count(), 7);
+    std::vector<double> expected(r.size(), 0.0), expectedV(r.size(), 0.0), z(r.size());
+    plain(true);
+    hybrid.levels.applyBlockJacobi(r.data(), expected.data());
+    hybrid.levels.addCorrection(r.data(), expected.data());
+    vcycle.levels.applyVCycle(r.data(), expectedV.data());
+    for (const bool portableApply : {false, true})
+      for (const bool portableSweeps : {false, true}) {
+        fast::usePortableBlockApply(portableApply);
+        fast::usePortableBlockSweeps(portableSweeps);
+        std::fill(z.begin(), z.end(), 0.0);
+        hybrid.levels.applyHybrid(r.data(), z.data());
+        EXPECT_TRUE(same(z, expected))
+            << "y " << y << " plain apply " << portableApply << " plain sweeps " << portableSweeps;
+        vcycle.levels.applyVCycle(r.data(), z.data());
+        EXPECT_TRUE(same(z, expectedV)) << "y " << y << " plain sweeps " << portableSweeps;
+      }
+    plain(false);
+    const std::vector<std::int32_t>& agg = hybrid.levels.firstAggregates();
+    std::vector<double> scattered(3 * hybrid.levels.levelSizes().front(), 0.0);
+    for (std::size_t i = 0; i < agg.size(); ++i)
+      for (std::size_t c = 0; agg[i] >= 0 && c < 3; ++c)
+        scattered[3 * static_cast<std::size_t>(agg[i]) + c] += r[3 * i + c];
+    EXPECT_TRUE(same(hybrid.levels.firstRestriction(r.data()), scattered)) << "y " << y;
   }
 }
 

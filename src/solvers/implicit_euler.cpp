@@ -273,11 +273,12 @@ void ImplicitEuler::precondition(const ImplicitSystem& sys, const double* r, dou
     eig::perParticle(z, n) = eig::perParticle(r, n) * eig::view(invMass_, n).asDiagonal();
     return;
   }
-  if (levelBlocks_)  // z = B⁻¹ r
-    multilevel_.applyBlockJacobi(r, z);
-  else
+  if (levelBlocks_) {  // hybrid: z = B⁻¹ r + the coarse V-cycle's correction
+    multilevel_.applyHybrid(r, z);
+  } else {
     blockJacobi_.apply(r, z);
-  if (useMultilevel_) multilevel_.addCorrection(r, z);
+    if (useMultilevel_) multilevel_.addCorrection(r, z);
+  }
   sys.filter(z);
 }
 

@@ -10,6 +10,8 @@
 #include "core/parallel.h"
 #include "solvers/block_jacobi.h"
 #include "solvers/cg_reductions.h"
+#include "solvers/fast/block_apply.h"
+#include "solvers/fast/block_sweep.h"
 
 namespace partsim {
 namespace {
@@ -62,6 +64,11 @@ std::vector<std::size_t> MultilevelPreconditioner::levelSizes() const {
   std::vector<std::size_t> s;
   for (const Level& l : levels_) s.push_back(l.n);
   return s;
+}
+
+std::vector<double> MultilevelPreconditioner::firstRestriction(const double* r) const {
+  restrictTo(levels_.front(), r);
+  return levels_.front().r;
 }
 
 bool MultilevelPreconditioner::prepare(ImplicitSystem& sys) {
@@ -168,6 +175,7 @@ bool MultilevelPreconditioner::buildHierarchy(std::size_t n,
         L.edgeTarget[e] = it->second;
       }
     }
+    listMembers(L);
     L.r.assign(3 * L.n, 0.0);
     L.z.assign(3 * L.n, 0.0);
     if (cycle_ != Cycle::Additive) {
@@ -255,13 +263,27 @@ bool MultilevelPreconditioner::factorCoarsest() {
   return true;
 }
 
+void MultilevelPreconditioner::listMembers(Level& C) {
+  // A counting sort of the finer nodes by aggregate (excluded ones left out), ascending within.
+  C.memberStart.assign(C.n + 1, 0);
+  for (const std::int32_t A : C.agg)
+    if (A >= 0) ++C.memberStart[static_cast<std::size_t>(A) + 1];
+  for (std::size_t a = 0; a < C.n; ++a) C.memberStart[a + 1] += C.memberStart[a];
+  C.members.resize(C.memberStart[C.n]);
+  std::vector<std::uint32_t> next(C.memberStart.begin(), C.memberStart.end() - 1);
+  for (std::size_t i = 0; i < C.agg.size(); ++i)
+    if (C.agg[i] >= 0)
+      C.members[next[static_cast<std::size_t>(C.agg[i])]++] = static_cast<std::uint32_t>(i);
+}
+
 void MultilevelPreconditioner::restrictTo(const Level& C, const double* fine) {
-  // C.r = Pᵀ fine: each aggregate sums its members' values.
-  std::fill(C.r.begin(), C.r.end(), 0.0);
-  for (std::size_t i = 0; i < C.agg.size(); ++i) {
-    const std::int32_t A = C.agg[i];
-    if (A < 0) continue;
-    for (int c = 0; c < 3; ++c) C.r[3 * static_cast<std::size_t>(A) + c] += fine[3 * i + c];
+  // C.r = Pᵀ fine: each aggregate sums its members' values from 0, in increasing member order
+  // (gathered per aggregate, so the sums wait on no store).
+  for (std::size_t a = 0; a < C.n; ++a) {
+    double s[3] = {0.0, 0.0, 0.0};
+    for (std::uint32_t k = C.memberStart[a]; k < C.memberStart[a + 1]; ++k)
+      for (int c = 0; c < 3; ++c) s[c] += fine[3 * std::size_t{C.members[k]} + c];
+    for (int c = 0; c < 3; ++c) C.r[3 * a + c] = s[c];
   }
 }
 
@@ -322,6 +344,17 @@ void MultilevelPreconditioner::addCorrection(const double* r, double* z) const {
   });
 }
 
+void MultilevelPreconditioner::applyHybrid(const double* r, double* z) const {
+  // The coarse V-cycle first, then in one pass over the particles z_i = D_i⁻¹ r_i, plus its
+  // aggregate's correction: the operations of applyBlockJacobi then addCorrection.
+  const Level& L0 = levels_.front();
+  restrictTo(L0, r);
+  coarseCycle(0);
+  parallel::forRange(L0.agg.size(), cg::kGrainParticles, [&](std::size_t b, std::size_t e) {
+    fast::blockJacobiPlusCorrection(fineInv_.data(), r, L0.agg.data(), L0.z.data(), z, b, e);
+  });
+}
+
 void MultilevelPreconditioner::applyBlockJacobi(const double* r, double* z) const {
   parallel::forRange(fineInv_.size() / 6, cg::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) applyBlock(&fineInv_[6 * i], &r[3 * i], &z[3 * i]);
@@ -338,11 +371,19 @@ void MultilevelPreconditioner::coarseCycle(std::size_t l) const {
   }
   const Level& L = levels_[l];
   const auto block = [&](std::uint32_t e) { return &L.edge[6 * std::size_t{e}]; };
-  forwardSweepFromZero(L.rows, L.inv.data(), block, L.r.data(), L.z.data(), L.t.data());
+  const bool avx2 = fast::blockSweepsAvailable();  // the same bits (fast/block_sweep.h)
+  if (avx2)
+    fast::forwardSweepFromZeroAvx2(L.rows, L.inv.data(), L.edge.data(), L.r.data(), L.z.data(),
+                                   L.t.data());
+  else
+    forwardSweepFromZero(L.rows, L.inv.data(), block, L.r.data(), L.z.data(), L.t.data());
   restrictTo(levels_[l + 1], L.t.data());
   coarseCycle(l + 1);
   prolongFrom(levels_[l + 1], L.z.data());
-  backwardSweep(L.rows, L.inv.data(), block, L.r.data(), L.z.data());
+  if (avx2)
+    fast::backwardSweepAvx2(L.rows, L.inv.data(), L.edge.data(), L.r.data(), L.z.data());
+  else
+    backwardSweep(L.rows, L.inv.data(), block, L.r.data(), L.z.data());
 }
 
 void MultilevelPreconditioner::applyVCycle(const double* r, double* z) const {

@@ -60,14 +60,21 @@ class MultilevelPreconditioner {
   // Hybrid and VCycle: z = D⁻¹ r, the particles' block Jacobi from A's graph (D_i⁻¹ =
   // (S_i A_ii S_i)⁺, as block_jacobi.h gives it, without a pass of its own over the forces).
   void applyBlockJacobi(const double* r, double* z) const;
+  // Hybrid: z = applyBlockJacobi's z plus addCorrection's, bit for bit, in one pass over z.
+  void applyHybrid(const double* r, double* z) const;
   // The coarse levels' sizes (nodes), finest first.
   std::vector<std::size_t> levelSizes() const;
+  // Testing: the first coarse level's aggregate of each particle (-1: none), and P1ᵀ r.
+  const std::vector<std::int32_t>& firstAggregates() const { return levels_.front().agg; }
+  std::vector<double> firstRestriction(const double* r) const;
 
  private:
   // Level k+1's nodes are aggregates of level k's (level 0: the particles).
   struct Level {
     std::size_t n = 0;              // nodes
     std::vector<std::int32_t> agg;  // the finer level's node -> this level's node, -1: none
+    // This level's node -> its finer nodes, ascending: members[memberStart[a] .. [a + 1]).
+    std::vector<std::uint32_t> memberStart, members;
     // Per finer-level edge: the merged edge of this level it adds to (>= 0), -1: none (inside
     // an aggregate), -2 - k: node k's block (its other end is excluded).
     std::vector<std::int32_t> edgeTarget;
@@ -82,6 +89,7 @@ class MultilevelPreconditioner {
   bool buildHierarchy(std::size_t n, const std::vector<std::uint8_t>& excluded);
   void sumGalerkinLevels();  // each level's node and edge blocks, and its inverse blocks
   bool factorCoarsest();     // coarseFactor_ of the coarsest level; false: not positive definite
+  static void listMembers(Level& coarse);                           // from coarse.agg
   static void restrictTo(const Level& coarse, const double* fine);  // coarse.r = Pᵀ fine
   static void prolongFrom(const Level& coarse, double* fine);       // fine += P coarse.z
   void coarseCycle(std::size_t l) const;         // levels_[l].z from levels_[l].r (V-cycle)
