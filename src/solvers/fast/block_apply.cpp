@@ -14,9 +14,9 @@
 namespace partsim::fast {
 namespace {
 
-std::atomic<bool> portableOnly{false};  // usePortableBlockApply (tests)
+std::atomic<bool> portableApply{false};  // usePortableBlockApply (tests)
 
-void particle(const double* inv, const double* r, const std::int32_t* agg, const double* zc,
+void applyOne(const double* inv, const double* r, const std::int32_t* agg, const double* zc,
               double* z, std::size_t i) {
   applyBlock(&inv[6 * i], &r[3 * i], &z[3 * i]);
   if (agg[i] >= 0)
@@ -36,24 +36,24 @@ __attribute__((target("avx2"))) void rangeAvx2(const double* inv, const double* 
     if (agg[i] >= 0) zi = _mm256_add_pd(zi, avx2::load3(&zc[3 * static_cast<std::size_t>(agg[i])]));
     _mm256_storeu_pd(&z[3 * i], zi);
   }
-  if (begin < end) particle(inv, r, agg, zc, z, end - 1);
+  if (begin < end) applyOne(inv, r, agg, zc, z, end - 1);
 }
 #endif
 
 }  // namespace
 
-void usePortableBlockApply(bool on) { portableOnly.store(on); }
+void usePortableBlockApply(bool on) { portableApply.store(on); }
 
 void blockJacobiPlusCorrection(const double* inv, const double* r, const std::int32_t* agg,
                                const double* zc, double* z, std::size_t begin, std::size_t end) {
 #ifdef PARTSIM_BLOCK_APPLY_AVX2
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2 && fast::enabled() && !portableOnly.load(std::memory_order_relaxed)) {
+  if (avx2 && fast::enabled() && !portableApply.load(std::memory_order_relaxed)) {
     rangeAvx2(inv, r, agg, zc, z, begin, end);
     return;
   }
 #endif
-  for (std::size_t i = begin; i < end; ++i) particle(inv, r, agg, zc, z, i);
+  for (std::size_t i = begin; i < end; ++i) applyOne(inv, r, agg, zc, z, i);
 }
 
 }  // namespace partsim::fast

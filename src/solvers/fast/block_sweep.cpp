@@ -12,17 +12,19 @@
 
 namespace partsim::fast {
 namespace {
-std::atomic<bool> portableOnly{false};  // usePortableBlockSweeps (tests)
+std::atomic<bool> portableSweeps{false};  // usePortableBlockSweeps (tests)
 }
 
-void usePortableBlockSweeps(bool on) { portableOnly.store(on); }
+void usePortableBlockSweeps(bool on) { portableSweeps.store(on); }
 
 #ifdef PARTSIM_BLOCK_SWEEP_AVX2
-using namespace avx2;
+using avx2::load3;
+using avx2::productOf;
+using avx2::store3;
 
 bool blockSweepsAvailable() {
   static const bool cpu = __builtin_cpu_supports("avx2");
-  return cpu && fast::enabled() && !portableOnly.load(std::memory_order_relaxed);
+  return cpu && fast::enabled() && !portableSweeps.load(std::memory_order_relaxed);
 }
 
 __attribute__((target("avx2"))) void forwardSweepFromZeroAvx2(const BlockGraph& g,
