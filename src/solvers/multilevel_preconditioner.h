@@ -65,8 +65,13 @@ class MultilevelPreconditioner {
   // Hybrid and VCycle: z = D⁻¹ r, the particles' block Jacobi from A's graph (D_i⁻¹ =
   // (S_i A_ii S_i)⁺, as block_jacobi.h gives it, without a pass of its own over the forces).
   void applyBlockJacobi(const double* r, double* z) const;
+  // Hybrid: z = applyBlockJacobi's z plus addCorrection's, bit for bit, in one pass over z.
+  void applyHybrid(const double* r, double* z) const;
   // The coarse levels' sizes (nodes), finest first.
   std::vector<std::size_t> levelSizes() const;
+  // Testing: the first coarse level's aggregate of each particle (-1: none), and P1ᵀ r.
+  const std::vector<std::int32_t>& firstAggregates() const { return levels_.front().agg; }
+  std::vector<double> firstRestriction(const double* r) const;
 
  private:
   // Level k+1's nodes are aggregates of level k's (level 0: the particles).
