@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 
+#include "core/fast_paths.h"
 #include "core/parallel.h"
 #include "core/stopwatch.h"
 #include "sim/fast/reach_filter.h"
@@ -189,7 +190,7 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Found>& ou
     return r2 > reach2;
   };
   const std::size_t first = self.fast ? 0 : k + 1;
-  if (referenceDetection_) {  // one candidate at a time
+  if (referenceDetection_ || !fast::enabled()) {  // one candidate at a time (the reference)
     grid_.forEachFrom(first, lo, hi, [&](std::size_t other) {
       if (!beyond(other)) pairContact(k, other, h, out);
     });

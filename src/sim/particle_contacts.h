@@ -72,8 +72,9 @@ class ParticleContacts {
   void separate(ParticleSystem& ps, int rounds = 50);
 
   const ParticleContactParams& params() const { return params_; }
-  // For tests: detection tests one candidate at a time (the reference) instead of a run of
-  // them at once; the same contacts in the same order either way.
+  // For tests: detection tests one candidate at a time (the reference, also taken when
+  // fast::enabled() is off) instead of a run of them at once; the same contacts in the same
+  // order either way.
   void useReferenceDetection(bool on) { referenceDetection_ = on; }
   double seconds = 0.0;
   long long contacts = 0;      // contacts found, summed over the steps
