@@ -64,6 +64,8 @@ class MultilevelPreconditioner {
   void applyVCycle(const double* r, double* z) const;
   // Hybrid and VCycle: z = D⁻¹ r, the particles' block Jacobi from A's graph (D_i⁻¹ =
   // (S_i A_ii S_i)⁺, as block_jacobi.h gives it, without a pass of its own over the forces).
+  // The solver applies the hybrid through applyHybrid; this, then addCorrection, is the
+  // two-pass form the tests hold applyHybrid's bits against.
   void applyBlockJacobi(const double* r, double* z) const;
   // Hybrid: z = applyBlockJacobi's z plus addCorrection's, bit for bit, in one pass over z.
   void applyHybrid(const double* r, double* z) const;
