@@ -25,6 +25,9 @@ constexpr double kMargin = 0.05;
 // left): correcting what rounding and the unconverged solve leave each step is not worth
 // a sweep.
 constexpr double kOverlap = 1e-4;
+// Centres closer than kCoincident·(r_i + r_j) are moved apart along the contact's normal (their
+// offset gives no direction).
+constexpr double kCoincident = 1e-9;
 constexpr std::size_t kChunkBodies = 1024;  // fixed detection chunks (parallel.h)
 constexpr std::size_t kGrainContacts = 2048;
 constexpr std::size_t kTileChunks = 1;  // detection chunks per tile of the sweeps, at least
@@ -36,6 +39,7 @@ double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] 
 
 void ParticleContacts::addCollider(Collider& c, ContactParams surface) {
   statics_.push_back({&c, surface});
+  staticFriction_.push_back(surface.friction);
 }
 
 void ParticleContacts::addGroup(std::size_t first, std::size_t count) {
@@ -458,6 +462,43 @@ long long ParticleContacts::eachColour(Fn&& fn) {
   return changed;
 }
 
+template <class Fn>
+long long ParticleContacts::eachRun(Fn&& fn) {
+  constexpr std::size_t kKeys = kColours + 1;
+  const std::size_t tiles = tileStart_.size() - 1;
+  long long changed = 0;
+  for (std::size_t parity = 0; parity < 2; ++parity)
+    changed += parallel::sumCounts<long long>(
+        (tiles + 1 - parity) / 2, 1, [&](std::size_t tb, std::size_t te) {
+          long long count = 0;
+          for (std::size_t t = 2 * tb + parity; t < 2 * te + parity; t += 2)
+            for (std::size_t k = 0; k < kKeys; ++k) {
+              const std::size_t key = t * kKeys + k;
+              const std::size_t b = key == 0 ? 0 : keyStart_[key - 1], e = keyStart_[key];
+              if (b < e) count += fn(b, e, k < kColours);
+            }
+          return count;
+        });
+  return changed;
+}
+
+bool ParticleContacts::simdSweeps() const {
+  return fast::enabled() && fast::contactSweepsAvailable();
+}
+
+fast::SweepBodies ParticleContacts::sweepBodies() {
+  static_assert(sizeof(ContactInfo) % sizeof(double) == 0);
+  return {motion_.data(),
+          shape_.data(),
+          kStatic,
+          staticFriction_.data(),
+          params_.friction,
+          info_.empty() ? nullptr : &info_[0].plane,
+          sizeof(ContactInfo) / sizeof(double),
+          kOverlap,
+          kCoincident};
+}
+
 void ParticleContacts::applyImpulse(const Contact& c, const double* p) {
   Motion& J = motion_[c.j];
   for (int d = 0; d < 3; ++d) J.v[d] += J.invMass * p[d];
@@ -577,12 +618,20 @@ void ParticleContacts::contactPass(double h) {
     applyImpulse(c, p);
     return false;
   });
-  for (int it = 0; it < params_.iterations; ++it)
-    eachColour([&](std::size_t q) {
-      solveContact(contacts_[q], h);
-      return false;
-    });
+  for (int it = 0; it < params_.iterations; ++it) solveAll(h);
   eachLevel([&](std::size_t q) { return shock(q, h); });
+}
+
+// One sweep of sequential impulses: a colour's runs four contacts at a time in the AVX2 lanes
+// where simdSweeps() (the same bits), their remainders and the leftover colour one at a time.
+void ParticleContacts::solveAll(double h) {
+  const bool simd = simdSweeps();
+  const fast::SweepBodies w = sweepBodies();
+  eachRun([&](std::size_t b, std::size_t e, bool coloured) {
+    if (simd && coloured) b = fast::solveContactsAvx2(contacts_.data(), b, e, w, h);
+    for (std::size_t q = b; q < e; ++q) solveContact(contacts_[q], h);
+    return 0LL;
+  });
 }
 
 // Shock propagation (GBF §5.2): level by level up from the colliders, each contact still
@@ -730,7 +779,7 @@ bool ParticleContacts::project(std::size_t q) {
   const double len = std::sqrt(len2), C = len - R;
   const double* dir = c.n;
   double unit[3];
-  if (len > 1e-9 * R) {
+  if (len > kCoincident * R) {
     for (int a = 0; a < 3; ++a) unit[a] = d[a] / len;
     dir = unit;
   }
@@ -756,9 +805,18 @@ long long ParticleContacts::eachLevel(Fn&& fn) {
   return changed;
 }
 
+// The projection sweeps, as solveAll: four contacts at a time where simdSweeps().
 void ParticleContacts::projectAll() {
+  const bool simd = simdSweeps();
+  const fast::SweepBodies w = sweepBodies();
   for (int it = 0; it < params_.iterations; ++it)
-    if (eachColour([&](std::size_t q) { return project(q); }) == 0) return;
+    if (eachRun([&](std::size_t b, std::size_t e, bool coloured) {
+          long long moved = 0;
+          if (simd && coloured) b = fast::projectContactsAvx2(contacts_.data(), b, e, w, moved);
+          for (std::size_t q = b; q < e; ++q) moved += project(q);
+          return moved;
+        }) == 0)
+      return;
 }
 
 void ParticleContacts::positionPass(double h) {

@@ -45,6 +45,7 @@
 #include "core/stop_flag.h"
 #include "sim/collider.h"
 #include "sim/contact_grid.h"
+#include "sim/fast/contact_sweeps.h"
 #include "sim/params.h"
 #include "sim/particle_state.h"
 
@@ -89,14 +90,11 @@ class ParticleContacts {
   // A body's hot data in three arrays parallel to one another, in grid order (bodies that
   // are near in space are near in memory): what the velocity sweeps read and write (Motion),
   // what the detection and the projection read (Shape), and the rest (Body).
-  struct Motion {  // 32 bytes
-    double v[3];   // the integrator's velocity, then corrected
-    double invMass;
-  };
-  struct Shape {  // 32 bytes
-    double x[3];  // x0; after the solve, the end position
-    double radius;
-  };
+  // Motion (32 bytes): v[3], the integrator's velocity, then corrected; invMass. Shape (32
+  // bytes): x[3], x0, after the solve the end position; radius. (sim/fast/contact_sweeps.h
+  // declares them: the AVX2 sweeps read and write them too.)
+  using Motion = fast::ContactMotion;
+  using Shape = fast::ContactShape;
   struct Body {
     double shift[3];  // position correction of the impacts (impulses act from their time on)
     double reach;     // how far (m) from x0 it looks for contact partners' x0
@@ -111,12 +109,11 @@ class ParticleContacts {
   // (ContactInfo), parallel to it (the shock's frozen side is frozen_, one byte a contact). The
   // effective mass 1 / (w_i + w_j) is recomputed from the bodies' inverse masses where needed (the
   // same expression, so the same bits), and the friction coefficient found through i (friction()).
-  struct Contact {
-    std::uint32_t i, j;  // bodies; i = kStatic + s for collider s (j is the particle)
-    double n[3];         // unit normal from i to j (from the surface to the particle)
-    double gap;  // n·(x0_j − x0_i) − (r_i + r_j) (surface: distance − r); < 0 overlap
-    double lambdaN, lambdaT[3];  // the contact pass's accumulated impulses
-  };
+  // Contact (fast::ContactRow): i, j, the bodies (i = kStatic + s for collider s; j is the
+  // particle); n[3], the unit normal from i to j (from the surface to the particle); gap,
+  // n·(x0_j − x0_i) − (r_i + r_j) (surface: distance − r), < 0 overlap; lambdaN, lambdaT[3],
+  // the contact pass's accumulated impulses.
+  using Contact = fast::ContactRow;
   struct ContactInfo {
     double toi;                // the fraction of the step at which they first touch
     double e;                  // restitution
@@ -170,6 +167,15 @@ class ParticleContacts {
   // even tiles in parallel, then the odd ones; returns how many changed.
   template <class Fn>
   long long eachColour(Fn&& fn);
+  // fn(b, e, coloured) (returns how many it changed) for every run contacts_[b, e) of one
+  // colour, in eachColour's order; coloured: a colour below kColours (no two of its contacts
+  // share a particle), not the leftover one.
+  template <class Fn>
+  long long eachRun(Fn&& fn);
+  // The AVX2 sweeps (sim/fast/contact_sweeps.h) where fast::enabled() and the CPU has AVX2.
+  bool simdSweeps() const;
+  fast::SweepBodies sweepBodies();
+  void solveAll(double h);  // one iteration of the contact pass over every contact
   // fn(q) (true: it changed something) for every contact q level by level (the level
   // schedule), each colour of a level in parallel; returns how many changed.
   template <class Fn>
@@ -179,6 +185,7 @@ class ParticleContacts {
   ParticleContactParams params_;
   bool referenceDetection_ = false;
   std::vector<Static> statics_;
+  std::vector<double> staticFriction_;  // statics_[s].surface.friction (the AVX2 sweeps)
   const std::uint64_t* ids_ = nullptr;  // the particles' ids, during step()
   // Ctrl-C (core/stop_flag.h), during step(): detection skips its remaining chunks, and the
   // World stops the run after the step.
@@ -195,11 +202,13 @@ class ParticleContacts {
   std::vector<double> px_, py_, pz_;     // x0 by coordinate (detection's reach test)
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Found>> chunkContacts_;
-  std::vector<Contact> contacts_;                 // by tile, then by colour
-  std::vector<ContactInfo> info_;                 // parallel to contacts_
-  std::vector<std::uint8_t> colours_;             // per contact in detection order
-  std::vector<std::size_t> tileStart_;            // contacts_ of tile t: [tileStart_[t], [t + 1])
-  std::vector<std::size_t> keyStart_;             // colour()'s counting sort by (tile, colour)
+  std::vector<Contact> contacts_;       // by tile, then by colour
+  std::vector<ContactInfo> info_;       // parallel to contacts_
+  std::vector<std::uint8_t> colours_;   // per contact in detection order
+  std::vector<std::size_t> tileStart_;  // contacts_ of tile t: [tileStart_[t], [t + 1])
+  // colour()'s counting sort by (tile, colour): after it, keyStart_[key] is the end of the
+  // run of contacts_ of key = tile · (kColours + 1) + colour (and the start of key + 1's).
+  std::vector<std::size_t> keyStart_;
   std::vector<std::uint32_t> chunkLo_, chunkHi_;  // per detection chunk: the bodies it spans
   std::vector<std::uint64_t> colourMask_;         // per body: the colours of its contacts so far
   std::vector<std::uint32_t> runStart_, runEnd_;  // per particle: its stored impulses

@@ -8,21 +8,14 @@
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 
+#include "sim/fast/transpose4_avx2.h"
 #include "sim/forces/spring.h"
 
 namespace partsim::fast {
 
 namespace {
 
-// Rows r[0..3] (4 doubles each) to columns, in place: r[c] lane j = the old r[j] element c.
-__attribute__((target("avx2"))) inline void transpose4(__m256d r[4]) {
-  const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]), t1 = _mm256_unpackhi_pd(r[0], r[1]);
-  const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]), t3 = _mm256_unpackhi_pd(r[2], r[3]);
-  r[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-  r[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-  r[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-  r[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
-}
+using avx2::transpose4;
 
 // a_j - b_j of particle 3-vectors (x, y, z, 0), without reading past the third element.
 __attribute__((target("avx2"))) inline __m256d difference(const double* a, const double* b) {

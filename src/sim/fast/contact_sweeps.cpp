@@ -1,0 +1,226 @@
+// contact_sweeps.cpp — the AVX2 sweeps of sim/fast/contact_sweeps.h: contact q + k of a group
+// of four in lane k. Each contact's (n, gap) and (λ_n, λ_t) and each body's (v, w) or (x, r)
+// are loaded as 32-byte rows and transposed into lanes (sim/fast/transpose4_avx2.h); what a
+// lane changes is transposed back into rows and stored, only for the lanes that the reference
+// would change.
+#include "sim/fast/contact_sweeps.h"
+
+#include <atomic>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+
+#include "sim/fast/transpose4_avx2.h"
+#endif
+
+namespace partsim::fast {
+
+namespace {
+std::atomic<bool> referenceSweepsOnly{false};  // useReferenceContactSweeps (tests)
+}
+
+void useReferenceContactSweeps(bool on) { referenceSweepsOnly.store(on); }
+
+#if defined(__x86_64__) && defined(__GNUC__)
+
+bool contactSweepsAvailable() {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2 && !referenceSweepsOnly.load(std::memory_order_relaxed);
+}
+
+namespace sweeps {  // a named namespace: the unity build joins this file with others
+
+using avx2::transpose4;
+
+// (a0 b0 + a1 b1) + a2 b2, lane by lane: the reference's dot().
+__attribute__((target("avx2"))) inline __m256d dot3(const __m256d* a, const __m256d* b) {
+  return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a[0], b[0]), _mm256_mul_pd(a[1], b[1])),
+                       _mm256_mul_pd(a[2], b[2]));
+}
+
+// All ones in lane k where on[k].
+__attribute__((target("avx2"))) inline __m256d laneMask(const bool on[4]) {
+  return _mm256_castsi256_pd(_mm256_setr_epi64x(-std::int64_t{on[0]}, -std::int64_t{on[1]},
+                                                -std::int64_t{on[2]}, -std::int64_t{on[3]}));
+}
+
+// The four doubles of a 32-byte record (its first member's address).
+__attribute__((target("avx2"))) inline __m256d row(const void* record) {
+  return _mm256_loadu_pd(static_cast<const double*>(record));
+}
+__attribute__((target("avx2"))) inline void storeRow(void* record, __m256d r) {
+  _mm256_storeu_pd(static_cast<double*>(record), r);
+}
+
+}  // namespace sweeps
+
+// Lane by lane ParticleContacts::solveContact: u = v_j − v_i (a collider: v_i = 0, as the
+// reference's v_j − 0.0), the normal update λ_n' = max(0, λ_n + m (target − u_n)), the
+// friction λ_t' = λ_t − m (u' − (u'·n) n) clamped to |λ_t'| <= μ λ_n', and the impulse
+// p = (λ_n' − λ_n) n + (λ_t' − λ_t) onto the bodies. A lane whose λ_n is 0 and whose u_n
+// already meets the target is left as it was (the reference's early return).
+__attribute__((target("avx2"))) std::size_t solveContactsAvx2(ContactRow* c, std::size_t b,
+                                                              std::size_t e, const SweepBodies& w,
+                                                              double h) {
+  using namespace sweeps;
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  const __m256d sign = _mm256_set1_pd(-0.0), vh = _mm256_set1_pd(h);
+  std::size_t q = b;
+  for (; q + 4 <= e; q += 4) {
+    ContactRow* r = c + q;
+    ContactMotion *J[4], *I[4];
+    bool collider[4];
+    alignas(32) double mu[4];
+    __m256d a[4], l[4], vj[4], vi[4];  // rows, then lanes: (n, gap), (λ_n, λ_t), (v, w)
+    for (int k = 0; k < 4; ++k) {
+      collider[k] = r[k].i >= w.staticBase;
+      J[k] = &w.motion[r[k].j];
+      I[k] = collider[k] ? nullptr : &w.motion[r[k].i];
+      mu[k] = collider[k] ? w.staticFriction[r[k].i - w.staticBase] : w.pairFriction;
+      a[k] = row(r[k].n);
+      l[k] = row(&r[k].lambdaN);
+      vj[k] = row(J[k]);
+      vi[k] = I[k] ? row(I[k]) : zero;
+    }
+    transpose4(a);
+    transpose4(l);
+    transpose4(vj);
+    transpose4(vi);
+    __m256d u[3];
+    for (int d = 0; d < 3; ++d) u[d] = _mm256_sub_pd(vj[d], vi[d]);
+    // target = −max(gap, 0)/h; max(0, gap) in this order gives std::max(gap, 0.0)'s bits
+    // (gap itself where it is −0 or NaN).
+    const __m256d target = _mm256_div_pd(_mm256_xor_pd(_mm256_max_pd(zero, a[3]), sign), vh);
+    const __m256d un = dot3(u, a);
+    const int rest = _mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(l[0], zero, _CMP_EQ_OQ),
+                                                      _mm256_cmp_pd(un, target, _CMP_GE_OQ)));
+    if (rest == 0xF) continue;
+    // m = 1/(w_i + w_j), a collider's 1/w_j.
+    const __m256d m = _mm256_div_pd(
+        one, _mm256_blendv_pd(_mm256_add_pd(vi[3], vj[3]), vj[3], laneMask(collider)));
+    const __m256d lambda =
+        _mm256_max_pd(_mm256_add_pd(l[0], _mm256_mul_pd(m, _mm256_sub_pd(target, un))), zero);
+    const __m256d dn = _mm256_sub_pd(lambda, l[0]), dnm = _mm256_div_pd(dn, m);
+    __m256d p[3];
+    for (int d = 0; d < 3; ++d) {
+      p[d] = _mm256_mul_pd(dn, a[d]);
+      u[d] = _mm256_add_pd(u[d], _mm256_mul_pd(dnm, a[d]));
+    }
+    const __m256d un2 = dot3(u, a);
+    __m256d lt[4];  // rows to be: λ_n', λ_t'
+    lt[0] = lambda;
+    for (int d = 0; d < 3; ++d)
+      lt[d + 1] =
+          _mm256_sub_pd(l[d + 1], _mm256_mul_pd(m, _mm256_sub_pd(u[d], _mm256_mul_pd(un2, a[d]))));
+    const __m256d lt2 =
+        _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(zero, _mm256_mul_pd(lt[1], lt[1])),
+                                    _mm256_mul_pd(lt[2], lt[2])),
+                      _mm256_mul_pd(lt[3], lt[3]));
+    const __m256d limit = _mm256_mul_pd(_mm256_load_pd(mu), lambda);
+    const __m256d clamp = _mm256_cmp_pd(lt2, _mm256_mul_pd(limit, limit), _CMP_GT_OQ);
+    const __m256d scale = _mm256_div_pd(limit, _mm256_sqrt_pd(lt2));
+    for (int d = 0; d < 3; ++d) {
+      lt[d + 1] = _mm256_blendv_pd(lt[d + 1], _mm256_mul_pd(lt[d + 1], scale), clamp);
+      p[d] = _mm256_add_pd(p[d], _mm256_sub_pd(lt[d + 1], l[d + 1]));
+      vj[d] = _mm256_add_pd(vj[d], _mm256_mul_pd(vj[3], p[d]));
+      vi[d] = _mm256_sub_pd(vi[d], _mm256_mul_pd(vi[3], p[d]));
+    }
+    transpose4(lt);
+    transpose4(vj);
+    transpose4(vi);
+    for (int k = 0; k < 4; ++k) {
+      if (rest >> k & 1) continue;
+      storeRow(&r[k].lambdaN, lt[k]);
+      storeRow(J[k], vj[k]);
+      if (I[k]) storeRow(I[k], vi[k]);
+    }
+  }
+  return q;
+}
+
+// Lane by lane ParticleContacts::project. A collider: C = n·x_j − plane − r_j, x_j −= C n where
+// C < −2 overlap r_j. A pair: d = x_j − x_i, |d| = len, C = len − R, along d/len (along n where
+// len <= coincident·R), each moved by its share w/(w_i + w_j) of −C, where len² < ((1 −
+// overlap) R)². Both are computed in every lane and the lane's kind picks one.
+__attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow* c, std::size_t b,
+                                                                std::size_t e, const SweepBodies& w,
+                                                                long long& moved) {
+  using namespace sweeps;
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  const __m256d surfaceSlack = _mm256_set1_pd(-w.overlap * 2.0);
+  const __m256d pairLeast = _mm256_set1_pd(1.0 - w.overlap);
+  const __m256d coincident = _mm256_set1_pd(w.coincident);
+  std::size_t q = b;
+  for (; q + 4 <= e; q += 4) {
+    const ContactRow* r = c + q;
+    ContactShape *J[4], *I[4];
+    bool collider[4];
+    alignas(32) double plane[4], wj[4], wi[4];
+    __m256d n[4], xj[4], xi[4];  // rows, then lanes: (n, gap), (x_j, r_j), (x_i, r_i)
+    for (int k = 0; k < 4; ++k) {
+      collider[k] = r[k].i >= w.staticBase;
+      J[k] = &w.shape[r[k].j];
+      I[k] = collider[k] ? nullptr : &w.shape[r[k].i];
+      plane[k] = collider[k] ? w.plane[(q + static_cast<std::size_t>(k)) * w.planeStride] : 0.0;
+      wj[k] = w.motion[r[k].j].invMass;
+      wi[k] = collider[k] ? 0.0 : w.motion[r[k].i].invMass;
+      n[k] = row(r[k].n);
+      xj[k] = row(J[k]);
+      xi[k] = I[k] ? row(I[k]) : zero;
+    }
+    transpose4(n);
+    transpose4(xj);
+    transpose4(xi);
+    const __m256d isCollider = laneMask(collider);
+    // A collider's lanes: off the tangent plane.
+    const __m256d cs = _mm256_sub_pd(_mm256_sub_pd(dot3(n, xj), _mm256_load_pd(plane)), xj[3]);
+    const __m256d surfaceMoves = _mm256_cmp_pd(cs, _mm256_mul_pd(surfaceSlack, xj[3]), _CMP_NGE_UQ);
+    // A pair's lanes: apart along the line of centres.
+    __m256d d[3];
+    for (int k = 0; k < 3; ++k) d[k] = _mm256_sub_pd(xj[k], xi[k]);
+    const __m256d R = _mm256_add_pd(xi[3], xj[3]), len2 = dot3(d, d);
+    const __m256d least = _mm256_mul_pd(pairLeast, R);
+    const __m256d pairMoves = _mm256_cmp_pd(len2, _mm256_mul_pd(least, least), _CMP_NGE_UQ);
+    const __m256d movesMask = _mm256_blendv_pd(pairMoves, surfaceMoves, isCollider);
+    const int moves = _mm256_movemask_pd(movesMask);
+    if (moves == 0) continue;
+    const __m256d len = _mm256_sqrt_pd(len2), C = _mm256_sub_pd(len, R);
+    const __m256d alongD = _mm256_cmp_pd(len, _mm256_mul_pd(coincident, R), _CMP_GT_OQ);
+    const __m256d wJ = _mm256_load_pd(wj), wI = _mm256_load_pd(wi);
+    const __m256d move =
+        _mm256_mul_pd(_mm256_xor_pd(C, sign), _mm256_div_pd(one, _mm256_add_pd(wI, wJ)));
+    const __m256d moveJ = _mm256_mul_pd(move, wJ), moveI = _mm256_mul_pd(move, wI);
+    for (int k = 0; k < 3; ++k) {
+      const __m256d dir = _mm256_blendv_pd(n[k], _mm256_div_pd(d[k], len), alongD);
+      const __m256d pairJ = _mm256_add_pd(xj[k], _mm256_mul_pd(moveJ, dir));
+      const __m256d surfaceJ = _mm256_sub_pd(xj[k], _mm256_mul_pd(cs, n[k]));
+      xj[k] = _mm256_blendv_pd(pairJ, surfaceJ, isCollider);
+      xi[k] = _mm256_sub_pd(xi[k], _mm256_mul_pd(moveI, dir));
+    }
+    transpose4(xj);
+    transpose4(xi);
+    for (int k = 0; k < 4; ++k) {
+      if (!(moves >> k & 1)) continue;
+      ++moved;
+      storeRow(J[k], xj[k]);
+      if (I[k]) storeRow(I[k], xi[k]);
+    }
+  }
+  return q;
+}
+
+#else
+
+bool contactSweepsAvailable() { return false; }
+std::size_t solveContactsAvx2(ContactRow*, std::size_t b, std::size_t, const SweepBodies&, double) {
+  return b;
+}
+std::size_t projectContactsAvx2(const ContactRow*, std::size_t b, std::size_t, const SweepBodies&,
+                                long long&) {
+  return b;
+}
+
+#endif
+
+}  // namespace partsim::fast
