@@ -44,12 +44,38 @@ __attribute__((target("avx2"))) inline __m256d laneMask(const bool on[4]) {
                                                 -std::int64_t{on[2]}, -std::int64_t{on[3]}));
 }
 
+// v[0 .. 4) in lanes 0 .. 3, from the scalars (not one vector load of four scalar stores,
+// which the CPU cannot forward from its store buffer).
+__attribute__((target("avx2"))) inline __m256d lanes(const double v[4]) {
+  return _mm256_setr_pd(v[0], v[1], v[2], v[3]);
+}
+
 // The four doubles of a 32-byte record (its first member's address).
 __attribute__((target("avx2"))) inline __m256d row(const void* record) {
   return _mm256_loadu_pd(static_cast<const double*>(record));
 }
 __attribute__((target("avx2"))) inline void storeRow(void* record, __m256d r) {
   _mm256_storeu_pd(static_cast<double*>(record), r);
+}
+
+// How many contacts ahead of the one being done the next ones' bodies are fetched into the
+// cache (prefetched: no effect on the results).
+constexpr std::size_t kAhead = 8;
+
+// Fetches the bodies of contacts r[0 .. 4) into the cache: a record of 32 bytes may span two
+// cache lines.
+template <class Record>
+__attribute__((target("avx2"))) inline void prefetchBodies(const ContactRow* r,
+                                                           const Record* bodies,
+                                                           std::uint32_t staticBase) {
+  const auto fetch = [](const Record* record) {
+    _mm_prefetch(reinterpret_cast<const char*>(record), _MM_HINT_T0);
+    _mm_prefetch(reinterpret_cast<const char*>(record) + sizeof(Record) - 1, _MM_HINT_T0);
+  };
+  for (int k = 0; k < 4; ++k) {
+    fetch(&bodies[r[k].j]);
+    if (r[k].i < staticBase) fetch(&bodies[r[k].i]);
+  }
 }
 
 }  // namespace sweeps
@@ -68,9 +94,10 @@ __attribute__((target("avx2"))) std::size_t solveContactsAvx2(ContactRow* c, std
   std::size_t q = b;
   for (; q + 4 <= e; q += 4) {
     ContactRow* r = c + q;
+    if (q + kAhead + 4 <= e) prefetchBodies(r + kAhead, w.motion, w.staticBase);
     ContactMotion *J[4], *I[4];
     bool collider[4];
-    alignas(32) double mu[4];
+    double mu[4];
     __m256d a[4], l[4], vj[4], vi[4];  // rows, then lanes: (n, gap), (λ_n, λ_t), (v, w)
     for (int k = 0; k < 4; ++k) {
       collider[k] = r[k].i >= w.staticBase;
@@ -116,7 +143,7 @@ __attribute__((target("avx2"))) std::size_t solveContactsAvx2(ContactRow* c, std
         _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(zero, _mm256_mul_pd(lt[1], lt[1])),
                                     _mm256_mul_pd(lt[2], lt[2])),
                       _mm256_mul_pd(lt[3], lt[3]));
-    const __m256d limit = _mm256_mul_pd(_mm256_load_pd(mu), lambda);
+    const __m256d limit = _mm256_mul_pd(lanes(mu), lambda);
     const __m256d clamp = _mm256_cmp_pd(lt2, _mm256_mul_pd(limit, limit), _CMP_GT_OQ);
     const __m256d scale = _mm256_div_pd(limit, _mm256_sqrt_pd(lt2));
     for (int d = 0; d < 3; ++d) {
@@ -151,20 +178,20 @@ __attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow
   const __m256d surfaceSlack = _mm256_set1_pd(-w.overlap * 2.0);
   const __m256d pairLeast = _mm256_set1_pd(1.0 - w.overlap);
   const __m256d coincident = _mm256_set1_pd(w.coincident);
+  long long count = 0;  // the lanes that moved a particle
   std::size_t q = b;
   for (; q + 4 <= e; q += 4) {
     const ContactRow* r = c + q;
+    if (q + kAhead + 4 <= e) prefetchBodies(r + kAhead, w.shape, w.staticBase);
     ContactShape *J[4], *I[4];
     bool collider[4];
-    alignas(32) double plane[4], wj[4], wi[4];
+    double plane[4], wj[4], wi[4];
     __m256d n[4], xj[4], xi[4];  // rows, then lanes: (n, gap), (x_j, r_j), (x_i, r_i)
     for (int k = 0; k < 4; ++k) {
       collider[k] = r[k].i >= w.staticBase;
       J[k] = &w.shape[r[k].j];
       I[k] = collider[k] ? nullptr : &w.shape[r[k].i];
       plane[k] = collider[k] ? w.plane[(q + static_cast<std::size_t>(k)) * w.planeStride] : 0.0;
-      wj[k] = w.motion[r[k].j].invMass;
-      wi[k] = collider[k] ? 0.0 : w.motion[r[k].i].invMass;
       n[k] = row(r[k].n);
       xj[k] = row(J[k]);
       xi[k] = I[k] ? row(I[k]) : zero;
@@ -174,7 +201,7 @@ __attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow
     transpose4(xi);
     const __m256d isCollider = laneMask(collider);
     // A collider's lanes: off the tangent plane.
-    const __m256d cs = _mm256_sub_pd(_mm256_sub_pd(dot3(n, xj), _mm256_load_pd(plane)), xj[3]);
+    const __m256d cs = _mm256_sub_pd(_mm256_sub_pd(dot3(n, xj), lanes(plane)), xj[3]);
     const __m256d surfaceMoves = _mm256_cmp_pd(cs, _mm256_mul_pd(surfaceSlack, xj[3]), _CMP_NGE_UQ);
     // A pair's lanes: apart along the line of centres.
     __m256d d[3];
@@ -185,9 +212,13 @@ __attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow
     const __m256d movesMask = _mm256_blendv_pd(pairMoves, surfaceMoves, isCollider);
     const int moves = _mm256_movemask_pd(movesMask);
     if (moves == 0) continue;
+    for (int k = 0; k < 4; ++k) {  // the masses only where something moves
+      wj[k] = w.motion[r[k].j].invMass;
+      wi[k] = collider[k] ? 0.0 : w.motion[r[k].i].invMass;
+    }
     const __m256d len = _mm256_sqrt_pd(len2), C = _mm256_sub_pd(len, R);
     const __m256d alongD = _mm256_cmp_pd(len, _mm256_mul_pd(coincident, R), _CMP_GT_OQ);
-    const __m256d wJ = _mm256_load_pd(wj), wI = _mm256_load_pd(wi);
+    const __m256d wJ = lanes(wj), wI = lanes(wi);
     const __m256d move =
         _mm256_mul_pd(_mm256_xor_pd(C, sign), _mm256_div_pd(one, _mm256_add_pd(wI, wJ)));
     const __m256d moveJ = _mm256_mul_pd(move, wJ), moveI = _mm256_mul_pd(move, wI);
@@ -202,11 +233,12 @@ __attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow
     transpose4(xi);
     for (int k = 0; k < 4; ++k) {
       if (!(moves >> k & 1)) continue;
-      ++moved;
+      ++count;
       storeRow(J[k], xj[k]);
       if (I[k]) storeRow(I[k], xi[k]);
     }
   }
+  moved += count;
   return q;
 }
 
