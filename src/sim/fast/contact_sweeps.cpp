@@ -62,8 +62,8 @@ __attribute__((target("avx2"))) inline void storeRow(void* record, __m256d r) {
 // cache (prefetched: no effect on the results).
 constexpr std::size_t kAhead = 8;
 
-// Fetches the bodies of contacts r[0 .. 4) into the cache: a record of 32 bytes may span two
-// cache lines.
+// Fetches the bodies of contacts r[0 .. 4) into the cache (a record of 32 bytes may span two
+// cache lines), and the contacts r[kAhead .. kAhead + 4) (288 bytes: five cache lines).
 template <class Record>
 __attribute__((target("avx2"))) inline void prefetchBodies(const ContactRow* r,
                                                            const Record* bodies,
@@ -76,6 +76,9 @@ __attribute__((target("avx2"))) inline void prefetchBodies(const ContactRow* r,
     fetch(&bodies[r[k].j]);
     if (r[k].i < staticBase) fetch(&bodies[r[k].i]);
   }
+  // The contacts whose bodies the next call fetches.
+  for (int k = 0; k < 5; ++k)
+    _mm_prefetch(reinterpret_cast<const char*>(r + kAhead) + 64 * k, _MM_HINT_T0);
 }
 
 }  // namespace sweeps
@@ -94,7 +97,7 @@ __attribute__((target("avx2"))) std::size_t solveContactsAvx2(ContactRow* c, std
   std::size_t q = b;
   for (; q + 4 <= e; q += 4) {
     ContactRow* r = c + q;
-    if (q + kAhead + 4 <= e) prefetchBodies(r + kAhead, w.motion, w.staticBase);
+    if (q + 2 * kAhead + 4 <= e) prefetchBodies(r + kAhead, w.motion, w.staticBase);
     ContactMotion *J[4], *I[4];
     bool collider[4];
     double mu[4];
@@ -182,7 +185,7 @@ __attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow
   std::size_t q = b;
   for (; q + 4 <= e; q += 4) {
     const ContactRow* r = c + q;
-    if (q + kAhead + 4 <= e) prefetchBodies(r + kAhead, w.shape, w.staticBase);
+    if (q + 2 * kAhead + 4 <= e) prefetchBodies(r + kAhead, w.shape, w.staticBase);
     ContactShape *J[4], *I[4];
     bool collider[4];
     double plane[4], wj[4], wi[4];
