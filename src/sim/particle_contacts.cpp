@@ -809,10 +809,16 @@ long long ParticleContacts::eachLevel(Fn&& fn) {
 void ParticleContacts::projectAll() {
   const bool simd = simdSweeps();
   const fast::SweepBodies w = sweepBodies();
+  if (simd) {  // what the AVX2 projection reads of each contact, in 40 bytes
+    projectRows_.resize(contacts_.size());
+    parallel::forRange(contacts_.size(), kGrainContacts, [&](std::size_t b, std::size_t e) {
+      fast::fillProjectRows(contacts_.data(), b, e, w, projectRows_.data());
+    });
+  }
   for (int it = 0; it < params_.iterations; ++it)
     if (eachRun([&](std::size_t b, std::size_t e, bool coloured) {
           long long moved = 0;
-          if (simd && coloured) b = fast::projectContactsAvx2(contacts_.data(), b, e, w, moved);
+          if (simd && coloured) b = fast::projectContactsAvx2(projectRows_.data(), b, e, w, moved);
           for (std::size_t q = b; q < e; ++q) moved += project(q);
           return moved;
         }) == 0)

@@ -222,6 +222,7 @@ class ParticleContacts {
   std::vector<std::array<std::uint32_t, 2>> groupEnds_;  // ends_ in byGroup_'s order
   // Per contact, in the shock propagation: 1 = i does not move, 2 = j does not, 0 = neither.
   std::vector<std::uint8_t> frozen_;
+  std::vector<fast::ProjectRow> projectRows_;  // the AVX2 projection's copy of contacts_
   std::vector<std::uint32_t> byGroup_;
   std::vector<std::uint32_t> storeCount_;
   std::vector<long long> staticCounts_;

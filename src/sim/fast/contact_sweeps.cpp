@@ -21,6 +21,17 @@ std::atomic<bool> referenceSweepsOnly{false};  // useReferenceContactSweeps (tes
 
 void useReferenceContactSweeps(bool on) { referenceSweepsOnly.store(on); }
 
+void fillProjectRows(const ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
+                     ProjectRow* rows) {
+  for (std::size_t q = b; q < e; ++q) {
+    ProjectRow& r = rows[q];
+    r.i = c[q].i;
+    r.j = c[q].j;
+    for (int d = 0; d < 3; ++d) r.n[d] = c[q].n[d];
+    r.plane = c[q].i >= w.staticBase ? w.plane[q * w.planeStride] : 0.0;
+  }
+}
+
 #if defined(__x86_64__) && defined(__GNUC__)
 
 bool contactSweepsAvailable() {
@@ -63,10 +74,9 @@ __attribute__((target("avx2"))) inline void storeRow(void* record, __m256d r) {
 constexpr std::size_t kAhead = 8;
 
 // Fetches the bodies of contacts r[0 .. 4) into the cache (a record of 32 bytes may span two
-// cache lines), and the contacts r[kAhead .. kAhead + 4) (288 bytes: five cache lines).
-template <class Record>
-__attribute__((target("avx2"))) inline void prefetchBodies(const ContactRow* r,
-                                                           const Record* bodies,
+// cache lines), and the contacts r[kAhead .. kAhead + 4).
+template <class Row, class Record>
+__attribute__((target("avx2"))) inline void prefetchBodies(const Row* r, const Record* bodies,
                                                            std::uint32_t staticBase) {
   const auto fetch = [](const Record* record) {
     _mm_prefetch(reinterpret_cast<const char*>(record), _MM_HINT_T0);
@@ -77,8 +87,8 @@ __attribute__((target("avx2"))) inline void prefetchBodies(const ContactRow* r,
     if (r[k].i < staticBase) fetch(&bodies[r[k].i]);
   }
   // The contacts whose bodies the next call fetches.
-  for (int k = 0; k < 5; ++k)
-    _mm_prefetch(reinterpret_cast<const char*>(r + kAhead) + 64 * k, _MM_HINT_T0);
+  for (std::size_t at = 0; at < 4 * sizeof(Row) + 64; at += 64)
+    _mm_prefetch(reinterpret_cast<const char*>(r + kAhead) + at, _MM_HINT_T0);
 }
 
 }  // namespace sweeps
@@ -172,7 +182,7 @@ __attribute__((target("avx2"))) std::size_t solveContactsAvx2(ContactRow* c, std
 // C < −2 overlap r_j. A pair: d = x_j − x_i, |d| = len, C = len − R, along d/len (along n where
 // len <= coincident·R), each moved by its share w/(w_i + w_j) of −C, where len² < ((1 −
 // overlap) R)². Both are computed in every lane and the lane's kind picks one.
-__attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow* c, std::size_t b,
+__attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ProjectRow* c, std::size_t b,
                                                                 std::size_t e, const SweepBodies& w,
                                                                 long long& moved) {
   using namespace sweeps;
@@ -184,17 +194,16 @@ __attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow
   long long count = 0;  // the lanes that moved a particle
   std::size_t q = b;
   for (; q + 4 <= e; q += 4) {
-    const ContactRow* r = c + q;
+    const ProjectRow* r = c + q;
     if (q + 2 * kAhead + 4 <= e) prefetchBodies(r + kAhead, w.shape, w.staticBase);
     ContactShape *J[4], *I[4];
     bool collider[4];
-    double plane[4], wj[4], wi[4];
-    __m256d n[4], xj[4], xi[4];  // rows, then lanes: (n, gap), (x_j, r_j), (x_i, r_i)
+    double wj[4], wi[4];
+    __m256d n[4], xj[4], xi[4];  // rows, then lanes: (n, plane), (x_j, r_j), (x_i, r_i)
     for (int k = 0; k < 4; ++k) {
       collider[k] = r[k].i >= w.staticBase;
       J[k] = &w.shape[r[k].j];
       I[k] = collider[k] ? nullptr : &w.shape[r[k].i];
-      plane[k] = collider[k] ? w.plane[(q + static_cast<std::size_t>(k)) * w.planeStride] : 0.0;
       n[k] = row(r[k].n);
       xj[k] = row(J[k]);
       xi[k] = I[k] ? row(I[k]) : zero;
@@ -204,7 +213,7 @@ __attribute__((target("avx2"))) std::size_t projectContactsAvx2(const ContactRow
     transpose4(xi);
     const __m256d isCollider = laneMask(collider);
     // A collider's lanes: off the tangent plane.
-    const __m256d cs = _mm256_sub_pd(_mm256_sub_pd(dot3(n, xj), lanes(plane)), xj[3]);
+    const __m256d cs = _mm256_sub_pd(_mm256_sub_pd(dot3(n, xj), n[3]), xj[3]);
     const __m256d surfaceMoves = _mm256_cmp_pd(cs, _mm256_mul_pd(surfaceSlack, xj[3]), _CMP_NGE_UQ);
     // A pair's lanes: apart along the line of centres.
     __m256d d[3];
@@ -251,7 +260,7 @@ bool contactSweepsAvailable() { return false; }
 std::size_t solveContactsAvx2(ContactRow*, std::size_t b, std::size_t, const SweepBodies&, double) {
   return b;
 }
-std::size_t projectContactsAvx2(const ContactRow*, std::size_t b, std::size_t, const SweepBodies&,
+std::size_t projectContactsAvx2(const ProjectRow*, std::size_t b, std::size_t, const SweepBodies&,
                                 long long&) {
   return b;
 }

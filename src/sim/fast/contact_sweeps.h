@@ -37,6 +37,15 @@ struct ContactRow {    // 72 bytes
   double lambdaN, lambdaT[3];
 };
 
+// What the projection reads of a contact (40 bytes instead of ContactRow's 72 and
+// ContactInfo's plane: the projection's sweeps read them ten times a step, and at a million
+// contacts that many bytes come from memory): its bodies, normal and collider plane.
+struct ProjectRow {
+  std::uint32_t i, j;
+  double n[3];
+  double plane;  // a collider's tangent plane n·x = plane (a pair: unused)
+};
+
 // What the sweeps read besides the contacts.
 struct SweepBodies {
   ContactMotion* motion;
@@ -60,9 +69,12 @@ void useReferenceContactSweeps(bool on);
 // returns b + 4k. Call only where contactSweepsAvailable().
 std::size_t solveContactsAvx2(ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
                               double h);
-// project for contacts c[b .. b + 4k) of one colour; returns b + 4k and adds to moved how many
-// moved a particle.
-std::size_t projectContactsAvx2(const ContactRow* c, std::size_t b, std::size_t e,
+// rows[q] for the contacts c[b .. e) (the planes from w.plane).
+void fillProjectRows(const ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
+                     ProjectRow* rows);
+// project for contacts rows[b .. b + 4k) of one colour; returns b + 4k and adds to moved how
+// many moved a particle.
+std::size_t projectContactsAvx2(const ProjectRow* rows, std::size_t b, std::size_t e,
                                 const SweepBodies& w, long long& moved);
 
 }  // namespace partsim::fast
