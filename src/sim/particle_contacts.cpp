@@ -28,9 +28,12 @@ constexpr double kOverlap = 1e-4;
 constexpr std::size_t kChunkBodies = 1024;  // fixed detection chunks (parallel.h)
 constexpr std::size_t kGrainContacts = 2048;
 constexpr std::size_t kTileChunks = 1;  // detection chunks per tile of the sweeps, at least
-constexpr int kColours = 64;  // colours kept in a body's mask; more go to one sequential colour
 
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+// The fast paths of the phases around the sweeps (sim/fast/contact_phases.cpp: colour(),
+// scheduleLevels(), storeImpulses(), findRuns() in parallel, with the reference's bits).
+bool fastPhases() { return fast::enabled(); }
 
 }  // namespace
 
@@ -157,16 +160,25 @@ void ParticleContacts::findContacts(double h,
   // in the same order whatever the thread count.
   const std::size_t n = bodies_.size(), chunks = (n + kChunkBodies - 1) / kChunkBodies;
   chunkContacts_.resize(chunks);
+  // The fast colour() reads each chunk's summary, made here while its records are in cache.
+  chunksSummarised_ = fastPhases();
+  if (chunksSummarised_) {
+    chunkEnds_.resize(chunks);
+    chunkLo_.resize(chunks);
+    chunkHi_.resize(chunks);
+  }
   parallel::forRange(chunks, 1, [&](std::size_t cb, std::size_t ce) {
     for (std::size_t c = cb; c < ce; ++c) {
       std::vector<Found>& out = chunkContacts_[c];
       out.clear();
-      if (isStopRequested(stop_)) continue;  // a long detection (many bodies): Ctrl-C
-      for (std::size_t k = c * kChunkBodies; k < std::min(n, (c + 1) * kChunkBodies); ++k) {
-        findPairs(k, h, out);
-        for (std::size_t s = 0; s < statics_.size(); ++s) findStatic(k, s, h, out);
+      if (!isStopRequested(stop_)) {  // a long detection (many bodies): Ctrl-C skips the rest
+        for (std::size_t k = c * kChunkBodies; k < std::min(n, (c + 1) * kChunkBodies); ++k) {
+          findPairs(k, h, out);
+          for (std::size_t s = 0; s < statics_.size(); ++s) findStatic(k, s, h, out);
+        }
+        if (stored) warmStart(*stored, out);
       }
-      if (stored) warmStart(*stored, out);
+      if (chunksSummarised_) summariseChunk(c);
     }
   });
 }
@@ -317,6 +329,7 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
 // Last step's impulses for this step's contacts: the stored list is sorted by (a, b) and the
 // particles by id, so one merge finds each particle's run of stored impulses.
 void ParticleContacts::findRuns(const ParticleSystem& ps) {
+  if (fastPhases()) return findRunsInParallel(ps);
   const auto& stored = ps.contactImpulses;
   const std::size_t n = ps.count();
   runStart_.resize(n);
@@ -364,6 +377,24 @@ void ParticleContacts::warmStart(const std::vector<ParticleState::ContactImpulse
 // each tile's contacts in colour order. Two tiles of one parity share no body, so the even
 // tiles run in parallel, then the odd ones: the same bits on any thread count.
 void ParticleContacts::colour() {
+  const bool inChunks = fastPhases();
+  if (inChunks)
+    colourInChunks();
+  else
+    colourInOrder();
+  const std::size_t tileChunks = chooseTiles();
+  const std::size_t tiles = (chunkContacts_.size() + tileChunks - 1) / tileChunks;
+  if (inChunks)
+    sortInChunks(tileChunks, tiles);
+  else
+    sortInOrder(tileChunks, tiles);
+  // Either way keyStart_[t·(kColours + 1) + k] is now the end of tile t's contacts of colour k
+  // in contacts_ (the counting sort leaves it so), and tileStart_ holds the tiles' starts.
+}
+
+// colour()'s first pass, in detection order: each contact's colour (colours_), each chunk's
+// span of bodies, which bodies have a contact, and each collider's count.
+void ParticleContacts::colourInOrder() {
   std::size_t m = 0;
   for (const auto& chunk : chunkContacts_) m += chunk.size();
   colourMask_.assign(bodies_.size(), 0);
@@ -381,26 +412,22 @@ void ParticleContacts::colour() {
       const bool pair = !isStatic(ct.i);
       chunkLo_[chunk] = std::min(chunkLo_[chunk], pair ? std::min(ct.i, ct.j) : ct.j);
       chunkHi_[chunk] = std::max(chunkHi_[chunk], std::max(pair ? ct.i : 0, ct.j));
-      const std::uint64_t used = (pair ? colourMask_[ct.i] : 0) | colourMask_[ct.j];
-      const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
-      if (k < kColours) {
-        const std::uint64_t bit = std::uint64_t{1} << k;
-        if (pair) colourMask_[ct.i] |= bit;
-        colourMask_[ct.j] |= bit;
-      }
-      colours_[c++] = static_cast<std::uint8_t>(k);
+      colours_[c++] = static_cast<std::uint8_t>(takeColour(ct.i, ct.j));
       inContact_[ct.j] = 1;
       if (pair)
         inContact_[ct.i] = 1;
       else
         ++staticCounts_[ct.i - kStatic];
     }
-  const std::size_t tileChunks = chooseTiles();
-  const std::size_t tiles = (chunkContacts_.size() + tileChunks - 1) / tileChunks;
+}
+
+// colour()'s counting sort by (tile, colour), in detection order: contacts_, info_, ends_.
+void ParticleContacts::sortInOrder(std::size_t tileChunks, std::size_t tiles) {
+  const std::size_t m = colours_.size();
   constexpr std::size_t kKeys = kColours + 1;
   std::vector<std::size_t>& start = keyStart_;  // the counting sort by (tile, colour)
   start.assign(tiles * kKeys + 1, 0);
-  c = 0;
+  std::size_t c = 0;
   for (std::size_t chunk = 0; chunk < chunkContacts_.size(); ++chunk)
     for (std::size_t q = 0; q < chunkContacts_[chunk].size(); ++q)
       ++start[(chunk / tileChunks) * kKeys + colours_[c++] + 1];
@@ -617,6 +644,7 @@ bool ParticleContacts::shock(std::size_t q, double h) {
 // coloured but left out of the order: shock() does nothing there. The passes read the
 // contacts' bodies from ends_ (8 bytes a contact), not from the 72-byte records.
 void ParticleContacts::scheduleLevels() {
+  if (fastPhases()) return scheduleLevelsInParallel();
   constexpr std::uint32_t kNone = ~std::uint32_t{0};
   const std::size_t nb = bodies_.size(), m = contacts_.size();
   adjStart_.assign(nb + 1, 0);
@@ -653,17 +681,7 @@ void ParticleContacts::scheduleLevels() {
   frozen_.resize(m);
   std::vector<std::size_t>& groupStart = groupStart_;
   groupStart.assign(static_cast<std::size_t>(levels) + 2, 0);
-  for (std::size_t k = 0; k < m; ++k) {
-    const auto [i, j] = ends_[k];
-    const bool pair = !isStatic(i);
-    const std::uint32_t lj = level_[j], li = pair ? level_[i] : lj;
-    const std::uint8_t frozen = pair && li != lj ? (li < lj ? 1 : 2) : 0;
-    frozen_[k] = frozen;
-    // The shock acts at collider contacts and at pairs of two levels (kept: bit 31).
-    projGroup_[k] = (lj == kNone ? levels : std::max(li, lj)) |
-                    (!pair || frozen != 0 ? std::uint32_t{1} << 31 : 0);
-    ++groupStart[(projGroup_[k] & kGroupMask) + 1];
-  }
+  for (std::size_t k = 0; k < m; ++k) ++groupStart[classify(k, levels) + 1];
   for (std::size_t g = 0; g + 1 < groupStart.size(); ++g) groupStart[g + 1] += groupStart[g];
   // By group: the contact, and its bodies beside it (the colouring reads them in this order).
   std::vector<std::uint32_t>& byGroup = byGroup_;
@@ -684,14 +702,7 @@ void ParticleContacts::scheduleLevels() {
     const std::size_t b = groupStart[g], e = groupStart[g + 1];
     std::size_t counts[kColours + 1] = {};
     for (std::size_t q = b; q < e; ++q) {
-      const auto [i, j] = groupEnds_[q];
-      const bool pair = !isStatic(i);
-      const std::uint64_t used = (pair ? colourMask_[i] : 0) | colourMask_[j];
-      const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
-      if (k < kColours) {
-        if (pair) colourMask_[i] |= std::uint64_t{1} << k;
-        colourMask_[j] |= std::uint64_t{1} << k;
-      }
+      const int k = takeColour(groupEnds_[q][0], groupEnds_[q][1]);
       colours_[q] = static_cast<std::uint8_t>(k);  // reused: indexed by schedule position
       counts[k] += projGroup_[byGroup[q]] >> 31;
     }
@@ -709,6 +720,19 @@ void ParticleContacts::scheduleLevels() {
     }
   }
   projOrder_.resize(out);
+}
+
+std::uint32_t ParticleContacts::classify(std::size_t k, std::uint32_t levels) {
+  constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  const auto [i, j] = ends_[k];
+  const bool pair = !isStatic(i);
+  const std::uint32_t lj = level_[j], li = pair ? level_[i] : lj;
+  const std::uint8_t frozen = pair && li != lj ? (li < lj ? 1 : 2) : 0;
+  frozen_[k] = frozen;
+  // The shock acts at collider contacts and at pairs of two levels (kept: bit 31).
+  const std::uint32_t group = lj == kNone ? levels : std::max(li, lj);
+  projGroup_[k] = group | (!pair || frozen != 0 ? std::uint32_t{1} << 31 : 0);
+  return group;
 }
 
 bool ParticleContacts::project(std::size_t q) {
@@ -785,9 +809,18 @@ void ParticleContacts::scatter(ParticleSystem& ps) const {
   });
 }
 
+void ParticleContacts::storeImpulse(std::size_t q, ParticleState::ContactImpulse& r) const {
+  const Contact& c = contacts_[q];
+  r.a = info_[q].keyA;
+  r.b = info_[q].keyB;
+  r.normal = c.lambdaN;
+  for (int d = 0; d < 3; ++d) r.tangent[d] = c.lambdaT[d];
+}
+
 // This step's impulses for the next: sorted by (a, b) — by the particle of id a (particles
 // are in id order) with a counting sort, then each particle's few by b.
 void ParticleContacts::storeImpulses(ParticleSystem& ps) {
+  if (fastPhases()) return storeImpulsesInParallel(ps);
   const std::size_t n = ps.count();
   storeCount_.assign(n + 1, 0);
   for (std::size_t q = 0; q < contacts_.size(); ++q)
@@ -795,15 +828,8 @@ void ParticleContacts::storeImpulses(ParticleSystem& ps) {
   for (std::size_t i = 0; i < n; ++i) storeCount_[i + 1] += storeCount_[i];
   auto& out = ps.contactImpulses;
   out.resize(storeCount_[n]);
-  for (std::size_t q = 0; q < contacts_.size(); ++q) {
-    const Contact& c = contacts_[q];
-    if (!(c.lambdaN > 0.0)) continue;
-    ParticleState::ContactImpulse& r = out[storeCount_[info_[q].low]++];
-    r.a = info_[q].keyA;
-    r.b = info_[q].keyB;
-    r.normal = c.lambdaN;
-    for (int d = 0; d < 3; ++d) r.tangent[d] = c.lambdaT[d];
-  }
+  for (std::size_t q = 0; q < contacts_.size(); ++q)
+    if (contacts_[q].lambdaN > 0.0) storeImpulse(q, out[storeCount_[info_[q].low]++]);
   // storeCount_[i] is now the end of particle i's run, which starts at storeCount_[i − 1].
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t b = i == 0 ? 0 : storeCount_[i - 1], e = storeCount_[i];
@@ -812,6 +838,37 @@ void ParticleContacts::storeImpulses(ParticleSystem& ps) {
                 out.begin() + static_cast<std::ptrdiff_t>(e),
                 [](const auto& x, const auto& y) { return x.b < y.b; });
   }
+}
+
+namespace {
+// FNV-1a over the bytes of n values at p, continued from h.
+template <class T>
+std::uint64_t hashBytes(std::uint64_t h, const T* p, std::size_t n) {
+  const auto* b = reinterpret_cast<const unsigned char*>(p);
+  for (std::size_t k = 0; k < n * sizeof(T); ++k) h = (h ^ b[k]) * 0x100000001b3ull;
+  return h;
+}
+template <class T>
+std::uint64_t hashAll(std::uint64_t h, const std::vector<T>& v) {
+  return hashBytes(hashBytes(h, &v, 0) ^ v.size(), v.data(), v.size());
+}
+}  // namespace
+
+std::uint64_t ParticleContacts::phaseDigest() const {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  h = hashAll(h, contacts_);            // 72 bytes, no padding
+  for (const ContactInfo& c : info_) {  // field by field: the record has padding
+    h = hashBytes(h, &c.toi, 3);
+    h = hashBytes(h, &c.keyA, 2);
+    h = hashBytes(h, &c.low, 1);
+    h = hashBytes(h, &c.surface, 1);
+  }
+  h = hashAll(hashAll(hashAll(h, ends_), colours_), tileStart_);
+  h = hashAll(hashAll(hashAll(h, keyStart_), level_), projOrder_);
+  for (const Range& r : projRanges_) h = hashBytes(hashBytes(h, &r.begin, 2), &r.parallel, 1);
+  h = hashAll(hashAll(hashAll(h, frozen_), projGroup_), byGroup_);
+  h = hashAll(hashAll(hashAll(h, groupEnds_), groupStart_), inContact_);
+  return hashAll(hashAll(hashAll(h, staticCounts_), runStart_), runEnd_);
 }
 
 }  // namespace partsim

@@ -39,6 +39,7 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -76,6 +77,10 @@ class ParticleContacts {
   // fast::enabled() is off) instead of a run of them at once; the same contacts in the same
   // order either way.
   void useReferenceDetection(bool on) { referenceDetection_ = on; }
+  // For tests: a hash (FNV-1a) of what the last step's phases around the sweeps left: the
+  // contacts in order with their records, colours, tiles and (tile, colour) keys, the level
+  // schedule, the bodies in contact, the collider counts and the runs of stored impulses.
+  std::uint64_t phaseDigest() const;
   double seconds = 0.0;
   long long contacts = 0;      // contacts found, summed over the steps
   long long lastContacts = 0;  // in the last step
@@ -85,6 +90,7 @@ class ParticleContacts {
   // Contact::i from kStatic on names a collider (i − kStatic), below it a body.
   static constexpr std::uint32_t kStatic = 0xFFFF0000u;
   static bool isStatic(std::uint32_t i) { return i >= kStatic; }
+  static constexpr int kColours = 64;  // colours kept in a body's mask; more go to one colour
 
   // A body's hot data in three arrays parallel to one another, in grid order (bodies that
   // are near in space are near in memory): what the velocity sweeps read and write (Motion),
@@ -148,15 +154,44 @@ class ParticleContacts {
   void findRuns(const ParticleSystem& ps);  // each particle's run of stored impulses
   void warmStart(const std::vector<ParticleState::ContactImpulse>& stored,
                  std::vector<Found>& found) const;
+  // The lowest colour none of the contacts of i and j has so far (kColours when all are
+  // taken), marked taken in their masks (colourMask_; i a collider: j's alone).
+  int takeColour(std::uint32_t i, std::uint32_t j) {
+    const bool pair = !isStatic(i);
+    const std::uint64_t used = (pair ? colourMask_[i] : 0) | colourMask_[j];
+    const int k = used == ~std::uint64_t{0} ? kColours : std::countr_zero(~used);
+    if (k < kColours) {
+      const std::uint64_t bit = std::uint64_t{1} << k;
+      if (pair) colourMask_[i] |= bit;
+      colourMask_[j] |= bit;
+    }
+    return k;
+  }
   void colour();
+  void colourInOrder();  // colour()'s first pass and counting sort (the reference)
+  void sortInOrder(std::size_t tileChunks, std::size_t tiles);
   std::size_t chooseTiles();  // detection chunks per tile of the sweeps
+  // The fast paths of the serial phases (sim/fast/contact_phases.cpp): the same outputs,
+  // bit for bit, with all but the greedy colouring in parallel. colour()'s first pass (masks,
+  // colours, chunk spans, inContact_, staticCounts_) and its counting sort by (tile, colour);
+  // the level schedule; the impulse store; the runs of stored impulses.
+  void summariseChunk(std::size_t chunk);
+  void colourInChunks();
+  void sortInChunks(std::size_t tileChunks, std::size_t tiles);
+  void scheduleLevelsInParallel();
+  void storeImpulsesInParallel(ParticleSystem& ps);
+  void findRunsInParallel(const ParticleSystem& ps);
   void collisionPass(double h, double restSpeed);
   void contactPass(double h);
   void scheduleLevels();
+  // Contact k's frozen side (frozen_) and group in the level schedule (projGroup_), from its
+  // bodies' levels (level_; `levels` of them); returns the group.
+  std::uint32_t classify(std::size_t k, std::uint32_t levels);
   void positionPass(double h);
   void projectAll();  // the projection sweeps, until nothing overlaps
   void scatter(ParticleSystem& ps) const;
   void storeImpulses(ParticleSystem& ps);
+  void storeImpulse(std::size_t q, ParticleState::ContactImpulse& r) const;  // contact q's
 
   // The contact's effective mass 1 / (w_i + w_j) (a collider: w_i = 0) and friction.
   double massN(const Contact& c) const;
@@ -215,6 +250,15 @@ class ParticleContacts {
   std::vector<std::uint8_t> frozen_;
   std::vector<std::uint32_t> byGroup_;
   std::vector<std::uint32_t> storeCount_;
+  // The fast paths' scratch: each detection chunk's contacts' bodies, its first contact, its
+  // count per colour (then its positions in the counting sort); per
+  // group of the level schedule, its contacts kept and its ranges; the breadth-first frontiers.
+  std::vector<std::vector<std::array<std::uint32_t, 2>>> chunkEnds_;
+  bool chunksSummarised_ = false;  // chunkEnds_, chunkLo_, chunkHi_ hold this detection's
+  std::vector<std::size_t> chunkFirst_;
+  std::vector<std::size_t> chunkKeys_;
+  std::vector<std::size_t> groupKept_, groupRanges_;
+  std::vector<std::vector<std::uint32_t>> frontier_;
   std::vector<long long> staticCounts_;
 };
 
