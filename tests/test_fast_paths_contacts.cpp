@@ -56,7 +56,8 @@ bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
 }
 
-// The reference on one thread, then the fast phases on 1, 2 and 3 threads: the same bits.
+// The reference on one thread, then the fast phases on 1, 2 and 3 threads (on one thread
+// they run the reference: fastPhases() in particle_contacts.cpp): the same bits.
 PhaseRun expectReferenceBits(const std::string& text, int steps) {
   const PhaseRun reference = run(text, false, 1, steps);
   for (const int threads : {1, 2, 3}) {

@@ -32,8 +32,10 @@ constexpr std::size_t kTileChunks = 1;  // detection chunks per tile of the swee
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // The fast paths of the phases around the sweeps (sim/fast/contact_phases.cpp: colour(),
-// scheduleLevels(), storeImpulses(), findRuns() in parallel, with the reference's bits).
-bool fastPhases() { return fast::enabled(); }
+// scheduleLevels(), storeImpulses(), findRuns() in parallel, with the reference's bits). On
+// one thread the reference is the same bits at less cost (no per-chunk tables, no copies of
+// the chunks' bodies), so they run only on more.
+bool fastPhases() { return fast::enabled() && parallel::threads() > 1; }
 
 }  // namespace
 
