@@ -251,8 +251,9 @@ class ParticleContacts {
   std::vector<std::uint32_t> byGroup_;
   std::vector<std::uint32_t> storeCount_;
   // The fast paths' scratch: each detection chunk's contacts' bodies, its first contact, its
-  // count per colour (then its positions in the counting sort); per
-  // group of the level schedule, its contacts kept and its ranges; the breadth-first frontiers.
+  // count per colour (then its positions in the counting sort; in the level schedule, per
+  // chunk of contacts and group); per group of the level schedule, the prefix sums of its
+  // contacts kept and of its ranges; the breadth-first search's frontier, block by block.
   std::vector<std::vector<std::array<std::uint32_t, 2>>> chunkEnds_;
   bool chunksSummarised_ = false;  // chunkEnds_, chunkLo_, chunkHi_ hold this detection's
   std::vector<std::size_t> chunkFirst_;

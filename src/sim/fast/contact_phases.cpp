@@ -5,14 +5,15 @@
 // particle_contacts.cpp (which PARTSIM_REFERENCE=1 selects), on any thread count; why is
 // said at each. Only the greedy colouring stays one pass in detection order (each contact's
 // colour depends on all earlier contacts of its bodies), over an array of the contacts'
-// bodies (8 bytes a contact) instead of the 136-byte detection records.
+// bodies (8 bytes a contact) instead of the 136-byte detection records. They run on two
+// threads or more (fastPhases() in particle_contacts.cpp); on one, the reference is cheaper.
 // Two ways to share the work without locks or atomic read-modify-writes:
 //  - fixed chunks (detection chunks, or fixed runs of contacts) each counting its own
 //    histogram, whose prefix sums give every chunk its own positions in a counting sort: the
 //    positions a sequential scatter in chunk order would give;
-//  - the sweeps' tiles (ParticleContacts::eachColour): tiles of one parity share no body, and a
-//  body is one
-//    particle, so per-body or per-particle counters are updated by one tile at a time.
+//  - the sweeps' tiles (as ParticleContacts::eachColour): tiles of one parity share no body,
+//    and a body is one particle, so per-body or per-particle counters are updated by one
+//    tile at a time.
 #include <algorithm>
 #include <atomic>
 #include <bit>
