@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstddef>
+#include <limits>
 
 #include "core/fast_paths.h"
 #include "core/parallel.h"
 #include "core/stopwatch.h"
-#include "sim/fast/reach_filter.h"
+#include "sim/fast/swept_filter.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
@@ -25,6 +27,7 @@ constexpr double kMargin = 0.05;
 // left): correcting what rounding and the unconverged solve leave each step is not worth
 // a sweep.
 constexpr double kOverlap = 1e-4;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr std::size_t kChunkBodies = 1024;  // fixed detection chunks (parallel.h)
 constexpr std::size_t kGrainContacts = 2048;
 constexpr std::size_t kTileChunks = 1;  // detection chunks per tile of the sweeps, at least
@@ -114,9 +117,8 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
   bodies_.resize(n);
   motion_.resize(n);
   shape_.resize(n);
-  px_.resize(n);
-  py_.resize(n);
-  pz_.resize(n);
+  runDetection_ = !referenceDetection_ && fast::enabled();
+  if (runDetection_) rank_.resize(n);  // the run detection's (sim/fast/swept_filter.h)
   parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const std::uint32_t p = grid_.point(k);
@@ -129,9 +131,6 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
         B.shift[d] = 0.0;
       }
       B.tau = 0.0;
-      px_[k] = S.x[0];
-      py_[k] = S.x[1];
-      pz_[k] = S.x[2];
       M.invMass = ps.invMass[p];
       S.radius = ps.radius[p];
       // A partner j can come near this body i in the step only if |x0_j − x0_i| <=
@@ -147,6 +146,7 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
       for (std::size_t g = 0; g < groups_.size(); ++g)
         if (p >= groups_[g].first && p < groups_[g].second)
           B.group = static_cast<std::uint32_t>(g + 1);
+      if (runDetection_) rank_[k] = B.fast ? static_cast<double>(k) : kInfinity;
     }
   });
 }
@@ -190,24 +190,46 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Found>& ou
     return r2 > reach2;
   };
   const std::size_t first = self.fast ? 0 : k + 1;
-  if (referenceDetection_ || !fast::enabled()) {  // one candidate at a time (the reference)
+  if (!runDetection_) {  // one candidate at a time (the reference)
     grid_.forEachFrom(first, lo, hi, [&](std::size_t other) {
       if (!beyond(other)) pairContact(k, other, h, out);
     });
     return;
   }
-  // A run of candidates at a time: the reach test without a branch (sim/fast/reach_filter.h
-  // keeps the indices of those within reach), then the rest of the tests on those: the same
-  // candidates in the same order.
-  constexpr std::size_t kBlock = 64;
-  std::uint32_t near[kBlock];
+  // A run of candidates at a time: the reach test, the slow/fast choice of partners and the
+  // swept test without a branch (sim/fast/swept_filter.h keeps the indices of those that
+  // pass), then the pair test on those: the same contacts in the same order.
+  const Motion& mv = motion_[k];
+  static_assert(sizeof(Shape) == 4 * sizeof(double) && offsetof(Shape, radius) == 24 &&
+                sizeof(Motion) == 4 * sizeof(double));
+  const fast::SweptBodies bodies{shape_.data()->x, motion_.data()->v, rank_.data()};
+  const fast::SweptProbe probe{{at.x[0], at.x[1], at.x[2]},
+                               {mv.v[0], mv.v[1], mv.v[2]},
+                               at.radius,
+                               reach2,
+                               self.fast ? static_cast<double>(k) : fast::kSlowProbe,
+                               h,
+                               1.0 + kMargin};
+  // The runs go to the filter in batches of at most kSweptBatch candidates (a longer run in
+  // pieces), in the grid's order.
+  fast::Run runs[fast::kSweptBatch];
+  std::uint32_t passed[fast::kSweptBatch];
+  std::size_t count = 0, size = 0;
+  const auto flush = [&] {
+    const std::size_t m = fast::sweptCandidates(bodies, probe, runs, count, passed);
+    for (std::size_t c = 0; c < m; ++c) pairContact(k, passed[c], h, out);
+    count = size = 0;
+  };
   grid_.forEachRunFrom(first, lo, hi, [&](std::size_t b, std::size_t e) {
-    for (std::size_t q0 = b; q0 < e; q0 += kBlock) {
-      const std::size_t count = fast::withinReach(px_.data(), py_.data(), pz_.data(), q0,
-                                                  std::min(e, q0 + kBlock), at.x, reach2, near);
-      for (std::size_t c = 0; c < count; ++c) pairContact(k, near[c], h, out);
+    while (b < e) {
+      const std::size_t piece = std::min(e - b, fast::kSweptBatch - size);
+      runs[count++] = {static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(b + piece)};
+      size += piece;
+      b += piece;
+      if (size == fast::kSweptBatch) flush();
     }
   });
+  if (count > 0) flush();
 }
 
 // The swept test of bodies k and other (within k's reach); a contact goes to out.

@@ -89,11 +89,11 @@ class ParticleContacts {
   // A body's hot data in three arrays parallel to one another, in grid order (bodies that
   // are near in space are near in memory): what the velocity sweeps read and write (Motion),
   // what the detection and the projection read (Shape), and the rest (Body).
-  struct Motion {  // 32 bytes
+  struct Motion {  // 32 bytes (the run detection reads them as 4 doubles)
     double v[3];   // the integrator's velocity, then corrected
     double invMass;
   };
-  struct Shape {  // 32 bytes
+  struct Shape {  // 32 bytes (the run detection reads them as 4 doubles)
     double x[3];  // x0; after the solve, the end position
     double radius;
   };
@@ -190,9 +190,12 @@ class ParticleContacts {
   double rMax_ = 0.0, dMax_ = 0.0;  // largest radius, largest step displacement h|v|
   double dSlow_ = 0.0;              // displacements up to this are slow (a quarter of rMax)
   std::vector<Body> bodies_;
-  std::vector<Motion> motion_;           // parallel to bodies_
-  std::vector<Shape> shape_;             // parallel to bodies_
-  std::vector<double> px_, py_, pz_;     // x0 by coordinate (detection's reach test)
+  std::vector<Motion> motion_;  // parallel to bodies_
+  std::vector<Shape> shape_;    // parallel to bodies_
+  // The run detection (sim/fast/swept_filter.h, reading Shape and Motion as four doubles a
+  // body), when on, and its choice of partners: +inf for a slow body, k for a fast one.
+  bool runDetection_ = false;
+  std::vector<double> rank_;
   std::vector<std::uint8_t> inContact_;  // per body
   std::vector<std::vector<Found>> chunkContacts_;
   std::vector<Contact> contacts_;                 // by tile, then by colour

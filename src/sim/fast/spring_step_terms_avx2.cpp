@@ -8,21 +8,12 @@
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 
+#include "sim/fast/avx2_transpose.h"
 #include "sim/forces/spring.h"
 
 namespace partsim::fast {
 
 namespace {
-
-// Rows r[0..3] (4 doubles each) to columns, in place: r[c] lane j = the old r[j] element c.
-__attribute__((target("avx2"))) inline void transpose4(__m256d r[4]) {
-  const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]), t1 = _mm256_unpackhi_pd(r[0], r[1]);
-  const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]), t3 = _mm256_unpackhi_pd(r[2], r[3]);
-  r[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-  r[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-  r[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-  r[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
-}
 
 // a_j - b_j of particle 3-vectors (x, y, z, 0), without reading past the third element.
 __attribute__((target("avx2"))) inline __m256d difference(const double* a, const double* b) {
@@ -54,8 +45,8 @@ __attribute__((target("avx2"))) void detail::springStepTermsAvx2(const SpringDef
       l[j] = difference(&x[3 * s[j].a], &x[3 * s[j].b]);
       d[j] = difference(&v[3 * s[j].a], &v[3 * s[j].b]);
     }
-    transpose4(l);
-    transpose4(d);
+    avx2::transpose4(l);
+    avx2::transpose4(d);
     const __m256d ks = _mm256_setr_pd(s[0].ks, s[1].ks, s[2].ks, s[3].ks);
     const __m256d kd = _mm256_setr_pd(s[0].kd, s[1].kd, s[2].kd, s[3].kd);
     const __m256d rest = _mm256_setr_pd(s[0].rest, s[1].rest, s[2].rest, s[3].rest);
@@ -88,11 +79,11 @@ __attribute__((target("avx2"))) void detail::springStepTermsAvx2(const SpringDef
         df[c] = _mm256_sub_pd(_mm256_mul_pd(negKs, _mm256_add_pd(udlU, _mm256_mul_pd(t, pdl))),
                               _mm256_mul_pd(kdUdldot, u[c]));
       }
-      transpose4(df);
+      avx2::transpose4(df);
     }
     fa[3] = zero;
-    transpose4(fa);
-    transpose4(u);  // rows (u, α)
+    avx2::transpose4(fa);
+    avx2::transpose4(u);  // rows (u, α)
     for (int j = 0; j < 4; ++j) {
       SpringLinearisation& L = out.lin[out.slot[k + static_cast<std::size_t>(j)]];
       L.a = static_cast<std::uint32_t>(s[j].a), L.b = static_cast<std::uint32_t>(s[j].b);

@@ -1,0 +1,20 @@
+// avx2_transpose.h — the 4 × 4 transpose of doubles that the AVX2 fast paths use to turn
+// per-item rows (x, y, z, w) into lanes and back (sim/fast/spring_step_terms_avx2.cpp,
+// sim/fast/swept_filter_avx2.cpp). Include only where __x86_64__ and __GNUC__ hold.
+#pragma once
+
+#include <immintrin.h>
+
+namespace partsim::fast::avx2 {
+
+// Rows r[0..3] (4 doubles each) to columns, in place: r[c] lane j = the old r[j] element c.
+__attribute__((target("avx2"))) inline void transpose4(__m256d r[4]) {
+  const __m256d t0 = _mm256_unpacklo_pd(r[0], r[1]), t1 = _mm256_unpackhi_pd(r[0], r[1]);
+  const __m256d t2 = _mm256_unpacklo_pd(r[2], r[3]), t3 = _mm256_unpackhi_pd(r[2], r[3]);
+  r[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+  r[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+  r[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+  r[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+}  // namespace partsim::fast::avx2
