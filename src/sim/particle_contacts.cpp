@@ -88,6 +88,29 @@ void ParticleContacts::separate(ParticleSystem& ps, int rounds) {
   }
 }
 
+std::vector<ParticleContacts::Detected> ParticleContacts::detect(const ParticleSystem& ps,
+                                                                 const double* x0, double h) {
+  ids_ = ps.id.data();
+  stop_ = nullptr;
+  gatherBodies(ps, x0, h);
+  findContacts(h, nullptr);
+  std::vector<Detected> all;
+  for (const auto& chunk : chunkContacts_)
+    for (const Found& f : chunk)
+      all.push_back({f.c.i,
+                     f.c.j,
+                     {f.c.n[0], f.c.n[1], f.c.n[2]},
+                     f.c.gap,
+                     f.info.toi,
+                     f.info.e,
+                     f.info.plane,
+                     f.info.keyA,
+                     f.info.keyB,
+                     f.info.low,
+                     f.info.surface});
+  return all;
+}
+
 // --- 1. detection ------------------------------------------------------------------------
 
 void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, double h) {

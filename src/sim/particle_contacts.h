@@ -76,6 +76,18 @@ class ParticleContacts {
   // fast::enabled() is off) instead of a run of them at once; the same contacts in the same
   // order either way.
   void useReferenceDetection(bool on) { referenceDetection_ = on; }
+  // For tests: the contacts that detection finds for a step of length h from the positions x0
+  // with the velocities ps.v (h = 0: separate()'s touching pairs), in detection order, before
+  // any solve. i and j are bodies in the grid's order; i >= 0xFFFF0000 names collider
+  // i − 0xFFFF0000, in the order of addCollider.
+  struct Detected {
+    std::uint32_t i, j;
+    double n[3], gap, toi, e, plane;
+    std::uint64_t keyA, keyB;
+    std::uint32_t low;
+    std::uint8_t surface;
+  };
+  std::vector<Detected> detect(const ParticleSystem& ps, const double* x0, double h);
   double seconds = 0.0;
   long long contacts = 0;      // contacts found, summed over the steps
   long long lastContacts = 0;  // in the last step
