@@ -138,5 +138,42 @@ TEST(FastPathDetection, ThePlainCopyGivesTheReferenceContacts) {
   fast::usePortableSweptFilter(false);
 }
 
+// Pairs on a head-on course that touch (within the contact distance) only at the very end of
+// the step, |d0| = (D + |dv|)(1 − 1e−4): slow with slow at the slow limit, fast with slow and
+// fast with fast, the fast ones the scene's fastest, all of the largest radius — the pairs the
+// run detection's tighter reach (ParticleContacts::findPairsRun) only just keeps.
+TEST(FastPathDetection, PairsThatTouchAtTheEndOfTheStepAreFound) {
+  constexpr double h = 1.0 / 60, r = 0.05, D = 1.05 * 2 * r;
+  const double slow = 0.999 * 0.25 * r / h, fast = 3.0;  // speeds: h·slow just below dSlow
+  const double speeds[3][2] = {{slow, slow}, {fast, slow}, {fast, fast}};
+  ParticleSystem ps;
+  Pcg32 rng(17);
+  std::size_t pairs = 0;
+  for (int rep = 0; rep < 40; ++rep)
+    for (const auto& sp : speeds) {
+      double u[3] = {rng.symmetric(), rng.symmetric(), rng.symmetric() + 1.5}, l = 0.0;
+      for (double x : u) l += x * x;
+      for (double& x : u) x /= std::sqrt(l);
+      const double gap = (D + h * (sp[0] + sp[1])) * (1.0 - 1e-4);
+      const auto cell = [&](std::size_t m) { return 3.0 * static_cast<double>(m % 10); };
+      const double centre[3] = {cell(pairs), cell(pairs / 10), cell(pairs / 100)};
+      for (int end = 0; end < 2; ++end) {
+        ParticleInit p;
+        const double side = end == 0 ? -0.5 : 0.5;
+        for (int d = 0; d < 3; ++d) {
+          p.x[d] = centre[d] + side * gap * u[d];
+          p.v[d] = -side * 2.0 * sp[end] * u[d];  // towards the other
+        }
+        p.radius = static_cast<float>(r);
+        ps.add(p);
+      }
+      ++pairs;
+    }
+  Scene s{std::move(ps), {}, nullptr};
+  s.contacts = std::make_unique<ParticleContacts>(ParticleContactParams{0.3, 0.5, 10});
+  const Counts c = expectReferenceBits(s, h);
+  EXPECT_EQ(c.pairs, pairs);  // every pair touches in the step
+}
+
 }  // namespace
 }  // namespace partsim

@@ -219,31 +219,57 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Found>& ou
     });
     return;
   }
-  // A run of candidates at a time: the reach test, the slow/fast choice of partners and the
-  // swept test without a branch (sim/fast/swept_filter.h keeps the indices of those that
-  // pass), then the pair test on those: the same contacts in the same order.
+  findPairsRun(k, h, out);
+}
+
+// A run of candidates at a time: the reach test, the slow/fast choice of partners and the
+// swept test without a branch (sim/fast/swept_filter.h keeps the indices of those that pass),
+// then the pair test on those: the same contacts in the same order. The reach is the tighter
+// of the body's and the bound on the swept test's contacts
+//   |d0| <= kTight·((1 + margin)(r_i + rMax) + h|v_i| + dPartner),
+// dPartner the most a partner moves (slow ones: dSlow; a fast body's: dMax). Why nothing the
+// swept test keeps lies beyond it: with D = (1 + margin)(r_i + r_j) <= (1 + margin)(r_i + rMax)
+// and |dv| = h|v_j − v_i| <= h|v_i| + h|v_j|, a pair with |d0| > (D + |dv|)(1 + δ), δ = 1e−3,
+// has c = |d0|² − D² > 2δD² > 0 (no rounding flips its sign), and its first root s* >=
+// (|d0| − D)/|dv| > 1 + δ. The computed root's error comes from the cancellation in
+// b² − ac, |Δ√disc| <= |b|·√(2ε); as −b − √disc = ac/(|b| + √disc) >= ac/(2|b|) and
+// b² <= a|d0|², its relative error is at most 2√(2ε)·|d0|²/c < 4.2e−8/(2δ) = 2.1e−5 < δ/2:
+// the computed s stays above 1, and the pair test rejects it. kTight = 1 + δ covers the
+// rounding of the bound itself (relative, of order ε).
+void ParticleContacts::findPairsRun(std::size_t k, double h, std::vector<Found>& out) const {
+  constexpr double kTight = 1.0 + 1e-3;
+  const Body& self = bodies_[k];
+  const Shape& at = shape_[k];
   const Motion& mv = motion_[k];
+  const double moves = h * std::sqrt(dot(mv.v, mv.v)), partner = self.fast ? dMax_ : dSlow_;
+  const double reach =
+      std::min(self.reach, kTight * ((1.0 + kMargin) * (at.radius + rMax_) + moves + partner));
+  double lo[3], hi[3];
+  for (int d = 0; d < 3; ++d) {
+    lo[d] = at.x[d] - reach;
+    hi[d] = at.x[d] + reach;
+  }
   static_assert(sizeof(Shape) == 4 * sizeof(double) && offsetof(Shape, radius) == 24 &&
                 sizeof(Motion) == 4 * sizeof(double));
   const fast::SweptBodies bodies{shape_.data()->x, motion_.data()->v, rank_.data()};
   const fast::SweptProbe probe{{at.x[0], at.x[1], at.x[2]},
                                {mv.v[0], mv.v[1], mv.v[2]},
                                at.radius,
-                               reach2,
+                               reach * reach,
                                self.fast ? static_cast<double>(k) : fast::kSlowProbe,
                                h,
                                1.0 + kMargin};
   // The runs go to the filter in batches of at most kSweptBatch candidates (a longer run in
   // pieces), in the grid's order.
   fast::Run runs[fast::kSweptBatch];
-  std::uint32_t passed[fast::kSweptBatch];
+  std::uint32_t passed[fast::kSweptBatch + 4];
   std::size_t count = 0, size = 0;
   const auto flush = [&] {
     const std::size_t m = fast::sweptCandidates(bodies, probe, runs, count, passed);
     for (std::size_t c = 0; c < m; ++c) pairContact(k, passed[c], h, out);
     count = size = 0;
   };
-  grid_.forEachRunFrom(first, lo, hi, [&](std::size_t b, std::size_t e) {
+  grid_.forEachRunFrom(self.fast ? 0 : k + 1, lo, hi, [&](std::size_t b, std::size_t e) {
     while (b < e) {
       const std::size_t piece = std::min(e - b, fast::kSweptBatch - size);
       runs[count++] = {static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(b + piece)};

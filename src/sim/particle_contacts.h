@@ -155,6 +155,7 @@ class ParticleContacts {
   // chunk's contacts are warm-started from them as soon as found.
   void findContacts(double h, const std::vector<ParticleState::ContactImpulse>* stored);
   void findPairs(std::size_t k, double h, std::vector<Found>& out) const;
+  void findPairsRun(std::size_t k, double h, std::vector<Found>& out) const;  // the fast path
   void pairContact(std::size_t k, std::size_t other, double h, std::vector<Found>& out) const;
   void findStatic(std::size_t k, std::size_t s, double h, std::vector<Found>& out) const;
   void findRuns(const ParticleSystem& ps);  // each particle's run of stored impulses

@@ -49,7 +49,7 @@ struct Run {
 inline constexpr std::size_t kSweptBatch = 256;
 
 // Writes the passing candidates of runs[0 .. count) (at most kSweptBatch of them in all), in
-// the runs' order, to out (room for kSweptBatch); returns how many. In two passes: the reach
+// the runs' order, to out (room for kSweptBatch + 4); returns how many. In two passes: the reach
 // and the choice of partners over the runs, then the swept test over those that passed.
 std::size_t sweptCandidates(const SweptBodies& b, const SweptProbe& p, const Run* runs,
                             std::size_t count, std::uint32_t* out);

@@ -23,6 +23,31 @@ __attribute__((target("avx2"))) inline void columns(const double* base, const st
   avx2::transpose4(r);
 }
 
+// For each 4-bit mask, its set lanes in increasing order (then zeros): a compaction by
+// permutation, writing four indices and keeping popcount(mask) of them.
+struct Lanes {
+  alignas(16) std::int32_t lane[16][4];
+};
+constexpr Lanes kLanes = [] {
+  Lanes t{};
+  for (int m = 0; m < 16; ++m) {
+    int c = 0;
+    for (int j = 0; j < 4; ++j)
+      if (m >> j & 1) t.lane[m][c++] = j;
+  }
+  return t;
+}();
+
+// Writes the lanes of v (4 indices) set in mask, in order, to out (room for 4); returns how
+// many.
+__attribute__((target("avx2"))) inline std::size_t compact(__m128i v, unsigned mask,
+                                                           std::uint32_t* out) {
+  const __m128i lanes = _mm_load_si128(reinterpret_cast<const __m128i*>(kLanes.lane[mask]));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
+                   _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), lanes)));
+  return static_cast<std::size_t>(__builtin_popcount(mask));
+}
+
 // (a0 b0 + a1 b1) + a2 b2, lane by lane.
 __attribute__((target("avx2"))) inline __m256d dot(const __m256d* a, const __m256d* b) {
   return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a[0], b[0]), _mm256_mul_pd(a[1], b[1])),
@@ -57,11 +82,8 @@ __attribute__((target("avx2"))) std::size_t sweptCandidatesAvx2(const SweptBodie
       for (int d = 0; d < 3; ++d) d0[d] = _mm256_sub_pd(x[d], at[d]);
       const __m256d keep = _mm256_and_pd(_mm256_cmp_pd(dot(d0, d0), reach2, _CMP_NGT_UQ),
                                          _mm256_cmp_pd(rank, rankLimit, _CMP_GT_OQ));
-      const unsigned mask = static_cast<unsigned>(_mm256_movemask_pd(keep));
-      for (std::uint32_t j = 0; j < width; ++j) {
-        near[m] = q + j;
-        m += (mask >> j) & 1u;
-      }
+      const unsigned mask = static_cast<unsigned>(_mm256_movemask_pd(keep)) & ((1u << width) - 1);
+      m += compact(_mm_loadu_si128(reinterpret_cast<const __m128i*>(index)), mask, near + m);
     }
   }
   if (m == 0) return 0;
@@ -90,12 +112,11 @@ __attribute__((target("avx2"))) std::size_t sweptCandidatesAvx2(const SweptBodie
     const __m256d closing = _mm256_and_pd(
         _mm256_and_pd(_mm256_cmp_pd(a, zero, _CMP_GT_OQ), _mm256_cmp_pd(bb, zero, _CMP_NGE_UQ)),
         _mm256_and_pd(_mm256_cmp_pd(disc, zero, _CMP_NLT_UQ), _mm256_cmp_pd(s, one, _CMP_LE_OQ)));
-    const unsigned mask = static_cast<unsigned>(
-        _mm256_movemask_pd(_mm256_or_pd(_mm256_cmp_pd(c, zero, _CMP_LE_OQ), closing)));
-    for (std::size_t lane = 0; lane < 4 && g + lane < m; ++lane) {
-      out[kept] = near[g + lane];
-      kept += (mask >> lane) & 1u;
-    }
+    const std::size_t width = m - g < 4 ? m - g : 4;
+    const unsigned mask = static_cast<unsigned>(_mm256_movemask_pd(
+                              _mm256_or_pd(_mm256_cmp_pd(c, zero, _CMP_LE_OQ), closing))) &
+                          ((1u << width) - 1);
+    kept += compact(_mm_loadu_si128(reinterpret_cast<const __m128i*>(near + g)), mask, out + kept);
   }
   return kept;
 }
