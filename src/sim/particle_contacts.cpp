@@ -227,23 +227,25 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Found>& ou
 // then the pair test on those: the same contacts in the same order. The reach is the tighter
 // of the body's and the bound on the swept test's contacts
 //   |d0| <= kTight·((1 + margin)(r_i + rMax) + h|v_i| + dPartner),
-// dPartner the most a partner moves (slow ones: dSlow; a fast body's: dMax). Why nothing the
-// swept test keeps lies beyond it: with D = (1 + margin)(r_i + r_j) <= (1 + margin)(r_i + rMax)
-// and |dv| = h|v_j − v_i| <= h|v_i| + h|v_j|, a pair with |d0| > (D + |dv|)(1 + δ), δ = 1e−3,
-// has c = |d0|² − D² > 2δD² > 0 (no rounding flips its sign), and its first root s* >=
-// (|d0| − D)/|dv| > 1 + δ. The computed root's error comes from the cancellation in
-// b² − ac, |Δ√disc| <= |b|·√(2ε); as −b − √disc = ac/(|b| + √disc) >= ac/(2|b|) and
-// b² <= a|d0|², its relative error is at most 2√(2ε)·|d0|²/c < 4.2e−8/(2δ) = 2.1e−5 < δ/2:
-// the computed s stays above 1, and the pair test rejects it. kTight = 1 + δ covers the
-// rounding of the bound itself (relative, of order ε).
+// dPartner the most a partner moves (a slow one: dSlow, the reach for slow candidates; a fast
+// body's fast ones: dMax, its box). Why nothing the swept test keeps lies beyond it: with
+// D = (1 + margin)(r_i + r_j) <= (1 + margin)(r_i + rMax) and |dv| = h|v_j − v_i| <= h|v_i| +
+// h|v_j|, a pair with |d0| > (D + |dv|)(1 + δ), δ = 1e−3, has c = |d0|² − D² > 2δD² > 0 (no
+// rounding flips its sign), and its first root s* >= (|d0| − D)/|dv| > 1 + δ. The computed
+// root's error comes from the cancellation in b² − ac, |Δ√disc| <= |b|·√(3ε); as
+// −b − √disc = ac/(|b| + √disc) >= ac/(2|b|) and b² <= a|d0|², its relative error is at most
+// 2√(3ε)·|d0|²/c < 3.7e−8/(2δ) < 2e−5 < δ/2: the computed s stays above 1, and the pair test
+// rejects it. kTight = 1 + δ covers the rounding of the bound itself (relative, of order ε).
 void ParticleContacts::findPairsRun(std::size_t k, double h, std::vector<Found>& out) const {
   constexpr double kTight = 1.0 + 1e-3;
   const Body& self = bodies_[k];
   const Shape& at = shape_[k];
   const Motion& mv = motion_[k];
-  const double moves = h * std::sqrt(dot(mv.v, mv.v)), partner = self.fast ? dMax_ : dSlow_;
-  const double reach =
-      std::min(self.reach, kTight * ((1.0 + kMargin) * (at.radius + rMax_) + moves + partner));
+  const double moves = h * std::sqrt(dot(mv.v, mv.v));
+  const auto reachFor = [&](double partner) {  // partner: the most a partner moves
+    return std::min(self.reach, kTight * ((1.0 + kMargin) * (at.radius + rMax_) + moves + partner));
+  };
+  const double reach = reachFor(self.fast ? dMax_ : dSlow_), reachSlow = reachFor(dSlow_);
   double lo[3], hi[3];
   for (int d = 0; d < 3; ++d) {
     lo[d] = at.x[d] - reach;
@@ -256,6 +258,7 @@ void ParticleContacts::findPairsRun(std::size_t k, double h, std::vector<Found>&
                                {mv.v[0], mv.v[1], mv.v[2]},
                                at.radius,
                                reach * reach,
+                               reachSlow * reachSlow,
                                self.fast ? static_cast<double>(k) : fast::kSlowProbe,
                                h,
                                1.0 + kMargin};

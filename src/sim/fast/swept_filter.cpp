@@ -8,6 +8,7 @@ namespace partsim::fast {
 
 namespace {
 std::atomic<bool> portableSweptOnly{false};
+constexpr double kSlowRank = std::numeric_limits<double>::infinity();
 }  // namespace
 
 namespace detail {
@@ -32,7 +33,8 @@ std::size_t sweptCandidatesPortable(const SweptBodies& b, const SweptProbe& p, c
       const double root = disc >= 0.0 ? std::sqrt(disc) : std::numeric_limits<double>::quiet_NaN();
       const double s = (-bb - root) / a;
       const bool closing = a > 0.0 && !(bb >= 0.0) && !(disc < 0.0) && s <= 1.0;
-      const bool keep = !(r2 > p.reach2) && b.rank[q] > p.rankLimit && (c <= 0.0 || closing);
+      const double reach2 = b.rank[q] == kSlowRank ? p.reach2Slow : p.reach2;
+      const bool keep = !(r2 > reach2) && b.rank[q] > p.rankLimit && (c <= 0.0 || closing);
       out[kept] = static_cast<std::uint32_t>(q);
       kept += keep;
     }

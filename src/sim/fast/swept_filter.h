@@ -1,7 +1,8 @@
 // swept_filter.h — the particle contacts' detection (sim/particle_contacts.h) on a run of grid
 // candidates at once: of the bodies q in [begin, end), those that a body ("the probe") must
 // pass to its pair test (ParticleContacts::pairContact), because they
-//   1. lie within its reach, |x_q − x|² <= reach² (as sim/fast/reach_filter.h computes it),
+//   1. lie within its reach, |x_q − x|² <= reach² (computed as the reference's reach test),
+//      a slow candidate within the probe's reach for slow ones,
 //   2. are partners it looks for (the slow/fast scheme of ParticleContacts::gatherBodies: a
 //      slow body looks for slow partners only, a fast one for slow ones and for fast ones at
 //      later sorted positions), and
@@ -34,6 +35,7 @@ struct SweptBodies {
 struct SweptProbe {
   double x[3], v[3], radius;
   double reach2;      // its reach, squared
+  double reach2Slow;  // its reach for slow candidates (rank +∞), squared
   double rankLimit;   // candidates with rank > rankLimit are its partners (kSlowProbe or q)
   double h;           // the step (0: the touching pairs only)
   double nearFactor;  // 1 + margin: the contact distance is nearFactor·(r + r_q)

@@ -66,7 +66,9 @@ __attribute__((target("avx2"))) std::size_t sweptCandidatesAvx2(const SweptBodie
     v[d] = _mm256_set1_pd(p.v[d]);
   }
   // 1. Within the reach, and a partner.
-  const __m256d reach2 = _mm256_set1_pd(p.reach2), rankLimit = _mm256_set1_pd(p.rankLimit);
+  const __m256d reach2 = _mm256_set1_pd(p.reach2), reach2Slow = _mm256_set1_pd(p.reach2Slow);
+  const __m256d rankLimit = _mm256_set1_pd(p.rankLimit);
+  const __m256d slowRank = _mm256_set1_pd(__builtin_inf());
   std::uint32_t near[kSweptBatch + 4];
   std::size_t m = 0;
   for (std::size_t r = 0; r < count; ++r) {
@@ -80,7 +82,9 @@ __attribute__((target("avx2"))) std::size_t sweptCandidatesAvx2(const SweptBodie
       rank = _mm256_setr_pd(b.rank[index[0]], b.rank[index[1]], b.rank[index[2]], b.rank[index[3]]);
       __m256d d0[3];
       for (int d = 0; d < 3; ++d) d0[d] = _mm256_sub_pd(x[d], at[d]);
-      const __m256d keep = _mm256_and_pd(_mm256_cmp_pd(dot(d0, d0), reach2, _CMP_NGT_UQ),
+      const __m256d reach =
+          _mm256_blendv_pd(reach2, reach2Slow, _mm256_cmp_pd(rank, slowRank, _CMP_EQ_OQ));
+      const __m256d keep = _mm256_and_pd(_mm256_cmp_pd(dot(d0, d0), reach, _CMP_NGT_UQ),
                                          _mm256_cmp_pd(rank, rankLimit, _CMP_GT_OQ));
       const unsigned mask = static_cast<unsigned>(_mm256_movemask_pd(keep)) & ((1u << width) - 1);
       m += compact(_mm_loadu_si128(reinterpret_cast<const __m128i*>(index)), mask, near + m);
