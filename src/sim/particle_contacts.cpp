@@ -9,6 +9,7 @@
 #include "core/fast_paths.h"
 #include "core/parallel.h"
 #include "core/stopwatch.h"
+#include "sim/fast/plane_distance.h"
 #include "sim/fast/swept_filter.h"
 #include "sim/particle_system.h"
 
@@ -141,7 +142,12 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
   motion_.resize(n);
   shape_.resize(n);
   runDetection_ = !referenceDetection_ && fast::enabled();
-  if (runDetection_) rank_.resize(n);  // the run detection's (sim/fast/swept_filter.h)
+  if (runDetection_) {  // the run detection's (sim/fast/swept_filter.h, plane_distance.h)
+    rank_.resize(n);
+    planes_.resize(statics_.size());
+    for (std::size_t s = 0; s < statics_.size(); ++s)
+      planes_[s] = dynamic_cast<const PlaneCollider*>(statics_[s].collider);
+  }
   parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const std::uint32_t p = grid_.point(k);
@@ -348,7 +354,8 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
   if (M.invMass == 0.0) return;
   const Collider& col = *statics_[s].collider;
   const double slop = kSlop * 2.0 * S.radius, margin = kMargin * 2.0 * S.radius;
-  const double d0 = col.distance(S.x) - S.radius;
+  const PlaneCollider* plane = runDetection_ ? planes_[s] : nullptr;  // fast: planes inline
+  const double d0 = (plane ? fast::planeDistance(*plane, S.x) : col.distance(S.x)) - S.radius;
   const double step[3] = {h * M.v[0], h * M.v[1], h * M.v[2]};
   const double L = std::sqrt(dot(step, step));
   if (d0 - L > margin) return;  // too far to come near it in the step

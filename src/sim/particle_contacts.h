@@ -209,7 +209,8 @@ class ParticleContacts {
   // body), when on, and its choice of partners: +inf for a slow body, k for a fast one.
   bool runDetection_ = false;
   std::vector<double> rank_;
-  std::vector<std::uint8_t> inContact_;  // per body
+  std::vector<const PlaneCollider*> planes_;  // per collider: itself if a plane, else nullptr
+  std::vector<std::uint8_t> inContact_;       // per body
   std::vector<std::vector<Found>> chunkContacts_;
   std::vector<Contact> contacts_;                 // by tile, then by colour
   std::vector<ContactInfo> info_;                 // parallel to contacts_
