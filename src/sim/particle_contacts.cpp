@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstddef>
+#include <limits>
 
 #include "core/fast_paths.h"
 #include "core/parallel.h"
 #include "core/stopwatch.h"
-#include "sim/fast/reach_filter.h"
+#include "sim/fast/plane_distance.h"
+#include "sim/fast/swept_filter.h"
 #include "sim/particle_system.h"
 
 namespace partsim {
@@ -28,6 +31,7 @@ constexpr double kOverlap = 1e-4;
 // Centres closer than kCoincident·(r_i + r_j) are moved apart along the contact's normal (their
 // offset gives no direction).
 constexpr double kCoincident = 1e-9;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr std::size_t kChunkBodies = 1024;  // fixed detection chunks (parallel.h)
 constexpr std::size_t kGrainContacts = 2048;
 constexpr std::size_t kTileChunks = 1;  // detection chunks per tile of the sweeps, at least
@@ -94,6 +98,29 @@ void ParticleContacts::separate(ParticleSystem& ps, int rounds) {
   }
 }
 
+std::vector<ParticleContacts::Detected> ParticleContacts::detect(const ParticleSystem& ps,
+                                                                 const double* x0, double h) {
+  ids_ = ps.id.data();
+  stop_ = nullptr;
+  gatherBodies(ps, x0, h);
+  findContacts(h, nullptr);
+  std::vector<Detected> all;
+  for (const auto& chunk : chunkContacts_)
+    for (const Found& f : chunk)
+      all.push_back({f.c.i,
+                     f.c.j,
+                     {f.c.n[0], f.c.n[1], f.c.n[2]},
+                     f.c.gap,
+                     f.info.toi,
+                     f.info.e,
+                     f.info.plane,
+                     f.info.keyA,
+                     f.info.keyB,
+                     f.info.low,
+                     f.info.surface});
+  return all;
+}
+
 // --- 1. detection ------------------------------------------------------------------------
 
 void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, double h) {
@@ -123,9 +150,13 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
   bodies_.resize(n);
   motion_.resize(n);
   shape_.resize(n);
-  px_.resize(n);
-  py_.resize(n);
-  pz_.resize(n);
+  runDetection_ = !referenceDetection_ && fast::enabled();
+  if (runDetection_) {  // the run detection's (sim/fast/swept_filter.h, plane_distance.h)
+    rank_.resize(n);
+    planes_.resize(statics_.size());
+    for (std::size_t s = 0; s < statics_.size(); ++s)
+      planes_[s] = dynamic_cast<const PlaneCollider*>(statics_[s].collider);
+  }
   parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       const std::uint32_t p = grid_.point(k);
@@ -138,9 +169,6 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
         B.shift[d] = 0.0;
       }
       B.tau = 0.0;
-      px_[k] = S.x[0];
-      py_[k] = S.x[1];
-      pz_[k] = S.x[2];
       M.invMass = ps.invMass[p];
       S.radius = ps.radius[p];
       // A partner j can come near this body i in the step only if |x0_j − x0_i| <=
@@ -156,6 +184,7 @@ void ParticleContacts::gatherBodies(const ParticleSystem& ps, const double* x0, 
       for (std::size_t g = 0; g < groups_.size(); ++g)
         if (p >= groups_[g].first && p < groups_[g].second)
           B.group = static_cast<std::uint32_t>(g + 1);
+      if (runDetection_) rank_[k] = B.fast ? static_cast<double>(k) : kInfinity;
     }
   });
 }
@@ -208,24 +237,75 @@ void ParticleContacts::findPairs(std::size_t k, double h, std::vector<Found>& ou
     return r2 > reach2;
   };
   const std::size_t first = self.fast ? 0 : k + 1;
-  if (referenceDetection_ || !fast::enabled()) {  // one candidate at a time (the reference)
+  if (!runDetection_) {  // one candidate at a time (the reference)
     grid_.forEachFrom(first, lo, hi, [&](std::size_t other) {
       if (!beyond(other)) pairContact(k, other, h, out);
     });
     return;
   }
-  // A run of candidates at a time: the reach test without a branch (sim/fast/reach_filter.h
-  // keeps the indices of those within reach), then the rest of the tests on those: the same
-  // candidates in the same order.
-  constexpr std::size_t kBlock = 64;
-  std::uint32_t near[kBlock];
-  grid_.forEachRunFrom(first, lo, hi, [&](std::size_t b, std::size_t e) {
-    for (std::size_t q0 = b; q0 < e; q0 += kBlock) {
-      const std::size_t count = fast::withinReach(px_.data(), py_.data(), pz_.data(), q0,
-                                                  std::min(e, q0 + kBlock), at.x, reach2, near);
-      for (std::size_t c = 0; c < count; ++c) pairContact(k, near[c], h, out);
+  findPairsRun(k, h, out);
+}
+
+// A run of candidates at a time: the reach test, the slow/fast choice of partners and the
+// swept test without a branch (sim/fast/swept_filter.h keeps the indices of those that pass),
+// then the pair test on those: the same contacts in the same order. The reach is the tighter
+// of the body's and the bound on the swept test's contacts
+//   |d0| <= kTight·((1 + margin)(r_i + rMax) + h|v_i| + dPartner),
+// dPartner the most a partner moves (a slow one: dSlow, the reach for slow candidates; a fast
+// body's fast ones: dMax, its box). Why nothing the swept test keeps lies beyond it: with
+// D = (1 + margin)(r_i + r_j) <= (1 + margin)(r_i + rMax) and |dv| = h|v_j − v_i| <= h|v_i| +
+// h|v_j|, a pair with |d0| > (D + |dv|)(1 + δ), δ = 1e−3, has c = |d0|² − D² > 2δD² > 0 (no
+// rounding flips its sign), and its first root s* >= (|d0| − D)/|dv| > 1 + δ. The computed
+// root's error comes from the cancellation in b² − ac, |Δ√disc| <= |b|·√(3ε); as
+// −b − √disc = ac/(|b| + √disc) >= ac/(2|b|) and b² <= a|d0|², its relative error is at most
+// 2√(3ε)·|d0|²/c < 3.7e−8/(2δ) < 2e−5 < δ/2: the computed s stays above 1, and the pair test
+// rejects it. kTight = 1 + δ covers the rounding of the bound itself (relative, of order ε).
+void ParticleContacts::findPairsRun(std::size_t k, double h, std::vector<Found>& out) const {
+  constexpr double kTight = 1.0 + 1e-3;
+  const Body& self = bodies_[k];
+  const Shape& at = shape_[k];
+  const Motion& mv = motion_[k];
+  const double moves = h * std::sqrt(dot(mv.v, mv.v));
+  const auto reachFor = [&](double partner) {  // partner: the most a partner moves
+    return std::min(self.reach, kTight * ((1.0 + kMargin) * (at.radius + rMax_) + moves + partner));
+  };
+  const double reach = reachFor(self.fast ? dMax_ : dSlow_), reachSlow = reachFor(dSlow_);
+  double lo[3], hi[3];
+  for (int d = 0; d < 3; ++d) {
+    lo[d] = at.x[d] - reach;
+    hi[d] = at.x[d] + reach;
+  }
+  static_assert(sizeof(Shape) == 4 * sizeof(double) && offsetof(Shape, radius) == 24 &&
+                sizeof(Motion) == 4 * sizeof(double));
+  const fast::SweptBodies bodies{shape_.data()->x, motion_.data()->v, rank_.data()};
+  const fast::SweptProbe probe{{at.x[0], at.x[1], at.x[2]},
+                               {mv.v[0], mv.v[1], mv.v[2]},
+                               at.radius,
+                               reach * reach,
+                               reachSlow * reachSlow,
+                               self.fast ? static_cast<double>(k) : fast::kSlowProbe,
+                               h,
+                               1.0 + kMargin};
+  // The runs go to the filter in batches of at most kSweptBatch candidates (a longer run in
+  // pieces), in the grid's order.
+  fast::Run runs[fast::kSweptBatch];
+  std::uint32_t passed[fast::kSweptBatch + 4];
+  std::size_t count = 0, size = 0;
+  const auto flush = [&] {
+    const std::size_t m = fast::sweptCandidates(bodies, probe, runs, count, passed);
+    for (std::size_t c = 0; c < m; ++c) pairContact(k, passed[c], h, out);
+    count = size = 0;
+  };
+  grid_.forEachRunFrom(self.fast ? 0 : k + 1, lo, hi, [&](std::size_t b, std::size_t e) {
+    while (b < e) {
+      const std::size_t piece = std::min(e - b, fast::kSweptBatch - size);
+      runs[count++] = {static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(b + piece)};
+      size += piece;
+      b += piece;
+      if (size == fast::kSweptBatch) flush();
     }
   });
+  if (count > 0) flush();
 }
 
 // The swept test of bodies k and other (within k's reach); a contact goes to out.
@@ -292,7 +372,8 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
   if (M.invMass == 0.0) return;
   const Collider& col = *statics_[s].collider;
   const double slop = kSlop * 2.0 * S.radius, margin = kMargin * 2.0 * S.radius;
-  const double d0 = col.distance(S.x) - S.radius;
+  const PlaneCollider* plane = runDetection_ ? planes_[s] : nullptr;  // fast: planes inline
+  const double d0 = (plane ? fast::planeDistance(*plane, S.x) : col.distance(S.x)) - S.radius;
   const double step[3] = {h * M.v[0], h * M.v[1], h * M.v[2]};
   const double L = std::sqrt(dot(step, step));
   if (d0 - L > margin) return;  // too far to come near it in the step

@@ -82,6 +82,18 @@ class ParticleContacts {
   // contacts in order with their records, colours, tiles and (tile, colour) keys, the level
   // schedule, the bodies in contact, the collider counts and the runs of stored impulses.
   std::uint64_t phaseDigest() const;
+  // For tests: the contacts that detection finds for a step of length h from the positions x0
+  // with the velocities ps.v (h = 0: separate()'s touching pairs), in detection order, before
+  // any solve. i and j are bodies in the grid's order; i >= 0xFFFF0000 names collider
+  // i − 0xFFFF0000, in the order of addCollider.
+  struct Detected {
+    std::uint32_t i, j;
+    double n[3], gap, toi, e, plane;
+    std::uint64_t keyA, keyB;
+    std::uint32_t low;
+    std::uint8_t surface;
+  };
+  std::vector<Detected> detect(const ParticleSystem& ps, const double* x0, double h);
   double seconds = 0.0;
   long long contacts = 0;      // contacts found, summed over the steps
   long long lastContacts = 0;  // in the last step
@@ -98,7 +110,8 @@ class ParticleContacts {
   // what the detection and the projection read (Shape), and the rest (Body).
   // Motion (32 bytes): v[3], the integrator's velocity, then corrected; invMass. Shape (32
   // bytes): x[3], x0, after the solve the end position; radius. (sim/fast/contact_sweeps.h
-  // declares them: the AVX2 sweeps read and write them too.)
+  // declares them: the AVX2 sweeps read and write them too, and the run
+  // detection reads each as four doubles.)
   using Motion = fast::ContactMotion;
   using Shape = fast::ContactShape;
   struct Body {
@@ -146,6 +159,7 @@ class ParticleContacts {
   // chunk's contacts are warm-started from them as soon as found.
   void findContacts(double h, const std::vector<ParticleState::ContactImpulse>* stored);
   void findPairs(std::size_t k, double h, std::vector<Found>& out) const;
+  void findPairsRun(std::size_t k, double h, std::vector<Found>& out) const;  // the fast path
   void pairContact(std::size_t k, std::size_t other, double h, std::vector<Found>& out) const;
   void findStatic(std::size_t k, std::size_t s, double h, std::vector<Found>& out) const;
   void findRuns(const ParticleSystem& ps);  // each particle's run of stored impulses
@@ -232,10 +246,14 @@ class ParticleContacts {
   double rMax_ = 0.0, dMax_ = 0.0;  // largest radius, largest step displacement h|v|
   double dSlow_ = 0.0;              // displacements up to this are slow (a quarter of rMax)
   std::vector<Body> bodies_;
-  std::vector<Motion> motion_;           // parallel to bodies_
-  std::vector<Shape> shape_;             // parallel to bodies_
-  std::vector<double> px_, py_, pz_;     // x0 by coordinate (detection's reach test)
-  std::vector<std::uint8_t> inContact_;  // per body
+  std::vector<Motion> motion_;  // parallel to bodies_
+  std::vector<Shape> shape_;    // parallel to bodies_
+  // The run detection (sim/fast/swept_filter.h, reading Shape and Motion as four doubles a
+  // body), when on, and its choice of partners: +inf for a slow body, k for a fast one.
+  bool runDetection_ = false;
+  std::vector<double> rank_;
+  std::vector<const PlaneCollider*> planes_;  // per collider: itself if a plane, else nullptr
+  std::vector<std::uint8_t> inContact_;       // per body
   std::vector<std::vector<Found>> chunkContacts_;
   std::vector<Contact> contacts_;       // by tile, then by colour
   std::vector<ContactInfo> info_;       // parallel to contacts_

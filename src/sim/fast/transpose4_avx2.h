@@ -1,5 +1,6 @@
 // transpose4_avx2.h — fast layer, internal to src/sim/fast: a 4×4 transpose of doubles in AVX2
-// registers, rows to lanes and back (four records of four doubles each, record j in lane j).
+// registers, rows to lanes and back (four records of four doubles each, record j in lane j),
+// for the spring step terms, the contact sweeps and the run detection.
 // Shuffles only: no arithmetic, so the bits move unchanged. Include only where __x86_64__ and
 // __GNUC__ are defined; call only where the CPU has AVX2.
 #pragma once
