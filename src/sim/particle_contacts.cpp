@@ -340,7 +340,7 @@ void ParticleContacts::pairContact(std::size_t k, std::size_t other, double h,
   if (near > 1.0) return;
   const double touch = firstWithin((1.0 + kSlop) * R);
   const double s = touch <= 1.0 ? touch : near;  // the normal: where they touch, or near
-  Found f;  // every field set here (built on the stack, then copied: no zeroing first)
+  Found& f = out.emplace_back();                 // every field set here, in place
   Contact& ct = f.c;
   ct.lambdaN = ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
   f.info.plane = 0.0;
@@ -361,7 +361,6 @@ void ParticleContacts::pairContact(std::size_t k, std::size_t other, double h,
   f.info.keyA = std::min(ia, ib);
   f.info.keyB = std::max(ia, ib);
   f.info.low = ib <= ia ? B.particle : A.particle;
-  out.push_back(f);
 }
 
 void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
@@ -392,8 +391,9 @@ void ParticleContacts::findStatic(std::size_t k, std::size_t s, double h,
   SurfacePoint near[Collider::kMaxSurfaces];
   const int count = col.surfacesNear(p, S.radius + margin, near);
   for (int q = 0; q < count; ++q) {
-    Found& f = out.emplace_back();
+    Found& f = out.emplace_back();  // every field set here, in place
     Contact& ct = f.c;
+    ct.lambdaN = ct.lambdaT[0] = ct.lambdaT[1] = ct.lambdaT[2] = 0.0;
     ct.i = kStatic + static_cast<std::uint32_t>(s);
     ct.j = static_cast<std::uint32_t>(k);
     f.info.surface = static_cast<std::uint8_t>(near[q].id);
@@ -786,17 +786,16 @@ void ParticleContacts::scheduleLevels() {
       ++adjStart_[j + 1];
     }
   for (std::size_t k = 0; k < nb; ++k) adjStart_[k + 1] += adjStart_[k];
+  // One pass fills the adjacency (a pair) and seeds the search (a collider's particle).
   adj_.resize(adjStart_[nb]);
-  queue_.assign(adjStart_.begin(), adjStart_.end() - 1);  // as the fill positions first
-  for (const auto& [i, j] : ends_)
-    if (!isStatic(i)) {
-      adj_[queue_[i]++] = j;
-      adj_[queue_[j]++] = i;
-    }
+  adjFill_.assign(adjStart_.begin(), adjStart_.end() - 1);
   level_.assign(nb, kNone);
   queue_.clear();
   for (const auto& [i, j] : ends_)
-    if (isStatic(i) && level_[j] == kNone) {
+    if (!isStatic(i)) {
+      adj_[adjFill_[i]++] = j;
+      adj_[adjFill_[j]++] = i;
+    } else if (level_[j] == kNone) {
       level_[j] = 0;
       queue_.push_back(j);
     }
@@ -980,10 +979,27 @@ void ParticleContacts::storeImpulses(ParticleSystem& ps) {
   // storeCount_[i] is now the end of particle i's run, which starts at storeCount_[i − 1].
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t b = i == 0 ? 0 : storeCount_[i - 1], e = storeCount_[i];
-    if (e - b > 1)
-      std::sort(out.begin() + static_cast<std::ptrdiff_t>(b),
-                out.begin() + static_cast<std::ptrdiff_t>(e),
-                [](const auto& x, const auto& y) { return x.b < y.b; });
+    if (e - b > 1) sortByB(out, b, e);
+  }
+}
+
+// out[b, e) sorted by b: a run of a few, by insertion (what std::sort does for up to 16, and
+// the same order: both keep equal keys in place), a longer one by std::sort.
+void ParticleContacts::sortByB(std::vector<ParticleState::ContactImpulse>& out, std::size_t b,
+                               std::size_t e) {
+  constexpr std::size_t kInsertion = 16;
+  if (e - b > kInsertion) {
+    std::sort(out.begin() + static_cast<std::ptrdiff_t>(b),
+              out.begin() + static_cast<std::ptrdiff_t>(e),
+              [](const auto& x, const auto& y) { return x.b < y.b; });
+    return;
+  }
+  for (std::size_t k = b + 1; k < e; ++k) {
+    if (!(out[k].b < out[k - 1].b)) continue;  // already in place
+    const ParticleState::ContactImpulse r = out[k];
+    std::size_t at = k;
+    for (; at > b && r.b < out[at - 1].b; --at) out[at] = out[at - 1];
+    out[at] = r;
   }
 }
 

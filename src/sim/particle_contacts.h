@@ -141,7 +141,10 @@ class ParticleContacts {
     std::uint32_t low;         // the particle of id keyA (its run in the impulse store)
     std::uint8_t surface;      // a collider's: which of its surfaces (SurfacePoint::id)
   };
-  struct Found {  // detection's output, per detection chunk
+  // Detection's output, per detection chunk. Its constructor leaves every field unset: the
+  // finders write each field in place (emplace_back() without zeroing 136 bytes first).
+  struct Found {
+    Found() {}  // NOLINT: no initialisation, on purpose
     Contact c;
     ContactInfo info;
   };
@@ -202,6 +205,8 @@ class ParticleContacts {
   void projectAll();  // the projection sweeps, until nothing overlaps
   void scatter(ParticleSystem& ps) const;
   void storeImpulses(ParticleSystem& ps);
+  static void sortByB(std::vector<ParticleState::ContactImpulse>& out, std::size_t b,
+                      std::size_t e);                                        // out[b, e) by key b
   void storeImpulse(std::size_t q, ParticleState::ContactImpulse& r) const;  // contact q's
 
   // The contact's effective mass 1 / (w_i + w_j) (a collider: w_i = 0) and friction.
@@ -268,6 +273,7 @@ class ParticleContacts {
   // The level schedule (scheduleLevels): per body its level, the contact graph's
   // adjacency, the breadth-first queue; the contacts in schedule order and its ranges.
   std::vector<std::uint32_t> level_, adjStart_, adj_, queue_, projOrder_, projGroup_;
+  std::vector<std::uint32_t> adjFill_;  // per body: where its next neighbour goes in adj_
   std::vector<Range> projRanges_;
   std::vector<std::size_t> groupStart_, nextGroup_;  // scheduleLevels' counting sort by level
   static constexpr std::uint32_t kGroupMask = (std::uint32_t{1} << 31) - 1;  // projGroup_'s level
