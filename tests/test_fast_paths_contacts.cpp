@@ -1,11 +1,12 @@
 // test_fast_paths_contacts.cpp — the particle contacts' AVX2 sweeps (sim/fast/contact_sweeps.h:
-// the contact pass's sequential impulses and the position projection, four contacts of one
+// the contact pass's warm start and sequential impulses and the position projection, four of one
 // colour at a time) against the reference sweeps (one contact at a time): a box container
 // with a sphere collider inside, two blocks of balls of different radii and masses placed
 // overlapping (the projection before the first step separates them), a pinned ball, and two
 // balls at the same centre (the projection's coincident-centres branch), dropped and piling
 // up; with friction, and without. Positions, velocities and the stored impulses must be
-// bit-identical on 1, 2 and 3 threads.
+// bit-identical on 1, 2 and 3 threads. A second scene throws balls fast at each other and at
+// the walls (impacts: the collision pass, and the warm start of gaps its shifts moved).
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -23,10 +24,10 @@ using namespace contacttext;
 
 namespace {
 
-std::string block(int count, double lo, double hi, double r, double mass) {
+std::string block(int count, double lo, double hi, double r, double mass, double jitter = 1.0) {
   return "[[particles]]\ncount = " + std::to_string(count) + "\nmin = [-0.38, " + num(lo) +
          ", -0.38]\nmax = [0.38, " + num(hi) + ", 0.38]\nradius = " + num(r) +
-         "\nmass = " + num(mass) + "\nvelocity_jitter = 1.0\n";
+         "\nmass = " + num(mass) + "\nvelocity_jitter = " + num(jitter) + "\n";
 }
 
 std::string pile(double mu) {
@@ -40,6 +41,22 @@ std::string pile(double mu) {
          ball({0.25, 0.9, 0.2}, {0, 0, 0}, 0.05, 0.03) +
          ball({0.25, 0.9, 0.2}, {0, 0, 0}, 0.02, 0.025) + block(1800, 0.03, 0.9, 0.02, 0.01) +
          block(500, 0.4, 1.4, 0.035, 0.2);
+}
+
+// Impacts (the collision pass, and the impacts' shifts in the warm start's gaps): balls thrown
+// fast at each other and at the walls of a bouncy box, heads-on pairs among them.
+std::string thrown(double mu) {
+  std::string text = testutil::kHead + solver("symplectic-euler", 1.0 / 120) + collisions(0.7, mu) +
+                     "[[collider]]\ntype = \"box\"\nmin = [-0.4, 0, -0.4]\nmax = [0.4, 1.0, "
+                     "0.4]\nrestitution = 0.8\nfriction = " +
+                     num(mu) + "\n" + block(900, 0.05, 0.95, 0.02, 0.01, 6.0) +
+                     block(200, 0.1, 0.9, 0.03, 0.05, 6.0);
+  for (int k = 0; k < 8; ++k) {
+    const double y = 0.1 + 0.1 * k, v = 3.0 + k;
+    text += ball({-0.3, y, 0.01 * k}, {v, 0, 0}, 0.02, 0.025) +
+            ball({0.3, y, 0.0}, {-v, 0, 0}, 0.03, 0.025);
+  }
+  return text;
 }
 
 struct PileRun {
@@ -77,6 +94,14 @@ void expectSame(const PileRun& a, const PileRun& b, const std::string& what) {
         << what << ": stored impulse " << k << " differs";
 }
 
+// The reference on more threads and the AVX2 sweeps on 1, 2 and 3 against the reference on 1.
+void expectAllSame(const std::string& text, const std::string& name, const PileRun& reference) {
+  expectSame(reference, run(text, true, 3), name + ", reference on 3 threads");
+  for (const int threads : {1, 2, 3})
+    expectSame(reference, run(text, false, threads),
+               name + ", AVX2 on " + std::to_string(threads) + " threads");
+}
+
 }  // namespace
 
 TEST(FastPathContacts, AvxSweepsGiveTheReferenceBits) {
@@ -87,9 +112,17 @@ TEST(FastPathContacts, AvxSweepsGiveTheReferenceBits) {
     const PileRun reference = run(text, true, 1);
     EXPECT_GT(reference.contacts, 2000) << name;  // a pile: many contacts, many colours
     EXPECT_GT(reference.state.contactImpulses.size(), 1000u) << name;
-    expectSame(reference, run(text, true, 3), name + ", reference on 3 threads");
-    for (const int threads : {1, 2, 3})
-      expectSame(reference, run(text, false, threads),
-                 name + ", AVX2 on " + std::to_string(threads) + " threads");
+    expectAllSame(text, name, reference);
+  }
+}
+
+TEST(FastPathContacts, AvxSweepsGiveTheReferenceBitsThroughImpacts) {
+  fast::useReferenceContactSweeps(false);
+  if (!fast::contactSweepsAvailable()) GTEST_SKIP() << "no AVX2 on this CPU";
+  for (const double mu : {0.3, 0.0}) {
+    const std::string text = thrown(mu), name = "thrown, friction " + num(mu);
+    const PileRun reference = run(text, true, 1);
+    EXPECT_GT(reference.contacts, 100) << name;
+    expectAllSame(text, name, reference);
   }
 }

@@ -716,17 +716,27 @@ void ParticleContacts::solveContact(Contact& c, double h) {
   applyImpulse(c, p);
 }
 
+void ParticleContacts::applyWarmStart(Contact& c) {
+  const double* si = isStatic(c.i) ? nullptr : bodies_[c.i].shift;
+  const double* sj = bodies_[c.j].shift;
+  for (int d = 0; d < 3; ++d) c.gap += c.n[d] * (sj[d] - (si ? si[d] : 0.0));
+  double p[3];
+  for (int d = 0; d < 3; ++d) p[d] = c.lambdaN * c.n[d] + c.lambdaT[d];
+  applyImpulse(c, p);
+}
+
 void ParticleContacts::contactPass(double h) {
-  // The gaps after the impacts' position corrections; then last step's impulses (warm start).
-  eachColour([&](std::size_t q) {
-    Contact& c = contacts_[q];
-    const double* si = isStatic(c.i) ? nullptr : bodies_[c.i].shift;
-    const double* sj = bodies_[c.j].shift;
-    for (int d = 0; d < 3; ++d) c.gap += c.n[d] * (sj[d] - (si ? si[d] : 0.0));
-    double p[3];
-    for (int d = 0; d < 3; ++d) p[d] = c.lambdaN * c.n[d] + c.lambdaT[d];
-    applyImpulse(c, p);
-    return false;
+  // The gaps after the impacts' position corrections; then last step's impulses (warm start):
+  // a colour's runs four contacts at a time where simdSweeps(), as solveAll.
+  static_assert(sizeof(Body) % sizeof(double) == 0 && offsetof(Body, shift) == 0);
+  const bool simd = simdSweeps();
+  const fast::SweepBodies w = sweepBodies();
+  eachRun([&](std::size_t b, std::size_t e, bool coloured) {
+    if (simd && coloured)
+      b = fast::warmStartAvx2(contacts_.data(), b, e, w, bodies_.data()->shift,
+                              sizeof(Body) / sizeof(double));
+    for (std::size_t q = b; q < e; ++q) applyWarmStart(contacts_[q]);
+    return 0LL;
   });
   for (int it = 0; it < params_.iterations; ++it) solveAll(h);
   eachLevel([&](std::size_t q) { return shock(q, h); });

@@ -210,6 +210,7 @@ class ParticleContacts {
   // One impact at contacts_[q]; true if it applied one.
   bool collide(std::size_t q, double h, double restSpeed);
   void solveContact(Contact& c, double h);  // one sequential impulse
+  void applyWarmStart(Contact& c);          // the contact pass's warm start of one contact
   bool project(std::size_t q);              // one position projection; true if it moved a particle
   void applyImpulse(const Contact& c, const double* p);  // v_i −= w_i p, v_j += w_j p
   // fn(q) (true: it changed something) for every contact q, tile by tile (colour()), the

@@ -178,6 +178,58 @@ __attribute__((target("avx2"))) std::size_t solveContactsAvx2(ContactRow* c, std
   return q;
 }
 
+// Lane by lane the warm start of ParticleContacts::contactPass: the gap after the impacts'
+// shifts, ((gap + n_0 s_0) + n_1 s_1) + n_2 s_2 with s = shift_j − shift_i (a collider:
+// shift_j − 0.0, as the reference), and p = λ_n n + λ_t onto the bodies. The reference writes
+// every contact's gap and bodies' velocities (even v + 0 · p, which turns −0 into +0), so
+// every lane is stored.
+__attribute__((target("avx2"))) std::size_t warmStartAvx2(ContactRow* c, std::size_t b,
+                                                          std::size_t e, const SweepBodies& w,
+                                                          const double* shift,
+                                                          std::size_t shiftStride) {
+  using namespace sweeps;
+  const __m256d zero = _mm256_setzero_pd();
+  std::size_t q = b;
+  for (; q + 4 <= e; q += 4) {
+    ContactRow* r = c + q;
+    if (q + 2 * kAhead + 4 <= e) prefetchBodies(r + kAhead, w.motion, w.staticBase);
+    ContactMotion *J[4], *I[4];
+    __m256d a[4], l[4], sj[4], si[4], vj[4], vi[4];  // rows, then lanes
+    for (int k = 0; k < 4; ++k) {
+      const bool collider = r[k].i >= w.staticBase;
+      J[k] = &w.motion[r[k].j];
+      I[k] = collider ? nullptr : &w.motion[r[k].i];
+      a[k] = row(r[k].n);
+      l[k] = row(&r[k].lambdaN);
+      sj[k] = row(shift + std::size_t{r[k].j} * shiftStride);  // (shift, the record's next)
+      si[k] = collider ? zero : row(shift + std::size_t{r[k].i} * shiftStride);
+      vj[k] = row(J[k]);
+      vi[k] = I[k] ? row(I[k]) : zero;
+    }
+    transpose4(a);
+    transpose4(l);
+    transpose4(sj);
+    transpose4(si);
+    transpose4(vj);
+    transpose4(vi);
+    for (int d = 0; d < 3; ++d) {
+      a[3] = _mm256_add_pd(a[3], _mm256_mul_pd(a[d], _mm256_sub_pd(sj[d], si[d])));
+      const __m256d p = _mm256_add_pd(_mm256_mul_pd(l[0], a[d]), l[d + 1]);
+      vj[d] = _mm256_add_pd(vj[d], _mm256_mul_pd(vj[3], p));
+      vi[d] = _mm256_sub_pd(vi[d], _mm256_mul_pd(vi[3], p));
+    }
+    transpose4(a);
+    transpose4(vj);
+    transpose4(vi);
+    for (int k = 0; k < 4; ++k) {
+      storeRow(r[k].n, a[k]);
+      storeRow(J[k], vj[k]);
+      if (I[k]) storeRow(I[k], vi[k]);
+    }
+  }
+  return q;
+}
+
 // Lane by lane ParticleContacts::project. A collider: C = n·x_j − plane − r_j, x_j −= C n where
 // C < −2 overlap r_j. A pair: d = x_j − x_i, |d| = len, C = len − R, along d/len (along n where
 // len <= coincident·R), each moved by its share w/(w_i + w_j) of −C, where len² < ((1 −
@@ -262,6 +314,10 @@ std::size_t solveContactsAvx2(ContactRow*, std::size_t b, std::size_t, const Swe
 }
 std::size_t projectContactsAvx2(const ProjectRow*, std::size_t b, std::size_t, const SweepBodies&,
                                 long long&) {
+  return b;
+}
+std::size_t warmStartAvx2(ContactRow*, std::size_t b, std::size_t, const SweepBodies&,
+                          const double*, std::size_t) {
   return b;
 }
 

@@ -69,6 +69,12 @@ void useReferenceContactSweeps(bool on);
 // returns b + 4k. Call only where contactSweepsAvailable().
 std::size_t solveContactsAvx2(ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
                               double h);
+// The contact pass's warm start (ParticleContacts::contactPass) for contacts c[b .. b + 4k) of
+// one colour: gap += n·(shift_j − shift_i) (a collider: shift_i = 0), then last step's impulse
+// p = λ_n n + λ_t applied, v_j += w_j p, v_i −= w_i p; returns b + 4k. A body k's impact shift
+// is shift[k · shiftStride .. + 3). Call only where contactSweepsAvailable().
+std::size_t warmStartAvx2(ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
+                          const double* shift, std::size_t shiftStride);
 // rows[q] for the contacts c[b .. e) (the planes from w.plane).
 void fillProjectRows(const ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
                      ProjectRow* rows);
