@@ -671,9 +671,25 @@ bool ParticleContacts::collide(std::size_t q, double h, double restSpeed) {
   return true;
 }
 
+// Sweeps of impacts until one applies none: a colour's runs four contacts at a time where
+// simdSweeps() (the same bits), as solveAll.
 void ParticleContacts::collisionPass(double h, double restSpeed) {
+  static_assert(sizeof(ContactInfo) % sizeof(double) == 0 && sizeof(Body) % sizeof(double) == 0);
+  const bool simd = simdSweeps();
+  const fast::SweepBodies w = sweepBodies();
+  const fast::ImpactRecords m{
+      info_.empty() ? nullptr : &info_[0].toi,     info_.empty() ? nullptr : &info_[0].e,
+      sizeof(ContactInfo) / sizeof(double),        bodies_.empty() ? nullptr : bodies_[0].shift,
+      bodies_.empty() ? nullptr : &bodies_[0].tau, sizeof(Body) / sizeof(double)};
   for (int sweep = 0; sweep < params_.iterations; ++sweep)
-    if (eachColour([&](std::size_t q) { return collide(q, h, restSpeed); }) == 0) return;
+    if (eachRun([&](std::size_t b, std::size_t e, bool coloured) {
+          long long hits = 0;
+          if (simd && coloured)
+            b = fast::collideAvx2(contacts_.data(), b, e, w, m, h, restSpeed, hits);
+          for (std::size_t q = b; q < e; ++q) hits += collide(q, h, restSpeed);
+          return hits;
+        }) == 0)
+      return;
 }
 
 // --- 3. contact pass: e = 0, warm-started sequential impulses ------------------------------

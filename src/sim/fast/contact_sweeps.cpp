@@ -230,6 +230,106 @@ __attribute__((target("avx2"))) std::size_t warmStartAvx2(ContactRow* c, std::si
   return q;
 }
 
+// Lane by lane ParticleContacts::collide: u = v_j − v_i, a lane bounces unless toi > 1,
+// u_n >= 0 or −e u_n < restSpeed (a NaN bounces, as in the reference's tests); P_n = −(1 + e)
+// u_n m, P_t = min(|u_t| m, μ P_n) against u_t, p = P_n n − (P_t/|u_t|) u_t (0 where |u_t| = 0),
+// onto the velocities; t = std::max({toi, τ_j, τ_i}) (the first of equals, a collider's τ_i =
+// 0), shift_j −= t h w_j p, shift_i += t h w_i p, τ = t. Only the lanes that bounce are stored.
+__attribute__((target("avx2"))) std::size_t collideAvx2(const ContactRow* c, std::size_t b,
+                                                        std::size_t e, const SweepBodies& w,
+                                                        const ImpactRecords& m, double h,
+                                                        double restSpeed, long long& hits) {
+  using namespace sweeps;
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  const __m256d sign = _mm256_set1_pd(-0.0), vh = _mm256_set1_pd(h);
+  const __m256d rest = _mm256_set1_pd(restSpeed);
+  long long count = 0;
+  std::size_t q = b;
+  for (; q + 4 <= e; q += 4) {
+    const ContactRow* r = c + q;
+    if (q + 2 * kAhead + 4 <= e) prefetchBodies(r + kAhead, w.motion, w.staticBase);
+    ContactMotion *J[4], *I[4];
+    bool collider[4];
+    double toi[4], res[4];
+    __m256d n[4], vj[4], vi[4];  // rows, then lanes: (n, gap), (v, w)
+    for (int k = 0; k < 4; ++k) {
+      collider[k] = r[k].i >= w.staticBase;
+      J[k] = &w.motion[r[k].j];
+      I[k] = collider[k] ? nullptr : &w.motion[r[k].i];
+      toi[k] = m.toi[(q + k) * m.infoStride];
+      res[k] = m.e[(q + k) * m.infoStride];
+      n[k] = row(r[k].n);
+      vj[k] = row(J[k]);
+      vi[k] = I[k] ? row(I[k]) : zero;
+    }
+    transpose4(n);
+    transpose4(vj);
+    transpose4(vi);
+    __m256d u[3];
+    for (int d = 0; d < 3; ++d) u[d] = _mm256_sub_pd(vj[d], vi[d]);
+    const __m256d un = dot3(u, n), vToi = lanes(toi), vE = lanes(res);
+    const __m256d bounce = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(vToi, one, _CMP_NGT_UQ), _mm256_cmp_pd(un, zero, _CMP_NGE_UQ)),
+        _mm256_cmp_pd(_mm256_mul_pd(_mm256_xor_pd(vE, sign), un), rest, _CMP_NLT_UQ));
+    const int bounces = _mm256_movemask_pd(bounce);
+    if (bounces == 0) continue;
+    double mu[4], tauJ[4], tauI[4];
+    for (int k = 0; k < 4; ++k) {
+      mu[k] = collider[k] ? w.staticFriction[r[k].i - w.staticBase] : w.pairFriction;
+      tauJ[k] = m.tau[std::size_t{r[k].j} * m.bodyStride];
+      tauI[k] = collider[k] ? 0.0 : m.tau[std::size_t{r[k].i} * m.bodyStride];
+    }
+    const __m256d mass = _mm256_div_pd(
+        one, _mm256_blendv_pd(_mm256_add_pd(vi[3], vj[3]), vj[3], laneMask(collider)));
+    const __m256d pn =
+        _mm256_mul_pd(_mm256_mul_pd(_mm256_xor_pd(_mm256_add_pd(one, vE), sign), un), mass);
+    __m256d ut[3];
+    for (int d = 0; d < 3; ++d) ut[d] = _mm256_sub_pd(u[d], _mm256_mul_pd(un, n[d]));
+    const __m256d utLen = _mm256_sqrt_pd(dot3(ut, ut));
+    // std::min(stick, μ P_n): (μ P_n < stick) ? μ P_n : stick.
+    const __m256d pt = _mm256_min_pd(_mm256_mul_pd(lanes(mu), pn), _mm256_mul_pd(utLen, mass));
+    const __m256d along =
+        _mm256_blendv_pd(zero, _mm256_div_pd(pt, utLen), _mm256_cmp_pd(utLen, zero, _CMP_GT_OQ));
+    // t: the reference's first largest of (toi, τ_j, τ_i); max(x, t) is (x > t) ? x : t.
+    const __m256d t = _mm256_max_pd(lanes(tauI), _mm256_max_pd(lanes(tauJ), vToi));
+    const __m256d th = _mm256_mul_pd(t, vh);
+    const __m256d thj = _mm256_mul_pd(th, vj[3]), thi = _mm256_mul_pd(th, vi[3]);
+    __m256d sj[4], si[4];
+    for (int k = 0; k < 4; ++k) {
+      sj[k] = row(m.shift + std::size_t{r[k].j} * m.bodyStride);
+      si[k] = collider[k] ? zero : row(m.shift + std::size_t{r[k].i} * m.bodyStride);
+    }
+    transpose4(sj);
+    transpose4(si);
+    for (int d = 0; d < 3; ++d) {
+      const __m256d p = _mm256_sub_pd(_mm256_mul_pd(pn, n[d]), _mm256_mul_pd(along, ut[d]));
+      vj[d] = _mm256_add_pd(vj[d], _mm256_mul_pd(vj[3], p));
+      vi[d] = _mm256_sub_pd(vi[d], _mm256_mul_pd(vi[3], p));
+      sj[d] = _mm256_sub_pd(sj[d], _mm256_mul_pd(thj, p));
+      si[d] = _mm256_add_pd(si[d], _mm256_mul_pd(thi, p));
+    }
+    transpose4(vj);
+    transpose4(vi);
+    transpose4(sj);
+    transpose4(si);
+    double tk[4];
+    _mm256_storeu_pd(tk, t);
+    for (int k = 0; k < 4; ++k) {
+      if (!(bounces >> k & 1)) continue;
+      ++count;
+      storeRow(J[k], vj[k]);
+      storeRow(m.shift + std::size_t{r[k].j} * m.bodyStride, sj[k]);
+      m.tau[std::size_t{r[k].j} * m.bodyStride] = tk[k];
+      if (!I[k]) continue;
+      storeRow(I[k], vi[k]);
+      storeRow(m.shift + std::size_t{r[k].i} * m.bodyStride, si[k]);
+      m.tau[std::size_t{r[k].i} * m.bodyStride] = tk[k];
+    }
+  }
+  hits += count;
+  return q;
+}
+
 // Lane by lane ParticleContacts::project. A collider: C = n·x_j − plane − r_j, x_j −= C n where
 // C < −2 overlap r_j. A pair: d = x_j − x_i, |d| = len, C = len − R, along d/len (along n where
 // len <= coincident·R), each moved by its share w/(w_i + w_j) of −C, where len² < ((1 −
@@ -314,6 +414,10 @@ std::size_t solveContactsAvx2(ContactRow*, std::size_t b, std::size_t, const Swe
 }
 std::size_t projectContactsAvx2(const ProjectRow*, std::size_t b, std::size_t, const SweepBodies&,
                                 long long&) {
+  return b;
+}
+std::size_t collideAvx2(const ContactRow*, std::size_t b, std::size_t, const SweepBodies&,
+                        const ImpactRecords&, double, double, long long&) {
   return b;
 }
 std::size_t warmStartAvx2(ContactRow*, std::size_t b, std::size_t, const SweepBodies&,

@@ -75,6 +75,22 @@ std::size_t solveContactsAvx2(ContactRow* c, std::size_t b, std::size_t e, const
 // is shift[k · shiftStride .. + 3). Call only where contactSweepsAvailable().
 std::size_t warmStartAvx2(ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
                           const double* shift, std::size_t shiftStride);
+// What the collision pass reads and writes besides SweepBodies: contact q's time of impact
+// and restitution (toi[q · infoStride], e[q · infoStride]), body k's impact shift and the
+// fraction of the step its velocity holds from (shift[k · bodyStride .. + 3),
+// tau[k · bodyStride]).
+struct ImpactRecords {
+  const double* toi;
+  const double* e;
+  std::size_t infoStride;
+  double* shift;
+  double* tau;
+  std::size_t bodyStride;
+};
+// ParticleContacts::collide for contacts c[b .. b + 4k) of one colour, for a step of h and
+// bounces of at least restSpeed; returns b + 4k and adds to hits how many applied an impulse.
+std::size_t collideAvx2(const ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
+                        const ImpactRecords& m, double h, double restSpeed, long long& hits);
 // rows[q] for the contacts c[b .. e) (the planes from w.plane).
 void fillProjectRows(const ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
                      ProjectRow* rows);
