@@ -1,5 +1,6 @@
 // contact_sweeps.h — fast layer: the particle contacts' velocity and position sweeps
-// (sim/particle_contacts.h, passes 3 and 4) four contacts at a time in AVX2 lanes, over a run
+// (sim/particle_contacts.h, passes 2 to 4: the impacts, the warm start, the sequential impulses
+// and the projection) four contacts at a time in AVX2 lanes, over a run
 // of contacts of one colour: no two of them share a particle, so doing them at once is doing
 // them one after the other. Lane by lane the operations of the reference,
 // ParticleContacts::solveContact (a sequential impulse with accumulated clamping, Catto 2005)
