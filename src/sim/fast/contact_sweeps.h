@@ -1,5 +1,6 @@
 // contact_sweeps.h — fast layer: the particle contacts' velocity and position sweeps
-// (sim/particle_contacts.h, passes 3 and 4) four contacts at a time in AVX2 lanes, over a run
+// (sim/particle_contacts.h, passes 2 to 4: the impacts, the warm start, the sequential impulses
+// and the projection) four contacts at a time in AVX2 lanes, over a run
 // of contacts of one colour: no two of them share a particle, so doing them at once is doing
 // them one after the other. Lane by lane the operations of the reference,
 // ParticleContacts::solveContact (a sequential impulse with accumulated clamping, Catto 2005)
@@ -69,6 +70,28 @@ void useReferenceContactSweeps(bool on);
 // returns b + 4k. Call only where contactSweepsAvailable().
 std::size_t solveContactsAvx2(ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
                               double h);
+// The contact pass's warm start (ParticleContacts::contactPass) for contacts c[b .. b + 4k) of
+// one colour: gap += n·(shift_j − shift_i) (a collider: shift_i = 0), then last step's impulse
+// p = λ_n n + λ_t applied, v_j += w_j p, v_i −= w_i p; returns b + 4k. A body k's impact shift
+// is shift[k · shiftStride .. + 3). Call only where contactSweepsAvailable().
+std::size_t warmStartAvx2(ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
+                          const double* shift, std::size_t shiftStride);
+// What the collision pass reads and writes besides SweepBodies: contact q's time of impact
+// and restitution (toi[q · infoStride], e[q · infoStride]), body k's impact shift and the
+// fraction of the step its velocity holds from (shift[k · bodyStride .. + 3),
+// tau[k · bodyStride]).
+struct ImpactRecords {
+  const double* toi;
+  const double* e;
+  std::size_t infoStride;
+  double* shift;
+  double* tau;
+  std::size_t bodyStride;
+};
+// ParticleContacts::collide for contacts c[b .. b + 4k) of one colour, for a step of h and
+// bounces of at least restSpeed; returns b + 4k and adds to hits how many applied an impulse.
+std::size_t collideAvx2(const ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
+                        const ImpactRecords& m, double h, double restSpeed, long long& hits);
 // rows[q] for the contacts c[b .. e) (the planes from w.plane).
 void fillProjectRows(const ContactRow* c, std::size_t b, std::size_t e, const SweepBodies& w,
                      ProjectRow* rows);
