@@ -36,6 +36,9 @@
 // Limits: the spheres do not rotate (no rolling; friction slows the relative sliding); a
 // pair not on a touching course at detection but pushed into contact within the step by
 // another contact's impulse is found, and separated, at the next step.
+// Fast paths (src/sim/fast/, the same bits, off with PARTSIM_REFERENCE=1): detection four
+// candidates at a time (swept_filter.h), the sweeps four contacts of one colour at a time
+// (contact_sweeps.h), and the phases around them on two threads or more (contact_phases.cpp).
 #pragma once
 
 #include <array>
