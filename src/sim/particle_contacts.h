@@ -195,7 +195,12 @@ class ParticleContacts {
   void summariseChunk(std::size_t chunk);
   void colourInChunks();
   void sortInChunks(std::size_t tileChunks, std::size_t tiles);
-  void scheduleLevelsInParallel();
+  void scheduleLevelsInParallel();  // its five steps:
+  void adjacencyInParallel();
+  std::uint32_t levelsInParallel();
+  void sortGroupsInParallel(std::uint32_t levels);
+  void colourGroupsInParallel(std::size_t groups);
+  void orderGroupsInParallel(std::size_t groups);
   void storeImpulsesInParallel(ParticleSystem& ps);
   void findRunsInParallel(const ParticleSystem& ps);
   void collisionPass(double h, double restSpeed);

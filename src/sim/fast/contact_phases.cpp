@@ -217,9 +217,17 @@ void ParticleContacts::sortInChunks(std::size_t tileChunks, std::size_t tiles) {
 //     odd ones, each in the reference's order;
 //  5. each group's ranges and order, from the groups' counts' prefix sums.
 void ParticleContacts::scheduleLevelsInParallel() {
-  constexpr std::uint32_t kNone = ~std::uint32_t{0};
-  const std::size_t nb = bodies_.size(), m = contacts_.size();
-  // 1. Adjacency.
+  adjacencyInParallel();
+  const std::uint32_t levels = levelsInParallel();
+  const std::size_t groups = static_cast<std::size_t>(levels) + 1;
+  sortGroupsInParallel(levels);
+  colourGroupsInParallel(groups);
+  orderGroupsInParallel(groups);
+}
+
+// 1. The contact graph's adjacency, tile by tile.
+void ParticleContacts::adjacencyInParallel() {
+  const std::size_t nb = bodies_.size();
   fill(adjStart_, nb + 1, std::uint32_t{0});
   eachTile(tileStart_, [&](std::size_t q) {
     const auto [i, j] = ends_[q];
@@ -243,6 +251,12 @@ void ParticleContacts::scheduleLevelsInParallel() {
       adj_[queue_[j]++] = i;
     }
   });
+}
+
+// 2. The levels; returns how many (the highest + 1, 0 if no body touches a collider).
+std::uint32_t ParticleContacts::levelsInParallel() {
+  constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  const std::size_t nb = bodies_.size();
   // 2. Levels: level 0 the bodies touching a collider, then frontier by frontier; queue_
   // holds the frontiers one after another, each found block by block of the one before.
   fill(level_, nb, kNone);
@@ -280,8 +294,12 @@ void ParticleContacts::scheduleLevelsInParallel() {
     });
     begin = end;
   }
-  const std::uint32_t levels = queue_.empty() ? 0 : level_[queue_.back()] + 1;
-  // 3. Groups and frozen sides, and the counting sort by group in chunks of contacts.
+  return queue_.empty() ? 0 : level_[queue_.back()] + 1;
+}
+
+// 3. Each contact's group and frozen side, and the counting sort by group.
+void ParticleContacts::sortGroupsInParallel(std::uint32_t levels) {
+  const std::size_t m = contacts_.size();
   const std::size_t groups = static_cast<std::size_t>(levels) + 1;
   const std::size_t sortChunks =
       std::max<std::size_t>(1, std::min((m + kSortChunk - 1) / kSortChunk, kSortTable / groups));
@@ -318,7 +336,12 @@ void ParticleContacts::scheduleLevelsInParallel() {
       }
     }
   });
-  // 4. Colour the groups, the even ones in parallel, then the odd ones.
+}
+
+// 4. Colour the groups, the even ones in parallel, then the odd ones.
+void ParticleContacts::colourGroupsInParallel(std::size_t groups) {
+  const std::size_t nb = bodies_.size();
+  const std::vector<std::size_t>& groupStart = groupStart_;
   fill(colourMask_, nb, std::uint64_t{0});
   groupKept_.resize(groups + 1);
   groupRanges_.resize(groups + 1);
@@ -343,7 +366,11 @@ void ParticleContacts::scheduleLevelsInParallel() {
         }
       }
     });
-  // 5. The groups' first positions in projOrder_ and projRanges_, then each group's.
+}
+
+// 5. The groups' first positions in projOrder_ and projRanges_, then each group's.
+void ParticleContacts::orderGroupsInParallel(std::size_t groups) {
+  const std::vector<std::size_t>& groupStart = groupStart_;
   groupKept_[0] = groupRanges_[0] = 0;
   for (std::size_t g = 0; g < groups; ++g) {
     groupKept_[g + 1] += groupKept_[g];
