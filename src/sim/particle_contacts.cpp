@@ -1009,8 +1009,9 @@ void ParticleContacts::storeImpulses(ParticleSystem& ps) {
   }
 }
 
-// out[b, e) sorted by b: a run of a few, by insertion (what std::sort does for up to 16, and
-// the same order: both keep equal keys in place), a longer one by std::sort.
+// One particle's run out[b, e) sorted by b: a few by insertion, a longer run by std::sort.
+// Within a run the keys b are distinct (a contact's key (a, b) is unique), so both give the
+// one sorted order.
 void ParticleContacts::sortByB(std::vector<ParticleState::ContactImpulse>& out, std::size_t b,
                                std::size_t e) {
   constexpr std::size_t kInsertion = 16;

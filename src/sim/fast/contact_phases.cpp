@@ -418,10 +418,7 @@ void ParticleContacts::storeImpulsesInParallel(ParticleSystem& ps) {
   parallel::forRange(n, parallel::kGrainParticles, [&](std::size_t ib, std::size_t ie) {
     for (std::size_t i = ib; i < ie; ++i) {
       const std::size_t b = i == 0 ? 0 : storeCount_[i - 1], e = storeCount_[i];
-      if (e - b > 1)
-        std::sort(out.begin() + static_cast<std::ptrdiff_t>(b),
-                  out.begin() + static_cast<std::ptrdiff_t>(e),
-                  [](const auto& x, const auto& y) { return x.b < y.b; });
+      if (e - b > 1) sortByB(out, b, e);
     }
   });
 }
